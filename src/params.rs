@@ -1,0 +1,395 @@
+//! Analysis parameters, in physical units, as the paper's Tables 1 and 3 name them.
+//!
+//! [`AnalysisParams`] is what a user writes (µm, degrees); [`PixelParams`] is
+//! the same in pixels, converted in one place ([`AnalysisParams::to_pixels`])
+//! so that no stage of the analysis multiplies by `um_per_px` itself.
+
+use serde::{Deserialize, Serialize};
+
+/// A parameter that is missing, malformed or out of range, named by its key.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{key}`: {message}")]
+pub struct ParamError {
+    /// The TOML / JSON key, e.g. `e_max_um`.
+    pub key: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl ParamError {
+    /// An error about `key`.
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        ParamError {
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Global threshold T of the binarisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Threshold {
+    /// A fixed grey level: pixels `>= T` are foreground (after inversion for
+    /// dark polarity).
+    Fixed(u8),
+    /// Chosen per image by the triangle method (see `analysis::threshold`).
+    Auto,
+}
+
+impl Serialize for Threshold {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Threshold::Fixed(t) => s.serialize_u8(*t),
+            Threshold::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Threshold {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            N(i64),
+            S(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::N(n) if (1..=255).contains(&n) => Ok(Threshold::Fixed(n as u8)),
+            Raw::N(n) => Err(serde::de::Error::custom(format!(
+                "threshold {n} is outside 1..=255"
+            ))),
+            Raw::S(s) if s == "auto" => Ok(Threshold::Auto),
+            Raw::S(s) => Err(serde::de::Error::custom(format!(
+                "threshold must be a number 1..=255 or \"auto\", not {s:?}"
+            ))),
+        }
+    }
+}
+
+/// Which way round fibres appear.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Polarity {
+    /// Bright fibres on a dark background: the polarised backlight of the bench.
+    Bright,
+    /// Dark fibres on a bright background (brightfield): the image is inverted first.
+    Dark,
+}
+
+/// The parameters of one analysis, in µm and degrees.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisParams {
+    /// T: global threshold, or `"auto"`.
+    pub threshold: Threshold,
+    /// Bright fibres on dark (`bright`), or dark on bright (`dark`).
+    pub polarity: Polarity,
+    /// Calibration: micrometres per pixel.
+    pub um_per_px: f64,
+    /// Look for the plastic ring at all.
+    pub ring: bool,
+    /// The largest blob is taken as the ring only if its Feret diameter is at
+    /// least this (µm); otherwise the whole frame is the region of interest.
+    pub ring_min_diameter_um: f64,
+    /// Without a ring: blobs within this distance of the image border are not
+    /// wholly seen and are not objects (µm).
+    pub border_margin_um: f64,
+    /// L_min: blobs with a smaller Feret diameter are trash (µm, Table 1).
+    pub l_min_um: f64,
+    /// L_max: blobs with a larger Feret diameter are clusters, `too_long` (µm, Table 1).
+    pub l_max_um: f64,
+    /// λ: maximum spur length removed by pruning (µm, Table 1).
+    pub lambda_um: f64,
+    /// Radius of the disc used for the morphological closing (µm).
+    pub closing_radius_um: f64,
+    /// d_min: minimum distance between the fibre and the closest object (µm, Table 3).
+    pub d_min_um: f64,
+    /// Clearance is searched up to this distance (µm, at least 2·d_min).
+    pub clearance_search_um: f64,
+    /// l_min: minimum fibre length between the grippers (µm, Table 3).
+    pub grasp_l_min_um: f64,
+    /// e_min: minimum ending length (µm, Table 3); also the gripper jaw section.
+    pub e_min_um: f64,
+    /// e_max: maximum ending length (µm, Table 3).
+    pub e_max_um: f64,
+    /// α_min: minimum angle within the fibre section to be grasped (degrees, Table 3).
+    pub alpha_min_deg: f64,
+    /// A stretch this many times wider than the fibre's median width ...
+    pub double_width_ratio: f64,
+    /// ... and at least this long (µm) marks two fibres side by side: `overlapping`.
+    pub double_width_min_um: f64,
+}
+
+impl Default for AnalysisParams {
+    fn default() -> Self {
+        AnalysisParams {
+            threshold: Threshold::Fixed(60),
+            polarity: Polarity::Bright,
+            um_per_px: 11.0,
+            ring: true,
+            ring_min_diameter_um: 8000.0,
+            border_margin_um: 55.0,
+            l_min_um: 1000.0,
+            l_max_um: 4000.0,
+            lambda_um: 100.0,
+            closing_radius_um: 11.0,
+            d_min_um: 500.0,
+            clearance_search_um: 1000.0,
+            grasp_l_min_um: 750.0,
+            e_min_um: 500.0,
+            e_max_um: 1500.0,
+            alpha_min_deg: 145.0,
+            double_width_ratio: 1.6,
+            double_width_min_um: 150.0,
+        }
+    }
+}
+
+/// The parameters converted to pixels, as the analysis stages use them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelParams {
+    /// T, or `None` for automatic.
+    pub threshold: Option<u8>,
+    /// Invert before thresholding.
+    pub invert: bool,
+    /// Look for the ring.
+    pub ring: bool,
+    /// Minimum Feret diameter of the ring (px).
+    pub ring_min_diameter: f64,
+    /// Border margin without a ring (px, rounded up).
+    pub border_margin: u32,
+    /// L_min (px).
+    pub l_min: f64,
+    /// L_max (px).
+    pub l_max: f64,
+    /// λ (px).
+    pub lambda: f64,
+    /// Closing disc radius (px, rounded).
+    pub closing_radius: u32,
+    /// d_min (px).
+    pub d_min: f64,
+    /// Clearance search radius (px).
+    pub clearance_search: f64,
+    /// l_min (px).
+    pub grasp_l_min: f64,
+    /// e_min (px).
+    pub e_min: f64,
+    /// e_max (px).
+    pub e_max: f64,
+    /// α_min (degrees; angles are not scaled).
+    pub alpha_min_deg: f64,
+    /// Double-width ratio (unitless).
+    pub double_width_ratio: f64,
+    /// Minimum double-width stretch (px).
+    pub double_width_min: f64,
+}
+
+impl AnalysisParams {
+    /// Checks every value, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        fn positive(key: &str, v: f64) -> Result<(), ParamError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ParamError::new(
+                    key,
+                    format!("must be a positive number, got {v}"),
+                ))
+            }
+        }
+        fn non_negative(key: &str, v: f64) -> Result<(), ParamError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(ParamError::new(
+                    key,
+                    format!("must be zero or positive, got {v}"),
+                ))
+            }
+        }
+        positive("um_per_px", self.um_per_px)?;
+        if self.um_per_px > 1000.0 {
+            return Err(ParamError::new(
+                "um_per_px",
+                format!("{} µm per pixel is implausible (max 1000)", self.um_per_px),
+            ));
+        }
+        non_negative("ring_min_diameter_um", self.ring_min_diameter_um)?;
+        non_negative("border_margin_um", self.border_margin_um)?;
+        positive("l_min_um", self.l_min_um)?;
+        positive("l_max_um", self.l_max_um)?;
+        if self.l_max_um <= self.l_min_um {
+            return Err(ParamError::new(
+                "l_max_um",
+                format!(
+                    "must exceed l_min_um ({} <= {})",
+                    self.l_max_um, self.l_min_um
+                ),
+            ));
+        }
+        non_negative("lambda_um", self.lambda_um)?;
+        non_negative("closing_radius_um", self.closing_radius_um)?;
+        if self.closing_radius_um > 20.0 * self.um_per_px {
+            return Err(ParamError::new(
+                "closing_radius_um",
+                "must be at most 20 pixels",
+            ));
+        }
+        non_negative("d_min_um", self.d_min_um)?;
+        positive("clearance_search_um", self.clearance_search_um)?;
+        if self.clearance_search_um < 2.0 * self.d_min_um {
+            return Err(ParamError::new(
+                "clearance_search_um",
+                format!("must be at least 2·d_min_um = {}", 2.0 * self.d_min_um),
+            ));
+        }
+        positive("grasp_l_min_um", self.grasp_l_min_um)?;
+        positive("e_min_um", self.e_min_um)?;
+        positive("e_max_um", self.e_max_um)?;
+        if self.e_max_um < self.e_min_um {
+            return Err(ParamError::new(
+                "e_max_um",
+                format!(
+                    "must be at least e_min_um ({} < {})",
+                    self.e_max_um, self.e_min_um
+                ),
+            ));
+        }
+        if !(self.alpha_min_deg.is_finite() && (90.0..=180.0).contains(&self.alpha_min_deg)) {
+            return Err(ParamError::new(
+                "alpha_min_deg",
+                format!(
+                    "must be within 90..=180 degrees, got {}",
+                    self.alpha_min_deg
+                ),
+            ));
+        }
+        if !(self.double_width_ratio.is_finite() && self.double_width_ratio > 1.0) {
+            return Err(ParamError::new(
+                "double_width_ratio",
+                format!("must be greater than 1, got {}", self.double_width_ratio),
+            ));
+        }
+        non_negative("double_width_min_um", self.double_width_min_um)?;
+        Ok(())
+    }
+
+    /// The same parameters in pixels. Call [`validate`](Self::validate) first.
+    pub fn to_pixels(&self) -> PixelParams {
+        let px = |um: f64| um / self.um_per_px;
+        PixelParams {
+            threshold: match self.threshold {
+                Threshold::Fixed(t) => Some(t),
+                Threshold::Auto => None,
+            },
+            invert: self.polarity == Polarity::Dark,
+            ring: self.ring,
+            ring_min_diameter: px(self.ring_min_diameter_um),
+            border_margin: px(self.border_margin_um).ceil() as u32,
+            l_min: px(self.l_min_um),
+            l_max: px(self.l_max_um),
+            lambda: px(self.lambda_um),
+            closing_radius: px(self.closing_radius_um).round() as u32,
+            d_min: px(self.d_min_um),
+            clearance_search: px(self.clearance_search_um),
+            grasp_l_min: px(self.grasp_l_min_um),
+            e_min: px(self.e_min_um),
+            e_max: px(self.e_max_um),
+            alpha_min_deg: self.alpha_min_deg,
+            double_width_ratio: self.double_width_ratio,
+            double_width_min: px(self.double_width_min_um),
+        }
+    }
+
+    /// Parses parameters from a TOML table's text, then validates them.
+    pub fn from_toml_str(text: &str) -> Result<Self, ParamError> {
+        let p: AnalysisParams = toml::from_str(text)
+            .map_err(|e| ParamError::new(key_of_toml_error(&e), e.message().to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The `params` document of a result: every parameter, with the threshold
+    /// as the grey level actually applied and the method that chose it.
+    pub fn to_document(&self, threshold_used: u8) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("parameters serialise");
+        let method = match self.threshold {
+            Threshold::Fixed(_) => "fixed",
+            Threshold::Auto => "triangle",
+        };
+        v["threshold"] = serde_json::json!(threshold_used);
+        v["threshold_method"] = serde_json::json!(method);
+        v
+    }
+}
+
+/// Best-effort name of the key a TOML error is about, for messages.
+pub fn key_of_toml_error(e: &toml::de::Error) -> String {
+    let msg = e.message();
+    // serde's messages quote the field: "unknown field `x`, expected ..." / "missing field `x`".
+    if let Some(start) = msg.find('`') {
+        if let Some(len) = msg[start + 1..].find('`') {
+            return msg[start + 1..start + 1 + len].to_string();
+        }
+    }
+    "(config)".to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_tables() {
+        let p = AnalysisParams::default();
+        p.validate().unwrap();
+        assert_eq!(
+            (p.l_min_um, p.l_max_um, p.lambda_um),
+            (1000.0, 4000.0, 100.0)
+        );
+        assert_eq!(
+            (
+                p.d_min_um,
+                p.grasp_l_min_um,
+                p.e_min_um,
+                p.e_max_um,
+                p.alpha_min_deg
+            ),
+            (500.0, 750.0, 500.0, 1500.0, 145.0)
+        );
+        let px = p.to_pixels();
+        assert!((px.l_min - 1000.0 / 11.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let e = AnalysisParams::from_toml_str("l_mni_um = 3").unwrap_err();
+        assert_eq!(e.key, "l_mni_um");
+    }
+
+    #[test]
+    fn out_of_range_is_named() {
+        let e = AnalysisParams::from_toml_str("e_min_um = 900\ne_max_um = 800").unwrap_err();
+        assert_eq!(e.key, "e_max_um");
+        let e = AnalysisParams::from_toml_str("alpha_min_deg = 200").unwrap_err();
+        assert_eq!(e.key, "alpha_min_deg");
+    }
+
+    #[test]
+    fn threshold_accepts_number_or_auto() {
+        assert_eq!(
+            AnalysisParams::from_toml_str("threshold = 42")
+                .unwrap()
+                .threshold,
+            Threshold::Fixed(42)
+        );
+        assert_eq!(
+            AnalysisParams::from_toml_str("threshold = \"auto\"")
+                .unwrap()
+                .threshold,
+            Threshold::Auto
+        );
+        assert!(AnalysisParams::from_toml_str("threshold = 300").is_err());
+        assert!(AnalysisParams::from_toml_str("threshold = \"otsu\"").is_err());
+    }
+}
