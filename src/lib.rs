@@ -4,11 +4,19 @@
 //!
 //! Dependencies point one way: [`analysis`] is a pure library (image in,
 //! result out); [`source`] produces frames and knows nothing of analysis;
-//! the service modules wire them and know only results.
+//! [`pipeline`] and [`server`] wire them and know only results.
 
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod config;
 pub mod contract;
+pub mod eval;
+pub mod imageio;
+pub mod overlay;
 pub mod params;
+pub mod pipeline;
+pub mod server;
 pub mod source;
+pub mod synth;
+pub mod track;

@@ -3,6 +3,13 @@
 
 use clap::{Parser, Subcommand};
 
+mod analyze;
+mod cameras;
+mod eval;
+mod query;
+mod serve;
+mod synth;
+
 /// Finds graspable paper fibres in backlit images and serves them to a test bench.
 #[derive(Debug, Parser)]
 #[command(name = "fibregrasp", version, about)]
@@ -12,7 +19,20 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Analyse image files and print the results.
+    Analyze(analyze::Args),
+    /// Render synthetic fibre scenes with ground truth.
+    Synth(synth::Args),
+    /// Evaluate the analysis against synthetic ground truth (the paper's section 4).
+    Eval(eval::Args),
+    /// Run the grasp-target service.
+    Serve(serve::Args),
+    /// Ask a running service (latest, status, subscribe, params, ...).
+    Query(query::Args),
+    /// List reachable GigE Vision cameras (broadcasts discovery on every interface).
+    Cameras(cameras::Args),
+}
 
 /// Parses the command line, runs it, and returns the process exit code.
 pub fn run() -> i32 {
@@ -24,5 +44,19 @@ pub fn run() -> i32 {
             return code;
         }
     };
-    match cli.command {}
+    let result = match cli.command {
+        Command::Analyze(a) => analyze::run(a),
+        Command::Synth(a) => synth::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Serve(a) => serve::run(a),
+        Command::Query(a) => query::run(a),
+        Command::Cameras(a) => cameras::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("fibregrasp: {e:#}");
+            1
+        }
+    }
 }

@@ -1,0 +1,10 @@
+//! `fibregrasp synth`.
+
+/// Arguments of `fibregrasp synth`.
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+/// Runs the subcommand; returns the exit code.
+pub fn run(_args: Args) -> anyhow::Result<i32> {
+    anyhow::bail!("`synth` is not available yet")
+}

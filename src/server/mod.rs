@@ -1,0 +1,1 @@
+//! The TCP server speaking newline-delimited JSON.

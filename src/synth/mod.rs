@@ -1,0 +1,1 @@
+//! Synthetic polarised-backlight fibre scenes with exact ground truth.

@@ -1,0 +1,1 @@
+//! Stable fibre identities across frames.
