@@ -7,6 +7,10 @@
 
 use std::time::SystemTime;
 
+#[cfg(feature = "gige")]
+pub mod gige;
+pub mod gige_config;
+
 use image::GrayImage;
 use serde::Serialize;
 

@@ -1,0 +1,859 @@
+//! A GigE Vision camera through Aravis (the bench's AVT Manta G-504B).
+//!
+//! [`GigeSource`] opens the camera by IP address (unicast only, no discovery)
+//! or by id, sets the features of `[source.gige]`, and streams into a fixed
+//! pool of preallocated buffers. Each [`FrameSource::next`] pops one buffer
+//! with a timeout: only a `Success` buffer becomes a [`Frame`]; the others
+//! are counted by status and skipped; every buffer goes back to the pool.
+//!
+//! The camera is owned by whichever thread polls the source (the acquisition
+//! thread). Opening happens on a short-lived helper thread so that `next`
+//! stays bounded while a camera does not answer (GVCP retries take seconds);
+//! the opened camera is handed over whole, and from then on only the polling
+//! thread touches it.
+//!
+//! Losing the camera (no frame for `watchdog_ms`, or the heartbeat reports
+//! lost control) turns the state to `Reconnecting`; the old camera is dropped
+//! on a helper thread (its teardown blocks while the peer is gone), and the
+//! source retries with a doubling backoff until the camera answers again.
+//! Every connection first stops acquisition, so a camera left streaming by a
+//! killed client is reset.
+
+use std::collections::BTreeMap;
+use std::net::{IpAddr, Ipv4Addr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use aravis::prelude::*;
+use aravis::{
+    BufferStatus, Camera, DeviceError, GcError, GvDevice, GvStream, GvStreamOption,
+    GvStreamPacketResend, GvStreamSocketBuffer, RangeCheckPolicy, Stream,
+};
+use glib::prelude::*;
+use glib::translate::ToGlibPtr;
+use serde::Serialize;
+
+use super::gige_config::{GigeConfig, PixelFormatName, ToEightBits};
+use super::{Frame, FrameSource, Next, SourceError, SourceState};
+
+pub mod loopback;
+mod unpack;
+
+pub use unpack::{image_bytes, reduce, to_gray};
+
+/// How long one `next` waits for a buffer (and for an opening attempt).
+const POLL: Duration = Duration::from_millis(200);
+/// The first wait between reconnection attempts; it doubles up to
+/// `reconnect_max_ms`.
+const BACKOFF_MIN: Duration = Duration::from_millis(100);
+/// GVCP port: used to find the local interface that routes to the camera.
+const GVCP_PORT: u16 = 3956;
+
+/// Why a camera could not be opened.
+#[derive(Debug, Clone)]
+enum OpenError {
+    /// The camera does not answer (yet): retry.
+    Unreachable(String),
+    /// The camera answers but refuses the configuration (a feature it lacks
+    /// or a value it rejects): retrying cannot help.
+    Rejected(String),
+}
+
+/// Whether an Aravis error means "the camera refuses this" rather than
+/// "the camera is not there".
+fn is_rejection(e: &glib::Error) -> bool {
+    if e.kind::<GcError>().is_some() {
+        return true;
+    }
+    matches!(
+        e.kind::<DeviceError>(),
+        Some(
+            DeviceError::WrongFeature
+                | DeviceError::FeatureNotFound
+                | DeviceError::InvalidParameter
+                | DeviceError::ProtocolErrorNotImplemented
+                | DeviceError::ProtocolErrorInvalidParameter
+                | DeviceError::ProtocolErrorInvalidAddress
+                | DeviceError::ProtocolErrorWriteProtect
+        )
+    )
+}
+
+/// Wraps an error from setting `feature` (configured as `key`).
+fn feature_error(feature: &str, key: &str, e: glib::Error) -> OpenError {
+    let msg = format!("camera feature `{feature}` (source.gige.{key}): {e}");
+    if is_rejection(&e) {
+        OpenError::Rejected(msg)
+    } else {
+        OpenError::Unreachable(msg)
+    }
+}
+
+/// Stream counters of Aravis, summed over connections.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct StreamStats {
+    /// Frames the stream completed successfully.
+    pub completed: u64,
+    /// Frames the stream gave up on (missing packets, timeouts...).
+    pub failures: u64,
+    /// Frames lost because no buffer was free.
+    pub underruns: u64,
+    /// Packets the camera resent on request.
+    pub resent_packets: u64,
+    /// Packets never received.
+    pub missing_packets: u64,
+}
+
+impl std::ops::Add for StreamStats {
+    type Output = StreamStats;
+    fn add(self, o: StreamStats) -> StreamStats {
+        StreamStats {
+            completed: self.completed + o.completed,
+            failures: self.failures + o.failures,
+            underruns: self.underruns + o.underruns,
+            resent_packets: self.resent_packets + o.resent_packets,
+            missing_packets: self.missing_packets + o.missing_packets,
+        }
+    }
+}
+
+/// What the camera said about itself when it was opened.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct CameraIdentity {
+    /// Vendor name.
+    pub vendor: String,
+    /// Model name.
+    pub model: String,
+    /// Serial number.
+    pub serial: String,
+    /// The address it was opened by (or its id).
+    pub address: String,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// GenICam pixel format.
+    pub pixel_format: String,
+    /// GVSP packet size in use, bytes.
+    pub packet_size: u32,
+}
+
+/// One open camera: stream first, so that it is dropped (its thread joined)
+/// before the camera.
+struct Link {
+    stream: Stream,
+    camera: Camera,
+    /// Set by the heartbeat thread when control of the camera is lost.
+    control_lost: Arc<AtomicBool>,
+    identity: CameraIdentity,
+    format: PixelFormatName,
+    /// When the last buffer (of any status) arrived: the watchdog's clock.
+    last_buffer: Instant,
+    /// Whether a frame has been delivered on this link yet.
+    delivered: bool,
+    /// The GVSP block id of the last buffer, to count frames that never
+    /// reached us (underruns, lost leaders) as gaps in `Frame::seq`.
+    last_frame_id: Option<u64>,
+}
+
+impl Link {
+    fn stream_stats(&self) -> StreamStats {
+        let (completed, failures, underruns) = self.stream.statistics();
+        let (resent_packets, missing_packets) = self
+            .stream
+            .downcast_ref::<GvStream>()
+            .map(|g| g.statistics())
+            .unwrap_or((0, 0));
+        StreamStats {
+            completed,
+            failures,
+            underruns,
+            resent_packets,
+            missing_packets,
+        }
+    }
+}
+
+/// Counters for `status`.
+#[derive(Debug, Clone, Default, Serialize)]
+struct Counters {
+    /// Frames delivered.
+    frames: u64,
+    /// Buffers that were not `Success`, by status.
+    failed: BTreeMap<String, u64>,
+    /// Successful buffers that could not be converted (wrong size/format).
+    bad_frames: u64,
+    /// Connections made.
+    connects: u64,
+    /// Times the camera was lost.
+    losses: u64,
+    /// The last reason for a loss or a failed attempt.
+    last_error: Option<String>,
+    /// Stream statistics of connections already closed.
+    closed_streams: StreamStats,
+}
+
+/// A GigE Vision camera as a [`FrameSource`].
+pub struct GigeSource {
+    cfg: GigeConfig,
+    how: Option<ToEightBits>,
+    link: Option<Link>,
+    /// An opening attempt in progress on a helper thread.
+    opening: Option<mpsc::Receiver<Result<Link, OpenError>>>,
+    next_attempt: Instant,
+    backoff: Duration,
+    state: SourceState,
+    seq: u64,
+    counters: Counters,
+    last_identity: Option<CameraIdentity>,
+}
+
+impl GigeSource {
+    /// A source for the camera `cfg` describes. Nothing is opened until the
+    /// first [`FrameSource::next`], on the thread that polls.
+    pub fn new(cfg: GigeConfig) -> Result<Self, crate::params::ParamError> {
+        cfg.validate()?;
+        Ok(GigeSource {
+            how: cfg.to_eight_bits(),
+            cfg,
+            link: None,
+            opening: None,
+            next_attempt: Instant::now(),
+            backoff: BACKOFF_MIN,
+            state: SourceState::Starting,
+            seq: 0,
+            counters: Counters::default(),
+            last_identity: None,
+        })
+    }
+
+    /// The camera as it described itself when last opened.
+    pub fn identity(&self) -> Option<&CameraIdentity> {
+        self.last_identity.as_ref()
+    }
+
+    /// Stream statistics summed over every connection so far.
+    pub fn stream_stats(&self) -> StreamStats {
+        let current = self
+            .link
+            .as_ref()
+            .map(Link::stream_stats)
+            .unwrap_or_default();
+        self.counters.closed_streams + current
+    }
+
+    /// Drops the link on a helper thread and starts reconnecting.
+    fn lose(&mut self, why: String) {
+        tracing::warn!(camera = %self.target(), "camera lost: {why}");
+        if let Some(link) = self.link.take() {
+            self.counters.closed_streams = self.counters.closed_streams + link.stream_stats();
+            teardown(link, false);
+        }
+        self.counters.losses += 1;
+        self.counters.last_error = Some(why.clone());
+        self.state = SourceState::Reconnecting(why);
+        self.backoff = BACKOFF_MIN;
+        self.next_attempt = Instant::now();
+    }
+
+    fn target(&self) -> String {
+        self.cfg
+            .address
+            .clone()
+            .or_else(|| self.cfg.id.clone())
+            .unwrap_or_default()
+    }
+
+    /// Starts or polls an opening attempt.
+    fn connect(&mut self) -> Next {
+        let Some(rx) = &self.opening else {
+            let now = Instant::now();
+            if now < self.next_attempt {
+                std::thread::sleep((self.next_attempt - now).min(POLL));
+                return Next::Waiting;
+            }
+            let (tx, rx) = mpsc::channel();
+            let cfg = self.cfg.clone();
+            let spawned = std::thread::Builder::new()
+                .name("gige-open".into())
+                .spawn(move || {
+                    let result = open(&cfg);
+                    if let Err(mpsc::SendError(Ok(link))) = tx.send(result) {
+                        teardown(link, true);
+                    }
+                });
+            if let Err(e) = spawned {
+                self.state = SourceState::Error(format!("cannot start a thread: {e}"));
+                return Next::Waiting;
+            }
+            self.opening = Some(rx);
+            return Next::Waiting;
+        };
+        match rx.recv_timeout(POLL) {
+            Err(mpsc::RecvTimeoutError::Timeout) => Next::Waiting,
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                self.opening = None;
+                self.failed_attempt(OpenError::Unreachable("the opening thread died".into()));
+                Next::Waiting
+            }
+            Ok(result) => {
+                self.opening = None;
+                match result {
+                    Ok(link) => {
+                        tracing::info!(
+                            camera = %link.identity.address,
+                            serial = %link.identity.serial,
+                            "camera streaming {}×{} {}",
+                            link.identity.width,
+                            link.identity.height,
+                            link.identity.pixel_format
+                        );
+                        self.counters.connects += 1;
+                        self.last_identity = Some(link.identity.clone());
+                        self.link = Some(link);
+                        self.backoff = BACKOFF_MIN;
+                    }
+                    Err(e) => self.failed_attempt(e),
+                }
+                Next::Waiting
+            }
+        }
+    }
+
+    fn failed_attempt(&mut self, e: OpenError) {
+        match e {
+            OpenError::Rejected(msg) => {
+                tracing::error!(camera = %self.target(), "{msg}");
+                self.counters.last_error = Some(msg.clone());
+                self.state = SourceState::Error(msg);
+            }
+            OpenError::Unreachable(msg) => {
+                let msg = format!("camera {} not answering: {msg}", self.target());
+                tracing::debug!("{msg}");
+                self.counters.last_error = Some(msg.clone());
+                self.state = SourceState::Reconnecting(msg);
+                self.next_attempt = Instant::now() + self.backoff;
+                let max = Duration::from_millis(u64::from(self.cfg.reconnect_max_ms));
+                self.backoff = (self.backoff * 2).min(max);
+            }
+        }
+    }
+
+    fn watchdog(&self) -> Option<Duration> {
+        (self.cfg.watchdog_ms > 0).then(|| Duration::from_millis(u64::from(self.cfg.watchdog_ms)))
+    }
+}
+
+impl FrameSource for GigeSource {
+    fn describe(&self) -> String {
+        let how = if self.cfg.address.is_some() {
+            "at"
+        } else {
+            "id"
+        };
+        format!(
+            "GigE Vision camera {how} {} ({})",
+            self.target(),
+            self.cfg.pixel_format.genicam()
+        )
+    }
+
+    fn next(&mut self) -> Next {
+        if matches!(self.state, SourceState::Error(_)) {
+            // Refused configuration: nothing to do until reconfigured.
+            std::thread::sleep(POLL);
+            return Next::Waiting;
+        }
+        if self.link.is_none() {
+            return self.connect();
+        }
+        let watchdog = self.watchdog();
+        let link = self.link.as_mut().expect("checked above");
+        if link.control_lost.load(Ordering::Acquire) {
+            self.lose("control of the camera lost (no heartbeat reply)".into());
+            return Next::Waiting;
+        }
+        let Some(buffer) = link.stream.timeout_pop_buffer(POLL.as_micros() as u64) else {
+            if let Some(limit) = watchdog {
+                let silent = link.last_buffer.elapsed();
+                if silent > limit {
+                    self.lose(format!("no frame for {} ms", silent.as_millis()));
+                }
+            }
+            return Next::Waiting;
+        };
+        link.last_buffer = Instant::now();
+        let frame_id = buffer.frame_id();
+        if let Some(last) = link.last_frame_id {
+            self.seq += frames_between(last, frame_id);
+        }
+        link.last_frame_id = Some(frame_id);
+        let status = buffer.status();
+        let out = if status == BufferStatus::Success {
+            match buffer_to_gray(&buffer, link.format, self.how) {
+                Ok(image) => {
+                    let ns = buffer.system_timestamp();
+                    let captured = if ns > 0 {
+                        SystemTime::UNIX_EPOCH + Duration::from_nanos(ns)
+                    } else {
+                        SystemTime::now()
+                    };
+                    let frame = Frame {
+                        seq: self.seq,
+                        captured,
+                        image,
+                    };
+                    self.seq += 1;
+                    self.counters.frames += 1;
+                    link.delivered = true;
+                    Next::Frame(frame)
+                }
+                Err(msg) => {
+                    self.counters.bad_frames += 1;
+                    self.seq += 1;
+                    Next::Skipped(SourceError::BadFrame(msg))
+                }
+            }
+        } else {
+            let name = status_name(status);
+            *self.counters.failed.entry(name.clone()).or_insert(0) += 1;
+            self.seq += 1;
+            Next::Skipped(SourceError::Camera(format!("damaged frame: {name}")))
+        };
+        link.stream.push_buffer(buffer);
+        if link.delivered && !matches!(self.state, SourceState::Running) {
+            self.state = SourceState::Running;
+        }
+        out
+    }
+
+    fn state(&self) -> SourceState {
+        self.state.clone()
+    }
+
+    fn stats(&self) -> serde_json::Value {
+        let c = &self.counters;
+        serde_json::json!({
+            "camera": self.last_identity,
+            "connected": self.link.is_some(),
+            "frames": c.frames,
+            "failed": c.failed,
+            "failed_total": c.failed.values().sum::<u64>(),
+            "bad_frames": c.bad_frames,
+            "connects": c.connects,
+            "losses": c.losses,
+            "last_error": c.last_error,
+            "stream": self.stream_stats(),
+        })
+    }
+}
+
+impl Drop for GigeSource {
+    fn drop(&mut self) {
+        if let Some(link) = self.link.take() {
+            // Shutting down: leave the camera idle, synchronously.
+            let _ = link.camera.stop_acquisition();
+            drop(link);
+        }
+    }
+}
+
+/// Drops a link on a helper thread: with the peer gone, stopping the stream
+/// thread and leaving control block for seconds.
+fn teardown(link: Link, stop: bool) {
+    let job = move || {
+        if stop {
+            let _ = link.camera.stop_acquisition();
+        }
+        drop(link);
+    };
+    if let Err(e) = std::thread::Builder::new()
+        .name("gige-teardown".into())
+        .spawn(job)
+    {
+        tracing::warn!("cannot start a teardown thread ({e}); the old camera is leaked");
+    }
+}
+
+/// How many frame ids lie strictly between two consecutive buffers' ids:
+/// GigE Vision 1.x block ids count 1..=65535 and wrap, skipping 0. An
+/// implausible jump (a camera restarted its count) counts as none.
+fn frames_between(last: u64, id: u64) -> u64 {
+    let d = if id > last {
+        id - last
+    } else if last > 60_000 && id < 5_000 {
+        id + 65_535 - last
+    } else {
+        return 0;
+    };
+    if d > 1_000 {
+        0
+    } else {
+        d - 1
+    }
+}
+
+/// A readable name of a buffer status, for the counters.
+fn status_name(s: BufferStatus) -> String {
+    match s {
+        BufferStatus::Success => "success".into(),
+        BufferStatus::Timeout => "timeout".into(),
+        BufferStatus::MissingPackets => "missing_packets".into(),
+        BufferStatus::WrongPacketId => "wrong_packet_id".into(),
+        BufferStatus::SizeMismatch => "size_mismatch".into(),
+        BufferStatus::Filling => "filling".into(),
+        BufferStatus::Aborted => "aborted".into(),
+        BufferStatus::Cleared => "cleared".into(),
+        BufferStatus::PayloadNotSupported => "payload_not_supported".into(),
+        other => format!("{other:?}").to_lowercase(),
+    }
+}
+
+/// The image of a successful buffer as 8-bit grey.
+fn buffer_to_gray(
+    buffer: &aravis::Buffer,
+    format: PixelFormatName,
+    how: Option<ToEightBits>,
+) -> Result<image::GrayImage, String> {
+    let (w, h) = (buffer.image_width(), buffer.image_height());
+    if w <= 0 || h <= 0 {
+        return Err(format!("buffer without an image ({w}×{h})"));
+    }
+    let got = buffer.image_pixel_format();
+    let want = pixel_format_code(format);
+    if got.raw() != want {
+        return Err(format!(
+            "pixel format 0x{:08x}, configured {} (0x{want:08x})",
+            got.raw(),
+            format.genicam()
+        ));
+    }
+    let data = unsafe {
+        let mut size = 0usize;
+        let ptr = aravis_sys::arv_buffer_get_image_data(buffer.to_glib_none().0, &mut size);
+        if ptr.is_null() {
+            return Err("buffer without image data".into());
+        }
+        // SAFETY: Aravis owns `size` bytes at `ptr` for as long as the buffer
+        // is held; it is pushed back to the stream only after this copy.
+        std::slice::from_raw_parts(ptr as *const u8, size)
+    };
+    to_gray(data, w as u32, h as u32, format, how)
+}
+
+/// The PFNC code of a pixel format.
+fn pixel_format_code(format: PixelFormatName) -> u32 {
+    match format {
+        PixelFormatName::Mono8 => 0x0108_0001,
+        PixelFormatName::Mono12 => 0x0110_0005,
+        PixelFormatName::Mono12Packed => 0x010c_0006,
+        PixelFormatName::Mono16 => 0x0110_0007,
+    }
+}
+
+/// The local address from which the kernel would reach `camera` (no packet
+/// is sent: connecting a UDP socket only chooses the route).
+fn route_to(camera: Ipv4Addr) -> Result<Ipv4Addr, String> {
+    let s = UdpSocket::bind((Ipv4Addr::UNSPECIFIED, 0)).map_err(|e| e.to_string())?;
+    s.connect((camera, GVCP_PORT))
+        .map_err(|e| format!("no route to {camera}: {e}"))?;
+    match s.local_addr().map_err(|e| e.to_string())?.ip() {
+        IpAddr::V4(a) => Ok(a),
+        IpAddr::V6(a) => Err(format!("route to {camera} is over IPv6 ({a})")),
+    }
+}
+
+/// Opens, configures and starts the camera.
+fn open(cfg: &GigeConfig) -> Result<Link, OpenError> {
+    let unreachable = |what: &str, e: glib::Error| OpenError::Unreachable(format!("{what}: {e}"));
+    let (camera, address) = if let Some(addr) = &cfg.address {
+        let camera_ip: Ipv4Addr = addr
+            .parse()
+            .map_err(|_| OpenError::Rejected(format!("`{addr}` is not an IPv4 address")))?;
+        let local = match &cfg.interface_address {
+            Some(a) => a
+                .parse()
+                .map_err(|_| OpenError::Rejected(format!("`{a}` is not an IPv4 address")))?,
+            None => route_to(camera_ip).map_err(OpenError::Unreachable)?,
+        };
+        let device = GvDevice::new(
+            &gio::InetAddress::from(IpAddr::V4(local)),
+            &gio::InetAddress::from(IpAddr::V4(camera_ip)),
+        )
+        .map_err(|e| unreachable("open", e))?;
+        let camera = Camera::with_device(&device).map_err(|e| unreachable("open", e))?;
+        (camera, addr.clone())
+    } else {
+        let id = cfg.id.clone().unwrap_or_default();
+        let camera = Camera::new(Some(&id)).map_err(|e| unreachable("open", e))?;
+        (camera, id)
+    };
+    camera.set_range_check_policy(RangeCheckPolicy::Enable);
+
+    // A camera left streaming by a killed client keeps its old stream
+    // destination; stop it before configuring.
+    camera
+        .stop_acquisition()
+        .map_err(|e| unreachable("AcquisitionStop", e))?;
+
+    let control_lost = Arc::new(AtomicBool::new(false));
+    if let Some(device) = camera.device() {
+        let flag = Arc::clone(&control_lost);
+        device.connect_control_lost(move |_| flag.store(true, Ordering::Release));
+    }
+
+    configure(&camera, cfg)?;
+
+    if camera.is_gv_device() {
+        camera.gv_set_stream_options(if cfg.packet_socket {
+            GvStreamOption::NONE
+        } else {
+            GvStreamOption::PACKET_SOCKET_DISABLED
+        });
+        match cfg.packet_size {
+            Some(p) => camera
+                .gv_set_packet_size(p as i32)
+                .map_err(|e| feature_error("GevSCPSPacketSize", "packet_size", e))?,
+            None => {
+                if let Err(e) = camera.gv_auto_packet_size() {
+                    tracing::warn!("packet size negotiation failed, keeping the camera's: {e}");
+                }
+            }
+        }
+    }
+
+    let (_, _, width, height) = camera.region().map_err(|e| unreachable("region", e))?;
+    let pixel_format = camera
+        .pixel_format_as_string()
+        .map_err(|e| unreachable("PixelFormat", e))?
+        .to_string();
+    if pixel_format != cfg.pixel_format.genicam() {
+        return Err(OpenError::Rejected(format!(
+            "camera feature `PixelFormat` (source.gige.pixel_format): camera streams {pixel_format}, configured {}",
+            cfg.pixel_format.genicam()
+        )));
+    }
+    let payload = camera
+        .payload()
+        .map_err(|e| unreachable("PayloadSize", e))? as usize;
+    let identity = CameraIdentity {
+        vendor: camera
+            .vendor_name()
+            .map(|s| s.to_string())
+            .unwrap_or_default(),
+        model: camera
+            .model_name()
+            .map(|s| s.to_string())
+            .unwrap_or_default(),
+        serial: camera
+            .device_serial_number()
+            .map(|s| s.to_string())
+            .unwrap_or_default(),
+        address,
+        width: width as u32,
+        height: height as u32,
+        pixel_format,
+        packet_size: if camera.is_gv_device() {
+            camera.gv_get_packet_size().unwrap_or(0)
+        } else {
+            0
+        },
+    };
+
+    let stream = camera
+        .create_stream()
+        .map_err(|e| unreachable("stream", e))?;
+    if let Some(gv) = stream.downcast_ref::<GvStream>() {
+        // Aravis' "auto" is one frame, which a burst overflows as soon as
+        // the receiving thread is descheduled; two frames absorb that.
+        let bytes = cfg
+            .socket_buffer_bytes
+            .map(|b| b as usize)
+            .unwrap_or(2 * payload)
+            .min(i32::MAX as usize);
+        gv.set_socket_buffer(GvStreamSocketBuffer::Fixed);
+        gv.set_socket_buffer_size(bytes as i32);
+        gv.set_packet_resend(if cfg.packet_resend {
+            GvStreamPacketResend::Always
+        } else {
+            GvStreamPacketResend::Never
+        });
+        gv.set_packet_timeout(cfg.packet_timeout_ms.saturating_mul(1000));
+        gv.set_frame_retention(cfg.frame_retention_ms.saturating_mul(1000));
+    }
+    for _ in 0..cfg.buffers {
+        stream.push_buffer(aravis::Buffer::new_allocate(payload));
+    }
+    camera
+        .start_acquisition()
+        .map_err(|e| unreachable("AcquisitionStart", e))?;
+    Ok(Link {
+        stream,
+        camera,
+        control_lost,
+        identity,
+        format: cfg.pixel_format,
+        // The first frame gets a second's grace beyond the watchdog.
+        last_buffer: Instant::now() + Duration::from_secs(1),
+        delivered: false,
+        last_frame_id: None,
+    })
+}
+
+/// Sets the configured features, in an order cameras accept: format and
+/// region first (they change the payload), then exposure, gain, frame rate,
+/// trigger, then the open `features` table.
+fn configure(camera: &Camera, cfg: &GigeConfig) -> Result<(), OpenError> {
+    camera
+        .set_pixel_format_from_string(cfg.pixel_format.genicam())
+        .map_err(|e| feature_error("PixelFormat", "pixel_format", e))?;
+    // Offsets to 0 first, so that a larger width or height fits.
+    if cfg.offset_x.is_some() || cfg.width.is_some() {
+        set_int(camera, "OffsetX", "offset_x", 0)?;
+    }
+    if cfg.offset_y.is_some() || cfg.height.is_some() {
+        set_int(camera, "OffsetY", "offset_y", 0)?;
+    }
+    if let Some(w) = cfg.width {
+        set_int(camera, "Width", "width", i64::from(w))?;
+    }
+    if let Some(h) = cfg.height {
+        set_int(camera, "Height", "height", i64::from(h))?;
+    }
+    if let Some(x) = cfg.offset_x {
+        set_int(camera, "OffsetX", "offset_x", i64::from(x))?;
+    }
+    if let Some(y) = cfg.offset_y {
+        set_int(camera, "OffsetY", "offset_y", i64::from(y))?;
+    }
+    if let Some(t) = cfg.exposure_time_us {
+        camera
+            .set_exposure_time(t)
+            .map_err(|e| feature_error("ExposureTime", "exposure_time_us", e))?;
+    }
+    if let Some(g) = cfg.gain {
+        camera
+            .set_gain(g)
+            .map_err(|e| feature_error("Gain", "gain", e))?;
+    }
+    if let Some(f) = cfg.frame_rate_hz {
+        camera
+            .set_frame_rate(f)
+            .map_err(|e| feature_error("AcquisitionFrameRate", "frame_rate_hz", e))?;
+    }
+    if let Some(m) = &cfg.trigger_mode {
+        set_string(camera, "TriggerMode", "trigger_mode", m)?;
+    }
+    if let Some(s) = &cfg.trigger_source {
+        set_string(camera, "TriggerSource", "trigger_source", s)?;
+    }
+    for (name, value) in &cfg.features {
+        set_feature(camera, name, value)?;
+    }
+    Ok(())
+}
+
+fn require_feature(camera: &Camera, feature: &str, key: &str) -> Result<(), OpenError> {
+    match camera.device().and_then(|d| d.feature(feature)) {
+        Some(_) => Ok(()),
+        None => Err(OpenError::Rejected(format!(
+            "camera feature `{feature}` (source.gige.{key}): the camera has no such feature"
+        ))),
+    }
+}
+
+fn set_int(camera: &Camera, feature: &str, key: &str, v: i64) -> Result<(), OpenError> {
+    require_feature(camera, feature, key)?;
+    if let Ok((lo, hi)) = camera.integer_bounds(feature) {
+        if v < lo || v > hi {
+            return Err(OpenError::Rejected(format!(
+                "camera feature `{feature}` (source.gige.{key}): {v} is outside {lo}..={hi}"
+            )));
+        }
+    }
+    camera
+        .set_integer(feature, v)
+        .map_err(|e| feature_error(feature, key, e))
+}
+
+fn set_string(camera: &Camera, feature: &str, key: &str, v: &str) -> Result<(), OpenError> {
+    require_feature(camera, feature, key)?;
+    camera
+        .set_string(feature, v)
+        .map_err(|e| feature_error(feature, key, e))
+}
+
+/// One entry of the open `features` table, by the TOML value's type (an
+/// integer given for a float feature is set as a float).
+fn set_feature(camera: &Camera, name: &str, value: &toml::Value) -> Result<(), OpenError> {
+    let key = format!("features.{name}");
+    require_feature(camera, name, &key)?;
+    let is_float = camera
+        .device()
+        .and_then(|d| d.feature(name))
+        .map(|n| n.is::<aravis::GcFloat>())
+        .unwrap_or(false);
+    let result = match value {
+        toml::Value::Integer(i) if is_float => camera.set_float(name, *i as f64),
+        toml::Value::Integer(i) => camera.set_integer(name, *i),
+        toml::Value::Float(f) => camera.set_float(name, *f),
+        toml::Value::Boolean(b) => camera.set_boolean(name, *b),
+        toml::Value::String(s) => camera.set_string(name, s),
+        other => {
+            return Err(OpenError::Rejected(format!(
+                "camera feature `{name}` (source.gige.{key}): a {} is not a feature value",
+                other.type_str()
+            )))
+        }
+    };
+    result.map_err(|e| feature_error(name, &key, e))
+}
+
+/// A camera found by discovery.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct CameraInfo {
+    /// Aravis device id (usable as `id`).
+    pub id: String,
+    /// Vendor name.
+    pub vendor: String,
+    /// Model name.
+    pub model: String,
+    /// Serial number.
+    pub serial: String,
+    /// Network address (usable as `address`), or the USB bus position.
+    pub address: String,
+    /// `GigEVision` or `USB3Vision`.
+    pub protocol: String,
+}
+
+/// Lists reachable cameras. This broadcasts a GigE Vision discovery packet
+/// on every network interface: never call it from a test.
+pub fn list_cameras() -> Vec<CameraInfo> {
+    fn s(p: *const std::os::raw::c_char) -> String {
+        if p.is_null() {
+            String::new()
+        } else {
+            unsafe { std::ffi::CStr::from_ptr(p) }
+                .to_string_lossy()
+                .into_owned()
+        }
+    }
+    // SAFETY: Aravis' device list is global state; these calls only read
+    // entries below the count it reports, from one thread at a time (the
+    // `cameras` subcommand).
+    unsafe {
+        aravis_sys::arv_update_device_list();
+        (0..aravis_sys::arv_get_n_devices())
+            .map(|i| CameraInfo {
+                id: s(aravis_sys::arv_get_device_id(i)),
+                vendor: s(aravis_sys::arv_get_device_vendor(i)),
+                model: s(aravis_sys::arv_get_device_model(i)),
+                serial: s(aravis_sys::arv_get_device_serial_nbr(i)),
+                address: s(aravis_sys::arv_get_device_address(i)),
+                protocol: s(aravis_sys::arv_get_device_protocol(i)),
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,4 @@
+//! The integration tests: one binary, one module per area.
+
+#[cfg(feature = "gige")]
+mod gige;
