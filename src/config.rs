@@ -4,12 +4,12 @@
 //! key). Each section is its own struct; unknown keys and out-of-range values
 //! are errors that name the key, e.g. `analysis.e_max_um`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::imageio::ImageLimits;
-use crate::params::{key_of_toml_error, AnalysisParams};
+use crate::params::{key_of_toml_error, AnalysisParams, ParamError};
 
 /// A configuration that cannot be used, naming the key (or the file).
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +52,16 @@ pub struct Config {
     pub analysis: AnalysisParams,
     /// `[image]`: limits on and conversion of input images.
     pub image: ImageLimits,
+    /// `[source]`: where the service's frames come from.
+    pub source: SourceConfig,
+    /// `[pipeline]`: the frame channel between acquisition and analysis.
+    pub pipeline: PipelineConfig,
+    /// `[server]`: the TCP/JSON endpoint and its limits.
+    pub server: ServerConfig,
+    /// `[calibration]`: pixel → stage coordinates for the bench.
+    pub calibration: CalibrationConfig,
+    /// `[log]`: how the service logs.
+    pub log: LogConfig,
 }
 
 impl Config {
@@ -89,7 +99,369 @@ impl Config {
         self.image
             .validate()
             .map_err(|e| invalid("image", e.key, e.message))?;
+        self.source
+            .validate()
+            .map_err(|e| invalid("source", e.key, e.message))?;
+        self.pipeline
+            .validate()
+            .map_err(|e| invalid("pipeline", e.key, e.message))?;
+        self.server
+            .validate()
+            .map_err(|e| invalid("server", e.key, e.message))?;
+        self.calibration
+            .validate()
+            .map_err(|e| invalid("calibration", e.key, e.message))?;
+        self.log
+            .validate()
+            .map_err(|e| invalid("log", e.key, e.message))?;
         Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The service's sections: [source], [pipeline], [server], [calibration], [log].
+// ---------------------------------------------------------------------------
+
+fn check(ok: bool, key: &str, message: impl FnOnce() -> String) -> Result<(), ParamError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ParamError::new(key, message()))
+    }
+}
+
+/// Which camera feeds the service.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceKind {
+    /// Synthetic scenes made on the fly: the built-in demo, no camera, no files.
+    Sim,
+    /// Image files played back at a frame rate: the fake camera of the tests.
+    Replay,
+    /// The GigE Vision camera (Aravis), configured in `[source.gige]`.
+    Gige,
+}
+
+/// `[source]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SourceConfig {
+    /// Which source runs; the others' sections are ignored.
+    pub kind: SourceKind,
+    /// `[source.replay]`.
+    pub replay: ReplayConfig,
+    /// `[source.sim]`.
+    pub sim: SimConfig,
+    // `[source.gige]` belongs to the GigE camera source.
+}
+
+impl Default for SourceConfig {
+    fn default() -> Self {
+        SourceConfig {
+            kind: SourceKind::Sim,
+            replay: ReplayConfig::default(),
+            sim: SimConfig::default(),
+        }
+    }
+}
+
+impl SourceConfig {
+    /// Checks the section of the selected source (and the others' ranges).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let nest = |sub: &str, e: ParamError| ParamError::new(format!("{sub}.{}", e.key), e.message);
+        self.replay.validate().map_err(|e| nest("replay", e))?;
+        if self.kind == SourceKind::Replay {
+            check(
+                self.replay.dir.is_some() || !self.replay.files.is_empty(),
+                "replay.dir",
+                || "a replay source needs `dir` or `files`".into(),
+            )?;
+        }
+        self.sim.validate().map_err(|e| nest("sim", e))?;
+        Ok(())
+    }
+}
+
+/// `[source.replay]`: image files played back as a camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReplayConfig {
+    /// A directory whose image files are played in name order (`files` wins when both are set).
+    pub dir: Option<PathBuf>,
+    /// An explicit list of files, played in this order.
+    pub files: Vec<PathBuf>,
+    /// Frames per second (the bench camera runs at about 9).
+    pub fps: f64,
+    /// Play the files once and stop, instead of looping forever.
+    pub once: bool,
+}
+
+impl Default for ReplayConfig {
+    fn default() -> Self {
+        ReplayConfig {
+            dir: None,
+            files: Vec::new(),
+            fps: 9.0,
+            once: false,
+        }
+    }
+}
+
+impl ReplayConfig {
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0, "fps", || {
+            format!("must be within (0, 1000] frames per second, got {}", self.fps)
+        })
+    }
+}
+
+/// `[source.sim]`: the simulated camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Seed of the first scene; scene `n` uses `seed + n`, so a run is reproducible.
+    pub seed: u64,
+    /// Frames per second.
+    pub fps: f64,
+    /// What the scenes look like.
+    pub spec: SimSpec,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            seed: 1,
+            fps: 9.0,
+            spec: SimSpec::default(),
+        }
+    }
+}
+
+impl SimConfig {
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0, "fps", || {
+            format!("must be within (0, 1000] frames per second, got {}", self.fps)
+        })?;
+        self.spec
+            .validate()
+            .map_err(|e| ParamError::new(format!("spec.{}", e.key), e.message))
+    }
+}
+
+/// `[source.sim.spec]`: the simulated scenes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimSpec {
+    /// Frame width (px); the bench camera's is 2452.
+    pub width: u32,
+    /// Frame height (px); the bench camera's is 2056.
+    pub height: u32,
+    /// Fibres per scene.
+    pub fibres: u32,
+}
+
+impl Default for SimSpec {
+    fn default() -> Self {
+        SimSpec {
+            width: 2452,
+            height: 2056,
+            fibres: 12,
+        }
+    }
+}
+
+impl SimSpec {
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check((64..=8192).contains(&self.width), "width", || {
+            format!("must be within 64..=8192 px, got {}", self.width)
+        })?;
+        check((64..=8192).contains(&self.height), "height", || {
+            format!("must be within 64..=8192 px, got {}", self.height)
+        })?;
+        check(self.fibres <= 1000, "fibres", || {
+            format!("must be at most 1000, got {}", self.fibres)
+        })
+    }
+}
+
+/// `[pipeline]`: between the camera and the analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PipelineConfig {
+    /// Frames waiting for the analysis; when full the oldest is dropped, so the
+    /// analysis always works on the newest frame. Small keeps results fresh.
+    pub channel_capacity: usize,
+    /// A result older than this (ms) is reported `fresh: false` even while the
+    /// source claims to run, so a stalled camera is never mistaken for a still scene.
+    pub stale_after_ms: u64,
+    /// Analysis times kept for the p50 / p99 of `status`.
+    pub timing_window: usize,
+}
+
+impl Default for PipelineConfig {
+    fn default() -> Self {
+        PipelineConfig {
+            channel_capacity: 2,
+            stale_after_ms: 2000,
+            timing_window: 1000,
+        }
+    }
+}
+
+impl PipelineConfig {
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check((1..=64).contains(&self.channel_capacity), "channel_capacity", || {
+            format!("must be within 1..=64 frames, got {}", self.channel_capacity)
+        })?;
+        check(self.stale_after_ms >= 1, "stale_after_ms", || {
+            "must be at least 1 ms".into()
+        })?;
+        check((1..=1_000_000).contains(&self.timing_window), "timing_window", || {
+            format!("must be within 1..=1000000, got {}", self.timing_window)
+        })
+    }
+}
+
+/// `[server]`: the TCP endpoint speaking newline-delimited JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServerConfig {
+    /// Address and port to listen on; loopback unless deliberately opened.
+    pub listen: String,
+    /// Clients served at once; more are told so and closed.
+    pub max_clients: usize,
+    /// Longest request line (bytes); longer ones get an error and are discarded.
+    pub max_line_bytes: usize,
+    /// A client that sends nothing for this long (s) is closed; 0 never closes.
+    /// Subscribed clients are exempt: they only listen.
+    pub idle_timeout_s: u64,
+    /// How long `latest` with `min_seq` waits for a newer frame (ms).
+    pub latest_wait_timeout_ms: u64,
+    /// Results queued per subscriber; a subscriber that falls further behind
+    /// skips frames (and is told how many) instead of slowing anyone.
+    pub subscriber_queue: usize,
+    /// Whether `set_params` may change the analysis parameters live.
+    pub allow_set_params: bool,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        ServerConfig {
+            listen: "127.0.0.1:7878".into(),
+            max_clients: 256,
+            max_line_bytes: 64 * 1024,
+            idle_timeout_s: 300,
+            latest_wait_timeout_ms: 5000,
+            subscriber_queue: 16,
+            allow_set_params: false,
+        }
+    }
+}
+
+impl ServerConfig {
+    /// The listen address, parsed. Call [`validate`](Self::validate) first.
+    pub fn listen_addr(&self) -> std::net::SocketAddr {
+        self.listen.parse().expect("validated listen address")
+    }
+
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            self.listen.parse::<std::net::SocketAddr>().is_ok(),
+            "listen",
+            || format!("{:?} is not an address:port such as 127.0.0.1:7878", self.listen),
+        )?;
+        check((1..=100_000).contains(&self.max_clients), "max_clients", || {
+            format!("must be within 1..=100000, got {}", self.max_clients)
+        })?;
+        check(
+            (256..=16 * 1024 * 1024).contains(&self.max_line_bytes),
+            "max_line_bytes",
+            || format!("must be within 256..=16777216, got {}", self.max_line_bytes),
+        )?;
+        check(
+            (1..=3_600_000).contains(&self.latest_wait_timeout_ms),
+            "latest_wait_timeout_ms",
+            || format!("must be within 1..=3600000 ms, got {}", self.latest_wait_timeout_ms),
+        )?;
+        check((1..=4096).contains(&self.subscriber_queue), "subscriber_queue", || {
+            format!("must be within 1..=4096, got {}", self.subscriber_queue)
+        })
+    }
+}
+
+/// `[calibration]`: from image pixels to the bench's stage.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationConfig {
+    /// Affine map pixel → stage µm, rows `[a, b, c]` and `[d, e, f]`:
+    /// `X = a·x + b·y + c`, `Y = d·x + e·y + f`. When set, grasps carry `points_stage_um`.
+    pub px_to_stage_um: Option<[[f64; 3]; 2]>,
+    /// Direction of the grippers' closing axis in stage coordinates (degrees from
+    /// +X towards +Y). When set, graspable fibres carry `table_rotation_deg`.
+    pub gripper_axis_deg: Option<f64>,
+}
+
+impl CalibrationConfig {
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if let Some(m) = &self.px_to_stage_um {
+            check(m.iter().flatten().all(|v| v.is_finite()), "px_to_stage_um", || {
+                "every coefficient must be a finite number".into()
+            })?;
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            check(det.abs() > 1e-12, "px_to_stage_um", || {
+                "the 2x2 part is singular: it would map the image onto a line".into()
+            })?;
+        }
+        if let Some(a) = self.gripper_axis_deg {
+            check(a.is_finite(), "gripper_axis_deg", || {
+                format!("must be a finite angle, got {a}")
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// How logs are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line, for log collectors.
+    Json,
+}
+
+/// `[log]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    /// A `tracing` filter (`info`, `fibregrasp=debug,warn`, ...); `RUST_LOG` overrides it.
+    pub level: String,
+    /// `text` or `json`.
+    pub format: LogFormat,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        LogConfig {
+            level: "info".into(),
+            format: LogFormat::Text,
+        }
+    }
+}
+
+impl LogConfig {
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        tracing_subscriber::EnvFilter::try_new(&self.level)
+            .map(|_| ())
+            .map_err(|e| ParamError::new("level", format!("{:?}: {e}", self.level)))
     }
 }
 
@@ -111,6 +483,33 @@ mod tests {
         let e = Config::from_toml_str("[nosuch]\n", "t").unwrap_err();
         assert!(e.to_string().contains("nosuch"), "{e}");
     }
+
+    #[test]
+    fn service_sections_name_the_full_key() {
+        for (text, key) in [
+            ("[source]\nkind = \"replay\"\n", "source.replay.dir"),
+            ("[source.replay]\nfps = 0\n", "source.replay.fps"),
+            ("[source.sim.spec]\nwidth = 1\n", "source.sim.spec.width"),
+            ("[pipeline]\nchannel_capacity = 0\n", "pipeline.channel_capacity"),
+            ("[server]\nlisten = \"nowhere\"\n", "server.listen"),
+            ("[server]\nmax_line_bytes = 1\n", "server.max_line_bytes"),
+            (
+                "[calibration]\npx_to_stage_um = [[1.0, 2.0, 0.0], [2.0, 4.0, 0.0]]\n",
+                "calibration.px_to_stage_um",
+            ),
+            ("[log]\nlevel = \"=!=\"\n", "log.level"),
+        ] {
+            let e = Config::from_toml_str(text, "t").unwrap_err();
+            assert!(e.to_string().contains(key), "{text:?}: {e}");
+        }
+        let ok = Config::from_toml_str(
+            "[source]\nkind = \"replay\"\n[source.replay]\ndir = \"frames\"\nonce = true\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(ok.source.kind, SourceKind::Replay);
+        assert!(ok.source.replay.once);
+    }
 }
 
 #[cfg(test)]
@@ -120,5 +519,12 @@ mod example_file {
         let text = include_str!("../config/fibregrasp.toml");
         let cfg = super::Config::from_toml_str(text, "config/fibregrasp.toml").unwrap();
         assert_eq!(cfg.analysis, crate::params::AnalysisParams::default());
+        assert_eq!(cfg, super::Config::default());
+    }
+
+    #[test]
+    fn the_demo_config_is_valid() {
+        let text = include_str!("../config/demo.toml");
+        super::Config::from_toml_str(text, "config/demo.toml").unwrap();
     }
 }

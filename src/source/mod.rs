@@ -84,3 +84,6 @@ pub trait FrameSource: Send {
         serde_json::Value::Null
     }
 }
+
+pub mod replay;
+pub mod sim;

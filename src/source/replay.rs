@@ -1,0 +1,277 @@
+//! The replay camera: image files played back at a frame rate, once or
+//! looping. It is the fake camera of the tests and of bench rehearsals.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime};
+
+use image::GrayImage;
+
+use super::{Frame, FrameSource, Next, SourceError, SourceState};
+use crate::imageio::ImageLimits;
+
+/// File extensions taken from a directory (others, e.g. a README, are ignored).
+const IMAGE_EXTENSIONS: &[&str] = &["png", "tif", "tiff", "bmp", "pgm", "pnm", "jpg", "jpeg"];
+
+/// Plays image files as frames.
+pub struct ReplaySource {
+    /// The files, in playing order.
+    files: Vec<PathBuf>,
+    /// Time between two frames.
+    interval: Duration,
+    /// Stop after the last file instead of starting again.
+    once: bool,
+    /// Limits every file is checked against, as for a camera's frames.
+    limits: ImageLimits,
+    /// Index of the next file to play.
+    next_index: usize,
+    /// Sequence number of the next frame (unusable files use one up, as a
+    /// camera's lost frame would).
+    next_seq: u64,
+    /// When the next frame is due; pacing is by schedule, not by sleeping a
+    /// fixed time after each frame, so decoding time does not slow the rate.
+    due: Instant,
+    /// Set once a `once` replay has played every file.
+    finished: bool,
+}
+
+impl ReplaySource {
+    /// A replay of `files` in this order.
+    pub fn from_files(
+        files: Vec<PathBuf>,
+        fps: f64,
+        once: bool,
+        limits: ImageLimits,
+    ) -> Result<Self, SourceError> {
+        if files.is_empty() {
+            return Err(SourceError::File {
+                path: "(replay)".into(),
+                reason: "no files to replay".into(),
+            });
+        }
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(SourceError::BadFrame(format!("replay fps must be positive, got {fps}")));
+        }
+        Ok(ReplaySource {
+            files,
+            interval: Duration::from_secs_f64(1.0 / fps),
+            once,
+            limits,
+            next_index: 0,
+            next_seq: 0,
+            due: Instant::now(),
+            finished: false,
+        })
+    }
+
+    /// A replay of the image files of `dir`, in name order.
+    pub fn from_dir(
+        dir: &Path,
+        fps: f64,
+        once: bool,
+        limits: ImageLimits,
+    ) -> Result<Self, SourceError> {
+        let err = |reason: String| SourceError::File {
+            path: dir.display().to_string(),
+            reason,
+        };
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| err(e.to_string()))?
+            .filter_map(|entry| entry.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
+            })
+            .collect();
+        files.sort();
+        if files.is_empty() {
+            return Err(err(format!(
+                "no image files ({}) in the directory",
+                IMAGE_EXTENSIONS.join(", ")
+            )));
+        }
+        Self::from_files(files, fps, once, limits)
+    }
+
+    /// The files, in playing order.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+}
+
+/// Reads one file into 8-bit grey within the limits.
+fn load(path: &Path, limits: &ImageLimits) -> Result<GrayImage, SourceError> {
+    let err = |reason: String| SourceError::File {
+        path: path.display().to_string(),
+        reason,
+    };
+    let reader = image::ImageReader::open(path)
+        .map_err(|e| err(e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| err(e.to_string()))?;
+    let (w, h) = reader.into_dimensions().map_err(|e| err(e.to_string()))?;
+    if w > limits.max_width || h > limits.max_height {
+        return Err(err(format!(
+            "{w}x{h} exceeds the limit of {}x{}",
+            limits.max_width, limits.max_height
+        )));
+    }
+    let img = image::ImageReader::open(path)
+        .map_err(|e| err(e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| err(e.to_string()))?
+        .decode()
+        .map_err(|e| err(e.to_string()))?;
+    Ok(img.into_luma8())
+}
+
+impl FrameSource for ReplaySource {
+    fn describe(&self) -> String {
+        format!(
+            "replay of {} files at {:.3} fps, {}",
+            self.files.len(),
+            1.0 / self.interval.as_secs_f64(),
+            if self.once { "once" } else { "looping" }
+        )
+    }
+
+    fn next(&mut self) -> Next {
+        if self.finished {
+            return Next::Finished;
+        }
+        let now = Instant::now();
+        if self.due > now {
+            let wait = self.due - now;
+            if wait > Duration::from_secs(1) {
+                std::thread::sleep(Duration::from_secs(1));
+                return Next::Waiting;
+            }
+            std::thread::sleep(wait);
+        }
+        // Falling more than a frame behind (e.g. a slow disk) restarts the
+        // schedule rather than bursting frames to catch up.
+        let now = Instant::now();
+        self.due = if now > self.due + self.interval {
+            now + self.interval
+        } else {
+            self.due + self.interval
+        };
+        let path = self.files[self.next_index].clone();
+        self.next_index += 1;
+        if self.next_index == self.files.len() {
+            self.next_index = 0;
+            self.finished = self.once;
+        }
+        let seq = self.next_seq;
+        self.next_seq += 1;
+        match load(&path, &self.limits) {
+            Ok(image) => Next::Frame(Frame {
+                seq,
+                captured: SystemTime::now(),
+                image,
+            }),
+            Err(e) => Next::Skipped(e),
+        }
+    }
+
+    fn state(&self) -> SourceState {
+        if self.finished {
+            SourceState::Stopped
+        } else {
+            SourceState::Running
+        }
+    }
+
+    fn stats(&self) -> serde_json::Value {
+        serde_json::json!({ "files": self.files.len(), "next_file": self.next_index })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write_png(dir: &Path, name: &str, value: u8) -> PathBuf {
+        let p = dir.join(name);
+        GrayImage::from_pixel(8, 6, image::Luma([value])).save(&p).unwrap();
+        p
+    }
+
+    #[test]
+    fn plays_a_directory_in_name_order_once() {
+        let dir = tempfile::tempdir().unwrap();
+        write_png(dir.path(), "b.png", 2);
+        write_png(dir.path(), "a.png", 1);
+        std::fs::write(dir.path().join("notes.txt"), "not an image").unwrap();
+        let mut s = ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
+        let mut seen = Vec::new();
+        loop {
+            match s.next() {
+                Next::Frame(f) => seen.push((f.seq, f.image.get_pixel(0, 0)[0])),
+                Next::Finished => break,
+                other => panic!("unexpected {other:?}"),
+            }
+        }
+        assert_eq!(seen, vec![(0, 1), (1, 2)]);
+        assert_eq!(s.state(), SourceState::Stopped);
+    }
+
+    #[test]
+    fn an_unreadable_file_is_skipped_with_its_name_and_play_goes_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = write_png(dir.path(), "good.png", 7);
+        let bad = dir.path().join("broken.png");
+        std::fs::write(&bad, b"\x89PNG but not really").unwrap();
+        let mut s =
+            ReplaySource::from_files(vec![bad, good], 1000.0, false, ImageLimits::default())
+                .unwrap();
+        match s.next() {
+            Next::Skipped(e) => assert!(e.to_string().contains("broken.png"), "{e}"),
+            other => panic!("expected a skip, got {other:?}"),
+        }
+        match s.next() {
+            Next::Frame(f) => assert_eq!((f.seq, f.image.get_pixel(0, 0)[0]), (1, 7)),
+            other => panic!("expected a frame, got {other:?}"),
+        }
+        // Looping: the broken file comes round again, and is skipped again.
+        assert!(matches!(s.next(), Next::Skipped(_)));
+        assert_eq!(s.state(), SourceState::Running);
+    }
+
+    #[test]
+    fn too_large_images_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write_png(dir.path(), "big.png", 0);
+        let limits = ImageLimits {
+            max_width: 4,
+            ..ImageLimits::default()
+        };
+        let mut s = ReplaySource::from_files(vec![p], 1000.0, true, limits).unwrap();
+        match s.next() {
+            Next::Skipped(e) => assert!(e.to_string().contains("exceeds"), "{e}"),
+            other => panic!("expected a skip, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn paces_frames_at_the_set_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write_png(dir.path(), "a.png", 0);
+        let mut s = ReplaySource::from_files(vec![p], 50.0, false, ImageLimits::default()).unwrap();
+        let start = Instant::now();
+        for _ in 0..6 {
+            assert!(matches!(s.next(), Next::Frame(_)));
+        }
+        // Five intervals of 20 ms at least (the first frame is due at once).
+        assert!(start.elapsed() >= Duration::from_millis(100), "{:?}", start.elapsed());
+    }
+
+    #[test]
+    fn an_empty_directory_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = ReplaySource::from_dir(dir.path(), 9.0, false, ImageLimits::default())
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("no image files"), "{e}");
+    }
+}
