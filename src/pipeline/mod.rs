@@ -1,0 +1,272 @@
+//! The acquisition thread, the bounded frame channel, the analysis worker and
+//! the hub that holds the latest result.
+//!
+//! ```text
+//! FrameSource ──(acquisition thread)──► bounded channel ──(analysis worker)──► Hub ──► server
+//!                 try_send; when full,    capacity 2           analyze,           latest slot,
+//!                 drop the OLDEST frame                        calibrate          subscribers
+//! ```
+//!
+//! Both threads are plain OS threads: the analysis never runs on the tokio
+//! runtime, and a slow reader of the hub never slows either thread.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use image::GrayImage;
+
+use crate::contract::AnalysisResult;
+use crate::params::AnalysisParams;
+use crate::source::FrameSource;
+
+mod acquisition;
+pub mod calibration;
+pub mod counters;
+pub mod hub;
+mod worker;
+
+pub use calibration::Calibration;
+pub use hub::{Hub, HubSettings, Published};
+
+/// The analysis the worker runs: `analysis::analyze`, or a stand-in in tests.
+pub type AnalyzeFn = fn(&GrayImage, &AnalysisParams) -> AnalysisResult;
+
+/// A step after the analysis and calibration (e.g. the tracker), run by the
+/// worker on every result before it is published.
+pub trait ResultStage: Send {
+    /// Amends the result of frame `seq`.
+    fn apply(&mut self, seq: u64, result: &mut AnalysisResult);
+}
+
+/// How the pipeline is set up.
+pub struct PipelineSettings {
+    /// Frames the channel holds before the oldest is dropped.
+    pub channel_capacity: usize,
+    /// Pixel → stage calibration applied to every result.
+    pub calibration: Calibration,
+    /// The analysis.
+    pub analyze: AnalyzeFn,
+    /// Steps after the analysis, in order.
+    pub stages: Vec<Box<dyn ResultStage>>,
+}
+
+impl Default for PipelineSettings {
+    fn default() -> Self {
+        PipelineSettings {
+            channel_capacity: 2,
+            calibration: Calibration::default(),
+            analyze: crate::analysis::analyze,
+            stages: Vec::new(),
+        }
+    }
+}
+
+/// The running pipeline. Dropping it asks both threads to stop.
+pub struct Pipeline {
+    /// Shared with the server.
+    hub: Arc<Hub>,
+    /// Set to stop both threads.
+    stop: Arc<AtomicBool>,
+    /// The acquisition thread, until joined.
+    acquisition: Option<JoinHandle<()>>,
+    /// The analysis worker, until joined.
+    worker: Option<JoinHandle<()>>,
+}
+
+impl Pipeline {
+    /// Starts the acquisition thread and the analysis worker.
+    pub fn start(
+        source: Box<dyn FrameSource>,
+        hub: Arc<Hub>,
+        settings: PipelineSettings,
+    ) -> std::io::Result<Pipeline> {
+        let (tx, rx) = crossbeam_channel::bounded(settings.channel_capacity.max(1));
+        let stop = Arc::new(AtomicBool::new(false));
+        let worker = {
+            let (hub, stop) = (hub.clone(), stop.clone());
+            let rx = rx.clone();
+            let PipelineSettings {
+                calibration,
+                analyze,
+                stages,
+                ..
+            } = settings;
+            std::thread::Builder::new()
+                .name("analysis".into())
+                .spawn(move || worker::run(rx, hub, analyze, calibration, stages, stop))?
+        };
+        let acquisition = {
+            let (hub, stop) = (hub.clone(), stop.clone());
+            std::thread::Builder::new()
+                .name("acquisition".into())
+                .spawn(move || acquisition::run(source, tx, rx, hub, stop))?
+        };
+        Ok(Pipeline {
+            hub,
+            stop,
+            acquisition: Some(acquisition),
+            worker: Some(worker),
+        })
+    }
+
+    /// The hub the pipeline publishes into.
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
+    }
+
+    /// Asks both threads to stop: acquisition stops polling, the worker finishes
+    /// the frame in hand and drops the queued ones.
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Release);
+    }
+
+    /// Whether both threads have ended (e.g. a replay that ran once, once drained).
+    pub fn is_finished(&self) -> bool {
+        self.acquisition.as_ref().is_none_or(|h| h.is_finished())
+            && self.worker.as_ref().is_none_or(|h| h.is_finished())
+    }
+
+    /// Stops and waits up to `timeout` for both threads; `false` if one is
+    /// still busy then (it is left to end with the process).
+    pub fn stop(mut self, timeout: Duration) -> bool {
+        self.request_stop();
+        let deadline = Instant::now() + timeout;
+        while !self.is_finished() {
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        for h in [self.acquisition.take(), self.worker.take()].into_iter().flatten() {
+            if h.join().is_err() {
+                tracing::error!("a pipeline thread panicked");
+            }
+        }
+        true
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        self.request_stop();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::{Frame, Next, SourceState};
+    use std::time::SystemTime;
+
+    /// Frames as fast as asked, numbered, with the number in the first pixel.
+    struct Counting {
+        next: u64,
+        limit: u64,
+    }
+
+    impl FrameSource for Counting {
+        fn describe(&self) -> String {
+            "counting".into()
+        }
+        fn next(&mut self) -> Next {
+            if self.next == self.limit {
+                return Next::Finished;
+            }
+            let seq = self.next;
+            self.next += 1;
+            if seq % 10 == 9 {
+                return Next::Skipped(crate::source::SourceError::BadFrame("every tenth".into()));
+            }
+            let mut image = GrayImage::new(4, 4);
+            image.put_pixel(0, 0, image::Luma([(seq % 256) as u8]));
+            Next::Frame(Frame {
+                seq,
+                captured: SystemTime::now(),
+                image,
+            })
+        }
+        fn state(&self) -> SourceState {
+            SourceState::Running
+        }
+    }
+
+    fn hub() -> Arc<Hub> {
+        Arc::new(Hub::new(HubSettings {
+            source_kind: "test".into(),
+            source_description: "test".into(),
+            params: AnalysisParams::default(),
+            allow_set_params: false,
+            subscriber_queue: 4,
+            stale_after: Duration::from_secs(2),
+            timing_window: 100,
+        }))
+    }
+
+    fn slow(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {
+        std::thread::sleep(Duration::from_millis(2));
+        crate::analysis::analyze(img, p)
+    }
+
+    fn panics_on_seven(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {
+        if img.get_pixel(0, 0)[0] == 7 {
+            panic!("frame seven");
+        }
+        crate::analysis::analyze(img, p)
+    }
+
+    fn wait_finished(p: &Pipeline) {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while !p.is_finished() {
+            assert!(Instant::now() < deadline, "pipeline did not finish");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    #[test]
+    fn a_slow_analysis_drops_the_oldest_frames_and_the_counters_add_up() {
+        let hub = hub();
+        let p = Pipeline::start(
+            Box::new(Counting { next: 0, limit: 500 }),
+            hub.clone(),
+            PipelineSettings {
+                analyze: slow,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        wait_finished(&p);
+        let c = hub.counts();
+        assert!(c.add_up(), "{c:?}");
+        assert_eq!(c.received, 500);
+        assert_eq!(c.skipped, 50);
+        assert_eq!(c.in_flight, 0);
+        assert!(c.dropped > 0, "the source is faster than the analysis: {c:?}");
+        assert!(c.analysed > 0);
+        // The newest frame wins: the last frame delivered (seq 498) is analysed.
+        assert_eq!(hub.latest().unwrap().seq, 498);
+        assert!(p.stop(Duration::from_secs(1)));
+    }
+
+    #[test]
+    fn a_panicking_frame_is_counted_and_the_worker_goes_on() {
+        let hub = hub();
+        let p = Pipeline::start(
+            Box::new(Counting { next: 0, limit: 20 }),
+            hub.clone(),
+            PipelineSettings {
+                analyze: panics_on_seven,
+                channel_capacity: 64,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        wait_finished(&p);
+        let c = hub.counts();
+        assert!(c.add_up(), "{c:?}");
+        assert_eq!((c.failed, c.skipped, c.dropped), (1, 2, 0), "{c:?}");
+        assert_eq!(c.analysed, 17);
+        assert_eq!(hub.latest().unwrap().seq, 18);
+    }
+}
