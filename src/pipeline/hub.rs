@@ -114,6 +114,8 @@ pub struct ClientCounts {
     pub subscribers: AtomicUsize,
     /// Connections refused because `max_clients` were connected.
     pub refused: AtomicU64,
+    /// Results subscribers missed because they read too slowly, all together.
+    pub skipped: AtomicU64,
 }
 
 /// The state shared between the pipeline's threads and the server.
@@ -140,6 +142,8 @@ pub struct Hub {
     params: RwLock<Arc<AnalysisParams>>,
     /// Whether `set_params` is allowed.
     allow_set_params: bool,
+    /// Results queued per subscriber.
+    subscriber_queue: usize,
     /// A result older than this is not fresh.
     stale_after: Duration,
     /// When the service started.
@@ -187,6 +191,7 @@ impl Hub {
             source_name: (s.source_kind, s.source_description),
             params: RwLock::new(Arc::new(s.params)),
             allow_set_params: s.allow_set_params,
+            subscriber_queue: s.subscriber_queue.max(1),
             stale_after: s.stale_after,
             started: Instant::now(),
             worker_alive_ms: AtomicU64::new(0),
@@ -365,6 +370,7 @@ impl Hub {
                 "connected": self.clients.connected.load(Ordering::Relaxed),
                 "subscribers": self.clients.subscribers.load(Ordering::Relaxed),
                 "refused": self.clients.refused.load(Ordering::Relaxed),
+                "subscriber_skipped": self.clients.skipped.load(Ordering::Relaxed),
             },
             "set_params_allowed": self.allow_set_params,
         })
@@ -373,6 +379,11 @@ impl Hub {
     /// The parameters the next frame will be analysed with.
     pub fn params(&self) -> Arc<AnalysisParams> {
         self.params.read().unwrap().clone()
+    }
+
+    /// Results queued per subscriber before it skips.
+    pub fn subscriber_queue(&self) -> usize {
+        self.subscriber_queue
     }
 
     /// Whether `set_params` is allowed.

@@ -1,1 +1,52 @@
 //! The TCP server speaking newline-delimited JSON.
+//!
+//! One request per line (`{"cmd":"latest"}`), one response per line, each with
+//! `"ok"`; errors are `{"ok":false,"error":{"code":..,"message":..}}` and the
+//! connection stays usable. The server knows results and status through the
+//! [`Hub`](crate::pipeline::Hub), never cameras or analysis internals, and it
+//! runs on tokio while the analysis runs on its own thread.
+//!
+//! One concept per file: [`server`] (accept loop, connection limit, graceful
+//! shutdown), [`connection`] (line framing with a length limit),
+//! [`shutdown`] (the shutdown signal), [`cmd`] (one file per command),
+//! [`error`] (error codes).
+
+pub mod cmd;
+pub mod connection;
+pub mod error;
+#[allow(clippy::module_inception)]
+pub mod server;
+pub mod shutdown;
+
+use std::time::Duration;
+
+pub use server::run;
+
+use crate::config::ServerConfig;
+
+/// What the server needs to know of its configuration.
+#[derive(Debug, Clone)]
+pub struct ServerSettings {
+    /// Clients at once.
+    pub max_clients: usize,
+    /// Longest request line (bytes).
+    pub max_line_bytes: usize,
+    /// Close a silent client after this long (`None`: never).
+    pub idle_timeout: Option<Duration>,
+    /// Longest wait of `latest` with `min_seq`.
+    pub latest_wait_timeout: Duration,
+    /// At shutdown, how long connections get to say goodbye before the server returns.
+    pub drain_timeout: Duration,
+}
+
+impl From<&ServerConfig> for ServerSettings {
+    fn from(c: &ServerConfig) -> Self {
+        ServerSettings {
+            max_clients: c.max_clients,
+            max_line_bytes: c.max_line_bytes,
+            idle_timeout: (c.idle_timeout_s > 0).then(|| Duration::from_secs(c.idle_timeout_s)),
+            latest_wait_timeout: Duration::from_millis(c.latest_wait_timeout_ms),
+            drain_timeout: Duration::from_millis(500),
+        }
+    }
+}

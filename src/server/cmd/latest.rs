@@ -1,0 +1,53 @@
+//! `latest`: the result of the newest analysed frame.
+//!
+//! `{"cmd":"latest"}`; options `"graspable_only": true` (only graspable
+//! objects) and `"min_seq": N` (wait, up to the server's timeout, for a frame
+//! newer than N — one already seen).
+
+use serde::Deserialize;
+
+use super::Context;
+use crate::server::connection::Connection;
+use crate::server::error::CmdError;
+
+/// The request's options.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Latest {
+    /// Only the graspable objects.
+    #[serde(default)]
+    pub graspable_only: bool,
+    /// Wait for a frame after this one.
+    #[serde(default)]
+    pub min_seq: Option<u64>,
+}
+
+impl Latest {
+    /// Answers with the result (waiting if asked), or `no_result` / `timeout`.
+    pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
+        let hub = &ctx.hub;
+        let ready = hub.latest().filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
+        let found = match ready {
+            Some(p) => Some(p),
+            None => {
+                hub.wait_newer(self.min_seq, ctx.settings.latest_wait_timeout)
+                    .await
+            }
+        };
+        let wait_ms = ctx.settings.latest_wait_timeout.as_millis();
+        let line = match (found, self.min_seq) {
+            (Some(p), _) => hub.render(&p, self.graspable_only, ""),
+            (None, None) => CmdError::new(
+                "no_result",
+                format!("no frame analysed yet (waited {wait_ms} ms)"),
+            )
+            .to_line(),
+            (None, Some(min)) => CmdError::new(
+                "timeout",
+                format!("no frame newer than {min} within {wait_ms} ms"),
+            )
+            .to_line(),
+        };
+        conn.write_line(&line).await
+    }
+}

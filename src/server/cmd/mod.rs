@@ -1,0 +1,125 @@
+//! The commands, one per file. A request is a JSON object with `"cmd"` and the
+//! command's options; unknown options are errors naming them.
+//!
+//! To add a command: a file with a struct that deserialises from the options
+//! and an `apply`, a variant of [`Command`], and its name in [`NAMES`].
+
+use std::sync::Arc;
+
+use serde::de::DeserializeOwned;
+use serde_json::{Map, Value};
+
+use super::connection::Connection;
+use super::error::CmdError;
+use super::shutdown::Shutdown;
+use super::ServerSettings;
+use crate::pipeline::Hub;
+
+pub mod latest;
+pub mod params;
+pub mod set_params;
+pub mod status;
+pub mod subscribe;
+
+/// What every command may use.
+pub struct Context {
+    /// Results, status, parameters.
+    pub hub: Arc<Hub>,
+    /// Limits and timeouts.
+    pub settings: ServerSettings,
+}
+
+/// Every command's name, for the `unknown_command` message.
+pub const NAMES: &[&str] = &["latest", "subscribe", "status", "params", "set_params"];
+
+/// A parsed request.
+#[derive(Debug)]
+pub enum Command {
+    /// The latest result.
+    Latest(latest::Latest),
+    /// Results as they come.
+    Subscribe(subscribe::Subscribe),
+    /// Source state and counters.
+    Status(status::Status),
+    /// The parameters in use.
+    Params(params::Params),
+    /// Change parameters live.
+    SetParams(set_params::SetParams),
+}
+
+/// Deserialises a command's options (the request without `cmd`), naming bad ones.
+fn options<T: DeserializeOwned>(name: &str, rest: Map<String, Value>) -> Result<T, CmdError> {
+    serde_json::from_value(Value::Object(rest))
+        .map_err(|e| CmdError::bad_request(format!("{name}: {e}")))
+}
+
+impl Command {
+    /// Parses one request line.
+    pub fn parse(line: &str) -> Result<Command, CmdError> {
+        let value: Value = serde_json::from_str(line).map_err(CmdError::bad_json)?;
+        let Value::Object(mut obj) = value else {
+            return Err(CmdError::bad_request(
+                "a request is a JSON object such as {\"cmd\":\"latest\"}",
+            ));
+        };
+        let name = match obj.remove("cmd") {
+            Some(Value::String(s)) => s,
+            Some(_) => return Err(CmdError::bad_request("`cmd` must be a string")),
+            None => {
+                return Err(CmdError::bad_request(
+                    "missing `cmd`, e.g. {\"cmd\":\"latest\"}",
+                ))
+            }
+        };
+        Ok(match name.as_str() {
+            "latest" => Command::Latest(options(&name, obj)?),
+            "subscribe" => Command::Subscribe(options(&name, obj)?),
+            "status" => Command::Status(options(&name, obj)?),
+            "params" => Command::Params(options(&name, obj)?),
+            "set_params" => Command::SetParams(options(&name, obj)?),
+            other => return Err(CmdError::unknown_command(other)),
+        })
+    }
+
+    /// Runs the command, writing its response(s) to the connection.
+    pub async fn apply(
+        self,
+        ctx: &Context,
+        conn: &mut Connection,
+        shutdown: &mut Shutdown,
+    ) -> std::io::Result<()> {
+        match self {
+            Command::Latest(c) => c.apply(ctx, conn).await,
+            Command::Subscribe(c) => c.apply(ctx, conn, shutdown).await,
+            Command::Status(c) => c.apply(ctx, conn).await,
+            Command::Params(c) => c.apply(ctx, conn).await,
+            Command::SetParams(c) => c.apply(ctx, conn).await,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requests_parse_with_their_options() {
+        match Command::parse(r#"{"cmd":"latest","graspable_only":true,"min_seq":4}"#).unwrap() {
+            Command::Latest(l) => assert_eq!((l.graspable_only, l.min_seq), (true, Some(4))),
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(Command::parse(r#"{"cmd":"status"}"#), Ok(Command::Status(_))));
+    }
+
+    #[test]
+    fn bad_requests_get_their_codes() {
+        let code = |line: &str| Command::parse(line).unwrap_err().code;
+        assert_eq!(code("{not json"), "bad_json");
+        assert_eq!(code("[1,2]"), "bad_request");
+        assert_eq!(code(r#"{"nocmd":1}"#), "bad_request");
+        assert_eq!(code(r#"{"cmd":"fly"}"#), "unknown_command");
+        assert_eq!(code(r#"{"cmd":"latest","min_seq":"x"}"#), "bad_request");
+        let e = Command::parse(r#"{"cmd":"latest","bogus":1}"#).unwrap_err();
+        assert!(e.message.contains("bogus"), "{e}");
+    }
+}
