@@ -62,6 +62,8 @@ pub struct Config {
     pub calibration: CalibrationConfig,
     /// `[log]`: how the service logs.
     pub log: LogConfig,
+    /// `[web]`: the live view's web page.
+    pub web: WebConfig,
 }
 
 impl Config {
@@ -114,6 +116,9 @@ impl Config {
         self.log
             .validate()
             .map_err(|e| invalid("log", e.key, e.message))?;
+        self.web
+            .validate()
+            .map_err(|e| invalid("web", e.key, e.message))?;
         Ok(())
     }
 }
@@ -168,7 +173,8 @@ impl Default for SourceConfig {
 impl SourceConfig {
     /// Checks the section of the selected source (and the others' ranges).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let nest = |sub: &str, e: ParamError| ParamError::new(format!("{sub}.{}", e.key), e.message);
+        let nest =
+            |sub: &str, e: ParamError| ParamError::new(format!("{sub}.{}", e.key), e.message);
         self.replay.validate().map_err(|e| nest("replay", e))?;
         if self.kind == SourceKind::Replay {
             check(
@@ -210,9 +216,16 @@ impl Default for ReplayConfig {
 impl ReplayConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0, "fps", || {
-            format!("must be within (0, 1000] frames per second, got {}", self.fps)
-        })
+        check(
+            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
+            "fps",
+            || {
+                format!(
+                    "must be within (0, 1000] frames per second, got {}",
+                    self.fps
+                )
+            },
+        )
     }
 }
 
@@ -241,9 +254,16 @@ impl Default for SimConfig {
 impl SimConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0, "fps", || {
-            format!("must be within (0, 1000] frames per second, got {}", self.fps)
-        })?;
+        check(
+            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
+            "fps",
+            || {
+                format!(
+                    "must be within (0, 1000] frames per second, got {}",
+                    self.fps
+                )
+            },
+        )?;
         self.spec
             .validate()
             .map_err(|e| ParamError::new(format!("spec.{}", e.key), e.message))
@@ -314,15 +334,24 @@ impl Default for PipelineConfig {
 impl PipelineConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check((1..=64).contains(&self.channel_capacity), "channel_capacity", || {
-            format!("must be within 1..=64 frames, got {}", self.channel_capacity)
-        })?;
+        check(
+            (1..=64).contains(&self.channel_capacity),
+            "channel_capacity",
+            || {
+                format!(
+                    "must be within 1..=64 frames, got {}",
+                    self.channel_capacity
+                )
+            },
+        )?;
         check(self.stale_after_ms >= 1, "stale_after_ms", || {
             "must be at least 1 ms".into()
         })?;
-        check((1..=1_000_000).contains(&self.timing_window), "timing_window", || {
-            format!("must be within 1..=1000000, got {}", self.timing_window)
-        })
+        check(
+            (1..=1_000_000).contains(&self.timing_window),
+            "timing_window",
+            || format!("must be within 1..=1000000, got {}", self.timing_window),
+        )
     }
 }
 
@@ -373,11 +402,18 @@ impl ServerConfig {
         check(
             self.listen.parse::<std::net::SocketAddr>().is_ok(),
             "listen",
-            || format!("{:?} is not an address:port such as 127.0.0.1:7878", self.listen),
+            || {
+                format!(
+                    "{:?} is not an address:port such as 127.0.0.1:7878",
+                    self.listen
+                )
+            },
         )?;
-        check((1..=100_000).contains(&self.max_clients), "max_clients", || {
-            format!("must be within 1..=100000, got {}", self.max_clients)
-        })?;
+        check(
+            (1..=100_000).contains(&self.max_clients),
+            "max_clients",
+            || format!("must be within 1..=100000, got {}", self.max_clients),
+        )?;
         check(
             (256..=16 * 1024 * 1024).contains(&self.max_line_bytes),
             "max_line_bytes",
@@ -386,11 +422,18 @@ impl ServerConfig {
         check(
             (1..=3_600_000).contains(&self.latest_wait_timeout_ms),
             "latest_wait_timeout_ms",
-            || format!("must be within 1..=3600000 ms, got {}", self.latest_wait_timeout_ms),
+            || {
+                format!(
+                    "must be within 1..=3600000 ms, got {}",
+                    self.latest_wait_timeout_ms
+                )
+            },
         )?;
-        check((1..=4096).contains(&self.subscriber_queue), "subscriber_queue", || {
-            format!("must be within 1..=4096, got {}", self.subscriber_queue)
-        })
+        check(
+            (1..=4096).contains(&self.subscriber_queue),
+            "subscriber_queue",
+            || format!("must be within 1..=4096, got {}", self.subscriber_queue),
+        )
     }
 }
 
@@ -410,9 +453,11 @@ impl CalibrationConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
         if let Some(m) = &self.px_to_stage_um {
-            check(m.iter().flatten().all(|v| v.is_finite()), "px_to_stage_um", || {
-                "every coefficient must be a finite number".into()
-            })?;
+            check(
+                m.iter().flatten().all(|v| v.is_finite()),
+                "px_to_stage_um",
+                || "every coefficient must be a finite number".into(),
+            )?;
             let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
             check(det.abs() > 1e-12, "px_to_stage_um", || {
                 "the 2x2 part is singular: it would map the image onto a line".into()
@@ -465,6 +510,70 @@ impl LogConfig {
     }
 }
 
+/// `[web]`: the live view, a web page served by the service itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WebConfig {
+    /// Whether to serve the page at all: off unless wanted, so a bench PC
+    /// opens no port it was not asked to.
+    pub enabled: bool,
+    /// Address and port of the page; loopback unless deliberately opened.
+    pub listen: String,
+    /// Pictures drawn per second at most, for the page and `snapshot`
+    /// together, however many watch: drawing never competes with the analysis
+    /// for more than this.
+    pub max_render_rate: f64,
+    /// Pages watching at once (each holds an event stream); more are refused.
+    pub max_viewers: usize,
+}
+
+impl Default for WebConfig {
+    fn default() -> Self {
+        WebConfig {
+            enabled: false,
+            listen: "127.0.0.1:8080".into(),
+            max_render_rate: 10.0,
+            max_viewers: 16,
+        }
+    }
+}
+
+impl WebConfig {
+    /// The listen address, parsed. Call [`validate`](Self::validate) first.
+    pub fn listen_addr(&self) -> std::net::SocketAddr {
+        self.listen.parse().expect("validated listen address")
+    }
+
+    /// Checks the values, naming the first bad key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(
+            self.listen.parse::<std::net::SocketAddr>().is_ok(),
+            "listen",
+            || {
+                format!(
+                    "{:?} is not an address:port such as 127.0.0.1:8080",
+                    self.listen
+                )
+            },
+        )?;
+        check(
+            self.max_render_rate.is_finite() && (0.1..=100.0).contains(&self.max_render_rate),
+            "max_render_rate",
+            || {
+                format!(
+                    "must be within 0.1..=100 pictures/s, got {}",
+                    self.max_render_rate
+                )
+            },
+        )?;
+        check(
+            (1..=1000).contains(&self.max_viewers),
+            "max_viewers",
+            || format!("must be within 1..=1000, got {}", self.max_viewers),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -490,7 +599,10 @@ mod tests {
             ("[source]\nkind = \"replay\"\n", "source.replay.dir"),
             ("[source.replay]\nfps = 0\n", "source.replay.fps"),
             ("[source.sim.spec]\nwidth = 1\n", "source.sim.spec.width"),
-            ("[pipeline]\nchannel_capacity = 0\n", "pipeline.channel_capacity"),
+            (
+                "[pipeline]\nchannel_capacity = 0\n",
+                "pipeline.channel_capacity",
+            ),
             ("[server]\nlisten = \"nowhere\"\n", "server.listen"),
             ("[server]\nmax_line_bytes = 1\n", "server.max_line_bytes"),
             (
@@ -498,6 +610,9 @@ mod tests {
                 "calibration.px_to_stage_um",
             ),
             ("[log]\nlevel = \"=!=\"\n", "log.level"),
+            ("[web]\nlisten = \"8080\"\n", "web.listen"),
+            ("[web]\nmax_render_rate = 0\n", "web.max_render_rate"),
+            ("[web]\nmax_viewers = 0\n", "web.max_viewers"),
         ] {
             let e = Config::from_toml_str(text, "t").unwrap_err();
             assert!(e.to_string().contains(key), "{text:?}: {e}");

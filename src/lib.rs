@@ -13,6 +13,7 @@ pub mod config;
 pub mod contract;
 pub mod eval;
 pub mod imageio;
+pub mod live;
 pub mod notify;
 pub mod overlay;
 pub mod params;

@@ -27,6 +27,21 @@ pub struct Args {
     /// `set_params`: the change, as a JSON object, e.g. '{"threshold":70}'.
     #[arg(long)]
     pub params: Option<String>,
+    /// `snapshot`: write the PNG here (the response, less the picture, is printed).
+    #[arg(long, value_name = "FILE.png")]
+    pub out: Option<std::path::PathBuf>,
+    /// `snapshot`: size relative to the frame, e.g. 0.5.
+    #[arg(long)]
+    pub scale: Option<f64>,
+    /// `snapshot`: the frame without the overlay.
+    #[arg(long)]
+    pub raw: bool,
+    /// `snapshot`: only this region of the frame, `x,y,w,h` in frame pixels.
+    #[arg(long, value_name = "X,Y,W,H", value_delimiter = ',')]
+    pub crop: Option<Vec<u32>>,
+    /// `snapshot`: emphasise this object (by id).
+    #[arg(long, value_name = "ID")]
+    pub highlight: Option<u32>,
 }
 
 /// The commands `query` can send.
@@ -42,6 +57,8 @@ pub enum What {
     Params,
     /// Change analysis parameters (needs `--params`).
     SetParams,
+    /// A picture of the latest frame with its overlay (needs `--out`).
+    Snapshot,
 }
 
 /// Runs the subcommand; returns the exit code (1 if the service answered with an error).
@@ -53,6 +70,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         What::Subscribe => "subscribe",
         What::Params => "params",
         What::SetParams => "set_params",
+        What::Snapshot => "snapshot",
     };
     request.insert("cmd".into(), name.into());
     if args.graspable_only {
@@ -62,10 +80,33 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         request.insert("min_seq".into(), n.into());
     }
     if let What::SetParams = args.command {
-        let text = args.params.as_deref().context("set_params needs --params '{...}'")?;
+        let text = args
+            .params
+            .as_deref()
+            .context("set_params needs --params '{...}'")?;
         let change: serde_json::Value =
             serde_json::from_str(text).context("--params is not a JSON object")?;
         request.insert("params".into(), change);
+    }
+    if let What::Snapshot = args.command {
+        anyhow::ensure!(args.out.is_some(), "snapshot needs --out FILE.png");
+        if let Some(s) = args.scale {
+            request.insert("scale".into(), s.into());
+        }
+        if args.raw {
+            request.insert("raw".into(), true.into());
+        }
+        if let Some(c) = &args.crop {
+            anyhow::ensure!(
+                c.len() == 4,
+                "--crop needs four numbers x,y,w,h, got {}",
+                c.len()
+            );
+            request.insert("crop".into(), c.clone().into());
+        }
+        if let Some(id) = args.highlight {
+            request.insert("highlight".into(), id.into());
+        }
     }
     let stream = TcpStream::connect(&args.addr)
         .with_context(|| format!("cannot connect to {}", args.addr))?;
@@ -83,14 +124,20 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     loop {
         line.clear();
         if reader.read_line(&mut line)? == 0 {
-            anyhow::ensure!(subscribing, "the service closed the connection without answering");
+            anyhow::ensure!(
+                subscribing,
+                "the service closed the connection without answering"
+            );
             return Ok(0);
+        }
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&line).context("the service sent a line that is not JSON")?;
+        if let (What::Snapshot, Some(path)) = (args.command, &args.out) {
+            return write_snapshot(&mut doc, path);
         }
         let mut out = stdout.lock();
         out.write_all(line.as_bytes())?;
         out.flush()?;
-        let doc: serde_json::Value =
-            serde_json::from_str(&line).context("the service sent a line that is not JSON")?;
         if doc["ok"] != serde_json::Value::Bool(true) {
             return Ok(1);
         }
@@ -107,4 +154,26 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             return Ok(0);
         }
     }
+}
+
+/// Writes the picture of a `snapshot` response to `path` and prints the rest
+/// of the response (with `"out"`); exit code 1 if the service refused.
+fn write_snapshot(doc: &mut serde_json::Value, path: &std::path::Path) -> anyhow::Result<i32> {
+    use base64::Engine as _;
+    if doc["ok"] != serde_json::Value::Bool(true) {
+        println!("{doc}");
+        return Ok(1);
+    }
+    let b64 = doc
+        .as_object_mut()
+        .and_then(|o| o.remove("png_base64"))
+        .context("the snapshot response has no png_base64")?;
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(b64.as_str().unwrap_or_default())
+        .context("the snapshot's png_base64 is not base64")?;
+    std::fs::write(path, &png).with_context(|| format!("cannot write {}", path.display()))?;
+    doc["out"] = path.display().to_string().into();
+    doc["bytes"] = png.len().into();
+    println!("{doc}");
+    Ok(0)
 }

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use fibregrasp::config::{Config, LogFormat, SourceKind};
+use fibregrasp::live::{self, PictureSettings, Pictures, WebSettings};
 use fibregrasp::notify::Notifier;
 use fibregrasp::pipeline::{Calibration, Hub, HubSettings, Pipeline, PipelineSettings};
 use fibregrasp::server::{self, ServerSettings};
@@ -34,6 +35,9 @@ pub struct Args {
     /// Use the simulated camera.
     #[arg(long)]
     pub sim: bool,
+    /// Serve the live view's web page on this address:port (enables `[web]`).
+    #[arg(long, value_name = "ADDR")]
+    pub web: Option<String>,
 }
 
 /// How long the service takes at most to stop after SIGINT / SIGTERM.
@@ -61,6 +65,10 @@ fn load_config(args: &Args) -> Result<Config, String> {
     }
     if args.once {
         cfg.source.replay.once = true;
+    }
+    if let Some(web) = &args.web {
+        cfg.web.enabled = true;
+        cfg.web.listen = web.clone();
     }
     if let Some(fps) = args.fps {
         cfg.source.replay.fps = fps;
@@ -102,7 +110,9 @@ fn open_source(cfg: &Config) -> anyhow::Result<Box<dyn FrameSource>> {
             Box::new(source)
         }
         // The GigE Vision camera: opened here by address from `[source.gige]`.
-        SourceKind::Gige => anyhow::bail!("source.kind = \"gige\": the GigE camera source is not available in this build"),
+        SourceKind::Gige => anyhow::bail!(
+            "source.kind = \"gige\": the GigE camera source is not available in this build"
+        ),
     })
 }
 
@@ -134,7 +144,9 @@ fn status_line(hub: &Hub) -> String {
         c.analysed,
         c.dropped,
         c.skipped,
-        hub.clients.connected.load(std::sync::atomic::Ordering::Relaxed)
+        hub.clients
+            .connected
+            .load(std::sync::atomic::Ordering::Relaxed)
     )
 }
 
@@ -158,7 +170,10 @@ fn spawn_supervisor(hub: Arc<Hub>, notifier: Arc<Notifier>) {
                 if hub.progress_age() < w / 2 {
                     msg.push_str("\nWATCHDOG=1");
                 } else {
-                    tracing::error!(stalled_ms = hub.progress_age().as_millis() as u64, "pipeline stalled; not feeding the watchdog");
+                    tracing::error!(
+                        stalled_ms = hub.progress_age().as_millis() as u64,
+                        "pipeline stalled; not feeding the watchdog"
+                    );
                 }
             }
             let _ = notifier.notify(&msg);
@@ -215,15 +230,54 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         println!("listening on {bound}");
         let _ = notifier.notify(&format!("READY=1\nSTATUS=listening on {bound}"));
         spawn_supervisor(hub.clone(), notifier.clone());
+        let pictures = Arc::new(Pictures::new(
+            hub.clone(),
+            PictureSettings {
+                max_render_rate: cfg.web.max_render_rate,
+            },
+        ));
+        let (web_stop, mut web_stopping) = tokio::sync::watch::channel(false);
+        let web = if cfg.web.enabled {
+            let addr = cfg.web.listen_addr();
+            let listener = tokio::net::TcpListener::bind(addr)
+                .await
+                .with_context(|| format!("web.listen: cannot listen on {addr}"))?;
+            let bound = listener.local_addr()?;
+            tracing::info!(%bound, "live view");
+            println!("live view on http://{bound}/");
+            let web = WebSettings {
+                max_viewers: cfg.web.max_viewers,
+            };
+            let stopped = async move {
+                let _ = web_stopping.wait_for(|s| *s).await;
+            };
+            Some(tokio::spawn(live::serve(
+                listener,
+                pictures.clone(),
+                web,
+                stopped,
+            )))
+        } else {
+            None
+        };
         let stop_at = std::sync::Mutex::new(None);
-        server::run(listener, hub.clone(), settings, async {
+        server::run_with_pictures(listener, pictures, settings, async {
             signalled().await;
+            let _ = web_stop.send(true);
             *stop_at.lock().unwrap() = Some(Instant::now());
             let _ = notifier.notify("STOPPING=1");
             // Stop acquisition first; the worker finishes the frame in hand.
             pipeline.request_stop();
         })
         .await;
+        let _ = web_stop.send(true);
+        if let Some(web) = web {
+            match tokio::time::timeout(Duration::from_millis(500), web).await {
+                Ok(Ok(Err(e))) => tracing::error!(error = %e, "the web page failed"),
+                Err(_) => tracing::warn!("the web page did not close in time"),
+                _ => {}
+            }
+        }
         let at = stop_at.lock().unwrap().unwrap_or_else(Instant::now);
         anyhow::Ok(at)
     })?;

@@ -20,7 +20,7 @@ pub mod shutdown;
 
 use std::time::Duration;
 
-pub use server::run;
+pub use server::{run, run_with_pictures};
 
 use crate::config::ServerConfig;
 

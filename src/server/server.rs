@@ -14,6 +14,7 @@ use super::connection::{Connection, Incoming};
 use super::error::CmdError;
 use super::shutdown::Shutdown;
 use super::ServerSettings;
+use crate::live::{PictureSettings, Pictures};
 use crate::pipeline::Hub;
 
 /// The listener's state.
@@ -52,6 +53,18 @@ pub async fn run(
     settings: ServerSettings,
     shutdown: impl Future,
 ) {
+    let pictures = Arc::new(Pictures::new(hub, PictureSettings::default()));
+    run_with_pictures(listener, pictures, settings, shutdown).await
+}
+
+/// [`run`], with pictures shared with others (the web page).
+pub async fn run_with_pictures(
+    listener: TcpListener,
+    pictures: Arc<Pictures>,
+    settings: ServerSettings,
+    shutdown: impl Future,
+) {
+    let hub = pictures.hub().clone();
     let (notify_shutdown, _) = broadcast::channel(1);
     let (shutdown_complete_tx, mut shutdown_complete_rx) = mpsc::channel(1);
     let drain = settings.drain_timeout;
@@ -60,7 +73,11 @@ pub async fn run(
         limit_connections: Arc::new(Semaphore::new(settings.max_clients)),
         notify_shutdown,
         shutdown_complete_tx,
-        context: Arc::new(Context { hub, settings }),
+        context: Arc::new(Context {
+            hub,
+            settings,
+            pictures,
+        }),
     };
     tokio::select! {
         res = server.run() => {
@@ -94,7 +111,11 @@ impl Listener {
             let permit = match self.limit_connections.clone().try_acquire_owned() {
                 Ok(p) => p,
                 Err(_) => {
-                    self.context.hub.clients.refused.fetch_add(1, Ordering::Relaxed);
+                    self.context
+                        .hub
+                        .clients
+                        .refused
+                        .fetch_add(1, Ordering::Relaxed);
                     tracing::warn!(%peer, "refused: too many clients");
                     tokio::spawn(refuse(socket, self.context.settings.max_clients));
                     continue;
@@ -113,7 +134,12 @@ impl Listener {
                 if let Err(e) = handler.run().await {
                     tracing::debug!(%peer, error = %e, "connection error");
                 }
-                handler.context.hub.clients.connected.fetch_sub(1, Ordering::Relaxed);
+                handler
+                    .context
+                    .hub
+                    .clients
+                    .connected
+                    .fetch_sub(1, Ordering::Relaxed);
                 tracing::debug!(%peer, "client gone");
                 drop(permit);
             });

@@ -49,7 +49,9 @@ impl ReplaySource {
             });
         }
         if !(fps.is_finite() && fps > 0.0) {
-            return Err(SourceError::BadFrame(format!("replay fps must be positive, got {fps}")));
+            return Err(SourceError::BadFrame(format!(
+                "replay fps must be positive, got {fps}"
+            )));
         }
         Ok(ReplaySource {
             files,
@@ -193,7 +195,9 @@ mod tests {
 
     fn write_png(dir: &Path, name: &str, value: u8) -> PathBuf {
         let p = dir.join(name);
-        GrayImage::from_pixel(8, 6, image::Luma([value])).save(&p).unwrap();
+        GrayImage::from_pixel(8, 6, image::Luma([value]))
+            .save(&p)
+            .unwrap();
         p
     }
 
@@ -203,7 +207,8 @@ mod tests {
         write_png(dir.path(), "b.png", 2);
         write_png(dir.path(), "a.png", 1);
         std::fs::write(dir.path().join("notes.txt"), "not an image").unwrap();
-        let mut s = ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
+        let mut s =
+            ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
         let mut seen = Vec::new();
         loop {
             match s.next() {
@@ -263,7 +268,11 @@ mod tests {
             assert!(matches!(s.next(), Next::Frame(_)));
         }
         // Five intervals of 20 ms at least (the first frame is due at once).
-        assert!(start.elapsed() >= Duration::from_millis(100), "{:?}", start.elapsed());
+        assert!(
+            start.elapsed() >= Duration::from_millis(100),
+            "{:?}",
+            start.elapsed()
+        );
     }
 
     #[test]

@@ -13,11 +13,13 @@ use super::connection::Connection;
 use super::error::CmdError;
 use super::shutdown::Shutdown;
 use super::ServerSettings;
+use crate::live::Pictures;
 use crate::pipeline::Hub;
 
 pub mod latest;
 pub mod params;
 pub mod set_params;
+pub mod snapshot;
 pub mod status;
 pub mod subscribe;
 
@@ -27,10 +29,19 @@ pub struct Context {
     pub hub: Arc<Hub>,
     /// Limits and timeouts.
     pub settings: ServerSettings,
+    /// Pictures of the latest frame, shared with the web page.
+    pub pictures: Arc<Pictures>,
 }
 
 /// Every command's name, for the `unknown_command` message.
-pub const NAMES: &[&str] = &["latest", "subscribe", "status", "params", "set_params"];
+pub const NAMES: &[&str] = &[
+    "latest",
+    "subscribe",
+    "status",
+    "params",
+    "set_params",
+    "snapshot",
+];
 
 /// A parsed request.
 #[derive(Debug)]
@@ -45,6 +56,8 @@ pub enum Command {
     Params(params::Params),
     /// Change parameters live.
     SetParams(set_params::SetParams),
+    /// A picture of the latest frame.
+    Snapshot(snapshot::Snapshot),
 }
 
 /// Deserialises a command's options (the request without `cmd`), naming bad ones.
@@ -77,6 +90,7 @@ impl Command {
             "status" => Command::Status(options(&name, obj)?),
             "params" => Command::Params(options(&name, obj)?),
             "set_params" => Command::SetParams(options(&name, obj)?),
+            "snapshot" => Command::Snapshot(options(&name, obj)?),
             other => return Err(CmdError::unknown_command(other)),
         })
     }
@@ -94,6 +108,7 @@ impl Command {
             Command::Status(c) => c.apply(ctx, conn).await,
             Command::Params(c) => c.apply(ctx, conn).await,
             Command::SetParams(c) => c.apply(ctx, conn).await,
+            Command::Snapshot(c) => c.apply(ctx, conn).await,
         }
     }
 }
@@ -108,7 +123,10 @@ mod tests {
             Command::Latest(l) => assert_eq!((l.graspable_only, l.min_seq), (true, Some(4))),
             other => panic!("{other:?}"),
         }
-        assert!(matches!(Command::parse(r#"{"cmd":"status"}"#), Ok(Command::Status(_))));
+        assert!(matches!(
+            Command::parse(r#"{"cmd":"status"}"#),
+            Ok(Command::Status(_))
+        ));
     }
 
     #[test]

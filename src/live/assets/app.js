@@ -1,0 +1,180 @@
+// The live view: told of every analysed frame by server-sent events, it
+// fetches one picture at a time (the next only when the last has arrived)
+// and shows the table of the frame that picture is of.
+"use strict";
+
+const view = document.getElementById("view");
+const marks = document.getElementById("marks");
+const tbody = document.querySelector("#objects tbody");
+const scaleSelect = document.getElementById("scale");
+const $ = (id) => document.getElementById(id);
+
+// Recent frames' table data by sequence number (the picture may be of a
+// frame whose event is a little older or newer than the last one seen).
+const frames = new Map();
+const KEEP_FRAMES = 64;
+let latestSeq = null;   // newest frame announced
+let shown = null;       // {seq, highlight, frame} of the picture on screen
+let loading = false;
+let again = false;
+let selected = null;    // id of the clicked object
+let hovered = null;     // id of the object under the pointer
+let lastStatus = null;  // previous status, for rates
+
+function fmt(v, digits) {
+  return v === null || v === undefined ? "–" : Number(v).toFixed(digits);
+}
+function pts(p, digits) {
+  return p ? p.map((q) => "(" + fmt(q[0], digits) + ", " + fmt(q[1], digits) + ")").join(" ") : "–";
+}
+
+async function fetchPicture() {
+  if (latestSeq === null) return;
+  if (loading) { again = true; return; }
+  loading = true;
+  again = false;
+  let failed = false;
+  try {
+    const q = new URLSearchParams({ scale: scaleSelect.value, seq: String(latestSeq) });
+    if (selected !== null) q.set("highlight", String(selected));
+    const r = await fetch("/snapshot.png?" + q.toString(), { cache: "no-store" });
+    if (!r.ok) { failed = true; return; }
+    const seq = Number(r.headers.get("x-frame-seq"));
+    const hl = r.headers.get("x-highlight");
+    const url = URL.createObjectURL(await r.blob());
+    await new Promise((ok) => { view.onload = ok; view.onerror = ok; view.src = url; });
+    if (shown && shown.url) URL.revokeObjectURL(shown.url);
+    shown = { seq, url, highlight: hl === null ? null : Number(hl) };
+    view.dataset.seq = String(seq);
+    view.dataset.highlight = hl === null ? "" : hl;
+    view.dataset.loads = String(Number(view.dataset.loads || 0) + 1);
+    showTable();
+  } catch (e) {
+    console.warn("picture:", e);
+    failed = true;
+  } finally {
+    loading = false;
+    if (failed) { setTimeout(fetchPicture, 500); return; }
+    const stale = shown === null || latestSeq > shown.seq || (shown.highlight !== selected);
+    if (again || stale) setTimeout(fetchPicture, 0);
+  }
+}
+
+function showTable() {
+  const f = shown && frames.get(shown.seq);
+  if (!f) return; // its event has not come yet; the frame event will call again
+  if (tbody.dataset.seq === String(f.seq)) return;
+  tbody.dataset.seq = String(f.seq);
+  tbody.replaceChildren(...f.objects.map((o) => {
+    const tr = document.createElement("tr");
+    tr.dataset.id = String(o.id);
+    tr.dataset.status = o.status;
+    if (o.id === selected) tr.classList.add("selected");
+    const g = o.grasp;
+    const cells = [
+      String(o.id),
+      null,
+      fmt(o.length_um, 0),
+      fmt(o.curl, 3),
+      fmt(o.width_um, 1),
+      g ? pts(g.points_px, 1) : "–",
+      g && g.points_stage_um ? pts(g.points_stage_um, 0) : "–",
+    ];
+    for (const c of cells) {
+      const td = document.createElement("td");
+      if (c === null) {
+        const s = document.createElement("span");
+        s.className = "status s-" + o.status;
+        s.textContent = o.status.replaceAll("_", " ");
+        td.appendChild(s);
+      } else {
+        td.textContent = c;
+      }
+      tr.appendChild(td);
+    }
+    tr.addEventListener("mouseenter", () => { hovered = o.id; drawMarks(); });
+    tr.addEventListener("mouseleave", () => { hovered = null; drawMarks(); });
+    tr.addEventListener("click", () => select(o.id));
+    return tr;
+  }));
+  const n = (s) => f.objects.filter((o) => o.status === s).length;
+  $("summary").textContent = f.objects.length + " objects, " + n("graspable") + " graspable";
+  $("caption").textContent = "frame " + f.seq + ", captured " +
+    new Date(f.captured_unix_ms).toLocaleTimeString() + ", " + f.width + "×" + f.height + " px, analysed in " +
+    fmt(f.analysis_ms, 0) + " ms";
+  drawMarks();
+}
+
+function select(id) {
+  selected = selected === id ? null : id;
+  for (const tr of tbody.rows) tr.classList.toggle("selected", Number(tr.dataset.id) === selected);
+  drawMarks();
+  fetchPicture();
+}
+
+// Outlines the hovered (and the selected) object at once, before the
+// highlighted picture arrives.
+function drawMarks() {
+  const f = shown && frames.get(shown.seq);
+  const w = view.clientWidth, h = view.clientHeight;
+  marks.width = w;
+  marks.height = h;
+  const ctx = marks.getContext("2d");
+  ctx.clearRect(0, 0, w, h);
+  if (!f || !f.width) return;
+  const k = w / f.width;
+  for (const [id, colour] of [[selected, "#ffffff"], [hovered, "#00d2ff"]]) {
+    const o = id === null ? null : f.objects.find((x) => x.id === id);
+    if (!o) continue;
+    const [x0, y0, x1, y1] = o.bbox_px;
+    const pad = 6;
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = colour;
+    ctx.strokeRect(x0 * k - pad, y0 * k - pad, (x1 - x0 + 1) * k + 2 * pad, (y1 - y0 + 1) * k + 2 * pad);
+  }
+}
+
+function showStatus(s) {
+  const state = s.source && s.source.state;
+  $("c-source").textContent = (s.source ? s.source.kind + ": " : "") + (state || "?");
+  const fr = s.frames || {};
+  if (lastStatus && s.now_unix_ms > lastStatus.now_unix_ms) {
+    const dt = (s.now_unix_ms - lastStatus.now_unix_ms) / 1000;
+    $("c-fps-rx").textContent = fmt((fr.received - lastStatus.frames.received) / dt, 1);
+    $("c-fps-an").textContent = fmt((fr.analysed - lastStatus.frames.analysed) / dt, 1);
+  }
+  lastStatus = s;
+  $("c-dropped").textContent = String(fr.dropped);
+  $("c-skipped").textContent = fr.skipped + " / " + fr.failed;
+  const a = s.analysis_ms || {};
+  $("c-analysis").textContent = fmt(a.p50, 0) + " / " + fmt(a.p99, 0) + " ms";
+  const age = $("c-age");
+  if (s.latest) {
+    age.textContent = fmt(s.latest.age_ms, 0) + " ms";
+    age.classList.toggle("stale", !s.latest.fresh);
+    $("c-seq").textContent = String(s.latest.seq);
+  } else {
+    age.textContent = "no frame yet";
+  }
+  if (s.web) $("c-viewers").textContent = String(s.web.viewers);
+}
+
+const events = new EventSource("/events");
+events.addEventListener("open", () => { $("conn").textContent = "live"; $("conn").className = "conn live"; });
+events.addEventListener("error", () => { $("conn").textContent = "reconnecting…"; $("conn").className = "conn lost"; });
+events.addEventListener("frame", (e) => {
+  const f = JSON.parse(e.data);
+  frames.set(f.seq, f);
+  while (frames.size > KEEP_FRAMES) frames.delete(frames.keys().next().value);
+  latestSeq = latestSeq === null ? f.seq : Math.max(latestSeq, f.seq);
+  document.body.dataset.latestSeq = String(latestSeq);
+  const age = $("c-age");
+  age.textContent = fmt(f.age_ms, 0) + " ms";
+  age.classList.toggle("stale", !f.fresh);
+  $("c-seq").textContent = String(f.seq);
+  showTable();
+  fetchPicture();
+});
+events.addEventListener("status", (e) => showStatus(JSON.parse(e.data)));
+scaleSelect.addEventListener("change", () => { if (shown) shown.seq = -1; fetchPicture(); });
+window.addEventListener("resize", drawMarks);

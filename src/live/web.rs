@@ -1,0 +1,386 @@
+//! The live view's web page, served by the service itself on its tokio
+//! runtime.
+//!
+//! | path | what |
+//! | --- | --- |
+//! | `GET /` | the page (with `/app.js`, `/style.css`; no external asset) |
+//! | `GET /events` | server-sent events: `frame` (the table's data) per analysed frame, `status` each second |
+//! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID` |
+//! | `GET /latest.json` | the latest result, as `latest` over TCP |
+//! | `GET /status.json` | the counters, as `status` over TCP |
+//!
+//! The page does not poll pictures: it is told of every analysed frame and
+//! then fetches one picture, the next only once that one has arrived, so a
+//! slow viewer gets fewer pictures and never a backlog. Pictures come from the
+//! shared [`Pictures`]: viewers of one frame share one rendering.
+
+use std::convert::Infallible;
+use std::future::Future;
+use std::sync::Arc;
+use std::time::{Duration, SystemTime};
+
+use axum::extract::{Query, State};
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
+use futures::Stream;
+use serde::Deserialize;
+use tokio::sync::{broadcast, watch, OwnedSemaphorePermit, Semaphore};
+
+use super::{PictureError, PictureRequest, Pictures};
+use crate::pipeline::{Hub, Published};
+
+const INDEX_HTML: &str = include_str!("assets/index.html");
+const APP_JS: &str = include_str!("assets/app.js");
+const STYLE_CSS: &str = include_str!("assets/style.css");
+
+/// How often the page gets the counters, frames or not (a stalled camera
+/// shows as a growing age).
+const STATUS_EVERY: Duration = Duration::from_secs(1);
+
+/// How the web page is served.
+#[derive(Debug, Clone, Copy)]
+pub struct WebSettings {
+    /// Pages watching at once (each holds an event stream).
+    pub max_viewers: usize,
+}
+
+/// What every request handler may use.
+#[derive(Clone)]
+struct WebState {
+    /// Pictures, and through them the hub.
+    pictures: Arc<Pictures>,
+    /// One permit per open event stream: a limit on watchers, so a flood of
+    /// pages cannot make the service serialise results for ever more streams.
+    viewers: Arc<Semaphore>,
+    /// Most viewers, for the refusal's message.
+    max_viewers: usize,
+    /// Turns true at shutdown: event streams end, so the server can stop.
+    stopping: watch::Receiver<bool>,
+}
+
+/// The page's routes over `pictures`; event streams end when `stopping` turns true.
+fn router(
+    pictures: Arc<Pictures>,
+    settings: WebSettings,
+    stopping: watch::Receiver<bool>,
+) -> Router {
+    let state = WebState {
+        pictures,
+        viewers: Arc::new(Semaphore::new(settings.max_viewers.max(1))),
+        max_viewers: settings.max_viewers.max(1),
+        stopping,
+    };
+    Router::new()
+        .route(
+            "/",
+            get(|| async { asset(INDEX_HTML, "text/html; charset=utf-8") }),
+        )
+        .route(
+            "/app.js",
+            get(|| async { asset(APP_JS, "text/javascript; charset=utf-8") }),
+        )
+        .route(
+            "/style.css",
+            get(|| async { asset(STYLE_CSS, "text/css; charset=utf-8") }),
+        )
+        .route("/events", get(events))
+        .route("/snapshot.png", get(snapshot))
+        .route("/latest.json", get(latest))
+        .route("/status.json", get(status))
+        .with_state(state)
+}
+
+/// Serves the page on `listener` until `shutdown` completes.
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    pictures: Arc<Pictures>,
+    settings: WebSettings,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let app = router(pictures, settings, stop_rx.clone());
+    let mut done = stop_rx;
+    tokio::spawn(async move {
+        shutdown.await;
+        let _ = stop_tx.send(true);
+        // Keep the sender until every stream has seen the change.
+        stop_tx.closed().await;
+    });
+    axum::serve(listener, app)
+        .with_graceful_shutdown(async move {
+            let _ = done.wait_for(|s| *s).await;
+        })
+        .await
+}
+
+fn asset(body: &'static str, content_type: &'static str) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, content_type),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        body,
+    )
+        .into_response()
+}
+
+fn json_response(code: StatusCode, body: String) -> Response {
+    (
+        code,
+        [
+            (header::CONTENT_TYPE, "application/json"),
+            (header::CACHE_CONTROL, "no-store"),
+        ],
+        body,
+    )
+        .into_response()
+}
+
+fn error_json(code: StatusCode, error: &'static str, message: String) -> Response {
+    let body = serde_json::json!({"ok": false, "error": {"code": error, "message": message}});
+    json_response(code, body.to_string())
+}
+
+async fn latest(State(s): State<WebState>) -> Response {
+    let hub = s.pictures.hub();
+    match hub.latest() {
+        Some(p) => json_response(StatusCode::OK, hub.render(&p, false, "")),
+        None => error_json(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "no_result",
+            "no frame analysed yet".into(),
+        ),
+    }
+}
+
+async fn status(State(s): State<WebState>) -> Response {
+    json_response(StatusCode::OK, status_doc(&s).to_string())
+}
+
+/// The hub's status with what the page adds: its own viewers and pictures.
+fn status_doc(s: &WebState) -> serde_json::Value {
+    let mut doc = s.pictures.hub().status();
+    doc["ok"] = true.into();
+    doc["now_unix_ms"] = crate::pipeline::hub::unix_ms(SystemTime::now()).into();
+    doc["web"] = serde_json::json!({
+        "viewers": s.max_viewers - s.viewers.available_permits(),
+        "pictures_rendered": s.pictures.renders(),
+        "pictures_from_cache": s.pictures.cache_hits(),
+    });
+    doc
+}
+
+/// The query of `/snapshot.png`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SnapshotQuery {
+    scale: Option<f64>,
+    raw: Option<bool>,
+    /// `x,y,w,h`.
+    crop: Option<String>,
+    highlight: Option<u32>,
+    /// The frame the page was told of; only makes the address unique per
+    /// frame (the picture is always of the latest frame, named in `X-Frame-Seq`).
+    #[allow(dead_code)]
+    seq: Option<u64>,
+}
+
+fn parse_crop(text: &str) -> Result<[u32; 4], String> {
+    let parts: Vec<_> = text.split(',').map(|p| p.trim().parse::<u32>()).collect();
+    match parts.as_slice() {
+        [Ok(x), Ok(y), Ok(w), Ok(h)] => Ok([*x, *y, *w, *h]),
+        _ => Err(format!(
+            "`crop`: expected four whole numbers x,y,w,h, got {text:?}"
+        )),
+    }
+}
+
+async fn snapshot(
+    State(s): State<WebState>,
+    query: Result<Query<SnapshotQuery>, axum::extract::rejection::QueryRejection>,
+) -> Response {
+    let q = match query {
+        Ok(Query(q)) => q,
+        Err(e) => return error_json(StatusCode::BAD_REQUEST, "bad_request", e.body_text()),
+    };
+    let crop = match q.crop.as_deref().map(parse_crop).transpose() {
+        Ok(c) => c,
+        Err(m) => return error_json(StatusCode::BAD_REQUEST, "bad_request", m),
+    };
+    let request = PictureRequest {
+        scale: q.scale,
+        raw: q.raw.unwrap_or(false),
+        crop,
+        highlight: q.highlight,
+    };
+    match s.pictures.latest(&request).await {
+        Ok(p) => {
+            let mut r = (
+                [
+                    (header::CONTENT_TYPE, "image/png"),
+                    (header::CACHE_CONTROL, "no-store"),
+                ],
+                p.png.clone(),
+            )
+                .into_response();
+            let h = r.headers_mut();
+            h.insert("x-frame-seq", HeaderValue::from(p.seq));
+            if let Ok(v) = HeaderValue::from_str(&format!("{:.1}", p.captured_unix_ms)) {
+                h.insert("x-frame-captured-unix-ms", v);
+            }
+            if let Some(id) = p.request.highlight {
+                h.insert("x-highlight", HeaderValue::from(id));
+            }
+            r
+        }
+        Err(PictureError::NoFrame) => error_json(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "no_result",
+            "no frame analysed yet".into(),
+        ),
+        Err(e @ PictureError::BadOption { .. }) => {
+            error_json(StatusCode::BAD_REQUEST, "bad_request", e.to_string())
+        }
+        Err(e) => error_json(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()),
+    }
+}
+
+/// What the page's table needs of a result: everything but the skeletons'
+/// pixels (the picture shows them), so that an event is a few hundred bytes
+/// per fibre rather than the full document.
+pub fn frame_event(hub: &Hub, p: &Published) -> serde_json::Value {
+    let r = &p.result;
+    let objects: Vec<_> = r
+        .objects
+        .iter()
+        .map(|o| {
+            serde_json::json!({
+                "id": o.id,
+                "track_id": o.track_id,
+                "status": o.status,
+                "bbox_px": o.bbox_px,
+                "area_px": o.area_px,
+                "length_um": o.length_um,
+                "curl": o.curl,
+                "width_um": o.width_um,
+                "clearance_um": o.clearance_um,
+                "grasp": o.grasp,
+                "stable_frames": o.stable_frames,
+            })
+        })
+        .collect();
+    let now = SystemTime::now();
+    serde_json::json!({
+        "seq": p.seq,
+        "captured_unix_ms": p.frame.captured_unix_ms,
+        "analysis_ms": p.frame.analysis_ms,
+        "age_ms": p.age_ms(now),
+        "fresh": hub.is_fresh(p, now),
+        "width": r.width,
+        "height": r.height,
+        "um_per_px": r.um_per_px,
+        "ring": r.ring,
+        "objects": objects,
+    })
+}
+
+/// One page's event stream: its permit, the results it has not seen, the clock.
+struct Viewer {
+    state: WebState,
+    results: broadcast::Receiver<Arc<Published>>,
+    tick: tokio::time::Interval,
+    /// The latest result at connection time, sent first.
+    first: Option<Arc<Published>>,
+    /// Held for the stream's life.
+    _permit: OwnedSemaphorePermit,
+}
+
+async fn events(State(s): State<WebState>) -> Response {
+    let permit = match s.viewers.clone().try_acquire_owned() {
+        Ok(p) => p,
+        Err(_) => {
+            return error_json(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "too_many_viewers",
+                format!(
+                    "the page already has its maximum of {} viewers",
+                    s.max_viewers
+                ),
+            )
+        }
+    };
+    let hub = s.pictures.hub().clone();
+    let viewer = Viewer {
+        results: hub.subscribe(),
+        first: hub.latest(),
+        tick: tokio::time::interval(STATUS_EVERY),
+        state: s,
+        _permit: permit,
+    };
+    Sse::new(stream(viewer))
+        .keep_alive(KeepAlive::new().interval(Duration::from_secs(15)))
+        .into_response()
+}
+
+fn stream(viewer: Viewer) -> impl Stream<Item = Result<Event, Infallible>> {
+    futures::stream::unfold(viewer, |mut v| async move {
+        if let Some(p) = v.first.take() {
+            let ev = frame(&v.state, &p);
+            return Some((Ok(ev), v));
+        }
+        let mut stopping = v.state.stopping.clone();
+        if *stopping.borrow() {
+            return None;
+        }
+        let ev = tokio::select! {
+            _ = stopping.changed() => return None,
+            _ = v.tick.tick() => Event::default().event("status").data(status_doc(&v.state).to_string()),
+            r = v.results.recv() => match r {
+                Ok(p) => frame(&v.state, &p),
+                // A viewer that fell behind skips to the newest results.
+                Err(broadcast::error::RecvError::Lagged(n)) => Event::default().comment(format!("skipped {n}")),
+                Err(broadcast::error::RecvError::Closed) => return None,
+            },
+        };
+        Some((Ok(ev), v))
+    })
+}
+
+fn frame(s: &WebState, p: &Published) -> Event {
+    Event::default()
+        .event("frame")
+        .id(p.seq.to_string())
+        .data(frame_event(s.pictures.hub(), p).to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crops_parse_or_say_why_not() {
+        assert_eq!(parse_crop("1,2,3,4"), Ok([1, 2, 3, 4]));
+        assert_eq!(parse_crop(" 10, 20 ,30,40"), Ok([10, 20, 30, 40]));
+        for bad in ["1,2,3", "1,2,3,4,5", "a,b,c,d", "-1,0,5,5", ""] {
+            let e = parse_crop(bad).unwrap_err();
+            assert!(e.contains("crop"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_page_needs_nothing_from_outside() {
+        for (name, text) in [
+            ("index.html", INDEX_HTML),
+            ("app.js", APP_JS),
+            ("style.css", STYLE_CSS),
+        ] {
+            for external in ["http://", "https://", "//cdn", "@import"] {
+                assert!(!text.contains(external), "{name} refers to {external}");
+            }
+        }
+        assert!(INDEX_HTML.contains("/app.js") && INDEX_HTML.contains("/style.css"));
+    }
+}

@@ -1,0 +1,95 @@
+//! `snapshot`: a picture of the latest analysed frame, as PNG in the JSON.
+//!
+//! `{"cmd":"snapshot"}` answers with the overlay (ring, fibres coloured by
+//! status, grasp points and axis, ids, legend) of the newest frame:
+//! `{"ok":true,"seq":..,"captured_unix_ms":..,"width":..,"height":..,
+//! "format":"png","png_base64":".."}`. Options: `"scale": 0.5` (size
+//! relative to the frame, 1/64..=4), `"raw": true` (the frame without the
+//! drawing), `"crop": [x, y, w, h]` (a region, in frame pixels) and
+//! `"highlight": ID` (emphasise one object). Pictures come from the shared,
+//! rate-capped [`Pictures`](crate::live::Pictures): asking costs the
+//! analysis nothing.
+
+use base64::Engine as _;
+use serde::Deserialize;
+
+use super::Context;
+use crate::live::{PictureError, PictureRequest};
+use crate::server::connection::Connection;
+use crate::server::error::CmdError;
+
+/// The request's options.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Snapshot {
+    /// Size relative to the frame.
+    #[serde(default)]
+    pub scale: Option<f64>,
+    /// The frame without the overlay.
+    #[serde(default)]
+    pub raw: bool,
+    /// `[x, y, w, h]` in frame pixels.
+    #[serde(default)]
+    pub crop: Option<[u32; 4]>,
+    /// The object to emphasise, by `id`.
+    #[serde(default)]
+    pub highlight: Option<u32>,
+}
+
+impl Snapshot {
+    /// The picture's options.
+    pub fn request(&self) -> PictureRequest {
+        PictureRequest {
+            scale: self.scale,
+            raw: self.raw,
+            crop: self.crop,
+            highlight: self.highlight,
+        }
+    }
+
+    /// Answers with the picture, or `bad_request` naming the option, or `no_result`.
+    pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
+        let request = self.request();
+        let mut outcome = ctx.pictures.latest(&request).await;
+        if matches!(outcome, Err(PictureError::NoFrame)) {
+            // Like `latest`: a service just started gets a moment for its first frame.
+            if ctx
+                .hub
+                .wait_newer(None, ctx.settings.latest_wait_timeout)
+                .await
+                .is_some()
+            {
+                outcome = ctx.pictures.latest(&request).await;
+            }
+        }
+        let line = match outcome {
+            Ok(p) => serde_json::json!({
+                "ok": true,
+                "seq": p.seq,
+                "captured_unix_ms": p.captured_unix_ms,
+                "width": p.width,
+                "height": p.height,
+                "scale": p.request.scale(),
+                "raw": p.request.raw,
+                "crop": p.request.crop,
+                "highlight": p.request.highlight,
+                "format": "png",
+                "png_base64": base64::engine::general_purpose::STANDARD.encode(&p.png),
+            })
+            .to_string(),
+            Err(PictureError::NoFrame) => CmdError::new(
+                "no_result",
+                format!(
+                    "no frame analysed yet (waited {} ms)",
+                    ctx.settings.latest_wait_timeout.as_millis()
+                ),
+            )
+            .to_line(),
+            Err(e @ PictureError::BadOption { .. }) => {
+                CmdError::bad_request(format!("snapshot: {e}")).to_line()
+            }
+            Err(e @ PictureError::Render(_)) => CmdError::new("internal", e.to_string()).to_line(),
+        };
+        conn.write_line(&line).await
+    }
+}
