@@ -1,10 +1,154 @@
-//! `fibregrasp synth`.
+//! `fibregrasp synth`: renders synthetic scenes with their ground truth.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use fibregrasp::config::Config;
+use fibregrasp::params::Polarity;
+use fibregrasp::synth::{render, SceneSpec};
 
 /// Arguments of `fibregrasp synth`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Seed of the first scene; scene i uses seed + i.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number of scenes.
+    #[arg(long, default_value_t = 1)]
+    pub count: u32,
+    /// Directory for scene_NNNN.png and scene_NNNN.json (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Range of the number of fibres of 1 mm or more per scene, e.g. 4..55.
+    #[arg(long, value_parser = parse_range)]
+    pub fibres: Option<(u32, u32)>,
+    /// Image size, e.g. 2452x2056.
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Scale in µm per pixel.
+    #[arg(long)]
+    pub um_per_px: Option<f64>,
+    /// Leave out the plastic ring.
+    #[arg(long)]
+    pub no_ring: bool,
+    /// Bright fibres on dark (polarised backlight) or dark on bright.
+    #[arg(long, value_enum, default_value = "bright")]
+    pub polarity: PolarityArg,
+    /// Configuration whose `[analysis]` parameters the oracle applies.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+/// `--polarity`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum PolarityArg {
+    /// Bright fibres on a dark background.
+    Bright,
+    /// Dark fibres on a bright background.
+    Dark,
+}
+
+fn parse_range(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("expected A..B, e.g. 4..55, got {s:?}"))?;
+    let a: u32 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad lower bound in {s:?}"))?;
+    let b: u32 = b
+        .trim()
+        .trim_start_matches('=')
+        .parse()
+        .map_err(|_| format!("bad upper bound in {s:?}"))?;
+    if a > b {
+        return Err(format!("empty range {s:?}"));
+    }
+    Ok((a, b))
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WxH, e.g. 2452x2056, got {s:?}"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height in {s:?}"))?;
+    Ok((w, h))
+}
+
+/// The scene description the arguments ask for.
+pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
+    let mut spec = SceneSpec::default();
+    if let Some(path) = &args.config {
+        spec.params = Config::load(path)?.analysis;
+        spec.um_per_px = spec.params.um_per_px;
+    }
+    if let Some((a, b)) = args.fibres {
+        spec.fibres_min = a;
+        spec.fibres_max = b;
+    }
+    if let Some((w, h)) = args.size {
+        spec.width = w;
+        spec.height = h;
+    }
+    if let Some(s) = args.um_per_px {
+        spec.um_per_px = s;
+    }
+    spec.ring = !args.no_ring;
+    spec.polarity = match args.polarity {
+        PolarityArg::Bright => Polarity::Bright,
+        PolarityArg::Dark => Polarity::Dark,
+    };
+    Ok(spec)
+}
 
 /// Runs the subcommand; returns the exit code.
-pub fn run(_args: Args) -> anyhow::Result<i32> {
-    anyhow::bail!("`synth` is not available yet")
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    let spec = match spec_of(&args) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("fibregrasp synth: {e:#}");
+            return Ok(2);
+        }
+    };
+    if let Err(e) = spec.validate() {
+        eprintln!("fibregrasp synth: {e}");
+        return Ok(2);
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    for i in 0..args.count {
+        let seed = args.seed.wrapping_add(i as u64);
+        let scene = render(&spec, seed);
+        let stem = args.out.join(format!("scene_{i:04}"));
+        let png = stem.with_extension("png");
+        scene
+            .image
+            .save(&png)
+            .with_context(|| format!("cannot write {}", png.display()))?;
+        let json = stem.with_extension("json");
+        let file = std::fs::File::create(&json)
+            .with_context(|| format!("cannot write {}", json.display()))?;
+        serde_json::to_writer(std::io::BufWriter::new(file), &scene.truth)
+            .with_context(|| format!("cannot write {}", json.display()))?;
+        let graspable = scene
+            .truth
+            .fibres
+            .iter()
+            .filter(|f| f.oracle.grasp.is_some())
+            .count();
+        println!(
+            "{}  seed {seed}  {} fibres, {} graspable (oracle)",
+            png.display(),
+            scene.truth.fibres.len(),
+            graspable
+        );
+    }
+    Ok(0)
 }

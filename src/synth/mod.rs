@@ -1,1 +1,364 @@
 //! Synthetic polarised-backlight fibre scenes with exact ground truth.
+//!
+//! A scene is made in two steps: [`generate`] draws a random [`Layout`] (the
+//! ring, fibres and trash as sub-pixel geometry with brightness), and
+//! [`render_layout`] rasterises it with blur, vignetting and noise and
+//! computes its [`GroundTruth`], including the oracle (the paper's rules on
+//! the true centrelines). [`render`] does both from one seed.
+//!
+//! ```
+//! use fibregrasp::synth::{render, SceneSpec};
+//! let spec = SceneSpec { width: 400, height: 300, ring: false, fibres_min: 3, fibres_max: 3,
+//!                        ..SceneSpec::default() };
+//! let a = render(&spec, 7);
+//! assert_eq!((a.image.width(), a.image.height()), (400, 300));
+//! assert_eq!(a.image, render(&spec, 7).image); // same seed, same bytes
+//! assert!(a.truth.fibres.len() >= 3);
+//! ```
+//!
+//! Sequences (a drifting scene, for tracking) move the layout and render again:
+//!
+//! ```
+//! use fibregrasp::synth::{generate, render_layout, SceneSpec};
+//! let spec = SceneSpec { width: 400, height: 300, ring: false, ..SceneSpec::default() };
+//! let layout = generate(&spec, 1);
+//! let first = render_layout(&spec, &layout, 1, 100);
+//! let later = render_layout(&spec, &layout.moved(5.0, -2.0, 1.5), 1, 101);
+//! assert_eq!(first.truth.fibres.len(), later.truth.fibres.len()); // ids are stable
+//! ```
+
+use image::GrayImage;
+use serde::{Deserialize, Serialize};
+
+use crate::params::{AnalysisParams, ParamError, Polarity};
+
+mod geom;
+pub mod layout;
+mod noise;
+mod raster;
+pub mod truth;
+
+pub use layout::{generate, FibreKind, FibreShape, Layout, Role, Speck};
+pub use truth::{
+    DimStretch, Exclusion, FibreTruth, GroundTruth, Oracle, RingTruth, SpeckTruth, TRUTH_SCHEMA,
+};
+
+/// What to draw.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneSpec {
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Scale (µm per px); all physical sizes are converted with it.
+    pub um_per_px: f64,
+    /// Fewest fibres of 1 mm or more (fines come on top).
+    pub fibres_min: u32,
+    /// Most fibres of 1 mm or more.
+    pub fibres_max: u32,
+    /// Draw the plastic ring (inner diameter `ring_inner_diameter_um`).
+    pub ring: bool,
+    /// Inner diameter of the ring (µm); the paper's sticker has 16 mm.
+    pub ring_inner_diameter_um: f64,
+    /// Bright fibres on dark (polarised backlight) or the inverse.
+    pub polarity: Polarity,
+    /// Add fines (fragments below 1 mm).
+    pub fines: bool,
+    /// Add trash specks.
+    pub trash: bool,
+    /// Add the deliberate hard cases: crossings, entangled pairs, fibres
+    /// closer than d_min, fibres touching the ring, isolated straight fibres.
+    pub hard_cases: bool,
+    /// σ of the optics blur (px).
+    pub blur_sigma_px: f64,
+    /// σ of the sensor's read noise (grey levels).
+    pub noise_sigma: f64,
+    /// The parameters the oracle applies (its `um_per_px` is replaced by the
+    /// scene's). The renderer designs its contrasts around their threshold.
+    pub params: AnalysisParams,
+}
+
+impl Default for SceneSpec {
+    /// A full Manta G-504B frame at 11 µm/px with the ring and 4–55 fibres.
+    fn default() -> Self {
+        SceneSpec {
+            width: 2452,
+            height: 2056,
+            um_per_px: 11.0,
+            fibres_min: 4,
+            fibres_max: 55,
+            ring: true,
+            ring_inner_diameter_um: 16_000.0,
+            polarity: Polarity::Bright,
+            fines: true,
+            trash: true,
+            hard_cases: true,
+            blur_sigma_px: 0.9,
+            noise_sigma: 2.5,
+            params: AnalysisParams::default(),
+        }
+    }
+}
+
+impl SceneSpec {
+    /// Checks every value, naming the first bad one.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if !(16..=16_384).contains(&self.width) {
+            return Err(ParamError::new(
+                "width",
+                format!("must be within 16..=16384, got {}", self.width),
+            ));
+        }
+        if !(16..=16_384).contains(&self.height) {
+            return Err(ParamError::new(
+                "height",
+                format!("must be within 16..=16384, got {}", self.height),
+            ));
+        }
+        if !(self.um_per_px.is_finite() && (0.5..=100.0).contains(&self.um_per_px)) {
+            return Err(ParamError::new(
+                "um_per_px",
+                format!("must be within 0.5..=100, got {}", self.um_per_px),
+            ));
+        }
+        if self.fibres_min > self.fibres_max {
+            return Err(ParamError::new(
+                "fibres",
+                format!("range {}..{} is empty", self.fibres_min, self.fibres_max),
+            ));
+        }
+        if self.fibres_max > 1000 {
+            return Err(ParamError::new(
+                "fibres",
+                format!("at most 1000 fibres, got {}", self.fibres_max),
+            ));
+        }
+        if !(self.ring_inner_diameter_um.is_finite() && self.ring_inner_diameter_um > 0.0) {
+            return Err(ParamError::new(
+                "ring_inner_diameter_um",
+                "must be a positive number",
+            ));
+        }
+        if !(self.blur_sigma_px.is_finite() && (0.0..=10.0).contains(&self.blur_sigma_px)) {
+            return Err(ParamError::new("blur_sigma_px", "must be within 0..=10"));
+        }
+        if !(self.noise_sigma.is_finite() && (0.0..=50.0).contains(&self.noise_sigma)) {
+            return Err(ParamError::new("noise_sigma", "must be within 0..=50"));
+        }
+        self.oracle_params().validate()
+    }
+
+    /// The oracle's parameters: `params` at the scene's scale and polarity.
+    pub fn oracle_params(&self) -> AnalysisParams {
+        AnalysisParams {
+            um_per_px: self.um_per_px,
+            polarity: self.polarity,
+            ring: self.ring,
+            ..self.params.clone()
+        }
+    }
+}
+
+/// A rendered scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The 8-bit grey image.
+    pub image: GrayImage,
+    /// What is really in it.
+    pub truth: GroundTruth,
+}
+
+/// Renders the scene of `seed`: the same spec and seed give the same bytes.
+/// `spec` should be valid ([`SceneSpec::validate`]); out-of-range values are
+/// clamped rather than refused.
+pub fn render(spec: &SceneSpec, seed: u64) -> Scene {
+    let layout = generate(spec, seed);
+    render_layout(spec, &layout, seed, seed)
+}
+
+/// Renders a given layout with the noise of `noise_seed`; `seed` is only
+/// recorded in the ground truth. Use it for sequences: move the layout
+/// ([`Layout::moved`], or edit its fibres) and render again.
+pub fn render_layout(spec: &SceneSpec, layout: &Layout, seed: u64, noise_seed: u64) -> Scene {
+    let optics = raster::Optics {
+        blur: spec.blur_sigma_px,
+        noise: spec.noise_sigma,
+        polarity: spec.polarity,
+    };
+    Scene {
+        image: raster::rasterize(layout, &optics, noise_seed),
+        truth: truth::ground_truth(spec, layout, seed),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::Status;
+
+    fn small(ring: bool) -> SceneSpec {
+        SceneSpec {
+            width: 640,
+            height: 480,
+            ring,
+            ..SceneSpec::default()
+        }
+    }
+
+    #[test]
+    fn a_lone_straight_fibre_has_the_length_and_grasp_points_geometry_gives() {
+        let spec = small(false);
+        let mut layout = Layout::empty(&spec);
+        // 2.2 mm = 200 px along x, 36 µm wide.
+        let (a, b) = ([200.0, 240.0], [400.0, 240.0]);
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[a, b],
+            36.0 / 11.0,
+            150.0,
+        ));
+        let scene = render_layout(&spec, &layout, 0, 0);
+        let f = &scene.truth.fibres[0];
+        assert!((f.length_um - 2200.0).abs() < 1e-6, "{}", f.length_um);
+        assert!((f.width_um - 36.0).abs() < 0.5, "{}", f.width_um);
+        assert!(f.curl.abs() < 1e-3, "{}", f.curl);
+        assert_eq!(f.oracle.status, Some(Status::Graspable));
+        let g = f.oracle.grasp.as_ref().unwrap();
+        // Straight: B and E sit e_min (500 µm = 45.45 px) from each tip.
+        let e_min = 500.0 / 11.0;
+        let (p, q) = (g.points_px[0], g.points_px[1]);
+        let (near, far) = if p[0] < q[0] { (p, q) } else { (q, p) };
+        assert!((near[0] - (a[0] + e_min)).abs() < 0.01, "{near:?}");
+        assert!((far[0] - (b[0] - e_min)).abs() < 0.01, "{far:?}");
+        assert!((near[1] - 240.0).abs() < 1e-9 && (far[1] - 240.0).abs() < 1e-9);
+        assert!((g.span_um - (2200.0 - 1000.0)).abs() < 0.1, "{}", g.span_um);
+        assert_eq!(g.axis_deg, 0.0);
+        assert_eq!(f.clearance_um, spec.params.clearance_search_um);
+        // And the image shows it: bright on the centreline, dark beside it.
+        assert!(scene.image.get_pixel(300, 240)[0] > 100);
+        assert!(scene.image.get_pixel(300, 250)[0] < 40);
+    }
+
+    #[test]
+    fn two_crossing_fibres_are_one_overlapping_blob() {
+        let spec = small(false);
+        let mut layout = Layout::empty(&spec);
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[[150.0, 240.0], [450.0, 240.0]],
+            3.0,
+            150.0,
+        ));
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[[300.0, 100.0], [320.0, 380.0]],
+            3.0,
+            150.0,
+        ));
+        let t = render_layout(&spec, &layout, 0, 0).truth;
+        assert_eq!(t.fibres[0].overlaps, vec![1]);
+        assert_eq!(t.fibres[0].blob, t.fibres[1].blob);
+        assert_eq!(t.fibres[0].oracle.status, Some(Status::Overlapping));
+        assert_eq!(t.fibres[1].oracle.status, Some(Status::Overlapping));
+    }
+
+    #[test]
+    fn a_neighbour_within_d_min_makes_a_fibre_too_close() {
+        let spec = small(false);
+        let mut layout = Layout::empty(&spec);
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[[150.0, 200.0], [450.0, 200.0]],
+            3.0,
+            150.0,
+        ));
+        // 30 px below: edge at 30 − 1.5 = 28.5 px = 313.5 µm < d_min.
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[[150.0, 230.0], [450.0, 230.0]],
+            3.0,
+            150.0,
+        ));
+        let t = render_layout(&spec, &layout, 0, 0).truth;
+        assert!(t.fibres[0].overlaps.is_empty());
+        assert!(
+            (t.fibres[0].clearance_um - 28.5 * 11.0).abs() < 0.1,
+            "{}",
+            t.fibres[0].clearance_um
+        );
+        assert_eq!(t.fibres[0].oracle.status, Some(Status::TooClose));
+    }
+
+    #[test]
+    fn fibres_touching_the_ring_and_short_blobs_are_not_objects() {
+        let spec = SceneSpec {
+            width: 1600,
+            height: 1600,
+            ..SceneSpec::default()
+        };
+        let mut layout = Layout::empty(&spec);
+        let c = layout.ring.as_ref().unwrap().center;
+        let r = layout.ring.as_ref().unwrap().inner_radius;
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[[c[0] + r - 150.0, c[1]], [c[0] + r + 2.0, c[1]]],
+            3.0,
+            150.0,
+        ));
+        // 0.55 mm: trash.
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Fine,
+            &[[c[0], c[1]], [c[0] + 50.0, c[1]]],
+            2.0,
+            150.0,
+        ));
+        let t = render_layout(&spec, &layout, 0, 0).truth;
+        assert!(t.fibres[0].touches_ring);
+        assert_eq!(t.fibres[0].oracle.excluded, Some(Exclusion::TouchesRing));
+        assert_eq!(t.fibres[1].oracle.excluded, Some(Exclusion::Trash));
+        assert!(!t.fibres[1].oracle.object);
+    }
+
+    #[test]
+    fn same_seed_same_bytes_and_truth_round_trips() {
+        let spec = small(true);
+        let a = render(&spec, 11);
+        let b = render(&spec, 11);
+        assert_eq!(a.image.as_raw(), b.image.as_raw());
+        let json = serde_json::to_string(&a.truth).unwrap();
+        let back: GroundTruth = serde_json::from_str(&json).unwrap();
+        assert!(back == a.truth);
+        assert_ne!(render(&spec, 12).image.as_raw(), a.image.as_raw());
+    }
+
+    #[test]
+    fn full_frames_have_the_requested_fibres_and_hard_cases() {
+        let spec = SceneSpec::default();
+        let s = render(&spec, 3);
+        assert_eq!((s.image.width(), s.image.height()), (2452, 2056));
+        let long = s
+            .truth
+            .fibres
+            .iter()
+            .filter(|f| f.kind != FibreKind::Fine)
+            .count();
+        assert!((4..=55).contains(&long), "{long}");
+        let roles: std::collections::HashSet<Role> =
+            s.truth.fibres.iter().map(|f| f.role).collect();
+        for r in [
+            Role::Entangled,
+            Role::Crossing,
+            Role::NearPair,
+            Role::RingTouch,
+            Role::Isolated,
+        ] {
+            assert!(roles.contains(&r), "no {r:?} in {roles:?}");
+        }
+        assert!(s
+            .truth
+            .fibres
+            .iter()
+            .any(|f| f.oracle.status == Some(Status::Graspable)));
+    }
+}
