@@ -10,6 +10,7 @@ use serde::Deserialize;
 
 use crate::imageio::ImageLimits;
 use crate::params::{key_of_toml_error, AnalysisParams};
+use crate::track::TrackingParams;
 
 /// A configuration that cannot be used, naming the key (or the file).
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +53,8 @@ pub struct Config {
     pub analysis: AnalysisParams,
     /// `[image]`: limits on and conversion of input images.
     pub image: ImageLimits,
+    /// `[tracking]`: how fibres keep their ids across frames.
+    pub tracking: TrackingParams,
 }
 
 impl Config {
@@ -89,6 +92,9 @@ impl Config {
         self.image
             .validate()
             .map_err(|e| invalid("image", e.key, e.message))?;
+        self.tracking
+            .validate()
+            .map_err(|e| invalid("tracking", e.key, e.message))?;
         Ok(())
     }
 }
@@ -108,6 +114,8 @@ mod tests {
         assert!(e.to_string().contains("analysis.d_min_um"), "{e}");
         let e = Config::from_toml_str("[analysis]\nbogus = 1\n", "t").unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
+        let e = Config::from_toml_str("[tracking]\nmotion_min_inliers = 1\n", "t").unwrap_err();
+        assert!(e.to_string().contains("tracking.motion_min_inliers"), "{e}");
         let e = Config::from_toml_str("[nosuch]\n", "t").unwrap_err();
         assert!(e.to_string().contains("nosuch"), "{e}");
     }
@@ -120,5 +128,6 @@ mod example_file {
         let text = include_str!("../config/fibregrasp.toml");
         let cfg = super::Config::from_toml_str(text, "config/fibregrasp.toml").unwrap();
         assert_eq!(cfg.analysis, crate::params::AnalysisParams::default());
+        assert_eq!(cfg.tracking, crate::track::TrackingParams::default());
     }
 }

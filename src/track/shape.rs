@@ -1,0 +1,252 @@
+//! What the tracker sees of a fibre: a few points along its skeleton, where
+//! it lies, and measures of its size that do not change when the scene turns.
+
+use super::motion::Rigid;
+use crate::contract::FibreObject;
+
+/// Skeleton points kept per fibre: 32 points along a 4 mm fibre (364 px) are
+/// 12 px apart, and the distance to the polyline through them (for ordered
+/// skeletons) is exact to well under a pixel for a smooth fibre.
+pub const SAMPLES: usize = 32;
+
+/// A fibre as the tracker compares it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shape {
+    /// Up to [`SAMPLES`] skeleton points, pixels; for single fibres in order
+    /// from one end to the other (the polyline through them is the fibre).
+    pub samples: Vec<[f64; 2]>,
+    /// Whether `samples` is ordered along the fibre (single fibres), so that
+    /// distances are taken to the polyline rather than to the points.
+    pub ordered: bool,
+    /// Mean of the skeleton pixels.
+    pub centroid: [f64; 2],
+    /// Direction of the principal axis of the skeleton pixels, radians
+    /// (meaningful modulo π).
+    pub axis_rad: f64,
+    /// Extent of the skeleton along its principal axis, px (turn-invariant).
+    pub major_px: f64,
+    /// Extent across the principal axis, px (turn-invariant).
+    pub minor_px: f64,
+}
+
+impl Shape {
+    /// The shape of an analysed object, from its skeleton (or, if the
+    /// skeleton is empty, the centre of its bounding box).
+    pub fn of(object: &FibreObject) -> Shape {
+        let pts = &object.skeleton_px;
+        if pts.is_empty() {
+            let b = object.bbox_px;
+            let c = [
+                (b[0] as f64 + b[2] as f64) / 2.0,
+                (b[1] as f64 + b[3] as f64) / 2.0,
+            ];
+            return Shape {
+                samples: vec![c],
+                ordered: false,
+                centroid: c,
+                axis_rad: 0.0,
+                major_px: b[2].saturating_sub(b[0]) as f64,
+                minor_px: b[3].saturating_sub(b[1]) as f64,
+            };
+        }
+        let n = pts.len() as f64;
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for p in pts {
+            sx += p[0] as f64;
+            sy += p[1] as f64;
+        }
+        let c = [sx / n, sy / n];
+        let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
+        for p in pts {
+            let (dx, dy) = (p[0] as f64 - c[0], p[1] as f64 - c[1]);
+            cxx += dx * dx;
+            cyy += dy * dy;
+            cxy += dx * dy;
+        }
+        let axis = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+        let (s, co) = axis.sin_cos();
+        let (mut lo, mut hi, mut lo2, mut hi2) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in pts {
+            let (dx, dy) = (p[0] as f64 - c[0], p[1] as f64 - c[1]);
+            let along = dx * co + dy * s;
+            let across = -dx * s + dy * co;
+            lo = lo.min(along);
+            hi = hi.max(along);
+            lo2 = lo2.min(across);
+            hi2 = hi2.max(across);
+        }
+        let k = pts.len();
+        let samples = if k <= SAMPLES {
+            pts.iter().map(|p| [p[0] as f64, p[1] as f64]).collect()
+        } else {
+            // Evenly spread indices, both ends included.
+            (0..SAMPLES)
+                .map(|i| {
+                    let p = pts[i * (k - 1) / (SAMPLES - 1)];
+                    [p[0] as f64, p[1] as f64]
+                })
+                .collect()
+        };
+        Shape {
+            samples,
+            ordered: object.status.is_single_fibre(),
+            centroid: c,
+            axis_rad: axis,
+            major_px: hi - lo,
+            minor_px: hi2 - lo2,
+        }
+    }
+
+    /// The shape moved by `m`.
+    pub fn moved(&self, m: &Rigid) -> Shape {
+        Shape {
+            samples: self.samples.iter().map(|&p| m.apply(p)).collect(),
+            ordered: self.ordered,
+            centroid: m.apply(self.centroid),
+            axis_rad: self.axis_rad + m.angle_rad,
+            major_px: self.major_px,
+            minor_px: self.minor_px,
+        }
+    }
+
+    /// Whether the principal axis is well defined (the skeleton is clearly
+    /// longer than wide), so that the axis can suggest a rotation.
+    pub fn is_elongated(&self) -> bool {
+        self.major_px >= 2.0 * self.minor_px.max(2.0)
+    }
+
+    /// Whether `other` could be this fibre seen again, by size alone
+    /// (extents agree within 20 %, or a few pixels for small ones).
+    pub fn similar_size(&self, other: &Shape) -> bool {
+        let close = |a: f64, b: f64, rel: f64| (a - b).abs() <= (rel * a.max(b)).max(6.0);
+        close(self.major_px, other.major_px, 0.2) && close(self.minor_px, other.minor_px, 0.35)
+    }
+
+    /// Distance from `p` to the fibre: to the polyline through the samples
+    /// when ordered, else to the nearest sample.
+    pub fn distance_to(&self, p: [f64; 2]) -> f64 {
+        let s = &self.samples;
+        if !self.ordered || s.len() < 2 {
+            return s
+                .iter()
+                .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
+                .fold(f64::INFINITY, f64::min);
+        }
+        s.windows(2)
+            .map(|w| segment_distance(p, w[0], w[1]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// How far apart two fibres lie: the mean of the distances from each
+    /// one's samples to the other (symmetric, so a short fibre lying along a
+    /// long one is not "the same").
+    ///
+    /// ```
+    /// use fibregrasp::contract::{FibreObject, Status};
+    /// use fibregrasp::track::Shape;
+    /// let fibre = |dy: u32| FibreObject {
+    ///     id: 0, status: Status::Graspable, bbox_px: [0, dy, 99, dy], area_px: 300,
+    ///     skeleton_px: (0..100).map(|x| [x, dy]).collect(),
+    ///     length_um: None, curl: None, clearance_um: None, width_um: None, grasp: None,
+    ///     track_id: None, stable_frames: None,
+    /// };
+    /// let d = Shape::of(&fibre(10)).distance(&Shape::of(&fibre(13)));
+    /// assert!((d - 3.0).abs() < 1e-9);
+    /// ```
+    pub fn distance(&self, other: &Shape) -> f64 {
+        let one_way = |a: &Shape, b: &Shape| {
+            a.samples.iter().map(|&p| b.distance_to(p)).sum::<f64>() / a.samples.len() as f64
+        };
+        0.5 * (one_way(self, other) + one_way(other, self))
+    }
+}
+
+fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + t * dx - p[0]).hypot(a[1] + t * dy - p[1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::Status;
+
+    fn object(status: Status, skeleton: Vec<[u32; 2]>) -> FibreObject {
+        FibreObject {
+            id: 0,
+            status,
+            bbox_px: [0, 0, 0, 0],
+            area_px: 0,
+            skeleton_px: skeleton,
+            length_um: None,
+            curl: None,
+            clearance_um: None,
+            width_um: None,
+            grasp: None,
+            track_id: None,
+            stable_frames: None,
+        }
+    }
+
+    #[test]
+    fn extents_do_not_change_when_the_fibre_turns() {
+        let straight = object(
+            Status::Graspable,
+            (0..200).map(|x| [x + 100, 300]).collect(),
+        );
+        // The same 200 px fibre at 45°: 142 diagonal pixel steps.
+        let diagonal = object(
+            Status::Graspable,
+            (0..142).map(|i| [100 + i, 300 + i]).collect(),
+        );
+        let (a, b) = (Shape::of(&straight), Shape::of(&diagonal));
+        assert!((a.major_px - 199.0).abs() < 1e-9);
+        assert!((b.major_px - 141.0 * 2f64.sqrt()).abs() < 1e-6);
+        assert!(a.similar_size(&b));
+        assert!((b.axis_rad - std::f64::consts::FRAC_PI_4).abs() < 1e-9);
+        assert!(a.is_elongated());
+    }
+
+    #[test]
+    fn samples_keep_both_ends_in_order() {
+        let o = object(Status::TooClose, (0..300).map(|x| [x, 7]).collect());
+        let s = Shape::of(&o);
+        assert_eq!(s.samples.len(), SAMPLES);
+        assert_eq!(s.samples[0], [0.0, 7.0]);
+        assert_eq!(s.samples[SAMPLES - 1], [299.0, 7.0]);
+        assert!(s.ordered);
+        assert!(!Shape::of(&object(Status::TooLong, o.skeleton_px.clone())).ordered);
+    }
+
+    #[test]
+    fn a_short_fibre_along_a_long_one_is_far_from_it() {
+        let long = Shape::of(&object(
+            Status::Graspable,
+            (0..300).map(|x| [x, 50]).collect(),
+        ));
+        let short = Shape::of(&object(
+            Status::Graspable,
+            (0..100).map(|x| [x, 50]).collect(),
+        ));
+        let default_match = crate::track::TrackingParams::default()
+            .to_pixels(11.0)
+            .match_distance;
+        assert!(long.distance(&short) > default_match);
+        assert_eq!(long.distance(&long), 0.0);
+    }
+
+    #[test]
+    fn an_empty_skeleton_falls_back_to_the_box() {
+        let mut o = object(Status::TooLong, vec![]);
+        o.bbox_px = [10, 20, 30, 60];
+        let s = Shape::of(&o);
+        assert_eq!(s.centroid, [20.0, 40.0]);
+        assert_eq!(s.samples.len(), 1);
+    }
+}
