@@ -4,7 +4,7 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 # Debian packages the build and the tests need.
-APT_PACKAGES := pkg-config libaravis-dev libusb-1.0-0-dev aravis-tools
+APT_PACKAGES := pkg-config libaravis-dev libusb-1.0-0-dev aravis-tools chromium chromium-driver
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: all deps build test demo bench fmt clippy install

@@ -294,6 +294,9 @@ struct Viewer {
     tick: tokio::time::Interval,
     /// The latest result at connection time, sent first.
     first: Option<Arc<Published>>,
+    /// The last frame announced: a result published while the stream opened
+    /// comes both as `first` and from `results`, and is announced once.
+    last_seq: Option<u64>,
     /// Held for the stream's life.
     _permit: OwnedSemaphorePermit,
 }
@@ -316,6 +319,7 @@ async fn events(State(s): State<WebState>) -> Response {
     let viewer = Viewer {
         results: hub.subscribe(),
         first: hub.latest(),
+        last_seq: None,
         tick: tokio::time::interval(STATUS_EVERY),
         state: s,
         _permit: permit,
@@ -328,6 +332,7 @@ async fn events(State(s): State<WebState>) -> Response {
 fn stream(viewer: Viewer) -> impl Stream<Item = Result<Event, Infallible>> {
     futures::stream::unfold(viewer, |mut v| async move {
         if let Some(p) = v.first.take() {
+            v.last_seq = Some(p.seq);
             let ev = frame(&v.state, &p);
             return Some((Ok(ev), v));
         }
@@ -339,7 +344,11 @@ fn stream(viewer: Viewer) -> impl Stream<Item = Result<Event, Infallible>> {
             _ = stopping.changed() => return None,
             _ = v.tick.tick() => Event::default().event("status").data(status_doc(&v.state).to_string()),
             r = v.results.recv() => match r {
-                Ok(p) => frame(&v.state, &p),
+                Ok(p) if v.last_seq.is_some_and(|s| p.seq <= s) => Event::default().comment("seen"),
+                Ok(p) => {
+                    v.last_seq = Some(p.seq);
+                    frame(&v.state, &p)
+                }
                 // A viewer that fell behind skips to the newest results.
                 Err(broadcast::error::RecvError::Lagged(n)) => Event::default().comment(format!("skipped {n}")),
                 Err(broadcast::error::RecvError::Closed) => return None,

@@ -2,4 +2,6 @@
 
 #[cfg(feature = "gige")]
 mod gige;
+mod live;
+mod live_view;
 mod service;

@@ -90,7 +90,7 @@ impl Command {
             "status" => Command::Status(options(&name, obj)?),
             "params" => Command::Params(options(&name, obj)?),
             "set_params" => Command::SetParams(options(&name, obj)?),
-            "snapshot" => Command::Snapshot(options(&name, obj)?),
+            "snapshot" => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
             other => return Err(CmdError::unknown_command(other)),
         })
     }

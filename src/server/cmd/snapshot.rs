@@ -11,7 +11,9 @@
 //! analysis nothing.
 
 use base64::Engine as _;
+use serde::de::DeserializeOwned;
 use serde::Deserialize;
+use serde_json::{Map, Value};
 
 use super::Context;
 use crate::live::{PictureError, PictureRequest};
@@ -36,7 +38,35 @@ pub struct Snapshot {
     pub highlight: Option<u32>,
 }
 
+/// The options, for messages.
+const OPTIONS: &[&str] = &["scale", "raw", "crop", "highlight"];
+
+fn option<T: DeserializeOwned>(key: &str, v: Value) -> Result<T, CmdError> {
+    serde_json::from_value(v).map_err(|e| CmdError::bad_request(format!("snapshot: `{key}`: {e}")))
+}
+
 impl Snapshot {
+    /// Reads the options (the request without `cmd`); an error names the
+    /// option that is wrong.
+    pub fn from_options(options: Map<String, Value>) -> Result<Snapshot, CmdError> {
+        let mut s = Snapshot::default();
+        for (key, v) in options {
+            match key.as_str() {
+                "scale" => s.scale = option(&key, v)?,
+                "raw" => s.raw = option(&key, v)?,
+                "crop" => s.crop = option(&key, v)?,
+                "highlight" => s.highlight = option(&key, v)?,
+                other => {
+                    return Err(CmdError::bad_request(format!(
+                        "snapshot: unknown option `{other}`; known: {}",
+                        OPTIONS.join(", ")
+                    )))
+                }
+            }
+        }
+        Ok(s)
+    }
+
     /// The picture's options.
     pub fn request(&self) -> PictureRequest {
         PictureRequest {
@@ -91,5 +121,34 @@ impl Snapshot {
             Err(e @ PictureError::Render(_)) => CmdError::new("internal", e.to_string()).to_line(),
         };
         conn.write_line(&line).await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Command;
+
+    #[test]
+    fn options_parse_and_bad_ones_are_named() {
+        match Command::parse(r#"{"cmd":"snapshot","scale":0.5,"crop":[1,2,3,4],"raw":true}"#) {
+            Ok(Command::Snapshot(s)) => {
+                assert_eq!(
+                    (s.scale, s.crop, s.raw),
+                    (Some(0.5), Some([1, 2, 3, 4]), true)
+                )
+            }
+            other => panic!("{other:?}"),
+        }
+        for (line, key) in [
+            (r#"{"cmd":"snapshot","crop":[1,2,3]}"#, "`crop`"),
+            (r#"{"cmd":"snapshot","crop":[-1,2,3,4]}"#, "`crop`"),
+            (r#"{"cmd":"snapshot","scale":"big"}"#, "`scale`"),
+            (r#"{"cmd":"snapshot","raw":1}"#, "`raw`"),
+            (r#"{"cmd":"snapshot","zoom":2}"#, "`zoom`"),
+        ] {
+            let e = Command::parse(line).unwrap_err();
+            assert_eq!(e.code, "bad_request");
+            assert!(e.message.contains(key), "{line}: {e}");
+        }
     }
 }

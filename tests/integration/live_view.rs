@@ -1,0 +1,322 @@
+//! The live view's page in a real browser: headless Chromium (Debian's
+//! `chromium` and `chromium-driver`, which `make deps` installs) driven over
+//! WebDriver, against the service replaying generated scenes.
+//!
+//! Set `FIBREGRASP_SCREENSHOT=docs/live-view.png` to save what the browser
+//! shows (the README's picture).
+
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use base64::Engine as _;
+use fantoccini::{Client, ClientBuilder, Locator};
+use fibregrasp::contract::{AnalysisResult, Status};
+use fibregrasp::overlay::{self, OverlayStyle};
+use image::RgbImage;
+use serde_json::{json, Value};
+
+use super::live::{LiveService, Scenes};
+
+/// The system's Chromium.
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+/// Chromium under chromedriver, with a profile of its own; both end with it.
+struct Browser {
+    client: Option<Client>,
+    driver: Child,
+    _profile: tempfile::TempDir,
+}
+
+impl Browser {
+    async fn start() -> Browser {
+        assert!(
+            std::path::Path::new(CHROMIUM).exists(),
+            "{CHROMIUM} is missing: install Debian's chromium and chromium-driver (make deps)"
+        );
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let driver = Command::new("chromedriver")
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver is missing: install Debian's chromium-driver (make deps)");
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(Instant::now() < deadline, "chromedriver did not start");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let profile = tempfile::tempdir().unwrap();
+        let caps = json!({
+            "goog:chromeOptions": {
+                "binary": CHROMIUM,
+                "args": [
+                    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                    "--no-first-run", "--disable-background-networking",
+                    "--disable-component-update", "--disable-sync",
+                    "--disable-dev-shm-usage", "--window-size=1500,1000",
+                    format!("--user-data-dir={}", profile.path().display()),
+                ]
+            }
+        });
+        let mut builder =
+            ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new());
+        builder.capabilities(caps.as_object().unwrap().clone());
+        let client = builder
+            .connect(&format!("http://127.0.0.1:{port}"))
+            .await
+            .expect("a WebDriver session with headless Chromium");
+        Browser {
+            client: Some(client),
+            driver,
+            _profile: profile,
+        }
+    }
+
+    fn client(&self) -> &Client {
+        self.client.as_ref().unwrap()
+    }
+
+    async fn js(&self, script: &str) -> Value {
+        self.client()
+            .execute(script, vec![])
+            .await
+            .unwrap_or_else(|e| panic!("{script}: {e}"))
+    }
+
+    /// Waits until `script` returns something truthy; returns it.
+    async fn until(&self, what: &str, script: &str) -> Value {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let v = self.js(script).await;
+            if !(v.is_null() || v == false) {
+                return v;
+            }
+            assert!(Instant::now() < deadline, "timed out waiting for {what}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    async fn close(mut self) {
+        if let Some(c) = self.client.take() {
+            let _ = c.close().await;
+        }
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = self.driver.kill();
+        let _ = self.driver.wait();
+    }
+}
+
+/// What the page shows at one moment: the picture's frame and pixels and the
+/// table's frame and rows, read in one go.
+struct Shown {
+    seq: u64,
+    highlight: Option<u32>,
+    picture: RgbImage,
+    table_seq: u64,
+    rows: Vec<Value>,
+}
+
+const READ_PAGE: &str = r##"
+const img = document.getElementById("view");
+const c = document.createElement("canvas");
+c.width = img.naturalWidth; c.height = img.naturalHeight;
+c.getContext("2d").drawImage(img, 0, 0);
+const rows = [...document.querySelectorAll("#objects tbody tr")].map((tr) => ({
+  id: Number(tr.dataset.id), status: tr.dataset.status,
+  selected: tr.classList.contains("selected"),
+  cells: [...tr.cells].map((td) => td.textContent) }));
+return { seq: Number(img.dataset.seq), highlight: img.dataset.highlight,
+         png: c.toDataURL("image/png"),
+         table_seq: Number(document.querySelector("#objects tbody").dataset.seq), rows };
+"##;
+
+async fn read_page(b: &Browser) -> Shown {
+    let v = b.js(READ_PAGE).await;
+    let png = v["png"]
+        .as_str()
+        .unwrap()
+        .trim_start_matches("data:image/png;base64,");
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(png)
+        .unwrap();
+    Shown {
+        seq: v["seq"].as_u64().unwrap(),
+        highlight: v["highlight"].as_str().and_then(|s| s.parse().ok()),
+        picture: image::load_from_memory(&png).unwrap().to_rgb8(),
+        table_seq: v["table_seq"].as_u64().unwrap_or(u64::MAX),
+        rows: v["rows"].as_array().unwrap().clone(),
+    }
+}
+
+/// The overlay the page should show of `scene` at the page's default size.
+fn expected(scenes: &Scenes, scene: usize, highlight: Option<u32>) -> RgbImage {
+    let style = OverlayStyle {
+        scale: 0.5,
+        highlight,
+        ..OverlayStyle::default()
+    };
+    overlay::draw(&scenes.images[scene], &scenes.analysis(scene), &style)
+}
+
+/// The table's rows must be the analysis' objects: id, status, length.
+fn assert_table_is(rows: &[Value], result: &AnalysisResult) {
+    let got: Vec<(u64, String, String)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["id"].as_u64().unwrap(),
+                r["status"].as_str().unwrap().to_string(),
+                r["cells"][2].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let want: Vec<(u64, String, String)> = result
+        .objects
+        .iter()
+        .map(|o| {
+            (
+                u64::from(o.id),
+                o.status.as_str().to_string(),
+                o.length_um.map_or("–".to_string(), |l| format!("{l:.0}")),
+            )
+        })
+        .collect();
+    assert_eq!(got, want);
+}
+
+#[tokio::test]
+async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fibre() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = Scenes::write(dir.path(), 2, 960, 800);
+    let (a, b) = (scenes.analysis(0), scenes.analysis(1));
+    assert!(
+        !a.objects.is_empty() && !b.objects.is_empty(),
+        "the scenes must hold objects for the table to list"
+    );
+    assert_ne!(expected(&scenes, 0, None), expected(&scenes, 1, None));
+    let svc = LiveService::start(scenes.files.clone(), scenes.params.clone(), 2.0, false);
+    let browser = Browser::start().await;
+    browser
+        .client()
+        .goto(&format!("http://{}/", svc.web))
+        .await
+        .unwrap();
+
+    // The picture loads, and is the overlay of the frame it names.
+    browser
+        .until(
+            "the first picture",
+            "return Number(document.getElementById('view').dataset.loads || 0) >= 1",
+        )
+        .await;
+    let first = read_page(&browser).await;
+    assert_eq!(
+        first.picture,
+        expected(&scenes, (first.seq % 2) as usize, None)
+    );
+
+    // It changes as frames arrive; the table follows it and lists the objects
+    // the analysis finds in that scene.
+    browser
+        .until(
+            "a newer frame",
+            &format!(
+                "return Number(document.getElementById('view').dataset.seq) > {}",
+                first.seq
+            ),
+        )
+        .await;
+    let shown = loop {
+        let s = read_page(&browser).await;
+        if s.table_seq == s.seq {
+            break s;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert!(shown.seq > first.seq);
+    let scene = (shown.seq % 2) as usize;
+    assert_eq!(shown.picture, expected(&scenes, scene, None));
+    assert_ne!(
+        shown.picture,
+        first.picture.clone(),
+        "the picture did not change"
+    );
+    assert_table_is(&shown.rows, &scenes.analysis(scene));
+
+    // The counters are filled in.
+    browser
+        .until(
+            "the frame rate",
+            "return Number(document.getElementById('c-fps-an').textContent) > 0",
+        )
+        .await;
+    let source = browser
+        .js("return document.getElementById('c-source').textContent")
+        .await;
+    assert_eq!(source, "replay: running");
+
+    // A click on a row highlights that fibre in the picture. Ids are per
+    // frame; both scenes have the one chosen, so every later picture shows it.
+    let result = scenes.analysis(scene);
+    let target = result
+        .objects
+        .iter()
+        .find(|o| {
+            o.status == Status::Graspable && (o.id as usize) < b.objects.len().min(a.objects.len())
+        })
+        .unwrap_or(&result.objects[0])
+        .id;
+    browser
+        .client()
+        .find(Locator::Css(&format!(
+            "#objects tbody tr[data-id='{target}']"
+        )))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .until(
+            "the highlighted picture",
+            &format!("return document.getElementById('view').dataset.highlight === '{target}'"),
+        )
+        .await;
+    let lit = read_page(&browser).await;
+    assert_eq!(lit.highlight, Some(target));
+    let scene = (lit.seq % 2) as usize;
+    assert_ne!(
+        lit.picture,
+        expected(&scenes, scene, None),
+        "the highlighted picture looks like the plain one"
+    );
+    assert_eq!(lit.picture, expected(&scenes, scene, Some(target)));
+    let selected: Vec<u64> = lit
+        .rows
+        .iter()
+        .filter(|r| r["selected"] == true)
+        .map(|r| r["id"].as_u64().unwrap())
+        .collect();
+    assert_eq!(selected, vec![u64::from(target)]);
+
+    if let Ok(path) = std::env::var("FIBREGRASP_SCREENSHOT") {
+        // Let a status event and the outline settle before the picture is taken.
+        tokio::time::sleep(Duration::from_millis(1200)).await;
+        let png = browser.client().screenshot().await.unwrap();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).unwrap();
+        }
+        std::fs::write(&path, png).unwrap();
+    }
+    browser.close().await;
+}
