@@ -105,6 +105,10 @@ fn full_manta_frames_arrive_byte_identical_over_gvsp() {
     cfg.width = Some(w);
     cfg.height = Some(h);
     cfg.frame_rate_hz = Some(9.0);
+    // The kernel charges each datagram's buffer overhead to the socket's
+    // receive buffer; on loopback, large packets keep a full frame within
+    // this machine's net.core.rmem_max (see the gige_loopback benchmark).
+    cfg.packet_size = Some(60_000);
     let mut source = GigeSource::new(cfg).unwrap();
     let (frames, states) = collect(&mut source, 6, Duration::from_secs(30));
     let stats = source.stats();
@@ -284,6 +288,12 @@ fn a_killed_and_restarted_camera_is_reconnected_within_five_seconds() {
                 source.stats()
             );
             if let Next::Frame(_) = source.next() {
+                if frames == 0 {
+                    eprintln!(
+                        "round {round}: first frame {:?} after the camera started",
+                        t0.elapsed()
+                    );
+                }
                 frames += 1;
             }
             record(&source, &mut states);
@@ -299,6 +309,7 @@ fn a_killed_and_restarted_camera_is_reconnected_within_five_seconds() {
             break;
         }
         // Kill it: the watchdog notices, the state says so.
+        let killed = std::time::SystemTime::now();
         camera.kill();
         let t0 = Instant::now();
         while !matches!(source.state(), SourceState::Reconnecting(_)) {
@@ -306,10 +317,10 @@ fn a_killed_and_restarted_camera_is_reconnected_within_five_seconds() {
                 t0.elapsed() < Duration::from_secs(5),
                 "round {round}: loss not noticed"
             );
-            assert!(
-                !matches!(source.next(), Next::Frame(_)),
-                "a frame from a dead camera"
-            );
+            // Frames already received may still be queued; none is newer.
+            if let Next::Frame(f) = source.next() {
+                assert!(f.captured <= killed, "a frame from a dead camera");
+            }
             record(&source, &mut states);
         }
         // Away for a while (the source keeps retrying), then back, with a
