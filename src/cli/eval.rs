@@ -1,10 +1,143 @@
-//! `fibregrasp eval`.
+//! `fibregrasp eval`: analyses synthetic scenes and compares with their
+//! ground truth, as the paper's section 4.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use fibregrasp::config::Config;
+use fibregrasp::eval::{evaluate_scene, read_truth, scene_files, Case, Report, Strictness, Tally};
+use fibregrasp::imageio::read_gray;
+use fibregrasp::overlay::{draw, OverlayStyle};
+use fibregrasp::synth::GroundTruth;
+use image::{Rgb, RgbImage};
+use rayon::prelude::*;
 
 /// Arguments of `fibregrasp eval`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Directory of scene_NNNN.png + scene_NNNN.json (from `fibregrasp synth`).
+    #[arg(long)]
+    pub scenes: PathBuf,
+    /// Configuration whose `[analysis]` parameters the analysis uses
+    /// (default: the parameters each scene's oracle applied).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print the report as a JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Skip the rotation study (four analyses per scene instead of one).
+    #[arg(long)]
+    pub no_rotation: bool,
+    /// Write an overlay of every scene with cases here (NAME_overlay.png):
+    /// the result as `analyze` draws it, the true centrelines of the fibres
+    /// with cases in cyan.
+    #[arg(long)]
+    pub overlays: Option<PathBuf>,
+    /// Exit with 1 when a target is missed.
+    #[arg(long)]
+    pub check: bool,
+}
 
 /// Runs the subcommand; returns the exit code.
-pub fn run(_args: Args) -> anyhow::Result<i32> {
-    anyhow::bail!("`eval` is not available yet")
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    let config = match &args.config {
+        Some(path) => match Config::load(path) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                eprintln!("fibregrasp eval: {e}");
+                return Ok(2);
+            }
+        },
+        None => None,
+    };
+    let limits = config.as_ref().map(|c| c.image.clone()).unwrap_or_default();
+    let files = scene_files(&args.scenes)?;
+    if let Some(dir) = &args.overlays {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let outcomes: Vec<anyhow::Result<Tally>> = files
+        .par_iter()
+        .map(|s| {
+            let truth = read_truth(&s.truth)?;
+            let image = read_gray(&s.image, &limits)?;
+            let params = match &config {
+                Some(c) => c.analysis.clone(),
+                None => truth.params.clone(),
+            };
+            if params != truth.params {
+                tracing::warn!(scene = %s.name, "the analysis parameters differ from the oracle's");
+            }
+            let (tally, result) =
+                evaluate_scene(&s.name, &image, &truth, &params, !args.no_rotation);
+            if let Some(dir) = &args.overlays {
+                if !tally.cases.is_empty() {
+                    write_overlay(dir, &s.name, &image, &truth, &result, &tally.cases)?;
+                }
+            }
+            Ok(tally)
+        })
+        .collect();
+    let mut total = Tally::default();
+    for o in outcomes {
+        total.merge(o?);
+    }
+    let report = Report::new(total, Strictness::Targets);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+        let n = report.cases.len();
+        if n > 0 {
+            println!("\n{n} cases (all of them with --json); the first 40:");
+            for c in report.cases.iter().take(40) {
+                println!(
+                    "  {} {:?} fibre {} object {} truth {} analysis {}: {}",
+                    c.scene,
+                    c.kind,
+                    c.fibre.map_or("-".into(), |f| f.to_string()),
+                    c.object.map_or("-".into(), |o| o.to_string()),
+                    c.truth.map_or("-", |s| s.as_str()),
+                    c.analysis.map_or("-", |s| s.as_str()),
+                    c.detail
+                );
+            }
+        }
+    }
+    Ok(if args.check && !report.all_met() {
+        1
+    } else {
+        0
+    })
+}
+
+fn write_overlay(
+    dir: &Path,
+    name: &str,
+    image: &image::GrayImage,
+    truth: &GroundTruth,
+    result: &fibregrasp::contract::AnalysisResult,
+    cases: &[Case],
+) -> anyhow::Result<()> {
+    let style = OverlayStyle {
+        scale: 0.5,
+        ..OverlayStyle::default()
+    };
+    let mut pic: RgbImage = draw(image, result, &style);
+    let cyan = Rgb([0, 255, 255]);
+    for c in cases {
+        let Some(fid) = c.fibre else { continue };
+        let Some(f) = truth.fibres.get(fid as usize) else {
+            continue;
+        };
+        for p in &f.centreline_px {
+            let (x, y) = ((p[0] * style.scale) as i64, (p[1] * style.scale) as i64);
+            if x >= 0 && y >= 0 && (x as u32) < pic.width() && (y as u32) < pic.height() {
+                pic.put_pixel(x as u32, y as u32, cyan);
+            }
+        }
+    }
+    let path = dir.join(format!("{name}_overlay.png"));
+    pic.save(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
 }
