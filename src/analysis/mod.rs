@@ -1,32 +1,420 @@
 //! The paper's fibre detection and inspection, as a pure library: an image in,
 //! an [`AnalysisResult`] out. Nothing here knows of cameras, threads or sockets.
+//!
+//! One module per stage, each a pure function over image buffers:
+//! [`threshold`] → [`label`] → [`ring`] → trash removal by [`geometry`]'s
+//! Feret diameter → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
+//! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
+//! After labelling, every stage works on one blob's bounding box (grown by a
+//! small pad), never on the whole image again.
+
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::time::Instant;
 
 use image::GrayImage;
 
-use crate::contract::{AnalysisResult, Timing, SCHEMA};
-use crate::params::{AnalysisParams, Threshold};
+use crate::contract::{AnalysisResult, FibreObject, Grasp, Ring, Status, Timing, SCHEMA};
+use crate::params::{AnalysisParams, PixelParams};
 
+pub mod centreline;
+pub mod clearance;
+pub mod closing;
+pub mod draw;
+pub mod geometry;
 pub mod grasp;
+pub mod label;
 pub mod polyline;
+pub mod prune;
+pub mod ring;
+pub mod skeleton;
+pub mod threshold;
+pub mod width;
+
+use geometry::PIXEL_EXTENT;
+use grasp::{GraspRules, GraspSearch};
+use label::{Connectivity, Labelling};
+use polyline::Polyline;
+
+/// Stage timings, accumulated over blobs.
+struct Stopwatch {
+    stages: BTreeMap<String, f64>,
+    last: Instant,
+}
+
+impl Stopwatch {
+    fn new() -> Self {
+        Stopwatch {
+            stages: BTreeMap::new(),
+            last: Instant::now(),
+        }
+    }
+
+    /// Charges the time since the last lap to `stage`.
+    fn lap(&mut self, stage: &str) {
+        let now = Instant::now();
+        let ms = (now - self.last).as_secs_f64() * 1e3;
+        *self.stages.entry(stage.to_string()).or_insert(0.0) += ms;
+        self.last = now;
+    }
+}
 
 /// Analyses one grey image with validated parameters.
 pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
-    let start = std::time::Instant::now();
-    let threshold_used = match params.threshold {
-        Threshold::Fixed(t) => t,
-        Threshold::Auto => 0,
+    let start = Instant::now();
+    let pp = params.to_pixels();
+    let mut sw = Stopwatch::new();
+
+    // 1. Binarisation.
+    let grey: Cow<GrayImage> = if pp.invert {
+        Cow::Owned(threshold::invert(image))
+    } else {
+        Cow::Borrowed(image)
     };
+    let hist = sampled_histogram(&grey);
+    let t = pp
+        .threshold
+        .unwrap_or_else(|| threshold::triangle_threshold(&hist));
+    let background = threshold::background_level(&hist) as f64;
+    let mask = threshold::binarize(&grey, t);
+    sw.lap("threshold");
+
+    // 2. Labelling.
+    let lab = label::label(&mask, Connectivity::Eight);
+    drop(mask);
+    sw.lap("label");
+
+    // 3. Ring and region of interest.
+    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin);
+    sw.lap("ring");
+
+    let ctx = BlobContext {
+        lab: &lab,
+        grey: &grey,
+        pp: &pp,
+        background,
+        rules: GraspRules::from_params(&pp),
+        um_per_px: params.um_per_px,
+    };
+    let mut objects = Vec::new();
+    for b in 0..lab.blobs.len() {
+        if !region.contains_blob(&lab, b) {
+            continue;
+        }
+        // 4. Trash removal by Feret diameter (the bounding box's diagonal
+        // bounds it, which spares the hull of most specks).
+        let [x0, y0, x1, y1] = lab.blobs[b].bbox;
+        let diag = ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT;
+        if diag < pp.l_min {
+            sw.lap("trash");
+            continue;
+        }
+        let hull = geometry::blob_hull(&lab, b);
+        let feret = geometry::diameter(&hull) + PIXEL_EXTENT;
+        sw.lap("trash");
+        if feret < pp.l_min {
+            continue;
+        }
+        let mut obj = ctx.inspect(b, &hull, feret > pp.l_max, &mut sw);
+        obj.id = objects.len() as u32;
+        objects.push(obj);
+    }
+
+    let ring = region.circle().map(|c| Ring {
+        center_px: c.center,
+        inner_radius_px: c.radius,
+    });
     AnalysisResult {
         schema: SCHEMA.to_string(),
         width: image.width(),
         height: image.height(),
         um_per_px: params.um_per_px,
-        params: params.to_document(threshold_used),
-        ring: None,
-        objects: Vec::new(),
+        params: params.to_document(t),
+        ring,
+        objects,
         timing_ms: Timing {
             total: start.elapsed().as_secs_f64() * 1e3,
-            ..Default::default()
+            stages: sw.stages,
         },
     }
 }
+
+/// The histogram of every second row: enough for the triangle threshold and
+/// the background level at a quarter of the cost.
+fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
+    let mut h = [0u32; 256];
+    let w = img.width() as usize;
+    if w == 0 {
+        return h;
+    }
+    for row in img.as_raw().chunks_exact(w).step_by(2) {
+        for &v in row {
+            h[v as usize] += 1;
+        }
+    }
+    h
+}
+
+/// What every blob's inspection needs from the whole image.
+struct BlobContext<'a> {
+    lab: &'a Labelling,
+    grey: &'a GrayImage,
+    pp: &'a PixelParams,
+    background: f64,
+    rules: GraspRules,
+    um_per_px: f64,
+}
+
+/// A blob's pixels in a padded window of its bounding box.
+struct Window {
+    /// Image coordinates of the buffer's pixel (0, 0).
+    ox: i64,
+    oy: i64,
+    w: usize,
+    buf: Vec<u8>,
+}
+
+impl Window {
+    fn to_image(&self, i: usize) -> [f64; 2] {
+        [
+            (i % self.w) as f64 + self.ox as f64,
+            (i / self.w) as f64 + self.oy as f64,
+        ]
+    }
+}
+
+impl BlobContext<'_> {
+    /// Stages 5–11 for one blob that survived trash removal.
+    fn inspect(
+        &self,
+        b: usize,
+        hull: &[[f64; 2]],
+        too_long: bool,
+        sw: &mut Stopwatch,
+    ) -> FibreObject {
+        let blob = &self.lab.blobs[b];
+        let pp = self.pp;
+        // 5. Closing, in a window padded for the disc and the thinning.
+        let pad = pp.closing_radius as i64 + 2;
+        let [x0, y0, x1, y1] = blob.bbox;
+        let (ox, oy) = (x0 as i64 - pad, y0 as i64 - pad);
+        let w = (x1 - x0) as usize + 1 + 2 * pad as usize;
+        let h = (y1 - y0) as usize + 1 + 2 * pad as usize;
+        let mut buf = vec![0u8; w * h];
+        for r in self.lab.blob_runs(b) {
+            let row = (r.y as i64 - oy) as usize * w;
+            let (a, z) = ((r.x0 as i64 - ox) as usize, (r.x1 as i64 - ox) as usize);
+            buf[row + a..=row + z].fill(1);
+        }
+        let closed = Window {
+            ox,
+            oy,
+            w,
+            buf: closing::close(&buf, w, h, pp.closing_radius),
+        };
+        sw.lap("closing");
+
+        // 6. Thinning.
+        let mut skel = closed.buf.clone();
+        let mut pts: Vec<usize> = (0..w * h).filter(|&i| skel[i] != 0).collect();
+        skeleton::thin_points(&mut skel, w, &mut pts);
+        sw.lap("skeleton");
+
+        // 7–8. Pruning and the branch-point / loop test.
+        prune::prune_points(&mut skel, w, &mut pts, pp.lambda);
+        let shape = prune::shape(&skel, w, &pts);
+        sw.lap("prune");
+
+        let mut obj = FibreObject {
+            id: 0,
+            status: Status::TooLong,
+            bbox_px: blob.bbox,
+            area_px: blob.area,
+            skeleton_px: Vec::new(),
+            length_um: None,
+            curl: None,
+            clearance_um: None,
+            width_um: None,
+            grasp: None,
+            track_id: None,
+            stable_frames: None,
+        };
+        let raster_skeleton = |pts: &[usize]| -> Vec<[u32; 2]> {
+            let mut v: Vec<usize> = pts.to_vec();
+            v.sort_unstable();
+            v.iter()
+                .map(|&i| {
+                    let p = closed.to_image(i);
+                    [p[0] as u32, p[1] as u32]
+                })
+                .collect()
+        };
+        if too_long || shape.overlapping() {
+            obj.status = if too_long {
+                Status::TooLong
+            } else {
+                Status::Overlapping
+            };
+            obj.skeleton_px = raster_skeleton(&pts);
+            return obj;
+        }
+
+        // 10–11. The ordered, smoothed, tip-extended centreline.
+        let start = shape.ends.iter().copied().min().or(pts.first().copied());
+        let Some(start) = start else {
+            // Nothing left of the skeleton: treat as too short to search.
+            obj.status = Status::TooShort;
+            return obj;
+        };
+        let order = centreline::order_path(&skel, w, start);
+        obj.skeleton_px = order
+            .iter()
+            .map(|&i| {
+                let p = closed.to_image(i);
+                [p[0] as u32, p[1] as u32]
+            })
+            .collect();
+        let chain: Vec<[f64; 2]> = order.iter().map(|&i| closed.to_image(i)).collect();
+        let smoothed = Polyline::new(centreline::smooth(&chain, centreline::SMOOTHING_SIGMA));
+        sw.lap("centreline");
+
+        // 12. Width profile, then the tips (which need the width as a fallback).
+        let local: Vec<[f64; 2]> = smoothed
+            .points()
+            .iter()
+            .map(|p| [p[0] - ox as f64, p[1] - oy as f64])
+            .collect();
+        let profile = width::width_profile(&closed.buf, w, h, &local);
+        let med = width::median(&profile).unwrap_or(1.0);
+        let spacing = if local.len() > 1 {
+            smoothed.length() / (local.len() - 1) as f64
+        } else {
+            1.0
+        };
+        // The profile tapers near the skeleton's ends: leave one width out.
+        let skip = ((med / spacing).ceil() as usize).min(profile.len() / 4);
+        let core = &profile[skip..profile.len() - skip];
+        let width_px = width::median(core).unwrap_or(med);
+        let double =
+            width::has_double_width(core, spacing, pp.double_width_ratio, pp.double_width_min);
+        sw.lap("width");
+
+        let line = self.extend_tips(&smoothed, &chain, width_px);
+        sw.lap("centreline");
+
+        let um = |px: f64| px * self.um_per_px();
+        let length = line.length();
+        let f_max = geometry::min_area_rect(hull).long + PIXEL_EXTENT;
+        obj.length_um = Some(um(length));
+        obj.curl = Some(if f_max > 0.0 {
+            length / f_max - 1.0
+        } else {
+            0.0
+        });
+        obj.width_um = Some(um(width_px));
+        if double {
+            // Two fibres side by side: not a single fibre after all.
+            obj.status = Status::Overlapping;
+            obj.length_um = None;
+            obj.curl = None;
+            obj.width_um = None;
+            return obj;
+        }
+
+        // 9. Clearance, from the skeleton and the tips.
+        let mut probe = chain.clone();
+        probe.push(line.point_at(0.0));
+        probe.push(line.point_at(length));
+        let clear = clearance::clearance(self.lab, b, &probe, pp.clearance_search);
+        obj.clearance_um = Some(um(clear));
+        sw.lap("clearance");
+        if clear < pp.d_min {
+            obj.status = Status::TooClose;
+            return obj;
+        }
+
+        // Steps 2–4: the grasp search.
+        let found = grasp::search(&line, &self.rules);
+        sw.lap("grasp");
+        match found {
+            GraspSearch::TooShort => obj.status = Status::TooShort,
+            GraspSearch::NoGraspPoints => obj.status = Status::NoGraspPoints,
+            GraspSearch::Found(g) => {
+                obj.status = Status::Graspable;
+                obj.grasp = Some(Grasp {
+                    points_px: g.points,
+                    span_um: um(g.span),
+                    axis_deg: g.axis_deg,
+                    points_stage_um: None,
+                    table_rotation_deg: None,
+                });
+            }
+        }
+        obj
+    }
+
+    fn um_per_px(&self) -> f64 {
+        self.um_per_px
+    }
+
+    /// Extends both ends of the smoothed centreline to the fibre's tips.
+    fn extend_tips(&self, smoothed: &Polyline, chain: &[[f64; 2]], width_px: f64) -> Polyline {
+        if smoothed.len() < 2 {
+            return smoothed.clone();
+        }
+        let half = width_px / 2.0;
+        let sample = |p: [f64; 2]| bilinear(self.grey, p);
+        let n = chain.len();
+        let near = (n / 3).clamp(1, 15);
+        let mut ext = [half, half];
+        for (k, at_start) in [(0usize, true), (1, false)] {
+            let Some(dir) = centreline::end_tangent(smoothed, at_start, centreline::TANGENT_SPAN)
+            else {
+                continue;
+            };
+            let own: Vec<f64> = if at_start {
+                chain[..near].iter().map(|&p| sample(p)).collect()
+            } else {
+                chain[n - near..].iter().map(|&p| sample(p)).collect()
+            };
+            let peak = width::median(&own).unwrap_or(0.0);
+            let level = (peak + self.background) / 2.0;
+            if peak - self.background < 4.0 {
+                continue;
+            }
+            let end = if at_start {
+                smoothed.point_at(0.0)
+            } else {
+                smoothed.point_at(smoothed.length())
+            };
+            if let Some(e) =
+                centreline::tip_extension(sample, end, dir, level, 2.0 * width_px + 4.0)
+            {
+                ext[k] = e;
+            }
+        }
+        centreline::extend(smoothed, ext)
+    }
+}
+
+/// Bilinear interpolation of a grey image at `p`; outside reads as 0.
+fn bilinear(img: &GrayImage, p: [f64; 2]) -> f64 {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let (fx, fy) = (p[0].floor(), p[1].floor());
+    let (tx, ty) = (p[0] - fx, p[1] - fy);
+    let (x, y) = (fx as i64, fy as i64);
+    let raw = img.as_raw();
+    let at = |x: i64, y: i64| -> f64 {
+        if x < 0 || y < 0 || x >= w || y >= h {
+            0.0
+        } else {
+            raw[(y * w + x) as usize] as f64
+        }
+    };
+    let top = at(x, y) * (1.0 - tx) + at(x + 1, y) * tx;
+    let bot = at(x, y + 1) * (1.0 - tx) + at(x + 1, y + 1) * tx;
+    top * (1.0 - ty) + bot * ty
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,259 @@
+//! The ordered, smoothed centreline of a single fibre: the curve on which
+//! length, curl and the grasp search are measured.
+//!
+//! 1. **Order.** The pruned skeleton of a single fibre is a path; it is
+//!    walked from the end point that comes first in the paper's scan order
+//!    (top-most, then left-most), so the order is deterministic.
+//! 2. **Smooth.** Counting chain steps (1 per edge step, √2 per diagonal)
+//!    overstates the length of a digital curve by up to 8 % (about 5 % on
+//!    average over directions), because the chain zig-zags around the true
+//!    curve. The chain is smoothed with a Gaussian over its own arc length
+//!    (σ = [`SMOOTHING_SIGMA`] px), which removes the pixel staircase (its
+//!    periods are a few pixels) while keeping bends of fibre scale: a bend
+//!    of radius R shortens by a factor of about σ²/2R², 0.5 % at R = 30 px.
+//!    The ends are padded by point reflection (p₋ₖ = 2p₀ − pₖ), which keeps
+//!    a straight end straight and leaves each end point where it was.
+//!    Smoothing comes before any angle is measured, so Conditions I and II
+//!    see the fibre, not its pixels, and a rotated image gives the same
+//!    answer.
+//! 3. **Tips.** Thinning stops about half a fibre width short of each tip.
+//!    Each end is extended along its tangent (taken over the last
+//!    [`TANGENT_SPAN`] px) to where the image's grey level along that ray
+//!    falls to halfway between the fibre's own brightness near that end and
+//!    the background: the tip's edge, to a fraction of a pixel. If the ray
+//!    finds no such edge, the extension is half the fibre's width.
+
+use super::polyline::{dist, Polyline};
+use super::skeleton::NEIGHBOURS;
+
+/// σ of the Gaussian smoothing of the skeleton chain, in pixels of arc length.
+pub const SMOOTHING_SIGMA: f64 = 3.0;
+
+/// Arc length over which each end's tangent is taken (px).
+pub const TANGENT_SPAN: f64 = 6.0;
+
+/// Walks a path skeleton (padded buffer, every pixel with ≤ 2 neighbours)
+/// from `start`, returning buffer indices in order.
+pub fn order_path(buf: &[u8], w: usize, start: usize) -> Vec<usize> {
+    let mut out = vec![start];
+    let mut prev = usize::MAX;
+    let mut cur = start;
+    loop {
+        let next = NEIGHBOURS.iter().find_map(|&(dx, dy)| {
+            let j = (cur as isize + dx as isize + dy as isize * w as isize) as usize;
+            (buf[j] != 0 && j != prev && j != start).then_some(j)
+        });
+        match next {
+            Some(j) if out.len() < buf.len() => {
+                prev = cur;
+                cur = j;
+                out.push(j);
+            }
+            _ => return out,
+        }
+    }
+}
+
+/// Gaussian smoothing over arc length with point-reflected ends.
+///
+/// ```
+/// use fibregrasp::analysis::centreline::smooth;
+/// // A digital line of slope 1/3: the staircase goes, the ends stay.
+/// let chain: Vec<[f64; 2]> = (0..31).map(|x| [x as f64, (x as f64 / 3.0).round()]).collect();
+/// let s = smooth(&chain, 3.0);
+/// assert_eq!(s[0], chain[0]);
+/// assert_eq!(s[30], chain[30]);
+/// for p in &s[6..25] { assert!((p[1] - p[0] / 3.0).abs() < 0.15, "{p:?}"); }
+/// ```
+pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
+    let n = chain.len();
+    if n < 3 || sigma <= 0.0 {
+        return chain.to_vec();
+    }
+    let mut s = Vec::with_capacity(n);
+    let mut acc = 0.0;
+    for i in 0..n {
+        if i > 0 {
+            acc += dist(chain[i - 1], chain[i]);
+        }
+        s.push(acc);
+    }
+    let total = acc;
+    let reach = 3.0 * sigma;
+    let inv = -1.0 / (2.0 * sigma * sigma);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let si = s[i];
+        let (mut wx, mut wy, mut wsum) = (0.0, 0.0, 0.0);
+        let mut add = |p: [f64; 2], sj: f64| {
+            let d = sj - si;
+            if d.abs() <= reach {
+                let wt = (d * d * inv).exp();
+                wx += wt * p[0];
+                wy += wt * p[1];
+                wsum += wt;
+            }
+        };
+        // The chain itself, within reach.
+        let lo = s.partition_point(|&v| v < si - reach);
+        let hi = s.partition_point(|&v| v <= si + reach);
+        for j in lo..hi {
+            add(chain[j], s[j]);
+        }
+        // Reflections through the first and last point.
+        if si < reach {
+            let (p0, end) = (chain[0], s.partition_point(|&v| v <= reach - si));
+            for j in 1..end.min(n) {
+                add(
+                    [2.0 * p0[0] - chain[j][0], 2.0 * p0[1] - chain[j][1]],
+                    -s[j],
+                );
+            }
+        }
+        if total - si < reach {
+            let pn = chain[n - 1];
+            for j in (0..n - 1).rev() {
+                if total - s[j] > reach {
+                    break;
+                }
+                add(
+                    [2.0 * pn[0] - chain[j][0], 2.0 * pn[1] - chain[j][1]],
+                    2.0 * total - s[j],
+                );
+            }
+        }
+        out.push([wx / wsum, wy / wsum]);
+    }
+    // The reflection keeps the ends in place; make it exact.
+    out[0] = chain[0];
+    out[n - 1] = chain[n - 1];
+    out
+}
+
+/// The unit tangent pointing out of the centreline at its first end
+/// (`at_start`) or last end, over `span` of arc length.
+pub fn end_tangent(line: &Polyline, at_start: bool, span: f64) -> Option<[f64; 2]> {
+    let len = line.length();
+    if len <= 0.0 {
+        return None;
+    }
+    let span = span.min(len);
+    let (end, inner) = if at_start {
+        (line.point_at(0.0), line.point_at(span))
+    } else {
+        (line.point_at(len), line.point_at(len - span))
+    };
+    let d = dist(end, inner);
+    (d > 1e-9).then(|| [(end[0] - inner[0]) / d, (end[1] - inner[1]) / d])
+}
+
+/// How far beyond `end`, along `dir`, the grey level `sample` first falls
+/// below `level`, searched up to `max` px in quarter-pixel steps and
+/// interpolated linearly; `None` if it never does.
+///
+/// ```
+/// use fibregrasp::analysis::centreline::tip_extension;
+/// // Brightness 200 up to x = 10.4, then a one-pixel ramp down to 0.
+/// let f = |p: [f64; 2]| 200.0 * (10.9 - p[0]).clamp(0.0, 1.0);
+/// let e = tip_extension(f, [7.0, 3.0], [1.0, 0.0], 100.0, 10.0).unwrap();
+/// assert!((e - 3.4).abs() < 0.05, "{e}");
+/// ```
+pub fn tip_extension(
+    sample: impl Fn([f64; 2]) -> f64,
+    end: [f64; 2],
+    dir: [f64; 2],
+    level: f64,
+    max: f64,
+) -> Option<f64> {
+    const STEP: f64 = 0.25;
+    let at = |s: f64| sample([end[0] + s * dir[0], end[1] + s * dir[1]]);
+    let mut prev = at(0.0);
+    if prev < level {
+        return Some(0.0);
+    }
+    let mut s = 0.0;
+    while s < max {
+        let next_s = s + STEP;
+        let v = at(next_s);
+        if v < level {
+            let t = (prev - level) / (prev - v);
+            return Some(s + t * STEP);
+        }
+        prev = v;
+        s = next_s;
+    }
+    None
+}
+
+/// The centreline with each end extended along its tangent by `ext[0]`
+/// (first end) and `ext[1]` (last end) pixels.
+pub fn extend(line: &Polyline, ext: [f64; 2]) -> Polyline {
+    let mut pts = line.points().to_vec();
+    if pts.len() >= 2 {
+        if let Some(t) = end_tangent(line, true, TANGENT_SPAN) {
+            let p = pts[0];
+            pts.insert(0, [p[0] + ext[0] * t[0], p[1] + ext[0] * t[1]]);
+        }
+        if let Some(t) = end_tangent(line, false, TANGENT_SPAN) {
+            let p = *pts.last().expect("non-empty");
+            pts.push([p[0] + ext[1] * t[0], p[1] + ext[1] * t[1]]);
+        }
+    }
+    Polyline::new(pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smoothing_a_digital_diagonal_line_gives_its_true_length() {
+        // A digital line at 22.5°, where chain counting is worst (~8 % long).
+        let n = 200;
+        let chain: Vec<[f64; 2]> = (0..=n)
+            .map(|x| [x as f64, (x as f64 * 0.41421356).round()])
+            .collect();
+        let true_len = dist(chain[0], chain[n]);
+        let chain_len = Polyline::new(chain.clone()).length();
+        assert!(chain_len / true_len > 1.05);
+        let smoothed = Polyline::new(smooth(&chain, SMOOTHING_SIGMA)).length();
+        assert!(
+            (smoothed / true_len - 1.0).abs() < 0.003,
+            "{smoothed} vs {true_len}"
+        );
+    }
+
+    #[test]
+    fn smoothing_keeps_a_circle_of_fibre_scale() {
+        let r = 40.0;
+        let chain: Vec<[f64; 2]> = (0..=300)
+            .map(|i| {
+                let t = i as f64 / 300.0 * std::f64::consts::PI;
+                [(r * t.cos()).round(), (r * t.sin()).round()]
+            })
+            .collect();
+        let len = Polyline::new(smooth(&chain, SMOOTHING_SIGMA)).length();
+        let want = std::f64::consts::PI * r;
+        assert!((len / want - 1.0).abs() < 0.01, "{len} vs {want}");
+    }
+
+    #[test]
+    fn order_walks_from_the_start() {
+        let w = 6;
+        let mut b = vec![0u8; w * 5];
+        for &(x, y) in &[(1, 1), (2, 2), (3, 2), (4, 3)] {
+            b[y * w + x] = 1;
+        }
+        let o = order_path(&b, w, w + 1);
+        assert_eq!(o, vec![w + 1, 2 * w + 2, 2 * w + 3, 3 * w + 4]);
+    }
+
+    #[test]
+    fn extension_continues_the_tangent() {
+        let line = Polyline::new(vec![[0.0, 0.0], [10.0, 0.0]]);
+        let e = extend(&line, [2.0, 3.0]);
+        assert_eq!(e.points()[0], [-2.0, 0.0]);
+        assert_eq!(*e.points().last().unwrap(), [13.0, 0.0]);
+        assert_eq!(e.length(), 15.0);
+    }
+}

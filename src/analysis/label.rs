@@ -1,0 +1,335 @@
+//! Connected-component labelling of a binary image (the paper's "8-connected
+//! binary objects"), with per-blob area, bounding box and pixels.
+//!
+//! Blobs are stored as horizontal runs, not as a label image: a 2452×2056
+//! frame holds a few thousand runs but five million pixels, and every later
+//! stage (ring mask, trash removal, per-blob windows, clearance search) wants
+//! runs anyway. The labelling is union–find over runs of consecutive rows
+//! (the classic run-based two-pass algorithm); it was written here rather
+//! than taken from `imageproc::region_labelling` because that returns a full
+//! `u32` label image (20 MB to write and scan again per frame) and we would
+//! then have to rebuild runs from it.
+
+use image::GrayImage;
+
+/// Which neighbours connect two pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Connectivity {
+    /// Edge neighbours only (used for the background, dual to 8-connected
+    /// foreground).
+    Four,
+    /// Edge and corner neighbours: the paper's blobs.
+    Eight,
+}
+
+/// A horizontal run of foreground pixels `x0..=x1` in row `y`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Run {
+    /// Row.
+    pub y: u32,
+    /// First column.
+    pub x0: u32,
+    /// Last column (inclusive).
+    pub x1: u32,
+}
+
+impl Run {
+    /// Number of pixels.
+    pub fn len(&self) -> u32 {
+        self.x1 - self.x0 + 1
+    }
+
+    /// Runs are never empty.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// One connected component.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Blob {
+    /// Number of pixels.
+    pub area: u32,
+    /// `[x_min, y_min, x_max, y_max]`, inclusive.
+    pub bbox: [u32; 4],
+    /// The first pixel in raster order (top-most, then left-most): the key
+    /// of the paper's step-1 order.
+    pub first: [u32; 2],
+    /// Indices into [`Labelling::runs`], in raster order.
+    pub runs: Vec<u32>,
+}
+
+/// All runs of an image and the blobs they form.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Labelling {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Every foreground run, in raster order.
+    pub runs: Vec<Run>,
+    /// `runs[row_start[y]..row_start[y + 1]]` are the runs of row `y`.
+    pub row_start: Vec<u32>,
+    /// The blob of each run.
+    pub run_blob: Vec<u32>,
+    /// The blobs, in raster order of their first pixel.
+    pub blobs: Vec<Blob>,
+}
+
+impl Labelling {
+    /// The runs of row `y` with their blob ids.
+    pub fn row(&self, y: u32) -> impl Iterator<Item = (Run, u32)> + '_ {
+        let (a, b) = (
+            self.row_start[y as usize] as usize,
+            self.row_start[y as usize + 1] as usize,
+        );
+        (a..b).map(move |i| (self.runs[i], self.run_blob[i]))
+    }
+
+    /// The runs of a blob.
+    pub fn blob_runs(&self, blob: usize) -> impl Iterator<Item = Run> + '_ {
+        self.blobs[blob]
+            .runs
+            .iter()
+            .map(move |&i| self.runs[i as usize])
+    }
+
+    /// The pixels `[x, y]` of a blob, in raster order.
+    pub fn blob_pixels(&self, blob: usize) -> impl Iterator<Item = [u32; 2]> + '_ {
+        self.blob_runs(blob)
+            .flat_map(|r| (r.x0..=r.x1).map(move |x| [x, r.y]))
+    }
+}
+
+/// The foreground runs (non-zero pixels) of a binary image, in raster order,
+/// and the index of each row's first run (`height + 1` entries).
+pub fn extract_runs(mask: &GrayImage) -> (Vec<Run>, Vec<u32>) {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let data = mask.as_raw();
+    let mut runs = Vec::new();
+    let mut row_start = Vec::with_capacity(h + 1);
+    for y in 0..h {
+        row_start.push(runs.len() as u32);
+        let row = &data[y * w..(y + 1) * w];
+        let mut x = 0usize;
+        while x < w {
+            // Skip background eight pixels at a time: most of a frame is dark.
+            if x + 8 <= w && row[x..x + 8] == [0u8; 8] {
+                x += 8;
+                continue;
+            }
+            if row[x] == 0 {
+                x += 1;
+                continue;
+            }
+            let x0 = x;
+            while x < w && row[x] != 0 {
+                x += 1;
+            }
+            runs.push(Run {
+                y: y as u32,
+                x0: x0 as u32,
+                x1: (x - 1) as u32,
+            });
+        }
+    }
+    row_start.push(runs.len() as u32);
+    (runs, row_start)
+}
+
+/// Labels the non-zero pixels of a binary image.
+///
+/// ```
+/// use fibregrasp::analysis::label::{label, Connectivity};
+/// // Two diagonal pixels are one blob under 8-connectivity, two under 4.
+/// let img = image::GrayImage::from_raw(3, 3, vec![
+///     255, 0, 0,
+///     0, 255, 0,
+///     0, 0, 0,
+/// ]).unwrap();
+/// assert_eq!(label(&img, Connectivity::Eight).blobs.len(), 1);
+/// let four = label(&img, Connectivity::Four);
+/// assert_eq!(four.blobs.len(), 2);
+/// assert_eq!(four.blobs[1].first, [1, 1]);
+/// assert_eq!(four.blobs[0].bbox, [0, 0, 0, 0]);
+/// ```
+pub fn label(mask: &GrayImage, conn: Connectivity) -> Labelling {
+    let (runs, row_start) = extract_runs(mask);
+    label_runs(mask.width(), mask.height(), runs, row_start, conn)
+}
+
+/// Labels runs given in raster order with their row index (as
+/// [`extract_runs`] returns them).
+pub fn label_runs(
+    width: u32,
+    height: u32,
+    runs: Vec<Run>,
+    row_start: Vec<u32>,
+    conn: Connectivity,
+) -> Labelling {
+    let n = runs.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            let p = parent[i as usize];
+            parent[i as usize] = parent[p as usize];
+            i = p;
+        }
+        i
+    }
+    // Two runs in consecutive rows touch when their column ranges overlap,
+    // widened by one for corner neighbours.
+    let slack = match conn {
+        Connectivity::Four => 0,
+        Connectivity::Eight => 1,
+    };
+    for y in 1..height as usize {
+        let (pa, pb) = (row_start[y - 1] as usize, row_start[y] as usize);
+        let (ca, cb) = (pb, row_start[y + 1] as usize);
+        let (mut i, mut j) = (pa, ca);
+        while i < pb && j < cb {
+            let (p, c) = (runs[i], runs[j]);
+            if p.x0 <= c.x1 + slack && c.x0 <= p.x1 + slack {
+                let (ri, rj) = (find(&mut parent, i as u32), find(&mut parent, j as u32));
+                if ri != rj {
+                    // The older root wins, so a root is its blob's first run.
+                    let (lo, hi) = (ri.min(rj), ri.max(rj));
+                    parent[hi as usize] = lo;
+                }
+            }
+            // Advance whichever run ends first.
+            if p.x1 < c.x1 {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+    }
+    let mut run_blob = vec![0u32; n];
+    let mut root_blob = vec![u32::MAX; n];
+    let mut blobs: Vec<Blob> = Vec::new();
+    for (k, r) in runs.iter().enumerate() {
+        let root = find(&mut parent, k as u32) as usize;
+        if root_blob[root] == u32::MAX {
+            root_blob[root] = blobs.len() as u32;
+            blobs.push(Blob {
+                area: 0,
+                bbox: [r.x0, r.y, r.x1, r.y],
+                first: [r.x0, r.y],
+                runs: Vec::new(),
+            });
+        }
+        let b = root_blob[root];
+        run_blob[k] = b;
+        let blob = &mut blobs[b as usize];
+        blob.area += r.len();
+        blob.bbox[0] = blob.bbox[0].min(r.x0);
+        blob.bbox[2] = blob.bbox[2].max(r.x1);
+        blob.bbox[3] = r.y;
+        blob.runs.push(k as u32);
+    }
+    Labelling {
+        width,
+        height,
+        runs,
+        row_start,
+        run_blob,
+        blobs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The slow obvious labelling: flood fill from every unlabelled pixel in
+    /// raster order.
+    fn flood_labels(img: &GrayImage, conn: Connectivity) -> Vec<i32> {
+        let (w, h) = (img.width() as i32, img.height() as i32);
+        let mut lab = vec![-1i32; (w * h) as usize];
+        let mut next = 0;
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                if img.as_raw()[i] == 0 || lab[i] >= 0 {
+                    continue;
+                }
+                let mut stack = vec![(x, y)];
+                lab[i] = next;
+                while let Some((cx, cy)) = stack.pop() {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            if (dx == 0 && dy == 0)
+                                || (conn == Connectivity::Four && dx != 0 && dy != 0)
+                            {
+                                continue;
+                            }
+                            let (nx, ny) = (cx + dx, cy + dy);
+                            if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                                continue;
+                            }
+                            let j = (ny * w + nx) as usize;
+                            if img.as_raw()[j] != 0 && lab[j] < 0 {
+                                lab[j] = next;
+                                stack.push((nx, ny));
+                            }
+                        }
+                    }
+                }
+                next += 1;
+            }
+        }
+        lab
+    }
+
+    proptest! {
+        #[test]
+        fn runs_labelling_equals_flood_fill(
+            w in 1u32..24, h in 1u32..24, seed in any::<u64>(), density in 0.1f64..0.7, eight in any::<bool>()
+        ) {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let data: Vec<u8> = (0..w * h).map(|_| if rng.gen_bool(density) { 255 } else { 0 }).collect();
+            let img = GrayImage::from_raw(w, h, data).unwrap();
+            let conn = if eight { Connectivity::Eight } else { Connectivity::Four };
+            let lab = label(&img, conn);
+            let want = flood_labels(&img, conn);
+            let mut got = vec![-1i32; (w * h) as usize];
+            for b in 0..lab.blobs.len() {
+                let mut area = 0;
+                for [x, y] in lab.blob_pixels(b) {
+                    got[(y * w + x) as usize] = b as i32;
+                    area += 1;
+                }
+                prop_assert_eq!(area, lab.blobs[b].area);
+                let [x0, y0, x1, y1] = lab.blobs[b].bbox;
+                prop_assert!(lab.blob_pixels(b).all(|[x, y]| x >= x0 && x <= x1 && y >= y0 && y <= y1));
+                prop_assert!(lab.blob_pixels(b).any(|[x, _]| x == x0));
+                prop_assert!(lab.blob_pixels(b).any(|[x, _]| x == x1));
+            }
+            // Flood fill numbers components by first pixel in raster order, as we do.
+            prop_assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn u_shape_merges_late() {
+        // The two arms meet only in the last row: one blob, first pixel top-left.
+        let img = GrayImage::from_raw(
+            5,
+            3,
+            vec![
+                255, 0, 0, 0, 255, //
+                255, 0, 0, 0, 255, //
+                255, 255, 255, 255, 255,
+            ],
+        )
+        .unwrap();
+        let lab = label(&img, Connectivity::Eight);
+        assert_eq!(lab.blobs.len(), 1);
+        assert_eq!(lab.blobs[0].area, 9);
+        assert_eq!(lab.blobs[0].bbox, [0, 0, 4, 2]);
+        assert_eq!(lab.blobs[0].first, [0, 0]);
+    }
+}

@@ -1,0 +1,254 @@
+//! Spur pruning, as the paper's section 3.2 describes it: find the skeleton's
+//! end points and branch points with 3×3 hit-or-miss kernels, remove every
+//! section from an end point to a branch point shorter than λ, and repeat
+//! until nothing changes (so branched spurs go too).
+//!
+//! On a one-pixel-wide skeleton the hit-or-miss kernels reduce to counting
+//! 8-neighbours: the end-point kernels (a centre with exactly one neighbour,
+//! in all eight positions) and the branch-point kernels (a centre with three
+//! or more neighbours: T and Y shapes in all orientations) are exactly the
+//! pixels with one and with ≥ 3 neighbours, which is how they are found here.
+//! A section's length counts 1 per edge step and √2 per diagonal step, up to
+//! the branch point.
+//!
+//! Removing a spur can leave a stray pixel at its junction that would still
+//! count as a branch point; after each removal the skeleton is thinned again
+//! (only simple, non-end pixels go, so nothing else changes).
+
+use super::skeleton::{neighbourhood, thin_points, NEIGHBOURS};
+
+/// Number of set 8-neighbours of pixel `i`.
+#[inline]
+pub fn degree(buf: &[u8], w: usize, i: usize) -> u32 {
+    neighbourhood(buf, w, i).count_ones()
+}
+
+/// The set pixels with exactly one neighbour (end points) and with three or
+/// more (branch points) of a padded buffer.
+pub fn end_and_branch_points(buf: &[u8], w: usize, pts: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut ends = Vec::new();
+    let mut branches = Vec::new();
+    for &i in pts {
+        match degree(buf, w, i) {
+            1 => ends.push(i),
+            d if d >= 3 => branches.push(i),
+            _ => {}
+        }
+    }
+    (ends, branches)
+}
+
+fn neighbour_indices(buf: &[u8], w: usize, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+    NEIGHBOURS.iter().filter_map(move |&(dx, dy)| {
+        let j = (i as isize + dx as isize + dy as isize * w as isize) as usize;
+        let step = if dx != 0 && dy != 0 {
+            std::f64::consts::SQRT_2
+        } else {
+            1.0
+        };
+        (buf[j] != 0).then_some((j, step))
+    })
+}
+
+/// The pixels of the section from end point `e` up to (not including) the
+/// first branch point, if that section is shorter than `lambda`.
+fn short_spur(buf: &[u8], w: usize, e: usize, lambda: f64) -> Option<Vec<usize>> {
+    let mut path = vec![e];
+    let mut len = 0.0;
+    let mut prev = usize::MAX;
+    let mut cur = e;
+    loop {
+        let mut next = None;
+        for (j, step) in neighbour_indices(buf, w, cur) {
+            if j != prev {
+                next = Some((j, step));
+                break;
+            }
+        }
+        let (j, step) = next?;
+        len += step;
+        if len >= lambda {
+            return None;
+        }
+        match degree(buf, w, j) {
+            d if d >= 3 => return Some(path),
+            2 => {
+                prev = cur;
+                cur = j;
+                path.push(j);
+            }
+            // The other end: a whole skeleton, not a spur.
+            _ => return None,
+        }
+    }
+}
+
+/// Prunes spurs shorter than `lambda` (px) from a padded skeleton buffer in
+/// place; returns the number of pixels removed.
+///
+/// ```
+/// use fibregrasp::analysis::prune::prune;
+/// // A horizontal line with a two-pixel spur pointing up from its middle.
+/// let (w, h) = (12, 6);
+/// let mut b = vec![0u8; w * h];
+/// for x in 1..11 { b[3 * w + x] = 1; }
+/// b[2 * w + 5] = 1;
+/// b[1 * w + 5] = 1;
+/// assert_eq!(prune(&mut b, w, h, 3.0), 2);
+/// assert!((1..11).all(|x| b[3 * w + x] == 1));
+/// assert_eq!(b.iter().filter(|&&v| v != 0).count(), 10);
+/// ```
+pub fn prune(buf: &mut [u8], w: usize, h: usize, lambda: f64) -> usize {
+    let mut pts: Vec<usize> = (0..w * h).filter(|&i| buf[i] != 0).collect();
+    prune_points(buf, w, &mut pts, lambda)
+}
+
+/// [`prune`] on a known list of the set pixels (kept up to date).
+pub(crate) fn prune_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64) -> usize {
+    let before = pts.len();
+    loop {
+        let (ends, branches) = end_and_branch_points(buf, w, pts);
+        if branches.is_empty() {
+            break;
+        }
+        let spurs: Vec<Vec<usize>> = ends
+            .iter()
+            .filter_map(|&e| short_spur(buf, w, e, lambda))
+            .collect();
+        if spurs.is_empty() {
+            break;
+        }
+        for s in &spurs {
+            for &i in s {
+                buf[i] = 0;
+            }
+        }
+        pts.retain(|&i| buf[i] != 0);
+        thin_points(buf, w, pts);
+    }
+    before - pts.len()
+}
+
+/// What is left after pruning.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Shape {
+    /// End points (buffer indices).
+    pub ends: Vec<usize>,
+    /// Branch points (buffer indices).
+    pub branches: Vec<usize>,
+    /// Whether the skeleton is a closed loop (every pixel has two neighbours).
+    pub closed_loop: bool,
+}
+
+impl Shape {
+    /// The paper's overlap test: a remaining branch point, or a closed loop.
+    pub fn overlapping(&self) -> bool {
+        !self.branches.is_empty() || self.closed_loop
+    }
+}
+
+/// Classifies a pruned skeleton given as its set pixels.
+pub fn shape(buf: &[u8], w: usize, pts: &[usize]) -> Shape {
+    let (ends, branches) = end_and_branch_points(buf, w, pts);
+    let closed_loop =
+        ends.is_empty() && branches.is_empty() && pts.iter().all(|&i| degree(buf, w, i) == 2);
+    Shape {
+        ends,
+        branches,
+        closed_loop: closed_loop && !pts.is_empty(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::skeleton::thin_padded;
+
+    fn from_rows(rows: &[&str]) -> (Vec<u8>, usize, usize) {
+        // Pad by one on each side.
+        let (w, h) = (rows[0].len() + 2, rows.len() + 2);
+        let mut b = vec![0u8; w * h];
+        for (y, r) in rows.iter().enumerate() {
+            for (x, c) in r.chars().enumerate() {
+                b[(y + 1) * w + x + 1] = (c == '#') as u8;
+            }
+        }
+        (b, w, h)
+    }
+
+    fn pts(b: &[u8]) -> Vec<usize> {
+        (0..b.len()).filter(|&i| b[i] != 0).collect()
+    }
+
+    #[test]
+    fn a_cross_keeps_its_branch_point() {
+        let (mut b, w, h) = from_rows(&[
+            "......#......",
+            "......#......",
+            "......#......",
+            "......#......",
+            "#############",
+            "......#......",
+            "......#......",
+            "......#......",
+            "......#......",
+        ]);
+        thin_padded(&mut b, w, h);
+        prune(&mut b, w, h, 3.0);
+        let s = shape(&b, w, &pts(&b));
+        assert!(s.overlapping());
+        assert_eq!(s.ends.len(), 4);
+    }
+
+    #[test]
+    fn branched_spurs_go_in_later_rounds() {
+        // A long line with a forked spur: the fork's arms are removed first,
+        // then its stem.
+        let (mut b, w, h) = from_rows(&[
+            "....#.#.........",
+            ".....#..........",
+            ".....#..........",
+            "################",
+        ]);
+        let removed = prune(&mut b, w, h, 3.0);
+        let s = shape(&b, w, &pts(&b));
+        assert!(!s.overlapping(), "{s:?}");
+        assert_eq!(s.ends.len(), 2);
+        assert_eq!(removed, 4);
+    }
+
+    #[test]
+    fn a_long_branch_stays() {
+        let (mut b, w, h) = from_rows(&[
+            ".....#..........",
+            ".....#..........",
+            ".....#..........",
+            ".....#..........",
+            "################",
+        ]);
+        assert_eq!(prune(&mut b, w, h, 3.0), 0);
+        assert!(shape(&b, w, &pts(&b)).overlapping());
+    }
+
+    #[test]
+    fn a_ring_is_a_closed_loop() {
+        let (mut b, w, h) = from_rows(&[
+            "..####..", //
+            ".#....#.", //
+            ".#....#.", //
+            "..####..",
+        ]);
+        thin_padded(&mut b, w, h);
+        prune(&mut b, w, h, 3.0);
+        let s = shape(&b, w, &pts(&b));
+        assert!(s.closed_loop && s.overlapping(), "{s:?}");
+    }
+
+    #[test]
+    fn a_plain_line_is_single() {
+        let (b, w, _) = from_rows(&["..........", "#########."]);
+        let s = shape(&b, w, &pts(&b));
+        assert!(!s.overlapping());
+        assert_eq!(s.ends.len(), 2);
+    }
+}

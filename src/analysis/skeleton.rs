@@ -1,0 +1,254 @@
+//! Thinning to a one-pixel-wide, 8-connected skeleton (the paper's section 3.2).
+//!
+//! The algorithm is sequential directional thinning by *simple-point*
+//! deletion: in repeated rounds the border pixels facing north, then south,
+//! east and west are visited, and each is deleted at once if it is simple
+//! (deleting it changes neither the number of 8-connected foreground
+//! components nor of 4-connected background components: Yokoi's
+//! connectivity number C8 = 1) and not an end point (it has at least two
+//! neighbours). Rounds repeat until nothing is deleted.
+//!
+//! Why not Zhang–Suen, the usual parallel thinning: its two parallel
+//! sub-iterations delete both pixels of a two-pixel-thick diagonal and whole
+//! 2×2 squares, cutting fibres that are only two or three pixels wide (16 µm
+//! at 11 µm/px is 1.5 px), and it leaves two-pixel "staircase" patches that
+//! need another pass. Sequential simple-point deletion preserves topology by
+//! construction (each deletion is of a simple point, checked against the
+//! current image), and since it stops only when every remaining pixel is an
+//! end point or not simple, the result has no staircase corners and no
+//! 2×2 patches outside junctions. Peeling one side at a time keeps the
+//! skeleton within half a pixel of the middle. The price of being sequential
+//! is nil here: we visit only the blob's own pixels, a few thousand per fibre.
+
+use image::GrayImage;
+
+/// Neighbour offsets in the order of the neighbourhood byte: bit 0 = E,
+/// then counter-clockwise NE, N, NW, W, SW, S, SE (y grows downwards).
+pub const NEIGHBOURS: [(i32, i32); 8] = [
+    (1, 0),
+    (1, -1),
+    (0, -1),
+    (-1, -1),
+    (-1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
+/// Yokoi's 8-connectivity number of a neighbourhood byte.
+const fn c8(b: u8) -> u8 {
+    const fn x(b: u8, k: usize) -> u8 {
+        (b >> (k % 8)) & 1
+    }
+    let mut c = 0u8;
+    let mut k = 0;
+    while k < 8 {
+        let (a, b1, b2) = (1 - x(b, k), 1 - x(b, k + 1), 1 - x(b, k + 2));
+        c += a - a * b1 * b2;
+        k += 2;
+    }
+    c
+}
+
+const fn simple_table() -> [bool; 256] {
+    let mut t = [false; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = c8(i as u8) == 1;
+        i += 1;
+    }
+    t
+}
+
+/// Whether a pixel with this neighbourhood byte is simple.
+pub static SIMPLE: [bool; 256] = simple_table();
+
+/// The neighbourhood byte of pixel `i` in a buffer of width `w` (the pixel
+/// must not be on the buffer's edge).
+#[inline]
+pub fn neighbourhood(buf: &[u8], w: usize, i: usize) -> u8 {
+    let s = |j: usize| (buf[j] != 0) as u8;
+    s(i + 1)
+        | s(i + 1 - w) << 1
+        | s(i - w) << 2
+        | s(i - w - 1) << 3
+        | s(i - 1) << 4
+        | s(i + w - 1) << 5
+        | s(i + w) << 6
+        | s(i + w + 1) << 7
+}
+
+/// Thins the set pixels of a row-major buffer in place. The buffer's first
+/// and last rows and columns must be unset (a one-pixel pad).
+pub fn thin_padded(buf: &mut [u8], w: usize, h: usize) {
+    debug_assert_eq!(buf.len(), w * h);
+    let mut pts: Vec<usize> = (0..w * h).filter(|&i| buf[i] != 0).collect();
+    thin_points(buf, w, &mut pts);
+}
+
+/// Thins the listed set pixels (all set pixels of the padded buffer).
+pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
+    let offsets = [-(w as isize), w as isize, 1, -1];
+    let mut cand = Vec::with_capacity(pts.len());
+    loop {
+        let mut changed = false;
+        for &off in &offsets {
+            cand.clear();
+            cand.extend(
+                pts.iter()
+                    .copied()
+                    .filter(|&i| buf[(i as isize + off) as usize] == 0),
+            );
+            for &i in &cand {
+                let nb = neighbourhood(buf, w, i);
+                if SIMPLE[nb as usize] && nb.count_ones() >= 2 {
+                    buf[i] = 0;
+                    changed = true;
+                }
+            }
+            pts.retain(|&i| buf[i] != 0);
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// The skeleton of a binary image (non-zero = foreground) as 0/255.
+/// Pixels beyond the image count as background.
+///
+/// ```
+/// use fibregrasp::analysis::skeleton::skeletonize;
+/// // A 3-pixel-thick bar thins to its middle row.
+/// let mut img = image::GrayImage::new(9, 5);
+/// for y in 1..4 { for x in 1..8 { img.put_pixel(x, y, image::Luma([255])); } }
+/// let s = skeletonize(&img);
+/// let on: Vec<(u32, u32)> = s.enumerate_pixels().filter(|p| p.2[0] > 0).map(|p| (p.0, p.1)).collect();
+/// assert!(on.iter().all(|&(_, y)| y == 2), "{on:?}");
+/// assert!(on.len() >= 3);
+/// ```
+pub fn skeletonize(mask: &GrayImage) -> GrayImage {
+    let (iw, ih) = (mask.width() as usize, mask.height() as usize);
+    let (w, h) = (iw + 2, ih + 2);
+    let mut buf = vec![0u8; w * h];
+    for y in 0..ih {
+        for x in 0..iw {
+            buf[(y + 1) * w + x + 1] = (mask.as_raw()[y * iw + x] != 0) as u8;
+        }
+    }
+    thin_padded(&mut buf, w, h);
+    GrayImage::from_fn(mask.width(), mask.height(), |x, y| {
+        image::Luma([if buf[(y as usize + 1) * w + x as usize + 1] != 0 {
+            255
+        } else {
+            0
+        }])
+    })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::analysis::label::{label, Connectivity};
+    use proptest::prelude::*;
+
+    /// Number of 8-connected foreground and 4-connected background
+    /// components (the topology thinning must keep).
+    pub(crate) fn topology(img: &GrayImage) -> (usize, usize) {
+        // Pad so the outside background is one component.
+        let padded = GrayImage::from_fn(img.width() + 2, img.height() + 2, |x, y| {
+            if x == 0 || y == 0 || x > img.width() || y > img.height() {
+                image::Luma([0])
+            } else {
+                *img.get_pixel(x - 1, y - 1)
+            }
+        });
+        let inv = GrayImage::from_fn(padded.width(), padded.height(), |x, y| {
+            image::Luma([255 - padded.get_pixel(x, y)[0].min(1) * 255])
+        });
+        (
+            label(&padded, Connectivity::Eight).blobs.len(),
+            label(&inv, Connectivity::Four).blobs.len(),
+        )
+    }
+
+    fn thick_random_shape(w: u32, h: u32, seed: u64) -> GrayImage {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut img = GrayImage::new(w, h);
+        // A few thick random segments.
+        for _ in 0..rng.gen_range(1..4) {
+            let (x0, y0) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
+            let (x1, y1) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
+            let r: f64 = rng.gen_range(0.6..3.5);
+            for y in 0..h {
+                for x in 0..w {
+                    let (px, py) = (x as f64, y as f64);
+                    let (dx, dy) = (x1 - x0, y1 - y0);
+                    let t = (((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy).max(1e-9))
+                        .clamp(0.0, 1.0);
+                    let d = (px - x0 - t * dx).hypot(py - y0 - t * dy);
+                    if d <= r {
+                        img.put_pixel(x, y, image::Luma([255]));
+                    }
+                }
+            }
+        }
+        img
+    }
+
+    proptest! {
+        #[test]
+        fn skeleton_is_thin_inside_and_keeps_topology(seed in any::<u64>(), w in 3u32..40, h in 3u32..40) {
+            let img = thick_random_shape(w, h, seed);
+            let s = skeletonize(&img);
+            // Inside the blob.
+            for (x, y, p) in s.enumerate_pixels() {
+                if p[0] != 0 {
+                    prop_assert!(img.get_pixel(x, y)[0] != 0);
+                }
+            }
+            // Same topology.
+            prop_assert_eq!(topology(&s), topology(&img));
+            // One pixel wide: every pixel is an end point or not simple, so
+            // no staircase corner and no 2×2 patch is left to peel.
+            let (pw, ph) = (w as usize + 2, h as usize + 2);
+            let mut buf = vec![0u8; pw * ph];
+            for (x, y, p) in s.enumerate_pixels() {
+                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+            }
+            for i in 0..buf.len() {
+                if buf[i] != 0 {
+                    let nb = neighbourhood(&buf, pw, i);
+                    prop_assert!(!SIMPLE[nb as usize] || nb.count_ones() < 2, "removable pixel left at {}", i);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn two_pixel_diagonal_stays_connected() {
+        // A two-pixel-thick diagonal, the case Zhang–Suen erases.
+        let mut img = GrayImage::new(12, 12);
+        for i in 1..10 {
+            img.put_pixel(i, i, image::Luma([255]));
+            img.put_pixel(i + 1, i, image::Luma([255]));
+        }
+        let s = skeletonize(&img);
+        assert_eq!(topology(&s), (1, 1));
+        let n = s.pixels().filter(|p| p[0] != 0).count();
+        assert!(n >= 9, "{n} pixels left");
+    }
+
+    #[test]
+    fn simple_point_table_examples() {
+        // An end point (one neighbour) is simple; a bridge between W and E is not.
+        assert!(SIMPLE[0b0000_0001]);
+        assert!(!SIMPLE[0b0001_0001]);
+        // The inner corner of a staircase (N and E set) is simple.
+        assert!(SIMPLE[0b0000_0101]);
+        // An interior pixel is not.
+        assert!(!SIMPLE[0xFF]);
+        assert!(!SIMPLE[0]);
+    }
+}
