@@ -555,7 +555,8 @@ impl Gen<'_> {
         let mut dim = Vec::new();
         if r.gen_bool(0.3) {
             let span = r.gen_range(6.0..25.0) * 11.0 * k;
-            let centre = if r.gen_bool(0.6) {
+            let at_tip = r.gen_bool(0.6);
+            let centre = if at_tip {
                 let d = r.gen_range(span / 2.0 + 2.0..(0.12 * len).max(span / 2.0 + 3.0));
                 if r.gen() {
                     d
@@ -565,7 +566,15 @@ impl Gen<'_> {
             } else {
                 r.gen_range(0.15..0.85) * len
             };
-            let delta = r.gen_range(-20.0..30.0);
+            // Near the tips a twist may cut deep; inside the fibre it dims
+            // down to the threshold but not below, or short fibres would
+            // often fall into two pieces of trash, far more often than the
+            // paper's 0.3 % of fibres missed (noise still cuts a few).
+            let delta = if at_tip {
+                r.gen_range(-20.0..30.0)
+            } else {
+                r.gen_range(0.0..30.0)
+            };
             let narrow = r.gen_range(0.55..0.85);
             let (from, to) = (centre - span / 2.0, centre + span / 2.0);
             for (i, &s) in cum.iter().enumerate() {
@@ -786,7 +795,11 @@ impl Gen<'_> {
         }
     }
 
-    /// A fibre lying along `base`, touching it, twisting around it.
+    /// A fibre lying along `base` and touching it: either side by side
+    /// (edges overlapping by 1–1.5 px, so the pair is about twice as wide as
+    /// one fibre), or twisted round it, crossing it again and again with open
+    /// eyes between the crossings. Pairs lying exactly on top of each other
+    /// along their whole length are not drawn: no image shows them.
     fn entangled_with(&mut self, base: &FibreShape) -> FibreShape {
         let n = base.points.len();
         let r = &mut self.rng;
@@ -794,15 +807,22 @@ impl Gen<'_> {
         let s1 = r.gen_range((2 * n / 3).min(n - 1)..n);
         let w_um = (35.0 + 9.0 * normal(r)).clamp(16.0, 70.0);
         let hw_b = w_um / 2.0 * self.px_per_um;
-        let twist = Wiggle::new(r, 2, 80.0, 400.0);
         let side = if r.gen() { 1.0 } else { -1.0 };
+        let twisted = r.gen_bool(0.5);
+        let overlap = r.gen_range(1.0..1.5);
+        let amp = r.gen_range(1.3..2.2);
+        let period = r.gen_range(60.0..200.0) * 11.0 * self.px_per_um;
+        let phase = r.gen_range(0.0..std::f64::consts::TAU);
         let mut pts = Vec::new();
         let mut hws = Vec::new();
         for i in s0..=s1 {
             let t = tangent(&base.points, i) + std::f64::consts::FRAC_PI_2;
-            let reach = (base.half_widths[i].max(0.3 * hw_b) + hw_b - 1.5).max(0.0);
-            // Mostly side by side, sometimes crossing over: |offset| < reach.
-            let o = reach * (0.65 * side + 0.3 * twist.at(i as f64)).clamp(-0.95, 0.95);
+            let sum = base.half_widths[i].max(0.5 * hw_b) + hw_b;
+            let o = if twisted {
+                amp * sum * (std::f64::consts::TAU * i as f64 / period + phase).sin()
+            } else {
+                side * (sum - overlap).max(0.0)
+            };
             pts.push([
                 base.points[i][0] + o * t.cos(),
                 base.points[i][1] + o * t.sin(),
