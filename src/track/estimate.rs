@@ -177,12 +177,15 @@ impl<'a> Index<'a> {
                 break;
             }
             let c = self.shapes[j].centroid;
-            let d = (c[0] - q[0]).hypot(c[1] - q[1]);
-            if d <= r && best.map_or(true, |(_, bd)| d < bd) && like.similar_size(&self.shapes[j]) {
-                best = Some((j, d));
+            let d2 = (c[0] - q[0]).powi(2) + (c[1] - q[1]).powi(2);
+            if d2 <= r * r
+                && best.map_or(true, |(_, bd)| d2 < bd)
+                && like.similar_size(&self.shapes[j])
+            {
+                best = Some((j, d2));
             }
         }
-        best
+        best.map(|(j, d2)| (j, d2.sqrt()))
     }
 }
 

@@ -217,17 +217,16 @@ impl Tracker {
             let gate = 2.0 * allowed[ti];
             for (oi, s) in shapes.iter().enumerate() {
                 let (a, b) = (t.shape.centroid, s.centroid);
-                if (a[0] - b[0]).hypot(a[1] - b[1]) > gate {
+                if (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) > gate * gate {
                     continue;
                 }
                 // A lost track's position is only a guess, so it must also
-                // look like the fibre: otherwise a fibre pipetted in where a
-                // grasped one was would inherit its id.
-                if t.missed > 0 && !t.shape.similar_size(s) {
+                // look like the fibre (size, direction): otherwise a fibre
+                // pipetted in where a grasped one was would inherit its id.
+                if t.missed > 0 && !t.shape.looks_like(s) {
                     continue;
                 }
-                let cost = t.shape.distance(s);
-                if cost < allowed[ti] {
+                if let Some(cost) = t.shape.distance_within(s, allowed[ti]) {
                     candidates.push(Candidate {
                         track: ti,
                         object: oi,

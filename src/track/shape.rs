@@ -4,15 +4,19 @@
 use super::motion::Rigid;
 use crate::contract::FibreObject;
 
-/// Skeleton points kept per fibre: 32 points along a 4 mm fibre (364 px) are
-/// 12 px apart, and the distance to the polyline through them (for ordered
-/// skeletons) is exact to well under a pixel for a smooth fibre.
-pub const SAMPLES: usize = 32;
+/// Skeleton points kept of a single fibre, whose skeleton is ordered: the
+/// distance is taken to the polyline through them, and for a 4 mm fibre
+/// (364 px, 24 px between samples) bent by up to 50° that polyline strays
+/// from the skeleton by under 0.2 px.
+pub const SAMPLES_ORDERED: usize = 16;
+/// Skeleton points kept of a cluster, whose skeleton is not ordered: the
+/// distance is taken to the nearest point, so they must lie closer together.
+pub const SAMPLES_UNORDERED: usize = 48;
 
 /// A fibre as the tracker compares it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shape {
-    /// Up to [`SAMPLES`] skeleton points, pixels; for single fibres in order
+    /// Up to [`SAMPLES_ORDERED`] (or [`SAMPLES_UNORDERED`]) skeleton points, pixels; for single fibres in order
     /// from one end to the other (the polyline through them is the fibre).
     pub samples: Vec<[f64; 2]>,
     /// Whether `samples` is ordered along the fibre (single fibres), so that
@@ -76,20 +80,26 @@ impl Shape {
             hi2 = hi2.max(across);
         }
         let k = pts.len();
-        let samples = if k <= SAMPLES {
+        let ordered = object.status.is_single_fibre();
+        let keep = if ordered {
+            SAMPLES_ORDERED
+        } else {
+            SAMPLES_UNORDERED
+        };
+        let samples = if k <= keep {
             pts.iter().map(|p| [p[0] as f64, p[1] as f64]).collect()
         } else {
             // Evenly spread indices, both ends included.
-            (0..SAMPLES)
+            (0..keep)
                 .map(|i| {
-                    let p = pts[i * (k - 1) / (SAMPLES - 1)];
+                    let p = pts[i * (k - 1) / (keep - 1)];
                     [p[0] as f64, p[1] as f64]
                 })
                 .collect()
         };
         Shape {
             samples,
-            ordered: object.status.is_single_fibre(),
+            ordered,
             centroid: c,
             axis_rad: axis,
             major_px: hi - lo,
@@ -122,19 +132,33 @@ impl Shape {
         close(self.major_px, other.major_px, 0.2) && close(self.minor_px, other.minor_px, 0.35)
     }
 
+    /// Whether `other` could be this fibre seen again, by size and, for
+    /// elongated fibres, direction (within 20°, modulo a half turn).
+    pub fn looks_like(&self, other: &Shape) -> bool {
+        if !self.similar_size(other) {
+            return false;
+        }
+        if !(self.is_elongated() && other.is_elongated()) {
+            return true;
+        }
+        let d = (self.axis_rad - other.axis_rad).rem_euclid(std::f64::consts::PI);
+        d.min(std::f64::consts::PI - d) <= 20f64.to_radians()
+    }
+
     /// Distance from `p` to the fibre: to the polyline through the samples
     /// when ordered, else to the nearest sample.
     pub fn distance_to(&self, p: [f64; 2]) -> f64 {
         let s = &self.samples;
-        if !self.ordered || s.len() < 2 {
-            return s
-                .iter()
-                .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
-                .fold(f64::INFINITY, f64::min);
-        }
-        s.windows(2)
-            .map(|w| segment_distance(p, w[0], w[1]))
-            .fold(f64::INFINITY, f64::min)
+        let d2 = if !self.ordered || s.len() < 2 {
+            s.iter()
+                .map(|q| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2))
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            s.windows(2)
+                .map(|w| segment_distance2(p, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min)
+        };
+        d2.sqrt()
     }
 
     /// How far apart two fibres lie: the mean of the distances from each
@@ -154,14 +178,33 @@ impl Shape {
     /// assert!((d - 3.0).abs() < 1e-9);
     /// ```
     pub fn distance(&self, other: &Shape) -> f64 {
-        let one_way = |a: &Shape, b: &Shape| {
-            a.samples.iter().map(|&p| b.distance_to(p)).sum::<f64>() / a.samples.len() as f64
+        self.distance_within(other, f64::INFINITY)
+            .unwrap_or(f64::INFINITY)
+    }
+
+    /// [`Shape::distance`] if it is below `limit`, else `None` (found out
+    /// early: most pairs compared are not the same fibre).
+    pub fn distance_within(&self, other: &Shape, limit: f64) -> Option<f64> {
+        let one_way = |a: &Shape, b: &Shape, budget: f64| {
+            let mut sum = 0.0;
+            for &p in &a.samples {
+                sum += b.distance_to(p);
+                if sum > budget {
+                    return None;
+                }
+            }
+            Some(sum / a.samples.len() as f64)
         };
-        0.5 * (one_way(self, other) + one_way(other, self))
+        // 0.5·(ma + mb) < limit needs ma < 2·limit, then mb < 2·limit − ma.
+        let ma = one_way(self, other, 2.0 * limit * self.samples.len() as f64)?;
+        let mb = one_way(other, self, (2.0 * limit - ma) * other.samples.len() as f64)?;
+        let d = 0.5 * (ma + mb);
+        (d < limit).then_some(d)
     }
 }
 
-fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Squared distance from `p` to the segment `a`–`b`.
+fn segment_distance2(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let t = if len2 > 0.0 {
@@ -169,7 +212,7 @@ fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     } else {
         0.0
     };
-    (a[0] + t * dx - p[0]).hypot(a[1] + t * dy - p[1])
+    (a[0] + t * dx - p[0]).powi(2) + (a[1] + t * dy - p[1]).powi(2)
 }
 
 #[cfg(test)]
@@ -214,14 +257,35 @@ mod tests {
     }
 
     #[test]
+    fn a_fibre_looks_like_itself_turned_a_little_or_half_around() {
+        let a = Shape::of(&object(
+            Status::Graspable,
+            (0..200).map(|x| [x + 100, 300]).collect(),
+        ));
+        let turn = |deg: f64| a.moved(&Rigid::about(deg.to_radians(), a.centroid, [0.0, 0.0]));
+        assert!(a.looks_like(&turn(15.0)));
+        assert!(a.looks_like(&turn(180.0)));
+        assert!(a.looks_like(&turn(-170.0)));
+        assert!(!a.looks_like(&turn(40.0)));
+        assert!(!a.looks_like(&turn(90.0)));
+        let short = Shape::of(&object(
+            Status::Graspable,
+            (0..120).map(|x| [x + 100, 300]).collect(),
+        ));
+        assert!(!a.looks_like(&short));
+    }
+
+    #[test]
     fn samples_keep_both_ends_in_order() {
         let o = object(Status::TooClose, (0..300).map(|x| [x, 7]).collect());
         let s = Shape::of(&o);
-        assert_eq!(s.samples.len(), SAMPLES);
+        assert_eq!(s.samples.len(), SAMPLES_ORDERED);
         assert_eq!(s.samples[0], [0.0, 7.0]);
-        assert_eq!(s.samples[SAMPLES - 1], [299.0, 7.0]);
+        assert_eq!(s.samples[SAMPLES_ORDERED - 1], [299.0, 7.0]);
         assert!(s.ordered);
-        assert!(!Shape::of(&object(Status::TooLong, o.skeleton_px.clone())).ordered);
+        let cluster = Shape::of(&object(Status::TooLong, o.skeleton_px.clone()));
+        assert!(!cluster.ordered);
+        assert_eq!(cluster.samples.len(), SAMPLES_UNORDERED);
     }
 
     #[test]
