@@ -6,6 +6,7 @@ use std::process::{Command, Output};
 mod analyze_cli;
 #[cfg(feature = "gige")]
 mod gige;
+mod synth_eval;
 
 /// The built `fibregrasp` binary, ready for arguments.
 pub fn fibregrasp() -> Command {
