@@ -99,7 +99,15 @@ fn assert_frames_are_scenes(frames: &[Frame], scenes: &[GrayImage]) {
 fn full_manta_frames_arrive_byte_identical_over_gvsp() {
     let _port = take_port();
     let (w, h) = (2452, 2056);
-    let scenes = scenes(3, w, h);
+    // Synthetic fibre scenes of the bench's size.
+    let spec = fibregrasp::synth::SceneSpec {
+        width: w,
+        height: h,
+        ..Default::default()
+    };
+    let scenes: Vec<GrayImage> = (0..3)
+        .map(|seed| fibregrasp::synth::render(&spec, seed).image)
+        .collect();
     let cam = LoopbackCamera::start("FG-FULL", scenes.clone()).unwrap();
     let mut cfg = config(PixelFormatName::Mono8);
     cfg.width = Some(w);
