@@ -118,18 +118,15 @@ fn own_tid() -> u32 {
         .unwrap_or(0)
 }
 
-fn scenes(n: usize, w: u32, h: u32) -> Vec<GrayImage> {
+/// Synthetic fibre scenes of the bench's kind (with ground truth we ignore).
+fn scenes(n: u64, w: u32, h: u32) -> Vec<GrayImage> {
+    let spec = fibregrasp::synth::SceneSpec {
+        width: w,
+        height: h,
+        ..Default::default()
+    };
     (0..n)
-        .map(|k| {
-            GrayImage::from_fn(w, h, |x, y| {
-                let band = (x as i64 - 3 * y as i64 / 2 + 400 * k as i64).rem_euclid(120);
-                image::Luma([if band < 8 {
-                    50
-                } else {
-                    205 + ((x ^ y) % 7) as u8
-                }])
-            })
-        })
+        .map(|seed| fibregrasp::synth::render(&spec, seed).image)
         .collect()
 }
 
