@@ -1,3 +1,5 @@
 //! The integration tests: one binary, one module per area.
 
+#[cfg(feature = "gige")]
+mod gige;
 mod service;
