@@ -168,7 +168,8 @@ impl Default for SourceConfig {
 impl SourceConfig {
     /// Checks the section of the selected source (and the others' ranges).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let nest = |sub: &str, e: ParamError| ParamError::new(format!("{sub}.{}", e.key), e.message);
+        let nest =
+            |sub: &str, e: ParamError| ParamError::new(format!("{sub}.{}", e.key), e.message);
         self.replay.validate().map_err(|e| nest("replay", e))?;
         if self.kind == SourceKind::Replay {
             check(
@@ -210,9 +211,16 @@ impl Default for ReplayConfig {
 impl ReplayConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0, "fps", || {
-            format!("must be within (0, 1000] frames per second, got {}", self.fps)
-        })
+        check(
+            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
+            "fps",
+            || {
+                format!(
+                    "must be within (0, 1000] frames per second, got {}",
+                    self.fps
+                )
+            },
+        )
     }
 }
 
@@ -241,9 +249,16 @@ impl Default for SimConfig {
 impl SimConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0, "fps", || {
-            format!("must be within (0, 1000] frames per second, got {}", self.fps)
-        })?;
+        check(
+            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
+            "fps",
+            || {
+                format!(
+                    "must be within (0, 1000] frames per second, got {}",
+                    self.fps
+                )
+            },
+        )?;
         self.spec
             .validate()
             .map_err(|e| ParamError::new(format!("spec.{}", e.key), e.message))
@@ -314,15 +329,24 @@ impl Default for PipelineConfig {
 impl PipelineConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check((1..=64).contains(&self.channel_capacity), "channel_capacity", || {
-            format!("must be within 1..=64 frames, got {}", self.channel_capacity)
-        })?;
+        check(
+            (1..=64).contains(&self.channel_capacity),
+            "channel_capacity",
+            || {
+                format!(
+                    "must be within 1..=64 frames, got {}",
+                    self.channel_capacity
+                )
+            },
+        )?;
         check(self.stale_after_ms >= 1, "stale_after_ms", || {
             "must be at least 1 ms".into()
         })?;
-        check((1..=1_000_000).contains(&self.timing_window), "timing_window", || {
-            format!("must be within 1..=1000000, got {}", self.timing_window)
-        })
+        check(
+            (1..=1_000_000).contains(&self.timing_window),
+            "timing_window",
+            || format!("must be within 1..=1000000, got {}", self.timing_window),
+        )
     }
 }
 
@@ -373,11 +397,18 @@ impl ServerConfig {
         check(
             self.listen.parse::<std::net::SocketAddr>().is_ok(),
             "listen",
-            || format!("{:?} is not an address:port such as 127.0.0.1:7878", self.listen),
+            || {
+                format!(
+                    "{:?} is not an address:port such as 127.0.0.1:7878",
+                    self.listen
+                )
+            },
         )?;
-        check((1..=100_000).contains(&self.max_clients), "max_clients", || {
-            format!("must be within 1..=100000, got {}", self.max_clients)
-        })?;
+        check(
+            (1..=100_000).contains(&self.max_clients),
+            "max_clients",
+            || format!("must be within 1..=100000, got {}", self.max_clients),
+        )?;
         check(
             (256..=16 * 1024 * 1024).contains(&self.max_line_bytes),
             "max_line_bytes",
@@ -386,11 +417,18 @@ impl ServerConfig {
         check(
             (1..=3_600_000).contains(&self.latest_wait_timeout_ms),
             "latest_wait_timeout_ms",
-            || format!("must be within 1..=3600000 ms, got {}", self.latest_wait_timeout_ms),
+            || {
+                format!(
+                    "must be within 1..=3600000 ms, got {}",
+                    self.latest_wait_timeout_ms
+                )
+            },
         )?;
-        check((1..=4096).contains(&self.subscriber_queue), "subscriber_queue", || {
-            format!("must be within 1..=4096, got {}", self.subscriber_queue)
-        })
+        check(
+            (1..=4096).contains(&self.subscriber_queue),
+            "subscriber_queue",
+            || format!("must be within 1..=4096, got {}", self.subscriber_queue),
+        )
     }
 }
 
@@ -410,9 +448,11 @@ impl CalibrationConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
         if let Some(m) = &self.px_to_stage_um {
-            check(m.iter().flatten().all(|v| v.is_finite()), "px_to_stage_um", || {
-                "every coefficient must be a finite number".into()
-            })?;
+            check(
+                m.iter().flatten().all(|v| v.is_finite()),
+                "px_to_stage_um",
+                || "every coefficient must be a finite number".into(),
+            )?;
             let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
             check(det.abs() > 1e-12, "px_to_stage_um", || {
                 "the 2x2 part is singular: it would map the image onto a line".into()
@@ -490,7 +530,10 @@ mod tests {
             ("[source]\nkind = \"replay\"\n", "source.replay.dir"),
             ("[source.replay]\nfps = 0\n", "source.replay.fps"),
             ("[source.sim.spec]\nwidth = 1\n", "source.sim.spec.width"),
-            ("[pipeline]\nchannel_capacity = 0\n", "pipeline.channel_capacity"),
+            (
+                "[pipeline]\nchannel_capacity = 0\n",
+                "pipeline.channel_capacity",
+            ),
             ("[server]\nlisten = \"nowhere\"\n", "server.listen"),
             ("[server]\nmax_line_bytes = 1\n", "server.max_line_bytes"),
             (

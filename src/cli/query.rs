@@ -62,7 +62,10 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         request.insert("min_seq".into(), n.into());
     }
     if let What::SetParams = args.command {
-        let text = args.params.as_deref().context("set_params needs --params '{...}'")?;
+        let text = args
+            .params
+            .as_deref()
+            .context("set_params needs --params '{...}'")?;
         let change: serde_json::Value =
             serde_json::from_str(text).context("--params is not a JSON object")?;
         request.insert("params".into(), change);
@@ -83,7 +86,10 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     loop {
         line.clear();
         if reader.read_line(&mut line)? == 0 {
-            anyhow::ensure!(subscribing, "the service closed the connection without answering");
+            anyhow::ensure!(
+                subscribing,
+                "the service closed the connection without answering"
+            );
             return Ok(0);
         }
         let mut out = stdout.lock();

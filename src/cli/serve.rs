@@ -102,7 +102,9 @@ fn open_source(cfg: &Config) -> anyhow::Result<Box<dyn FrameSource>> {
             Box::new(source)
         }
         // The GigE Vision camera: opened here by address from `[source.gige]`.
-        SourceKind::Gige => anyhow::bail!("source.kind = \"gige\": the GigE camera source is not available in this build"),
+        SourceKind::Gige => anyhow::bail!(
+            "source.kind = \"gige\": the GigE camera source is not available in this build"
+        ),
     })
 }
 
@@ -134,7 +136,9 @@ fn status_line(hub: &Hub) -> String {
         c.analysed,
         c.dropped,
         c.skipped,
-        hub.clients.connected.load(std::sync::atomic::Ordering::Relaxed)
+        hub.clients
+            .connected
+            .load(std::sync::atomic::Ordering::Relaxed)
     )
 }
 
@@ -158,7 +162,10 @@ fn spawn_supervisor(hub: Arc<Hub>, notifier: Arc<Notifier>) {
                 if hub.progress_age() < w / 2 {
                     msg.push_str("\nWATCHDOG=1");
                 } else {
-                    tracing::error!(stalled_ms = hub.progress_age().as_millis() as u64, "pipeline stalled; not feeding the watchdog");
+                    tracing::error!(
+                        stalled_ms = hub.progress_age().as_millis() as u64,
+                        "pipeline stalled; not feeding the watchdog"
+                    );
                 }
             }
             let _ = notifier.notify(&msg);

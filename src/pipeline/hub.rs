@@ -89,7 +89,8 @@ impl Published {
         };
         Published {
             seq: frame.seq,
-            captured: SystemTime::UNIX_EPOCH + Duration::from_secs_f64(frame.captured_unix_ms / 1e3),
+            captured: SystemTime::UNIX_EPOCH
+                + Duration::from_secs_f64(frame.captured_unix_ms / 1e3),
             frame,
             result: Arc::new(result),
             body,
@@ -251,7 +252,11 @@ impl Hub {
 
     /// Waits up to `timeout` for a result of a frame after `min_seq` (any
     /// result when `None`); `None` if none came.
-    pub async fn wait_newer(&self, min_seq: Option<u64>, timeout: Duration) -> Option<Arc<Published>> {
+    pub async fn wait_newer(
+        &self,
+        min_seq: Option<u64>,
+        timeout: Duration,
+    ) -> Option<Arc<Published>> {
         let newer = |v: &Option<Arc<Published>>| match (v, min_seq) {
             (Some(p), Some(min)) => p.seq > min,
             (Some(_), None) => true,
@@ -300,7 +305,10 @@ impl Hub {
         let state = self.source_state();
         let fresh = self.is_fresh(p, now);
         let state_name = serde_json::to_value(&state).unwrap_or_default();
-        let state_name = state_name["state"].as_str().unwrap_or("unknown").to_string();
+        let state_name = state_name["state"]
+            .as_str()
+            .unwrap_or("unknown")
+            .to_string();
         let mut line = String::with_capacity(body.len() + 96 + extra.len());
         line.push_str("{\"ok\":true,");
         line.push_str(body);
@@ -393,7 +401,10 @@ impl Hub {
 
     /// Applies a partial change (`{"threshold": 70}`) to the parameters in use,
     /// validated as a whole; the next frame uses them. Returns the new parameters.
-    pub fn update_params(&self, change: &serde_json::Map<String, serde_json::Value>) -> Result<Arc<AnalysisParams>, ParamError> {
+    pub fn update_params(
+        &self,
+        change: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<Arc<AnalysisParams>, ParamError> {
         let mut guard = self.params.write().unwrap();
         let mut doc = serde_json::to_value(&**guard).expect("parameters serialise");
         for (k, v) in change {

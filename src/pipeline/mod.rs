@@ -139,7 +139,10 @@ impl Pipeline {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-        for h in [self.acquisition.take(), self.worker.take()].into_iter().flatten() {
+        for h in [self.acquisition.take(), self.worker.take()]
+            .into_iter()
+            .flatten()
+        {
             if h.join().is_err() {
                 tracing::error!("a pipeline thread panicked");
             }
@@ -228,7 +231,10 @@ mod tests {
     fn a_slow_analysis_drops_the_oldest_frames_and_the_counters_add_up() {
         let hub = hub();
         let p = Pipeline::start(
-            Box::new(Counting { next: 0, limit: 500 }),
+            Box::new(Counting {
+                next: 0,
+                limit: 500,
+            }),
             hub.clone(),
             PipelineSettings {
                 analyze: slow,
@@ -242,7 +248,10 @@ mod tests {
         assert_eq!(c.received, 500);
         assert_eq!(c.skipped, 50);
         assert_eq!(c.in_flight, 0);
-        assert!(c.dropped > 0, "the source is faster than the analysis: {c:?}");
+        assert!(
+            c.dropped > 0,
+            "the source is faster than the analysis: {c:?}"
+        );
         assert!(c.analysed > 0);
         // The newest frame wins: the last frame delivered (seq 498) is analysed.
         assert_eq!(hub.latest().unwrap().seq, 498);

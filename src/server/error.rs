@@ -24,7 +24,10 @@ impl CmdError {
     pub fn unknown_command(cmd: &str) -> Self {
         Self::new(
             "unknown_command",
-            format!("unknown command {cmd:?}; known: {}", super::cmd::NAMES.join(", ")),
+            format!(
+                "unknown command {cmd:?}; known: {}",
+                super::cmd::NAMES.join(", ")
+            ),
         )
     }
     /// A request line over the limit.

@@ -94,7 +94,11 @@ impl Listener {
             let permit = match self.limit_connections.clone().try_acquire_owned() {
                 Ok(p) => p,
                 Err(_) => {
-                    self.context.hub.clients.refused.fetch_add(1, Ordering::Relaxed);
+                    self.context
+                        .hub
+                        .clients
+                        .refused
+                        .fetch_add(1, Ordering::Relaxed);
                     tracing::warn!(%peer, "refused: too many clients");
                     tokio::spawn(refuse(socket, self.context.settings.max_clients));
                     continue;
@@ -113,7 +117,12 @@ impl Listener {
                 if let Err(e) = handler.run().await {
                     tracing::debug!(%peer, error = %e, "connection error");
                 }
-                handler.context.hub.clients.connected.fetch_sub(1, Ordering::Relaxed);
+                handler
+                    .context
+                    .hub
+                    .clients
+                    .connected
+                    .fetch_sub(1, Ordering::Relaxed);
                 tracing::debug!(%peer, "client gone");
                 drop(permit);
             });

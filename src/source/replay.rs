@@ -49,7 +49,9 @@ impl ReplaySource {
             });
         }
         if !(fps.is_finite() && fps > 0.0) {
-            return Err(SourceError::BadFrame(format!("replay fps must be positive, got {fps}")));
+            return Err(SourceError::BadFrame(format!(
+                "replay fps must be positive, got {fps}"
+            )));
         }
         Ok(ReplaySource {
             files,
@@ -101,28 +103,10 @@ impl ReplaySource {
 
 /// Reads one file into 8-bit grey within the limits.
 fn load(path: &Path, limits: &ImageLimits) -> Result<GrayImage, SourceError> {
-    let err = |reason: String| SourceError::File {
+    crate::imageio::read_gray(path, limits).map_err(|e| SourceError::File {
         path: path.display().to_string(),
-        reason,
-    };
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| err(e.to_string()))?
-        .with_guessed_format()
-        .map_err(|e| err(e.to_string()))?;
-    let (w, h) = reader.into_dimensions().map_err(|e| err(e.to_string()))?;
-    if w > limits.max_width || h > limits.max_height {
-        return Err(err(format!(
-            "{w}x{h} exceeds the limit of {}x{}",
-            limits.max_width, limits.max_height
-        )));
-    }
-    let img = image::ImageReader::open(path)
-        .map_err(|e| err(e.to_string()))?
-        .with_guessed_format()
-        .map_err(|e| err(e.to_string()))?
-        .decode()
-        .map_err(|e| err(e.to_string()))?;
-    Ok(img.into_luma8())
+        reason: e.kind.to_string(),
+    })
 }
 
 impl FrameSource for ReplaySource {
@@ -193,7 +177,9 @@ mod tests {
 
     fn write_png(dir: &Path, name: &str, value: u8) -> PathBuf {
         let p = dir.join(name);
-        GrayImage::from_pixel(8, 6, image::Luma([value])).save(&p).unwrap();
+        GrayImage::from_pixel(8, 6, image::Luma([value]))
+            .save(&p)
+            .unwrap();
         p
     }
 
@@ -203,7 +189,8 @@ mod tests {
         write_png(dir.path(), "b.png", 2);
         write_png(dir.path(), "a.png", 1);
         std::fs::write(dir.path().join("notes.txt"), "not an image").unwrap();
-        let mut s = ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
+        let mut s =
+            ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
         let mut seen = Vec::new();
         loop {
             match s.next() {
@@ -263,7 +250,11 @@ mod tests {
             assert!(matches!(s.next(), Next::Frame(_)));
         }
         // Five intervals of 20 ms at least (the first frame is due at once).
-        assert!(start.elapsed() >= Duration::from_millis(100), "{:?}", start.elapsed());
+        assert!(
+            start.elapsed() >= Duration::from_millis(100),
+            "{:?}",
+            start.elapsed()
+        );
     }
 
     #[test]

@@ -50,8 +50,14 @@ pub fn render_scene(spec: &SimSpec, seed: u64) -> GrayImage {
     let r_out = r_in + 0.03 * w.min(h) as f64;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // The ring: only the band's bounding box is visited.
-    let (x0, x1) = ((cx - r_out).max(0.0) as u32, ((cx + r_out) as u32).min(w - 1));
-    let (y0, y1) = ((cy - r_out).max(0.0) as u32, ((cy + r_out) as u32).min(h - 1));
+    let (x0, x1) = (
+        (cx - r_out).max(0.0) as u32,
+        ((cx + r_out) as u32).min(w - 1),
+    );
+    let (y0, y1) = (
+        (cy - r_out).max(0.0) as u32,
+        ((cy + r_out) as u32).min(h - 1),
+    );
     for y in y0..=y1 {
         for x in x0..=x1 {
             let d = ((x as f64 - cx).powi(2) + (y as f64 - cy).powi(2)).sqrt();

@@ -29,7 +29,9 @@ fn scenes(dir: &Path, n: u64, size: (u32, u32)) -> Vec<PathBuf> {
     (0..n)
         .map(|i| {
             let p = dir.join(format!("scene{i:04}.png"));
-            fibregrasp::source::sim::render_scene(&spec, i).save(&p).unwrap();
+            fibregrasp::source::sim::render_scene(&spec, i)
+                .save(&p)
+                .unwrap();
             p
         })
         .collect()
@@ -121,7 +123,11 @@ impl Service {
     fn wait_for_results(&self, n: u64) {
         let deadline = Instant::now() + Duration::from_secs(30);
         while self.hub.counts().analysed < n {
-            assert!(Instant::now() < deadline, "no results: {:?}", self.hub.counts());
+            assert!(
+                Instant::now() < deadline,
+                "no results: {:?}",
+                self.hub.counts()
+            );
             std::thread::sleep(Duration::from_millis(10));
         }
     }
@@ -224,7 +230,9 @@ fn latest_returns_the_contract_document_with_frame_and_age() {
     assert_eq!((doc.width, doc.height), (640, 512));
     // The result is exactly what the analysis says of that scene.
     let seq = r["frame"]["seq"].as_u64().unwrap();
-    let image = image::open(&files[(seq % 3) as usize]).unwrap().into_luma8();
+    let image = image::open(&files[(seq % 3) as usize])
+        .unwrap()
+        .into_luma8();
     let expected = fibregrasp::analysis::analyze(&image, &AnalysisParams::default());
     assert_eq!(doc.objects, expected.objects);
     assert!(r["age_ms"].as_f64().unwrap() >= 0.0);
@@ -239,7 +247,11 @@ fn latest_returns_the_contract_document_with_frame_and_age() {
     }
     // min_seq waits for a newer frame.
     let newer = c.ask(json!({"cmd": "latest", "min_seq": seq}));
-    assert!(newer["frame"]["seq"].as_u64().unwrap() > seq, "{}", newer["frame"]);
+    assert!(
+        newer["frame"]["seq"].as_u64().unwrap() > seq,
+        "{}",
+        newer["frame"]
+    );
 }
 
 #[test]
@@ -300,7 +312,10 @@ fn counters_add_up_with_drops_and_skips() {
     assert_eq!(f["skipped"], 1, "{f}");
     assert!(f["dropped"].as_u64().unwrap() > 0, "{f}");
     assert!(f["analysed"].as_u64().unwrap() > 0, "{f}");
-    assert!(status["analysis_ms"]["p50"].as_f64().unwrap() >= 30.0, "{status}");
+    assert!(
+        status["analysis_ms"]["p50"].as_f64().unwrap() >= 30.0,
+        "{status}"
+    );
     assert!(status["version"].is_string() && status["uptime_s"].is_number());
     // The newest frame won: the last one delivered was analysed.
     assert_eq!(c.ask(json!({"cmd": "latest"}))["frame"]["seq"], 20);
@@ -343,7 +358,11 @@ fn a_stalled_subscriber_does_not_delay_another() {
         }
         last = Some(seq);
         assert_eq!(r["skipped"], 0);
-        assert!(r["age_ms"].as_f64().unwrap() < 1000.0, "late: {}", r["age_ms"]);
+        assert!(
+            r["age_ms"].as_f64().unwrap() < 1000.0,
+            "late: {}",
+            r["age_ms"]
+        );
     }
     // 100 fat results (about 0.25 MB each) did not all fit into the stalled
     // client's buffers: once it reads again it learns it skipped frames.
@@ -369,7 +388,10 @@ fn bad_requests_get_their_error_and_the_connection_goes_on() {
     c.send_raw(b"{\"cmd\": \"latest\"\n");
     assert_eq!(code(&c.read()), "bad_json");
     assert_eq!(code(&c.ask(json!({"cmd": "teleport"}))), "unknown_command");
-    assert_eq!(code(&c.ask(json!({"cmd": "latest", "min_seq": -3}))), "bad_request");
+    assert_eq!(
+        code(&c.ask(json!({"cmd": "latest", "min_seq": -3}))),
+        "bad_request"
+    );
     assert_eq!(code(&c.ask(json!(["latest"]))), "bad_request");
     c.send_raw(&[0xff, 0xfe, b'\n']);
     assert_eq!(code(&c.read()), "bad_json");
@@ -413,15 +435,26 @@ fn set_params_is_refused_unless_enabled_then_validated_and_applied() {
     let mut c = svc.client();
     let e = c.ask(json!({"cmd": "set_params", "params": {"e_max_um": 10.0}}));
     assert_eq!(code(&e), "invalid_params");
-    assert!(e["error"]["message"].as_str().unwrap().contains("e_max_um"), "{e}");
+    assert!(
+        e["error"]["message"].as_str().unwrap().contains("e_max_um"),
+        "{e}"
+    );
     let e = c.ask(json!({"cmd": "set_params", "params": {"no_such_key": 1}}));
     assert_eq!(code(&e), "invalid_params");
-    assert!(e["error"]["message"].as_str().unwrap().contains("no_such_key"), "{e}");
+    assert!(
+        e["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("no_such_key"),
+        "{e}"
+    );
     let ok = c.ask(json!({"cmd": "set_params", "params": {"threshold": 70}}));
     assert_eq!(ok["params"]["threshold"], 70, "{ok}");
     assert_eq!(c.ask(json!({"cmd": "params"}))["params"]["threshold"], 70);
     // Frames analysed from now on use it.
-    let seq = c.ask(json!({"cmd": "latest"}))["frame"]["seq"].as_u64().unwrap();
+    let seq = c.ask(json!({"cmd": "latest"}))["frame"]["seq"]
+        .as_u64()
+        .unwrap();
     let next = c.ask(json!({"cmd": "latest", "min_seq": seq + 1}));
     assert_eq!(next["params"]["threshold"], 70, "{}", next["params"]);
 }
@@ -449,13 +482,19 @@ fn a_stopped_source_is_never_served_as_fresh() {
         std::thread::sleep(Duration::from_millis(10));
     }
     let a = c.ask(json!({"cmd": "latest"}));
-    assert_eq!((a["fresh"].clone(), a["source_state"].clone()), (json!(false), json!("stopped")));
+    assert_eq!(
+        (a["fresh"].clone(), a["source_state"].clone()),
+        (json!(false), json!("stopped"))
+    );
     std::thread::sleep(Duration::from_millis(50));
     let b = c.ask(json!({"cmd": "latest"}));
     assert!(b["age_ms"].as_f64().unwrap() > a["age_ms"].as_f64().unwrap() + 40.0);
     // No newer frame will come: min_seq times out with its error.
     let seq = b["frame"]["seq"].as_u64().unwrap();
-    assert_eq!(code(&c.ask(json!({"cmd": "latest", "min_seq": seq}))), "timeout");
+    assert_eq!(
+        code(&c.ask(json!({"cmd": "latest", "min_seq": seq}))),
+        "timeout"
+    );
     assert_eq!(c.ask(json!({"cmd": "status"}))["latest"]["fresh"], false);
 }
 
@@ -500,9 +539,18 @@ fn sigterm_stops_the_binary_cleanly_and_quickly() {
     scenes(&frames, 3, (640, 512));
     let notify_path = dir.path().join("notify.sock");
     let manager = UnixDatagram::bind(&notify_path).unwrap();
-    manager.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    manager
+        .set_read_timeout(Some(Duration::from_secs(20)))
+        .unwrap();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_fibregrasp"))
-        .args(["serve", "--listen", "127.0.0.1:0", "--fps", "20", "--replay"])
+        .args([
+            "serve",
+            "--listen",
+            "127.0.0.1:0",
+            "--fps",
+            "20",
+            "--replay",
+        ])
         .arg(&frames)
         .env("NOTIFY_SOCKET", &notify_path)
         .env("RUST_LOG", "warn")
@@ -556,7 +604,10 @@ fn sigterm_stops_the_binary_cleanly_and_quickly() {
     // systemd was told it is stopping.
     let mut said_stopping = false;
     while let Ok(n) = manager.recv(&mut buf) {
-        if String::from_utf8_lossy(&buf[..n]).lines().any(|l| l == "STOPPING=1") {
+        if String::from_utf8_lossy(&buf[..n])
+            .lines()
+            .any(|l| l == "STOPPING=1")
+        {
             said_stopping = true;
             break;
         }

@@ -26,7 +26,9 @@ impl Latest {
     /// Answers with the result (waiting if asked), or `no_result` / `timeout`.
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let hub = &ctx.hub;
-        let ready = hub.latest().filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
+        let ready = hub
+            .latest()
+            .filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
         let found = match ready {
             Some(p) => Some(p),
             None => {

@@ -108,7 +108,10 @@ mod tests {
             Command::Latest(l) => assert_eq!((l.graspable_only, l.min_seq), (true, Some(4))),
             other => panic!("{other:?}"),
         }
-        assert!(matches!(Command::parse(r#"{"cmd":"status"}"#), Ok(Command::Status(_))));
+        assert!(matches!(
+            Command::parse(r#"{"cmd":"status"}"#),
+            Ok(Command::Status(_))
+        ));
     }
 
     #[test]

@@ -48,8 +48,10 @@ impl Subscribe {
         hub.clients.subscribers.fetch_add(1, Ordering::Relaxed);
         let _counted = Counted(&hub.clients.subscribers);
         let queue = hub.subscriber_queue();
-        conn.write_line(&format!("{{\"ok\":true,\"subscribed\":true,\"queue\":{queue}}}"))
-            .await?;
+        conn.write_line(&format!(
+            "{{\"ok\":true,\"subscribed\":true,\"queue\":{queue}}}"
+        ))
+        .await?;
         let mut skipped: u64 = 0;
         let mut skipped_total: u64 = 0;
         loop {
