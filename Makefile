@@ -27,12 +27,37 @@ test: deps
 	$(CARGO) test --all-targets
 	$(CARGO) test --doc
 
-## Run the service on its built-in demo (no camera needed).
+## Run the service on its built-in demo (no camera needed): the simulated camera
+## through the real pipeline on 127.0.0.1:7878. Try `fibregrasp query subscribe`.
 demo: deps
-	$(CARGO) run --release -- serve
+	$(CARGO) run --release -- serve --config config/demo.toml
 
 bench: deps
 	$(CARGO) bench
 
 fmt:
 	$(CARGO) fmt --all
+
+## Install the service: binary, configuration (kept if present), systemd unit, its user.
+## `make install DESTDIR=/some/staging/dir` stages the files only.
+PREFIX ?= /usr/local
+SYSCONFDIR ?= /etc
+UNITDIR ?= /etc/systemd/system
+install: build
+	$(SUDO) install -D -m 0755 target/release/fibregrasp $(DESTDIR)$(PREFIX)/bin/fibregrasp
+	@if [ -e $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml ]; then \
+	  echo "keeping $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml"; \
+	else \
+	  $(SUDO) install -D -m 0644 config/fibregrasp.toml $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml; \
+	fi
+	$(SUDO) install -D -m 0644 config/demo.toml $(DESTDIR)$(PREFIX)/share/fibregrasp/demo.toml
+	$(SUDO) install -D -m 0644 README.md $(DESTDIR)$(PREFIX)/share/doc/fibregrasp/README.md
+	sed -e 's|/usr/local/bin/|$(PREFIX)/bin/|' -e 's|/usr/local/share/|$(PREFIX)/share/|' \
+	    -e 's|/etc/fibregrasp|$(SYSCONFDIR)/fibregrasp|g' systemd/fibregrasp.service > target/fibregrasp.service
+	$(SUDO) install -D -m 0644 target/fibregrasp.service $(DESTDIR)$(UNITDIR)/fibregrasp.service
+	@if [ -z "$(DESTDIR)" ]; then \
+	  id -u fibregrasp >/dev/null 2>&1 || $(SUDO) useradd --system --no-create-home \
+	    --home-dir /nonexistent --shell /usr/sbin/nologin fibregrasp; \
+	  if [ -d /run/systemd/system ]; then $(SUDO) systemctl daemon-reload; fi; \
+	  echo "installed; start with: sudo systemctl enable --now fibregrasp"; \
+	fi

@@ -238,8 +238,8 @@ pub struct SimConfig {
     pub seed: u64,
     /// Frames per second.
     pub fps: f64,
-    /// What the scenes look like.
-    pub spec: SimSpec,
+    /// What the scenes look like (the scene generator's spec).
+    pub spec: crate::synth::SceneSpec,
 }
 
 impl Default for SimConfig {
@@ -247,7 +247,7 @@ impl Default for SimConfig {
         SimConfig {
             seed: 1,
             fps: 9.0,
-            spec: SimSpec::default(),
+            spec: crate::synth::SceneSpec::default(),
         }
     }
 }
@@ -268,43 +268,6 @@ impl SimConfig {
         self.spec
             .validate()
             .map_err(|e| ParamError::new(format!("spec.{}", e.key), e.message))
-    }
-}
-
-/// `[source.sim.spec]`: the simulated scenes.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SimSpec {
-    /// Frame width (px); the bench camera's is 2452.
-    pub width: u32,
-    /// Frame height (px); the bench camera's is 2056.
-    pub height: u32,
-    /// Fibres per scene.
-    pub fibres: u32,
-}
-
-impl Default for SimSpec {
-    fn default() -> Self {
-        SimSpec {
-            width: 2452,
-            height: 2056,
-            fibres: 12,
-        }
-    }
-}
-
-impl SimSpec {
-    /// Checks the values, naming the first bad key.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check((64..=8192).contains(&self.width), "width", || {
-            format!("must be within 64..=8192 px, got {}", self.width)
-        })?;
-        check((64..=8192).contains(&self.height), "height", || {
-            format!("must be within 64..=8192 px, got {}", self.height)
-        })?;
-        check(self.fibres <= 1000, "fibres", || {
-            format!("must be at most 1000, got {}", self.fibres)
-        })
     }
 }
 

@@ -7,13 +7,14 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{ServerConfig, SimSpec};
+use fibregrasp::config::ServerConfig;
 use fibregrasp::contract::{AnalysisResult, FibreObject, Status};
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::pipeline::{AnalyzeFn, Hub, HubSettings, Pipeline, PipelineSettings};
 use fibregrasp::server::{self, ServerSettings};
 use fibregrasp::source::{replay::ReplaySource, FrameSource};
+use fibregrasp::synth::SceneSpec;
 use image::GrayImage;
 use serde_json::{json, Value};
 
@@ -21,17 +22,18 @@ use serde_json::{json, Value};
 
 /// Writes `n` generated scenes as PNG files named in playing order.
 fn scenes(dir: &Path, n: u64, size: (u32, u32)) -> Vec<PathBuf> {
-    let spec = SimSpec {
+    let spec = SceneSpec {
         width: size.0,
         height: size.1,
-        fibres: 6,
+        ring: false,
+        fibres_min: 3,
+        fibres_max: 6,
+        ..SceneSpec::default()
     };
     (0..n)
         .map(|i| {
             let p = dir.join(format!("scene{i:04}.png"));
-            fibregrasp::source::sim::render_scene(&spec, i)
-                .save(&p)
-                .unwrap();
+            fibregrasp::synth::render(&spec, i).image.save(&p).unwrap();
             p
         })
         .collect()
