@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod analyze;
+mod bench_server;
 mod cameras;
 mod eval;
 mod query;
@@ -28,6 +29,8 @@ enum Command {
     Eval(eval::Args),
     /// Run the grasp-target service.
     Serve(serve::Args),
+    /// Measure the service (latency, `latest` throughput, subscribers, memory) and print figures.
+    BenchServer(bench_server::Args),
     /// Ask a running service (latest, status, subscribe, params, ...).
     Query(query::Args),
     /// List reachable GigE Vision cameras (broadcasts discovery on every interface).
@@ -49,6 +52,7 @@ pub fn run() -> i32 {
         Command::Synth(a) => synth::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Serve(a) => serve::run(a),
+        Command::BenchServer(a) => bench_server::run(a),
         Command::Query(a) => query::run(a),
         Command::Cameras(a) => cameras::run(a),
     };

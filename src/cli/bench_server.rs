@@ -1,0 +1,440 @@
+//! `fibregrasp bench-server`: measures the service and prints figures.
+//!
+//! Everything runs in this process on 127.0.0.1: a replay source of generated
+//! full-size scenes through the real pipeline and analysis, the real server,
+//! and clients on their own threads. Figures, not pass/fail: the machine may be
+//! shared and noisy, so run it on an idle machine and quote medians.
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+
+use fibregrasp::config::ServerConfig;
+use fibregrasp::imageio::ImageLimits;
+use fibregrasp::params::AnalysisParams;
+use fibregrasp::pipeline::counters::TimingWindow;
+use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::server::{self, ServerSettings};
+use fibregrasp::source::replay::ReplaySource;
+use fibregrasp::synth::{self, SceneSpec};
+
+/// Arguments of `fibregrasp bench-server`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Distinct scenes replayed (generated, full size unless --width/--height).
+    #[arg(long, default_value_t = 9)]
+    pub scenes: u64,
+    /// Scene width (px).
+    #[arg(long, default_value_t = 2452)]
+    pub width: u32,
+    /// Scene height (px).
+    #[arg(long, default_value_t = 2056)]
+    pub height: u32,
+    /// Replay frame rate.
+    #[arg(long, default_value_t = 9.0)]
+    pub fps: f64,
+    /// Seconds of the latency run.
+    #[arg(long, default_value_t = 30)]
+    pub latency_s: u64,
+    /// Clients of the `latest` throughput run.
+    #[arg(long, default_value_t = 50)]
+    pub clients: usize,
+    /// Seconds of the throughput run.
+    #[arg(long, default_value_t = 10)]
+    pub throughput_s: u64,
+    /// Subscribers of the fan-out run.
+    #[arg(long, default_value_t = 200)]
+    pub subscribers: usize,
+    /// Seconds of the fan-out run.
+    #[arg(long, default_value_t = 15)]
+    pub subscribe_s: u64,
+    /// Frames received by the memory run (the replay runs as fast as it can).
+    #[arg(long, default_value_t = 10_000)]
+    pub rss_frames: u64,
+    /// Run only these parts (latency, latest, subscribers, rss); default all.
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+}
+
+/// A scratch directory for the generated scenes, removed when done.
+struct Scratch(std::path::PathBuf);
+
+impl Scratch {
+    fn new() -> anyhow::Result<Scratch> {
+        let p = std::env::temp_dir().join(format!("fibregrasp-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&p).with_context(|| format!("creating {}", p.display()))?;
+        Ok(Scratch(p))
+    }
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The resident set size of this process (kB), from /proc.
+fn rss_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+struct Running {
+    addr: SocketAddr,
+    hub: Arc<Hub>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    server: Option<std::thread::JoinHandle<()>>,
+    pipeline: Option<Pipeline>,
+}
+
+impl Running {
+    fn start(
+        files: Vec<std::path::PathBuf>,
+        fps: f64,
+        server_cfg: ServerConfig,
+    ) -> anyhow::Result<Running> {
+        let source = ReplaySource::from_files(files, fps, false, ImageLimits::default())?;
+        let hub = Arc::new(Hub::new(HubSettings {
+            source_kind: "replay".into(),
+            source_description: fibregrasp::source::FrameSource::describe(&source),
+            params: AnalysisParams::default(),
+            allow_set_params: false,
+            subscriber_queue: server_cfg.subscriber_queue,
+            stale_after: Duration::from_secs(2),
+            timing_window: 100_000,
+        }));
+        let pipeline = Pipeline::start(Box::new(source), hub.clone(), PipelineSettings::default())?;
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
+        let settings = ServerSettings::from(&server_cfg);
+        let server_hub = hub.clone();
+        let server = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .thread_name("server")
+                .enable_all()
+                .build()
+                .expect("runtime");
+            rt.block_on(async move {
+                let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+                    .await
+                    .expect("bind");
+                addr_tx
+                    .send(listener.local_addr().expect("addr"))
+                    .expect("send");
+                server::run(listener, server_hub, settings, async {
+                    let _ = stop_rx.await;
+                })
+                .await;
+            });
+        });
+        let addr = addr_rx.recv()?;
+        Ok(Running {
+            addr,
+            hub,
+            stop: Some(stop_tx),
+            server: Some(server),
+            pipeline: Some(pipeline),
+        })
+    }
+
+    fn wait_analysed(&self, n: u64) {
+        while self.hub.counts().analysed < n {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.server.take() {
+            let _ = t.join();
+        }
+        if let Some(p) = self.pipeline.take() {
+            p.stop(Duration::from_secs(10));
+        }
+    }
+}
+
+fn connect(addr: SocketAddr) -> anyhow::Result<(BufReader<TcpStream>, TcpStream)> {
+    let s = TcpStream::connect(addr)?;
+    s.set_nodelay(true)?;
+    Ok((BufReader::new(s.try_clone()?), s))
+}
+
+fn pct(w: &TimingWindow) -> String {
+    let p = w.percentiles();
+    format!(
+        "p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms (n = {})",
+        p.p50.unwrap_or(f64::NAN),
+        p.p99.unwrap_or(f64::NAN),
+        p.max.unwrap_or(f64::NAN),
+        p.samples
+    )
+}
+
+fn wants(args: &Args, part: &str) -> bool {
+    args.only.is_empty() || args.only.iter().any(|p| p == part)
+}
+
+/// Runs the subcommand; returns the exit code.
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    let dir = Scratch::new()?;
+    let spec = SceneSpec {
+        width: args.width,
+        height: args.height,
+        ..SceneSpec::default()
+    };
+    spec.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let files: Vec<_> = (0..args.scenes)
+        .map(|i| {
+            let p = dir.path().join(format!("scene{i:04}.png"));
+            synth::render(&spec, i).image.save(&p).map(|_| p)
+        })
+        .collect::<Result<_, _>>()?;
+    println!(
+        "bench-server: {} scenes of {}x{} px, {} cores",
+        files.len(),
+        args.width,
+        args.height,
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    );
+
+    if wants(&args, "latency") {
+        let svc = Running::start(files.clone(), args.fps, ServerConfig::default())?;
+        svc.wait_analysed(2);
+        let (mut r, mut w) = connect(svc.addr)?;
+        writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
+        let mut line = String::new();
+        r.read_line(&mut line)?;
+        let (mut latency, mut analysis, mut overhead) = (
+            TimingWindow::new(1 << 20),
+            TimingWindow::new(1 << 20),
+            TimingWindow::new(1 << 20),
+        );
+        let mut bytes = 0usize;
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(args.latency_s) {
+            line.clear();
+            r.read_line(&mut line)?;
+            bytes = line.len();
+            let v: serde_json::Value = serde_json::from_str(&line)?;
+            let f = &v["frame"];
+            let (l, a) = (
+                f["latency_ms"].as_f64().unwrap_or(0.0),
+                f["analysis_ms"].as_f64().unwrap_or(0.0),
+            );
+            latency.push(l);
+            analysis.push(a);
+            overhead.push(l - a);
+        }
+        let c = svc.hub.counts();
+        println!(
+            "\n[latency] replay at {} fps for {} s:",
+            args.fps, args.latency_s
+        );
+        println!("  analysis time           {}", pct(&analysis));
+        println!("  capture -> result       {}", pct(&latency));
+        println!("  (capture -> result) - analysis: {}", pct(&overhead));
+        println!(
+            "  frames: received {}, analysed {}, dropped {}; result line {} kB",
+            c.received,
+            c.analysed,
+            c.dropped,
+            bytes / 1024
+        );
+    }
+
+    if wants(&args, "latest") {
+        let svc = Running::start(
+            files.clone(),
+            args.fps,
+            ServerConfig {
+                max_clients: args.clients + 8,
+                ..ServerConfig::default()
+            },
+        )?;
+        svc.wait_analysed(1);
+        for graspable_only in [false, true] {
+            let count = Arc::new(AtomicU64::new(0));
+            let bytes = Arc::new(AtomicU64::new(0));
+            let go = Arc::new(AtomicBool::new(true));
+            let request = if graspable_only {
+                "{\"cmd\":\"latest\",\"graspable_only\":true}\n"
+            } else {
+                "{\"cmd\":\"latest\"}\n"
+            };
+            let threads: Vec<_> = (0..args.clients)
+                .map(|_| {
+                    let (count, bytes, go) = (count.clone(), bytes.clone(), go.clone());
+                    let addr = svc.addr;
+                    std::thread::spawn(move || -> anyhow::Result<()> {
+                        let (mut r, mut w) = connect(addr)?;
+                        let mut line = String::new();
+                        while go.load(Ordering::Relaxed) {
+                            w.write_all(request.as_bytes())?;
+                            line.clear();
+                            r.read_line(&mut line)?;
+                            anyhow::ensure!(line.starts_with("{\"ok\":true"), "error: {line}");
+                            count.fetch_add(1, Ordering::Relaxed);
+                            bytes.fetch_add(line.len() as u64, Ordering::Relaxed);
+                        }
+                        Ok(())
+                    })
+                })
+                .collect();
+            let start = Instant::now();
+            std::thread::sleep(Duration::from_secs(args.throughput_s));
+            go.store(false, Ordering::Relaxed);
+            for t in threads {
+                t.join().expect("client thread")?;
+            }
+            let secs = start.elapsed().as_secs_f64();
+            let n = count.load(Ordering::Relaxed);
+            println!(
+                "\n[latest{}] {} clients for {:.1} s: {:.0} requests/s, {:.0} MB/s, {:.1} kB per response",
+                if graspable_only { " graspable_only" } else { "" },
+                args.clients,
+                secs,
+                n as f64 / secs,
+                bytes.load(Ordering::Relaxed) as f64 / secs / 1e6,
+                bytes.load(Ordering::Relaxed) as f64 / n.max(1) as f64 / 1024.0
+            );
+        }
+    }
+
+    if wants(&args, "subscribers") {
+        let svc = Running::start(
+            files.clone(),
+            args.fps,
+            ServerConfig {
+                max_clients: args.subscribers + 8,
+                ..ServerConfig::default()
+            },
+        )?;
+        svc.wait_analysed(1);
+        let go = Arc::new(AtomicBool::new(true));
+        let threads: Vec<_> = (0..args.subscribers)
+            .map(|_| {
+                let go = go.clone();
+                let addr = svc.addr;
+                std::thread::Builder::new()
+                    .stack_size(256 * 1024)
+                    .spawn(move || -> anyhow::Result<(u64, u64, u64)> {
+                        let (mut r, mut w) = connect(addr)?;
+                        r.get_ref()
+                            .set_read_timeout(Some(Duration::from_millis(500)))?;
+                        writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
+                        let mut line = String::new();
+                        let (mut results, mut skipped, mut gaps) = (0u64, 0u64, 0u64);
+                        let mut last_seq: Option<u64> = None;
+                        while go.load(Ordering::Relaxed) {
+                            line.clear();
+                            match r.read_line(&mut line) {
+                                Ok(0) => break,
+                                Ok(_) => {}
+                                Err(_) => continue,
+                            }
+                            // Only the head of the line is looked at: a client that keeps up.
+                            if let Some(i) = line.find("\"skipped\":") {
+                                let n: String = line[i + 10..]
+                                    .chars()
+                                    .take_while(|c| c.is_ascii_digit())
+                                    .collect();
+                                skipped += n.parse::<u64>().unwrap_or(0);
+                            }
+                            if let Some(i) = line.find("\"frame\":{\"seq\":") {
+                                let n: String = line[i + 15..]
+                                    .chars()
+                                    .take_while(|c| c.is_ascii_digit())
+                                    .collect();
+                                let seq: u64 = n.parse().unwrap_or(0);
+                                if let Some(prev) = last_seq {
+                                    gaps += seq.saturating_sub(prev + 1);
+                                }
+                                last_seq = Some(seq);
+                                results += 1;
+                            }
+                        }
+                        Ok((results, skipped, gaps))
+                    })
+                    .expect("thread")
+            })
+            .collect();
+        std::thread::sleep(Duration::from_secs(args.subscribe_s));
+        go.store(false, Ordering::Relaxed);
+        let mut per: Vec<(u64, u64, u64)> = Vec::new();
+        for t in threads {
+            per.push(t.join().expect("subscriber thread")?);
+        }
+        let c = svc.hub.counts();
+        let results: Vec<u64> = per.iter().map(|p| p.0).collect();
+        println!(
+            "\n[subscribers] {} subscribers for {} s: results each min {} max {}; \
+             subscribers that skipped: {}; frames dropped by the pipeline: {} (of {} received)",
+            args.subscribers,
+            args.subscribe_s,
+            results.iter().min().unwrap_or(&0),
+            results.iter().max().unwrap_or(&0),
+            per.iter().filter(|p| p.1 > 0).count(),
+            c.dropped,
+            c.received
+        );
+        println!(
+            "  seq gaps seen by subscribers (pipeline drops included): {}",
+            per.iter().map(|p| p.2).sum::<u64>()
+        );
+    }
+
+    if wants(&args, "rss") {
+        let svc = Running::start(files.clone(), 1000.0, ServerConfig::default())?;
+        let (mut r, mut w) = connect(svc.addr)?;
+        writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
+        let reader = std::thread::spawn(move || {
+            let mut line = String::new();
+            while r.read_line(&mut line).map(|n| n > 0).unwrap_or(false) {
+                line.clear();
+            }
+        });
+        println!("\n[rss] replay as fast as it goes, one subscriber:");
+        let step = (args.rss_frames / 10).max(1);
+        let mut next = step;
+        let start = Instant::now();
+        while next <= args.rss_frames {
+            let c = svc.hub.counts();
+            if c.received >= next {
+                println!(
+                    "  {:>6} frames received, {:>5} analysed: RSS {:.1} MB ({:.0} s)",
+                    c.received,
+                    c.analysed,
+                    rss_kb() as f64 / 1024.0,
+                    start.elapsed().as_secs_f64()
+                );
+                next += step;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        drop(w);
+        drop(svc);
+        let _ = reader.join();
+    }
+    Ok(0)
+}
