@@ -133,11 +133,19 @@ pub fn draw(image: &GrayImage, result: &AnalysisResult, style: &OverlayStyle) ->
     }
     if style.labels {
         for obj in &result.objects {
-            let [x0, y0, _, _] = obj.bbox_px.map(f64::from);
-            let (x, y) = pic.map(x0, y0);
+            // Centred above the skeleton's top-most pixel: nothing of the
+            // object lies above it, so the label covers none of it.
+            let top = obj
+                .skeleton_px
+                .iter()
+                .min_by_key(|p| (p[1], p[0]))
+                .copied()
+                .unwrap_or([obj.bbox_px[0], obj.bbox_px[1]]);
+            let (x, y) = pic.map(f64::from(top[0]), f64::from(top[1]));
             let text = obj.id.to_string();
             let th = pic.text_height() as f64;
-            let (tx, ty) = (x - pic.text_width(&text) as f64 - 2.0, y - th - 2.0);
+            let gap = (2 * pic.dot + pic.line) as f64;
+            let (tx, ty) = (x - pic.text_width(&text) as f64 / 2.0, y - th - gap);
             let colour = status_colour(obj.status);
             pic.text(tx.max(0.0) as i64, ty.max(0.0) as i64, &text, colour);
         }
@@ -728,11 +736,11 @@ mod tests {
         for s in Status::ALL {
             assert!(legend_has(status_colour(s)), "{s}");
         }
-        // Object 1's id, "1", is drawn up and left of its bounding box
-        // (x 150, y 200) in its status' colour.
+        // Object 1's id, "1", is drawn above its top-most skeleton pixel
+        // (150, 200) in its status' colour.
         let label_area = |p: &RgbImage| {
             (185..200)
-                .flat_map(|y| (135..150).map(move |x| (x, y)))
+                .flat_map(|y| (140..160).map(move |x| (x, y)))
                 .filter(|&(x, y)| p[(x, y)] == status_colour(Status::TooClose))
                 .count()
         };

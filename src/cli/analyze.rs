@@ -301,8 +301,9 @@ fn table(path: &Path, r: &AnalysisResult) -> String {
         .count();
     let _ = writeln!(
         s,
-        "  {} objects, {} graspable\n",
+        "  {} object{}, {} graspable\n",
         r.objects.len(),
+        if r.objects.len() == 1 { "" } else { "s" },
         graspable
     );
     s

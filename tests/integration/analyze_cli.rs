@@ -256,3 +256,70 @@ fn overlays_never_overwrite_inputs_or_each_other() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("both"), "{}", stderr(&out));
 }
+
+/// A backlit plate: the ring, and one straight 3.3 mm fibre well inside it.
+fn one_straight_fibre() -> image::GrayImage {
+    use fibregrasp::analysis::draw::{draw_fibre, draw_ring};
+    let mut img = dark_frame(1000, 1000);
+    draw_ring(&mut img, [500.0, 500.0], 420.0, 470.0, 220);
+    draw_fibre(&mut img, &[[350.0, 480.0], [650.0, 520.0]], 3.5, 200);
+    img
+}
+
+#[test]
+fn one_straight_fibre_in_a_ring_is_one_graspable_object() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_image(dir.path(), "plate.png", &one_straight_fibre());
+    let outdir = dir.path().join("pictures");
+    let out = run([
+        "analyze".as_ref(),
+        "--json".as_ref(),
+        "--overlay".as_ref(),
+        outdir.as_os_str(),
+        path.as_os_str(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let docs = parse_lines(&stdout(&out));
+    let r = &docs[0];
+    let ring = r.ring.expect("the ring is found");
+    assert!((ring.center_px[0] - 500.0).abs() < 2.0 && (ring.center_px[1] - 500.0).abs() < 2.0);
+    assert!(
+        (ring.inner_radius_px - 420.0).abs() < 3.0,
+        "{}",
+        ring.inner_radius_px
+    );
+    assert_eq!(r.objects.len(), 1, "{:?}", r.objects);
+    let fibre = &r.objects[0];
+    assert_eq!(fibre.status, fibregrasp::contract::Status::Graspable);
+    // 302.6 px of fibre at 11 µm/px.
+    let length = fibre.length_um.unwrap();
+    assert!((length - 3329.0).abs() < 100.0, "{length}");
+    let grasp = fibre.grasp.as_ref().unwrap();
+    // Both grasp points lie on the fibre, between its ends.
+    for [x, y] in grasp.points_px {
+        assert!((350.0..=650.0).contains(&x), "{x}");
+        let on_line = 480.0 + (x - 350.0) * 40.0 / 300.0;
+        assert!((y - on_line).abs() < 2.0, "({x}, {y})");
+    }
+    let axis = (40.0f64 / 300.0).atan().to_degrees();
+    assert!((grasp.axis_deg - axis).abs() < 2.0, "{}", grasp.axis_deg);
+
+    // The overlay shows the fibre's skeleton in the graspable colour.
+    let pic = image::open(outdir.join("plate.png")).unwrap().to_rgb8();
+    let green = fibregrasp::overlay::status_colour(fibregrasp::contract::Status::Graspable);
+    let on_skeleton = fibre
+        .skeleton_px
+        .iter()
+        .filter(|[x, y]| pic[(*x, *y)] == green)
+        .count();
+    assert!(
+        on_skeleton * 10 >= fibre.skeleton_px.len() * 8,
+        "{on_skeleton}"
+    );
+
+    // And the table says so.
+    let out = run(["analyze".as_ref(), path.as_os_str()]);
+    let text = stdout(&out);
+    assert!(text.contains("1 object, 1 graspable"), "{text}");
+    assert!(text.contains("graspable"), "{text}");
+}
