@@ -130,6 +130,72 @@ pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
     out
 }
 
+/// Moves every point of a smoothed centreline across the fibre to the
+/// centroid of the grey level above the local background, sampled along the
+/// normal up to `reach` px on either side (half-pixel steps, bilinear).
+///
+/// Thinning puts the skeleton on pixel centres and, for an even number of
+/// pixels across, half a pixel to one side — to which side depends on the
+/// peeling order, hence on the image's orientation. The intensity centroid
+/// of a symmetric fibre profile is its axis to a small fraction of a pixel,
+/// whatever the orientation. The local background is the lower of the mean
+/// levels at the two ends of the normal; a point whose profile has no
+/// signal above it stays where it is.
+///
+/// ```
+/// use fibregrasp::analysis::centreline::refine_by_centroid;
+/// // A fibre whose axis is y = 5.3, on a background of 10.
+/// let f = |p: [f64; 2]| 10.0 + 150.0 * (2.0 - (p[1] - 5.3).abs()).clamp(0.0, 1.0);
+/// let pts: Vec<[f64; 2]> = (0..10).map(|x| [x as f64, 5.0]).collect();
+/// let r = refine_by_centroid(&pts, f, 4.0);
+/// assert!(r.iter().all(|p| (p[1] - 5.3).abs() < 0.02), "{r:?}");
+/// ```
+pub fn refine_by_centroid(
+    pts: &[[f64; 2]],
+    sample: impl Fn([f64; 2]) -> f64,
+    reach: f64,
+) -> Vec<[f64; 2]> {
+    let n = pts.len();
+    if n < 2 {
+        return pts.to_vec();
+    }
+    let steps = (reach / 0.5).ceil() as i32;
+    let mut vals = Vec::with_capacity(2 * steps as usize + 1);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = (pts[i.saturating_sub(1)], pts[(i + 1).min(n - 1)]);
+        let l = dist(a, b);
+        if l <= 0.0 {
+            out.push(pts[i]);
+            continue;
+        }
+        let nrm = [-(b[1] - a[1]) / l, (b[0] - a[0]) / l];
+        vals.clear();
+        for k in -steps..=steps {
+            let t = k as f64 * 0.5;
+            vals.push((t, sample([pts[i][0] + t * nrm[0], pts[i][1] + t * nrm[1]])));
+        }
+        let m = vals.len();
+        let edge = 2.min(m / 2);
+        let lo = vals[..edge].iter().map(|v| v.1).sum::<f64>() / edge as f64;
+        let hi = vals[m - edge..].iter().map(|v| v.1).sum::<f64>() / edge as f64;
+        let base = lo.min(hi);
+        let (mut sw, mut st) = (0.0, 0.0);
+        for &(t, v) in &vals {
+            let wgt = (v - base).max(0.0);
+            sw += wgt;
+            st += wgt * t;
+        }
+        if sw <= 0.0 {
+            out.push(pts[i]);
+            continue;
+        }
+        let off = (st / sw).clamp(-1.0, 1.0);
+        out.push([pts[i][0] + off * nrm[0], pts[i][1] + off * nrm[1]]);
+    }
+    out
+}
+
 /// The unit tangent pointing out of the centreline at its first end
 /// (`at_start`) or last end, over `span` of arc length.
 pub fn end_tangent(line: &Polyline, at_start: bool, span: f64) -> Option<[f64; 2]> {

@@ -16,15 +16,15 @@ fn row_distance(
     src: &[u8],
     w: usize,
     h: usize,
-    cap: u32,
+    cap: u8,
     set: impl Fn(u8) -> bool,
     outside: bool,
-) -> Vec<u32> {
+) -> Vec<u8> {
     let mut d = vec![cap; w * h];
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         let out = &mut d[y * w..(y + 1) * w];
-        let mut last = if outside { 0u32 } else { cap };
+        let mut last = if outside { 0u8 } else { cap };
         for x in 0..w {
             last = if set(row[x]) {
                 0
@@ -33,7 +33,7 @@ fn row_distance(
             };
             out[x] = last;
         }
-        let mut last = if outside { 0u32 } else { cap };
+        let mut last = if outside { 0u8 } else { cap };
         for x in (0..w).rev() {
             last = if set(row[x]) {
                 0
@@ -66,14 +66,19 @@ pub fn dilate(src: &[u8], w: usize, h: usize, r: u32) -> Vec<u8> {
         return src.iter().map(|&v| (v != 0) as u8).collect();
     }
     let hw = half_widths(r);
-    let d = row_distance(src, w, h, r + 1, |v| v != 0, false);
+    let d = row_distance(src, w, h, r as u8 + 1, |v| v != 0, false);
     let mut out = vec![0u8; w * h];
     for y in 0..h {
-        for x in 0..w {
-            let lo = y.saturating_sub(r as usize);
-            let hi = (y + r as usize).min(h - 1);
-            let hit = (lo..=hi).any(|yy| d[yy * w + x] <= hw[yy.abs_diff(y)]);
-            out[y * w + x] = hit as u8;
+        let lo = y.saturating_sub(r as usize);
+        let hi = (y + r as usize).min(h - 1);
+        let orow = &mut out[y * w..(y + 1) * w];
+        // Row by row so the inner loop runs over contiguous memory.
+        for yy in lo..=hi {
+            let lim = hw[yy.abs_diff(y)] as u8;
+            let drow = &d[yy * w..(yy + 1) * w];
+            for (o, &dv) in orow.iter_mut().zip(drow) {
+                *o |= (dv <= lim) as u8;
+            }
         }
     }
     out
@@ -92,16 +97,20 @@ pub fn erode(src: &[u8], w: usize, h: usize, r: u32) -> Vec<u8> {
         return src.iter().map(|&v| (v != 0) as u8).collect();
     }
     let hw = half_widths(r);
-    let d = row_distance(src, w, h, r + 1, |v| v == 0, true);
+    let d = row_distance(src, w, h, r as u8 + 1, |v| v == 0, true);
     let mut out = vec![0u8; w * h];
     for y in 0..h {
         if y < r as usize || y + (r as usize) >= h {
             continue; // the disc reaches outside the buffer
         }
-        for x in 0..w {
-            let keep =
-                (y - r as usize..=y + r as usize).all(|yy| d[yy * w + x] > hw[yy.abs_diff(y)]);
-            out[y * w + x] = keep as u8;
+        let orow = &mut out[y * w..(y + 1) * w];
+        orow.fill(1);
+        for yy in y - r as usize..=y + r as usize {
+            let lim = hw[yy.abs_diff(y)] as u8;
+            let drow = &d[yy * w..(yy + 1) * w];
+            for (o, &dv) in orow.iter_mut().zip(drow) {
+                *o &= (dv > lim) as u8;
+            }
         }
     }
     out

@@ -171,6 +171,28 @@ fn margins(
     alpha_min: f64,
 ) -> Option<f64> {
     let [o, y] = ends;
+    // A cheap pre-check on cosines (no atan2) rejects the pairs that clearly
+    // fail, which are most of them; borderline pairs go to the exact test.
+    const SLACK: f64 = 1e-9;
+    let ca = alpha_min.to_radians().cos();
+    let cos_at = |p: [f64; 2], v: [f64; 2], q: [f64; 2]| {
+        let (u, w) = ([p[0] - v[0], p[1] - v[1]], [q[0] - v[0], q[1] - v[1]]);
+        let n = ((u[0] * u[0] + u[1] * u[1]) * (w[0] * w[0] + w[1] * w[1])).sqrt();
+        if n > 0.0 {
+            (u[0] * w[0] + u[1] * w[1]) / n
+        } else {
+            1.0
+        }
+    };
+    if cos_at(a, b, e) > ca + SLACK
+        || cos_at(b, e, f) > ca + SLACK
+        || cos_at(e, b, c) < -ca - SLACK
+        || cos_at(b, e, d) < -ca - SLACK
+        || cos_at(o, b, e) > SLACK
+        || cos_at(b, e, y) > SLACK
+    {
+        return None;
+    }
     let m = [
         // Condition I: the sections outside the grasp points continue the axis ...
         angle_deg(a, b, e) - alpha_min,

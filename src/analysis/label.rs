@@ -137,6 +137,59 @@ pub fn extract_runs(mask: &GrayImage) -> (Vec<Run>, Vec<u32>) {
     (runs, row_start)
 }
 
+/// The runs of pixels `>= t` of a grey image: binarisation and run
+/// extraction in one pass, without writing a mask. Rows are skipped 32
+/// pixels at a time where all are below `t` (most of a dark frame).
+///
+/// ```
+/// use fibregrasp::analysis::label::{extract_runs, extract_runs_at};
+/// use fibregrasp::analysis::threshold::binarize;
+/// let img = image::GrayImage::from_fn(70, 3, |x, y| image::Luma([((x * 7 + y * 3) % 97) as u8]));
+/// assert_eq!(extract_runs_at(&img, 60), extract_runs(&binarize(&img, 60)));
+/// ```
+pub fn extract_runs_at(grey: &GrayImage, t: u8) -> (Vec<Run>, Vec<u32>) {
+    const CHUNK: usize = 32;
+    let (w, h) = (grey.width() as usize, grey.height() as usize);
+    let data = grey.as_raw();
+    let mut runs = Vec::new();
+    let mut row_start = Vec::with_capacity(h + 1);
+    for y in 0..h {
+        row_start.push(runs.len() as u32);
+        let row = &data[y * w..(y + 1) * w];
+        let mut x = 0usize;
+        while x < w {
+            if x % CHUNK == 0 && x + CHUNK <= w {
+                let max = row[x..x + CHUNK].iter().fold(0u8, |m, &v| m.max(v));
+                if max < t {
+                    x += CHUNK;
+                    continue;
+                }
+            }
+            if row[x] < t {
+                x += 1;
+                continue;
+            }
+            let x0 = x;
+            while x < w && row[x] >= t {
+                x += 1;
+            }
+            runs.push(Run {
+                y: y as u32,
+                x0: x0 as u32,
+                x1: (x - 1) as u32,
+            });
+        }
+    }
+    row_start.push(runs.len() as u32);
+    (runs, row_start)
+}
+
+/// Labels the pixels `>= t` of a grey image (see [`extract_runs_at`]).
+pub fn label_at(grey: &GrayImage, t: u8, conn: Connectivity) -> Labelling {
+    let (runs, row_start) = extract_runs_at(grey, t);
+    label_runs(grey.width(), grey.height(), runs, row_start, conn)
+}
+
 /// Labels the non-zero pixels of a binary image.
 ///
 /// ```

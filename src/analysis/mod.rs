@@ -76,12 +76,11 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         .threshold
         .unwrap_or_else(|| threshold::triangle_threshold(&hist));
     let background = threshold::background_level(&hist) as f64;
-    let mask = threshold::binarize(&grey, t);
     sw.lap("threshold");
 
-    // 2. Labelling.
-    let lab = label::label(&mask, Connectivity::Eight);
-    drop(mask);
+    // 2. Labelling, reading the grey image at T directly (the binary image
+    // of `threshold::binarize` is never written).
+    let lab = label::label_at(&grey, t, Connectivity::Eight);
     sw.lap("label");
 
     // 3. Ring and region of interest.
@@ -139,7 +138,7 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     }
 }
 
-/// The histogram of every second row: enough for the triangle threshold and
+/// The histogram of every fourth row: enough for the triangle threshold and
 /// the background level at a quarter of the cost.
 fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
     let mut h = [0u32; 256];
@@ -147,7 +146,7 @@ fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
     if w == 0 {
         return h;
     }
-    for row in img.as_raw().chunks_exact(w).step_by(2) {
+    for row in img.as_raw().chunks_exact(w).step_by(4) {
         for &v in row {
             h[v as usize] += 1;
         }
@@ -299,12 +298,20 @@ impl BlobContext<'_> {
             width::has_double_width(core, spacing, pp.double_width_ratio, pp.double_width_min);
         sw.lap("width");
 
+        // Sub-pixel: the intensity centroid across the fibre, smoothed again.
+        let smoothed = {
+            let sample = |p: [f64; 2]| bilinear(self.grey, p);
+            let refined =
+                centreline::refine_by_centroid(smoothed.points(), sample, width_px / 2.0 + 2.0);
+            Polyline::new(centreline::smooth(&refined, centreline::SMOOTHING_SIGMA))
+        };
         let line = self.extend_tips(&smoothed, &chain, width_px);
         sw.lap("centreline");
 
         let um = |px: f64| px * self.um_per_px();
         let length = line.length();
-        let f_max = geometry::min_area_rect(hull).long + PIXEL_EXTENT;
+        let f_max = outline_f_max(&smoothed, &profile, width_px, &line)
+            .unwrap_or_else(|| geometry::min_area_rect(hull).long + PIXEL_EXTENT);
         obj.length_um = Some(um(length));
         obj.curl = Some(if f_max > 0.0 {
             length / f_max - 1.0
@@ -395,6 +402,42 @@ impl BlobContext<'_> {
         }
         centreline::extend(smoothed, ext)
     }
+}
+
+/// F_max, the long side of the blob's minimum-area rectangle, measured on
+/// the fibre's sub-pixel outline rather than on pixel centres: the smoothed
+/// centreline offset on both sides by the local half-width (capped at the
+/// median, so that a pixel-quantised spike does not widen it), closed by the
+/// two tips. On pixel centres the rectangle is up to a pixel off depending
+/// on where the tips fall in their pixels, which is 0.005 of curl on a 2 mm
+/// fibre; the outline has no such quantisation.
+fn outline_f_max(
+    smoothed: &Polyline,
+    profile: &[f64],
+    width_px: f64,
+    line: &Polyline,
+) -> Option<f64> {
+    let pts = smoothed.points();
+    if pts.len() < 2 || profile.len() != pts.len() {
+        return None;
+    }
+    let n = pts.len();
+    let mut outline = Vec::with_capacity(2 * n + 2);
+    for i in 0..n {
+        let (a, b) = (pts[i.saturating_sub(1)], pts[(i + 1).min(n - 1)]);
+        let l = polyline::dist(a, b);
+        if l <= 0.0 {
+            continue;
+        }
+        let hw = profile[i].min(width_px) / 2.0;
+        let (nx, ny) = (-(b[1] - a[1]) / l * hw, (b[0] - a[0]) / l * hw);
+        outline.push([pts[i][0] + nx, pts[i][1] + ny]);
+        outline.push([pts[i][0] - nx, pts[i][1] - ny]);
+    }
+    outline.push(line.point_at(0.0));
+    outline.push(line.point_at(line.length()));
+    let hull = geometry::convex_hull(outline);
+    Some(geometry::min_area_rect(&hull).long)
 }
 
 /// Bilinear interpolation of a grey image at `p`; outside reads as 0.
