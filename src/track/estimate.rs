@@ -7,10 +7,12 @@
 //! agree, refine by least squares on those — with one difference: a single
 //! fibre already fixes a rigid motion (its centre gives the shift, its
 //! principal axis the turn, up to a half turn), so the hypotheses are
-//! enumerated rather than drawn at random. With at most a dozen seed fibres
-//! against ≤ 55 fibres of similar size, that is a few hundred hypotheses,
-//! cheaper than the random draws needed for the same confidence, and the
-//! result is deterministic.
+//! enumerated rather than drawn at random. Each pairing also suggests the
+//! assumed turn with the pairing's shift, which finds an announced turn about
+//! a slightly wrong centre, or a shift of the stage, even for round fibres.
+//! With at most a dozen seed fibres against ≤ 55 fibres of similar size, that
+//! is a few hundred hypotheses, cheaper than the random draws needed for the
+//! same confidence, and the result is deterministic.
 
 use std::cmp::Ordering;
 
@@ -86,23 +88,31 @@ pub fn estimate(
         };
     }
 
-    let mut seeds: Vec<usize> = (0..prev.len())
-        .filter(|&i| prev[i].is_elongated())
-        .collect();
+    // Seeds: elongated fibres first (their axes suggest turns), longest first.
+    let mut seeds: Vec<usize> = (0..prev.len()).collect();
     seeds.sort_by(|&a, &b| {
-        prev[b]
-            .major_px
-            .partial_cmp(&prev[a].major_px)
+        (prev[b].is_elongated(), prev[b].major_px)
+            .partial_cmp(&(prev[a].is_elongated(), prev[a].major_px))
             .unwrap_or(Ordering::Equal)
             .then(a.cmp(&b))
     });
     seeds.truncate(MAX_SEEDS);
     let mut best = (prior, prior_score);
+    let mut angles = Vec::with_capacity(3);
     'search: for &i in &seeds {
         let a = prev[i];
-        for b in cur.iter().filter(|b| b.is_elongated() && a.similar_size(b)) {
-            for flip in [0.0, std::f64::consts::PI] {
-                let angle = wrap_angle(b.axis_rad - a.axis_rad + flip);
+        for b in cur.iter().filter(|b| a.similar_size(b)) {
+            // The assumed turn with another shift (an announced turn about a
+            // slightly wrong centre, or an unannounced shift of the stage),
+            // then the turns the two axes suggest.
+            angles.clear();
+            angles.push(prior.angle_rad);
+            if a.is_elongated() && b.is_elongated() {
+                for flip in [0.0, std::f64::consts::PI] {
+                    angles.push(wrap_angle(b.axis_rad - a.axis_rad + flip));
+                }
+            }
+            for &angle in &angles {
                 let turn = Rigid {
                     angle_rad: angle,
                     translation: [0.0, 0.0],
@@ -317,6 +327,31 @@ mod tests {
         let e = estimate(&refs(&prev), &cur, announced, &px());
         assert_eq!(e.source, MotionSource::Searched);
         assert!(err(&e.motion, &truth, [0.0, 0.0]) < 1e-6);
+    }
+
+    #[test]
+    fn an_unannounced_shift_of_the_stage_is_found() {
+        let prev = scene(15);
+        let truth = Rigid {
+            angle_rad: 0.0,
+            translation: [180.0, -140.0],
+        };
+        let cur: Vec<Shape> = prev.iter().map(|s| s.moved(&truth)).collect();
+        let e = estimate(&refs(&prev), &cur, Rigid::IDENTITY, &px());
+        assert_eq!((e.source, e.inliers), (MotionSource::Searched, 15));
+        assert!(err(&e.motion, &truth, [1226.0, 1028.0]) < 1e-6);
+    }
+
+    #[test]
+    fn an_announced_turn_about_a_wrong_centre_is_corrected() {
+        let prev = scene(20);
+        let truth = Rigid::about(-90f64.to_radians(), [1226.0, 1028.0], [0.0, 0.0]);
+        let cur: Vec<Shape> = prev.iter().map(|s| s.moved(&truth)).collect();
+        // The bench took the centre 40 px off: 57 px off at the fibres.
+        let announced = Rigid::about(-90f64.to_radians(), [1266.0, 1028.0], [0.0, 0.0]);
+        let e = estimate(&refs(&prev), &cur, announced, &px());
+        assert_eq!(e.inliers, 20);
+        assert!(err(&e.motion, &truth, [700.0, 700.0]) < 1e-6, "{e:?}");
     }
 
     #[test]

@@ -3,3 +3,4 @@
 #[cfg(feature = "gige")]
 mod gige;
 mod synth_eval;
+mod track;
