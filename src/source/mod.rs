@@ -88,3 +88,6 @@ pub trait FrameSource: Send {
         serde_json::Value::Null
     }
 }
+
+pub mod replay;
+pub mod sim;
