@@ -103,28 +103,10 @@ impl ReplaySource {
 
 /// Reads one file into 8-bit grey within the limits.
 fn load(path: &Path, limits: &ImageLimits) -> Result<GrayImage, SourceError> {
-    let err = |reason: String| SourceError::File {
+    crate::imageio::read_gray(path, limits).map_err(|e| SourceError::File {
         path: path.display().to_string(),
-        reason,
-    };
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| err(e.to_string()))?
-        .with_guessed_format()
-        .map_err(|e| err(e.to_string()))?;
-    let (w, h) = reader.into_dimensions().map_err(|e| err(e.to_string()))?;
-    if w > limits.max_width || h > limits.max_height {
-        return Err(err(format!(
-            "{w}x{h} exceeds the limit of {}x{}",
-            limits.max_width, limits.max_height
-        )));
-    }
-    let img = image::ImageReader::open(path)
-        .map_err(|e| err(e.to_string()))?
-        .with_guessed_format()
-        .map_err(|e| err(e.to_string()))?
-        .decode()
-        .map_err(|e| err(e.to_string()))?;
-    Ok(img.into_luma8())
+        reason: e.kind.to_string(),
+    })
 }
 
 impl FrameSource for ReplaySource {
