@@ -9,7 +9,7 @@ use anyhow::Context as _;
 
 use fibregrasp::config::{Config, LogFormat, SourceKind};
 use fibregrasp::notify::Notifier;
-use fibregrasp::pipeline::{Calibration, Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::pipeline::{Calibration, Hub, HubSettings, Pipeline, PipelineSettings, Tracking};
 use fibregrasp::server::{self, ServerSettings};
 use fibregrasp::source::{replay::ReplaySource, sim::SimSource, FrameSource};
 
@@ -194,12 +194,16 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
         timing_window: cfg.pipeline.timing_window,
     }));
+    // Every result gets track ids right after the analysis (`[tracking]`).
+    let tracking = Tracking::new(cfg.tracking.clone()).context("tracking parameters")?;
+    hub.attach_tracking(tracking.clone());
     let pipeline = Pipeline::start(
         source,
         hub.clone(),
         PipelineSettings {
             channel_capacity: cfg.pipeline.channel_capacity,
             calibration: Calibration::from(&cfg.calibration),
+            stages: vec![tracking.stage()],
             ..Default::default()
         },
     )

@@ -155,6 +155,9 @@ pub struct Hub {
     acquisition_alive_ms: AtomicU64,
     /// The server's clients.
     pub clients: ClientCounts,
+    /// The tracker, when the service tracks fibres: the server announces
+    /// stage moves to it and asks it for tracks.
+    tracking: std::sync::OnceLock<Arc<super::tracking::Tracking>>,
 }
 
 /// How the hub is set up.
@@ -198,6 +201,7 @@ impl Hub {
             worker_alive_ms: AtomicU64::new(0),
             acquisition_alive_ms: AtomicU64::new(0),
             clients: ClientCounts::default(),
+            tracking: std::sync::OnceLock::new(),
         }
     }
 
@@ -238,7 +242,17 @@ impl Hub {
             .store(self.started.elapsed().as_millis() as u64, Ordering::Relaxed);
     }
 
+    /// Attaches the tracker the worker runs (once; later calls are ignored).
+    pub fn attach_tracking(&self, tracking: Arc<super::tracking::Tracking>) {
+        let _ = self.tracking.set(tracking);
+    }
+
     // ----- read by the server -----
+
+    /// The tracker, if one is attached.
+    pub fn tracking(&self) -> Option<&Arc<super::tracking::Tracking>> {
+        self.tracking.get()
+    }
 
     /// The latest result, if any frame was analysed yet.
     pub fn latest(&self) -> Option<Arc<Published>> {

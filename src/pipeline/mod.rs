@@ -25,10 +25,12 @@ mod acquisition;
 pub mod calibration;
 pub mod counters;
 pub mod hub;
+pub mod tracking;
 mod worker;
 
 pub use calibration::Calibration;
 pub use hub::{Hub, HubSettings, Published};
+pub use tracking::Tracking;
 
 /// The analysis the worker runs: `analysis::analyze`, or a stand-in in tests.
 pub type AnalyzeFn = fn(&GrayImage, &AnalysisParams) -> AnalysisResult;

@@ -179,11 +179,21 @@ impl Tracker {
         result: &mut AnalysisResult,
         announced: Option<&StageMove>,
     ) -> Result<FrameTracking, TrackError> {
+        self.update_after(result, announced.map(std::slice::from_ref).unwrap_or(&[]))
+    }
+
+    /// [`Tracker::update`] after any number of stage moves since the previous
+    /// frame, made in this order.
+    pub fn update_after(
+        &mut self,
+        result: &mut AnalysisResult,
+        moves: &[StageMove],
+    ) -> Result<FrameTracking, TrackError> {
         let um = result.um_per_px;
         if !(um.is_finite() && um > 0.0) {
             return Err(TrackError::Calibration(um));
         }
-        if let Some(m) = announced {
+        for m in moves {
             m.validate().map_err(TrackError::StageMove)?;
         }
         let px = self.params.to_pixels(um);
@@ -194,9 +204,9 @@ impl Tracker {
             (result.width as f64 - 1.0) / 2.0,
             (result.height as f64 - 1.0) / 2.0,
         ]);
-        let prior = announced
-            .map(|m| m.to_rigid(default_center))
-            .unwrap_or(Rigid::IDENTITY);
+        let prior = moves.iter().fold(Rigid::IDENTITY, |acc, m| {
+            m.to_rigid(default_center).after(&acc)
+        });
         let shapes: Vec<Shape> = result.objects.iter().map(Shape::of).collect();
         let motion = {
             let prev: Vec<&Shape> = self.tracks.iter().map(|t| &t.shape).collect();

@@ -18,8 +18,10 @@ use crate::pipeline::Hub;
 pub mod latest;
 pub mod params;
 pub mod set_params;
+pub mod stage_move;
 pub mod status;
 pub mod subscribe;
+pub mod track;
 
 /// What every command may use.
 pub struct Context {
@@ -30,7 +32,15 @@ pub struct Context {
 }
 
 /// Every command's name, for the `unknown_command` message.
-pub const NAMES: &[&str] = &["latest", "subscribe", "status", "params", "set_params"];
+pub const NAMES: &[&str] = &[
+    "latest",
+    "subscribe",
+    "status",
+    "params",
+    "set_params",
+    "stage_move",
+    "track",
+];
 
 /// A parsed request.
 #[derive(Debug)]
@@ -45,6 +55,10 @@ pub enum Command {
     Params(params::Params),
     /// Change parameters live.
     SetParams(set_params::SetParams),
+    /// Announce a move of the stage to the tracker.
+    StageMove(stage_move::StageMove),
+    /// Where a tracked fibre is now.
+    Track(track::Track),
 }
 
 /// Deserialises a command's options (the request without `cmd`), naming bad ones.
@@ -77,6 +91,8 @@ impl Command {
             "status" => Command::Status(options(&name, obj)?),
             "params" => Command::Params(options(&name, obj)?),
             "set_params" => Command::SetParams(options(&name, obj)?),
+            "stage_move" => Command::StageMove(options(&name, obj)?),
+            "track" => Command::Track(options(&name, obj)?),
             other => return Err(CmdError::unknown_command(other)),
         })
     }
@@ -94,6 +110,8 @@ impl Command {
             Command::Status(c) => c.apply(ctx, conn).await,
             Command::Params(c) => c.apply(ctx, conn).await,
             Command::SetParams(c) => c.apply(ctx, conn).await,
+            Command::StageMove(c) => c.apply(ctx, conn).await,
+            Command::Track(c) => c.apply(ctx, conn).await,
         }
     }
 }
@@ -112,6 +130,26 @@ mod tests {
             Command::parse(r#"{"cmd":"status"}"#),
             Ok(Command::Status(_))
         ));
+    }
+
+    #[test]
+    fn tracking_requests_parse() {
+        match Command::parse(r#"{"cmd":"stage_move","rotation_deg":30,"center_px":[1,2]}"#) {
+            Ok(Command::StageMove(m)) => {
+                assert_eq!(m.announced.rotation_deg, 30.0);
+                assert_eq!(m.announced.center_px, Some([1.0, 2.0]));
+                assert_eq!(m.announced.translation_px, [0.0, 0.0]);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            Command::parse(r#"{"cmd":"track","id":7}"#),
+            Ok(Command::Track(t)) if t.id == 7
+        ));
+        let e = Command::parse(r#"{"cmd":"stage_move","rotation":30}"#).unwrap_err();
+        assert!(e.message.contains("rotation"), "{e}");
+        let e = Command::parse(r#"{"cmd":"track"}"#).unwrap_err();
+        assert!(e.message.contains("id"), "{e}");
     }
 
     #[test]

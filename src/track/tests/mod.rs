@@ -374,6 +374,31 @@ fn mixed_sequences_meet_the_association_target() {
 }
 
 #[test]
+fn moves_announced_together_are_made_in_turn() {
+    let mut scene = Scene::new(85, 20);
+    let mut run = Run::new(TrackingParams::default());
+    run.step(&scene, None);
+    // 60° about the ring's centre, then a shift of the stage.
+    scene.turn(&turn_about_ring(60.0));
+    scene.turn(&Rigid {
+        angle_rad: 0.0,
+        translation: [40.0, -25.0],
+    });
+    let moves = [
+        announce(60.0),
+        StageMove {
+            rotation_deg: 0.0,
+            center_px: None,
+            translation_px: [40.0, -25.0],
+        },
+    ];
+    let scene::Frame { mut result, .. } = scene.frame();
+    let s = run.tracker.update_after(&mut result, &moves).unwrap();
+    assert_ne!(s.motion.source, MotionSource::Searched, "{s:?}");
+    assert_eq!((s.matched, s.started), (20, 0));
+}
+
+#[test]
 fn bad_input_is_an_error_and_changes_nothing() {
     let scene = Scene::new(81, 5);
     let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
