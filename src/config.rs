@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::imageio::ImageLimits;
 use crate::params::{key_of_toml_error, AnalysisParams, ParamError};
+use crate::source::gige_config::GigeConfig;
 use crate::track::TrackingParams;
 
 /// A configuration that cannot be used, naming the key (or the file).
@@ -158,7 +159,9 @@ pub struct SourceConfig {
     pub replay: ReplayConfig,
     /// `[source.sim]`.
     pub sim: SimConfig,
-    // `[source.gige]` belongs to the GigE camera source.
+    /// `[source.gige]`: the GigE Vision camera (its keys are documented in
+    /// `source::gige_config`).
+    pub gige: GigeConfig,
 }
 
 impl Default for SourceConfig {
@@ -167,6 +170,7 @@ impl Default for SourceConfig {
             kind: SourceKind::Sim,
             replay: ReplayConfig::default(),
             sim: SimConfig::default(),
+            gige: GigeConfig::default(),
         }
     }
 }
@@ -185,6 +189,11 @@ impl SourceConfig {
             )?;
         }
         self.sim.validate().map_err(|e| nest("sim", e))?;
+        // The camera's table needs an address only when it is used; a table
+        // written but not selected is still checked.
+        if self.kind == SourceKind::Gige || self.gige != GigeConfig::default() {
+            self.gige.validate().map_err(|e| nest("gige", e))?;
+        }
         Ok(())
     }
 }

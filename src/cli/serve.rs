@@ -101,9 +101,16 @@ fn open_source(cfg: &Config) -> anyhow::Result<Box<dyn FrameSource>> {
             };
             Box::new(source)
         }
-        // The GigE Vision camera: opened here by address from `[source.gige]`.
+        // The GigE Vision camera: opened (by address) on the acquisition
+        // thread's first poll, from `[source.gige]`.
+        #[cfg(feature = "gige")]
+        SourceKind::Gige => Box::new(
+            fibregrasp::source::gige::GigeSource::new(cfg.source.gige.clone())
+                .map_err(|e| anyhow::anyhow!("source.gige.{}: {}", e.key, e.message))?,
+        ),
+        #[cfg(not(feature = "gige"))]
         SourceKind::Gige => anyhow::bail!(
-            "source.kind = \"gige\": the GigE camera source is not available in this build"
+            "source.kind = \"gige\": this build has no GigE Vision support (feature `gige`)"
         ),
     })
 }

@@ -395,3 +395,126 @@ fn damaged_frames_are_counted_and_never_delivered() {
     drop(camera);
     eprintln!("lossy: {stats}");
 }
+
+/// `fibregrasp serve` with `kind = "gige"`, as a user runs it.
+struct Serve {
+    child: Child,
+    addr: String,
+}
+
+impl Serve {
+    fn start(config: &std::path::Path) -> Serve {
+        use std::io::BufRead;
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fibregrasp"))
+            .args(["serve", "--listen", "127.0.0.1:0", "--config"])
+            .arg(config)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut out = std::io::BufReader::new(child.stdout.take().unwrap());
+        let mut line = String::new();
+        out.read_line(&mut line).unwrap();
+        let addr = line
+            .trim()
+            .strip_prefix("listening on ")
+            .unwrap_or_else(|| panic!("serve printed {line:?}"))
+            .to_string();
+        Serve { child, addr }
+    }
+}
+
+impl Drop for Serve {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// One newline-delimited JSON request and its answer.
+fn ask(stream: &mut std::io::BufReader<std::net::TcpStream>, request: &str) -> serde_json::Value {
+    use std::io::Write;
+    stream
+        .get_mut()
+        .write_all(format!("{request}\n").as_bytes())
+        .unwrap();
+    read_line(stream)
+}
+
+fn read_line(stream: &mut std::io::BufReader<std::net::TcpStream>) -> serde_json::Value {
+    use std::io::BufRead;
+    let mut line = String::new();
+    assert!(
+        stream.read_line(&mut line).unwrap() > 0,
+        "connection closed"
+    );
+    serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"))
+}
+
+#[test]
+fn serve_streams_from_the_camera_and_serves_the_scenes_results() {
+    let _port = take_port();
+    let spec = fibregrasp::synth::SceneSpec {
+        width: 1200,
+        height: 1000,
+        ..Default::default()
+    };
+    let scenes: Vec<GrayImage> = (0..3)
+        .map(|seed| fibregrasp::synth::render(&spec, 10 + seed).image)
+        .collect();
+    // What the analysis says about each scene, computed here directly.
+    let params = fibregrasp::params::AnalysisParams::default();
+    let expected: Vec<serde_json::Value> = scenes
+        .iter()
+        .map(|s| serde_json::to_value(fibregrasp::analysis::analyze(s, &params).objects).unwrap())
+        .collect();
+    assert!(
+        expected.iter().any(|o| !o.as_array().unwrap().is_empty()),
+        "the scenes should contain objects"
+    );
+    let cam = LoopbackCamera::start("FG-SERVE", scenes.clone()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("fibregrasp.toml");
+    std::fs::write(
+        &config,
+        "[source]\nkind = \"gige\"\n\n[source.gige]\naddress = \"127.0.0.1\"\n\
+         frame_rate_hz = 5.0\npacket_size = 60000\n",
+    )
+    .unwrap();
+    let serve = Serve::start(&config);
+    let tcp = std::net::TcpStream::connect(&serve.addr).unwrap();
+    tcp.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut conn = std::io::BufReader::new(tcp);
+
+    let ack = ask(&mut conn, r#"{"cmd": "subscribe"}"#);
+    assert_eq!(ack["ok"], true, "{ack}");
+    let mut matched = vec![false; scenes.len()];
+    for _ in 0..6 {
+        let r = read_line(&mut conn);
+        assert_eq!(r["ok"], true, "{r}");
+        assert_eq!(r["source_state"], "running", "{r}");
+        let k = expected
+            .iter()
+            .position(|e| *e == r["objects"])
+            .unwrap_or_else(|| panic!("frame {}: objects of no scene", r["frame"]["seq"]));
+        matched[k] = true;
+    }
+    assert!(
+        matched.iter().all(|m| *m),
+        "not every scene came through: {matched:?}"
+    );
+
+    // `status` names the camera we started and carries the stream counters.
+    let tcp = std::net::TcpStream::connect(&serve.addr).unwrap();
+    tcp.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut conn = std::io::BufReader::new(tcp);
+    let status = ask(&mut conn, r#"{"cmd": "status"}"#);
+    let stats = &status["source"]["stats"];
+    assert_eq!(status["source"]["state"], "running", "{status}");
+    assert_eq!(stats["camera"]["serial"], cam.serial(), "{status}");
+    assert!(
+        stats["stream"]["completed"].as_u64().unwrap() >= 6,
+        "{status}"
+    );
+    drop(serve);
+}
