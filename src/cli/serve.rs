@@ -9,7 +9,7 @@ use anyhow::Context as _;
 
 use fibregrasp::config::{Config, LogFormat, SourceKind};
 use fibregrasp::notify::Notifier;
-use fibregrasp::pipeline::{Calibration, Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::pipeline::{Calibration, Hub, HubSettings, Pipeline, PipelineSettings, Tracking};
 use fibregrasp::server::{self, ServerSettings};
 use fibregrasp::source::{replay::ReplaySource, sim::SimSource, FrameSource};
 
@@ -101,9 +101,16 @@ fn open_source(cfg: &Config) -> anyhow::Result<Box<dyn FrameSource>> {
             };
             Box::new(source)
         }
-        // The GigE Vision camera: opened here by address from `[source.gige]`.
+        // The GigE Vision camera: opened (by address) on the acquisition
+        // thread's first poll, from `[source.gige]`.
+        #[cfg(feature = "gige")]
+        SourceKind::Gige => Box::new(
+            fibregrasp::source::gige::GigeSource::new(cfg.source.gige.clone())
+                .map_err(|e| anyhow::anyhow!("source.gige.{}: {}", e.key, e.message))?,
+        ),
+        #[cfg(not(feature = "gige"))]
         SourceKind::Gige => anyhow::bail!(
-            "source.kind = \"gige\": the GigE camera source is not available in this build"
+            "source.kind = \"gige\": this build has no GigE Vision support (feature `gige`)"
         ),
     })
 }
@@ -194,12 +201,16 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
         timing_window: cfg.pipeline.timing_window,
     }));
+    // Every result gets track ids right after the analysis (`[tracking]`).
+    let tracking = Tracking::new(cfg.tracking.clone()).context("tracking parameters")?;
+    hub.attach_tracking(tracking.clone());
     let pipeline = Pipeline::start(
         source,
         hub.clone(),
         PipelineSettings {
             channel_capacity: cfg.pipeline.channel_capacity,
             calibration: Calibration::from(&cfg.calibration),
+            stages: vec![tracking.stage()],
             ..Default::default()
         },
     )
