@@ -43,11 +43,13 @@ pub(crate) fn run(
             Next::Finished => {
                 tracing::info!("source finished");
                 hub.set_source_state(SourceState::Stopped, source.stats());
+                hub.thread_done(false);
                 return;
             }
         }
     }
     hub.set_source_state(SourceState::Stopped, source.stats());
+    hub.thread_done(false);
     tracing::info!("acquisition stopped");
 }
 

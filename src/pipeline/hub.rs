@@ -232,6 +232,17 @@ impl Hub {
             .store(self.started.elapsed().as_millis() as u64, Ordering::Relaxed);
     }
 
+    /// A pipeline thread ended on purpose (the source finished, or a stop):
+    /// its silence is not a hang, so the watchdog stops asking for it.
+    pub fn thread_done(&self, worker: bool) {
+        let slot = if worker {
+            &self.worker_alive_ms
+        } else {
+            &self.acquisition_alive_ms
+        };
+        slot.store(u64::MAX, Ordering::Relaxed);
+    }
+
     /// The acquisition thread is alive.
     pub fn acquisition_alive(&self) {
         self.acquisition_alive_ms
@@ -303,18 +314,20 @@ impl Hub {
             &p.body
         };
         let state = self.source_state();
-        let fresh = self.is_fresh(p, now);
-        let state_name = serde_json::to_value(&state).unwrap_or_default();
-        let state_name = state_name["state"]
-            .as_str()
-            .unwrap_or("unknown")
-            .to_string();
+        let age_ms = p.age_ms(now);
+        let fresh = state == SourceState::Running && age_ms <= self.stale_after.as_secs_f64() * 1e3;
+        let state_name = match state {
+            SourceState::Starting => "starting",
+            SourceState::Running => "running",
+            SourceState::Reconnecting(_) => "reconnecting",
+            SourceState::Stopped => "stopped",
+            SourceState::Error(_) => "error",
+        };
         let mut line = String::with_capacity(body.len() + 96 + extra.len());
         line.push_str("{\"ok\":true,");
         line.push_str(body);
         line.push_str(&format!(
-            ",\"age_ms\":{:.1},\"fresh\":{fresh},\"source_state\":\"{state_name}\"",
-            p.age_ms(now)
+            ",\"age_ms\":{age_ms:.1},\"fresh\":{fresh},\"source_state\":\"{state_name}\""
         ));
         if !extra.is_empty() {
             line.push(',');

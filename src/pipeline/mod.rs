@@ -258,6 +258,36 @@ mod tests {
         assert!(p.stop(Duration::from_secs(1)));
     }
 
+    fn hangs(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {
+        std::thread::sleep(Duration::from_millis(1500));
+        crate::analysis::analyze(img, p)
+    }
+
+    #[test]
+    fn the_watchdog_sees_a_hung_analysis_but_not_a_finished_source() {
+        let hub = hub();
+        let p = Pipeline::start(
+            Box::new(Counting { next: 0, limit: 1 }),
+            hub.clone(),
+            PipelineSettings {
+                analyze: hangs,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        std::thread::sleep(Duration::from_millis(1000));
+        // The worker is stuck in the analysis: no sign of life for most of a second.
+        assert!(
+            hub.progress_age() > Duration::from_millis(600),
+            "{:?}",
+            hub.progress_age()
+        );
+        wait_finished(&p);
+        // Both threads ended on purpose: nothing is hung.
+        std::thread::sleep(Duration::from_millis(300));
+        assert_eq!(hub.progress_age(), Duration::ZERO);
+    }
+
     #[test]
     fn a_panicking_frame_is_counted_and_the_worker_goes_on() {
         let hub = hub();

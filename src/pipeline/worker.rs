@@ -88,5 +88,6 @@ pub(crate) fn run(
             c.dropped += 1;
         });
     }
+    hub.thread_done(true);
     tracing::info!("analysis worker stopped");
 }
