@@ -8,6 +8,7 @@ mod analyze_cli;
 mod gige;
 mod service;
 mod synth_eval;
+mod track;
 
 /// The built `fibregrasp` binary, ready for arguments.
 pub fn fibregrasp() -> Command {
