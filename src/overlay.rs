@@ -166,7 +166,7 @@ fn background(image: &GrayImage, w: u32, h: u32) -> RgbImage {
     let grey = if (w, h) == image.dimensions() {
         std::borrow::Cow::Borrowed(image)
     } else if w <= image.width() && h <= image.height() {
-        std::borrow::Cow::Owned(image::imageops::thumbnail(image, w, h))
+        std::borrow::Cow::Owned(box_shrink(image, w, h))
     } else {
         std::borrow::Cow::Owned(image::imageops::resize(
             image,
@@ -175,10 +175,40 @@ fn background(image: &GrayImage, w: u32, h: u32) -> RgbImage {
             image::imageops::FilterType::Nearest,
         ))
     };
-    RgbImage::from_fn(w, h, |x, y| {
-        let v = grey[(x, y)].0[0];
-        Rgb([v, v, v])
-    })
+    let rgb = grey.as_raw().iter().flat_map(|&v| [v, v, v]).collect();
+    RgbImage::from_raw(w, h, rgb).expect("three bytes per pixel")
+}
+
+/// Shrinks by averaging each output pixel's box of input pixels. Written
+/// here because `image`'s resampling filters are several times slower than
+/// this at the live view's half size, and a box is all a preview needs.
+fn box_shrink(image: &GrayImage, w: u32, h: u32) -> GrayImage {
+    let (iw, ih) = (image.width() as usize, image.height() as usize);
+    let (w, h) = (w as usize, h as usize);
+    // Input range [edge(o), edge(o + 1)) of output pixel o; never empty.
+    let edges = |n_in: usize, n_out: usize| -> Vec<usize> {
+        (0..=n_out).map(|o| o * n_in / n_out).collect()
+    };
+    let (xe, ye) = (edges(iw, w), edges(ih, h));
+    let src = image.as_raw();
+    let mut out = Vec::with_capacity(w * h);
+    let mut col_sums = vec![0u32; iw];
+    for oy in 0..h {
+        col_sums.iter_mut().for_each(|c| *c = 0);
+        for row in src[ye[oy] * iw..ye[oy + 1] * iw].chunks_exact(iw) {
+            for (c, &v) in col_sums.iter_mut().zip(row) {
+                *c += u32::from(v);
+            }
+        }
+        let rows = (ye[oy + 1] - ye[oy]) as u32;
+        for ox in 0..w {
+            let (x0, x1) = (xe[ox], xe[ox + 1]);
+            let n = rows * (x1 - x0) as u32;
+            let sum: u32 = col_sums[x0..x1].iter().sum();
+            out.push(((sum + n / 2) / n) as u8);
+        }
+    }
+    GrayImage::from_raw(w as u32, h as u32, out).expect("w x h bytes")
 }
 
 fn draw_skeleton(pic: &mut Canvas, obj: &FibreObject, width: u32) {
@@ -771,6 +801,19 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(draw(&tiny, &result, &min).dimensions(), (1, 1));
+    }
+
+    #[test]
+    fn shrinking_averages_boxes() {
+        let img = GrayImage::from_raw(4, 2, vec![0, 10, 20, 30, 100, 110, 120, 131]).unwrap();
+        assert_eq!(box_shrink(&img, 2, 1).as_raw(), &vec![55, 75]);
+        assert_eq!(box_shrink(&img, 1, 1).as_raw(), &vec![65]);
+        // Uneven factors cover every input pixel once.
+        let img = GrayImage::from_fn(7, 5, |x, y| image::Luma([(x * 30 + y) as u8]));
+        let small = box_shrink(&img, 3, 2);
+        assert_eq!(small.dimensions(), (3, 2));
+        assert_eq!(small[(0, 0)].0[0], 16); // x 0..2, y 0..2: mean 15.5, rounded
+        assert_eq!(small[(2, 1)].0[0], 153); // x 4..7 (mean 150), y 2..5 (mean 3)
     }
 
     #[test]
