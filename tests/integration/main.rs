@@ -6,6 +6,7 @@ use std::process::{Command, Output};
 mod analyze_cli;
 #[cfg(feature = "gige")]
 mod gige;
+mod service;
 mod synth_eval;
 
 /// The built `fibregrasp` binary, ready for arguments.
