@@ -7,7 +7,7 @@ CARGO ?= cargo
 APT_PACKAGES := pkg-config libaravis-dev libusb-1.0-0-dev aravis-tools
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps build test demo bench fmt clippy install
+.PHONY: all deps build test demo bench fmt clippy install fuzz fuzz-seeds
 
 all: build
 
@@ -36,3 +36,12 @@ bench: deps
 
 fmt:
 	$(CARGO) fmt --all
+
+## Fuzz every target for FUZZ_SECONDS each (installs cargo-fuzz when missing).
+FUZZ_SECONDS ?= 120
+fuzz: deps
+	bash fuzz/run.sh $(FUZZ_SECONDS)
+
+## Rewrite the fuzz targets' committed seed corpora.
+fuzz-seeds:
+	$(CARGO) run --example fuzz_seeds -- fuzz/corpus

@@ -2,3 +2,4 @@
 
 #[cfg(feature = "gige")]
 mod gige;
+mod properties;
