@@ -3,3 +3,4 @@
 #[cfg(feature = "gige")]
 mod gige;
 mod properties;
+mod synth_eval;
