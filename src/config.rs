@@ -339,6 +339,11 @@ pub struct ServerConfig {
     pub subscriber_queue: usize,
     /// Whether `set_params` may change the analysis parameters live.
     pub allow_set_params: bool,
+    /// A shared secret: when set, every request must carry it as
+    /// `"token": "..."` (answered `unauthorized` otherwise), so that on an
+    /// opened port only the bench's own software can ask or change anything.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub token: Option<String>,
 }
 
 impl Default for ServerConfig {
@@ -351,6 +356,7 @@ impl Default for ServerConfig {
             latest_wait_timeout_ms: 5000,
             subscriber_queue: 16,
             allow_set_params: false,
+            token: None,
         }
     }
 }
@@ -397,6 +403,12 @@ impl ServerConfig {
             (1..=4096).contains(&self.subscriber_queue),
             "subscriber_queue",
             || format!("must be within 1..=4096, got {}", self.subscriber_queue),
+        )?;
+        let token = self.token.as_deref().unwrap_or("x");
+        check(
+            (1..=1024).contains(&token.len()) && !token.chars().any(char::is_control),
+            "token",
+            || "must be 1 to 1024 bytes without control characters".into(),
         )
     }
 }

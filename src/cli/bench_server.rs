@@ -58,6 +58,19 @@ pub struct Args {
     /// Run only these parts (latency, latest, subscribers, rss); default all.
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
+    /// Instead, load the service already running at this address: --clients
+    /// asking `latest` and --subscribers subscribed, for --seconds.
+    #[arg(long)]
+    pub addr: Option<std::net::SocketAddr>,
+    /// Seconds of the run against --addr.
+    #[arg(long, default_value_t = 10.0, requires = "addr")]
+    pub seconds: f64,
+    /// The token of the service at --addr, if it has one.
+    #[arg(long, requires = "addr")]
+    pub token: Option<String>,
+    /// Print the figures of the run against --addr as one JSON object.
+    #[arg(long, requires = "addr")]
+    pub json: bool,
 }
 
 /// A scratch directory for the generated scenes, removed when done.
@@ -195,6 +208,16 @@ fn wants(args: &Args, part: &str) -> bool {
 
 /// Runs the subcommand; returns the exit code.
 pub fn run(args: Args) -> anyhow::Result<i32> {
+    if let Some(addr) = args.addr {
+        return super::bench_remote::run(super::bench_remote::Remote {
+            addr,
+            latest: args.clients,
+            subscribe: args.subscribers,
+            seconds: args.seconds,
+            token: args.token,
+            json: args.json,
+        });
+    }
     let dir = Scratch::new()?;
     let spec = SceneSpec {
         width: args.width,

@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod analyze;
+mod bench_remote;
 mod bench_server;
 mod cameras;
 mod eval;

@@ -27,6 +27,9 @@ pub struct Args {
     /// `set_params`: the change, as a JSON object, e.g. '{"threshold":70}'.
     #[arg(long)]
     pub params: Option<String>,
+    /// The server's shared token (`[server] token`), if it has one.
+    #[arg(long)]
+    pub token: Option<String>,
 }
 
 /// The commands `query` can send.
@@ -55,6 +58,9 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         What::SetParams => "set_params",
     };
     request.insert("cmd".into(), name.into());
+    if let Some(t) = &args.token {
+        request.insert("token".into(), t.clone().into());
+    }
     if args.graspable_only {
         request.insert("graspable_only".into(), true.into());
     }

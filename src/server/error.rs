@@ -30,6 +30,13 @@ impl CmdError {
             ),
         )
     }
+    /// A request without the configured token, or with another.
+    pub fn unauthorized() -> Self {
+        Self::new(
+            "unauthorized",
+            "this server needs its token: add \"token\": \"...\" to every request",
+        )
+    }
     /// A request line over the limit.
     pub fn line_too_long(max: usize) -> Self {
         Self::new(

@@ -37,6 +37,8 @@ pub struct ServerSettings {
     pub latest_wait_timeout: Duration,
     /// At shutdown, how long connections get to say goodbye before the server returns.
     pub drain_timeout: Duration,
+    /// The shared secret every request must carry, if one is configured.
+    pub token: Option<String>,
 }
 
 impl From<&ServerConfig> for ServerSettings {
@@ -47,6 +49,7 @@ impl From<&ServerConfig> for ServerSettings {
             idle_timeout: (c.idle_timeout_s > 0).then(|| Duration::from_secs(c.idle_timeout_s)),
             latest_wait_timeout: Duration::from_millis(c.latest_wait_timeout_ms),
             drain_timeout: Duration::from_millis(500),
+            token: c.token.clone(),
         }
     }
 }

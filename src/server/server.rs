@@ -197,7 +197,7 @@ impl Handler {
             if line.trim().is_empty() {
                 continue;
             }
-            match cmd::Command::parse(&line) {
+            match cmd::Command::parse_authorised(&line, self.context.settings.token.as_deref()) {
                 Ok(command) => {
                     command
                         .apply(&self.context, &mut self.connection, &mut self.shutdown)

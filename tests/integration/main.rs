@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod abuse;
 mod analyze_cli;
 #[cfg(feature = "gige")]
 mod gige;

@@ -54,14 +54,28 @@ fn options<T: DeserializeOwned>(name: &str, rest: Map<String, Value>) -> Result<
 }
 
 impl Command {
-    /// Parses one request line.
+    /// Parses one request line (of a server without a token).
     pub fn parse(line: &str) -> Result<Command, CmdError> {
+        Self::parse_authorised(line, None)
+    }
+
+    /// Parses one request line; when the server has a `token`, the request
+    /// must carry it as `"token"` (any other request is `unauthorized`). A
+    /// token sent to a server without one is ignored.
+    pub fn parse_authorised(line: &str, token: Option<&str>) -> Result<Command, CmdError> {
         let value: Value = serde_json::from_str(line).map_err(CmdError::bad_json)?;
         let Value::Object(mut obj) = value else {
             return Err(CmdError::bad_request(
                 "a request is a JSON object such as {\"cmd\":\"latest\"}",
             ));
         };
+        let given = obj.remove("token");
+        if let Some(want) = token {
+            let ok = matches!(&given, Some(Value::String(g)) if same_secret(g.as_bytes(), want.as_bytes()));
+            if !ok {
+                return Err(CmdError::unauthorized());
+            }
+        }
         let name = match obj.remove("cmd") {
             Some(Value::String(s)) => s,
             Some(_) => return Err(CmdError::bad_request("`cmd` must be a string")),
@@ -98,6 +112,16 @@ impl Command {
     }
 }
 
+/// Compares two secrets in time independent of where they first differ, so
+/// the answer's timing does not reveal a token byte by byte.
+fn same_secret(a: &[u8], b: &[u8]) -> bool {
+    let mut diff = (a.len() != b.len()) as u8;
+    for i in 0..a.len().max(b.len()) {
+        diff |= a.get(i).copied().unwrap_or(0) ^ b.get(i).copied().unwrap_or(0);
+    }
+    diff == 0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +146,29 @@ mod tests {
         assert_eq!(code(r#"{"nocmd":1}"#), "bad_request");
         assert_eq!(code(r#"{"cmd":"fly"}"#), "unknown_command");
         assert_eq!(code(r#"{"cmd":"latest","min_seq":"x"}"#), "bad_request");
+        let auth = |line: &str| Command::parse_authorised(line, Some("s3cret"));
+        assert_eq!(
+            auth(r#"{"cmd":"status"}"#).unwrap_err().code,
+            "unauthorized"
+        );
+        assert_eq!(
+            auth(r#"{"cmd":"status","token":"s3cre"}"#)
+                .unwrap_err()
+                .code,
+            "unauthorized"
+        );
+        assert_eq!(
+            auth(r#"{"cmd":"status","token":7}"#).unwrap_err().code,
+            "unauthorized"
+        );
+        assert!(matches!(
+            auth(r#"{"cmd":"status","token":"s3cret"}"#),
+            Ok(Command::Status(_))
+        ));
+        assert!(matches!(
+            Command::parse(r#"{"cmd":"status","token":"x"}"#),
+            Ok(Command::Status(_))
+        ));
         let e = Command::parse(r#"{"cmd":"latest","bogus":1}"#).unwrap_err();
         assert!(e.message.contains("bogus"), "{e}");
     }

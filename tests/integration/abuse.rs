@@ -1,0 +1,537 @@
+//! Abuse of the endpoint, over real TCP on 127.0.0.1: clients that send
+//! nothing, a byte a second, 100 MB without a newline, a thousand connections
+//! at once, requests without the token, and bad image files in the replay —
+//! each is handled, and a well-behaved client is served all along.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use fibregrasp::config::ServerConfig;
+use fibregrasp::contract::AnalysisResult;
+use fibregrasp::imageio::ImageLimits;
+use fibregrasp::params::AnalysisParams;
+use fibregrasp::pipeline::{AnalyzeFn, Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::server::{self, ServerSettings};
+use fibregrasp::source::replay::ReplaySource;
+use fibregrasp::synth::SceneSpec;
+use image::GrayImage;
+use serde_json::{json, Value};
+
+/// The real pipeline and server on an ephemeral loopback port.
+struct Service {
+    addr: SocketAddr,
+    hub: Arc<Hub>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    server: Option<std::thread::JoinHandle<()>>,
+    pipeline: Option<Pipeline>,
+}
+
+impl Service {
+    fn start(
+        files: Vec<PathBuf>,
+        fps: f64,
+        once: bool,
+        cfg: ServerConfig,
+        analyze: AnalyzeFn,
+    ) -> Service {
+        let source = ReplaySource::from_files(files, fps, once, ImageLimits::default()).unwrap();
+        let hub = Arc::new(Hub::new(HubSettings {
+            source_kind: "replay".into(),
+            source_description: "abuse test".into(),
+            params: AnalysisParams::default(),
+            allow_set_params: cfg.allow_set_params,
+            subscriber_queue: cfg.subscriber_queue,
+            stale_after: Duration::from_secs(2),
+            timing_window: 100,
+        }));
+        let pipeline = Pipeline::start(
+            Box::new(source),
+            hub.clone(),
+            PipelineSettings {
+                analyze,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
+        let settings = ServerSettings::from(&cfg);
+        let server_hub = hub.clone();
+        let server = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async move {
+                let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+                addr_tx.send(listener.local_addr().unwrap()).unwrap();
+                server::run(listener, server_hub, settings, async {
+                    let _ = stop_rx.await;
+                })
+                .await;
+            });
+        });
+        Service {
+            addr: addr_rx.recv().unwrap(),
+            hub,
+            stop: Some(stop_tx),
+            server: Some(server),
+            pipeline: Some(pipeline),
+        }
+    }
+}
+
+impl Drop for Service {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.server.take() {
+            let _ = t.join();
+        }
+        if let Some(p) = self.pipeline.take() {
+            p.stop(Duration::from_secs(5));
+        }
+    }
+}
+
+fn scenes(dir: &Path, n: u64) -> Vec<PathBuf> {
+    let spec = SceneSpec {
+        width: 320,
+        height: 256,
+        ring: false,
+        fibres_min: 2,
+        fibres_max: 4,
+        ..SceneSpec::default()
+    };
+    (0..n)
+        .map(|i| {
+            let p = dir.join(format!("scene{i:04}.png"));
+            fibregrasp::synth::render(&spec, i).image.save(&p).unwrap();
+            p
+        })
+        .collect()
+}
+
+struct Client {
+    reader: BufReader<TcpStream>,
+    writer: TcpStream,
+}
+
+impl Client {
+    fn connect(addr: SocketAddr) -> Client {
+        let s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        Client {
+            writer: s.try_clone().unwrap(),
+            reader: BufReader::new(s),
+        }
+    }
+
+    fn read(&mut self) -> Value {
+        let mut line = String::new();
+        let n = self.reader.read_line(&mut line).unwrap();
+        assert!(n > 0, "connection closed");
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"))
+    }
+
+    fn ask(&mut self, request: Value) -> Value {
+        self.writer
+            .write_all(format!("{request}\n").as_bytes())
+            .unwrap();
+        self.read()
+    }
+
+    /// Whether the server closed the connection (reads to the end first).
+    fn closed(&mut self) -> bool {
+        let mut rest = Vec::new();
+        matches!(self.reader.read_to_end(&mut rest), Ok(_))
+    }
+}
+
+fn code(v: &Value) -> &str {
+    assert_eq!(v["ok"], false, "{v}");
+    v["error"]["code"].as_str().unwrap()
+}
+
+/// A client that asks `status` every 50 ms on its own thread and records
+/// its slowest answer, to show that the others never hold it up.
+struct Bystander {
+    stop: Arc<AtomicBool>,
+    thread: std::thread::JoinHandle<(u64, Duration)>,
+}
+
+impl Bystander {
+    fn start(addr: SocketAddr) -> Bystander {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let thread = std::thread::spawn(move || {
+            let mut c = Client::connect(addr);
+            let (mut n, mut worst) = (0u64, Duration::ZERO);
+            while !flag.load(Ordering::Relaxed) {
+                let t = Instant::now();
+                let r = c.ask(json!({"cmd": "status"}));
+                assert_eq!(r["ok"], true, "{r}");
+                worst = worst.max(t.elapsed());
+                n += 1;
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            (n, worst)
+        });
+        Bystander { stop, thread }
+    }
+
+    /// Stops it and returns (answers, slowest answer).
+    fn finish(self) -> (u64, Duration) {
+        self.stop.store(true, Ordering::Relaxed);
+        self.thread
+            .join()
+            .expect("the bystander was always answered")
+    }
+}
+
+/// Raises this process's soft limit on open files towards `want` (within
+/// the hard limit): the test holds a thousand client sockets and the
+/// server a few hundred more, beyond a common default of 1024.
+fn raise_open_file_limit(want: u64) {
+    let mut lim = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: plain system calls on a local struct.
+    unsafe {
+        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) == 0 && lim.rlim_cur < want {
+            lim.rlim_cur = want.min(lim.rlim_max);
+            libc::setrlimit(libc::RLIMIT_NOFILE, &lim);
+        }
+    }
+}
+
+fn rss_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .unwrap()
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap()
+}
+
+#[test]
+fn the_server_listens_on_loopback_by_default() {
+    let cfg = ServerConfig::default();
+    assert!(cfg.listen_addr().ip().is_loopback(), "{}", cfg.listen);
+    assert!(cfg.token.is_none());
+    assert!(!cfg.allow_set_params);
+    assert!(cfg.max_clients <= 1024 && cfg.max_line_bytes <= 1 << 20 && cfg.idle_timeout_s > 0);
+}
+
+#[test]
+fn silent_and_trickling_clients_are_closed_while_others_are_served() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = ServerConfig {
+        idle_timeout_s: 2,
+        ..Default::default()
+    };
+    let svc = Service::start(
+        scenes(dir.path(), 2),
+        20.0,
+        false,
+        cfg,
+        fibregrasp::analysis::analyze,
+    );
+    let bystander = Bystander::start(svc.addr);
+    let mut silent = Client::connect(svc.addr);
+    // One byte a second of a request that never ends: the line must be
+    // complete within the idle timeout, so this client is closed too.
+    let trickle = TcpStream::connect(svc.addr).unwrap();
+    let start = Instant::now();
+    let mut w = trickle.try_clone().unwrap();
+    let writer = std::thread::spawn(move || {
+        let mut sent = 0;
+        for b in br#"{"cmd":"status","padding":"aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa"#.iter() {
+            if w.write_all(&[*b]).is_err() {
+                break;
+            }
+            sent += 1;
+            std::thread::sleep(Duration::from_secs(1));
+        }
+        sent
+    });
+    assert_eq!(code(&silent.read()), "idle_timeout");
+    assert!(silent.closed());
+    let mut t = Client {
+        writer: trickle.try_clone().unwrap(),
+        reader: BufReader::new(trickle),
+    };
+    assert_eq!(code(&t.read()), "idle_timeout");
+    assert!(t.closed());
+    let took = start.elapsed();
+    assert!(
+        took < Duration::from_secs(5),
+        "trickling client held {took:?}"
+    );
+    let sent = writer.join().unwrap();
+    assert!(
+        sent < 8,
+        "the server kept reading the trickle ({sent} bytes)"
+    );
+    let (answers, worst) = bystander.finish();
+    assert!(answers >= 10, "{answers}");
+    assert!(worst < Duration::from_secs(2), "slowest status {worst:?}");
+    assert_eq!(svc.hub.clients.connected.load(Ordering::Relaxed), 0);
+}
+
+#[test]
+fn a_hundred_megabytes_without_a_newline_is_discarded_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let svc = Service::start(
+        scenes(dir.path(), 2),
+        20.0,
+        false,
+        ServerConfig::default(),
+        fibregrasp::analysis::analyze,
+    );
+    let bystander = Bystander::start(svc.addr);
+    let mut flood = Client::connect(svc.addr);
+    let before = rss_kib();
+    let chunk = vec![b'x'; 1 << 20];
+    let mut w = flood.writer.try_clone().unwrap();
+    let writer = std::thread::spawn(move || {
+        for _ in 0..100 {
+            w.write_all(&chunk).unwrap();
+        }
+        // The end of the monster line, then a real request.
+        w.write_all(b"\n{\"cmd\":\"status\"}\n").unwrap();
+    });
+    // Told once that the line is too long ...
+    assert_eq!(code(&flood.read()), "line_too_long");
+    writer.join().unwrap();
+    // ... and the connection goes on after the newline.
+    let r = flood.read();
+    assert_eq!(r["ok"], true, "{r}");
+    let grown = rss_kib().saturating_sub(before);
+    assert!(
+        grown < 32 * 1024,
+        "memory grew by {grown} KiB for a 100 MB line"
+    );
+    let (answers, worst) = bystander.finish();
+    assert!(answers >= 1);
+    assert!(worst < Duration::from_secs(2), "slowest status {worst:?}");
+}
+
+#[test]
+fn a_thousand_connections_at_once_are_served_or_refused_and_others_go_on() {
+    raise_open_file_limit(4096);
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = ServerConfig {
+        max_clients: 256,
+        ..Default::default()
+    };
+    let svc = Service::start(
+        scenes(dir.path(), 2),
+        20.0,
+        false,
+        cfg,
+        fibregrasp::analysis::analyze,
+    );
+    let mut first = Client::connect(svc.addr);
+    assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
+    // A thousand connect at once, from 20 threads.
+    let addr = svc.addr;
+    let threads: Vec<_> = (0..20)
+        .map(|_| {
+            std::thread::spawn(move || {
+                (0..50)
+                    .map(|_| {
+                        let s = TcpStream::connect(addr).unwrap();
+                        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+                        s
+                    })
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    let conns: Vec<TcpStream> = threads
+        .into_iter()
+        .flat_map(|t| t.join().unwrap())
+        .collect();
+    assert_eq!(conns.len(), 1000);
+    // Meanwhile the first client is still served.
+    assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
+    // Wait until the server has accepted every one of them ...
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while svc.hub.clients.refused.load(Ordering::Relaxed) < 745
+        || svc.hub.clients.connected.load(Ordering::Relaxed) < 256
+    {
+        assert!(Instant::now() < deadline, "accepted too slowly");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    // ... then a refused client has its error waiting (read before writing:
+    // writing to a closed socket could reset it and lose the error), and a
+    // served one has nothing until it asks.
+    let (mut served, mut refused) = (0, 0);
+    for s in conns {
+        s.set_nonblocking(true).unwrap();
+        let mut probe = [0u8; 1];
+        let waiting = matches!(s.peek(&mut probe), Ok(n) if n > 0);
+        s.set_nonblocking(false).unwrap();
+        let mut c = Client {
+            writer: s.try_clone().unwrap(),
+            reader: BufReader::new(s),
+        };
+        if waiting {
+            assert_eq!(code(&c.read()), "too_many_clients");
+            refused += 1;
+        } else {
+            assert_eq!(c.ask(json!({"cmd": "status"}))["ok"], true);
+            served += 1;
+        }
+    }
+    assert_eq!(served + refused, 1000);
+    assert_eq!(served, 255, "the limit is 256 with the first client");
+    assert_eq!(svc.hub.clients.refused.load(Ordering::Relaxed), 745);
+    assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
+    // Every place is free again once they have gone.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while svc.hub.clients.connected.load(Ordering::Relaxed) > 1 {
+        assert!(Instant::now() < deadline);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(
+        Client::connect(svc.addr).ask(json!({"cmd": "status"}))["ok"],
+        true
+    );
+}
+
+#[test]
+fn with_a_token_every_request_needs_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = ServerConfig {
+        token: Some("bench-secret".into()),
+        allow_set_params: true,
+        ..Default::default()
+    };
+    let svc = Service::start(
+        scenes(dir.path(), 2),
+        20.0,
+        false,
+        cfg,
+        fibregrasp::analysis::analyze,
+    );
+    let mut c = Client::connect(svc.addr);
+    for cmd in ["latest", "status", "params", "subscribe"] {
+        assert_eq!(code(&c.ask(json!({"cmd": cmd}))), "unauthorized", "{cmd}");
+        assert_eq!(
+            code(&c.ask(json!({"cmd": cmd, "token": "bench-secreT"}))),
+            "unauthorized",
+            "{cmd}"
+        );
+    }
+    let change = json!({"cmd": "set_params", "params": {"threshold": 70}});
+    assert_eq!(code(&c.ask(change.clone())), "unauthorized");
+    assert_eq!(
+        svc.hub.params().threshold,
+        AnalysisParams::default().threshold
+    );
+    // With the token: answered, and set_params applies.
+    let r = c.ask(json!({"cmd": "status", "token": "bench-secret"}));
+    assert_eq!(r["ok"], true, "{r}");
+    let mut with = change;
+    with["token"] = "bench-secret".into();
+    let r = c.ask(with);
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(
+        svc.hub.params().threshold,
+        fibregrasp::params::Threshold::Fixed(70)
+    );
+}
+
+/// An analysis that panics on frames whose top-left pixel is 255.
+fn panics_on_marked_frames(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {
+    if img.get_pixel(0, 0)[0] == 255 {
+        panic!("injected fault");
+    }
+    fibregrasp::analysis::analyze(img, p)
+}
+
+#[test]
+fn bad_files_and_a_panicking_frame_are_counted_and_the_service_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = scenes(d, 3);
+    let mut files = vec![good[0].clone()];
+    // Truncated and corrupt PNGs, a zero-sized PGM, a header announcing
+    // 100000x100000 pixels, and a text file.
+    let png = std::fs::read(&good[1]).unwrap();
+    let mut bad = Vec::new();
+    for (name, bytes) in [
+        ("truncated.png", png[..png.len() / 2].to_vec()),
+        ("corrupt.png", {
+            let mut b = png.clone();
+            for v in &mut b[60..200] {
+                *v ^= 0x5A;
+            }
+            b
+        }),
+        ("empty.pgm", b"P5\n0 4\n255\n".to_vec()),
+        ("huge.pgm", b"P5\n100000 100000\n255\n\0\0\0".to_vec()),
+        ("notes.png", b"not a picture".to_vec()),
+    ] {
+        let p = d.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        bad.push(p);
+    }
+    files.extend(bad.iter().cloned());
+    // 16-bit and colour files are converted, not refused.
+    let wide = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(64, 48, |x, _| {
+        image::Luma([x as u16 * 1000])
+    });
+    let wide_path = d.join("wide16.png");
+    wide.save(&wide_path).unwrap();
+    let colour = image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([x as u8, y as u8, 90]));
+    let colour_path = d.join("colour.png");
+    colour.save(&colour_path).unwrap();
+    // A frame the (test) analysis panics on.
+    let mut marked = GrayImage::from_pixel(64, 48, image::Luma([20]));
+    marked.put_pixel(0, 0, image::Luma([255]));
+    let marked_path = d.join("marked.png");
+    marked.save(&marked_path).unwrap();
+    files.extend([wide_path, colour_path, marked_path, good[2].clone()]);
+    let n = files.len() as u64;
+
+    let svc = Service::start(
+        files,
+        50.0,
+        true,
+        ServerConfig::default(),
+        panics_on_marked_frames,
+    );
+    let mut c = Client::connect(svc.addr);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        let s = c.ask(json!({"cmd": "status"}));
+        if s["source"]["state"] == "stopped" && s["frames"]["in_flight"] == 0 {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "{s}");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let f = &status["frames"];
+    let k = |name: &str| f[name].as_u64().unwrap();
+    assert_eq!(k("received"), n, "{f}");
+    assert_eq!(k("skipped"), bad.len() as u64, "{f}");
+    assert_eq!(k("failed"), 1, "the panicking frame: {f}");
+    assert_eq!(
+        k("received"),
+        k("analysed") + k("failed") + k("dropped") + k("skipped") + k("in_flight")
+    );
+    // The last frame, after the panic, was analysed and is the latest.
+    let latest = c.ask(json!({"cmd": "latest"}));
+    assert_eq!(latest["frame"]["seq"], n - 1, "{latest}");
+}
