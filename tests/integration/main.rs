@@ -10,6 +10,7 @@ mod gige;
 mod properties;
 mod service;
 mod synth_eval;
+mod track;
 
 /// The built `fibregrasp` binary, ready for arguments.
 pub fn fibregrasp() -> Command {
