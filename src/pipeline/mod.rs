@@ -25,10 +25,12 @@ mod acquisition;
 pub mod calibration;
 pub mod counters;
 pub mod hub;
+pub mod tracking;
 mod worker;
 
 pub use calibration::Calibration;
 pub use hub::{Hub, HubSettings, Published};
+pub use tracking::Tracking;
 
 /// The analysis the worker runs: `analysis::analyze`, or a stand-in in tests.
 pub type AnalyzeFn = fn(&GrayImage, &AnalysisParams) -> AnalysisResult;
@@ -256,6 +258,36 @@ mod tests {
         // The newest frame wins: the last frame delivered (seq 498) is analysed.
         assert_eq!(hub.latest().unwrap().seq, 498);
         assert!(p.stop(Duration::from_secs(1)));
+    }
+
+    fn hangs(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {
+        std::thread::sleep(Duration::from_millis(1500));
+        crate::analysis::analyze(img, p)
+    }
+
+    #[test]
+    fn the_watchdog_sees_a_hung_analysis_but_not_a_finished_source() {
+        let hub = hub();
+        let p = Pipeline::start(
+            Box::new(Counting { next: 0, limit: 1 }),
+            hub.clone(),
+            PipelineSettings {
+                analyze: hangs,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        std::thread::sleep(Duration::from_millis(1000));
+        // The worker is stuck in the analysis: no sign of life for most of a second.
+        assert!(
+            hub.progress_age() > Duration::from_millis(600),
+            "{:?}",
+            hub.progress_age()
+        );
+        wait_finished(&p);
+        // Both threads ended on purpose: nothing is hung.
+        std::thread::sleep(Duration::from_millis(300));
+        assert_eq!(hub.progress_age(), Duration::ZERO);
     }
 
     #[test]
