@@ -3,9 +3,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod abuse;
 mod analyze_cli;
 #[cfg(feature = "gige")]
 mod gige;
+mod properties;
 mod service;
 mod synth_eval;
 mod track;
