@@ -7,7 +7,7 @@ CARGO ?= cargo
 APT_PACKAGES := pkg-config libaravis-dev libusb-1.0-0-dev aravis-tools chromium chromium-driver
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps build test demo bench fmt clippy install
+.PHONY: all deps build test demo bench fmt clippy install fuzz fuzz-seeds
 
 all: build
 
@@ -61,3 +61,12 @@ install: build
 	  if [ -d /run/systemd/system ]; then $(SUDO) systemctl daemon-reload; fi; \
 	  echo "installed; start with: sudo systemctl enable --now fibregrasp"; \
 	fi
+
+## Fuzz every target for FUZZ_SECONDS each (installs cargo-fuzz when missing).
+FUZZ_SECONDS ?= 120
+fuzz: deps
+	bash fuzz/run.sh $(FUZZ_SECONDS)
+
+## Rewrite the fuzz targets' committed seed corpora.
+fuzz-seeds:
+	$(CARGO) run --example fuzz_seeds -- fuzz/corpus

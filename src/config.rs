@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::imageio::ImageLimits;
 use crate::params::{key_of_toml_error, AnalysisParams, ParamError};
+use crate::source::gige_config::GigeConfig;
 use crate::track::TrackingParams;
 
 /// A configuration that cannot be used, naming the key (or the file).
@@ -163,7 +164,9 @@ pub struct SourceConfig {
     pub replay: ReplayConfig,
     /// `[source.sim]`.
     pub sim: SimConfig,
-    // `[source.gige]` belongs to the GigE camera source.
+    /// `[source.gige]`: the GigE Vision camera (its keys are documented in
+    /// `source::gige_config`).
+    pub gige: GigeConfig,
 }
 
 impl Default for SourceConfig {
@@ -172,6 +175,7 @@ impl Default for SourceConfig {
             kind: SourceKind::Sim,
             replay: ReplayConfig::default(),
             sim: SimConfig::default(),
+            gige: GigeConfig::default(),
         }
     }
 }
@@ -190,6 +194,11 @@ impl SourceConfig {
             )?;
         }
         self.sim.validate().map_err(|e| nest("sim", e))?;
+        // The camera's table needs an address only when it is used; a table
+        // written but not selected is still checked.
+        if self.kind == SourceKind::Gige || self.gige != GigeConfig::default() {
+            self.gige.validate().map_err(|e| nest("gige", e))?;
+        }
         Ok(())
     }
 }
@@ -344,6 +353,11 @@ pub struct ServerConfig {
     pub subscriber_queue: usize,
     /// Whether `set_params` may change the analysis parameters live.
     pub allow_set_params: bool,
+    /// A shared secret: when set, every request must carry it as
+    /// `"token": "..."` (answered `unauthorized` otherwise), so that on an
+    /// opened port only the bench's own software can ask or change anything.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub token: Option<String>,
 }
 
 impl Default for ServerConfig {
@@ -356,6 +370,7 @@ impl Default for ServerConfig {
             latest_wait_timeout_ms: 5000,
             subscriber_queue: 16,
             allow_set_params: false,
+            token: None,
         }
     }
 }
@@ -402,6 +417,12 @@ impl ServerConfig {
             (1..=4096).contains(&self.subscriber_queue),
             "subscriber_queue",
             || format!("must be within 1..=4096, got {}", self.subscriber_queue),
+        )?;
+        let token = self.token.as_deref().unwrap_or("x");
+        check(
+            (1..=1024).contains(&token.len()) && !token.chars().any(char::is_control),
+            "token",
+            || "must be 1 to 1024 bytes without control characters".into(),
         )
     }
 }

@@ -42,6 +42,9 @@ pub struct Args {
     /// `snapshot`: emphasise this object (by id).
     #[arg(long, value_name = "ID")]
     pub highlight: Option<u32>,
+    /// The server's shared token (`[server] token`), if it has one.
+    #[arg(long)]
+    pub token: Option<String>,
 }
 
 /// The commands `query` can send.
@@ -73,6 +76,9 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         What::Snapshot => "snapshot",
     };
     request.insert("cmd".into(), name.into());
+    if let Some(t) = &args.token {
+        request.insert("token".into(), t.clone().into());
+    }
     if args.graspable_only {
         request.insert("graspable_only".into(), true.into());
     }

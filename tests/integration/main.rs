@@ -3,11 +3,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod abuse;
 mod analyze_cli;
 #[cfg(feature = "gige")]
 mod gige;
 mod live;
 mod live_view;
+mod properties;
 mod service;
 mod synth_eval;
 mod track;

@@ -20,8 +20,10 @@ pub mod latest;
 pub mod params;
 pub mod set_params;
 pub mod snapshot;
+pub mod stage_move;
 pub mod status;
 pub mod subscribe;
+pub mod track;
 
 /// What every command may use.
 pub struct Context {
@@ -41,6 +43,8 @@ pub const NAMES: &[&str] = &[
     "params",
     "set_params",
     "snapshot",
+    "stage_move",
+    "track",
 ];
 
 /// A parsed request.
@@ -58,6 +62,10 @@ pub enum Command {
     SetParams(set_params::SetParams),
     /// A picture of the latest frame.
     Snapshot(snapshot::Snapshot),
+    /// Announce a move of the stage to the tracker.
+    StageMove(stage_move::StageMove),
+    /// Where a tracked fibre is now.
+    Track(track::Track),
 }
 
 /// Deserialises a command's options (the request without `cmd`), naming bad ones.
@@ -67,14 +75,28 @@ fn options<T: DeserializeOwned>(name: &str, rest: Map<String, Value>) -> Result<
 }
 
 impl Command {
-    /// Parses one request line.
+    /// Parses one request line (of a server without a token).
     pub fn parse(line: &str) -> Result<Command, CmdError> {
+        Self::parse_authorised(line, None)
+    }
+
+    /// Parses one request line; when the server has a `token`, the request
+    /// must carry it as `"token"` (any other request is `unauthorized`). A
+    /// token sent to a server without one is ignored.
+    pub fn parse_authorised(line: &str, token: Option<&str>) -> Result<Command, CmdError> {
         let value: Value = serde_json::from_str(line).map_err(CmdError::bad_json)?;
         let Value::Object(mut obj) = value else {
             return Err(CmdError::bad_request(
                 "a request is a JSON object such as {\"cmd\":\"latest\"}",
             ));
         };
+        let given = obj.remove("token");
+        if let Some(want) = token {
+            let ok = matches!(&given, Some(Value::String(g)) if same_secret(g.as_bytes(), want.as_bytes()));
+            if !ok {
+                return Err(CmdError::unauthorized());
+            }
+        }
         let name = match obj.remove("cmd") {
             Some(Value::String(s)) => s,
             Some(_) => return Err(CmdError::bad_request("`cmd` must be a string")),
@@ -91,6 +113,8 @@ impl Command {
             "params" => Command::Params(options(&name, obj)?),
             "set_params" => Command::SetParams(options(&name, obj)?),
             "snapshot" => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
+            "stage_move" => Command::StageMove(options(&name, obj)?),
+            "track" => Command::Track(options(&name, obj)?),
             other => return Err(CmdError::unknown_command(other)),
         })
     }
@@ -109,8 +133,20 @@ impl Command {
             Command::Params(c) => c.apply(ctx, conn).await,
             Command::SetParams(c) => c.apply(ctx, conn).await,
             Command::Snapshot(c) => c.apply(ctx, conn).await,
+            Command::StageMove(c) => c.apply(ctx, conn).await,
+            Command::Track(c) => c.apply(ctx, conn).await,
         }
     }
+}
+
+/// Compares two secrets in time independent of where they first differ, so
+/// the answer's timing does not reveal a token byte by byte.
+fn same_secret(a: &[u8], b: &[u8]) -> bool {
+    let mut diff = (a.len() != b.len()) as u8;
+    for i in 0..a.len().max(b.len()) {
+        diff |= a.get(i).copied().unwrap_or(0) ^ b.get(i).copied().unwrap_or(0);
+    }
+    diff == 0
 }
 
 #[cfg(test)]
@@ -130,6 +166,26 @@ mod tests {
     }
 
     #[test]
+    fn tracking_requests_parse() {
+        match Command::parse(r#"{"cmd":"stage_move","rotation_deg":30,"center_px":[1,2]}"#) {
+            Ok(Command::StageMove(m)) => {
+                assert_eq!(m.announced.rotation_deg, 30.0);
+                assert_eq!(m.announced.center_px, Some([1.0, 2.0]));
+                assert_eq!(m.announced.translation_px, [0.0, 0.0]);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            Command::parse(r#"{"cmd":"track","id":7}"#),
+            Ok(Command::Track(t)) if t.id == 7
+        ));
+        let e = Command::parse(r#"{"cmd":"stage_move","rotation":30}"#).unwrap_err();
+        assert!(e.message.contains("rotation"), "{e}");
+        let e = Command::parse(r#"{"cmd":"track"}"#).unwrap_err();
+        assert!(e.message.contains("id"), "{e}");
+    }
+
+    #[test]
     fn bad_requests_get_their_codes() {
         let code = |line: &str| Command::parse(line).unwrap_err().code;
         assert_eq!(code("{not json"), "bad_json");
@@ -137,6 +193,29 @@ mod tests {
         assert_eq!(code(r#"{"nocmd":1}"#), "bad_request");
         assert_eq!(code(r#"{"cmd":"fly"}"#), "unknown_command");
         assert_eq!(code(r#"{"cmd":"latest","min_seq":"x"}"#), "bad_request");
+        let auth = |line: &str| Command::parse_authorised(line, Some("s3cret"));
+        assert_eq!(
+            auth(r#"{"cmd":"status"}"#).unwrap_err().code,
+            "unauthorized"
+        );
+        assert_eq!(
+            auth(r#"{"cmd":"status","token":"s3cre"}"#)
+                .unwrap_err()
+                .code,
+            "unauthorized"
+        );
+        assert_eq!(
+            auth(r#"{"cmd":"status","token":7}"#).unwrap_err().code,
+            "unauthorized"
+        );
+        assert!(matches!(
+            auth(r#"{"cmd":"status","token":"s3cret"}"#),
+            Ok(Command::Status(_))
+        ));
+        assert!(matches!(
+            Command::parse(r#"{"cmd":"status","token":"x"}"#),
+            Ok(Command::Status(_))
+        ));
         let e = Command::parse(r#"{"cmd":"latest","bogus":1}"#).unwrap_err();
         assert!(e.message.contains("bogus"), "{e}");
     }
