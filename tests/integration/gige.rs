@@ -493,9 +493,17 @@ fn serve_streams_from_the_camera_and_serves_the_scenes_results() {
         let r = read_line(&mut conn);
         assert_eq!(r["ok"], true, "{r}");
         assert_eq!(r["source_state"], "running", "{r}");
+        // The service's tracker adds `track_id` and `stable_frames`; the
+        // analysis of one image has neither.
+        let mut objects = r["objects"].clone();
+        for o in objects.as_array_mut().unwrap() {
+            let o = o.as_object_mut().unwrap();
+            o.remove("track_id");
+            o.remove("stable_frames");
+        }
         let k = expected
             .iter()
-            .position(|e| *e == r["objects"])
+            .position(|e| *e == objects)
             .unwrap_or_else(|| panic!("frame {}: objects of no scene", r["frame"]["seq"]));
         matched[k] = true;
     }
