@@ -114,10 +114,20 @@ pub struct AnalysisParams {
     pub e_max_um: f64,
     /// α_min: minimum angle within the fibre section to be grasped (degrees, Table 3).
     pub alpha_min_deg: f64,
-    /// A stretch this many times wider than the fibre's median width ...
+    /// A stretch this many times wider (or narrower) than the fibre's median
+    /// half-maximum width ...
     pub double_width_ratio: f64,
     /// ... and at least this long (µm) marks two fibres side by side: `overlapping`.
     pub double_width_min_um: f64,
+    /// No single fibre is wider than this (µm): a stretch of at least
+    /// `double_width_min_um` whose half-maximum width exceeds it is two fibres.
+    pub fibre_width_max_um: f64,
+    /// Beyond the paper: a fibre goes on through a dim (twisted) stretch below
+    /// the threshold up to this long (µm) to a cut-off tip; 0 turns it off.
+    pub tip_bridge_um: f64,
+    /// ... where the dim stretch stays at least this fraction of the way from
+    /// the background to the threshold.
+    pub tip_bridge_contrast: f64,
 }
 
 impl Default for AnalysisParams {
@@ -139,8 +149,11 @@ impl Default for AnalysisParams {
             e_min_um: 500.0,
             e_max_um: 1500.0,
             alpha_min_deg: 145.0,
-            double_width_ratio: 1.6,
+            double_width_ratio: 1.5,
             double_width_min_um: 150.0,
+            fibre_width_max_um: 80.0,
+            tip_bridge_um: 300.0,
+            tip_bridge_contrast: 0.33,
         }
     }
 }
@@ -182,6 +195,12 @@ pub struct PixelParams {
     pub double_width_ratio: f64,
     /// Minimum double-width stretch (px).
     pub double_width_min: f64,
+    /// Widest single fibre (px).
+    pub fibre_width_max: f64,
+    /// Longest dim stretch bridged to a cut-off tip (px).
+    pub tip_bridge: f64,
+    /// Its least contrast, as a fraction of the threshold's above background.
+    pub tip_bridge_contrast: f64,
 }
 
 impl AnalysisParams {
@@ -271,6 +290,16 @@ impl AnalysisParams {
             ));
         }
         non_negative("double_width_min_um", self.double_width_min_um)?;
+        positive("fibre_width_max_um", self.fibre_width_max_um)?;
+        non_negative("tip_bridge_um", self.tip_bridge_um)?;
+        if !(self.tip_bridge_contrast.is_finite()
+            && (0.0..=1.0).contains(&self.tip_bridge_contrast))
+        {
+            return Err(ParamError::new(
+                "tip_bridge_contrast",
+                format!("must be within 0..=1, got {}", self.tip_bridge_contrast),
+            ));
+        }
         Ok(())
     }
 
@@ -298,6 +327,9 @@ impl AnalysisParams {
             alpha_min_deg: self.alpha_min_deg,
             double_width_ratio: self.double_width_ratio,
             double_width_min: px(self.double_width_min_um),
+            fibre_width_max: px(self.fibre_width_max_um),
+            tip_bridge: px(self.tip_bridge_um),
+            tip_bridge_contrast: self.tip_bridge_contrast,
         }
     }
 

@@ -268,6 +268,137 @@ pub fn extend(line: &Polyline, ext: [f64; 2]) -> Polyline {
     Polyline::new(pts)
 }
 
+/// How [`bridge_tip`] follows a fibre through a dim stretch to a cut-off tip.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BridgeRule {
+    /// The local background level.
+    pub background: f64,
+    /// The threshold T: foreground from here up.
+    pub threshold: f64,
+    /// Inside a dim stretch the ridge must stay at or above this level
+    /// (clearly above the background); where it falls below, the fibre ends.
+    pub bridge_level: f64,
+    /// Longest dim stretch bridged (px).
+    pub max_gap: f64,
+    /// Longest walk in all (px): tips longer than this are not tips.
+    pub max_len: f64,
+    /// Half the breadth across which the ridge is re-centred (px).
+    pub reach: f64,
+}
+
+/// Follows the ridge of grey level from a centreline's `end`, outwards along
+/// `dir`, through a dim stretch below the threshold to a piece of the fibre
+/// beyond it (a tip cut off by a twist seen edge-on), and returns the path
+/// from `end` to that piece's own tip — where its ridge falls halfway from
+/// its brightness to the background — in half-pixel steps. `None` when the
+/// ridge falls to the background first (the fibre ends here), when the dim
+/// stretch is longer than `max_gap`, or when the walk exceeds `max_len`.
+///
+/// At each step the point moves half a pixel along the current direction,
+/// then across it to the grey-level centroid (by at most half a step), and
+/// the direction turns a quarter of the way towards the step taken, so the
+/// walk follows a gently curved fibre.
+///
+/// ```
+/// use fibregrasp::analysis::centreline::{bridge_tip, BridgeRule};
+/// // A fibre along y = 5 on a background of 10: bright up to x = 20, dim
+/// // (level 40, below the threshold 60) up to x = 26, bright again up to
+/// // x = 35, then background.
+/// let f = |p: [f64; 2]| {
+///     let across = (2.0 - (p[1] - 5.0).abs()).clamp(0.0, 1.0);
+///     let level = if p[0] < 20.0 { 150.0 } else if p[0] < 26.0 { 40.0 }
+///         else if p[0] < 35.0 { 150.0 } else { 10.0 };
+///     10.0 + (level - 10.0) * across
+/// };
+/// let rule = BridgeRule { background: 10.0, threshold: 60.0, bridge_level: 25.0,
+///     max_gap: 10.0, max_len: 40.0, reach: 3.0 };
+/// let path = bridge_tip(f, [15.0, 5.0], [1.0, 0.0], &rule).unwrap();
+/// let tip = path.last().unwrap();
+/// assert!((tip[0] - 35.0).abs() < 0.6 && (tip[1] - 5.0).abs() < 0.1, "{tip:?}");
+/// // A dim stretch longer than max_gap is not bridged.
+/// assert!(bridge_tip(f, [15.0, 5.0], [1.0, 0.0], &BridgeRule { max_gap: 4.0, ..rule }).is_none());
+/// ```
+pub fn bridge_tip(
+    sample: impl Fn([f64; 2]) -> f64,
+    end: [f64; 2],
+    dir: [f64; 2],
+    rule: &BridgeRule,
+) -> Option<Vec<[f64; 2]>> {
+    const STEP: f64 = 0.5;
+    #[derive(PartialEq)]
+    enum State {
+        Fibre,
+        Gap(f64),
+        Tip(f64),
+    }
+    let mut state = State::Fibre;
+    let (mut p, mut d) = (end, dir);
+    let mut prev_v = sample(end);
+    let mut path = vec![end];
+    let steps = (rule.max_len / STEP).ceil() as usize;
+    let across = (rule.reach / 0.5).ceil() as i32;
+    for _ in 0..steps {
+        let mut q = [p[0] + STEP * d[0], p[1] + STEP * d[1]];
+        // Re-centre across the direction of travel.
+        let nrm = [-d[1], d[0]];
+        let (mut sw, mut st) = (0.0, 0.0);
+        for k in -across..=across {
+            let t = k as f64 * 0.5;
+            let wgt = (sample([q[0] + t * nrm[0], q[1] + t * nrm[1]]) - rule.background).max(0.0);
+            sw += wgt;
+            st += wgt * t;
+        }
+        if sw > 0.0 {
+            let off = (st / sw).clamp(-STEP / 2.0, STEP / 2.0);
+            q = [q[0] + off * nrm[0], q[1] + off * nrm[1]];
+        }
+        let (sx, sy) = (q[0] - p[0], q[1] - p[1]);
+        let sl = sx.hypot(sy);
+        if sl > 0.0 {
+            let (nx, ny) = (0.75 * d[0] + 0.25 * sx / sl, 0.75 * d[1] + 0.25 * sy / sl);
+            let nl = nx.hypot(ny);
+            d = [nx / nl, ny / nl];
+        }
+        let v = sample(q);
+        match state {
+            State::Fibre => {
+                if v < rule.threshold {
+                    state = State::Gap(0.0);
+                }
+            }
+            State::Gap(len) => {
+                if v < rule.bridge_level || len + STEP > rule.max_gap {
+                    return None;
+                }
+                state = if v >= rule.threshold {
+                    State::Tip(v)
+                } else {
+                    State::Gap(len + STEP)
+                };
+            }
+            State::Tip(peak) => {
+                let peak = peak.max(v);
+                let level = (peak + rule.background) / 2.0;
+                if v < level {
+                    // The tip's edge, between the last point and this one.
+                    let f = ((prev_v - level) / (prev_v - v)).clamp(0.0, 1.0);
+                    let last = path[path.len() - 1];
+                    path.push([
+                        last[0] + f * (q[0] - last[0]),
+                        last[1] + f * (q[1] - last[1]),
+                    ]);
+                    return Some(path);
+                }
+                state = State::Tip(peak);
+            }
+        }
+        prev_v = v;
+        p = q;
+        path.push(p);
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

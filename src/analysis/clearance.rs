@@ -28,6 +28,12 @@ use super::label::Labelling;
 /// assert_eq!(clearance(&lab, 1, &skeleton, 5.0), 5.0);
 /// ```
 pub fn clearance(lab: &Labelling, blob: usize, pts: &[[f64; 2]], radius: f64) -> f64 {
+    clearance_of(lab, &[blob], pts, radius)
+}
+
+/// The clearance of a fibre made of the blobs `own` (its main blob and tips
+/// cut off from it by a dim stretch) measured from `pts`, capped at `radius`.
+pub fn clearance_of(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f64) -> f64 {
     if pts.is_empty() || lab.height == 0 {
         return radius;
     }
@@ -48,7 +54,7 @@ pub fn clearance(lab: &Labelling, blob: usize, pts: &[[f64; 2]], radius: f64) ->
     let mut others: Vec<(f64, f64, f64)> = Vec::new();
     for y in ry0..=ry1 {
         for (r, b) in lab.row(y) {
-            if b as usize != blob && (r.x1 as f64) >= wx0 && (r.x0 as f64) <= wx1 {
+            if !own.contains(&(b as usize)) && (r.x1 as f64) >= wx0 && (r.x0 as f64) <= wx1 {
                 others.push((y as f64, r.x0 as f64, r.x1 as f64));
             }
         }

@@ -133,10 +133,8 @@ pub fn search(line: &Polyline, rules: &GraspRules) -> GraspSearch {
         let mut best: Option<GraspChoice> = None;
         let k_lo = t.saturating_sub(n_off - 1);
         let k_hi = t.min(n_off - 1);
-        for k in k_lo..=k_hi {
-            let j = t - k;
-            let (s_b, [a, b, c]) = bs[k];
-            let (s_e, [d, e, f]) = es[j];
+        for (k, &(s_b, [a, b, c])) in bs.iter().enumerate().take(k_hi + 1).skip(k_lo) {
+            let (s_e, [d, e, f]) = es[t - k];
             let span = s_e - s_b;
             if span < rules.l_min {
                 continue;

@@ -92,6 +92,7 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         grey: &grey,
         pp: &pp,
         background,
+        level: t as f64,
         rules: GraspRules::from_params(&pp),
         um_per_px: params.um_per_px,
     };
@@ -160,6 +161,8 @@ struct BlobContext<'a> {
     grey: &'a GrayImage,
     pp: &'a PixelParams,
     background: f64,
+    /// The threshold T as a grey level.
+    level: f64,
     rules: GraspRules,
     um_per_px: f64,
 }
@@ -277,7 +280,8 @@ impl BlobContext<'_> {
         let smoothed = Polyline::new(centreline::smooth(&chain, centreline::SMOOTHING_SIGMA));
         sw.lap("centreline");
 
-        // 12. Width profile, then the tips (which need the width as a fallback).
+        // 12. The distance-transform width profile: a coarse width for the
+        // centroid's reach, the tips and the outline.
         let local: Vec<[f64; 2]> = smoothed
             .points()
             .iter()
@@ -292,33 +296,53 @@ impl BlobContext<'_> {
         };
         // The profile tapers near the skeleton's ends: leave one width out.
         let skip = ((med / spacing).ceil() as usize).min(profile.len() / 4);
-        let core = &profile[skip..profile.len() - skip];
-        let width_px = width::median(core).unwrap_or(med);
-        let double =
-            width::has_double_width(core, spacing, pp.double_width_ratio, pp.double_width_min);
+        let width_px = width::median(&profile[skip..profile.len() - skip]).unwrap_or(med);
         sw.lap("width");
 
         // Sub-pixel: the intensity centroid across the fibre, smoothed again.
+        let sample = |p: [f64; 2]| bilinear(self.grey, p);
         let smoothed = {
-            let sample = |p: [f64; 2]| bilinear(self.grey, p);
             let refined =
                 centreline::refine_by_centroid(smoothed.points(), sample, width_px / 2.0 + 2.0);
             Polyline::new(centreline::smooth(&refined, centreline::SMOOTHING_SIGMA))
         };
-        let line = self.extend_tips(&smoothed, &chain, width_px);
+        let (line, tips) = self.extend_tips(b, &smoothed, &chain, width_px);
         sw.lap("centreline");
+
+        // The half-maximum width across the refined centreline, and the
+        // double-width test on it.
+        let hm = width::half_max_widths(
+            smoothed.points(),
+            sample,
+            self.background,
+            width_px / 2.0 + 1.5,
+            2.0 * width_px + 4.0,
+        );
+        let core = &hm[skip.min(hm.len() / 4)..hm.len() - skip.min(hm.len() / 4)];
+        let width_hm = width::median(core).unwrap_or(width_px);
+        let double = width::has_double_width(
+            core,
+            spacing,
+            pp.double_width_ratio,
+            pp.double_width_min,
+            pp.fibre_width_max,
+        );
+        sw.lap("width");
 
         let um = |px: f64| px * self.um_per_px();
         let length = line.length();
         let f_max = outline_f_max(&smoothed, &profile, width_px, &line)
             .unwrap_or_else(|| geometry::min_area_rect(hull).long + PIXEL_EXTENT);
         obj.length_um = Some(um(length));
+        // Curl is non-negative by definition (F_max ≤ L(n)); the outline's
+        // rectangle can come out a hair longer than the centreline of a
+        // straight fibre.
         obj.curl = Some(if f_max > 0.0 {
-            length / f_max - 1.0
+            (length / f_max - 1.0).max(0.0)
         } else {
             0.0
         });
-        obj.width_um = Some(um(width_px));
+        obj.width_um = Some(um(width_hm));
         if double {
             // Two fibres side by side: not a single fibre after all.
             obj.status = Status::Overlapping;
@@ -332,7 +356,13 @@ impl BlobContext<'_> {
         let mut probe = chain.clone();
         probe.push(line.point_at(0.0));
         probe.push(line.point_at(length));
-        let clear = clearance::clearance(self.lab, b, &probe, pp.clearance_search);
+        // The fibre's own tips beyond a dim stretch are no neighbours.
+        if !tips.is_empty() {
+            probe.extend_from_slice(line.points());
+        }
+        let mut own = vec![b];
+        own.extend_from_slice(&tips);
+        let clear = clearance::clearance_of(self.lab, &own, &probe, pp.clearance_search);
         obj.clearance_um = Some(um(clear));
         sw.lap("clearance");
         if clear < pp.d_min {
@@ -365,15 +395,30 @@ impl BlobContext<'_> {
     }
 
     /// Extends both ends of the smoothed centreline to the fibre's tips.
-    fn extend_tips(&self, smoothed: &Polyline, chain: &[[f64; 2]], width_px: f64) -> Polyline {
+    ///
+    /// Where the fibre goes on beyond an end through a dim (twisted) stretch
+    /// below the threshold to a cut-off piece — a blob too small to be an
+    /// object, lying along the fibre's ridge — the end follows the ridge to
+    /// that piece's tip ([`centreline::bridge_tip`]), and the piece's blob is
+    /// returned as part of the fibre, so that it counts neither as a
+    /// neighbour for the clearance nor as a shorter fibre for the grasp.
+    fn extend_tips(
+        &self,
+        blob: usize,
+        smoothed: &Polyline,
+        chain: &[[f64; 2]],
+        width_px: f64,
+    ) -> (Polyline, Vec<usize>) {
         if smoothed.len() < 2 {
-            return smoothed.clone();
+            return (smoothed.clone(), Vec::new());
         }
         let half = width_px / 2.0;
         let sample = |p: [f64; 2]| bilinear(self.grey, p);
         let n = chain.len();
         let near = (n / 3).clamp(1, 15);
         let mut ext = [half, half];
+        let mut bridged: [Option<Vec<[f64; 2]>>; 2] = [None, None];
+        let mut tips = Vec::new();
         for (k, at_start) in [(0usize, true), (1, false)] {
             let Some(dir) = centreline::end_tangent(smoothed, at_start, centreline::TANGENT_SPAN)
             else {
@@ -399,8 +444,97 @@ impl BlobContext<'_> {
             {
                 ext[k] = e;
             }
+            if let Some((path, pieces)) = self.bridge(blob, end, dir, width_px) {
+                bridged[k] = Some(path);
+                tips.extend(pieces);
+            }
         }
-        centreline::extend(smoothed, ext)
+        let line = centreline::extend(smoothed, ext);
+        if bridged.iter().all(Option::is_none) {
+            return (line, tips);
+        }
+        // Replace the straight extension of a bridged end by its path.
+        let mut pts: Vec<[f64; 2]> = Vec::new();
+        match &bridged[0] {
+            Some(path) => pts.extend(path.iter().rev()),
+            None => pts.push(line.points()[0]),
+        }
+        pts.extend_from_slice(&smoothed.points()[1..smoothed.len() - 1]);
+        match &bridged[1] {
+            Some(path) => pts.extend(path.iter()),
+            None => pts.push(*line.points().last().expect("non-empty")),
+        }
+        (Polyline::new(pts), tips)
+    }
+
+    /// The path from `end` through a dim stretch to a cut-off tip of blob
+    /// `blob`'s fibre, and the blobs of that tip; `None` if there is none.
+    fn bridge(
+        &self,
+        blob: usize,
+        end: [f64; 2],
+        dir: [f64; 2],
+        width_px: f64,
+    ) -> Option<(Vec<[f64; 2]>, Vec<usize>)> {
+        let pp = self.pp;
+        if pp.tip_bridge <= 0.0 {
+            return None;
+        }
+        let reach = width_px / 2.0 + 1.5;
+        let rule = centreline::BridgeRule {
+            background: self.background,
+            threshold: self.level,
+            bridge_level: self.background
+                + pp.tip_bridge_contrast * (self.level - self.background).max(0.0),
+            max_gap: pp.tip_bridge,
+            max_len: 2.0 * width_px + 4.0 + pp.tip_bridge + pp.l_min,
+            reach,
+        };
+        let sample = |p: [f64; 2]| bilinear(self.grey, p);
+        let raw = centreline::bridge_tip(sample, end, dir, &rule)?;
+        // The blobs the path runs through.
+        let mut pieces: Vec<usize> = Vec::new();
+        for p in &raw {
+            if let Some(q) = self.blob_at(p[0].round(), p[1].round()) {
+                if q != blob && !pieces.contains(&q) {
+                    pieces.push(q);
+                }
+            }
+        }
+        if pieces.is_empty() {
+            return None;
+        }
+        // Each must be a fibre's tip: too small to be an object itself, and
+        // lying along the path (no speck or neighbour beside it).
+        for &q in &pieces {
+            let hull = geometry::blob_hull(self.lab, q);
+            if geometry::diameter(&hull) + PIXEL_EXTENT >= pp.l_min {
+                return None;
+            }
+            let along = self.lab.blob_pixels(q).all(|px| {
+                let c = [px[0] as f64, px[1] as f64];
+                raw.iter().any(|p| polyline::dist(*p, c) <= reach + 1.0)
+            });
+            if !along {
+                return None;
+            }
+        }
+        // Smooth the walk as the centreline is smoothed (its first point,
+        // the centreline's end, stays).
+        let path = centreline::smooth(&raw, centreline::SMOOTHING_SIGMA);
+        Some((path, pieces))
+    }
+
+    /// The blob whose run holds pixel (x, y), if any.
+    fn blob_at(&self, x: f64, y: f64) -> Option<usize> {
+        if x < 0.0 || y < 0.0 || y >= self.lab.height as f64 || x >= self.lab.width as f64 {
+            return None;
+        }
+        let (x, y) = (x as u32, y as u32);
+        self.lab
+            .row(y)
+            .find(|(r, _)| r.x0 <= x && x <= r.x1)
+            .map(|(_, b)| b as usize)
     }
 }
 

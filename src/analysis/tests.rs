@@ -132,6 +132,42 @@ fn lone_straight_fibre_is_graspable_e_min_from_its_tips() {
 }
 
 #[test]
+fn a_tip_cut_off_by_a_dim_stretch_is_still_the_fibres() {
+    // A straight fibre 200 px long, dim (below T = 60, well above the
+    // background of 12) from 150 to 165 px: the last 35 px are a separate
+    // blob too small to be an object, 15 px from the rest.
+    let p = params();
+    let len = 200.0;
+    let start = [100.3, 150.2];
+    let dir = 12f64.to_radians();
+    let at = |s: f64| [start[0] + s * dir.cos(), start[1] + s * dir.sin()];
+    let mut img = dark(400, 300);
+    draw_fibre(&mut img, &[at(0.0), at(150.0)], 4.0, 200);
+    draw_fibre(&mut img, &[at(150.0), at(165.0)], 3.0, 40);
+    draw_fibre(&mut img, &[at(165.0), at(len)], 4.0, 200);
+    let r = analyze(&img, &p);
+    assert_eq!(statuses(&r), vec![Status::Graspable], "{:?}", r.objects);
+    let o = &r.objects[0];
+    let length = o.length_um.unwrap() / UM;
+    assert!((length - len).abs() < 2.0, "length {length} vs {len}");
+    let g = o.grasp.as_ref().unwrap().points_px;
+    let e_min = p.e_min_um / UM;
+    let want = [at(e_min), at(len - e_min)];
+    assert!(
+        (near(g[0], want[0], 2.0) && near(g[1], want[1], 2.0))
+            || (near(g[0], want[1], 2.0) && near(g[1], want[0], 2.0)),
+        "{g:?} vs {want:?}"
+    );
+    // Where the stretch is dark (the fibre really ends there), the piece
+    // beyond it is a neighbour 15 px away: too close.
+    let mut img = dark(400, 300);
+    draw_fibre(&mut img, &[at(0.0), at(150.0)], 4.0, 200);
+    draw_fibre(&mut img, &[at(165.0), at(len)], 4.0, 200);
+    let r = analyze(&img, &p);
+    assert_eq!(statuses(&r), vec![Status::TooClose], "{:?}", r.objects);
+}
+
+#[test]
 fn statuses_follow_the_contracts_precedence() {
     let p = params();
     let mut img = dark(1200, 900);

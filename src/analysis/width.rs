@@ -1,21 +1,24 @@
 //! The width profile along a fibre's centreline, and the double-width test
 //! that catches two fibres lying side by side (beyond the paper).
 //!
-//! The width at a centreline point is twice its Euclidean distance to the
-//! nearest background pixel centre, less one pixel (the boundary lies half a
-//! pixel before the first background centre on either side): a band n pixels
-//! thick measures n. The distance is the Euclidean distance transform,
-//! evaluated exactly, but only at the centreline's points, by searching
-//! square rings of pixels outwards until no nearer background can exist;
-//! a full transform of the blob's window would cost more and give nothing
-//! more.
+//! Two widths are measured. The coarse one is the Euclidean distance
+//! transform of the closed blob at the centreline's points: twice the
+//! distance to the nearest background pixel centre, less one pixel (the
+//! boundary lies half a pixel before the first background centre on either
+//! side), so a band n pixels thick measures n; it is evaluated exactly, but
+//! only at the centreline's points, by searching square rings of pixels
+//! outwards until no nearer background can exist. It sets the reach of the
+//! later stages. The fine one, [`half_max_widths`], is the full width at
+//! half maximum of the grey level across the fibre, to a fraction of a pixel
+//! and independent of the fibre's brightness: the double-width test and the
+//! reported `width_um` use it.
 //!
 //! Two fibres lying side by side, or twisted round each other, along part of
 //! their length thin to a single skeleton line without a branch point; what
 //! gives them away is a stretch of about double width. A stretch at least
-//! `min_len` long that is `ratio` times wider than the median — or, when the
-//! pair covers most of the object, `ratio` times narrower — marks the object
-//! as more than one fibre.
+//! `min_len` long whose median width is `ratio` times the object's median —
+//! or, when the pair covers most of the object, `ratio` times narrower — or
+//! wider than any single fibre marks the object as more than one fibre.
 
 /// Distance from `c` (buffer coordinates, pixel centres on integers) to the
 /// nearest unset pixel centre of a row-major buffer; outside counts as unset.
@@ -69,6 +72,99 @@ pub fn width_profile(buf: &[u8], w: usize, h: usize, pts: &[[f64; 2]]) -> Vec<f6
         .collect()
 }
 
+/// The width (px) of the fibre at each point of a smoothed centreline,
+/// measured across it in the grey image: the full width at half maximum of
+/// the grey-level profile along the normal (taken over ±[`NORMAL_SPAN`]
+/// points). The maximum is the brightest sample within `peak_reach` px of
+/// the point; from it the profile is followed outwards on each side to where
+/// it first falls below halfway between that maximum and `background`,
+/// searched up to `reach` px in quarter-pixel steps (bilinear samples) and
+/// interpolated linearly. A point with no signal above the background
+/// measures 0; a side that never falls below half measures to `reach`.
+///
+/// Why not the distance transform or the thresholded width: the distance
+/// transform is an integer number of pixels (a fibre 3.9 px wide measures 3
+/// or 5 depending on how its edges fall on the pixel grid, so a single
+/// fibre near the pixel axes shows "double-width" stretches), and the width
+/// of the thresholded fibre grows with its brightness (blur spreads a bright
+/// fibre further above the threshold), which varies along a fibre with its
+/// birefringence. The half-maximum width is the fibre's own width to a
+/// fraction of a pixel, whatever its brightness and direction, for fibres
+/// wider than the blur.
+///
+/// ```
+/// use fibregrasp::analysis::width::half_max_widths;
+/// // A bar 4.4 px wide along x (axis y = 5.3) on a background of 10.
+/// let f = |p: [f64; 2]| 10.0 + 150.0 * (2.7 - (p[1] - 5.3).abs()).clamp(0.0, 1.0);
+/// let pts: Vec<[f64; 2]> = (0..10).map(|x| [x as f64, 5.0]).collect();
+/// let w = half_max_widths(&pts, f, 10.0, 2.0, 8.0);
+/// assert!(w.iter().all(|&v| (v - 4.4).abs() < 0.05), "{w:?}");
+/// ```
+pub fn half_max_widths(
+    pts: &[[f64; 2]],
+    sample: impl Fn([f64; 2]) -> f64,
+    background: f64,
+    peak_reach: f64,
+    reach: f64,
+) -> Vec<f64> {
+    const STEP: f64 = 0.25;
+    let n = pts.len();
+    let k = (reach / STEP).ceil() as i64;
+    let kp = ((peak_reach / STEP).ceil() as i64).min(k);
+    let mut vals = Vec::with_capacity(2 * k as usize + 1);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = (
+            pts[i.saturating_sub(NORMAL_SPAN)],
+            pts[(i + NORMAL_SPAN).min(n - 1)],
+        );
+        let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if l <= 0.0 {
+            out.push(0.0);
+            continue;
+        }
+        let (p, nrm) = (pts[i], [-(b[1] - a[1]) / l, (b[0] - a[0]) / l]);
+        vals.clear();
+        vals.extend((-k..=k).map(|j| {
+            let t = j as f64 * STEP;
+            sample([p[0] + t * nrm[0], p[1] + t * nrm[1]])
+        }));
+        // The brightest sample near the point (the first of equals).
+        let mut top = k;
+        for j in k - kp..=k + kp {
+            if vals[j as usize] > vals[top as usize] {
+                top = j;
+            }
+        }
+        let peak = vals[top as usize];
+        if peak <= background {
+            out.push(0.0);
+            continue;
+        }
+        let half = (peak + background) / 2.0;
+        let side = |dir: i64| -> f64 {
+            let mut j = top;
+            loop {
+                let next = j + dir;
+                if next < 0 || next > 2 * k {
+                    return (j - k) as f64 * STEP;
+                }
+                let (u, v) = (vals[j as usize], vals[next as usize]);
+                if v < half {
+                    let f = (u - half) / (u - v);
+                    return (j as f64 + dir as f64 * f - k as f64) * STEP;
+                }
+                j = next;
+            }
+        };
+        out.push(side(1) - side(-1));
+    }
+    out
+}
+
+/// Points on either side over which [`half_max_widths`] takes the normal.
+pub const NORMAL_SPAN: usize = 2;
+
 /// The median (mean of the middle two for an even count); `None` if empty.
 ///
 /// ```
@@ -91,37 +187,46 @@ pub fn median(v: &[f64]) -> Option<f64> {
     })
 }
 
-/// Whether the profile (samples `spacing` px apart) has a stretch of at
-/// least `min_len` px that is at least `ratio` × the median wide, or at most
-/// the median / `ratio`.
+/// Whether a width profile (samples `spacing` px apart) shows more than one
+/// fibre: a stretch of at least `min_len` px whose median width is at least
+/// `ratio` times the profile's median, or at most the median / `ratio` (the
+/// pair covers most of the object and one fibre goes on alone), or wider
+/// than `max_width`, which no single fibre is.
+///
+/// Medians over stretches rather than single samples, so that a few noisy
+/// samples do not make a stretch.
 ///
 /// ```
 /// use fibregrasp::analysis::width::has_double_width;
 /// let mut p = vec![3.0; 100];
 /// for v in &mut p[40..60] { *v = 6.0; }
-/// assert!(has_double_width(&p, 1.0, 1.6, 15.0));
-/// assert!(!has_double_width(&p, 1.0, 1.6, 25.0));
-/// assert!(!has_double_width(&vec![3.0; 100], 1.0, 1.6, 15.0));
+/// assert!(has_double_width(&p, 1.0, 1.6, 15.0, 10.0));
+/// assert!(!has_double_width(&p, 1.0, 1.6, 25.0, 10.0));
+/// assert!(!has_double_width(&vec![3.0; 100], 1.0, 1.6, 15.0, 10.0));
+/// // Uniformly wider than any single fibre.
+/// assert!(has_double_width(&vec![9.0; 100], 1.0, 1.6, 15.0, 8.0));
 /// ```
-pub fn has_double_width(profile: &[f64], spacing: f64, ratio: f64, min_len: f64) -> bool {
+pub fn has_double_width(
+    profile: &[f64],
+    spacing: f64,
+    ratio: f64,
+    min_len: f64,
+    max_width: f64,
+) -> bool {
     let Some(med) = median(profile) else {
         return false;
     };
-    let stretch = |pred: &dyn Fn(f64) -> bool| {
-        let mut run = 0usize;
-        for &v in profile {
-            if pred(v) {
-                run += 1;
-                if run as f64 * spacing >= min_len {
-                    return true;
-                }
-            } else {
-                run = 0;
-            }
-        }
-        false
-    };
-    stretch(&|v| v >= ratio * med) || stretch(&|v| v * ratio <= med)
+    let n = ((min_len / spacing.max(1e-9)).round() as usize).max(1);
+    if profile.len() < n {
+        return false;
+    }
+    let mut window = Vec::with_capacity(n);
+    profile.windows(n).any(|w| {
+        window.clear();
+        window.extend_from_slice(w);
+        let m = median(&window).unwrap_or(med);
+        m >= ratio * med || m * ratio <= med || m > max_width
+    })
 }
 
 #[cfg(test)]

@@ -423,14 +423,11 @@ proptest! {
     }
 
     /// The same for fibres 2.5-4.5 px wide (27-50 µm, most of the paper's).
-    /// Fails today: the pixel-quantised width profile of a thin fibre that
-    /// runs almost along a pixel axis alternates between n and n + 2 px in
-    /// stretches longer than `double_width_min_um`, which the double-width
-    /// test takes for two fibres side by side (`overlapping`). Run with
-    /// `--ignored`; the shrunk case is kept in
-    /// tests/proptest-regressions/properties.txt.
+    /// Their distance-transform width near a pixel axis alternates between
+    /// n and n + 2 px, which the double-width test once took for two fibres
+    /// side by side; the half-maximum width does not (the shrunk case is
+    /// kept in tests/proptest-regressions/properties.txt).
     #[test]
-    #[ignore = "thin near-axis fibres are taken for double width (see the comment)"]
     fn a_lone_thin_straight_fibre_is_graspable_e_min_from_its_tips(
         angle in 0.0f64..180.0,
         len in 175.0f64..330.0,

@@ -46,39 +46,8 @@ fn small_set_report() -> Report {
     report
 }
 
-/// Figures the analysis does not reach yet on the small set (see the README's
-/// evaluation figures), with the level it does reach: a regression below these
-/// fails, and the ignored test below holds the targets themselves.
-const NOT_YET_MET: &[(&str, f64)] = &[
-    ("overlap specificity", 0.90),
-    ("graspability sensitivity", 0.65),
-];
-
+/// Every target of the README, with the small set's margins.
 #[test]
-fn the_analysis_does_not_regress_on_the_small_set() {
-    let report = small_set_report();
-    let mut failed = Vec::new();
-    for t in &report.targets {
-        match NOT_YET_MET.iter().find(|(f, _)| *f == t.figure) {
-            Some((_, floor)) => {
-                if !t.value.is_some_and(|v| v >= *floor) {
-                    failed.push(format!(
-                        "{} = {:?} (floor {floor}, target {})",
-                        t.figure, t.value, t.target
-                    ));
-                }
-            }
-            None if !t.met => {
-                failed.push(format!("{} = {:?} (bound {})", t.figure, t.value, t.target))
-            }
-            None => {}
-        }
-    }
-    assert!(failed.is_empty(), "figures missed: {failed:#?}\n{report}");
-}
-
-#[test]
-#[ignore = "the analysis does not meet every target yet; run with `cargo test -- --ignored`"]
 fn the_analysis_meets_the_targets_on_the_small_set() {
     let report = small_set_report();
     let missed: Vec<String> = report
