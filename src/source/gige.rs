@@ -392,7 +392,8 @@ impl FrameSource for GigeSource {
         link.last_frame_id = Some(frame_id);
         let status = buffer.status();
         let out = if status == BufferStatus::Success {
-            match buffer_to_gray(&buffer, link.format, self.how) {
+            let size = (link.identity.width, link.identity.height);
+            match buffer_to_gray(&buffer, size, link.format, self.how) {
                 Ok(image) => {
                     let ns = buffer.system_timestamp();
                     let captured = if ns > 0 {
@@ -411,6 +412,7 @@ impl FrameSource for GigeSource {
                     Next::Frame(frame)
                 }
                 Err(msg) => {
+                    tracing::warn!(camera = %link.identity.address, seq = self.seq, "bad frame: {msg}");
                     self.counters.bad_frames += 1;
                     self.seq += 1;
                     Next::Skipped(SourceError::BadFrame(msg))
@@ -511,9 +513,13 @@ fn status_name(s: BufferStatus) -> String {
     }
 }
 
-/// The image of a successful buffer as 8-bit grey.
+/// The image of a successful buffer as 8-bit grey, if it is of the `size`
+/// and `format` the camera was configured for. A camera that changes either
+/// mid-stream (a misbehaving one, or another client reconfiguring it) sends
+/// frames the analysis must not take for the scene: they are bad frames.
 fn buffer_to_gray(
     buffer: &aravis::Buffer,
+    size: (u32, u32),
     format: PixelFormatName,
     how: Option<ToEightBits>,
 ) -> Result<image::GrayImage, String> {
@@ -521,13 +527,27 @@ fn buffer_to_gray(
     if w <= 0 || h <= 0 {
         return Err(format!("buffer without an image ({w}×{h})"));
     }
-    let got = buffer.image_pixel_format();
+    let got = buffer.image_pixel_format().raw();
     let want = pixel_format_code(format);
-    if got.raw() != want {
+    if got != want {
+        let name = [
+            PixelFormatName::Mono8,
+            PixelFormatName::Mono12,
+            PixelFormatName::Mono12Packed,
+            PixelFormatName::Mono16,
+        ]
+        .into_iter()
+        .find(|f| pixel_format_code(*f) == got)
+        .map_or("unknown", |f| f.genicam());
         return Err(format!(
-            "pixel format 0x{:08x}, configured {} (0x{want:08x})",
-            got.raw(),
+            "frame in pixel format {name} (0x{got:08x}), the camera was configured for {} (0x{want:08x})",
             format.genicam()
+        ));
+    }
+    if (w as u32, h as u32) != size {
+        return Err(format!(
+            "frame of {w}×{h} pixels, the camera was configured for {}×{}",
+            size.0, size.1
         ));
     }
     let data = unsafe {

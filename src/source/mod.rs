@@ -89,5 +89,6 @@ pub trait FrameSource: Send {
     }
 }
 
+mod pace;
 pub mod replay;
 pub mod sim;

@@ -2,10 +2,11 @@
 //! looping. It is the fake camera of the tests and of bench rehearsals.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, SystemTime};
 
 use image::GrayImage;
 
+use super::pace::Pacer;
 use super::{Frame, FrameSource, Next, SourceError, SourceState};
 use crate::imageio::ImageLimits;
 
@@ -16,8 +17,8 @@ const IMAGE_EXTENSIONS: &[&str] = &["png", "tif", "tiff", "bmp", "pgm", "pnm", "
 pub struct ReplaySource {
     /// The files, in playing order.
     files: Vec<PathBuf>,
-    /// Time between two frames.
-    interval: Duration,
+    /// When each frame is due (a schedule, so decoding time does not slow the rate).
+    pacer: Pacer,
     /// Stop after the last file instead of starting again.
     once: bool,
     /// Limits every file is checked against, as for a camera's frames.
@@ -27,9 +28,6 @@ pub struct ReplaySource {
     /// Sequence number of the next frame (unusable files use one up, as a
     /// camera's lost frame would).
     next_seq: u64,
-    /// When the next frame is due; pacing is by schedule, not by sleeping a
-    /// fixed time after each frame, so decoding time does not slow the rate.
-    due: Instant,
     /// Set once a `once` replay has played every file.
     finished: bool,
 }
@@ -55,12 +53,11 @@ impl ReplaySource {
         }
         Ok(ReplaySource {
             files,
-            interval: Duration::from_secs_f64(1.0 / fps),
+            pacer: Pacer::new(Duration::from_secs_f64(1.0 / fps)),
             once,
             limits,
             next_index: 0,
             next_seq: 0,
-            due: Instant::now(),
             finished: false,
         })
     }
@@ -114,7 +111,7 @@ impl FrameSource for ReplaySource {
         format!(
             "replay of {} files at {:.3} fps, {}",
             self.files.len(),
-            1.0 / self.interval.as_secs_f64(),
+            1.0 / self.pacer.interval().as_secs_f64(),
             if self.once { "once" } else { "looping" }
         )
     }
@@ -123,23 +120,9 @@ impl FrameSource for ReplaySource {
         if self.finished {
             return Next::Finished;
         }
-        let now = Instant::now();
-        if self.due > now {
-            let wait = self.due - now;
-            if wait > Duration::from_secs(1) {
-                std::thread::sleep(Duration::from_secs(1));
-                return Next::Waiting;
-            }
-            std::thread::sleep(wait);
+        if !self.pacer.wait() {
+            return Next::Waiting;
         }
-        // Falling more than a frame behind (e.g. a slow disk) restarts the
-        // schedule rather than bursting frames to catch up.
-        let now = Instant::now();
-        self.due = if now > self.due + self.interval {
-            now + self.interval
-        } else {
-            self.due + self.interval
-        };
         let path = self.files[self.next_index].clone();
         self.next_index += 1;
         if self.next_index == self.files.len() {
@@ -174,6 +157,7 @@ impl FrameSource for ReplaySource {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::time::Instant;
 
     fn write_png(dir: &Path, name: &str, value: u8) -> PathBuf {
         let p = dir.join(name);
@@ -223,6 +207,62 @@ mod tests {
         // Looping: the broken file comes round again, and is skipped again.
         assert!(matches!(s.next(), Next::Skipped(_)));
         assert_eq!(s.state(), SourceState::Running);
+    }
+
+    #[test]
+    fn a_directory_named_like_an_image_and_a_vanished_file_are_skipped_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        write_png(dir.path(), "a.png", 1);
+        std::fs::create_dir(dir.path().join("b.png")).unwrap();
+        let gone = write_png(dir.path(), "c.png", 3);
+        write_png(dir.path(), "d.png", 4);
+        let mut s =
+            ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
+        // Listed when the replay opened the directory, deleted before its turn.
+        std::fs::remove_file(&gone).unwrap();
+        let mut seen = Vec::new();
+        loop {
+            match s.next() {
+                Next::Frame(f) => seen.push(format!("{}:{}", f.seq, f.image.get_pixel(0, 0)[0])),
+                Next::Skipped(e) => {
+                    let name = if e.to_string().contains("b.png") {
+                        "b.png"
+                    } else {
+                        assert!(e.to_string().contains("c.png"), "{e}");
+                        "c.png"
+                    };
+                    seen.push(format!("skipped {name}"));
+                }
+                Next::Finished => break,
+                Next::Waiting => {}
+            }
+        }
+        assert_eq!(seen, ["0:1", "skipped b.png", "skipped c.png", "3:4"]);
+    }
+
+    #[test]
+    fn an_image_over_the_size_limit_in_a_directory_is_skipped_and_play_goes_on() {
+        let dir = tempfile::tempdir().unwrap();
+        write_png(dir.path(), "a.png", 1);
+        GrayImage::new(40, 6)
+            .save(dir.path().join("b.png"))
+            .unwrap();
+        write_png(dir.path(), "c.png", 3);
+        let limits = ImageLimits {
+            max_width: 16,
+            ..ImageLimits::default()
+        };
+        let mut s = ReplaySource::from_dir(dir.path(), 1000.0, true, limits).unwrap();
+        assert!(matches!(s.next(), Next::Frame(f) if f.seq == 0));
+        match s.next() {
+            Next::Skipped(e) => {
+                let msg = e.to_string();
+                assert!(msg.contains("b.png") && msg.contains("exceeds"), "{msg}");
+            }
+            other => panic!("expected a skip, got {other:?}"),
+        }
+        assert!(matches!(s.next(), Next::Frame(f) if f.seq == 2));
+        assert!(matches!(s.next(), Next::Finished));
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! complete demo with no camera and no files. The scenes come from the
 //! project's generator ([`synth::render`]), the same the evaluation uses.
 
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, SystemTime};
 
+use super::pace::Pacer;
 use super::{Frame, FrameSource, Next, SourceState};
 use crate::synth::{self, SceneSpec};
 
@@ -14,12 +15,10 @@ pub struct SimSource {
     spec: SceneSpec,
     /// Seed of the first scene.
     seed: u64,
-    /// Time between two frames.
-    interval: Duration,
+    /// When each frame is due (a schedule, so rendering time does not slow the rate).
+    pacer: Pacer,
     /// Sequence number of the next frame.
     next_seq: u64,
-    /// When the next frame is due (a schedule, so rendering time does not slow the rate).
-    due: Instant,
 }
 
 impl SimSource {
@@ -28,9 +27,8 @@ impl SimSource {
         SimSource {
             spec,
             seed,
-            interval: Duration::from_secs_f64(1.0 / fps.max(1e-3)),
+            pacer: Pacer::new(Duration::from_secs_f64(1.0 / fps.max(1e-3))),
             next_seq: 0,
-            due: Instant::now(),
         }
     }
 }
@@ -43,27 +41,15 @@ impl FrameSource for SimSource {
             self.spec.height,
             self.spec.fibres_min,
             self.spec.fibres_max,
-            1.0 / self.interval.as_secs_f64(),
+            1.0 / self.pacer.interval().as_secs_f64(),
             self.seed
         )
     }
 
     fn next(&mut self) -> Next {
-        let now = Instant::now();
-        if self.due > now {
-            let wait = self.due - now;
-            if wait > Duration::from_secs(1) {
-                std::thread::sleep(Duration::from_secs(1));
-                return Next::Waiting;
-            }
-            std::thread::sleep(wait);
+        if !self.pacer.wait() {
+            return Next::Waiting;
         }
-        let now = Instant::now();
-        self.due = if now > self.due + self.interval {
-            now + self.interval
-        } else {
-            self.due + self.interval
-        };
         let seq = self.next_seq;
         self.next_seq += 1;
         let image = synth::render(&self.spec, self.seed.wrapping_add(seq)).image;

@@ -7,6 +7,7 @@ mod abuse;
 mod analyze_cli;
 #[cfg(feature = "gige")]
 mod gige;
+mod helpers;
 mod live;
 mod live_view;
 mod properties;

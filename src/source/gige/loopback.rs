@@ -23,13 +23,40 @@ const REG_SENSOR_HEIGHT: u32 = 0x118;
 const REG_WIDTH: u32 = 0x100;
 const REG_HEIGHT: u32 = 0x104;
 const REG_FRAME_PERIOD_US: u32 = 0x138;
+const REG_PIXEL_FORMAT: u32 = 0x128;
 
 const PFNC_MONO8: u32 = 0x0108_0001;
 const PFNC_MONO16: u32 = 0x0110_0007;
 
-/// Whether nothing listens on 127.0.0.1:3956 (UDP).
+/// Whether nothing listens on 127.0.0.1:3956 (UDP). This binds the port for
+/// a moment: to wait for another process to start listening, use
+/// [`port_is_listened_on`], which cannot take the port from under it.
 pub fn port_is_free() -> bool {
     UdpSocket::bind((Ipv4Addr::LOCALHOST, GVCP_PORT)).is_ok()
+}
+
+/// Whether a UDP socket is bound to port 3956 (on 127.0.0.1 or any
+/// address), read from the kernel's socket table without touching the port.
+/// Falls back to [`port_is_free`] where `/proc/net/udp` cannot be read.
+pub fn port_is_listened_on() -> bool {
+    match std::fs::read_to_string("/proc/net/udp") {
+        Ok(table) => udp_table_has_port(&table, GVCP_PORT),
+        Err(_) => !port_is_free(),
+    }
+}
+
+/// Whether a `/proc/net/udp` table lists a socket bound to local `port`
+/// on 127.0.0.1 or 0.0.0.0 (the `local_address` column is `ADDR:PORT` in hex).
+fn udp_table_has_port(table: &str, port: u16) -> bool {
+    let wanted = [
+        format!("0100007F:{port:04X}"),
+        format!("00000000:{port:04X}"),
+    ];
+    table
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .any(|local| wanted.iter().any(|w| w == local))
 }
 
 /// What the fill callback reads: the scenes, cycled frame by frame.
@@ -173,6 +200,64 @@ impl LoopbackCamera {
         };
     }
 
+    /// Makes the camera misbehave, as one that another client reconfigures
+    /// or a faulty one would: from its next frame on, each frame's GVSP leader
+    /// announces `width × height` pixels in `format` (Mono8 or Mono16),
+    /// whatever the client configured. The frames must not hold more bytes
+    /// than those streaming started with (the simulator's buffer is that
+    /// size). [`LoopbackCamera::restore_format`] undoes it.
+    pub fn set_sent_format(
+        &self,
+        width: u32,
+        height: u32,
+        format: crate::source::gige_config::PixelFormatName,
+    ) -> Result<(), String> {
+        use crate::source::gige_config::PixelFormatName;
+        let (code, bytes) = match format {
+            PixelFormatName::Mono8 => (PFNC_MONO8, 1),
+            PixelFormatName::Mono16 => (PFNC_MONO16, 2),
+            other => {
+                return Err(format!(
+                    "the loopback camera cannot send {}",
+                    other.genicam()
+                ))
+            }
+        };
+        if width == 0 || height == 0 || width * height * bytes > self.width * self.height {
+            return Err(format!(
+                "{width}×{height} {} does not fit the {}×{} Mono8 frames being sent",
+                format.genicam(),
+                self.width,
+                self.height
+            ));
+        }
+        // Size first, then format: the simulator reads the registers one by
+        // one while it fills a frame, and every mix of old and new it can
+        // see must fit its buffer (a frame that does not fit is not sent
+        // as a frame at all).
+        // SAFETY: register writes on a live simulator.
+        unsafe {
+            let fake = self.fake();
+            aravis_sys::arv_fake_camera_write_register(fake, REG_WIDTH, width);
+            aravis_sys::arv_fake_camera_write_register(fake, REG_HEIGHT, height);
+            aravis_sys::arv_fake_camera_write_register(fake, REG_PIXEL_FORMAT, code);
+        }
+        Ok(())
+    }
+
+    /// Sends the scenes' size in Mono8 again: what the client configured,
+    /// if it configured the camera as it started.
+    pub fn restore_format(&self) {
+        // SAFETY: register writes on a live simulator.
+        unsafe {
+            // Format first, then size (see `set_sent_format`).
+            let fake = self.fake();
+            aravis_sys::arv_fake_camera_write_register(fake, REG_PIXEL_FORMAT, PFNC_MONO8);
+            aravis_sys::arv_fake_camera_write_register(fake, REG_WIDTH, self.width);
+            aravis_sys::arv_fake_camera_write_register(fake, REG_HEIGHT, self.height);
+        }
+    }
+
     /// The serial number the camera reports.
     pub fn serial(&self) -> &str {
         &self.serial
@@ -205,5 +290,23 @@ impl Drop for LoopbackCamera {
             glib::gobject_ffi::g_object_unref(self.gv as *mut _);
             drop(Box::from_raw(self.scenes));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_udp_table_is_read_by_local_port() {
+        let table = "  sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout inode ref pointer drops\n\
+                     \x20 12: 0100007F:0F74 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 1 2 0 0\n\
+                     \x20 13: 00000000:1F90 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 1 2 0 0\n";
+        assert!(udp_table_has_port(table, 3956));
+        assert!(udp_table_has_port(table, 8080));
+        assert!(!udp_table_has_port(table, 3957));
+        // A remote port of 3956 (a client's socket) is not a listener.
+        let client = "header\n 1: 0100007F:D431 0100007F:0F74 01 0 0 0 0 0 0 0\n";
+        assert!(!udp_table_has_port(client, 3956));
     }
 }
