@@ -99,33 +99,20 @@ impl Config {
             key: format!("{section}.{key}"),
             message,
         };
-        self.analysis
-            .validate()
-            .map_err(|e| invalid("analysis", e.key, e.message))?;
-        self.image
-            .validate()
-            .map_err(|e| invalid("image", e.key, e.message))?;
-        self.source
-            .validate()
-            .map_err(|e| invalid("source", e.key, e.message))?;
-        self.pipeline
-            .validate()
-            .map_err(|e| invalid("pipeline", e.key, e.message))?;
-        self.server
-            .validate()
-            .map_err(|e| invalid("server", e.key, e.message))?;
-        self.calibration
-            .validate()
-            .map_err(|e| invalid("calibration", e.key, e.message))?;
-        self.log
-            .validate()
-            .map_err(|e| invalid("log", e.key, e.message))?;
-        self.web
-            .validate()
-            .map_err(|e| invalid("web", e.key, e.message))?;
-        self.tracking
-            .validate()
-            .map_err(|e| invalid("tracking", e.key, e.message))?;
+        let sections = [
+            ("analysis", self.analysis.validate()),
+            ("image", self.image.validate()),
+            ("source", self.source.validate()),
+            ("pipeline", self.pipeline.validate()),
+            ("server", self.server.validate()),
+            ("calibration", self.calibration.validate()),
+            ("log", self.log.validate()),
+            ("web", self.web.validate()),
+            ("tracking", self.tracking.validate()),
+        ];
+        for (section, checked) in sections {
+            checked.map_err(|e| invalid(section, e.key, e.message))?;
+        }
         Ok(())
     }
 }
