@@ -1,9 +1,12 @@
 //! Plane geometry for the ground truth: distances to variable-width
-//! polylines, convex hulls, Feret diameters and minimum-area rectangles.
+//! polylines; Feret diameters and minimum-area rectangles through the
+//! analysis's [`geometry`] (tested there against brute force).
 //!
 //! Written here rather than taken from a crate because the ground truth needs
 //! them on `f64` sub-pixel points with per-vertex half-widths, which the
 //! image crates (integer pixel geometry) do not offer.
+
+use crate::analysis::geometry;
 
 /// Distance from `p` to the segment `a`–`b`, and the parameter `t` in 0..=1
 /// of the nearest point.
@@ -135,86 +138,16 @@ pub fn boxes_near(a: [f64; 4], b: [f64; 4], margin: f64) -> bool {
     a[0] - margin <= b[2] && b[0] - margin <= a[2] && a[1] - margin <= b[3] && b[1] - margin <= a[3]
 }
 
-fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-}
-
-/// Convex hull (Andrew's monotone chain), counter-clockwise, no repeats.
-pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let mut pts: Vec<[f64; 2]> = points.to_vec();
-    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(pts.len() * 2);
-    for &p in &pts {
-        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
-            hull.pop();
-        }
-        hull.push(p);
-    }
-    let lower = hull.len() + 1;
-    for &p in pts.iter().rev().skip(1) {
-        while hull.len() >= lower && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
-            hull.pop();
-        }
-        hull.push(p);
-    }
-    hull.pop();
-    hull
-}
-
-/// The largest distance between two of the points (Feret diameter).
+/// The largest distance between two of the points (Feret diameter), by the
+/// analysis's rotating calipers: truth and analysis measure alike.
 pub fn feret_diameter(points: &[[f64; 2]]) -> f64 {
-    let hull = convex_hull(points);
-    let mut best: f64 = 0.0;
-    for i in 0..hull.len() {
-        for j in i + 1..hull.len() {
-            best = best.max(dist(hull[i], hull[j]));
-        }
-    }
-    best
+    geometry::diameter(&geometry::convex_hull(points.to_vec()))
 }
 
 /// The long side of the minimum-area rectangle enclosing the points (F_max
-/// of the paper's curl), by trying every hull edge's direction.
+/// of the paper's curl), by the analysis's rotating calipers.
 pub fn min_area_rect_long_side(points: &[[f64; 2]]) -> f64 {
-    let hull = convex_hull(points);
-    if hull.len() < 2 {
-        return 0.0;
-    }
-    if hull.len() == 2 {
-        return dist(hull[0], hull[1]);
-    }
-    let mut best = (f64::INFINITY, 0.0);
-    for i in 0..hull.len() {
-        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
-        let l = dist(a, b);
-        if l == 0.0 {
-            continue;
-        }
-        let u = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
-        let (mut u0, mut u1, mut v0, mut v1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for p in &hull {
-            let pu = p[0] * u[0] + p[1] * u[1];
-            let pv = -p[0] * u[1] + p[1] * u[0];
-            u0 = u0.min(pu);
-            u1 = u1.max(pu);
-            v0 = v0.min(pv);
-            v1 = v1.max(pv);
-        }
-        let (w, h) = (u1 - u0, v1 - v0);
-        if w * h < best.0 {
-            best = (w * h, w.max(h));
-        }
-    }
-    best.1
+    geometry::min_area_rect(&geometry::convex_hull(points.to_vec())).long
 }
 
 #[cfg(test)]
@@ -222,7 +155,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn hull_and_feret_of_a_square_with_inner_points() {
+    fn feret_of_a_square_with_inner_points() {
         let pts = [
             [0.0, 0.0],
             [1.0, 1.0],
@@ -231,7 +164,6 @@ mod tests {
             [0.0, 2.0],
             [1.0, 0.5],
         ];
-        assert_eq!(convex_hull(&pts).len(), 4);
         assert!((feret_diameter(&pts) - 8f64.sqrt()).abs() < 1e-12);
     }
 
