@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Soak run: FRAMES frames (default 10000) through a real `fibregrasp serve`
-# (a looping replay of generated scenes at a high frame rate) with
-# subscribers and `latest` clients attached (`fibregrasp bench-server`).
-# Samples the service's resident memory and open file descriptors as it
-# goes, then checks that its counters add up. Not part of `make test`: it
-# takes minutes. Exit status 1 if memory or descriptors grew or the counters
-# disagree.
+# (a looping replay of generated 640x512 scenes at a high frame rate: smaller
+# and faster than the camera's, so that 10,000 frames take minutes, not
+# hours) with subscribers and `latest` clients attached (`fibregrasp
+# bench-server`). Samples the service's resident memory and open file
+# descriptors as it goes, then checks that its counters add up. Not part of
+# `make test`: it takes minutes. Exit status 1 if memory or descriptors grew
+# or the counters disagree.
 #
 #   benches/soak.sh [FRAMES] [FPS]        (defaults 10000 and 60)
 #
@@ -42,27 +43,46 @@ sample() {
   echo "$received $rss $fds"
 }
 
-seconds=$(( frames / fps + 10 ))
-echo "soak: $frames frames at $fps fps into $addr, 8 subscribers + 4 latest clients, about $seconds s"
-"$FIBREGRASP" bench-server --addr "$addr" --subscribers 8 --clients 4 --seconds "$seconds" \
-  >"$work/bench.out" 2>&1 &
-bench=$!
-sleep 5
+# The clients come in rounds of 30 s (bench-server runs for a fixed time)
+# until the service has received FRAMES frames: a busy machine may replay
+# slower than FPS, and every round opens and closes its connections again,
+# which is what a descriptor leak needs to show. Memory and descriptors are
+# sampled every 10 s during the rounds and between rounds, with no client
+# connected: those idle samples are what must not grow.
+limit=$(( 3 * frames / fps + 120 ))
+echo "soak: $frames frames at $fps fps into $addr, 8 subscribers + 4 latest clients in rounds of 30 s"
 echo "frames_received rss_kib open_fds" | tee "$work/samples"
-sample | tee -a "$work/samples"
-while kill -0 "$bench" 2>/dev/null; do
-  sleep 10
-  sample | tee -a "$work/samples"
+: >"$work/idle"
+: >"$work/bench.out"
+start=$SECONDS
+rounds=0
+while [ "$(status | field 'd["frames"]["received"]')" -lt "$frames" ]; do
+  if [ $(( SECONDS - start )) -gt "$limit" ]; then
+    echo "fewer than $frames frames in $limit s"; exit 1
+  fi
+  "$FIBREGRASP" bench-server --addr "$addr" --subscribers 8 --clients 4 --seconds 30 \
+    >"$work/round.out" 2>&1 &
+  bench=$!
+  while kill -0 "$bench" 2>/dev/null; do
+    sleep 10
+    sample | tee -a "$work/samples"
+  done
+  wait "$bench" || { echo "bench-server reported broken connections"; cat "$work/round.out"; exit 1; }
+  cat "$work/round.out" >>"$work/bench.out"
+  rounds=$(( rounds + 1 ))
+  sleep 1
+  sample >>"$work/idle"
 done
-wait "$bench" || { echo "bench-server reported broken connections"; cat "$work/bench.out"; exit 1; }
-cat "$work/bench.out"
+echo "$rounds rounds in $(( SECONDS - start )) s; service idle between rounds (frames_received rss_kib open_fds):"
+cat "$work/idle"
+grep -E '^ *(latest|subscribe):' "$work/bench.out"
 final=$(status)
 echo "$final" | field 'json.dumps(d["frames"])'
 
 fail=0
-python3 - "$work/samples" "$final" "$frames" <<'PY' || fail=1
+python3 - "$work/idle" "$final" "$frames" <<'PY' || fail=1
 import json, sys
-rows = [list(map(int, l.split())) for l in open(sys.argv[1]).read().splitlines()[1:] if l.strip()]
+rows = [list(map(int, l.split())) for l in open(sys.argv[1]).read().splitlines() if l.strip()]
 status, want = json.loads(sys.argv[2]), int(sys.argv[3])
 f = status["frames"]
 ok = True
@@ -75,11 +95,11 @@ if f["received"] < want:
     print(f"only {f['received']} frames received, wanted {want}"); ok = False
 if f["failed"] != 0:
     print(f"{f['failed']} analyses failed"); ok = False
-# Memory and descriptors after warm-up (the first quarter of the samples)
-# against the end: allow 10 % (or 8 MiB) of noise in memory, none in fds.
-warm = rows[max(1, len(rows) // 4)]
-end = rows[-1]
-print(f"rss after warm-up {warm[1]} KiB, at the end {end[1]} KiB; open fds {warm[2]} -> {end[2]}")
+# Idle memory and descriptors after the first round (warm-up) against the
+# last: allow 10 % (or 8 MiB) of noise in memory, none in descriptors.
+warm, end = rows[0], rows[-1]
+print(f"idle rss after the first round {warm[1]} KiB, after the last {end[1]} KiB; "
+      f"idle open fds {warm[2]} -> {end[2]} (max {max(r[2] for r in rows)})")
 if end[1] > max(warm[1] * 1.10, warm[1] + 8192):
     print("memory grew"); ok = False
 if end[2] > warm[2]:
