@@ -315,6 +315,7 @@ impl BlobContext<'_> {
             smoothed.points(),
             sample,
             self.background,
+            self.level,
             width_px / 2.0 + 1.5,
             2.0 * width_px + 4.0,
         );

@@ -79,8 +79,11 @@ pub fn width_profile(buf: &[u8], w: usize, h: usize, pts: &[[f64; 2]]) -> Vec<f6
 /// the point; from it the profile is followed outwards on each side to where
 /// it first falls below halfway between that maximum and `background`,
 /// searched up to `reach` px in quarter-pixel steps (bilinear samples) and
-/// interpolated linearly. A point with no signal above the background
-/// measures 0; a side that never falls below half measures to `reach`.
+/// interpolated linearly; a dip below half that stays at or above `floor`
+/// (the threshold: still the blob) does not end it, so two fibres side by
+/// side with a darker line between them measure as one wide object. A point
+/// with no signal above the background measures 0; a side that never falls
+/// below half measures to `reach`.
 ///
 /// Why not the distance transform or the thresholded width: the distance
 /// transform is an integer number of pixels (a fibre 3.9 px wide measures 3
@@ -97,13 +100,18 @@ pub fn width_profile(buf: &[u8], w: usize, h: usize, pts: &[[f64; 2]]) -> Vec<f6
 /// // A bar 4.4 px wide along x (axis y = 5.3) on a background of 10.
 /// let f = |p: [f64; 2]| 10.0 + 150.0 * (2.7 - (p[1] - 5.3).abs()).clamp(0.0, 1.0);
 /// let pts: Vec<[f64; 2]> = (0..10).map(|x| [x as f64, 5.0]).collect();
-/// let w = half_max_widths(&pts, f, 10.0, 2.0, 8.0);
+/// let w = half_max_widths(&pts, f, 10.0, 60.0, 2.0, 8.0);
 /// assert!(w.iter().all(|&v| (v - 4.4).abs() < 0.05), "{w:?}");
+/// // Two such bars side by side with a dip between them (above `floor`).
+/// let g = |p: [f64; 2]| f(p).max(f([p[0], p[1] - 4.0])) - if (p[1] - 7.3).abs() < 0.5 { 40.0 } else { 0.0 };
+/// let w = half_max_widths(&pts, g, 10.0, 60.0, 3.0, 12.0);
+/// assert!(w.iter().all(|&v| (v - 8.4).abs() < 0.05), "{w:?}");
 /// ```
 pub fn half_max_widths(
     pts: &[[f64; 2]],
     sample: impl Fn([f64; 2]) -> f64,
     background: f64,
+    floor: f64,
     peak_reach: f64,
     reach: f64,
 ) -> Vec<f64> {
@@ -142,20 +150,29 @@ pub fn half_max_widths(
             continue;
         }
         let half = (peak + background) / 2.0;
+        // Walk on through samples at or above `floor` (still the blob), so
+        // that a dip below half between two fibres side by side does not
+        // end the width; the edge is the last half crossing.
+        let floor = floor.min(half);
         let side = |dir: i64| -> f64 {
-            let mut j = top;
+            let (mut j, mut last) = (top, top);
             loop {
                 let next = j + dir;
-                if next < 0 || next > 2 * k {
-                    return (j - k) as f64 * STEP;
+                if next < 0 || next > 2 * k || vals[next as usize] < floor {
+                    break;
                 }
-                let (u, v) = (vals[j as usize], vals[next as usize]);
-                if v < half {
-                    let f = (u - half) / (u - v);
-                    return (j as f64 + dir as f64 * f - k as f64) * STEP;
+                if vals[next as usize] >= half {
+                    last = next;
                 }
                 j = next;
             }
+            let next = last + dir;
+            if next < 0 || next > 2 * k {
+                return (last - k) as f64 * STEP;
+            }
+            let (u, v) = (vals[last as usize], vals[next as usize]);
+            let f = if v < half { (u - half) / (u - v) } else { 0.0 };
+            (last as f64 + dir as f64 * f - k as f64) * STEP
         };
         out.push(side(1) - side(-1));
     }
