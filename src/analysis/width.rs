@@ -205,20 +205,21 @@ pub fn median(v: &[f64]) -> Option<f64> {
 }
 
 /// Whether a width profile (samples `spacing` px apart) shows more than one
-/// fibre: a stretch of at least `min_len` px whose median width is at least
+/// fibre: a window of `min_len` px along it whose median width is at least
 /// `ratio` times the profile's median, or at most the median / `ratio` (the
 /// pair covers most of the object and one fibre goes on alone), or wider
 /// than `max_width`, which no single fibre is.
 ///
-/// Medians over stretches rather than single samples, so that a few noisy
-/// samples do not make a stretch.
+/// Medians over windows rather than single samples, so that a few noisy
+/// samples do not make a stretch; a window's median is wide when more than
+/// half of it is.
 ///
 /// ```
 /// use fibregrasp::analysis::width::has_double_width;
 /// let mut p = vec![3.0; 100];
 /// for v in &mut p[40..60] { *v = 6.0; }
 /// assert!(has_double_width(&p, 1.0, 1.6, 15.0, 10.0));
-/// assert!(!has_double_width(&p, 1.0, 1.6, 25.0, 10.0));
+/// assert!(!has_double_width(&p, 1.0, 1.6, 45.0, 10.0));
 /// assert!(!has_double_width(&vec![3.0; 100], 1.0, 1.6, 15.0, 10.0));
 /// // Uniformly wider than any single fibre.
 /// assert!(has_double_width(&vec![9.0; 100], 1.0, 1.6, 15.0, 8.0));
