@@ -17,10 +17,11 @@ use fibregrasp::config::ServerConfig;
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::pipeline::counters::TimingWindow;
-use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings, Tracking};
 use fibregrasp::server::{self, ServerSettings};
 use fibregrasp::source::replay::ReplaySource;
 use fibregrasp::synth::{self, SceneSpec};
+use fibregrasp::track::TrackingParams;
 
 /// Arguments of `fibregrasp bench-server`.
 #[derive(Debug, clap::Args)]
@@ -129,7 +130,18 @@ impl Running {
             stale_after: Duration::from_secs(2),
             timing_window: 100_000,
         }));
-        let pipeline = Pipeline::start(Box::new(source), hub.clone(), PipelineSettings::default())?;
+        // Tracked, as `serve` does: every result carries its track ids.
+        let tracking = Tracking::new(TrackingParams::default())
+            .map_err(|e| anyhow::anyhow!("tracking parameters: {e}"))?;
+        hub.attach_tracking(tracking.clone());
+        let pipeline = Pipeline::start(
+            Box::new(source),
+            hub.clone(),
+            PipelineSettings {
+                stages: vec![tracking.stage()],
+                ..PipelineSettings::default()
+            },
+        )?;
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let settings = ServerSettings::from(&server_cfg);
@@ -188,7 +200,8 @@ impl Drop for Running {
 fn connect(addr: SocketAddr) -> anyhow::Result<(BufReader<TcpStream>, TcpStream)> {
     let s = TcpStream::connect(addr)?;
     s.set_nodelay(true)?;
-    Ok((BufReader::new(s.try_clone()?), s))
+    // A result line is up to ~100 kB: read it in a few system calls, not a dozen.
+    Ok((BufReader::with_capacity(128 * 1024, s.try_clone()?), s))
 }
 
 fn pct(w: &TimingWindow) -> String {
@@ -311,12 +324,19 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                     let addr = svc.addr;
                     std::thread::spawn(move || -> anyhow::Result<()> {
                         let (mut r, mut w) = connect(addr)?;
-                        let mut line = String::new();
+                        // Bytes, not a String: the clients share the machine
+                        // with the server, so they do no more than count
+                        // lines (no UTF-8 check, no parse).
+                        let mut line = Vec::with_capacity(128 * 1024);
                         while go.load(Ordering::Relaxed) {
                             w.write_all(request.as_bytes())?;
                             line.clear();
-                            r.read_line(&mut line)?;
-                            anyhow::ensure!(line.starts_with("{\"ok\":true"), "error: {line}");
+                            r.read_until(b'\n', &mut line)?;
+                            anyhow::ensure!(
+                                line.starts_with(b"{\"ok\":true") && line.ends_with(b"\n"),
+                                "error: {}",
+                                String::from_utf8_lossy(&line)
+                            );
                             count.fetch_add(1, Ordering::Relaxed);
                             bytes.fetch_add(line.len() as u64, Ordering::Relaxed);
                         }

@@ -106,6 +106,35 @@ impl Published {
     }
 }
 
+/// One response line for a result, in the pieces [`Hub::render_parts`] makes.
+#[derive(Debug)]
+pub struct RenderedLine<'a> {
+    /// The document's fields, serialised once per frame and shared.
+    body: &'a str,
+    /// `age_ms`, `fresh`, `source_state`, the extra fields, `}` and the newline.
+    tail: String,
+}
+
+impl RenderedLine<'_> {
+    /// The line's opening, the same for every result.
+    const HEAD: &'static str = "{\"ok\":true,";
+
+    /// The pieces in order; together one line, newline included.
+    pub fn parts(&self) -> [&str; 3] {
+        [Self::HEAD, self.body, &self.tail]
+    }
+
+    /// The line's length in bytes, newline included.
+    pub fn len(&self) -> usize {
+        Self::HEAD.len() + self.body.len() + self.tail.len()
+    }
+
+    /// Never true: a line has at least its braces.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
 /// Clients of the server, counted here so that `status` can report them.
 #[derive(Debug, Default)]
 pub struct ClientCounts {
@@ -321,6 +350,27 @@ impl Hub {
     /// "fresh":.., "source_state":.. <extra>}`, without the newline. `extra` is
     /// spliced in as further fields (e.g. `"skipped":3`), without a leading comma.
     pub fn render(&self, p: &Published, graspable_only: bool, extra: &str) -> String {
+        let r = self.render_parts(p, graspable_only, extra);
+        let mut line = String::with_capacity(r.len());
+        for part in r.parts() {
+            line.push_str(part);
+        }
+        line.pop(); // the newline
+        line
+    }
+
+    /// The response line for `p` as [`render`](Hub::render) makes it, newline
+    /// included, in pieces that borrow the result serialised once per frame:
+    /// only the few bytes that change per request (`age_ms`, `fresh`, ...) are
+    /// formatted, and the server writes the pieces with one vectored write
+    /// instead of copying a 70 kB document for every `latest`.
+    pub fn render_parts<'a>(
+        &self,
+        p: &'a Published,
+        graspable_only: bool,
+        extra: &str,
+    ) -> RenderedLine<'a> {
+        use std::fmt::Write as _;
         let now = SystemTime::now();
         let body = if graspable_only {
             &p.body_graspable
@@ -337,18 +387,17 @@ impl Hub {
             SourceState::Stopped => "stopped",
             SourceState::Error(_) => "error",
         };
-        let mut line = String::with_capacity(body.len() + 96 + extra.len());
-        line.push_str("{\"ok\":true,");
-        line.push_str(body);
-        line.push_str(&format!(
+        let mut tail = String::with_capacity(72 + extra.len());
+        let _ = write!(
+            tail,
             ",\"age_ms\":{age_ms:.1},\"fresh\":{fresh},\"source_state\":\"{state_name}\""
-        ));
+        );
         if !extra.is_empty() {
-            line.push(',');
-            line.push_str(extra);
+            tail.push(',');
+            tail.push_str(extra);
         }
-        line.push('}');
-        line
+        tail.push_str("}\n");
+        RenderedLine { body, tail }
     }
 
     /// Analysis-time percentiles.

@@ -29,7 +29,7 @@ pub mod tracking;
 mod worker;
 
 pub use calibration::Calibration;
-pub use hub::{Hub, HubSettings, Published};
+pub use hub::{Hub, HubSettings, Published, RenderedLine};
 pub use tracking::Tracking;
 
 /// The analysis the worker runs: `analysis::analyze`, or a stand-in in tests.

@@ -1,13 +1,15 @@
 //! One client's connection: newline-delimited lines in, lines out, with a
 //! bound on the request line's length.
 
-use std::io;
+use std::io::{self, IoSlice};
 
 use tokio::io::{AsyncReadExt, AsyncWriteExt, BufWriter};
 use tokio::net::tcp::{OwnedReadHalf, OwnedWriteHalf};
 use tokio::net::TcpStream;
 use tokio_util::bytes::BytesMut;
 use tokio_util::codec::{Decoder, LinesCodec, LinesCodecError};
+
+use crate::pipeline::RenderedLine;
 
 /// What came from the client.
 #[derive(Debug, PartialEq, Eq)]
@@ -82,8 +84,40 @@ impl Connection {
 
     /// Writes one response line and flushes it.
     pub async fn write_line(&mut self, line: &str) -> io::Result<()> {
-        self.writer.write_all(line.as_bytes()).await?;
-        self.writer.write_all(b"\n").await?;
+        self.write_parts(&[line, "\n"]).await
+    }
+
+    /// Writes `parts` one after the other and flushes them: one vectored
+    /// write (and so one segment burst on the socket) for a line made of
+    /// pieces, rather than a copy into one string or a write per piece.
+    pub async fn write_parts(&mut self, parts: &[&str]) -> io::Result<()> {
+        // What is left to write: the first piece from `offset`, then the rest.
+        let mut rest: Vec<&[u8]> = parts
+            .iter()
+            .filter(|p| !p.is_empty())
+            .map(|p| p.as_bytes())
+            .collect();
+        let mut first = 0;
+        while first < rest.len() {
+            let bufs: Vec<IoSlice<'_>> = rest[first..].iter().map(|b| IoSlice::new(b)).collect();
+            let mut n = self.writer.write_vectored(&bufs).await?;
+            if n == 0 {
+                return Err(io::ErrorKind::WriteZero.into());
+            }
+            // Skip what went out: whole pieces, then part of one.
+            while first < rest.len() && n >= rest[first].len() {
+                n -= rest[first].len();
+                first += 1;
+            }
+            if n > 0 {
+                rest[first] = &rest[first][n..];
+            }
+        }
         self.writer.flush().await
+    }
+
+    /// Writes a result's response line (see [`RenderedLine`]).
+    pub async fn write_rendered(&mut self, line: &RenderedLine<'_>) -> io::Result<()> {
+        self.write_parts(&line.parts()).await
     }
 }

@@ -38,7 +38,11 @@ impl Latest {
         };
         let wait_ms = ctx.settings.latest_wait_timeout.as_millis();
         let line = match (found, self.min_seq) {
-            (Some(p), _) => hub.render(&p, self.graspable_only, ""),
+            (Some(p), _) => {
+                return conn
+                    .write_rendered(&hub.render_parts(&p, self.graspable_only, ""))
+                    .await
+            }
             (None, None) => CmdError::new(
                 "no_result",
                 format!("no frame analysed yet (waited {wait_ms} ms)"),

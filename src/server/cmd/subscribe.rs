@@ -62,9 +62,9 @@ impl Subscribe {
                         skipped = 0;
                         // A stalled client blocks this write; meanwhile only its
                         // own queue fills and overflows.
-                        let line = hub.render(&p, self.graspable_only, &extra);
+                        let line = hub.render_parts(&p, self.graspable_only, &extra);
                         tokio::select! {
-                            w = conn.write_line(&line) => w?,
+                            w = conn.write_rendered(&line) => w?,
                             _ = shutdown.recv() => return Ok(()),
                         }
                     }
