@@ -210,7 +210,10 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         timing_window: cfg.pipeline.timing_window,
     }));
     // Every result gets track ids right after the analysis (`[tracking]`).
-    let tracking = Tracking::new(cfg.tracking.clone()).context("tracking parameters")?;
+    // Stage moves may be announced in stage units through the calibration.
+    let tracking =
+        Tracking::with_calibration(cfg.tracking.clone(), Calibration::from(&cfg.calibration))
+            .context("tracking parameters")?;
     hub.attach_tracking(tracking.clone());
     let pipeline = Pipeline::start(
         source,

@@ -4,6 +4,8 @@
 
 use crate::config::CalibrationConfig;
 use crate::contract::{fold_axis_deg, AnalysisResult};
+use crate::params::ParamError;
+use crate::track::StageMove;
 
 /// A validated calibration.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -40,6 +42,110 @@ impl Calibration {
         })
     }
 
+    /// Maps a stage position (µm) back to pixels: the inverse of
+    /// [`to_stage`](Calibration::to_stage).
+    ///
+    /// ```
+    /// use fibregrasp::pipeline::calibration::Calibration;
+    /// let c = Calibration { px_to_stage_um: Some([[11.0, 0.0, -100.0], [0.0, -11.0, 50.0]]), gripper_axis_deg: None };
+    /// assert_eq!(c.to_px([10.0, 28.0]), Some([10.0, 2.0]));
+    /// ```
+    pub fn to_px(&self, q: [f64; 2]) -> Option<[f64; 2]> {
+        let (inv, [b0, b1]) = self.inverse()?;
+        Some(mul(inv, [q[0] - b0, q[1] - b1]))
+    }
+
+    /// The inverse of the linear part, and the offset `[c, f]`; `None`
+    /// without a transform (a configured one is never singular: see
+    /// [`CalibrationConfig::validate`]).
+    fn inverse(&self) -> Option<([[f64; 2]; 2], [f64; 2])> {
+        let m = self.px_to_stage_um?;
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if !(det.is_finite() && det.abs() > 1e-12) {
+            return None;
+        }
+        let inv = [
+            [m[1][1] / det, -m[0][1] / det],
+            [-m[1][0] / det, m[0][0] / det],
+        ];
+        Some((inv, [m[0][2], m[1][2]]))
+    }
+
+    /// A stage move given in the bench's units, as the image sees it.
+    ///
+    /// The stage turned by `rotation_deg` (degrees in stage coordinates, from
+    /// +X towards +Y, as `table_rotation_deg`) about `center_stage_um`, then
+    /// shifted by `translation_stage_um`. Seen through the calibration `A`,
+    /// a pixel `p` moves to `A⁻¹(move(A(p)))`: a rotation about
+    /// `A⁻¹(center)` by the same angle, or by its opposite when the
+    /// calibration mirrors the image (the usual y-down image, y-up stage),
+    /// then a shift by the linear part's inverse applied to the translation.
+    /// For a calibration with shear or unequal axis scales that motion is not
+    /// rigid; its rotation is the closest one, and the tracker corrects the
+    /// rest against the fibres. Without a centre, the rotation is about the
+    /// ring's centre found in the image, as for a move in pixels.
+    ///
+    /// ```
+    /// use fibregrasp::pipeline::calibration::Calibration;
+    /// // 11 µm per pixel, stage +Y up the image.
+    /// let c = Calibration { px_to_stage_um: Some([[11.0, 0.0, 0.0], [0.0, -11.0, 0.0]]), gripper_axis_deg: None };
+    /// let m = c.stage_move_to_px(30.0, Some([1100.0, -2200.0]), [110.0, 0.0]).unwrap();
+    /// assert!((m.rotation_deg + 30.0).abs() < 1e-9); // mirrored: the other way on screen
+    /// assert_eq!(m.center_px, Some([100.0, 200.0]));
+    /// assert_eq!(m.translation_px, [10.0, 0.0]);
+    /// ```
+    pub fn stage_move_to_px(
+        &self,
+        rotation_deg: f64,
+        center_stage_um: Option<[f64; 2]>,
+        translation_stage_um: [f64; 2],
+    ) -> Result<StageMove, ParamError> {
+        let plausible = |v: &[f64; 2]| v.iter().all(|c| c.is_finite() && c.abs() <= 1.0e9);
+        if let Some(c) = &center_stage_um {
+            if !plausible(c) {
+                return Err(ParamError::new(
+                    "center_stage_um",
+                    format!("must be two finite stage coordinates in µm, got {c:?}"),
+                ));
+            }
+        }
+        if !plausible(&translation_stage_um) {
+            return Err(ParamError::new(
+                "translation_stage_um",
+                format!("must be two finite stage offsets in µm, got {translation_stage_um:?}"),
+            ));
+        }
+        if !rotation_deg.is_finite() {
+            return Err(ParamError::new(
+                "rotation_deg",
+                format!("must be a finite angle, got {rotation_deg}"),
+            ));
+        }
+        let Some((inv, _)) = self.inverse() else {
+            return Err(ParamError::new(
+                "calibration.px_to_stage_um",
+                "a stage move in stage units needs the pixel -> stage calibration \
+                 ([calibration] px_to_stage_um); without it give center_px and \
+                 translation_px in pixels",
+            ));
+        };
+        let m = self.px_to_stage_um.expect("an inverse means a transform");
+        let lin = [[m[0][0], m[0][1]], [m[1][0], m[1][1]]];
+        // N = L⁻¹·R·L, the rotation as the image sees it; its closest
+        // rotation's angle is atan2(n10 − n01, n00 + n11).
+        let (s, c) = rotation_deg.to_radians().sin_cos();
+        let n = matmul(inv, matmul([[c, -s], [s, c]], lin));
+        let image_deg = (n[1][0] - n[0][1]).atan2(n[0][0] + n[1][1]).to_degrees();
+        let center_px = center_stage_um.map(|c| self.to_px(c).expect("an inverse"));
+        let move_px = StageMove {
+            rotation_deg: image_deg,
+            center_px,
+            translation_px: mul(inv, translation_stage_um),
+        };
+        move_px.validate()?;
+        Ok(move_px)
+    }
+
     /// Whether there is anything to add to a result.
     pub fn is_empty(&self) -> bool {
         self.px_to_stage_um.is_none() && self.gripper_axis_deg.is_none()
@@ -70,6 +176,19 @@ impl Calibration {
             }
         }
     }
+}
+
+fn mul(m: [[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1],
+        m[1][0] * v[0] + m[1][1] * v[1],
+    ]
+}
+
+fn matmul(a: [[f64; 2]; 2], b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let col = |j: usize| mul(a, [b[0][j], b[1][j]]);
+    let (c0, c1) = (col(0), col(1));
+    [[c0[0], c1[0]], [c0[1], c1[1]]]
 }
 
 #[cfg(test)]
@@ -143,5 +262,100 @@ mod tests {
         let g = r.objects[0].grasp.as_ref().unwrap();
         assert_eq!(g.points_stage_um, None);
         assert_eq!(g.table_rotation_deg, Some(90.0));
+    }
+
+    /// Where pixel `p` goes when the stage makes the move in stage units:
+    /// to the stage, moved there, and back (the slow obvious way).
+    fn through_the_stage(
+        cal: &Calibration,
+        p: [f64; 2],
+        deg: f64,
+        c: [f64; 2],
+        t: [f64; 2],
+    ) -> [f64; 2] {
+        let q = cal.to_stage(p).unwrap();
+        let (s, co) = deg.to_radians().sin_cos();
+        let (x, y) = (q[0] - c[0], q[1] - c[1]);
+        cal.to_px([c[0] + co * x - s * y + t[0], c[1] + s * x + co * y + t[1]])
+            .unwrap()
+    }
+
+    #[test]
+    fn stage_moves_convert_to_the_same_motion_of_the_image() {
+        let (s, c) = 20f64.to_radians().sin_cos();
+        let calibrations = [
+            // 11 µm/px, stage +Y up the image (mirrored), offset.
+            [[11.0, 0.0, -13_000.0], [0.0, -11.0, 11_000.0]],
+            // Turned by 20°, 9.5 µm/px, not mirrored.
+            [[9.5 * c, -9.5 * s, 500.0], [9.5 * s, 9.5 * c, -700.0]],
+            // Turned and mirrored.
+            [[9.5 * c, 9.5 * s, 0.0], [9.5 * s, -9.5 * c, 0.0]],
+        ];
+        for m in calibrations {
+            let cal = Calibration {
+                px_to_stage_um: Some(m),
+                gripper_axis_deg: None,
+            };
+            for (deg, centre, shift) in [
+                (30.0, [-1000.0, 2500.0], [0.0, 0.0]),
+                (-90.0, [0.0, 0.0], [350.0, -120.0]),
+                (0.0, [5.0, 5.0], [-44.0, 88.0]),
+                (135.0, [12_345.0, -6_789.0], [1.0, 2.0]),
+            ] {
+                let mv = cal.stage_move_to_px(deg, Some(centre), shift).unwrap();
+                let rigid = mv.to_rigid([0.0, 0.0]);
+                for p in [[0.0, 0.0], [2452.0, 0.0], [1226.0, 1028.0], [100.0, 2000.0]] {
+                    let want = through_the_stage(&cal, p, deg, centre, shift);
+                    let got = rigid.apply(p);
+                    assert!(
+                        (got[0] - want[0]).hypot(got[1] - want[1]) < 1e-6,
+                        "{m:?}, {deg}° about {centre:?} + {shift:?}: {p:?} -> {got:?}, want {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_stage_move_without_a_centre_turns_about_the_ring() {
+        let cal = Calibration {
+            px_to_stage_um: Some([[11.0, 0.0, 0.0], [0.0, -11.0, 0.0]]),
+            gripper_axis_deg: None,
+        };
+        let mv = cal.stage_move_to_px(10.0, None, [0.0, 22.0]).unwrap();
+        assert_eq!(mv.center_px, None);
+        assert!((mv.rotation_deg + 10.0).abs() < 1e-9);
+        assert_eq!(mv.translation_px, [0.0, -2.0]);
+    }
+
+    #[test]
+    fn stage_units_need_a_calibration_and_finite_values() {
+        let e = Calibration::default()
+            .stage_move_to_px(30.0, None, [0.0, 0.0])
+            .unwrap_err();
+        assert_eq!(e.key, "calibration.px_to_stage_um");
+        assert!(e.message.contains("center_px"), "{e:?}");
+        let cal = Calibration {
+            px_to_stage_um: Some([[11.0, 0.0, 0.0], [0.0, 11.0, 0.0]]),
+            gripper_axis_deg: None,
+        };
+        let key = |r: Result<StageMove, ParamError>| r.unwrap_err().key;
+        assert_eq!(
+            key(cal.stage_move_to_px(1.0, Some([f64::NAN, 0.0]), [0.0, 0.0])),
+            "center_stage_um"
+        );
+        assert_eq!(
+            key(cal.stage_move_to_px(1.0, None, [0.0, f64::INFINITY])),
+            "translation_stage_um"
+        );
+        assert_eq!(
+            key(cal.stage_move_to_px(f64::NAN, None, [0.0, 0.0])),
+            "rotation_deg"
+        );
+        // A stage shift beyond any image.
+        assert_eq!(
+            key(cal.stage_move_to_px(0.0, None, [1.0e8, 0.0])),
+            "translation_px"
+        );
     }
 }

@@ -13,7 +13,7 @@ use crate::contract::AnalysisResult;
 use crate::params::ParamError;
 use crate::track::{StageMove, TrackState, Tracker, TrackingParams};
 
-use super::ResultStage;
+use super::{Calibration, ResultStage};
 
 /// Stage moves announced and not yet applied, at most: a bench that keeps
 /// announcing while no frame arrives is told so rather than growing a queue.
@@ -22,6 +22,9 @@ pub const MAX_PENDING_MOVES: usize = 64;
 /// The tracker shared by the analysis worker and the server.
 pub struct Tracking {
     state: Mutex<State>,
+    /// The service's pixel → stage calibration, so that the bench may
+    /// announce stage moves in its own units.
+    calibration: Calibration,
 }
 
 struct State {
@@ -32,6 +35,16 @@ struct State {
     pending: Vec<StageMove>,
     /// The source's number of the last frame tracked.
     last_seq: Option<u64>,
+}
+
+/// A stage move taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Announced {
+    /// Moves now waiting for the next frame, this one included.
+    pub pending: usize,
+    /// The last frame tracked before the move: it applies to the first frame
+    /// tracked after this one (`None`: to the first frame).
+    pub after_seq: Option<u64>,
 }
 
 /// Why a stage move was refused.
@@ -46,15 +59,29 @@ pub enum AnnounceError {
 }
 
 impl Tracking {
-    /// A tracker with the given (validated) parameters.
+    /// A tracker with the given (validated) parameters, without a calibration.
     pub fn new(params: TrackingParams) -> Result<Arc<Tracking>, ParamError> {
+        Self::with_calibration(params, Calibration::default())
+    }
+
+    /// A tracker that also takes stage moves in stage units through `calibration`.
+    pub fn with_calibration(
+        params: TrackingParams,
+        calibration: Calibration,
+    ) -> Result<Arc<Tracking>, ParamError> {
         Ok(Arc::new(Tracking {
             state: Mutex::new(State {
                 tracker: Tracker::new(params)?,
                 pending: Vec::new(),
                 last_seq: None,
             }),
+            calibration,
         }))
+    }
+
+    /// The calibration stage moves in stage units go through.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
     }
 
     /// The worker's step that tracks every result.
@@ -63,15 +90,19 @@ impl Tracking {
     }
 
     /// Announces a stage move made since the last frame; it applies to the
-    /// next frame tracked. Returns how many moves are now waiting.
-    pub fn announce(&self, m: StageMove) -> Result<usize, AnnounceError> {
+    /// next frame tracked. Says how many moves are now waiting, and after
+    /// which frame they apply.
+    pub fn announce(&self, m: StageMove) -> Result<Announced, AnnounceError> {
         m.validate().map_err(AnnounceError::Invalid)?;
         let mut s = self.lock();
         if s.pending.len() >= MAX_PENDING_MOVES {
             return Err(AnnounceError::TooMany);
         }
         s.pending.push(m);
-        Ok(s.pending.len())
+        Ok(Announced {
+            pending: s.pending.len(),
+            after_seq: s.last_seq,
+        })
     }
 
     /// Where track `id` is as of the last frame tracked, and that frame's number.
@@ -187,8 +218,9 @@ mod tests {
                 rotation_deg: 0.0,
                 center_px: None,
                 translation_px: [300.0, 0.0],
-            }),
-            Ok(1)
+            })
+            .map(|a| (a.pending, a.after_seq)),
+            Ok((1, Some(1)))
         );
         let mut r = two(300);
         t.apply(2, &mut r);

@@ -113,8 +113,8 @@ impl Command {
             "params" => Command::Params(options(&name, obj)?),
             "set_params" => Command::SetParams(options(&name, obj)?),
             "snapshot" => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
-            "stage_move" => Command::StageMove(options(&name, obj)?),
-            "track" => Command::Track(options(&name, obj)?),
+            "stage_move" => Command::StageMove(stage_move::StageMove::from_options(obj)?),
+            "track" => Command::Track(track::Track::from_options(obj)?),
             other => return Err(CmdError::unknown_command(other)),
         })
     }
@@ -169,9 +169,9 @@ mod tests {
     fn tracking_requests_parse() {
         match Command::parse(r#"{"cmd":"stage_move","rotation_deg":30,"center_px":[1,2]}"#) {
             Ok(Command::StageMove(m)) => {
-                assert_eq!(m.announced.rotation_deg, 30.0);
-                assert_eq!(m.announced.center_px, Some([1.0, 2.0]));
-                assert_eq!(m.announced.translation_px, [0.0, 0.0]);
+                assert_eq!(m.rotation_deg, 30.0);
+                assert_eq!(m.center_px, Some([1.0, 2.0]));
+                assert_eq!(m.translation_px, None);
             }
             other => panic!("{other:?}"),
         }

@@ -4,33 +4,100 @@
 //! frame tracked (`seq`): `"active"` with how often it was seen, how long its
 //! status has been steady and the object as seen in that frame; `"lost"` with
 //! the frames since it was last seen, where it should be now and what was last
-//! seen; `"retired"` (given up; the id is never reused); or `"unknown"`.
+//! seen; or `"retired"` (given up; the id is never reused). An id the tracker
+//! never gave out is the error `unknown_track`.
 
-use serde::Deserialize;
+use serde_json::{Map, Value};
 
 use super::Context;
 use crate::server::connection::Connection;
 use crate::server::error::CmdError;
+use crate::track::TrackState;
 
 /// The request's options.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Track {
     /// The `track_id` asked for.
     pub id: u64,
 }
 
 impl Track {
+    /// Reads the options (the request without `cmd`); an error names the
+    /// option that is wrong or missing.
+    pub fn from_options(options: Map<String, Value>) -> Result<Track, CmdError> {
+        let mut id = None;
+        for (key, v) in options {
+            match key.as_str() {
+                "id" => {
+                    id = Some(serde_json::from_value::<u64>(v).map_err(|e| {
+                        CmdError::bad_request(format!(
+                            "track: `id` must be a track_id (a positive integer): {e}"
+                        ))
+                    })?)
+                }
+                other => {
+                    return Err(CmdError::bad_request(format!(
+                        "track: unknown option `{other}`; known: id"
+                    )))
+                }
+            }
+        }
+        match id {
+            Some(id) => Ok(Track { id }),
+            None => Err(CmdError::bad_request(
+                "track: missing `id`, e.g. {\"cmd\":\"track\",\"id\":7}",
+            )),
+        }
+    }
+
     /// Answers with the track's state.
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let line = match ctx.hub.tracking() {
             None => CmdError::new("no_tracking", "this service does not track fibres").to_line(),
-            Some(t) => {
-                let (state, seq) = t.track(self.id);
-                serde_json::json!({ "ok": true, "id": self.id, "seq": seq, "track": state })
-                    .to_string()
-            }
+            Some(t) => match t.track(self.id) {
+                (TrackState::Unknown, seq) => CmdError::new(
+                    "unknown_track",
+                    match seq {
+                        Some(seq) => format!(
+                            "no track {} was ever started (as of frame {seq}); ids come from \
+                             the objects' `track_id`",
+                            self.id
+                        ),
+                        None => format!("no track {}: no frame has been tracked yet", self.id),
+                    },
+                )
+                .to_line(),
+                (state, seq) => {
+                    serde_json::json!({ "ok": true, "id": self.id, "seq": seq, "track": state })
+                        .to_string()
+                }
+            },
         };
         conn.write_line(&line).await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(json: &str) -> Result<Track, CmdError> {
+        Track::from_options(serde_json::from_str(json).unwrap())
+    }
+
+    #[test]
+    fn the_id_is_required_and_named_when_wrong() {
+        assert_eq!(parse(r#"{"id":7}"#), Ok(Track { id: 7 }));
+        for (json, named) in [
+            (r#"{}"#, "missing `id`"),
+            (r#"{"id":"7"}"#, "`id`"),
+            (r#"{"id":-1}"#, "`id`"),
+            (r#"{"id":1.5}"#, "`id`"),
+            (r#"{"id":7,"frame":2}"#, "`frame`"),
+        ] {
+            let e = parse(json).unwrap_err();
+            assert_eq!(e.code, "bad_request", "{json}");
+            assert!(e.message.contains(named), "{json}: {e}");
+        }
     }
 }
