@@ -22,9 +22,13 @@ pub struct OverlayStyle {
     /// An object (by `id`) to emphasise, e.g. the one the bench is about to
     /// grasp: drawn thicker, with a frame round it.
     pub highlight: Option<u32>,
+    /// The same by `track_id`, which, unlike `id`, names the same fibre in
+    /// every frame: what a viewer following one fibre asks for.
+    pub highlight_track: Option<u64>,
     /// Draw the key of colours (status names and counts), top left.
     pub legend: bool,
-    /// Draw each object's id next to it.
+    /// Draw each object's label next to it: `T` and its `track_id` when the
+    /// result was tracked (the name that stays with the fibre), else its id.
     pub labels: bool,
 }
 
@@ -33,6 +37,7 @@ impl Default for OverlayStyle {
         OverlayStyle {
             scale: 1.0,
             highlight: None,
+            highlight_track: None,
             legend: true,
             labels: true,
         }
@@ -100,7 +105,8 @@ pub fn draw(image: &GrayImage, result: &AnalysisResult, style: &OverlayStyle) ->
         }
     }
     for obj in &result.objects {
-        let emphasised = style.highlight == Some(obj.id);
+        let emphasised = style.highlight == Some(obj.id)
+            || (style.highlight_track.is_some() && style.highlight_track == obj.track_id);
         let width = if emphasised {
             2 * pic.line + 1
         } else {
@@ -142,7 +148,7 @@ pub fn draw(image: &GrayImage, result: &AnalysisResult, style: &OverlayStyle) ->
                 .copied()
                 .unwrap_or([obj.bbox_px[0], obj.bbox_px[1]]);
             let (x, y) = pic.map(f64::from(top[0]), f64::from(top[1]));
-            let text = obj.id.to_string();
+            let text = label(obj);
             let th = pic.text_height() as f64;
             let gap = (2 * pic.dot + pic.line) as f64;
             let (tx, ty) = (x - pic.text_width(&text) as f64 / 2.0, y - th - gap);
@@ -154,6 +160,22 @@ pub fn draw(image: &GrayImage, result: &AnalysisResult, style: &OverlayStyle) ->
         draw_legend(&mut pic, result);
     }
     pic.img
+}
+
+/// An object's label: `T7` for track 7, else its per-frame id.
+///
+/// ```
+/// # let mut o: fibregrasp::contract::FibreObject = serde_json::from_str(
+/// #     r#"{"id":3,"status":"graspable","bbox_px":[0,0,1,1],"area_px":2,"skeleton_px":[]}"#).unwrap();
+/// assert_eq!(fibregrasp::overlay::label(&o), "3");
+/// o.track_id = Some(17);
+/// assert_eq!(fibregrasp::overlay::label(&o), "T17");
+/// ```
+pub fn label(obj: &FibreObject) -> String {
+    match obj.track_id {
+        Some(t) => format!("T{t}"),
+        None => obj.id.to_string(),
+    }
 }
 
 fn scaled_len(len: u32, scale: f64) -> u32 {
@@ -747,6 +769,57 @@ mod tests {
         assert_eq!(px(&plain, 200, 201).0, [40, 40, 40]);
         // Nothing else is framed.
         assert_eq!(px(&pic, 200, 147), plain[(200, 147)]);
+    }
+
+    #[test]
+    fn tracked_objects_are_labelled_and_highlighted_by_track() {
+        let (img, mut result) = scene();
+        let untracked = draw(&img, &result, &OverlayStyle::default());
+        for (k, o) in result.objects.iter_mut().enumerate() {
+            o.track_id = Some(40 + k as u64);
+        }
+        // Object 1 is track 41: highlighting that track frames it, as
+        // highlighting its id does; another track frames nothing there.
+        let by_id = draw(
+            &img,
+            &result,
+            &OverlayStyle {
+                highlight: Some(1),
+                ..Default::default()
+            },
+        );
+        let by_track = draw(
+            &img,
+            &result,
+            &OverlayStyle {
+                highlight_track: Some(41),
+                ..Default::default()
+            },
+        );
+        assert_eq!(by_track, by_id);
+        assert_eq!(px(&by_track, 200, 197), HIGHLIGHT_COLOUR);
+        let other = draw(
+            &img,
+            &result,
+            &OverlayStyle {
+                highlight_track: Some(1),
+                ..Default::default()
+            },
+        );
+        assert_ne!(px(&other, 200, 197), HIGHLIGHT_COLOUR);
+        // The label above object 1 is now "T41", three glyphs wide instead
+        // of one: status-coloured dots reach well beyond the single "1".
+        let plain = draw(&img, &result, &OverlayStyle::default());
+        let reach = |p: &RgbImage| {
+            (185..200)
+                .flat_map(|y| (120..180).map(move |x| (x, y)))
+                .filter(|&(x, y)| p[(x, y)] == status_colour(Status::TooClose))
+                .map(|(x, _)| x)
+                .fold((u32::MAX, 0), |(lo, hi), x| (lo.min(x), hi.max(x)))
+        };
+        let (lo1, hi1) = reach(&untracked);
+        let (lo, hi) = reach(&plain);
+        assert!(hi - lo > 2 * (hi1 - lo1), "{lo}..{hi} vs {lo1}..{hi1}");
     }
 
     #[test]

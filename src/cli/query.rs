@@ -42,6 +42,9 @@ pub struct Args {
     /// `snapshot`: emphasise this object (by id).
     #[arg(long, value_name = "ID")]
     pub highlight: Option<u32>,
+    /// `snapshot`: emphasise this fibre (by track_id).
+    #[arg(long, value_name = "TRACK_ID")]
+    pub highlight_track: Option<u64>,
     /// The server's shared token (`[server] token`), if it has one.
     #[arg(long)]
     pub token: Option<String>,
@@ -112,6 +115,9 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         }
         if let Some(id) = args.highlight {
             request.insert("highlight".into(), id.into());
+        }
+        if let Some(t) = args.highlight_track {
+            request.insert("highlight_track".into(), t.into());
         }
     }
     let stream = TcpStream::connect(&args.addr)

@@ -40,6 +40,8 @@ pub struct PictureRequest {
     pub crop: Option<[u32; 4]>,
     /// The object (by `id`) to emphasise.
     pub highlight: Option<u32>,
+    /// The object (by `track_id`) to emphasise: the same fibre in every frame.
+    pub highlight_track: Option<u64>,
 }
 
 impl PictureRequest {
@@ -72,6 +74,12 @@ impl PictureRequest {
                 "a raw frame has no overlay to highlight in",
             ));
         }
+        if self.raw && self.highlight_track.is_some() {
+            return Err(PictureError::bad(
+                "highlight_track",
+                "a raw frame has no overlay to highlight in",
+            ));
+        }
         Ok(())
     }
 
@@ -92,8 +100,14 @@ impl PictureRequest {
 
     /// The cache key's part for these options: the scale by its bits, so
     /// that equal requests share a picture.
-    fn key(&self) -> (u64, bool, Option<[u32; 4]>, Option<u32>) {
-        (self.scale().to_bits(), self.raw, self.crop, self.highlight)
+    fn key(&self) -> (u64, bool, Option<[u32; 4]>, Option<u32>, Option<u64>) {
+        (
+            self.scale().to_bits(),
+            self.raw,
+            self.crop,
+            self.highlight,
+            self.highlight_track,
+        )
     }
 }
 
@@ -159,7 +173,7 @@ impl Default for PictureSettings {
 }
 
 type Slot = Arc<OnceCell<Result<Arc<Picture>, PictureError>>>;
-type Key = (u64, (u64, bool, Option<[u32; 4]>, Option<u32>));
+type Key = (u64, (u64, bool, Option<[u32; 4]>, Option<u32>, Option<u64>));
 
 /// The picture maker shared by the TCP server and the web page.
 pub struct Pictures {
@@ -315,6 +329,7 @@ pub fn make(
         let style = OverlayStyle {
             scale,
             highlight: request.highlight,
+            highlight_track: request.highlight_track,
             ..OverlayStyle::default()
         };
         let full = overlay::draw(image, &published.result, &style);
@@ -451,5 +466,11 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(option(r), "highlight");
+        let r = PictureRequest {
+            raw: true,
+            highlight_track: Some(1),
+            ..Default::default()
+        };
+        assert_eq!(option(r), "highlight_track");
     }
 }

@@ -5,7 +5,7 @@
 //! | --- | --- |
 //! | `GET /` | the page (with `/app.js`, `/style.css`; no external asset) |
 //! | `GET /events` | server-sent events: `frame` (the table's data) per analysed frame, `status` each second |
-//! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID` |
+//! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID`, `highlight_track=N` |
 //! | `GET /latest.json` | the latest result, as `latest` over TCP |
 //! | `GET /status.json` | the counters, as `status` over TCP |
 //!
@@ -182,6 +182,7 @@ struct SnapshotQuery {
     /// `x,y,w,h`.
     crop: Option<String>,
     highlight: Option<u32>,
+    highlight_track: Option<u64>,
     /// The frame the page was told of; only makes the address unique per
     /// frame (the picture is always of the latest frame, named in `X-Frame-Seq`).
     #[allow(dead_code)]
@@ -215,6 +216,7 @@ async fn snapshot(
         raw: q.raw.unwrap_or(false),
         crop,
         highlight: q.highlight,
+        highlight_track: q.highlight_track,
     };
     match s.pictures.latest(&request).await {
         Ok(p) => {
@@ -233,6 +235,9 @@ async fn snapshot(
             }
             if let Some(id) = p.request.highlight {
                 h.insert("x-highlight", HeaderValue::from(id));
+            }
+            if let Some(t) = p.request.highlight_track {
+                h.insert("x-highlight-track", HeaderValue::from(t));
             }
             r
         }

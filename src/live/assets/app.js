@@ -14,12 +14,19 @@ const $ = (id) => document.getElementById(id);
 const frames = new Map();
 const KEEP_FRAMES = 64;
 let latestSeq = null;   // newest frame announced
-let shown = null;       // {seq, highlight, frame} of the picture on screen
+let shown = null;       // {seq, url, highlight} of the picture on screen
 let loading = false;
 let again = false;
-let selected = null;    // id of the clicked object
-let hovered = null;     // id of the object under the pointer
+// Objects are followed by their track id when the service tracks fibres
+// (the per-frame id changes from frame to frame), else by their id.
+let selected = null;    // key of the clicked object
+let hovered = null;     // key of the object under the pointer
 let lastStatus = null;  // previous status, for rates
+
+// "t7" for track 7, "i3" for the frame's object 3.
+function keyOf(o) {
+  return o.track_id === null || o.track_id === undefined ? "i" + o.id : "t" + o.track_id;
+}
 
 function fmt(v, digits) {
   return v === null || v === undefined ? "–" : Number(v).toFixed(digits);
@@ -36,17 +43,22 @@ async function fetchPicture() {
   let failed = false;
   try {
     const q = new URLSearchParams({ scale: scaleSelect.value, seq: String(latestSeq) });
-    if (selected !== null) q.set("highlight", String(selected));
+    if (selected !== null) {
+      q.set(selected[0] === "t" ? "highlight_track" : "highlight", selected.slice(1));
+    }
     const r = await fetch("/snapshot.png?" + q.toString(), { cache: "no-store" });
     if (!r.ok) { failed = true; return; }
     const seq = Number(r.headers.get("x-frame-seq"));
     const hl = r.headers.get("x-highlight");
+    const hlTrack = r.headers.get("x-highlight-track");
     const url = URL.createObjectURL(await r.blob());
     await new Promise((ok) => { view.onload = ok; view.onerror = ok; view.src = url; });
     if (shown && shown.url) URL.revokeObjectURL(shown.url);
-    shown = { seq, url, highlight: hl === null ? null : Number(hl) };
+    const highlight = hlTrack !== null ? "t" + hlTrack : hl !== null ? "i" + hl : null;
+    shown = { seq, url, highlight };
     view.dataset.seq = String(seq);
     view.dataset.highlight = hl === null ? "" : hl;
+    view.dataset.highlightTrack = hlTrack === null ? "" : hlTrack;
     view.dataset.loads = String(Number(view.dataset.loads || 0) + 1);
     showTable();
   } catch (e) {
@@ -68,11 +80,15 @@ function showTable() {
   tbody.replaceChildren(...f.objects.map((o) => {
     const tr = document.createElement("tr");
     tr.dataset.id = String(o.id);
+    tr.dataset.key = keyOf(o);
+    if (o.track_id !== null && o.track_id !== undefined) tr.dataset.track = String(o.track_id);
     tr.dataset.status = o.status;
-    if (o.id === selected) tr.classList.add("selected");
+    if (keyOf(o) === selected) tr.classList.add("selected");
     const g = o.grasp;
     const cells = [
       String(o.id),
+      o.track_id === null || o.track_id === undefined ? "–" :
+        o.track_id + (o.stable_frames ? " (" + o.stable_frames + ")" : ""),
       null,
       fmt(o.length_um, 0),
       fmt(o.curl, 3),
@@ -92,9 +108,9 @@ function showTable() {
       }
       tr.appendChild(td);
     }
-    tr.addEventListener("mouseenter", () => { hovered = o.id; drawMarks(); });
+    tr.addEventListener("mouseenter", () => { hovered = keyOf(o); drawMarks(); });
     tr.addEventListener("mouseleave", () => { hovered = null; drawMarks(); });
-    tr.addEventListener("click", () => select(o.id));
+    tr.addEventListener("click", () => select(keyOf(o)));
     return tr;
   }));
   const n = (s) => f.objects.filter((o) => o.status === s).length;
@@ -105,9 +121,9 @@ function showTable() {
   drawMarks();
 }
 
-function select(id) {
-  selected = selected === id ? null : id;
-  for (const tr of tbody.rows) tr.classList.toggle("selected", Number(tr.dataset.id) === selected);
+function select(key) {
+  selected = selected === key ? null : key;
+  for (const tr of tbody.rows) tr.classList.toggle("selected", tr.dataset.key === selected);
   drawMarks();
   fetchPicture();
 }
@@ -123,8 +139,8 @@ function drawMarks() {
   ctx.clearRect(0, 0, w, h);
   if (!f || !f.width) return;
   const k = w / f.width;
-  for (const [id, colour] of [[selected, "#ffffff"], [hovered, "#00d2ff"]]) {
-    const o = id === null ? null : f.objects.find((x) => x.id === id);
+  for (const [key, colour] of [[selected, "#ffffff"], [hovered, "#00d2ff"]]) {
+    const o = key === null ? null : f.objects.find((x) => keyOf(x) === key);
     if (!o) continue;
     const [x0, y0, x1, y1] = o.bbox_px;
     const pad = 6;

@@ -6,7 +6,8 @@
 //! "format":"png","png_base64":".."}`. Options: `"scale": 0.5` (size
 //! relative to the frame, 1/64..=4), `"raw": true` (the frame without the
 //! drawing), `"crop": [x, y, w, h]` (a region, in frame pixels) and
-//! `"highlight": ID` (emphasise one object). Pictures come from the shared,
+//! `"highlight": ID` (emphasise one object; `"highlight_track": N` by its
+//! `track_id`, the same fibre in every frame). Pictures come from the shared,
 //! rate-capped [`Pictures`](crate::live::Pictures): asking costs the
 //! analysis nothing.
 
@@ -36,10 +37,13 @@ pub struct Snapshot {
     /// The object to emphasise, by `id`.
     #[serde(default)]
     pub highlight: Option<u32>,
+    /// The object to emphasise, by `track_id`.
+    #[serde(default)]
+    pub highlight_track: Option<u64>,
 }
 
 /// The options, for messages.
-const OPTIONS: &[&str] = &["scale", "raw", "crop", "highlight"];
+const OPTIONS: &[&str] = &["scale", "raw", "crop", "highlight", "highlight_track"];
 
 fn option<T: DeserializeOwned>(key: &str, v: Value) -> Result<T, CmdError> {
     serde_json::from_value(v).map_err(|e| CmdError::bad_request(format!("snapshot: `{key}`: {e}")))
@@ -56,6 +60,7 @@ impl Snapshot {
                 "raw" => s.raw = option(&key, v)?,
                 "crop" => s.crop = option(&key, v)?,
                 "highlight" => s.highlight = option(&key, v)?,
+                "highlight_track" => s.highlight_track = option(&key, v)?,
                 other => {
                     return Err(CmdError::bad_request(format!(
                         "snapshot: unknown option `{other}`; known: {}",
@@ -74,6 +79,7 @@ impl Snapshot {
             raw: self.raw,
             crop: self.crop,
             highlight: self.highlight,
+            highlight_track: self.highlight_track,
         }
     }
 
@@ -103,6 +109,7 @@ impl Snapshot {
                 "raw": p.request.raw,
                 "crop": p.request.crop,
                 "highlight": p.request.highlight,
+                "highlight_track": p.request.highlight_track,
                 "format": "png",
                 "png_base64": base64::engine::general_purpose::STANDARD.encode(&p.png),
             })
