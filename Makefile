@@ -7,7 +7,7 @@ CARGO ?= cargo
 APT_PACKAGES := pkg-config libaravis-dev libusb-1.0-0-dev aravis-tools chromium chromium-driver
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps build test demo bench fmt clippy install fuzz fuzz-seeds
+.PHONY: all deps build test demo bench fmt clippy install install-files install-check fuzz fuzz-seeds
 
 all: build
 
@@ -26,6 +26,7 @@ build: deps
 test: deps
 	$(CARGO) test --all-targets
 	$(CARGO) test --doc
+	$(MAKE) --no-print-directory install-check
 
 ## Run the service on its built-in demo (no camera needed): the simulated camera
 ## through the real pipeline on 127.0.0.1:7878. Try `fibregrasp query subscribe`.
@@ -39,28 +40,46 @@ fmt:
 	$(CARGO) fmt --all
 
 ## Install the service: binary, configuration (kept if present), systemd unit, its user.
-## `make install DESTDIR=/some/staging/dir` stages the files only.
+## `make install DESTDIR=/some/staging/dir` stages the files only (no root needed);
+## PREFIX, SYSCONFDIR and UNITDIR move them, and the unit is rewritten to match.
 PREFIX ?= /usr/local
 SYSCONFDIR ?= /etc
 UNITDIR ?= /etc/systemd/system
+# The binary installed (`install-check` stages the test build's).
+BIN ?= target/release/fibregrasp
+# Staging into DESTDIR writes only below it: no sudo.
+INSTALL_SUDO = $(if $(DESTDIR),,$(SUDO))
 install: build
-	$(SUDO) install -D -m 0755 target/release/fibregrasp $(DESTDIR)$(PREFIX)/bin/fibregrasp
-	@if [ -e $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml ]; then \
-	  echo "keeping $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml"; \
-	else \
-	  $(SUDO) install -D -m 0644 config/fibregrasp.toml $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml; \
-	fi
-	$(SUDO) install -D -m 0644 config/demo.toml $(DESTDIR)$(PREFIX)/share/fibregrasp/demo.toml
-	$(SUDO) install -D -m 0644 README.md $(DESTDIR)$(PREFIX)/share/doc/fibregrasp/README.md
-	sed -e 's|/usr/local/bin/|$(PREFIX)/bin/|' -e 's|/usr/local/share/|$(PREFIX)/share/|' \
-	    -e 's|/etc/fibregrasp|$(SYSCONFDIR)/fibregrasp|g' systemd/fibregrasp.service > target/fibregrasp.service
-	$(SUDO) install -D -m 0644 target/fibregrasp.service $(DESTDIR)$(UNITDIR)/fibregrasp.service
+	$(MAKE) --no-print-directory install-files
 	@if [ -z "$(DESTDIR)" ]; then \
 	  id -u fibregrasp >/dev/null 2>&1 || $(SUDO) useradd --system --no-create-home \
 	    --home-dir /nonexistent --shell /usr/sbin/nologin fibregrasp; \
 	  if [ -d /run/systemd/system ]; then $(SUDO) systemctl daemon-reload; fi; \
 	  echo "installed; start with: sudo systemctl enable --now fibregrasp"; \
 	fi
+
+## The files of `make install`, under DESTDIR when set, without building.
+install-files:
+	@test -x $(BIN) || { echo "$(BIN) is not built (make build)"; exit 1; }
+	$(INSTALL_SUDO) install -D -m 0755 $(BIN) $(DESTDIR)$(PREFIX)/bin/fibregrasp
+	@if [ -e $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml ]; then \
+	  echo "keeping $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml"; \
+	else \
+	  $(INSTALL_SUDO) install -D -m 0644 config/fibregrasp.toml $(DESTDIR)$(SYSCONFDIR)/fibregrasp/fibregrasp.toml; \
+	fi
+	$(INSTALL_SUDO) install -D -m 0644 config/demo.toml $(DESTDIR)$(PREFIX)/share/fibregrasp/demo.toml
+	$(INSTALL_SUDO) install -D -m 0644 README.md $(DESTDIR)$(PREFIX)/share/doc/fibregrasp/README.md
+	@unit=$$(mktemp) && \
+	sed -e 's|/usr/local/bin/|$(PREFIX)/bin/|' -e 's|/usr/local/share/|$(PREFIX)/share/|' \
+	    -e 's|/etc/fibregrasp|$(SYSCONFDIR)/fibregrasp|g' systemd/fibregrasp.service > $$unit && \
+	$(INSTALL_SUDO) install -D -m 0644 $$unit $(DESTDIR)$(UNITDIR)/fibregrasp.service; \
+	status=$$?; rm -f $$unit; exit $$status
+
+## Stage `make install` into scratch directories (default and moved paths) with the
+## test build's binary, and check that the binary, configuration and unit land
+## where the unit expects them. Part of `make test`.
+install-check:
+	bash .ci/check-install.sh
 
 ## Fuzz every target for FUZZ_SECONDS each (installs cargo-fuzz when missing).
 FUZZ_SECONDS ?= 120

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Stages `make install` into scratch directories, once with the default paths
+# and once moved (PREFIX, SYSCONFDIR, UNITDIR), and checks that the binary, the
+# configuration and the systemd unit land where the unit expects them, and
+# that a second install keeps an edited configuration.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${BIN:-target/debug/fibregrasp}
+if [ ! -x "$bin" ]; then
+  echo "install-check: $bin is not built (cargo build)" >&2
+  exit 1
+fi
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+
+fail() {
+  echo "install-check: $*" >&2
+  exit 1
+}
+
+# check NAME PREFIX SYSCONFDIR UNITDIR
+check() {
+  local dest="$scratch/$1" prefix=$2 sysconf=$3 unitdir=$4
+  make --no-print-directory -s install-files DESTDIR="$dest" PREFIX="$prefix" \
+    SYSCONFDIR="$sysconf" UNITDIR="$unitdir" BIN="$bin" >/dev/null
+  local unit="$dest$unitdir/fibregrasp.service"
+  [ -f "$unit" ] || fail "$1: no unit at $unitdir/fibregrasp.service"
+  local exe sub opt cfg rest
+  read -r exe sub opt cfg rest <<<"$(sed -n 's/^ExecStart=//p' "$unit")"
+  [ "$sub $opt" = "serve --config" ] && [ -z "$rest" ] ||
+    fail "$1: unexpected ExecStart in the unit: $exe $sub $opt $cfg $rest"
+  [ "$exe" = "$prefix/bin/fibregrasp" ] || fail "$1: the unit runs $exe, not $prefix/bin/fibregrasp"
+  [ -x "$dest$exe" ] || fail "$1: the unit's binary $exe was not installed"
+  "$dest$exe" --version | grep -q '^fibregrasp ' || fail "$1: $exe --version does not answer"
+  [ "$cfg" = "$sysconf/fibregrasp/fibregrasp.toml" ] || fail "$1: the unit reads $cfg"
+  cmp -s "$dest$cfg" config/fibregrasp.toml || fail "$1: $cfg is not config/fibregrasp.toml"
+  local ro doc
+  ro=$(sed -n 's/^ReadOnlyPaths=//p' "$unit")
+  [ -d "$dest$ro" ] || fail "$1: the unit's ReadOnlyPaths $ro does not exist"
+  doc=$(sed -n 's|^Documentation=file://||p' "$unit")
+  [ -f "$dest$doc" ] || fail "$1: the unit's Documentation $doc does not exist"
+  [ -f "$dest$prefix/share/fibregrasp/demo.toml" ] || fail "$1: no demo.toml"
+  # Nothing in the unit still points at the default places when moved.
+  if [ "$prefix" != /usr/local ] && grep -q '/usr/local' "$unit"; then
+    fail "$1: the unit still names /usr/local"
+  fi
+  if [ "$sysconf" != /etc ] && grep -q '/etc/fibregrasp' "$unit"; then
+    fail "$1: the unit still names /etc/fibregrasp"
+  fi
+  # A second install keeps the operator's configuration.
+  echo '# edited on site' >>"$dest$cfg"
+  make --no-print-directory -s install-files DESTDIR="$dest" PREFIX="$prefix" \
+    SYSCONFDIR="$sysconf" UNITDIR="$unitdir" BIN="$bin" >/dev/null
+  grep -q '^# edited on site$' "$dest$cfg" || fail "$1: a second install replaced $cfg"
+  echo "install-check: $1: $exe, $cfg, $unitdir/fibregrasp.service"
+}
+
+check default /usr/local /etc /etc/systemd/system
+check moved /opt/fibregrasp /etc/opt /usr/lib/systemd/system
