@@ -2,8 +2,13 @@
 //! frame of the well holds), drifting; turned 30° without announcement (the
 //! worst case: the motion is searched); and turned with announcement.
 //! Target: ≤ 1 ms per frame.
+//!
+//! After criterion's wall-clock figures, the same three cases are timed by
+//! the thread's CPU clock, frame by frame, and their medians printed: on a
+//! shared machine wall time includes the time other processes held the
+//! core, CPU time does not.
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, BatchSize, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -96,7 +101,23 @@ fn frame(fibres: &[Vec<[f64; 2]>], m: &Rigid) -> AnalysisResult {
     }
 }
 
-fn bench(c: &mut Criterion) {
+/// The three cases' frames: drifting, turned back and forth, and the
+/// announced moves for the last.
+struct Cases {
+    drifting: Vec<AnalysisResult>,
+    turned: [AnalysisResult; 2],
+}
+
+/// The announced move that brings frame `k - 1` of the turning case to frame `k`.
+fn announced(k: usize) -> StageMove {
+    StageMove {
+        rotation_deg: if k % 2 == 1 { 30.0 } else { -30.0 },
+        center_px: Some(CENTER),
+        translation_px: [0.0, 0.0],
+    }
+}
+
+fn cases() -> Cases {
     let fibres = centrelines(7);
     // Drift: a small back-and-forth shift, so the cycle of frames is smooth.
     let drifting: Vec<AnalysisResult> = (0..16)
@@ -113,6 +134,11 @@ fn bench(c: &mut Criterion) {
         .collect();
     let turn = Rigid::about(30f64.to_radians(), CENTER, [0.0, 0.0]);
     let turned = [frame(&fibres, &Rigid::IDENTITY), frame(&fibres, &turn)];
+    Cases { drifting, turned }
+}
+
+fn bench(c: &mut Criterion) {
+    let Cases { drifting, turned } = cases();
 
     let mut group = c.benchmark_group("tracking_55_fibres");
     let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
@@ -155,13 +181,7 @@ fn bench(c: &mut Criterion) {
         b.iter_batched_ref(
             || {
                 k += 1;
-                let deg = if k % 2 == 1 { 30.0 } else { -30.0 };
-                let m = StageMove {
-                    rotation_deg: deg,
-                    center_px: Some(CENTER),
-                    translation_px: [0.0, 0.0],
-                };
-                (turned[k % 2].clone(), m)
+                (turned[k % 2].clone(), announced(k))
             },
             |(r, m)| tracker.update(r, Some(m)).unwrap(),
             BatchSize::SmallInput,
@@ -170,5 +190,57 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
+/// This thread's CPU time (ms).
+fn thread_cpu_ms() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid timespec for the call to fill in.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    t.tv_sec as f64 * 1e3 + t.tv_nsec as f64 / 1e6
+}
+
+/// Median thread CPU time per frame of each case over `frames` frames.
+fn cpu_time_medians(frames: usize) {
+    let Cases { drifting, turned } = cases();
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2], v[v.len() * 99 / 100])
+    };
+    let run = |name: &str, next: &mut dyn FnMut(usize) -> (AnalysisResult, Option<StageMove>)| {
+        let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
+        tracker.update(&mut next(0).0, None).unwrap();
+        let mut times = Vec::with_capacity(frames);
+        for k in 1..=frames {
+            let (mut r, m) = next(k);
+            let t0 = thread_cpu_ms();
+            let s = tracker.update(&mut r, m.as_ref()).unwrap();
+            times.push(thread_cpu_ms() - t0);
+            assert_eq!(s.started, 0, "{name}: ids lost");
+        }
+        let (p50, p99) = median(times);
+        println!("tracking_55_fibres/{name:<24} thread CPU time per frame: median {p50:.3} ms, p99 {p99:.3} ms ({frames} frames)");
+    };
+    run("drifting", &mut |k| {
+        (drifting[k % drifting.len()].clone(), None)
+    });
+    run("unannounced_30deg_turn", &mut |k| {
+        (turned[k % 2].clone(), None)
+    });
+    run("announced_30deg_turn", &mut |k| {
+        (turned[k % 2].clone(), (k > 0).then(|| announced(k)))
+    });
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+fn main() {
+    benches();
+    // Under `cargo test` (no `--bench`, as criterion tells its test mode)
+    // a few frames only check that it works.
+    let smoke = !std::env::args().any(|a| a == "--bench");
+    cpu_time_medians(if smoke { 3 } else { 500 });
+    Criterion::default().configure_from_args().final_summary();
+}
