@@ -6,8 +6,19 @@
 //! labelling, ring) under criterion, then prints the median of every stage
 //! as `analyze` itself times it (`timing_ms.stages`), per-blob stages
 //! summed over the frame's blobs.
+//!
+//! Wall-clock figures on a shared machine are inflated by whatever else runs,
+//! so the bench also prints a load-independent figure: the analysing
+//! thread's own CPU time per frame (`CLOCK_THREAD_CPUTIME_ID`), which counts
+//! only the time the thread was on a core. Every figure is printed with the
+//! load average at the time.
+//!
+//! `FIBREGRASP_BENCH_FRAMES=N` skips criterion and only analyses N frames
+//! (after one warm-up analysis) and prints their CPU times: the mode to run
+//! under `valgrind --tool=callgrind`, whose instruction counts do not depend
+//! on the load at all (see the README's "Analysis speed").
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::Criterion;
 use fibregrasp::analysis::draw::{arc, draw_fibre, draw_ring};
 use fibregrasp::analysis::label::{label, Connectivity};
 use fibregrasp::analysis::{analyze, ring, threshold};
@@ -51,15 +62,69 @@ fn frame(seed: u64, fibres: usize) -> GrayImage {
     img
 }
 
-fn bench(c: &mut Criterion) {
+/// The CPU time this thread has used so far (s).
+fn thread_cpu_time() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant
+    // Linux supports.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// The 1-, 5- and 15-minute load averages, as /proc/loadavg states them.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".to_string())
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Thread CPU time (ms) of each of `n` analyses, cycling through `frames`.
+fn cpu_times(frames: &[GrayImage], p: &AnalysisParams, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|k| {
+            let t0 = thread_cpu_time();
+            let r = analyze(&frames[k % frames.len()], p);
+            let t1 = thread_cpu_time();
+            std::hint::black_box(r);
+            (t1 - t0) * 1e3
+        })
+        .collect()
+}
+
+fn print_cpu_times(mut v: Vec<f64>, load_before: &str) {
+    let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "thread CPU time per frame over {} analyses: median {:.2} ms, min {:.2} ms \
+         (load average {load_before} before, {} after)",
+        v.len(),
+        median(&mut v),
+        min,
+        load_average()
+    );
+}
+
+fn frames() -> Vec<GrayImage> {
+    (0..4).map(|s| frame(s, 50)).collect()
+}
+
+fn bench(c: &mut Criterion, frames: &[GrayImage]) {
     let p = AnalysisParams::default();
-    let frames: Vec<GrayImage> = (0..4).map(|s| frame(s, 50)).collect();
     let r = analyze(&frames[0], &p);
     let mut counts = std::collections::BTreeMap::new();
     for o in &r.objects {
         *counts.entry(o.status.as_str()).or_insert(0) += 1;
     }
     eprintln!("frame 0: {} objects {counts:?}", r.objects.len());
+    eprintln!("load average before criterion: {}", load_average());
 
     let mut g = c.benchmark_group("full_frame_50_fibres");
     g.sample_size(30);
@@ -81,6 +146,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| ring::find_region(&lab, true, px.ring_min_diameter, px.border_margin))
     });
     g.finish();
+    eprintln!("load average after criterion: {}", load_average());
 
     // Median per stage as analyze() reports it.
     let mut per: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
@@ -92,16 +158,32 @@ fn bench(c: &mut Criterion) {
             per.entry(s).or_default().push(v);
         }
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    eprintln!("median per stage over 40 analyses (ms):");
+    eprintln!(
+        "median wall time per stage over 40 analyses (ms, load average {}):",
+        load_average()
+    );
     for (s, v) in per.iter_mut() {
         eprintln!("  {s:<12} {:8.3}", median(v));
     }
     eprintln!("  {:<12} {:8.3}", "total", median(&mut totals));
+
+    let load = load_average();
+    print_cpu_times(cpu_times(frames, &p, 40), &load);
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+fn main() {
+    let frames = frames();
+    if let Ok(n) = std::env::var("FIBREGRASP_BENCH_FRAMES") {
+        let n: usize = n
+            .parse()
+            .expect("FIBREGRASP_BENCH_FRAMES must be a number of frames");
+        let p = AnalysisParams::default();
+        std::hint::black_box(analyze(&frames[0], &p));
+        let load = load_average();
+        print_cpu_times(cpu_times(&frames, &p, n.max(1)), &load);
+        return;
+    }
+    let mut c = Criterion::default().configure_from_args();
+    bench(&mut c, &frames);
+    c.final_summary();
+}

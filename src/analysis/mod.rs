@@ -199,23 +199,27 @@ impl BlobContext<'_> {
         let (ox, oy) = (x0 as i64 - pad, y0 as i64 - pad);
         let w = (x1 - x0) as usize + 1 + 2 * pad as usize;
         let h = (y1 - y0) as usize + 1 + 2 * pad as usize;
-        let mut buf = vec![0u8; w * h];
-        for r in self.lab.blob_runs(b) {
-            let row = (r.y as i64 - oy) as usize * w;
-            let (a, z) = ((r.x0 as i64 - ox) as usize, (r.x1 as i64 - ox) as usize);
-            buf[row + a..=row + z].fill(1);
-        }
+        // On the blob's runs, so the cost follows the blob, not its window.
+        let runs = closing::RowRuns::from_row_runs(
+            w,
+            h,
+            self.lab.blob_runs(b).map(|r| {
+                let (a, z) = ((r.x0 as i64 - ox) as u32, (r.x1 as i64 - ox) as u32);
+                ((r.y as i64 - oy) as usize, [a, z])
+            }),
+        );
+        let closed_runs = closing::close_runs(&runs, pp.closing_radius);
         let closed = Window {
             ox,
             oy,
             w,
-            buf: closing::close(&buf, w, h, pp.closing_radius),
+            buf: closed_runs.to_buffer(),
         };
         sw.lap("closing");
 
         // 6. Thinning.
         let mut skel = closed.buf.clone();
-        let mut pts: Vec<usize> = (0..w * h).filter(|&i| skel[i] != 0).collect();
+        let mut pts: Vec<usize> = closed_runs.indices();
         skeleton::thin_points(&mut skel, w, &mut pts);
         sw.lap("skeleton");
 

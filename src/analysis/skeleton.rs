@@ -67,15 +67,19 @@ pub static SIMPLE: [bool; 256] = simple_table();
 /// must not be on the buffer's edge).
 #[inline]
 pub fn neighbourhood(buf: &[u8], w: usize, i: usize) -> u8 {
-    let s = |j: usize| (buf[j] != 0) as u8;
-    s(i + 1)
-        | s(i + 1 - w) << 1
-        | s(i - w) << 2
-        | s(i - w - 1) << 3
-        | s(i - 1) << 4
-        | s(i + w - 1) << 5
-        | s(i + w) << 6
-        | s(i + w + 1) << 7
+    // Three row slices: three bounds checks instead of eight.
+    let up = &buf[i - w - 1..i - w + 2];
+    let mid = &buf[i - 1..i + 2];
+    let down = &buf[i + w - 1..i + w + 2];
+    let s = |v: u8| (v != 0) as u8;
+    s(mid[2])
+        | s(up[2]) << 1
+        | s(up[1]) << 2
+        | s(up[0]) << 3
+        | s(mid[0]) << 4
+        | s(down[0]) << 5
+        | s(down[1]) << 6
+        | s(down[2]) << 7
 }
 
 /// Thins the set pixels of a row-major buffer in place. The buffer's first
@@ -86,28 +90,48 @@ pub fn thin_padded(buf: &mut [u8], w: usize, h: usize) {
     thin_points(buf, w, &mut pts);
 }
 
-/// Thins the listed set pixels (all set pixels of the padded buffer).
+/// Thins the listed set pixels (all set pixels of the padded buffer, in
+/// increasing order; on return, the pixels still set, in the same order).
+///
+/// The sweeps of the module's description, visiting the same candidates in
+/// the same order, with one saving: whether a pixel may be deleted depends
+/// only on its 8-neighbourhood, so a pixel found not deletable is not
+/// examined again until one of its neighbours is deleted (most of a thin
+/// fibre's pixels are candidates in round after round and never change).
+/// A property test compares this with the plain sweeps.
 pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
     let offsets = [-(w as isize), w as isize, 1, -1];
+    let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
+    // Found not deletable, and no neighbour deleted since.
+    let mut stuck = vec![false; buf.len()];
     let mut cand = Vec::with_capacity(pts.len());
     loop {
         let mut changed = false;
         for &off in &offsets {
+            // The candidates are fixed before any of them is deleted.
             cand.clear();
             cand.extend(
                 pts.iter()
                     .copied()
-                    .filter(|&i| buf[(i as isize + off) as usize] == 0),
+                    .filter(|&i| buf[i] != 0 && buf[(i as isize + off) as usize] == 0),
             );
             for &i in &cand {
+                if stuck[i] {
+                    continue;
+                }
                 let nb = neighbourhood(buf, w, i);
                 if SIMPLE[nb as usize] && nb.count_ones() >= 2 {
                     buf[i] = 0;
                     changed = true;
+                    for &o in &around {
+                        stuck[(i as isize + o) as usize] = false;
+                    }
+                } else {
+                    stuck[i] = true;
                 }
             }
-            pts.retain(|&i| buf[i] != 0);
         }
+        pts.retain(|&i| buf[i] != 0);
         if !changed {
             break;
         }
@@ -197,7 +221,73 @@ pub(crate) mod tests {
         img
     }
 
+    /// The obvious sequential thinning the fast one must equal: every round,
+    /// for each direction, sweep all set pixels in increasing order, take
+    /// those whose neighbour in that direction is unset, then delete each in
+    /// turn if it is simple and not an end point.
+    /// The neighbourhood byte straight from [`NEIGHBOURS`]: bit k is set
+    /// when the k-th neighbour is.
+    fn neighbourhood_by_offsets(buf: &[u8], w: usize, i: usize) -> u8 {
+        let mut b = 0u8;
+        for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
+            let j = (i as isize + dx as isize + dy as isize * w as isize) as usize;
+            b |= ((buf[j] != 0) as u8) << k;
+        }
+        b
+    }
+
+    pub(crate) fn thin_points_by_sweeps(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
+        let offsets = [-(w as isize), w as isize, 1, -1];
+        loop {
+            let mut changed = false;
+            for &off in &offsets {
+                let cand: Vec<usize> = pts
+                    .iter()
+                    .copied()
+                    .filter(|&i| buf[(i as isize + off) as usize] == 0)
+                    .collect();
+                for &i in &cand {
+                    let nb = neighbourhood_by_offsets(buf, w, i);
+                    if SIMPLE[nb as usize] && nb.count_ones() >= 2 {
+                        buf[i] = 0;
+                        changed = true;
+                    }
+                }
+                pts.retain(|&i| buf[i] != 0);
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
     proptest! {
+        #[test]
+        fn thinning_equals_the_plain_sweeps(
+            seed in any::<u64>(), w in 3u32..60, h in 3u32..60, noise in 0.0f64..0.4
+        ) {
+            use rand::{Rng, SeedableRng};
+            // Thick strokes (as blobs are) and random noise (every odd shape).
+            let mut img = thick_random_shape(w, h, seed);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+            for p in img.pixels_mut() {
+                if rng.gen_bool(noise / 2.0) {
+                    p[0] = 255 - p[0];
+                }
+            }
+            let (pw, ph) = (w as usize + 2, h as usize + 2);
+            let mut buf = vec![0u8; pw * ph];
+            for (x, y, p) in img.enumerate_pixels() {
+                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+            }
+            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+            let (mut slow, mut slow_pts) = (buf.clone(), pts.clone());
+            thin_points(&mut buf, pw, &mut pts);
+            thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
+            prop_assert_eq!(buf, slow);
+            prop_assert_eq!(pts, slow_pts);
+        }
+
         #[test]
         fn skeleton_is_thin_inside_and_keeps_topology(seed in any::<u64>(), w in 3u32..40, h in 3u32..40) {
             let img = thick_random_shape(w, h, seed);
@@ -223,6 +313,22 @@ pub(crate) mod tests {
                     prop_assert!(!SIMPLE[nb as usize] || nb.count_ones() < 2, "removable pixel left at {}", i);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn neighbourhood_byte_follows_the_neighbour_order() {
+        let w = 5;
+        for bits in 0..=255u8 {
+            let mut buf = vec![0u8; 25];
+            buf[12] = 1;
+            for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
+                if bits >> k & 1 == 1 {
+                    buf[((2 + dy) * 5 + 2 + dx) as usize] = 7;
+                }
+            }
+            assert_eq!(neighbourhood(&buf, w, 12), bits);
+            assert_eq!(neighbourhood_by_offsets(&buf, w, 12), bits);
         }
     }
 
