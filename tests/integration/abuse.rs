@@ -167,7 +167,17 @@ fn silent_and_trickling_clients_are_closed_while_others_are_served() {
     // Not held up for the length of the others' abuse (a loaded machine
     // can delay any answer by a second or two).
     assert!(worst < Duration::from_secs(8), "slowest status {worst:?}");
-    assert_eq!(svc.hub.clients.connected.load(Ordering::Relaxed), 0);
+    // Every place is given back (the server notices the bystander's close
+    // a moment after it happened).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while svc.hub.clients.connected.load(Ordering::Relaxed) != 0 {
+        assert!(
+            Instant::now() < deadline,
+            "{} clients still counted",
+            svc.hub.clients.connected.load(Ordering::Relaxed)
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 #[test]
