@@ -167,7 +167,7 @@ fn expected(scenes: &Scenes, scene: usize, highlight: Option<u32>) -> RgbImage {
     overlay::draw(&scenes.images[scene], &scenes.analysis(scene), &style)
 }
 
-/// The table's rows must be the analysis' objects: id, (track,) status, length.
+/// The table's rows must be the analysis' objects: id, status, length.
 fn assert_table_is(rows: &[Value], result: &AnalysisResult) {
     let got: Vec<(u64, String, String)> = rows
         .iter()
@@ -175,7 +175,7 @@ fn assert_table_is(rows: &[Value], result: &AnalysisResult) {
             (
                 r["id"].as_u64().unwrap(),
                 r["status"].as_str().unwrap().to_string(),
-                r["cells"][3].as_str().unwrap().to_string(),
+                r["cells"][2].as_str().unwrap().to_string(),
             )
         })
         .collect();

@@ -87,14 +87,14 @@ function showTable() {
     const g = o.grasp;
     const cells = [
       String(o.id),
-      o.track_id === null || o.track_id === undefined ? "–" :
-        o.track_id + (o.stable_frames ? " (" + o.stable_frames + ")" : ""),
       null,
       fmt(o.length_um, 0),
       fmt(o.curl, 3),
       fmt(o.width_um, 1),
       g ? pts(g.points_px, 1) : "–",
       g && g.points_stage_um ? pts(g.points_stage_um, 0) : "–",
+      o.track_id === null || o.track_id === undefined ? "–" :
+        o.track_id + (o.stable_frames ? " (" + o.stable_frames + ")" : ""),
     ];
     for (const c of cells) {
       const td = document.createElement("td");
