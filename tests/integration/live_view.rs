@@ -10,7 +10,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use base64::Engine as _;
-use fantoccini::{Client, ClientBuilder, Locator};
+use fantoccini::{Client, ClientBuilder};
 use fibregrasp::contract::{AnalysisResult, Status};
 use fibregrasp::overlay::{self, OverlayStyle};
 use image::RgbImage;
@@ -275,16 +275,17 @@ async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fi
         })
         .unwrap_or(&result.objects[0])
         .id;
+    // Found and clicked in one script: the table is redrawn with every
+    // frame, so a row found by one WebDriver call may be gone by the next.
     browser
-        .client()
-        .find(Locator::Css(&format!(
-            "#objects tbody tr[data-id='{target}']"
-        )))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+        .until(
+            "the row to click",
+            &format!(
+                "const r = document.querySelector(\"#objects tbody tr[data-id='{target}']\"); \
+                 if (r) {{ r.click(); return true; }} return false;"
+            ),
+        )
+        .await;
     browser
         .until(
             "the highlighted picture",
