@@ -129,6 +129,15 @@ fn check(ok: bool, key: &str, message: impl FnOnce() -> String) -> Result<(), Pa
     }
 }
 
+/// Checks a `listen` key: an address:port, such as `example`.
+fn check_listen(listen: &str, example: &str) -> Result<(), ParamError> {
+    check(
+        listen.parse::<std::net::SocketAddr>().is_ok(),
+        "listen",
+        || format!("{listen:?} is not an address:port such as {example}"),
+    )
+}
+
 /// Which camera feeds the service.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -370,16 +379,7 @@ impl ServerConfig {
 
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(
-            self.listen.parse::<std::net::SocketAddr>().is_ok(),
-            "listen",
-            || {
-                format!(
-                    "{:?} is not an address:port such as 127.0.0.1:7878",
-                    self.listen
-                )
-            },
-        )?;
+        check_listen(&self.listen, "127.0.0.1:7878")?;
         check(
             (1..=100_000).contains(&self.max_clients),
             "max_clients",
@@ -523,16 +523,7 @@ impl WebConfig {
 
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(
-            self.listen.parse::<std::net::SocketAddr>().is_ok(),
-            "listen",
-            || {
-                format!(
-                    "{:?} is not an address:port such as 127.0.0.1:8080",
-                    self.listen
-                )
-            },
-        )?;
+        check_listen(&self.listen, "127.0.0.1:8080")?;
         check(
             self.max_render_rate.is_finite() && (0.1..=100.0).contains(&self.max_render_rate),
             "max_render_rate",

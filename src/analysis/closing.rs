@@ -44,35 +44,11 @@ pub struct RowRuns {
 impl RowRuns {
     /// The runs of a row-major buffer of `w × h` pixels.
     pub fn from_buffer(src: &[u8], w: usize, h: usize) -> RowRuns {
-        assert_eq!(src.len(), w * h, "buffer is not {w}×{h}");
-        let mut runs = Vec::new();
-        let mut row_start = Vec::with_capacity(h + 1);
-        for y in 0..h {
-            row_start.push(runs.len() as u32);
-            let row = &src[y * w..(y + 1) * w];
-            let mut x = 0;
-            while x < w {
-                // Skip unset pixels eight at a time: most of a window is empty.
-                if x + 8 <= w && row[x..x + 8] == [0u8; 8] {
-                    x += 8;
-                    continue;
-                }
-                if row[x] == 0 {
-                    x += 1;
-                    continue;
-                }
-                let x0 = x;
-                while x < w && row[x] != 0 {
-                    x += 1;
-                }
-                runs.push([x0 as u32, x as u32 - 1]);
-            }
-        }
-        row_start.push(runs.len() as u32);
+        let (runs, row_start) = super::label::buffer_runs_at(src, w, h, 1);
         RowRuns {
             w,
             h,
-            runs,
+            runs: runs.iter().map(|r| [r.x0, r.x1]).collect(),
             row_start,
         }
     }

@@ -104,37 +104,7 @@ impl Labelling {
 /// The foreground runs (non-zero pixels) of a binary image, in raster order,
 /// and the index of each row's first run (`height + 1` entries).
 pub fn extract_runs(mask: &GrayImage) -> (Vec<Run>, Vec<u32>) {
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    let data = mask.as_raw();
-    let mut runs = Vec::new();
-    let mut row_start = Vec::with_capacity(h + 1);
-    for y in 0..h {
-        row_start.push(runs.len() as u32);
-        let row = &data[y * w..(y + 1) * w];
-        let mut x = 0usize;
-        while x < w {
-            // Skip background eight pixels at a time: most of a frame is dark.
-            if x + 8 <= w && row[x..x + 8] == [0u8; 8] {
-                x += 8;
-                continue;
-            }
-            if row[x] == 0 {
-                x += 1;
-                continue;
-            }
-            let x0 = x;
-            while x < w && row[x] != 0 {
-                x += 1;
-            }
-            runs.push(Run {
-                y: y as u32,
-                x0: x0 as u32,
-                x1: (x - 1) as u32,
-            });
-        }
-    }
-    row_start.push(runs.len() as u32);
-    (runs, row_start)
+    extract_runs_at(mask, 1)
 }
 
 /// The runs of pixels `>= t` of a grey image: binarisation and run
@@ -148,9 +118,21 @@ pub fn extract_runs(mask: &GrayImage) -> (Vec<Run>, Vec<u32>) {
 /// assert_eq!(extract_runs_at(&img, 60), extract_runs(&binarize(&img, 60)));
 /// ```
 pub fn extract_runs_at(grey: &GrayImage, t: u8) -> (Vec<Run>, Vec<u32>) {
+    buffer_runs_at(
+        grey.as_raw(),
+        grey.width() as usize,
+        grey.height() as usize,
+        t,
+    )
+}
+
+/// [`extract_runs_at`] on a row-major buffer of `w × h` pixels.
+///
+/// # Panics
+/// When the buffer is not `w × h` long.
+pub fn buffer_runs_at(data: &[u8], w: usize, h: usize, t: u8) -> (Vec<Run>, Vec<u32>) {
     const CHUNK: usize = 32;
-    let (w, h) = (grey.width() as usize, grey.height() as usize);
-    let data = grey.as_raw();
+    assert_eq!(data.len(), w * h, "buffer is not {w}×{h}");
     let mut runs = Vec::new();
     let mut row_start = Vec::with_capacity(h + 1);
     for y in 0..h {
