@@ -3,7 +3,8 @@
 //!
 //! One module per stage, each a pure function over image buffers:
 //! [`threshold`] → [`label`] → [`ring`] → trash removal by [`geometry`]'s
-//! Feret diameter → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
+//! Feret diameter (with a second look at pieces of fibres cut by a dim
+//! stretch) → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
 //! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again.
@@ -96,7 +97,17 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         rules: GraspRules::from_params(&pp),
         um_per_px: params.um_per_px,
     };
-    let mut objects = Vec::new();
+    // Blob index and object, in blob order at the end.
+    let mut found: Vec<(usize, FibreObject)> = Vec::new();
+    // Blobs that are some object's bridged tip: part of that fibre.
+    let mut absorbed = vec![false; lab.blobs.len()];
+    // Blobs below L_min that may be a fibre cut by a dim stretch (see below).
+    let mut cut_candidates: Vec<(usize, f64, Vec<[f64; 2]>)> = Vec::new();
+    let rescue_min = if pp.tip_bridge > 0.0 {
+        (pp.l_min - pp.tip_bridge) / 2.0
+    } else {
+        f64::INFINITY
+    };
     for b in 0..lab.blobs.len() {
         if !region.contains_blob(&lab, b) {
             continue;
@@ -105,7 +116,7 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         // bounds it, which spares the hull of most specks).
         let [x0, y0, x1, y1] = lab.blobs[b].bbox;
         let diag = ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT;
-        if diag < pp.l_min {
+        if diag < pp.l_min.min(rescue_min) {
             sw.lap("trash");
             continue;
         }
@@ -113,12 +124,55 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         let feret = geometry::diameter(&hull) + PIXEL_EXTENT;
         sw.lap("trash");
         if feret < pp.l_min {
+            if feret >= rescue_min {
+                cut_candidates.push((b, feret, hull));
+            }
             continue;
         }
-        let mut obj = ctx.inspect(b, &hull, feret > pp.l_max, &mut sw);
-        obj.id = objects.len() as u32;
-        objects.push(obj);
+        let (obj, tips) = ctx.inspect(b, &hull, feret > pp.l_max, &mut sw);
+        for q in tips {
+            absorbed[q] = true;
+        }
+        found.push((b, obj));
     }
+
+    // Beyond the paper: a fibre cut by a dim stretch into pieces that are
+    // each shorter than L_min is still a fibre when its bridged pieces
+    // together reach L_min. Larger pieces first, so that a fibre is found
+    // from its main piece, and every piece belongs to one object at most.
+    cut_candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    for (b, _, hull) in cut_candidates {
+        if absorbed[b] {
+            continue;
+        }
+        let (obj, tips) = ctx.inspect(b, &hull, false, &mut sw);
+        if tips.is_empty() || tips.iter().any(|&q| absorbed[q]) {
+            continue;
+        }
+        let mut pts = hull.clone();
+        for &q in &tips {
+            pts.extend(geometry::blob_hull(&lab, q));
+        }
+        let feret = geometry::diameter(&geometry::convex_hull(pts)) + PIXEL_EXTENT;
+        sw.lap("trash");
+        if feret < pp.l_min || feret > pp.l_max {
+            continue;
+        }
+        absorbed[b] = true;
+        for q in tips {
+            absorbed[q] = true;
+        }
+        found.push((b, obj));
+    }
+    found.sort_by_key(|(b, _)| *b);
+    let objects: Vec<FibreObject> = found
+        .into_iter()
+        .enumerate()
+        .map(|(i, (_, mut obj))| {
+            obj.id = i as u32;
+            obj
+        })
+        .collect();
 
     let ring = region.circle().map(|c| Ring {
         center_px: c.center,
@@ -193,7 +247,7 @@ impl BlobContext<'_> {
         hull: &[[f64; 2]],
         too_long: bool,
         sw: &mut Stopwatch,
-    ) -> FibreObject {
+    ) -> (FibreObject, Vec<usize>) {
         let blob = &self.lab.blobs[b];
         let pp = self.pp;
         // 5. Closing, in a window padded for the disc and the thinning.
@@ -262,7 +316,7 @@ impl BlobContext<'_> {
                 Status::Overlapping
             };
             obj.skeleton_px = raster_skeleton(&pts);
-            return obj;
+            return (obj, Vec::new());
         }
 
         // 10–11. The ordered, smoothed, tip-extended centreline.
@@ -270,7 +324,7 @@ impl BlobContext<'_> {
         let Some(start) = start else {
             // Nothing left of the skeleton: treat as too short to search.
             obj.status = Status::TooShort;
-            return obj;
+            return (obj, Vec::new());
         };
         let order = centreline::order_path(&skel, w, start);
         obj.skeleton_px = order
@@ -354,7 +408,7 @@ impl BlobContext<'_> {
             obj.length_um = None;
             obj.curl = None;
             obj.width_um = None;
-            return obj;
+            return (obj, tips);
         }
 
         // 9. Clearance, from the skeleton and the tips.
@@ -372,7 +426,7 @@ impl BlobContext<'_> {
         sw.lap("clearance");
         if clear < pp.d_min {
             obj.status = Status::TooClose;
-            return obj;
+            return (obj, tips);
         }
 
         // Steps 2–4: the grasp search.
@@ -392,7 +446,7 @@ impl BlobContext<'_> {
                 });
             }
         }
-        obj
+        (obj, tips)
     }
 
     fn um_per_px(&self) -> f64 {

@@ -168,6 +168,41 @@ fn a_tip_cut_off_by_a_dim_stretch_is_still_the_fibres() {
 }
 
 #[test]
+fn a_fibre_cut_into_pieces_shorter_than_l_min_is_still_one_fibre() {
+    // A straight fibre 120 px (1.32 mm) long, dim from 70 to 85 px: both
+    // pieces (70 px and 35 px) are below L_min (1 mm = 90.9 px), together
+    // the fibre is not. With bridging switched off, or with the
+    // stretch dark, both pieces are trash, as in the paper.
+    let p = params();
+    let len = 120.0;
+    let start = [100.3, 150.2];
+    let dir = 12f64.to_radians();
+    let at = |s: f64| [start[0] + s * dir.cos(), start[1] + s * dir.sin()];
+    let draw = |dim: u8| {
+        let mut img = dark(400, 300);
+        draw_fibre(&mut img, &[at(0.0), at(70.0)], 4.0, 200);
+        draw_fibre(&mut img, &[at(70.0), at(85.0)], 3.0, dim);
+        draw_fibre(&mut img, &[at(85.0), at(len)], 4.0, 200);
+        img
+    };
+    let r = analyze(&draw(40), &p);
+    assert_eq!(r.objects.len(), 1, "{:?}", r.objects);
+    let o = &r.objects[0];
+    assert_eq!(o.id, 0);
+    let length = o.length_um.unwrap() / UM;
+    assert!((length - len).abs() < 2.0, "length {length} vs {len}");
+    // 1.32 mm is too short for the grasp (needs l_min + 2 e_min = 1.75 mm).
+    assert_eq!(o.status, Status::TooShort);
+
+    assert!(analyze(&draw(12), &p).objects.is_empty());
+    let off = AnalysisParams {
+        tip_bridge_um: 0.0,
+        ..params()
+    };
+    assert!(analyze(&draw(40), &off).objects.is_empty());
+}
+
+#[test]
 fn statuses_follow_the_contracts_precedence() {
     let p = params();
     let mut img = dark(1200, 900);
