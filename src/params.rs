@@ -119,6 +119,10 @@ pub struct AnalysisParams {
     pub double_width_ratio: f64,
     /// ... and at least this long (µm) marks two fibres side by side: `overlapping`.
     pub double_width_min_um: f64,
+    /// ... or two adjacent stretches this long (µm) whose median widths
+    /// differ by `double_width_ratio`: one fibre going on alone beside the
+    /// pair, wherever the object's median falls; 0 turns this part off.
+    pub double_width_step_um: f64,
     /// No single fibre is wider than this (µm): a stretch of at least
     /// `double_width_min_um` whose half-maximum width exceeds it is two fibres.
     pub fibre_width_max_um: f64,
@@ -151,6 +155,7 @@ impl Default for AnalysisParams {
             alpha_min_deg: 145.0,
             double_width_ratio: 1.5,
             double_width_min_um: 150.0,
+            double_width_step_um: 200.0,
             fibre_width_max_um: 80.0,
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
@@ -195,6 +200,8 @@ pub struct PixelParams {
     pub double_width_ratio: f64,
     /// Minimum double-width stretch (px).
     pub double_width_min: f64,
+    /// Adjacent stretches of the step test (px).
+    pub double_width_step: f64,
     /// Widest single fibre (px).
     pub fibre_width_max: f64,
     /// Longest dim stretch bridged to a cut-off tip (px).
@@ -290,6 +297,7 @@ impl AnalysisParams {
             ));
         }
         non_negative("double_width_min_um", self.double_width_min_um)?;
+        non_negative("double_width_step_um", self.double_width_step_um)?;
         positive("fibre_width_max_um", self.fibre_width_max_um)?;
         non_negative("tip_bridge_um", self.tip_bridge_um)?;
         if !(self.tip_bridge_contrast.is_finite()
@@ -327,6 +335,7 @@ impl AnalysisParams {
             alpha_min_deg: self.alpha_min_deg,
             double_width_ratio: self.double_width_ratio,
             double_width_min: px(self.double_width_min_um),
+            double_width_step: px(self.double_width_step_um),
             fibre_width_max: px(self.fibre_width_max_um),
             tip_bridge: px(self.tip_bridge_um),
             tip_bridge_contrast: self.tip_bridge_contrast,

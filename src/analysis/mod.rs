@@ -382,12 +382,14 @@ impl BlobContext<'_> {
         let double = width::has_double_width(
             core,
             spacing,
-            pp.double_width_ratio,
-            pp.double_width_min,
-            pp.fibre_width_max,
+            &width::DoubleWidth {
+                ratio: pp.double_width_ratio,
+                min_len: pp.double_width_min,
+                step_len: pp.double_width_step,
+                max_width: pp.fibre_width_max,
+            },
         );
         sw.lap("width");
-
         let um = |px: f64| px * self.um_per_px();
         let length = line.length();
         let f_max = outline_f_max(&smoothed, &profile, width_px, &line)

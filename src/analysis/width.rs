@@ -204,46 +204,92 @@ pub fn median(v: &[f64]) -> Option<f64> {
     })
 }
 
+/// The rule of [`has_double_width`], in pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct DoubleWidth {
+    /// How many times wider (or narrower) a stretch must be.
+    pub ratio: f64,
+    /// The stretch compared with the profile's median (px).
+    pub min_len: f64,
+    /// Each of two adjacent stretches compared with each other (px); 0: off.
+    pub step_len: f64,
+    /// No single fibre is wider (px).
+    pub max_width: f64,
+}
+
 /// Whether a width profile (samples `spacing` px apart) shows more than one
-/// fibre: a window of `min_len` px along it whose median width is at least
-/// `ratio` times the profile's median, or at most the median / `ratio` (the
-/// pair covers most of the object and one fibre goes on alone), or wider
-/// than `max_width`, which no single fibre is.
+/// fibre:
+/// - a window of `min_len` px along it whose median width is at least
+///   `ratio` times the profile's median, or at most the median / `ratio`
+///   (the pair covers most of the object and one fibre goes on alone);
+/// - two adjacent windows of `step_len` px whose medians differ by `ratio`:
+///   where one fibre of a pair ends, the width steps down and stays down,
+///   whether the object's median is the pair's width, the single fibre's, or
+///   in between (a pair along half the object);
+/// - or a window of `min_len` px wider than `max_width`, which no single
+///   fibre is.
 ///
 /// Medians over windows rather than single samples, so that a few noisy
 /// samples do not make a stretch; a window's median is wide when more than
-/// half of it is.
+/// half of it is. A single fibre's own variation is slow and its dim
+/// twisted stretches short, so neither makes two long plateaus.
 ///
 /// ```
-/// use fibregrasp::analysis::width::has_double_width;
+/// use fibregrasp::analysis::width::{has_double_width, DoubleWidth};
+/// let rule = DoubleWidth { ratio: 1.6, min_len: 15.0, step_len: 0.0, max_width: 10.0 };
 /// let mut p = vec![3.0; 100];
 /// for v in &mut p[40..60] { *v = 6.0; }
-/// assert!(has_double_width(&p, 1.0, 1.6, 15.0, 10.0));
-/// assert!(!has_double_width(&p, 1.0, 1.6, 45.0, 10.0));
-/// assert!(!has_double_width(&vec![3.0; 100], 1.0, 1.6, 15.0, 10.0));
+/// assert!(has_double_width(&p, 1.0, &rule));
+/// assert!(!has_double_width(&p, 1.0, &DoubleWidth { min_len: 45.0, ..rule }));
+/// assert!(!has_double_width(&vec![3.0; 100], 1.0, &rule));
 /// // Uniformly wider than any single fibre.
-/// assert!(has_double_width(&vec![9.0; 100], 1.0, 1.6, 15.0, 8.0));
+/// assert!(has_double_width(&vec![9.0; 100], 1.0, &DoubleWidth { max_width: 8.0, ..rule }));
+/// // A pair along half the object: the median is neither width, only the
+/// // step between the halves shows it.
+/// let half: Vec<f64> = (0..100).map(|i| if i < 50 { 3.0 } else { 4.9 }).collect();
+/// assert!(!has_double_width(&half, 1.0, &rule));
+/// assert!(has_double_width(&half, 1.0, &DoubleWidth { step_len: 20.0, ..rule }));
+/// // A narrow stretch shorter than the step's windows is no step.
+/// for v in &mut p[40..60] { *v = 1.8; }
+/// assert!(!has_double_width(&p, 1.0, &DoubleWidth { min_len: 45.0, step_len: 45.0, ..rule }));
 /// ```
-pub fn has_double_width(
-    profile: &[f64],
-    spacing: f64,
-    ratio: f64,
-    min_len: f64,
-    max_width: f64,
-) -> bool {
+pub fn has_double_width(profile: &[f64], spacing: f64, rule: &DoubleWidth) -> bool {
     let Some(med) = median(profile) else {
         return false;
     };
-    let n = ((min_len / spacing.max(1e-9)).round() as usize).max(1);
-    if profile.len() < n {
+    let samples = |len: f64| ((len / spacing.max(1e-9)).round() as usize).max(1);
+    let window_medians = |n: usize| -> Vec<f64> {
+        let mut window = Vec::with_capacity(n);
+        profile
+            .windows(n)
+            .map(|w| {
+                window.clear();
+                window.extend_from_slice(w);
+                median(&window).unwrap_or(med)
+            })
+            .collect()
+    };
+    let ratio = rule.ratio;
+    let n = samples(rule.min_len);
+    if profile.len() >= n
+        && window_medians(n)
+            .iter()
+            .any(|&m| m >= ratio * med || m * ratio <= med || m > rule.max_width)
+    {
+        return true;
+    }
+    if rule.step_len <= 0.0 {
         return false;
     }
-    let mut window = Vec::with_capacity(n);
-    profile.windows(n).any(|w| {
-        window.clear();
-        window.extend_from_slice(w);
-        let m = median(&window).unwrap_or(med);
-        m >= ratio * med || m * ratio <= med || m > max_width
+    // Adjacent windows, one sample apart.
+    let n = samples(rule.step_len).max(2);
+    if profile.len() < 2 * n + 1 {
+        return false;
+    }
+    let m = window_medians(n);
+    (0..m.len() - n - 1).any(|i| {
+        let (a, b) = (m[i], m[i + n + 1]);
+        a >= ratio * b || b >= ratio * a
     })
 }
 
