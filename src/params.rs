@@ -123,6 +123,9 @@ pub struct AnalysisParams {
     /// differ by `double_width_ratio`: one fibre going on alone beside the
     /// pair, wherever the object's median falls; 0 turns this part off.
     pub double_width_step_um: f64,
+    /// ... or by this ratio, where the narrower of the two is not dim (a
+    /// twisted stretch is narrower and darker).
+    pub double_width_step_ratio: f64,
     /// No single fibre is wider than this (µm): a stretch of at least
     /// `double_width_min_um` whose half-maximum width exceeds it is two fibres.
     pub fibre_width_max_um: f64,
@@ -156,6 +159,7 @@ impl Default for AnalysisParams {
             double_width_ratio: 1.5,
             double_width_min_um: 150.0,
             double_width_step_um: 200.0,
+            double_width_step_ratio: 1.4,
             fibre_width_max_um: 80.0,
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
@@ -202,6 +206,8 @@ pub struct PixelParams {
     pub double_width_min: f64,
     /// Adjacent stretches of the step test (px).
     pub double_width_step: f64,
+    /// The step test's ratio where the narrow stretch is not dim.
+    pub double_width_step_ratio: f64,
     /// Widest single fibre (px).
     pub fibre_width_max: f64,
     /// Longest dim stretch bridged to a cut-off tip (px).
@@ -298,6 +304,18 @@ impl AnalysisParams {
         }
         non_negative("double_width_min_um", self.double_width_min_um)?;
         non_negative("double_width_step_um", self.double_width_step_um)?;
+        if !(self.double_width_step_ratio.is_finite()
+            && self.double_width_step_ratio > 1.0
+            && self.double_width_step_ratio <= self.double_width_ratio)
+        {
+            return Err(ParamError::new(
+                "double_width_step_ratio",
+                format!(
+                    "must be greater than 1 and at most double_width_ratio ({}), got {}",
+                    self.double_width_ratio, self.double_width_step_ratio
+                ),
+            ));
+        }
         positive("fibre_width_max_um", self.fibre_width_max_um)?;
         non_negative("tip_bridge_um", self.tip_bridge_um)?;
         if !(self.tip_bridge_contrast.is_finite()
@@ -336,6 +354,7 @@ impl AnalysisParams {
             double_width_ratio: self.double_width_ratio,
             double_width_min: px(self.double_width_min_um),
             double_width_step: px(self.double_width_step_um),
+            double_width_step_ratio: self.double_width_step_ratio,
             fibre_width_max: px(self.fibre_width_max_um),
             tip_bridge: px(self.tip_bridge_um),
             tip_bridge_contrast: self.tip_bridge_contrast,

@@ -369,7 +369,7 @@ impl BlobContext<'_> {
 
         // The half-maximum width across the refined centreline, and the
         // double-width test on it.
-        let hm = width::half_max_widths(
+        let (hm, peaks) = width::half_max_profile(
             smoothed.points(),
             sample,
             self.background,
@@ -377,15 +377,18 @@ impl BlobContext<'_> {
             width_px / 2.0 + 1.5,
             2.0 * width_px + 4.0,
         );
-        let core = &hm[skip.min(hm.len() / 4)..hm.len() - skip.min(hm.len() / 4)];
+        let trim = skip.min(hm.len() / 4);
+        let core = &hm[trim..hm.len() - trim];
         let width_hm = width::median(core).unwrap_or(width_px);
         let double = width::has_double_width(
             core,
+            &peaks[trim..peaks.len() - trim],
             spacing,
             &width::DoubleWidth {
                 ratio: pp.double_width_ratio,
                 min_len: pp.double_width_min,
                 step_len: pp.double_width_step,
+                step_ratio: pp.double_width_step_ratio,
                 max_width: pp.fibre_width_max,
             },
         );

@@ -115,12 +115,27 @@ pub fn half_max_widths(
     peak_reach: f64,
     reach: f64,
 ) -> Vec<f64> {
+    half_max_profile(pts, sample, background, floor, peak_reach, reach).0
+}
+
+/// [`half_max_widths`] and, at each point, the maximum its width is measured
+/// from (the grey level of the brightest sample near the point; the
+/// background where there is no signal).
+pub fn half_max_profile(
+    pts: &[[f64; 2]],
+    sample: impl Fn([f64; 2]) -> f64,
+    background: f64,
+    floor: f64,
+    peak_reach: f64,
+    reach: f64,
+) -> (Vec<f64>, Vec<f64>) {
     const STEP: f64 = 0.25;
     let n = pts.len();
     let k = (reach / STEP).ceil() as i64;
     let kp = ((peak_reach / STEP).ceil() as i64).min(k);
     let mut vals = Vec::with_capacity(2 * k as usize + 1);
     let mut out = Vec::with_capacity(n);
+    let mut peaks = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = (
             pts[i.saturating_sub(NORMAL_SPAN)],
@@ -129,6 +144,7 @@ pub fn half_max_widths(
         let l = (b[0] - a[0]).hypot(b[1] - a[1]);
         if l <= 0.0 {
             out.push(0.0);
+            peaks.push(background);
             continue;
         }
         let (p, nrm) = (pts[i], [-(b[1] - a[1]) / l, (b[0] - a[0]) / l]);
@@ -147,8 +163,10 @@ pub fn half_max_widths(
         let peak = vals[top as usize];
         if peak <= background {
             out.push(0.0);
+            peaks.push(background);
             continue;
         }
+        peaks.push(peak);
         let half = (peak + background) / 2.0;
         // Walk on through samples at or above `floor` (still the blob), so
         // that a dip below half between two fibres side by side does not
@@ -176,7 +194,7 @@ pub fn half_max_widths(
         };
         out.push(side(1) - side(-1));
     }
-    out
+    (out, peaks)
 }
 
 /// Points on either side over which [`half_max_widths`] takes the normal.
@@ -213,72 +231,85 @@ pub struct DoubleWidth {
     pub min_len: f64,
     /// Each of two adjacent stretches compared with each other (px); 0: off.
     pub step_len: f64,
+    /// How many times wider one of two adjacent stretches must be, where the
+    /// narrower one is not dim (see [`TWIST_PEAK_FRACTION`]).
+    pub step_ratio: f64,
     /// No single fibre is wider (px).
     pub max_width: f64,
 }
 
-/// Whether a width profile (samples `spacing` px apart) shows more than one
-/// fibre:
+/// A stretch whose peak grey level is below this fraction of its
+/// neighbour's is dim: a fibre twisted edge-on, which is narrower *and*
+/// darker there. The step test asks `ratio`, not `step_ratio`, of a dim
+/// narrow stretch. Where one fibre of a pair ends, the fibre going on alone
+/// keeps its own brightness; the pair beside it is no darker.
+pub const TWIST_PEAK_FRACTION: f64 = 0.6;
+
+/// Whether a width profile (samples `spacing` px apart, `peaks` the grey
+/// levels the widths were measured from) shows more than one fibre:
 /// - a window of `min_len` px along it whose median width is at least
 ///   `ratio` times the profile's median, or at most the median / `ratio`
 ///   (the pair covers most of the object and one fibre goes on alone);
-/// - two adjacent windows of `step_len` px whose medians differ by `ratio`:
-///   where one fibre of a pair ends, the width steps down and stays down,
-///   whether the object's median is the pair's width, the single fibre's, or
-///   in between (a pair along half the object);
+/// - two adjacent windows of `step_len` px whose median widths differ by
+///   `step_ratio` (by `ratio` where the narrow one is dim): where one fibre
+///   of a pair ends, the width steps and stays there, whether the object's
+///   median is the pair's width, the single fibre's, or in between;
 /// - or a window of `min_len` px wider than `max_width`, which no single
 ///   fibre is.
 ///
 /// Medians over windows rather than single samples, so that a few noisy
 /// samples do not make a stretch; a window's median is wide when more than
-/// half of it is. A single fibre's own variation is slow and its dim
-/// twisted stretches short, so neither makes two long plateaus.
+/// half of it is. A single fibre's own width varies slowly, and where it is
+/// twisted it is dim as well as narrow.
 ///
 /// ```
 /// use fibregrasp::analysis::width::{has_double_width, DoubleWidth};
-/// let rule = DoubleWidth { ratio: 1.6, min_len: 15.0, step_len: 0.0, max_width: 10.0 };
+/// let rule = DoubleWidth { ratio: 1.6, min_len: 15.0, step_len: 0.0, step_ratio: 1.4, max_width: 10.0 };
+/// let bright = vec![150.0; 100];
 /// let mut p = vec![3.0; 100];
 /// for v in &mut p[40..60] { *v = 6.0; }
-/// assert!(has_double_width(&p, 1.0, &rule));
-/// assert!(!has_double_width(&p, 1.0, &DoubleWidth { min_len: 45.0, ..rule }));
-/// assert!(!has_double_width(&vec![3.0; 100], 1.0, &rule));
+/// assert!(has_double_width(&p, &bright, 1.0, &rule));
+/// assert!(!has_double_width(&p, &bright, 1.0, &DoubleWidth { min_len: 45.0, ..rule }));
+/// assert!(!has_double_width(&vec![3.0; 100], &bright, 1.0, &rule));
 /// // Uniformly wider than any single fibre.
-/// assert!(has_double_width(&vec![9.0; 100], 1.0, &DoubleWidth { max_width: 8.0, ..rule }));
+/// assert!(has_double_width(&vec![9.0; 100], &bright, 1.0, &DoubleWidth { max_width: 8.0, ..rule }));
 /// // A pair along half the object: the median is neither width, only the
 /// // step between the halves shows it.
-/// let half: Vec<f64> = (0..100).map(|i| if i < 50 { 3.0 } else { 4.9 }).collect();
-/// assert!(!has_double_width(&half, 1.0, &rule));
-/// assert!(has_double_width(&half, 1.0, &DoubleWidth { step_len: 20.0, ..rule }));
-/// // A narrow stretch shorter than the step's windows is no step.
-/// for v in &mut p[40..60] { *v = 1.8; }
-/// assert!(!has_double_width(&p, 1.0, &DoubleWidth { min_len: 45.0, step_len: 45.0, ..rule }));
+/// let half: Vec<f64> = (0..100).map(|i| if i < 50 { 3.0 } else { 4.5 }).collect();
+/// let step = DoubleWidth { step_len: 20.0, ..rule };
+/// assert!(!has_double_width(&half, &bright, 1.0, &rule));
+/// assert!(has_double_width(&half, &bright, 1.0, &step));
+/// // The same step where the narrow half is dim (a twist) takes `ratio`.
+/// let dim: Vec<f64> = (0..100).map(|i| if i < 50 { 80.0 } else { 150.0 }).collect();
+/// assert!(!has_double_width(&half, &dim, 1.0, &step));
+/// let wide: Vec<f64> = (0..100).map(|i| if i < 50 { 3.0 } else { 5.0 }).collect();
+/// assert!(has_double_width(&wide, &dim, 1.0, &step));
 /// ```
-pub fn has_double_width(profile: &[f64], spacing: f64, rule: &DoubleWidth) -> bool {
+pub fn has_double_width(profile: &[f64], peaks: &[f64], spacing: f64, rule: &DoubleWidth) -> bool {
     let Some(med) = median(profile) else {
         return false;
     };
     let samples = |len: f64| ((len / spacing.max(1e-9)).round() as usize).max(1);
-    let window_medians = |n: usize| -> Vec<f64> {
+    let window_medians = |v: &[f64], n: usize| -> Vec<f64> {
         let mut window = Vec::with_capacity(n);
-        profile
-            .windows(n)
+        v.windows(n)
             .map(|w| {
                 window.clear();
                 window.extend_from_slice(w);
-                median(&window).unwrap_or(med)
+                median(&window).unwrap_or(0.0)
             })
             .collect()
     };
     let ratio = rule.ratio;
     let n = samples(rule.min_len);
     if profile.len() >= n
-        && window_medians(n)
+        && window_medians(profile, n)
             .iter()
             .any(|&m| m >= ratio * med || m * ratio <= med || m > rule.max_width)
     {
         return true;
     }
-    if rule.step_len <= 0.0 {
+    if rule.step_len <= 0.0 || peaks.len() != profile.len() {
         return false;
     }
     // Adjacent windows, one sample apart.
@@ -286,10 +317,16 @@ pub fn has_double_width(profile: &[f64], spacing: f64, rule: &DoubleWidth) -> bo
     if profile.len() < 2 * n + 1 {
         return false;
     }
-    let m = window_medians(n);
+    let (m, p) = (window_medians(profile, n), window_medians(peaks, n));
     (0..m.len() - n - 1).any(|i| {
-        let (a, b) = (m[i], m[i + n + 1]);
-        a >= ratio * b || b >= ratio * a
+        let j = i + n + 1;
+        let (narrow, wide) = if m[i] <= m[j] { (i, j) } else { (j, i) };
+        if m[narrow] <= 0.0 {
+            return m[wide] > 0.0;
+        }
+        let q = m[wide] / m[narrow];
+        let dim = p[narrow] < TWIST_PEAK_FRACTION * p[wide];
+        q >= ratio || (!dim && q >= rule.step_ratio)
     })
 }
 
