@@ -168,6 +168,30 @@ fn a_tip_cut_off_by_a_dim_stretch_is_still_the_fibres() {
 }
 
 #[test]
+fn a_pair_side_by_side_along_half_the_object_is_overlapping() {
+    // A straight fibre 250 px long and 4 px wide; a second one, as wide,
+    // lies beside it 1.8 px off its axis along its first half. The object's
+    // median width falls between the pair's 5.8 px and the single 4 px, so
+    // no stretch is 1.5 times the median: only the step shows the pair.
+    let len = 250.0;
+    let start = [100.3, 150.2];
+    let dir = 12f64.to_radians();
+    let (c, s) = (dir.cos(), dir.sin());
+    let at = |t: f64, off: f64| [start[0] + t * c - off * s, start[1] + t * s + off * c];
+    let mut img = dark(500, 300);
+    draw_fibre(&mut img, &[at(0.0, 0.0), at(len, 0.0)], 4.0, 200);
+    draw_fibre(&mut img, &[at(0.0, 1.8), at(len / 2.0, 1.8)], 4.0, 200);
+    let r = analyze(&img, &params());
+    assert_eq!(statuses(&r), vec![Status::Overlapping], "{:?}", r.objects);
+    let no_step = AnalysisParams {
+        double_width_step_um: 0.0,
+        ..params()
+    };
+    let r = analyze(&img, &no_step);
+    assert_eq!(statuses(&r), vec![Status::Graspable], "{:?}", r.objects);
+}
+
+#[test]
 fn a_fibre_cut_into_pieces_shorter_than_l_min_is_still_one_fibre() {
     // A straight fibre 120 px (1.32 mm) long, dim from 70 to 85 px: both
     // pieces (70 px and 35 px) are below L_min (1 mm = 90.9 px), together
