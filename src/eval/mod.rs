@@ -93,6 +93,10 @@ pub struct Tally {
     pub expected: usize,
     /// Expected fibres not detected.
     pub not_detected: usize,
+    /// Expected fibres of 1 mm or more (not fines).
+    pub expected_long: usize,
+    /// Of those, not detected.
+    pub not_detected_long: usize,
     /// Expected fibres cut.
     pub cut: usize,
     /// Expected fibres cut near their ends only.
@@ -138,6 +142,8 @@ impl Tally {
         self.long_fibres += o.long_fibres;
         self.expected += o.expected;
         self.not_detected += o.not_detected;
+        self.expected_long += o.expected_long;
+        self.not_detected_long += o.not_detected_long;
         self.cut += o.cut;
         self.cut_in_tip += o.cut_in_tip;
         self.fused += o.fused;
@@ -217,10 +223,13 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
             continue;
         }
         t.expected += 1;
+        let long = f.kind != crate::synth::FibreKind::Fine;
+        t.expected_long += long as usize;
         let truth_status = f.oracle.status;
         let primary_status = m.primary.map(|o| result.objects[o].status);
         if !m.detected {
             t.not_detected += 1;
+            t.not_detected_long += long as usize;
             t.cases.push(case(
                 CaseKind::Missed,
                 Some(f.id),
@@ -584,6 +593,9 @@ impl From<Confusion> for Decision {
 pub struct Detection {
     /// Expected fibres not detected (%).
     pub not_detected_pct: f64,
+    /// Expected fibres of 1 mm or more not detected (%): fines (below L_min,
+    /// trash on their own) left out, as the paper counts fibres.
+    pub not_detected_long_pct: f64,
     /// Expected fibres cut (%).
     pub cut_pct: f64,
     /// Expected fibres cut near their ends only (%).
@@ -696,6 +708,7 @@ impl Report {
             expected_objects: e,
             detection: Detection {
                 not_detected_pct: percent(t.not_detected, e),
+                not_detected_long_pct: percent(t.not_detected_long, t.expected_long),
                 cut_pct: percent(t.cut, e),
                 cut_in_tip_pct: percent(t.cut_in_tip, e),
                 fused_pct: percent(t.fused, e),
@@ -859,8 +872,8 @@ impl std::fmt::Display for Report {
         writeln!(f, "\nFibre detection (Table 2)")?;
         writeln!(
             f,
-            "  not detected   {:6.2} %  ({})",
-            d.not_detected_pct, d.not_detected
+            "  not detected   {:6.2} %  ({}); fibres of 1 mm or more only: {:.2} %",
+            d.not_detected_pct, d.not_detected, d.not_detected_long_pct
         )?;
         writeln!(f, "  cut            {:6.2} %  ({})", d.cut_pct, d.cut)?;
         writeln!(
@@ -1040,11 +1053,46 @@ mod tests {
     }
 
     #[test]
+    fn a_missed_fine_counts_as_not_detected_but_not_as_a_missed_long_fibre() {
+        // A fine 250 µm long across the middle of a long fibre: one blob,
+        // overlapping. The object's skeleton runs along the long fibre only.
+        let s = spec();
+        let mut l = Layout::empty(&s);
+        l.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[LONE.0, LONE.1],
+            3.0,
+            150.0,
+        ));
+        l.fibres.push(FibreShape::along(
+            FibreKind::Fine,
+            &[[225.0, 288.0], [225.0, 311.0]],
+            3.0,
+            150.0,
+        ));
+        let t = render_layout(&s, &l, 0, 0).truth;
+        assert!(t.fibres.iter().all(|f| f.oracle.object));
+        let long = &t.fibres[0];
+        let r = result(vec![object(
+            0,
+            &long.centreline_px,
+            Status::Overlapping,
+            None,
+        )]);
+        let rep = Report::new(tally_scene("s", &t, &r), Strictness::Targets);
+        assert_eq!(rep.expected_objects, 2);
+        assert_eq!(rep.detection.not_detected, 1);
+        assert_eq!(rep.detection.not_detected_pct, 50.0);
+        assert_eq!(rep.detection.not_detected_long_pct, 0.0);
+    }
+
+    #[test]
     fn no_objects_means_missed_and_a_false_negative() {
         let t = truth_of(&[LONE]);
         let rep = Report::new(tally_scene("s", &t, &result(vec![])), Strictness::Targets);
         assert_eq!(rep.detection.not_detected, 1);
         assert_eq!(rep.detection.not_detected_pct, 100.0);
+        assert_eq!(rep.detection.not_detected_long_pct, 100.0);
         assert_eq!(rep.graspability.confusion.fn_, 1);
         assert_eq!(rep.cases[0].kind, CaseKind::Missed);
         assert!(!rep.all_met());
