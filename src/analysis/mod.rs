@@ -142,7 +142,7 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     // from its main piece, and every piece belongs to one object at most.
     cut_candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     for (b, _, hull) in cut_candidates {
-        if absorbed[b] {
+        if absorbed[b] || !could_bridge_to_l_min(&lab, b, &pp) {
             continue;
         }
         let (obj, tips) = ctx.inspect(b, &hull, false, &mut sw);
@@ -191,6 +191,26 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
             stages: sw.stages,
         },
     }
+}
+
+/// Whether some other blob lies within `tip_bridge` of blob `b`'s bounding
+/// box such that the box around both is long enough for L_min: a cheap
+/// test that spares the inspection of pieces with nothing to bridge to.
+fn could_bridge_to_l_min(lab: &Labelling, b: usize, pp: &PixelParams) -> bool {
+    let [x0, y0, x1, y1] = lab.blobs[b].bbox.map(|v| v as f64);
+    lab.blobs.iter().enumerate().any(|(q, other)| {
+        if q == b {
+            return false;
+        }
+        let [u0, v0, u1, v1] = other.bbox.map(|v| v as f64);
+        let gap_x = (u0 - x1).max(x0 - u1).max(0.0);
+        let gap_y = (v0 - y1).max(y0 - v1).max(0.0);
+        if gap_x.hypot(gap_y) > pp.tip_bridge + 1.0 {
+            return false;
+        }
+        let (w, h) = (x1.max(u1) - x0.min(u0), y1.max(v1) - y0.min(v0));
+        w.hypot(h) + PIXEL_EXTENT >= pp.l_min
+    })
 }
 
 /// The histogram of every fourth row: enough for the triangle threshold and

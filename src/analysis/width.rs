@@ -290,22 +290,19 @@ pub fn has_double_width(profile: &[f64], peaks: &[f64], spacing: f64, rule: &Dou
         return false;
     };
     let samples = |len: f64| ((len / spacing.max(1e-9)).round() as usize).max(1);
-    let window_medians = |v: &[f64], n: usize| -> Vec<f64> {
-        let mut window = Vec::with_capacity(n);
-        v.windows(n)
-            .map(|w| {
-                window.clear();
-                window.extend_from_slice(w);
-                median(&window).unwrap_or(0.0)
-            })
-            .collect()
+    let mut buf = Vec::new();
+    let mut window_median = |w: &[f64]| -> f64 {
+        buf.clear();
+        buf.extend_from_slice(w);
+        median_in_place(&mut buf)
     };
     let ratio = rule.ratio;
     let n = samples(rule.min_len);
     if profile.len() >= n
-        && window_medians(profile, n)
-            .iter()
-            .any(|&m| m >= ratio * med || m * ratio <= med || m > rule.max_width)
+        && profile.windows(n).any(|w| {
+            let m = window_median(w);
+            m >= ratio * med || m * ratio <= med || m > rule.max_width
+        })
     {
         return true;
     }
@@ -317,7 +314,7 @@ pub fn has_double_width(profile: &[f64], peaks: &[f64], spacing: f64, rule: &Dou
     if profile.len() < 2 * n + 1 {
         return false;
     }
-    let (m, p) = (window_medians(profile, n), window_medians(peaks, n));
+    let m: Vec<f64> = profile.windows(n).map(&mut window_median).collect();
     (0..m.len() - n - 1).any(|i| {
         let j = i + n + 1;
         let (narrow, wide) = if m[i] <= m[j] { (i, j) } else { (j, i) };
@@ -325,9 +322,33 @@ pub fn has_double_width(profile: &[f64], peaks: &[f64], spacing: f64, rule: &Dou
             return m[wide] > 0.0;
         }
         let q = m[wide] / m[narrow];
-        let dim = p[narrow] < TWIST_PEAK_FRACTION * p[wide];
-        q >= ratio || (!dim && q >= rule.step_ratio)
+        if q >= ratio {
+            return true;
+        }
+        if q < rule.step_ratio {
+            return false;
+        }
+        // Only now the brightness: is the narrow stretch a dim twist?
+        let mut peak = |k: usize| window_median(&peaks[k..k + n]);
+        peak(narrow) >= TWIST_PEAK_FRACTION * peak(wide)
     })
+}
+
+/// The median of `v`, reordering it: [`median`] without its copy and sort
+/// (a selection, linear on average); the same value.
+fn median_in_place(v: &mut [f64]) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let (left, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let hi = *mid;
+    if n % 2 == 1 {
+        hi
+    } else {
+        let lo = left.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo + hi) / 2.0
+    }
 }
 
 #[cfg(test)]
@@ -352,6 +373,20 @@ mod tests {
                 }
             }
             assert!((distance_to_background(&b, w, h, c) - want).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn median_in_place_is_the_median() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..500 {
+            let n = rng.gen_range(1..40);
+            let v: Vec<f64> = (0..n)
+                .map(|_| (rng.gen_range(0..20) as f64) / 4.0)
+                .collect();
+            let mut w = v.clone();
+            assert_eq!(median_in_place(&mut w), median(&v).unwrap(), "{v:?}");
         }
     }
 
