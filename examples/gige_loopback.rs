@@ -72,8 +72,11 @@ fn opts() -> Result<Opts, String> {
     Ok(o)
 }
 
+/// Thread id → (name, utime + stime in seconds).
+type ThreadTimes = BTreeMap<u32, (String, f64)>;
+
 /// (utime + stime) in seconds and the name of every thread of this process.
-fn thread_times() -> BTreeMap<u32, (String, f64)> {
+fn thread_times() -> ThreadTimes {
     let mut out = BTreeMap::new();
     let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
         return out;
@@ -178,7 +181,7 @@ fn main() {
         .spawn(move || {
             tid_tx.send(own_tid()).ok();
             let mut source = GigeSource::new(cfg).expect("valid configuration");
-            let mut first: Option<(Instant, BTreeMap<u32, (String, f64)>)> = None;
+            let mut first: Option<(Instant, ThreadTimes)> = None;
             let mut frames = 0u64;
             let mut dropped = 0u64;
             let mut last_report = Instant::now();

@@ -85,16 +85,19 @@ impl SceneMatch {
     }
 }
 
+/// The skeleton pixels in one grid cell: (object index, pixel position).
+type Cell = Vec<(usize, [f64; 2])>;
+
 /// Skeleton pixels bucketed on a grid of 4 px cells.
 struct Grid {
-    cells: HashMap<(i64, i64), Vec<(usize, [f64; 2])>>,
+    cells: HashMap<(i64, i64), Cell>,
 }
 
 const CELL: f64 = 4.0;
 
 impl Grid {
     fn new(result: &AnalysisResult) -> Self {
-        let mut cells: HashMap<(i64, i64), Vec<(usize, [f64; 2])>> = HashMap::new();
+        let mut cells: HashMap<(i64, i64), Cell> = HashMap::new();
         for (o, obj) in result.objects.iter().enumerate() {
             for p in &obj.skeleton_px {
                 let q = [p[0] as f64, p[1] as f64];

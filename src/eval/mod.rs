@@ -739,10 +739,9 @@ impl Report {
 
     fn check(&self, s: Strictness) -> Vec<TargetCheck> {
         let small = s == Strictness::SmallSet;
-        // (figure, paper, value, at_most?, target, small-set bound)
         let grasp_mean = (self.grasp_points_um.n > 0).then_some(self.grasp_points_um.mean);
         let rot = self.rotation.as_ref();
-        let rows: Vec<(&str, &str, Option<f64>, bool, f64, f64)> = vec![
+        let rows: Vec<TargetRow> = vec![
             (
                 "not detected %",
                 "0.3",
@@ -856,6 +855,10 @@ impl Report {
             .collect()
     }
 }
+
+/// One row of the target table: (figure, paper, value, at_most?, target,
+/// small-set bound).
+type TargetRow<'a> = (&'a str, &'a str, Option<f64>, bool, f64, f64);
 
 fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".to_string(), |x| format!("{x:.digits$}"))

@@ -171,9 +171,8 @@ fn full_manta_frames_arrive_byte_identical_over_gvsp() {
     }
     assert_eq!(source.state(), SourceState::Running);
     assert_eq!(stats["frames"], 6);
-    assert_eq!(
+    assert!(
         stats["stream"]["completed"].as_u64().unwrap() >= 6,
-        true,
         "{stats}"
     );
     eprintln!("full frames: {stats}");

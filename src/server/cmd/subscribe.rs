@@ -75,11 +75,12 @@ impl Subscribe {
                     }
                     Err(RecvError::Closed) => return Ok(()),
                 },
-                incoming = conn.read() => match incoming? {
-                    Incoming::Closed => return Ok(()),
+                incoming = conn.read() => {
                     // The stream is one-way: further requests are ignored.
-                    _ => {}
-                },
+                    if incoming? == Incoming::Closed {
+                        return Ok(());
+                    }
+                }
                 _ = shutdown.recv() => {
                     let line = "{\"ok\":true,\"event\":\"shutdown\",\"message\":\"the service is stopping\"}";
                     let _ = tokio::time::timeout(Duration::from_millis(200), conn.write_line(line)).await;

@@ -85,7 +85,7 @@ unsafe extern "C" fn fill(
     // simulator fills; the writable size is the payload the simulator
     // checked the buffer against before calling us: width × height × bytes
     // per pixel, from the image fields it has just set.
-    let dst = aravis_sys::arv_buffer_get_data(buffer, std::ptr::null_mut()) as *mut u8;
+    let dst = aravis_sys::arv_buffer_get_data(buffer, std::ptr::null_mut());
     let (w, h) = (
         aravis_sys::arv_buffer_get_image_width(buffer),
         aravis_sys::arv_buffer_get_image_height(buffer),
