@@ -70,20 +70,9 @@ fn frame(fibres: &[Vec<[f64; 2]>], m: &Rigid) -> AnalysisResult {
                     }
                 }
             }
-            FibreObject {
-                id: i as u32,
-                status: [Status::Graspable, Status::NoGraspPoints, Status::TooClose][i % 3],
-                bbox_px: [0, 0, 0, 0],
-                area_px: 3 * px.len() as u32,
-                skeleton_px: px,
-                length_um: None,
-                curl: None,
-                clearance_um: None,
-                width_um: None,
-                grasp: None,
-                track_id: None,
-                stable_frames: None,
-            }
+            let status = [Status::Graspable, Status::NoGraspPoints, Status::TooClose][i % 3];
+            let area = 3 * px.len() as u32;
+            FibreObject::new(i as u32, status, [0, 0, 0, 0], area, px)
         })
         .collect();
     AnalysisResult {

@@ -133,6 +133,46 @@ pub struct FibreObject {
     pub stable_frames: Option<u64>,
 }
 
+impl FibreObject {
+    /// An object with what every blob has — its id, verdict, box, area and
+    /// skeleton — and no measurements yet: `length_um`, `curl`,
+    /// `clearance_um`, `width_um` and `grasp` are `None` (written as `null`),
+    /// and so are `track_id` and `stable_frames` (left out of the document
+    /// until a tracker sets them). Set the measurements that apply afterwards,
+    /// or with `FibreObject { grasp: Some(g), ..FibreObject::new(..) }`.
+    ///
+    /// ```
+    /// use fibregrasp::contract::{FibreObject, Status};
+    /// let cluster = FibreObject::new(2, Status::TooLong, [4, 5, 6, 5], 9, vec![[4, 5], [5, 5], [6, 5]]);
+    /// assert_eq!(
+    ///     serde_json::to_string(&cluster).unwrap(),
+    ///     r#"{"id":2,"status":"too_long","bbox_px":[4,5,6,5],"area_px":9,"skeleton_px":[[4,5],[5,5],[6,5]],"length_um":null,"curl":null,"clearance_um":null,"width_um":null,"grasp":null}"#
+    /// );
+    /// ```
+    pub fn new(
+        id: u32,
+        status: Status,
+        bbox_px: [u32; 4],
+        area_px: u32,
+        skeleton_px: Vec<[u32; 2]>,
+    ) -> Self {
+        FibreObject {
+            id,
+            status,
+            bbox_px,
+            area_px,
+            skeleton_px,
+            length_um: None,
+            curl: None,
+            clearance_um: None,
+            width_um: None,
+            grasp: None,
+            track_id: None,
+            stable_frames: None,
+        }
+    }
+}
+
 /// The two grasp points B and E and what follows from them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Grasp {

@@ -607,20 +607,8 @@ mod tests {
             xs.max().unwrap(),
             ys.max().unwrap(),
         ];
-        FibreObject {
-            id,
-            status,
-            bbox_px: bbox,
-            area_px: skeleton.len() as u32 * 3,
-            skeleton_px: skeleton,
-            length_um: None,
-            curl: None,
-            clearance_um: None,
-            width_um: None,
-            grasp: None,
-            track_id: None,
-            stable_frames: None,
-        }
+        let area = skeleton.len() as u32 * 3;
+        FibreObject::new(id, status, bbox, area, skeleton)
     }
 
     fn horizontal(x0: u32, x1: u32, y: u32) -> Vec<[u32; 2]> {

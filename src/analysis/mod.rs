@@ -305,20 +305,7 @@ impl BlobContext<'_> {
         let shape = prune::shape(&skel, w, &pts);
         sw.lap("prune");
 
-        let mut obj = FibreObject {
-            id: 0,
-            status: Status::TooLong,
-            bbox_px: blob.bbox,
-            area_px: blob.area,
-            skeleton_px: Vec::new(),
-            length_um: None,
-            curl: None,
-            clearance_um: None,
-            width_um: None,
-            grasp: None,
-            track_id: None,
-            stable_frames: None,
-        };
+        let mut obj = FibreObject::new(0, Status::TooLong, blob.bbox, blob.area, Vec::new());
         let raster_skeleton = |pts: &[usize]| -> Vec<[u32; 2]> {
             let mut v: Vec<usize> = pts.to_vec();
             v.sort_unstable();

@@ -326,11 +326,6 @@ mod tests {
     #[test]
     fn table_shows_every_column_and_dashes_for_missing_values() {
         let fibre = FibreObject {
-            id: 3,
-            status: Status::Graspable,
-            bbox_px: [0, 0, 10, 10],
-            area_px: 40,
-            skeleton_px: vec![],
             length_um: Some(2890.5),
             curl: Some(0.0431),
             clearance_um: Some(812.0),
@@ -342,19 +337,9 @@ mod tests {
                 points_stage_um: None,
                 table_rotation_deg: None,
             }),
-            track_id: None,
-            stable_frames: None,
+            ..FibreObject::new(3, Status::Graspable, [0, 0, 10, 10], 40, vec![])
         };
-        let cluster = FibreObject {
-            id: 4,
-            status: Status::TooLong,
-            length_um: None,
-            curl: None,
-            clearance_um: None,
-            width_um: None,
-            grasp: None,
-            ..fibre.clone()
-        };
+        let cluster = FibreObject::new(4, Status::TooLong, [0, 0, 10, 10], 40, vec![]);
         let r = AnalysisResult {
             schema: SCHEMA.to_string(),
             width: 2452,

@@ -205,15 +205,6 @@ mod tests {
             params: serde_json::Value::Null,
             ring: None,
             objects: vec![FibreObject {
-                id: 0,
-                status: Status::Graspable,
-                bbox_px: [0, 0, 10, 10],
-                area_px: 10,
-                skeleton_px: vec![],
-                length_um: None,
-                curl: None,
-                clearance_um: None,
-                width_um: None,
                 grasp: Some(Grasp {
                     points_px,
                     span_um: 0.0,
@@ -221,8 +212,7 @@ mod tests {
                     points_stage_um: None,
                     table_rotation_deg: None,
                 }),
-                track_id: None,
-                stable_frames: None,
+                ..FibreObject::new(0, Status::Graspable, [0, 0, 10, 10], 10, vec![])
             }],
             timing_ms: Timing::default(),
         }

@@ -154,19 +154,14 @@ mod tests {
     use crate::contract::{FibreObject, Ring, Status, Timing, SCHEMA};
 
     fn frame(dx: u32) -> AnalysisResult {
-        let fibre = |y: u32, len: u32| FibreObject {
-            id: 0,
-            status: Status::Graspable,
-            bbox_px: [1000 + dx, y, 1000 + dx + len - 1, y],
-            area_px: 3 * len,
-            skeleton_px: (0..len).map(|x| [1000 + dx + x, y]).collect(),
-            length_um: None,
-            curl: None,
-            clearance_um: None,
-            width_um: None,
-            grasp: None,
-            track_id: None,
-            stable_frames: None,
+        let fibre = |y: u32, len: u32| {
+            FibreObject::new(
+                0,
+                Status::Graspable,
+                [1000 + dx, y, 1000 + dx + len - 1, y],
+                3 * len,
+                (0..len).map(|x| [1000 + dx + x, y]).collect(),
+            )
         };
         AnalysisResult {
             schema: SCHEMA.into(),

@@ -168,11 +168,9 @@ impl Shape {
     /// ```
     /// use fibregrasp::contract::{FibreObject, Status};
     /// use fibregrasp::track::Shape;
-    /// let fibre = |dy: u32| FibreObject {
-    ///     id: 0, status: Status::Graspable, bbox_px: [0, dy, 99, dy], area_px: 300,
-    ///     skeleton_px: (0..100).map(|x| [x, dy]).collect(),
-    ///     length_um: None, curl: None, clearance_um: None, width_um: None, grasp: None,
-    ///     track_id: None, stable_frames: None,
+    /// let fibre = |dy: u32| {
+    ///     let skeleton = (0..100).map(|x| [x, dy]).collect();
+    ///     FibreObject::new(0, Status::Graspable, [0, dy, 99, dy], 300, skeleton)
     /// };
     /// let d = Shape::of(&fibre(10)).distance(&Shape::of(&fibre(13)));
     /// assert!((d - 3.0).abs() < 1e-9);
@@ -221,20 +219,7 @@ mod tests {
     use crate::contract::Status;
 
     fn object(status: Status, skeleton: Vec<[u32; 2]>) -> FibreObject {
-        FibreObject {
-            id: 0,
-            status,
-            bbox_px: [0, 0, 0, 0],
-            area_px: 0,
-            skeleton_px: skeleton,
-            length_um: None,
-            curl: None,
-            clearance_um: None,
-            width_um: None,
-            grasp: None,
-            track_id: None,
-            stable_frames: None,
-        }
+        FibreObject::new(0, status, [0, 0, 0, 0], 0, skeleton)
     }
 
     #[test]

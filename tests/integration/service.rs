@@ -16,20 +16,14 @@ use crate::helpers::{assert_counters_add_up, code, scenes, Serve, Service, Setup
 /// A stand-in analysis with a fat result (long lines), to fill socket buffers fast.
 fn fat(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {
     let mut r = fibregrasp::analysis::analyze(img, p);
-    r.objects.push(FibreObject {
-        id: 0,
-        status: Status::TooLong,
-        bbox_px: [0, 0, 1, 1],
-        area_px: 1,
-        skeleton_px: (0..20_000).map(|i| [i, i]).collect(),
-        length_um: None,
-        curl: None,
-        clearance_um: None,
-        width_um: None,
-        grasp: None,
-        track_id: None,
-        stable_frames: None,
-    });
+    let skeleton = (0..20_000).map(|i| [i, i]).collect();
+    r.objects.push(FibreObject::new(
+        0,
+        Status::TooLong,
+        [0, 0, 1, 1],
+        1,
+        skeleton,
+    ));
     r
 }
 

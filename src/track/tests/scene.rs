@@ -263,18 +263,12 @@ pub fn object(f: &TrueFibre) -> FibreObject {
         .windows(2)
         .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
         .sum();
+    let area = thin.len() as u32 * 3;
     FibreObject {
-        id: 0,
-        status: f.status,
-        bbox_px: bbox,
-        area_px: thin.len() as u32 * 3,
-        skeleton_px: thin,
         length_um: single.then_some(length * UM_PER_PX),
         curl: single.then_some(0.05),
         clearance_um: single.then_some(600.0),
         width_um: single.then_some(35.0),
-        grasp: None,
-        track_id: None,
-        stable_frames: None,
+        ..FibreObject::new(0, f.status, bbox, area, thin)
     }
 }
