@@ -4,7 +4,8 @@
 //!
 //! Dependencies point one way: [`analysis`] is a pure library (image in,
 //! result out); [`source`] produces frames and knows nothing of analysis;
-//! [`pipeline`] and [`server`] wire them and know only results.
+//! [`pipeline`] and [`server`] wire them and know only results; [`service`]
+//! starts them all in one process on loopback ports.
 
 #![warn(missing_docs)]
 
@@ -19,6 +20,7 @@ pub mod overlay;
 pub mod params;
 pub mod pipeline;
 pub mod server;
+pub mod service;
 pub mod source;
 pub mod synth;
 pub mod track;

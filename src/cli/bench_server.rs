@@ -17,8 +17,9 @@ use fibregrasp::config::ServerConfig;
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::pipeline::counters::TimingWindow;
-use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings, Tracking};
-use fibregrasp::server::{self, ServerSettings};
+use fibregrasp::pipeline::{Hub, HubSettings, PipelineSettings, Tracking};
+use fibregrasp::server::ServerSettings;
+use fibregrasp::service::{LocalService, LocalSettings};
 use fibregrasp::source::replay::ReplaySource;
 use fibregrasp::synth::{self, SceneSpec};
 use fibregrasp::track::TrackingParams;
@@ -106,94 +107,41 @@ fn rss_kb() -> u64 {
         .unwrap_or(0)
 }
 
-struct Running {
-    addr: SocketAddr,
-    hub: Arc<Hub>,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    server: Option<std::thread::JoinHandle<()>>,
-    pipeline: Option<Pipeline>,
+/// The service on 127.0.0.1: a replay of `files` at `fps`, tracked as
+/// `serve` does, with the `[server]` section `server_cfg`.
+fn start_service(
+    files: Vec<std::path::PathBuf>,
+    fps: f64,
+    server_cfg: ServerConfig,
+) -> anyhow::Result<LocalService> {
+    let source = ReplaySource::from_files(files, fps, false, ImageLimits::default())?;
+    let hub = Arc::new(Hub::new(HubSettings {
+        source_kind: "replay".into(),
+        source_description: fibregrasp::source::FrameSource::describe(&source),
+        params: AnalysisParams::default(),
+        allow_set_params: false,
+        subscriber_queue: server_cfg.subscriber_queue,
+        stale_after: Duration::from_secs(2),
+        timing_window: 100_000,
+    }));
+    // Tracked, as `serve` does: every result carries its track ids.
+    let tracking = Tracking::new(TrackingParams::default())
+        .map_err(|e| anyhow::anyhow!("tracking parameters: {e}"))?;
+    hub.attach_tracking(tracking.clone());
+    let settings = LocalSettings {
+        pipeline: PipelineSettings {
+            stages: vec![tracking.stage()],
+            ..PipelineSettings::default()
+        },
+        server: ServerSettings::from(&server_cfg),
+        ..LocalSettings::default()
+    };
+    Ok(LocalService::start(Box::new(source), hub, settings)?)
 }
 
-impl Running {
-    fn start(
-        files: Vec<std::path::PathBuf>,
-        fps: f64,
-        server_cfg: ServerConfig,
-    ) -> anyhow::Result<Running> {
-        let source = ReplaySource::from_files(files, fps, false, ImageLimits::default())?;
-        let hub = Arc::new(Hub::new(HubSettings {
-            source_kind: "replay".into(),
-            source_description: fibregrasp::source::FrameSource::describe(&source),
-            params: AnalysisParams::default(),
-            allow_set_params: false,
-            subscriber_queue: server_cfg.subscriber_queue,
-            stale_after: Duration::from_secs(2),
-            timing_window: 100_000,
-        }));
-        // Tracked, as `serve` does: every result carries its track ids.
-        let tracking = Tracking::new(TrackingParams::default())
-            .map_err(|e| anyhow::anyhow!("tracking parameters: {e}"))?;
-        hub.attach_tracking(tracking.clone());
-        let pipeline = Pipeline::start(
-            Box::new(source),
-            hub.clone(),
-            PipelineSettings {
-                stages: vec![tracking.stage()],
-                ..PipelineSettings::default()
-            },
-        )?;
-        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
-        let settings = ServerSettings::from(&server_cfg);
-        let server_hub = hub.clone();
-        let server = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .thread_name("server")
-                .enable_all()
-                .build()
-                .expect("runtime");
-            rt.block_on(async move {
-                let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
-                    .await
-                    .expect("bind");
-                addr_tx
-                    .send(listener.local_addr().expect("addr"))
-                    .expect("send");
-                server::run(listener, server_hub, settings, async {
-                    let _ = stop_rx.await;
-                })
-                .await;
-            });
-        });
-        let addr = addr_rx.recv()?;
-        Ok(Running {
-            addr,
-            hub,
-            stop: Some(stop_tx),
-            server: Some(server),
-            pipeline: Some(pipeline),
-        })
-    }
-
-    fn wait_analysed(&self, n: u64) {
-        while self.hub.counts().analysed < n {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        if let Some(t) = self.server.take() {
-            let _ = t.join();
-        }
-        if let Some(p) = self.pipeline.take() {
-            p.stop(Duration::from_secs(10));
-        }
+fn wait_analysed(svc: &LocalService, n: u64) {
+    while svc.hub.counts().analysed < n {
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
@@ -255,8 +203,8 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     );
 
     if wants(&args, "latency") {
-        let svc = Running::start(files.clone(), args.fps, ServerConfig::default())?;
-        svc.wait_analysed(2);
+        let svc = start_service(files.clone(), args.fps, ServerConfig::default())?;
+        wait_analysed(&svc, 2);
         let (mut r, mut w) = connect(svc.addr)?;
         writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
         let mut line = String::new();
@@ -300,7 +248,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     }
 
     if wants(&args, "latest") {
-        let svc = Running::start(
+        let svc = start_service(
             files.clone(),
             args.fps,
             ServerConfig {
@@ -308,7 +256,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                 ..ServerConfig::default()
             },
         )?;
-        svc.wait_analysed(1);
+        wait_analysed(&svc, 1);
         for graspable_only in [false, true] {
             let count = Arc::new(AtomicU64::new(0));
             let bytes = Arc::new(AtomicU64::new(0));
@@ -365,7 +313,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     }
 
     if wants(&args, "subscribers") {
-        let svc = Running::start(
+        let svc = start_service(
             files.clone(),
             args.fps,
             ServerConfig {
@@ -373,7 +321,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                 ..ServerConfig::default()
             },
         )?;
-        svc.wait_analysed(1);
+        wait_analysed(&svc, 1);
         let go = Arc::new(AtomicBool::new(true));
         let threads: Vec<_> = (0..args.subscribers)
             .map(|_| {
@@ -448,7 +396,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     }
 
     if wants(&args, "rss") {
-        let svc = Running::start(files.clone(), 1000.0, ServerConfig::default())?;
+        let svc = start_service(files.clone(), 1000.0, ServerConfig::default())?;
         let (mut r, mut w) = connect(svc.addr)?;
         writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
         let reader = std::thread::spawn(move || {

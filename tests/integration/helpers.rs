@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 use fibregrasp::config::ServerConfig;
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::{AnalyzeFn, Hub, HubSettings, Pipeline, PipelineSettings};
-use fibregrasp::server::{self, ServerSettings};
+use fibregrasp::pipeline::{AnalyzeFn, Hub, HubSettings, PipelineSettings};
+use fibregrasp::server::ServerSettings;
+use fibregrasp::service::{LocalService, LocalSettings};
 use fibregrasp::source::{replay::ReplaySource, FrameSource};
 use fibregrasp::synth::SceneSpec;
 use serde_json::Value;
@@ -65,12 +66,13 @@ impl Default for Setup {
 
 /// The real pipeline and server in this process, on an ephemeral loopback
 /// port; stopped when dropped.
-pub struct Service {
-    pub addr: SocketAddr,
-    pub hub: Arc<Hub>,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    server: Option<std::thread::JoinHandle<()>>,
-    pipeline: Option<Pipeline>,
+pub struct Service(LocalService);
+
+impl std::ops::Deref for Service {
+    type Target = LocalService;
+    fn deref(&self) -> &LocalService {
+        &self.0
+    }
 }
 
 impl Service {
@@ -85,43 +87,16 @@ impl Service {
             stale_after: Duration::from_millis(2000),
             timing_window: 1000,
         }));
-        let pipeline = Pipeline::start(
-            source,
-            hub.clone(),
-            PipelineSettings {
+        let settings = LocalSettings {
+            pipeline: PipelineSettings {
                 channel_capacity: setup.channel_capacity,
                 analyze: setup.analyze,
                 ..Default::default()
             },
-        )
-        .unwrap();
-        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
-        let settings = ServerSettings::from(&setup.server);
-        let server_hub = hub.clone();
-        let server = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
-            rt.block_on(async move {
-                let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-                addr_tx.send(listener.local_addr().unwrap()).unwrap();
-                server::run(listener, server_hub, settings, async {
-                    let _ = stop_rx.await;
-                })
-                .await;
-            });
-        });
-        let addr = addr_rx.recv().unwrap();
-        Service {
-            addr,
-            hub,
-            stop: Some(stop_tx),
-            server: Some(server),
-            pipeline: Some(pipeline),
-        }
+            server: ServerSettings::from(&setup.server),
+            ..LocalSettings::default()
+        };
+        Service(LocalService::start(source, hub, settings).unwrap())
     }
 
     /// A replay of `files` at `fps`, once or looping.
@@ -145,20 +120,6 @@ impl Service {
                 self.hub.counts()
             );
             std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for Service {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        if let Some(t) = self.server.take() {
-            let _ = t.join();
-        }
-        if let Some(p) = self.pipeline.take() {
-            p.stop(Duration::from_secs(5));
         }
     }
 }

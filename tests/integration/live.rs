@@ -9,13 +9,12 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use base64::Engine as _;
-use fibregrasp::config::ServerConfig;
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::imageio::ImageLimits;
-use fibregrasp::live::{self, PictureSettings, Pictures, WebSettings};
+use fibregrasp::live::{PictureSettings, WebSettings};
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings};
-use fibregrasp::server::{self, ServerSettings};
+use fibregrasp::pipeline::{Hub, HubSettings};
+use fibregrasp::service::{LocalService, LocalSettings};
 use fibregrasp::source::replay::ReplaySource;
 use fibregrasp::synth::SceneSpec;
 use image::GrayImage;
@@ -69,17 +68,16 @@ impl Scenes {
 /// The service in this process: replay → pipeline → hub, with the TCP
 /// server and the web page on one tokio runtime, as `fibregrasp serve` wires them.
 pub struct LiveService {
-    /// The TCP/JSON endpoint.
-    pub tcp: SocketAddr,
-    /// The web page.
+    /// The web page (the TCP/JSON endpoint is `addr`).
     pub web: SocketAddr,
-    /// The hub, for waiting on results.
-    pub hub: Arc<Hub>,
-    /// The shared picture maker, for counting renderings.
-    pub pictures: Arc<Pictures>,
-    stop: Option<tokio::sync::watch::Sender<bool>>,
-    runtime: Option<std::thread::JoinHandle<()>>,
-    pipeline: Option<Pipeline>,
+    service: LocalService,
+}
+
+impl std::ops::Deref for LiveService {
+    type Target = LocalService;
+    fn deref(&self) -> &LocalService {
+        &self.service
+    }
 }
 
 impl LiveService {
@@ -95,57 +93,17 @@ impl LiveService {
             stale_after: Duration::from_secs(5),
             timing_window: 1000,
         }));
-        let pipeline =
-            Pipeline::start(Box::new(source), hub.clone(), PipelineSettings::default()).unwrap();
-        let pictures = Arc::new(Pictures::new(
-            hub.clone(),
-            PictureSettings {
+        let settings = LocalSettings {
+            pictures: PictureSettings {
                 max_render_rate: 20.0,
             },
-        ));
-        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
-        let p = pictures.clone();
-        let runtime = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
-            rt.block_on(async move {
-                let tcp = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-                let web = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-                addr_tx
-                    .send((tcp.local_addr().unwrap(), web.local_addr().unwrap()))
-                    .unwrap();
-                let stopped = |mut rx: tokio::sync::watch::Receiver<bool>| async move {
-                    let _ = rx.wait_for(|s| *s).await;
-                };
-                let page = tokio::spawn(live::serve(
-                    web,
-                    p.clone(),
-                    WebSettings { max_viewers: 8 },
-                    stopped(stop_rx.clone()),
-                ));
-                server::run_with_pictures(
-                    tcp,
-                    p,
-                    ServerSettings::from(&ServerConfig::default()),
-                    stopped(stop_rx),
-                )
-                .await;
-                page.await.unwrap().unwrap();
-            });
-        });
-        let (tcp, web) = addr_rx.recv().unwrap();
+            web: Some(WebSettings { max_viewers: 8 }),
+            ..LocalSettings::default()
+        };
+        let service = LocalService::start(Box::new(source), hub, settings).unwrap();
         LiveService {
-            tcp,
-            web,
-            hub,
-            pictures,
-            stop: Some(stop_tx),
-            runtime: Some(runtime),
-            pipeline: Some(pipeline),
+            web: service.web_addr.unwrap(),
+            service,
         }
     }
 
@@ -159,20 +117,6 @@ impl LiveService {
             }
             assert!(Instant::now() < deadline, "not played: {c:?}");
             std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for LiveService {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(true);
-        }
-        if let Some(t) = self.runtime.take() {
-            let _ = t.join();
-        }
-        if let Some(p) = self.pipeline.take() {
-            p.stop(Duration::from_secs(5));
         }
     }
 }
@@ -278,7 +222,7 @@ fn snapshot_is_a_png_of_the_frame_with_its_overlay_scale_and_crop() {
         "nothing is drawn while nobody asks"
     );
 
-    let whole = ask(svc.tcp, json!({"cmd": "snapshot"}));
+    let whole = ask(svc.addr, json!({"cmd": "snapshot"}));
     let img = picture(&whole).to_rgb8();
     assert_eq!(img.dimensions(), (400, 300));
     assert_eq!(whole["seq"], 0);
@@ -289,7 +233,7 @@ fn snapshot_is_a_png_of_the_frame_with_its_overlay_scale_and_crop() {
     );
 
     // The raw frame is the scene's pixels, exactly.
-    let raw = picture(&ask(svc.tcp, json!({"cmd": "snapshot", "raw": true}))).to_luma8();
+    let raw = picture(&ask(svc.addr, json!({"cmd": "snapshot", "raw": true}))).to_luma8();
     assert_eq!(raw, scenes.images[0]);
     // The overlay draws over them (ring, legend, skeletons).
     let grey = image::DynamicImage::ImageLuma8(scenes.images[0].clone()).to_rgb8();
@@ -304,10 +248,10 @@ fn snapshot_is_a_png_of_the_frame_with_its_overlay_scale_and_crop() {
         fibregrasp::overlay::draw(&scenes.images[0], &scenes.analysis(0), &Default::default());
     assert_eq!(img, expected);
 
-    let half = picture(&ask(svc.tcp, json!({"cmd": "snapshot", "scale": 0.5})));
+    let half = picture(&ask(svc.addr, json!({"cmd": "snapshot", "scale": 0.5})));
     assert_eq!((half.width(), half.height()), (200, 150));
     let crop = ask(
-        svc.tcp,
+        svc.addr,
         json!({"cmd": "snapshot", "crop": [100, 50, 120, 80]}),
     );
     let cropped = picture(&crop).to_rgb8();
@@ -318,7 +262,7 @@ fn snapshot_is_a_png_of_the_frame_with_its_overlay_scale_and_crop() {
         image::imageops::crop_imm(&img, 100, 50, 120, 80).to_image()
     );
     let both = picture(&ask(
-        svc.tcp,
+        svc.addr,
         json!({"cmd": "snapshot", "crop": [100, 50, 120, 80], "scale": 0.25, "raw": true}),
     ));
     assert_eq!((both.width(), both.height()), (30, 20));
@@ -348,14 +292,14 @@ fn bad_snapshot_options_are_errors_naming_the_option() {
         ),
         (json!({"cmd": "snapshot", "sharpen": true}), "sharpen"),
     ] {
-        let v = ask(svc.tcp, request.clone());
+        let v = ask(svc.addr, request.clone());
         assert_eq!(v["ok"], false, "{request}: {v}");
         assert_eq!(v["error"]["code"], "bad_request", "{request}: {v}");
         let message = v["error"]["message"].as_str().unwrap();
         assert!(message.contains(names), "{request}: {message}");
     }
     // The connection's server still answers.
-    picture(&ask(svc.tcp, json!({"cmd": "snapshot"})));
+    picture(&ask(svc.addr, json!({"cmd": "snapshot"})));
 }
 
 #[test]
@@ -366,7 +310,7 @@ fn viewers_of_one_frame_share_one_picture() {
     svc.wait_until_played(1);
     let viewers: Vec<_> = (0..5)
         .map(|_| {
-            let addr = svc.tcp;
+            let addr = svc.addr;
             std::thread::spawn(move || ask(addr, json!({"cmd": "snapshot", "scale": 0.5})))
         })
         .collect();
@@ -387,7 +331,7 @@ fn viewers_of_one_frame_share_one_picture() {
         "six viewers of one picture: one rendering"
     );
     // Another option is another picture.
-    picture(&ask(svc.tcp, json!({"cmd": "snapshot", "scale": 0.25})));
+    picture(&ask(svc.addr, json!({"cmd": "snapshot", "scale": 0.25})));
     assert_eq!(svc.pictures.renders(), 2);
 }
 
