@@ -39,6 +39,11 @@ bench: deps
 fmt:
 	$(CARGO) fmt --all
 
+## Lint every target, with and without the GigE camera support.
+clippy: deps
+	$(CARGO) clippy --all-targets
+	$(CARGO) clippy --all-targets --no-default-features
+
 ## Install the service: binary, configuration (kept if present), systemd unit, its user.
 ## `make install DESTDIR=/some/staging/dir` stages the files only (no root needed);
 ## PREFIX, SYSCONFDIR and UNITDIR move them, and the unit is rewritten to match.
