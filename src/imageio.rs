@@ -505,7 +505,7 @@ mod tests {
         );
         // Garbage after a valid signature.
         let mut bad = png[..8].to_vec();
-        bad.extend(std::iter::repeat(0xAB).take(200));
+        bad.extend(std::iter::repeat_n(0xAB, 200));
         let e = decode_gray(&bad, &limits()).unwrap_err();
         assert!(matches!(e.kind, ImageErrorKind::Decode(_)), "{e}");
         // Damaged compressed data (the checksum no longer matches).

@@ -181,7 +181,7 @@ pub fn min_area_rect(hull: &[[f64; 2]]) -> RotatedRect {
         let (h0, h1) = (dot(a, v), dot(hull[jfar], v));
         let (w, h) = (hi - lo, (h1 - h0).abs());
         let area = w * h;
-        if best.as_ref().map_or(true, |(ba, _)| area < *ba - 1e-9) {
+        if best.as_ref().is_none_or(|(ba, _)| area < *ba - 1e-9) {
             let cu = (lo + hi) / 2.0;
             let cv = (h0 + h1) / 2.0;
             let center = [cu * u[0] + cv * v[0], cu * u[1] + cv * v[1]];

@@ -140,7 +140,7 @@ pub fn search(line: &Polyline, rules: &GraspRules) -> GraspSearch {
                 continue;
             }
             if let Some(margin) = margins(ends, [a, b, c], [d, e, f], rules.alpha_min_deg) {
-                if best.map_or(true, |g| margin > g.margin_deg) {
+                if best.is_none_or(|g| margin > g.margin_deg) {
                     let axis = (e[1] - b[1]).atan2(e[0] - b[0]).to_degrees();
                     best = Some(GraspChoice {
                         s_b,

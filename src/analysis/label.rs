@@ -140,7 +140,7 @@ pub fn buffer_runs_at(data: &[u8], w: usize, h: usize, t: u8) -> (Vec<Run>, Vec<
         let row = &data[y * w..(y + 1) * w];
         let mut x = 0usize;
         while x < w {
-            if x % CHUNK == 0 && x + CHUNK <= w {
+            if x.is_multiple_of(CHUNK) && x + CHUNK <= w {
                 let max = row[x..x + CHUNK].iter().fold(0u8, |m, &v| m.max(v));
                 if max < t {
                     x += CHUNK;

@@ -126,8 +126,8 @@ impl Pipeline {
 
     /// Whether both threads have ended (e.g. a replay that ran once, once drained).
     pub fn is_finished(&self) -> bool {
-        self.acquisition.as_ref().map_or(true, |h| h.is_finished())
-            && self.worker.as_ref().map_or(true, |h| h.is_finished())
+        self.acquisition.as_ref().is_none_or(|h| h.is_finished())
+            && self.worker.as_ref().is_none_or(|h| h.is_finished())
     }
 
     /// Stops and waits up to `timeout` for both threads; `false` if one is

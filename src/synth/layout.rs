@@ -674,7 +674,7 @@ impl Gen<'_> {
         for (p, hw) in wp.points().iter().zip(wp.half_widths()) {
             if let Some(e) = other.edge_distance(*p, cap + hw) {
                 let g = e - hw;
-                if best.map_or(true, |b| g < b) {
+                if best.is_none_or(|b| g < b) {
                     best = Some(g);
                 }
             }

@@ -234,8 +234,8 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
         }
         r
     }
-    for i in 0..n {
-        for &j in &touching[i] {
+    for (i, near) in touching.iter().enumerate() {
+        for &j in near {
             let (a, b) = (find(&mut parent, i), find(&mut parent, j));
             if a != b {
                 parent[a.max(b)] = a.min(b);
@@ -301,11 +301,10 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
     let blob_exclusion: Vec<Option<Exclusion>> = (0..nb)
         .map(|b| {
             let m = &members[b];
-            if layout.ring.is_some() {
+            if let Some(ring) = &layout.ring {
                 if m.iter().any(|&i| ring_gap[i] < TOUCH_GAP) {
                     return Some(Exclusion::TouchesRing);
                 }
-                let ring = layout.ring.as_ref().unwrap();
                 if m.iter().any(|&i| {
                     layout.fibres[i]
                         .points

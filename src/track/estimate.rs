@@ -189,7 +189,7 @@ impl<'a> Index<'a> {
             let c = self.shapes[j].centroid;
             let d2 = (c[0] - q[0]).powi(2) + (c[1] - q[1]).powi(2);
             if d2 <= r * r
-                && best.map_or(true, |(_, bd)| d2 < bd)
+                && best.is_none_or(|(_, bd)| d2 < bd)
                 && like.similar_size(&self.shapes[j])
             {
                 best = Some((j, d2));

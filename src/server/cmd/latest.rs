@@ -28,7 +28,7 @@ impl Latest {
         let hub = &ctx.hub;
         let ready = hub
             .latest()
-            .filter(|p| self.min_seq.map_or(true, |min| p.seq > min));
+            .filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
         let found = match ready {
             Some(p) => Some(p),
             None => {
