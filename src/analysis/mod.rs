@@ -376,7 +376,7 @@ impl BlobContext<'_> {
 
         // The half-maximum width across the refined centreline, and the
         // double-width test on it.
-        let (hm, peaks) = width::half_max_profile(
+        let (hm, peaks) = width::half_max_widths(
             smoothed.points(),
             sample,
             self.background,

@@ -83,7 +83,9 @@ pub fn width_profile(buf: &[u8], w: usize, h: usize, pts: &[[f64; 2]]) -> Vec<f6
 /// (the threshold: still the blob) does not end it, so two fibres side by
 /// side with a darker line between them measure as one wide object. A point
 /// with no signal above the background measures 0; a side that never falls
-/// below half measures to `reach`.
+/// below half measures to `reach`. Returned with the widths: each point's
+/// maximum (the background where there is no signal), which tells a dim
+/// stretch from a bright one.
 ///
 /// Why not the distance transform or the thresholded width: the distance
 /// transform is an integer number of pixels (a fibre 3.9 px wide measures 3
@@ -100,28 +102,15 @@ pub fn width_profile(buf: &[u8], w: usize, h: usize, pts: &[[f64; 2]]) -> Vec<f6
 /// // A bar 4.4 px wide along x (axis y = 5.3) on a background of 10.
 /// let f = |p: [f64; 2]| 10.0 + 150.0 * (2.7 - (p[1] - 5.3).abs()).clamp(0.0, 1.0);
 /// let pts: Vec<[f64; 2]> = (0..10).map(|x| [x as f64, 5.0]).collect();
-/// let w = half_max_widths(&pts, f, 10.0, 60.0, 2.0, 8.0);
+/// let (w, peaks) = half_max_widths(&pts, f, 10.0, 60.0, 2.0, 8.0);
 /// assert!(w.iter().all(|&v| (v - 4.4).abs() < 0.05), "{w:?}");
+/// assert!(peaks.iter().all(|&v| v == 160.0), "{peaks:?}");
 /// // Two such bars side by side with a dip between them (above `floor`).
 /// let g = |p: [f64; 2]| f(p).max(f([p[0], p[1] - 4.0])) - if (p[1] - 7.3).abs() < 0.5 { 40.0 } else { 0.0 };
-/// let w = half_max_widths(&pts, g, 10.0, 60.0, 3.0, 12.0);
+/// let (w, _) = half_max_widths(&pts, g, 10.0, 60.0, 3.0, 12.0);
 /// assert!(w.iter().all(|&v| (v - 8.4).abs() < 0.05), "{w:?}");
 /// ```
 pub fn half_max_widths(
-    pts: &[[f64; 2]],
-    sample: impl Fn([f64; 2]) -> f64,
-    background: f64,
-    floor: f64,
-    peak_reach: f64,
-    reach: f64,
-) -> Vec<f64> {
-    half_max_profile(pts, sample, background, floor, peak_reach, reach).0
-}
-
-/// [`half_max_widths`] and, at each point, the maximum its width is measured
-/// from (the grey level of the brightest sample near the point; the
-/// background where there is no signal).
-pub fn half_max_profile(
     pts: &[[f64; 2]],
     sample: impl Fn([f64; 2]) -> f64,
     background: f64,
