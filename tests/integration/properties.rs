@@ -7,6 +7,9 @@
 //!   rotations by 90° and mirror images of a scene give the same statuses.
 //! - A fibre drawn alone and straight is graspable, at the geometric grasp
 //!   points: e_min in from each tip.
+//! - A straight fibre cut by a dim stretch into a piece shorter than L_min
+//!   and the rest is still one fibre, of its whole length, even where the
+//!   rest is shorter than L_min too.
 //! - Pruning never removes a branch longer than λ, nor disconnects a skeleton.
 //! - Every object's skeleton lies inside its (closed) blob.
 
@@ -448,6 +451,76 @@ enum Direction {
     Down,
     UpRight,
     DownRight,
+}
+
+/// A straight fibre `len` px long, dim (below T, above the bridging level)
+/// over `gap` px beginning `at` px from one end: one object of the whole
+/// length, graspable when long enough and alone. (Two pieces each of L_min
+/// or more stay two objects, as in the paper: each is the other's
+/// neighbour, too close.)
+fn check_dim_cut_fibre(
+    angle: f64,
+    len: f64,
+    at: f64,
+    gap: f64,
+    dim: u8,
+    seed: u64,
+) -> Result<(), TestCaseError> {
+    let p = AnalysisParams::default();
+    let px = p.to_pixels();
+    let mut img = GrayImage::from_pixel(480, 480, Luma([BACKGROUND]));
+    let pts = centred([240.0, 240.0], angle, 0.0, len);
+    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    let point = |s: f64| {
+        [
+            a[0] + (b[0] - a[0]) * s / len,
+            a[1] + (b[1] - a[1]) * s / len,
+        ]
+    };
+    let (c0, c1) = (at, at + gap);
+    draw_fibre(&mut img, &[point(0.0), point(c0)], 4.0, 190);
+    draw_fibre(&mut img, &[point(c0), point(c1)], 3.0, dim);
+    draw_fibre(&mut img, &[point(c1), point(len)], 4.0, 190);
+    texture(&mut img, seed);
+    let r = analyze(&img, &p);
+    prop_assert_eq!(r.objects.len(), 1, "{:?}", r.objects);
+    let o = &r.objects[0];
+    let length = o.length_um.unwrap_or(0.0) / p.um_per_px;
+    prop_assert!(
+        (length - len).abs() < 2.5,
+        "length {} px of {}",
+        length,
+        len
+    );
+    let needed = px.grasp_l_min + 2.0 * px.e_min;
+    if len > needed + 5.0 {
+        prop_assert_eq!(o.status, Status::Graspable);
+    } else if len < needed - 5.0 {
+        prop_assert_eq!(o.status, Status::TooShort);
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// A piece of 30-85 px (below L_min, 91 px) on one side of the
+    /// stretch; the rest, 30-180 px, is often below L_min too, when both
+    /// pieces were trash before bridging.
+    #[test]
+    fn a_fibre_cut_by_a_dim_stretch_is_one_fibre_of_its_whole_length(
+        angle in 0.0f64..180.0,
+        len in 100.0f64..220.0,
+        short in 30.0f64..85.0,
+        gap in 6.0f64..20.0,
+        dim in 36u8..=52,
+        from_start in any::<bool>(),
+        seed in any::<u64>(),
+    ) {
+        prop_assume!(len - short - gap >= 30.0);
+        let at = if from_start { short } else { len - short - gap };
+        check_dim_cut_fibre(angle, len, at, gap, dim, seed)?;
+    }
 }
 
 proptest! {
