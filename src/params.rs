@@ -433,6 +433,13 @@ mod tests {
         assert_eq!(e.key, "e_max_um");
         let e = AnalysisParams::from_toml_str("alpha_min_deg = 200").unwrap_err();
         assert_eq!(e.key, "alpha_min_deg");
+        let e = AnalysisParams::from_toml_str("double_width_step_um = -1").unwrap_err();
+        assert_eq!(e.key, "double_width_step_um");
+        // The step test's ratio may not exceed the one it relaxes.
+        let e = AnalysisParams::from_toml_str("double_width_step_ratio = 1.6").unwrap_err();
+        assert_eq!(e.key, "double_width_step_ratio");
+        let e = AnalysisParams::from_toml_str("double_width_step_ratio = 1.0").unwrap_err();
+        assert_eq!(e.key, "double_width_step_ratio");
     }
 
     #[test]

@@ -149,7 +149,7 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         if tips.is_empty() || tips.iter().any(|&q| absorbed[q]) {
             continue;
         }
-        let mut pts = hull.clone();
+        let mut pts = hull;
         for &q in &tips {
             pts.extend(geometry::blob_hull(&lab, q));
         }

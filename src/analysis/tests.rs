@@ -21,6 +21,14 @@ fn near(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
     polyline::dist(a, b) <= tol
 }
 
+/// The point `t` px along, and `off` px to the left of, the straight line
+/// from (100.3, 150.2) at 12° that the cut and pair tests draw on.
+fn along(t: f64, off: f64) -> [f64; 2] {
+    let (start, dir) = ([100.3, 150.2], 12f64.to_radians());
+    let (c, s) = (dir.cos(), dir.sin());
+    [start[0] + t * c - off * s, start[1] + t * s + off * c]
+}
+
 fn statuses(r: &AnalysisResult) -> Vec<Status> {
     r.objects.iter().map(|o| o.status).collect()
 }
@@ -138,9 +146,7 @@ fn a_tip_cut_off_by_a_dim_stretch_is_still_the_fibres() {
     // blob too small to be an object, 15 px from the rest.
     let p = params();
     let len = 200.0;
-    let start = [100.3, 150.2];
-    let dir = 12f64.to_radians();
-    let at = |s: f64| [start[0] + s * dir.cos(), start[1] + s * dir.sin()];
+    let at = |s: f64| along(s, 0.0);
     let mut img = dark(400, 300);
     draw_fibre(&mut img, &[at(0.0), at(150.0)], 4.0, 200);
     draw_fibre(&mut img, &[at(150.0), at(165.0)], 3.0, 40);
@@ -174,13 +180,14 @@ fn a_pair_side_by_side_along_half_the_object_is_overlapping() {
     // median width falls between the pair's 5.8 px and the single 4 px, so
     // no stretch is 1.5 times the median: only the step shows the pair.
     let len = 250.0;
-    let start = [100.3, 150.2];
-    let dir = 12f64.to_radians();
-    let (c, s) = (dir.cos(), dir.sin());
-    let at = |t: f64, off: f64| [start[0] + t * c - off * s, start[1] + t * s + off * c];
     let mut img = dark(500, 300);
-    draw_fibre(&mut img, &[at(0.0, 0.0), at(len, 0.0)], 4.0, 200);
-    draw_fibre(&mut img, &[at(0.0, 1.8), at(len / 2.0, 1.8)], 4.0, 200);
+    draw_fibre(&mut img, &[along(0.0, 0.0), along(len, 0.0)], 4.0, 200);
+    draw_fibre(
+        &mut img,
+        &[along(0.0, 1.8), along(len / 2.0, 1.8)],
+        4.0,
+        200,
+    );
     let r = analyze(&img, &params());
     assert_eq!(statuses(&r), vec![Status::Overlapping], "{:?}", r.objects);
     let no_step = AnalysisParams {
@@ -199,9 +206,7 @@ fn a_fibre_cut_into_pieces_shorter_than_l_min_is_still_one_fibre() {
     // stretch dark, both pieces are trash, as in the paper.
     let p = params();
     let len = 120.0;
-    let start = [100.3, 150.2];
-    let dir = 12f64.to_radians();
-    let at = |s: f64| [start[0] + s * dir.cos(), start[1] + s * dir.sin()];
+    let at = |s: f64| along(s, 0.0);
     let draw = |dim: u8| {
         let mut img = dark(400, 300);
         draw_fibre(&mut img, &[at(0.0), at(70.0)], 4.0, 200);

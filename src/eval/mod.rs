@@ -202,11 +202,7 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
     let mut t = Tally {
         scenes: 1,
         fibres: truth.fibres.len(),
-        long_fibres: truth
-            .fibres
-            .iter()
-            .filter(|f| f.kind != crate::synth::FibreKind::Fine)
-            .count(),
+        long_fibres: truth.fibres.iter().filter(|f| !f.is_fine()).count(),
         ..Tally::default()
     };
     let case = |kind, fibre: Option<u32>, object: Option<usize>, tr, an, detail: String| Case {
@@ -223,7 +219,7 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
             continue;
         }
         t.expected += 1;
-        let long = f.kind != crate::synth::FibreKind::Fine;
+        let long = !f.is_fine();
         t.expected_long += long as usize;
         let truth_status = f.oracle.status;
         let primary_status = m.primary.map(|o| result.objects[o].status);
@@ -988,11 +984,19 @@ mod tests {
 
     /// The truth of hand-placed straight fibres, 3 px wide.
     fn truth_of(lines: &[([f64; 2], [f64; 2])]) -> GroundTruth {
+        let kinds: Vec<_> = lines
+            .iter()
+            .map(|&(a, b)| (FibreKind::Straight, a, b))
+            .collect();
+        truth_of_kinds(&kinds)
+    }
+
+    /// The same, each fibre of its kind.
+    fn truth_of_kinds(lines: &[(FibreKind, [f64; 2], [f64; 2])]) -> GroundTruth {
         let s = spec();
         let mut l = Layout::empty(&s);
-        for &(a, b) in lines {
-            l.fibres
-                .push(FibreShape::along(FibreKind::Straight, &[a, b], 3.0, 150.0));
+        for &(kind, a, b) in lines {
+            l.fibres.push(FibreShape::along(kind, &[a, b], 3.0, 150.0));
         }
         render_layout(&s, &l, 0, 0).truth
     }
@@ -1059,21 +1063,10 @@ mod tests {
     fn a_missed_fine_counts_as_not_detected_but_not_as_a_missed_long_fibre() {
         // A fine 250 µm long across the middle of a long fibre: one blob,
         // overlapping. The object's skeleton runs along the long fibre only.
-        let s = spec();
-        let mut l = Layout::empty(&s);
-        l.fibres.push(FibreShape::along(
-            FibreKind::Straight,
-            &[LONE.0, LONE.1],
-            3.0,
-            150.0,
-        ));
-        l.fibres.push(FibreShape::along(
-            FibreKind::Fine,
-            &[[225.0, 288.0], [225.0, 311.0]],
-            3.0,
-            150.0,
-        ));
-        let t = render_layout(&s, &l, 0, 0).truth;
+        let t = truth_of_kinds(&[
+            (FibreKind::Straight, LONE.0, LONE.1),
+            (FibreKind::Fine, [225.0, 288.0], [225.0, 311.0]),
+        ]);
         assert!(t.fibres.iter().all(|f| f.oracle.object));
         let long = &t.fibres[0];
         let r = result(vec![object(

@@ -164,6 +164,14 @@ pub struct FibreTruth {
     pub oracle: Oracle,
 }
 
+impl FibreTruth {
+    /// A fine: shorter than 1 mm, below L_min and trash on its own; the
+    /// paper counts the fibres, not the fines.
+    pub fn is_fine(&self) -> bool {
+        self.kind == FibreKind::Fine
+    }
+}
+
 /// A gap below this many px is touching (the middle of the avoided band).
 const TOUCH_GAP: f64 = (TOUCH + APART) / 2.0;
 
