@@ -74,6 +74,19 @@ fn options<T: DeserializeOwned>(name: &str, rest: Map<String, Value>) -> Result<
         .map_err(|e| CmdError::bad_request(format!("{name}: {e}")))
 }
 
+/// Deserialises the value of option `key` of command `name`, naming both.
+fn option<T: DeserializeOwned>(name: &str, key: &str, v: Value) -> Result<T, CmdError> {
+    serde_json::from_value(v).map_err(|e| CmdError::bad_request(format!("{name}: `{key}`: {e}")))
+}
+
+/// The error for an option command `name` does not know, listing the known.
+fn unknown_option(name: &str, other: &str, known: &[&str]) -> CmdError {
+    CmdError::bad_request(format!(
+        "{name}: unknown option `{other}`; known: {}",
+        known.join(", ")
+    ))
+}
+
 impl Command {
     /// Parses one request line (of a server without a token).
     pub fn parse(line: &str) -> Result<Command, CmdError> {

@@ -12,11 +12,10 @@
 //! analysis nothing.
 
 use base64::Engine as _;
-use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::Context;
+use super::{option, unknown_option, Context};
 use crate::live::{PictureError, PictureRequest};
 use crate::server::connection::Connection;
 use crate::server::error::CmdError;
@@ -45,10 +44,6 @@ pub struct Snapshot {
 /// The options, for messages.
 const OPTIONS: &[&str] = &["scale", "raw", "crop", "highlight", "highlight_track"];
 
-fn option<T: DeserializeOwned>(key: &str, v: Value) -> Result<T, CmdError> {
-    serde_json::from_value(v).map_err(|e| CmdError::bad_request(format!("snapshot: `{key}`: {e}")))
-}
-
 impl Snapshot {
     /// Reads the options (the request without `cmd`); an error names the
     /// option that is wrong.
@@ -56,17 +51,12 @@ impl Snapshot {
         let mut s = Snapshot::default();
         for (key, v) in options {
             match key.as_str() {
-                "scale" => s.scale = option(&key, v)?,
-                "raw" => s.raw = option(&key, v)?,
-                "crop" => s.crop = option(&key, v)?,
-                "highlight" => s.highlight = option(&key, v)?,
-                "highlight_track" => s.highlight_track = option(&key, v)?,
-                other => {
-                    return Err(CmdError::bad_request(format!(
-                        "snapshot: unknown option `{other}`; known: {}",
-                        OPTIONS.join(", ")
-                    )))
-                }
+                "scale" => s.scale = option("snapshot", &key, v)?,
+                "raw" => s.raw = option("snapshot", &key, v)?,
+                "crop" => s.crop = option("snapshot", &key, v)?,
+                "highlight" => s.highlight = option("snapshot", &key, v)?,
+                "highlight_track" => s.highlight_track = option("snapshot", &key, v)?,
+                other => return Err(unknown_option("snapshot", other, OPTIONS)),
             }
         }
         Ok(s)

@@ -18,11 +18,10 @@
 //! A move applies to the next frame analysed; the tracker checks it against
 //! the fibres, so a slightly wrong announcement does not lose the ids.
 
-use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::Context;
+use super::{option, unknown_option, Context};
 use crate::pipeline::calibration::Calibration;
 use crate::pipeline::tracking::AnnounceError;
 use crate::server::connection::Connection;
@@ -66,11 +65,6 @@ const OPTIONS: &[&str] = &[
     "translation_stage_um",
 ];
 
-fn option<T: DeserializeOwned>(key: &str, v: Value) -> Result<T, CmdError> {
-    serde_json::from_value(v)
-        .map_err(|e| CmdError::bad_request(format!("stage_move: `{key}`: {e}")))
-}
-
 impl StageMove {
     /// Reads the options (the request without `cmd`); an error names the
     /// option that is wrong.
@@ -78,18 +72,13 @@ impl StageMove {
         let mut m = StageMove::default();
         for (key, v) in options {
             match key.as_str() {
-                "rotation_deg" => m.rotation_deg = option(&key, v)?,
-                "center_px" => m.center_px = option(&key, v)?,
-                "translation_px" => m.translation_px = option(&key, v)?,
-                "units" => m.units = option(&key, v)?,
-                "center_stage_um" => m.center_stage_um = option(&key, v)?,
-                "translation_stage_um" => m.translation_stage_um = option(&key, v)?,
-                other => {
-                    return Err(CmdError::bad_request(format!(
-                        "stage_move: unknown option `{other}`; known: {}",
-                        OPTIONS.join(", ")
-                    )))
-                }
+                "rotation_deg" => m.rotation_deg = option("stage_move", &key, v)?,
+                "center_px" => m.center_px = option("stage_move", &key, v)?,
+                "translation_px" => m.translation_px = option("stage_move", &key, v)?,
+                "units" => m.units = option("stage_move", &key, v)?,
+                "center_stage_um" => m.center_stage_um = option("stage_move", &key, v)?,
+                "translation_stage_um" => m.translation_stage_um = option("stage_move", &key, v)?,
+                other => return Err(unknown_option("stage_move", other, OPTIONS)),
             }
         }
         Ok(m)

@@ -9,7 +9,7 @@
 
 use serde_json::{Map, Value};
 
-use super::Context;
+use super::{unknown_option, Context};
 use crate::server::connection::Connection;
 use crate::server::error::CmdError;
 use crate::track::TrackState;
@@ -35,11 +35,7 @@ impl Track {
                         ))
                     })?)
                 }
-                other => {
-                    return Err(CmdError::bad_request(format!(
-                        "track: unknown option `{other}`; known: id"
-                    )))
-                }
+                other => return Err(unknown_option("track", other, &["id"])),
             }
         }
         match id {
