@@ -20,8 +20,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
-use fibregrasp::live::{self, PictureSettings, Pictures, WebSettings};
-use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::config::{Config, PipelineConfig, SourceKind, WebConfig};
+use fibregrasp::service::Service;
 use fibregrasp::source::{Frame, FrameSource, Next, SourceState};
 use fibregrasp::synth::SceneSpec;
 use image::GrayImage;
@@ -157,48 +157,33 @@ fn main() {
     let frames: Vec<GrayImage> = (0..4)
         .map(|i| fibregrasp::synth::render(&spec, i).image)
         .collect();
-    let hub = Arc::new(Hub::new(HubSettings {
-        source_kind: "bench".into(),
-        source_description: "generated".into(),
-        params: spec.oracle_params(),
-        allow_set_params: false,
-        subscriber_queue: 16,
-        stale_after: Duration::from_secs(2),
-        timing_window: 100_000,
-    }));
     let camera = Camera {
         frames,
         interval: Duration::from_secs_f64(1.0 / fps),
         due: Instant::now(),
         seq: 0,
     };
-    let pipeline =
-        Pipeline::start(Box::new(camera), hub.clone(), PipelineSettings::default()).unwrap();
-    let pictures = Arc::new(Pictures::new(
-        hub.clone(),
-        PictureSettings {
-            max_render_rate: 10.0,
+    // The service as `serve` wires it, with the page on.
+    let cfg = Config {
+        analysis: spec.oracle_params(),
+        pipeline: PipelineConfig {
+            timing_window: 100_000,
+            ..PipelineConfig::default()
         },
-    ));
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .thread_name("server")
-        .enable_all()
+        web: WebConfig {
+            enabled: true,
+            ..WebConfig::default()
+        },
+        ..Config::default()
+    };
+    let service = Service::builder(&cfg)
+        .source(SourceKind::Sim, Box::new(camera))
         .build()
+        .unwrap()
+        .start_local()
         .unwrap();
-    let listener = runtime
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .unwrap();
-    let addr = listener.local_addr().unwrap();
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let page = runtime.spawn(live::serve(
-        listener,
-        pictures.clone(),
-        WebSettings { max_viewers: 16 },
-        async {
-            let _ = stop_rx.await;
-        },
-    ));
+    let (hub, pictures) = (service.hub.clone(), service.pictures.clone());
+    let addr = service.web_addr.unwrap();
 
     // Warm up: the first frames and the viewers' connections.
     let stop = Arc::new(AtomicBool::new(false));
@@ -264,7 +249,5 @@ fn main() {
         println!("    thread {name:<16} {:>5.1} %", s / wall * 100.0);
     }
 
-    let _ = stop_tx.send(());
-    let _ = runtime.block_on(page);
-    pipeline.stop(Duration::from_secs(5));
+    drop(service);
 }

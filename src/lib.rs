@@ -2,22 +2,54 @@
 //! be grasped by microgrippers and where (Hirvonen & Kallio's method), and
 //! serves the answer to a test bench.
 //!
-//! Dependencies point one way: [`analysis`] is a pure library (image in,
-//! result out); [`source`] produces frames and knows nothing of analysis;
-//! [`pipeline`] and [`server`] wire them and know only results; [`service`]
-//! starts them all in one process on loopback ports.
+//! # Layout
+//!
+//! A frame's way through the service, from the camera to a client:
+//!
+//! ```text
+//! source ──► pipeline ──────────────────────────────► hub ──► server ──► client
+//! (camera,    acquisition thread → bounded channel    (latest,  (TCP/JSON,
+//!  replay,    → analysis worker: analysis::analyze,    fan-out,  response,
+//!  sim)       calibration, the tracker's stage)        counters) cmd/*)
+//!                                                        └──► live (web page), pictures
+//! ```
+//!
+//! [`service`] is the one place that builds and wires these parts from the
+//! validated [`config`].
+//!
+//! - The method, pure (image in, result out): [`analysis`], writing the
+//!   result format of [`contract`] with the parameters of [`params`].
+//! - Frames: [`source`] (the camera, replays, the simulated camera; it knows
+//!   nothing of analysis) and [`imageio`] (reading image files).
+//! - The service: [`pipeline`] (threads and channel), [`hub`] (the shared
+//!   state: latest result, broadcast, counters, parameters, tracker),
+//!   [`server`] (the TCP/JSON protocol and its wire format), [`live`] (the
+//!   web page), [`pictures`] (overlays of the latest frame, shared by
+//!   `snapshot` and the page), [`calibration`] (pixels → stage), [`notify`]
+//!   (systemd), [`service`] (the wiring).
+//! - Across frames: [`track`] (fibres keep their ids through stage moves).
+//! - Pictures: [`overlay`] (the result drawn on the frame).
+//! - Proof: [`synth`] (synthetic scenes with ground truth) and [`eval`]
+//!   (the paper's figures against it).
+//!
+//! Dependencies point one way: the analysis imports none of the service;
+//! sources know no analysis; the server and the page know results, status
+//! and pictures through the hub, never camera handles.
 
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod calibration;
 pub mod config;
 pub mod contract;
 pub mod eval;
+pub mod hub;
 pub mod imageio;
 pub mod live;
 pub mod notify;
 pub mod overlay;
 pub mod params;
+pub mod pictures;
 pub mod pipeline;
 pub mod server;
 pub mod service;

@@ -1,13 +1,28 @@
-//! The whole service in this process, on ports of the system's choosing on
-//! 127.0.0.1: a frame source through the real pipeline into the hub, the TCP
-//! server and, when asked for, the live view's web page, on a tokio runtime
-//! of their own.
+//! The one place that wires the service: from a validated configuration to
+//! the running parts (as ripgrep's `HiArgs` "knows how to create" its
+//! runtime objects from the parsed arguments).
 //!
-//! For benchmarks, tests and demos that talk to the service over real sockets
-//! without starting the binary. `fibregrasp serve` wires the same parts
-//! itself, because it also listens where it is configured to, handles signals,
-//! talks to systemd and stops within a budget.
+//! ```text
+//! Config ──Service::builder──► Service ──start──► Running ──serve(listeners)──► until shutdown
+//!           opens the source      (nothing       pipeline threads     TCP server and web page
+//!           hub, tracker,          runs yet)     (acquisition,        on the caller's runtime
+//!           responses, pictures                   analysis worker)
+//! ```
+//!
+//! - [`Service`] holds every part, built once: the frame source, the
+//!   [`Hub`] with the tracker attached, the pipeline's settings with the
+//!   tracker as its stage, the server's [`Responses`], the [`Pictures`]
+//!   shared by `snapshot` and the page, and the listen addresses.
+//! - [`Running`] is the service with its pipeline threads started; its
+//!   [`serve`](Running::serve) runs the TCP server and the page on listeners
+//!   the caller bound, until a shutdown future completes.
+//! - [`LocalService`] is the same on 127.0.0.1 at ports the system picks,
+//!   on a runtime of its own: for benchmarks, tests and demos.
+//!
+//! `fibregrasp serve` adds only what is its own: its addresses, signals,
+//! systemd and the stop budget.
 
+use std::future::Future;
 use std::io;
 use std::net::{Ipv4Addr, SocketAddr};
 use std::sync::Arc;
@@ -17,201 +32,490 @@ use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
-use crate::config::ServerConfig;
-use crate::live::{self, PictureSettings, Pictures, WebSettings};
-use crate::pipeline::{Hub, Pipeline, PipelineSettings};
-use crate::server::{self, ServerSettings};
-use crate::source::FrameSource;
+use crate::calibration::Calibration;
+use crate::config::{Config, ConfigError, SourceKind};
+use crate::hub::{Hub, HubSettings, Tracking};
+use crate::live::{self, WebSettings};
+use crate::params::ParamError;
+use crate::pictures::{PictureSettings, Pictures};
+use crate::pipeline::{AnalyzeFn, Pipeline, PipelineSettings, ResultStage, TrackingStage};
+use crate::server::{self, ClientCounts, Responses, ServerSettings};
+use crate::source::replay::ReplaySource;
+use crate::source::sim::SimSource;
+use crate::source::{FrameSource, SourceError};
 
 /// How long dropping a [`LocalService`] waits for the analysis to finish the
 /// frame in hand: generous, for a loaded machine.
 const STOP_WAIT: Duration = Duration::from_secs(10);
 
-/// How to start a [`LocalService`].
-pub struct LocalSettings {
-    /// The pipeline: channel, analysis and the stages after it.
-    pub pipeline: PipelineSettings,
-    /// The TCP server.
-    pub server: ServerSettings,
-    /// The pictures of `snapshot`, shared with the web page.
-    pub pictures: PictureSettings,
-    /// The live view's web page on a port of its own, or `None` for no page.
-    pub web: Option<WebSettings>,
+/// How long the web page gets to close its streams once the server stopped.
+const WEB_CLOSE_WAIT: Duration = Duration::from_millis(500);
+
+/// Why the service cannot be built or started.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// The configuration is not valid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The replay's files cannot be played.
+    #[error(transparent)]
+    Source(#[from] SourceError),
+    /// The camera's section is not usable.
+    #[error("source.gige.{}: {}", .0.key, .0.message)]
+    Gige(ParamError),
+    /// `source.kind = "gige"` in a build without the camera.
+    #[error("source.kind = \"gige\": this build has no GigE Vision support (feature `gige`)")]
+    NoGige,
+    /// The tracker's parameters are out of range.
+    #[error("tracking parameters: {0}")]
+    Tracking(ParamError),
+    /// A thread, runtime or listener could not be had.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done, e.g. `server.listen: cannot listen on 127.0.0.1:7878`.
+        what: String,
+        /// Why not.
+        source: io::Error,
+    },
 }
 
-impl Default for LocalSettings {
-    /// The defaults of the configuration file, without the web page.
-    fn default() -> Self {
-        LocalSettings {
-            pipeline: PipelineSettings::default(),
-            server: ServerSettings::from(&ServerConfig::default()),
-            pictures: PictureSettings::default(),
-            web: None,
-        }
+impl ServiceError {
+    /// Whether the configuration is at fault (and not the machine or the
+    /// files), so the command line can say so with its exit code.
+    pub fn is_config(&self) -> bool {
+        matches!(self, ServiceError::Config(_))
+    }
+
+    fn io(what: impl Into<String>) -> impl FnOnce(io::Error) -> ServiceError {
+        let what = what.into();
+        move |source| ServiceError::Io { what, source }
     }
 }
 
-/// The running service; dropping it stops the server and the web page, then
-/// the pipeline.
-pub struct LocalService {
-    /// Where the TCP server listens.
-    pub addr: SocketAddr,
-    /// Where the web page is served, when one was asked for.
-    pub web_addr: Option<SocketAddr>,
-    /// The hub, for counters and results without a client.
-    pub hub: Arc<Hub>,
-    /// The picture maker of `snapshot` and the web page, e.g. for counting
-    /// renderings.
-    pub pictures: Arc<Pictures>,
-    /// Set to true to stop the server and the web page.
-    stop: watch::Sender<bool>,
-    /// The thread running the tokio runtime, until joined.
-    runtime: Option<JoinHandle<()>>,
-    /// The acquisition and analysis threads, stopped after the server.
-    pipeline: Option<Pipeline>,
+/// A source kind's name as the configuration spells it (`sim`, `replay`,
+/// `gige`): its serde name.
+pub fn kind_name(kind: SourceKind) -> String {
+    serde_json::to_value(kind)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
-impl LocalService {
-    /// Starts the pipeline on `source` into `hub`, then the server (and the
-    /// web page) on 127.0.0.1:0. `hub` is made by the caller, with whatever
-    /// it needs attached (e.g. the tracker of a tracking stage).
-    ///
-    /// Blocks only until the listeners are bound, so it may be called from
-    /// async code too.
-    pub fn start(
-        source: Box<dyn FrameSource>,
-        hub: Arc<Hub>,
-        settings: LocalSettings,
-    ) -> io::Result<LocalService> {
-        let LocalSettings {
+/// Opens the configured frame source. The camera itself is opened (by
+/// address) on the acquisition thread's first poll.
+fn open_source(cfg: &Config) -> Result<Box<dyn FrameSource>, ServiceError> {
+    Ok(match cfg.source.kind {
+        SourceKind::Sim => {
+            let s = &cfg.source.sim;
+            Box::new(SimSource::new(s.spec.clone(), s.seed, s.fps))
+        }
+        SourceKind::Replay => {
+            let r = &cfg.source.replay;
+            let limits = cfg.image.clone();
+            let source = if !r.files.is_empty() {
+                ReplaySource::from_files(r.files.clone(), r.fps, r.once, limits)?
+            } else if let Some(dir) = &r.dir {
+                ReplaySource::from_dir(dir, r.fps, r.once, limits)?
+            } else {
+                // `validate` requires one of them.
+                return Err(ConfigError::Invalid {
+                    path: "configuration".into(),
+                    key: "source.replay.dir".into(),
+                    message: "a replay source needs `dir` or `files`".into(),
+                }
+                .into());
+            };
+            Box::new(source)
+        }
+        #[cfg(feature = "gige")]
+        SourceKind::Gige => Box::new(
+            crate::source::gige::GigeSource::new(cfg.source.gige.clone())
+                .map_err(ServiceError::Gige)?,
+        ),
+        #[cfg(not(feature = "gige"))]
+        SourceKind::Gige => return Err(ServiceError::NoGige),
+    })
+}
+
+/// What to build a [`Service`] from: the configuration, and what a test or
+/// benchmark puts in place of the configured parts.
+pub struct ServiceBuilder {
+    /// The validated configuration.
+    cfg: Config,
+    /// A source given by the caller instead of the configured one, with the
+    /// kind it reports.
+    source: Option<(SourceKind, Box<dyn FrameSource>)>,
+    /// The analysis (a stand-in in tests that inject faults or slowness).
+    analyze: AnalyzeFn,
+    /// Whether results get track ids (on, as the service always runs; off
+    /// for tests that compare served results with the bare analysis).
+    tracking: bool,
+}
+
+impl ServiceBuilder {
+    /// Frames from `source` instead of the configured source; `kind` is what
+    /// `status` reports of it.
+    pub fn source(mut self, kind: SourceKind, source: Box<dyn FrameSource>) -> Self {
+        self.source = Some((kind, source));
+        self
+    }
+
+    /// Analyses with `analyze` instead of [`crate::analysis::analyze`].
+    pub fn analyze(mut self, analyze: AnalyzeFn) -> Self {
+        self.analyze = analyze;
+        self
+    }
+
+    /// Serves the bare analysis, without track ids.
+    pub fn without_tracking(mut self) -> Self {
+        self.tracking = false;
+        self
+    }
+
+    /// Opens the source (unless one was given) and makes every part.
+    pub fn build(self) -> Result<Service, ServiceError> {
+        let ServiceBuilder {
+            cfg,
+            source,
+            analyze,
+            tracking,
+        } = self;
+        cfg.validate("configuration")?;
+        let (kind, source) = match source {
+            Some(given) => given,
+            None => (cfg.source.kind, open_source(&cfg)?),
+        };
+        let hub = Arc::new(Hub::new(HubSettings {
+            source_kind: kind_name(kind),
+            source_description: source.describe(),
+            params: cfg.analysis.clone(),
+            allow_set_params: cfg.server.allow_set_params,
+            subscriber_queue: cfg.server.subscriber_queue,
+            stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
+            timing_window: cfg.pipeline.timing_window,
+        }));
+        let calibration = Calibration::from(&cfg.calibration);
+        // Every result gets track ids right after the analysis; the server
+        // announces stage moves (in stage units through the calibration) to
+        // the same tracker.
+        let mut stages: Vec<Box<dyn ResultStage>> = Vec::new();
+        if tracking {
+            let tracker = Tracking::with_calibration(cfg.tracking.clone(), calibration.clone())
+                .map_err(ServiceError::Tracking)?;
+            hub.attach_tracking(tracker.clone());
+            stages.push(Box::new(TrackingStage(tracker)));
+        }
+        let clients = Arc::new(ClientCounts::default());
+        Ok(Service {
+            source,
+            pipeline: PipelineSettings {
+                channel_capacity: cfg.pipeline.channel_capacity,
+                calibration,
+                analyze,
+                stages,
+            },
+            responses: Arc::new(Responses::new(hub.clone(), clients)),
+            pictures: Arc::new(Pictures::new(
+                hub.clone(),
+                PictureSettings {
+                    max_render_rate: cfg.web.max_render_rate,
+                },
+            )),
+            hub,
+            server: ServerSettings::from(&cfg.server),
+            web: cfg.web.enabled.then_some(WebSettings {
+                max_viewers: cfg.web.max_viewers,
+            }),
+            listen: cfg.server.listen_addr(),
+            web_listen: cfg.web.listen_addr(),
+        })
+    }
+}
+
+/// Every part of the service, made from the configuration; nothing runs yet.
+pub struct Service {
+    /// Where frames come from, until the pipeline's acquisition thread takes it.
+    source: Box<dyn FrameSource>,
+    /// The shared state: results, counters, parameters, the tracker.
+    hub: Arc<Hub>,
+    /// The pipeline: channel, analysis, calibration and the tracker's stage.
+    pipeline: PipelineSettings,
+    /// The wire format of results and status, shared by the server and the page.
+    responses: Arc<Responses>,
+    /// The pictures of `snapshot`, shared with the page.
+    pictures: Arc<Pictures>,
+    /// The TCP server's limits and token.
+    server: ServerSettings,
+    /// The page's settings, when `[web]` is enabled.
+    web: Option<WebSettings>,
+    /// Where the TCP server is configured to listen.
+    listen: SocketAddr,
+    /// Where the page is configured to listen (used when it is enabled).
+    web_listen: SocketAddr,
+}
+
+impl Service {
+    /// A builder from `cfg`, which is checked again when built.
+    pub fn builder(cfg: &Config) -> ServiceBuilder {
+        ServiceBuilder {
+            cfg: cfg.clone(),
+            source: None,
+            analyze: crate::analysis::analyze,
+            tracking: true,
+        }
+    }
+
+    /// The service as `cfg` configures it.
+    pub fn new(cfg: &Config) -> Result<Service, ServiceError> {
+        Self::builder(cfg).build()
+    }
+
+    /// The shared state.
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
+    }
+
+    /// The source's description (`"replay of 12 files at 9 fps"`).
+    pub fn source_description(&self) -> String {
+        self.source.describe()
+    }
+
+    /// The TCP server's configured address.
+    pub fn listen_addr(&self) -> SocketAddr {
+        self.listen
+    }
+
+    /// The page's configured address, when the page is enabled.
+    pub fn web_listen_addr(&self) -> Option<SocketAddr> {
+        self.web.map(|_| self.web_listen)
+    }
+
+    /// Starts the pipeline's threads: frames flow into the hub from now on.
+    pub fn start(self) -> Result<Running, ServiceError> {
+        let Service {
+            source,
+            hub,
             pipeline,
-            server: server_settings,
+            responses,
             pictures,
+            server,
             web,
-        } = settings;
-        let pipeline = Pipeline::start(source, hub.clone(), pipeline)?;
-        let pictures = Arc::new(Pictures::new(hub.clone(), pictures));
-        let (stop, stopping) = watch::channel(false);
+            ..
+        } = self;
+        let pipeline = Pipeline::start(source, hub.clone(), pipeline)
+            .map_err(ServiceError::io("starting the pipeline threads"))?;
+        Ok(Running {
+            hub,
+            responses,
+            pictures,
+            server,
+            web,
+            pipeline,
+        })
+    }
+
+    /// Starts everything in this process on 127.0.0.1, at ports the system
+    /// picks, on a tokio runtime of its own. Blocks only until the
+    /// listeners are bound, so it may be called from async code too.
+    pub fn start_local(self) -> Result<LocalService, ServiceError> {
+        let web = self.web.is_some();
+        let running = self.start()?;
+        let hub = running.hub.clone();
+        let pictures = running.pictures.clone();
+        let clients = running.clients().clone();
+        let (stop, mut stopping) = watch::channel(false);
         let (bound_tx, bound_rx) = std::sync::mpsc::channel();
-        let shared = pictures.clone();
         let runtime = std::thread::Builder::new()
             .name("server".into())
             .spawn(move || {
-                let rt = match tokio::runtime::Builder::new_multi_thread()
-                    .worker_threads(2)
-                    .thread_name("server")
-                    .enable_all()
-                    .build()
-                {
+                let rt = match server_runtime() {
                     Ok(rt) => rt,
                     Err(e) => {
                         let _ = bound_tx.send(Err(e));
-                        return;
+                        return running;
                     }
                 };
-                rt.block_on(async move {
-                    let bound = Listeners::bind(web.is_some())
-                        .await
-                        .and_then(|l| Ok((l.addrs()?, l)));
-                    let listeners = match bound {
-                        Ok((addrs, l)) => {
+                rt.block_on(async {
+                    let any_port = SocketAddr::from((Ipv4Addr::LOCALHOST, 0));
+                    let bound = async {
+                        let tcp = TcpListener::bind(any_port).await?;
+                        let page = match web {
+                            true => Some(TcpListener::bind(any_port).await?),
+                            false => None,
+                        };
+                        let addrs = (
+                            tcp.local_addr()?,
+                            page.as_ref().map(TcpListener::local_addr).transpose()?,
+                        );
+                        io::Result::Ok((tcp, page, addrs))
+                    }
+                    .await;
+                    let (tcp, page) = match bound {
+                        Ok((tcp, page, addrs)) => {
                             let _ = bound_tx.send(Ok(addrs));
-                            l
+                            (tcp, page)
                         }
                         Err(e) => {
                             let _ = bound_tx.send(Err(e));
                             return;
                         }
                     };
-                    let stopped = |mut rx: watch::Receiver<bool>| async move {
-                        let _ = rx.wait_for(|s| *s).await;
-                    };
-                    let page = listeners.web.zip(web).map(|(listener, web)| {
-                        tokio::spawn(live::serve(
-                            listener,
-                            shared.clone(),
-                            web,
-                            stopped(stopping.clone()),
-                        ))
-                    });
-                    server::run_with_pictures(
-                        listeners.tcp,
-                        shared,
-                        server_settings,
-                        stopped(stopping),
-                    )
-                    .await;
-                    if let Some(page) = page {
-                        match page.await {
-                            Ok(Ok(())) => {}
-                            Ok(Err(e)) => tracing::error!(error = %e, "the web page failed"),
-                            Err(e) => tracing::error!(error = %e, "the web page's task failed"),
-                        }
-                    }
+                    running
+                        .serve(tcp, page, async move {
+                            let _ = stopping.wait_for(|s| *s).await;
+                        })
+                        .await;
                 });
-            })?;
+                running
+            })
+            .map_err(ServiceError::io("starting the server thread"))?;
         let bound = bound_rx.recv().unwrap_or_else(|_| {
             Err(io::Error::other(
                 "the server thread ended before it listened",
             ))
         });
-        let (addr, web_addr) = match bound {
-            Ok(a) => a,
+        match bound {
+            Ok((addr, web_addr)) => Ok(LocalService {
+                addr,
+                web_addr,
+                hub,
+                pictures,
+                clients,
+                stop,
+                runtime: Some(runtime),
+            }),
             Err(e) => {
-                let _ = runtime.join();
-                return Err(e);
+                if let Ok(running) = runtime.join() {
+                    running.stop(STOP_WAIT);
+                }
+                Err(ServiceError::Io {
+                    what: "listening on 127.0.0.1".into(),
+                    source: e,
+                })
             }
-        };
-        Ok(LocalService {
-            addr,
-            web_addr,
-            hub,
-            pictures,
-            stop,
-            runtime: Some(runtime),
-            pipeline: Some(pipeline),
-        })
+        }
     }
 }
 
-/// The listeners, bound before the server starts so that their addresses
-/// are known to the caller.
-struct Listeners {
-    /// The TCP server's.
-    tcp: TcpListener,
-    /// The web page's, when one was asked for.
-    web: Option<TcpListener>,
+/// The tokio runtime the server and the page run on: two worker threads,
+/// apart from the analysis.
+pub fn server_runtime() -> io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .thread_name("server")
+        .enable_all()
+        .build()
 }
 
-impl Listeners {
-    /// Both on 127.0.0.1 at ports of the system's choosing (the web page's
-    /// only if `web`).
-    async fn bind(web: bool) -> io::Result<Listeners> {
-        let any_port = SocketAddr::from((Ipv4Addr::LOCALHOST, 0));
-        let tcp = TcpListener::bind(any_port).await?;
-        let web = if web {
-            Some(TcpListener::bind(any_port).await?)
-        } else {
-            None
-        };
-        Ok(Listeners { tcp, web })
+/// The service with its pipeline running.
+pub struct Running {
+    /// The shared state.
+    hub: Arc<Hub>,
+    /// The wire format, shared by the server and the page.
+    responses: Arc<Responses>,
+    /// The pictures, shared by `snapshot` and the page.
+    pictures: Arc<Pictures>,
+    /// The TCP server's limits and token.
+    server: ServerSettings,
+    /// The page's settings, when it is enabled.
+    web: Option<WebSettings>,
+    /// The acquisition and analysis threads.
+    pipeline: Pipeline,
+}
+
+impl Running {
+    /// The shared state.
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
     }
 
-    /// The TCP server's address and the web page's.
-    fn addrs(&self) -> io::Result<(SocketAddr, Option<SocketAddr>)> {
-        let web = self.web.as_ref().map(TcpListener::local_addr).transpose()?;
-        Ok((self.tcp.local_addr()?, web))
+    /// The server's client counters (for systemd's status line).
+    pub fn clients(&self) -> &Arc<ClientCounts> {
+        self.responses.clients()
     }
+
+    /// Serves `tcp` (and the page on `web`, when the page is enabled) until
+    /// `shutdown` completes; then the page is told to close, every client
+    /// is told goodbye, and this returns once both are done (or their time
+    /// is up). The pipeline keeps running: stop it with
+    /// [`request_stop`](Running::request_stop) or [`stop`](Running::stop).
+    pub async fn serve(&self, tcp: TcpListener, web: Option<TcpListener>, shutdown: impl Future) {
+        let (web_stop, mut web_stopping) = watch::channel(false);
+        let page = web.zip(self.web).map(|(listener, settings)| {
+            tokio::spawn(live::serve(
+                listener,
+                self.responses.clone(),
+                self.pictures.clone(),
+                settings,
+                async move {
+                    let _ = web_stopping.wait_for(|s| *s).await;
+                },
+            ))
+        });
+        server::run(
+            tcp,
+            self.responses.clone(),
+            self.pictures.clone(),
+            self.server.clone(),
+            async {
+                shutdown.await;
+                let _ = web_stop.send(true);
+            },
+        )
+        .await;
+        let _ = web_stop.send(true);
+        if let Some(page) = page {
+            match tokio::time::timeout(WEB_CLOSE_WAIT, page).await {
+                Ok(Ok(Ok(()))) => {}
+                Ok(Ok(Err(e))) => tracing::error!(error = %e, "the web page failed"),
+                Ok(Err(e)) => tracing::error!(error = %e, "the web page's task failed"),
+                Err(_) => tracing::warn!("the web page did not close in time"),
+            }
+        }
+    }
+
+    /// Asks the pipeline to stop: acquisition stops polling, the worker
+    /// finishes the frame in hand.
+    pub fn request_stop(&self) {
+        self.pipeline.request_stop();
+    }
+
+    /// Stops the pipeline and waits up to `timeout` for its threads; `false`
+    /// if the analysis was still busy then.
+    pub fn stop(self, timeout: Duration) -> bool {
+        self.pipeline.stop(timeout)
+    }
+}
+
+/// The whole service in this process on 127.0.0.1 (see
+/// [`Service::start_local`]); dropping it stops the server and the web
+/// page, then the pipeline.
+pub struct LocalService {
+    /// Where the TCP server listens.
+    pub addr: SocketAddr,
+    /// Where the web page is served, when `[web]` is enabled.
+    pub web_addr: Option<SocketAddr>,
+    /// The hub, for counters and results without a client.
+    pub hub: Arc<Hub>,
+    /// The picture maker of `snapshot` and the web page, e.g. for counting
+    /// renderings.
+    pub pictures: Arc<Pictures>,
+    /// The server's client counters.
+    pub clients: Arc<ClientCounts>,
+    /// Set to true to stop the server and the web page.
+    stop: watch::Sender<bool>,
+    /// The thread running the tokio runtime, until joined; it hands back
+    /// the running service, whose pipeline is stopped last.
+    runtime: Option<JoinHandle<Running>>,
 }
 
 impl Drop for LocalService {
     fn drop(&mut self) {
         let _ = self.stop.send(true);
         if let Some(t) = self.runtime.take() {
-            let _ = t.join();
-        }
-        if let Some(p) = self.pipeline.take() {
-            p.stop(STOP_WAIT);
+            if let Ok(running) = t.join() {
+                running.stop(STOP_WAIT);
+            }
         }
     }
 }

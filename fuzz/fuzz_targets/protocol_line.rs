@@ -17,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
     match Command::parse(line) {
         Ok(_) => {}
         Err(e) => {
-            assert!(!e.code.is_empty() && !e.message.is_empty());
+            assert!(!e.code.as_str().is_empty() && !e.message.is_empty());
             let doc: serde_json::Value =
                 serde_json::from_str(&e.to_line()).expect("error lines are JSON");
             assert_eq!(doc["ok"], false);

@@ -10,6 +10,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use anyhow::Context as _;
+
+use super::{CliResult, Failure};
 use fibregrasp::analysis::analyze;
 use fibregrasp::config::Config;
 use fibregrasp::contract::{AnalysisResult, Status};
@@ -61,16 +64,10 @@ enum Outcome {
     Unreadable(String),
 }
 
-/// Runs the subcommand; returns the exit code.
-pub fn run(args: Args) -> anyhow::Result<i32> {
+/// Runs the subcommand.
+pub fn run(args: Args) -> CliResult {
     let mut cfg = match &args.config {
-        Some(path) => match Config::load(path) {
-            Ok(cfg) => cfg,
-            Err(e) => {
-                eprintln!("fibregrasp: {e}");
-                return Ok(2);
-            }
-        },
+        Some(path) => Config::load(path).map_err(Failure::usage)?,
         None => Config::default(),
     };
     if let Some(t) = args.threshold {
@@ -79,29 +76,18 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     if let Some(s) = args.um_per_px {
         cfg.analysis.um_per_px = s;
     }
-    if let Err(e) = cfg.validate("command line") {
-        eprintln!("fibregrasp: {e}");
-        return Ok(2);
-    }
+    cfg.validate("command line").map_err(Failure::usage)?;
 
     let overlays = match &args.overlay {
-        Some(dir) => match overlay_paths(dir, &args.images) {
-            Ok(paths) => Some(paths),
-            Err(msg) => {
-                eprintln!("fibregrasp: --overlay: {msg}");
-                return Ok(2);
-            }
-        },
+        Some(dir) => Some(
+            overlay_paths(dir, &args.images)
+                .map_err(|msg| Failure::usage(format!("--overlay: {msg}")))?,
+        ),
         None => None,
     };
     if let Some(dir) = &args.overlay {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!(
-                "fibregrasp: --overlay: cannot create {}: {e}",
-                dir.display()
-            );
-            return Ok(1);
-        }
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--overlay: cannot create {}", dir.display()))?;
     }
 
     let jobs = args
@@ -200,7 +186,11 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         }
         Ok(())
     })?;
-    Ok(if failed { 1 } else { 0 })
+    if failed {
+        // Each image's error was printed among the results.
+        return Err(Failure::Reported);
+    }
+    Ok(())
 }
 
 /// `DIR/<stem>.png` for every image; refuses when two images would share a

@@ -15,7 +15,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
+
+use super::{CliResult, Failure};
 use serde_json::Value;
 
 /// What one client measured.
@@ -166,13 +168,18 @@ pub struct Remote {
     pub json: bool,
 }
 
-/// Runs the load; exit code 1 if a connection broke.
-pub fn run(a: Remote) -> Result<i32> {
+/// Runs the load; fails (exit 1) if a connection broke, after the figures.
+pub fn run(a: Remote) -> CliResult {
     if a.latest > 10_000 || a.subscribe > 10_000 || a.latest + a.subscribe == 0 {
-        bail!("--latest and --subscribe must be within 0..=10000, and not both 0");
+        return Err(Failure::usage(
+            "--latest and --subscribe must be within 0..=10000, and not both 0",
+        ));
     }
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
-        bail!("--seconds must be within (0, 3600], got {}", a.seconds);
+        return Err(Failure::usage(format!(
+            "--seconds must be within (0, 3600], got {}",
+            a.seconds
+        )));
     }
     // Fail early and clearly if nothing listens there.
     connect(a.addr)?;
@@ -258,7 +265,11 @@ pub fn run(a: Remote) -> Result<i32> {
             );
         }
     }
-    Ok(if broken > 0 { 1 } else { 0 })
+    if broken > 0 {
+        // The figures above count the broken connections.
+        return Err(Failure::Reported);
+    }
+    Ok(())
 }
 
 #[cfg(test)]

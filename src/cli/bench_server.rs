@@ -13,16 +13,14 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-use fibregrasp::config::ServerConfig;
+use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
+use fibregrasp::hub::TimingWindow;
 use fibregrasp::imageio::ImageLimits;
-use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::counters::TimingWindow;
-use fibregrasp::pipeline::{Hub, HubSettings, PipelineSettings, Tracking};
-use fibregrasp::server::ServerSettings;
-use fibregrasp::service::{LocalService, LocalSettings};
+use fibregrasp::service::{LocalService, Service};
 use fibregrasp::source::replay::ReplaySource;
 use fibregrasp::synth::{self, SceneSpec};
-use fibregrasp::track::TrackingParams;
+
+use super::{CliResult, Failure};
 
 /// Arguments of `fibregrasp bench-server`.
 #[derive(Debug, clap::Args)]
@@ -107,36 +105,27 @@ fn rss_kb() -> u64 {
         .unwrap_or(0)
 }
 
-/// The service on 127.0.0.1: a replay of `files` at `fps`, tracked as
-/// `serve` does, with the `[server]` section `server_cfg`.
+/// The service on 127.0.0.1 as `serve` wires it (tracked, the default
+/// configuration): a replay of `files` at `fps`, with the `[server]`
+/// section `server_cfg`, and timing percentiles over the whole run.
 fn start_service(
     files: Vec<std::path::PathBuf>,
     fps: f64,
     server_cfg: ServerConfig,
 ) -> anyhow::Result<LocalService> {
     let source = ReplaySource::from_files(files, fps, false, ImageLimits::default())?;
-    let hub = Arc::new(Hub::new(HubSettings {
-        source_kind: "replay".into(),
-        source_description: fibregrasp::source::FrameSource::describe(&source),
-        params: AnalysisParams::default(),
-        allow_set_params: false,
-        subscriber_queue: server_cfg.subscriber_queue,
-        stale_after: Duration::from_secs(2),
-        timing_window: 100_000,
-    }));
-    // Tracked, as `serve` does: every result carries its track ids.
-    let tracking = Tracking::new(TrackingParams::default())
-        .map_err(|e| anyhow::anyhow!("tracking parameters: {e}"))?;
-    hub.attach_tracking(tracking.clone());
-    let settings = LocalSettings {
-        pipeline: PipelineSettings {
-            stages: vec![tracking.stage()],
-            ..PipelineSettings::default()
+    let cfg = Config {
+        server: server_cfg,
+        pipeline: PipelineConfig {
+            timing_window: 100_000,
+            ..PipelineConfig::default()
         },
-        server: ServerSettings::from(&server_cfg),
-        ..LocalSettings::default()
+        ..Config::default()
     };
-    Ok(LocalService::start(Box::new(source), hub, settings)?)
+    Ok(Service::builder(&cfg)
+        .source(SourceKind::Replay, Box::new(source))
+        .build()?
+        .start_local()?)
 }
 
 fn wait_analysed(svc: &LocalService, n: u64) {
@@ -167,8 +156,8 @@ fn wants(args: &Args, part: &str) -> bool {
     args.only.is_empty() || args.only.iter().any(|p| p == part)
 }
 
-/// Runs the subcommand; returns the exit code.
-pub fn run(args: Args) -> anyhow::Result<i32> {
+/// Runs the subcommand.
+pub fn run(args: Args) -> CliResult {
     if let Some(addr) = args.addr {
         return super::bench_remote::run(super::bench_remote::Remote {
             addr,
@@ -185,7 +174,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         height: args.height,
         ..SceneSpec::default()
     };
-    spec.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    spec.validate().map_err(Failure::usage)?;
     let files: Vec<_> = (0..args.scenes)
         .map(|i| {
             let p = dir.path().join(format!("scene{i:04}.png"));
@@ -427,5 +416,5 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         drop(svc);
         let _ = reader.join();
     }
-    Ok(0)
+    Ok(())
 }

@@ -8,18 +8,22 @@ pub struct Args {
     json: bool,
 }
 
-/// Runs the subcommand; returns the exit code.
+use super::CliResult;
+
+/// Runs the subcommand.
 #[cfg(feature = "gige")]
-pub fn run(args: Args) -> anyhow::Result<i32> {
+pub fn run(args: Args) -> CliResult {
     // Discovery broadcasts on every interface: this is the one place it runs.
     let cameras = fibregrasp::source::gige::list_cameras();
     if args.json {
         println!("{}", serde_json::to_string_pretty(&cameras)?);
-        return Ok(0);
+        return Ok(());
     }
     if cameras.is_empty() {
-        eprintln!("no camera answered (check the cabling, the camera's IP configuration and the firewall; see the README)");
-        return Ok(1);
+        return Err(anyhow::anyhow!(
+            "no camera answered (check the cabling, the camera's IP configuration and the firewall; see the README)"
+        )
+        .into());
     }
     let rows: Vec<[String; 5]> = cameras
         .into_iter()
@@ -40,11 +44,14 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             .collect();
         println!("{}", line.join("  ").trim_end());
     }
-    Ok(0)
+    Ok(())
 }
 
-/// Runs the subcommand; returns the exit code.
+/// Runs the subcommand.
 #[cfg(not(feature = "gige"))]
-pub fn run(_args: Args) -> anyhow::Result<i32> {
-    anyhow::bail!("this build has no GigE Vision support (build with the `gige` feature)")
+pub fn run(_args: Args) -> CliResult {
+    Err(
+        anyhow::anyhow!("this build has no GigE Vision support (build with the `gige` feature)")
+            .into(),
+    )
 }

@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+
+use super::{CliResult, Failure};
 use fibregrasp::config::Config;
 use fibregrasp::eval::{evaluate_scene, read_truth, scene_files, Case, Report, Strictness, Tally};
 use fibregrasp::imageio::read_gray;
@@ -38,16 +40,10 @@ pub struct Args {
     pub check: bool,
 }
 
-/// Runs the subcommand; returns the exit code.
-pub fn run(args: Args) -> anyhow::Result<i32> {
+/// Runs the subcommand.
+pub fn run(args: Args) -> CliResult {
     let config = match &args.config {
-        Some(path) => match Config::load(path) {
-            Ok(c) => Some(c),
-            Err(e) => {
-                eprintln!("fibregrasp eval: {e}");
-                return Ok(2);
-            }
-        },
+        Some(path) => Some(Config::load(path).map_err(|e| Failure::usage(format!("eval: {e}")))?),
         None => None,
     };
     let limits = config.as_ref().map(|c| c.image.clone()).unwrap_or_default();
@@ -103,11 +99,11 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             }
         }
     }
-    Ok(if args.check && !report.all_met() {
-        1
-    } else {
-        0
-    })
+    if args.check && !report.all_met() {
+        // The report above says which targets were missed.
+        return Err(Failure::Reported);
+    }
+    Ok(())
 }
 
 fn write_overlay(

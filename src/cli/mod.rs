@@ -1,7 +1,11 @@
-//! Subcommands. Errors are `anyhow` here, at the edge; exit codes are
-//! 0 (success), 1 (a failure, e.g. an unreadable input), 2 (bad usage or config).
+//! Subcommands. Each returns `Result<(), Failure>`; the exit code is
+//! decided once, here, from the kind of failure: 0 (success), 1 (a failure,
+//! e.g. an unreadable input or an error answer), 2 (bad usage or
+//! configuration). The library's errors are typed; `anyhow` carries them
+//! here, at the edge, with their context.
 
 use clap::{Parser, Subcommand};
+use fibregrasp::server::error::ErrorCode;
 
 mod analyze;
 mod bench_remote;
@@ -38,6 +42,52 @@ enum Command {
     Cameras(cameras::Args),
 }
 
+/// How a subcommand failed.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad usage or configuration: the message says what to change. Exit 2.
+    Usage(anyhow::Error),
+    /// Something went wrong (an unreadable file, an unreachable service). Exit 1.
+    Failed(anyhow::Error),
+    /// The failure was already reported on the output (e.g. a file's error
+    /// among the results, or the missed targets in the report). Exit 1.
+    Reported,
+    /// The service answered with an error, printed as the answer; its code
+    /// when this build knows it. Exit 1.
+    Answered(Option<ErrorCode>),
+}
+
+impl Failure {
+    /// A usage or configuration error with this message.
+    pub fn usage(message: impl std::fmt::Display) -> Failure {
+        Failure::Usage(anyhow::anyhow!("{message}"))
+    }
+
+    /// The exit code, and the message to print (if not printed already).
+    fn exit(self) -> (i32, Option<anyhow::Error>) {
+        match self {
+            Failure::Usage(e) => (2, Some(e)),
+            Failure::Failed(e) => (1, Some(e)),
+            Failure::Answered(Some(ErrorCode::Unauthorized)) => (
+                1,
+                Some(anyhow::anyhow!(
+                    "the service needs its token (`[server] token`): give it with --token"
+                )),
+            ),
+            Failure::Reported | Failure::Answered(_) => (1, None),
+        }
+    }
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Failure {
+        Failure::Failed(e.into())
+    }
+}
+
+/// What every subcommand returns.
+pub type CliResult = Result<(), Failure>;
+
 /// Parses the command line, runs it, and returns the process exit code.
 pub fn run() -> i32 {
     let cli = match Cli::try_parse() {
@@ -58,10 +108,13 @@ pub fn run() -> i32 {
         Command::Cameras(a) => cameras::run(a),
     };
     match result {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("fibregrasp: {e:#}");
-            1
+        Ok(()) => 0,
+        Err(failure) => {
+            let (code, message) = failure.exit();
+            if let Some(e) = message {
+                eprintln!("fibregrasp: {e:#}");
+            }
+            code
         }
     }
 }

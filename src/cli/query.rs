@@ -5,6 +5,9 @@ use std::net::TcpStream;
 use std::time::Duration;
 
 use anyhow::Context as _;
+use fibregrasp::server::error::ErrorCode;
+
+use super::{CliResult, Failure};
 
 /// Arguments of `fibregrasp query`.
 #[derive(Debug, clap::Args)]
@@ -67,8 +70,15 @@ pub enum What {
     Snapshot,
 }
 
-/// Runs the subcommand; returns the exit code (1 if the service answered with an error).
-pub fn run(args: Args) -> anyhow::Result<i32> {
+/// The failure of an error answer (already printed), with its code when
+/// it is one this build knows.
+fn answered_error(doc: &serde_json::Value) -> Failure {
+    Failure::Answered(serde_json::from_value::<ErrorCode>(doc["error"]["code"].clone()).ok())
+}
+
+/// Runs the subcommand; an error answer is printed and exits 1, a request
+/// that cannot be made exits 2.
+pub fn run(args: Args) -> CliResult {
     let mut request = serde_json::Map::new();
     let name = match args.command {
         What::Latest => "latest",
@@ -92,13 +102,15 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         let text = args
             .params
             .as_deref()
-            .context("set_params needs --params '{...}'")?;
-        let change: serde_json::Value =
-            serde_json::from_str(text).context("--params is not a JSON object")?;
+            .ok_or_else(|| Failure::usage("set_params needs --params '{...}'"))?;
+        let change: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| Failure::usage(format!("--params is not a JSON object: {e}")))?;
         request.insert("params".into(), change);
     }
     if let What::Snapshot = args.command {
-        anyhow::ensure!(args.out.is_some(), "snapshot needs --out FILE.png");
+        if args.out.is_none() {
+            return Err(Failure::usage("snapshot needs --out FILE.png"));
+        }
         if let Some(s) = args.scale {
             request.insert("scale".into(), s.into());
         }
@@ -106,11 +118,12 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             request.insert("raw".into(), true.into());
         }
         if let Some(c) = &args.crop {
-            anyhow::ensure!(
-                c.len() == 4,
-                "--crop needs four numbers x,y,w,h, got {}",
-                c.len()
-            );
+            if c.len() != 4 {
+                return Err(Failure::usage(format!(
+                    "--crop needs four numbers x,y,w,h, got {}",
+                    c.len()
+                )));
+            }
             request.insert("crop".into(), c.clone().into());
         }
         if let Some(id) = args.highlight {
@@ -136,11 +149,12 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     loop {
         line.clear();
         if reader.read_line(&mut line)? == 0 {
-            anyhow::ensure!(
-                subscribing,
-                "the service closed the connection without answering"
-            );
-            return Ok(0);
+            if !subscribing {
+                return Err(
+                    anyhow::anyhow!("the service closed the connection without answering").into(),
+                );
+            }
+            return Ok(());
         }
         let mut doc: serde_json::Value =
             serde_json::from_str(&line).context("the service sent a line that is not JSON")?;
@@ -151,30 +165,30 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         out.write_all(line.as_bytes())?;
         out.flush()?;
         if doc["ok"] != serde_json::Value::Bool(true) {
-            return Ok(1);
+            return Err(answered_error(&doc));
         }
         if !subscribing {
-            return Ok(0);
+            return Ok(());
         }
         if doc.get("frame").is_some() {
             results += 1;
             if args.count.is_some_and(|n| results >= n) {
-                return Ok(0);
+                return Ok(());
             }
         }
         if doc.get("event").is_some_and(|e| e == "shutdown") {
-            return Ok(0);
+            return Ok(());
         }
     }
 }
 
 /// Writes the picture of a `snapshot` response to `path` and prints the rest
-/// of the response (with `"out"`); exit code 1 if the service refused.
-fn write_snapshot(doc: &mut serde_json::Value, path: &std::path::Path) -> anyhow::Result<i32> {
+/// of the response (with `"out"`); an error answer is printed and fails.
+fn write_snapshot(doc: &mut serde_json::Value, path: &std::path::Path) -> CliResult {
     use base64::Engine as _;
     if doc["ok"] != serde_json::Value::Bool(true) {
         println!("{doc}");
-        return Ok(1);
+        return Err(answered_error(doc));
     }
     let b64 = doc
         .as_object_mut()
@@ -187,5 +201,5 @@ fn write_snapshot(doc: &mut serde_json::Value, path: &std::path::Path) -> anyhow
     doc["out"] = path.display().to_string().into();
     doc["bytes"] = png.len().into();
     println!("{doc}");
-    Ok(0)
+    Ok(())
 }

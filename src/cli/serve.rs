@@ -1,18 +1,21 @@
-//! `fibregrasp serve`: the grasp-target service. Wires the configured frame
-//! source, the pipeline and the TCP server; handles signals and systemd.
+//! `fibregrasp serve`: the grasp-target service. The parts are wired by
+//! [`Service`] from the configuration; this adds what is the command's
+//! own: the configured addresses, signals, systemd and the stop budget.
 
 use std::path::PathBuf;
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-use fibregrasp::config::{Config, LogFormat, SourceKind};
-use fibregrasp::live::{self, PictureSettings, Pictures, WebSettings};
+use fibregrasp::config::{Config, ConfigError, LogFormat, SourceKind};
+use fibregrasp::hub::Hub;
 use fibregrasp::notify::Notifier;
-use fibregrasp::pipeline::{Calibration, Hub, HubSettings, Pipeline, PipelineSettings, Tracking};
-use fibregrasp::server::{self, ServerSettings};
-use fibregrasp::source::{replay::ReplaySource, sim::SimSource, FrameSource};
+use fibregrasp::server::ClientCounts;
+use fibregrasp::service::{server_runtime, Service, ServiceError};
+
+use super::{CliResult, Failure};
 
 /// Arguments of `fibregrasp serve`.
 #[derive(Debug, clap::Args)]
@@ -43,9 +46,9 @@ pub struct Args {
 /// How long the service takes at most to stop after SIGINT / SIGTERM.
 const STOP_BUDGET: Duration = Duration::from_millis(1900);
 
-fn load_config(args: &Args) -> Result<Config, String> {
+fn load_config(args: &Args) -> Result<Config, ConfigError> {
     let mut cfg = match &args.config {
-        Some(path) => Config::load(path).map_err(|e| e.to_string())?,
+        Some(path) => Config::load(path)?,
         None => Config::default(),
     };
     if let Some(listen) = &args.listen {
@@ -74,7 +77,7 @@ fn load_config(args: &Args) -> Result<Config, String> {
         cfg.source.replay.fps = fps;
         cfg.source.sim.fps = fps;
     }
-    cfg.validate("command line").map_err(|e| e.to_string())?;
+    cfg.validate("command line")?;
     Ok(cfg)
 }
 
@@ -91,46 +94,6 @@ fn init_logging(cfg: &Config) {
     };
 }
 
-/// Opens the configured frame source.
-fn open_source(cfg: &Config) -> anyhow::Result<Box<dyn FrameSource>> {
-    Ok(match cfg.source.kind {
-        SourceKind::Sim => {
-            let s = &cfg.source.sim;
-            Box::new(SimSource::new(s.spec.clone(), s.seed, s.fps))
-        }
-        SourceKind::Replay => {
-            let r = &cfg.source.replay;
-            let limits = cfg.image.clone();
-            let source = if !r.files.is_empty() {
-                ReplaySource::from_files(r.files.clone(), r.fps, r.once, limits)?
-            } else {
-                let dir = r.dir.as_ref().context("source.replay: no dir or files")?;
-                ReplaySource::from_dir(dir, r.fps, r.once, limits)?
-            };
-            Box::new(source)
-        }
-        // The GigE Vision camera: opened (by address) on the acquisition
-        // thread's first poll, from `[source.gige]`.
-        #[cfg(feature = "gige")]
-        SourceKind::Gige => Box::new(
-            fibregrasp::source::gige::GigeSource::new(cfg.source.gige.clone())
-                .map_err(|e| anyhow::anyhow!("source.gige.{}: {}", e.key, e.message))?,
-        ),
-        #[cfg(not(feature = "gige"))]
-        SourceKind::Gige => anyhow::bail!(
-            "source.kind = \"gige\": this build has no GigE Vision support (feature `gige`)"
-        ),
-    })
-}
-
-fn kind_name(kind: SourceKind) -> &'static str {
-    match kind {
-        SourceKind::Sim => "sim",
-        SourceKind::Replay => "replay",
-        SourceKind::Gige => "gige",
-    }
-}
-
 /// Waits for SIGINT or SIGTERM.
 async fn signalled() {
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
@@ -142,7 +105,7 @@ async fn signalled() {
 }
 
 /// The systemd `STATUS=` line.
-fn status_line(hub: &Hub) -> String {
+fn status_line(hub: &Hub, clients: &ClientCounts) -> String {
     let c = hub.counts();
     let state = serde_json::to_value(hub.source_state()).unwrap_or_default();
     format!(
@@ -151,16 +114,14 @@ fn status_line(hub: &Hub) -> String {
         c.analysed,
         c.dropped,
         c.skipped,
-        hub.clients
-            .connected
-            .load(std::sync::atomic::Ordering::Relaxed)
+        clients.connected.load(Ordering::Relaxed)
     )
 }
 
 /// Feeds the systemd watchdog while both pipeline threads show life, and
 /// keeps the STATUS line current. A hung analysis stops the pings, and
 /// systemd restarts the service.
-fn spawn_supervisor(hub: Arc<Hub>, notifier: Arc<Notifier>) {
+fn spawn_supervisor(hub: Arc<Hub>, clients: Arc<ClientCounts>, notifier: Arc<Notifier>) {
     if !notifier.is_enabled() {
         return;
     }
@@ -172,7 +133,7 @@ fn spawn_supervisor(hub: Arc<Hub>, notifier: Arc<Notifier>) {
         .name("supervisor".into())
         .spawn(move || loop {
             std::thread::sleep(tick);
-            let mut msg = format!("STATUS={}", status_line(&hub));
+            let mut msg = format!("STATUS={}", status_line(&hub, &clients));
             if let Some(w) = watchdog {
                 if hub.progress_age() < w / 2 {
                     msg.push_str("\nWATCHDOG=1");
@@ -187,54 +148,25 @@ fn spawn_supervisor(hub: Arc<Hub>, notifier: Arc<Notifier>) {
         });
 }
 
-/// Runs the subcommand; returns the exit code.
-pub fn run(args: Args) -> anyhow::Result<i32> {
-    let cfg = match load_config(&args) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("fibregrasp: {e}");
-            return Ok(2);
-        }
-    };
+/// The service's own errors: a bad configuration is the user's to fix (exit 2).
+fn failure(e: ServiceError) -> Failure {
+    if e.is_config() {
+        Failure::Usage(e.into())
+    } else {
+        Failure::Failed(e.into())
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> CliResult {
+    let cfg = load_config(&args).map_err(Failure::usage)?;
     init_logging(&cfg);
-    let source = open_source(&cfg)?;
-    let description = source.describe();
-    tracing::info!(source = %description, "source open");
-    let hub = Arc::new(Hub::new(HubSettings {
-        source_kind: kind_name(cfg.source.kind).into(),
-        source_description: description,
-        params: cfg.analysis.clone(),
-        allow_set_params: cfg.server.allow_set_params,
-        subscriber_queue: cfg.server.subscriber_queue,
-        stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
-        timing_window: cfg.pipeline.timing_window,
-    }));
-    // Every result gets track ids right after the analysis (`[tracking]`).
-    // Stage moves may be announced in stage units through the calibration.
-    let tracking =
-        Tracking::with_calibration(cfg.tracking.clone(), Calibration::from(&cfg.calibration))
-            .context("tracking parameters")?;
-    hub.attach_tracking(tracking.clone());
-    let pipeline = Pipeline::start(
-        source,
-        hub.clone(),
-        PipelineSettings {
-            channel_capacity: cfg.pipeline.channel_capacity,
-            calibration: Calibration::from(&cfg.calibration),
-            stages: vec![tracking.stage()],
-            ..Default::default()
-        },
-    )
-    .context("starting the pipeline threads")?;
+    let service = Service::new(&cfg).map_err(failure)?;
+    tracing::info!(source = %service.source_description(), "source open");
+    let (addr, web_addr) = (service.listen_addr(), service.web_listen_addr());
+    let running = service.start().map_err(failure)?;
     let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .thread_name("server")
-        .enable_all()
-        .build()
-        .context("starting the server runtime")?;
-    let settings = ServerSettings::from(&cfg.server);
-    let addr = cfg.server.listen_addr();
+    let runtime = server_runtime().context("starting the server runtime")?;
     let stopping_at = runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind(addr)
             .await
@@ -243,63 +175,41 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         tracing::info!(%bound, "listening");
         println!("listening on {bound}");
         let _ = notifier.notify(&format!("READY=1\nSTATUS=listening on {bound}"));
-        spawn_supervisor(hub.clone(), notifier.clone());
-        let pictures = Arc::new(Pictures::new(
-            hub.clone(),
-            PictureSettings {
-                max_render_rate: cfg.web.max_render_rate,
-            },
-        ));
-        let (web_stop, mut web_stopping) = tokio::sync::watch::channel(false);
-        let web = if cfg.web.enabled {
-            let addr = cfg.web.listen_addr();
-            let listener = tokio::net::TcpListener::bind(addr)
-                .await
-                .with_context(|| format!("web.listen: cannot listen on {addr}"))?;
-            let bound = listener.local_addr()?;
-            tracing::info!(%bound, "live view");
-            println!("live view on http://{bound}/");
-            let web = WebSettings {
-                max_viewers: cfg.web.max_viewers,
-            };
-            let stopped = async move {
-                let _ = web_stopping.wait_for(|s| *s).await;
-            };
-            Some(tokio::spawn(live::serve(
-                listener,
-                pictures.clone(),
-                web,
-                stopped,
-            )))
-        } else {
-            None
+        spawn_supervisor(
+            running.hub().clone(),
+            running.clients().clone(),
+            notifier.clone(),
+        );
+        let web = match web_addr {
+            Some(addr) => {
+                let listener = tokio::net::TcpListener::bind(addr)
+                    .await
+                    .with_context(|| format!("web.listen: cannot listen on {addr}"))?;
+                let bound = listener.local_addr()?;
+                tracing::info!(%bound, "live view");
+                println!("live view on http://{bound}/");
+                Some(listener)
+            }
+            None => None,
         };
         let stop_at = std::sync::Mutex::new(None);
-        server::run_with_pictures(listener, pictures, settings, async {
-            signalled().await;
-            let _ = web_stop.send(true);
-            *stop_at.lock().unwrap() = Some(Instant::now());
-            let _ = notifier.notify("STOPPING=1");
-            // Stop acquisition first; the worker finishes the frame in hand.
-            pipeline.request_stop();
-        })
-        .await;
-        let _ = web_stop.send(true);
-        if let Some(web) = web {
-            match tokio::time::timeout(Duration::from_millis(500), web).await {
-                Ok(Ok(Err(e))) => tracing::error!(error = %e, "the web page failed"),
-                Err(_) => tracing::warn!("the web page did not close in time"),
-                _ => {}
-            }
-        }
+        running
+            .serve(listener, web, async {
+                signalled().await;
+                *stop_at.lock().unwrap() = Some(Instant::now());
+                let _ = notifier.notify("STOPPING=1");
+                // Stop acquisition first; the worker finishes the frame in hand.
+                running.request_stop();
+            })
+            .await;
         let at = stop_at.lock().unwrap().unwrap_or_else(Instant::now);
         anyhow::Ok(at)
     })?;
     runtime.shutdown_timeout(Duration::from_millis(100));
     let left = STOP_BUDGET.saturating_sub(stopping_at.elapsed());
-    if !pipeline.stop(left) {
+    if !running.stop(left) {
         tracing::warn!("the analysis did not finish its frame in time; exiting anyway");
     }
     tracing::info!("stopped");
-    Ok(0)
+    Ok(())
 }

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+
+use super::{CliResult, Failure};
 use fibregrasp::config::Config;
 use fibregrasp::params::Polarity;
 use fibregrasp::synth::{render, SceneSpec};
@@ -108,19 +110,11 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
     Ok(spec)
 }
 
-/// Runs the subcommand; returns the exit code.
-pub fn run(args: Args) -> anyhow::Result<i32> {
-    let spec = match spec_of(&args) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("fibregrasp synth: {e:#}");
-            return Ok(2);
-        }
-    };
-    if let Err(e) = spec.validate() {
-        eprintln!("fibregrasp synth: {e}");
-        return Ok(2);
-    }
+/// Runs the subcommand.
+pub fn run(args: Args) -> CliResult {
+    let spec = spec_of(&args).map_err(|e| Failure::usage(format!("synth: {e:#}")))?;
+    spec.validate()
+        .map_err(|e| Failure::usage(format!("synth: {e}")))?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     for i in 0..args.count {
@@ -150,5 +144,5 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             graspable
         );
     }
-    Ok(0)
+    Ok(())
 }

@@ -12,7 +12,8 @@
 //! The page does not poll pictures: it is told of every analysed frame and
 //! then fetches one picture, the next only once that one has arrived, so a
 //! slow viewer gets fewer pictures and never a backlog. Pictures come from the
-//! shared [`Pictures`]: viewers of one frame share one rendering.
+//! shared [`Pictures`]: viewers of one frame share one rendering. Results
+//! and status are the TCP server's answers ([`Responses`]), byte for byte.
 
 use std::convert::Infallible;
 use std::future::Future;
@@ -29,8 +30,10 @@ use futures::Stream;
 use serde::Deserialize;
 use tokio::sync::{broadcast, watch, OwnedSemaphorePermit, Semaphore};
 
-use super::{PictureError, PictureRequest, Pictures};
-use crate::pipeline::{Hub, Published};
+use crate::hub::{unix_ms, Hub, Published};
+use crate::pictures::{PictureError, PictureRequest, Pictures};
+use crate::server::error::ErrorCode;
+use crate::server::response::Responses;
 
 const INDEX_HTML: &str = include_str!("assets/index.html");
 const APP_JS: &str = include_str!("assets/app.js");
@@ -50,7 +53,9 @@ pub struct WebSettings {
 /// What every request handler may use.
 #[derive(Clone)]
 struct WebState {
-    /// Pictures, and through them the hub.
+    /// Results and status as the TCP server answers them, and through them the hub.
+    responses: Arc<Responses>,
+    /// Pictures of the latest frame.
     pictures: Arc<Pictures>,
     /// One permit per open event stream: a limit on watchers, so a flood of
     /// pages cannot make the service serialise results for ever more streams.
@@ -61,13 +66,16 @@ struct WebState {
     stopping: watch::Receiver<bool>,
 }
 
-/// The page's routes over `pictures`; event streams end when `stopping` turns true.
+/// The page's routes over `responses` and `pictures`; event streams end
+/// when `stopping` turns true.
 fn router(
+    responses: Arc<Responses>,
     pictures: Arc<Pictures>,
     settings: WebSettings,
     stopping: watch::Receiver<bool>,
 ) -> Router {
     let state = WebState {
+        responses,
         pictures,
         viewers: Arc::new(Semaphore::new(settings.max_viewers.max(1))),
         max_viewers: settings.max_viewers.max(1),
@@ -96,12 +104,13 @@ fn router(
 /// Serves the page on `listener` until `shutdown` completes.
 pub async fn serve(
     listener: tokio::net::TcpListener,
+    responses: Arc<Responses>,
     pictures: Arc<Pictures>,
     settings: WebSettings,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
-    let app = router(pictures, settings, stop_rx.clone());
+    let app = router(responses, pictures, settings, stop_rx.clone());
     let mut done = stop_rx;
     tokio::spawn(async move {
         shutdown.await;
@@ -139,18 +148,17 @@ fn json_response(code: StatusCode, body: String) -> Response {
         .into_response()
 }
 
-fn error_json(code: StatusCode, error: &'static str, message: String) -> Response {
+fn error_json(code: StatusCode, error: ErrorCode, message: String) -> Response {
     let body = serde_json::json!({"ok": false, "error": {"code": error, "message": message}});
     json_response(code, body.to_string())
 }
 
 async fn latest(State(s): State<WebState>) -> Response {
-    let hub = s.pictures.hub();
-    match hub.latest() {
-        Some(p) => json_response(StatusCode::OK, hub.render(&p, false, "")),
+    match s.responses.hub().latest() {
+        Some(p) => json_response(StatusCode::OK, s.responses.render(&p, false, "")),
         None => error_json(
             StatusCode::SERVICE_UNAVAILABLE,
-            "no_result",
+            ErrorCode::NoResult,
             "no frame analysed yet".into(),
         ),
     }
@@ -160,11 +168,11 @@ async fn status(State(s): State<WebState>) -> Response {
     json_response(StatusCode::OK, status_doc(&s).to_string())
 }
 
-/// The hub's status with what the page adds: its own viewers and pictures.
+/// The service's status with what the page adds: its own viewers and pictures.
 fn status_doc(s: &WebState) -> serde_json::Value {
-    let mut doc = s.pictures.hub().status();
+    let mut doc = s.responses.status();
     doc["ok"] = true.into();
-    doc["now_unix_ms"] = crate::pipeline::hub::unix_ms(SystemTime::now()).into();
+    doc["now_unix_ms"] = unix_ms(SystemTime::now()).into();
     doc["web"] = serde_json::json!({
         "viewers": s.max_viewers - s.viewers.available_permits(),
         "pictures_rendered": s.pictures.renders(),
@@ -205,11 +213,17 @@ async fn snapshot(
 ) -> Response {
     let q = match query {
         Ok(Query(q)) => q,
-        Err(e) => return error_json(StatusCode::BAD_REQUEST, "bad_request", e.body_text()),
+        Err(e) => {
+            return error_json(
+                StatusCode::BAD_REQUEST,
+                ErrorCode::BadRequest,
+                e.body_text(),
+            )
+        }
     };
     let crop = match q.crop.as_deref().map(parse_crop).transpose() {
         Ok(c) => c,
-        Err(m) => return error_json(StatusCode::BAD_REQUEST, "bad_request", m),
+        Err(m) => return error_json(StatusCode::BAD_REQUEST, ErrorCode::BadRequest, m),
     };
     let request = PictureRequest {
         scale: q.scale,
@@ -243,13 +257,19 @@ async fn snapshot(
         }
         Err(PictureError::NoFrame) => error_json(
             StatusCode::SERVICE_UNAVAILABLE,
-            "no_result",
+            ErrorCode::NoResult,
             "no frame analysed yet".into(),
         ),
-        Err(e @ PictureError::BadOption { .. }) => {
-            error_json(StatusCode::BAD_REQUEST, "bad_request", e.to_string())
-        }
-        Err(e) => error_json(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()),
+        Err(e @ PictureError::BadOption { .. }) => error_json(
+            StatusCode::BAD_REQUEST,
+            ErrorCode::BadRequest,
+            e.to_string(),
+        ),
+        Err(e) => error_json(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            ErrorCode::Internal,
+            e.to_string(),
+        ),
     }
 }
 
@@ -312,7 +332,7 @@ async fn events(State(s): State<WebState>) -> Response {
         Err(_) => {
             return error_json(
                 StatusCode::SERVICE_UNAVAILABLE,
-                "too_many_viewers",
+                ErrorCode::TooManyViewers,
                 format!(
                     "the page already has its maximum of {} viewers",
                     s.max_viewers
@@ -320,7 +340,7 @@ async fn events(State(s): State<WebState>) -> Response {
             )
         }
     };
-    let hub = s.pictures.hub().clone();
+    let hub = s.responses.hub().clone();
     let viewer = Viewer {
         results: hub.subscribe(),
         first: hub.latest(),
@@ -367,7 +387,7 @@ fn frame(s: &WebState, p: &Published) -> Event {
     Event::default()
         .event("frame")
         .id(p.seq.to_string())
-        .data(frame_event(s.pictures.hub(), p).to_string())
+        .data(frame_event(s.responses.hub(), p).to_string())
 }
 
 #[cfg(test)]

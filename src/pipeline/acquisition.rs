@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
-use super::hub::Hub;
+use crate::hub::Hub;
 use crate::source::{Frame, FrameSource, Next, SourceState};
 
 /// Runs until `stop` is set or the source finishes; then the channel's sending

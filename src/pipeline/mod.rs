@@ -1,10 +1,10 @@
-//! The acquisition thread, the bounded frame channel, the analysis worker and
-//! the hub that holds the latest result.
+//! The acquisition thread, the bounded frame channel and the analysis
+//! worker, publishing into the [`Hub`].
 //!
 //! ```text
 //! FrameSource ──(acquisition thread)──► bounded channel ──(analysis worker)──► Hub ──► server
 //!                 try_send; when full,    capacity 2           analyze,           latest slot,
-//!                 drop the OLDEST frame                        calibrate          subscribers
+//!                 drop the OLDEST frame                        calibrate, track   subscribers
 //! ```
 //!
 //! Both threads are plain OS threads: the analysis never runs on the tokio
@@ -17,20 +17,17 @@ use std::time::{Duration, Instant};
 
 use image::GrayImage;
 
+use crate::calibration::Calibration;
 use crate::contract::AnalysisResult;
+use crate::hub::Hub;
 use crate::params::AnalysisParams;
 use crate::source::FrameSource;
 
 mod acquisition;
-pub mod calibration;
-pub mod counters;
-pub mod hub;
 pub mod tracking;
 mod worker;
 
-pub use calibration::Calibration;
-pub use hub::{Hub, HubSettings, Published, RenderedLine};
-pub use tracking::Tracking;
+pub use tracking::TrackingStage;
 
 /// The analysis the worker runs: `analysis::analyze`, or a stand-in in tests.
 pub type AnalyzeFn = fn(&GrayImage, &AnalysisParams) -> AnalysisResult;
@@ -162,6 +159,7 @@ impl Drop for Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hub::HubSettings;
     use crate::source::{Frame, Next, SourceState};
     use std::time::SystemTime;
 

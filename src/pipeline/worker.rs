@@ -9,9 +9,9 @@ use std::time::{Duration, Instant, SystemTime};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError};
 
-use super::calibration::Calibration;
-use super::hub::{unix_ms, FrameInfo, Hub, Published};
 use super::{AnalyzeFn, ResultStage};
+use crate::calibration::Calibration;
+use crate::hub::{unix_ms, FrameInfo, Hub, Published};
 use crate::source::Frame;
 
 /// How often an idle worker shows life (for the watchdog) and checks for a stop.

@@ -9,7 +9,7 @@ use tokio::net::TcpStream;
 use tokio_util::bytes::BytesMut;
 use tokio_util::codec::{Decoder, LinesCodec, LinesCodecError};
 
-use crate::pipeline::RenderedLine;
+use super::response::RenderedLine;
 
 /// What came from the client.
 #[derive(Debug, PartialEq, Eq)]
@@ -117,7 +117,7 @@ impl Connection {
     }
 
     /// Writes a result's response line (see [`RenderedLine`]).
-    pub async fn write_rendered(&mut self, line: &RenderedLine<'_>) -> io::Result<()> {
+    pub async fn write_rendered(&mut self, line: &RenderedLine) -> io::Result<()> {
         self.write_parts(&line.parts()).await
     }
 }

@@ -1,12 +1,115 @@
-//! Error responses: `{"ok":false,"error":{"code":"...","message":"..."}}`.
+//! Error responses: `{"ok":false,"error":{"code":"...","message":"..."}}`,
+//! and the one list of their codes.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// Every error code the service answers with, by its wire name: the one
+/// list, used by the server, the web page, `query` and the README's table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorCode {
+    /// The request line is not JSON (or not UTF-8 text).
+    BadJson,
+    /// JSON, but not a request this server understands (not an object,
+    /// bad or unknown options).
+    BadRequest,
+    /// A `cmd` that does not exist.
+    UnknownCommand,
+    /// The request lacks the configured token, or carries another.
+    Unauthorized,
+    /// A request line over `server.max_line_bytes`.
+    LineTooLong,
+    /// The server already serves `server.max_clients` clients.
+    TooManyClients,
+    /// The client sent nothing for `server.idle_timeout_s`.
+    IdleTimeout,
+    /// No frame analysed yet.
+    NoResult,
+    /// No frame newer than `min_seq` came in time.
+    Timeout,
+    /// `set_params` while `server.allow_set_params` is off.
+    Forbidden,
+    /// `set_params` with a value out of range (named).
+    InvalidParams,
+    /// A tracking command to a service that does not track.
+    NoTracking,
+    /// A `track_id` the tracker never gave out.
+    UnknownTrack,
+    /// Stage units without `[calibration] px_to_stage_um`.
+    NoCalibration,
+    /// Too many stage moves waiting for a frame.
+    Busy,
+    /// The page already has `web.max_viewers` event streams.
+    TooManyViewers,
+    /// Something failed inside the service (e.g. a picture could not be drawn).
+    Internal,
+}
+
+impl ErrorCode {
+    /// Every code, in the order the README lists them.
+    pub const ALL: [ErrorCode; 17] = [
+        ErrorCode::BadJson,
+        ErrorCode::BadRequest,
+        ErrorCode::UnknownCommand,
+        ErrorCode::Unauthorized,
+        ErrorCode::LineTooLong,
+        ErrorCode::TooManyClients,
+        ErrorCode::IdleTimeout,
+        ErrorCode::NoResult,
+        ErrorCode::Timeout,
+        ErrorCode::Forbidden,
+        ErrorCode::InvalidParams,
+        ErrorCode::NoTracking,
+        ErrorCode::UnknownTrack,
+        ErrorCode::NoCalibration,
+        ErrorCode::Busy,
+        ErrorCode::TooManyViewers,
+        ErrorCode::Internal,
+    ];
+
+    /// The wire name, e.g. `bad_json`: the serde name, spelt once.
+    ///
+    /// ```
+    /// use fibregrasp::server::error::ErrorCode;
+    /// assert_eq!(ErrorCode::LineTooLong.as_str(), "line_too_long");
+    /// ```
+    pub fn as_str(self) -> &'static str {
+        // Every variant is a unit with a snake_case name: its serialisation
+        // is that name in quotes. Computed once per code.
+        static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+        let names = NAMES.get_or_init(|| {
+            ErrorCode::ALL
+                .iter()
+                .map(|c| {
+                    serde_json::to_value(c)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_string))
+                        .unwrap_or_default()
+                })
+                .collect()
+        });
+        let i = ErrorCode::ALL.iter().position(|c| *c == self).unwrap_or(0);
+        &names[i]
+    }
+}
+
+impl std::fmt::Display for ErrorCode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialEq<&str> for ErrorCode {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
 
 /// What went wrong with a request; the code is for programs, the message for people.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct CmdError {
     /// A stable machine-readable code, e.g. `bad_json`.
-    pub code: &'static str,
+    pub code: ErrorCode,
     /// What went wrong, for a person.
     pub message: String,
 }
@@ -14,38 +117,38 @@ pub struct CmdError {
 impl CmdError {
     /// The request line is not JSON.
     pub fn bad_json(e: impl std::fmt::Display) -> Self {
-        Self::new("bad_json", format!("the request is not valid JSON: {e}"))
+        Self::new(
+            ErrorCode::BadJson,
+            format!("the request is not valid JSON: {e}"),
+        )
     }
     /// JSON, but not a request this server understands (not an object, bad options).
     pub fn bad_request(message: impl Into<String>) -> Self {
-        Self::new("bad_request", message)
+        Self::new(ErrorCode::BadRequest, message)
     }
-    /// A `cmd` that does not exist.
-    pub fn unknown_command(cmd: &str) -> Self {
+    /// A `cmd` that does not exist, listing the `known` ones.
+    pub fn unknown_command(cmd: &str, known: &[&str]) -> Self {
         Self::new(
-            "unknown_command",
-            format!(
-                "unknown command {cmd:?}; known: {}",
-                super::cmd::NAMES.join(", ")
-            ),
+            ErrorCode::UnknownCommand,
+            format!("unknown command {cmd:?}; known: {}", known.join(", ")),
         )
     }
     /// A request without the configured token, or with another.
     pub fn unauthorized() -> Self {
         Self::new(
-            "unauthorized",
+            ErrorCode::Unauthorized,
             "this server needs its token: add \"token\": \"...\" to every request",
         )
     }
     /// A request line over the limit.
     pub fn line_too_long(max: usize) -> Self {
         Self::new(
-            "line_too_long",
+            ErrorCode::LineTooLong,
             format!("request line longer than {max} bytes; it was discarded"),
         )
     }
     /// Any error.
-    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
+    pub fn new(code: ErrorCode, message: impl Into<String>) -> Self {
         CmdError {
             code,
             message: message.into(),
@@ -61,5 +164,35 @@ impl CmdError {
 impl std::fmt::Display for CmdError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}: {}", self.code, self.message)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_have_their_wire_names_and_read_back() {
+        for code in ErrorCode::ALL {
+            let wire = serde_json::to_string(&code).unwrap();
+            assert_eq!(wire, format!("\"{}\"", code.as_str()));
+            assert_eq!(serde_json::from_str::<ErrorCode>(&wire).unwrap(), code);
+        }
+        let line = CmdError::new(ErrorCode::NoResult, "none").to_line();
+        assert_eq!(
+            line,
+            r#"{"error":{"code":"no_result","message":"none"},"ok":false}"#
+        );
+    }
+
+    #[test]
+    fn the_readme_lists_every_code() {
+        let readme = include_str!("../../README.md");
+        for code in ErrorCode::ALL {
+            assert!(
+                readme.contains(&format!("| `{}` |", code.as_str())),
+                "README's table of error codes lacks `{code}`"
+            );
+        }
     }
 }

@@ -3,24 +3,27 @@
 //! One request per line (`{"cmd":"latest"}`), one response per line, each with
 //! `"ok"`; errors are `{"ok":false,"error":{"code":..,"message":..}}` and the
 //! connection stays usable. The server knows results and status through the
-//! [`Hub`](crate::pipeline::Hub), never cameras or analysis internals, and it
+//! [`Hub`](crate::hub::Hub), never cameras or analysis internals, and it
 //! runs on tokio while the analysis runs on its own thread.
 //!
 //! One concept per file: [`server`] (accept loop, connection limit, graceful
 //! shutdown), [`connection`] (line framing with a length limit),
 //! [`shutdown`] (the shutdown signal), [`cmd`] (one file per command),
-//! [`error`] (error codes).
+//! [`response`] (the wire format of results and status), [`error`] (error
+//! codes).
 
 pub mod cmd;
 pub mod connection;
 pub mod error;
+pub mod response;
 #[allow(clippy::module_inception)]
 pub mod server;
 pub mod shutdown;
 
 use std::time::Duration;
 
-pub use server::{run, run_with_pictures};
+pub use response::{ClientCounts, Responses};
+pub use server::run;
 
 use crate::config::ServerConfig;
 

@@ -11,11 +11,11 @@ use tokio::sync::{broadcast, mpsc, Semaphore};
 
 use super::cmd::{self, Context};
 use super::connection::{Connection, Incoming};
-use super::error::CmdError;
+use super::error::{CmdError, ErrorCode};
+use super::response::Responses;
 use super::shutdown::Shutdown;
 use super::ServerSettings;
-use crate::live::{PictureSettings, Pictures};
-use crate::pipeline::Hub;
+use crate::pictures::Pictures;
 
 /// The listener's state.
 struct Listener {
@@ -46,25 +46,17 @@ struct Handler {
 }
 
 /// Serves `listener` until `shutdown` completes; then tells every client,
-/// waits up to `settings.drain_timeout` for the connections to close, and returns.
+/// waits up to `settings.drain_timeout` for the connections to close, and
+/// returns. Answers come from `responses` (and through it the hub), pictures
+/// from `pictures`; both are shared with the web page.
 pub async fn run(
     listener: TcpListener,
-    hub: Arc<Hub>,
-    settings: ServerSettings,
-    shutdown: impl Future,
-) {
-    let pictures = Arc::new(Pictures::new(hub, PictureSettings::default()));
-    run_with_pictures(listener, pictures, settings, shutdown).await
-}
-
-/// [`run`], with pictures shared with others (the web page).
-pub async fn run_with_pictures(
-    listener: TcpListener,
+    responses: Arc<Responses>,
     pictures: Arc<Pictures>,
     settings: ServerSettings,
     shutdown: impl Future,
 ) {
-    let hub = pictures.hub().clone();
+    let hub = responses.hub().clone();
     let (notify_shutdown, _) = broadcast::channel(1);
     let (shutdown_complete_tx, mut shutdown_complete_rx) = mpsc::channel(1);
     let drain = settings.drain_timeout;
@@ -75,6 +67,7 @@ pub async fn run_with_pictures(
         shutdown_complete_tx,
         context: Arc::new(Context {
             hub,
+            responses,
             settings,
             pictures,
         }),
@@ -112,8 +105,8 @@ impl Listener {
                 Ok(p) => p,
                 Err(_) => {
                     self.context
-                        .hub
-                        .clients
+                        .responses
+                        .clients()
                         .refused
                         .fetch_add(1, Ordering::Relaxed);
                     tracing::warn!(%peer, "refused: too many clients");
@@ -128,7 +121,7 @@ impl Listener {
                 _shutdown_complete: self.shutdown_complete_tx.clone(),
             };
             tokio::spawn(async move {
-                let clients = &handler.context.hub.clients;
+                let clients = handler.context.responses.clients();
                 clients.connected.fetch_add(1, Ordering::Relaxed);
                 tracing::debug!(%peer, "client connected");
                 if let Err(e) = handler.run().await {
@@ -136,8 +129,8 @@ impl Listener {
                 }
                 handler
                     .context
-                    .hub
-                    .clients
+                    .responses
+                    .clients()
                     .connected
                     .fetch_sub(1, Ordering::Relaxed);
                 tracing::debug!(%peer, "client gone");
@@ -170,7 +163,7 @@ impl Listener {
 async fn refuse(socket: TcpStream, max: usize) {
     let mut c = Connection::new(socket, 256);
     let line = CmdError::new(
-        "too_many_clients",
+        ErrorCode::TooManyClients,
         format!("the server already serves its maximum of {max} clients"),
     )
     .to_line();
@@ -201,7 +194,7 @@ impl Handler {
                 }
                 None => {
                     let e = CmdError::new(
-                        "idle_timeout",
+                        ErrorCode::IdleTimeout,
                         format!(
                             "no request for {} s; closing",
                             idle.unwrap_or_default().as_secs()

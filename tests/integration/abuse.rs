@@ -170,11 +170,11 @@ fn silent_and_trickling_clients_are_closed_while_others_are_served() {
     // Every place is given back (the server notices the bystander's close
     // a moment after it happened).
     let deadline = Instant::now() + Duration::from_secs(20);
-    while svc.hub.clients.connected.load(Ordering::Relaxed) != 0 {
+    while svc.clients.connected.load(Ordering::Relaxed) != 0 {
         assert!(
             Instant::now() < deadline,
             "{} clients still counted",
-            svc.hub.clients.connected.load(Ordering::Relaxed)
+            svc.clients.connected.load(Ordering::Relaxed)
         );
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -261,8 +261,8 @@ fn a_thousand_connections_at_once_are_served_or_refused_and_others_go_on() {
     assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
     // Wait until the server has accepted every one of them ...
     let deadline = Instant::now() + Duration::from_secs(30);
-    while svc.hub.clients.refused.load(Ordering::Relaxed) < 745
-        || svc.hub.clients.connected.load(Ordering::Relaxed) < 256
+    while svc.clients.refused.load(Ordering::Relaxed) < 745
+        || svc.clients.connected.load(Ordering::Relaxed) < 256
     {
         assert!(Instant::now() < deadline, "accepted too slowly");
         std::thread::sleep(Duration::from_millis(20));
@@ -288,11 +288,11 @@ fn a_thousand_connections_at_once_are_served_or_refused_and_others_go_on() {
     }
     assert_eq!(served + refused, 1000);
     assert_eq!(served, 255, "the limit is 256 with the first client");
-    assert_eq!(svc.hub.clients.refused.load(Ordering::Relaxed), 745);
+    assert_eq!(svc.clients.refused.load(Ordering::Relaxed), 745);
     assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
     // Every place is free again once they have gone.
     let deadline = Instant::now() + Duration::from_secs(10);
-    while svc.hub.clients.connected.load(Ordering::Relaxed) > 1 {
+    while svc.clients.connected.load(Ordering::Relaxed) > 1 {
         assert!(Instant::now() < deadline);
         std::thread::sleep(Duration::from_millis(20));
     }

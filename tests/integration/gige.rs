@@ -8,8 +8,9 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use fibregrasp::hub::{Hub, HubSettings};
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::{Hub, HubSettings, Pipeline, PipelineSettings};
+use fibregrasp::pipeline::{Pipeline, PipelineSettings};
 
 use fibregrasp::source::gige::loopback::{self, LoopbackCamera};
 use fibregrasp::source::gige::GigeSource;

@@ -7,15 +7,12 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::ServerConfig;
+use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
 use fibregrasp::imageio::ImageLimits;
-use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::{AnalyzeFn, Hub, HubSettings, PipelineSettings};
-use fibregrasp::server::ServerSettings;
-use fibregrasp::service::{LocalService, LocalSettings};
+use fibregrasp::pipeline::AnalyzeFn;
+use fibregrasp::service::{LocalService, Service as Wired};
 use fibregrasp::source::{replay::ReplaySource, FrameSource};
 use fibregrasp::synth::SceneSpec;
 use serde_json::Value;
@@ -76,27 +73,24 @@ impl std::ops::Deref for Service {
 }
 
 impl Service {
-    /// Starts the pipeline on `source` and the server on 127.0.0.1:0.
+    /// Starts the pipeline on `source` and the server on 127.0.0.1:0,
+    /// serving the bare analysis (no track ids, so results compare with it).
     pub fn start(source: Box<dyn FrameSource>, setup: Setup) -> Service {
-        let hub = Arc::new(Hub::new(HubSettings {
-            source_kind: "replay".into(),
-            source_description: source.describe(),
-            params: AnalysisParams::default(),
-            allow_set_params: setup.server.allow_set_params,
-            subscriber_queue: setup.server.subscriber_queue,
-            stale_after: Duration::from_millis(2000),
-            timing_window: 1000,
-        }));
-        let settings = LocalSettings {
-            pipeline: PipelineSettings {
+        let cfg = Config {
+            server: setup.server,
+            pipeline: PipelineConfig {
                 channel_capacity: setup.channel_capacity,
-                analyze: setup.analyze,
-                ..Default::default()
+                ..PipelineConfig::default()
             },
-            server: ServerSettings::from(&setup.server),
-            ..LocalSettings::default()
+            ..Config::default()
         };
-        Service(LocalService::start(source, hub, settings).unwrap())
+        let service = Wired::builder(&cfg)
+            .source(SourceKind::Replay, source)
+            .analyze(setup.analyze)
+            .without_tracking()
+            .build()
+            .unwrap();
+        Service(service.start_local().unwrap())
     }
 
     /// A replay of `files` at `fps`, once or looping.

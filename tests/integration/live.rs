@@ -5,16 +5,14 @@
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use base64::Engine as _;
+use fibregrasp::config::{Config, PipelineConfig, SourceKind, WebConfig};
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::imageio::ImageLimits;
-use fibregrasp::live::{PictureSettings, WebSettings};
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::{Hub, HubSettings};
-use fibregrasp::service::{LocalService, LocalSettings};
+use fibregrasp::service::{LocalService, Service};
 use fibregrasp::source::replay::ReplaySource;
 use fibregrasp::synth::SceneSpec;
 use image::GrayImage;
@@ -84,23 +82,27 @@ impl LiveService {
     /// Replays `files` at `fps` (looping unless `once`).
     pub fn start(files: Vec<PathBuf>, params: AnalysisParams, fps: f64, once: bool) -> LiveService {
         let source = ReplaySource::from_files(files, fps, once, ImageLimits::default()).unwrap();
-        let hub = Arc::new(Hub::new(HubSettings {
-            source_kind: "replay".into(),
-            source_description: "generated scenes".into(),
-            params,
-            allow_set_params: false,
-            subscriber_queue: 16,
-            stale_after: Duration::from_secs(5),
-            timing_window: 1000,
-        }));
-        let settings = LocalSettings {
-            pictures: PictureSettings {
-                max_render_rate: 20.0,
+        let cfg = Config {
+            analysis: params,
+            pipeline: PipelineConfig {
+                stale_after_ms: 5000,
+                ..PipelineConfig::default()
             },
-            web: Some(WebSettings { max_viewers: 8 }),
-            ..LocalSettings::default()
+            web: WebConfig {
+                enabled: true,
+                max_render_rate: 20.0,
+                max_viewers: 8,
+                ..WebConfig::default()
+            },
+            ..Config::default()
         };
-        let service = LocalService::start(Box::new(source), hub, settings).unwrap();
+        let service = Service::builder(&cfg)
+            .source(SourceKind::Replay, Box::new(source))
+            .without_tracking()
+            .build()
+            .unwrap()
+            .start_local()
+            .unwrap();
         LiveService {
             web: service.web_addr.unwrap(),
             service,

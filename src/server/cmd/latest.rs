@@ -6,9 +6,9 @@
 
 use serde::Deserialize;
 
-use super::Context;
+use super::context::Context;
 use crate::server::connection::Connection;
-use crate::server::error::CmdError;
+use crate::server::error::{CmdError, ErrorCode};
 
 /// The request's options.
 #[derive(Debug, Default, Deserialize)]
@@ -40,16 +40,16 @@ impl Latest {
         let line = match (found, self.min_seq) {
             (Some(p), _) => {
                 return conn
-                    .write_rendered(&hub.render_parts(&p, self.graspable_only, ""))
+                    .write_rendered(&ctx.responses.render_parts(&p, self.graspable_only, ""))
                     .await
             }
             (None, None) => CmdError::new(
-                "no_result",
+                ErrorCode::NoResult,
                 format!("no frame analysed yet (waited {wait_ms} ms)"),
             )
             .to_line(),
             (None, Some(min)) => CmdError::new(
-                "timeout",
+                ErrorCode::Timeout,
                 format!("no frame newer than {min} within {wait_ms} ms"),
             )
             .to_line(),

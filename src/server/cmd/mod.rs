@@ -1,21 +1,18 @@
-//! The commands, one per file. A request is a JSON object with `"cmd"` and the
-//! command's options; unknown options are errors naming them.
+//! The commands, one per file (as mini-redis' `cmd/`), with [`unknown`]
+//! for the rest. A request is a JSON object with `"cmd"` and the command's
+//! options; unknown options are errors naming them. What the commands
+//! share — their [`Context`] and the option reader — is in [`context`].
 //!
-//! To add a command: a file with a struct that deserialises from the options
-//! and an `apply`, a variant of [`Command`], and its name in [`NAMES`].
+//! To add a command: a file with a struct read from the options and an
+//! `apply`, a variant of [`Command`], and its name in [`NAMES`].
 
-use std::sync::Arc;
-
-use serde::de::DeserializeOwned;
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 use super::connection::Connection;
 use super::error::CmdError;
 use super::shutdown::Shutdown;
-use super::ServerSettings;
-use crate::live::Pictures;
-use crate::pipeline::Hub;
 
+pub mod context;
 pub mod latest;
 pub mod params;
 pub mod set_params;
@@ -24,18 +21,13 @@ pub mod stage_move;
 pub mod status;
 pub mod subscribe;
 pub mod track;
+pub mod unknown;
 
-/// What every command may use.
-pub struct Context {
-    /// Results, status, parameters.
-    pub hub: Arc<Hub>,
-    /// Limits and timeouts.
-    pub settings: ServerSettings,
-    /// Pictures of the latest frame, shared with the web page.
-    pub pictures: Arc<Pictures>,
-}
+use context::options;
+pub use context::Context;
 
-/// Every command's name, for the `unknown_command` message.
+/// Every command's name: the one list, for parsing and for the
+/// `unknown_command` message.
 pub const NAMES: &[&str] = &[
     "latest",
     "subscribe",
@@ -55,7 +47,7 @@ pub enum Command {
     /// Results as they come.
     Subscribe(subscribe::Subscribe),
     /// Source state and counters.
-    Status(status::Status),
+    Status(status::StatusRequest),
     /// The parameters in use.
     Params(params::Params),
     /// Change parameters live.
@@ -63,28 +55,11 @@ pub enum Command {
     /// A picture of the latest frame.
     Snapshot(snapshot::Snapshot),
     /// Announce a move of the stage to the tracker.
-    StageMove(stage_move::StageMove),
+    StageMove(stage_move::StageMoveRequest),
     /// Where a tracked fibre is now.
     Track(track::Track),
-}
-
-/// Deserialises a command's options (the request without `cmd`), naming bad ones.
-fn options<T: DeserializeOwned>(name: &str, rest: Map<String, Value>) -> Result<T, CmdError> {
-    serde_json::from_value(Value::Object(rest))
-        .map_err(|e| CmdError::bad_request(format!("{name}: {e}")))
-}
-
-/// Deserialises the value of option `key` of command `name`, naming both.
-fn option<T: DeserializeOwned>(name: &str, key: &str, v: Value) -> Result<T, CmdError> {
-    serde_json::from_value(v).map_err(|e| CmdError::bad_request(format!("{name}: `{key}`: {e}")))
-}
-
-/// The error for an option command `name` does not know, listing the known.
-fn unknown_option(name: &str, other: &str, known: &[&str]) -> CmdError {
-    CmdError::bad_request(format!(
-        "{name}: unknown option `{other}`; known: {}",
-        known.join(", ")
-    ))
+    /// A command that does not exist.
+    Unknown(unknown::Unknown),
 }
 
 impl Command {
@@ -126,9 +101,9 @@ impl Command {
             "params" => Command::Params(options(&name, obj)?),
             "set_params" => Command::SetParams(options(&name, obj)?),
             "snapshot" => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
-            "stage_move" => Command::StageMove(stage_move::StageMove::from_options(obj)?),
+            "stage_move" => Command::StageMove(stage_move::StageMoveRequest::from_options(obj)?),
             "track" => Command::Track(track::Track::from_options(obj)?),
-            other => return Err(CmdError::unknown_command(other)),
+            other => Command::Unknown(unknown::Unknown::new(other, NAMES)),
         })
     }
 
@@ -148,6 +123,7 @@ impl Command {
             Command::Snapshot(c) => c.apply(ctx, conn).await,
             Command::StageMove(c) => c.apply(ctx, conn).await,
             Command::Track(c) => c.apply(ctx, conn).await,
+            Command::Unknown(c) => c.apply(conn).await,
         }
     }
 }
@@ -204,7 +180,13 @@ mod tests {
         assert_eq!(code("{not json"), "bad_json");
         assert_eq!(code("[1,2]"), "bad_request");
         assert_eq!(code(r#"{"nocmd":1}"#), "bad_request");
-        assert_eq!(code(r#"{"cmd":"fly"}"#), "unknown_command");
+        match Command::parse(r#"{"cmd":"fly"}"#) {
+            Ok(Command::Unknown(u)) => {
+                assert_eq!(u.error().code, "unknown_command");
+                assert!(u.error().message.contains("latest"), "{}", u.error());
+            }
+            other => panic!("{other:?}"),
+        }
         assert_eq!(code(r#"{"cmd":"latest","min_seq":"x"}"#), "bad_request");
         let auth = |line: &str| Command::parse_authorised(line, Some("s3cret"));
         assert_eq!(

@@ -9,9 +9,9 @@
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::Context;
+use super::context::Context;
 use crate::server::connection::Connection;
-use crate::server::error::CmdError;
+use crate::server::error::{CmdError, ErrorCode};
 
 /// The change.
 #[derive(Debug, Deserialize)]
@@ -26,7 +26,7 @@ impl SetParams {
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let line = if !ctx.hub.set_params_allowed() {
             CmdError::new(
-                "forbidden",
+                ErrorCode::Forbidden,
                 "set_params is disabled; enable it with server.allow_set_params = true",
             )
             .to_line()
@@ -38,7 +38,7 @@ impl SetParams {
                     serde_json::json!({ "ok": true, "params": *p, "applies_from": "next frame" })
                         .to_string()
                 }
-                Err(e) => CmdError::new("invalid_params", e.to_string()).to_line(),
+                Err(e) => CmdError::new(ErrorCode::InvalidParams, e.to_string()).to_line(),
             }
         };
         conn.write_line(&line).await

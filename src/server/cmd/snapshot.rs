@@ -8,36 +8,29 @@
 //! drawing), `"crop": [x, y, w, h]` (a region, in frame pixels) and
 //! `"highlight": ID` (emphasise one object; `"highlight_track": N` by its
 //! `track_id`, the same fibre in every frame). Pictures come from the shared,
-//! rate-capped [`Pictures`](crate::live::Pictures): asking costs the
+//! rate-capped [`Pictures`](crate::pictures::Pictures): asking costs the
 //! analysis nothing.
 
 use base64::Engine as _;
-use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::{option, unknown_option, Context};
-use crate::live::{PictureError, PictureRequest};
+use super::context::{option, unknown_option, Context};
+use crate::pictures::{PictureError, PictureRequest};
 use crate::server::connection::Connection;
-use crate::server::error::CmdError;
+use crate::server::error::{CmdError, ErrorCode};
 
 /// The request's options.
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Default)]
 pub struct Snapshot {
     /// Size relative to the frame.
-    #[serde(default)]
     pub scale: Option<f64>,
     /// The frame without the overlay.
-    #[serde(default)]
     pub raw: bool,
     /// `[x, y, w, h]` in frame pixels.
-    #[serde(default)]
     pub crop: Option<[u32; 4]>,
     /// The object to emphasise, by `id`.
-    #[serde(default)]
     pub highlight: Option<u32>,
     /// The object to emphasise, by `track_id`.
-    #[serde(default)]
     pub highlight_track: Option<u64>,
 }
 
@@ -105,7 +98,7 @@ impl Snapshot {
             })
             .to_string(),
             Err(PictureError::NoFrame) => CmdError::new(
-                "no_result",
+                ErrorCode::NoResult,
                 format!(
                     "no frame analysed yet (waited {} ms)",
                     ctx.settings.latest_wait_timeout.as_millis()
@@ -115,7 +108,9 @@ impl Snapshot {
             Err(e @ PictureError::BadOption { .. }) => {
                 CmdError::bad_request(format!("snapshot: {e}")).to_line()
             }
-            Err(e @ PictureError::Render(_)) => CmdError::new("internal", e.to_string()).to_line(),
+            Err(e @ PictureError::Render(_)) => {
+                CmdError::new(ErrorCode::Internal, e.to_string()).to_line()
+            }
         };
         conn.write_line(&line).await
     }

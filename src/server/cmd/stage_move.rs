@@ -21,11 +21,11 @@
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::{option, unknown_option, Context};
-use crate::pipeline::calibration::Calibration;
-use crate::pipeline::tracking::AnnounceError;
+use super::context::{option, unknown_option, Context};
+use crate::calibration::Calibration;
+use crate::hub::tracking::AnnounceError;
 use crate::server::connection::Connection;
-use crate::server::error::CmdError;
+use crate::server::error::{CmdError, ErrorCode};
 use crate::track::StageMove as Move;
 
 /// The units a move is given in.
@@ -40,7 +40,7 @@ pub enum Units {
 
 /// The request's options: a move in pixels or in stage units.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct StageMove {
+pub struct StageMoveRequest {
     /// `px` (the default) or `stage`.
     pub units: Option<Units>,
     /// The turn, in image degrees (`px`) or stage degrees (`stage`).
@@ -65,11 +65,11 @@ const OPTIONS: &[&str] = &[
     "translation_stage_um",
 ];
 
-impl StageMove {
+impl StageMoveRequest {
     /// Reads the options (the request without `cmd`); an error names the
     /// option that is wrong.
-    pub fn from_options(options: Map<String, Value>) -> Result<StageMove, CmdError> {
-        let mut m = StageMove::default();
+    pub fn from_options(options: Map<String, Value>) -> Result<StageMoveRequest, CmdError> {
+        let mut m = StageMoveRequest::default();
         for (key, v) in options {
             match key.as_str() {
                 "rotation_deg" => m.rotation_deg = option("stage_move", &key, v)?,
@@ -124,7 +124,7 @@ impl StageMove {
                 Ok(m)
             }
             Units::Stage if calibration.px_to_stage_um.is_none() => Err(CmdError::new(
-                "no_calibration",
+                ErrorCode::NoCalibration,
                 "stage_move in stage units needs the pixel -> stage calibration \
                  ([calibration] px_to_stage_um in the configuration); without it, \
                  give rotation_deg with center_px and translation_px in pixels",
@@ -142,7 +142,9 @@ impl StageMove {
     /// Passes the move to the tracker, or explains why not.
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let line = match ctx.hub.tracking() {
-            None => CmdError::new("no_tracking", "this service does not track fibres").to_line(),
+            None => {
+                CmdError::new(ErrorCode::NoTracking, "this service does not track fibres").to_line()
+            }
             Some(t) => match self.to_pixels(t.calibration()) {
                 Err(e) => e.to_line(),
                 Ok(announced) => match t.announce(announced) {
@@ -167,7 +169,7 @@ impl StageMove {
                         CmdError::bad_request(format!("stage_move: {e}")).to_line()
                     }
                     Err(e @ AnnounceError::TooMany) => {
-                        CmdError::new("busy", e.to_string()).to_line()
+                        CmdError::new(ErrorCode::Busy, e.to_string()).to_line()
                     }
                 },
             },
@@ -180,12 +182,12 @@ impl StageMove {
 mod tests {
     use super::*;
 
-    fn parse(json: &str) -> StageMove {
-        StageMove::from_options(serde_json::from_str(json).unwrap()).unwrap()
+    fn parse(json: &str) -> StageMoveRequest {
+        StageMoveRequest::from_options(serde_json::from_str(json).unwrap()).unwrap()
     }
 
     fn parse_error(json: &str) -> CmdError {
-        StageMove::from_options(serde_json::from_str(json).unwrap()).unwrap_err()
+        StageMoveRequest::from_options(serde_json::from_str(json).unwrap()).unwrap_err()
     }
 
     #[test]

@@ -13,7 +13,7 @@ use std::time::Duration;
 use serde::Deserialize;
 use tokio::sync::broadcast::error::RecvError;
 
-use super::Context;
+use super::context::Context;
 use crate::server::connection::{Connection, Incoming};
 use crate::server::shutdown::Shutdown;
 
@@ -45,8 +45,9 @@ impl Subscribe {
     ) -> std::io::Result<()> {
         let hub = &ctx.hub;
         let mut rx = hub.subscribe();
-        hub.clients.subscribers.fetch_add(1, Ordering::Relaxed);
-        let _counted = Counted(&hub.clients.subscribers);
+        let clients = ctx.responses.clients();
+        clients.subscribers.fetch_add(1, Ordering::Relaxed);
+        let _counted = Counted(&clients.subscribers);
         let queue = hub.subscriber_queue();
         conn.write_line(&format!(
             "{{\"ok\":true,\"subscribed\":true,\"queue\":{queue}}}"
@@ -62,7 +63,7 @@ impl Subscribe {
                         skipped = 0;
                         // A stalled client blocks this write; meanwhile only its
                         // own queue fills and overflows.
-                        let line = hub.render_parts(&p, self.graspable_only, &extra);
+                        let line = ctx.responses.render_parts(&p, self.graspable_only, &extra);
                         tokio::select! {
                             w = conn.write_rendered(&line) => w?,
                             _ = shutdown.recv() => return Ok(()),
@@ -71,7 +72,7 @@ impl Subscribe {
                     Err(RecvError::Lagged(n)) => {
                         skipped += n;
                         skipped_total += n;
-                        hub.clients.skipped.fetch_add(n, Ordering::Relaxed);
+                        clients.skipped.fetch_add(n, Ordering::Relaxed);
                     }
                     Err(RecvError::Closed) => return Ok(()),
                 },

@@ -9,9 +9,9 @@
 
 use serde_json::{Map, Value};
 
-use super::{unknown_option, Context};
+use super::context::{unknown_option, Context};
 use crate::server::connection::Connection;
-use crate::server::error::CmdError;
+use crate::server::error::{CmdError, ErrorCode};
 use crate::track::TrackState;
 
 /// The request's options.
@@ -49,10 +49,12 @@ impl Track {
     /// Answers with the track's state.
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let line = match ctx.hub.tracking() {
-            None => CmdError::new("no_tracking", "this service does not track fibres").to_line(),
+            None => {
+                CmdError::new(ErrorCode::NoTracking, "this service does not track fibres").to_line()
+            }
             Some(t) => match t.track(self.id) {
                 (TrackState::Unknown, seq) => CmdError::new(
-                    "unknown_track",
+                    ErrorCode::UnknownTrack,
                     match seq {
                         Some(seq) => format!(
                             "no track {} was ever started (as of frame {seq}); ids come from \

@@ -73,7 +73,7 @@ impl TimingWindow {
     /// Nearest-rank percentiles of the window.
     ///
     /// ```
-    /// use fibregrasp::pipeline::counters::TimingWindow;
+    /// use fibregrasp::hub::TimingWindow;
     /// let mut w = TimingWindow::new(100);
     /// for ms in 1..=100 { w.push(ms as f64); }
     /// let p = w.percentiles();

@@ -1,151 +1,51 @@
-//! The hub: what the pipeline shares with its readers — the latest result,
-//! the subscribers' fan-out, the counters, the source's state and the
-//! parameters in use. The analysis worker writes; the server reads.
+//! The hub: the service's shared state, in a room of its own (as
+//! mini-redis keeps its in `db.rs`). The latest result, the subscribers'
+//! fan-out, the frame counters, the source's state, the parameters in use
+//! and the tracker. The pipeline's threads write; the server and the web
+//! page read. It knows no wire format: the server makes its answers from
+//! what is here (`server::response`).
+//!
+//! - [`published`]: one analysed frame as it is shared;
+//! - [`counters`]: the frame counters and timing percentiles;
+//! - [`tracking`]: the tracker, shared by the worker and the server.
 
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex, RwLock};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, RwLock};
+use std::time::{Duration, Instant, SystemTime};
 
 use image::GrayImage;
-use serde::Serialize;
 use tokio::sync::{broadcast, watch};
 
-use super::counters::{FrameCounts, Percentiles, TimingWindow};
-use crate::contract::{AnalysisResult, Status};
+use crate::contract::Status;
 use crate::params::{AnalysisParams, ParamError};
 use crate::source::SourceState;
 
-/// Milliseconds since the Unix epoch (what `frame.captured_unix_ms` holds).
-pub fn unix_ms(t: SystemTime) -> f64 {
-    t.duration_since(UNIX_EPOCH)
-        .map(|d| d.as_secs_f64() * 1e3)
-        .unwrap_or(0.0)
+pub mod counters;
+pub mod published;
+pub mod tracking;
+
+pub use counters::{FrameCounts, Percentiles, TimingWindow};
+pub use published::{unix_ms, FrameInfo, Published};
+pub use tracking::Tracking;
+
+/// How fresh a result is, as every answer that carries one reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Freshness {
+    /// Age of the frame (ms).
+    pub age_ms: f64,
+    /// Whether it may be called fresh: the source is running and the frame
+    /// is younger than `stale_after`.
+    pub fresh: bool,
+    /// The source's state, by its wire name (`running`, `stopped`, ...).
+    pub source_state: String,
 }
 
-/// Where a result came from, added to the contract document as `frame`.
-#[derive(Debug, Clone, Serialize)]
-pub struct FrameInfo {
-    /// The source's frame number.
-    pub seq: u64,
-    /// When the frame was captured (ms since the Unix epoch).
-    pub captured_unix_ms: f64,
-    /// When its result was published (ms since the Unix epoch).
-    pub published_unix_ms: f64,
-    /// Wall time of the analysis (ms).
-    pub analysis_ms: f64,
-    /// Capture to published (ms): the frame's wait in the channel plus the analysis.
-    pub latency_ms: f64,
-}
-
-/// One published result, serialised once and shared by every reader.
-#[derive(Debug)]
-pub struct Published {
-    /// The source's frame number.
-    pub seq: u64,
-    /// When the frame was captured.
-    pub captured: SystemTime,
-    /// Where it came from.
-    pub frame: FrameInfo,
-    /// The analysis result (calibrated), for readers that want the structure.
-    pub result: Arc<AnalysisResult>,
-    /// The document's fields, without the enclosing braces: every response
-    /// splices `ok`, `age_ms` and `fresh` around it without re-serialising.
-    body: String,
-    /// The same with only the graspable objects (`"graspable_only": true`).
-    body_graspable: String,
-}
-
-#[derive(Serialize)]
-struct Doc<'a> {
-    #[serde(flatten)]
-    result: &'a AnalysisResult,
-    frame: &'a FrameInfo,
-}
-
-fn fields_of<T: Serialize>(v: &T) -> String {
-    let mut s = serde_json::to_string(v).expect("results serialise");
-    // An object: drop `{` and `}`.
-    s.pop();
-    s.remove(0);
-    s
-}
-
-impl Published {
-    /// Serialises a result for serving.
-    pub fn new(result: AnalysisResult, frame: FrameInfo) -> Self {
-        let body = fields_of(&Doc {
-            result: &result,
-            frame: &frame,
-        });
-        let body_graspable = if result.objects.iter().all(|o| o.status == Status::Graspable) {
-            body.clone()
-        } else {
-            let mut only = result.clone();
-            only.objects.retain(|o| o.status == Status::Graspable);
-            fields_of(&Doc {
-                result: &only,
-                frame: &frame,
-            })
-        };
-        Published {
-            seq: frame.seq,
-            captured: SystemTime::UNIX_EPOCH
-                + Duration::from_secs_f64(frame.captured_unix_ms / 1e3),
-            frame,
-            result: Arc::new(result),
-            body,
-            body_graspable,
-        }
-    }
-
-    /// Age of the frame (ms) at `now`.
-    pub fn age_ms(&self, now: SystemTime) -> f64 {
-        now.duration_since(self.captured)
-            .map(|d| d.as_secs_f64() * 1e3)
-            .unwrap_or(0.0)
-    }
-}
-
-/// One response line for a result, in the pieces [`Hub::render_parts`] makes.
-#[derive(Debug)]
-pub struct RenderedLine<'a> {
-    /// The document's fields, serialised once per frame and shared.
-    body: &'a str,
-    /// `age_ms`, `fresh`, `source_state`, the extra fields, `}` and the newline.
-    tail: String,
-}
-
-impl RenderedLine<'_> {
-    /// The line's opening, the same for every result.
-    const HEAD: &'static str = "{\"ok\":true,";
-
-    /// The pieces in order; together one line, newline included.
-    pub fn parts(&self) -> [&str; 3] {
-        [Self::HEAD, self.body, &self.tail]
-    }
-
-    /// The line's length in bytes, newline included.
-    pub fn len(&self) -> usize {
-        Self::HEAD.len() + self.body.len() + self.tail.len()
-    }
-
-    /// Never true: a line has at least its braces.
-    pub fn is_empty(&self) -> bool {
-        false
-    }
-}
-
-/// Clients of the server, counted here so that `status` can report them.
-#[derive(Debug, Default)]
-pub struct ClientCounts {
-    /// Connections open now.
-    pub connected: AtomicUsize,
-    /// Of those, subscribed.
-    pub subscribers: AtomicUsize,
-    /// Connections refused because `max_clients` were connected.
-    pub refused: AtomicU64,
-    /// Results subscribers missed because they read too slowly, all together.
-    pub skipped: AtomicU64,
+/// A state's wire name: the `state` it serialises with.
+fn state_name(state: &SourceState) -> String {
+    serde_json::to_value(state)
+        .ok()
+        .and_then(|v| v["state"].as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
 /// The state shared between the pipeline's threads and the server.
@@ -164,8 +64,8 @@ pub struct Hub {
     analysis_ms: Mutex<TimingWindow>,
     /// Recent capture → published latencies.
     latency_ms: Mutex<TimingWindow>,
-    /// What the source is doing, and its own counters.
-    source: Mutex<(SourceState, serde_json::Value)>,
+    /// What the source is doing, its wire name, and its own counters.
+    source: Mutex<(SourceState, String, serde_json::Value)>,
     /// The source's kind (`sim`, `replay`, `gige`) and description.
     source_name: (String, String),
     /// Parameters for the next frame; replaced whole by `set_params`.
@@ -182,11 +82,9 @@ pub struct Hub {
     worker_alive_ms: AtomicU64,
     /// Last sign of life of the acquisition thread (ms since `started`).
     acquisition_alive_ms: AtomicU64,
-    /// The server's clients.
-    pub clients: ClientCounts,
     /// The tracker, when the service tracks fibres: the server announces
     /// stage moves to it and asks it for tracks.
-    tracking: std::sync::OnceLock<Arc<super::tracking::Tracking>>,
+    tracking: OnceLock<Arc<Tracking>>,
 }
 
 /// How the hub is set up.
@@ -220,7 +118,11 @@ impl Hub {
             counts: Mutex::new(FrameCounts::default()),
             analysis_ms: Mutex::new(TimingWindow::new(s.timing_window)),
             latency_ms: Mutex::new(TimingWindow::new(s.timing_window)),
-            source: Mutex::new((SourceState::Starting, serde_json::Value::Null)),
+            source: Mutex::new((
+                SourceState::Starting,
+                state_name(&SourceState::Starting),
+                serde_json::Value::Null,
+            )),
             source_name: (s.source_kind, s.source_description),
             params: RwLock::new(Arc::new(s.params)),
             allow_set_params: s.allow_set_params,
@@ -229,8 +131,7 @@ impl Hub {
             started: Instant::now(),
             worker_alive_ms: AtomicU64::new(0),
             acquisition_alive_ms: AtomicU64::new(0),
-            clients: ClientCounts::default(),
-            tracking: std::sync::OnceLock::new(),
+            tracking: OnceLock::new(),
         }
     }
 
@@ -256,7 +157,8 @@ impl Hub {
 
     /// Records what the source is doing.
     pub fn set_source_state(&self, state: SourceState, stats: serde_json::Value) {
-        *self.source.lock().unwrap() = (state, stats);
+        let name = state_name(&state);
+        *self.source.lock().unwrap() = (state, name, stats);
     }
 
     /// The analysis worker is alive.
@@ -283,14 +185,14 @@ impl Hub {
     }
 
     /// Attaches the tracker the worker runs (once; later calls are ignored).
-    pub fn attach_tracking(&self, tracking: Arc<super::tracking::Tracking>) {
+    pub fn attach_tracking(&self, tracking: Arc<Tracking>) {
         let _ = self.tracking.set(tracking);
     }
 
     // ----- read by the server -----
 
     /// The tracker, if one is attached.
-    pub fn tracking(&self) -> Option<&Arc<super::tracking::Tracking>> {
+    pub fn tracking(&self) -> Option<&Arc<Tracking>> {
         self.tracking.get()
     }
 
@@ -339,65 +241,23 @@ impl Hub {
         self.source.lock().unwrap().0.clone()
     }
 
-    /// Whether a result can be called fresh: the source is running and the
-    /// frame is younger than `stale_after`.
-    pub fn is_fresh(&self, p: &Published, now: SystemTime) -> bool {
-        self.source_state() == SourceState::Running
-            && p.age_ms(now) <= self.stale_after.as_secs_f64() * 1e3
-    }
-
-    /// A response line for `p`: `{"ok":true, <result>, "frame":..., "age_ms":..,
-    /// "fresh":.., "source_state":.. <extra>}`, without the newline. `extra` is
-    /// spliced in as further fields (e.g. `"skipped":3`), without a leading comma.
-    pub fn render(&self, p: &Published, graspable_only: bool, extra: &str) -> String {
-        let r = self.render_parts(p, graspable_only, extra);
-        let mut line = String::with_capacity(r.len());
-        for part in r.parts() {
-            line.push_str(part);
-        }
-        line.pop(); // the newline
-        line
-    }
-
-    /// The response line for `p` as [`render`](Hub::render) makes it, newline
-    /// included, in pieces that borrow the result serialised once per frame:
-    /// only the few bytes that change per request (`age_ms`, `fresh`, ...) are
-    /// formatted, and the server writes the pieces with one vectored write
-    /// instead of copying a 70 kB document for every `latest`.
-    pub fn render_parts<'a>(
-        &self,
-        p: &'a Published,
-        graspable_only: bool,
-        extra: &str,
-    ) -> RenderedLine<'a> {
-        use std::fmt::Write as _;
-        let now = SystemTime::now();
-        let body = if graspable_only {
-            &p.body_graspable
-        } else {
-            &p.body
+    /// How fresh `p` is at `now`: the one place freshness is decided.
+    pub fn freshness(&self, p: &Published, now: SystemTime) -> Freshness {
+        let (running, source_state) = {
+            let source = self.source.lock().unwrap();
+            (source.0 == SourceState::Running, source.1.clone())
         };
-        let state = self.source_state();
         let age_ms = p.age_ms(now);
-        let fresh = state == SourceState::Running && age_ms <= self.stale_after.as_secs_f64() * 1e3;
-        let state_name = match state {
-            SourceState::Starting => "starting",
-            SourceState::Running => "running",
-            SourceState::Reconnecting(_) => "reconnecting",
-            SourceState::Stopped => "stopped",
-            SourceState::Error(_) => "error",
-        };
-        let mut tail = String::with_capacity(72 + extra.len());
-        let _ = write!(
-            tail,
-            ",\"age_ms\":{age_ms:.1},\"fresh\":{fresh},\"source_state\":\"{state_name}\""
-        );
-        if !extra.is_empty() {
-            tail.push(',');
-            tail.push_str(extra);
+        Freshness {
+            age_ms,
+            fresh: running && age_ms <= self.stale_after.as_secs_f64() * 1e3,
+            source_state,
         }
-        tail.push_str("}\n");
-        RenderedLine { body, tail }
+    }
+
+    /// Whether a result can be called fresh (see [`freshness`](Hub::freshness)).
+    pub fn is_fresh(&self, p: &Published, now: SystemTime) -> bool {
+        self.freshness(p, now).fresh
     }
 
     /// Analysis-time percentiles.
@@ -425,10 +285,11 @@ impl Hub {
         self.started.elapsed()
     }
 
-    /// The `status` document (without `ok`).
+    /// The state part of the `status` document (without `ok`, and without
+    /// the server's own figures, which the server adds).
     pub fn status(&self) -> serde_json::Value {
         let now = SystemTime::now();
-        let (state, stats) = self.source.lock().unwrap().clone();
+        let (state, _, stats) = self.source.lock().unwrap().clone();
         let mut source = serde_json::to_value(&state).unwrap_or_default();
         source["kind"] = self.source_name.0.clone().into();
         source["description"] = self.source_name.1.clone().into();
@@ -450,12 +311,6 @@ impl Hub {
             "analysis_ms": self.analysis_percentiles(),
             "latency_ms": self.latency_percentiles(),
             "latest": latest,
-            "clients": {
-                "connected": self.clients.connected.load(Ordering::Relaxed),
-                "subscribers": self.clients.subscribers.load(Ordering::Relaxed),
-                "refused": self.clients.refused.load(Ordering::Relaxed),
-                "subscriber_skipped": self.clients.skipped.load(Ordering::Relaxed),
-            },
             "set_params_allowed": self.allow_set_params,
         })
     }

@@ -29,7 +29,7 @@ impl Calibration {
     /// Maps a pixel position to stage µm.
     ///
     /// ```
-    /// use fibregrasp::pipeline::calibration::Calibration;
+    /// use fibregrasp::calibration::Calibration;
     /// let c = Calibration { px_to_stage_um: Some([[11.0, 0.0, -100.0], [0.0, -11.0, 50.0]]), gripper_axis_deg: None };
     /// assert_eq!(c.to_stage([10.0, 2.0]), Some([10.0, 28.0]));
     /// ```
@@ -46,7 +46,7 @@ impl Calibration {
     /// [`to_stage`](Calibration::to_stage).
     ///
     /// ```
-    /// use fibregrasp::pipeline::calibration::Calibration;
+    /// use fibregrasp::calibration::Calibration;
     /// let c = Calibration { px_to_stage_um: Some([[11.0, 0.0, -100.0], [0.0, -11.0, 50.0]]), gripper_axis_deg: None };
     /// assert_eq!(c.to_px([10.0, 28.0]), Some([10.0, 2.0]));
     /// ```
@@ -86,7 +86,7 @@ impl Calibration {
     /// ring's centre found in the image, as for a move in pixels.
     ///
     /// ```
-    /// use fibregrasp::pipeline::calibration::Calibration;
+    /// use fibregrasp::calibration::Calibration;
     /// // 11 µm per pixel, stage +Y up the image.
     /// let c = Calibration { px_to_stage_um: Some([[11.0, 0.0, 0.0], [0.0, -11.0, 0.0]]), gripper_axis_deg: None };
     /// let m = c.stage_move_to_px(30.0, Some([1100.0, -2200.0]), [110.0, 0.0]).unwrap();

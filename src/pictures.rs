@@ -18,8 +18,8 @@ use image::codecs::png::PngEncoder;
 use image::{GrayImage, ImageEncoder};
 use tokio::sync::OnceCell;
 
+use crate::hub::{Hub, Published};
 use crate::overlay::{self, OverlayStyle};
-use crate::pipeline::{Hub, Published};
 
 /// Smallest and largest `scale`, as the overlay draws them.
 pub const SCALE_RANGE: (f64, f64) = (1.0 / 64.0, 4.0);
@@ -391,7 +391,7 @@ fn png_size(png: &[u8]) -> Option<(u32, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::hub::FrameInfo;
+    use crate::hub::FrameInfo;
 
     fn published(seq: u64, w: u32, h: u32) -> Published {
         let img = GrayImage::new(w, h);

@@ -1,0 +1,300 @@
+//! The server's wire format for results and status: what `latest`,
+//! `subscribe`, `status` and the web page's `/latest.json` and
+//! `/status.json` send.
+//!
+//! A result line is `{"ok":true, <the result document>, "frame":{..},
+//! "age_ms":.., "fresh":.., "source_state":".." <extra>}`. The document is
+//! serialised once per frame (by its first reader) and shared by every
+//! client: only the few bytes that change per request (`age_ms`, `fresh`,
+//! ...) are formatted, and the connection writes the pieces with one
+//! vectored write instead of copying a 70 kB document for every `latest`.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::SystemTime;
+
+use serde::Serialize;
+
+use crate::contract::{AnalysisResult, Status};
+use crate::hub::{FrameInfo, Hub, Published};
+
+/// Frames whose serialised documents are kept: the newest few, for
+/// subscribers a frame or two behind.
+const BODIES_KEPT: usize = 4;
+
+/// Clients of the server, counted here so that `status` can report them.
+#[derive(Debug, Default)]
+pub struct ClientCounts {
+    /// Connections open now.
+    pub connected: AtomicUsize,
+    /// Of those, subscribed.
+    pub subscribers: AtomicUsize,
+    /// Connections refused because `max_clients` were connected.
+    pub refused: AtomicU64,
+    /// Results subscribers missed because they read too slowly, all together.
+    pub skipped: AtomicU64,
+}
+
+/// One frame's document serialised for the wire, without the enclosing
+/// braces: every response splices `ok`, `age_ms` and `fresh` around it.
+#[derive(Debug)]
+struct Bodies {
+    /// All objects.
+    all: String,
+    /// Only the graspable objects (`"graspable_only": true`).
+    graspable: String,
+}
+
+/// The document: the result's fields and `frame`.
+#[derive(Serialize)]
+struct Doc<'a> {
+    #[serde(flatten)]
+    result: &'a AnalysisResult,
+    frame: &'a FrameInfo,
+}
+
+fn fields_of<T: Serialize>(v: &T) -> String {
+    let mut s = serde_json::to_string(v).expect("results serialise");
+    // An object: drop `{` and `}`.
+    s.pop();
+    s.remove(0);
+    s
+}
+
+impl Bodies {
+    fn of(p: &Published) -> Bodies {
+        let result = &*p.result;
+        let all = fields_of(&Doc {
+            result,
+            frame: &p.frame,
+        });
+        let graspable = if result.objects.iter().all(|o| o.status == Status::Graspable) {
+            all.clone()
+        } else {
+            let mut only = result.clone();
+            only.objects.retain(|o| o.status == Status::Graspable);
+            fields_of(&Doc {
+                result: &only,
+                frame: &p.frame,
+            })
+        };
+        Bodies { all, graspable }
+    }
+}
+
+/// One response line for a result, in the pieces
+/// [`Responses::render_parts`] makes.
+#[derive(Debug)]
+pub struct RenderedLine {
+    /// The frame's document, serialised once and shared.
+    bodies: Arc<Bodies>,
+    /// Which of the two documents.
+    graspable_only: bool,
+    /// `age_ms`, `fresh`, `source_state`, the extra fields, `}` and the newline.
+    tail: String,
+}
+
+impl RenderedLine {
+    /// The line's opening, the same for every result.
+    const HEAD: &'static str = "{\"ok\":true,";
+
+    /// The pieces in order; together one line, newline included.
+    pub fn parts(&self) -> [&str; 3] {
+        let body = if self.graspable_only {
+            &self.bodies.graspable
+        } else {
+            &self.bodies.all
+        };
+        [Self::HEAD, body, &self.tail]
+    }
+
+    /// The line's length in bytes, newline included.
+    pub fn len(&self) -> usize {
+        self.parts().iter().map(|p| p.len()).sum()
+    }
+
+    /// Never true: a line has at least its braces.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// The answers made from the hub's state: shared by the TCP server and the
+/// web page, so both say the same in the same bytes.
+pub struct Responses {
+    /// Results, status, parameters.
+    hub: Arc<Hub>,
+    /// The server's clients, for `status`.
+    clients: Arc<ClientCounts>,
+    /// The newest frames' serialised documents, newest last: each made once,
+    /// by the first reader of its frame, while the others wait for it.
+    bodies: Mutex<VecDeque<(Arc<Published>, Arc<OnceLock<Arc<Bodies>>>)>>,
+}
+
+impl Responses {
+    /// Answers from `hub`, counting `clients`.
+    pub fn new(hub: Arc<Hub>, clients: Arc<ClientCounts>) -> Responses {
+        Responses {
+            hub,
+            clients,
+            bodies: Mutex::new(VecDeque::with_capacity(BODIES_KEPT + 1)),
+        }
+    }
+
+    /// The hub the answers come from.
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
+    }
+
+    /// The server's client counters.
+    pub fn clients(&self) -> &Arc<ClientCounts> {
+        &self.clients
+    }
+
+    /// `p`'s serialised documents, made now if no reader made them yet.
+    fn bodies(&self, p: &Arc<Published>) -> Arc<Bodies> {
+        let slot = {
+            let mut kept = self.bodies.lock().unwrap();
+            match kept.iter().find(|(q, _)| Arc::ptr_eq(q, p)) {
+                Some((_, slot)) => slot.clone(),
+                None => {
+                    let slot = Arc::new(OnceLock::new());
+                    kept.push_back((p.clone(), slot.clone()));
+                    if kept.len() > BODIES_KEPT {
+                        kept.pop_front();
+                    }
+                    slot
+                }
+            }
+        };
+        // Serialised outside the list's lock: readers of other frames never wait.
+        slot.get_or_init(|| Arc::new(Bodies::of(p))).clone()
+    }
+
+    /// A response line for `p`: `{"ok":true, <result>, "frame":..., "age_ms":..,
+    /// "fresh":.., "source_state":.. <extra>}`, without the newline. `extra` is
+    /// spliced in as further fields (e.g. `"skipped":3`), without a leading comma.
+    pub fn render(&self, p: &Arc<Published>, graspable_only: bool, extra: &str) -> String {
+        let r = self.render_parts(p, graspable_only, extra);
+        let mut line = String::with_capacity(r.len());
+        for part in r.parts() {
+            line.push_str(part);
+        }
+        line.pop(); // the newline
+        line
+    }
+
+    /// The response line for `p` as [`render`](Responses::render) makes
+    /// it, newline included, in pieces that share the document serialised
+    /// once per frame.
+    pub fn render_parts(
+        &self,
+        p: &Arc<Published>,
+        graspable_only: bool,
+        extra: &str,
+    ) -> RenderedLine {
+        use std::fmt::Write as _;
+        let f = self.hub.freshness(p, SystemTime::now());
+        let mut tail = String::with_capacity(72 + extra.len());
+        let _ = write!(
+            tail,
+            ",\"age_ms\":{:.1},\"fresh\":{},\"source_state\":\"{}\"",
+            f.age_ms, f.fresh, f.source_state
+        );
+        if !extra.is_empty() {
+            tail.push(',');
+            tail.push_str(extra);
+        }
+        tail.push_str("}\n");
+        RenderedLine {
+            bodies: self.bodies(p),
+            graspable_only,
+            tail,
+        }
+    }
+
+    /// The `status` document (without `ok`): the hub's state and the
+    /// server's clients.
+    pub fn status(&self) -> serde_json::Value {
+        let mut doc = self.hub.status();
+        let c = &self.clients;
+        doc["clients"] = serde_json::json!({
+            "connected": c.connected.load(Ordering::Relaxed),
+            "subscribers": c.subscribers.load(Ordering::Relaxed),
+            "refused": c.refused.load(Ordering::Relaxed),
+            "subscriber_skipped": c.skipped.load(Ordering::Relaxed),
+        });
+        doc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hub::HubSettings;
+    use crate::params::AnalysisParams;
+    use std::time::Duration;
+
+    fn hub() -> Arc<Hub> {
+        Arc::new(Hub::new(HubSettings {
+            source_kind: "test".into(),
+            source_description: "test".into(),
+            params: AnalysisParams::default(),
+            allow_set_params: false,
+            subscriber_queue: 4,
+            stale_after: Duration::from_secs(2),
+            timing_window: 10,
+        }))
+    }
+
+    fn published(seq: u64) -> Arc<Published> {
+        let img = image::GrayImage::new(40, 30);
+        let result = crate::analysis::analyze(&img, &AnalysisParams::default());
+        Arc::new(Published::new(
+            result,
+            FrameInfo {
+                seq,
+                captured_unix_ms: 1000.0,
+                published_unix_ms: 1001.0,
+                analysis_ms: 1.0,
+                latency_ms: 1.0,
+            },
+        ))
+    }
+
+    #[test]
+    fn a_line_is_the_document_with_its_freshness_and_is_serialised_once() {
+        let r = Responses::new(hub(), Arc::default());
+        let p = published(5);
+        let line = r.render(&p, false, "\"skipped\":0");
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert_eq!(v["ok"], true);
+        assert_eq!(v["frame"]["seq"], 5);
+        assert_eq!(v["schema"], crate::contract::SCHEMA);
+        // Not running yet, and captured in 1970: not fresh.
+        assert_eq!(
+            (v["fresh"].as_bool(), v["source_state"].as_str()),
+            (Some(false), Some("starting"))
+        );
+        assert_eq!(v["skipped"], 0);
+        let a = r.render_parts(&p, false, "");
+        let b = r.render_parts(&p, true, "");
+        assert!(
+            Arc::ptr_eq(&a.bodies, &b.bodies),
+            "one serialisation per frame"
+        );
+        assert_eq!(a.parts().concat().len(), a.len());
+        assert!(a.parts().concat().ends_with("}\n"));
+    }
+
+    #[test]
+    fn status_carries_the_clients() {
+        let clients = Arc::new(ClientCounts::default());
+        clients.connected.store(3, Ordering::Relaxed);
+        let r = Responses::new(hub(), clients);
+        let s = r.status();
+        assert_eq!(s["clients"]["connected"], 3);
+        assert_eq!(s["source"]["kind"], "test");
+    }
+}
