@@ -1,7 +1,7 @@
 //! The tracker as a step of the analysis worker: every result gets its
 //! `track_id`s right after the analysis and the calibration, before it is
 //! published. The tracker itself is shared state, in the hub
-//! ([`Tracking`](crate::hub::Tracking)), so the server can reach it too.
+//! ([`Tracking`]), so the server can reach it too.
 
 use std::sync::Arc;
 
