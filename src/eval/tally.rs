@@ -1,0 +1,644 @@
+//! The tally of an evaluation: what one scene's result is compared with its
+//! truth into ([`tally_scene`], [`tally_rotation`]) and what tallies of many
+//! scenes add up to ([`Tally::merge`]): counts, samples of errors, and the
+//! list of cases behind every figure that is not perfect.
+
+use serde::{Deserialize, Serialize};
+
+use super::matching::{self, match_scene, SceneMatch};
+use super::metrics::Confusion;
+use crate::contract::{AnalysisResult, Status};
+use crate::synth::GroundTruth;
+
+/// Grasp points farther than this from the oracle's are listed as cases (µm).
+pub const FAR_GRASP_UM: f64 = 30.0;
+/// Length errors above this are listed as cases (%).
+pub const LENGTH_OFF_PCT: f64 = 3.0;
+
+/// What went wrong with one fibre or object, for the list of cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaseKind {
+    /// An expected object not detected.
+    Missed,
+    /// Fused with a fibre it does not touch.
+    Fused,
+    /// Overlapping in truth, not reported so.
+    OverlapMissed,
+    /// Reported overlapping, single in truth.
+    OverlapFalse,
+    /// Graspable by the oracle, not by the analysis.
+    GraspableMissed,
+    /// Graspable by the analysis, not by the oracle.
+    GraspableFalse,
+    /// A graspable object made of two or more fibres.
+    MultiFibreGraspable,
+    /// A graspable object that is no expected fibre.
+    SpuriousGraspable,
+    /// Grasp points farther than [`FAR_GRASP_UM`] from the oracle's.
+    GraspFar,
+    /// Length off by more than [`LENGTH_OFF_PCT`].
+    LengthOff,
+    /// Graspable in some orientations only.
+    RotationUnstable,
+}
+
+/// One case, for finding out why a figure is what it is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    /// Scene name (file stem).
+    pub scene: String,
+    /// What went wrong.
+    pub kind: CaseKind,
+    /// The true fibre, if the case is about one.
+    pub fibre: Option<u32>,
+    /// The object's `id` in the unrotated result, if any.
+    pub object: Option<u32>,
+    /// The oracle's status.
+    pub truth: Option<Status>,
+    /// The analysis' status.
+    pub analysis: Option<Status>,
+    /// Figures of the case.
+    pub detail: String,
+}
+
+/// Accumulated counts and samples of one or more scenes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Tally {
+    /// Scenes.
+    pub scenes: usize,
+    /// True fibres, fines included.
+    pub fibres: usize,
+    /// True fibres of 1 mm or more (not fines).
+    pub long_fibres: usize,
+    /// True fibres whose blob the analysis should report (oracle `object`).
+    pub expected: usize,
+    /// Expected fibres not detected.
+    pub not_detected: usize,
+    /// Expected fibres of 1 mm or more (not fines).
+    pub expected_long: usize,
+    /// Of those, not detected.
+    pub not_detected_long: usize,
+    /// Expected fibres cut.
+    pub cut: usize,
+    /// Expected fibres cut near their ends only.
+    pub cut_in_tip: usize,
+    /// Expected fibres fused with a fibre of another true blob.
+    pub fused: usize,
+    /// Overlap detection.
+    pub overlap: Confusion,
+    /// Graspability against the oracle.
+    pub graspability: Confusion,
+    /// Graspable objects made of two or more fibres.
+    pub multi_fibre_graspable: usize,
+    /// Graspable objects whose owner is no expected fibre.
+    pub spurious_graspable: usize,
+    /// Distance of each grasp point to the oracle's (µm), fibres graspable in both.
+    pub grasp_dist_um: Vec<f64>,
+    /// Signed length error (%), fibres graspable in both.
+    pub length_err_pct: Vec<f64>,
+    /// Signed curl error, fibres graspable in both.
+    pub curl_err: Vec<f64>,
+    /// The rotation study, when run.
+    pub rotation: Option<RotationTally>,
+    /// Everything that went wrong.
+    pub cases: Vec<Case>,
+}
+
+/// The rotation study's counts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RotationTally {
+    /// Fibres graspable in 1, 2, 3 and 4 of the 4 orientations.
+    pub histogram: [usize; 4],
+    /// Distances between grasp points of the same fibre end in two
+    /// orientations where the fibre is graspable in both (µm).
+    pub dist_um: Vec<f64>,
+}
+
+impl Tally {
+    /// Adds another tally.
+    pub fn merge(&mut self, o: Tally) {
+        let first = self.scenes == 0;
+        self.scenes += o.scenes;
+        self.fibres += o.fibres;
+        self.long_fibres += o.long_fibres;
+        self.expected += o.expected;
+        self.not_detected += o.not_detected;
+        self.expected_long += o.expected_long;
+        self.not_detected_long += o.not_detected_long;
+        self.cut += o.cut;
+        self.cut_in_tip += o.cut_in_tip;
+        self.fused += o.fused;
+        self.overlap.merge(&o.overlap);
+        self.graspability.merge(&o.graspability);
+        self.multi_fibre_graspable += o.multi_fibre_graspable;
+        self.spurious_graspable += o.spurious_graspable;
+        self.grasp_dist_um.extend(o.grasp_dist_um);
+        self.length_err_pct.extend(o.length_err_pct);
+        self.curl_err.extend(o.curl_err);
+        match (&mut self.rotation, o.rotation) {
+            (Some(a), Some(b)) => {
+                for k in 0..4 {
+                    a.histogram[k] += b.histogram[k];
+                }
+                a.dist_um.extend(b.dist_um);
+            }
+            (None, Some(b)) if first => self.rotation = Some(b),
+            (s, _) => *s = None,
+        }
+        self.cases.extend(o.cases);
+    }
+}
+
+/// Distances between the points of two grasps, end to end, paired the way
+/// that makes them closest (a grasp's points have no inherent order).
+///
+/// ```
+/// use fibregrasp::eval::paired_distances;
+/// let d = paired_distances([[0.0, 0.0], [10.0, 0.0]], [[10.0, 1.0], [0.0, 2.0]]);
+/// assert_eq!(d, [2.0, 1.0]);
+/// ```
+pub fn paired_distances(a: [[f64; 2]; 2], b: [[f64; 2]; 2]) -> [f64; 2] {
+    let d = |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+    let same = [d(a[0], b[0]), d(a[1], b[1])];
+    let swap = [d(a[0], b[1]), d(a[1], b[0])];
+    if same[0] + same[1] <= swap[0] + swap[1] {
+        same
+    } else {
+        swap
+    }
+}
+
+/// The status the analysis gave a fibre: that of its primary object, if it
+/// owns it (otherwise the fibre was not reported on its own).
+fn own_status(m: &matching::FibreMatch, r: &AnalysisResult) -> Option<Status> {
+    m.primary
+        .filter(|_| m.owns_primary)
+        .map(|o| r.objects[o].status)
+}
+
+/// Compares one scene's result (in the truth's coordinates) with its truth.
+pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) -> Tally {
+    let sm: SceneMatch = match_scene(truth, result);
+    let um = truth.um_per_px;
+    let mut t = Tally {
+        scenes: 1,
+        fibres: truth.fibres.len(),
+        long_fibres: truth.fibres.iter().filter(|f| !f.is_fine()).count(),
+        ..Tally::default()
+    };
+    let case = |kind, fibre: Option<u32>, object: Option<usize>, tr, an, detail: String| Case {
+        scene: scene.to_string(),
+        kind,
+        fibre,
+        object: object.map(|o| result.objects[o].id),
+        truth: tr,
+        analysis: an,
+        detail,
+    };
+    for (f, m) in truth.fibres.iter().zip(&sm.fibres) {
+        if !f.oracle.object {
+            continue;
+        }
+        t.expected += 1;
+        let long = !f.is_fine();
+        t.expected_long += long as usize;
+        let truth_status = f.oracle.status;
+        let primary_status = m.primary.map(|o| result.objects[o].status);
+        if !m.detected {
+            t.not_detected += 1;
+            t.not_detected_long += long as usize;
+            t.cases.push(case(
+                CaseKind::Missed,
+                Some(f.id),
+                m.primary,
+                truth_status,
+                primary_status,
+                format!("{:.0}% of the centreline covered", 100.0 * m.covered),
+            ));
+        }
+        if m.cut {
+            t.cut += 1;
+            if m.cut_in_tip {
+                t.cut_in_tip += 1;
+            }
+        }
+        if !m.fused_with.is_empty() {
+            t.fused += 1;
+            t.cases.push(case(
+                CaseKind::Fused,
+                Some(f.id),
+                m.primary,
+                truth_status,
+                primary_status,
+                format!("fused with fibres {:?}", m.fused_with),
+            ));
+        }
+        // Overlap detection, on inspected blobs (too_long is decided first).
+        if m.detected
+            && truth_status != Some(Status::TooLong)
+            && primary_status.is_some_and(|s| s != Status::TooLong)
+        {
+            let is = truth_status == Some(Status::Overlapping);
+            let said = primary_status == Some(Status::Overlapping);
+            t.overlap.add(is, said);
+            if is != said {
+                t.cases.push(case(
+                    if is {
+                        CaseKind::OverlapMissed
+                    } else {
+                        CaseKind::OverlapFalse
+                    },
+                    Some(f.id),
+                    m.primary,
+                    truth_status,
+                    primary_status,
+                    format!("blob of {} fibres", f.blob_fibres),
+                ));
+            }
+        }
+        // Graspability.
+        let is = truth_status == Some(Status::Graspable);
+        let said = own_status(m, result) == Some(Status::Graspable);
+        t.graspability.add(is, said);
+        if is != said {
+            t.cases.push(case(
+                if is {
+                    CaseKind::GraspableMissed
+                } else {
+                    CaseKind::GraspableFalse
+                },
+                Some(f.id),
+                m.primary,
+                truth_status,
+                primary_status,
+                format!(
+                    "clearance {:.0} µm, length {:.0} µm, margin {:?}°",
+                    f.clearance_um,
+                    f.length_um,
+                    f.oracle.margin_deg.map(|x| (x * 10.0).round() / 10.0)
+                ),
+            ));
+        }
+        if is && said {
+            let o = &result.objects[m.primary.unwrap()];
+            if let (Some(tg), Some(ag)) = (&f.oracle.grasp, &o.grasp) {
+                let d = paired_distances(tg.points_px, ag.points_px).map(|x| x * um);
+                t.grasp_dist_um.extend(d);
+                if d[0].max(d[1]) > FAR_GRASP_UM {
+                    t.cases.push(case(
+                        CaseKind::GraspFar,
+                        Some(f.id),
+                        m.primary,
+                        truth_status,
+                        primary_status,
+                        format!("{:.0} and {:.0} µm from the oracle's", d[0], d[1]),
+                    ));
+                }
+            }
+            if let Some(l) = o.length_um {
+                let e = 100.0 * (l - f.length_um) / f.length_um;
+                t.length_err_pct.push(e);
+                if e.abs() > LENGTH_OFF_PCT {
+                    t.cases.push(case(
+                        CaseKind::LengthOff,
+                        Some(f.id),
+                        m.primary,
+                        truth_status,
+                        primary_status,
+                        format!("{l:.0} µm measured, {:.0} µm true ({e:+.1}%)", f.length_um),
+                    ));
+                }
+            }
+            if let Some(c) = o.curl {
+                t.curl_err.push(c - f.curl);
+            }
+        }
+    }
+    // Graspable objects made of several fibres, or of no expected fibre.
+    for (oi, o) in result.objects.iter().enumerate() {
+        if o.status != Status::Graspable {
+            continue;
+        }
+        let multi = sm.multi_fibre(oi, truth);
+        if multi.len() >= 2 {
+            t.multi_fibre_graspable += 1;
+            t.cases.push(case(
+                CaseKind::MultiFibreGraspable,
+                sm.owner[oi],
+                Some(oi),
+                sm.owner[oi].and_then(|f| truth.fibres[f as usize].oracle.status),
+                Some(o.status),
+                format!("covers fibres {multi:?}"),
+            ));
+        }
+        let expected_owner = sm.owner[oi].is_some_and(|f| truth.fibres[f as usize].oracle.object);
+        if !expected_owner {
+            t.spurious_graspable += 1;
+            t.cases.push(case(
+                CaseKind::SpuriousGraspable,
+                sm.owner[oi],
+                Some(oi),
+                None,
+                Some(o.status),
+                format!("bbox {:?}", o.bbox_px),
+            ));
+        }
+    }
+    t
+}
+
+/// The rotation study of one scene: `results[k]` is the analysis of the
+/// scene rotated by k·90°, mapped back to the original's coordinates.
+pub fn tally_rotation(
+    scene: &str,
+    truth: &GroundTruth,
+    results: &[AnalysisResult],
+) -> (RotationTally, Vec<Case>) {
+    let matches: Vec<SceneMatch> = results.iter().map(|r| match_scene(truth, r)).collect();
+    let mut rt = RotationTally::default();
+    let mut cases = Vec::new();
+    for f in &truth.fibres {
+        if !f.oracle.object {
+            continue;
+        }
+        let fi = f.id as usize;
+        let grasps: Vec<Option<[[f64; 2]; 2]>> = matches
+            .iter()
+            .zip(results)
+            .map(|(m, r)| {
+                let fm = &m.fibres[fi];
+                (own_status(fm, r) == Some(Status::Graspable))
+                    .then(|| {
+                        r.objects[fm.primary.unwrap()]
+                            .grasp
+                            .as_ref()
+                            .map(|g| g.points_px)
+                    })
+                    .flatten()
+            })
+            .collect();
+        let k = grasps.iter().filter(|g| g.is_some()).count();
+        if k == 0 {
+            continue;
+        }
+        rt.histogram[k - 1] += 1;
+        if k < results.len() {
+            cases.push(Case {
+                scene: scene.to_string(),
+                kind: CaseKind::RotationUnstable,
+                fibre: Some(f.id),
+                object: None,
+                truth: f.oracle.status,
+                analysis: None,
+                detail: format!(
+                    "graspable at {:?}°",
+                    grasps
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, g)| g.is_some())
+                        .map(|(i, _)| i * 90)
+                        .collect::<Vec<_>>()
+                ),
+            });
+        }
+        for a in 0..grasps.len() {
+            for b in a + 1..grasps.len() {
+                if let (Some(p), Some(q)) = (grasps[a], grasps[b]) {
+                    rt.dist_um
+                        .extend(paired_distances(p, q).map(|x| x * truth.um_per_px));
+                }
+            }
+        }
+    }
+    (rt, cases)
+}
+
+#[cfg(test)]
+mod tests {
+    use image::GrayImage;
+
+    use super::*;
+    use crate::analysis::analyze;
+    use crate::contract::{FibreObject, Grasp};
+    use crate::eval::{Report, Strictness};
+    use crate::params::AnalysisParams;
+    use crate::synth::{render_layout, FibreKind, FibreShape, Layout, SceneSpec};
+
+    fn spec() -> SceneSpec {
+        SceneSpec {
+            width: 800,
+            height: 600,
+            ring: false,
+            ..SceneSpec::default()
+        }
+    }
+
+    /// The truth of hand-placed straight fibres, 3 px wide.
+    fn truth_of(lines: &[([f64; 2], [f64; 2])]) -> GroundTruth {
+        let kinds: Vec<_> = lines
+            .iter()
+            .map(|&(a, b)| (FibreKind::Straight, a, b))
+            .collect();
+        truth_of_kinds(&kinds)
+    }
+
+    /// The same, each fibre of its kind.
+    fn truth_of_kinds(lines: &[(FibreKind, [f64; 2], [f64; 2])]) -> GroundTruth {
+        let s = spec();
+        let mut l = Layout::empty(&s);
+        for &(kind, a, b) in lines {
+            l.fibres.push(FibreShape::along(kind, &[a, b], 3.0, 150.0));
+        }
+        render_layout(&s, &l, 0, 0).truth
+    }
+
+    /// An object whose skeleton runs along the given points of centrelines.
+    fn object(id: u32, pts: &[[f64; 2]], status: Status, grasp: Option<Grasp>) -> FibreObject {
+        let mut sk: Vec<[u32; 2]> = pts
+            .iter()
+            .map(|p| [p[0].round() as u32, p[1].round() as u32])
+            .collect();
+        sk.dedup();
+        let single = status.is_single_fibre();
+        let length = crate::analysis::polyline::Polyline::new(pts.to_vec()).length() * 11.0;
+        FibreObject {
+            id,
+            status,
+            bbox_px: [0, 0, 1, 1],
+            area_px: 1,
+            skeleton_px: sk,
+            length_um: single.then_some(length),
+            curl: single.then_some(0.0),
+            clearance_um: None,
+            width_um: None,
+            grasp,
+            track_id: None,
+            stable_frames: None,
+        }
+    }
+
+    fn result(objects: Vec<FibreObject>) -> AnalysisResult {
+        let mut r = analyze(&GrayImage::new(8, 8), &AnalysisParams::default());
+        r.width = 800;
+        r.height = 600;
+        r.objects = objects;
+        r
+    }
+
+    const LONE: ([f64; 2], [f64; 2]) = ([100.0, 300.0], [350.0, 300.0]);
+
+    #[test]
+    fn a_perfect_result_scores_perfectly() {
+        let t = truth_of(&[LONE]);
+        let f = &t.fibres[0];
+        assert_eq!(f.oracle.status, Some(Status::Graspable));
+        let r = result(vec![object(
+            0,
+            &f.centreline_px,
+            Status::Graspable,
+            f.oracle.grasp.clone(),
+        )]);
+        let tally = tally_scene("s", &t, &r);
+        let rep = Report::new(tally, Strictness::Targets);
+        assert_eq!(rep.expected_objects, 1);
+        assert_eq!(rep.detection.not_detected, 0);
+        assert_eq!(rep.detection.cut, 0);
+        assert_eq!(rep.graspability.confusion.tp, 1);
+        assert_eq!(rep.grasp_points_um.n, 2);
+        assert!(rep.grasp_points_um.mean < 1e-9);
+        assert!(rep.length_error_pct.median_abs < 1e-9);
+        assert!(rep.cases.is_empty(), "{:?}", rep.cases);
+    }
+
+    #[test]
+    fn a_missed_fine_counts_as_not_detected_but_not_as_a_missed_long_fibre() {
+        // A fine 250 µm long across the middle of a long fibre: one blob,
+        // overlapping. The object's skeleton runs along the long fibre only.
+        let t = truth_of_kinds(&[
+            (FibreKind::Straight, LONE.0, LONE.1),
+            (FibreKind::Fine, [225.0, 288.0], [225.0, 311.0]),
+        ]);
+        assert!(t.fibres.iter().all(|f| f.oracle.object));
+        let long = &t.fibres[0];
+        let r = result(vec![object(
+            0,
+            &long.centreline_px,
+            Status::Overlapping,
+            None,
+        )]);
+        let rep = Report::new(tally_scene("s", &t, &r), Strictness::Targets);
+        assert_eq!(rep.expected_objects, 2);
+        assert_eq!(rep.detection.not_detected, 1);
+        assert_eq!(rep.detection.not_detected_pct, 50.0);
+        assert_eq!(rep.detection.not_detected_long_pct, 0.0);
+    }
+
+    #[test]
+    fn no_objects_means_missed_and_a_false_negative() {
+        let t = truth_of(&[LONE]);
+        let rep = Report::new(tally_scene("s", &t, &result(vec![])), Strictness::Targets);
+        assert_eq!(rep.detection.not_detected, 1);
+        assert_eq!(rep.detection.not_detected_pct, 100.0);
+        assert_eq!(rep.detection.not_detected_long_pct, 100.0);
+        assert_eq!(rep.graspability.confusion.fn_, 1);
+        assert_eq!(rep.cases[0].kind, CaseKind::Missed);
+        assert!(!rep.all_met());
+    }
+
+    #[test]
+    fn two_pieces_are_a_cut_and_a_lost_end_is_a_cut_in_the_tip() {
+        let t = truth_of(&[LONE]);
+        let c = &t.fibres[0].centreline_px;
+        let n = c.len();
+        // Split in the middle: a cut, not in the tip.
+        let r = result(vec![
+            object(0, &c[..n / 2 - 2], Status::TooShort, None),
+            object(1, &c[n / 2 + 2..], Status::TooShort, None),
+        ]);
+        let m = &matching::match_scene(&t, &r).fibres[0];
+        assert!(m.detected && m.cut && !m.cut_in_tip, "{m:?}");
+        // The last 8% missing: cut in the tip.
+        let keep = n - n * 8 / 100;
+        let r = result(vec![object(0, &c[..keep], Status::Graspable, None)]);
+        let m = &matching::match_scene(&t, &r).fibres[0];
+        assert!(m.cut && m.cut_in_tip, "{m:?}");
+        // Only the last 2 px missing (the skeleton stopping short): no cut.
+        let r = result(vec![object(0, &c[..n - 2], Status::Graspable, None)]);
+        assert!(!matching::match_scene(&t, &r).fibres[0].cut);
+        // A third only: not detected.
+        let r = result(vec![object(0, &c[..n / 3], Status::Graspable, None)]);
+        assert!(!matching::match_scene(&t, &r).fibres[0].detected);
+    }
+
+    #[test]
+    fn one_object_over_two_apart_fibres_is_fused_and_dangerous_if_graspable() {
+        // Two parallel fibres 40 px apart: separate blobs.
+        let t = truth_of(&[LONE, ([100.0, 340.0], [350.0, 340.0])]);
+        assert_ne!(t.fibres[0].blob, t.fibres[1].blob);
+        let mut pts = t.fibres[0].centreline_px.clone();
+        pts.extend(t.fibres[1].centreline_px.iter().rev());
+        let r = result(vec![object(
+            0,
+            &pts,
+            Status::Graspable,
+            t.fibres[0].oracle.grasp.clone(),
+        )]);
+        let rep = Report::new(tally_scene("s", &t, &r), Strictness::Targets);
+        assert_eq!(rep.detection.fused, 2);
+        assert_eq!(rep.multi_fibre_graspable, 1);
+        // Both too close in truth: one false positive (the owner), one true negative.
+        assert_eq!(rep.graspability.confusion.fp, 1);
+        assert_eq!(rep.graspability.confusion.tn, 1);
+    }
+
+    #[test]
+    fn overlap_detection_counts_crossing_fibres() {
+        let t = truth_of(&[LONE, ([220.0, 200.0], [230.0, 420.0])]);
+        assert_eq!(t.fibres[0].oracle.status, Some(Status::Overlapping));
+        let mut pts = t.fibres[0].centreline_px.clone();
+        pts.extend(t.fibres[1].centreline_px.iter());
+        let said = result(vec![object(0, &pts, Status::Overlapping, None)]);
+        let rep = Report::new(tally_scene("s", &t, &said), Strictness::Targets);
+        assert_eq!(rep.overlap.confusion.tp, 2);
+        let missed = result(vec![object(0, &pts, Status::NoGraspPoints, None)]);
+        let rep = Report::new(tally_scene("s", &t, &missed), Strictness::Targets);
+        assert_eq!(rep.overlap.confusion.fn_, 2);
+        assert_eq!(rep.overlap.sensitivity, Some(0.0));
+    }
+
+    #[test]
+    fn rotation_confidence_and_distances() {
+        let t = truth_of(&[LONE]);
+        let f = &t.fibres[0];
+        let g = f.oracle.grasp.clone().unwrap();
+        let mut shifted = g.clone();
+        shifted.points_px[0][0] += 1.0;
+        let ok = result(vec![object(
+            0,
+            &f.centreline_px,
+            Status::Graspable,
+            Some(g),
+        )]);
+        let moved = result(vec![object(
+            0,
+            &f.centreline_px,
+            Status::Graspable,
+            Some(shifted),
+        )]);
+        let no = result(vec![object(
+            0,
+            &f.centreline_px,
+            Status::NoGraspPoints,
+            None,
+        )]);
+        let (rt, cases) = tally_rotation("s", &t, &[ok.clone(), moved, no, ok]);
+        assert_eq!(rt.histogram, [0, 0, 1, 0]);
+        assert_eq!(cases.len(), 1);
+        // Three graspable orientations: three pairs, two distances each;
+        // the moved point is 1 px = 11 µm off in two of the pairs.
+        assert_eq!(rt.dist_um.len(), 6);
+        let total: f64 = rt.dist_um.iter().sum();
+        assert!((total - 22.0).abs() < 1e-9, "{:?}", rt.dist_um);
+    }
+}
