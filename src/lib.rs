@@ -22,5 +22,6 @@ pub mod pipeline;
 pub mod server;
 pub mod service;
 pub mod source;
+pub mod stats;
 pub mod synth;
 pub mod track;

@@ -16,6 +16,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context, Result};
+use fibregrasp::stats::quantile;
 use serde_json::Value;
 
 /// What one client measured.
@@ -120,15 +121,6 @@ fn subscribe_client(addr: SocketAddr, request: &str, stop: &AtomicBool) -> Tally
         }
     }
     t
-}
-
-/// The `q`-quantile of sorted values (nearest rank).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    sorted[k - 1]
 }
 
 fn summarise(tallies: &[Tally], seconds: f64) -> Value {
@@ -266,12 +258,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn quantiles_by_nearest_rank() {
-        let v: Vec<f64> = (1..=100).map(f64::from).collect();
-        assert_eq!(quantile(&v, 0.5), 50.0);
-        assert_eq!(quantile(&v, 0.99), 99.0);
-        assert_eq!(quantile(&v, 1.0), 100.0);
-        assert_eq!(quantile(&[7.0], 0.9), 7.0);
-        assert!(quantile(&[], 0.5).is_nan());
+    fn latency_quantiles_and_none_without_messages() {
+        let t = Tally {
+            latencies: (1..=100).map(f64::from).collect(),
+            ..Tally::default()
+        };
+        let l = &summarise(&[t], 1.0)["latency_ms"];
+        assert_eq!(
+            (l["p50"].as_f64(), l["p99"].as_f64()),
+            (Some(50.5), Some(99.0))
+        );
+        assert_eq!(l["max"].as_f64(), Some(100.0));
+        assert!(summarise(&[], 1.0)["latency_ms"]["p50"].is_null());
     }
 }

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::stats::quantile;
+
 /// Counts of a binary decision against the truth.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Confusion {
@@ -116,28 +118,10 @@ impl AbsQuantiles {
         a.sort_by(f64::total_cmp);
         AbsQuantiles {
             n: a.len(),
-            median_abs: quantile(&a, 0.5),
-            p95_abs: quantile(&a, 0.95),
+            median_abs: quantile(&a, 0.5).unwrap_or(0.0),
+            p95_abs: quantile(&a, 0.95).unwrap_or(0.0),
         }
     }
-}
-
-/// Nearest-rank quantile of sorted values (0 when empty); the median of an
-/// even count is the mean of the middle two.
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let n = sorted.len();
-    if n == 0 {
-        return 0.0;
-    }
-    if q == 0.5 {
-        return if n % 2 == 1 {
-            sorted[n / 2]
-        } else {
-            (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
-        };
-    }
-    let rank = (q * n as f64).ceil().max(1.0) as usize;
-    sorted[rank.min(n) - 1]
 }
 
 /// `part / whole` in percent (0 when `whole` is 0).
@@ -179,11 +163,9 @@ mod tests {
     }
 
     #[test]
-    fn quantiles_use_nearest_rank() {
-        let v: Vec<f64> = (1..=100).map(|i| i as f64).collect();
-        assert_eq!(quantile(&v, 0.95), 95.0);
-        assert_eq!(quantile(&v, 0.5), 50.5);
-        assert_eq!(quantile(&[7.0], 0.95), 7.0);
+    fn abs_quantiles_of_an_empty_sample_are_zero() {
         assert_eq!(AbsQuantiles::of(&[]).n, 0);
+        assert_eq!(AbsQuantiles::of(&[]).median_abs, 0.0);
+        assert_eq!(AbsQuantiles::of(&[]).p95_abs, 0.0);
     }
 }
