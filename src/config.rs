@@ -9,9 +9,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::imageio::ImageLimits;
-use crate::params::{key_of_toml_error, AnalysisParams, ParamError};
+use crate::params::AnalysisParams;
 use crate::source::gige_config::GigeConfig;
 use crate::track::TrackingParams;
+use crate::validate::{check, finite_within, key_of_toml_error, socket_addr, ParamError};
 
 /// A configuration that cannot be used, naming the key (or the file).
 #[derive(Debug, thiserror::Error)]
@@ -94,11 +95,6 @@ impl Config {
 
     /// Checks every section, naming the first bad key in full.
     pub fn validate(&self, origin: &str) -> Result<(), ConfigError> {
-        let invalid = |section: &str, key: String, message: String| ConfigError::Invalid {
-            path: origin.to_string(),
-            key: format!("{section}.{key}"),
-            message,
-        };
         let sections = [
             ("analysis", self.analysis.validate()),
             ("image", self.image.validate()),
@@ -111,7 +107,14 @@ impl Config {
             ("tracking", self.tracking.validate()),
         ];
         for (section, checked) in sections {
-            checked.map_err(|e| invalid(section, e.key, e.message))?;
+            checked.map_err(|e| {
+                let e = e.under(section);
+                ConfigError::Invalid {
+                    path: origin.to_string(),
+                    key: e.key,
+                    message: e.message,
+                }
+            })?;
         }
         Ok(())
     }
@@ -121,21 +124,11 @@ impl Config {
 // The service's sections: [source], [pipeline], [server], [calibration], [log].
 // ---------------------------------------------------------------------------
 
-fn check(ok: bool, key: &str, message: impl FnOnce() -> String) -> Result<(), ParamError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(ParamError::new(key, message()))
-    }
-}
-
-/// Checks a `listen` key: an address:port, such as `example`.
-fn check_listen(listen: &str, example: &str) -> Result<(), ParamError> {
-    check(
-        listen.parse::<std::net::SocketAddr>().is_ok(),
-        "listen",
-        || format!("{listen:?} is not an address:port such as {example}"),
-    )
+/// Checks an `fps` key: frames per second of a source.
+fn check_fps(fps: f64) -> Result<(), ParamError> {
+    check(fps.is_finite() && fps > 0.0 && fps <= 1000.0, "fps", || {
+        format!("must be within (0, 1000] frames per second, got {fps}")
+    })
 }
 
 /// Which camera feeds the service.
@@ -179,9 +172,7 @@ impl Default for SourceConfig {
 impl SourceConfig {
     /// Checks the section of the selected source (and the others' ranges).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let nest =
-            |sub: &str, e: ParamError| ParamError::new(format!("{sub}.{}", e.key), e.message);
-        self.replay.validate().map_err(|e| nest("replay", e))?;
+        self.replay.validate().map_err(|e| e.under("replay"))?;
         if self.kind == SourceKind::Replay {
             check(
                 self.replay.dir.is_some() || !self.replay.files.is_empty(),
@@ -189,11 +180,11 @@ impl SourceConfig {
                 || "a replay source needs `dir` or `files`".into(),
             )?;
         }
-        self.sim.validate().map_err(|e| nest("sim", e))?;
+        self.sim.validate().map_err(|e| e.under("sim"))?;
         // The camera's table needs an address only when it is used; a table
         // written but not selected is still checked.
         if self.kind == SourceKind::Gige || self.gige != GigeConfig::default() {
-            self.gige.validate().map_err(|e| nest("gige", e))?;
+            self.gige.validate().map_err(|e| e.under("gige"))?;
         }
         Ok(())
     }
@@ -227,16 +218,7 @@ impl Default for ReplayConfig {
 impl ReplayConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(
-            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
-            "fps",
-            || {
-                format!(
-                    "must be within (0, 1000] frames per second, got {}",
-                    self.fps
-                )
-            },
-        )
+        check_fps(self.fps)
     }
 }
 
@@ -265,19 +247,8 @@ impl Default for SimConfig {
 impl SimConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(
-            self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0,
-            "fps",
-            || {
-                format!(
-                    "must be within (0, 1000] frames per second, got {}",
-                    self.fps
-                )
-            },
-        )?;
-        self.spec
-            .validate()
-            .map_err(|e| ParamError::new(format!("spec.{}", e.key), e.message))
+        check_fps(self.fps)?;
+        self.spec.validate().map_err(|e| e.under("spec"))
     }
 }
 
@@ -359,7 +330,7 @@ pub struct ServerConfig {
 impl Default for ServerConfig {
     fn default() -> Self {
         ServerConfig {
-            listen: "127.0.0.1:7878".into(),
+            listen: ServerConfig::LISTEN.into(),
             max_clients: 256,
             max_line_bytes: 64 * 1024,
             idle_timeout_s: 300,
@@ -372,14 +343,17 @@ impl Default for ServerConfig {
 }
 
 impl ServerConfig {
+    /// The default `listen`, also shown as the form a bad one should take.
+    const LISTEN: &'static str = "127.0.0.1:7878";
+
     /// The listen address, parsed. Call [`validate`](Self::validate) first.
     pub fn listen_addr(&self) -> std::net::SocketAddr {
-        self.listen.parse().expect("validated listen address")
+        socket_addr("listen", &self.listen, Self::LISTEN).expect("validated listen address")
     }
 
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_listen(&self.listen, "127.0.0.1:7878")?;
+        socket_addr("listen", &self.listen, Self::LISTEN)?;
         check(
             (1..=100_000).contains(&self.max_clients),
             "max_clients",
@@ -508,7 +482,7 @@ impl Default for WebConfig {
     fn default() -> Self {
         WebConfig {
             enabled: false,
-            listen: "127.0.0.1:8080".into(),
+            listen: WebConfig::LISTEN.into(),
             max_render_rate: 10.0,
             max_viewers: 16,
         }
@@ -516,16 +490,19 @@ impl Default for WebConfig {
 }
 
 impl WebConfig {
+    /// The default `listen`, also shown as the form a bad one should take.
+    const LISTEN: &'static str = "127.0.0.1:8080";
+
     /// The listen address, parsed. Call [`validate`](Self::validate) first.
     pub fn listen_addr(&self) -> std::net::SocketAddr {
-        self.listen.parse().expect("validated listen address")
+        socket_addr("listen", &self.listen, Self::LISTEN).expect("validated listen address")
     }
 
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_listen(&self.listen, "127.0.0.1:8080")?;
+        socket_addr("listen", &self.listen, Self::LISTEN)?;
         check(
-            self.max_render_rate.is_finite() && (0.1..=100.0).contains(&self.max_render_rate),
+            finite_within(self.max_render_rate, 0.1..=100.0),
             "max_render_rate",
             || {
                 format!(

@@ -24,3 +24,4 @@ pub mod service;
 pub mod source;
 pub mod synth;
 pub mod track;
+pub mod validate;

@@ -6,25 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A parameter that is missing, malformed or out of range, named by its key.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("parameter `{key}`: {message}")]
-pub struct ParamError {
-    /// The TOML / JSON key, e.g. `e_max_um`.
-    pub key: String,
-    /// What is wrong with it.
-    pub message: String,
-}
-
-impl ParamError {
-    /// An error about `key`.
-    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
-        ParamError {
-            key: key.into(),
-            message: message.into(),
-        }
-    }
-}
+use crate::validate::{check, finite_within, key_of_toml_error, non_negative, positive};
+// The error of every `validate`, also reachable here where the parameters are.
+pub use crate::validate::ParamError;
 
 /// Global threshold T of the binarisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -219,114 +203,81 @@ pub struct PixelParams {
 impl AnalysisParams {
     /// Checks every value, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        fn positive(key: &str, v: f64) -> Result<(), ParamError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError::new(
-                    key,
-                    format!("must be a positive number, got {v}"),
-                ))
-            }
-        }
-        fn non_negative(key: &str, v: f64) -> Result<(), ParamError> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError::new(
-                    key,
-                    format!("must be zero or positive, got {v}"),
-                ))
-            }
-        }
+        // The comparisons below come after the checks that their operands
+        // are finite numbers, so no NaN passes them.
         positive("um_per_px", self.um_per_px)?;
-        if self.um_per_px > 1000.0 {
-            return Err(ParamError::new(
-                "um_per_px",
-                format!("{} µm per pixel is implausible (max 1000)", self.um_per_px),
-            ));
-        }
+        check(self.um_per_px <= 1000.0, "um_per_px", || {
+            format!("{} µm per pixel is implausible (max 1000)", self.um_per_px)
+        })?;
         non_negative("ring_min_diameter_um", self.ring_min_diameter_um)?;
         non_negative("border_margin_um", self.border_margin_um)?;
         positive("l_min_um", self.l_min_um)?;
         positive("l_max_um", self.l_max_um)?;
-        if self.l_max_um <= self.l_min_um {
-            return Err(ParamError::new(
-                "l_max_um",
-                format!(
-                    "must exceed l_min_um ({} <= {})",
-                    self.l_max_um, self.l_min_um
-                ),
-            ));
-        }
+        check(self.l_max_um > self.l_min_um, "l_max_um", || {
+            format!(
+                "must exceed l_min_um ({} <= {})",
+                self.l_max_um, self.l_min_um
+            )
+        })?;
         non_negative("lambda_um", self.lambda_um)?;
         non_negative("closing_radius_um", self.closing_radius_um)?;
-        if self.closing_radius_um > 20.0 * self.um_per_px {
-            return Err(ParamError::new(
-                "closing_radius_um",
-                "must be at most 20 pixels",
-            ));
-        }
+        check(
+            self.closing_radius_um <= 20.0 * self.um_per_px,
+            "closing_radius_um",
+            || "must be at most 20 pixels".into(),
+        )?;
         non_negative("d_min_um", self.d_min_um)?;
         positive("clearance_search_um", self.clearance_search_um)?;
-        if self.clearance_search_um < 2.0 * self.d_min_um {
-            return Err(ParamError::new(
-                "clearance_search_um",
-                format!("must be at least 2·d_min_um = {}", 2.0 * self.d_min_um),
-            ));
-        }
+        check(
+            self.clearance_search_um >= 2.0 * self.d_min_um,
+            "clearance_search_um",
+            || format!("must be at least 2·d_min_um = {}", 2.0 * self.d_min_um),
+        )?;
         positive("grasp_l_min_um", self.grasp_l_min_um)?;
         positive("e_min_um", self.e_min_um)?;
         positive("e_max_um", self.e_max_um)?;
-        if self.e_max_um < self.e_min_um {
-            return Err(ParamError::new(
-                "e_max_um",
-                format!(
-                    "must be at least e_min_um ({} < {})",
-                    self.e_max_um, self.e_min_um
-                ),
-            ));
-        }
-        if !(self.alpha_min_deg.is_finite() && (90.0..=180.0).contains(&self.alpha_min_deg)) {
-            return Err(ParamError::new(
-                "alpha_min_deg",
+        check(self.e_max_um >= self.e_min_um, "e_max_um", || {
+            format!(
+                "must be at least e_min_um ({} < {})",
+                self.e_max_um, self.e_min_um
+            )
+        })?;
+        check(
+            finite_within(self.alpha_min_deg, 90.0..=180.0),
+            "alpha_min_deg",
+            || {
                 format!(
                     "must be within 90..=180 degrees, got {}",
                     self.alpha_min_deg
-                ),
-            ));
-        }
-        if !(self.double_width_ratio.is_finite() && self.double_width_ratio > 1.0) {
-            return Err(ParamError::new(
-                "double_width_ratio",
-                format!("must be greater than 1, got {}", self.double_width_ratio),
-            ));
-        }
+                )
+            },
+        )?;
+        check(
+            self.double_width_ratio.is_finite() && self.double_width_ratio > 1.0,
+            "double_width_ratio",
+            || format!("must be greater than 1, got {}", self.double_width_ratio),
+        )?;
         non_negative("double_width_min_um", self.double_width_min_um)?;
         non_negative("double_width_step_um", self.double_width_step_um)?;
-        if !(self.double_width_step_ratio.is_finite()
-            && self.double_width_step_ratio > 1.0
-            && self.double_width_step_ratio <= self.double_width_ratio)
-        {
-            return Err(ParamError::new(
-                "double_width_step_ratio",
+        check(
+            self.double_width_step_ratio.is_finite()
+                && self.double_width_step_ratio > 1.0
+                && self.double_width_step_ratio <= self.double_width_ratio,
+            "double_width_step_ratio",
+            || {
                 format!(
                     "must be greater than 1 and at most double_width_ratio ({}), got {}",
                     self.double_width_ratio, self.double_width_step_ratio
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         positive("fibre_width_max_um", self.fibre_width_max_um)?;
         non_negative("tip_bridge_um", self.tip_bridge_um)?;
-        if !(self.tip_bridge_contrast.is_finite()
-            && (0.0..=1.0).contains(&self.tip_bridge_contrast))
-        {
-            return Err(ParamError::new(
-                "tip_bridge_contrast",
-                format!("must be within 0..=1, got {}", self.tip_bridge_contrast),
-            ));
-        }
-        Ok(())
+        check(
+            finite_within(self.tip_bridge_contrast, 0.0..=1.0),
+            "tip_bridge_contrast",
+            || format!("must be within 0..=1, got {}", self.tip_bridge_contrast),
+        )
     }
 
     /// The same parameters in pixels. Call [`validate`](Self::validate) first.
@@ -381,18 +332,6 @@ impl AnalysisParams {
         v["threshold_method"] = serde_json::json!(method);
         v
     }
-}
-
-/// Best-effort name of the key a TOML error is about, for messages.
-pub fn key_of_toml_error(e: &toml::de::Error) -> String {
-    let msg = e.message();
-    // serde's messages quote the field: "unknown field `x`, expected ..." / "missing field `x`".
-    if let Some(start) = msg.find('`') {
-        if let Some(len) = msg[start + 1..].find('`') {
-            return msg[start + 1..start + 1 + len].to_string();
-        }
-    }
-    "(config)".to_string()
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::ParamError;
+use crate::validate::{check, non_negative, positive, ParamError};
 
 /// How the tracker associates fibres between frames.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,46 +79,23 @@ impl TrackingParams {
     /// assert_eq!(bad.validate().unwrap_err().key, "motion_keep_fraction");
     /// ```
     pub fn validate(&self) -> Result<(), ParamError> {
-        fn positive(key: &str, v: f64) -> Result<(), ParamError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError::new(
-                    key,
-                    format!("must be a positive number, got {v}"),
-                ))
-            }
-        }
-        if self.max_lost_frames > 100_000 {
-            return Err(ParamError::new(
-                "max_lost_frames",
-                format!("must be at most 100000, got {}", self.max_lost_frames),
-            ));
-        }
+        check(self.max_lost_frames <= 100_000, "max_lost_frames", || {
+            format!("must be at most 100000, got {}", self.max_lost_frames)
+        })?;
         positive("match_distance_um", self.match_distance_um)?;
-        if !(self.lost_drift_um.is_finite() && self.lost_drift_um >= 0.0) {
-            return Err(ParamError::new(
-                "lost_drift_um",
-                format!("must be zero or positive, got {}", self.lost_drift_um),
-            ));
-        }
+        non_negative("lost_drift_um", self.lost_drift_um)?;
         positive("motion_inlier_um", self.motion_inlier_um)?;
-        if !(self.motion_keep_fraction > 0.0 && self.motion_keep_fraction <= 1.0) {
-            return Err(ParamError::new(
-                "motion_keep_fraction",
-                format!("must be within (0, 1], got {}", self.motion_keep_fraction),
-            ));
-        }
-        if self.motion_min_inliers < 2 {
-            return Err(ParamError::new(
-                "motion_min_inliers",
-                format!(
-                    "must be at least 2 (one fibre agrees with any motion that maps it onto another), got {}",
-                    self.motion_min_inliers
-                ),
-            ));
-        }
-        Ok(())
+        check(
+            self.motion_keep_fraction > 0.0 && self.motion_keep_fraction <= 1.0,
+            "motion_keep_fraction",
+            || format!("must be within (0, 1], got {}", self.motion_keep_fraction),
+        )?;
+        check(self.motion_min_inliers >= 2, "motion_min_inliers", || {
+            format!(
+                "must be at least 2 (one fibre agrees with any motion that maps it onto another), got {}",
+                self.motion_min_inliers
+            )
+        })
     }
 
     /// The same in pixels at `um_per_px`.
