@@ -14,7 +14,7 @@ use image::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::params::ParamError;
+use crate::validate::{check, ParamError};
 
 /// Limits on, and conversion of, input images (`[image]` in the config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,25 +42,19 @@ impl Default for ImageLimits {
 impl ImageLimits {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        if self.max_width == 0 || self.max_width > 65_536 {
-            return Err(ParamError::new(
-                "max_width",
-                format!("must be within 1..=65536, got {}", self.max_width),
-            ));
-        }
-        if self.max_height == 0 || self.max_height > 65_536 {
-            return Err(ParamError::new(
-                "max_height",
-                format!("must be within 1..=65536, got {}", self.max_height),
-            ));
-        }
-        if !(self.bit_depth == 0 || (8..=16).contains(&self.bit_depth)) {
-            return Err(ParamError::new(
-                "bit_depth",
-                format!("must be 0 (actual range) or 8..=16, got {}", self.bit_depth),
-            ));
-        }
-        Ok(())
+        check((1..=65_536).contains(&self.max_width), "max_width", || {
+            format!("must be within 1..=65536, got {}", self.max_width)
+        })?;
+        check(
+            (1..=65_536).contains(&self.max_height),
+            "max_height",
+            || format!("must be within 1..=65536, got {}", self.max_height),
+        )?;
+        check(
+            self.bit_depth == 0 || (8..=16).contains(&self.bit_depth),
+            "bit_depth",
+            || format!("must be 0 (actual range) or 8..=16, got {}", self.bit_depth),
+        )
     }
 }
 

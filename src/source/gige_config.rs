@@ -5,11 +5,10 @@
 //! `gige` feature. The camera itself is in `source::gige`.
 
 use std::collections::BTreeMap;
-use std::net::Ipv4Addr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::ParamError;
+use crate::validate::{check, ipv4_addr, is_positive, ParamError};
 
 /// The camera pixel formats the source accepts; everything is delivered as
 /// 8-bit grey.
@@ -171,149 +170,115 @@ impl GigeConfig {
 
     /// Checks every value; the error names the key (relative to `[source.gige]`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        match (&self.address, &self.id) {
-            (None, None) => {
-                return Err(ParamError::new(
-                    "address",
-                    "required: the camera's IP address (or `id`)",
-                ))
-            }
-            (Some(_), Some(_)) => {
-                return Err(ParamError::new(
-                    "id",
-                    "give either `address` or `id`, not both",
-                ))
-            }
-            _ => {}
-        }
+        check(
+            self.address.is_some() || self.id.is_some(),
+            "address",
+            || "required: the camera's IP address (or `id`)".into(),
+        )?;
+        check(self.address.is_none() || self.id.is_none(), "id", || {
+            "give either `address` or `id`, not both".into()
+        })?;
         if let Some(a) = &self.address {
-            a.parse::<Ipv4Addr>()
-                .map_err(|_| ParamError::new("address", format!("`{a}` is not an IPv4 address")))?;
+            ipv4_addr("address", a)?;
         }
         if let Some(id) = &self.id {
-            if id.trim().is_empty() {
-                return Err(ParamError::new("id", "must not be empty"));
-            }
+            check(!id.trim().is_empty(), "id", || "must not be empty".into())?;
         }
         if let Some(a) = &self.interface_address {
-            a.parse::<Ipv4Addr>().map_err(|_| {
-                ParamError::new("interface_address", format!("`{a}` is not an IPv4 address"))
-            })?;
+            ipv4_addr("interface_address", a)?;
         }
         let bits = self.pixel_format.bits();
-        if let (Some(_), Some(_)) = (self.shift, self.range) {
-            return Err(ParamError::new(
-                "range",
-                "give either `shift` or `range`, not both",
-            ));
-        }
+        check(
+            self.shift.is_none() || self.range.is_none(),
+            "range",
+            || "give either `shift` or `range`, not both".into(),
+        )?;
         if let Some(s) = self.shift {
-            if s > bits - 1 {
-                return Err(ParamError::new(
-                    "shift",
-                    format!("{s} is more than {} for {bits}-bit pixels", bits - 1),
-                ));
-            }
+            check(s < bits, "shift", || {
+                format!("{s} is more than {} for {bits}-bit pixels", bits - 1)
+            })?;
         }
         if let Some([lo, hi]) = self.range {
             let max = (1u32 << bits) - 1;
-            if lo >= hi || u32::from(hi) > max {
-                return Err(ParamError::new(
-                    "range",
-                    format!("[{lo}, {hi}] must have lo < hi ≤ {max} for {bits}-bit pixels"),
-                ));
+            check(lo < hi && u32::from(hi) <= max, "range", || {
+                format!("[{lo}, {hi}] must have lo < hi ≤ {max} for {bits}-bit pixels")
+            })?;
+        }
+        for (key, v) in [
+            ("exposure_time_us", self.exposure_time_us),
+            ("frame_rate_hz", self.frame_rate_hz),
+        ] {
+            if let Some(v) = v {
+                check(is_positive(v), key, || {
+                    format!("{v} must be a positive number")
+                })?;
             }
         }
-        let positive = |key: &str, v: Option<f64>| match v {
-            Some(v) if !(v.is_finite() && v > 0.0) => Err(ParamError::new(
-                key,
-                format!("{v} must be a positive number"),
-            )),
-            _ => Ok(()),
-        };
-        positive("exposure_time_us", self.exposure_time_us)?;
-        positive("frame_rate_hz", self.frame_rate_hz)?;
         if let Some(g) = self.gain {
-            if !g.is_finite() {
-                return Err(ParamError::new("gain", "must be a finite number"));
-            }
+            check(g.is_finite(), "gain", || "must be a finite number".into())?;
         }
         for (key, v) in [("width", self.width), ("height", self.height)] {
-            if v == Some(0) {
-                return Err(ParamError::new(key, "must be at least 1"));
-            }
+            check(v != Some(0), key, || "must be at least 1".into())?;
         }
         for (key, v) in [
             ("trigger_mode", &self.trigger_mode),
             ("trigger_source", &self.trigger_source),
         ] {
-            if matches!(v, Some(s) if s.trim().is_empty()) {
-                return Err(ParamError::new(key, "must not be empty"));
-            }
+            check(!matches!(v, Some(s) if s.trim().is_empty()), key, || {
+                "must not be empty".into()
+            })?;
         }
         for (name, value) in &self.features {
             let key = format!("features.{name}");
-            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                return Err(ParamError::new(key, "not a GenICam feature name"));
-            }
-            match value {
-                toml::Value::Integer(_) | toml::Value::Boolean(_) | toml::Value::String(_) => {}
-                toml::Value::Float(f) if f.is_finite() => {}
-                other => {
-                    return Err(ParamError::new(
-                        key,
-                        format!(
-                            "a {} cannot be a feature value (integer, float, boolean or string)",
-                            other.type_str()
-                        ),
-                    ))
-                }
-            }
+            check(
+                !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'),
+                &key,
+                || "not a GenICam feature name".into(),
+            )?;
+            let settable = match value {
+                toml::Value::Integer(_) | toml::Value::Boolean(_) | toml::Value::String(_) => true,
+                toml::Value::Float(f) => f.is_finite(),
+                _ => false,
+            };
+            check(settable, &key, || {
+                format!(
+                    "a {} cannot be a feature value (integer, float, boolean or string)",
+                    value.type_str()
+                )
+            })?;
         }
         if let Some(p) = self.packet_size {
-            if !(576..=65_000).contains(&p) {
-                return Err(ParamError::new(
-                    "packet_size",
-                    format!("{p} is outside 576..=65000 bytes"),
-                ));
-            }
+            check((576..=65_000).contains(&p), "packet_size", || {
+                format!("{p} is outside 576..=65000 bytes")
+            })?;
         }
         if let Some(b) = self.socket_buffer_bytes {
-            if b < 65_536 {
-                return Err(ParamError::new(
-                    "socket_buffer_bytes",
-                    format!("{b} is below 65536 bytes"),
-                ));
-            }
+            check(b >= 65_536, "socket_buffer_bytes", || {
+                format!("{b} is below 65536 bytes")
+            })?;
         }
-        if !(2..=64).contains(&self.buffers) {
-            return Err(ParamError::new(
-                "buffers",
-                format!("{} is outside 2..=64", self.buffers),
-            ));
-        }
+        check((2..=64).contains(&self.buffers), "buffers", || {
+            format!("{} is outside 2..=64", self.buffers)
+        })?;
         for (key, v, lo) in [
             ("packet_timeout_ms", self.packet_timeout_ms, 1),
             ("frame_retention_ms", self.frame_retention_ms, 1),
             ("reconnect_max_ms", self.reconnect_max_ms, 100),
         ] {
-            if v < lo || v > 60_000 {
-                return Err(ParamError::new(
-                    key,
-                    format!("{v} is outside {lo}..=60000 ms"),
-                ));
-            }
+            check((lo..=60_000).contains(&v), key, || {
+                format!("{v} is outside {lo}..=60000 ms")
+            })?;
         }
-        if self.watchdog_ms != 0 && !(200..=600_000).contains(&self.watchdog_ms) {
-            return Err(ParamError::new(
-                "watchdog_ms",
+        check(
+            self.watchdog_ms == 0 || (200..=600_000).contains(&self.watchdog_ms),
+            "watchdog_ms",
+            || {
                 format!(
                     "{} is outside 200..=600000 ms (or 0 for off)",
                     self.watchdog_ms
-                ),
-            ));
-        }
-        Ok(())
+                )
+            },
+        )
     }
 
     /// How pixels deeper than 8 bits are reduced (`None` for Mono8).

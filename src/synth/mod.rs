@@ -30,7 +30,8 @@
 use image::GrayImage;
 use serde::{Deserialize, Serialize};
 
-use crate::params::{AnalysisParams, ParamError, Polarity};
+use crate::params::{AnalysisParams, Polarity};
+use crate::validate::{check, finite_within, is_positive, ParamError};
 
 mod geom;
 pub mod layout;
@@ -104,48 +105,38 @@ impl Default for SceneSpec {
 impl SceneSpec {
     /// Checks every value, naming the first bad one.
     pub fn validate(&self) -> Result<(), ParamError> {
-        if !(16..=16_384).contains(&self.width) {
-            return Err(ParamError::new(
-                "width",
-                format!("must be within 16..=16384, got {}", self.width),
-            ));
-        }
-        if !(16..=16_384).contains(&self.height) {
-            return Err(ParamError::new(
-                "height",
-                format!("must be within 16..=16384, got {}", self.height),
-            ));
-        }
-        if !(self.um_per_px.is_finite() && (0.5..=100.0).contains(&self.um_per_px)) {
-            return Err(ParamError::new(
-                "um_per_px",
-                format!("must be within 0.5..=100, got {}", self.um_per_px),
-            ));
-        }
-        if self.fibres_min > self.fibres_max {
-            return Err(ParamError::new(
-                "fibres",
-                format!("range {}..{} is empty", self.fibres_min, self.fibres_max),
-            ));
-        }
-        if self.fibres_max > 1000 {
-            return Err(ParamError::new(
-                "fibres",
-                format!("at most 1000 fibres, got {}", self.fibres_max),
-            ));
-        }
-        if !(self.ring_inner_diameter_um.is_finite() && self.ring_inner_diameter_um > 0.0) {
-            return Err(ParamError::new(
-                "ring_inner_diameter_um",
-                "must be a positive number",
-            ));
-        }
-        if !(self.blur_sigma_px.is_finite() && (0.0..=10.0).contains(&self.blur_sigma_px)) {
-            return Err(ParamError::new("blur_sigma_px", "must be within 0..=10"));
-        }
-        if !(self.noise_sigma.is_finite() && (0.0..=50.0).contains(&self.noise_sigma)) {
-            return Err(ParamError::new("noise_sigma", "must be within 0..=50"));
-        }
+        check((16..=16_384).contains(&self.width), "width", || {
+            format!("must be within 16..=16384, got {}", self.width)
+        })?;
+        check((16..=16_384).contains(&self.height), "height", || {
+            format!("must be within 16..=16384, got {}", self.height)
+        })?;
+        check(
+            finite_within(self.um_per_px, 0.5..=100.0),
+            "um_per_px",
+            || format!("must be within 0.5..=100, got {}", self.um_per_px),
+        )?;
+        check(self.fibres_min <= self.fibres_max, "fibres", || {
+            format!("range {}..{} is empty", self.fibres_min, self.fibres_max)
+        })?;
+        check(self.fibres_max <= 1000, "fibres", || {
+            format!("at most 1000 fibres, got {}", self.fibres_max)
+        })?;
+        check(
+            is_positive(self.ring_inner_diameter_um),
+            "ring_inner_diameter_um",
+            || "must be a positive number".into(),
+        )?;
+        check(
+            finite_within(self.blur_sigma_px, 0.0..=10.0),
+            "blur_sigma_px",
+            || "must be within 0..=10".into(),
+        )?;
+        check(
+            finite_within(self.noise_sigma, 0.0..=50.0),
+            "noise_sigma",
+            || "must be within 0..=50".into(),
+        )?;
         self.oracle_params().validate()
     }
 
