@@ -57,3 +57,4 @@ pub mod source;
 pub mod stats;
 pub mod synth;
 pub mod track;
+pub mod validate;
