@@ -4,8 +4,8 @@
 
 use crate::config::CalibrationConfig;
 use crate::contract::{fold_axis_deg, AnalysisResult};
-use crate::params::ParamError;
 use crate::track::StageMove;
+use crate::validate::ParamError;
 
 /// A validated calibration.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -6,9 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::validate::{check, finite_within, key_of_toml_error, non_negative, positive};
-// The error of every `validate`, also reachable here where the parameters are.
-pub use crate::validate::ParamError;
+use crate::validate::{
+    check, finite_within, key_of_toml_error, non_negative, positive, ParamError,
+};
 
 /// Global threshold T of the binarisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

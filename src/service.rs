@@ -36,13 +36,13 @@ use crate::calibration::Calibration;
 use crate::config::{Config, ConfigError, SourceKind};
 use crate::hub::{Hub, HubSettings, Tracking};
 use crate::live::{self, WebSettings};
-use crate::params::ParamError;
 use crate::pictures::{PictureSettings, Pictures};
 use crate::pipeline::{AnalyzeFn, Pipeline, PipelineSettings, ResultStage, TrackingStage};
 use crate::server::{self, ClientCounts, Responses, ServerSettings};
 use crate::source::replay::ReplaySource;
 use crate::source::sim::SimSource;
 use crate::source::{FrameSource, SourceError};
+use crate::validate::ParamError;
 
 /// How long dropping a [`LocalService`] waits for the analysis to finish the
 /// frame in hand: generous, for a loaded machine.

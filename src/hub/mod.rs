@@ -17,8 +17,9 @@ use image::GrayImage;
 use tokio::sync::{broadcast, watch};
 
 use crate::contract::Status;
-use crate::params::{AnalysisParams, ParamError};
+use crate::params::AnalysisParams;
 use crate::source::SourceState;
+use crate::validate::{quoted_name, ParamError};
 
 pub mod counters;
 pub mod published;
@@ -343,9 +344,7 @@ impl Hub {
         }
         let new: AnalysisParams = serde_json::from_value(doc).map_err(|e| {
             let msg = e.to_string();
-            let key = msg
-                .split('`')
-                .nth(1)
+            let key = quoted_name(&msg)
                 .map(str::to_string)
                 .or_else(|| change.keys().next().cloned())
                 .unwrap_or_default();

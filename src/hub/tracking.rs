@@ -10,8 +10,8 @@
 use std::sync::{Arc, Mutex};
 
 use crate::contract::AnalysisResult;
-use crate::params::ParamError;
 use crate::track::{StageMove, TrackState, Tracker, TrackingParams};
+use crate::validate::ParamError;
 
 use crate::calibration::Calibration;
 

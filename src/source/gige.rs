@@ -178,7 +178,7 @@ pub struct GigeSource {
 impl GigeSource {
     /// A source for the camera `cfg` describes. Nothing is opened until the
     /// first [`FrameSource::next`], on the thread that polls.
-    pub fn new(cfg: GigeConfig) -> Result<Self, crate::params::ParamError> {
+    pub fn new(cfg: GigeConfig) -> Result<Self, crate::validate::ParamError> {
         cfg.validate()?;
         Ok(GigeSource {
             how: cfg.to_eight_bits(),

@@ -39,7 +39,7 @@ pub use params::{PixelTracking, TrackingParams};
 pub use shape::Shape;
 
 use crate::contract::{AnalysisResult, FibreObject};
-use crate::params::ParamError;
+use crate::validate::ParamError;
 use assign::Candidate;
 
 /// Why a frame could not be tracked.

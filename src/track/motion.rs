@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::ParamError;
+use crate::validate::ParamError;
 
 /// A rotation followed by a translation: `p ↦ R·p + t`, in pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]

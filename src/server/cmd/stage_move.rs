@@ -110,7 +110,7 @@ impl StageMoveRequest {
     /// The move in the image's terms, converting stage units through
     /// `calibration`.
     pub fn to_pixels(&self, calibration: &Calibration) -> Result<Move, CmdError> {
-        let bad = |e: crate::params::ParamError| {
+        let bad = |e: crate::validate::ParamError| {
             CmdError::bad_request(format!("stage_move: `{}` {}", e.key, e.message))
         };
         match self.units()? {
