@@ -391,22 +391,7 @@ fn png_size(png: &[u8]) -> Option<(u32, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hub::FrameInfo;
-
-    fn published(seq: u64, w: u32, h: u32) -> Published {
-        let img = GrayImage::new(w, h);
-        let result = crate::analysis::analyze(&img, &Default::default());
-        Published::new(
-            result,
-            FrameInfo {
-                seq,
-                captured_unix_ms: 1000.0,
-                published_unix_ms: 1001.0,
-                analysis_ms: 1.0,
-                latency_ms: 1.0,
-            },
-        )
-    }
+    use crate::hub::fixtures::published;
 
     fn decode(p: &Picture) -> image::DynamicImage {
         image::load_from_memory_with_format(&p.png, image::ImageFormat::Png).unwrap()

@@ -356,3 +356,38 @@ impl Hub {
         Ok(new)
     }
 }
+
+/// Hubs and results for the unit tests of the hub's readers and writers.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use super::*;
+
+    /// A hub with small queues and windows, no result yet.
+    pub fn hub() -> Arc<Hub> {
+        Arc::new(Hub::new(HubSettings {
+            source_kind: "test".into(),
+            source_description: "test".into(),
+            params: AnalysisParams::default(),
+            allow_set_params: false,
+            subscriber_queue: 4,
+            stale_after: Duration::from_secs(2),
+            timing_window: 100,
+        }))
+    }
+
+    /// The analysis of a blank `w`x`h` frame as frame `seq`, captured in 1970.
+    pub fn published(seq: u64, w: u32, h: u32) -> Published {
+        let img = GrayImage::new(w, h);
+        let result = crate::analysis::analyze(&img, &AnalysisParams::default());
+        Published::new(
+            result,
+            FrameInfo {
+                seq,
+                captured_unix_ms: 1000.0,
+                published_unix_ms: 1001.0,
+                analysis_ms: 1.0,
+                latency_ms: 1.0,
+            },
+        )
+    }
+}

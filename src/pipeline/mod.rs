@@ -159,7 +159,7 @@ impl Drop for Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hub::HubSettings;
+    use crate::hub::fixtures::hub;
     use crate::source::{Frame, Next, SourceState};
     use std::time::SystemTime;
 
@@ -193,18 +193,6 @@ mod tests {
         fn state(&self) -> SourceState {
             SourceState::Running
         }
-    }
-
-    fn hub() -> Arc<Hub> {
-        Arc::new(Hub::new(HubSettings {
-            source_kind: "test".into(),
-            source_description: "test".into(),
-            params: AnalysisParams::default(),
-            allow_set_params: false,
-            subscriber_queue: 4,
-            stale_after: Duration::from_secs(2),
-            timing_window: 100,
-        }))
     }
 
     fn slow(img: &GrayImage, p: &AnalysisParams) -> AnalysisResult {

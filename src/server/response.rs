@@ -232,35 +232,10 @@ impl Responses {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hub::HubSettings;
-    use crate::params::AnalysisParams;
-    use std::time::Duration;
-
-    fn hub() -> Arc<Hub> {
-        Arc::new(Hub::new(HubSettings {
-            source_kind: "test".into(),
-            source_description: "test".into(),
-            params: AnalysisParams::default(),
-            allow_set_params: false,
-            subscriber_queue: 4,
-            stale_after: Duration::from_secs(2),
-            timing_window: 10,
-        }))
-    }
+    use crate::hub::fixtures::{self, hub};
 
     fn published(seq: u64) -> Arc<Published> {
-        let img = image::GrayImage::new(40, 30);
-        let result = crate::analysis::analyze(&img, &AnalysisParams::default());
-        Arc::new(Published::new(
-            result,
-            FrameInfo {
-                seq,
-                captured_unix_ms: 1000.0,
-                published_unix_ms: 1001.0,
-                analysis_ms: 1.0,
-                latency_ms: 1.0,
-            },
-        ))
+        Arc::new(fixtures::published(seq, 40, 30))
     }
 
     #[test]
