@@ -83,6 +83,10 @@ impl Bodies {
     }
 }
 
+/// A frame's serialised documents, made once by its first reader while the
+/// others wait.
+type BodySlot = Arc<OnceLock<Arc<Bodies>>>;
+
 /// One response line for a result, in the pieces
 /// [`Responses::render_parts`] makes.
 #[derive(Debug)]
@@ -129,7 +133,7 @@ pub struct Responses {
     clients: Arc<ClientCounts>,
     /// The newest frames' serialised documents, newest last: each made once,
     /// by the first reader of its frame, while the others wait for it.
-    bodies: Mutex<VecDeque<(Arc<Published>, Arc<OnceLock<Arc<Bodies>>>)>>,
+    bodies: Mutex<VecDeque<(Arc<Published>, BodySlot)>>,
 }
 
 impl Responses {
