@@ -13,6 +13,7 @@ pub mod analysis;
 pub mod config;
 pub mod contract;
 pub mod eval;
+pub mod geom;
 pub mod imageio;
 pub mod live;
 pub mod notify;

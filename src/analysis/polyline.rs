@@ -1,6 +1,10 @@
 //! Polylines parametrised by arc length: the centreline of a fibre as the
 //! grasp search and the length measurement see it.
 
+// The distance between vertices, here for the stages that measure along
+// polylines.
+pub use crate::geom::dist;
+
 /// A polyline with its cumulative length L(i) at every vertex.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polyline {
@@ -88,11 +92,6 @@ impl Polyline {
         p.reverse();
         Polyline::new(p)
     }
-}
-
-/// Euclidean distance.
-pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// The angle at `vertex` between the rays to `p` and to `q`, in degrees, 0..=180.

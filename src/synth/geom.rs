@@ -1,26 +1,15 @@
 //! Plane geometry for the ground truth: distances to variable-width
 //! polylines; Feret diameters and minimum-area rectangles through the
-//! analysis's [`geometry`] (tested there against brute force).
+//! analysis's [`geometry`] (tested there against brute force). Distances
+//! between points and to segments are [`crate::geom`]'s, re-exported here
+//! for the scene modules.
 //!
 //! Written here rather than taken from a crate because the ground truth needs
 //! them on `f64` sub-pixel points with per-vertex half-widths, which the
 //! image crates (integer pixel geometry) do not offer.
 
 use crate::analysis::geometry;
-
-/// Distance from `p` to the segment `a`–`b`, and the parameter `t` in 0..=1
-/// of the nearest point.
-pub fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (qx, qy) = (a[0] + t * dx, a[1] + t * dy);
-    (((p[0] - qx).powi(2) + (p[1] - qy).powi(2)).sqrt(), t)
-}
+pub use crate::geom::{dist, point_segment};
 
 /// Segments in chunks of this many, each with a bounding circle, so that a
 /// distance query skips most of a long fibre.
@@ -126,11 +115,6 @@ impl WidePolyline {
         let m = self.max_half_width;
         [b[0] - m, b[1] - m, b[2] + m, b[3] + m]
     }
-}
-
-/// Euclidean distance.
-pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// Whether two boxes, each grown by `margin`, intersect.

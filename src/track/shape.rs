@@ -3,6 +3,7 @@
 
 use super::motion::Rigid;
 use crate::contract::FibreObject;
+use crate::geom::{dist2, point_segment_dist2};
 
 /// Skeleton points kept of a single fibre, whose skeleton is ordered: the
 /// distance is taken to the polyline through them, and for a 4 mm fibre
@@ -150,12 +151,10 @@ impl Shape {
     pub fn distance_to(&self, p: [f64; 2]) -> f64 {
         let s = &self.samples;
         let d2 = if !self.ordered || s.len() < 2 {
-            s.iter()
-                .map(|q| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2))
-                .fold(f64::INFINITY, f64::min)
+            s.iter().map(|&q| dist2(q, p)).fold(f64::INFINITY, f64::min)
         } else {
             s.windows(2)
-                .map(|w| segment_distance2(p, w[0], w[1]))
+                .map(|w| point_segment_dist2(p, w[0], w[1]))
                 .fold(f64::INFINITY, f64::min)
         };
         d2.sqrt()
@@ -199,18 +198,6 @@ impl Shape {
         let d = 0.5 * (ma + mb);
         (d < limit).then_some(d)
     }
-}
-
-/// Squared distance from `p` to the segment `a`–`b`.
-fn segment_distance2(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a[0] + t * dx - p[0]).powi(2) + (a[1] + t * dy - p[1]).powi(2)
 }
 
 #[cfg(test)]
