@@ -19,10 +19,10 @@
 //! on the load at all (see the README's "Analysis speed").
 
 use criterion::Criterion;
-use fibregrasp::analysis::draw::{arc, draw_fibre, draw_ring};
 use fibregrasp::analysis::label::{label, Connectivity};
 use fibregrasp::analysis::{analyze, ring, threshold};
 use fibregrasp::params::AnalysisParams;
+use fibregrasp::synth::draw::{arc, draw_fibre, draw_ring};
 use image::GrayImage;
 use rand::{Rng, SeedableRng};
 

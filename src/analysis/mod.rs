@@ -21,7 +21,6 @@ use crate::params::{AnalysisParams, PixelParams};
 pub mod centreline;
 pub mod clearance;
 pub mod closing;
-pub mod draw;
 pub mod geometry;
 pub mod grasp;
 pub mod label;

@@ -2,7 +2,7 @@
 
 use image::GrayImage;
 
-use super::draw::{arc, draw_fibre, draw_ring};
+use crate::synth::draw::{arc, draw_fibre, draw_ring};
 use super::polyline::Polyline;
 use super::*;
 use crate::params::{AnalysisParams, Polarity};

@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::params::{AnalysisParams, ParamError, Polarity};
 
+pub mod draw;
 mod geom;
 pub mod layout;
 mod noise;

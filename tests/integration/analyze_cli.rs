@@ -259,7 +259,7 @@ fn overlays_never_overwrite_inputs_or_each_other() {
 
 /// A backlit plate: the ring, and one straight 3.3 mm fibre well inside it.
 fn one_straight_fibre() -> image::GrayImage {
-    use fibregrasp::analysis::draw::{draw_fibre, draw_ring};
+    use fibregrasp::synth::draw::{draw_fibre, draw_ring};
     let mut img = dark_frame(1000, 1000);
     draw_ring(&mut img, [500.0, 500.0], 420.0, 470.0, 220);
     draw_fibre(&mut img, &[[350.0, 480.0], [650.0, 520.0]], 3.5, 200);

@@ -2,6 +2,10 @@
 //! ring as an anti-aliased annulus, so that unit tests and benchmarks can
 //! build images whose right answer is known.
 //!
+//! These are bare shapes, without the blur, vignetting, noise and ground
+//! truth of the scenes [`super::render`] makes: the tests place each fibre
+//! themselves and know what the analysis must find.
+//!
 //! Coverage is approximated by the distance from the pixel centre to the
 //! shape's edge (a one-pixel linear ramp), which is what an area-sampling
 //! renderer gives along straight edges. Fibre ends are cut square at the
@@ -10,24 +14,13 @@
 
 use image::GrayImage;
 
-fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2
-    } else {
-        0.0
-    };
-    let tc = t.clamp(0.0, 1.0);
-    let d = (p[0] - a[0] - tc * dx).hypot(p[1] - a[1] - tc * dy);
-    (d, t * l2.sqrt())
-}
+use crate::geom::{dist, point_segment_along};
 
 /// Draws a fibre of the given width along `pts` at grey level `value`,
 /// keeping the brighter of the old and new value at every pixel.
 ///
 /// ```
-/// use fibregrasp::analysis::draw::draw_fibre;
+/// use fibregrasp::synth::draw::draw_fibre;
 /// let mut img = image::GrayImage::new(20, 9);
 /// draw_fibre(&mut img, &[[2.0, 4.0], [17.0, 4.0]], 3.0, 200);
 /// assert_eq!(img.get_pixel(10, 4)[0], 200);
@@ -79,10 +72,10 @@ pub fn draw_fibre(img: &mut GrayImage, pts: &[[f64; 2]], width: f64, value: u8) 
                 if p[0] < bx[0] || p[0] > bx[2] || p[1] < bx[1] || p[1] > bx[3] {
                     continue;
                 }
-                let (d, along) = seg_dist(p, pts[k], pts[k + 1]);
+                let (d, along) = point_segment_along(p, pts[k], pts[k + 1]);
                 if d < best {
                     best = d;
-                    let seg_len = crate::analysis::polyline::dist(pts[k], pts[k + 1]);
+                    let seg_len = dist(pts[k], pts[k + 1]);
                     cut = 1.0;
                     if k == 0 {
                         cut = cut.min((along + 0.5).clamp(0.0, 1.0));
