@@ -1,0 +1,193 @@
+//! The picture being drawn on: the grey image as an RGB background at the
+//! picture's scale (box-averaged when smaller, pixel-replicated when larger),
+//! the line width and font size that follow from the picture's size, and
+//! the drawing primitives — clipped squares, discs, lines, circles and
+//! rectangles.
+
+use image::{GrayImage, Rgb, RgbImage};
+
+/// A length of `len` image pixels in the picture, at least one pixel.
+pub(super) fn scaled_len(len: u32, scale: f64) -> u32 {
+    ((f64::from(len) * scale).round() as u32).max(1)
+}
+
+/// The grey image as an RGB picture of `w`x`h`: box-averaged when smaller,
+/// pixel-replicated when larger.
+pub(super) fn background(image: &GrayImage, w: u32, h: u32) -> RgbImage {
+    let grey = if (w, h) == image.dimensions() {
+        std::borrow::Cow::Borrowed(image)
+    } else if w <= image.width() && h <= image.height() {
+        std::borrow::Cow::Owned(box_shrink(image, w, h))
+    } else {
+        std::borrow::Cow::Owned(image::imageops::resize(
+            image,
+            w,
+            h,
+            image::imageops::FilterType::Nearest,
+        ))
+    };
+    let rgb = grey.as_raw().iter().flat_map(|&v| [v, v, v]).collect();
+    RgbImage::from_raw(w, h, rgb).expect("three bytes per pixel")
+}
+
+/// Shrinks by averaging each output pixel's box of input pixels. Written
+/// here because `image`'s resampling filters are several times slower than
+/// this at the live view's half size, and a box is all a preview needs.
+fn box_shrink(image: &GrayImage, w: u32, h: u32) -> GrayImage {
+    let (iw, ih) = (image.width() as usize, image.height() as usize);
+    let (w, h) = (w as usize, h as usize);
+    // Input range [edge(o), edge(o + 1)) of output pixel o; never empty.
+    let edges = |n_in: usize, n_out: usize| -> Vec<usize> {
+        (0..=n_out).map(|o| o * n_in / n_out).collect()
+    };
+    let (xe, ye) = (edges(iw, w), edges(ih, h));
+    let src = image.as_raw();
+    let mut out = Vec::with_capacity(w * h);
+    let mut col_sums = vec![0u32; iw];
+    for oy in 0..h {
+        col_sums.iter_mut().for_each(|c| *c = 0);
+        for row in src[ye[oy] * iw..ye[oy + 1] * iw].chunks_exact(iw) {
+            for (c, &v) in col_sums.iter_mut().zip(row) {
+                *c += u32::from(v);
+            }
+        }
+        let rows = (ye[oy + 1] - ye[oy]) as u32;
+        for ox in 0..w {
+            let (x0, x1) = (xe[ox], xe[ox + 1]);
+            let n = rows * (x1 - x0) as u32;
+            let sum: u32 = col_sums[x0..x1].iter().sum();
+            out.push(((sum + n / 2) / n) as u8);
+        }
+    }
+    GrayImage::from_raw(w as u32, h as u32, out).expect("w x h bytes")
+}
+
+/// The nearest whole pixel coordinate, or `None` for a value no picture
+/// could hold (not finite, or absurdly far away), so that drawing never
+/// overflows.
+fn whole(v: f64) -> Option<i64> {
+    (v.is_finite() && v.abs() < 1e7).then(|| v.round() as i64)
+}
+
+/// A picture being drawn on, with the sizes that follow from its size.
+pub(super) struct Canvas {
+    /// The picture.
+    pub(super) img: RgbImage,
+    /// Image pixels to picture pixels.
+    pub(super) scale: f64,
+    /// Width of lines (px): thin enough to leave the fibre visible beside the
+    /// skeleton at full size, at least one pixel when scaled down.
+    pub(super) line: u32,
+    /// Size of one dot of the bitmap font (px), so that text stays legible
+    /// when the picture is viewed shrunk to a screen.
+    pub(super) dot: u32,
+}
+
+impl Canvas {
+    pub(super) fn new(img: RgbImage, scale: f64) -> Self {
+        let short = img.width().min(img.height());
+        Canvas {
+            img,
+            scale,
+            line: (short / 512).max(1),
+            dot: (short / 500).max(1),
+        }
+    }
+
+    /// Image coordinates (pixel centres on whole numbers) to picture coordinates.
+    pub(super) fn map(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x + 0.5) * self.scale - 0.5, (y + 0.5) * self.scale - 0.5)
+    }
+
+    pub(super) fn put(&mut self, x: i64, y: i64, c: Rgb<u8>) {
+        if x >= 0 && y >= 0 && x < i64::from(self.img.width()) && y < i64::from(self.img.height()) {
+            self.img.put_pixel(x as u32, y as u32, c);
+        }
+    }
+
+    pub(super) fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: Rgb<u8>) {
+        let (w, h) = (i64::from(self.img.width()), i64::from(self.img.height()));
+        for y in y0.max(0)..=y1.min(h - 1) {
+            for x in x0.max(0)..=x1.min(w - 1) {
+                self.img.put_pixel(x as u32, y as u32, c);
+            }
+        }
+    }
+
+    /// A `size`x`size` square centred on (x, y).
+    pub(super) fn square(&mut self, x: f64, y: f64, size: u32, c: Rgb<u8>) {
+        let (Some(cx), Some(cy)) = (whole(x), whole(y)) else {
+            return;
+        };
+        let lo = -((size as i64 - 1) / 2);
+        let hi = size as i64 / 2;
+        self.fill_rect(cx + lo, cy + lo, cx + hi, cy + hi, c);
+    }
+
+    pub(super) fn disc(&mut self, x: f64, y: f64, r: f64, c: Rgb<u8>) {
+        let (Some(cx), Some(cy), Some(ri)) = (whole(x), whole(y), whole(r.ceil())) else {
+            return;
+        };
+        for dy in -ri..=ri {
+            for dx in -ri..=ri {
+                let (px, py) = ((cx + dx) as f64, (cy + dy) as f64);
+                if (px - x).powi(2) + (py - y).powi(2) <= r * r + 0.25 {
+                    self.put(cx + dx, cy + dy, c);
+                }
+            }
+        }
+    }
+
+    /// A line `width` pixels wide, stamped in half-pixel steps.
+    pub(super) fn line(&mut self, p: (f64, f64), q: (f64, f64), width: u32, c: Rgb<u8>) {
+        let len = ((q.0 - p.0).powi(2) + (q.1 - p.1).powi(2)).sqrt();
+        if !len.is_finite() || len > 1e6 {
+            return;
+        }
+        let steps = (len * 2.0).ceil().max(1.0) as usize;
+        for i in 0..=steps {
+            let t = i as f64 / steps as f64;
+            self.square(p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1), width, c);
+        }
+    }
+
+    pub(super) fn circle(&mut self, cx: f64, cy: f64, r: f64, width: u32, c: Rgb<u8>) {
+        if !(r.is_finite() && r > 0.0 && r < 1e6) {
+            return;
+        }
+        let steps = (std::f64::consts::TAU * r * 2.0).ceil().max(8.0) as usize;
+        for i in 0..steps {
+            let a = i as f64 / steps as f64 * std::f64::consts::TAU;
+            self.square(cx + r * a.cos(), cy + r * a.sin(), width, c);
+        }
+    }
+
+    pub(super) fn rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, width: u32, c: Rgb<u8>) {
+        for (p, q) in [
+            ((x0, y0), (x1, y0)),
+            ((x1, y0), (x1, y1)),
+            ((x1, y1), (x0, y1)),
+            ((x0, y1), (x0, y0)),
+        ] {
+            self.line(p, q, width, c);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shrinking_averages_boxes() {
+        let img = GrayImage::from_raw(4, 2, vec![0, 10, 20, 30, 100, 110, 120, 131]).unwrap();
+        assert_eq!(box_shrink(&img, 2, 1).as_raw(), &vec![55, 75]);
+        assert_eq!(box_shrink(&img, 1, 1).as_raw(), &vec![65]);
+        // Uneven factors cover every input pixel once.
+        let img = GrayImage::from_fn(7, 5, |x, y| image::Luma([(x * 30 + y) as u8]));
+        let small = box_shrink(&img, 3, 2);
+        assert_eq!(small.dimensions(), (3, 2));
+        assert_eq!(small[(0, 0)].0[0], 16); // x 0..2, y 0..2: mean 15.5, rounded
+        assert_eq!(small[(2, 1)].0[0], 153); // x 4..7 (mean 150), y 2..5 (mean 3)
+    }
+}
