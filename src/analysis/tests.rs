@@ -2,10 +2,11 @@
 
 use image::GrayImage;
 
-use crate::synth::draw::{arc, draw_fibre, draw_ring};
 use super::polyline::Polyline;
 use super::*;
+use crate::contract::Status;
 use crate::params::{AnalysisParams, Polarity};
+use crate::synth::draw::{arc, draw_fibre, draw_ring};
 
 const UM: f64 = 11.0;
 
