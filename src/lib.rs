@@ -43,6 +43,7 @@ pub mod calibration;
 pub mod config;
 pub mod contract;
 pub mod eval;
+pub mod geom;
 pub mod hub;
 pub mod imageio;
 pub mod live;

@@ -33,6 +33,7 @@ use serde::{Deserialize, Serialize};
 use crate::params::{AnalysisParams, Polarity};
 use crate::validate::{check, finite_within, is_positive, ParamError};
 
+pub mod draw;
 mod geom;
 pub mod layout;
 mod noise;
