@@ -31,6 +31,9 @@
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth) and [`eval`]
 //!   (the paper's figures against it).
+//! - Shared helpers, each once: [`geom`] (distances in the plane),
+//!   [`stats`] (quantiles), [`validate`] (checks of configuration values
+//!   and the errors naming their keys).
 //!
 //! Dependencies point one way: the analysis imports none of the service;
 //! sources know no analysis; the server and the page know results, status

@@ -23,8 +23,9 @@
 //!    the background: the tip's edge, to a fraction of a pixel. If the ray
 //!    finds no such edge, the extension is half the fibre's width.
 
-use super::polyline::{dist, Polyline};
+use super::polyline::Polyline;
 use super::skeleton::NEIGHBOURS;
+use crate::geom::dist;
 
 /// σ of the Gaussian smoothing of the skeleton chain, in pixels of arc length.
 pub const SMOOTHING_SIGMA: f64 = 3.0;

@@ -497,7 +497,12 @@ fn thin(closed: &Window, closed_runs: &closing::RowRuns) -> (Vec<u8>, Vec<usize>
 
 /// Stages 7–8: spurs shorter than `lambda` pruned from the skeleton (in
 /// place), and what is left classified for the overlap test.
-fn prune_skeleton(skel: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64) -> prune::Shape {
+fn prune_skeleton(
+    skel: &mut [u8],
+    w: usize,
+    pts: &mut Vec<usize>,
+    lambda: f64,
+) -> prune::SkeletonShape {
     prune::prune_points(skel, w, pts, lambda);
     prune::shape(skel, w, pts)
 }

@@ -3,7 +3,7 @@
 
 // The distance between vertices, here for the stages that measure along
 // polylines.
-pub use crate::geom::dist;
+use crate::geom::dist;
 
 /// A polyline with its cumulative length L(i) at every vertex.
 #[derive(Debug, Clone, PartialEq)]

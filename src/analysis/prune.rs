@@ -131,7 +131,7 @@ pub(crate) fn prune_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambd
 
 /// What is left after pruning.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Shape {
+pub struct SkeletonShape {
     /// End points (buffer indices).
     pub ends: Vec<usize>,
     /// Branch points (buffer indices).
@@ -140,7 +140,7 @@ pub struct Shape {
     pub closed_loop: bool,
 }
 
-impl Shape {
+impl SkeletonShape {
     /// The paper's overlap test: a remaining branch point, or a closed loop.
     pub fn overlapping(&self) -> bool {
         !self.branches.is_empty() || self.closed_loop
@@ -148,11 +148,11 @@ impl Shape {
 }
 
 /// Classifies a pruned skeleton given as its set pixels.
-pub fn shape(buf: &[u8], w: usize, pts: &[usize]) -> Shape {
+pub fn shape(buf: &[u8], w: usize, pts: &[usize]) -> SkeletonShape {
     let (ends, branches) = end_and_branch_points(buf, w, pts);
     let closed_loop =
         ends.is_empty() && branches.is_empty() && pts.iter().all(|&i| degree(buf, w, i) == 2);
-    Shape {
+    SkeletonShape {
         ends,
         branches,
         closed_loop: closed_loop && !pts.is_empty(),

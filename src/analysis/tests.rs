@@ -5,6 +5,7 @@ use image::GrayImage;
 use super::polyline::Polyline;
 use super::*;
 use crate::contract::Status;
+use crate::geom;
 use crate::params::{AnalysisParams, Polarity};
 use crate::synth::draw::{arc, draw_fibre, draw_ring};
 
@@ -19,7 +20,7 @@ fn dark(w: u32, h: u32) -> GrayImage {
 }
 
 fn near(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
-    polyline::dist(a, b) <= tol
+    geom::dist(a, b) <= tol
 }
 
 /// The point `t` px along, and `off` px to the left of, the straight line
@@ -123,8 +124,8 @@ fn lone_straight_fibre_is_graspable_e_min_from_its_tips() {
         };
         let got = o.grasp.as_ref().unwrap().points_px;
         let (d1, d2) = (
-            polyline::dist(got[0], g.points[0]).min(polyline::dist(got[0], g.points[1])),
-            polyline::dist(got[1], g.points[0]).min(polyline::dist(got[1], g.points[1])),
+            geom::dist(got[0], g.points[0]).min(geom::dist(got[0], g.points[1])),
+            geom::dist(got[1], g.points[0]).min(geom::dist(got[1], g.points[1])),
         );
         assert!(
             d1 < 1.5 && d2 < 1.5,
@@ -442,19 +443,14 @@ fn rotating_the_image_keeps_statuses_and_grasp_points() {
             let m = r
                 .objects
                 .iter()
-                .min_by(|a, b| {
-                    polyline::dist(centre(a, k), c).total_cmp(&polyline::dist(centre(b, k), c))
-                })
+                .min_by(|a, b| geom::dist(centre(a, k), c).total_cmp(&geom::dist(centre(b, k), c)))
                 .unwrap();
-            assert!(polyline::dist(centre(m, k), c) < 3.0);
+            assert!(geom::dist(centre(m, k), c) < 3.0);
             assert_eq!(m.status, o.status, "k = {k}, object {}", o.id);
             if let (Some(g), Some(gm)) = (&o.grasp, &m.grasp) {
                 let q = gm.points_px.map(|x| map_back(x, k, w, h));
-                let d = (polyline::dist(g.points_px[0], q[0])
-                    .max(polyline::dist(g.points_px[1], q[1])))
-                .min(
-                    polyline::dist(g.points_px[0], q[1]).max(polyline::dist(g.points_px[1], q[0])),
-                );
+                let d = (geom::dist(g.points_px[0], q[0]).max(geom::dist(g.points_px[1], q[1])))
+                    .min(geom::dist(g.points_px[0], q[1]).max(geom::dist(g.points_px[1], q[0])));
                 assert!(
                     d <= 2.0,
                     "k = {k}, object {}: {:?} vs {:?}",

@@ -1,15 +1,14 @@
 //! Plane geometry for the ground truth: distances to variable-width
 //! polylines; Feret diameters and minimum-area rectangles through the
 //! analysis's [`geometry`] (tested there against brute force). Distances
-//! between points and to segments are [`crate::geom`]'s, re-exported here
-//! for the scene modules.
+//! between points and to segments are [`crate::geom`]'s.
 //!
 //! Written here rather than taken from a crate because the ground truth needs
 //! them on `f64` sub-pixel points with per-vertex half-widths, which the
 //! image crates (integer pixel geometry) do not offer.
 
 use crate::analysis::geometry;
-pub use crate::geom::{dist, point_segment};
+use crate::geom::{dist, point_segment};
 
 /// Segments in chunks of this many, each with a bounding circle, so that a
 /// distance query skips most of a long fibre.

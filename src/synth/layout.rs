@@ -9,8 +9,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::geom::{dist, WidePolyline};
+use super::geom::WidePolyline;
 use super::SceneSpec;
+use crate::geom::dist;
 
 mod generate;
 

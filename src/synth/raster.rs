@@ -12,9 +12,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
 use rayon::prelude::*;
 
-use super::geom::point_segment;
 use super::layout::{illumination, FibreShape, Layout};
 use super::noise::value_noise;
+use crate::geom::point_segment;
 use crate::params::Polarity;
 
 /// What the rasteriser needs besides the layout.

@@ -20,12 +20,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::geom::{boxes_near, dist, feret_diameter, min_area_rect_long_side, WidePolyline};
+use super::geom::{boxes_near, feret_diameter, min_area_rect_long_side, WidePolyline};
 use super::layout::{FibreKind, Layout, Role, APART, TOUCH};
 use super::SceneSpec;
 use crate::analysis::grasp::{search, GraspRules, GraspSearch};
 use crate::analysis::polyline::Polyline;
 use crate::contract::{Grasp, Status};
+use crate::geom::dist;
 use crate::params::{AnalysisParams, Polarity};
 
 /// The schema tag of a ground-truth document.

@@ -11,8 +11,9 @@ use super::{
     illumination, quantise, Background, DimSpan, FibreKind, FibreShape, Layout, RingShape, Role,
     Speck, APART, TOUCH,
 };
+use crate::geom::dist;
 use crate::params::Threshold;
-use crate::synth::geom::{boxes_near, dist, WidePolyline};
+use crate::synth::geom::{boxes_near, WidePolyline};
 use crate::synth::noise::Wiggle;
 use crate::synth::SceneSpec;
 
