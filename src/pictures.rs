@@ -212,11 +212,6 @@ impl Pictures {
         }
     }
 
-    /// The hub the pictures are of.
-    pub fn hub(&self) -> &Arc<Hub> {
-        &self.hub
-    }
-
     /// Pictures rendered so far.
     pub fn renders(&self) -> u64 {
         self.renders.load(Ordering::Relaxed)

@@ -270,11 +270,6 @@ impl Service {
         Self::builder(cfg).build()
     }
 
-    /// The shared state.
-    pub fn hub(&self) -> &Arc<Hub> {
-        &self.hub
-    }
-
     /// The source's description (`"replay of 12 files at 9 fps"`).
     pub fn source_description(&self) -> String {
         self.source.describe()

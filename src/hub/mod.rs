@@ -157,9 +157,15 @@ impl Hub {
     }
 
     /// Records what the source is doing.
+    /// Called on every poll: the state's wire name is worked out only when
+    /// the state changes.
     pub fn set_source_state(&self, state: SourceState, stats: serde_json::Value) {
-        let name = state_name(&state);
-        *self.source.lock().unwrap() = (state, name, stats);
+        let mut source = self.source.lock().unwrap();
+        if source.0 != state {
+            source.1 = state_name(&state);
+            source.0 = state;
+        }
+        source.2 = stats;
     }
 
     /// The analysis worker is alive.

@@ -75,21 +75,22 @@ impl ErrorCode {
     /// ```
     pub fn as_str(self) -> &'static str {
         // Every variant is a unit with a snake_case name: its serialisation
-        // is that name in quotes. Computed once per code.
+        // is that name in quotes. Made once, in the order of `ALL`, which is
+        // the order of declaration (a test checks), so a code's index is
+        // its discriminant.
         static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
         let names = NAMES.get_or_init(|| {
             ErrorCode::ALL
                 .iter()
                 .map(|c| {
-                    serde_json::to_value(c)
-                        .ok()
-                        .and_then(|v| v.as_str().map(str::to_string))
+                    serde_json::to_string(c)
                         .unwrap_or_default()
+                        .trim_matches('"')
+                        .to_string()
                 })
                 .collect()
         });
-        let i = ErrorCode::ALL.iter().position(|c| *c == self).unwrap_or(0);
-        &names[i]
+        &names[self as usize]
     }
 }
 
@@ -173,7 +174,8 @@ mod tests {
 
     #[test]
     fn codes_have_their_wire_names_and_read_back() {
-        for code in ErrorCode::ALL {
+        for (i, code) in ErrorCode::ALL.into_iter().enumerate() {
+            assert_eq!(code as usize, i, "ALL is in the order of declaration");
             let wire = serde_json::to_string(&code).unwrap();
             assert_eq!(wire, format!("\"{}\"", code.as_str()));
             assert_eq!(serde_json::from_str::<ErrorCode>(&wire).unwrap(), code);

@@ -2,7 +2,11 @@
 //! fibres (at random and in the deliberate hard cases: crossings, entangled
 //! pairs, fibres closer than d_min, fibres touching the ring, isolated
 //! fibres), the fines and the trash, and designs each fibre's brightness
-//! around the threshold. One concept, the generator, in one file.
+//! around the threshold. One concept in one file: every placement draws
+//! from the one seeded random stream in a fixed order (that order is what
+//! makes a seed reproduce its scene byte for byte), and each hard case
+//! places its fibres against those already placed, so the steps share the
+//! stream and the growing layout rather than standing apart.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
