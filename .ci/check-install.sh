@@ -40,6 +40,13 @@ check() {
   doc=$(sed -n 's|^Documentation=file://||p' "$unit")
   [ -f "$dest$doc" ] || fail "$1: the unit's Documentation $doc does not exist"
   [ -f "$dest$prefix/share/fibregrasp/demo.toml" ] || fail "$1: no demo.toml"
+  # The installed configuration chooses no source: the service must refuse to
+  # start (exit 2, naming the key) rather than serve anything by default.
+  local refused=0 said
+  said=$(timeout 30 "$dest$exe" serve --config "$dest$cfg" --listen 127.0.0.1:0 2>&1 >/dev/null) ||
+    refused=$?
+  [ "$refused" = 2 ] || fail "$1: serve on the installed configuration exited $refused, not 2: $said"
+  grep -q 'source.kind' <<<"$said" || fail "$1: the refusal does not name source.kind: $said"
   # Nothing in the unit still points at the default places when moved.
   if [ "$prefix" != /usr/local ] && grep -q '/usr/local' "$unit"; then
     fail "$1: the unit still names /usr/local"

@@ -12,7 +12,9 @@ use crate::imageio::ImageLimits;
 use crate::params::AnalysisParams;
 use crate::source::gige_config::GigeConfig;
 use crate::track::TrackingParams;
-use crate::validate::{check, finite_within, key_of_toml_error, socket_addr, ParamError};
+use crate::validate::{
+    check, finite_within, key_of_toml_error, key_position, socket_addr, toml_place, ParamError,
+};
 
 /// A configuration that cannot be used, naming the key (or the file).
 #[derive(Debug, thiserror::Error)]
@@ -74,12 +76,30 @@ pub struct Config {
 impl Config {
     /// Parses and validates configuration text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            path: origin.to_string(),
-            key: key_of_toml_error(&e),
-            message: e.message().to_string(),
+        let cfg: Config = toml::from_str(text).map_err(|e| match toml_place(text, &e) {
+            // `file:line:column`, as compilers say it, and the full key.
+            Some(place) => ConfigError::Parse {
+                path: format!("{origin}:{}:{}", place.line, place.column),
+                key: place.key.unwrap_or_else(|| key_of_toml_error(&e)),
+                message: e.message().trim_end().replace('\n', "; "),
+            },
+            None => ConfigError::Parse {
+                path: origin.to_string(),
+                key: key_of_toml_error(&e),
+                message: e.message().to_string(),
+            },
         })?;
-        cfg.validate(origin)?;
+        cfg.validate(origin).map_err(|e| match e {
+            ConfigError::Invalid { path, key, message } => ConfigError::Invalid {
+                path: match key_position(text, &key) {
+                    Some((line, column)) => format!("{path}:{line}:{column}"),
+                    None => path,
+                },
+                key,
+                message,
+            },
+            other => other,
+        })?;
         Ok(cfg)
     }
 
@@ -144,11 +164,15 @@ pub enum SourceKind {
 }
 
 /// `[source]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SourceConfig {
-    /// Which source runs; the others' sections are ignored.
-    pub kind: SourceKind,
+    /// Which source runs; the others' sections are ignored. No default: a
+    /// service serves nothing until a source is chosen on purpose, so that
+    /// a freshly installed one never serves simulated fibres to a bench
+    /// that expects its camera (see [`SourceConfig::chosen`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<SourceKind>,
     /// `[source.replay]`.
     pub replay: ReplayConfig,
     /// `[source.sim]`.
@@ -158,22 +182,35 @@ pub struct SourceConfig {
     pub gige: GigeConfig,
 }
 
-impl Default for SourceConfig {
-    fn default() -> Self {
-        SourceConfig {
-            kind: SourceKind::Sim,
-            replay: ReplayConfig::default(),
-            sim: SimConfig::default(),
-            gige: GigeConfig::default(),
-        }
-    }
-}
-
 impl SourceConfig {
+    /// What `source.kind` says when it is not set: the key, and the three
+    /// choices.
+    pub const NOT_CHOSEN: &'static str = "not set: the service serves nothing until a source \
+         is chosen on purpose; set `kind` under [source] to \"gige\" (the camera at \
+         [source.gige] address), \"replay\" (image files in [source.replay]) or \"sim\" \
+         (simulated fibres, to try the service; never for the bench), or give \
+         `serve` --sim or --replay PATH";
+
+    /// The source chosen, or the error naming `source.kind` and the choices.
+    ///
+    /// ```
+    /// use fibregrasp::config::{SourceConfig, SourceKind};
+    /// let mut s = SourceConfig::default();
+    /// let e = s.chosen().unwrap_err();
+    /// assert_eq!(e.key, "kind");
+    /// assert!(e.message.contains("\"gige\"") && e.message.contains("\"sim\""), "{e}");
+    /// s.kind = Some(SourceKind::Gige);
+    /// assert_eq!(s.chosen().unwrap(), SourceKind::Gige);
+    /// ```
+    pub fn chosen(&self) -> Result<SourceKind, ParamError> {
+        self.kind
+            .ok_or_else(|| ParamError::new("kind", Self::NOT_CHOSEN))
+    }
+
     /// Checks the section of the selected source (and the others' ranges).
     pub fn validate(&self) -> Result<(), ParamError> {
         self.replay.validate().map_err(|e| e.under("replay"))?;
-        if self.kind == SourceKind::Replay {
+        if self.kind == Some(SourceKind::Replay) {
             check(
                 self.replay.dir.is_some() || !self.replay.files.is_empty(),
                 "replay.dir",
@@ -183,7 +220,7 @@ impl SourceConfig {
         self.sim.validate().map_err(|e| e.under("sim"))?;
         // The camera's table needs an address only when it is used; a table
         // written but not selected is still checked.
-        if self.kind == SourceKind::Gige || self.gige != GigeConfig::default() {
+        if self.kind == Some(SourceKind::Gige) || self.gige != GigeConfig::default() {
             self.gige.validate().map_err(|e| e.under("gige"))?;
         }
         Ok(())
@@ -202,6 +239,11 @@ pub struct ReplayConfig {
     pub fps: f64,
     /// Play the files once and stop, instead of looping forever.
     pub once: bool,
+    /// No good frame for this long (ms; files deleted, unreadable, broken)
+    /// and `status` says `stalled` with the reason, results are not fresh;
+    /// at least two frame intervals are allowed. 0 turns it off. The same
+    /// name and meaning as `[source.gige] watchdog_ms`.
+    pub watchdog_ms: u32,
 }
 
 impl Default for ReplayConfig {
@@ -211,6 +253,7 @@ impl Default for ReplayConfig {
             files: Vec::new(),
             fps: 9.0,
             once: false,
+            watchdog_ms: crate::source::replay::DEFAULT_WATCHDOG.as_millis() as u32,
         }
     }
 }
@@ -218,7 +261,22 @@ impl Default for ReplayConfig {
 impl ReplayConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_fps(self.fps)
+        check_fps(self.fps)?;
+        check(
+            self.watchdog_ms == 0 || (200..=600_000).contains(&self.watchdog_ms),
+            "watchdog_ms",
+            || {
+                format!(
+                    "{} is outside 200..=600000 ms (or 0 for off)",
+                    self.watchdog_ms
+                )
+            },
+        )
+    }
+
+    /// The watchdog, `None` when off.
+    pub fn watchdog(&self) -> Option<std::time::Duration> {
+        (self.watchdog_ms > 0).then(|| std::time::Duration::from_millis(self.watchdog_ms.into()))
     }
 }
 
@@ -226,19 +284,56 @@ impl ReplayConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Seed of the first scene; scene `n` uses `seed + n`, so a run is reproducible.
+    /// What the frames show: one scene drifting like the bench's (the
+    /// default, for trying tracking) or an unrelated scene per frame.
+    pub mode: SimMode,
+    /// Seed of the scene (`drift`: of the layout, its changes and the noise;
+    /// `scenes`: of the first scene, scene `n` uses `seed + n`), so a run is
+    /// reproducible.
     pub seed: u64,
     /// Frames per second.
     pub fps: f64,
+    /// `drift`: the fastest the scene drifts (µm/s). It wanders slowly about
+    /// where it started, as fibres do in the bench's water, and stays within
+    /// about half a millimetre of it. 0: still.
+    pub drift_um_per_s: f64,
+    /// `drift`: mean time between two turns of the rotary table (s), which
+    /// turn the whole scene at once about the well's centre; 0: never.
+    pub turn_every_s: f64,
+    /// `drift`: the largest turn of the table (degrees); a turn is between a
+    /// third of this and this, either way.
+    pub turn_deg: f64,
+    /// `drift`: mean time between two fibres arriving or leaving (s): a
+    /// fibre leaves the scene or a new one arrives at the rim, keeping the
+    /// count within the spec's `fibres_min..=fibres_max`; 0: never.
+    pub churn_every_s: f64,
     /// What the scenes look like (the scene generator's spec).
     pub spec: crate::synth::SceneSpec,
+}
+
+/// What the simulated camera shows (`[source.sim] mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SimMode {
+    /// One persistent scene that drifts, now and then turns, and whose
+    /// fibres come and go: track ids and `stable_frames` behave as on the bench.
+    #[default]
+    Drift,
+    /// A new, unrelated scene per frame (the generator's `render`): no track
+    /// survives two frames; for exercising the analysis on many scenes.
+    Scenes,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
+            mode: SimMode::Drift,
             seed: 1,
             fps: 9.0,
+            drift_um_per_s: 30.0,
+            turn_every_s: 45.0,
+            turn_deg: 20.0,
+            churn_every_s: 15.0,
             spec: crate::synth::SceneSpec::default(),
         }
     }
@@ -246,8 +341,33 @@ impl Default for SimConfig {
 
 impl SimConfig {
     /// Checks the values, naming the first bad key.
+    ///
+    /// ```
+    /// use fibregrasp::config::SimConfig;
+    /// assert!(SimConfig::default().validate().is_ok());
+    /// let bad = SimConfig { turn_deg: 400.0, ..SimConfig::default() };
+    /// assert_eq!(bad.validate().unwrap_err().key, "turn_deg");
+    /// ```
     pub fn validate(&self) -> Result<(), ParamError> {
         check_fps(self.fps)?;
+        check(
+            finite_within(self.drift_um_per_s, 0.0..=10_000.0),
+            "drift_um_per_s",
+            || format!("must be within 0..=10000 µm/s, got {}", self.drift_um_per_s),
+        )?;
+        for (key, v) in [
+            ("turn_every_s", self.turn_every_s),
+            ("churn_every_s", self.churn_every_s),
+        ] {
+            check(finite_within(v, 0.0..=86_400.0), key, || {
+                format!("must be within 0..=86400 s (0: never), got {v}")
+            })?;
+        }
+        check(
+            finite_within(self.turn_deg, 0.0..=180.0),
+            "turn_deg",
+            || format!("must be within 0..=180 degrees, got {}", self.turn_deg),
+        )?;
         self.spec.validate().map_err(|e| e.under("spec"))
     }
 }
@@ -306,7 +426,11 @@ impl PipelineConfig {
 pub struct ServerConfig {
     /// Address and port to listen on; loopback unless deliberately opened.
     pub listen: String,
-    /// Clients served at once; more are told so and closed.
+    /// Connections held at once. When all are taken a newcomer is still
+    /// served: the subscription furthest behind, or else the connection idle
+    /// for longest, is told `evicted` and closed to make room; only when
+    /// every connection is in the middle of a request is the newcomer told
+    /// `too_many_clients`. Each costs one file descriptor and its buffers (8 KiB to write, 4 KiB to read).
     pub max_clients: usize,
     /// Longest request line (bytes); longer ones get an error and are discarded.
     pub max_line_bytes: usize,
@@ -318,6 +442,11 @@ pub struct ServerConfig {
     /// Results queued per subscriber; a subscriber that falls further behind
     /// skips frames (and is told how many) instead of slowing anyone.
     pub subscriber_queue: usize,
+    /// A subscription that cannot take a result for this long (ms) — its
+    /// socket still holds the previous line unacknowledged — is told
+    /// `lagging` and closed, so it neither holds a place nor later reads
+    /// old results. Best at or below `pipeline.stale_after_ms`.
+    pub subscriber_lag_ms: u64,
     /// Whether `set_params` may change the analysis parameters live.
     pub allow_set_params: bool,
     /// A shared secret: when set, every request must carry it as
@@ -331,11 +460,12 @@ impl Default for ServerConfig {
     fn default() -> Self {
         ServerConfig {
             listen: ServerConfig::LISTEN.into(),
-            max_clients: 256,
+            max_clients: 1024,
             max_line_bytes: 64 * 1024,
             idle_timeout_s: 300,
             latest_wait_timeout_ms: 5000,
             subscriber_queue: 16,
+            subscriber_lag_ms: 2000,
             allow_set_params: false,
             token: None,
         }
@@ -378,6 +508,16 @@ impl ServerConfig {
             (1..=4096).contains(&self.subscriber_queue),
             "subscriber_queue",
             || format!("must be within 1..=4096, got {}", self.subscriber_queue),
+        )?;
+        check(
+            (1..=3_600_000).contains(&self.subscriber_lag_ms),
+            "subscriber_lag_ms",
+            || {
+                format!(
+                    "must be within 1..=3600000 ms, got {}",
+                    self.subscriber_lag_ms
+                )
+            },
         )?;
         let token = self.token.as_deref().unwrap_or("x");
         check(
@@ -474,8 +614,28 @@ pub struct WebConfig {
     /// together, however many watch: drawing never competes with the analysis
     /// for more than this.
     pub max_render_rate: f64,
-    /// Pages watching at once (each holds an event stream); more are refused.
+    /// Pages watching at once (each holds an event stream); when all places
+    /// are taken, the stream that took no event for longest gives its place
+    /// if it has been stalled for a while, else the newcomer is refused.
     pub max_viewers: usize,
+    /// Connections to the page at once; more are answered 503 and closed.
+    /// Well below the process' descriptor limit, which the TCP server, the
+    /// replay and the camera need too.
+    pub max_connections: usize,
+    /// A request's head must arrive within this (ms) of the connection's
+    /// opening or of the previous answer, else the connection is closed: a
+    /// client that opens connections and sends nothing holds no place for long.
+    pub header_timeout_ms: u64,
+    /// A connection on which no byte moves either way for this long (s) is
+    /// closed: an answer the client stopped reading holds no place for ever.
+    /// An event stream carries the status every second, so a page that
+    /// reads is never idle.
+    pub idle_timeout_s: u64,
+    /// Names (`host` or `host:port`) the page may be opened under besides its
+    /// own address (and `localhost` when on loopback): a request with any
+    /// other `Host` is refused, so that a web site cannot reach the page
+    /// through a name of its own (DNS rebinding).
+    pub allowed_hosts: Vec<String>,
 }
 
 impl Default for WebConfig {
@@ -485,6 +645,10 @@ impl Default for WebConfig {
             listen: WebConfig::LISTEN.into(),
             max_render_rate: 10.0,
             max_viewers: 16,
+            max_connections: 128,
+            header_timeout_ms: 10_000,
+            idle_timeout_s: 60,
+            allowed_hosts: Vec::new(),
         }
     }
 }
@@ -515,79 +679,40 @@ impl WebConfig {
             (1..=1000).contains(&self.max_viewers),
             "max_viewers",
             || format!("must be within 1..=1000, got {}", self.max_viewers),
-        )
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn empty_file_is_the_defaults() {
-        assert_eq!(Config::from_toml_str("", "t").unwrap(), Config::default());
-    }
-
-    #[test]
-    fn bad_values_name_the_full_key() {
-        let e = Config::from_toml_str("[analysis]\nd_min_um = -1\n", "t").unwrap_err();
-        assert!(e.to_string().contains("analysis.d_min_um"), "{e}");
-        let e = Config::from_toml_str("[analysis]\nbogus = 1\n", "t").unwrap_err();
-        assert!(e.to_string().contains("bogus"), "{e}");
-        let e = Config::from_toml_str("[tracking]\nmotion_min_inliers = 1\n", "t").unwrap_err();
-        assert!(e.to_string().contains("tracking.motion_min_inliers"), "{e}");
-        let e = Config::from_toml_str("[nosuch]\n", "t").unwrap_err();
-        assert!(e.to_string().contains("nosuch"), "{e}");
-    }
-
-    #[test]
-    fn service_sections_name_the_full_key() {
-        for (text, key) in [
-            ("[source]\nkind = \"replay\"\n", "source.replay.dir"),
-            ("[source.replay]\nfps = 0\n", "source.replay.fps"),
-            ("[source.sim.spec]\nwidth = 1\n", "source.sim.spec.width"),
-            (
-                "[pipeline]\nchannel_capacity = 0\n",
-                "pipeline.channel_capacity",
-            ),
-            ("[server]\nlisten = \"nowhere\"\n", "server.listen"),
-            ("[server]\nmax_line_bytes = 1\n", "server.max_line_bytes"),
-            (
-                "[calibration]\npx_to_stage_um = [[1.0, 2.0, 0.0], [2.0, 4.0, 0.0]]\n",
-                "calibration.px_to_stage_um",
-            ),
-            ("[log]\nlevel = \"=!=\"\n", "log.level"),
-            ("[web]\nlisten = \"8080\"\n", "web.listen"),
-            ("[web]\nmax_render_rate = 0\n", "web.max_render_rate"),
-            ("[web]\nmax_viewers = 0\n", "web.max_viewers"),
-        ] {
-            let e = Config::from_toml_str(text, "t").unwrap_err();
-            assert!(e.to_string().contains(key), "{text:?}: {e}");
+        )?;
+        check(
+            (2..=100_000).contains(&self.max_connections),
+            "max_connections",
+            || format!("must be within 2..=100000, got {}", self.max_connections),
+        )?;
+        check(
+            (100..=600_000).contains(&self.header_timeout_ms),
+            "header_timeout_ms",
+            || {
+                format!(
+                    "must be within 100..=600000 ms, got {}",
+                    self.header_timeout_ms
+                )
+            },
+        )?;
+        check(
+            (1..=86_400).contains(&self.idle_timeout_s),
+            "idle_timeout_s",
+            || format!("must be within 1..=86400 s, got {}", self.idle_timeout_s),
+        )?;
+        for host in &self.allowed_hosts {
+            check(
+                crate::live::guard::HostName::parse(host).is_some(),
+                "allowed_hosts",
+                || format!("{host:?} is not a host name or host:port, e.g. \"bench-pc.lab:8080\""),
+            )?;
         }
-        let ok = Config::from_toml_str(
-            "[source]\nkind = \"replay\"\n[source.replay]\ndir = \"frames\"\nonce = true\n",
-            "t",
-        )
-        .unwrap();
-        assert_eq!(ok.source.kind, SourceKind::Replay);
-        assert!(ok.source.replay.once);
+        Ok(())
     }
 }
 
 #[cfg(test)]
-mod example_file {
-    #[test]
-    fn the_documented_example_is_valid_and_is_the_defaults() {
-        let text = include_str!("../config/fibregrasp.toml");
-        let cfg = super::Config::from_toml_str(text, "config/fibregrasp.toml").unwrap();
-        assert_eq!(cfg.analysis, crate::params::AnalysisParams::default());
-        assert_eq!(cfg.tracking, crate::track::TrackingParams::default());
-        assert_eq!(cfg, super::Config::default());
-    }
+mod tests;
 
-    #[test]
-    fn the_demo_config_is_valid() {
-        let text = include_str!("../config/demo.toml");
-        super::Config::from_toml_str(text, "config/demo.toml").unwrap();
-    }
-}
+#[cfg(test)]
+mod example_file;

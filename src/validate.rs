@@ -184,3 +184,107 @@ pub fn quoted_name(message: &str) -> Option<&str> {
 pub fn key_of_toml_error(e: &toml::de::Error) -> String {
     quoted_name(e.message()).unwrap_or("(config)").to_string()
 }
+
+/// Where in a TOML text an error is: its line and column (from 1) and, as
+/// far as the text tells, the full key (`analysis.threshold`) of the line.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TomlPlace {
+    /// The line, from 1.
+    pub line: usize,
+    /// The column (in characters), from 1.
+    pub column: usize,
+    /// The full key: the table's header and the key of the line, or the
+    /// header itself when the line is one.
+    pub key: Option<String>,
+}
+
+/// Where `e` is in `text`, when the parser said (most errors but a missing
+/// key carry a span).
+///
+/// ```
+/// use fibregrasp::validate::toml_place;
+/// let text = "[server]\nlisten = \"x\"\n\n[analysis]\nthreshold = \"seventy\"\n";
+/// let e = toml::from_str::<fibregrasp::config::Config>(text).unwrap_err();
+/// let place = toml_place(text, &e).unwrap();
+/// assert_eq!((place.line, place.column), (5, 13));
+/// assert_eq!(place.key.as_deref(), Some("analysis.threshold"));
+/// ```
+pub fn toml_place(text: &str, e: &toml::de::Error) -> Option<TomlPlace> {
+    let start = e.span()?.start.min(text.len());
+    let before = text.get(..start)?;
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    let this_line = text[line_start..].lines().next().unwrap_or("");
+    let header = |l: &str| {
+        let l = l.trim();
+        let inner = l.strip_prefix("[[").and_then(|r| r.strip_suffix("]]"));
+        let inner = inner.or_else(|| l.strip_prefix('[').and_then(|r| r.strip_suffix(']')));
+        inner.map(|h| h.trim().to_string())
+    };
+    let table = text[..line_start].lines().rev().find_map(|l| {
+        if l.trim_start().starts_with('[') {
+            header(l)
+        } else {
+            None
+        }
+    });
+    let key = if this_line.trim_start().starts_with('[') {
+        header(this_line).or_else(|| Some(this_line.trim().to_string()))
+    } else {
+        let own = this_line
+            .split_once('=')
+            .map(|(k, _)| k.trim().trim_matches('"').to_string())
+            .filter(|k| !k.is_empty())
+            .or_else(|| quoted_name(e.message()).map(str::to_string));
+        own.map(|k| match &table {
+            Some(t) => format!("{t}.{k}"),
+            None => k,
+        })
+    };
+    Some(TomlPlace { line, column, key })
+}
+
+/// The line and column (from 1) where `full_key` (`server.max_clients`) is
+/// set in `text`: under its table's header (`[server]`, or a parent table
+/// with a dotted key), or as a dotted key at the top. For messages about a
+/// value that parsed but is out of range.
+///
+/// ```
+/// use fibregrasp::validate::key_position;
+/// let text = "[server]\nlisten = \"x\"\n  max_clients = 0\n[source.replay]\nfps = 0\n";
+/// assert_eq!(key_position(text, "server.max_clients"), Some((3, 3)));
+/// assert_eq!(key_position(text, "source.replay.fps"), Some((5, 1)));
+/// assert_eq!(key_position(text, "server.token"), None);
+/// ```
+pub fn key_position(text: &str, full_key: &str) -> Option<(usize, usize)> {
+    let parts: Vec<&str> = full_key.split('.').collect();
+    // Split into [table] and a (possibly dotted) key, the longest table first.
+    for cut in (0..parts.len()).rev() {
+        let (table, key) = (parts[..cut].join("."), parts[cut..].join("."));
+        let mut in_table = cut == 0;
+        for (i, line) in text.lines().enumerate() {
+            let t = line.trim_start();
+            if t.starts_with('[') {
+                let name = t
+                    .trim_start_matches('[')
+                    .split(']')
+                    .next()
+                    .unwrap_or("")
+                    .trim();
+                in_table = name == table;
+                continue;
+            }
+            if !in_table {
+                continue;
+            }
+            if let Some(rest) = t.strip_prefix(key.as_str()) {
+                if rest.trim_start().starts_with('=') {
+                    let column = line.chars().count() - t.chars().count() + 1;
+                    return Some((i + 1, column));
+                }
+            }
+        }
+    }
+    None
+}
