@@ -19,10 +19,19 @@ pub enum ErrorCode {
     Unauthorized,
     /// A request line over `server.max_line_bytes`.
     LineTooLong,
-    /// The server already serves `server.max_clients` clients.
+    /// The server already serves `server.max_clients` clients (or the page
+    /// its `web.max_connections` connections).
     TooManyClients,
     /// The client sent nothing for `server.idle_timeout_s`.
     IdleTimeout,
+    /// The server was full and closed this connection to make room for a
+    /// newcomer: the subscription furthest behind, or the longest idle.
+    Evicted,
+    /// A subscription that could not take results for
+    /// `server.subscriber_lag_ms`.
+    Lagging,
+    /// A request on a connection that is a subscription (one-way).
+    Subscribed,
     /// No frame analysed yet.
     NoResult,
     /// No frame newer than `min_seq` came in time.
@@ -37,17 +46,21 @@ pub enum ErrorCode {
     UnknownTrack,
     /// Stage units without `[calibration] px_to_stage_um`.
     NoCalibration,
-    /// Too many stage moves waiting for a frame.
+    /// Too many stage moves waiting for a frame, or too many pictures
+    /// waiting to be drawn (of this client, or in all).
     Busy,
     /// The page already has `web.max_viewers` event streams.
     TooManyViewers,
+    /// A page request whose `Host` is neither the page's own address nor in
+    /// `web.allowed_hosts`.
+    UnknownHost,
     /// Something failed inside the service (e.g. a picture could not be drawn).
     Internal,
 }
 
 impl ErrorCode {
     /// Every code, in the order the README lists them.
-    pub const ALL: [ErrorCode; 17] = [
+    pub const ALL: [ErrorCode; 21] = [
         ErrorCode::BadJson,
         ErrorCode::BadRequest,
         ErrorCode::UnknownCommand,
@@ -55,6 +68,9 @@ impl ErrorCode {
         ErrorCode::LineTooLong,
         ErrorCode::TooManyClients,
         ErrorCode::IdleTimeout,
+        ErrorCode::Evicted,
+        ErrorCode::Lagging,
+        ErrorCode::Subscribed,
         ErrorCode::NoResult,
         ErrorCode::Timeout,
         ErrorCode::Forbidden,
@@ -64,6 +80,7 @@ impl ErrorCode {
         ErrorCode::NoCalibration,
         ErrorCode::Busy,
         ErrorCode::TooManyViewers,
+        ErrorCode::UnknownHost,
         ErrorCode::Internal,
     ];
 

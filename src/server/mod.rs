@@ -6,15 +6,19 @@
 //! [`Hub`](crate::hub::Hub), never cameras or analysis internals, and it
 //! runs on tokio while the analysis runs on its own thread.
 //!
-//! One concept per file: [`server`] (accept loop, connection limit, graceful
-//! shutdown), [`connection`] (line framing with a length limit),
-//! [`shutdown`] (the shutdown signal), [`cmd`] (one file per command),
+//! One concept per file: [`server`] (accept loop, graceful shutdown),
+//! [`registry`] (the connections' places: the limit, and whom to evict when
+//! full), [`connection`] (line framing with a length limit, socket options),
+//! [`shutdown`] (the shutdown signal), [`cross_protocol`] (closing on HTTP
+//! sent to this port), [`cmd`] (one file per command),
 //! [`response`] (the wire format of results and status), [`error`] (error
 //! codes).
 
 pub mod cmd;
 pub mod connection;
+pub mod cross_protocol;
 pub mod error;
+pub mod registry;
 pub mod response;
 #[allow(clippy::module_inception)]
 pub mod server;
@@ -30,7 +34,8 @@ use crate::config::ServerConfig;
 /// What the server needs to know of its configuration.
 #[derive(Debug, Clone)]
 pub struct ServerSettings {
-    /// Clients at once.
+    /// Connections held at once; when all are taken, a newcomer evicts the
+    /// subscription furthest behind or the longest idle connection.
     pub max_clients: usize,
     /// Longest request line (bytes).
     pub max_line_bytes: usize,
@@ -42,6 +47,9 @@ pub struct ServerSettings {
     pub drain_timeout: Duration,
     /// The shared secret every request must carry, if one is configured.
     pub token: Option<String>,
+    /// A subscription unable to take a result for this long is closed
+    /// (`lagging`), so that it cannot read old results later.
+    pub subscriber_lag: Duration,
 }
 
 impl From<&ServerConfig> for ServerSettings {
@@ -53,6 +61,7 @@ impl From<&ServerConfig> for ServerSettings {
             latest_wait_timeout: Duration::from_millis(c.latest_wait_timeout_ms),
             drain_timeout: Duration::from_millis(500),
             token: c.token.clone(),
+            subscriber_lag: Duration::from_millis(c.subscriber_lag_ms),
         }
     }
 }

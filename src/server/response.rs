@@ -3,10 +3,10 @@
 //! `/status.json` send.
 //!
 //! A result line is `{"ok":true, <the result document>, "frame":{..},
-//! "age_ms":.., "fresh":.., "source_state":".." <extra>}`. The document is
-//! serialised once per frame (by its first reader) and shared by every
-//! client: only the few bytes that change per request (`age_ms`, `fresh`,
-//! ...) are formatted, and the connection writes the pieces with one
+//! "age_ms":.., "fresh":.., "source_state":"..", "source_kind":".."
+//! <extra>}`. The document is serialised once per frame (by its first
+//! reader) and shared by every client: only the few bytes that change per
+//! request (`age_ms`, `fresh`, ...) are formatted, and the connection writes the pieces with one
 //! vectored write instead of copying a 70 kB document for every `latest`.
 
 use std::collections::VecDeque;
@@ -30,8 +30,14 @@ pub struct ClientCounts {
     pub connected: AtomicUsize,
     /// Of those, subscribed.
     pub subscribers: AtomicUsize,
-    /// Connections refused because `max_clients` were connected.
+    /// Connections refused because `max_clients` were connected, every one
+    /// in the middle of a request (none could be evicted).
     pub refused: AtomicU64,
+    /// Connections closed to make room for a newcomer (`evicted`).
+    pub evicted: AtomicU64,
+    /// Subscriptions closed because they could not take results for
+    /// `server.subscriber_lag_ms` (`lagging`).
+    pub lagging: AtomicU64,
     /// Results subscribers missed because they read too slowly, all together.
     pub skipped: AtomicU64,
 }
@@ -95,7 +101,8 @@ pub struct RenderedLine {
     bodies: Arc<Bodies>,
     /// Which of the two documents.
     graspable_only: bool,
-    /// `age_ms`, `fresh`, `source_state`, the extra fields, `}` and the newline.
+    /// `age_ms`, `fresh`, `source_state`, `source_kind`, the extra fields, `}`
+    /// and the newline.
     tail: String,
 }
 
@@ -177,7 +184,8 @@ impl Responses {
     }
 
     /// A response line for `p`: `{"ok":true, <result>, "frame":..., "age_ms":..,
-    /// "fresh":.., "source_state":.. <extra>}`, without the newline. `extra` is
+    /// "fresh":.., "source_state":.., "source_kind":.. <extra>}`, without the
+    /// newline. `extra` is
     /// spliced in as further fields (e.g. `"skipped":3`), without a leading comma.
     pub fn render(&self, p: &Arc<Published>, graspable_only: bool, extra: &str) -> String {
         let r = self.render_parts(p, graspable_only, extra);
@@ -200,10 +208,11 @@ impl Responses {
     ) -> RenderedLine {
         use std::fmt::Write as _;
         let f = self.hub.freshness(p, SystemTime::now());
-        let mut tail = String::with_capacity(72 + extra.len());
+        let mut tail = String::with_capacity(96 + extra.len());
+        let kind = serde_json::to_string(self.hub.source_kind()).unwrap_or_default();
         let _ = write!(
             tail,
-            ",\"age_ms\":{:.1},\"fresh\":{},\"source_state\":\"{}\"",
+            ",\"age_ms\":{:.1},\"fresh\":{},\"source_state\":\"{}\",\"source_kind\":{kind}",
             f.age_ms, f.fresh, f.source_state
         );
         if !extra.is_empty() {
@@ -227,6 +236,8 @@ impl Responses {
             "connected": c.connected.load(Ordering::Relaxed),
             "subscribers": c.subscribers.load(Ordering::Relaxed),
             "refused": c.refused.load(Ordering::Relaxed),
+            "evicted": c.evicted.load(Ordering::Relaxed),
+            "lagging": c.lagging.load(Ordering::Relaxed),
             "subscriber_skipped": c.skipped.load(Ordering::Relaxed),
         });
         doc
@@ -257,6 +268,7 @@ mod tests {
             (Some(false), Some("starting"))
         );
         assert_eq!(v["skipped"], 0);
+        assert_eq!(v["source_kind"], "test");
         let a = r.render_parts(&p, false, "");
         let b = r.render_parts(&p, true, "");
         assert!(

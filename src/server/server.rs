@@ -1,29 +1,45 @@
-//! The accept loop: a connection limit, one task per client, and a graceful
-//! shutdown that tells every connection and waits (briefly) for them.
+//! The accept loop: a place per client in the [`Registry`] (evicting when
+//! full), one task per client, and a graceful shutdown that tells every
+//! connection and waits (briefly) for them. An accept error never ends the
+//! service: the loop backs off (a few ms, growing to 1 s) and goes on.
 
 use std::future::Future;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use tokio::net::{TcpListener, TcpStream};
-use tokio::sync::{broadcast, mpsc, Semaphore};
+use tokio::sync::{broadcast, mpsc};
 
 use super::cmd::{self, Context};
-use super::connection::{Connection, Incoming};
+use super::connection::{self, Connection, Incoming};
+use super::cross_protocol;
 use super::error::{CmdError, ErrorCode};
+use super::registry::Registry;
 use super::response::Responses;
 use super::shutdown::Shutdown;
 use super::ServerSettings;
 use crate::pictures::Pictures;
 
+/// The first pause after a failed accept; it doubles up to [`ACCEPT_BACKOFF_MAX`].
+const ACCEPT_BACKOFF_MIN: Duration = Duration::from_millis(5);
+/// The longest pause between accepts while they fail (e.g. out of file
+/// descriptors): a client is served within about this long of one coming free.
+const ACCEPT_BACKOFF_MAX: Duration = Duration::from_secs(1);
+/// Failed accepts are logged at most this often (with how many failed).
+const ACCEPT_LOG_EVERY: Duration = Duration::from_secs(10);
+
 /// The listener's state.
 struct Listener {
     /// The bound socket.
     listener: TcpListener,
-    /// One permit per client: a limit on connections, so a flood of clients
-    /// cannot exhaust memory or file descriptors.
-    limit_connections: Arc<Semaphore>,
+    /// One place per client: a limit on connections, so a flood of clients
+    /// cannot exhaust memory or file descriptors, and whom to evict when a
+    /// newcomer finds them all taken.
+    registry: Arc<Registry>,
+    /// Failed accepts not yet logged, and when they last were: one line per
+    /// [`ACCEPT_LOG_EVERY`], not one per retry.
+    accept_failures: (u64, Option<Instant>),
     /// Dropped to tell every connection the server is shutting down.
     notify_shutdown: broadcast::Sender<()>,
     /// Every connection holds a clone; when all are dropped, the receiver
@@ -60,9 +76,11 @@ pub async fn run(
     let (notify_shutdown, _) = broadcast::channel(1);
     let (shutdown_complete_tx, mut shutdown_complete_rx) = mpsc::channel(1);
     let drain = settings.drain_timeout;
+    let registry = Registry::new(settings.max_clients, responses.clients().clone());
     let mut server = Listener {
         listener,
-        limit_connections: Arc::new(Semaphore::new(settings.max_clients)),
+        registry,
+        accept_failures: (0, None),
         notify_shutdown,
         shutdown_complete_tx,
         context: Arc::new(Context {
@@ -73,11 +91,7 @@ pub async fn run(
         }),
     };
     tokio::select! {
-        res = server.run() => {
-            if let Err(e) = res {
-                tracing::error!(error = %e, "accept loop failed");
-            }
-        }
+        () = server.run() => {}
         _ = shutdown => {
             tracing::info!("server shutting down");
         }
@@ -98,63 +112,67 @@ pub async fn run(
 }
 
 impl Listener {
-    async fn run(&mut self) -> std::io::Result<()> {
+    /// Accepts clients for ever (until the caller stops awaiting it).
+    async fn run(&mut self) {
         loop {
-            let (socket, peer) = self.accept().await?;
-            let permit = match self.limit_connections.clone().try_acquire_owned() {
-                Ok(p) => p,
-                Err(_) => {
-                    self.context
-                        .responses
-                        .clients()
-                        .refused
-                        .fetch_add(1, Ordering::Relaxed);
-                    tracing::warn!(%peer, "refused: too many clients");
-                    tokio::spawn(refuse(socket, self.context.settings.max_clients));
-                    continue;
-                }
+            let (socket, peer) = self.accept().await;
+            if let Err(e) = connection::set_keepalive(&socket) {
+                tracing::debug!(%peer, error = %e, "no TCP keepalive");
+            }
+            let Some(admission) = self.registry.admit() else {
+                self.context
+                    .responses
+                    .clients()
+                    .refused
+                    .fetch_add(1, Ordering::Relaxed);
+                tracing::warn!(%peer, "refused: too many clients, all in a request");
+                tokio::spawn(refuse(socket, self.registry.max()));
+                continue;
             };
+            if let Some(why) = admission.evicted {
+                tracing::debug!(%peer, ?why, "evicted a connection to make room");
+            }
             let mut handler = Handler {
-                connection: Connection::new(socket, self.context.settings.max_line_bytes),
+                connection: Connection::new(socket, self.context.settings.max_line_bytes)
+                    .with_place(admission.ticket),
                 shutdown: Shutdown::new(self.notify_shutdown.subscribe()),
                 context: self.context.clone(),
                 _shutdown_complete: self.shutdown_complete_tx.clone(),
             };
             tokio::spawn(async move {
-                let clients = handler.context.responses.clients();
-                clients.connected.fetch_add(1, Ordering::Relaxed);
                 tracing::debug!(%peer, "client connected");
                 if let Err(e) = handler.run().await {
                     tracing::debug!(%peer, error = %e, "connection error");
                 }
-                handler
-                    .context
-                    .responses
-                    .clients()
-                    .connected
-                    .fetch_sub(1, Ordering::Relaxed);
                 tracing::debug!(%peer, "client gone");
-                drop(permit);
             });
         }
     }
 
     /// Accepts, retrying with back-off on errors such as running out of file
-    /// descriptors, which pass when other connections close.
-    async fn accept(&mut self) -> std::io::Result<(TcpStream, std::net::SocketAddr)> {
-        let mut backoff = 1;
+    /// descriptors, which pass when other connections close: never gives up.
+    async fn accept(&mut self) -> (TcpStream, std::net::SocketAddr) {
+        let mut backoff = ACCEPT_BACKOFF_MIN;
         loop {
             match self.listener.accept().await {
-                Ok(s) => return Ok(s),
+                Ok(s) => return s,
                 Err(e) => {
-                    if backoff > 64 {
-                        return Err(e);
+                    let (failed, logged) = &mut self.accept_failures;
+                    *failed += 1;
+                    if logged.is_none_or(|t| t.elapsed() >= ACCEPT_LOG_EVERY) {
+                        tracing::warn!(
+                            error = %e,
+                            failed = *failed,
+                            "accept failed; retrying (logged at most every {} s)",
+                            ACCEPT_LOG_EVERY.as_secs()
+                        );
+                        *failed = 0;
+                        *logged = Some(Instant::now());
                     }
-                    tracing::warn!(error = %e, "accept failed; retrying");
                 }
             }
-            tokio::time::sleep(Duration::from_secs(backoff)).await;
-            backoff *= 2;
+            tokio::time::sleep(backoff).await;
+            backoff = (backoff * 2).min(ACCEPT_BACKOFF_MAX);
         }
     }
 }
@@ -164,7 +182,10 @@ async fn refuse(socket: TcpStream, max: usize) {
     let mut c = Connection::new(socket, 256);
     let line = CmdError::new(
         ErrorCode::TooManyClients,
-        format!("the server already serves its maximum of {max} clients"),
+        format!(
+            "the server already serves its maximum of {max} clients, every one in the \
+             middle of a request; try again in a moment"
+        ),
     )
     .to_line();
     let _ = tokio::time::timeout(Duration::from_secs(1), c.write_line(&line)).await;
@@ -182,6 +203,12 @@ impl Handler {
             let line = match incoming {
                 Some(Incoming::Line(line)) => line,
                 Some(Incoming::Closed) => return Ok(()),
+                Some(Incoming::Evicted(why)) => {
+                    let max = self.context.settings.max_clients;
+                    let e = CmdError::new(ErrorCode::Evicted, why.message(max));
+                    self.connection.farewell(&e).await;
+                    return Ok(());
+                }
                 Some(Incoming::TooLong) => {
                     let e = CmdError::line_too_long(self.context.settings.max_line_bytes);
                     self.connection.write_line(&e.to_line()).await?;
@@ -207,11 +234,26 @@ impl Handler {
             if line.trim().is_empty() {
                 continue;
             }
+            if cross_protocol::is_http(&line) {
+                // Before anything after it (a body) is read: see `cross_protocol`.
+                tracing::warn!("an HTTP request on the JSON-lines port; connection closed");
+                let e = CmdError::bad_request(
+                    "this port speaks newline-delimited JSON, not HTTP; closing the connection",
+                );
+                let _ = tokio::time::timeout(
+                    Duration::from_millis(200),
+                    self.connection.write_line(&e.to_line()),
+                )
+                .await;
+                return Ok(());
+            }
             match cmd::Command::parse_authorised(&line, self.context.settings.token.as_deref()) {
                 Ok(command) => {
+                    self.connection.set_busy(true);
                     command
                         .apply(&self.context, &mut self.connection, &mut self.shutdown)
-                        .await?
+                        .await?;
+                    self.connection.set_busy(false);
                 }
                 Err(e) => self.connection.write_line(&e.to_line()).await?,
             }

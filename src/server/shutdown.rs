@@ -2,6 +2,11 @@
 
 use tokio::sync::broadcast;
 
+/// What a client waiting for results (a subscriber, or `latest` with
+/// `min_seq`) reads when the service stops, instead of a bare end of stream.
+pub const SHUTDOWN_LINE: &str =
+    "{\"ok\":true,\"event\":\"shutdown\",\"message\":\"the service is stopping\"}";
+
 /// Told once that the server is shutting down; every connection holds one.
 #[derive(Debug)]
 pub struct Shutdown {

@@ -2,13 +2,15 @@
 //!
 //! `{"cmd":"latest"}`; options `"graspable_only": true` (only graspable
 //! objects) and `"min_seq": N` (wait, up to the server's timeout, for a frame
-//! newer than N — one already seen).
+//! newer than N — one already seen). A client still waiting when the service
+//! stops reads the shutdown line subscribers get, not a bare end of stream.
 
 use serde::Deserialize;
 
 use super::context::Context;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
+use crate::server::shutdown::{Shutdown, SHUTDOWN_LINE};
 
 /// The request's options.
 #[derive(Debug, Default, Deserialize)]
@@ -24,17 +26,26 @@ pub struct Latest {
 
 impl Latest {
     /// Answers with the result (waiting if asked), or `no_result` / `timeout`.
-    pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
+    pub async fn apply(
+        self,
+        ctx: &Context,
+        conn: &mut Connection,
+        shutdown: &mut Shutdown,
+    ) -> std::io::Result<()> {
         let hub = &ctx.hub;
         let ready = hub
             .latest()
             .filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
         let found = match ready {
             Some(p) => Some(p),
-            None => {
-                hub.wait_newer(self.min_seq, ctx.settings.latest_wait_timeout)
-                    .await
-            }
+            None => tokio::select! {
+                found = hub.wait_newer(self.min_seq, ctx.settings.latest_wait_timeout) => found,
+                _ = shutdown.recv() => {
+                    let goodbye = conn.write_line(SHUTDOWN_LINE);
+                    let _ = tokio::time::timeout(std::time::Duration::from_millis(200), goodbye).await;
+                    return Ok(());
+                }
+            },
         };
         let wait_ms = ctx.settings.latest_wait_timeout.as_millis();
         let line = match (found, self.min_seq) {

@@ -11,6 +11,7 @@ use serde_json::Value;
 use super::connection::Connection;
 use super::error::CmdError;
 use super::shutdown::Shutdown;
+use crate::secret::same_secret;
 
 pub mod context;
 pub mod latest;
@@ -19,6 +20,7 @@ pub mod set_params;
 pub mod snapshot;
 pub mod stage_move;
 pub mod status;
+pub mod strict_json;
 pub mod subscribe;
 pub mod track;
 pub mod unknown;
@@ -70,9 +72,14 @@ impl Command {
 
     /// Parses one request line; when the server has a `token`, the request
     /// must carry it as `"token"` (any other request is `unauthorized`). A
-    /// token sent to a server without one is ignored.
+    /// token sent to a server without one is ignored. A key given twice, at
+    /// any depth, is `bad_request`: which of the two counts would otherwise
+    /// depend on the reader.
     pub fn parse_authorised(line: &str, token: Option<&str>) -> Result<Command, CmdError> {
-        let value: Value = serde_json::from_str(line).map_err(CmdError::bad_json)?;
+        let value = strict_json::parse(line).map_err(|e| match e.classify() {
+            serde_json::error::Category::Data => CmdError::bad_request(e.to_string()),
+            _ => CmdError::bad_json(e),
+        })?;
         let Value::Object(mut obj) = value else {
             return Err(CmdError::bad_request(
                 "a request is a JSON object such as {\"cmd\":\"latest\"}",
@@ -115,7 +122,7 @@ impl Command {
         shutdown: &mut Shutdown,
     ) -> std::io::Result<()> {
         match self {
-            Command::Latest(c) => c.apply(ctx, conn).await,
+            Command::Latest(c) => c.apply(ctx, conn, shutdown).await,
             Command::Subscribe(c) => c.apply(ctx, conn, shutdown).await,
             Command::Status(c) => c.apply(ctx, conn).await,
             Command::Params(c) => c.apply(ctx, conn).await,
@@ -126,16 +133,6 @@ impl Command {
             Command::Unknown(c) => c.apply(conn).await,
         }
     }
-}
-
-/// Compares two secrets in time independent of where they first differ, so
-/// the answer's timing does not reveal a token byte by byte.
-fn same_secret(a: &[u8], b: &[u8]) -> bool {
-    let mut diff = (a.len() != b.len()) as u8;
-    for i in 0..a.len().max(b.len()) {
-        diff |= a.get(i).copied().unwrap_or(0) ^ b.get(i).copied().unwrap_or(0);
-    }
-    diff == 0
 }
 
 #[cfg(test)]
@@ -213,5 +210,38 @@ mod tests {
         ));
         let e = Command::parse(r#"{"cmd":"latest","bogus":1}"#).unwrap_err();
         assert!(e.message.contains("bogus"), "{e}");
+    }
+
+    #[test]
+    fn a_key_given_twice_is_refused_whichever_comes_first() {
+        let auth = |line: &str| Command::parse_authorised(line, Some("s3cret"));
+        for line in [
+            r#"{"cmd":"status","token":"bad","token":"s3cret"}"#,
+            r#"{"cmd":"status","token":"s3cret","token":"bad"}"#,
+            r#"{"cmd":"status","token":"s3cret","token":"s3cret"}"#,
+            r#"{"cmd":"latest","cmd":"status","token":"s3cret"}"#,
+        ] {
+            let e = auth(line).unwrap_err();
+            assert_eq!(e.code, "bad_request", "{line}: {e}");
+            assert!(e.message.contains("duplicate key"), "{line}: {e}");
+        }
+        let e = Command::parse(r#"{"cmd":"set_params","params":{"threshold":1,"threshold":2}}"#)
+            .unwrap_err();
+        assert!(e.message.contains("`threshold`"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_command_is_echoed_shortened() {
+        let long = "x".repeat(65536);
+        let Ok(Command::Unknown(u)) = Command::parse(&format!(r#"{{"cmd":"{long}"}}"#)) else {
+            panic!("not an unknown command")
+        };
+        let message = u.error().message;
+        assert!(message.len() < 400, "{} bytes", message.len());
+        assert!(
+            message.contains(&format!("{}…", "x".repeat(64))),
+            "{message}"
+        );
+        assert!(message.contains("latest"), "{message}");
     }
 }

@@ -7,15 +7,18 @@
 //! relative to the frame, 1/64..=4), `"raw": true` (the frame without the
 //! drawing), `"crop": [x, y, w, h]` (a region, in frame pixels) and
 //! `"highlight": ID` (emphasise one object; `"highlight_track": N` by its
-//! `track_id`, the same fibre in every frame). Pictures come from the shared,
-//! rate-capped [`Pictures`](crate::pictures::Pictures): asking costs the
-//! analysis nothing.
+//! `track_id`, the same fibre in every frame; an id the frame does not have
+//! is `bad_request`, naming the ids it has). A picture holds at most as many
+//! pixels as the frame (`bad_request` beyond, naming the limit). Pictures
+//! come from the shared, rate-capped [`Pictures`](crate::pictures::Pictures):
+//! asking costs the analysis nothing; the connection is one client of its
+//! fair queue, and `busy` is the answer when too many pictures wait already.
 
 use base64::Engine as _;
 use serde_json::{Map, Value};
 
 use super::context::{option, unknown_option, Context};
-use crate::pictures::{PictureError, PictureRequest};
+use crate::pictures::{PictureClient, PictureError, PictureRequest};
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 
@@ -66,10 +69,12 @@ impl Snapshot {
         }
     }
 
-    /// Answers with the picture, or `bad_request` naming the option, or `no_result`.
+    /// Answers with the picture, or `bad_request` naming the option, or
+    /// `no_result`, or `busy`.
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let request = self.request();
-        let mut outcome = ctx.pictures.latest(&request).await;
+        let client = connection_client();
+        let mut outcome = ctx.pictures.latest(client, &request).await;
         if matches!(outcome, Err(PictureError::NoFrame)) {
             // Like `latest`: a service just started gets a moment for its first frame.
             if ctx
@@ -78,7 +83,7 @@ impl Snapshot {
                 .await
                 .is_some()
             {
-                outcome = ctx.pictures.latest(&request).await;
+                outcome = ctx.pictures.latest(client, &request).await;
             }
         }
         let line = match outcome {
@@ -108,12 +113,25 @@ impl Snapshot {
             Err(e @ PictureError::BadOption { .. }) => {
                 CmdError::bad_request(format!("snapshot: {e}")).to_line()
             }
+            Err(e @ PictureError::Busy(_)) => {
+                CmdError::new(ErrorCode::Busy, format!("snapshot: {e}")).to_line()
+            }
             Err(e @ PictureError::Render(_)) => {
                 CmdError::new(ErrorCode::Internal, e.to_string()).to_line()
             }
         };
         conn.write_line(&line).await
     }
+}
+
+/// This connection as a client of the pictures' queue. The server serves
+/// each connection in a task of its own, one request at a time, so the
+/// task's id names the connection for as long as it is open.
+fn connection_client() -> PictureClient {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    tokio::task::try_id().hash(&mut h);
+    PictureClient::Connection(h.finish())
 }
 
 #[cfg(test)]
