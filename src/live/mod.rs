@@ -2,7 +2,10 @@
 //! by the service itself (`[web]` in the configuration): the live overlay,
 //! the table of objects and the counters, updated by server-sent events.
 //!
-//! - [`web`]: the page's routes, its event streams and their limits.
+//! - [`web`]: the page's routes and its event streams.
+//! - [`connections`]: accepting connections, their cap and timeouts.
+//! - [`guard`]: the `Host` check and the token.
+//! - [`viewers`]: the viewer places, and taking a stalled stream's place.
 //!
 //! Like the server, it knows results, status and finished pictures through
 //! the [`Hub`](crate::hub::Hub), the server's
@@ -10,6 +13,9 @@
 //! [`Pictures`](crate::pictures::Pictures), never cameras or the analysis'
 //! internals.
 
+pub mod connections;
+pub mod guard;
+pub mod viewers;
 pub mod web;
 
 pub use web::{serve, WebSettings};

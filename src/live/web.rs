@@ -20,7 +20,7 @@ use std::future::Future;
 use std::sync::Arc;
 use std::time::{Duration, SystemTime};
 
-use axum::extract::{Query, State};
+use axum::extract::{Extension, Query, State};
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
@@ -28,12 +28,17 @@ use axum::routing::get;
 use axum::Router;
 use futures::Stream;
 use serde::Deserialize;
-use tokio::sync::{broadcast, watch, OwnedSemaphorePermit, Semaphore};
+use tokio::sync::{broadcast, watch};
+use tokio_util::sync::CancellationToken;
 
 use crate::hub::{unix_ms, Hub, Published};
 use crate::pictures::{PictureError, PictureRequest, Pictures};
 use crate::server::error::ErrorCode;
 use crate::server::response::Responses;
+
+use super::connections::{self, ConnectionLimits, PageConnection};
+use super::guard::{self, Guard};
+use super::viewers::{ViewerPlace, Viewers};
 
 const INDEX_HTML: &str = include_str!("assets/index.html");
 const APP_JS: &str = include_str!("assets/app.js");
@@ -44,10 +49,23 @@ const STYLE_CSS: &str = include_str!("assets/style.css");
 const STATUS_EVERY: Duration = Duration::from_secs(1);
 
 /// How the web page is served.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct WebSettings {
     /// Pages watching at once (each holds an event stream).
     pub max_viewers: usize,
+    /// Connections at once: a bound on the descriptors the page takes,
+    /// which the TCP server and the source need too.
+    pub max_connections: usize,
+    /// Time for a request's head (and for the next one on a kept-alive
+    /// connection): a connection that sends nothing holds no place for long.
+    pub header_timeout: Duration,
+    /// Time without a byte either way before a connection is closed: an
+    /// answer nobody reads holds no place for ever.
+    pub idle_timeout: Duration,
+    /// `[server] token`: when set, every route needs it.
+    pub token: Option<String>,
+    /// Names the page may be opened under besides its own address.
+    pub allowed_hosts: Vec<String>,
 }
 
 /// What every request handler may use.
@@ -57,11 +75,9 @@ struct WebState {
     responses: Arc<Responses>,
     /// Pictures of the latest frame.
     pictures: Arc<Pictures>,
-    /// One permit per open event stream: a limit on watchers, so a flood of
+    /// One place per open event stream: a limit on watchers, so a flood of
     /// pages cannot make the service serialise results for ever more streams.
-    viewers: Arc<Semaphore>,
-    /// Most viewers, for the refusal's message.
-    max_viewers: usize,
+    viewers: Arc<Viewers>,
     /// Turns true at shutdown: event streams end, so the server can stop.
     stopping: watch::Receiver<bool>,
 }
@@ -71,16 +87,16 @@ struct WebState {
 fn router(
     responses: Arc<Responses>,
     pictures: Arc<Pictures>,
-    settings: WebSettings,
+    settings: &WebSettings,
     stopping: watch::Receiver<bool>,
 ) -> Router {
     let state = WebState {
         responses,
         pictures,
-        viewers: Arc::new(Semaphore::new(settings.max_viewers.max(1))),
-        max_viewers: settings.max_viewers.max(1),
+        viewers: Viewers::new(settings.max_viewers),
         stopping,
     };
+    let guard = Arc::new(Guard::new(settings.token.clone(), &settings.allowed_hosts));
     Router::new()
         .route(
             "/",
@@ -98,6 +114,7 @@ fn router(
         .route("/snapshot.png", get(snapshot))
         .route("/latest.json", get(latest))
         .route("/status.json", get(status))
+        .layer(axum::middleware::from_fn_with_state(guard, guard::check))
         .with_state(state)
 }
 
@@ -110,19 +127,19 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
-    let app = router(responses, pictures, settings, stop_rx.clone());
-    let mut done = stop_rx;
+    let app = router(responses, pictures, &settings, stop_rx.clone());
     tokio::spawn(async move {
         shutdown.await;
         let _ = stop_tx.send(true);
         // Keep the sender until every stream has seen the change.
         stop_tx.closed().await;
     });
-    axum::serve(listener, app)
-        .with_graceful_shutdown(async move {
-            let _ = done.wait_for(|s| *s).await;
-        })
-        .await
+    let limits = ConnectionLimits {
+        max_connections: settings.max_connections,
+        header_timeout: settings.header_timeout,
+        idle_timeout: settings.idle_timeout,
+    };
+    connections::serve(listener, app, limits, stop_rx).await
 }
 
 fn asset(body: &'static str, content_type: &'static str) -> Response {
@@ -148,7 +165,8 @@ fn json_response(code: StatusCode, body: String) -> Response {
         .into_response()
 }
 
-fn error_json(code: StatusCode, error: ErrorCode, message: String) -> Response {
+/// An error answer in the TCP server's form.
+pub(super) fn error_json(code: StatusCode, error: ErrorCode, message: String) -> Response {
     let body = serde_json::json!({"ok": false, "error": {"code": error, "message": message}});
     json_response(code, body.to_string())
 }
@@ -174,7 +192,7 @@ fn status_doc(s: &WebState) -> serde_json::Value {
     doc["ok"] = true.into();
     doc["now_unix_ms"] = unix_ms(SystemTime::now()).into();
     doc["web"] = serde_json::json!({
-        "viewers": s.max_viewers - s.viewers.available_permits(),
+        "viewers": s.viewers.count(),
         "pictures_rendered": s.pictures.renders(),
         "pictures_from_cache": s.pictures.cache_hits(),
     });
@@ -209,8 +227,14 @@ fn parse_crop(text: &str) -> Result<[u32; 4], String> {
 
 async fn snapshot(
     State(s): State<WebState>,
+    extensions: axum::http::Extensions,
     query: Result<Query<SnapshotQuery>, axum::extract::rejection::QueryRejection>,
 ) -> Response {
+    // The viewer's address names it in the pictures' queue (unknown when
+    // served without connection info: then all viewers are one client).
+    let peer = extensions
+        .get::<axum::extract::ConnectInfo<std::net::SocketAddr>>()
+        .map_or(std::net::Ipv4Addr::UNSPECIFIED.into(), |c| c.0.ip());
     let q = match query {
         Ok(Query(q)) => q,
         Err(e) => {
@@ -232,7 +256,11 @@ async fn snapshot(
         highlight: q.highlight,
         highlight_track: q.highlight_track,
     };
-    match s.pictures.latest(&request).await {
+    match s
+        .pictures
+        .latest(crate::pictures::PictureClient::Peer(peer), &request)
+        .await
+    {
         Ok(p) => {
             let mut r = (
                 [
@@ -265,6 +293,16 @@ async fn snapshot(
             ErrorCode::BadRequest,
             e.to_string(),
         ),
+        Err(e @ PictureError::Busy(_)) => {
+            let mut r = error_json(
+                StatusCode::SERVICE_UNAVAILABLE,
+                ErrorCode::Busy,
+                e.to_string(),
+            );
+            r.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+            r
+        }
         Err(e) => error_json(
             StatusCode::INTERNAL_SERVER_ERROR,
             ErrorCode::Internal,
@@ -312,7 +350,7 @@ pub fn frame_event(hub: &Hub, p: &Published) -> serde_json::Value {
     })
 }
 
-/// One page's event stream: its permit, the results it has not seen, the clock.
+/// One page's event stream: its place, the results it has not seen, the clock.
 struct Viewer {
     state: WebState,
     results: broadcast::Receiver<Arc<Published>>,
@@ -322,23 +360,26 @@ struct Viewer {
     /// The last frame announced: a result published while the stream opened
     /// comes both as `first` and from `results`, and is announced once.
     last_seq: Option<u64>,
-    /// Held for the stream's life.
-    _permit: OwnedSemaphorePermit,
+    /// Held for the stream's life; told of every event taken.
+    place: ViewerPlace,
+    /// Cancelled when the place is given to another viewer.
+    close: CancellationToken,
 }
 
-async fn events(State(s): State<WebState>) -> Response {
-    let permit = match s.viewers.clone().try_acquire_owned() {
-        Ok(p) => p,
-        Err(_) => {
-            return error_json(
-                StatusCode::SERVICE_UNAVAILABLE,
-                ErrorCode::TooManyViewers,
-                format!(
-                    "the page already has its maximum of {} viewers",
-                    s.max_viewers
-                ),
-            )
-        }
+async fn events(
+    State(s): State<WebState>,
+    connection: Option<Extension<PageConnection>>,
+) -> Response {
+    let close = connection.map_or_else(CancellationToken::new, |c| c.close.clone());
+    let Some(place) = s.viewers.admit(close.clone()) else {
+        return error_json(
+            StatusCode::SERVICE_UNAVAILABLE,
+            ErrorCode::TooManyViewers,
+            format!(
+                "the page already has its maximum of {} viewers ([web] max_viewers), all reading",
+                s.viewers.max()
+            ),
+        );
     };
     let hub = s.responses.hub().clone();
     let viewer = Viewer {
@@ -347,7 +388,8 @@ async fn events(State(s): State<WebState>) -> Response {
         last_seq: None,
         tick: tokio::time::interval(STATUS_EVERY),
         state: s,
-        _permit: permit,
+        place,
+        close,
     };
     Sse::new(stream(viewer))
         .keep_alive(KeepAlive::new().interval(Duration::from_secs(15)))
@@ -356,6 +398,8 @@ async fn events(State(s): State<WebState>) -> Response {
 
 fn stream(viewer: Viewer) -> impl Stream<Item = Result<Event, Infallible>> {
     futures::stream::unfold(viewer, |mut v| async move {
+        // Asked for an event: the client reads (or its socket has room).
+        v.place.took();
         if let Some(p) = v.first.take() {
             v.last_seq = Some(p.seq);
             let ev = frame(&v.state, &p);
@@ -367,6 +411,7 @@ fn stream(viewer: Viewer) -> impl Stream<Item = Result<Event, Infallible>> {
         }
         let ev = tokio::select! {
             _ = stopping.changed() => return None,
+            _ = v.close.cancelled() => return None,
             _ = v.tick.tick() => Event::default().event("status").data(status_doc(&v.state).to_string()),
             r = v.results.recv() => match r {
                 Ok(p) if v.last_seq.is_some_and(|s| p.seq <= s) => Event::default().comment("seen"),

@@ -20,6 +20,9 @@ let again = false;
 // Objects are followed by their track id when the service tracks fibres
 // (the per-frame id changes from frame to frame), else by their id.
 let selected = null;    // key of the clicked object
+// The selected object was not in a frame (it left, or the tracker lost it):
+// {key, seq}; the picture is asked for without it until a newer frame.
+let absent = null;
 let hovered = null;     // key of the object under the pointer
 let lastStatus = null;  // previous status, for rates
 
@@ -35,6 +38,13 @@ function pts(p, digits) {
   return p ? p.map((q) => "(" + fmt(q[0], digits) + ", " + fmt(q[1], digits) + ")").join(" ") : "–";
 }
 
+// The object to highlight in the next picture: the selected one, unless it
+// was found absent from the newest frame.
+function wanted() {
+  if (absent !== null && (absent.key !== selected || latestSeq > absent.seq)) absent = null;
+  return absent === null ? selected : null;
+}
+
 async function fetchPicture() {
   if (latestSeq === null) return;
   if (loading) { again = true; return; }
@@ -43,10 +53,14 @@ async function fetchPicture() {
   let failed = false;
   try {
     const q = new URLSearchParams({ scale: scaleSelect.value, seq: String(latestSeq) });
-    if (selected !== null) {
-      q.set(selected[0] === "t" ? "highlight_track" : "highlight", selected.slice(1));
+    const highlight = wanted();
+    if (highlight !== null) {
+      q.set(highlight[0] === "t" ? "highlight_track" : "highlight", highlight.slice(1));
     }
     const r = await fetch("/snapshot.png?" + q.toString(), { cache: "no-store" });
+    // A fibre clicked a moment ago may have left the frame: the service says
+    // so (400); show the frame without it, and try again with a newer frame.
+    if (r.status === 400 && highlight !== null) { absent = { key: highlight, seq: latestSeq }; again = true; return; }
     if (!r.ok) { failed = true; return; }
     const seq = Number(r.headers.get("x-frame-seq"));
     const hl = r.headers.get("x-highlight");
@@ -54,8 +68,8 @@ async function fetchPicture() {
     const url = URL.createObjectURL(await r.blob());
     await new Promise((ok) => { view.onload = ok; view.onerror = ok; view.src = url; });
     if (shown && shown.url) URL.revokeObjectURL(shown.url);
-    const highlight = hlTrack !== null ? "t" + hlTrack : hl !== null ? "i" + hl : null;
-    shown = { seq, url, highlight };
+    const lit = hlTrack !== null ? "t" + hlTrack : hl !== null ? "i" + hl : null;
+    shown = { seq, url, highlight: lit };
     view.dataset.seq = String(seq);
     view.dataset.highlight = hl === null ? "" : hl;
     view.dataset.highlightTrack = hlTrack === null ? "" : hlTrack;
@@ -67,7 +81,7 @@ async function fetchPicture() {
   } finally {
     loading = false;
     if (failed) { setTimeout(fetchPicture, 500); return; }
-    const stale = shown === null || latestSeq > shown.seq || (shown.highlight !== selected);
+    const stale = shown === null || latestSeq > shown.seq || (shown.highlight !== wanted());
     if (again || stale) setTimeout(fetchPicture, 0);
   }
 }
