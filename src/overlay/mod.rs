@@ -9,12 +9,13 @@
 //! from a crate: they need thick lines and a text face without font files,
 //! which the usual drawing crates do not offer, and they are a few lines each.
 //!
-//! This file holds the entry points ([`draw`], [`OverlayStyle`], [`label`])
-//! and the colours; the drawing is split by topic: `canvas` is the picture
-//! being drawn on (the background image at the picture's scale, lines,
-//! discs, rectangles), `font` the bitmap face and the drawing of text, and
-//! `result` the drawing of an analysis' result on the canvas: ring, axes,
-//! skeletons, grasp points, labels and legend.
+//! This file holds the entry points ([`draw`], [`draw_window`] for a part
+//! of the picture, [`PictureWindow`], [`OverlayStyle`], [`label`]) and the
+//! colours; the drawing is split by topic: `canvas` is the picture (or the
+//! window of it) being drawn on (the background image at the picture's
+//! scale, lines, discs, rectangles), `font` the bitmap face and the drawing
+//! of text, and `result` the drawing of an analysis' result on the canvas:
+//! ring, axes, skeletons, grasp points, labels and legend.
 
 use image::{GrayImage, Rgb, RgbImage};
 
@@ -78,6 +79,101 @@ pub const HIGHLIGHT_COLOUR: Rgb<u8> = Rgb([255, 255, 255]);
 /// Outline of the grasp marks and background of text, for contrast.
 const SHADOW: Rgb<u8> = Rgb([0, 0, 0]);
 
+/// A rectangle of a picture, in the picture's pixels: the part of it drawn.
+///
+/// [`PictureWindow::of_crop`] defines the window of a crop of the image once, for
+/// whoever draws it and whoever checks it: the crop's corners scaled and
+/// rounded, kept within the picture, at least one pixel each way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PictureWindow {
+    /// Left edge (px from the picture's left).
+    pub x: u32,
+    /// Top edge (px from the picture's top).
+    pub y: u32,
+    /// Width (px), at least 1.
+    pub width: u32,
+    /// Height (px), at least 1.
+    pub height: u32,
+}
+
+impl PictureWindow {
+    /// The whole picture of an image of `image` (width, height) at `scale`.
+    pub fn whole(image: (u32, u32), scale: f64) -> PictureWindow {
+        let (width, height) = picture_size(image, scale);
+        PictureWindow {
+            x: 0,
+            y: 0,
+            width,
+            height,
+        }
+    }
+
+    /// The picture's pixels of the image's region `crop` `[x, y, w, h]` (in
+    /// image pixels; the whole image when `None`), at `scale`.
+    ///
+    /// ```
+    /// use fibregrasp::overlay::PictureWindow;
+    /// let w = PictureWindow::of_crop((400, 300), 0.5, Some([101, 50, 3, 1]));
+    /// assert_eq!((w.x, w.y, w.width, w.height), (51, 25, 1, 1));
+    /// assert_eq!(PictureWindow::of_crop((400, 300), 4.0, None), PictureWindow::whole((400, 300), 4.0));
+    /// ```
+    pub fn of_crop(image: (u32, u32), scale: f64, crop: Option<[u32; 4]>) -> PictureWindow {
+        let scale = clamp_scale(scale);
+        let whole = PictureWindow::whole(image, scale);
+        let Some([cx, cy, cw, ch]) = crop else {
+            return whole;
+        };
+        let to_pic = |v: u32| (f64::from(v) * scale).round() as u32;
+        let x = to_pic(cx).min(whole.width - 1);
+        let y = to_pic(cy).min(whole.height - 1);
+        let right = to_pic(cx.saturating_add(cw)).min(whole.width);
+        let bottom = to_pic(cy.saturating_add(ch)).min(whole.height);
+        PictureWindow {
+            x,
+            y,
+            width: right.saturating_sub(x).max(1),
+            height: bottom.saturating_sub(y).max(1),
+        }
+    }
+
+    /// Pixels in the window.
+    pub fn pixels(&self) -> u64 {
+        u64::from(self.width) * u64::from(self.height)
+    }
+
+    /// This window, cut to a picture of `size`; at least one pixel.
+    fn within(self, size: (u32, u32)) -> PictureWindow {
+        let x = self.x.min(size.0 - 1);
+        let y = self.y.min(size.1 - 1);
+        PictureWindow {
+            x,
+            y,
+            width: self.width.min(size.0 - x).max(1),
+            height: self.height.min(size.1 - y).max(1),
+        }
+    }
+}
+
+/// The scale as the overlay draws it: within `1/64..=4`, 1 when not a number.
+fn clamp_scale(scale: f64) -> f64 {
+    if scale.is_finite() {
+        scale.clamp(1.0 / 64.0, 4.0)
+    } else {
+        1.0
+    }
+}
+
+/// The size of the picture of an image of `image` (width, height) at
+/// `scale` (clamped as [`draw`] clamps it): each side scaled and rounded, at
+/// least one pixel.
+pub fn picture_size(image: (u32, u32), scale: f64) -> (u32, u32) {
+    let scale = clamp_scale(scale);
+    (
+        canvas::scaled_len(image.0, scale),
+        canvas::scaled_len(image.1, scale),
+    )
+}
+
 /// Draws `result` over `image` (which it describes) and returns the picture,
 /// `style.scale` times the image's size.
 ///
@@ -94,16 +190,42 @@ const SHADOW: Rgb<u8> = Rgb([0, 0, 0]);
 /// assert_eq!(picture[(10, 10)].0, [90, 90, 90]);
 /// ```
 pub fn draw(image: &GrayImage, result: &AnalysisResult, style: &OverlayStyle) -> RgbImage {
-    let scale = if style.scale.is_finite() {
-        style.scale.clamp(1.0 / 64.0, 4.0)
-    } else {
-        1.0
-    };
-    let (w, h) = (
-        canvas::scaled_len(image.width(), scale),
-        canvas::scaled_len(image.height(), scale),
-    );
-    let mut pic = Canvas::new(canvas::background(image, w, h), scale);
+    draw_window(
+        image,
+        result,
+        style,
+        PictureWindow::whole(image.dimensions(), style.scale),
+    )
+}
+
+/// Draws only `window` of the picture [`draw`] would make: the same pixels
+/// as the whole picture cropped to the window (cut to the picture if it
+/// reaches outside), for work and memory in proportion to the window, not
+/// to the picture. Line widths and text sizes follow from the whole
+/// picture's size, as in [`draw`].
+///
+/// ```
+/// use fibregrasp::overlay::{draw, draw_window, OverlayStyle, PictureWindow};
+/// # let result = fibregrasp::analysis::analyze(&image::GrayImage::new(8, 8), &Default::default());
+/// let img = image::GrayImage::from_pixel(40, 30, image::Luma([90]));
+/// let big = OverlayStyle { scale: 4.0, ..Default::default() };
+/// let window = PictureWindow::of_crop(img.dimensions(), big.scale, Some([10, 10, 1, 1]));
+/// let tiny = draw_window(&img, &result, &big, window);
+/// assert_eq!(tiny.dimensions(), (4, 4));
+/// let whole = draw(&img, &result, &big);
+/// assert_eq!(tiny, image::imageops::crop_imm(&whole, 40, 40, 4, 4).to_image());
+/// ```
+pub fn draw_window(
+    image: &GrayImage,
+    result: &AnalysisResult,
+    style: &OverlayStyle,
+    window: PictureWindow,
+) -> RgbImage {
+    let scale = clamp_scale(style.scale);
+    let full = picture_size(image.dimensions(), scale);
+    let window = window.within(full);
+    let background = canvas::background(image, full.0, full.1, window);
+    let mut pic = Canvas::new(background, window, full, scale);
     result::draw_ring(&mut pic, result);
     // Axes under the skeletons (for a straight fibre they coincide), marks on top.
     result::draw_axes(&mut pic, result);

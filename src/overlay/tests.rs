@@ -269,3 +269,52 @@ fn results_that_do_not_fit_the_image_are_clipped() {
     };
     assert_eq!(draw(&tiny, &result, &min).dimensions(), (1, 1));
 }
+
+/// The scene with track ids, so that highlighting by track is drawn too.
+fn tracked_scene() -> (GrayImage, AnalysisResult) {
+    let (_, mut result) = scene();
+    for (k, o) in result.objects.iter_mut().enumerate() {
+        o.track_id = Some(40 + k as u64);
+    }
+    // A textured background, so that a shifted window would show.
+    let img = GrayImage::from_fn(400, 300, |x, y| {
+        image::Luma([((x * 7 + y * 13) % 251) as u8])
+    });
+    (img, result)
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// A window of the picture is the whole picture cropped, pixel for
+    /// pixel, at any scale and crop: what the pictures' crops rely on.
+    #[test]
+    fn a_window_is_the_whole_picture_cropped(
+        scale_64ths in 1u32..=256,
+        x in 0u32..400,
+        y in 0u32..300,
+        w in 1u32..=400,
+        h in 1u32..=300,
+        highlight in proptest::option::of(0u32..4),
+        by_track in proptest::bool::ANY,
+    ) {
+        let (img, result) = tracked_scene();
+        let crop = [x, y, w.min(400 - x), h.min(300 - y)];
+        let style = OverlayStyle {
+            scale: f64::from(scale_64ths) / 64.0,
+            highlight: highlight.filter(|_| !by_track),
+            highlight_track: highlight.filter(|_| by_track).map(|h| 40 + u64::from(h)),
+            ..OverlayStyle::default()
+        };
+        let window = PictureWindow::of_crop(img.dimensions(), style.scale, Some(crop));
+        let whole = draw(&img, &result, &style);
+        proptest::prop_assert!(window.x + window.width <= whole.width());
+        proptest::prop_assert!(window.y + window.height <= whole.height());
+        let expected = image::imageops::crop_imm(
+            &whole, window.x, window.y, window.width, window.height,
+        )
+        .to_image();
+        let part = draw_window(&img, &result, &style, window);
+        proptest::prop_assert!(part == expected, "{:?} of {:?} at {}", window, whole.dimensions(), style.scale);
+    }
+}
