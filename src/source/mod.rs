@@ -36,6 +36,10 @@ pub enum SourceState {
     Running,
     /// Lost the camera; retrying.
     Reconnecting(String),
+    /// Open, but no good frame for the source's watchdog (e.g. every replay
+    /// file deleted or unreadable): an error state, results are not fresh.
+    /// The message says why; a good frame makes the source `Running` again.
+    Stalled(String),
     /// Finished (a replay that ran once) or shut down.
     Stopped,
     /// Cannot go on (until reconfigured); the message says why.

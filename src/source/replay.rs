@@ -1,8 +1,18 @@
 //! The replay camera: image files played back at a frame rate, once or
 //! looping. It is the fake camera of the tests and of bench rehearsals.
+//!
+//! Every file is opened without blocking and checked to be a regular file
+//! before it is read, so a FIFO, a device or a directory put in a frame's
+//! place is skipped by name instead of holding the acquisition for good.
+//! A replay that delivers no good frame for its watchdog (`watchdog_ms`:
+//! every file deleted, unreadable or broken) reports itself
+//! [`Stalled`](SourceState::Stalled) with the reason, until a good frame
+//! comes again.
 
+use std::fs::{File, OpenOptions};
+use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, SystemTime};
+use std::time::{Duration, Instant, SystemTime};
 
 use image::GrayImage;
 
@@ -12,6 +22,9 @@ use crate::imageio::ImageLimits;
 
 /// File extensions taken from a directory (others, e.g. a README, are ignored).
 const IMAGE_EXTENSIONS: &[&str] = &["png", "tif", "tiff", "bmp", "pgm", "pnm", "jpg", "jpeg"];
+
+/// The watchdog unless set otherwise: `[source.replay] watchdog_ms`'s default.
+pub const DEFAULT_WATCHDOG: Duration = Duration::from_millis(3000);
 
 /// Plays image files as frames.
 pub struct ReplaySource {
@@ -30,6 +43,19 @@ pub struct ReplaySource {
     next_seq: u64,
     /// Set once a `once` replay has played every file.
     finished: bool,
+    /// No good frame for this long is a stall (`None`: never); at least two
+    /// frame intervals, so a slow replay is not called stalled between frames.
+    watchdog: Option<Duration>,
+    /// When the last good frame was delivered (or the replay started).
+    last_good: Instant,
+    /// Files skipped since the last good frame.
+    skipped_in_a_row: u64,
+    /// The last skipped file and why, for `status` and the stall's reason.
+    last_skipped: Option<String>,
+    /// Why the replay is stalled, set when the watchdog runs out and kept
+    /// unchanged until a good frame comes (so the state does not change
+    /// with every file skipped).
+    stalled: Option<String>,
 }
 
 impl ReplaySource {
@@ -51,15 +77,44 @@ impl ReplaySource {
                 "replay fps must be positive, got {fps}"
             )));
         }
+        let interval = Duration::from_secs_f64(1.0 / fps);
         Ok(ReplaySource {
             files,
-            pacer: Pacer::new(Duration::from_secs_f64(1.0 / fps)),
+            pacer: Pacer::new(interval),
             once,
             limits,
             next_index: 0,
             next_seq: 0,
             finished: false,
+            watchdog: Some(DEFAULT_WATCHDOG.max(interval * 2)),
+            last_good: Instant::now(),
+            skipped_in_a_row: 0,
+            last_skipped: None,
+            stalled: None,
         })
+    }
+
+    /// Calls the replay stalled after `watchdog` without a good frame (at
+    /// least two frame intervals); `None` never does.
+    pub fn with_watchdog(mut self, watchdog: Option<Duration>) -> Self {
+        self.watchdog = watchdog.map(|w| w.max(self.pacer.interval() * 2));
+        self
+    }
+
+    /// Enters the stall when the watchdog has run out, with the reason.
+    fn check_watchdog(&mut self) {
+        let Some(limit) = self.watchdog else { return };
+        if self.stalled.is_some() || self.last_good.elapsed() < limit {
+            return;
+        }
+        let mut why = format!("no good frame for {} ms (watchdog_ms)", limit.as_millis());
+        if let Some(last) = &self.last_skipped {
+            why.push_str(&format!(
+                ": {} files in a row could not be used, the last one {last}",
+                self.skipped_in_a_row
+            ));
+        }
+        self.stalled = Some(why);
     }
 
     /// A replay of the image files of `dir`, in name order.
@@ -98,10 +153,52 @@ impl ReplaySource {
     }
 }
 
+/// What a file that is not a regular one is, for the message skipping it.
+fn not_regular(kind: std::fs::FileType) -> &'static str {
+    if kind.is_dir() {
+        "a directory"
+    } else if kind.is_fifo() {
+        "a FIFO"
+    } else if kind.is_socket() {
+        "a socket"
+    } else if kind.is_char_device() || kind.is_block_device() {
+        "a device"
+    } else {
+        "not a file"
+    }
+}
+
+/// Opens `path` without blocking (a FIFO without a writer would block an
+/// ordinary open for good) and checks, on the opened handle, that it is a
+/// regular file: what is checked is what is read, even if the name was
+/// replaced after the directory was listed.
+fn open_regular(path: &Path) -> Result<File, SourceError> {
+    let err = |reason: String| SourceError::File {
+        path: path.display().to_string(),
+        reason,
+    };
+    let file = OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
+        .open(path)
+        .map_err(|e| err(e.to_string()))?;
+    let kind = file.metadata().map_err(|e| err(e.to_string()))?.file_type();
+    if !kind.is_file() {
+        return Err(err(format!(
+            "not a regular file ({}): skipped",
+            not_regular(kind)
+        )));
+    }
+    // Reading a regular file never blocks; the flag changes nothing there.
+    Ok(file)
+}
+
 /// Reads one file into 8-bit grey within the limits.
 fn load(path: &Path, limits: &ImageLimits) -> Result<GrayImage, SourceError> {
-    crate::imageio::read_gray(path, limits).map_err(|e| SourceError::File {
-        path: path.display().to_string(),
+    let file = open_regular(path)?;
+    let origin = path.display().to_string();
+    crate::imageio::read_gray_file(file, &origin, limits).map_err(|e| SourceError::File {
+        path: origin.clone(),
         reason: e.kind.to_string(),
     })
 }
@@ -121,6 +218,7 @@ impl FrameSource for ReplaySource {
             return Next::Finished;
         }
         if !self.pacer.wait() {
+            self.check_watchdog();
             return Next::Waiting;
         }
         let path = self.files[self.next_index].clone();
@@ -132,25 +230,42 @@ impl FrameSource for ReplaySource {
         let seq = self.next_seq;
         self.next_seq += 1;
         match load(&path, &self.limits) {
-            Ok(image) => Next::Frame(Frame {
-                seq,
-                captured: SystemTime::now(),
-                image,
-            }),
-            Err(e) => Next::Skipped(e),
+            Ok(image) => {
+                self.last_good = Instant::now();
+                self.skipped_in_a_row = 0;
+                self.stalled = None;
+                Next::Frame(Frame {
+                    seq,
+                    captured: SystemTime::now(),
+                    image,
+                })
+            }
+            Err(e) => {
+                self.skipped_in_a_row += 1;
+                self.last_skipped = Some(e.to_string());
+                self.check_watchdog();
+                Next::Skipped(e)
+            }
         }
     }
 
     fn state(&self) -> SourceState {
         if self.finished {
             SourceState::Stopped
+        } else if let Some(why) = &self.stalled {
+            SourceState::Stalled(why.clone())
         } else {
             SourceState::Running
         }
     }
 
     fn stats(&self) -> serde_json::Value {
-        serde_json::json!({ "files": self.files.len(), "next_file": self.next_index })
+        serde_json::json!({
+            "files": self.files.len(),
+            "next_file": self.next_index,
+            "skipped_in_a_row": self.skipped_in_a_row,
+            "last_skipped": self.last_skipped,
+        })
     }
 }
 
@@ -295,6 +410,80 @@ mod tests {
             "{:?}",
             start.elapsed()
         );
+    }
+
+    #[test]
+    fn a_fifo_in_a_frame_s_place_is_skipped_by_name_without_blocking() {
+        let dir = tempfile::tempdir().unwrap();
+        write_png(dir.path(), "a.png", 1);
+        let swapped = write_png(dir.path(), "b.png", 2);
+        write_png(dir.path(), "c.png", 3);
+        let mut s =
+            ReplaySource::from_dir(dir.path(), 1000.0, true, ImageLimits::default()).unwrap();
+        // Listed as a file; a FIFO (with no writer) by the time it is played.
+        std::fs::remove_file(&swapped).unwrap();
+        let c = std::ffi::CString::new(swapped.as_os_str().as_encoded_bytes()).unwrap();
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+        let start = Instant::now();
+        assert!(matches!(s.next(), Next::Frame(f) if f.seq == 0));
+        match s.next() {
+            Next::Skipped(e) => {
+                let msg = e.to_string();
+                assert!(msg.contains("b.png") && msg.contains("FIFO"), "{msg}");
+            }
+            other => panic!("expected a skip, got {other:?}"),
+        }
+        assert!(matches!(s.next(), Next::Frame(f) if f.seq == 2));
+        assert!(
+            start.elapsed() < Duration::from_secs(2),
+            "{:?}",
+            start.elapsed()
+        );
+        assert!(s.stats()["last_skipped"]
+            .as_str()
+            .unwrap()
+            .contains("b.png"));
+    }
+
+    #[test]
+    fn no_good_frame_for_the_watchdog_is_a_stall_until_one_comes() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = write_png(dir.path(), "a.png", 1);
+        let mut s = ReplaySource::from_files(vec![a.clone()], 100.0, false, ImageLimits::default())
+            .unwrap()
+            .with_watchdog(Some(Duration::from_millis(200)));
+        assert!(matches!(s.next(), Next::Frame(_)));
+        std::fs::remove_file(&a).unwrap();
+        let start = Instant::now();
+        while s.state() == SourceState::Running {
+            assert!(matches!(s.next(), Next::Skipped(_)));
+            assert!(start.elapsed() < Duration::from_secs(5), "never stalled");
+        }
+        assert!(start.elapsed() >= Duration::from_millis(150));
+        let SourceState::Stalled(why) = s.state() else {
+            panic!("{:?}", s.state());
+        };
+        assert!(
+            why.contains("watchdog_ms") && why.contains("a.png"),
+            "{why}"
+        );
+        // The reason stays as it was while the files keep failing.
+        s.next();
+        assert_eq!(s.state(), SourceState::Stalled(why));
+        write_png(dir.path(), "a.png", 1);
+        assert!(matches!(s.next(), Next::Frame(_)));
+        assert_eq!(s.state(), SourceState::Running);
+    }
+
+    #[test]
+    fn a_slow_replay_is_not_stalled_between_its_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = write_png(dir.path(), "a.png", 1);
+        let s = ReplaySource::from_files(vec![a], 0.25, false, ImageLimits::default())
+            .unwrap()
+            .with_watchdog(Some(Duration::from_millis(1000)));
+        // Four seconds between frames: the watchdog is two of them.
+        assert_eq!(s.watchdog, Some(Duration::from_secs(8)));
     }
 
     #[test]

@@ -38,6 +38,7 @@ mod geom;
 pub mod layout;
 mod noise;
 mod raster;
+pub(crate) use raster::{backdrop, overlap, Backdrop};
 pub mod truth;
 
 pub use layout::{generate, FibreKind, FibreShape, Layout, Role, Speck};

@@ -218,6 +218,53 @@ fn blur(src: &[f32], w: usize, h: usize, sigma: f64) -> Vec<f32> {
     dst
 }
 
+/// What does not move in a sequence of frames of one layout: the light and
+/// the blurred ring, as noise-free planes (one value a pixel, row by row), so
+/// a simulated camera can draw only its fibres per frame.
+#[derive(Debug, Clone)]
+pub(crate) struct Backdrop {
+    /// Relative illumination (vignetting), the gain of every signal.
+    pub light: Vec<f32>,
+    /// Mean grey level without fibres or trash: `light × (background + ring)`.
+    pub base: Vec<f32>,
+    /// The ring's signal after the blur, for combining a fibre with it.
+    pub ring: Vec<f32>,
+}
+
+/// The [`Backdrop`] of `layout` (its ring and light; fibres and specks are
+/// left out), blurred like [`rasterize`] blurs.
+pub(crate) fn backdrop(layout: &Layout, blur_sigma: f64) -> Backdrop {
+    let (w, h) = (layout.width as usize, layout.height as usize);
+    let mut sig = vec![0f32; w * h];
+    draw_ring(layout, &mut sig);
+    let ring = blur(&sig, w, h, blur_sigma);
+    let bg = layout.background;
+    let seed = layout.texture_seed ^ 0xB6;
+    let mut light = vec![0f32; w * h];
+    let mut base = vec![0f32; w * h];
+    light
+        .par_chunks_mut(w)
+        .zip(base.par_chunks_mut(w))
+        .enumerate()
+        .for_each(|(y, (l_row, b_row))| {
+            for (x, (l, b)) in l_row.iter_mut().zip(b_row.iter_mut()).enumerate() {
+                let p = [x as f64, y as f64];
+                let illum = illumination(layout, p);
+                let level = bg.level + bg.unevenness * value_noise(seed, p[0], p[1], 350.0);
+                *l = illum as f32;
+                *b = (illum * (level + ring[y * w + x] as f64)) as f32;
+            }
+        });
+    Backdrop { light, base, ring }
+}
+
+/// Signal where two things overlap (see `combine`), for renderers that draw
+/// onto a [`Backdrop`].
+#[inline]
+pub(crate) fn overlap(s: f32, c: f32) -> f32 {
+    combine(s, c)
+}
+
 /// Light, background, noise, quantisation, polarity. Each row draws its
 /// noise from its own ChaCha stream, so rows can run in parallel and the
 /// bytes still depend only on the seed.

@@ -1,0 +1,237 @@
+//! The simulated camera: synthetic frames made on the fly, at a frame rate,
+//! so `serve` runs a complete demo with no camera and no files.
+//!
+//! Two modes (`[source.sim] mode`):
+//! - `drift` (the default): one persistent scene that drifts slowly, now and
+//!   then turns with the rotary table, and whose fibres come and go
+//!   ([`drift`]), drawn cheaply ([`paint`]: the ring and light once, per
+//!   frame only the fibres and a shifted noise field), so that track ids,
+//!   `stable_frames` and `stage_move` can be tried as on the bench;
+//! - `scenes`: an unrelated scene per frame from the project's generator
+//!   ([`synth::render`], the same the evaluation uses); it costs a full
+//!   render per frame, and no track survives two frames.
+
+use std::time::{Duration, Instant, SystemTime};
+
+use super::pace::Pacer;
+use super::{Frame, FrameSource, Next, SourceState};
+use crate::config::{SimConfig, SimMode};
+use crate::synth;
+
+mod drift;
+mod paint;
+
+use drift::DriftScene;
+
+/// Weight of the newest frame in the mean render time.
+const RENDER_MEAN_WEIGHT: f64 = 0.1;
+
+/// Makes frames of the configured mode at the configured rate.
+pub struct SimSource {
+    /// Mode, seed, rates and the scenes' spec.
+    cfg: SimConfig,
+    /// When each frame is due (a schedule, so rendering time does not slow
+    /// the rate while it is shorter than a frame's interval).
+    pacer: Pacer,
+    /// Sequence number of the next frame.
+    next_seq: u64,
+    /// The drifting scene, made on the first frame (on the acquisition
+    /// thread, so that building the service stays quick).
+    scene: Option<DriftScene>,
+    /// Mean time to make a frame (ms), for `status`: when it nears the
+    /// frame interval, the rate cannot be held.
+    render_ms: Option<f64>,
+}
+
+impl SimSource {
+    /// A simulated camera of `cfg` (validated: `fps` positive).
+    pub fn new(cfg: SimConfig) -> Self {
+        SimSource {
+            pacer: Pacer::new(Duration::from_secs_f64(1.0 / cfg.fps.max(1e-3))),
+            cfg,
+            next_seq: 0,
+            scene: None,
+            render_ms: None,
+        }
+    }
+
+    /// The configured frame rate.
+    fn fps(&self) -> f64 {
+        self.cfg.fps
+    }
+
+    fn render(&mut self, seq: u64) -> image::GrayImage {
+        match self.cfg.mode {
+            SimMode::Scenes => synth::render(&self.cfg.spec, self.cfg.seed.wrapping_add(seq)).image,
+            SimMode::Drift => {
+                let cfg = &self.cfg;
+                self.scene
+                    .get_or_insert_with(|| DriftScene::new(cfg))
+                    .next_image()
+            }
+        }
+    }
+}
+
+impl FrameSource for SimSource {
+    fn describe(&self) -> String {
+        let s = &self.cfg.spec;
+        let what = match self.cfg.mode {
+            SimMode::Drift => format!(
+                "one drifting scene of {}-{} fibres",
+                s.fibres_min, s.fibres_max
+            ),
+            SimMode::Scenes => format!(
+                "a new scene of {}-{} fibres per frame",
+                s.fibres_min, s.fibres_max
+            ),
+        };
+        format!(
+            "simulated camera, {}x{} px, {what}, {:.3} fps, seed {}",
+            s.width,
+            s.height,
+            self.fps(),
+            self.cfg.seed
+        )
+    }
+
+    fn next(&mut self) -> Next {
+        if !self.pacer.wait() {
+            return Next::Waiting;
+        }
+        let seq = self.next_seq;
+        self.next_seq += 1;
+        let started = Instant::now();
+        let image = self.render(seq);
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        // The first drift frame also builds the scene: not a frame's cost.
+        if seq > 0 || self.cfg.mode == SimMode::Scenes {
+            self.render_ms = Some(match self.render_ms {
+                Some(m) => m + RENDER_MEAN_WEIGHT * (ms - m),
+                None => ms,
+            });
+        }
+        Next::Frame(Frame {
+            seq,
+            captured: SystemTime::now(),
+            image,
+        })
+    }
+
+    fn state(&self) -> SourceState {
+        SourceState::Running
+    }
+
+    /// The mode, the configured rate (`fps`; the rate achieved is the hub's
+    /// `frames.fps_measured`), the mean time to make a frame, and for a
+    /// drifting scene what it did.
+    fn stats(&self) -> serde_json::Value {
+        let mode = match self.cfg.mode {
+            SimMode::Drift => "drift",
+            SimMode::Scenes => "scenes",
+        };
+        let mut v = serde_json::json!({
+            "mode": mode,
+            "fps": self.fps(),
+            "render_ms": self.render_ms,
+        });
+        if let Some(scene) = &self.scene {
+            let e = scene.events();
+            v["fibres"] = scene.long_fibres().into();
+            v["drift_px"] = serde_json::json!(scene.offset());
+            v["turns"] = e.turns.into();
+            v["last_turn_deg"] = e.last_turn_deg.into();
+            v["arrived"] = e.arrived.into();
+            v["left"] = e.left.into();
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::SceneSpec;
+
+    fn small(mode: SimMode, fps: f64) -> SimConfig {
+        SimConfig {
+            mode,
+            seed: 5,
+            fps,
+            spec: SceneSpec {
+                width: 200,
+                height: 160,
+                ring: false,
+                fibres_min: 2,
+                fibres_max: 2,
+                ..SceneSpec::default()
+            },
+            ..SimConfig::default()
+        }
+    }
+
+    fn frame(s: &mut SimSource) -> Frame {
+        match s.next() {
+            Next::Frame(f) => f,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn scenes_mode_gives_the_generators_scenes_numbered_from_zero() {
+        let cfg = small(SimMode::Scenes, 1000.0);
+        let mut s = SimSource::new(cfg.clone());
+        for want in 0..3 {
+            let f = frame(&mut s);
+            assert_eq!(f.seq, want);
+            assert_eq!(f.image, synth::render(&cfg.spec, 5 + want).image);
+        }
+        assert_eq!(s.stats()["mode"], "scenes");
+    }
+
+    #[test]
+    fn drift_mode_is_the_default_and_its_frames_change_little() {
+        assert_eq!(SimConfig::default().mode, SimMode::Drift);
+        let mut s = SimSource::new(small(SimMode::Drift, 1000.0));
+        let (a, b) = (frame(&mut s), frame(&mut s));
+        assert_eq!((a.seq, b.seq), (0, 1));
+        // The same scene drawn again with new noise: close, not equal.
+        let diff: f64 = a
+            .image
+            .pixels()
+            .zip(b.image.pixels())
+            .map(|(p, q)| (p[0] as f64 - q[0] as f64).abs())
+            .sum::<f64>()
+            / (200.0 * 160.0);
+        assert!(diff > 0.0 && diff < 5.0, "{diff}");
+        let st = s.stats();
+        assert_eq!(st["mode"], "drift");
+        assert!(st["fibres"].as_u64().is_some_and(|n| n >= 1), "{st}");
+        assert_eq!(st["fps"], 1000.0);
+        assert!(s.describe().contains("drifting"), "{}", s.describe());
+    }
+
+    #[test]
+    fn cheap_frames_come_at_the_configured_rate() {
+        // 64x64 px frames cost microseconds: the schedule alone sets the rate.
+        let mut cfg = small(SimMode::Drift, 40.0);
+        cfg.spec.width = 64;
+        cfg.spec.height = 64;
+        cfg.spec.fibres_min = 0;
+        cfg.spec.fibres_max = 0;
+        let mut s = SimSource::new(cfg);
+        // The first frame builds the scene and the second comes at once
+        // (a late schedule restarts): the steady rate is measured after them.
+        frame(&mut s);
+        frame(&mut s);
+        let start = Instant::now();
+        let n = 12;
+        for _ in 0..n {
+            frame(&mut s);
+        }
+        let rate = n as f64 / start.elapsed().as_secs_f64();
+        // Never faster than configured; slower only by the sleeps' slack.
+        assert!(rate <= 40.0 * 1.02, "{rate} fps");
+        assert!(rate > 20.0, "{rate} fps");
+    }
+}
