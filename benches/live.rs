@@ -80,7 +80,7 @@ fn http_get(addr: SocketAddr, path: &str) -> Option<(u64, usize)> {
     let mut s = TcpStream::connect(addr).ok()?;
     write!(
         s,
-        "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
     )
     .ok()?;
     let mut raw = Vec::new();
@@ -106,7 +106,7 @@ fn viewer(addr: SocketAddr, stop: Arc<AtomicBool>, pictures: Arc<AtomicU64>) {
             let mut s = TcpStream::connect(addr).unwrap();
             s.set_read_timeout(Some(Duration::from_millis(500)))
                 .unwrap();
-            write!(s, "GET /events HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+            write!(s, "GET /events HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
             let mut r = BufReader::new(s);
             let mut line = String::new();
             while !s2.load(Ordering::Relaxed) {

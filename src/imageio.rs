@@ -124,7 +124,17 @@ impl ImageError {
 pub fn read_gray(path: &Path, limits: &ImageLimits) -> Result<GrayImage, ImageError> {
     let origin = path.display().to_string();
     let file = File::open(path).map_err(|e| ImageError::new(&origin, ImageErrorKind::Io(e)))?;
-    decode_reader(BufReader::new(file), &origin, limits)
+    read_gray_file(file, &origin, limits)
+}
+
+/// Reads an image from a file already open (e.g. one its opener checked to
+/// be a regular file); `origin` names it in errors. As [`read_gray`].
+pub fn read_gray_file(
+    file: File,
+    origin: &str,
+    limits: &ImageLimits,
+) -> Result<GrayImage, ImageError> {
+    decode_reader(BufReader::new(file), origin, limits)
 }
 
 /// Decodes an image held in memory into 8-bit grey; errors name it "image data".

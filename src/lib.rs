@@ -26,14 +26,16 @@
 //!   [`server`] (the TCP/JSON protocol and its wire format), [`live`] (the
 //!   web page), [`pictures`] (overlays of the latest frame, shared by
 //!   `snapshot` and the page), [`calibration`] (pixels → stage), [`notify`]
-//!   (systemd), [`service`] (the wiring).
+//!   (systemd), [`fd_budget`] (the descriptor limit shared by the
+//!   connections), [`service`] (the wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth) and [`eval`]
 //!   (the paper's figures against it).
 //! - Shared helpers, each once: [`geom`] (distances in the plane),
 //!   [`stats`] (quantiles), [`validate`] (checks of configuration values
-//!   and the errors naming their keys).
+//!   and the errors naming their keys), [`secret`] (comparing tokens in
+//!   constant time).
 //!
 //! Dependencies point one way: the analysis imports none of the service;
 //! sources know no analysis; the server and the page know results, status
@@ -46,6 +48,7 @@ pub mod calibration;
 pub mod config;
 pub mod contract;
 pub mod eval;
+pub mod fd_budget;
 pub mod geom;
 pub mod hub;
 pub mod imageio;
@@ -55,6 +58,7 @@ pub mod overlay;
 pub mod params;
 pub mod pictures;
 pub mod pipeline;
+pub mod secret;
 pub mod server;
 pub mod service;
 pub mod source;

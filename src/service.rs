@@ -34,6 +34,7 @@ use tokio::sync::watch;
 
 use crate::calibration::Calibration;
 use crate::config::{Config, ConfigError, SourceKind};
+use crate::fd_budget::Budget;
 use crate::hub::{Hub, HubSettings, Tracking};
 use crate::live::{self, WebSettings};
 use crate::pictures::{PictureSettings, Pictures};
@@ -103,12 +104,9 @@ pub fn kind_name(kind: SourceKind) -> String {
 
 /// Opens the configured frame source. The camera itself is opened (by
 /// address) on the acquisition thread's first poll.
-fn open_source(cfg: &Config) -> Result<Box<dyn FrameSource>, ServiceError> {
-    Ok(match cfg.source.kind {
-        SourceKind::Sim => {
-            let s = &cfg.source.sim;
-            Box::new(SimSource::new(s.spec.clone(), s.seed, s.fps))
-        }
+fn open_source(cfg: &Config, kind: SourceKind) -> Result<Box<dyn FrameSource>, ServiceError> {
+    Ok(match kind {
+        SourceKind::Sim => Box::new(SimSource::new(cfg.source.sim.clone())),
         SourceKind::Replay => {
             let r = &cfg.source.replay;
             let limits = cfg.image.clone();
@@ -125,7 +123,7 @@ fn open_source(cfg: &Config) -> Result<Box<dyn FrameSource>, ServiceError> {
                 }
                 .into());
             };
-            Box::new(source)
+            Box::new(source.with_watchdog(r.watchdog()))
         }
         #[cfg(feature = "gige")]
         SourceKind::Gige => Box::new(
@@ -150,6 +148,9 @@ pub struct ServiceBuilder {
     /// Whether results get track ids (on, as the service always runs; off
     /// for tests that compare served results with the bare analysis).
     tracking: bool,
+    /// The process' descriptor limit, when the connection limits are to be
+    /// sized to it (`serve` does; a service inside a test process does not).
+    descriptor_limit: Option<u64>,
 }
 
 impl ServiceBuilder {
@@ -172,6 +173,14 @@ impl ServiceBuilder {
         self
     }
 
+    /// Sizes the connection limits to a descriptor limit of `limit` (see
+    /// [`crate::fd_budget`]): a limit lowered to fit is warned about, naming
+    /// its key and both numbers.
+    pub fn descriptor_limit(mut self, limit: u64) -> Self {
+        self.descriptor_limit = Some(limit);
+        self
+    }
+
     /// Opens the source (unless one was given) and makes every part.
     pub fn build(self) -> Result<Service, ServiceError> {
         let ServiceBuilder {
@@ -179,11 +188,22 @@ impl ServiceBuilder {
             source,
             analyze,
             tracking,
+            descriptor_limit,
         } = self;
         cfg.validate("configuration")?;
+        let budget = descriptor_limit.map(|limit| descriptor_budget(&cfg, limit));
         let (kind, source) = match source {
             Some(given) => given,
-            None => (cfg.source.kind, open_source(&cfg)?),
+            None => {
+                let kind = cfg.source.chosen().map_err(|e| {
+                    ServiceError::Config(ConfigError::Invalid {
+                        path: "configuration".into(),
+                        key: format!("source.{}", e.key),
+                        message: e.message,
+                    })
+                })?;
+                (kind, open_source(&cfg, kind)?)
+            }
         };
         let hub = Arc::new(Hub::new(HubSettings {
             source_kind: kind_name(kind),
@@ -222,14 +242,59 @@ impl ServiceBuilder {
                 },
             )),
             hub,
-            server: ServerSettings::from(&cfg.server),
-            web: cfg.web.enabled.then_some(WebSettings {
+            server: ServerSettings {
+                max_clients: budget.map_or(cfg.server.max_clients, |b| b.tcp),
+                ..ServerSettings::from(&cfg.server)
+            },
+            web: cfg.web.enabled.then(|| WebSettings {
                 max_viewers: cfg.web.max_viewers,
+                max_connections: budget.map_or(cfg.web.max_connections, |b| b.web),
+                header_timeout: Duration::from_millis(cfg.web.header_timeout_ms),
+                idle_timeout: Duration::from_secs(cfg.web.idle_timeout_s),
+                token: cfg.server.token.clone(),
+                allowed_hosts: cfg.web.allowed_hosts.clone(),
             }),
+            budget,
             listen: cfg.server.listen_addr(),
             web_listen: cfg.web.listen_addr(),
         })
     }
+}
+
+/// The web page's connections wanted before sizing: its cap
+/// (`web.max_connections`), none when the page is off. (The page's few
+/// lingering refusals come out of the reserve.)
+fn wanted_web_connections(cfg: &Config) -> usize {
+    if cfg.web.enabled {
+        cfg.web.max_connections
+    } else {
+        0
+    }
+}
+
+/// The connection limits sized to `limit` descriptors, with a warning for
+/// each that had to be lowered.
+fn descriptor_budget(cfg: &Config, limit: u64) -> Budget {
+    let wanted_web = wanted_web_connections(cfg);
+    let budget = Budget::new(limit, cfg.server.max_clients, wanted_web);
+    for (key, wanted, got) in [
+        ("server.max_clients", cfg.server.max_clients, budget.tcp),
+        ("web.max_connections", wanted_web, budget.web),
+    ] {
+        if got < wanted {
+            tracing::warn!(
+                key,
+                configured = wanted,
+                lowered_to = got,
+                descriptor_limit = limit,
+                reserve = budget.reserve,
+                "{key} lowered from {wanted} to {got}: the descriptor limit (RLIMIT_NOFILE) \
+                 is {limit}, {} of them kept for files, sockets and logs; raise LimitNOFILE",
+                budget.reserve
+            );
+        }
+    }
+    budget
 }
 
 /// Every part of the service, made from the configuration; nothing runs yet.
@@ -248,6 +313,8 @@ pub struct Service {
     server: ServerSettings,
     /// The page's settings, when `[web]` is enabled.
     web: Option<WebSettings>,
+    /// The descriptor limit the connection limits were sized to, if they were.
+    budget: Option<Budget>,
     /// Where the TCP server is configured to listen.
     listen: SocketAddr,
     /// Where the page is configured to listen (used when it is enabled).
@@ -262,6 +329,7 @@ impl Service {
             source: None,
             analyze: crate::analysis::analyze,
             tracking: true,
+            descriptor_limit: None,
         }
     }
 
@@ -275,6 +343,12 @@ impl Service {
         self.source.describe()
     }
 
+    /// The descriptor limit and the connection limits sized to it, when
+    /// the builder was given a [limit](ServiceBuilder::descriptor_limit).
+    pub fn descriptor_budget(&self) -> Option<Budget> {
+        self.budget
+    }
+
     /// The TCP server's configured address.
     pub fn listen_addr(&self) -> SocketAddr {
         self.listen
@@ -282,7 +356,7 @@ impl Service {
 
     /// The page's configured address, when the page is enabled.
     pub fn web_listen_addr(&self) -> Option<SocketAddr> {
-        self.web.map(|_| self.web_listen)
+        self.web.as_ref().map(|_| self.web_listen)
     }
 
     /// Starts the pipeline's threads: frames flow into the hub from now on.
@@ -355,11 +429,14 @@ impl Service {
                             return;
                         }
                     };
-                    running
+                    let end = running
                         .serve(tcp, page, async move {
                             let _ = stopping.wait_for(|s| *s).await;
                         })
                         .await;
+                    if let ServeEnd::Failed(why) = end {
+                        tracing::error!(%why, "the server ended on its own");
+                    }
                 });
                 running
             })
@@ -402,6 +479,15 @@ pub fn server_runtime() -> io::Result<tokio::runtime::Runtime> {
         .build()
 }
 
+/// How [`Running::serve`] ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ServeEnd {
+    /// The caller's shutdown future completed.
+    Requested,
+    /// The TCP server or the web page ended on its own; the message says which and why.
+    Failed(String),
+}
+
 /// The service with its pipeline running.
 pub struct Running {
     /// The shared state.
@@ -430,14 +516,21 @@ impl Running {
     }
 
     /// Serves `tcp` (and the page on `web`, when the page is enabled) until
-    /// `shutdown` completes; then the page is told to close, every client
-    /// is told goodbye, and this returns once both are done (or their time
-    /// is up). The pipeline keeps running: stop it with
+    /// `shutdown` completes, or until the server or the page ends on its
+    /// own; then the page is told to close, every client is told goodbye,
+    /// and this returns, once both are done (or their time is up), how it
+    /// ended. The pipeline keeps running: stop it with
     /// [`request_stop`](Running::request_stop) or [`stop`](Running::stop).
-    pub async fn serve(&self, tcp: TcpListener, web: Option<TcpListener>, shutdown: impl Future) {
+    pub async fn serve(
+        &self,
+        tcp: TcpListener,
+        web: Option<TcpListener>,
+        shutdown: impl Future,
+    ) -> ServeEnd {
         let (web_stop, mut web_stopping) = watch::channel(false);
-        let page = web.zip(self.web).map(|(listener, settings)| {
-            tokio::spawn(live::serve(
+        let (page_end_tx, page_end_rx) = tokio::sync::oneshot::channel::<String>();
+        let page = web.zip(self.web.clone()).map(|(listener, settings)| {
+            let page = live::serve(
                 listener,
                 self.responses.clone(),
                 self.pictures.clone(),
@@ -445,15 +538,38 @@ impl Running {
                 async move {
                     let _ = web_stopping.wait_for(|s| *s).await;
                 },
-            ))
+            );
+            tokio::spawn(async move {
+                let outcome = page.await;
+                let why = match &outcome {
+                    Ok(()) => "the web page stopped serving".to_string(),
+                    Err(e) => format!("the web page failed: {e}"),
+                };
+                let _ = page_end_tx.send(why);
+                outcome
+            })
         });
+        let page_ended = async {
+            match page {
+                // A page task that panicked drops its sender unsent.
+                Some(_) => page_end_rx
+                    .await
+                    .unwrap_or_else(|_| "the web page's task failed".into()),
+                None => std::future::pending().await,
+            }
+        };
+        let requested = std::sync::atomic::AtomicBool::new(false);
+        let page_failure = std::sync::Mutex::new(None);
         server::run(
             tcp,
             self.responses.clone(),
             self.pictures.clone(),
             self.server.clone(),
             async {
-                shutdown.await;
+                tokio::select! {
+                    _ = shutdown => requested.store(true, std::sync::atomic::Ordering::Relaxed),
+                    why = page_ended => *page_failure.lock().unwrap() = Some(why),
+                }
                 let _ = web_stop.send(true);
             },
         )
@@ -467,6 +583,20 @@ impl Running {
                 Err(_) => tracing::warn!("the web page did not close in time"),
             }
         }
+        if requested.into_inner() {
+            ServeEnd::Requested
+        } else if let Some(why) = page_failure.into_inner().unwrap() {
+            ServeEnd::Failed(why)
+        } else {
+            ServeEnd::Failed("the TCP server stopped accepting connections".into())
+        }
+    }
+
+    /// Why a pipeline thread ended when nobody asked it to (it panicked):
+    /// the service cannot go on without it. A replay that finished is not
+    /// such an end.
+    pub fn pipeline_failure(&self) -> Option<String> {
+        self.pipeline.unexpected_end()
     }
 
     /// Asks the pipeline to stop: acquisition stops polling, the worker

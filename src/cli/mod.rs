@@ -112,9 +112,42 @@ pub fn run() -> i32 {
         Err(failure) => {
             let (code, message) = failure.exit();
             if let Some(e) = message {
-                eprintln!("fibregrasp: {e:#}");
+                eprintln!("fibregrasp: {}", one_line(&e));
             }
             code
         }
+    }
+}
+
+/// An error and its causes in one line, each cause said once: an error
+/// whose message already quotes its cause (`{path}: {source}`) is not
+/// followed by that cause again.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut line = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !line.contains(&cause) {
+            line.push_str(": ");
+            line.push_str(&cause);
+        }
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_cause_already_in_the_message_is_not_repeated() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file or directory");
+        let quoting = fibregrasp::eval::EvalError::Io {
+            path: "/nonexistent".into(),
+            source: io,
+        };
+        assert_eq!(
+            super::one_line(&anyhow::Error::from(quoting)),
+            "/nonexistent: No such file or directory"
+        );
+        let wrapped = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(super::one_line(&wrapped), "outer: inner");
     }
 }

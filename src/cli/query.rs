@@ -1,4 +1,7 @@
-//! `fibregrasp query`: asks a running service and prints its responses as JSON lines.
+//! `fibregrasp query`: asks a running service and prints its responses as
+//! JSON lines (or indented with `--pretty`, or a line of summary per result
+//! with `--summary`). Commands take the protocol's names (`set_params`,
+//! `stage_move`) as well as the command line's (`set-params`, `stage-move`).
 
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
@@ -48,6 +51,20 @@ pub struct Args {
     /// `snapshot`: emphasise this fibre (by track_id).
     #[arg(long, value_name = "TRACK_ID")]
     pub highlight_track: Option<u64>,
+    /// `track`: the fibre's `track_id`.
+    #[arg(long, value_name = "TRACK_ID")]
+    pub id: Option<u64>,
+    /// Further options of the request, as a JSON object merged into it, e.g.
+    /// `stage_move --options '{"rotation_deg":30}'`.
+    #[arg(long, value_name = "JSON")]
+    pub options: Option<String>,
+    /// Print each response as indented JSON.
+    #[arg(long, conflicts_with = "summary")]
+    pub pretty: bool,
+    /// Print each result as one line of summary (sequence, age, source,
+    /// objects by status, the graspable ones' grasp points) instead of its JSON.
+    #[arg(long)]
+    pub summary: bool,
     /// The server's shared token (`[server] token`), if it has one.
     #[arg(long)]
     pub token: Option<String>,
@@ -65,9 +82,15 @@ pub enum What {
     /// The analysis parameters in use.
     Params,
     /// Change analysis parameters (needs `--params`).
+    #[value(alias = "set_params")]
     SetParams,
     /// A picture of the latest frame with its overlay (needs `--out`).
     Snapshot,
+    /// Announce a move of the stage (its fields with `--options`).
+    #[value(alias = "stage_move")]
+    StageMove,
+    /// Where a tracked fibre is now (needs `--id`).
+    Track,
 }
 
 /// The failure of an error answer (already printed), with its code when
@@ -87,6 +110,8 @@ pub fn run(args: Args) -> CliResult {
         What::Params => "params",
         What::SetParams => "set_params",
         What::Snapshot => "snapshot",
+        What::StageMove => "stage_move",
+        What::Track => "track",
     };
     request.insert("cmd".into(), name.into());
     if let Some(t) = &args.token {
@@ -106,6 +131,12 @@ pub fn run(args: Args) -> CliResult {
         let change: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| Failure::usage(format!("--params is not a JSON object: {e}")))?;
         request.insert("params".into(), change);
+    }
+    if let What::Track = args.command {
+        let id = args
+            .id
+            .ok_or_else(|| Failure::usage("track needs --id TRACK_ID"))?;
+        request.insert("id".into(), id.into());
     }
     if let What::Snapshot = args.command {
         if args.out.is_none() {
@@ -131,6 +162,16 @@ pub fn run(args: Args) -> CliResult {
         }
         if let Some(t) = args.highlight_track {
             request.insert("highlight_track".into(), t.into());
+        }
+    }
+    if let Some(text) = &args.options {
+        let more: serde_json::Map<String, serde_json::Value> = serde_json::from_str(text)
+            .map_err(|e| Failure::usage(format!("--options is not a JSON object: {e}")))?;
+        for (key, value) in more {
+            if key == "cmd" {
+                return Err(Failure::usage("--options cannot change `cmd`"));
+            }
+            request.insert(key, value);
         }
     }
     let stream = TcpStream::connect(&args.addr)
@@ -162,7 +203,13 @@ pub fn run(args: Args) -> CliResult {
             return write_snapshot(&mut doc, path);
         }
         let mut out = stdout.lock();
-        out.write_all(line.as_bytes())?;
+        if args.pretty {
+            writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
+        } else if args.summary && doc.get("frame").is_some() {
+            writeln!(out, "{}", summary(&doc))?;
+        } else {
+            out.write_all(line.as_bytes())?;
+        }
         out.flush()?;
         if doc["ok"] != serde_json::Value::Bool(true) {
             return Err(answered_error(&doc));
@@ -202,4 +249,83 @@ fn write_snapshot(doc: &mut serde_json::Value, path: &std::path::Path) -> CliRes
     doc["bytes"] = png.len().into();
     println!("{doc}");
     Ok(())
+}
+
+/// One line for a result: its frame, age and source, its objects by status,
+/// and each graspable object's label and grasp points.
+///
+/// ```text
+/// seq 812  age 64 ms  fresh  gige  31 objects: 4 graspable, 20 too_short, 7 overlapping  T12 (1204,980)-(1290,1011)  ...
+/// ```
+pub fn summary(doc: &serde_json::Value) -> String {
+    use std::fmt::Write as _;
+    let objects = doc["objects"].as_array().map(Vec::as_slice).unwrap_or(&[]);
+    let mut line = format!(
+        "seq {}  age {:.0} ms  {}  {}  {} objects",
+        doc["frame"]["seq"],
+        doc["age_ms"].as_f64().unwrap_or(f64::NAN),
+        if doc["fresh"] == true {
+            "fresh"
+        } else {
+            "STALE"
+        },
+        doc["source_kind"].as_str().unwrap_or("?"),
+        objects.len()
+    );
+    let mut by_status: Vec<(String, usize)> = Vec::new();
+    for o in objects {
+        let status = o["status"].as_str().unwrap_or("?").to_string();
+        match by_status.iter_mut().find(|(s, _)| *s == status) {
+            Some((_, n)) => *n += 1,
+            None => by_status.push((status, 1)),
+        }
+    }
+    by_status.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    let counts: Vec<String> = by_status.iter().map(|(s, n)| format!("{n} {s}")).collect();
+    if !counts.is_empty() {
+        let _ = write!(line, ": {}", counts.join(", "));
+    }
+    for o in objects.iter().filter(|o| o["status"] == "graspable") {
+        let label = match o["track_id"].as_u64() {
+            Some(t) => format!("T{t}"),
+            None => o["id"].to_string(),
+        };
+        let point = |p: &serde_json::Value| {
+            format!(
+                "({:.0},{:.0})",
+                p[0].as_f64().unwrap_or(f64::NAN),
+                p[1].as_f64().unwrap_or(f64::NAN)
+            )
+        };
+        let pts = &o["grasp"]["points_px"];
+        let _ = write!(line, "  {label} {}-{}", point(&pts[0]), point(&pts[1]));
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_summary_names_the_frame_the_source_and_the_graspable_fibres() {
+        let doc = serde_json::json!({
+            "ok": true, "frame": {"seq": 812}, "age_ms": 64.2, "fresh": true,
+            "source_kind": "gige",
+            "objects": [
+                {"id": 1, "status": "too_short"},
+                {"id": 2, "track_id": 12, "status": "graspable",
+                 "grasp": {"points_px": [[1204.4, 980.0], [1290.0, 1011.2]]}},
+                {"id": 3, "status": "too_short"},
+            ]
+        });
+        assert_eq!(
+            summary(&doc),
+            "seq 812  age 64 ms  fresh  gige  3 objects: 2 too_short, 1 graspable  \
+             T12 (1204,980)-(1290,1011)"
+        );
+        let stale = serde_json::json!({"frame": {"seq": 3}, "age_ms": 9000.0, "fresh": false,
+            "source_kind": "sim", "objects": []});
+        assert_eq!(summary(&stale), "seq 3  age 9000 ms  STALE  sim  0 objects");
+    }
 }

@@ -1,6 +1,14 @@
 //! `fibregrasp serve`: the grasp-target service. The parts are wired by
 //! [`Service`] from the configuration; this adds what is the command's
-//! own: the configured addresses, signals, systemd and the stop budget.
+//! own: the configured addresses, the descriptor limit, signals, systemd,
+//! the stop budget and the exit status.
+//!
+//! Signals: SIGTERM and SIGINT stop the service (exit 0). SIGHUP is logged
+//! and ignored: logs go to stderr (the journal under systemd), so there is
+//! nothing to reopen, and a hang-up must not cut the bench's subscribers.
+//! Any other end (the TCP server or the page ending on their own, a
+//! pipeline thread dying) is a failure: an error line says why and the
+//! exit status is 1, so that systemd's `Restart=on-failure` restarts it.
 
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
@@ -9,21 +17,26 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
+use tokio::signal::unix::{signal, Signal, SignalKind};
+
 use fibregrasp::config::{Config, ConfigError, LogFormat, SourceKind};
+use fibregrasp::fd_budget::{self, Budget};
 use fibregrasp::hub::Hub;
 use fibregrasp::notify::Notifier;
 use fibregrasp::server::ClientCounts;
-use fibregrasp::service::{server_runtime, Service, ServiceError};
+use fibregrasp::service::{server_runtime, Running, ServeEnd, Service, ServiceError};
 
 use super::{CliResult, Failure};
 
 /// Arguments of `fibregrasp serve`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The configuration file (without one: the simulated-camera demo on 127.0.0.1:7878).
+    /// The configuration file (without one: the defaults, on 127.0.0.1:7878;
+    /// a source must then be chosen with --sim or --replay).
     #[arg(long, short)]
     pub config: Option<PathBuf>,
     /// Listen on this address:port instead (`127.0.0.1:0` picks a free port).
+    /// The page's address is `--web`'s: give both to run a second instance.
     #[arg(long)]
     pub listen: Option<String>,
     /// Replay image files: a directory (played in name order) or files.
@@ -46,6 +59,9 @@ pub struct Args {
 /// How long the service takes at most to stop after SIGINT / SIGTERM.
 const STOP_BUDGET: Duration = Duration::from_millis(1900);
 
+/// How often the pipeline's threads are checked for an unexpected end.
+const PIPELINE_CHECK: Duration = Duration::from_millis(250);
+
 fn load_config(args: &Args) -> Result<Config, ConfigError> {
     let mut cfg = match &args.config {
         Some(path) => Config::load(path)?,
@@ -55,10 +71,18 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
         cfg.server.listen = listen.clone();
     }
     if args.sim {
-        cfg.source.kind = SourceKind::Sim;
+        cfg.source.kind = Some(SourceKind::Sim);
+    }
+    if let Some(missing) = args.replay.iter().find(|p| !p.exists()) {
+        // Refused now rather than started to skip every frame.
+        return Err(ConfigError::Invalid {
+            path: "command line".into(),
+            key: "--replay".into(),
+            message: format!("{}: no such file or directory", missing.display()),
+        });
     }
     if !args.replay.is_empty() {
-        cfg.source.kind = SourceKind::Replay;
+        cfg.source.kind = Some(SourceKind::Replay);
         if args.replay.len() == 1 && args.replay[0].is_dir() {
             cfg.source.replay.dir = Some(args.replay[0].clone());
             cfg.source.replay.files.clear();
@@ -74,10 +98,39 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
         cfg.web.listen = web.clone();
     }
     if let Some(fps) = args.fps {
-        cfg.source.replay.fps = fps;
-        cfg.source.sim.fps = fps;
+        // The flag's own name in the error: the user typed `--fps`, and it
+        // sets only the chosen source's rate.
+        if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
+            return Err(ConfigError::Invalid {
+                path: "command line".into(),
+                key: "--fps".into(),
+                message: format!("must be within (0, 1000] frames per second, got {fps}"),
+            });
+        }
+        match cfg.source.kind {
+            Some(SourceKind::Sim) => cfg.source.sim.fps = fps,
+            Some(SourceKind::Replay) => cfg.source.replay.fps = fps,
+            _ => {
+                return Err(ConfigError::Invalid {
+                    path: "command line".into(),
+                    key: "--fps".into(),
+                    message: "sets the rate of --sim or --replay (or of a configured sim or \
+                              replay source); the camera's rate is its own"
+                        .into(),
+                })
+            }
+        }
     }
     cfg.validate("command line")?;
+    // Never a source by default: see `SourceConfig::kind`.
+    cfg.source.chosen().map_err(|e| ConfigError::Invalid {
+        path: match &args.config {
+            Some(path) => path.display().to_string(),
+            None => "command line (no --config)".into(),
+        },
+        key: format!("source.{}", e.key),
+        message: e.message,
+    })?;
     Ok(cfg)
 }
 
@@ -94,34 +147,112 @@ fn init_logging(cfg: &Config) {
     };
 }
 
-/// Waits for SIGINT or SIGTERM.
-async fn signalled() {
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .expect("SIGTERM handler");
-    tokio::select! {
-        _ = tokio::signal::ctrl_c() => tracing::info!("SIGINT: stopping"),
-        _ = term.recv() => tracing::info!("SIGTERM: stopping"),
+/// The signals the service handles, registered before it listens, so that
+/// none arriving once the port is bound takes the default action.
+struct Signals {
+    /// SIGTERM: stop (systemd's `KillSignal`).
+    term: Signal,
+    /// SIGINT: stop (Ctrl-C).
+    int: Signal,
+    /// SIGHUP: logged and ignored.
+    hup: Signal,
+}
+
+impl Signals {
+    fn register() -> std::io::Result<Signals> {
+        Ok(Signals {
+            term: signal(SignalKind::terminate())?,
+            int: signal(SignalKind::interrupt())?,
+            hup: signal(SignalKind::hangup())?,
+        })
+    }
+}
+
+/// What made the service begin to stop.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Stop {
+    /// A signal asking it to (its name).
+    Signal(&'static str),
+    /// A pipeline thread ended unexpectedly (why).
+    Pipeline(String),
+}
+
+/// How the service ended, deciding its exit status.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Ending {
+    /// Asked to stop (SIGTERM or SIGINT): exit 0.
+    Requested,
+    /// Anything else: an error line naming why, exit 1.
+    Failed(String),
+}
+
+/// The exit decision: the service ends well only when a signal asked it to.
+/// `stop` is what completed the shutdown future, if anything did; `served`
+/// is how the server ended. A server that ended on its own is a failure
+/// even if a signal came after; a replay that finished ends nothing (the
+/// service stays up), so it never comes here.
+fn ending(stop: Option<&Stop>, served: ServeEnd) -> Ending {
+    match (served, stop) {
+        (ServeEnd::Failed(why), _) => Ending::Failed(why),
+        (ServeEnd::Requested, Some(Stop::Signal(_))) => Ending::Requested,
+        (ServeEnd::Requested, Some(Stop::Pipeline(why))) => Ending::Failed(why.clone()),
+        (ServeEnd::Requested, None) => {
+            Ending::Failed("the server stopped without being asked to".into())
+        }
+    }
+}
+
+/// Waits for SIGINT or SIGTERM (logging and ignoring SIGHUP), or for a
+/// pipeline thread to end unexpectedly.
+async fn stop_wanted(signals: &mut Signals, running: &Running) -> Stop {
+    let pipeline_failed = async {
+        loop {
+            if let Some(why) = running.pipeline_failure() {
+                return why;
+            }
+            tokio::time::sleep(PIPELINE_CHECK).await;
+        }
+    };
+    tokio::pin!(pipeline_failed);
+    loop {
+        tokio::select! {
+            _ = signals.int.recv() => return Stop::Signal("SIGINT"),
+            _ = signals.term.recv() => return Stop::Signal("SIGTERM"),
+            _ = signals.hup.recv() => tracing::info!(
+                "SIGHUP ignored: logs go to stderr, there is nothing to reopen \
+                 (stop with SIGTERM)"
+            ),
+            why = &mut pipeline_failed => return Stop::Pipeline(why),
+        }
     }
 }
 
 /// The systemd `STATUS=` line.
-fn status_line(hub: &Hub, clients: &ClientCounts) -> String {
+fn status_line(hub: &Hub, clients: &ClientCounts, budget: &Budget) -> String {
     let c = hub.counts();
     let state = serde_json::to_value(hub.source_state()).unwrap_or_default();
     format!(
-        "source {}; {} frames analysed, {} dropped, {} skipped; {} clients",
+        "source {}; {} frames analysed, {} dropped, {} skipped; {} of {} clients; \
+         descriptor limit {}",
         state["state"].as_str().unwrap_or("?"),
         c.analysed,
         c.dropped,
         c.skipped,
-        clients.connected.load(Ordering::Relaxed)
+        clients.connected.load(Ordering::Relaxed),
+        budget.tcp,
+        budget.limit,
     )
 }
 
 /// Feeds the systemd watchdog while both pipeline threads show life, and
 /// keeps the STATUS line current. A hung analysis stops the pings, and
 /// systemd restarts the service.
-fn spawn_supervisor(hub: Arc<Hub>, clients: Arc<ClientCounts>, notifier: Arc<Notifier>) {
+fn spawn_supervisor(
+    hub: Arc<Hub>,
+    clients: Arc<ClientCounts>,
+    budget: Budget,
+    notifier: Arc<Notifier>,
+) {
     if !notifier.is_enabled() {
         return;
     }
@@ -133,7 +264,7 @@ fn spawn_supervisor(hub: Arc<Hub>, clients: Arc<ClientCounts>, notifier: Arc<Not
         .name("supervisor".into())
         .spawn(move || loop {
             std::thread::sleep(tick);
-            let mut msg = format!("STATUS={}", status_line(&hub, &clients));
+            let mut msg = format!("STATUS={}", status_line(&hub, &clients, &budget));
             if let Some(w) = watchdog {
                 if hub.progress_age() < w / 2 {
                     msg.push_str("\nWATCHDOG=1");
@@ -161,13 +292,26 @@ fn failure(e: ServiceError) -> Failure {
 pub fn run(args: Args) -> CliResult {
     let cfg = load_config(&args).map_err(Failure::usage)?;
     init_logging(&cfg);
-    let service = Service::new(&cfg).map_err(failure)?;
-    tracing::info!(source = %service.source_description(), "source open");
+    let limit = fd_budget::raise_limit().context("reading the descriptor limit")?;
+    let service = Service::builder(&cfg)
+        .descriptor_limit(limit)
+        .build()
+        .map_err(failure)?;
+    let budget = service
+        .descriptor_budget()
+        .expect("sized to the descriptor limit");
+    tracing::info!(
+        source = %service.source_description(),
+        descriptor_limit = budget.limit,
+        max_clients = budget.tcp,
+        "source open"
+    );
     let (addr, web_addr) = (service.listen_addr(), service.web_listen_addr());
     let running = service.start().map_err(failure)?;
     let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
     let runtime = server_runtime().context("starting the server runtime")?;
-    let stopping_at = runtime.block_on(async {
+    let (stop, served, stopping_at) = runtime.block_on(async {
+        let mut signals = Signals::register().context("installing the signal handlers")?;
         let listener = tokio::net::TcpListener::bind(addr)
             .await
             .with_context(|| format!("server.listen: cannot listen on {addr}"))?;
@@ -178,6 +322,7 @@ pub fn run(args: Args) -> CliResult {
         spawn_supervisor(
             running.hub().clone(),
             running.clients().clone(),
+            budget,
             notifier.clone(),
         );
         let web = match web_addr {
@@ -192,24 +337,84 @@ pub fn run(args: Args) -> CliResult {
             }
             None => None,
         };
-        let stop_at = std::sync::Mutex::new(None);
-        running
+        let stop = std::sync::Mutex::new(None);
+        let served = running
             .serve(listener, web, async {
-                signalled().await;
-                *stop_at.lock().unwrap() = Some(Instant::now());
+                let why = stop_wanted(&mut signals, &running).await;
+                match &why {
+                    Stop::Signal(name) => tracing::info!("{name}: stopping"),
+                    Stop::Pipeline(why) => tracing::error!(%why, "stopping"),
+                }
+                *stop.lock().unwrap() = Some((why, Instant::now()));
                 let _ = notifier.notify("STOPPING=1");
                 // Stop acquisition first; the worker finishes the frame in hand.
                 running.request_stop();
             })
             .await;
-        let at = stop_at.lock().unwrap().unwrap_or_else(Instant::now);
-        anyhow::Ok(at)
+        let (stop, at) = match stop.into_inner().unwrap() {
+            Some((why, at)) => (Some(why), at),
+            None => (None, Instant::now()),
+        };
+        anyhow::Ok((stop, served, at))
     })?;
     runtime.shutdown_timeout(Duration::from_millis(100));
+    let end = ending(stop.as_ref(), served);
+    if let Ending::Failed(why) = &end {
+        tracing::error!(%why, "the service cannot go on; exiting with an error");
+        let _ = notifier.notify(&format!("STOPPING=1\nSTATUS=failed: {why}"));
+    }
     let left = STOP_BUDGET.saturating_sub(stopping_at.elapsed());
     if !running.stop(left) {
         tracing::warn!("the analysis did not finish its frame in time; exiting anyway");
     }
-    tracing::info!("stopped");
-    Ok(())
+    match end {
+        Ending::Requested => {
+            tracing::info!("stopped");
+            Ok(())
+        }
+        Ending::Failed(why) => Err(Failure::Failed(anyhow::anyhow!("{why}"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_signal_ends_the_service_well() {
+        let term = Stop::Signal("SIGTERM");
+        assert_eq!(ending(Some(&term), ServeEnd::Requested), Ending::Requested);
+        let int = Stop::Signal("SIGINT");
+        assert_eq!(ending(Some(&int), ServeEnd::Requested), Ending::Requested);
+    }
+
+    #[test]
+    fn a_server_or_page_ending_on_its_own_is_a_failure_naming_why() {
+        let accept = ServeEnd::Failed("the TCP server stopped accepting connections".into());
+        assert_eq!(
+            ending(None, accept.clone()),
+            Ending::Failed("the TCP server stopped accepting connections".into())
+        );
+        // Even when a signal came while it was ending.
+        let term = Stop::Signal("SIGTERM");
+        assert!(matches!(ending(Some(&term), accept), Ending::Failed(_)));
+        let page = ServeEnd::Failed("the web page failed: too many open files".into());
+        assert_eq!(
+            ending(None, page),
+            Ending::Failed("the web page failed: too many open files".into())
+        );
+        let Ending::Failed(why) = ending(None, ServeEnd::Requested) else {
+            panic!("a shutdown nobody asked for ended well");
+        };
+        assert!(why.contains("without being asked"), "{why}");
+    }
+
+    #[test]
+    fn a_pipeline_thread_that_died_is_a_failure_naming_it() {
+        let died = Stop::Pipeline("the analysis worker ended unexpectedly (it panicked)".into());
+        assert_eq!(
+            ending(Some(&died), ServeEnd::Requested),
+            Ending::Failed("the analysis worker ended unexpectedly (it panicked)".into())
+        );
+    }
 }

@@ -7,6 +7,7 @@
 //!
 //! - [`published`]: one analysed frame as it is shared;
 //! - [`counters`]: the frame counters and timing percentiles;
+//! - [`rate`]: the measured frame rate;
 //! - [`tracking`]: the tracker, shared by the worker and the server.
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -23,10 +24,12 @@ use crate::validate::{quoted_name, ParamError};
 
 pub mod counters;
 pub mod published;
+pub mod rate;
 pub mod tracking;
 
 pub use counters::{FrameCounts, Percentiles, TimingWindow};
 pub use published::{unix_ms, FrameInfo, Published};
+pub use rate::{FrameRate, FRAME_RATE_WINDOW};
 pub use tracking::Tracking;
 
 /// How fresh a result is, as every answer that carries one reports it.
@@ -61,6 +64,8 @@ pub struct Hub {
     latest_image: Mutex<Option<(u64, Arc<GrayImage>)>>,
     /// Frame counters, changed together.
     counts: Mutex<FrameCounts>,
+    /// When recent frames were received, for the measured frame rate.
+    frame_rate: Mutex<FrameRate>,
     /// Recent analysis times.
     analysis_ms: Mutex<TimingWindow>,
     /// Recent capture → published latencies.
@@ -117,6 +122,7 @@ impl Hub {
             results,
             latest_image: Mutex::new(None),
             counts: Mutex::new(FrameCounts::default()),
+            frame_rate: Mutex::new(FrameRate::new(FRAME_RATE_WINDOW)),
             analysis_ms: Mutex::new(TimingWindow::new(s.timing_window)),
             latency_ms: Mutex::new(TimingWindow::new(s.timing_window)),
             source: Mutex::new((
@@ -139,8 +145,26 @@ impl Hub {
     // ----- written by the pipeline -----
 
     /// Changes the counters atomically (one lock for all, so snapshots add up).
+    /// A frame counted as received is also timed for the measured rate.
     pub fn count(&self, f: impl FnOnce(&mut FrameCounts)) {
-        f(&mut self.counts.lock().unwrap());
+        let received = {
+            let mut counts = self.counts.lock().unwrap();
+            let before = counts.received;
+            f(&mut counts);
+            counts.received.saturating_sub(before)
+        };
+        if received > 0 {
+            self.frames_received(received);
+        }
+    }
+
+    /// Times `n` frames just received, for [`fps_measured`](Hub::fps_measured).
+    fn frames_received(&self, n: u64) {
+        let now = Instant::now();
+        let mut rate = self.frame_rate.lock().unwrap();
+        for _ in 0..n {
+            rate.record(now);
+        }
     }
 
     /// Publishes a result: the latest slot, then every subscriber.
@@ -267,6 +291,12 @@ impl Hub {
         self.freshness(p, now).fresh
     }
 
+    /// Frames per second the source delivered over the last
+    /// [`FRAME_RATE_WINDOW`] (usable or not); `None` before two frames came.
+    pub fn fps_measured(&self) -> Option<f64> {
+        self.frame_rate.lock().unwrap().per_second(Instant::now())
+    }
+
     /// Analysis-time percentiles.
     pub fn analysis_percentiles(&self) -> Percentiles {
         self.analysis_ms.lock().unwrap().percentiles()
@@ -285,6 +315,13 @@ impl Hub {
             .load(Ordering::Relaxed)
             .min(self.acquisition_alive_ms.load(Ordering::Relaxed));
         Duration::from_millis(now.saturating_sub(oldest))
+    }
+
+    /// The source's kind as the configuration names it (`sim`, `replay`,
+    /// `gige`): every result line carries it, so that a client can refuse
+    /// simulated or replayed frames where it expects the camera.
+    pub fn source_kind(&self) -> &str {
+        &self.source_name.0
     }
 
     /// Time since the service started.
@@ -310,11 +347,13 @@ impl Hub {
                 "graspable": p.result.objects.iter().filter(|o| o.status == Status::Graspable).count(),
             })
         });
+        let mut frames = serde_json::to_value(self.counts()).unwrap_or_default();
+        frames["fps_measured"] = self.fps_measured().into();
         serde_json::json!({
             "version": env!("CARGO_PKG_VERSION"),
             "uptime_s": self.uptime().as_secs_f64(),
             "source": source,
-            "frames": self.counts(),
+            "frames": frames,
             "analysis_ms": self.analysis_percentiles(),
             "latency_ms": self.latency_percentiles(),
             "latest": latest,

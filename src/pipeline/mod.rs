@@ -72,6 +72,9 @@ pub struct Pipeline {
     acquisition: Option<JoinHandle<()>>,
     /// The analysis worker, until joined.
     worker: Option<JoinHandle<()>>,
+    /// Set by each thread when it returns (acquisition, worker): a thread
+    /// that is finished without it panicked.
+    returned: [Arc<AtomicBool>; 2],
 }
 
 impl Pipeline {
@@ -83,8 +86,10 @@ impl Pipeline {
     ) -> std::io::Result<Pipeline> {
         let (tx, rx) = crossbeam_channel::bounded(settings.channel_capacity.max(1));
         let stop = Arc::new(AtomicBool::new(false));
+        let returned = [(); 2].map(|()| Arc::new(AtomicBool::new(false)));
         let worker = {
             let (hub, stop) = (hub.clone(), stop.clone());
+            let returned = returned[1].clone();
             let rx = rx.clone();
             let PipelineSettings {
                 calibration,
@@ -94,19 +99,27 @@ impl Pipeline {
             } = settings;
             std::thread::Builder::new()
                 .name("analysis".into())
-                .spawn(move || worker::run(rx, hub, analyze, calibration, stages, stop))?
+                .spawn(move || {
+                    worker::run(rx, hub, analyze, calibration, stages, stop);
+                    returned.store(true, Ordering::Release);
+                })?
         };
         let acquisition = {
             let (hub, stop) = (hub.clone(), stop.clone());
+            let returned = returned[0].clone();
             std::thread::Builder::new()
                 .name("acquisition".into())
-                .spawn(move || acquisition::run(source, tx, rx, hub, stop))?
+                .spawn(move || {
+                    acquisition::run(source, tx, rx, hub, stop);
+                    returned.store(true, Ordering::Release);
+                })?
         };
         Ok(Pipeline {
             hub,
             stop,
             acquisition: Some(acquisition),
             worker: Some(worker),
+            returned,
         })
     }
 
@@ -125,6 +138,19 @@ impl Pipeline {
     pub fn is_finished(&self) -> bool {
         self.acquisition.as_ref().is_none_or(|h| h.is_finished())
             && self.worker.as_ref().is_none_or(|h| h.is_finished())
+    }
+
+    /// Which thread ended without returning (it panicked), if one did: the
+    /// pipeline cannot go on without it. Threads that returned (a stop, a
+    /// source that finished) are not such an end.
+    pub fn unexpected_end(&self) -> Option<String> {
+        let names = ["the acquisition thread", "the analysis worker"];
+        let handles = [&self.acquisition, &self.worker];
+        (0..2).find_map(|i| {
+            let ended = handles[i].as_ref().is_some_and(|h| h.is_finished());
+            (ended && !self.returned[i].load(Ordering::Acquire))
+                .then(|| format!("{} ended unexpectedly (it panicked)", names[i]))
+        })
     }
 
     /// Stops and waits up to `timeout` for both threads; `false` if one is
@@ -274,6 +300,41 @@ mod tests {
         // Both threads ended on purpose: nothing is hung.
         std::thread::sleep(Duration::from_millis(300));
         assert_eq!(hub.progress_age(), Duration::ZERO);
+    }
+
+    /// A source whose poll panics, as a bug in a camera driver would.
+    struct Panicking;
+
+    impl FrameSource for Panicking {
+        fn describe(&self) -> String {
+            "panicking".into()
+        }
+        fn next(&mut self) -> Next {
+            panic!("the source broke");
+        }
+        fn state(&self) -> SourceState {
+            SourceState::Running
+        }
+    }
+
+    #[test]
+    fn a_thread_that_panicked_is_an_unexpected_end_and_a_finished_source_is_not() {
+        let p = Pipeline::start(Box::new(Panicking), hub(), PipelineSettings::default()).unwrap();
+        // The worker returns once the acquisition's channel closes; the
+        // acquisition thread itself never returned.
+        wait_finished(&p);
+        let why = p.unexpected_end().expect("an unexpected end");
+        assert!(why.contains("acquisition thread"), "{why}");
+
+        let p = Pipeline::start(
+            Box::new(Counting { next: 0, limit: 3 }),
+            hub(),
+            PipelineSettings::default(),
+        )
+        .unwrap();
+        wait_finished(&p);
+        assert_eq!(p.unexpected_end(), None);
+        assert!(p.stop(Duration::from_secs(1)));
     }
 
     #[test]

@@ -79,23 +79,6 @@ impl Bystander {
     }
 }
 
-/// Raises this process's soft limit on open files towards `want` (within
-/// the hard limit): the test holds a thousand client sockets and the
-/// server a few hundred more, beyond a common default of 1024.
-fn raise_open_file_limit(want: u64) {
-    let mut lim = libc::rlimit {
-        rlim_cur: 0,
-        rlim_max: 0,
-    };
-    // SAFETY: plain system calls on a local struct.
-    unsafe {
-        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) == 0 && lim.rlim_cur < want {
-            lim.rlim_cur = want.min(lim.rlim_max);
-            libc::setrlimit(libc::RLIMIT_NOFILE, &lim);
-        }
-    }
-}
-
 fn rss_kib() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .unwrap()
@@ -221,8 +204,8 @@ fn a_hundred_megabytes_without_a_newline_is_discarded_in_bounded_memory() {
 }
 
 #[test]
-fn a_thousand_connections_at_once_are_served_or_refused_and_others_go_on() {
-    raise_open_file_limit(4096);
+fn a_thousand_connections_at_once_are_served_or_evicted_and_none_refused() {
+    crate::helpers::raise_open_file_limit(4096);
     let dir = tempfile::tempdir().unwrap();
     let cfg = ServerConfig {
         max_clients: 256,
@@ -257,42 +240,44 @@ fn a_thousand_connections_at_once_are_served_or_refused_and_others_go_on() {
         .flat_map(|t| t.join().unwrap())
         .collect();
     assert_eq!(conns.len(), 1000);
-    // Meanwhile the first client is still served.
-    assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
-    // Wait until the server has accepted every one of them ...
+    // Wait until the server has accepted every one of them: a full server
+    // makes room for each newcomer by evicting the longest idle connection,
+    // so the 256 newest hold the places and the other 745 (the first client
+    // among them, or one of the thousand if the first asked later) are told
+    // `evicted`; none is refused.
     let deadline = Instant::now() + Duration::from_secs(30);
-    while svc.clients.refused.load(Ordering::Relaxed) < 745
-        || svc.clients.connected.load(Ordering::Relaxed) < 256
-    {
+    while svc.clients.evicted.load(Ordering::Relaxed) < 745 {
         assert!(Instant::now() < deadline, "accepted too slowly");
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(500));
-    // ... then a refused client has its error waiting (read before writing:
+    // ... then an evicted client has its error waiting (read before writing:
     // writing to a closed socket could reset it and lose the error), and a
     // served one has nothing until it asks.
-    let (mut served, mut refused) = (0, 0);
-    for s in conns {
+    let (mut served, mut evicted) = (0, 0);
+    for s in std::iter::once(first.writer.try_clone().unwrap()).chain(conns) {
         s.set_nonblocking(true).unwrap();
         let mut probe = [0u8; 1];
         let waiting = matches!(s.peek(&mut probe), Ok(n) if n > 0);
         s.set_nonblocking(false).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
         let mut c = Client::from_stream(s);
         if waiting {
-            assert_eq!(code(&c.read()), "too_many_clients");
-            refused += 1;
+            assert_eq!(code(&c.read()), "evicted");
+            evicted += 1;
         } else {
             assert_eq!(c.ask(json!({"cmd": "status"}))["ok"], true);
             served += 1;
         }
     }
-    assert_eq!(served + refused, 1000);
-    assert_eq!(served, 255, "the limit is 256 with the first client");
-    assert_eq!(svc.clients.refused.load(Ordering::Relaxed), 745);
-    assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
+    assert_eq!(served + evicted, 1001);
+    assert_eq!(served, 256, "the limit is 256");
+    assert_eq!(svc.clients.evicted.load(Ordering::Relaxed), 745);
+    assert_eq!(svc.clients.refused.load(Ordering::Relaxed), 0);
+    drop(first);
     // Every place is free again once they have gone.
     let deadline = Instant::now() + Duration::from_secs(10);
-    while svc.clients.connected.load(Ordering::Relaxed) > 1 {
+    while svc.clients.connected.load(Ordering::Relaxed) > 0 {
         assert!(Instant::now() < deadline);
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -249,3 +249,49 @@ pub fn assert_counters_add_up(status: &Value) {
         "{f}"
     );
 }
+
+/// Descriptors process `pid` has open now (Linux: `/proc/PID/fd`).
+pub fn open_descriptors(pid: u32) -> usize {
+    std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .map(|d| d.count())
+        .unwrap_or(0)
+}
+
+/// Lowers the descriptor limit of the running child `pid` to what it holds
+/// now plus `spare`: as if something else (the camera, files) had taken the
+/// rest after the service sized its limits at start-up. Never the test
+/// process' own limit.
+pub fn leave_spare_descriptors(pid: u32, spare: u64) -> u64 {
+    let limit = open_descriptors(pid) as u64 + spare;
+    let lim = libc::rlimit {
+        rlim_cur: limit as libc::rlim_t,
+        rlim_max: limit as libc::rlim_t,
+    };
+    // SAFETY: prlimit reads `lim` and writes nothing (no old-limit pointer).
+    let r = unsafe {
+        libc::prlimit(
+            pid as libc::pid_t,
+            libc::RLIMIT_NOFILE,
+            &lim,
+            std::ptr::null_mut(),
+        )
+    };
+    assert_eq!(r, 0, "prlimit: {}", std::io::Error::last_os_error());
+    limit
+}
+
+/// Raises this test process' own soft limit of open files to `want` (at
+/// most its hard limit), for tests that hold many connections.
+pub fn raise_open_file_limit(want: u64) {
+    let mut lim = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: plain system calls on a local struct.
+    unsafe {
+        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) == 0 && lim.rlim_cur < want {
+            lim.rlim_cur = want.min(lim.rlim_max);
+            libc::setrlimit(libc::RLIMIT_NOFILE, &lim);
+        }
+    }
+}

@@ -405,7 +405,7 @@ fn the_event_stream_announces_every_analysed_frame_without_drawing() {
     let svc = LiveService::start(scenes.files.clone(), scenes.params.clone(), 10.0, false);
     let mut s = TcpStream::connect(svc.web).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    write!(s, "GET /events HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+    write!(s, "GET /events HTTP/1.1\r\nHost: {}\r\n\r\n", svc.web).unwrap();
     let mut r = BufReader::new(s);
     let mut seqs = Vec::new();
     let mut line = String::new();

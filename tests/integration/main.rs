@@ -10,10 +10,17 @@ mod gige;
 mod helpers;
 mod live;
 mod live_view;
+mod process_hardening;
 mod properties;
+mod protocol_hardening;
+mod query_cli;
 mod service;
+mod sim_demo;
+mod snapshot_hardening;
 mod synth_eval;
+mod tcp_hardening;
 mod track;
+mod web_hardening;
 
 /// The built `fibregrasp` binary, ready for arguments.
 pub fn fibregrasp() -> Command {

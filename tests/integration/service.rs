@@ -175,16 +175,26 @@ fn a_stalled_subscriber_does_not_delay_another() {
         );
     }
     // 100 fat results (about 0.25 MB each) did not all fit into the stalled
-    // client's buffers: once it reads again it learns it skipped frames.
-    let mut skipped = 0;
+    // client's buffers: once it reads again it learns it skipped frames, or
+    // (stalled beyond `server.subscriber_lag_ms`) that it was closed as
+    // lagging.
+    let (mut skipped, mut lagging) = (0, false);
     for _ in 0..200 {
         let r = stalled.read();
+        if r["ok"] == false {
+            assert_eq!(code(&r), "lagging");
+            lagging = true;
+            break;
+        }
         skipped += r["skipped"].as_u64().unwrap_or(0);
         if skipped > 0 {
             break;
         }
     }
-    assert!(skipped > 0, "the stalled subscriber never skipped");
+    assert!(
+        skipped > 0 || lagging,
+        "the stalled subscriber never skipped"
+    );
     // Every frame the healthy subscriber did not see was one the pipeline
     // dropped (the analysis behind on a busy machine), none was its queue's.
     let counts = svc.hub.counts();
@@ -331,13 +341,15 @@ fn connection_limit_and_idle_timeout() {
     let mut b = svc.client();
     assert_eq!(a.ask(json!({"cmd": "status"}))["ok"], true);
     assert_eq!(b.ask(json!({"cmd": "status"}))["ok"], true);
+    // A full server makes room: the longest idle connection is evicted.
     let mut third = svc.client();
-    assert_eq!(code(&third.read()), "too_many_clients");
-    assert!(third.closed());
+    assert_eq!(third.ask(json!({"cmd": "status"}))["ok"], true);
+    assert_eq!(code(&a.read()), "evicted");
+    assert!(a.closed());
     // Silent for over a second: told, and closed; which frees a place.
     std::thread::sleep(Duration::from_millis(1300));
-    assert_eq!(code(&a.read()), "idle_timeout");
-    assert!(a.closed());
+    assert_eq!(code(&b.read()), "idle_timeout");
+    assert!(b.closed());
     std::thread::sleep(Duration::from_millis(100));
     assert_eq!(svc.client().ask(json!({"cmd": "status"}))["ok"], true);
 }

@@ -1,0 +1,82 @@
+//! `fibregrasp query` as a bench programmer first uses it: the protocol's
+//! command names, readable output, and usage errors that exit 2.
+
+use serde_json::{json, Value};
+
+use crate::helpers::{scenes, Service, Setup};
+use crate::{run, stdout};
+
+fn service() -> (tempfile::TempDir, Service) {
+    let dir = tempfile::tempdir().unwrap();
+    let files = scenes(dir.path(), 2, (320, 256));
+    let mut setup = Setup::default();
+    setup.server.allow_set_params = true;
+    let svc = Service::replay(files, 20.0, false, setup);
+    svc.wait_for_results(1);
+    (dir, svc)
+}
+
+#[test]
+fn query_takes_the_protocols_command_names() {
+    let (_dir, svc) = service();
+    let addr = svc.addr.to_string();
+    let out = run([
+        "query",
+        "--addr",
+        &addr,
+        "set_params",
+        "--params",
+        r#"{"threshold":71}"#,
+    ]);
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    let params = svc.client().ask(json!({"cmd": "params"}));
+    assert_eq!(params["params"]["threshold"], 71, "{params}");
+    // Accepted as a command (the service, which does not track here, answers it).
+    let out = run([
+        "query",
+        "--addr",
+        &addr,
+        "stage_move",
+        "--options",
+        r#"{"rotation_deg":5}"#,
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", crate::stderr(&out));
+    let answer: Value = serde_json::from_str(stdout(&out).trim()).unwrap();
+    assert_eq!(answer["error"]["code"], "no_tracking", "{answer}");
+    let out = run(["query", "--addr", &addr, "track"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "track without --id is a usage error"
+    );
+    let out = run([
+        "query",
+        "--addr",
+        &addr,
+        "latest",
+        "--options",
+        r#"{"cmd":"status"}"#,
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn query_prints_a_summary_or_indented_json_on_request() {
+    let (_dir, svc) = service();
+    let addr = svc.addr.to_string();
+    let out = run(["query", "--addr", &addr, "latest", "--summary"]);
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    let text = stdout(&out);
+    assert_eq!(text.lines().count(), 1, "{text}");
+    assert!(text.starts_with("seq "), "{text}");
+    assert!(
+        text.contains(" replay ") && text.contains(" objects"),
+        "{text}"
+    );
+    let out = run(["query", "--addr", &addr, "latest", "--pretty"]);
+    assert!(out.status.success());
+    let text = stdout(&out);
+    assert!(text.lines().count() > 10, "{text}");
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(doc["source_kind"], "replay");
+}
