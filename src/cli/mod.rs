@@ -12,6 +12,7 @@ mod bench_remote;
 mod bench_server;
 mod cameras;
 mod eval;
+mod logging;
 mod query;
 mod serve;
 mod synth;
@@ -98,6 +99,11 @@ pub fn run() -> i32 {
             return code;
         }
     };
+    // The service sets up its log from its configuration; every other
+    // subcommand shows its warnings.
+    if !matches!(cli.command, Command::Serve(_)) {
+        logging::init(logging::TOOL_LEVEL, fibregrasp::config::LogFormat::Text);
+    }
     let result = match cli.command {
         Command::Analyze(a) => analyze::run(a),
         Command::Synth(a) => synth::run(a),

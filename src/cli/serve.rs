@@ -19,7 +19,7 @@ use anyhow::Context as _;
 
 use tokio::signal::unix::{signal, Signal, SignalKind};
 
-use fibregrasp::config::{Config, ConfigError, LogFormat, SourceKind};
+use fibregrasp::config::{Config, ConfigError, SourceKind};
 use fibregrasp::fd_budget::{self, Budget};
 use fibregrasp::hub::Hub;
 use fibregrasp::notify::Notifier;
@@ -134,18 +134,6 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
     Ok(cfg)
 }
 
-/// Sets up `tracing`: `RUST_LOG` wins over `[log] level`.
-fn init_logging(cfg: &Config) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(&cfg.log.level));
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr);
-    let _ = match cfg.log.format {
-        LogFormat::Json => builder.json().try_init(),
-        LogFormat::Text => builder.try_init(),
-    };
-}
 
 /// The signals the service handles, registered before it listens, so that
 /// none arriving once the port is bound takes the default action.
@@ -291,7 +279,7 @@ fn failure(e: ServiceError) -> Failure {
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
     let cfg = load_config(&args).map_err(Failure::usage)?;
-    init_logging(&cfg);
+    super::logging::init(&cfg.log.level, cfg.log.format);
     let limit = fd_budget::raise_limit().context("reading the descriptor limit")?;
     let service = Service::builder(&cfg)
         .descriptor_limit(limit)

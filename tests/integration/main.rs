@@ -9,6 +9,7 @@ mod analyze_cli;
 mod gige;
 mod helpers;
 mod live;
+mod logging;
 mod live_view;
 mod process_hardening;
 mod properties;
