@@ -1,7 +1,7 @@
 //! The drawing and encoding of one picture (blocking): the overlay, or the
 //! raw frame, of only the window asked for, as PNG.
 
-use image::codecs::png::PngEncoder;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{GrayImage, ImageEncoder};
 
 use super::{Picture, PictureError, PictureRequest};
@@ -19,7 +19,11 @@ pub fn make(
     let window = request.validate_for(image.width(), image.height(), &published.result)?;
     let (w, h) = (window.width, window.height);
     let mut png = Vec::new();
-    let encoder = PngEncoder::new(&mut png);
+    // The fast setting: a picture is looked at once and thrown away, so
+    // encoding time matters more than bytes on a loopback or LAN link
+    // (figures in docs/performance.md, `cargo bench --bench pictures`).
+    let encoder =
+        PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive);
     let encoded = if request.raw {
         let [cx, cy, cw, ch] = request
             .crop
