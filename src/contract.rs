@@ -125,6 +125,11 @@ pub struct FibreObject {
     pub width_um: Option<f64>,
     /// The chosen grasp, only when `status` is `graspable`.
     pub grasp: Option<Grasp>,
+    /// Why the object has its status: the rule that decided it, with the
+    /// evidence. The analysis gives every object one; `None` only for
+    /// objects made by hand (tests, older documents).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<Reason>,
     /// Stable identity across frames, set by the service's tracker.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub track_id: Option<u64>,
@@ -167,8 +172,257 @@ impl FibreObject {
             clearance_um: None,
             width_um: None,
             grasp: None,
+            reason: None,
             track_id: None,
             stable_frames: None,
+        }
+    }
+
+    /// An object whose status is the one its reason's rule belongs to, with
+    /// that reason: the way the analysis makes objects, so that no object
+    /// leaves it with a status and no reason, or a reason of another status.
+    /// Measurements are `None`, as with [`FibreObject::new`].
+    ///
+    /// ```
+    /// use fibregrasp::contract::{FibreObject, Reason, Rule, Status};
+    /// let why = Reason::new(Rule::FeretOverLMax, "Feret diameter 4.4 mm ...".into(), Some(4400.0), Some(4000.0), vec![]);
+    /// let o = FibreObject::decided(1, why, [0, 0, 9, 9], 50, vec![]);
+    /// assert_eq!(o.status, Status::TooLong);
+    /// assert_eq!(o.reason.unwrap().rule.status(), Status::TooLong);
+    /// ```
+    pub fn decided(
+        id: u32,
+        reason: Reason,
+        bbox_px: [u32; 4],
+        area_px: u32,
+        skeleton_px: Vec<[u32; 2]>,
+    ) -> Self {
+        let status = reason.rule.status();
+        FibreObject {
+            reason: Some(reason),
+            ..FibreObject::new(id, status, bbox_px, area_px, skeleton_px)
+        }
+    }
+}
+
+/// Why an object has its status: the rule that decided it and the evidence,
+/// so that an operator (and the bench) can see why a fibre was rejected, and
+/// which parameter to change, without reading code.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reason {
+    /// The stable code of the rule; it determines the status.
+    pub rule: Rule,
+    /// One sentence with the measured figure, the parameter by its config
+    /// key, and units.
+    pub message: String,
+    /// The measured figure (µm, degrees or a ratio, as the rule says); for
+    /// `graspable`, the figure of the condition the chosen pair met with the
+    /// least margin. `None` where no number applies.
+    pub value: Option<f64>,
+    /// The parameter the figure was held against, in the same unit.
+    pub limit: Option<f64>,
+    /// The evidence in the image `[x, y]`: branch points, the ends of the
+    /// failing stretch, the skeleton point and the neighbour's nearest pixel,
+    /// the grasp points; empty where the whole object is the evidence.
+    pub where_px: Vec<[f64; 2]>,
+    /// For `clearance_under_d_min`: what the nearest foreground belongs to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbour: Option<Neighbour>,
+    /// Steps beyond the paper that changed the outcome (a bridged tip, pieces
+    /// joined into one fibre), each with its own code.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<Note>,
+}
+
+impl Reason {
+    /// A reason with no neighbour and no notes; a value or limit that is not
+    /// finite (which JSON cannot hold) is `None`.
+    pub fn new(
+        rule: Rule,
+        message: String,
+        value: Option<f64>,
+        limit: Option<f64>,
+        where_px: Vec<[f64; 2]>,
+    ) -> Self {
+        Reason {
+            rule,
+            message,
+            value: value.filter(|v| v.is_finite()),
+            limit: limit.filter(|v| v.is_finite()),
+            where_px,
+            neighbour: None,
+            notes: Vec::new(),
+        }
+    }
+}
+
+/// The rule that decided an object's status: a stable code; a code never
+/// changes meaning, new ones may be added.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rule {
+    /// `too_long`: the Feret diameter is above L_max (`l_max_um`).
+    FeretOverLMax,
+    /// `overlapping`: the pruned skeleton keeps a branch point.
+    BranchPoint,
+    /// `overlapping`: the pruned skeleton is a closed loop.
+    ClosedLoop,
+    /// `overlapping`: a stretch `double_width_ratio` times the median width.
+    DoubleWidth,
+    /// `overlapping`: a stretch 1/`double_width_ratio` of the median width
+    /// (a pair covers most of the object, one fibre goes on alone).
+    NarrowWidth,
+    /// `overlapping`: the width steps between adjacent stretches by
+    /// `double_width_step_ratio`.
+    WidthStep,
+    /// `overlapping`: a stretch wider than `fibre_width_max_um`.
+    WidthOverMax,
+    /// `too_close`: other foreground nearer than d_min (`d_min_um`).
+    ClearanceUnderDMin,
+    /// `too_short`: L(n) below l_min + 2·e_min.
+    LengthUnderMinimum,
+    /// `no_grasp_points`: no pair spans l_min (Condition III).
+    SpanUnderLMin,
+    /// `no_grasp_points`: no pair's jaw sections are straight to α_min
+    /// (Condition I).
+    AngleUnderAlphaMin,
+    /// `no_grasp_points`: every pair straight enough has an ending folded
+    /// back over its grasp point (Condition II).
+    EndingFoldedBack,
+    /// `no_grasp_points`: pairs meet Conditions I–III only with an ending
+    /// longer than e_max (Condition IV).
+    EndingOverEMax,
+    /// `graspable`: the chosen pair meets Conditions I–IV.
+    Graspable,
+}
+
+impl Rule {
+    /// Every rule, by the status it belongs to in precedence order.
+    pub const ALL: [Rule; 14] = [
+        Rule::FeretOverLMax,
+        Rule::BranchPoint,
+        Rule::ClosedLoop,
+        Rule::DoubleWidth,
+        Rule::NarrowWidth,
+        Rule::WidthStep,
+        Rule::WidthOverMax,
+        Rule::ClearanceUnderDMin,
+        Rule::LengthUnderMinimum,
+        Rule::SpanUnderLMin,
+        Rule::AngleUnderAlphaMin,
+        Rule::EndingFoldedBack,
+        Rule::EndingOverEMax,
+        Rule::Graspable,
+    ];
+
+    /// The status this rule decides.
+    pub fn status(self) -> Status {
+        match self {
+            Rule::FeretOverLMax => Status::TooLong,
+            Rule::BranchPoint
+            | Rule::ClosedLoop
+            | Rule::DoubleWidth
+            | Rule::NarrowWidth
+            | Rule::WidthStep
+            | Rule::WidthOverMax => Status::Overlapping,
+            Rule::ClearanceUnderDMin => Status::TooClose,
+            Rule::LengthUnderMinimum => Status::TooShort,
+            Rule::SpanUnderLMin
+            | Rule::AngleUnderAlphaMin
+            | Rule::EndingFoldedBack
+            | Rule::EndingOverEMax => Status::NoGraspPoints,
+            Rule::Graspable => Status::Graspable,
+        }
+    }
+
+    /// The contract's code (`"feret_over_l_max"`, ...).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Rule::FeretOverLMax => "feret_over_l_max",
+            Rule::BranchPoint => "branch_point",
+            Rule::ClosedLoop => "closed_loop",
+            Rule::DoubleWidth => "double_width",
+            Rule::NarrowWidth => "narrow_width",
+            Rule::WidthStep => "width_step",
+            Rule::WidthOverMax => "width_over_max",
+            Rule::ClearanceUnderDMin => "clearance_under_d_min",
+            Rule::LengthUnderMinimum => "length_under_minimum",
+            Rule::SpanUnderLMin => "span_under_l_min",
+            Rule::AngleUnderAlphaMin => "angle_under_alpha_min",
+            Rule::EndingFoldedBack => "ending_folded_back",
+            Rule::EndingOverEMax => "ending_over_e_max",
+            Rule::Graspable => "graspable",
+        }
+    }
+}
+
+impl std::fmt::Display for Rule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What the foreground nearest to a `too_close` fibre belongs to: another
+/// object (its `id`, written as a number), or `"ring"` or `"trash"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Neighbour {
+    /// Another object of this result, by `id`.
+    Object(u32),
+    /// The ring, or a blob that is no object.
+    Other(NeighbourKind),
+}
+
+/// The neighbours that are not objects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NeighbourKind {
+    /// The plastic ring.
+    Ring,
+    /// A blob that is no object: smaller than L_min, or outside the region
+    /// of interest.
+    Trash,
+}
+
+impl std::fmt::Display for Neighbour {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Neighbour::Object(id) => write!(f, "object {id}"),
+            Neighbour::Other(NeighbourKind::Ring) => f.write_str("the ring"),
+            Neighbour::Other(NeighbourKind::Trash) => f.write_str("trash"),
+        }
+    }
+}
+
+/// A step beyond the paper that changed an object's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Note {
+    /// Its stable code.
+    pub rule: NoteRule,
+    /// One sentence with the figure and the parameter by its config key.
+    pub message: String,
+    /// The evidence: the ends of each bridged dim stretch.
+    pub where_px: Vec<[f64; 2]>,
+}
+
+/// The codes of [`Note`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoteRule {
+    /// A tip cut off by a dim stretch (below T) was bridged as part of the
+    /// fibre, so it is no neighbour for the clearance (`tip_bridge_um`).
+    TipBridged,
+    /// Pieces each shorter than L_min, joined across dim stretches, make
+    /// this object; without joining them all would be trash.
+    CutPiecesJoined,
+}
+
+impl NoteRule {
+    /// The contract's code.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NoteRule::TipBridged => "tip_bridged",
+            NoteRule::CutPiecesJoined => "cut_pieces_joined",
         }
     }
 }
@@ -235,6 +489,99 @@ mod tests {
             let json = serde_json::to_string(&s).unwrap();
             assert_eq!(json, format!("\"{}\"", s.as_str()));
         }
+    }
+
+    #[test]
+    fn rule_codes_match_the_contract_and_belong_to_one_status() {
+        for r in Rule::ALL {
+            let json = serde_json::to_string(&r).unwrap();
+            assert_eq!(json, format!("\"{}\"", r.as_str()));
+            assert_eq!(serde_json::from_str::<Rule>(&json).unwrap(), r);
+        }
+        // Every status has at least one rule.
+        for s in Status::ALL {
+            assert!(Rule::ALL.iter().any(|r| r.status() == s), "{s}");
+        }
+        for (code, status) in [
+            ("feret_over_l_max", Status::TooLong),
+            ("branch_point", Status::Overlapping),
+            ("closed_loop", Status::Overlapping),
+            ("double_width", Status::Overlapping),
+            ("width_step", Status::Overlapping),
+            ("width_over_max", Status::Overlapping),
+            ("clearance_under_d_min", Status::TooClose),
+            ("length_under_minimum", Status::TooShort),
+            ("ending_over_e_max", Status::NoGraspPoints),
+            ("angle_under_alpha_min", Status::NoGraspPoints),
+            ("span_under_l_min", Status::NoGraspPoints),
+            ("graspable", Status::Graspable),
+        ] {
+            let r: Rule = serde_json::from_str(&format!("\"{code}\"")).unwrap();
+            assert_eq!(r.status(), status, "{code}");
+        }
+        for n in [NoteRule::TipBridged, NoteRule::CutPiecesJoined] {
+            assert_eq!(
+                serde_json::to_string(&n).unwrap(),
+                format!("\"{}\"", n.as_str())
+            );
+        }
+    }
+
+    #[test]
+    fn reason_has_the_contracts_shape() {
+        // The contract's example, as written there.
+        let example = r#"{
+          "rule": "width_over_max",
+          "message": "median width 94 µm over 0.15 mm of the fibre (from 0.80 mm) is more than fibre_width_max_um = 80 µm",
+          "value": 94.0,
+          "limit": 80.0,
+          "where_px": [[901.0, 222.0], [912.5, 240.1]]
+        }"#;
+        let r: Reason = serde_json::from_str(example).unwrap();
+        assert_eq!(r.rule, Rule::WidthOverMax);
+        assert_eq!(r.where_px, vec![[901.0, 222.0], [912.5, 240.1]]);
+        let want: serde_json::Value = serde_json::from_str(example).unwrap();
+        assert_eq!(serde_json::to_value(&r).unwrap(), want);
+        // too_close carries its neighbour: an id, "ring" or "trash".
+        for (n, json) in [
+            (Neighbour::Object(3), serde_json::json!(3)),
+            (
+                Neighbour::Other(NeighbourKind::Ring),
+                serde_json::json!("ring"),
+            ),
+            (
+                Neighbour::Other(NeighbourKind::Trash),
+                serde_json::json!("trash"),
+            ),
+        ] {
+            let mut close = Reason::new(
+                Rule::ClearanceUnderDMin,
+                "clearance 275 µm ...".into(),
+                Some(275.0),
+                Some(500.0),
+                vec![[1.0, 2.0], [3.0, 4.0]],
+            );
+            close.neighbour = Some(n);
+            let v = serde_json::to_value(&close).unwrap();
+            assert_eq!(v["neighbour"], json);
+            assert_eq!(serde_json::from_value::<Reason>(v).unwrap(), close);
+        }
+        // null where no number applies; no value that JSON cannot hold.
+        let none = Reason::new(
+            Rule::ClosedLoop,
+            "m".into(),
+            Some(f64::INFINITY),
+            None,
+            vec![],
+        );
+        let v = serde_json::to_value(&none).unwrap();
+        assert!(v["value"].is_null() && v["limit"].is_null());
+        assert_eq!(v["where_px"], serde_json::json!([]));
+        // In an object, under "reason".
+        let o = FibreObject::decided(0, r.clone(), [0, 0, 1, 1], 2, vec![]);
+        let v = serde_json::to_value(&o).unwrap();
+        assert_eq!(v["status"], "overlapping");
+        assert_eq!(v["reason"], want);
     }
 
     #[test]

@@ -34,8 +34,46 @@ pub fn clearance(lab: &Labelling, blob: usize, pts: &[[f64; 2]], radius: f64) ->
 /// The clearance of a fibre made of the blobs `own` (its main blob and tips
 /// cut off from it by a dim stretch) measured from `pts`, capped at `radius`.
 pub fn clearance_of(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f64) -> f64 {
+    nearest_other(lab, own, pts, radius).distance
+}
+
+/// The nearest foreground of another blob, the evidence of a clearance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    /// The clearance (px), capped at the search radius.
+    pub distance: f64,
+    /// The point of `pts` it is measured from; `None` when nothing lies
+    /// within the radius.
+    pub from: Option<[f64; 2]>,
+    /// The other blob's nearest pixel centre.
+    pub to: Option<[f64; 2]>,
+    /// That blob.
+    pub blob: Option<usize>,
+}
+
+/// [`clearance_of`] with where it is measured from and to, and which blob
+/// is nearest.
+///
+/// ```
+/// use fibregrasp::analysis::clearance::nearest_other;
+/// use fibregrasp::analysis::label::{label, Connectivity};
+/// let mut img = image::GrayImage::new(30, 10);
+/// for x in 2..10 { img.put_pixel(x, 5, image::Luma([255])); }  // the fibre
+/// for y in 1..3 { img.put_pixel(16, y, image::Luma([255])); }   // a speck
+/// let lab = label(&img, Connectivity::Eight);
+/// let skeleton: Vec<[f64; 2]> = (2..10).map(|x| [x as f64, 5.0]).collect();
+/// let n = nearest_other(&lab, &[1], &skeleton, 20.0);
+/// assert_eq!((n.from, n.to, n.blob), (Some([9.0, 5.0]), Some([16.0, 2.0]), Some(0)));
+/// ```
+pub fn nearest_other(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f64) -> Nearest {
+    let mut out = Nearest {
+        distance: radius,
+        from: None,
+        to: None,
+        blob: None,
+    };
     if pts.is_empty() || lab.height == 0 {
-        return radius;
+        return out;
     }
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for p in pts {
@@ -50,18 +88,20 @@ pub fn clearance_of(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f6
         clamp_row((y1 + radius).ceil()),
     );
     let (wx0, wx1) = (x0 - radius, x1 + radius);
-    // Other blobs' runs in the window, as (y, x0, x1).
-    let mut others: Vec<(f64, f64, f64)> = Vec::new();
+    // Other blobs' runs in the window, as (y, x0, x1, blob).
+    let mut others: Vec<(f64, f64, f64, u32)> = Vec::new();
     for y in ry0..=ry1 {
         for (r, b) in lab.row(y) {
             if !own.contains(&(b as usize)) && (r.x1 as f64) >= wx0 && (r.x0 as f64) <= wx1 {
-                others.push((y as f64, r.x0 as f64, r.x1 as f64));
+                others.push((y as f64, r.x0 as f64, r.x1 as f64, b));
             }
         }
     }
     let mut best2 = radius * radius;
-    for p in pts {
-        for &(y, a, b) in &others {
+    // The point and run of the best so far, resolved to pixels at the end.
+    let mut best: Option<(usize, usize)> = None;
+    for (i, p) in pts.iter().enumerate() {
+        for (k, &(y, a, b, _)) in others.iter().enumerate() {
             let dy = y - p[1];
             let dy2 = dy * dy;
             if dy2 >= best2 {
@@ -77,8 +117,16 @@ pub fn clearance_of(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f6
             let d2 = dx * dx + dy2;
             if d2 < best2 {
                 best2 = d2;
+                best = Some((i, k));
             }
         }
     }
-    best2.sqrt()
+    out.distance = best2.sqrt();
+    if let Some((i, k)) = best {
+        let (p, (y, a, b, blob)) = (pts[i], others[k]);
+        out.from = Some(p);
+        out.to = Some([p[0].round().clamp(a, b), y]);
+        out.blob = Some(blob as usize);
+    }
+    out
 }

@@ -160,6 +160,199 @@ pub fn search(line: &Polyline, rules: &GraspRules) -> GraspSearch {
     GraspSearch::NoGraspPoints
 }
 
+/// Why [`search`] found no pair: the condition that removed the last
+/// candidate pairs, when the conditions are applied one after another to
+/// every pair whose endings are longer than e_min (however long): III (the
+/// span), then I (the jaw sections' angles), then II (the endings not folded
+/// back), then IV (no ending longer than e_max). Each carries the figure of
+/// the pair that came closest, for the message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shortfall {
+    /// Condition III: no pair spans l_min; the longest span (px).
+    Span {
+        /// L(n) − 2·e_min, the longest span there is.
+        longest: f64,
+    },
+    /// Condition I: the straightest pair's smallest angle (degrees), less
+    /// than α_min.
+    Angle {
+        /// min(∠ABE, ∠BEF, 180° − ∠EBC, 180° − ∠BED) of that pair.
+        angle_deg: f64,
+        /// That pair's B and E.
+        points: [[f64; 2]; 2],
+    },
+    /// Condition II: of the pairs meeting Condition I, the one least folded:
+    /// its smallest angle ∠OBE or ∠BEY (degrees), at most 90°.
+    Folded {
+        /// min(∠OBE, ∠BEY) of that pair.
+        angle_deg: f64,
+        /// That pair's B and E.
+        points: [[f64; 2]; 2],
+    },
+    /// Condition IV: pairs meet Conditions I–III only with an ending longer
+    /// than e_max; the shortest such longer ending (px).
+    Ending {
+        /// The longer of that pair's two endings.
+        ending: f64,
+        /// That pair's B and E.
+        points: [[f64; 2]; 2],
+    },
+}
+
+/// Candidate spacing (px) of [`shortfall`]: coarser than the search's, on a
+/// grid that is part of the search's (same anchors, a multiple of its step),
+/// since it only says why, after the search has decided.
+const SHORTFALL_STEP: f64 = 2.0;
+
+/// Why [`search`] gave [`GraspSearch::NoGraspPoints`] (see [`Shortfall`]);
+/// run only then.
+///
+/// ```
+/// use fibregrasp::analysis::grasp::{search, shortfall, GraspRules, GraspSearch, Shortfall};
+/// use fibregrasp::analysis::polyline::Polyline;
+/// let rules = GraspRules { e_min: 45.0, e_max: 136.0, l_min: 68.0, alpha_min_deg: 145.0, step: 0.5 };
+/// // 330° of a circle of radius 40 px: no jaw section is straight enough.
+/// let curl = Polyline::new((0..=330).map(|d| {
+///     let t = (d as f64).to_radians();
+///     [40.0 * t.cos(), 40.0 * t.sin()]
+/// }).collect());
+/// assert!(matches!(shortfall(&curl, &rules), Shortfall::Angle { angle_deg, .. } if angle_deg < 145.0));
+/// // Straight only between hooks of 150 px: Condition IV.
+/// let hooks = Polyline::new(vec![[0.0, 150.0], [0.0, 0.0], [300.0, 0.0], [300.0, 150.0]]);
+/// assert!(matches!(search(&hooks, &rules), GraspSearch::NoGraspPoints));
+/// assert!(matches!(shortfall(&hooks, &rules), Shortfall::Ending { ending, .. } if ending > 136.0));
+/// ```
+pub fn shortfall(line: &Polyline, rules: &GraspRules) -> Shortfall {
+    let len = line.length();
+    let longest = len - 2.0 * (rules.e_min + HAIR);
+    if longest < rules.l_min || line.len() < 2 {
+        return Shortfall::Span {
+            longest: (len - 2.0 * rules.e_min).max(0.0),
+        };
+    }
+    let step = rules.step.max(1e-3);
+    let d = step * (SHORTFALL_STEP / step).round().max(1.0);
+    let n = ((longest - rules.l_min) / d).floor() as usize + 1;
+    let half = rules.e_min / 2.0;
+    let cand = |s: f64| {
+        [
+            line.point_at(s - half),
+            line.point_at(s),
+            line.point_at(s + half),
+        ]
+    };
+    let bs: Vec<(f64, [[f64; 2]; 3])> = (0..n)
+        .map(|k| rules.e_min + HAIR + k as f64 * d)
+        .map(|s| (s, cand(s)))
+        .collect();
+    let es: Vec<(f64, [[f64; 2]; 3])> = (0..n)
+        .map(|j| len - rules.e_min - HAIR - j as f64 * d)
+        .map(|s| (s, cand(s)))
+        .collect();
+    let [o, y] = [line.point_at(0.0), line.point_at(len)];
+    let ca = rules.alpha_min_deg.to_radians().cos();
+    let deg = |c: f64| c.clamp(-1.0, 1.0).acos().to_degrees();
+    // The closest pair at each stage: (its figure, B, E).
+    let mut straightest: (f64, [f64; 2], [f64; 2]) = (f64::INFINITY, o, y);
+    let mut least_folded: Option<(f64, [f64; 2], [f64; 2])> = None;
+    let mut shortest_ending: Option<(f64, [f64; 2], [f64; 2])> = None;
+    for &(s_b, [a, b, c]) in &bs {
+        for &(s_e, [dd, e, f]) in &es {
+            if s_e - s_b < rules.l_min {
+                break;
+            }
+            // Condition I as cosines: the largest is the least straight.
+            let c1 = cos_at(a, b, e)
+                .max(cos_at(b, e, f))
+                .max(-cos_at(e, b, c))
+                .max(-cos_at(b, e, dd));
+            if c1 < straightest.0 {
+                straightest = (c1, b, e);
+            }
+            if c1 > ca + 1e-9 {
+                continue;
+            }
+            let c2 = cos_at(o, b, e).max(cos_at(b, e, y));
+            if least_folded.is_none_or(|l| c2 < l.0) {
+                least_folded = Some((c2, b, e));
+            }
+            if c2 >= 0.0 {
+                continue;
+            }
+            let ending = s_b.max(len - s_e);
+            if shortest_ending.is_none_or(|l| ending < l.0) {
+                shortest_ending = Some((ending, b, e));
+            }
+        }
+    }
+    match (least_folded, shortest_ending) {
+        (_, Some((ending, b, e))) if ending > rules.e_max => Shortfall::Ending {
+            ending,
+            points: [b, e],
+        },
+        (Some((c2, b, e)), None) => Shortfall::Folded {
+            angle_deg: deg(c2),
+            points: [b, e],
+        },
+        // No pair meets Condition I (or, on the coarser grid, one seems to
+        // meet them all): the straightest pair says why.
+        _ => Shortfall::Angle {
+            angle_deg: deg(straightest.0),
+            points: [straightest.1, straightest.2],
+        },
+    }
+}
+
+/// How far a chosen pair is from failing each condition.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairMargins {
+    /// Condition I: min(∠ABE, ∠BEF, 180° − ∠EBC, 180° − ∠BED), ≥ α_min.
+    pub straightness_deg: f64,
+    /// Condition II: min(∠OBE, ∠BEY), > 90°.
+    pub fold_deg: f64,
+    /// Condition III: the span L(b) − L(a) (px), ≥ l_min.
+    pub span: f64,
+    /// Condition IV: the longer ending (px), ≤ e_max.
+    pub longer_ending: f64,
+}
+
+/// The figures of Conditions I–IV for a pair the search chose on `line`.
+pub fn pair_margins(line: &Polyline, rules: &GraspRules, g: &GraspChoice) -> PairMargins {
+    let len = line.length();
+    let half = rules.e_min / 2.0;
+    let (a, b, c) = (
+        line.point_at(g.s_b - half),
+        line.point_at(g.s_b),
+        line.point_at(g.s_b + half),
+    );
+    let (d, e, f) = (
+        line.point_at(g.s_e - half),
+        line.point_at(g.s_e),
+        line.point_at(g.s_e + half),
+    );
+    let (o, y) = (line.point_at(0.0), line.point_at(len));
+    PairMargins {
+        straightness_deg: angle_deg(a, b, e)
+            .min(angle_deg(b, e, f))
+            .min(180.0 - angle_deg(e, b, c))
+            .min(180.0 - angle_deg(b, e, d)),
+        fold_deg: angle_deg(o, b, e).min(angle_deg(b, e, y)),
+        span: g.s_e - g.s_b,
+        longer_ending: g.s_b.max(len - g.s_e),
+    }
+}
+
+/// The cosine of the angle at `v` between `p` and `q`; 1 when degenerate.
+fn cos_at(p: [f64; 2], v: [f64; 2], q: [f64; 2]) -> f64 {
+    let (u, w) = ([p[0] - v[0], p[1] - v[1]], [q[0] - v[0], q[1] - v[1]]);
+    let n = ((u[0] * u[0] + u[1] * u[1]) * (w[0] * w[0] + w[1] * w[1])).sqrt();
+    if n > 0.0 {
+        (u[0] * w[0] + u[1] * w[1]) / n
+    } else {
+        1.0
+    }
+}
+
 /// Conditions I and II for B (with A, C) and E (with D, F): the smallest
 /// margin in degrees if all hold, else `None`.
 fn margins(
@@ -173,15 +366,6 @@ fn margins(
     // fail, which are most of them; borderline pairs go to the exact test.
     const SLACK: f64 = 1e-9;
     let ca = alpha_min.to_radians().cos();
-    let cos_at = |p: [f64; 2], v: [f64; 2], q: [f64; 2]| {
-        let (u, w) = ([p[0] - v[0], p[1] - v[1]], [q[0] - v[0], q[1] - v[1]]);
-        let n = ((u[0] * u[0] + u[1] * u[1]) * (w[0] * w[0] + w[1] * w[1])).sqrt();
-        if n > 0.0 {
-            (u[0] * w[0] + u[1] * w[1]) / n
-        } else {
-            1.0
-        }
-    };
     if cos_at(a, b, e) > ca + SLACK
         || cos_at(b, e, f) > ca + SLACK
         || cos_at(e, b, c) < -ca - SLACK

@@ -24,10 +24,10 @@ use super::geometry::{self, PIXEL_EXTENT};
 use super::grasp::{self, GraspRules, GraspSearch};
 use super::label::Labelling;
 use super::polyline::Polyline;
-use super::{centreline, clearance, closing, prune, skeleton, width, Stopwatch};
-use crate::contract::{FibreObject, Grasp, Status};
+use super::{centreline, clearance, closing, prune, skeleton, why, width, Stopwatch};
+use crate::contract::{FibreObject, Grasp, Reason, Status};
 use crate::geom::dist;
-use crate::params::PixelParams;
+use crate::params::{AnalysisParams, PixelParams};
 
 /// What every blob's inspection needs from the whole image.
 pub(super) struct BlobContext<'a> {
@@ -48,6 +48,8 @@ pub(super) struct BlobContext<'a> {
     pub(super) rules: GraspRules,
     /// The scale, for the lengths reported in µm.
     pub(super) um_per_px: f64,
+    /// The parameters as configured (µm, by their keys), for the reasons.
+    pub(super) params: &'a AnalysisParams,
 }
 
 /// A blob's pixels in a padded window of its bounding box.
@@ -104,19 +106,108 @@ struct CoarseWidth {
     spacing: f64,
 }
 
+/// What the inspection has found of a blob so far. It becomes an object
+/// only with the reason that decides its status ([`Findings::decide`]),
+/// whose rule gives the status: so no exit of the inspection can give a
+/// status without its reason, or a reason of another status.
+struct Findings {
+    /// The blob's bounding box, for the object.
+    bbox: [u32; 4],
+    /// The blob's area, for the object.
+    area: u32,
+    /// The pruned skeleton's pixels (ordered for single fibres).
+    skeleton_px: Vec<[u32; 2]>,
+    /// L(n) in µm, once measured.
+    length_um: Option<f64>,
+    /// The curl, once measured.
+    curl: Option<f64>,
+    /// The clearance in µm, once measured.
+    clearance_um: Option<f64>,
+    /// The half-maximum width in µm, once measured.
+    width_um: Option<f64>,
+}
+
+impl Findings {
+    /// The object with the status of `reason`'s rule and that reason; the
+    /// measurements only for single fibres, the grasp only if graspable.
+    fn decide(self, reason: Reason, grasp: Option<Grasp>) -> FibreObject {
+        let mut obj = FibreObject::decided(0, reason, self.bbox, self.area, self.skeleton_px);
+        if obj.status.is_single_fibre() {
+            obj.length_um = self.length_um;
+            obj.curl = self.curl;
+            obj.clearance_um = self.clearance_um;
+            obj.width_um = self.width_um;
+        }
+        if obj.status == Status::Graspable {
+            obj.grasp = grasp;
+        }
+        obj
+    }
+}
+
+/// One blob's inspection: its object and what the whole image's pass needs
+/// to finish it.
+pub(super) struct Inspected {
+    /// The object (its `id` set later).
+    pub(super) object: FibreObject,
+    /// The blobs that are its tips, cut off by a dim stretch (part of it).
+    pub(super) tips: Vec<usize>,
+    /// The ends of each bridged dim stretch, for the notes.
+    pub(super) gaps: Vec<[[f64; 2]; 2]>,
+    /// For `too_close`: the nearest other blob, named once ids are known.
+    pub(super) neighbour: Option<usize>,
+}
+
+/// The blobs of a fibre's tips bridged across dim stretches.
+#[derive(Default)]
+struct Tips {
+    /// Their blobs.
+    blobs: Vec<usize>,
+    /// The ends of each bridged dim stretch: the centreline's end and the
+    /// first point of the path inside the tip.
+    gaps: Vec<[[f64; 2]; 2]>,
+}
+
+/// A centreline's end bridged to a cut-off tip ([`BlobContext::bridge`]).
+struct Bridge {
+    /// The smoothed path from the end through the dim stretch to the tip.
+    path: Vec<[f64; 2]>,
+    /// The blobs the path runs through: the tip.
+    pieces: Vec<usize>,
+    /// The ends of the dim stretch: the centreline's end and the path's
+    /// first point in the tip.
+    gap: [[f64; 2]; 2],
+}
+
 impl BlobContext<'_> {
     /// Stages 5–15 (see the module's header) for one blob that survived
     /// trash removal: its object, and the blobs that are its tips cut off by
-    /// a dim stretch (part of this fibre).
+    /// a dim stretch (part of this fibre). `too_long` is the Feret diameter
+    /// (px) when it is above L_max.
     pub(super) fn inspect(
         &self,
         b: usize,
         hull: &[[f64; 2]],
-        too_long: bool,
+        too_long: Option<f64>,
         sw: &mut Stopwatch,
-    ) -> (FibreObject, Vec<usize>) {
+    ) -> Inspected {
         let blob = &self.lab.blobs[b];
         let pp = self.pp;
+        let mut found = Findings {
+            bbox: blob.bbox,
+            area: blob.area,
+            skeleton_px: Vec::new(),
+            length_um: None,
+            curl: None,
+            clearance_um: None,
+            width_um: None,
+        };
+        let done = |object: FibreObject, tips: Tips, neighbour: Option<usize>| Inspected {
+            object,
+            tips: tips.blobs,
+            gaps: tips.gaps,
+            neighbour,
+        };
         // 5. Closing, in a window padded for the disc and the thinning.
         let (closed, closed_runs) = self.close(b);
         sw.lap("closing");
@@ -129,26 +220,30 @@ impl BlobContext<'_> {
         let shape = prune_skeleton(&mut skel, closed.w, &mut pts, pp.lambda);
         sw.lap("prune");
 
-        let mut obj = FibreObject::new(0, Status::TooLong, blob.bbox, blob.area, Vec::new());
-        if too_long || shape.overlapping() {
-            obj.status = if too_long {
-                Status::TooLong
-            } else {
-                Status::Overlapping
-            };
-            obj.skeleton_px = closed.pixels_in_scan_order(&pts);
-            return (obj, Vec::new());
+        let reason = if let Some(feret) = too_long {
+            Some(why::feret_over_l_max(self.params, feret, feret_ends(hull)))
+        } else if !shape.branches.is_empty() {
+            let at: Vec<[f64; 2]> = shape.branches.iter().map(|&i| closed.to_image(i)).collect();
+            Some(why::branch_point(self.params, &at))
+        } else if shape.closed_loop {
+            Some(why::closed_loop(self.params, pts.len()))
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            found.skeleton_px = closed.pixels_in_scan_order(&pts);
+            return done(found.decide(reason, None), Tips::default(), None);
         }
 
         // 9. The ordered, smoothed centreline.
         let start = shape.ends.iter().copied().min().or(pts.first().copied());
         let Some(start) = start else {
-            // Nothing left of the skeleton: treat as too short to search.
-            obj.status = Status::TooShort;
-            return (obj, Vec::new());
+            // Nothing left of the skeleton: too short to search.
+            let reason = why::length_under_minimum(self.params, 0.0);
+            return done(found.decide(reason, None), Tips::default(), None);
         };
         let (skeleton_px, chain, smoothed) = order_and_smooth(&closed, &skel, start);
-        obj.skeleton_px = skeleton_px;
+        found.skeleton_px = skeleton_px;
         sw.lap("centreline");
 
         // 10. The distance-transform width profile: a coarse width for the
@@ -167,30 +262,54 @@ impl BlobContext<'_> {
         sw.lap("width");
 
         // 13. Length, curl and width.
-        self.measure(&mut obj, &smoothed, &coarse, &line, hull, width_hm);
-        if double {
+        self.measure(&mut found, &smoothed, &coarse, &line, hull, width_hm);
+        if let Some(reason) = double {
             // Two fibres side by side: not a single fibre after all.
-            obj.status = Status::Overlapping;
-            obj.length_um = None;
-            obj.curl = None;
-            obj.width_um = None;
-            return (obj, tips);
+            return done(found.decide(reason, None), tips, None);
         }
 
         // 14. Clearance, from the skeleton and the tips.
-        let clear = self.clearance(b, &chain, &line, &tips);
-        obj.clearance_um = Some(self.um(clear));
+        let near = self.clearance(b, &chain, &line, &tips.blobs);
+        found.clearance_um = Some(self.um(near.distance));
         sw.lap("clearance");
-        if clear < pp.d_min {
-            obj.status = Status::TooClose;
-            return (obj, tips);
+        if near.distance < pp.d_min {
+            if let (Some(from), Some(to)) = (near.from, near.to) {
+                let reason = why::clearance_under_d_min(self.params, near.distance, from, to, None);
+                return done(found.decide(reason, None), tips, near.blob);
+            }
         }
 
         // 15. The grasp search (the paper's steps 2–4).
-        let found = grasp::search(&line, &self.rules);
+        let result = grasp::search(&line, &self.rules);
+        let (mut reason, g) = match result {
+            GraspSearch::TooShort => (why::length_under_minimum(self.params, line.length()), None),
+            GraspSearch::NoGraspPoints => {
+                let s = grasp::shortfall(&line, &self.rules);
+                (why::no_grasp_points(self.params, &s), None)
+            }
+            GraspSearch::Found(g) => {
+                let m = grasp::pair_margins(&line, &self.rules, &g);
+                let grasp = Grasp {
+                    points_px: g.points,
+                    span_um: self.um(g.span),
+                    axis_deg: g.axis_deg,
+                    points_stage_um: None,
+                    table_rotation_deg: None,
+                };
+                (why::graspable(self.params, &m, g.points), Some(grasp))
+            }
+        };
         sw.lap("grasp");
-        self.record_grasp(&mut obj, found);
-        (obj, tips)
+        if !tips.blobs.is_empty() {
+            // Did the bridging spare it `too_close`? The tips as neighbours.
+            let alone = clearance::nearest_other(self.lab, &[b], &chain, pp.clearance_search);
+            if alone.distance < pp.d_min && alone.blob.is_some_and(|q| tips.blobs.contains(&q)) {
+                reason
+                    .notes
+                    .push(why::tip_bridged(self.params, alone.distance, &tips.gaps));
+            }
+        }
+        done(found.decide(reason, g), tips, None)
     }
 
     /// Pixels to µm.
@@ -238,7 +357,7 @@ impl BlobContext<'_> {
         smoothed: &Polyline,
         chain: &[[f64; 2]],
         width_px: f64,
-    ) -> (Polyline, Polyline, Vec<usize>) {
+    ) -> (Polyline, Polyline, Tips) {
         let sample = |p: [f64; 2]| bilinear(self.grey, p);
         let smoothed = {
             let refined =
@@ -250,9 +369,9 @@ impl BlobContext<'_> {
     }
 
     /// Stage 12: the median half-maximum width across the refined
-    /// centreline (its tapering ends left out), and whether the width
-    /// profile shows two fibres side by side.
-    fn half_max_width(&self, smoothed: &Polyline, coarse: &CoarseWidth) -> (f64, bool) {
+    /// centreline (its tapering ends left out), and, if the width profile
+    /// shows two fibres side by side, the reason.
+    fn half_max_width(&self, smoothed: &Polyline, coarse: &CoarseWidth) -> (f64, Option<Reason>) {
         let pp = self.pp;
         let width_px = coarse.width_px;
         let sample = |p: [f64; 2]| bilinear(self.grey, p);
@@ -267,7 +386,7 @@ impl BlobContext<'_> {
         let trim = coarse.skip.min(hm.len() / 4);
         let core = &hm[trim..hm.len() - trim];
         let width_hm = width::median(core).unwrap_or(width_px);
-        let double = width::has_double_width(
+        let failure = width::width_failure(
             core,
             &peaks[trim..peaks.len() - trim],
             coarse.spacing,
@@ -279,14 +398,20 @@ impl BlobContext<'_> {
                 max_width: pp.fibre_width_max,
             },
         );
-        (width_hm, double)
+        let reason = failure.map(|f| {
+            // Core sample k is centreline point trim + k.
+            let (pts, cum) = (smoothed.points(), smoothed.cumulative());
+            let [i, j] = f.stretch.map(|k| (trim + k).min(pts.len() - 1));
+            why::width(self.params, &f, cum[i], cum[j] - cum[i], [pts[i], pts[j]])
+        });
+        (width_hm, reason)
     }
 
     /// Stage 13: the fibre's length L(n) (of the extended centreline
     /// `line`), curl and half-maximum width `width_hm` into `obj`.
     fn measure(
         &self,
-        obj: &mut FibreObject,
+        obj: &mut Findings,
         smoothed: &Polyline,
         coarse: &CoarseWidth,
         line: &Polyline,
@@ -309,8 +434,15 @@ impl BlobContext<'_> {
     }
 
     /// Stage 14: the clearance (px) of blob `b` and its bridged `tips`,
-    /// measured from the skeleton `chain` and the ends of `line`.
-    fn clearance(&self, b: usize, chain: &[[f64; 2]], line: &Polyline, tips: &[usize]) -> f64 {
+    /// measured from the skeleton `chain` and the ends of `line`, with the
+    /// nearest other blob.
+    fn clearance(
+        &self,
+        b: usize,
+        chain: &[[f64; 2]],
+        line: &Polyline,
+        tips: &[usize],
+    ) -> clearance::Nearest {
         let length = line.length();
         let mut probe = chain.to_vec();
         probe.push(line.point_at(0.0));
@@ -321,25 +453,7 @@ impl BlobContext<'_> {
         }
         let mut own = vec![b];
         own.extend_from_slice(tips);
-        clearance::clearance_of(self.lab, &own, &probe, self.pp.clearance_search)
-    }
-
-    /// Stage 15's outcome into `obj`: its status and, if graspable, the grasp.
-    fn record_grasp(&self, obj: &mut FibreObject, found: GraspSearch) {
-        match found {
-            GraspSearch::TooShort => obj.status = Status::TooShort,
-            GraspSearch::NoGraspPoints => obj.status = Status::NoGraspPoints,
-            GraspSearch::Found(g) => {
-                obj.status = Status::Graspable;
-                obj.grasp = Some(Grasp {
-                    points_px: g.points,
-                    span_um: self.um(g.span),
-                    axis_deg: g.axis_deg,
-                    points_stage_um: None,
-                    table_rotation_deg: None,
-                });
-            }
-        }
+        clearance::nearest_other(self.lab, &own, &probe, self.pp.clearance_search)
     }
 
     /// Extends both ends of the smoothed centreline to the fibre's tips.
@@ -356,9 +470,9 @@ impl BlobContext<'_> {
         smoothed: &Polyline,
         chain: &[[f64; 2]],
         width_px: f64,
-    ) -> (Polyline, Vec<usize>) {
+    ) -> (Polyline, Tips) {
         if smoothed.len() < 2 {
-            return (smoothed.clone(), Vec::new());
+            return (smoothed.clone(), Tips::default());
         }
         let half = width_px / 2.0;
         let sample = |p: [f64; 2]| bilinear(self.grey, p);
@@ -366,7 +480,7 @@ impl BlobContext<'_> {
         let near = (n / 3).clamp(1, 15);
         let mut ext = [half, half];
         let mut bridged: [Option<Vec<[f64; 2]>>; 2] = [None, None];
-        let mut tips = Vec::new();
+        let mut tips = Tips::default();
         for (k, at_start) in [(0usize, true), (1, false)] {
             let Some(dir) = centreline::end_tangent(smoothed, at_start, centreline::TANGENT_SPAN)
             else {
@@ -392,9 +506,10 @@ impl BlobContext<'_> {
             {
                 ext[k] = e;
             }
-            if let Some((path, pieces)) = self.bridge(blob, end, dir, width_px) {
-                bridged[k] = Some(path);
-                tips.extend(pieces);
+            if let Some(b) = self.bridge(blob, end, dir, width_px) {
+                bridged[k] = Some(b.path);
+                tips.blobs.extend(b.pieces);
+                tips.gaps.push(b.gap);
             }
         }
         let line = centreline::extend(smoothed, ext);
@@ -416,14 +531,16 @@ impl BlobContext<'_> {
     }
 
     /// The path from `end` through a dim stretch to a cut-off tip of blob
-    /// `blob`'s fibre, and the blobs of that tip; `None` if there is none.
+    /// `blob`'s fibre, the blobs of that tip, and the ends of the dim
+    /// stretch (`end` and the path's first point in the tip); `None` if
+    /// there is none.
     fn bridge(
         &self,
         blob: usize,
         end: [f64; 2],
         dir: [f64; 2],
         width_px: f64,
-    ) -> Option<(Vec<[f64; 2]>, Vec<usize>)> {
+    ) -> Option<Bridge> {
         let pp = self.pp;
         if pp.tip_bridge <= 0.0 {
             return None;
@@ -442,10 +559,12 @@ impl BlobContext<'_> {
         let raw = centreline::bridge_tip(sample, end, dir, &rule)?;
         // The blobs the path runs through.
         let mut pieces: Vec<usize> = Vec::new();
+        let mut entry = None;
         for p in &raw {
             if let Some(q) = self.blob_at(p[0].round(), p[1].round()) {
                 if q != blob && !pieces.contains(&q) {
                     pieces.push(q);
+                    entry.get_or_insert(*p);
                 }
             }
         }
@@ -470,7 +589,11 @@ impl BlobContext<'_> {
         // Smooth the walk as the centreline is smoothed (its first point,
         // the centreline's end, stays).
         let path = centreline::smooth(&raw, centreline::SMOOTHING_SIGMA);
-        Some((path, pieces))
+        Some(Bridge {
+            path,
+            pieces,
+            gap: [end, entry?],
+        })
     }
 
     /// The blob whose run holds pixel (x, y), if any.
@@ -484,6 +607,26 @@ impl BlobContext<'_> {
             .find(|(r, _)| r.x0 <= x && x <= r.x1)
             .map(|(_, b)| b as usize)
     }
+}
+
+/// The two hull vertices farthest apart: the ends of the Feret diameter, the
+/// evidence of `too_long` (only for those, so by all pairs).
+fn feret_ends(hull: &[[f64; 2]]) -> [[f64; 2]; 2] {
+    let mut best = (0.0, [[0.0; 2]; 2]);
+    for (i, &a) in hull.iter().enumerate() {
+        for &b in &hull[i + 1..] {
+            let d = dist(a, b);
+            if d > best.0 {
+                best = (d, [a, b]);
+            }
+        }
+    }
+    if best.0 == 0.0 {
+        if let Some(&a) = hull.first() {
+            return [a, a];
+        }
+    }
+    best.1
 }
 
 /// Stage 6: the closed blob thinned to a one-pixel skeleton: the skeleton's

@@ -18,7 +18,9 @@ use std::time::Instant;
 
 use image::GrayImage;
 
-use crate::contract::{AnalysisResult, FibreObject, Ring, Timing, SCHEMA};
+use crate::contract::{
+    AnalysisResult, FibreObject, Neighbour, NeighbourKind, NoteRule, Ring, Rule, Timing, SCHEMA,
+};
 use crate::params::{AnalysisParams, PixelParams};
 
 pub mod centreline;
@@ -33,11 +35,12 @@ pub mod prune;
 pub mod ring;
 pub mod skeleton;
 pub mod threshold;
+mod why;
 pub mod width;
 
 use geometry::PIXEL_EXTENT;
 use grasp::GraspRules;
-use inspect::BlobContext;
+use inspect::{BlobContext, Inspected};
 use label::{Connectivity, Labelling};
 
 /// Stage timings, accumulated over blobs.
@@ -101,9 +104,10 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         level: t as f64,
         rules: GraspRules::from_params(&pp),
         um_per_px: params.um_per_px,
+        params,
     };
-    // Blob index and object, in blob order at the end.
-    let mut found: Vec<(usize, FibreObject)> = Vec::new();
+    // Blob index and inspection, in blob order at the end.
+    let mut found: Vec<(usize, Inspected)> = Vec::new();
     // Blobs that are some object's bridged tip: part of that fibre.
     let mut absorbed = vec![false; lab.blobs.len()];
     // Blobs below L_min that may be a fibre cut by a dim stretch (see below).
@@ -134,11 +138,11 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
             }
             continue;
         }
-        let (obj, tips) = ctx.inspect(b, &hull, feret > pp.l_max, &mut sw);
-        for q in tips {
+        let ins = ctx.inspect(b, &hull, (feret > pp.l_max).then_some(feret), &mut sw);
+        for &q in &ins.tips {
             absorbed[q] = true;
         }
-        found.push((b, obj));
+        found.push((b, ins));
     }
 
     // Beyond the paper: a fibre cut by a dim stretch into pieces that are
@@ -150,12 +154,12 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         if absorbed[b] || !could_bridge_to_l_min(&lab, b, &pp) {
             continue;
         }
-        let (obj, tips) = ctx.inspect(b, &hull, false, &mut sw);
-        if tips.is_empty() || tips.iter().any(|&q| absorbed[q]) {
+        let mut ins = ctx.inspect(b, &hull, None, &mut sw);
+        if ins.tips.is_empty() || ins.tips.iter().any(|&q| absorbed[q]) {
             continue;
         }
         let mut pts = hull;
-        for &q in &tips {
+        for &q in &ins.tips {
             pts.extend(geometry::blob_hull(&lab, q));
         }
         let feret = geometry::diameter(&geometry::convex_hull(pts)) + PIXEL_EXTENT;
@@ -164,20 +168,20 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
             continue;
         }
         absorbed[b] = true;
-        for q in tips {
+        for &q in &ins.tips {
             absorbed[q] = true;
         }
-        found.push((b, obj));
+        // Without the joining every piece would be trash: say so (which
+        // says more than that the tips were bridged).
+        let note = why::cut_pieces_joined(params, 1 + ins.tips.len(), feret, &ins.gaps);
+        if let Some(r) = ins.object.reason.as_mut() {
+            r.notes.retain(|n| n.rule != NoteRule::TipBridged);
+            r.notes.push(note);
+        }
+        found.push((b, ins));
     }
     found.sort_by_key(|(b, _)| *b);
-    let objects: Vec<FibreObject> = found
-        .into_iter()
-        .enumerate()
-        .map(|(i, (_, mut obj))| {
-            obj.id = i as u32;
-            obj
-        })
-        .collect();
+    let objects = number_objects(found, &region, lab.blobs.len(), params);
 
     let ring = region.circle().map(|c| Ring {
         center_px: c.center,
@@ -196,6 +200,47 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
             stages: sw.stages,
         },
     }
+}
+
+/// The inspected blobs' objects numbered in blob order (the paper's step 1),
+/// the neighbour of every `too_close` one named: the object its blob (or
+/// bridged tip) belongs to, the ring, or trash.
+fn number_objects(
+    found: Vec<(usize, Inspected)>,
+    region: &ring::Region,
+    blobs: usize,
+    params: &AnalysisParams,
+) -> Vec<FibreObject> {
+    let mut owner: Vec<Option<u32>> = vec![None; blobs];
+    for (i, (b, ins)) in found.iter().enumerate() {
+        owner[*b] = Some(i as u32);
+        for &q in &ins.tips {
+            owner[q] = Some(i as u32);
+        }
+    }
+    let ring_blob = match region {
+        ring::Region::Ring { blob, .. } => Some(*blob),
+        ring::Region::Frame { .. } => None,
+    };
+    found
+        .into_iter()
+        .enumerate()
+        .map(|(i, (_, ins))| {
+            let mut obj = ins.object;
+            obj.id = i as u32;
+            if let (Some(q), Some(r)) = (ins.neighbour, obj.reason.as_mut()) {
+                if r.rule == Rule::ClearanceUnderDMin {
+                    let n = match owner[q] {
+                        Some(id) => Neighbour::Object(id),
+                        None if ring_blob == Some(q) => Neighbour::Other(NeighbourKind::Ring),
+                        None => Neighbour::Other(NeighbourKind::Trash),
+                    };
+                    why::name_neighbour(params, r, n);
+                }
+            }
+            obj
+        })
+        .collect()
 }
 
 /// Whether some other blob lies within `tip_bridge` of blob `b`'s bounding
@@ -236,3 +281,6 @@ fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod why_tests;

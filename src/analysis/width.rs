@@ -275,9 +275,57 @@ pub const TWIST_PEAK_FRACTION: f64 = 0.6;
 /// assert!(has_double_width(&wide, &dim, 1.0, &step));
 /// ```
 pub fn has_double_width(profile: &[f64], peaks: &[f64], spacing: f64, rule: &DoubleWidth) -> bool {
-    let Some(med) = median(profile) else {
-        return false;
-    };
+    width_failure(profile, peaks, spacing, rule).is_some()
+}
+
+/// Which of [`has_double_width`]'s tests a profile failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WidthTest {
+    /// A window `ratio` times the profile's median.
+    Double,
+    /// A window at most the median / `ratio`.
+    Narrow,
+    /// Two adjacent windows `step_ratio` (or `ratio`) apart.
+    Step,
+    /// A window wider than `max_width`.
+    OverMax,
+}
+
+/// The first failing stretch of [`width_failure`], the evidence of `overlapping`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WidthFailure {
+    /// The test it failed.
+    pub test: WidthTest,
+    /// First and last sample of the failing stretch (inclusive): the
+    /// centres of the windows that fail the same test one after another, or
+    /// of the windows about the wider one of a step that stay nearer its
+    /// width than the narrower one's.
+    pub stretch: [usize; 2],
+    /// The window's median width (px): the first failing window's, or the
+    /// wider window's of a step.
+    pub width: f64,
+    /// What was held against the limit: the ratio of the window's median to
+    /// the profile's (`Double`, `Narrow`), of the wider window to the
+    /// narrower (`Step`), or the width in px (`OverMax`).
+    pub value: f64,
+    /// The limit it passed: `ratio`, 1/`ratio`, `step_ratio` (or `ratio` for
+    /// a dim narrow window), or `max_width` (px).
+    pub limit: f64,
+    /// The profile's median width (px), or the narrower window's for a step.
+    pub reference: f64,
+}
+
+/// [`has_double_width`] with the evidence: the first test failed, where,
+/// and by how much; `None` when the profile shows one fibre. The search
+/// stops at the first failure, as [`has_double_width`] does; the stretch is
+/// then followed on over the windows that fail the same test.
+pub fn width_failure(
+    profile: &[f64],
+    peaks: &[f64],
+    spacing: f64,
+    rule: &DoubleWidth,
+) -> Option<WidthFailure> {
+    let med = median(profile)?;
     let samples = |len: f64| ((len / spacing.max(1e-9)).round() as usize).max(1);
     let mut buf = Vec::new();
     let mut window_median = |w: &[f64]| -> f64 {
@@ -287,39 +335,103 @@ pub fn has_double_width(profile: &[f64], peaks: &[f64], spacing: f64, rule: &Dou
     };
     let ratio = rule.ratio;
     let n = samples(rule.min_len);
-    if profile.len() >= n
-        && profile.windows(n).any(|w| {
+    let test_of = |m: f64| {
+        if m >= ratio * med {
+            Some(WidthTest::Double)
+        } else if m * ratio <= med {
+            Some(WidthTest::Narrow)
+        } else if m > rule.max_width {
+            Some(WidthTest::OverMax)
+        } else {
+            None
+        }
+    };
+    if profile.len() >= n {
+        let first = profile.windows(n).enumerate().find_map(|(i, w)| {
             let m = window_median(w);
-            m >= ratio * med || m * ratio <= med || m > rule.max_width
-        })
-    {
-        return true;
+            test_of(m).map(|t| (i, m, t))
+        });
+        if let Some((i, m, test)) = first {
+            // Follow the stretch on while the windows fail the same way.
+            let mut last = i;
+            while last + 1 + n <= profile.len()
+                && test_of(window_median(&profile[last + 1..last + 1 + n])) == Some(test)
+            {
+                last += 1;
+            }
+            let (value, limit) = match test {
+                WidthTest::Double => (m / med, ratio),
+                WidthTest::Narrow => (m / med, 1.0 / ratio),
+                _ => (m, rule.max_width),
+            };
+            // A window fails once more than half of it does: its centre
+            // marks where the failing stretch begins (and, for the last
+            // failing window, ends).
+            let c = (n - 1) / 2;
+            return Some(WidthFailure {
+                test,
+                stretch: [i + c, last + c],
+                width: m,
+                value,
+                limit,
+                reference: med,
+            });
+        }
     }
     if rule.step_len <= 0.0 || peaks.len() != profile.len() {
-        return false;
+        return None;
     }
     // Adjacent windows, one sample apart.
     let n = samples(rule.step_len).max(2);
     if profile.len() < 2 * n + 1 {
-        return false;
+        return None;
     }
     let m: Vec<f64> = profile.windows(n).map(&mut window_median).collect();
-    (0..m.len() - n - 1).any(|i| {
+    (0..m.len() - n - 1).find_map(|i| {
         let j = i + n + 1;
         let (narrow, wide) = if m[i] <= m[j] { (i, j) } else { (j, i) };
+        let fail = |limit: f64| {
+            // The wider stretch: the windows about the wide one that stay
+            // nearer its width than the narrow one's, by their centres.
+            let mid = (m[wide] * m[narrow].max(0.0)).sqrt();
+            let (mut lo, mut hi) = (wide, wide);
+            while lo > 0 && m[lo - 1] > mid {
+                lo -= 1;
+            }
+            while hi + 1 < m.len() && m[hi + 1] > mid {
+                hi += 1;
+            }
+            let c = (n - 1) / 2;
+            WidthFailure {
+                test: WidthTest::Step,
+                stretch: [lo + c, hi + c],
+                width: m[wide],
+                value: if m[narrow] > 0.0 {
+                    m[wide] / m[narrow]
+                } else {
+                    f64::INFINITY
+                },
+                limit,
+                reference: m[narrow],
+            }
+        };
         if m[narrow] <= 0.0 {
-            return m[wide] > 0.0;
+            return (m[wide] > 0.0).then(|| fail(ratio));
         }
         let q = m[wide] / m[narrow];
-        if q >= ratio {
-            return true;
-        }
-        if q < rule.step_ratio {
-            return false;
+        if q < rule.step_ratio && q < ratio {
+            return None;
         }
         // Only now the brightness: is the narrow stretch a dim twist?
         let mut peak = |k: usize| window_median(&peaks[k..k + n]);
-        peak(narrow) >= TWIST_PEAK_FRACTION * peak(wide)
+        let dim = peak(narrow) < TWIST_PEAK_FRACTION * peak(wide);
+        if !dim {
+            Some(fail(rule.step_ratio))
+        } else if q >= ratio {
+            Some(fail(ratio))
+        } else {
+            None
+        }
     })
 }
 

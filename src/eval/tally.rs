@@ -473,6 +473,7 @@ mod tests {
             clearance_um: None,
             width_um: None,
             grasp,
+            reason: None,
             track_id: None,
             stable_frames: None,
         }

@@ -14,6 +14,7 @@ mod process_hardening;
 mod properties;
 mod protocol_hardening;
 mod query_cli;
+mod reasons;
 mod service;
 mod sim_demo;
 mod snapshot_hardening;

@@ -63,6 +63,12 @@ fn check_well_formed(img: &GrayImage, p: &AnalysisParams, r: &AnalysisResult) {
                 "skeleton pixel {q:?} outside the image"
             );
         }
+        let why = o.reason.as_ref().expect("every object says why");
+        assert_eq!(why.rule.status(), o.status, "{why:?}");
+        assert!(
+            why.where_px.iter().flatten().all(|v| v.is_finite()),
+            "{why:?}"
+        );
         if let Some(g) = &o.grasp {
             for q in g.points_px {
                 assert!(q[0].is_finite() && q[1].is_finite());

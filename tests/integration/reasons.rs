@@ -1,0 +1,93 @@
+//! Every object says why, on the scene generator's random scenes (crossings,
+//! entangled pairs, fibres closer than d_min, fibres at the ring, fines and
+//! trash): a reason whose rule belongs to the object's status, evidence
+//! inside the image, a message naming a parameter of the result by its key,
+//! and, for `too_close`, a neighbour that exists.
+
+use fibregrasp::analysis::analyze;
+use fibregrasp::contract::{AnalysisResult, Neighbour, Rule, Status};
+use fibregrasp::synth::{render, SceneSpec};
+use proptest::prelude::*;
+
+/// The reason invariants of one result.
+fn check_reasons(r: &AnalysisResult) {
+    let keys: Vec<&String> = r.params.as_object().expect("params").keys().collect();
+    let (w, h) = (r.width as f64, r.height as f64);
+    for o in &r.objects {
+        let why = o.reason.as_ref().expect("every object has a reason");
+        assert_eq!(why.rule.status(), o.status, "object {}: {why:?}", o.id);
+        assert!(
+            keys.iter().any(|k| why.message.contains(k.as_str())),
+            "object {}: no parameter named in {:?}",
+            o.id,
+            why.message
+        );
+        for q in &why.where_px {
+            assert!(
+                q[0] > -2.0 && q[1] > -2.0 && q[0] < w + 2.0 && q[1] < h + 2.0,
+                "object {}: evidence {q:?} outside the image",
+                o.id
+            );
+        }
+        match why.rule {
+            Rule::ClearanceUnderDMin => {
+                assert_eq!(why.where_px.len(), 2, "{why:?}");
+                assert!(why.value.unwrap() < why.limit.unwrap());
+                match why.neighbour.expect("a neighbour") {
+                    Neighbour::Object(id) => {
+                        assert!((id as usize) < r.objects.len() && id != o.id, "{why:?}")
+                    }
+                    Neighbour::Other(_) => {}
+                }
+            }
+            Rule::Graspable => {
+                let g = o.grasp.as_ref().expect("a grasp");
+                assert_eq!(why.where_px, g.points_px.to_vec());
+            }
+            _ => assert!(why.neighbour.is_none(), "{why:?}"),
+        }
+        if o.status == Status::TooLong {
+            assert!(why.value.unwrap() > why.limit.unwrap());
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Random generated scenes: every object says why.
+    #[test]
+    fn every_object_of_a_generated_scene_has_a_reason_of_its_status(
+        seed in any::<u64>(),
+        ring in any::<bool>(),
+    ) {
+        let spec = SceneSpec {
+            width: 900,
+            height: 800,
+            ring,
+            ring_inner_diameter_um: 8_000.0,
+            fibres_min: 4,
+            fibres_max: 14,
+            ..SceneSpec::default()
+        };
+        let scene = render(&spec, seed);
+        let r = analyze(&scene.image, &spec.oracle_params());
+        check_reasons(&r);
+    }
+}
+
+#[test]
+fn a_full_generated_frame_gives_every_status_a_reason() {
+    // A few full frames, whose hard cases give most statuses.
+    let spec = SceneSpec::default();
+    let mut seen = std::collections::BTreeSet::new();
+    for seed in 0..3 {
+        let scene = render(&spec, seed);
+        let r = analyze(&scene.image, &spec.oracle_params());
+        check_reasons(&r);
+        seen.extend(r.objects.iter().map(|o| o.reason.as_ref().unwrap().rule));
+    }
+    for s in [Status::Overlapping, Status::TooClose, Status::Graspable] {
+        assert!(seen.iter().any(|r| r.status() == s), "{s}: {seen:?}");
+    }
+}
