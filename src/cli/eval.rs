@@ -87,13 +87,14 @@ pub fn run(args: Args) -> CliResult {
             println!("\n{n} cases (all of them with --json); the first 40:");
             for c in report.cases.iter().take(40) {
                 println!(
-                    "  {} {:?} fibre {} object {} truth {} analysis {}: {}",
+                    "  {} {:?} fibre {} object {} truth {} analysis {} ({}): {}",
                     c.scene,
                     c.kind,
                     c.fibre.map_or("-".into(), |f| f.to_string()),
                     c.object.map_or("-".into(), |o| o.to_string()),
                     c.truth.map_or("-", |s| s.as_str()),
                     c.analysis.map_or("-", |s| s.as_str()),
+                    c.rule.map_or("-", |r| r.as_str()),
                     c.detail
                 );
             }

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::matching::{self, match_scene, SceneMatch};
 use super::metrics::Confusion;
-use crate::contract::{AnalysisResult, Status};
+use crate::contract::{AnalysisResult, Rule, Status};
 use crate::synth::GroundTruth;
 
 /// Grasp points farther than this from the oracle's are listed as cases (µm).
@@ -58,6 +58,10 @@ pub struct Case {
     pub truth: Option<Status>,
     /// The analysis' status.
     pub analysis: Option<Status>,
+    /// The rule that decided the analysis' status (its reason's code), so a
+    /// case says which test to look at.
+    #[serde(default)]
+    pub rule: Option<Rule>,
     /// Figures of the case.
     pub detail: String,
 }
@@ -194,6 +198,7 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
         object: object.map(|o| result.objects[o].id),
         truth: tr,
         analysis: an,
+        rule: object.and_then(|o| result.objects[o].reason.as_ref().map(|r| r.rule)),
         detail,
     };
     for (f, m) in truth.fibres.iter().zip(&sm.fibres) {
@@ -391,6 +396,7 @@ pub fn tally_rotation(
                 object: None,
                 truth: f.oracle.status,
                 analysis: None,
+                rule: None,
                 detail: format!(
                     "graspable at {:?}°",
                     grasps
@@ -533,6 +539,35 @@ mod tests {
         assert_eq!(rep.detection.not_detected, 1);
         assert_eq!(rep.detection.not_detected_pct, 50.0);
         assert_eq!(rep.detection.not_detected_long_pct, 0.0);
+    }
+
+    #[test]
+    fn a_case_names_the_rule_that_decided_the_object() {
+        let t = truth_of(&[LONE]);
+        let f = &t.fibres[0];
+        let mut o = object(0, &f.centreline_px, Status::TooClose, None);
+        let why = crate::contract::Reason::new(
+            Rule::ClearanceUnderDMin,
+            "clearance 300 µm from the skeleton to trash is less than d_min_um = 500 µm".into(),
+            Some(300.0),
+            Some(500.0),
+            vec![[200.0, 300.0], [200.0, 273.0]],
+        );
+        o.status = why.rule.status();
+        o.reason = Some(why);
+        let rep = Report::new(tally_scene("s", &t, &result(vec![o])), Strictness::Targets);
+        let c = rep
+            .cases
+            .iter()
+            .find(|c| c.kind == CaseKind::GraspableMissed)
+            .expect("a missed graspable fibre");
+        assert_eq!(c.rule, Some(Rule::ClearanceUnderDMin));
+        let json = serde_json::to_value(c).unwrap();
+        assert_eq!(json["rule"], "clearance_under_d_min");
+        // An object with no reason (older documents) has none.
+        let r = result(vec![object(0, &f.centreline_px, Status::TooClose, None)]);
+        let rep = Report::new(tally_scene("s", &t, &r), Strictness::Targets);
+        assert!(rep.cases.iter().all(|c| c.rule.is_none()));
     }
 
     #[test]
