@@ -41,6 +41,10 @@ pub struct Args {
     /// Write a picture of each result to DIR/<stem>.png.
     #[arg(long, value_name = "DIR")]
     overlay: Option<PathBuf>,
+    /// In the table, the `why` column gives each object's reason as its
+    /// sentence instead of its rule code.
+    #[arg(long)]
+    explain: bool,
     /// Images analysed at once [default: the number of cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
@@ -164,7 +168,7 @@ pub fn run(args: Args) -> CliResult {
                                 .map_err(std::io::Error::from)
                                 .and_then(|()| writeln!(out))
                         } else {
-                            out.write_all(table(path, &result).as_bytes())
+                            out.write_all(table(path, &result, args.explain).as_bytes())
                         };
                         if let Some(line) = overlay_error {
                             failed = true;
@@ -227,8 +231,9 @@ fn overlay_paths(dir: &Path, images: &[PathBuf]) -> Result<Vec<PathBuf>, String>
     Ok(paths)
 }
 
-/// The readable form of one result.
-fn table(path: &Path, r: &AnalysisResult) -> String {
+/// The readable form of one result; `explain`: the `why` column gives the
+/// reason's sentence rather than its rule code.
+fn table(path: &Path, r: &AnalysisResult, explain: bool) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     let threshold = &r.params["threshold"];
@@ -261,8 +266,8 @@ fn table(path: &Path, r: &AnalysisResult) -> String {
     }
     let _ = writeln!(
         s,
-        "  {:>4}  {:<15}  {:>9}  {:>6}  {:>8}  {:>9}  grasp points (px)",
-        "id", "status", "length mm", "curl", "width µm", "clear. mm"
+        "  {:>4}  {:<15}  {:>9}  {:>6}  {:>8}  {:>9}  {:<30}  why",
+        "id", "status", "length mm", "curl", "width µm", "clear. mm", "grasp points (px)"
     );
     let num = |v: Option<f64>, scale: f64, prec: usize| {
         v.map_or("-".to_string(), |v| format!("{:.*}", prec, v * scale))
@@ -272,16 +277,24 @@ fn table(path: &Path, r: &AnalysisResult) -> String {
             let [b, e] = g.points_px;
             format!("({:.1}, {:.1}) ({:.1}, {:.1})", b[0], b[1], e[0], e[1])
         });
+        let why = o.reason.as_ref().map_or("-".to_string(), |r| {
+            if explain {
+                r.message.clone()
+            } else {
+                r.rule.as_str().to_string()
+            }
+        });
         let _ = writeln!(
             s,
-            "  {:>4}  {:<15}  {:>9}  {:>6}  {:>8}  {:>9}  {}",
+            "  {:>4}  {:<15}  {:>9}  {:>6}  {:>8}  {:>9}  {:<30}  {}",
             o.id,
             o.status.as_str(),
             num(o.length_um, 1e-3, 2),
             num(o.curl, 1.0, 3),
             num(o.width_um, 1.0, 1),
             num(o.clearance_um, 1e-3, 2),
-            grasp
+            grasp,
+            why
         );
     }
     let graspable = r
@@ -302,7 +315,7 @@ fn table(path: &Path, r: &AnalysisResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fibregrasp::contract::{FibreObject, Grasp, Ring, Timing, SCHEMA};
+    use fibregrasp::contract::{FibreObject, Grasp, Reason, Ring, Rule, Timing, SCHEMA};
 
     #[test]
     fn threshold_flag_accepts_levels_and_auto_only() {
@@ -329,7 +342,14 @@ mod tests {
             }),
             ..FibreObject::new(3, Status::Graspable, [0, 0, 10, 10], 40, vec![])
         };
-        let cluster = FibreObject::new(4, Status::TooLong, [0, 0, 10, 10], 40, vec![]);
+        let why = Reason::new(
+            Rule::FeretOverLMax,
+            "Feret diameter 4.42 mm is more than l_max_um = 4000 µm".to_string(),
+            Some(4420.0),
+            Some(4000.0),
+            vec![],
+        );
+        let cluster = FibreObject::decided(4, why, [0, 0, 10, 10], 40, vec![]);
         let r = AnalysisResult {
             schema: SCHEMA.to_string(),
             width: 2452,
@@ -346,7 +366,7 @@ mod tests {
                 ..Default::default()
             },
         };
-        let t = table(Path::new("a.png"), &r);
+        let t = table(Path::new("a.png"), &r, false);
         assert!(
             t.starts_with("a.png: 2452x2056 px, 11 µm/px, threshold 60, 21.4 ms\n"),
             "{t}"
@@ -371,7 +391,19 @@ mod tests {
             .find(|l| l.trim_start().starts_with("4 "))
             .unwrap();
         assert!(row4.contains("too_long"), "{row4}");
+        assert!(row4.trim_end().ends_with("  feret_over_l_max"), "{row4}");
         assert_eq!(row4.matches(" -").count(), 5, "{row4}");
         assert!(t.contains("2 objects, 1 graspable"), "{t}");
+        // An object without a reason (made by hand) shows a dash.
+        assert!(row3.trim_end().ends_with(" -"), "{row3}");
+        let explained = table(Path::new("a.png"), &r, true);
+        let row4 = explained
+            .lines()
+            .find(|l| l.trim_start().starts_with("4 "))
+            .unwrap();
+        assert!(
+            row4.ends_with("Feret diameter 4.42 mm is more than l_max_um = 4000 µm"),
+            "{row4}"
+        );
     }
 }

@@ -2,7 +2,8 @@
 //! entangled pairs, fibres closer than d_min, fibres at the ring, fines and
 //! trash): a reason whose rule belongs to the object's status, evidence
 //! inside the image, a message naming a parameter of the result by its key,
-//! and, for `too_close`, a neighbour that exists.
+//! and, for `too_close`, a neighbour that exists. And `analyze --explain`
+//! shows the messages in the table.
 
 use fibregrasp::analysis::analyze;
 use fibregrasp::contract::{AnalysisResult, Neighbour, Rule, Status};
@@ -89,5 +90,32 @@ fn a_full_generated_frame_gives_every_status_a_reason() {
     }
     for s in [Status::Overlapping, Status::TooClose, Status::Graspable] {
         assert!(seen.iter().any(|r| r.status() == s), "{s}: {seen:?}");
+    }
+}
+
+#[test]
+fn analyze_explains_each_object_in_its_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut img = crate::dark_frame(500, 300);
+    fibregrasp::synth::draw::draw_fibre(&mut img, &[[60.3, 100.2], [280.3, 100.2]], 4.0, 200);
+    fibregrasp::synth::draw::draw_fibre(&mut img, &[[60.3, 125.2], [280.3, 125.2]], 4.0, 200);
+    let path = crate::write_image(dir.path(), "pair.png", &img);
+    let out = crate::run(["analyze".as_ref(), path.as_os_str()]);
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    let t = crate::stdout(&out);
+    let rows: Vec<&str> = t.lines().filter(|l| l.contains("too_close")).collect();
+    assert_eq!(rows.len(), 2, "{t}");
+    assert!(t.lines().any(|l| l.trim_end().ends_with("why")), "{t}");
+    for row in &rows {
+        assert!(row.trim_end().ends_with("clearance_under_d_min"), "{row}");
+    }
+    let out = crate::run(["analyze".as_ref(), path.as_os_str(), "--explain".as_ref()]);
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    let t = crate::stdout(&out);
+    for (row, other) in t.lines().filter(|l| l.contains("too_close")).zip([1, 0]) {
+        assert!(
+            row.contains(&format!("to object {other} is less than d_min_um = 500 µm")),
+            "{row}"
+        );
     }
 }
