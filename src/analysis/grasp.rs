@@ -458,6 +458,19 @@ mod tests {
     }
 
     #[test]
+    fn at_exactly_l_min_plus_two_e_min_no_pair_spans_l_min() {
+        // Long enough to search, but the strict L(a) > e_min leaves every
+        // span a hair short of l_min: Condition III removed the last pairs.
+        let r = rules();
+        let line = Polyline::new(vec![[0.0, 0.0], [r.l_min + 2.0 * r.e_min, 0.0]]);
+        assert_eq!(search(&line, &r), GraspSearch::NoGraspPoints);
+        let Shortfall::Span { longest } = shortfall(&line, &r) else {
+            panic!("{:?}", shortfall(&line, &r))
+        };
+        assert!((longest - r.l_min).abs() < 1e-9);
+    }
+
+    #[test]
     fn a_sharp_kink_in_the_middle_has_no_grasp_points() {
         let r = rules();
         // Two straight arms of 150 px meeting at 90 degrees.

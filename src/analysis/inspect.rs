@@ -534,13 +534,7 @@ impl BlobContext<'_> {
     /// `blob`'s fibre, the blobs of that tip, and the ends of the dim
     /// stretch (`end` and the path's first point in the tip); `None` if
     /// there is none.
-    fn bridge(
-        &self,
-        blob: usize,
-        end: [f64; 2],
-        dir: [f64; 2],
-        width_px: f64,
-    ) -> Option<Bridge> {
+    fn bridge(&self, blob: usize, end: [f64; 2], dir: [f64; 2], width_px: f64) -> Option<Bridge> {
         let pp = self.pp;
         if pp.tip_bridge <= 0.0 {
             return None;

@@ -10,7 +10,9 @@
 //! small pad), never on the whole image again.
 //!
 //! [`analyze`] runs stages 1–4 on the whole image; each blob that survives
-//! trash removal goes through stages 5–15 in `inspect.rs`.
+//! trash removal goes through stages 5–15 in `inspect.rs`. The stage that
+//! decides an object's status gives the reason for it, with the evidence
+//! (`why.rs` words it); the status is the reason's rule's.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
