@@ -15,8 +15,8 @@ use super::{CliResult, Failure};
 /// Arguments of `fibregrasp query`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The service's address.
-    #[arg(long, default_value = "127.0.0.1:7878")]
+    /// The service's address (or from `FIBREGRASP_ADDR`).
+    #[arg(long, env = "FIBREGRASP_ADDR", default_value = "127.0.0.1:7878")]
     pub addr: String,
     /// What to ask.
     #[arg(value_enum)]
@@ -65,8 +65,9 @@ pub struct Args {
     /// objects by status, the graspable ones' grasp points) instead of its JSON.
     #[arg(long)]
     pub summary: bool,
-    /// The server's shared token (`[server] token`), if it has one.
-    #[arg(long)]
+    /// The server's shared token (`[server] token`), if it has one; better
+    /// from `FIBREGRASP_TOKEN`, which `ps` does not show.
+    #[arg(long, env = "FIBREGRASP_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
 }
 

@@ -80,3 +80,32 @@ fn query_prints_a_summary_or_indented_json_on_request() {
     let doc: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(doc["source_kind"], "replay");
 }
+
+#[test]
+fn query_takes_the_address_and_the_token_from_the_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = scenes(dir.path(), 1, (320, 256));
+    let mut setup = Setup::default();
+    setup.server.token = Some("a-long-enough-secret".into());
+    let svc = Service::replay(files, 20.0, false, setup);
+    svc.wait_for_results(1);
+    let query = |token: Option<&str>| {
+        let mut cmd = crate::fibregrasp();
+        cmd.args(["query", "status"])
+            .env("FIBREGRASP_ADDR", svc.addr.to_string())
+            .env_remove("FIBREGRASP_TOKEN");
+        if let Some(t) = token {
+            cmd.env("FIBREGRASP_TOKEN", t);
+        }
+        cmd.output().unwrap()
+    };
+    let out = query(Some("a-long-enough-secret"));
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    let answer: Value = serde_json::from_str(stdout(&out).trim()).unwrap();
+    assert_eq!(answer["ok"], true, "{answer}");
+    // The address came from the environment: without the token, the same
+    // service refuses.
+    let out = query(None);
+    assert_eq!(out.status.code(), Some(1), "{}", crate::stderr(&out));
+    assert!(stdout(&out).contains("unauthorized"), "{}", stdout(&out));
+}
