@@ -95,7 +95,7 @@ fn replicate(image: &GrayImage, w: u32, h: u32, window: PictureWindow) -> GrayIm
 /// The nearest whole pixel coordinate, or `None` for a value no picture
 /// could hold (not finite, or absurdly far away), so that drawing never
 /// overflows.
-fn whole(v: f64) -> Option<i64> {
+pub(super) fn whole(v: f64) -> Option<i64> {
     (v.is_finite() && v.abs() < 1e7).then(|| v.round() as i64)
 }
 
@@ -107,10 +107,14 @@ pub(super) struct Canvas {
     pub(super) img: RgbImage,
     /// Where the window's top-left pixel lies in the whole picture.
     origin: (i64, i64),
+    /// The whole picture's size, so that what is placed (labels) is placed
+    /// within the picture, the same whatever the window.
+    pub(super) full: (u32, u32),
     /// Image pixels to picture pixels.
     pub(super) scale: f64,
-    /// Width of lines (px): thin enough to leave the fibre visible beside the
-    /// skeleton at full size, at least one pixel when scaled down.
+    /// Width of lines (px), and of the gap between a fibre and its outline:
+    /// thin enough not to crowd neighbouring fibres at full size, at least
+    /// one pixel when scaled down.
     pub(super) line: u32,
     /// Size of one dot of the bitmap font (px), so that text stays legible
     /// when the picture is viewed shrunk to a screen.
@@ -124,6 +128,7 @@ impl Canvas {
         Canvas {
             img,
             origin: (i64::from(window.x), i64::from(window.y)),
+            full,
             scale,
             line: (short / 512).max(1),
             dot: (short / 500).max(1),
@@ -133,6 +138,26 @@ impl Canvas {
     /// Image coordinates (pixel centres on whole numbers) to picture coordinates.
     pub(super) fn map(&self, x: f64, y: f64) -> (f64, f64) {
         ((x + 0.5) * self.scale - 0.5, (y + 0.5) * self.scale - 0.5)
+    }
+
+    /// The window's pixels in whole-picture coordinates: `x0..x1`, `y0..y1`.
+    pub(super) fn bounds(&self) -> (i64, i64, i64, i64) {
+        let (ox, oy) = self.origin;
+        (
+            ox,
+            oy,
+            ox + i64::from(self.img.width()),
+            oy + i64::from(self.img.height()),
+        )
+    }
+
+    /// The index (row-major, in the window) of whole-picture pixel (x, y),
+    /// if it lies in the window.
+    pub(super) fn index(&self, x: i64, y: i64) -> Option<usize> {
+        let (x, y) = (x - self.origin.0, y - self.origin.1);
+        let w = i64::from(self.img.width());
+        (x >= 0 && y >= 0 && x < w && y < i64::from(self.img.height()))
+            .then(|| (y * w + x) as usize)
     }
 
     pub(super) fn put(&mut self, x: i64, y: i64, c: Rgb<u8>) {

@@ -1,7 +1,7 @@
 //! Drawing a result over its image, like the paper's Fig. 5f: the grey image
-//! as background, the inner border of the ring, every object's skeleton
-//! coloured by its status, the grasp points and the grasp axis, the object ids
-//! and a legend.
+//! as background, the inner border of the ring, every object outlined in the
+//! colour of its status (the fibre itself left visible between the lines),
+//! the grasp points and the grasp axis, the object ids and a legend.
 //!
 //! This module knows only the result contract and the image, never the
 //! analysis' internals, so the same picture can be drawn from a result read
@@ -14,8 +14,9 @@
 //! colours; the drawing is split by topic: `canvas` is the picture (or the
 //! window of it) being drawn on (the background image at the picture's
 //! scale, lines, discs, rectangles), `font` the bitmap face and the drawing
-//! of text, and `result` the drawing of an analysis' result on the canvas:
-//! ring, axes, skeletons, grasp points, labels and legend.
+//! of text, `outline` the objects' outlines and grasp axes, `labels` the
+//! placing of labels clear of each other, and `result` the rest of an
+//! analysis' result on the canvas: ring, grasp points and legend.
 
 use image::{GrayImage, Rgb, RgbImage};
 
@@ -23,9 +24,12 @@ use crate::contract::{AnalysisResult, FibreObject, Status};
 
 mod canvas;
 mod font;
+mod labels;
+mod outline;
 mod result;
 
 use canvas::Canvas;
+use outline::Tube;
 
 /// How to draw an overlay.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,7 +38,7 @@ pub struct OverlayStyle {
     /// view's half-size pictures. Clamped to `1/64..=4`.
     pub scale: f64,
     /// An object (by `id`) to emphasise, e.g. the one the bench is about to
-    /// grasp: drawn thicker, with a frame round it.
+    /// grasp: outlined wider, with a frame round it.
     pub highlight: Option<u32>,
     /// The same by `track_id`, which, unlike `id`, names the same fibre in
     /// every frame: what a viewer following one fibre asks for.
@@ -42,7 +46,9 @@ pub struct OverlayStyle {
     /// Draw the key of colours (status names and counts), top left.
     pub legend: bool,
     /// Draw each object's label next to it: `T` and its `track_id` when the
-    /// result was tracked (the name that stays with the fibre), else its id.
+    /// result was tracked (the name that stays with the fibre), else its id;
+    /// labels never cover each other nor the legend (one moved far from its
+    /// object is joined to it by a line).
     pub labels: bool,
 }
 
@@ -226,13 +232,24 @@ pub fn draw_window(
     let window = window.within(full);
     let background = canvas::background(image, full.0, full.1, window);
     let mut pic = Canvas::new(background, window, full, scale);
+    let tubes: Vec<Tube> = result
+        .objects
+        .iter()
+        .map(|o| {
+            let band = if result::emphasised(style, o) {
+                2 * pic.line + 1
+            } else {
+                pic.line
+            };
+            Tube::of(&pic, o, result.um_per_px, band)
+        })
+        .collect();
     result::draw_ring(&mut pic, result);
-    // Axes under the skeletons (for a straight fibre they coincide), marks on top.
-    result::draw_axes(&mut pic, result);
-    result::draw_objects(&mut pic, result, style);
+    result::draw_objects(&mut pic, result, style, &tubes);
     result::draw_grasp_marks(&mut pic, result);
     if style.labels {
-        result::draw_labels(&mut pic, result);
+        let legend = style.legend.then(|| result::legend_box(&pic, result));
+        labels::draw_labels(&mut pic, result, &tubes, legend);
     }
     if style.legend {
         result::draw_legend(&mut pic, result);

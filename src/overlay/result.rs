@@ -1,14 +1,15 @@
 //! The drawing of an analysis' result on a `Canvas`, layer by layer in
-//! the order [`super::draw`] calls them: the ring's inner border, the grasp
-//! axes, the skeletons coloured by status (the highlighted object thicker and
-//! framed), the grasp points, the objects' labels and the legend.
+//! the order [`super::draw`] calls them: the ring's inner border, the
+//! objects outlined in their status' colour with their grasp axes (the
+//! highlighted object wider and framed), the grasp points and the legend;
+//! the labels, between the grasp points and the legend, are `labels`'.
 
 use image::Rgb;
 
 use super::canvas::Canvas;
-use super::{
-    label, status_colour, OverlayStyle, GRASP_COLOUR, HIGHLIGHT_COLOUR, RING_COLOUR, SHADOW,
-};
+use super::labels::Rect;
+use super::outline::{Covered, Tube};
+use super::{status_colour, OverlayStyle, GRASP_COLOUR, HIGHLIGHT_COLOUR, RING_COLOUR, SHADOW};
 use crate::contract::{AnalysisResult, FibreObject, Status};
 
 /// The inner border of the ring, if the result has one.
@@ -25,34 +26,27 @@ pub(super) fn draw_ring(pic: &mut Canvas, result: &AnalysisResult) {
     }
 }
 
-/// The grasp axis of every graspable object: the line between its grasp
-/// points.
-pub(super) fn draw_axes(pic: &mut Canvas, result: &AnalysisResult) {
-    for obj in &result.objects {
-        if let Some(g) = &obj.grasp {
+/// Every object's outline (see `outline`), the one `style` highlights (by
+/// id or by track) with a wider band and framed, and the grasp axes where
+/// they leave their fibres.
+pub(super) fn draw_objects(
+    pic: &mut Canvas,
+    result: &AnalysisResult,
+    style: &OverlayStyle,
+    tubes: &[Tube],
+) {
+    let mut covered = Covered::new(pic);
+    for (obj, tube) in result.objects.iter().zip(tubes) {
+        let axis = obj.grasp.as_ref().map(|g| {
             let [b, e] = g.points_px;
-            let (p, q) = (pic.map(b[0], b[1]), pic.map(e[0], e[1]));
-            pic.line(p, q, pic.line, GRASP_COLOUR);
-        }
-    }
-}
-
-/// Every object's skeleton; the one `style` highlights (by id or by track)
-/// drawn thicker and framed.
-pub(super) fn draw_objects(pic: &mut Canvas, result: &AnalysisResult, style: &OverlayStyle) {
-    for obj in &result.objects {
-        let emphasised = style.highlight == Some(obj.id)
-            || (style.highlight_track.is_some() && style.highlight_track == obj.track_id);
-        let width = if emphasised {
-            2 * pic.line + 1
-        } else {
-            pic.line
-        };
-        draw_skeleton(pic, obj, width);
-        if emphasised {
+            (pic.map(b[0], b[1]), pic.map(e[0], e[1]))
+        });
+        covered.draw(pic, tube, status_colour(obj.status), axis, GRASP_COLOUR);
+        if emphasised(style, obj) {
             let [x0, y0, x1, y1] = obj.bbox_px.map(f64::from);
             let (a, b) = (pic.map(x0, y0), pic.map(x1, y1));
-            let pad = (3 * pic.line) as f64;
+            // Outside the band.
+            let pad = tube.outer.ceil() + f64::from(pic.line);
             pic.rect(
                 a.0 - pad,
                 a.1 - pad,
@@ -63,6 +57,12 @@ pub(super) fn draw_objects(pic: &mut Canvas, result: &AnalysisResult, style: &Ov
             );
         }
     }
+}
+
+/// Whether `style` highlights `obj`, by its id or by its track.
+pub(super) fn emphasised(style: &OverlayStyle, obj: &FibreObject) -> bool {
+    style.highlight == Some(obj.id)
+        || (style.highlight_track.is_some() && style.highlight_track == obj.track_id)
 }
 
 /// The grasp points, as discs outlined for contrast.
@@ -79,51 +79,9 @@ pub(super) fn draw_grasp_marks(pic: &mut Canvas, result: &AnalysisResult) {
     }
 }
 
-/// Every object's [`label`] in its status' colour.
-pub(super) fn draw_labels(pic: &mut Canvas, result: &AnalysisResult) {
-    for obj in &result.objects {
-        // Centred above the skeleton's top-most pixel: nothing of the
-        // object lies above it, so the label covers none of it.
-        let top = obj
-            .skeleton_px
-            .iter()
-            .min_by_key(|p| (p[1], p[0]))
-            .copied()
-            .unwrap_or([obj.bbox_px[0], obj.bbox_px[1]]);
-        let (x, y) = pic.map(f64::from(top[0]), f64::from(top[1]));
-        let text = label(obj);
-        let th = pic.text_height() as f64;
-        let gap = (2 * pic.dot + pic.line) as f64;
-        let (tx, ty) = (x - pic.text_width(&text) as f64 / 2.0, y - th - gap);
-        let colour = status_colour(obj.status);
-        pic.text(tx.max(0.0) as i64, ty.max(0.0) as i64, &text, colour);
-    }
-}
-
-/// One object's skeleton in its status' colour, `width` pixels wide.
-fn draw_skeleton(pic: &mut Canvas, obj: &FibreObject, width: u32) {
-    let colour = status_colour(obj.status);
-    let mut prev: Option<(f64, f64)> = None;
-    for &[x, y] in &obj.skeleton_px {
-        let p = pic.map(f64::from(x), f64::from(y));
-        match prev {
-            // Consecutive pixels of an ordered skeleton are neighbours: join
-            // them so that a scaled-up picture shows no gaps.
-            Some(q)
-                if (p.0 - q.0).abs() <= 1.5 * pic.scale + 0.5
-                    && (p.1 - q.1).abs() <= 1.5 * pic.scale + 0.5 =>
-            {
-                pic.line(q, p, width, colour)
-            }
-            _ => pic.square(p.0, p.1, width, colour),
-        }
-        prev = Some(p);
-    }
-}
-
-/// The key of colours, top left: every status with its count, the grasp
-/// points and the ring.
-pub(super) fn draw_legend(pic: &mut Canvas, result: &AnalysisResult) {
+/// The legend's rows: every status with its count, the grasp points and
+/// the ring.
+fn legend_rows(result: &AnalysisResult) -> Vec<(String, Rgb<u8>)> {
     let mut rows: Vec<(String, Rgb<u8>)> = Status::ALL
         .iter()
         .rev()
@@ -141,6 +99,11 @@ pub(super) fn draw_legend(pic: &mut Canvas, result: &AnalysisResult) {
         },
         RING_COLOUR,
     ));
+    rows
+}
+
+/// Where the legend of these rows goes, and the height of a row.
+fn legend_layout(pic: &Canvas, rows: &[(String, Rgb<u8>)]) -> (Rect, i64) {
     let u = pic.dot as i64;
     let row_h = pic.text_height() as i64 + 2 * u;
     let swatch = pic.text_height() as i64;
@@ -152,16 +115,37 @@ pub(super) fn draw_legend(pic: &mut Canvas, result: &AnalysisResult) {
     let (x0, y0) = (2 * u, 2 * u);
     let box_w = swatch + 2 * u + text_w + 4 * u;
     let box_h = row_h * rows.len() as i64 + 2 * u;
-    pic.fill_rect(x0, y0, x0 + box_w, y0 + box_h, SHADOW);
+    let rect = Rect {
+        x0,
+        y0,
+        x1: x0 + box_w,
+        y1: y0 + box_h,
+    };
+    (rect, row_h)
+}
+
+/// The box the legend of `result` covers, for the labels to keep clear of.
+pub(super) fn legend_box(pic: &Canvas, result: &AnalysisResult) -> Rect {
+    legend_layout(pic, &legend_rows(result)).0
+}
+
+/// The key of colours, top left: every status with its count, the grasp
+/// points and the ring.
+pub(super) fn draw_legend(pic: &mut Canvas, result: &AnalysisResult) {
+    let rows = legend_rows(result);
+    let (rect, row_h) = legend_layout(pic, &rows);
+    let u = pic.dot as i64;
+    let swatch = pic.text_height() as i64;
+    pic.fill_rect(rect.x0, rect.y0, rect.x1, rect.y1, SHADOW);
     for (i, (text, colour)) in rows.iter().enumerate() {
-        let y = y0 + 2 * u + i as i64 * row_h;
+        let y = rect.y0 + 2 * u + i as i64 * row_h;
         pic.fill_rect(
-            x0 + 2 * u,
+            rect.x0 + 2 * u,
             y,
-            x0 + 2 * u + swatch - 1,
+            rect.x0 + 2 * u + swatch - 1,
             y + swatch - 1,
             *colour,
         );
-        pic.text(x0 + 3 * u + swatch, y, text, *colour);
+        pic.text(rect.x0 + 3 * u + swatch, y, text, *colour);
     }
 }

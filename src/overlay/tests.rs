@@ -1,5 +1,6 @@
-//! The overlay drawn on a small scene: colours by status, grasp points,
-//! ring, scale, highlighting, labels and legend, clipping.
+//! The overlay drawn on a small scene: outlines coloured by status with
+//! the fibre left visible, grasp points, ring, scale, highlighting, labels
+//! clear of each other, legend, clipping.
 
 use super::*;
 use crate::contract::{Grasp, Ring, Timing, SCHEMA};
@@ -56,17 +57,29 @@ fn px(pic: &RgbImage, x: u32, y: u32) -> Rgb<u8> {
     *pic.get_pixel(x, y)
 }
 
+const BACKGROUND: Rgb<u8> = Rgb([40, 40, 40]);
+
 #[test]
-fn skeletons_are_coloured_by_status() {
+fn objects_are_outlined_in_their_status_colour_and_the_fibre_left_visible() {
     let (img, result) = scene();
     let pic = draw(&img, &result, &OverlayStyle::default());
     assert_eq!(pic.dimensions(), (400, 300));
+    // Fibres 3 px wide (area over length) at scale 1: the band lies 3 px
+    // off the skeleton on either side, the skeleton's own pixels are left.
     // Away from the grasp points and the labels.
     for x in [160, 200, 245] {
-        assert_eq!(px(&pic, x, 150), status_colour(Status::Graspable), "x={x}");
-        assert_eq!(px(&pic, x, 200), status_colour(Status::TooClose), "x={x}");
+        for (y, s) in [(150, Status::Graspable), (200, Status::TooClose)] {
+            assert_eq!(px(&pic, x, y - 3), status_colour(s), "x={x} y={y}");
+            assert_eq!(px(&pic, x, y + 3), status_colour(s), "x={x} y={y}");
+            for on in y - 2..=y + 2 {
+                assert_eq!(px(&pic, x, on), BACKGROUND, "x={x} y={on}");
+            }
+        }
     }
-    assert_eq!(px(&pic, 280, 90), status_colour(Status::Overlapping));
+    // The diagonal, across it through (280, 90).
+    assert_eq!(px(&pic, 280, 90), BACKGROUND);
+    assert_eq!(px(&pic, 282, 88), status_colour(Status::Overlapping));
+    assert_eq!(px(&pic, 278, 92), status_colour(Status::Overlapping));
     // The statuses' colours are distinct, so the picture can be read.
     let mut colours: Vec<_> = Status::ALL.iter().map(|&s| status_colour(s).0).collect();
     colours.extend([RING_COLOUR.0, GRASP_COLOUR.0]);
@@ -115,8 +128,34 @@ fn the_axis_joins_the_grasp_points_of_a_curved_fibre() {
     });
     result.objects = vec![curved];
     let pic = draw(&img, &result, &OverlayStyle::default());
+    // The chord, 18 px off the arc's apex, and the arc outlined there.
     assert_eq!(px(&pic, 200, 248), GRASP_COLOUR);
-    assert_eq!(px(&pic, 200, 230), status_colour(Status::Graspable));
+    assert_eq!(px(&pic, 200, 227), status_colour(Status::Graspable));
+    assert_eq!(px(&pic, 200, 230), BACKGROUND);
+}
+
+#[test]
+fn the_axis_is_not_drawn_over_a_straight_fibre() {
+    let (img, result) = scene();
+    let pic = draw(&img, &result, &OverlayStyle::default());
+    // Object 0's grasp points are (170, 150) and (230, 150), on its
+    // skeleton: between their marks the fibre shows, and its outline.
+    for x in 176..=224 {
+        assert_eq!(px(&pic, x, 150), BACKGROUND, "x={x}");
+        assert_eq!(px(&pic, x, 147), status_colour(Status::Graspable), "x={x}");
+    }
+}
+
+/// Whether column `x` of `pic` shows an outline in `colour` round a
+/// skeleton at row `centre` (picture coordinates): the colour within 6 rows
+/// above and below, and not on the two rows next to the centre.
+fn outlined_at(pic: &RgbImage, x: u32, centre: f64, colour: Rgb<u8>) -> bool {
+    let (lo, hi) = (centre.floor() as u32, centre.ceil() as u32);
+    let has = |ys: std::ops::RangeInclusive<u32>| ys.into_iter().any(|y| px(pic, x, y) == colour);
+    has(lo - 6..=lo - 1)
+        && has(hi + 1..=hi + 6)
+        && px(pic, x, lo) != colour
+        && px(pic, x, hi) != colour
 }
 
 #[test]
@@ -130,8 +169,20 @@ fn scale_is_respected() {
     };
     let pic = draw(&img, &result, &half);
     assert_eq!(pic.dimensions(), (200, 150));
-    assert_eq!(px(&pic, 100, 75), status_colour(Status::Graspable));
-    assert_eq!(px(&pic, 100, 100), status_colour(Status::TooClose));
+    // Image rows 150 and 200 are picture rows 74.75 and 99.75.
+    assert!(outlined_at(
+        &pic,
+        100,
+        74.75,
+        status_colour(Status::Graspable)
+    ));
+    assert!(outlined_at(
+        &pic,
+        100,
+        99.75,
+        status_colour(Status::TooClose)
+    ));
+    assert_eq!(px(&pic, 100, 100), BACKGROUND);
     assert_eq!(px(&pic, 170, 75), RING_COLOUR);
     let double = OverlayStyle {
         scale: 2.0,
@@ -140,8 +191,13 @@ fn scale_is_respected() {
     let pic = draw(&img, &result, &double);
     assert_eq!(pic.dimensions(), (800, 600));
     // Neighbouring skeleton pixels are joined: no gaps at twice the size.
+    // Image row 200 is picture row 400.5; the fibre, 6 px wide, shows.
     for x in 330..480 {
-        assert_eq!(px(&pic, x, 401), status_colour(Status::TooClose), "x={x}");
+        assert_eq!(px(&pic, x, 396), status_colour(Status::TooClose), "x={x}");
+        assert_eq!(px(&pic, x, 405), status_colour(Status::TooClose), "x={x}");
+        for y in 398..=403 {
+            assert_eq!(px(&pic, x, y), BACKGROUND, "x={x} y={y}");
+        }
     }
 }
 
@@ -154,14 +210,21 @@ fn the_highlighted_object_is_framed() {
         ..Default::default()
     };
     let pic = draw(&img, &result, &style);
-    // Object 1 spans x 150..=250 at y 200; its frame lies 3 px outside.
-    assert_eq!(px(&pic, 200, 197), HIGHLIGHT_COLOUR);
-    assert_eq!(px(&pic, 200, 203), HIGHLIGHT_COLOUR);
-    assert_eq!(px(&plain, 200, 197).0, [40, 40, 40]);
-    // And drawn thicker.
-    assert_eq!(px(&pic, 200, 201), status_colour(Status::TooClose));
-    assert_eq!(px(&plain, 200, 201).0, [40, 40, 40]);
+    // Object 1 spans x 150..=250 at y 200; its frame lies outside its
+    // outline, which is wider: 3 px instead of 1, 3 to 5 px off the skeleton.
+    assert_eq!(px(&pic, 200, 193), HIGHLIGHT_COLOUR);
+    assert_eq!(px(&pic, 200, 207), HIGHLIGHT_COLOUR);
+    assert_eq!(px(&pic, 143, 200), HIGHLIGHT_COLOUR);
+    assert_eq!(px(&plain, 200, 193), BACKGROUND);
+    for y in [195, 196, 197, 203, 204, 205] {
+        assert_eq!(px(&pic, 200, y), status_colour(Status::TooClose), "y={y}");
+    }
+    assert_eq!(px(&plain, 200, 195), BACKGROUND);
+    assert_eq!(px(&plain, 200, 197), status_colour(Status::TooClose));
+    // The fibre itself still shows.
+    assert_eq!(px(&pic, 200, 200), BACKGROUND);
     // Nothing else is framed.
+    assert_eq!(px(&pic, 200, 143), plain[(200, 143)]);
     assert_eq!(px(&pic, 200, 147), plain[(200, 147)]);
 }
 
@@ -191,7 +254,7 @@ fn tracked_objects_are_labelled_and_highlighted_by_track() {
         },
     );
     assert_eq!(by_track, by_id);
-    assert_eq!(px(&by_track, 200, 197), HIGHLIGHT_COLOUR);
+    assert_eq!(px(&by_track, 200, 193), HIGHLIGHT_COLOUR);
     let other = draw(
         &img,
         &result,
@@ -200,12 +263,12 @@ fn tracked_objects_are_labelled_and_highlighted_by_track() {
             ..Default::default()
         },
     );
-    assert_ne!(px(&other, 200, 197), HIGHLIGHT_COLOUR);
+    assert_ne!(px(&other, 200, 193), HIGHLIGHT_COLOUR);
     // The label above object 1 is now "T41", three glyphs wide instead
     // of one: status-coloured dots reach well beyond the single "1".
     let plain = draw(&img, &result, &OverlayStyle::default());
     let reach = |p: &RgbImage| {
-        (185..200)
+        (175..196)
             .flat_map(|y| (120..180).map(move |x| (x, y)))
             .filter(|&(x, y)| p[(x, y)] == status_colour(Status::TooClose))
             .map(|(x, _)| x)
@@ -234,9 +297,9 @@ fn labels_and_legend_can_be_switched_off() {
         assert!(legend_has(status_colour(s)), "{s}");
     }
     // Object 1's id, "1", is drawn above its top-most skeleton pixel
-    // (150, 200) in its status' colour.
+    // (150, 200), clear of its outline, in its status' colour.
     let label_area = |p: &RgbImage| {
-        (185..200)
+        (175..196)
             .flat_map(|y| (140..160).map(move |x| (x, y)))
             .filter(|&(x, y)| p[(x, y)] == status_colour(Status::TooClose))
             .count()
@@ -316,5 +379,225 @@ proptest::proptest! {
         .to_image();
         let part = draw_window(&img, &result, &style, window);
         proptest::prop_assert!(part == expected, "{:?} of {:?} at {}", window, whole.dimensions(), style.scale);
+    }
+}
+
+/// The dark boxes of the labels in `pic`: the bounding boxes `(x0, y0, x1,
+/// y1)` of its connected pieces of `SHADOW` (4-neighbours) that lie in no
+/// other, largest first.
+fn dark_boxes(pic: &RgbImage) -> Vec<(u32, u32, u32, u32)> {
+    let (w, h) = pic.dimensions();
+    let mut seen = vec![false; (w * h) as usize];
+    let mut boxes = Vec::new();
+    for start in 0..w * h {
+        let (sx, sy) = (start % w, start / w);
+        if seen[start as usize] || pic[(sx, sy)] != SHADOW {
+            continue;
+        }
+        seen[start as usize] = true;
+        let mut todo = vec![(sx, sy)];
+        let mut b = (sx, sy, sx, sy);
+        while let Some((x, y)) = todo.pop() {
+            b = (b.0.min(x), b.1.min(y), b.2.max(x), b.3.max(y));
+            let around = [
+                (x.wrapping_sub(1), y),
+                (x + 1, y),
+                (x, y.wrapping_sub(1)),
+                (x, y + 1),
+            ];
+            for (nx, ny) in around {
+                if nx < w && ny < h && !seen[(ny * w + nx) as usize] && pic[(nx, ny)] == SHADOW {
+                    seen[(ny * w + nx) as usize] = true;
+                    todo.push((nx, ny));
+                }
+            }
+        }
+        boxes.push(b);
+    }
+    // The holes of glyphs ("0", "6") are pieces of their own, inside a box.
+    let within = |a: &(u32, u32, u32, u32), b: &(u32, u32, u32, u32)| {
+        a != b && b.0 <= a.0 && a.2 <= b.2 && b.1 <= a.1 && a.3 <= b.3
+    };
+    let all = boxes.clone();
+    boxes.retain(|a| !all.iter().any(|b| within(a, b)));
+    boxes.sort_by_key(|b| std::cmp::Reverse((b.2 - b.0 + 1) * (b.3 - b.1 + 1)));
+    boxes
+}
+
+fn intersect(a: (u32, u32, u32, u32), b: (u32, u32, u32, u32)) -> bool {
+    a.0 <= b.2 && b.0 <= a.2 && a.1 <= b.3 && b.1 <= a.3
+}
+
+/// Tracked fibres side by side, `gap` px apart, all of one status.
+fn neighbours(n: u32, gap: u32) -> (GrayImage, AnalysisResult) {
+    let (img, mut result) = scene();
+    result.ring = None;
+    result.objects = (0..n)
+        .map(|k| {
+            // Their top-most pixels a pixel or two apart: labels centred
+            // above them would be printed over each other.
+            let mut o = object(
+                k,
+                Status::TooClose,
+                horizontal(100 + k % 3, 200 + k, 150 + gap * k),
+            );
+            o.track_id = Some(6753 + u64::from(k));
+            o
+        })
+        .collect();
+    (img, result)
+}
+
+#[test]
+fn labels_of_neighbouring_fibres_do_not_overlap() {
+    let (img, result) = neighbours(3, 4);
+    for scale in [1.0, 0.5, 2.0] {
+        let style = OverlayStyle {
+            scale,
+            legend: false,
+            ..Default::default()
+        };
+        let pic = draw(&img, &result, &style);
+        let boxes = dark_boxes(&pic);
+        // One box per label (touching boxes would make one piece), all of
+        // one size ("T675n"), wider than high, each with its text in it.
+        assert_eq!(boxes.len(), 3, "scale {scale}: {boxes:?}");
+        let size = |b: &(u32, u32, u32, u32)| (b.2 - b.0 + 1, b.3 - b.1 + 1);
+        assert!(
+            boxes.iter().all(|b| size(b) == size(&boxes[0])),
+            "{boxes:?}"
+        );
+        assert!(size(&boxes[0]).0 > 3 * size(&boxes[0]).1, "{boxes:?}");
+        for (i, a) in boxes.iter().enumerate() {
+            for b in &boxes[i + 1..] {
+                assert!(!intersect(*a, *b), "scale {scale}: {a:?} and {b:?}");
+            }
+            let text = (a.1..=a.3)
+                .flat_map(|y| (a.0..=a.2).map(move |x| (x, y)))
+                .filter(|&(x, y)| pic[(x, y)] == status_colour(Status::TooClose))
+                .count();
+            assert!(text > 20, "scale {scale}: {a:?} holds {text} dots of text");
+        }
+    }
+}
+
+#[test]
+fn crowded_labels_keep_apart_and_the_far_ones_have_a_leader_line() {
+    let (img, result) = neighbours(8, 3);
+    let bare = OverlayStyle {
+        legend: false,
+        labels: false,
+        ..Default::default()
+    };
+    let style = OverlayStyle {
+        labels: true,
+        ..bare.clone()
+    };
+    let without = draw(&img, &result, &bare);
+    let pic = draw(&img, &result, &style);
+    let boxes = dark_boxes(&pic);
+    assert_eq!(boxes.len(), 8, "{boxes:?}");
+    for (i, a) in boxes.iter().enumerate() {
+        for b in &boxes[i + 1..] {
+            assert!(!intersect(*a, *b), "{a:?} and {b:?}");
+        }
+    }
+    // Eight labels round fibres 3 px apart: some must go farther out, and
+    // what the labels add outside their boxes is the leaders' lines.
+    let inside = |x: u32, y: u32| boxes.iter().any(|b| intersect(*b, (x, y, x, y)));
+    let leader: Vec<(u32, u32)> = pic
+        .enumerate_pixels()
+        .filter(|&(x, y, p)| *p != without[(x, y)] && !inside(x, y))
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(leader.len() >= 3, "{leader:?}");
+    assert!(leader
+        .iter()
+        .all(|&(x, y)| pic[(x, y)] == status_colour(Status::TooClose)));
+}
+
+#[test]
+fn the_fibre_stays_visible_along_its_centreline() {
+    // Bright fibres 3 px wide (33 µm at 11 µm/px) on a dark plate, away
+    // from the legend: straight, diagonal and curved, graspable or not.
+    let mut img = GrayImage::from_pixel(700, 500, image::Luma([40]));
+    let lines: Vec<Vec<[u32; 2]>> = vec![
+        horizontal(300, 600, 150),
+        (0..200).map(|i| [150 + i, 220 + i]).collect(),
+        (0..=250)
+            .map(|i| {
+                let dy = ((f64::from(i) - 125.0) / 125.0).powi(2) * 60.0;
+                [400 + i, (450.0 - dy).round() as u32]
+            })
+            .collect(),
+    ];
+    for line in &lines {
+        for &[x, y] in line {
+            for dy in -1..=1i32 {
+                for dx in -1..=1i32 {
+                    img.put_pixel(
+                        (x as i32 + dx) as u32,
+                        (y as i32 + dy) as u32,
+                        image::Luma([200]),
+                    );
+                }
+            }
+        }
+    }
+    let (_, mut result) = scene();
+    result.ring = None;
+    result.objects = lines
+        .iter()
+        .enumerate()
+        .map(|(k, line)| {
+            let status = [Status::Graspable, Status::TooShort, Status::Graspable][k];
+            let mut o = object(k as u32, status, line.clone());
+            o.width_um = Some(33.0);
+            o.track_id = Some(100 + k as u64);
+            if status == Status::Graspable {
+                let (b, e) = (line[line.len() / 6], line[line.len() * 5 / 6]);
+                o.grasp = Some(Grasp {
+                    points_px: [b, e].map(|p| [f64::from(p[0]), f64::from(p[1])]),
+                    span_um: 2000.0,
+                    axis_deg: 0.0,
+                    points_stage_um: None,
+                    table_rotation_deg: None,
+                });
+            }
+            o
+        })
+        .collect();
+    for scale in [0.5, 1.0, 2.0] {
+        for highlight in [None, Some(0), Some(2)] {
+            let style = OverlayStyle {
+                scale,
+                highlight,
+                ..Default::default()
+            };
+            let pic = draw(&img, &result, &style);
+            let (w, h) = pic.dimensions();
+            let plate =
+                canvas::background(&img, w, h, PictureWindow::whole(img.dimensions(), scale));
+            for (obj, line) in result.objects.iter().zip(&lines) {
+                let at = |p: &[u32; 2]| {
+                    let c = |v: u32| ((f64::from(v) + 0.5) * scale - 0.5).round() as u32;
+                    (c(p[0]), c(p[1]))
+                };
+                // The fibre is there to be seen in the picture's background...
+                if scale >= 1.0 {
+                    assert!(line.iter().all(|p| plate[at(p)].0[0] == 200));
+                }
+                // ...and the overlay leaves most of it so: the grasp marks
+                // alone cover some.
+                let kept = line.iter().filter(|p| pic[at(p)] == plate[at(p)]).count();
+                let least = if obj.grasp.is_some() { 80 } else { 95 };
+                assert!(
+                    kept * 100 >= line.len() * least,
+                    "scale {scale}, highlight {highlight:?}, object {}: {kept} of {} kept",
+                    obj.id,
+                    line.len()
+                );
+            }
+        }
     }
 }

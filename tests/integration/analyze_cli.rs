@@ -304,18 +304,27 @@ fn one_straight_fibre_in_a_ring_is_one_graspable_object() {
     let axis = (40.0f64 / 300.0).atan().to_degrees();
     assert!((grasp.axis_deg - axis).abs() < 2.0, "{}", grasp.axis_deg);
 
-    // The overlay shows the fibre's skeleton in the graspable colour.
+    // The overlay outlines the fibre in the graspable colour, close beside
+    // its skeleton, and leaves the skeleton's own pixels to be seen.
     let pic = image::open(outdir.join("plate.png")).unwrap().to_rgb8();
     let green = fibregrasp::overlay::status_colour(fibregrasp::contract::Status::Graspable);
-    let on_skeleton = fibre
+    let near_green = |x: u32, y: u32| {
+        (y.saturating_sub(8)..=y + 8)
+            .any(|yy| (x.saturating_sub(8)..=x + 8).any(|xx| pic[(xx, yy)] == green))
+    };
+    let outlined = fibre
+        .skeleton_px
+        .iter()
+        .filter(|[x, y]| near_green(*x, *y))
+        .count();
+    let covered = fibre
         .skeleton_px
         .iter()
         .filter(|[x, y]| pic[(*x, *y)] == green)
         .count();
-    assert!(
-        on_skeleton * 10 >= fibre.skeleton_px.len() * 8,
-        "{on_skeleton}"
-    );
+    let n = fibre.skeleton_px.len();
+    assert!(outlined * 10 >= n * 9, "{outlined} of {n} outlined");
+    assert!(covered * 10 <= n, "{covered} of {n} covered");
 
     // And the table says so.
     let out = run(["analyze".as_ref(), path.as_os_str()]);
