@@ -400,9 +400,13 @@ impl FrameSource for GigeSource {
         self.state.clone()
     }
 
+    /// The configured rate (`fps`, `[source.gige] frame_rate_hz`; `null`
+    /// when the camera keeps its own, the rate achieved being the hub's
+    /// `frames.fps_measured`), the camera and the stream's counters.
     fn stats(&self) -> serde_json::Value {
         let c = &self.counters;
         serde_json::json!({
+            "fps": self.cfg.frame_rate_hz,
             "camera": self.last_identity,
             "connected": self.link.is_some(),
             "frames": c.frames,
@@ -535,5 +539,21 @@ fn pixel_format_code(format: PixelFormatName) -> u32 {
         PixelFormatName::Mono12 => 0x0110_0005,
         PixelFormatName::Mono12Packed => 0x010c_0006,
         PixelFormatName::Mono16 => 0x0110_0007,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_shows_the_configured_rate_before_anything_is_opened() {
+        let cfg = GigeConfig {
+            frame_rate_hz: Some(7.5),
+            ..GigeConfig::at_address("127.0.0.1")
+        };
+        assert_eq!(GigeSource::new(cfg).unwrap().stats()["fps"], 7.5);
+        let own = GigeSource::new(GigeConfig::at_address("127.0.0.1")).unwrap();
+        assert!(own.stats()["fps"].is_null(), "{}", own.stats());
     }
 }

@@ -30,6 +30,8 @@ pub const DEFAULT_WATCHDOG: Duration = Duration::from_millis(3000);
 pub struct ReplaySource {
     /// The files, in playing order.
     files: Vec<PathBuf>,
+    /// The configured rate (frames per second), as `status` shows it.
+    fps: f64,
     /// When each frame is due (a schedule, so decoding time does not slow the rate).
     pacer: Pacer,
     /// Stop after the last file instead of starting again.
@@ -80,6 +82,7 @@ impl ReplaySource {
         let interval = Duration::from_secs_f64(1.0 / fps);
         Ok(ReplaySource {
             files,
+            fps,
             pacer: Pacer::new(interval),
             once,
             limits,
@@ -208,7 +211,7 @@ impl FrameSource for ReplaySource {
         format!(
             "replay of {} files at {:.3} fps, {}",
             self.files.len(),
-            1.0 / self.pacer.interval().as_secs_f64(),
+            self.fps,
             if self.once { "once" } else { "looping" }
         )
     }
@@ -259,8 +262,11 @@ impl FrameSource for ReplaySource {
         }
     }
 
+    /// The configured rate (`fps`; the rate achieved is the hub's
+    /// `frames.fps_measured`), the files and what was skipped.
     fn stats(&self) -> serde_json::Value {
         serde_json::json!({
+            "fps": self.fps,
             "files": self.files.len(),
             "next_file": self.next_index,
             "skipped_in_a_row": self.skipped_in_a_row,
@@ -443,6 +449,15 @@ mod tests {
             .as_str()
             .unwrap()
             .contains("b.png"));
+    }
+
+    #[test]
+    fn status_shows_the_configured_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = write_png(dir.path(), "a.png", 1);
+        let s = ReplaySource::from_files(vec![a], 9.0, false, ImageLimits::default()).unwrap();
+        assert_eq!(s.stats()["fps"], 9.0);
+        assert!(s.describe().contains("at 9.000 fps"), "{}", s.describe());
     }
 
     #[test]
