@@ -36,7 +36,8 @@ pub struct Args {
     #[arg(long, short)]
     pub config: Option<PathBuf>,
     /// Listen on this address:port instead (`127.0.0.1:0` picks a free port).
-    /// The page's address is `--web`'s: give both to run a second instance.
+    /// Only the TCP port: the page's address is --web-listen's, so a second
+    /// instance on one machine needs both.
     #[arg(long)]
     pub listen: Option<String>,
     /// Replay image files: a directory (played in name order) or files.
@@ -51,9 +52,10 @@ pub struct Args {
     /// Use the simulated camera.
     #[arg(long)]
     pub sim: bool,
-    /// Serve the live view's web page on this address:port (enables `[web]`).
-    #[arg(long, value_name = "ADDR")]
-    pub web: Option<String>,
+    /// Serve the live view's web page on this address:port instead of
+    /// `[web] listen` (and enable it); `127.0.0.1:0` picks a free port.
+    #[arg(long = "web-listen", visible_alias = "web", value_name = "ADDR")]
+    pub web_listen: Option<String>,
 }
 
 /// How long the service takes at most to stop after SIGINT / SIGTERM.
@@ -93,7 +95,7 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
     if args.once {
         cfg.source.replay.once = true;
     }
-    if let Some(web) = &args.web {
+    if let Some(web) = &args.web_listen {
         cfg.web.enabled = true;
         cfg.web.listen = web.clone();
     }

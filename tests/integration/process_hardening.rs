@@ -7,7 +7,7 @@ use std::io::{BufRead, BufReader};
 use std::net::{SocketAddr, TcpStream};
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, ExitStatus, Stdio};
+use std::process::{Child, ChildStdout, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
@@ -20,6 +20,9 @@ use crate::helpers::{scenes, Client};
 struct ServeChild {
     child: Child,
     addr: SocketAddr,
+    /// What it prints after the address (kept open: a closed pipe would
+    /// fail its next line).
+    out: BufReader<ChildStdout>,
     log: PathBuf,
     _dir: tempfile::TempDir,
 }
@@ -67,6 +70,7 @@ impl ServeChild {
         ServeChild {
             child,
             addr,
+            out,
             log,
             _dir: dir,
         }
@@ -74,6 +78,18 @@ impl ServeChild {
 
     fn client(&self) -> Client {
         Client::connect(self.addr)
+    }
+
+    /// The page's address, from the line serve prints after the TCP one.
+    fn web_addr(&mut self) -> SocketAddr {
+        let mut line = String::new();
+        self.out.read_line(&mut line).unwrap();
+        line.trim()
+            .strip_prefix("live view on http://")
+            .and_then(|a| a.strip_suffix('/'))
+            .unwrap_or_else(|| panic!("serve printed {line:?}; log: {}", self.log()))
+            .parse()
+            .unwrap()
     }
 
     fn status(&self) -> Value {
@@ -421,5 +437,38 @@ fn a_replay_with_every_file_deleted_is_stalled_within_its_watchdog_and_runs_agai
         }
         assert!(Instant::now() < deadline, "{latest}");
         std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn two_instances_of_one_configuration_serve_side_by_side_on_ports_of_their_own() {
+    let dir = tempfile::tempdir().unwrap();
+    frames(dir.path(), 2);
+    // A configuration with the page on 8080, as the demo's: each instance
+    // is given another address for it (never 8080 itself, which may be taken).
+    let config = replay_config(dir.path(), 0);
+    let mut text = std::fs::read_to_string(&config).unwrap();
+    text.push_str("[web]\nenabled = true\nlisten = \"127.0.0.1:8080\"\n");
+    std::fs::write(&config, text).unwrap();
+    let config = config.to_str().unwrap();
+    // `--web` is the flag's short name.
+    let mut serves: Vec<ServeChild> = ["--web-listen", "--web"]
+        .into_iter()
+        .map(|flag| ServeChild::start(&["--config", config, flag, "127.0.0.1:0"], None))
+        .collect();
+    let webs: Vec<SocketAddr> = serves.iter_mut().map(|s| s.web_addr()).collect();
+    assert_ne!(serves[0].addr, serves[1].addr);
+    assert_ne!(webs[0], webs[1]);
+    for (serve, web) in serves.iter().zip(&webs) {
+        assert!(web.ip().is_loopback() && web.port() != 8080, "{web}");
+        serve.wait_status(Duration::from_secs(20), "frames analysed", |s| {
+            analysed(s) > 0
+        });
+        let (code, _, body) = crate::live::http_get(*web, "/status.json");
+        assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+        let page: Value = serde_json::from_slice(&body).unwrap();
+        assert_eq!(page["source"]["kind"], "replay", "{page}");
+        // The replay's configured rate, as the page's counters show it.
+        assert_eq!(page["source"]["stats"]["fps"], 20.0, "{page}");
     }
 }

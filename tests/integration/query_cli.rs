@@ -61,6 +61,33 @@ fn query_takes_the_protocols_command_names() {
 }
 
 #[test]
+fn a_snapshot_without_out_is_a_usage_error() {
+    let (_dir, svc) = service();
+    let addr = svc.addr.to_string();
+    let out = run(["query", "--addr", &addr, "snapshot", "--scale", "0.5"]);
+    assert_eq!(out.status.code(), Some(2), "{}", crate::stderr(&out));
+    assert!(
+        crate::stderr(&out).contains("--out"),
+        "{}",
+        crate::stderr(&out)
+    );
+    // Nothing on stdout: the picture is not printed instead.
+    assert!(stdout(&out).is_empty(), "{}", stdout(&out));
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("now.png");
+    let out = run([
+        "query",
+        "--addr",
+        &addr,
+        "snapshot",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    assert!(image::open(&png).is_ok());
+}
+
+#[test]
 fn query_prints_a_summary_or_indented_json_on_request() {
     let (_dir, svc) = service();
     let addr = svc.addr.to_string();
