@@ -4,6 +4,11 @@
 //!
 //! Set `FIBREGRASP_SCREENSHOT=docs/live-view.png` to save what the browser
 //! shows (the README's picture).
+//!
+//! The page is then checked as a bench PC's screen shows it, 1400 px wide:
+//! the table fits without scrolling sideways, the measured and the
+//! configured frame rate are shown, and a pause freezes the picture and the
+//! table (a row can be clicked meanwhile) until resumed.
 
 use std::net::TcpStream;
 use std::process::{Child, Command, Stdio};
@@ -133,7 +138,7 @@ c.getContext("2d").drawImage(img, 0, 0);
 const rows = [...document.querySelectorAll("#objects tbody tr")].map((tr) => ({
   id: Number(tr.dataset.id), status: tr.dataset.status,
   selected: tr.classList.contains("selected"),
-  cells: [...tr.cells].map((td) => td.textContent) }));
+  cells: Object.fromEntries([...tr.cells].map((td) => [td.className.replace(/^c-/, ""), td.textContent])) }));
 return { seq: Number(img.dataset.seq), highlight: img.dataset.highlight,
          png: c.toDataURL("image/png"),
          table_seq: Number(document.querySelector("#objects tbody").dataset.seq), rows };
@@ -175,7 +180,7 @@ fn assert_table_is(rows: &[Value], result: &AnalysisResult) {
             (
                 r["id"].as_u64().unwrap(),
                 r["status"].as_str().unwrap().to_string(),
-                r["cells"][2].as_str().unwrap().to_string(),
+                r["cells"]["length"].as_str().unwrap().to_string(),
             )
         })
         .collect();
@@ -319,5 +324,176 @@ async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fi
         }
         std::fs::write(&path, png).unwrap();
     }
+
+    a_bench_screen_shows_it_all_and_pause_freezes_it(&browser, &scenes, target).await;
     browser.close().await;
+}
+
+/// How the table and the page fit the window, once the table has rows.
+const FITS: &str = r##"
+const wrap = document.getElementById("objects-wrap"), page = document.documentElement;
+const rows = document.querySelectorAll("#objects tbody tr");
+if (rows.length === 0) return false;
+const grasp = [...rows].filter((r) => r.querySelector(".c-grasp").textContent !== "–").length;
+return { inner: window.innerWidth, wrap: [wrap.scrollWidth, wrap.clientWidth],
+         page: [page.scrollWidth, page.clientWidth], rows: rows.length, grasp };
+"##;
+
+/// The page at 1400x900: the table fits, the frame rates are shown, and
+/// pausing freezes the picture and the table while frames come; a row
+/// clicked meanwhile is highlighted once resumed. `target` is the object
+/// highlighted so far.
+async fn a_bench_screen_shows_it_all_and_pause_freezes_it(
+    browser: &Browser,
+    scenes: &Scenes,
+    target: u32,
+) {
+    browser.client().set_window_size(1400, 900).await.unwrap();
+    browser
+        .until(
+            "the window at 1400 px",
+            "return window.innerWidth <= 1400 && window.innerWidth > 1200",
+        )
+        .await;
+    let fits = browser.until("a table with rows", FITS).await;
+    let n = |v: &Value| v.as_u64().unwrap();
+    assert!(n(&fits["grasp"]) > 0, "no grasp points listed: {fits}");
+    assert!(
+        n(&fits["wrap"][0]) <= n(&fits["wrap"][1]),
+        "the table scrolls: {fits}"
+    );
+    assert!(
+        n(&fits["page"][0]) <= n(&fits["page"][1]),
+        "the page scrolls: {fits}"
+    );
+    // The stage's column is folded away, and unfolds on request.
+    let stage_shown = "return getComputedStyle(document.querySelector('#objects tbody td.c-stage')).display !== 'none'";
+    assert_eq!(browser.js(stage_shown).await, false);
+    browser
+        .js("document.getElementById('stage-toggle').click(); return true")
+        .await;
+    assert_eq!(browser.js(stage_shown).await, true);
+    browser
+        .js("document.getElementById('stage-toggle').click(); return true")
+        .await;
+
+    // The measured rate beside the configured one (the replay's 2 fps).
+    let fps = browser
+        .until(
+            "the measured frame rate",
+            "const t = document.getElementById('c-fps').textContent; \
+             return /^[0-9]+\\.[0-9] \\/ 2$/.test(t) ? t : false",
+        )
+        .await;
+    let measured: f64 = fps
+        .as_str()
+        .unwrap()
+        .split(" / ")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(measured > 0.5 && measured < 4.0, "{fps}");
+
+    // Paused by its key: the picture and the table stay while frames come.
+    browser
+        .client()
+        .active_element()
+        .await
+        .unwrap()
+        .send_keys("p")
+        .await
+        .unwrap();
+    browser
+        .until(
+            "the pause",
+            "return document.body.dataset.paused === 'true'",
+        )
+        .await;
+    // (A picture already on its way when the key was pressed is shown with
+    // its table; nothing after it.)
+    let frozen = loop {
+        let s = read_page(browser).await;
+        if s.table_seq == s.seq {
+            break s;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let latest = n(&browser
+        .js("return Number(document.body.dataset.latestSeq)")
+        .await);
+    browser
+        .until(
+            "two more frames announced",
+            &format!(
+                "return Number(document.body.dataset.latestSeq) >= {}",
+                latest + 2
+            ),
+        )
+        .await;
+    // Another fibre is clicked meanwhile (one both scenes have).
+    let (a, b) = (scenes.analysis(0), scenes.analysis(1));
+    let other = (0..a.objects.len().min(b.objects.len()) as u32)
+        .find(|&id| id != target)
+        .expect("two objects in both scenes");
+    browser
+        .js(&format!(
+            "document.querySelector(\"#objects tbody tr[data-id='{other}']\").click(); return true"
+        ))
+        .await;
+    let still = read_page(browser).await;
+    assert_eq!((still.seq, still.table_seq), (frozen.seq, frozen.table_seq));
+    assert!(
+        still.picture == frozen.picture,
+        "the picture changed while paused"
+    );
+    let selected: Vec<u64> = still
+        .rows
+        .iter()
+        .filter(|r| r["selected"] == true)
+        .map(|r| r["id"].as_u64().unwrap())
+        .collect();
+    assert_eq!(selected, vec![u64::from(other)]);
+    let mark = browser
+        .js("const m = document.getElementById('paused'); return m.hidden ? '' : m.textContent")
+        .await;
+    let mark = mark.as_str().unwrap();
+    assert!(
+        mark.starts_with(&format!("paused at frame {}", frozen.seq)),
+        "{mark}"
+    );
+    assert!(mark.contains("latest"), "{mark}");
+
+    // Resumed by its button: it catches up, and shows the fibre clicked.
+    browser
+        .js("document.getElementById('pause').click(); return true")
+        .await;
+    browser
+        .until(
+            "the highlight of the fibre clicked while paused",
+            &format!(
+                "const v = document.getElementById('view'); \
+                 return Number(v.dataset.seq) > {} && v.dataset.highlight === '{other}'",
+                latest + 1
+            ),
+        )
+        .await;
+    let shown = loop {
+        let s = read_page(browser).await;
+        if s.table_seq == s.seq {
+            break s;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert!(shown.seq > latest + 1);
+    assert_eq!(
+        shown.picture,
+        expected(scenes, (shown.seq % 2) as usize, Some(other))
+    );
+    assert_eq!(
+        browser
+            .js("return document.getElementById('paused').hidden")
+            .await,
+        true
+    );
 }

@@ -1,6 +1,8 @@
 // The live view: told of every analysed frame by server-sent events, it
 // fetches one picture at a time (the next only when the last has arrived)
-// and shows the table of the frame that picture is of.
+// and shows the table of the frame that picture is of. Paused, it keeps the
+// picture and the table as they are (a row can then be clicked while frames
+// change) and catches up with the latest frame on resuming.
 "use strict";
 
 const view = document.getElementById("view");
@@ -25,6 +27,7 @@ let selected = null;    // key of the clicked object
 let absent = null;
 let hovered = null;     // key of the object under the pointer
 let lastStatus = null;  // previous status, for rates
+let paused = false;     // picture and table frozen
 
 // "t7" for track 7, "i3" for the frame's object 3.
 function keyOf(o) {
@@ -34,8 +37,20 @@ function keyOf(o) {
 function fmt(v, digits) {
   return v === null || v === undefined ? "–" : Number(v).toFixed(digits);
 }
+// Points as spans that do not break inside, so that a narrow table wraps
+// between them.
 function pts(p, digits) {
-  return p ? p.map((q) => "(" + fmt(q[0], digits) + ", " + fmt(q[1], digits) + ")").join(" ") : "–";
+  return p.flatMap((q, i) => {
+    const s = document.createElement("span");
+    s.className = "pt";
+    s.textContent = "(" + fmt(q[0], digits) + ", " + fmt(q[1], digits) + ")";
+    return i === 0 ? [s] : [" ", s];
+  });
+}
+// The overlay's label: T and the track id (with its steady frames), else the id.
+function labelOf(o) {
+  if (o.track_id === null || o.track_id === undefined) return String(o.id);
+  return "T" + o.track_id + (o.stable_frames ? " (" + o.stable_frames + ")" : "");
 }
 
 // The object to highlight in the next picture: the selected one, unless it
@@ -46,7 +61,7 @@ function wanted() {
 }
 
 async function fetchPicture() {
-  if (latestSeq === null) return;
+  if (latestSeq === null || paused) return;
   if (loading) { again = true; return; }
   loading = true;
   again = false;
@@ -65,7 +80,9 @@ async function fetchPicture() {
     const seq = Number(r.headers.get("x-frame-seq"));
     const hl = r.headers.get("x-highlight");
     const hlTrack = r.headers.get("x-highlight-track");
-    const url = URL.createObjectURL(await r.blob());
+    const blob = await r.blob();
+    if (paused) return; // asked for before the pause: the picture stays as it was
+    const url = URL.createObjectURL(blob);
     await new Promise((ok) => { view.onload = ok; view.onerror = ok; view.src = url; });
     if (shown && shown.url) URL.revokeObjectURL(shown.url);
     const lit = hlTrack !== null ? "t" + hlTrack : hl !== null ? "i" + hl : null;
@@ -74,7 +91,9 @@ async function fetchPicture() {
     view.dataset.highlight = hl === null ? "" : hl;
     view.dataset.highlightTrack = hlTrack === null ? "" : hlTrack;
     view.dataset.loads = String(Number(view.dataset.loads || 0) + 1);
-    showTable();
+    // A picture on screen gets its table, even if paused meanwhile.
+    showTable(true);
+    if (paused) showPausedMark();
   } catch (e) {
     console.warn("picture:", e);
     failed = true;
@@ -86,7 +105,8 @@ async function fetchPicture() {
   }
 }
 
-function showTable() {
+function showTable(evenPaused) {
+  if (paused && !evenPaused) return;
   const f = shown && frames.get(shown.seq);
   if (!f) return; // its event has not come yet; the frame event will call again
   if (tbody.dataset.seq === String(f.seq)) return;
@@ -99,27 +119,24 @@ function showTable() {
     tr.dataset.status = o.status;
     if (keyOf(o) === selected) tr.classList.add("selected");
     const g = o.grasp;
+    const status = document.createElement("span");
+    status.className = "status s-" + o.status;
+    status.textContent = o.status.replaceAll("_", " ");
+    // In the header's order: what the bench looks at first.
     const cells = [
-      String(o.id),
-      null,
-      fmt(o.length_um, 0),
-      fmt(o.curl, 3),
-      fmt(o.width_um, 1),
-      g ? pts(g.points_px, 1) : "–",
-      g && g.points_stage_um ? pts(g.points_stage_um, 0) : "–",
-      o.track_id === null || o.track_id === undefined ? "–" :
-        o.track_id + (o.stable_frames ? " (" + o.stable_frames + ")" : ""),
+      ["label", labelOf(o)],
+      ["status", [status]],
+      ["grasp", g ? pts(g.points_px, 1) : "–"],
+      ["length", fmt(o.length_um, 0)],
+      ["width", fmt(o.width_um, 1)],
+      ["curl", fmt(o.curl, 3)],
+      ["id", String(o.id)],
+      ["stage", g && g.points_stage_um ? pts(g.points_stage_um, 0) : "–"],
     ];
-    for (const c of cells) {
+    for (const [name, c] of cells) {
       const td = document.createElement("td");
-      if (c === null) {
-        const s = document.createElement("span");
-        s.className = "status s-" + o.status;
-        s.textContent = o.status.replaceAll("_", " ");
-        td.appendChild(s);
-      } else {
-        td.textContent = c;
-      }
+      td.className = "c-" + name;
+      if (typeof c === "string") td.textContent = c; else td.replaceChildren(...c);
       tr.appendChild(td);
     }
     tr.addEventListener("mouseenter", () => { hovered = keyOf(o); drawMarks(); });
@@ -133,6 +150,31 @@ function showTable() {
     new Date(f.captured_unix_ms).toLocaleTimeString() + ", " + f.width + "×" + f.height + " px, analysed in " +
     fmt(f.analysis_ms, 0) + " ms";
   drawMarks();
+}
+
+// Freezes or thaws the picture and the table; thawed, they catch up with
+// the latest frame.
+function setPaused(p) {
+  paused = p;
+  document.body.classList.toggle("paused", paused);
+  document.body.dataset.paused = String(paused);
+  const b = $("pause");
+  b.textContent = paused ? "resume" : "pause";
+  b.setAttribute("aria-pressed", String(paused));
+  showPausedMark();
+  if (!paused) {
+    showTable();
+    fetchPicture();
+  }
+}
+
+function showPausedMark() {
+  const m = $("paused");
+  m.hidden = !paused;
+  if (paused) {
+    m.textContent = "paused at frame " + (shown ? shown.seq : "–") +
+      (latestSeq !== null && shown && latestSeq > shown.seq ? ", latest " + latestSeq : "");
+  }
 }
 
 function select(key) {
@@ -168,9 +210,11 @@ function showStatus(s) {
   const state = s.source && s.source.state;
   $("c-source").textContent = (s.source ? s.source.kind + ": " : "") + (state || "?");
   const fr = s.frames || {};
+  const set = s.source && s.source.stats && s.source.stats.fps;
+  $("c-fps").textContent = fmt(fr.fps_measured, 1) + " / " +
+    (set === null || set === undefined ? "–" : String(Math.round(set * 1000) / 1000));
   if (lastStatus && s.now_unix_ms > lastStatus.now_unix_ms) {
     const dt = (s.now_unix_ms - lastStatus.now_unix_ms) / 1000;
-    $("c-fps-rx").textContent = fmt((fr.received - lastStatus.frames.received) / dt, 1);
     $("c-fps-an").textContent = fmt((fr.analysed - lastStatus.frames.analysed) / dt, 1);
   }
   lastStatus = s;
@@ -202,9 +246,29 @@ events.addEventListener("frame", (e) => {
   age.textContent = fmt(f.age_ms, 0) + " ms";
   age.classList.toggle("stale", !f.fresh);
   $("c-seq").textContent = String(f.seq);
+  if (paused) {
+    // The picture on screen may have come before its frame's event.
+    if (shown && f.seq === shown.seq) showTable(true);
+    showPausedMark();
+    return;
+  }
   showTable();
   fetchPicture();
 });
 events.addEventListener("status", (e) => showStatus(JSON.parse(e.data)));
-scaleSelect.addEventListener("change", () => { if (shown) shown.seq = -1; fetchPicture(); });
+scaleSelect.addEventListener("change", () => { if (shown && !paused) shown.seq = -1; fetchPicture(); });
+$("pause").addEventListener("click", () => setPaused(!paused));
+document.addEventListener("keydown", (e) => {
+  if (e.key !== "p" && e.key !== "P") return;
+  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  if (e.target && ["INPUT", "SELECT", "TEXTAREA"].includes(e.target.tagName)) return;
+  e.preventDefault();
+  setPaused(!paused);
+});
+$("stage-toggle").addEventListener("click", () => {
+  const t = $("objects");
+  const open = t.classList.toggle("hide-stage") === false;
+  $("stage-toggle").setAttribute("aria-expanded", String(open));
+  $("stage-toggle").textContent = open ? "stage µm ▾" : "stage µm ▸";
+});
 window.addEventListener("resize", drawMarks);
