@@ -104,7 +104,10 @@ pub fn init(level: &str, format: LogFormat) {
                 .with(fmt.without_time())
                 .try_init(),
         },
-        (LogFormat::Text, _) => tracing_subscriber::registry().with(filter).with(fmt).try_init(),
+        (LogFormat::Text, _) => tracing_subscriber::registry()
+            .with(filter)
+            .with(fmt)
+            .try_init(),
     };
 }
 
@@ -114,14 +117,32 @@ mod tests {
 
     #[test]
     fn the_journal_only_when_standard_error_is_the_stream_systemd_names() {
-        assert_eq!(destination(Some("8:1234"), Some((8, 1234)), false), Destination::Journal);
+        assert_eq!(
+            destination(Some("8:1234"), Some((8, 1234)), false),
+            Destination::Journal
+        );
         // Even on a terminal: systemd connected this very stream.
-        assert_eq!(destination(Some("8:1234"), Some((8, 1234)), true), Destination::Journal);
+        assert_eq!(
+            destination(Some("8:1234"), Some((8, 1234)), true),
+            Destination::Journal
+        );
         // Inherited by a process whose standard error was redirected.
-        assert_eq!(destination(Some("8:1234"), Some((8, 99)), false), Destination::Plain);
-        assert_eq!(destination(Some("8:1234"), Some((8, 99)), true), Destination::Terminal);
-        assert_eq!(destination(Some("garbage"), Some((8, 1234)), false), Destination::Plain);
-        assert_eq!(destination(None, Some((8, 1234)), true), Destination::Terminal);
+        assert_eq!(
+            destination(Some("8:1234"), Some((8, 99)), false),
+            Destination::Plain
+        );
+        assert_eq!(
+            destination(Some("8:1234"), Some((8, 99)), true),
+            Destination::Terminal
+        );
+        assert_eq!(
+            destination(Some("garbage"), Some((8, 1234)), false),
+            Destination::Plain
+        );
+        assert_eq!(
+            destination(None, Some((8, 1234)), true),
+            Destination::Terminal
+        );
         assert_eq!(destination(None, None, false), Destination::Plain);
     }
 }

@@ -136,7 +136,6 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
     Ok(cfg)
 }
 
-
 /// The signals the service handles, registered before it listens, so that
 /// none arriving once the port is bound takes the default action.
 struct Signals {

@@ -13,7 +13,14 @@ use crate::helpers::scenes;
 /// `envs`; the caller reads the log.
 fn serve(dir: &std::path::Path, stderr: Stdio, envs: &[(&str, String)]) -> Child {
     crate::fibregrasp()
-        .args(["serve", "--listen", "127.0.0.1:0", "--fps", "20", "--replay"])
+        .args([
+            "serve",
+            "--listen",
+            "127.0.0.1:0",
+            "--fps",
+            "20",
+            "--replay",
+        ])
         .arg(dir)
         .env("RUST_LOG", "info")
         .env_remove("JOURNAL_STREAM")
@@ -70,7 +77,10 @@ fn the_services_log_through_a_pipe_has_no_colour_codes() {
         assert!(!line.contains('\u{1b}'), "a colour code in {line:?}");
     }
     assert!(log.iter().any(|l| l.contains("INFO")), "{log:?}");
-    assert!(stamped(&log[0]), "a pipe's lines keep their timestamp: {log:?}");
+    assert!(
+        stamped(&log[0]),
+        "a pipe's lines keep their timestamp: {log:?}"
+    );
 }
 
 #[test]
@@ -91,7 +101,11 @@ fn under_systemd_without_a_journal_the_lines_have_no_second_timestamp() {
     let mut st: libc::stat = unsafe { std::mem::zeroed() };
     assert_eq!(unsafe { libc::fstat(fds[1], &mut st) }, 0);
     let stream = format!("{}:{}", st.st_dev, st.st_ino);
-    let child = serve(dir.path(), Stdio::from(write), &[("JOURNAL_STREAM", stream)]);
+    let child = serve(
+        dir.path(),
+        Stdio::from(write),
+        &[("JOURNAL_STREAM", stream)],
+    );
     let log = lines(std::fs::File::from(read), 3, Duration::from_secs(20));
     stop(child);
     assert!(log.len() >= 3, "too few lines: {log:?}");
@@ -99,19 +113,26 @@ fn under_systemd_without_a_journal_the_lines_have_no_second_timestamp() {
         assert!(!line.contains('\u{1b}'), "a colour code in {line:?}");
         assert!(!stamped(line), "the journal stamps lines itself: {line:?}");
     }
-    assert!(log.iter().any(|l| l.starts_with(" INFO") || l.starts_with("INFO")), "{log:?}");
+    assert!(
+        log.iter()
+            .any(|l| l.starts_with(" INFO") || l.starts_with("INFO")),
+        "{log:?}"
+    );
 }
 
 #[test]
 fn evals_warning_about_other_parameters_reaches_the_user() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    let out = crate::run([
-        "synth", "--seed", "3", "--count", "1", "--fibres", "2..3", "--size", "320x240", "--out",
-    ]
-    .iter()
-    .map(std::ffi::OsStr::new)
-    .chain([set.as_os_str()]));
+    let out = crate::run(
+        [
+            "synth", "--seed", "3", "--count", "1", "--fibres", "2..3", "--size", "320x240",
+            "--out",
+        ]
+        .iter()
+        .map(std::ffi::OsStr::new)
+        .chain([set.as_os_str()]),
+    );
     assert!(out.status.success(), "{}", crate::stderr(&out));
     // Parameters other than those the scenes were drawn for.
     let config = dir.path().join("other.toml");
@@ -125,6 +146,9 @@ fn evals_warning_about_other_parameters_reaches_the_user() {
         .output()
         .unwrap();
     let err = crate::stderr(&out);
-    assert!(err.contains("the analysis parameters differ from the oracle's"), "{err}");
+    assert!(
+        err.contains("the analysis parameters differ from the oracle's"),
+        "{err}"
+    );
     assert!(!err.contains('\u{1b}'), "{err}");
 }
