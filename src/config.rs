@@ -307,6 +307,14 @@ pub struct SimConfig {
     /// fibre leaves the scene or a new one arrives at the rim, keeping the
     /// count within the spec's `fibres_min..=fibres_max`; 0: never.
     pub churn_every_s: f64,
+    /// `drift`: the true map of the simulated stage, the linear part of
+    /// pixel → stage µm (rows `[a, b]`, `[d, e]`, as `[calibration]
+    /// px_to_stage_um` without its offset). When `sim_jog` moves the stage
+    /// by `d` µm, the scene moves by `A⁻¹·d` px, so `fibregrasp calibrate`
+    /// can be tried against a known answer. Unset: `spec.um_per_px` with
+    /// the stage's +Y up the image, `[[s, 0], [0, -s]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage_px_to_um: Option<[[f64; 2]; 2]>,
     /// What the scenes look like (the scene generator's spec).
     pub spec: crate::synth::SceneSpec,
 }
@@ -334,12 +342,25 @@ impl Default for SimConfig {
             turn_every_s: 45.0,
             turn_deg: 20.0,
             churn_every_s: 15.0,
+            stage_px_to_um: None,
             spec: crate::synth::SceneSpec::default(),
         }
     }
 }
 
 impl SimConfig {
+    /// The simulated stage's true linear map (see
+    /// [`stage_px_to_um`](Self::stage_px_to_um)).
+    ///
+    /// ```
+    /// use fibregrasp::config::SimConfig;
+    /// assert_eq!(SimConfig::default().stage_map(), [[11.0, 0.0], [0.0, -11.0]]);
+    /// ```
+    pub fn stage_map(&self) -> [[f64; 2]; 2] {
+        let s = self.spec.um_per_px;
+        self.stage_px_to_um.unwrap_or([[s, 0.0], [0.0, -s]])
+    }
+
     /// Checks the values, naming the first bad key.
     ///
     /// ```
@@ -368,6 +389,19 @@ impl SimConfig {
             "turn_deg",
             || format!("must be within 0..=180 degrees, got {}", self.turn_deg),
         )?;
+        if let Some(m) = &self.stage_px_to_um {
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            check(
+                m.iter().flatten().all(|v| v.is_finite()) && (0.01..=1.0e6).contains(&det.abs()),
+                "stage_px_to_um",
+                || {
+                    format!(
+                        "must be finite with a scale |det|^(1/2) within 0.1..=1000 µm/px, \
+                         got {m:?}"
+                    )
+                },
+            )?;
+        }
         self.spec.validate().map_err(|e| e.under("spec"))
     }
 }

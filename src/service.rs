@@ -12,7 +12,10 @@
 //! - [`Service`] holds every part, built once: the frame source, the
 //!   [`Hub`] with the tracker attached, the pipeline's settings with the
 //!   tracker as its stage, the server's [`Responses`], the [`Pictures`]
-//!   shared by `snapshot` and the page, and the listen addresses.
+//!   shared by `snapshot` and the page, and the listen addresses. A
+//!   simulated camera's drifting scene sits on a [`SimStage`], a cell the
+//!   hub hands to the server's `sim_jog`, so the server never holds the
+//!   camera.
 //! - [`Running`] is the service with its pipeline threads started; its
 //!   [`serve`](Running::serve) runs the TCP server and the page on listeners
 //!   the caller bound, until a shutdown future completes.
@@ -33,13 +36,14 @@ use tokio::net::TcpListener;
 use tokio::sync::watch;
 
 use crate::calibration::Calibration;
-use crate::config::{Config, ConfigError, SourceKind};
+use crate::config::{Config, ConfigError, SimMode, SourceKind};
 use crate::fd_budget::Budget;
 use crate::hub::{Hub, HubSettings, Tracking};
 use crate::live::{self, WebSettings};
 use crate::pictures::{PictureSettings, Pictures};
 use crate::pipeline::{AnalyzeFn, Pipeline, PipelineSettings, ResultStage, TrackingStage};
 use crate::server::{self, ClientCounts, Responses, ServerSettings};
+use crate::sim_stage::SimStage;
 use crate::source::replay::ReplaySource;
 use crate::source::sim::SimSource;
 use crate::source::{FrameSource, SourceError};
@@ -102,9 +106,23 @@ pub fn kind_name(kind: SourceKind) -> String {
         .unwrap_or_default()
 }
 
-/// Opens the configured frame source. The camera itself is opened (by
-/// address) on the acquisition thread's first poll.
-fn open_source(cfg: &Config, kind: SourceKind) -> Result<Box<dyn FrameSource>, ServiceError> {
+/// Opens the configured frame source, with the simulated stage it draws
+/// when it is the simulated camera's drifting scene. The camera itself is
+/// opened (by address) on the acquisition thread's first poll.
+fn open_source(
+    cfg: &Config,
+    kind: SourceKind,
+) -> Result<(Box<dyn FrameSource>, Option<SimStage>), ServiceError> {
+    if kind == SourceKind::Sim && cfg.source.sim.mode == SimMode::Drift {
+        let stage = SimStage::new();
+        let source = SimSource::on_stage(cfg.source.sim.clone(), stage.clone());
+        return Ok((Box::new(source), Some(stage)));
+    }
+    Ok((open_other_source(cfg, kind)?, None))
+}
+
+/// Opens a source that has no simulated stage.
+fn open_other_source(cfg: &Config, kind: SourceKind) -> Result<Box<dyn FrameSource>, ServiceError> {
     Ok(match kind {
         SourceKind::Sim => Box::new(SimSource::new(cfg.source.sim.clone())),
         SourceKind::Replay => {
@@ -192,8 +210,8 @@ impl ServiceBuilder {
         } = self;
         cfg.validate("configuration")?;
         let budget = descriptor_limit.map(|limit| descriptor_budget(&cfg, limit));
-        let (kind, source) = match source {
-            Some(given) => given,
+        let (kind, source, sim_stage) = match source {
+            Some((kind, given)) => (kind, given, None),
             None => {
                 let kind = cfg.source.chosen().map_err(|e| {
                     ServiceError::Config(ConfigError::Invalid {
@@ -202,7 +220,8 @@ impl ServiceBuilder {
                         message: e.message,
                     })
                 })?;
-                (kind, open_source(&cfg, kind)?)
+                let (source, stage) = open_source(&cfg, kind)?;
+                (kind, source, stage)
             }
         };
         let hub = Arc::new(Hub::new(HubSettings {
@@ -214,6 +233,11 @@ impl ServiceBuilder {
             stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
             timing_window: cfg.pipeline.timing_window,
         }));
+        // `sim_jog` reaches the simulated stage through the hub: a cell the
+        // camera reads, not the camera.
+        if let Some(stage) = sim_stage {
+            hub.attach_sim_stage(stage);
+        }
         let calibration = Calibration::from(&cfg.calibration);
         // Every result gets track ids right after the analysis; the server
         // announces stage moves (in stage units through the calibration) to

@@ -89,6 +89,10 @@ fn service_sections_name_the_full_key() {
             "source.sim.churn_every_s",
         ),
         (
+            "[source.sim]\nstage_px_to_um = [[11.0, 0.0], [22.0, 0.0]]\n",
+            "source.sim.stage_px_to_um",
+        ),
+        (
             "[pipeline]\nchannel_capacity = 0\n",
             "pipeline.channel_capacity",
         ),

@@ -1,7 +1,7 @@
 //! The hub: the service's shared state, in a room of its own (as
 //! mini-redis keeps its in `db.rs`). The latest result, the subscribers'
-//! fan-out, the frame counters, the source's state, the parameters in use
-//! and the tracker. The pipeline's threads write; the server and the web
+//! fan-out, the frame counters, the source's state, the parameters in use,
+//! the tracker and (for the simulated camera) its stage. The pipeline's threads write; the server and the web
 //! page read. It knows no wire format: the server makes its answers from
 //! what is here (`server::response`).
 //!
@@ -19,6 +19,7 @@ use tokio::sync::{broadcast, watch};
 
 use crate::contract::Status;
 use crate::params::AnalysisParams;
+use crate::sim_stage::SimStage;
 use crate::source::SourceState;
 use crate::validate::{quoted_name, ParamError};
 
@@ -91,6 +92,9 @@ pub struct Hub {
     /// The tracker, when the service tracks fibres: the server announces
     /// stage moves to it and asks it for tracks.
     tracking: OnceLock<Arc<Tracking>>,
+    /// The simulated stage, when the source is the simulated camera on one:
+    /// `sim_jog` moves it (a neutral cell, not the camera).
+    sim_stage: OnceLock<SimStage>,
 }
 
 /// How the hub is set up.
@@ -139,6 +143,7 @@ impl Hub {
             worker_alive_ms: AtomicU64::new(0),
             acquisition_alive_ms: AtomicU64::new(0),
             tracking: OnceLock::new(),
+            sim_stage: OnceLock::new(),
         }
     }
 
@@ -220,11 +225,22 @@ impl Hub {
         let _ = self.tracking.set(tracking);
     }
 
+    /// Attaches the simulated stage the source draws (once; later calls
+    /// are ignored).
+    pub fn attach_sim_stage(&self, stage: SimStage) {
+        let _ = self.sim_stage.set(stage);
+    }
+
     // ----- read by the server -----
 
     /// The tracker, if one is attached.
     pub fn tracking(&self) -> Option<&Arc<Tracking>> {
         self.tracking.get()
+    }
+
+    /// The simulated stage, if the source has one.
+    pub fn sim_stage(&self) -> Option<&SimStage> {
+        self.sim_stage.get()
     }
 
     /// The latest result, if any frame was analysed yet.

@@ -46,6 +46,8 @@ pub enum ErrorCode {
     UnknownTrack,
     /// Stage units without `[calibration] px_to_stage_um`.
     NoCalibration,
+    /// `sim_jog` to a service whose source has no simulated stage.
+    NotSimulated,
     /// Too many stage moves waiting for a frame, or too many pictures
     /// waiting to be drawn (of this client, or in all).
     Busy,
@@ -60,7 +62,7 @@ pub enum ErrorCode {
 
 impl ErrorCode {
     /// Every code, in the order the README lists them.
-    pub const ALL: [ErrorCode; 21] = [
+    pub const ALL: [ErrorCode; 22] = [
         ErrorCode::BadJson,
         ErrorCode::BadRequest,
         ErrorCode::UnknownCommand,
@@ -78,6 +80,7 @@ impl ErrorCode {
         ErrorCode::NoTracking,
         ErrorCode::UnknownTrack,
         ErrorCode::NoCalibration,
+        ErrorCode::NotSimulated,
         ErrorCode::Busy,
         ErrorCode::TooManyViewers,
         ErrorCode::UnknownHost,

@@ -17,6 +17,7 @@ pub mod context;
 pub mod latest;
 pub mod params;
 pub mod set_params;
+pub mod sim_jog;
 pub mod snapshot;
 pub mod stage_move;
 pub mod status;
@@ -39,6 +40,7 @@ pub const NAMES: &[&str] = &[
     "snapshot",
     "stage_move",
     "track",
+    "sim_jog",
 ];
 
 /// A parsed request.
@@ -60,6 +62,8 @@ pub enum Command {
     StageMove(stage_move::StageMoveRequest),
     /// Where a tracked fibre is now.
     Track(track::Track),
+    /// Move the simulated camera's stage.
+    SimJog(sim_jog::SimJog),
     /// A command that does not exist.
     Unknown(unknown::Unknown),
 }
@@ -110,6 +114,7 @@ impl Command {
             "snapshot" => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
             "stage_move" => Command::StageMove(stage_move::StageMoveRequest::from_options(obj)?),
             "track" => Command::Track(track::Track::from_options(obj)?),
+            "sim_jog" => Command::SimJog(sim_jog::SimJog::from_options(obj)?),
             other => Command::Unknown(unknown::Unknown::new(other, NAMES)),
         })
     }
@@ -130,6 +135,7 @@ impl Command {
             Command::Snapshot(c) => c.apply(ctx, conn).await,
             Command::StageMove(c) => c.apply(ctx, conn).await,
             Command::Track(c) => c.apply(ctx, conn).await,
+            Command::SimJog(c) => c.apply(ctx, conn).await,
             Command::Unknown(c) => c.apply(conn).await,
         }
     }

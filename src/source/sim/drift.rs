@@ -130,11 +130,14 @@ impl DriftScene {
         }
     }
 
-    /// The next frame: the scene's changes for it, then its image.
-    pub(crate) fn next_image(&mut self) -> GrayImage {
+    /// The next frame: the scene's changes for it, then its image, with
+    /// the scene moved by `stage_px` besides its drift (where the simulated
+    /// stage put it).
+    pub(crate) fn next_image(&mut self, stage_px: [f64; 2]) -> GrayImage {
         let n = self.frame;
         self.frame += 1;
-        let offset = self.wander.at(n);
+        let drift = self.wander.at(n);
+        let offset = [drift[0] + stage_px[0], drift[1] + stage_px[1]];
         if n > 0 {
             if self.rng.gen_bool(self.turn_chance) {
                 self.turn(offset);
@@ -373,7 +376,7 @@ mod tests {
         c.turn_every_s = 0.0;
         let mut s = DriftScene::new(&c);
         for _ in 0..30 {
-            s.next_image();
+            s.next_image([0.0, 0.0]);
             let n = s.long_fibres();
             assert!((4..=7).contains(&n), "{n}");
         }
@@ -389,7 +392,7 @@ mod tests {
         c.churn_every_s = 0.5;
         let (mut a, mut b) = (DriftScene::new(&c), DriftScene::new(&c));
         for _ in 0..12 {
-            assert_eq!(a.next_image(), b.next_image());
+            assert_eq!(a.next_image([0.0, 0.0]), b.next_image([0.0, 0.0]));
         }
         assert_eq!(a.events(), b.events());
     }

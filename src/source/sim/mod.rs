@@ -10,12 +10,20 @@
 //! - `scenes`: an unrelated scene per frame from the project's generator
 //!   ([`synth::render`], the same the evaluation uses); it costs a full
 //!   render per frame, and no track survives two frames.
+//!
+//! A drifting scene may also sit on a simulated stage ([`SimStage`], moved
+//! by the protocol's `sim_jog`): the stage at `s` µm moves the fibres and
+//! trash by `A⁻¹·s` px, with `A` the configured true map
+//! (`stage_px_to_um`), so that `fibregrasp calibrate` can be tried. The ring
+//! and the light, drawn once, stay where they are.
 
 use std::time::{Duration, Instant, SystemTime};
 
 use super::pace::Pacer;
 use super::{Frame, FrameSource, Next, SourceState};
 use crate::config::{SimConfig, SimMode};
+use crate::mat2::{self, Mat2};
+use crate::sim_stage::SimStage;
 use crate::synth;
 
 mod drift;
@@ -41,6 +49,10 @@ pub struct SimSource {
     /// Mean time to make a frame (ms), for `status`: when it nears the
     /// frame interval, the rate cannot be held.
     render_ms: Option<f64>,
+    /// The simulated stage the drifting scene sits on, when there is one.
+    stage: Option<SimStage>,
+    /// The inverse of the stage's true map (px per stage µm).
+    stage_to_px: Mat2,
 }
 
 impl SimSource {
@@ -48,10 +60,22 @@ impl SimSource {
     pub fn new(cfg: SimConfig) -> Self {
         SimSource {
             pacer: Pacer::new(Duration::from_secs_f64(1.0 / cfg.fps.max(1e-3))),
+            // A singular map is refused by the configuration.
+            stage_to_px: mat2::inverse(cfg.stage_map()).unwrap_or([[1.0, 0.0], [0.0, 1.0]]),
             cfg,
             next_seq: 0,
             scene: None,
             render_ms: None,
+            stage: None,
+        }
+    }
+
+    /// The same on the simulated `stage` (a drifting scene follows it; an
+    /// unrelated scene per frame does not).
+    pub fn on_stage(cfg: SimConfig, stage: SimStage) -> Self {
+        SimSource {
+            stage: Some(stage),
+            ..SimSource::new(cfg)
         }
     }
 
@@ -64,10 +88,14 @@ impl SimSource {
         match self.cfg.mode {
             SimMode::Scenes => synth::render(&self.cfg.spec, self.cfg.seed.wrapping_add(seq)).image,
             SimMode::Drift => {
+                let shift = match &self.stage {
+                    Some(stage) => mat2::mul_vec(self.stage_to_px, stage.for_frame(seq)),
+                    None => [0.0, 0.0],
+                };
                 let cfg = &self.cfg;
                 self.scene
                     .get_or_insert_with(|| DriftScene::new(cfg))
-                    .next_image()
+                    .next_image(shift)
             }
         }
     }
@@ -144,6 +172,11 @@ impl FrameSource for SimSource {
             v["arrived"] = e.arrived.into();
             v["left"] = e.left.into();
         }
+        if let Some(stage) = &self.stage {
+            let (at, jogs) = stage.position();
+            v["stage_um"] = serde_json::json!(at);
+            v["stage_jogs"] = jogs.into();
+        }
         v
     }
 }
@@ -209,6 +242,63 @@ mod tests {
         assert!(st["fibres"].as_u64().is_some_and(|n| n >= 1), "{st}");
         assert_eq!(st["fps"], 1000.0);
         assert!(s.describe().contains("drifting"), "{}", s.describe());
+    }
+
+    #[test]
+    fn a_jog_of_the_stage_moves_the_scene_by_the_inverse_of_the_true_map() {
+        // A map turned by 30°, 10 µm/px, mirrored: the stage at s shows the
+        // scene moved by A⁻¹·s px.
+        let (sin, cos) = 30f64.to_radians().sin_cos();
+        let a = [[10.0 * cos, 10.0 * sin], [10.0 * sin, -10.0 * cos]];
+        let mut cfg = small(SimMode::Drift, 1000.0);
+        cfg.drift_um_per_s = 0.0;
+        cfg.turn_every_s = 0.0;
+        cfg.churn_every_s = 0.0;
+        cfg.stage_px_to_um = Some(a);
+        let stage = SimStage::new();
+        let (mut still, mut moved) = (
+            SimSource::new(cfg.clone()),
+            SimSource::on_stage(cfg.clone(), stage.clone()),
+        );
+        let want = [7.0, -4.0];
+        let jogged = stage.jog(mat2::mul_vec(a, want)).unwrap();
+        assert_eq!(jogged.shown_from_seq, 0);
+        let (f0, f1) = (frame(&mut still), frame(&mut moved));
+        // The same frame's fibres (its noise stays in place) 7 px right and
+        // 4 up: of the shifts within 10 px, that one matches the signal above
+        // the background best, by far.
+        let fg = |img: &image::GrayImage, x: i64, y: i64| -> f64 {
+            if x < 0 || y < 0 || x >= 200 || y >= 160 {
+                return 0.0;
+            }
+            let v = img.get_pixel(x as u32, y as u32)[0] as f64;
+            if v > 60.0 {
+                v
+            } else {
+                0.0
+            }
+        };
+        let mismatch = |dx: i64, dy: i64| -> f64 {
+            let mut diff = 0.0;
+            for y in 0..160i64 {
+                for x in 0..200i64 {
+                    diff += (fg(&f0.image, x, y) - fg(&f1.image, x + dx, y + dy)).abs();
+                }
+            }
+            diff
+        };
+        let mut tries: Vec<((i64, i64), f64)> = (-10..=10)
+            .flat_map(|dx| (-10..=10).map(move |dy| (dx, dy)))
+            .map(|(dx, dy)| ((dx, dy), mismatch(dx, dy)))
+            .collect();
+        tries.sort_by(|a, b| a.1.total_cmp(&b.1));
+        assert_eq!(tries[0].0, (7, -4), "{:?}", &tries[..3]);
+        assert!(tries[0].1 < 0.5 * tries[1].1, "{:?}", &tries[..3]);
+        assert_eq!(
+            moved.stats()["stage_um"],
+            serde_json::json!(mat2::mul_vec(a, want))
+        );
+        assert!(still.stats().get("stage_um").is_none());
     }
 
     #[test]

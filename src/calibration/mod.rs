@@ -4,6 +4,7 @@
 
 use crate::config::CalibrationConfig;
 use crate::contract::{fold_axis_deg, AnalysisResult};
+use crate::mat2::{self, Mat2};
 use crate::track::StageMove;
 use crate::validate::ParamError;
 
@@ -52,22 +53,15 @@ impl Calibration {
     /// ```
     pub fn to_px(&self, q: [f64; 2]) -> Option<[f64; 2]> {
         let (inv, [b0, b1]) = self.inverse()?;
-        Some(mul(inv, [q[0] - b0, q[1] - b1]))
+        Some(mat2::mul_vec(inv, [q[0] - b0, q[1] - b1]))
     }
 
     /// The inverse of the linear part, and the offset `[c, f]`; `None`
     /// without a transform (a configured one is never singular: see
     /// [`CalibrationConfig::validate`]).
-    fn inverse(&self) -> Option<([[f64; 2]; 2], [f64; 2])> {
+    fn inverse(&self) -> Option<(Mat2, [f64; 2])> {
         let m = self.px_to_stage_um?;
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        if !(det.is_finite() && det.abs() > 1e-12) {
-            return None;
-        }
-        let inv = [
-            [m[1][1] / det, -m[0][1] / det],
-            [-m[1][0] / det, m[0][0] / det],
-        ];
+        let inv = mat2::inverse([[m[0][0], m[0][1]], [m[1][0], m[1][1]]])?;
         Some((inv, [m[0][2], m[1][2]]))
     }
 
@@ -134,13 +128,13 @@ impl Calibration {
         // N = L⁻¹·R·L, the rotation as the image sees it; its closest
         // rotation's angle is atan2(n10 − n01, n00 + n11).
         let (s, c) = rotation_deg.to_radians().sin_cos();
-        let n = matmul(inv, matmul([[c, -s], [s, c]], lin));
+        let n = mat2::mul(inv, mat2::mul([[c, -s], [s, c]], lin));
         let image_deg = (n[1][0] - n[0][1]).atan2(n[0][0] + n[1][1]).to_degrees();
         let center_px = center_stage_um.map(|c| self.to_px(c).expect("an inverse"));
         let move_px = StageMove {
             rotation_deg: image_deg,
             center_px,
-            translation_px: mul(inv, translation_stage_um),
+            translation_px: mat2::mul_vec(inv, translation_stage_um),
         };
         move_px.validate()?;
         Ok(move_px)
@@ -176,19 +170,6 @@ impl Calibration {
             }
         }
     }
-}
-
-fn mul(m: [[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1],
-        m[1][0] * v[0] + m[1][1] * v[1],
-    ]
-}
-
-fn matmul(a: [[f64; 2]; 2], b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
-    let col = |j: usize| mul(a, [b[0][j], b[1][j]]);
-    let (c0, c1) = (col(0), col(1));
-    [[c0[0], c1[0]], [c0[1], c1[1]]]
 }
 
 #[cfg(test)]
