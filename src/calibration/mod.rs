@@ -1,12 +1,23 @@
 //! From image pixels to the bench: stage coordinates of the grasp points and
 //! the rotary-table rotation that aligns a fibre's grasp axis with the grippers
 //! (the paper's Fig. 2, step b).
+//!
+//! Measuring the map is `fibregrasp calibrate`'s, from parts kept pure here:
+//! [`positions`] (the stage positions, from a file or typed), [`settle`]
+//! (each fibre's point in a result, and when a position has settled),
+//! [`follow`] (the same fibres found again after a move) and [`fit`] (the
+//! linear part of `px_to_stage_um` by least squares, with residuals).
 
 use crate::config::CalibrationConfig;
 use crate::contract::{fold_axis_deg, AnalysisResult};
 use crate::mat2::{self, Mat2};
 use crate::track::StageMove;
 use crate::validate::ParamError;
+
+pub mod fit;
+pub mod follow;
+pub mod positions;
+pub mod settle;
 
 /// A validated calibration.
 #[derive(Debug, Clone, Default, PartialEq)]
