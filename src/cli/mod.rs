@@ -10,6 +10,7 @@ use fibregrasp::server::error::ErrorCode;
 mod analyze;
 mod bench_remote;
 mod bench_server;
+mod calibrate;
 mod cameras;
 mod eval;
 mod query;
@@ -40,6 +41,8 @@ enum Command {
     Query(query::Args),
     /// List reachable GigE Vision cameras (broadcasts discovery on every interface).
     Cameras(cameras::Args),
+    /// Fit `[calibration] px_to_stage_um` while the stage is jogged to known positions.
+    Calibrate(calibrate::Args),
 }
 
 /// How a subcommand failed.
@@ -106,6 +109,7 @@ pub fn run() -> i32 {
         Command::BenchServer(a) => bench_server::run(a),
         Command::Query(a) => query::run(a),
         Command::Cameras(a) => cameras::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
     };
     match result {
         Ok(()) => 0,
