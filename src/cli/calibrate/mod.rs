@@ -39,8 +39,8 @@ const LEAVE_OUT_FACTOR: f64 = 5.0;
 /// Arguments of `fibregrasp calibrate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The service's address.
-    #[arg(long, default_value = "127.0.0.1:7878")]
+    /// The service's address (or from `FIBREGRASP_ADDR`).
+    #[arg(long, env = "FIBREGRASP_ADDR", default_value = "127.0.0.1:7878")]
     pub addr: String,
     /// The stage positions, one `x y` (µm) per line, `#` for comments;
     /// without it they are typed, one per move.
@@ -87,8 +87,9 @@ pub struct Args {
         requires = "origin_px"
     )]
     pub origin_stage_um: Option<String>,
-    /// The server's shared token (`[server] token`), if it has one.
-    #[arg(long)]
+    /// The server's shared token (`[server] token`), if it has one (or
+    /// from `FIBREGRASP_TOKEN`, which keeps it out of `ps`).
+    #[arg(long, env = "FIBREGRASP_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
 }
 
