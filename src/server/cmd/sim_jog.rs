@@ -9,6 +9,11 @@
 //! `drift` mode has a stage; any other source (the camera, a replay)
 //! answers `not_simulated`: a real stage is moved by the bench.
 //! The server holds only the neutral [`SimStage`] cell, never the camera.
+//!
+//! It is not behind `server.allow_set_params`: it changes nothing the
+//! bench acts on (a simulated scene, whose results carry `source_kind:
+//! "sim"`), and the calibration against the demo should need no edit of
+//! its configuration. The token, when set, guards it as every command.
 
 use serde_json::{Map, Value};
 
