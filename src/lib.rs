@@ -44,6 +44,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod annotation;
 pub mod calibration;
 pub mod config;
 pub mod contract;

@@ -1,13 +1,17 @@
 //! `fibregrasp eval`: analyses synthetic scenes and compares with their
-//! ground truth, as the paper's section 4.
+//! ground truth (`--scenes`), or images with a person's annotations
+//! (`--annotations`), as the paper's section 4.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
 use super::{CliResult, Failure};
+use fibregrasp::annotation;
 use fibregrasp::config::Config;
-use fibregrasp::eval::{evaluate_scene, read_truth, scene_files, Case, Report, Strictness, Tally};
+use fibregrasp::eval::{
+    evaluate_scene, read_truth, scene_files, Case, CaseKind, Report, Strictness, Tally,
+};
 use fibregrasp::imageio::read_gray;
 use fibregrasp::overlay::{draw, OverlayStyle};
 use fibregrasp::synth::GroundTruth;
@@ -16,12 +20,18 @@ use rayon::prelude::*;
 
 /// Arguments of `fibregrasp eval`.
 #[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("set").required(true).args(["scenes", "annotations"])))]
 pub struct Args {
     /// Directory of scene_NNNN.png + scene_NNNN.json (from `fibregrasp synth`).
     #[arg(long)]
-    pub scenes: PathBuf,
+    pub scenes: Option<PathBuf>,
+    /// Directory of images with a person's annotations beside them
+    /// (`NAME.annotation.json`, format `fibregrasp.annotation/1`).
+    #[arg(long)]
+    pub annotations: Option<PathBuf>,
     /// Configuration whose `[analysis]` parameters the analysis uses
-    /// (default: the parameters each scene's oracle applied).
+    /// (default: with --scenes the parameters each scene's oracle applied,
+    /// with --annotations the defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Print the report as a JSON document instead of a table.
@@ -46,33 +56,14 @@ pub fn run(args: Args) -> CliResult {
         Some(path) => Some(Config::load(path).map_err(|e| Failure::usage(format!("eval: {e}")))?),
         None => None,
     };
-    let limits = config.as_ref().map(|c| c.image.clone()).unwrap_or_default();
-    let files = scene_files(&args.scenes)?;
     if let Some(dir) = &args.overlays {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let outcomes: Vec<anyhow::Result<Tally>> = files
-        .par_iter()
-        .map(|s| {
-            let truth = read_truth(&s.truth)?;
-            let image = read_gray(&s.image, &limits)?;
-            let params = match &config {
-                Some(c) => c.analysis.clone(),
-                None => truth.params.clone(),
-            };
-            if params != truth.params {
-                tracing::warn!(scene = %s.name, "the analysis parameters differ from the oracle's");
-            }
-            let (tally, result) =
-                evaluate_scene(&s.name, &image, &truth, &params, !args.no_rotation);
-            if let Some(dir) = &args.overlays {
-                if !tally.cases.is_empty() {
-                    write_overlay(dir, &s.name, &image, &truth, &result, &tally.cases)?;
-                }
-            }
-            Ok(tally)
-        })
-        .collect();
+    let outcomes = match (&args.scenes, &args.annotations) {
+        (Some(dir), _) => eval_scenes(dir, config.as_ref(), &args)?,
+        (None, Some(dir)) => eval_annotations(dir, config.as_ref(), &args)?,
+        (None, None) => unreachable!("clap requires --scenes or --annotations"),
+    };
     let mut total = Tally::default();
     for o in outcomes {
         total.merge(o?);
@@ -105,6 +96,102 @@ pub fn run(args: Args) -> CliResult {
         return Err(Failure::Reported);
     }
     Ok(())
+}
+
+/// Every synthetic scene of `dir` against its truth.
+fn eval_scenes(
+    dir: &Path,
+    config: Option<&Config>,
+    args: &Args,
+) -> Result<Vec<anyhow::Result<Tally>>, Failure> {
+    let limits = config.map(|c| c.image.clone()).unwrap_or_default();
+    let files = scene_files(dir)?;
+    Ok(files
+        .par_iter()
+        .map(|s| {
+            let truth = read_truth(&s.truth)?;
+            let image = read_gray(&s.image, &limits)?;
+            let params = match config {
+                Some(c) => c.analysis.clone(),
+                None => truth.params.clone(),
+            };
+            if params != truth.params {
+                tracing::warn!(scene = %s.name, "the analysis parameters differ from the oracle's");
+            }
+            score(&s.name, &image, &truth, &params, args)
+        })
+        .collect())
+}
+
+/// Every annotated image of `dir` against its annotation. Where an
+/// annotation is not `complete`, a graspable object on no marked fibre is
+/// not counted against the analysis (the person may not have marked it).
+fn eval_annotations(
+    dir: &Path,
+    config: Option<&Config>,
+    args: &Args,
+) -> Result<Vec<anyhow::Result<Tally>>, Failure> {
+    let limits = config.map(|c| c.image.clone()).unwrap_or_default();
+    let params = config.map(|c| c.analysis.clone()).unwrap_or_default();
+    let files = annotation::files(dir)?;
+    if files.is_empty() {
+        return Err(Failure::Failed(anyhow::anyhow!(
+            "{}: no *{} files",
+            dir.display(),
+            annotation::ANNOTATION_SUFFIX
+        )));
+    }
+    Ok(files
+        .par_iter()
+        .map(|path| {
+            let a = annotation::read(path, None)?;
+            let image_path = path.with_file_name(&a.image);
+            let image = read_gray(&image_path, &limits)
+                .with_context(|| format!("{}: its image", path.display()))?;
+            annotation::validate(&a, Some(image.dimensions())).map_err(|(field, message)| {
+                annotation::AnnotationError::Invalid {
+                    path: path.display().to_string(),
+                    field,
+                    message,
+                }
+            })?;
+            let name = image_path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let truth = annotation::to_truth(&a, &params);
+            let mut tally = score(&name, &image, &truth, &params, args)?;
+            if !a.complete {
+                tally
+                    .cases
+                    .retain(|c| !(c.kind == CaseKind::SpuriousGraspable && c.fibre.is_none()));
+                tally.spurious_graspable = tally
+                    .cases
+                    .iter()
+                    .filter(|c| c.kind == CaseKind::SpuriousGraspable)
+                    .count();
+            }
+            Ok(tally)
+        })
+        .collect())
+}
+
+/// Analyses one image, scores it, and draws its overlay when asked and it
+/// has cases.
+fn score(
+    name: &str,
+    image: &image::GrayImage,
+    truth: &GroundTruth,
+    params: &fibregrasp::params::AnalysisParams,
+    args: &Args,
+) -> anyhow::Result<Tally> {
+    let (tally, result) = evaluate_scene(name, image, truth, params, !args.no_rotation);
+    if let Some(dir) = &args.overlays {
+        if !tally.cases.is_empty() {
+            write_overlay(dir, name, image, truth, &result, &tally.cases)?;
+        }
+    }
+    Ok(tally)
 }
 
 fn write_overlay(

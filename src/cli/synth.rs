@@ -18,7 +18,8 @@ pub struct Args {
     /// Number of scenes.
     #[arg(long, default_value_t = 1)]
     pub count: u32,
-    /// Directory for scene_NNNN.png and scene_NNNN.json (created if missing).
+    /// Directory for scene_NNNN.png, its truth scene_NNNN.json and the same
+    /// truth as an annotation, scene_NNNN.annotation.json (created if missing).
     #[arg(long)]
     pub out: PathBuf,
     /// Range of the number of fibres of 1 mm or more per scene, e.g. 4..55.
@@ -131,6 +132,11 @@ pub fn run(args: Args) -> CliResult {
             .with_context(|| format!("cannot write {}", json.display()))?;
         serde_json::to_writer(std::io::BufWriter::new(file), &scene.truth)
             .with_context(|| format!("cannot write {}", json.display()))?;
+        // The same truth as a person's annotation, for `eval --annotations`
+        // and as a start for the annotation page.
+        let name = format!("scene_{i:04}.png");
+        let annotation = fibregrasp::annotation::from_truth(&scene.truth, &name);
+        fibregrasp::annotation::write(&fibregrasp::annotation::path_for(&png), &annotation)?;
         let graspable = scene
             .truth
             .fibres

@@ -51,7 +51,8 @@ pub enum EvalError {
     },
 }
 
-/// The scenes of a directory (every `*.json` with a `.png` beside it), by name.
+/// The scenes of a directory (every `*.json` with a `.png` beside it, but
+/// the annotations `synth` writes beside them), by name.
 pub fn scene_files(dir: &Path) -> Result<Vec<SceneFiles>, EvalError> {
     let io = |source| EvalError::Io {
         path: dir.display().to_string(),
@@ -60,7 +61,9 @@ pub fn scene_files(dir: &Path) -> Result<Vec<SceneFiles>, EvalError> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();
-        if path.extension().and_then(|e| e.to_str()) != Some("json") {
+        if path.extension().and_then(|e| e.to_str()) != Some("json")
+            || crate::annotation::files_name_is_annotation(&path)
+        {
             continue;
         }
         let image = path.with_extension("png");

@@ -277,12 +277,16 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
                 m.primary,
                 truth_status,
                 primary_status,
-                format!(
-                    "clearance {:.0} µm, length {:.0} µm, margin {:?}°",
-                    f.clearance_um,
-                    f.length_um,
-                    f.oracle.margin_deg.map(|x| (x * 10.0).round() / 10.0)
-                ),
+                match (f.clearance_um.is_finite(), f.oracle.margin_deg) {
+                    // An annotation knows neither.
+                    (false, None) => format!("length {:.0} µm", f.length_um),
+                    _ => format!(
+                        "clearance {:.0} µm, length {:.0} µm, margin {:?}°",
+                        f.clearance_um,
+                        f.length_um,
+                        f.oracle.margin_deg.map(|x| (x * 10.0).round() / 10.0)
+                    ),
+                },
             ));
         }
         if is && said {

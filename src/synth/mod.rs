@@ -34,7 +34,7 @@ use crate::params::{AnalysisParams, Polarity};
 use crate::validate::{check, finite_within, is_positive, ParamError};
 
 pub mod draw;
-mod geom;
+pub(crate) mod geom;
 pub mod layout;
 mod noise;
 mod raster;

@@ -1,0 +1,119 @@
+//! A person's annotations through `eval --annotations`: on a synthetic set
+//! (whose truth `synth` also writes as annotations) the figures are those of
+//! `eval --scenes`; bad annotation files are named errors.
+
+use serde_json::Value;
+
+fn synth(out: &std::path::Path) {
+    let s = crate::run(
+        [
+            "synth",
+            "--seed",
+            "31",
+            "--count",
+            "3",
+            "--fibres",
+            "5..10",
+            "--size",
+            "1000x800",
+            "--no-ring",
+            "--out",
+        ]
+        .iter()
+        .map(std::ffi::OsStr::new)
+        .chain([out.as_os_str()]),
+    );
+    assert!(s.status.success(), "{}", crate::stderr(&s));
+}
+
+fn eval_json(flag: &str, dir: &std::path::Path, config: &std::path::Path) -> Value {
+    let out = crate::run(
+        ["eval", "--json", "--config"]
+            .iter()
+            .map(std::ffi::OsStr::new)
+            .chain([config.as_os_str(), flag.as_ref(), dir.as_os_str()]),
+    );
+    assert!(out.status.success(), "{flag}: {}", crate::stderr(&out));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn eval_of_the_annotations_synth_writes_gives_the_figures_of_eval_of_its_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    synth(&set);
+    let config = dir.path().join("defaults.toml");
+    std::fs::write(&config, "").unwrap();
+    let scenes = eval_json("--scenes", &set, &config);
+    let annotations = eval_json("--annotations", &set, &config);
+    assert_eq!(annotations["schema"], "fibregrasp.eval/1");
+    assert_eq!(annotations["scenes"], 3);
+    assert!(
+        scenes["expected_objects"].as_u64().unwrap() >= 10,
+        "{scenes}"
+    );
+    // Tables 2 and 6, the overlap detection, the grasp points, the rotation
+    // study and the cases: everything but what an annotation cannot hold
+    // (the curl, measured on the person's polyline).
+    for key in [
+        "expected_objects",
+        "detection",
+        "overlap",
+        "graspability",
+        "grasp_points_um",
+        "multi_fibre_graspable",
+        "rotation",
+        "spurious_graspable",
+    ] {
+        assert!(scenes.get(key).is_some(), "no {key} in {scenes}");
+        assert_eq!(scenes[key], annotations[key], "{key}");
+    }
+    let kinds = |v: &Value| -> Vec<(String, String)> {
+        v["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| (c["scene"].to_string(), c["kind"].to_string()))
+            .collect()
+    };
+    assert_eq!(kinds(&scenes), kinds(&annotations));
+}
+
+#[test]
+fn eval_names_the_annotation_file_and_field_that_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    synth(&set);
+    let path = set.join("scene_0001.annotation.json");
+    let mut a: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    a["width"] = Value::from(999);
+    std::fs::write(&path, a.to_string()).unwrap();
+    let out = crate::run(
+        ["eval", "--no-rotation", "--annotations"]
+            .iter()
+            .map(std::ffi::OsStr::new)
+            .chain([set.as_os_str()]),
+    );
+    let err = crate::stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(
+            "scene_0001.annotation.json: width, height: the annotation is of a 999×800 image"
+        ),
+        "{err}"
+    );
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let out = crate::run(
+        ["eval", "--annotations"]
+            .iter()
+            .map(std::ffi::OsStr::new)
+            .chain([empty.as_os_str()]),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        crate::stderr(&out).contains("no *.annotation.json files"),
+        "{}",
+        crate::stderr(&out)
+    );
+}
