@@ -30,12 +30,13 @@
 //!   connections), [`service`] (the wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
-//! - Proof: [`synth`] (synthetic scenes with ground truth) and [`eval`]
-//!   (the paper's figures against it).
+//! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
+//!   (a person's annotation of an image, and truth as one) and [`eval`]
+//!   (the paper's figures against either).
 //! - Shared helpers, each once: [`geom`] (distances in the plane),
 //!   [`stats`] (quantiles), [`validate`] (checks of configuration values
 //!   and the errors naming their keys), [`secret`] (comparing tokens in
-//!   constant time).
+//!   constant time), [`atomic_write`] (files replaced whole or not at all).
 //!
 //! Dependencies point one way: the analysis imports none of the service;
 //! sources know no analysis; the server and the page know results, status
@@ -45,6 +46,7 @@
 
 pub mod analysis;
 pub mod annotation;
+pub mod atomic_write;
 pub mod calibration;
 pub mod config;
 pub mod contract;

@@ -209,19 +209,12 @@ pub fn read(path: &Path, image_size: Option<(u32, u32)>) -> Result<Annotation, A
 /// Writes an annotation atomically (a temporary file beside it, synced, then
 /// renamed over it), so that a crash never leaves half a file.
 pub fn write(path: &Path, a: &Annotation) -> Result<(), AnnotationError> {
-    use std::io::Write as _;
-    let io = |source| AnnotationError::Io {
+    let mut text = serde_json::to_vec_pretty(a).expect("an annotation serialises");
+    text.push(b'\n');
+    crate::atomic_write::write_atomically(path, &text).map_err(|source| AnnotationError::Io {
         path: path.display().to_string(),
         source,
-    };
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    let mut tmp = tempfile::NamedTempFile::new_in(dir.unwrap_or(Path::new("."))).map_err(io)?;
-    let text = serde_json::to_vec_pretty(a).expect("an annotation serialises");
-    tmp.write_all(&text).map_err(io)?;
-    tmp.write_all(b"\n").map_err(io)?;
-    tmp.as_file().sync_all().map_err(io)?;
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    })
 }
 
 /// Checks a parsed annotation: the schema, the size against the image's,
