@@ -1,7 +1,9 @@
 //! Drawing a result over its image, like the paper's Fig. 5f: the grey image
 //! as background, the inner border of the ring, every object outlined in the
 //! colour of its status (the fibre itself left visible between the lines),
-//! the grasp points and the grasp axis, the object ids and a legend.
+//! the grasp points and the grasp axis, the object ids and a legend, and
+//! where asked, the evidence of the objects' reasons (why each has its
+//! status).
 //!
 //! This module knows only the result contract and the image, never the
 //! analysis' internals, so the same picture can be drawn from a result read
@@ -15,20 +17,23 @@
 //! window of it) being drawn on (the background image at the picture's
 //! scale, lines, discs, rectangles), `font` the bitmap face and the drawing
 //! of text, `outline` the objects' outlines and grasp axes, `labels` the
-//! placing of labels clear of each other, and `result` the rest of an
-//! analysis' result on the canvas: ring, grasp points and legend.
+//! placing of labels clear of each other, `evidence` the marks of the
+//! objects' reasons, and `result` the rest of an analysis' result on the
+//! canvas: ring, grasp points and legend.
 
 use image::{GrayImage, Rgb, RgbImage};
 
 use crate::contract::{AnalysisResult, FibreObject, Status};
 
 mod canvas;
+mod evidence;
 mod font;
 mod labels;
 mod outline;
 mod result;
 
 use canvas::Canvas;
+pub use evidence::Evidence;
 use outline::Tube;
 
 /// How to draw an overlay.
@@ -50,6 +55,11 @@ pub struct OverlayStyle {
     /// labels never cover each other nor the legend (one moved far from its
     /// object is joined to it by a line).
     pub labels: bool,
+    /// Whose reason's evidence to draw (`reason.where_px`: rings round
+    /// branch points, the failing stretch thickened, a line to the nearest
+    /// neighbour): by default the highlighted object's, so that a fibre
+    /// picked on the page or in a snapshot shows why it has its status.
+    pub evidence: Evidence,
 }
 
 impl Default for OverlayStyle {
@@ -60,6 +70,7 @@ impl Default for OverlayStyle {
             highlight_track: None,
             legend: true,
             labels: true,
+            evidence: Evidence::default(),
         }
     }
 }
@@ -82,6 +93,8 @@ pub const RING_COLOUR: Rgb<u8> = Rgb([0, 210, 255]);
 pub const GRASP_COLOUR: Rgb<u8> = Rgb([255, 255, 255]);
 /// The colour of the frame round the highlighted object.
 pub const HIGHLIGHT_COLOUR: Rgb<u8> = Rgb([255, 255, 255]);
+/// The colour of the evidence of the objects' reasons (a hue no status has).
+pub const EVIDENCE_COLOUR: Rgb<u8> = Rgb([210, 160, 255]);
 /// Outline of the grasp marks and background of text, for contrast.
 const SHADOW: Rgb<u8> = Rgb([0, 0, 0]);
 
@@ -244,15 +257,20 @@ pub fn draw_window(
             Tube::of(&pic, o, result.um_per_px, band)
         })
         .collect();
+    let marks = evidence::marks(&pic, result, style, &tubes);
     result::draw_ring(&mut pic, result);
     result::draw_objects(&mut pic, result, style, &tubes);
+    evidence::draw(&mut pic, &marks);
     result::draw_grasp_marks(&mut pic, result);
+    let keyed = !marks.is_empty();
     if style.labels {
-        let legend = style.legend.then(|| result::legend_box(&pic, result));
+        let legend = style
+            .legend
+            .then(|| result::legend_box(&pic, result, keyed));
         labels::draw_labels(&mut pic, result, &tubes, legend);
     }
     if style.legend {
-        result::draw_legend(&mut pic, result);
+        result::draw_legend(&mut pic, result, keyed);
     }
     pic.img
 }

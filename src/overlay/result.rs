@@ -2,14 +2,19 @@
 //! the order [`super::draw`] calls them: the ring's inner border, the
 //! objects outlined in their status' colour with their grasp axes (the
 //! highlighted object wider and framed), the grasp points and the legend;
-//! the labels, between the grasp points and the legend, are `labels`'.
+//! the evidence, between the objects and the grasp points, is
+//! `evidence`'s, and the labels, between the grasp points and the legend,
+//! are `labels`'.
 
 use image::Rgb;
 
 use super::canvas::Canvas;
 use super::labels::Rect;
 use super::outline::{Covered, Tube};
-use super::{status_colour, OverlayStyle, GRASP_COLOUR, HIGHLIGHT_COLOUR, RING_COLOUR, SHADOW};
+use super::{
+    status_colour, OverlayStyle, EVIDENCE_COLOUR, GRASP_COLOUR, HIGHLIGHT_COLOUR, RING_COLOUR,
+    SHADOW,
+};
 use crate::contract::{AnalysisResult, FibreObject, Status};
 
 /// The inner border of the ring, if the result has one.
@@ -79,9 +84,9 @@ pub(super) fn draw_grasp_marks(pic: &mut Canvas, result: &AnalysisResult) {
     }
 }
 
-/// The legend's rows: every status with its count, the grasp points and
-/// the ring.
-fn legend_rows(result: &AnalysisResult) -> Vec<(String, Rgb<u8>)> {
+/// The legend's rows: every status with its count, the grasp points, the
+/// evidence when the picture draws some, and the ring.
+fn legend_rows(result: &AnalysisResult, evidence: bool) -> Vec<(String, Rgb<u8>)> {
     let mut rows: Vec<(String, Rgb<u8>)> = Status::ALL
         .iter()
         .rev()
@@ -91,6 +96,9 @@ fn legend_rows(result: &AnalysisResult) -> Vec<(String, Rgb<u8>)> {
         })
         .collect();
     rows.push(("grasp points".to_string(), GRASP_COLOUR));
+    if evidence {
+        rows.push(("evidence".to_string(), EVIDENCE_COLOUR));
+    }
     rows.push((
         if result.ring.is_some() {
             "ring".to_string()
@@ -124,15 +132,16 @@ fn legend_layout(pic: &Canvas, rows: &[(String, Rgb<u8>)]) -> (Rect, i64) {
     (rect, row_h)
 }
 
-/// The box the legend of `result` covers, for the labels to keep clear of.
-pub(super) fn legend_box(pic: &Canvas, result: &AnalysisResult) -> Rect {
-    legend_layout(pic, &legend_rows(result)).0
+/// The box the legend of `result` covers (with a row for the evidence when
+/// `evidence`), for the labels to keep clear of.
+pub(super) fn legend_box(pic: &Canvas, result: &AnalysisResult, evidence: bool) -> Rect {
+    legend_layout(pic, &legend_rows(result, evidence)).0
 }
 
 /// The key of colours, top left: every status with its count, the grasp
-/// points and the ring.
-pub(super) fn draw_legend(pic: &mut Canvas, result: &AnalysisResult) {
-    let rows = legend_rows(result);
+/// points, the evidence when `evidence`, and the ring.
+pub(super) fn draw_legend(pic: &mut Canvas, result: &AnalysisResult, evidence: bool) {
+    let rows = legend_rows(result, evidence);
     let (rect, row_h) = legend_layout(pic, &rows);
     let u = pic.dot as i64;
     let swatch = pic.text_height() as i64;
