@@ -2,7 +2,10 @@
 //! analysis' overlay): a one-pixel crop enlarged 4 times, drawn as the
 //! window it is (`pictures::make`) and, for comparison, as the whole picture
 //! at 4x cropped afterwards (what it cost before the overlay drew windows);
-//! and the live view's half-size picture of the whole frame.
+//! and the live view's half-size picture of the whole frame. And the cost
+//! of the reasons' evidence: the overlay of the whole frame at full size
+//! (what `analyze --overlay` draws) without it and with every object's
+//! (`--explain`), and the page's picture with one object highlighted.
 //!
 //! `cargo bench --bench pictures`.
 
@@ -10,7 +13,7 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use fibregrasp::hub::{FrameInfo, Published};
-use fibregrasp::overlay::{self, OverlayStyle, PictureWindow};
+use fibregrasp::overlay::{self, Evidence, OverlayStyle, PictureWindow};
 use fibregrasp::pictures::{make, PictureRequest};
 use fibregrasp::synth::{render, SceneSpec};
 
@@ -58,6 +61,33 @@ fn bench(c: &mut Criterion) {
     g.bench_function("scale 0.5, whole frame", |b| {
         b.iter(|| make(&published, &image, half.clone()).unwrap())
     });
+    // The object with the most evidence to draw, highlighted on the page.
+    let marked = result
+        .objects
+        .iter()
+        .max_by_key(|o| o.reason.as_ref().map_or(0, |r| r.where_px.len()))
+        .map(|o| o.id);
+    let lit = PictureRequest {
+        highlight: marked,
+        ..half.clone()
+    };
+    g.bench_function(
+        "scale 0.5, whole frame, one highlighted with evidence",
+        |b| b.iter(|| make(&published, &image, lit.clone()).unwrap()),
+    );
+    for (name, evidence) in [
+        ("scale 1, whole frame drawn, no evidence", Evidence::Off),
+        (
+            "scale 1, whole frame drawn, every object's evidence",
+            Evidence::Every,
+        ),
+    ] {
+        let style = OverlayStyle {
+            evidence,
+            ..OverlayStyle::default()
+        };
+        g.bench_function(name, |b| b.iter(|| overlay::draw(&image, &result, &style)));
+    }
     g.finish();
 }
 

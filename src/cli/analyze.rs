@@ -17,7 +17,7 @@ use fibregrasp::analysis::analyze;
 use fibregrasp::config::Config;
 use fibregrasp::contract::{AnalysisResult, Status};
 use fibregrasp::imageio::read_gray;
-use fibregrasp::overlay::{self, OverlayStyle};
+use fibregrasp::overlay::{self, Evidence, OverlayStyle};
 use fibregrasp::params::Threshold;
 
 /// Arguments of `fibregrasp analyze`.
@@ -42,7 +42,8 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     overlay: Option<PathBuf>,
     /// In the table, the `why` column gives each object's reason as its
-    /// sentence instead of its rule code.
+    /// sentence instead of its rule code; with --overlay, the pictures draw
+    /// every object's evidence.
     #[arg(long)]
     explain: bool,
     /// Images analysed at once [default: the number of cores].
@@ -105,6 +106,15 @@ pub fn run(args: Args) -> CliResult {
         .thread_name(|i| format!("analyze-{i}"))
         .build()?;
 
+    // With --explain the pictures show why, as the table does.
+    let style = OverlayStyle {
+        evidence: if args.explain {
+            Evidence::Every
+        } else {
+            Evidence::Off
+        },
+        ..OverlayStyle::default()
+    };
     let process = |i: usize| -> Outcome {
         let path = &args.images[i];
         let image = match read_gray(path, &cfg.image) {
@@ -113,7 +123,7 @@ pub fn run(args: Args) -> CliResult {
         };
         let result = analyze(&image, &cfg.analysis);
         let overlay_error = overlays.as_ref().and_then(|paths| {
-            let picture = overlay::draw(&image, &result, &OverlayStyle::default());
+            let picture = overlay::draw(&image, &result, &style);
             let out = &paths[i];
             picture
                 .save_with_format(out, image::ImageFormat::Png)

@@ -45,10 +45,10 @@ pub struct Args {
     /// `snapshot`: only this region of the frame, `x,y,w,h` in frame pixels.
     #[arg(long, value_name = "X,Y,W,H", value_delimiter = ',')]
     pub crop: Option<Vec<u32>>,
-    /// `snapshot`: emphasise this object (by id).
+    /// `snapshot`: emphasise this object (by id), with the evidence of its reason.
     #[arg(long, value_name = "ID")]
     pub highlight: Option<u32>,
-    /// `snapshot`: emphasise this fibre (by track_id).
+    /// `snapshot`: emphasise this fibre (by track_id), with the evidence of its reason.
     #[arg(long, value_name = "TRACK_ID")]
     pub highlight_track: Option<u64>,
     /// `track`: the fibre's `track_id`.

@@ -313,7 +313,8 @@ async fn snapshot(
 
 /// What the page's table needs of a result: everything but the skeletons'
 /// pixels (the picture shows them), so that an event is a few hundred bytes
-/// per fibre rather than the full document.
+/// per fibre rather than the full document. The reason goes whole (its
+/// message is the status' tooltip).
 pub fn frame_event(hub: &Hub, p: &Published) -> serde_json::Value {
     let r = &p.result;
     let objects: Vec<_> = r
@@ -332,6 +333,7 @@ pub fn frame_event(hub: &Hub, p: &Published) -> serde_json::Value {
                 "clearance_um": o.clearance_um,
                 "grasp": o.grasp,
                 "stable_frames": o.stable_frames,
+                "reason": o.reason,
             })
         })
         .collect();

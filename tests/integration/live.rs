@@ -268,6 +268,31 @@ fn snapshot_is_a_png_of_the_frame_with_its_overlay_scale_and_crop() {
         json!({"cmd": "snapshot", "crop": [100, 50, 120, 80], "scale": 0.25, "raw": true}),
     ));
     assert_eq!((both.width(), both.height()), (30, 20));
+
+    // A highlighted object is drawn with the evidence of its reason.
+    use fibregrasp::overlay::{OverlayStyle, EVIDENCE_COLOUR};
+    let has_evidence = |p: &image::RgbImage| p.pixels().any(|c| *c == EVIDENCE_COLOUR);
+    assert!(!has_evidence(&img), "evidence drawn without a highlight");
+    let result = scenes.analysis(0);
+    let lit = |id: u32| OverlayStyle {
+        highlight: Some(id),
+        ..OverlayStyle::default()
+    };
+    let id = (0..result.objects.len() as u32)
+        .find(|&id| {
+            has_evidence(&fibregrasp::overlay::draw(
+                &scenes.images[0],
+                &result,
+                &lit(id),
+            ))
+        })
+        .expect("an object with evidence to draw");
+    let shown = picture(&ask(svc.addr, json!({"cmd": "snapshot", "highlight": id}))).to_rgb8();
+    assert!(has_evidence(&shown));
+    assert_eq!(
+        shown,
+        fibregrasp::overlay::draw(&scenes.images[0], &result, &lit(id))
+    );
 }
 
 #[test]

@@ -5,6 +5,9 @@
 //! Set `FIBREGRASP_SCREENSHOT=docs/live-view.png` to save what the browser
 //! shows (the README's picture).
 //!
+//! The status cells' tooltips are the objects' reasons, and a clicked
+//! fibre is highlighted with the evidence of its status.
+//!
 //! The page is then checked as a bench PC's screen shows it, 1400 px wide:
 //! the table fits without scrolling sideways, the measured and the
 //! configured frame rate are shown, and a pause freezes the picture and the
@@ -16,8 +19,8 @@ use std::time::{Duration, Instant};
 
 use base64::Engine as _;
 use fantoccini::{Client, ClientBuilder};
-use fibregrasp::contract::{AnalysisResult, Status};
-use fibregrasp::overlay::{self, OverlayStyle};
+use fibregrasp::contract::AnalysisResult;
+use fibregrasp::overlay::{self, Evidence, OverlayStyle};
 use image::RgbImage;
 use serde_json::{json, Value};
 
@@ -138,6 +141,7 @@ c.getContext("2d").drawImage(img, 0, 0);
 const rows = [...document.querySelectorAll("#objects tbody tr")].map((tr) => ({
   id: Number(tr.dataset.id), status: tr.dataset.status,
   selected: tr.classList.contains("selected"),
+  why: tr.querySelector("td.c-status").title, rule: tr.querySelector("td.c-status").dataset.rule,
   cells: Object.fromEntries([...tr.cells].map((td) => [td.className.replace(/^c-/, ""), td.textContent])) }));
 return { seq: Number(img.dataset.seq), highlight: img.dataset.highlight,
          png: c.toDataURL("image/png"),
@@ -162,14 +166,41 @@ async fn read_page(b: &Browser) -> Shown {
     }
 }
 
-/// The overlay the page should show of `scene` at the page's default size.
+/// The overlay the page should show of `scene` at the page's default size
+/// (with the highlighted object's evidence).
 fn expected(scenes: &Scenes, scene: usize, highlight: Option<u32>) -> RgbImage {
+    expected_with(scenes, scene, highlight, Evidence::Highlighted)
+}
+
+/// The same, with the evidence as asked.
+fn expected_with(
+    scenes: &Scenes,
+    scene: usize,
+    highlight: Option<u32>,
+    evidence: Evidence,
+) -> RgbImage {
     let style = OverlayStyle {
         scale: 0.5,
         highlight,
+        evidence,
         ..OverlayStyle::default()
     };
     overlay::draw(&scenes.images[scene], &scenes.analysis(scene), &style)
+}
+
+/// Whether highlighting object `id` of `scene` draws evidence of its reason.
+fn has_evidence(scenes: &Scenes, scene: usize, id: u32) -> bool {
+    expected(scenes, scene, Some(id)) != expected_with(scenes, scene, Some(id), Evidence::Off)
+}
+
+/// Each row's status tooltip must be its object's reason's sentence.
+fn assert_tooltips_are(rows: &[Value], result: &AnalysisResult) {
+    assert_eq!(rows.len(), result.objects.len());
+    for (row, o) in rows.iter().zip(&result.objects) {
+        let why = o.reason.as_ref().expect("every object has a reason");
+        assert_eq!(row["why"], why.message.as_str(), "object {}", o.id);
+        assert_eq!(row["rule"], why.rule.as_str(), "object {}", o.id);
+    }
 }
 
 /// The table's rows must be the analysis' objects: id, status, length.
@@ -256,6 +287,8 @@ async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fi
         "the picture did not change"
     );
     assert_table_is(&shown.rows, &scenes.analysis(scene));
+    // Hovering over a status tells why: its title is the reason's sentence.
+    assert_tooltips_are(&shown.rows, &scenes.analysis(scene));
 
     // The counters are filled in.
     browser
@@ -269,17 +302,14 @@ async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fi
         .await;
     assert_eq!(source, "replay: running");
 
-    // A click on a row highlights that fibre in the picture. Ids are per
-    // frame; both scenes have the one chosen, so every later picture shows it.
-    let result = scenes.analysis(scene);
-    let target = result
-        .objects
-        .iter()
-        .find(|o| {
-            o.status == Status::Graspable && (o.id as usize) < b.objects.len().min(a.objects.len())
-        })
-        .unwrap_or(&result.objects[0])
-        .id;
+    // A click on a row highlights that fibre in the picture, with the
+    // evidence of its status. Ids are per frame; both scenes have the one
+    // chosen, and in both it has evidence to draw, so every later picture
+    // shows it.
+    let both = b.objects.len().min(a.objects.len()) as u32;
+    let target = (0..both)
+        .find(|&id| has_evidence(&scenes, 0, id) && has_evidence(&scenes, 1, id))
+        .expect("an object with evidence in both scenes");
     // Found and clicked in one script: the table is redrawn with every
     // frame, so a row found by one WebDriver call may be gone by the next.
     browser
@@ -306,6 +336,11 @@ async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fi
         "the highlighted picture looks like the plain one"
     );
     assert_eq!(lit.picture, expected(&scenes, scene, Some(target)));
+    assert_ne!(
+        lit.picture,
+        expected_with(&scenes, scene, Some(target), Evidence::Off),
+        "the highlighted picture shows no evidence"
+    );
     let selected: Vec<u64> = lit
         .rows
         .iter()

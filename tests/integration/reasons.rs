@@ -119,3 +119,75 @@ fn analyze_explains_each_object_in_its_table() {
         );
     }
 }
+
+#[test]
+fn analyze_overlay_explain_draws_each_objects_evidence() {
+    use fibregrasp::overlay::EVIDENCE_COLOUR;
+    // Full generated frames, whose hard cases include fibres too close.
+    let dir = tempfile::tempdir().unwrap();
+    let spec = SceneSpec::default();
+    let paths: Vec<_> = (0..3)
+        .map(|seed| {
+            crate::write_image(
+                dir.path(),
+                &format!("f{seed}.png"),
+                &render(&spec, seed).image,
+            )
+        })
+        .collect();
+    let analyse = |out: &std::path::Path, explain: bool| {
+        let mut args: Vec<std::ffi::OsString> = vec![
+            "analyze".into(),
+            "--json".into(),
+            "--overlay".into(),
+            out.into(),
+        ];
+        if explain {
+            args.push("--explain".into());
+        }
+        args.extend(paths.iter().map(|p| p.clone().into_os_string()));
+        let run = crate::run(&args);
+        assert!(run.status.success(), "{}", crate::stderr(&run));
+        crate::stdout(&run)
+            .lines()
+            .map(|l| serde_json::from_str::<AnalysisResult>(l).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let (plain, explained) = (dir.path().join("plain"), dir.path().join("explained"));
+    let results = analyse(&explained, true);
+    assert_eq!(analyse(&plain, false).len(), results.len());
+    let mut checked = 0;
+    for (i, r) in results.iter().enumerate() {
+        let name = format!("f{i}.png");
+        let pic = image::open(explained.join(&name)).unwrap().to_rgb8();
+        let before = image::open(plain.join(&name)).unwrap().to_rgb8();
+        // Without --explain, today's overlay: no evidence anywhere.
+        assert!(
+            before.pixels().all(|p| *p != EVIDENCE_COLOUR),
+            "{name}: evidence without --explain"
+        );
+        let near = |q: [f64; 2]| {
+            let (x, y) = (q[0].round() as i64, q[1].round() as i64);
+            (y - 3..=y + 3).any(|yy| {
+                (x - 3..=x + 3).any(|xx| {
+                    xx >= 0
+                        && yy >= 0
+                        && (xx as u32) < pic.width()
+                        && (yy as u32) < pic.height()
+                        && pic[(xx as u32, yy as u32)] == EVIDENCE_COLOUR
+                })
+            })
+        };
+        for o in r.objects.iter().filter(|o| o.status == Status::TooClose) {
+            let why = o.reason.as_ref().unwrap();
+            let [from, to] = [why.where_px[0], why.where_px[1]];
+            let mid = [(from[0] + to[0]) / 2.0, (from[1] + to[1]) / 2.0];
+            // The line from the skeleton point to the neighbour's pixel (a
+            // label drawn later may cover one of its points, never all).
+            let seen = [from, mid, to].into_iter().filter(|&q| near(q)).count();
+            assert!(seen >= 2, "{name}: object {} {why:?}: {seen} of 3", o.id);
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "no too_close object in the generated frames");
+}

@@ -122,6 +122,8 @@ function showTable(evenPaused) {
     const status = document.createElement("span");
     status.className = "status s-" + o.status;
     status.textContent = o.status.replaceAll("_", " ");
+    // Why: the rule's sentence on hover; a click draws its evidence.
+    const why = o.reason ? o.reason.message : null;
     // In the header's order: what the bench looks at first.
     const cells = [
       ["label", labelOf(o)],
@@ -137,6 +139,7 @@ function showTable(evenPaused) {
       const td = document.createElement("td");
       td.className = "c-" + name;
       if (typeof c === "string") td.textContent = c; else td.replaceChildren(...c);
+      if (name === "status" && why) { td.title = why; td.dataset.rule = o.reason.rule; }
       tr.appendChild(td);
     }
     tr.addEventListener("mouseenter", () => { hovered = keyOf(o); drawMarks(); });

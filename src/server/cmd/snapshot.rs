@@ -6,9 +6,10 @@
 //! "format":"png","png_base64":".."}`. Options: `"scale": 0.5` (size
 //! relative to the frame, 1/64..=4), `"raw": true` (the frame without the
 //! drawing), `"crop": [x, y, w, h]` (a region, in frame pixels) and
-//! `"highlight": ID` (emphasise one object; `"highlight_track": N` by its
-//! `track_id`, the same fibre in every frame; an id the frame does not have
-//! is `bad_request`, naming the ids it has). A picture holds at most as many
+//! `"highlight": ID` (emphasise one object and draw the evidence of its
+//! reason; `"highlight_track": N` by its `track_id`, the same fibre in every
+//! frame; an id the frame does not have is `bad_request`, naming the ids it
+//! has). A picture holds at most as many
 //! pixels as the frame (`bad_request` beyond, naming the limit). Pictures
 //! come from the shared, rate-capped [`Pictures`](crate::pictures::Pictures):
 //! asking costs the analysis nothing; the connection is one client of its
