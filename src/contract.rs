@@ -418,6 +418,9 @@ pub enum NoteRule {
 }
 
 impl NoteRule {
+    /// Every note's code.
+    pub const ALL: [NoteRule; 2] = [NoteRule::TipBridged, NoteRule::CutPiecesJoined];
+
     /// The contract's code.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -519,11 +522,23 @@ mod tests {
             let r: Rule = serde_json::from_str(&format!("\"{code}\"")).unwrap();
             assert_eq!(r.status(), status, "{code}");
         }
-        for n in [NoteRule::TipBridged, NoteRule::CutPiecesJoined] {
+        for n in NoteRule::ALL {
             assert_eq!(
                 serde_json::to_string(&n).unwrap(),
                 format!("\"{}\"", n.as_str())
             );
+        }
+    }
+
+    #[test]
+    fn the_readme_lists_every_code() {
+        let readme = include_str!("../README.md");
+        let codes = Rule::ALL
+            .iter()
+            .map(|r| r.as_str())
+            .chain(NoteRule::ALL.iter().map(|n| n.as_str()));
+        for code in codes {
+            assert!(readme.contains(&format!("`{code}`")), "README lacks `{code}`");
         }
     }
 
