@@ -538,7 +538,10 @@ mod tests {
             .map(|r| r.as_str())
             .chain(NoteRule::ALL.iter().map(|n| n.as_str()));
         for code in codes {
-            assert!(readme.contains(&format!("`{code}`")), "README lacks `{code}`");
+            assert!(
+                readme.contains(&format!("`{code}`")),
+                "README lacks `{code}`"
+            );
         }
     }
 

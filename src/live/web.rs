@@ -5,7 +5,7 @@
 //! | --- | --- |
 //! | `GET /` | the page (with `/app.js`, `/style.css`; no external asset) |
 //! | `GET /events` | server-sent events: `frame` (the table's data) per analysed frame, `status` each second |
-//! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID`, `highlight_track=N` |
+//! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID`, `highlight_track=N` (drawn with the evidence of its reason) |
 //! | `GET /latest.json` | the latest result, as `latest` over TCP |
 //! | `GET /status.json` | the counters, as `status` over TCP |
 //!
