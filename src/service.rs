@@ -153,6 +153,27 @@ fn open_other_source(cfg: &Config, kind: SourceKind) -> Result<Box<dyn FrameSour
     })
 }
 
+/// Where a configuration has the service listen: known before anything is
+/// opened, so `serve` binds them first and a port in use fails at once,
+/// without touching the camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ListenAddrs {
+    /// The TCP server's address (`server.listen`).
+    pub tcp: SocketAddr,
+    /// The page's address (`web.listen`), when the page is enabled.
+    pub web: Option<SocketAddr>,
+}
+
+impl ListenAddrs {
+    /// The addresses of a validated configuration.
+    pub fn of(cfg: &Config) -> ListenAddrs {
+        ListenAddrs {
+            tcp: cfg.server.listen_addr(),
+            web: cfg.web.enabled.then(|| cfg.web.listen_addr()),
+        }
+    }
+}
+
 /// What to build a [`Service`] from: the configuration, and what a test or
 /// benchmark puts in place of the configured parts.
 pub struct ServiceBuilder {
@@ -279,8 +300,6 @@ impl ServiceBuilder {
                 allowed_hosts: cfg.web.allowed_hosts.clone(),
             }),
             budget,
-            listen: cfg.server.listen_addr(),
-            web_listen: cfg.web.listen_addr(),
         })
     }
 }
@@ -339,10 +358,6 @@ pub struct Service {
     web: Option<WebSettings>,
     /// The descriptor limit the connection limits were sized to, if they were.
     budget: Option<Budget>,
-    /// Where the TCP server is configured to listen.
-    listen: SocketAddr,
-    /// Where the page is configured to listen (used when it is enabled).
-    web_listen: SocketAddr,
 }
 
 impl Service {
@@ -371,16 +386,6 @@ impl Service {
     /// the builder was given a [limit](ServiceBuilder::descriptor_limit).
     pub fn descriptor_budget(&self) -> Option<Budget> {
         self.budget
-    }
-
-    /// The TCP server's configured address.
-    pub fn listen_addr(&self) -> SocketAddr {
-        self.listen
-    }
-
-    /// The page's configured address, when the page is enabled.
-    pub fn web_listen_addr(&self) -> Option<SocketAddr> {
-        self.web.as_ref().map(|_| self.web_listen)
     }
 
     /// Starts the pipeline's threads: frames flow into the hub from now on.

@@ -24,7 +24,7 @@ use fibregrasp::fd_budget::{self, Budget};
 use fibregrasp::hub::Hub;
 use fibregrasp::notify::Notifier;
 use fibregrasp::server::ClientCounts;
-use fibregrasp::service::{server_runtime, Running, ServeEnd, Service, ServiceError};
+use fibregrasp::service::{server_runtime, ListenAddrs, Running, ServeEnd, Service, ServiceError};
 
 use super::{CliResult, Failure};
 
@@ -277,11 +277,44 @@ fn failure(e: ServiceError) -> Failure {
     }
 }
 
+/// The listeners, bound before the source is opened.
+struct Listeners {
+    /// The TCP server's.
+    tcp: tokio::net::TcpListener,
+    /// The page's, when it is enabled.
+    web: Option<tokio::net::TcpListener>,
+}
+
+/// Binds every configured listener (on the runtime this is called in), each
+/// error naming its key and address.
+async fn bind(addrs: ListenAddrs) -> anyhow::Result<Listeners> {
+    let tcp = tokio::net::TcpListener::bind(addrs.tcp)
+        .await
+        .with_context(|| format!("server.listen: cannot listen on {}", addrs.tcp))?;
+    let web = match addrs.web {
+        Some(addr) => Some(
+            tokio::net::TcpListener::bind(addr)
+                .await
+                .with_context(|| format!("web.listen: cannot listen on {addr}"))?,
+        ),
+        None => None,
+    };
+    Ok(Listeners { tcp, web })
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
     let cfg = load_config(&args).map_err(Failure::usage)?;
     super::logging::init(&cfg.log.level, cfg.log.format);
     let limit = fd_budget::raise_limit().context("reading the descriptor limit")?;
+    let runtime = server_runtime().context("starting the server runtime")?;
+    // Signals first, so that none arriving once a port is bound takes the
+    // default action; then the ports, so that one in use fails now, before
+    // the camera (or the replay's files) is touched.
+    let (mut signals, listeners) = runtime.block_on(async {
+        let signals = Signals::register().context("installing the signal handlers")?;
+        anyhow::Ok((signals, bind(ListenAddrs::of(&cfg)).await?))
+    })?;
     let service = Service::builder(&cfg)
         .descriptor_limit(limit)
         .build()
@@ -295,16 +328,11 @@ pub fn run(args: Args) -> CliResult {
         max_clients = budget.tcp,
         "source open"
     );
-    let (addr, web_addr) = (service.listen_addr(), service.web_listen_addr());
     let running = service.start().map_err(failure)?;
     let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
-    let runtime = server_runtime().context("starting the server runtime")?;
     let (stop, served, stopping_at) = runtime.block_on(async {
-        let mut signals = Signals::register().context("installing the signal handlers")?;
-        let listener = tokio::net::TcpListener::bind(addr)
-            .await
-            .with_context(|| format!("server.listen: cannot listen on {addr}"))?;
-        let bound = listener.local_addr()?;
+        let Listeners { tcp, web } = listeners;
+        let bound = tcp.local_addr()?;
         tracing::info!(%bound, "listening");
         println!("listening on {bound}");
         let _ = notifier.notify(&format!("READY=1\nSTATUS=listening on {bound}"));
@@ -314,21 +342,14 @@ pub fn run(args: Args) -> CliResult {
             budget,
             notifier.clone(),
         );
-        let web = match web_addr {
-            Some(addr) => {
-                let listener = tokio::net::TcpListener::bind(addr)
-                    .await
-                    .with_context(|| format!("web.listen: cannot listen on {addr}"))?;
-                let bound = listener.local_addr()?;
-                tracing::info!(%bound, "live view");
-                println!("live view on http://{bound}/");
-                Some(listener)
-            }
-            None => None,
-        };
+        if let Some(web) = &web {
+            let bound = web.local_addr()?;
+            tracing::info!(%bound, "live view");
+            println!("live view on http://{bound}/");
+        }
         let stop = std::sync::Mutex::new(None);
         let served = running
-            .serve(listener, web, async {
+            .serve(tcp, web, async {
                 let why = stop_wanted(&mut signals, &running).await;
                 match &why {
                     Stop::Signal(name) => tracing::info!("{name}: stopping"),

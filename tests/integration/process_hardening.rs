@@ -472,3 +472,67 @@ fn two_instances_of_one_configuration_serve_side_by_side_on_ports_of_their_own()
         assert_eq!(page["source"]["stats"]["fps"], 20.0, "{page}");
     }
 }
+
+#[test]
+fn a_port_in_use_fails_at_once_naming_it_without_opening_the_source() {
+    let dir = tempfile::tempdir().unwrap();
+    frames(dir.path(), 2);
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let taken_addr = taken.local_addr().unwrap().to_string();
+    let replay = replay_config(dir.path(), 0);
+    let mut configs = vec![("replay", replay.clone())];
+    if cfg!(feature = "gige") {
+        // A camera by address on loopback: with the port refused first,
+        // nothing is ever sent to it.
+        let gige = dir.path().join("gige.toml");
+        std::fs::write(
+            &gige,
+            "[source]\nkind = \"gige\"\n\n[source.gige]\naddress = \"127.0.0.1\"\n",
+        )
+        .unwrap();
+        configs.push(("gige", gige));
+    }
+    let mut cases: Vec<(&str, PathBuf, Vec<&str>, &str)> = configs
+        .into_iter()
+        .map(|(kind, config)| (kind, config, vec!["--listen", &taken_addr], "server.listen"))
+        .collect();
+    // The page's port in use, the TCP port free.
+    cases.push((
+        "replay",
+        replay,
+        vec!["--listen", "127.0.0.1:0", "--web-listen", &taken_addr],
+        "web.listen",
+    ));
+    for (kind, config, flags, key) in cases {
+        let t0 = Instant::now();
+        let out = crate::fibregrasp()
+            .args(["serve", "--config", config.to_str().unwrap()])
+            .args(&flags)
+            .env("RUST_LOG", "debug")
+            .output()
+            .unwrap();
+        let took = t0.elapsed();
+        let log = crate::stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{kind} {flags:?}: {log}");
+        assert!(
+            log.contains(&format!("{key}: cannot listen on {taken_addr}")),
+            "{kind} {flags:?}: the error does not name {key} and {taken_addr}: {log}"
+        );
+        assert!(
+            !log.contains("source open") && !log.contains("camera"),
+            "{kind} {flags:?}: the source was opened before the port was refused: {log}"
+        );
+        assert!(
+            crate::stdout(&out).is_empty(),
+            "{kind}: {}",
+            crate::stdout(&out)
+        );
+        // At once: no camera timeout or replay scan before the refusal
+        // (generous for a loaded machine).
+        assert!(
+            took < Duration::from_secs(10),
+            "{kind} {flags:?}: took {took:?}"
+        );
+    }
+    drop(taken);
+}
