@@ -24,10 +24,11 @@
 //! - The service: [`pipeline`] (threads and channel), [`hub`] (the shared
 //!   state: latest result, broadcast, counters, parameters, tracker),
 //!   [`server`] (the TCP/JSON protocol and its wire format), [`live`] (the
-//!   web page), [`pictures`] (overlays of the latest frame, shared by
-//!   `snapshot` and the page), [`calibration`] (pixels → stage), [`notify`]
-//!   (systemd), [`fd_budget`] (the descriptor limit shared by the
-//!   connections), [`service`] (the wiring).
+//!   web page), [`metrics`] (the counters for Prometheus), [`pictures`]
+//!   (overlays of the latest frame, shared by `snapshot` and the page),
+//!   [`calibration`] (pixels → stage), [`notify`] (systemd), [`fd_budget`]
+//!   (the descriptor limit shared by the connections), [`service`] (the
+//!   wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth) and [`eval`]
@@ -54,6 +55,7 @@ pub mod hub;
 pub mod imageio;
 pub mod live;
 pub mod mat2;
+pub mod metrics;
 pub mod notify;
 pub mod overlay;
 pub mod params;

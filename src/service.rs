@@ -53,6 +53,9 @@ use crate::validate::ParamError;
 /// frame in hand: generous, for a loaded machine.
 const STOP_WAIT: Duration = Duration::from_secs(10);
 
+/// Connections at once to `[metrics] listen`: a scraper holds one.
+const METRICS_CONNECTIONS: usize = 4;
+
 /// How long the web page gets to close its streams once the server stopped.
 const WEB_CLOSE_WAIT: Duration = Duration::from_millis(500);
 
@@ -162,6 +165,8 @@ pub struct ListenAddrs {
     pub tcp: SocketAddr,
     /// The page's address (`web.listen`), when the page is enabled.
     pub web: Option<SocketAddr>,
+    /// `/metrics` alone (`metrics.listen`), when set.
+    pub metrics: Option<SocketAddr>,
 }
 
 impl ListenAddrs {
@@ -170,6 +175,7 @@ impl ListenAddrs {
         ListenAddrs {
             tcp: cfg.server.listen_addr(),
             web: cfg.web.enabled.then(|| cfg.web.listen_addr()),
+            metrics: cfg.metrics.listen_addr(),
         }
     }
 }
@@ -299,6 +305,15 @@ impl ServiceBuilder {
                 token: cfg.server.token.clone(),
                 allowed_hosts: cfg.web.allowed_hosts.clone(),
             }),
+            // A scraper or two: a few connections out of the reserve.
+            metrics: cfg.metrics.listen.is_some().then(|| WebSettings {
+                max_viewers: 1,
+                max_connections: METRICS_CONNECTIONS,
+                header_timeout: Duration::from_millis(cfg.web.header_timeout_ms),
+                idle_timeout: Duration::from_secs(cfg.web.idle_timeout_s),
+                token: cfg.server.token.clone(),
+                allowed_hosts: cfg.web.allowed_hosts.clone(),
+            }),
             budget,
         })
     }
@@ -356,6 +371,8 @@ pub struct Service {
     server: ServerSettings,
     /// The page's settings, when `[web]` is enabled.
     web: Option<WebSettings>,
+    /// The settings of `/metrics` alone, when `[metrics] listen` is set.
+    metrics: Option<WebSettings>,
     /// The descriptor limit the connection limits were sized to, if they were.
     budget: Option<Budget>,
 }
@@ -398,6 +415,7 @@ impl Service {
             pictures,
             server,
             web,
+            metrics,
             ..
         } = self;
         let pipeline = Pipeline::start(source, hub.clone(), pipeline)
@@ -408,6 +426,7 @@ impl Service {
             pictures,
             server,
             web,
+            metrics,
             pipeline,
         })
     }
@@ -459,7 +478,7 @@ impl Service {
                         }
                     };
                     let end = running
-                        .serve(tcp, page, async move {
+                        .serve(tcp, page, None, async move {
                             let _ = stopping.wait_for(|s| *s).await;
                         })
                         .await;
@@ -529,6 +548,8 @@ pub struct Running {
     server: ServerSettings,
     /// The page's settings, when it is enabled.
     web: Option<WebSettings>,
+    /// The settings of `/metrics` alone, when it has a listener.
+    metrics: Option<WebSettings>,
     /// The acquisition and analysis threads.
     pipeline: Pipeline,
 }
@@ -544,8 +565,9 @@ impl Running {
         self.responses.clients()
     }
 
-    /// Serves `tcp` (and the page on `web`, when the page is enabled) until
-    /// `shutdown` completes, or until the server or the page ends on its
+    /// Serves `tcp` (and the page on `web`, when the page is enabled, and
+    /// `/metrics` alone on `metrics`, when that is set) until `shutdown`
+    /// completes, or until the server or the page ends on its
     /// own; then the page is told to close, every client is told goodbye,
     /// and this returns, once both are done (or their time is up), how it
     /// ended. The pipeline keeps running: stop it with
@@ -554,9 +576,23 @@ impl Running {
         &self,
         tcp: TcpListener,
         web: Option<TcpListener>,
+        metrics: Option<TcpListener>,
         shutdown: impl Future,
     ) -> ServeEnd {
         let (web_stop, mut web_stopping) = watch::channel(false);
+        let scrapes = metrics
+            .zip(self.metrics.clone())
+            .map(|(listener, settings)| {
+                let mut stopping = web_stop.subscribe();
+                tokio::spawn(live::serve_metrics(
+                    listener,
+                    self.responses.clone(),
+                    settings,
+                    async move {
+                        let _ = stopping.wait_for(|s| *s).await;
+                    },
+                ))
+            });
         let (page_end_tx, page_end_rx) = tokio::sync::oneshot::channel::<String>();
         let page = web.zip(self.web.clone()).map(|(listener, settings)| {
             let page = live::serve(
@@ -604,6 +640,14 @@ impl Running {
         )
         .await;
         let _ = web_stop.send(true);
+        if let Some(scrapes) = scrapes {
+            match tokio::time::timeout(WEB_CLOSE_WAIT, scrapes).await {
+                Ok(Ok(Ok(()))) => {}
+                Ok(Ok(Err(e))) => tracing::error!(error = %e, "the metrics listener failed"),
+                Ok(Err(e)) => tracing::error!(error = %e, "the metrics listener's task failed"),
+                Err(_) => tracing::warn!("the metrics listener did not close in time"),
+            }
+        }
         if let Some(page) = page {
             match tokio::time::timeout(WEB_CLOSE_WAIT, page).await {
                 Ok(Ok(Ok(()))) => {}

@@ -283,6 +283,8 @@ struct Listeners {
     tcp: tokio::net::TcpListener,
     /// The page's, when it is enabled.
     web: Option<tokio::net::TcpListener>,
+    /// `/metrics` alone, when `[metrics] listen` is set.
+    metrics: Option<tokio::net::TcpListener>,
 }
 
 /// Binds every configured listener (on the runtime this is called in), each
@@ -299,7 +301,15 @@ async fn bind(addrs: ListenAddrs) -> anyhow::Result<Listeners> {
         ),
         None => None,
     };
-    Ok(Listeners { tcp, web })
+    let metrics = match addrs.metrics {
+        Some(addr) => Some(
+            tokio::net::TcpListener::bind(addr)
+                .await
+                .with_context(|| format!("metrics.listen: cannot listen on {addr}"))?,
+        ),
+        None => None,
+    };
+    Ok(Listeners { tcp, web, metrics })
 }
 
 /// Runs the subcommand.
@@ -331,7 +341,7 @@ pub fn run(args: Args) -> CliResult {
     let running = service.start().map_err(failure)?;
     let notifier = Arc::new(Notifier::from_env().context("NOTIFY_SOCKET")?);
     let (stop, served, stopping_at) = runtime.block_on(async {
-        let Listeners { tcp, web } = listeners;
+        let Listeners { tcp, web, metrics } = listeners;
         let bound = tcp.local_addr()?;
         tracing::info!(%bound, "listening");
         println!("listening on {bound}");
@@ -347,9 +357,14 @@ pub fn run(args: Args) -> CliResult {
             tracing::info!(%bound, "live view");
             println!("live view on http://{bound}/");
         }
+        if let Some(metrics) = &metrics {
+            let bound = metrics.local_addr()?;
+            tracing::info!(%bound, "metrics");
+            println!("metrics on http://{bound}/metrics");
+        }
         let stop = std::sync::Mutex::new(None);
         let served = running
-            .serve(tcp, web, async {
+            .serve(tcp, web, metrics, async {
                 let why = stop_wanted(&mut signals, &running).await;
                 match &why {
                     Stop::Signal(name) => tracing::info!("{name}: stopping"),

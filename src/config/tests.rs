@@ -33,6 +33,11 @@ fn every_config_error_names_the_full_key_and_its_line_and_column() {
             "f.toml:2:1",
             "source.replay.fps",
         ),
+        (
+            "[web]\n\n[metrics]\nlisten = \"9464\"\n",
+            "f.toml:4:1",
+            "metrics.listen",
+        ),
     ] {
         let e = Config::from_toml_str(text, "f.toml").unwrap_err();
         let (path, k) = match &e {
@@ -121,4 +126,22 @@ fn service_sections_name_the_full_key() {
     .unwrap();
     assert_eq!(ok.source.kind, Some(SourceKind::Replay));
     assert!(ok.source.replay.once);
+}
+
+#[test]
+fn metrics_listen_is_off_by_default_and_a_bare_port_is_on_loopback() {
+    assert_eq!(Config::default().metrics.listen_addr(), None);
+    let cfg = Config::from_toml_str("[metrics]\nlisten = \":9464\"\n", "f.toml").unwrap();
+    assert_eq!(
+        cfg.metrics.listen_addr(),
+        Some("127.0.0.1:9464".parse().unwrap())
+    );
+    let cfg = Config::from_toml_str("[metrics]\nlisten = \"0.0.0.0:9100\"\n", "f.toml").unwrap();
+    assert_eq!(
+        cfg.metrics.listen_addr(),
+        Some("0.0.0.0:9100".parse().unwrap())
+    );
+    let e = Config::from_toml_str("[metrics]\nlisten = \"localhost\"\n", "f.toml").unwrap_err();
+    assert!(e.to_string().contains("metrics.listen"), "{e}");
+    assert!(e.to_string().contains(":9464"), "{e}");
 }

@@ -7,6 +7,7 @@
 //!
 //! - [`published`]: one analysed frame as it is shared;
 //! - [`counters`]: the frame counters and timing percentiles;
+//! - [`histograms`]: analysis time and latency in buckets, for `/metrics`;
 //! - [`rate`]: the measured frame rate;
 //! - [`tracking`]: the tracker, shared by the worker and the server.
 
@@ -24,11 +25,13 @@ use crate::source::SourceState;
 use crate::validate::{quoted_name, ParamError};
 
 pub mod counters;
+pub mod histograms;
 pub mod published;
 pub mod rate;
 pub mod tracking;
 
 pub use counters::{FrameCounts, Percentiles, TimingWindow};
+pub use histograms::Histograms;
 pub use published::{unix_ms, FrameInfo, Published};
 pub use rate::{FrameRate, FRAME_RATE_WINDOW};
 pub use tracking::Tracking;
@@ -71,8 +74,13 @@ pub struct Hub {
     analysis_ms: Mutex<TimingWindow>,
     /// Recent capture → published latencies.
     latency_ms: Mutex<TimingWindow>,
+    /// Every analysis time and capture → published latency since the
+    /// start, in buckets (the windows above forget).
+    histograms: Histograms,
     /// What the source is doing, its wire name, and its own counters.
     source: Mutex<(SourceState, String, serde_json::Value)>,
+    /// Times the source went from another state to `reconnecting`.
+    reconnects: AtomicU64,
     /// The source's kind (`sim`, `replay`, `gige`) and description.
     source_name: (String, String),
     /// Parameters for the next frame; replaced whole by `set_params`.
@@ -129,6 +137,8 @@ impl Hub {
             frame_rate: Mutex::new(FrameRate::new(FRAME_RATE_WINDOW)),
             analysis_ms: Mutex::new(TimingWindow::new(s.timing_window)),
             latency_ms: Mutex::new(TimingWindow::new(s.timing_window)),
+            histograms: Histograms::default(),
+            reconnects: AtomicU64::new(0),
             source: Mutex::new((
                 SourceState::Starting,
                 state_name(&SourceState::Starting),
@@ -176,6 +186,8 @@ impl Hub {
     pub fn publish(&self, p: Published, image: Option<Arc<GrayImage>>) {
         self.analysis_ms.lock().unwrap().push(p.frame.analysis_ms);
         self.latency_ms.lock().unwrap().push(p.frame.latency_ms);
+        self.histograms
+            .observe(p.frame.analysis_ms, p.frame.latency_ms);
         if let Some(img) = image {
             *self.latest_image.lock().unwrap() = Some((p.seq, img));
         }
@@ -191,6 +203,11 @@ impl Hub {
     pub fn set_source_state(&self, state: SourceState, stats: serde_json::Value) {
         let mut source = self.source.lock().unwrap();
         if source.0 != state {
+            if matches!(state, SourceState::Reconnecting(_))
+                && !matches!(source.0, SourceState::Reconnecting(_))
+            {
+                self.reconnects.fetch_add(1, Ordering::Relaxed);
+            }
             source.1 = state_name(&state);
             source.0 = state;
         }
@@ -318,6 +335,16 @@ impl Hub {
         self.analysis_ms.lock().unwrap().percentiles()
     }
 
+    /// Every analysis time and latency since the start, in buckets.
+    pub fn histograms(&self) -> &Histograms {
+        &self.histograms
+    }
+
+    /// Times the source lost its frames and began to reconnect.
+    pub fn reconnects(&self) -> u64 {
+        self.reconnects.load(Ordering::Relaxed)
+    }
+
     /// Capture → published percentiles.
     pub fn latency_percentiles(&self) -> Percentiles {
         self.latency_ms.lock().unwrap().percentiles()
@@ -354,6 +381,7 @@ impl Hub {
         source["kind"] = self.source_name.0.clone().into();
         source["description"] = self.source_name.1.clone().into();
         source["stats"] = stats;
+        source["reconnects"] = self.reconnects().into();
         let latest = self.latest().map(|p| {
             serde_json::json!({
                 "seq": p.seq,

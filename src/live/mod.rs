@@ -18,4 +18,4 @@ pub mod guard;
 pub mod viewers;
 pub mod web;
 
-pub use web::{serve, WebSettings};
+pub use web::{serve, serve_metrics, WebSettings};

@@ -8,6 +8,7 @@
 //! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID`, `highlight_track=N` |
 //! | `GET /latest.json` | the latest result, as `latest` over TCP |
 //! | `GET /status.json` | the counters, as `status` over TCP |
+//! | `GET /metrics` | the counters for Prometheus ([`crate::metrics`]); also alone on `[metrics] listen` |
 //!
 //! The page does not poll pictures: it is told of every analysed frame and
 //! then fetches one picture, the next only once that one has arrived, so a
@@ -114,8 +115,55 @@ fn router(
         .route("/snapshot.png", get(snapshot))
         .route("/latest.json", get(latest))
         .route("/status.json", get(status))
+        .route("/metrics", get(metrics))
         .layer(axum::middleware::from_fn_with_state(guard, guard::check))
         .with_state(state)
+}
+
+/// Serves only `/metrics` on `listener` (`[metrics] listen`), with the
+/// page's token and `Host` rules and connection limits, until `shutdown`
+/// completes.
+pub async fn serve_metrics(
+    listener: tokio::net::TcpListener,
+    responses: Arc<Responses>,
+    settings: WebSettings,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let guard = Arc::new(Guard::new(settings.token.clone(), &settings.allowed_hosts));
+    let app = Router::new()
+        .route(
+            "/metrics",
+            get(|State(r): State<Arc<Responses>>| async move { metrics_response(&r) }),
+        )
+        .layer(axum::middleware::from_fn_with_state(guard, guard::check))
+        .with_state(responses);
+    tokio::spawn(async move {
+        shutdown.await;
+        let _ = stop_tx.send(true);
+        stop_tx.closed().await;
+    });
+    let limits = ConnectionLimits {
+        max_connections: settings.max_connections,
+        header_timeout: settings.header_timeout,
+        idle_timeout: settings.idle_timeout,
+    };
+    connections::serve(listener, app, limits, stop_rx).await
+}
+
+async fn metrics(State(s): State<WebState>) -> Response {
+    metrics_response(&s.responses)
+}
+
+fn metrics_response(responses: &Responses) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, crate::metrics::CONTENT_TYPE),
+            (header::CACHE_CONTROL, "no-store"),
+        ],
+        crate::metrics::render(responses),
+    )
+        .into_response()
 }
 
 /// Serves the page on `listener` until `shutdown` completes.

@@ -3,6 +3,7 @@
 //! server's [`Registry`](super::registry::Registry).
 
 use std::io::{self, IoSlice};
+use std::sync::Arc;
 use std::time::Duration;
 
 use tokio::io::{AsyncReadExt, AsyncWriteExt, BufWriter};
@@ -13,6 +14,7 @@ use tokio_util::codec::{Decoder, LinesCodec, LinesCodecError};
 
 use super::error::CmdError;
 use super::registry::{Eviction, Ticket};
+use super::requests::RequestCounts;
 use super::response::RenderedLine;
 
 /// How long a connection being closed gets to take its last line (the
@@ -44,6 +46,9 @@ pub struct Connection {
     /// of requests, so that the longest idle can be evicted when the server
     /// is full, and told when this one is.
     place: Option<Ticket>,
+    /// Where requests are counted, and the command of the request waiting
+    /// for its first answer line: counted by that line's code when it goes out.
+    requests: Option<(Arc<RequestCounts>, Option<&'static str>)>,
 }
 
 /// The reading side of a connection: request lines, framed with a limit.
@@ -76,6 +81,21 @@ impl Connection {
             },
             writer: BufWriter::new(writer),
             place: None,
+            requests: None,
+        }
+    }
+
+    /// The same, counting its requests in `requests`.
+    pub fn counting(mut self, requests: Arc<RequestCounts>) -> Connection {
+        self.requests = Some((requests, None));
+        self
+    }
+
+    /// A request of `cmd` is being answered: it is counted by the code of
+    /// the next line written.
+    pub fn answering(&mut self, cmd: &'static str) {
+        if let Some((_, pending)) = &mut self.requests {
+            *pending = Some(cmd);
         }
     }
 
@@ -185,6 +205,12 @@ impl Connection {
     /// write (and so one segment burst on the socket) for a line made of
     /// pieces, rather than a copy into one string or a write per piece.
     pub async fn write_parts(&mut self, parts: &[&str]) -> io::Result<()> {
+        if let Some((counts, pending)) = &mut self.requests {
+            if let Some(cmd) = pending.take() {
+                let first = parts.iter().find(|p| !p.is_empty()).copied().unwrap_or("");
+                counts.record(cmd, CmdError::code_of_line(first));
+            }
+        }
         // What is left to write: the first piece from `offset`, then the rest.
         let mut rest: Vec<&[u8]> = parts
             .iter()

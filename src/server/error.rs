@@ -180,6 +180,15 @@ impl CmdError {
     pub fn to_line(&self) -> String {
         serde_json::json!({ "ok": false, "error": self }).to_string()
     }
+
+    /// The code of an error line made by [`to_line`](CmdError::to_line)
+    /// (its keys in order, `error` first, its `code` first); `None` for any
+    /// other line. For counting answers where they are written.
+    pub fn code_of_line(line: &str) -> Option<ErrorCode> {
+        let rest = line.strip_prefix(r#"{"error":{"code":""#)?;
+        let name = &rest[..rest.find('"')?];
+        ErrorCode::ALL.into_iter().find(|c| c.as_str() == name)
+    }
 }
 
 impl std::fmt::Display for CmdError {
@@ -205,6 +214,22 @@ mod tests {
             line,
             r#"{"error":{"code":"no_result","message":"none"},"ok":false}"#
         );
+    }
+
+    #[test]
+    fn an_error_line_tells_its_code_and_no_other_line_does() {
+        for code in ErrorCode::ALL {
+            let line = CmdError::new(code, "why \"quoted\"").to_line();
+            assert_eq!(CmdError::code_of_line(&line), Some(code), "{line}");
+        }
+        for other in [
+            r#"{"ok":true,"schema":"fibregrasp.result/1"}"#,
+            r#"{"event":"shutdown","ok":true}"#,
+            r#"{"error":{"code":"nonsense","message":"x"},"ok":false}"#,
+            "",
+        ] {
+            assert_eq!(CmdError::code_of_line(other), None, "{other}");
+        }
     }
 
     #[test]

@@ -12,13 +12,14 @@
 //! [`shutdown`] (the shutdown signal), [`cross_protocol`] (closing on HTTP
 //! sent to this port), [`cmd`] (one file per command),
 //! [`response`] (the wire format of results and status), [`error`] (error
-//! codes).
+//! codes), [`requests`] (requests counted by command and answer).
 
 pub mod cmd;
 pub mod connection;
 pub mod cross_protocol;
 pub mod error;
 pub mod registry;
+pub mod requests;
 pub mod response;
 #[allow(clippy::module_inception)]
 pub mod server;

@@ -16,6 +16,7 @@ use std::time::SystemTime;
 
 use serde::Serialize;
 
+use super::requests::RequestCounts;
 use crate::contract::{AnalysisResult, Status};
 use crate::hub::{FrameInfo, Hub, Published};
 
@@ -40,6 +41,9 @@ pub struct ClientCounts {
     pub lagging: AtomicU64,
     /// Results subscribers missed because they read too slowly, all together.
     pub skipped: AtomicU64,
+    /// Requests by command and answer code (shared with each connection,
+    /// which counts its requests as it answers them).
+    pub requests: Arc<RequestCounts>,
 }
 
 /// One frame's document serialised for the wire, without the enclosing

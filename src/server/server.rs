@@ -16,6 +16,7 @@ use super::connection::{self, Connection, Incoming};
 use super::cross_protocol;
 use super::error::{CmdError, ErrorCode};
 use super::registry::Registry;
+use super::requests::NOT_A_COMMAND;
 use super::response::Responses;
 use super::shutdown::Shutdown;
 use super::ServerSettings;
@@ -134,7 +135,8 @@ impl Listener {
             }
             let mut handler = Handler {
                 connection: Connection::new(socket, self.context.settings.max_line_bytes)
-                    .with_place(admission.ticket),
+                    .with_place(admission.ticket)
+                    .counting(self.context.responses.clients().requests.clone()),
                 shutdown: Shutdown::new(self.notify_shutdown.subscribe()),
                 context: self.context.clone(),
                 _shutdown_complete: self.shutdown_complete_tx.clone(),
@@ -210,11 +212,13 @@ impl Handler {
                     return Ok(());
                 }
                 Some(Incoming::TooLong) => {
+                    self.connection.answering(NOT_A_COMMAND);
                     let e = CmdError::line_too_long(self.context.settings.max_line_bytes);
                     self.connection.write_line(&e.to_line()).await?;
                     continue;
                 }
                 Some(Incoming::NotText) => {
+                    self.connection.answering(NOT_A_COMMAND);
                     let e = CmdError::bad_json("the line is not UTF-8 text");
                     self.connection.write_line(&e.to_line()).await?;
                     continue;
@@ -237,6 +241,7 @@ impl Handler {
             if cross_protocol::is_http(&line) {
                 // Before anything after it (a body) is read: see `cross_protocol`.
                 tracing::warn!("an HTTP request on the JSON-lines port; connection closed");
+                self.connection.answering(NOT_A_COMMAND);
                 let e = CmdError::bad_request(
                     "this port speaks newline-delimited JSON, not HTTP; closing the connection",
                 );
@@ -249,13 +254,17 @@ impl Handler {
             }
             match cmd::Command::parse_authorised(&line, self.context.settings.token.as_deref()) {
                 Ok(command) => {
+                    self.connection.answering(command.name());
                     self.connection.set_busy(true);
                     command
                         .apply(&self.context, &mut self.connection, &mut self.shutdown)
                         .await?;
                     self.connection.set_busy(false);
                 }
-                Err(e) => self.connection.write_line(&e.to_line()).await?,
+                Err(e) => {
+                    self.connection.answering(NOT_A_COMMAND);
+                    self.connection.write_line(&e.to_line()).await?
+                }
             }
         }
         Ok(())

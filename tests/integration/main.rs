@@ -12,6 +12,7 @@ mod helpers;
 mod live;
 mod live_view;
 mod logging;
+mod metrics;
 mod process_hardening;
 mod properties;
 mod protocol_hardening;

@@ -129,7 +129,7 @@ fn wait_for_frames(svc: &LocalService, n: u64) {
     }
 }
 
-const ROUTES: [&str; 7] = [
+const ROUTES: [&str; 8] = [
     "/",
     "/app.js",
     "/style.css",
@@ -137,6 +137,7 @@ const ROUTES: [&str; 7] = [
     "/status.json",
     "/snapshot.png?scale=0.25",
     "/events",
+    "/metrics",
 ];
 
 #[test]

@@ -119,6 +119,23 @@ impl Command {
         })
     }
 
+    /// The command's name as requests give it (`unknown` for one that does
+    /// not exist), for counting requests.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Command::Latest(_) => "latest",
+            Command::Subscribe(_) => "subscribe",
+            Command::Status(_) => "status",
+            Command::Params(_) => "params",
+            Command::SetParams(_) => "set_params",
+            Command::Snapshot(_) => "snapshot",
+            Command::StageMove(_) => "stage_move",
+            Command::Track(_) => "track",
+            Command::SimJog(_) => "sim_jog",
+            Command::Unknown(_) => "unknown",
+        }
+    }
+
     /// Runs the command, writing its response(s) to the connection.
     pub async fn apply(
         self,
