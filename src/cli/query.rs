@@ -1,13 +1,16 @@
 //! `fibregrasp query`: asks a running service and prints its responses as
 //! JSON lines (or indented with `--pretty`, or a line of summary per result
-//! with `--summary`). Commands take the protocol's names (`set_params`,
-//! `stage_move`) as well as the command line's (`set-params`, `stage-move`).
+//! with `--summary`). It sends every command of the protocol (the one list,
+//! [`CommandName`], shared with the server), by the protocol's names
+//! (`set_params`, `stage_move`) or the command line's (`set-params`,
+//! `stage-move`).
 
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::time::Duration;
 
 use anyhow::Context as _;
+use fibregrasp::server::cmd::CommandName;
 use fibregrasp::server::error::ErrorCode;
 
 use super::{CliResult, Failure};
@@ -18,9 +21,9 @@ pub struct Args {
     /// The service's address (or from `FIBREGRASP_ADDR`).
     #[arg(long, env = "FIBREGRASP_ADDR", default_value = "127.0.0.1:7878")]
     pub addr: String,
-    /// What to ask.
-    #[arg(value_enum)]
-    pub command: What,
+    /// What to ask: any command of the protocol.
+    #[arg(value_parser = command_parser())]
+    pub command: CommandName,
     /// `latest`, `subscribe`: only the graspable objects.
     #[arg(long)]
     pub graspable_only: bool,
@@ -71,27 +74,24 @@ pub struct Args {
     pub token: Option<String>,
 }
 
-/// The commands `query` can send.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum What {
-    /// The latest result.
-    Latest,
-    /// Source state and counters.
-    Status,
-    /// Results as they come.
-    Subscribe,
-    /// The analysis parameters in use.
-    Params,
-    /// Change analysis parameters (needs `--params`).
-    #[value(alias = "set_params")]
-    SetParams,
-    /// A picture of the latest frame with its overlay (needs `--out`).
-    Snapshot,
-    /// Announce a move of the stage (its fields with `--options`).
-    #[value(alias = "stage_move")]
-    StageMove,
-    /// Where a tracked fibre is now (needs `--id`).
-    Track,
+/// The parser of the command: every command of the protocol's one list
+/// ([`CommandName`]), by its wire name (`set_params`) or the command line's
+/// spelling (`set-params`).
+fn command_parser() -> impl clap::builder::TypedValueParser<Value = CommandName> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser as _};
+    let values = CommandName::ALL.map(|c| {
+        let wire = c.as_str();
+        let value = PossibleValue::new(wire).help(c.about());
+        if !wire.contains('_') {
+            return value;
+        }
+        // Made once per run, for the few names with an underscore.
+        let dashed: &'static str = Box::leak(wire.replace('_', "-").into_boxed_str());
+        value.alias(dashed)
+    });
+    PossibleValuesParser::new(values).map(|name| {
+        CommandName::from_name(&name.replace('-', "_")).expect("one of the listed names")
+    })
 }
 
 /// The failure of an error answer (already printed), with its code when
@@ -104,17 +104,7 @@ fn answered_error(doc: &serde_json::Value) -> Failure {
 /// that cannot be made exits 2.
 pub fn run(args: Args) -> CliResult {
     let mut request = serde_json::Map::new();
-    let name = match args.command {
-        What::Latest => "latest",
-        What::Status => "status",
-        What::Subscribe => "subscribe",
-        What::Params => "params",
-        What::SetParams => "set_params",
-        What::Snapshot => "snapshot",
-        What::StageMove => "stage_move",
-        What::Track => "track",
-    };
-    request.insert("cmd".into(), name.into());
+    request.insert("cmd".into(), args.command.as_str().into());
     if let Some(t) = &args.token {
         request.insert("token".into(), t.clone().into());
     }
@@ -124,7 +114,7 @@ pub fn run(args: Args) -> CliResult {
     if let Some(n) = args.min_seq {
         request.insert("min_seq".into(), n.into());
     }
-    if let What::SetParams = args.command {
+    if let CommandName::SetParams = args.command {
         let text = args
             .params
             .as_deref()
@@ -133,13 +123,13 @@ pub fn run(args: Args) -> CliResult {
             .map_err(|e| Failure::usage(format!("--params is not a JSON object: {e}")))?;
         request.insert("params".into(), change);
     }
-    if let What::Track = args.command {
+    if let CommandName::Track = args.command {
         let id = args
             .id
             .ok_or_else(|| Failure::usage("track needs --id TRACK_ID"))?;
         request.insert("id".into(), id.into());
     }
-    if let What::Snapshot = args.command {
+    if let CommandName::Snapshot = args.command {
         if args.out.is_none() {
             return Err(Failure::usage("snapshot needs --out FILE.png"));
         }
@@ -180,7 +170,7 @@ pub fn run(args: Args) -> CliResult {
     stream.set_nodelay(true).ok();
     let mut writer = stream.try_clone()?;
     writeln!(writer, "{}", serde_json::Value::Object(request))?;
-    let subscribing = matches!(args.command, What::Subscribe);
+    let subscribing = args.command == CommandName::Subscribe;
     if !subscribing {
         stream.set_read_timeout(Some(Duration::from_secs(60)))?;
     }
@@ -200,7 +190,7 @@ pub fn run(args: Args) -> CliResult {
         }
         let mut doc: serde_json::Value =
             serde_json::from_str(&line).context("the service sent a line that is not JSON")?;
-        if let (What::Snapshot, Some(path)) = (args.command, &args.out) {
+        if let (CommandName::Snapshot, Some(path)) = (args.command, &args.out) {
             return write_snapshot(&mut doc, path);
         }
         let mut out = stdout.lock();

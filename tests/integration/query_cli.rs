@@ -136,3 +136,36 @@ fn query_takes_the_address_and_the_token_from_the_environment() {
     assert_eq!(out.status.code(), Some(1), "{}", crate::stderr(&out));
     assert!(stdout(&out).contains("unauthorized"), "{}", stdout(&out));
 }
+
+#[test]
+fn query_sends_every_command_of_the_protocols_list_and_the_service_knows_each() {
+    use fibregrasp::server::cmd::CommandName;
+    let (dir, svc) = service();
+    let addr = svc.addr.to_string();
+    let png = dir.path().join("snap.png");
+    for c in CommandName::ALL {
+        // What query itself needs of a command (anything else: --options).
+        let extra: Vec<&str> = match c {
+            CommandName::SetParams => vec!["--params", r#"{"threshold":60}"#],
+            CommandName::Track => vec!["--id", "1"],
+            CommandName::Snapshot => vec!["--out", png.to_str().unwrap(), "--scale", "0.25"],
+            CommandName::Subscribe => vec!["--count", "1"],
+            _ => vec![],
+        };
+        let dashed = c.as_str().replace('_', "-");
+        for spelling in [c.as_str(), dashed.as_str()] {
+            let out = run(["query", "--addr", &addr, spelling]
+                .into_iter()
+                .chain(extra.iter().copied()));
+            let said = format!("{spelling}: {}{}", stdout(&out), crate::stderr(&out));
+            assert_ne!(out.status.code(), Some(2), "query refused {said}");
+            let first = stdout(&out);
+            let answer: Value = serde_json::from_str(first.lines().next().unwrap_or(""))
+                .unwrap_or_else(|e| panic!("{said}: {e}"));
+            assert_ne!(
+                answer["error"]["code"], "unknown_command",
+                "the service does not know {said}"
+            );
+        }
+    }
+}

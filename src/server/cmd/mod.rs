@@ -4,7 +4,8 @@
 //! share — their [`Context`] and the option reader — is in [`context`].
 //!
 //! To add a command: a file with a struct read from the options and an
-//! `apply`, a variant of [`Command`], and its name in [`NAMES`].
+//! `apply`, a variant of [`Command`], and its name in [`CommandName`] (the
+//! one list, which `fibregrasp query` also takes).
 
 use serde_json::Value;
 
@@ -15,6 +16,7 @@ use crate::secret::same_secret;
 
 pub mod context;
 pub mod latest;
+pub mod name;
 pub mod params;
 pub mod set_params;
 pub mod sim_jog;
@@ -28,20 +30,11 @@ pub mod unknown;
 
 use context::options;
 pub use context::Context;
+pub use name::CommandName;
 
-/// Every command's name: the one list, for parsing and for the
-/// `unknown_command` message.
-pub const NAMES: &[&str] = &[
-    "latest",
-    "subscribe",
-    "status",
-    "params",
-    "set_params",
-    "snapshot",
-    "stage_move",
-    "track",
-    "sim_jog",
-];
+/// Every command's name (see [`CommandName`]), for the `unknown_command`
+/// message.
+pub const NAMES: &[&str] = &CommandName::NAMES;
 
 /// A parsed request.
 #[derive(Debug)]
@@ -105,35 +98,44 @@ impl Command {
                 ))
             }
         };
-        Ok(match name.as_str() {
-            "latest" => Command::Latest(options(&name, obj)?),
-            "subscribe" => Command::Subscribe(options(&name, obj)?),
-            "status" => Command::Status(options(&name, obj)?),
-            "params" => Command::Params(options(&name, obj)?),
-            "set_params" => Command::SetParams(options(&name, obj)?),
-            "snapshot" => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
-            "stage_move" => Command::StageMove(stage_move::StageMoveRequest::from_options(obj)?),
-            "track" => Command::Track(track::Track::from_options(obj)?),
-            "sim_jog" => Command::SimJog(sim_jog::SimJog::from_options(obj)?),
-            other => Command::Unknown(unknown::Unknown::new(other, NAMES)),
+        let Some(known) = CommandName::from_name(&name) else {
+            return Ok(Command::Unknown(unknown::Unknown::new(name, NAMES)));
+        };
+        Ok(match known {
+            CommandName::Latest => Command::Latest(options(&name, obj)?),
+            CommandName::Subscribe => Command::Subscribe(options(&name, obj)?),
+            CommandName::Status => Command::Status(options(&name, obj)?),
+            CommandName::Params => Command::Params(options(&name, obj)?),
+            CommandName::SetParams => Command::SetParams(options(&name, obj)?),
+            CommandName::Snapshot => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
+            CommandName::StageMove => {
+                Command::StageMove(stage_move::StageMoveRequest::from_options(obj)?)
+            }
+            CommandName::Track => Command::Track(track::Track::from_options(obj)?),
+            CommandName::SimJog => Command::SimJog(sim_jog::SimJog::from_options(obj)?),
+        })
+    }
+
+    /// Which command it is; `None` for one that does not exist.
+    pub fn known(&self) -> Option<CommandName> {
+        Some(match self {
+            Command::Latest(_) => CommandName::Latest,
+            Command::Subscribe(_) => CommandName::Subscribe,
+            Command::Status(_) => CommandName::Status,
+            Command::Params(_) => CommandName::Params,
+            Command::SetParams(_) => CommandName::SetParams,
+            Command::Snapshot(_) => CommandName::Snapshot,
+            Command::StageMove(_) => CommandName::StageMove,
+            Command::Track(_) => CommandName::Track,
+            Command::SimJog(_) => CommandName::SimJog,
+            Command::Unknown(_) => return None,
         })
     }
 
     /// The command's name as requests give it (`unknown` for one that does
     /// not exist), for counting requests.
     pub fn name(&self) -> &'static str {
-        match self {
-            Command::Latest(_) => "latest",
-            Command::Subscribe(_) => "subscribe",
-            Command::Status(_) => "status",
-            Command::Params(_) => "params",
-            Command::SetParams(_) => "set_params",
-            Command::Snapshot(_) => "snapshot",
-            Command::StageMove(_) => "stage_move",
-            Command::Track(_) => "track",
-            Command::SimJog(_) => "sim_jog",
-            Command::Unknown(_) => "unknown",
-        }
+        self.known().map_or("unknown", CommandName::as_str)
     }
 
     /// Runs the command, writing its response(s) to the connection.
@@ -192,6 +194,17 @@ mod tests {
         assert!(e.message.contains("rotation"), "{e}");
         let e = Command::parse(r#"{"cmd":"track"}"#).unwrap_err();
         assert!(e.message.contains("id"), "{e}");
+    }
+
+    #[test]
+    fn every_command_of_the_list_is_known() {
+        for c in CommandName::ALL {
+            // Without its options a command may be a bad request, never unknown.
+            match Command::parse(&format!(r#"{{"cmd":"{c}"}}"#)) {
+                Ok(command) => assert_eq!(command.known(), Some(c)),
+                Err(e) => assert_eq!(e.code, "bad_request", "{c}: {e}"),
+            }
+        }
     }
 
     #[test]
