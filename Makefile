@@ -44,7 +44,8 @@ clippy: deps
 	$(CARGO) clippy --all-targets
 	$(CARGO) clippy --all-targets --no-default-features
 
-## Install the service: binary, configuration (kept if present), systemd unit, its user.
+## Install the service: binary, configuration (kept if present), systemd unit, its user,
+## manual pages and shell completions (bash, zsh, fish).
 ## `make install DESTDIR=/some/staging/dir` stages the files only (no root needed);
 ## PREFIX, SYSCONFDIR and UNITDIR move them, and the unit is rewritten to match.
 PREFIX ?= /usr/local
@@ -74,6 +75,18 @@ install-files:
 	fi
 	$(INSTALL_SUDO) install -D -m 0644 config/demo.toml $(DESTDIR)$(PREFIX)/share/fibregrasp/demo.toml
 	$(INSTALL_SUDO) install -D -m 0644 README.md $(DESTDIR)$(PREFIX)/share/doc/fibregrasp/README.md
+	@made=$$(mktemp -d) && \
+	$(BIN) man --dir $$made/man1 && \
+	$(BIN) completions bash > $$made/fibregrasp.bash && \
+	$(BIN) completions zsh > $$made/_fibregrasp && \
+	$(BIN) completions fish > $$made/fibregrasp.fish && \
+	for page in $$made/man1/*.1; do \
+	  $(INSTALL_SUDO) install -D -m 0644 $$page $(DESTDIR)$(PREFIX)/share/man/man1/$${page##*/} || exit 1; \
+	done && \
+	$(INSTALL_SUDO) install -D -m 0644 $$made/fibregrasp.bash $(DESTDIR)$(PREFIX)/share/bash-completion/completions/fibregrasp && \
+	$(INSTALL_SUDO) install -D -m 0644 $$made/_fibregrasp $(DESTDIR)$(PREFIX)/share/zsh/site-functions/_fibregrasp && \
+	$(INSTALL_SUDO) install -D -m 0644 $$made/fibregrasp.fish $(DESTDIR)$(PREFIX)/share/fish/vendor_completions.d/fibregrasp.fish; \
+	status=$$?; rm -rf $$made; exit $$status
 	@unit=$$(mktemp) && \
 	sed -e 's|/usr/local/bin/|$(PREFIX)/bin/|' -e 's|/usr/local/share/|$(PREFIX)/share/|' \
 	    -e 's|/etc/fibregrasp|$(SYSCONFDIR)/fibregrasp|g' systemd/fibregrasp.service > $$unit && \

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Stages `make install` into scratch directories, once with the default paths
 # and once moved (PREFIX, SYSCONFDIR, UNITDIR), and checks that the binary, the
-# configuration and the systemd unit land where the unit expects them, and
+# configuration and the systemd unit land where the unit expects them, that the
+# manual pages and shell completions are installed and name every subcommand, and
 # that a second install keeps an edited configuration.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,6 +41,21 @@ check() {
   doc=$(sed -n 's|^Documentation=file://||p' "$unit")
   [ -f "$dest$doc" ] || fail "$1: the unit's Documentation $doc does not exist"
   [ -f "$dest$prefix/share/fibregrasp/demo.toml" ] || fail "$1: no demo.toml"
+  # The manual pages and completions, made from the binary's own command line:
+  # each names every subcommand.
+  local subcommands page script
+  subcommands=$("$dest$exe" --help | sed -n '/^Commands:/,/^$/p' | awk 'NR>1 && $1 != "help" {print $1}')
+  [ -n "$subcommands" ] || fail "$1: $exe --help lists no subcommands"
+  for page in fibregrasp $(sed 's/^/fibregrasp-/' <<<"$subcommands"); do
+    [ -s "$dest$prefix/share/man/man1/$page.1" ] || fail "$1: no manual page $page.1"
+  done
+  for script in bash-completion/completions/fibregrasp zsh/site-functions/_fibregrasp \
+    fish/vendor_completions.d/fibregrasp.fish; do
+    [ -s "$dest$prefix/share/$script" ] || fail "$1: no completions at share/$script"
+    for sub in $subcommands; do
+      grep -q -- "$sub" "$dest$prefix/share/$script" || fail "$1: share/$script lacks $sub"
+    done
+  done
   # The installed configuration chooses no source: the service must refuse to
   # start (exit 2, naming the key) rather than serve anything by default.
   local refused=0 said

@@ -12,6 +12,7 @@ mod bench_remote;
 mod bench_server;
 mod calibrate;
 mod cameras;
+mod docs;
 mod eval;
 mod logging;
 mod query;
@@ -44,6 +45,10 @@ enum Command {
     Cameras(cameras::Args),
     /// Fit `[calibration] px_to_stage_um` while the stage is jogged to known positions.
     Calibrate(calibrate::Args),
+    /// Print the shell completion script (bash, zsh, fish, ...).
+    Completions(docs::CompletionsArgs),
+    /// Print the manual page (or write every page with --dir).
+    Man(docs::ManArgs),
 }
 
 /// How a subcommand failed.
@@ -116,6 +121,8 @@ pub fn run() -> i32 {
         Command::Query(a) => query::run(a),
         Command::Cameras(a) => cameras::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Completions(a) => docs::completions(a),
+        Command::Man(a) => docs::man(a),
     };
     match result {
         Ok(()) => 0,

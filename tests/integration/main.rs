@@ -6,6 +6,7 @@ use std::process::{Command, Output};
 mod abuse;
 mod analyze_cli;
 mod calibrate_cli;
+mod cli_docs;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
