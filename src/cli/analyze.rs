@@ -144,6 +144,7 @@ pub fn run(args: Args) -> CliResult {
             drop(tx);
         });
 
+        let progress = super::progress::Progress::new(images.len() as u64, "images");
         let stdout = std::io::stdout();
         let mut out = stdout.lock();
         let mut waiting = BTreeMap::new();
@@ -155,7 +156,8 @@ pub fn run(args: Args) -> CliResult {
             while let Some(outcome) = waiting.remove(&due) {
                 let path = &images[due];
                 due += 1;
-                let written = match outcome {
+                progress.inc();
+                let written = progress.suspend(|| match outcome {
                     Outcome::Unreadable(line) => {
                         failed = true;
                         let _ = out.flush();
@@ -177,7 +179,7 @@ pub fn run(args: Args) -> CliResult {
                         }
                         written
                     }
-                };
+                });
                 if let Err(e) = written.and_then(|()| out.flush()) {
                     // Stop the workers: nobody reads what is left.
                     next.store(usize::MAX / 2, Ordering::Relaxed);

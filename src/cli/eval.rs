@@ -40,6 +40,15 @@ pub struct Args {
     pub check: bool,
 }
 
+/// Counts a scene as done when dropped, whichever way its evaluation ends.
+struct Counted<'a>(&'a super::progress::Progress);
+
+impl Drop for Counted<'_> {
+    fn drop(&mut self) {
+        self.0.inc();
+    }
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
     let config = match &args.config {
@@ -51,9 +60,11 @@ pub fn run(args: Args) -> CliResult {
     if let Some(dir) = &args.overlays {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
+    let progress = super::progress::Progress::new(files.len() as u64, "scenes");
     let outcomes: Vec<anyhow::Result<Tally>> = files
         .par_iter()
         .map(|s| {
+            let _counted = Counted(&progress);
             let truth = read_truth(&s.truth)?;
             let image = read_gray(&s.image, &limits)?;
             let params = match &config {
@@ -73,6 +84,7 @@ pub fn run(args: Args) -> CliResult {
             Ok(tally)
         })
         .collect();
+    drop(progress);
     let mut total = Tally::default();
     for o in outcomes {
         total.merge(o?);

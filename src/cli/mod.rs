@@ -15,6 +15,7 @@ mod cameras;
 mod docs;
 mod eval;
 mod logging;
+mod progress;
 mod query;
 mod serve;
 mod synth;

@@ -117,6 +117,7 @@ pub fn run(args: Args) -> CliResult {
         .map_err(|e| Failure::usage(format!("synth: {e}")))?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let progress = super::progress::Progress::new(u64::from(args.count), "scenes");
     for i in 0..args.count {
         let seed = args.seed.wrapping_add(i as u64);
         let scene = render(&spec, seed);
@@ -137,12 +138,15 @@ pub fn run(args: Args) -> CliResult {
             .iter()
             .filter(|f| f.oracle.grasp.is_some())
             .count();
-        println!(
-            "{}  seed {seed}  {} fibres, {} graspable (oracle)",
-            png.display(),
-            scene.truth.fibres.len(),
-            graspable
-        );
+        progress.suspend(|| {
+            println!(
+                "{}  seed {seed}  {} fibres, {} graspable (oracle)",
+                png.display(),
+                scene.truth.fibres.len(),
+                graspable
+            )
+        });
+        progress.inc();
     }
     Ok(())
 }

@@ -1,5 +1,7 @@
-//! The command line's own documents: shell completions and manual pages
-//! made from its definition name every subcommand.
+//! The command line's own documents and manners: shell completions and
+//! manual pages made from its definition name every subcommand, and long
+//! work shows no progress bar (nor any escape code) when standard error is
+//! a pipe.
 
 use crate::{run, stderr, stdout};
 
@@ -58,5 +60,50 @@ fn completions_and_manual_pages_name_every_subcommand() {
         let path = dir.path().join(format!("{page}.1"));
         let text = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(text.contains(".TH"), "{} missing or empty", path.display());
+    }
+}
+
+#[test]
+fn long_work_with_standard_error_a_pipe_shows_no_bar_and_no_escape_codes() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = dir.path().join("scenes");
+    let out = run([
+        "synth",
+        "--count",
+        "3",
+        "--size",
+        "400x300",
+        "--no-ring",
+        "--out",
+        scenes.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(stdout(&out).lines().count(), 3, "{}", stdout(&out));
+    let images: Vec<String> = (0..3)
+        .map(|i| {
+            scenes
+                .join(format!("scene_{i:04}.png"))
+                .display()
+                .to_string()
+        })
+        .collect();
+    let analyze = run(["analyze"]
+        .into_iter()
+        .chain(images.iter().map(String::as_str)));
+    assert!(analyze.status.success(), "{}", stderr(&analyze));
+    let eval = run(["eval", "--scenes", scenes.to_str().unwrap()]);
+    // Three scenes may miss the evaluation's targets (exit 1); they were read.
+    assert!(
+        matches!(eval.status.code(), Some(0 | 1)),
+        "{}",
+        stderr(&eval)
+    );
+    for (what, out) in [("synth", &out), ("analyze", &analyze), ("eval", &eval)] {
+        let err = stderr(out);
+        assert!(
+            !err.contains('\u{1b}') && !err.contains('\r'),
+            "{what} wrote terminal codes to a pipe: {err:?}"
+        );
+        assert!(!err.contains("/3"), "{what} drew a bar on a pipe: {err:?}");
     }
 }
