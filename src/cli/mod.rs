@@ -155,6 +155,20 @@ fn one_line(e: &anyhow::Error) -> String {
 #[cfg(test)]
 mod tests {
     #[test]
+    fn the_readmes_command_table_lists_every_subcommand() {
+        use clap::CommandFactory as _;
+        let readme = include_str!("../../README.md");
+        for sub in super::Cli::command().get_subcommands() {
+            let row = format!("| `fibregrasp {}", sub.get_name());
+            assert!(
+                readme.contains(&row),
+                "README's command table lacks `fibregrasp {}`",
+                sub.get_name()
+            );
+        }
+    }
+
+    #[test]
     fn a_cause_already_in_the_message_is_not_repeated() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file or directory");
         let quoting = fibregrasp::eval::EvalError::Io {
