@@ -53,6 +53,9 @@ use crate::validate::ParamError;
 /// frame in hand: generous, for a loaded machine.
 const STOP_WAIT: Duration = Duration::from_secs(10);
 
+/// Connections at once to `[metrics] listen`: a scraper holds one.
+const METRICS_CONNECTIONS: usize = 4;
+
 /// How long the web page gets to close its streams once the server stopped.
 const WEB_CLOSE_WAIT: Duration = Duration::from_millis(500);
 
@@ -151,6 +154,30 @@ fn open_other_source(cfg: &Config, kind: SourceKind) -> Result<Box<dyn FrameSour
         #[cfg(not(feature = "gige"))]
         SourceKind::Gige => return Err(ServiceError::NoGige),
     })
+}
+
+/// Where a configuration has the service listen: known before anything is
+/// opened, so `serve` binds them first and a port in use fails at once,
+/// without touching the camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ListenAddrs {
+    /// The TCP server's address (`server.listen`).
+    pub tcp: SocketAddr,
+    /// The page's address (`web.listen`), when the page is enabled.
+    pub web: Option<SocketAddr>,
+    /// `/metrics` alone (`metrics.listen`), when set.
+    pub metrics: Option<SocketAddr>,
+}
+
+impl ListenAddrs {
+    /// The addresses of a validated configuration.
+    pub fn of(cfg: &Config) -> ListenAddrs {
+        ListenAddrs {
+            tcp: cfg.server.listen_addr(),
+            web: cfg.web.enabled.then(|| cfg.web.listen_addr()),
+            metrics: cfg.metrics.listen_addr(),
+        }
+    }
 }
 
 /// What to build a [`Service`] from: the configuration, and what a test or
@@ -278,9 +305,16 @@ impl ServiceBuilder {
                 token: cfg.server.token.clone(),
                 allowed_hosts: cfg.web.allowed_hosts.clone(),
             }),
+            // A scraper or two: a few connections out of the reserve.
+            metrics: cfg.metrics.listen.is_some().then(|| WebSettings {
+                max_viewers: 1,
+                max_connections: METRICS_CONNECTIONS,
+                header_timeout: Duration::from_millis(cfg.web.header_timeout_ms),
+                idle_timeout: Duration::from_secs(cfg.web.idle_timeout_s),
+                token: cfg.server.token.clone(),
+                allowed_hosts: cfg.web.allowed_hosts.clone(),
+            }),
             budget,
-            listen: cfg.server.listen_addr(),
-            web_listen: cfg.web.listen_addr(),
         })
     }
 }
@@ -337,12 +371,10 @@ pub struct Service {
     server: ServerSettings,
     /// The page's settings, when `[web]` is enabled.
     web: Option<WebSettings>,
+    /// The settings of `/metrics` alone, when `[metrics] listen` is set.
+    metrics: Option<WebSettings>,
     /// The descriptor limit the connection limits were sized to, if they were.
     budget: Option<Budget>,
-    /// Where the TCP server is configured to listen.
-    listen: SocketAddr,
-    /// Where the page is configured to listen (used when it is enabled).
-    web_listen: SocketAddr,
 }
 
 impl Service {
@@ -373,16 +405,6 @@ impl Service {
         self.budget
     }
 
-    /// The TCP server's configured address.
-    pub fn listen_addr(&self) -> SocketAddr {
-        self.listen
-    }
-
-    /// The page's configured address, when the page is enabled.
-    pub fn web_listen_addr(&self) -> Option<SocketAddr> {
-        self.web.as_ref().map(|_| self.web_listen)
-    }
-
     /// Starts the pipeline's threads: frames flow into the hub from now on.
     pub fn start(self) -> Result<Running, ServiceError> {
         let Service {
@@ -393,6 +415,7 @@ impl Service {
             pictures,
             server,
             web,
+            metrics,
             ..
         } = self;
         let pipeline = Pipeline::start(source, hub.clone(), pipeline)
@@ -403,6 +426,7 @@ impl Service {
             pictures,
             server,
             web,
+            metrics,
             pipeline,
         })
     }
@@ -454,7 +478,7 @@ impl Service {
                         }
                     };
                     let end = running
-                        .serve(tcp, page, async move {
+                        .serve(tcp, page, None, async move {
                             let _ = stopping.wait_for(|s| *s).await;
                         })
                         .await;
@@ -524,6 +548,8 @@ pub struct Running {
     server: ServerSettings,
     /// The page's settings, when it is enabled.
     web: Option<WebSettings>,
+    /// The settings of `/metrics` alone, when it has a listener.
+    metrics: Option<WebSettings>,
     /// The acquisition and analysis threads.
     pipeline: Pipeline,
 }
@@ -539,8 +565,9 @@ impl Running {
         self.responses.clients()
     }
 
-    /// Serves `tcp` (and the page on `web`, when the page is enabled) until
-    /// `shutdown` completes, or until the server or the page ends on its
+    /// Serves `tcp` (and the page on `web`, when the page is enabled, and
+    /// `/metrics` alone on `metrics`, when that is set) until `shutdown`
+    /// completes, or until the server or the page ends on its
     /// own; then the page is told to close, every client is told goodbye,
     /// and this returns, once both are done (or their time is up), how it
     /// ended. The pipeline keeps running: stop it with
@@ -549,9 +576,23 @@ impl Running {
         &self,
         tcp: TcpListener,
         web: Option<TcpListener>,
+        metrics: Option<TcpListener>,
         shutdown: impl Future,
     ) -> ServeEnd {
         let (web_stop, mut web_stopping) = watch::channel(false);
+        let scrapes = metrics
+            .zip(self.metrics.clone())
+            .map(|(listener, settings)| {
+                let mut stopping = web_stop.subscribe();
+                tokio::spawn(live::serve_metrics(
+                    listener,
+                    self.responses.clone(),
+                    settings,
+                    async move {
+                        let _ = stopping.wait_for(|s| *s).await;
+                    },
+                ))
+            });
         let (page_end_tx, page_end_rx) = tokio::sync::oneshot::channel::<String>();
         let page = web.zip(self.web.clone()).map(|(listener, settings)| {
             let page = live::serve(
@@ -599,6 +640,14 @@ impl Running {
         )
         .await;
         let _ = web_stop.send(true);
+        if let Some(scrapes) = scrapes {
+            match tokio::time::timeout(WEB_CLOSE_WAIT, scrapes).await {
+                Ok(Ok(Ok(()))) => {}
+                Ok(Ok(Err(e))) => tracing::error!(error = %e, "the metrics listener failed"),
+                Ok(Err(e)) => tracing::error!(error = %e, "the metrics listener's task failed"),
+                Err(_) => tracing::warn!("the metrics listener did not close in time"),
+            }
+        }
         if let Some(page) = page {
             match tokio::time::timeout(WEB_CLOSE_WAIT, page).await {
                 Ok(Ok(Ok(()))) => {}

@@ -50,6 +50,15 @@ pub struct Args {
     pub check: bool,
 }
 
+/// Counts a scene as done when dropped, whichever way its evaluation ends.
+struct Counted<'a>(&'a super::progress::Progress);
+
+impl Drop for Counted<'_> {
+    fn drop(&mut self) {
+        self.0.inc();
+    }
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
     let config = match &args.config {
@@ -106,9 +115,11 @@ fn eval_scenes(
 ) -> Result<Vec<anyhow::Result<Tally>>, Failure> {
     let limits = config.map(|c| c.image.clone()).unwrap_or_default();
     let files = scene_files(dir)?;
+    let progress = super::progress::Progress::new(files.len() as u64, "scenes");
     Ok(files
         .par_iter()
         .map(|s| {
+            let _counted = Counted(&progress);
             let truth = read_truth(&s.truth)?;
             let image = read_gray(&s.image, &limits)?;
             let params = match config {
@@ -141,9 +152,11 @@ fn eval_annotations(
             annotation::ANNOTATION_SUFFIX
         )));
     }
+    let progress = super::progress::Progress::new(files.len() as u64, "images");
     Ok(files
         .par_iter()
         .map(|path| {
+            let _counted = Counted(&progress);
             let a = annotation::read(path, None)?;
             let image_path = path.with_file_name(&a.image);
             let image = read_gray(&image_path, &limits)

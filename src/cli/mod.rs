@@ -12,8 +12,10 @@ mod bench_remote;
 mod bench_server;
 mod calibrate;
 mod cameras;
+mod docs;
 mod eval;
 mod logging;
+mod progress;
 mod query;
 mod serve;
 mod synth;
@@ -44,6 +46,10 @@ enum Command {
     Cameras(cameras::Args),
     /// Fit `[calibration] px_to_stage_um` while the stage is jogged to known positions.
     Calibrate(calibrate::Args),
+    /// Print the shell completion script (bash, zsh, fish, ...).
+    Completions(docs::CompletionsArgs),
+    /// Print the manual page (or write every page with --dir).
+    Man(docs::ManArgs),
 }
 
 /// How a subcommand failed.
@@ -116,6 +122,8 @@ pub fn run() -> i32 {
         Command::Query(a) => query::run(a),
         Command::Cameras(a) => cameras::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Completions(a) => docs::completions(a),
+        Command::Man(a) => docs::man(a),
     };
     match result {
         Ok(()) => 0,
@@ -146,6 +154,20 @@ fn one_line(e: &anyhow::Error) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_readmes_command_table_lists_every_subcommand() {
+        use clap::CommandFactory as _;
+        let readme = include_str!("../../README.md");
+        for sub in super::Cli::command().get_subcommands() {
+            let row = format!("| `fibregrasp {}", sub.get_name());
+            assert!(
+                readme.contains(&row),
+                "README's command table lacks `fibregrasp {}`",
+                sub.get_name()
+            );
+        }
+    }
+
     #[test]
     fn a_cause_already_in_the_message_is_not_repeated() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file or directory");

@@ -7,12 +7,14 @@ mod abuse;
 mod analyze_cli;
 mod annotations;
 mod calibrate_cli;
+mod cli_docs;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
 mod live;
 mod live_view;
 mod logging;
+mod metrics;
 mod process_hardening;
 mod properties;
 mod protocol_hardening;
