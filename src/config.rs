@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::attempt::AttemptParams;
 use crate::imageio::ImageLimits;
 use crate::params::AnalysisParams;
 use crate::source::gige_config::GigeConfig;
@@ -71,6 +72,8 @@ pub struct Config {
     pub web: WebConfig,
     /// `[tracking]`: how fibres keep their ids across frames.
     pub tracking: TrackingParams,
+    /// `[attempts]`: how grasp attempts are judged and logged.
+    pub attempts: AttemptParams,
 }
 
 impl Config {
@@ -125,6 +128,7 @@ impl Config {
             ("log", self.log.validate()),
             ("web", self.web.validate()),
             ("tracking", self.tracking.validate()),
+            ("attempts", self.attempts.validate()),
         ];
         for (section, checked) in sections {
             checked.map_err(|e| {

@@ -28,7 +28,8 @@
 //!   `snapshot` and the page), [`calibration`] (pixels → stage), [`notify`]
 //!   (systemd), [`fd_budget`] (the descriptor limit shared by the
 //!   connections), [`service`] (the wiring).
-//! - Across frames: [`track`] (fibres keep their ids through stage moves).
+//! - Across frames: [`track`] (fibres keep their ids through stage moves),
+//!   [`attempt`] (did a grasp lift the fibre?).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth) and [`eval`]
 //!   (the paper's figures against it).
@@ -44,6 +45,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod attempt;
 pub mod calibration;
 pub mod config;
 pub mod contract;

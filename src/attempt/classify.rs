@@ -1,0 +1,316 @@
+//! Judging an attempt: the frame after the settle frames against the pose
+//! before, the scene's own motion since taken out.
+//!
+//! The target is looked for first by its track; when the tracker lost it
+//! (pushed or turned further than a fibre drifts), among the tracks started
+//! since the begin, the nearest of its size within `search_um`. Tracks that
+//! existed at the begin are other fibres and never taken for it: a
+//! neighbour pushed onto the target's place does not make a miss of a lift.
+
+use super::{Attempt, AttemptParams, Disturbed, Found, NearbyTrack, Outcome, Pose};
+use crate::contract::{AnalysisResult, FibreObject, Status};
+use crate::track::{Rigid, Shape};
+
+/// What the frame compared says about an attempt.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Classified {
+    /// `lifted`, `not_lifted` or `moved`.
+    pub outcome: Outcome,
+    /// The target as found (not for `lifted`).
+    pub found: Option<Found>,
+    /// Neighbours moved beyond the tolerance or not found again.
+    pub disturbed: Vec<Disturbed>,
+}
+
+/// The tracked objects other than `track_id` whose skeleton comes within
+/// `reach_px` of `target`'s.
+pub fn nearby_tracks(
+    target: &Shape,
+    track_id: u64,
+    tracked: &[FibreObject],
+    reach_px: f64,
+) -> Vec<NearbyTrack> {
+    tracked
+        .iter()
+        .filter_map(|o| {
+            let id = o.track_id?;
+            if id == track_id {
+                return None;
+            }
+            let shape = Shape::of(o);
+            let gap = target
+                .samples
+                .iter()
+                .map(|&p| shape.distance_to(p))
+                .fold(f64::INFINITY, f64::min);
+            (gap <= reach_px).then_some(NearbyTrack {
+                track_id: id,
+                shape,
+            })
+        })
+        .collect()
+}
+
+/// How far `now` lies from `before` (already moved into `now`'s frame):
+/// centre displacement (px) and turn (degrees, 0..=90; 0 when either is
+/// not elongated, whose axis means nothing).
+fn change(before: &Shape, now: &Shape) -> (f64, f64) {
+    let d = (now.centroid[0] - before.centroid[0]).hypot(now.centroid[1] - before.centroid[1]);
+    let turn = if before.is_elongated() && now.is_elongated() {
+        let a = (now.axis_rad - before.axis_rad).rem_euclid(std::f64::consts::PI);
+        a.min(std::f64::consts::PI - a).to_degrees()
+    } else {
+        0.0
+    };
+    (d, turn)
+}
+
+/// Judges `attempt` on `result` (frame `seq`, tracked), with `motion` the
+/// scene's motion from the begin frame to this one.
+pub fn classify(
+    attempt: &Attempt,
+    motion: &Rigid,
+    result: &AnalysisResult,
+    seq: u64,
+    params: &AttemptParams,
+) -> Classified {
+    let um = result.um_per_px;
+    let tol_px = params.tolerance_um / um;
+    let before = attempt.shape.moved(motion);
+    let shapes: Vec<Shape> = result.objects.iter().map(Shape::of).collect();
+
+    let by_track = result
+        .objects
+        .iter()
+        .position(|o| o.track_id == Some(attempt.track_id));
+    let target = by_track.or_else(|| {
+        let search = params.search_um / um;
+        result
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.track_id.is_none_or(|id| id >= attempt.first_new_track))
+            .filter(|(i, _)| before.similar_size(&shapes[*i]))
+            .map(|(i, _)| (i, change(&before, &shapes[i]).0))
+            .filter(|&(_, d)| d <= search)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    });
+    let (outcome, found) = match target {
+        None => (Outcome::Lifted, None),
+        Some(i) => {
+            let o = &result.objects[i];
+            let (d, turn) = change(&before, &shapes[i]);
+            let still = d <= tol_px && turn <= params.tolerance_deg;
+            (
+                if still {
+                    Outcome::NotLifted
+                } else {
+                    Outcome::Moved
+                },
+                Some(Found {
+                    track_id: o.track_id,
+                    pose: Pose::of(o, seq),
+                    displacement_um: d * um,
+                    turn_deg: turn,
+                    graspable: o.status == Status::Graspable,
+                }),
+            )
+        }
+    };
+
+    let disturbed = attempt
+        .neighbours
+        .iter()
+        .filter_map(|n| {
+            let was = n.shape.moved(motion);
+            match result
+                .objects
+                .iter()
+                .position(|o| o.track_id == Some(n.track_id))
+            {
+                None => Some(Disturbed {
+                    track_id: n.track_id,
+                    displacement_um: None,
+                    turn_deg: None,
+                    found: false,
+                }),
+                Some(i) => {
+                    let (d, turn) = change(&was, &shapes[i]);
+                    (d > tol_px || turn > params.tolerance_deg).then_some(Disturbed {
+                        track_id: n.track_id,
+                        displacement_um: Some(d * um),
+                        turn_deg: Some(turn),
+                        found: true,
+                    })
+                }
+            }
+        })
+        .collect();
+    Classified {
+        outcome,
+        found,
+        disturbed,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::{Ring, Timing, SCHEMA};
+
+    /// A straight fibre of `len` px through `centre` at `deg` (px, degrees).
+    fn fibre(track: u64, centre: [f64; 2], len: f64, deg: f64, status: Status) -> FibreObject {
+        let (s, c) = deg.to_radians().sin_cos();
+        let n = len.round() as i64;
+        let mut px: Vec<[u32; 2]> = Vec::new();
+        for k in -n / 2..=n / 2 {
+            let p = [
+                (centre[0] + k as f64 * c).round() as u32,
+                (centre[1] + k as f64 * s).round() as u32,
+            ];
+            if px.last() != Some(&p) {
+                px.push(p);
+            }
+        }
+        let b = px.iter().fold([u32::MAX, u32::MAX, 0, 0], |b, p| {
+            [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])]
+        });
+        let mut o = FibreObject::new(0, status, b, 3 * px.len() as u32, px);
+        o.track_id = Some(track);
+        o.length_um = Some(len * 11.0);
+        o
+    }
+
+    fn frame(objects: Vec<FibreObject>) -> AnalysisResult {
+        AnalysisResult {
+            schema: SCHEMA.into(),
+            width: 2452,
+            height: 2056,
+            um_per_px: 11.0,
+            params: serde_json::Value::Null,
+            ring: Some(Ring {
+                center_px: [1226.0, 1028.0],
+                inner_radius_px: 727.0,
+            }),
+            objects,
+            timing_ms: Timing::default(),
+        }
+    }
+
+    /// The scene before: target 1 at (1200, 1000), 3 mm long, at 30°;
+    /// neighbour 2 close by, 3 far off. Tracks from 4 on are new.
+    fn before() -> (Attempt, Vec<FibreObject>) {
+        let objs = vec![
+            fibre(1, [1200.0, 1000.0], 270.0, 30.0, Status::Graspable),
+            fibre(2, [1200.0, 1080.0], 200.0, 0.0, Status::TooClose),
+            fibre(3, [900.0, 700.0], 150.0, 80.0, Status::Graspable),
+        ];
+        let a = Attempt::begin(7, &objs[0], 40, &objs, 4, &AttemptParams::default(), 11.0);
+        (a, objs)
+    }
+
+    fn judge(a: &Attempt, objs: Vec<FibreObject>, motion: Rigid) -> Classified {
+        classify(a, &motion, &frame(objs), 60, &AttemptParams::default())
+    }
+
+    #[test]
+    fn the_begin_keeps_the_pose_and_the_near_tracks_only() {
+        let (a, _) = before();
+        assert_eq!(a.held_ids(), vec![1, 2]);
+        assert_eq!(a.pose.seq, 40);
+        assert!((a.pose.axis_deg - 30.0).abs() < 1.0, "{}", a.pose.axis_deg);
+        assert_eq!(a.warning, None);
+        let objs = [fibre(5, [1000.0, 1000.0], 200.0, 0.0, Status::TooShort)];
+        let b = Attempt::begin(1, &objs[0], 3, &objs, 6, &AttemptParams::default(), 11.0);
+        assert!(b.warning.unwrap().contains("too_short"));
+    }
+
+    #[test]
+    fn gone_is_lifted_and_unchanged_is_not_lifted() {
+        let (a, objs) = before();
+        let c = judge(&a, objs[1..].to_vec(), Rigid::IDENTITY);
+        assert_eq!((c.outcome, c.found, c.disturbed), (Outcome::Lifted, None, vec![]));
+        // Seen again 2 px (22 µm) off, 1° turned: within the tolerance.
+        let mut again = objs.clone();
+        again[0] = fibre(1, [1202.0, 1000.0], 270.0, 31.0, Status::Graspable);
+        let c = judge(&a, again, Rigid::IDENTITY);
+        assert_eq!(c.outcome, Outcome::NotLifted);
+        let f = c.found.unwrap();
+        assert!(f.displacement_um < 30.0 && f.graspable, "{f:?}");
+    }
+
+    #[test]
+    fn a_push_or_a_turn_beyond_the_tolerance_is_moved_even_under_a_new_track() {
+        let (a, objs) = before();
+        // Pushed 200 µm (18.2 px) along y; the tracker kept its id.
+        let mut pushed = objs.clone();
+        pushed[0] = fibre(1, [1200.0, 1018.2], 270.0, 30.0, Status::NoGraspPoints);
+        let c = judge(&a, pushed, Rigid::IDENTITY);
+        assert_eq!(c.outcome, Outcome::Moved);
+        let f = c.found.unwrap();
+        assert!((f.displacement_um - 200.0).abs() < 15.0, "{f:?}");
+        assert!(!f.graspable);
+        // Turned 20° about its centre, and the tracker gave it a new id (9).
+        let mut turned = objs.clone();
+        turned[0] = fibre(9, [1200.0, 1000.0], 270.0, 50.0, Status::Graspable);
+        let c = judge(&a, turned, Rigid::IDENTITY);
+        assert_eq!(c.outcome, Outcome::Moved);
+        let f = c.found.unwrap();
+        assert_eq!(f.track_id, Some(9));
+        assert!((f.turn_deg - 20.0).abs() < 1.5, "{f:?}");
+    }
+
+    #[test]
+    fn an_old_track_in_the_targets_place_is_not_the_target() {
+        let (a, objs) = before();
+        // Target gone; track 3 (older than the attempt) now lies there.
+        let c = judge(
+            &a,
+            vec![
+                objs[1].clone(),
+                fibre(3, [1200.0, 1000.0], 270.0, 30.0, Status::Graspable),
+            ],
+            Rigid::IDENTITY,
+        );
+        assert_eq!(c.outcome, Outcome::Lifted);
+    }
+
+    #[test]
+    fn the_scenes_motion_is_not_a_move_and_a_pushed_neighbour_is_disturbed() {
+        let (a, objs) = before();
+        // The table turned 10° about the ring's centre: everything moved with it.
+        let m = Rigid::about(10f64.to_radians(), [1226.0, 1028.0], [0.0, 0.0]);
+        let moved: Vec<FibreObject> = objs
+            .iter()
+            .map(|o| {
+                let s = Shape::of(o).moved(&m);
+                let deg = Pose::of(o, 0).axis_deg + 10.0;
+                let len = o.length_um.unwrap() / 11.0;
+                fibre(o.track_id.unwrap(), s.centroid, len, deg, o.status)
+            })
+            .collect();
+        let c = judge(&a, moved.clone(), m);
+        assert_eq!(c.outcome, Outcome::NotLifted, "{c:?}");
+        assert!(c.disturbed.is_empty(), "{:?}", c.disturbed);
+        // The same, target lifted and neighbour 2 pushed 300 µm.
+        let mut pushed = moved[1..].to_vec();
+        let s = Shape::of(&pushed[0]);
+        pushed[0] = fibre(
+            2,
+            [s.centroid[0] + 27.3, s.centroid[1]],
+            200.0,
+            10.0,
+            Status::TooClose,
+        );
+        let c = judge(&a, pushed.clone(), m);
+        assert_eq!(c.outcome, Outcome::Lifted);
+        assert_eq!(c.disturbed.len(), 1);
+        let d = &c.disturbed[0];
+        assert_eq!((d.track_id, d.found), (2, true));
+        assert!((d.displacement_um.unwrap() - 300.0).abs() < 15.0, "{d:?}");
+        // Neighbour gone as well: disturbed, not found.
+        let c = judge(&a, pushed[1..].to_vec(), m);
+        assert_eq!(c.disturbed[0].found, false);
+    }
+}
