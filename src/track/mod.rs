@@ -17,7 +17,10 @@
 //!    first come first served;
 //! 4. starts a track for every unmatched object, and keeps an unmatched track
 //!    as lost for up to `max_lost_frames` frames (a gripper can hide a fibre
-//!    for a moment) before retiring it. Ids are never reused.
+//!    for a moment) before retiring it. Ids are never reused. Tracks the
+//!    caller holds ([`Tracker::hold`], during a grasp attempt: the target
+//!    and its neighbours, however long the grippers hide them) are kept as
+//!    lost and never retired while held.
 //!
 //! Like the analysis, this is a pure library: objects in, ids out; no clocks,
 //! threads or sockets.
@@ -150,6 +153,9 @@ pub struct Tracker {
     /// Frames tracked so far.
     frame: u64,
     last: Option<FrameTracking>,
+    /// Tracks never retired however long they go unseen (sorted): those of
+    /// an open grasp attempt.
+    held: Vec<u64>,
 }
 
 impl Tracker {
@@ -162,6 +168,7 @@ impl Tracker {
             next_id: 1,
             frame: 0,
             last: None,
+            held: Vec::new(),
         })
     }
 
@@ -297,12 +304,13 @@ impl Tracker {
         let mut lost = 0;
         let mut retired = 0;
         let max_lost = self.params.max_lost_frames as u64;
+        let held = &self.held;
         self.tracks.retain_mut(|t| {
             if t.last_seen == frame {
                 return true;
             }
             t.missed += 1;
-            if t.missed > max_lost {
+            if t.missed > max_lost && held.binary_search(&t.id).is_err() {
                 retired += 1;
                 false
             } else {
@@ -345,6 +353,35 @@ impl Tracker {
     /// in increasing order.
     pub fn live_ids(&self) -> Vec<u64> {
         self.tracks.iter().map(|t| t.id).collect()
+    }
+
+    /// Holds the tracks `ids` (replacing those held before): while held, a
+    /// track unseen for longer than `max_lost_frames` is kept as lost, not
+    /// retired, so the fibre gets its id back when it is seen again. Ids not
+    /// live now are ignored (a retired id stays retired).
+    pub fn hold(&mut self, ids: &[u64]) {
+        self.held = ids.to_vec();
+        self.held.sort_unstable();
+        self.held.dedup();
+    }
+
+    /// The tracks held now.
+    pub fn held(&self) -> &[u64] {
+        &self.held
+    }
+
+    /// The id the next new track gets: every id below it was issued.
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
+    /// The objects of the tracks seen in the latest frame (with their
+    /// `track_id`), in increasing id order.
+    pub fn seen_objects(&self) -> impl Iterator<Item = &FibreObject> {
+        self.tracks
+            .iter()
+            .filter(|t| t.missed == 0)
+            .map(|t| &t.object)
     }
 
     /// How the latest frame was tracked, if any was.

@@ -473,3 +473,57 @@ fn track_states_serialise_for_the_bench() {
         (Some("lost"), Some(2))
     );
 }
+
+#[test]
+fn held_tracks_hidden_longer_than_max_lost_frames_keep_their_ids() {
+    let mut scene = Scene::new(71, 20);
+    let mut run = Run::new(TrackingParams::default());
+    let (_, objects) = run.step(&scene, None);
+    let (target, neighbour, other) = (objects[4].clone(), objects[9].clone(), objects[14].clone());
+    let held = [target.1.track_id.unwrap(), neighbour.1.track_id.unwrap()];
+    run.tracker.hold(&held);
+    assert_eq!(run.tracker.held(), &{
+        let mut h = held;
+        h.sort_unstable();
+        h
+    });
+    // The grippers hide all three for 30 frames, three times max_lost_frames.
+    for truth in [target.0, neighbour.0, other.0] {
+        scene.set_hidden(truth, true);
+    }
+    for _ in 0..30 {
+        scene.drift(0.5);
+        run.step(&scene, None);
+    }
+    for id in held {
+        assert!(
+            matches!(run.tracker.track(id), TrackState::Lost { frames: 30, .. }),
+            "{id}: {:?}",
+            run.tracker.track(id)
+        );
+    }
+    let unheld = other.1.track_id.unwrap();
+    assert_eq!(run.tracker.track(unheld), TrackState::Retired);
+    for truth in [target.0, neighbour.0, other.0] {
+        scene.set_hidden(truth, false);
+    }
+    let next = run.tracker.next_id();
+    let (_, objects) = run.step(&scene, None);
+    let id_of = |truth: usize| {
+        objects
+            .iter()
+            .find(|(t, _)| *t == truth)
+            .and_then(|(_, o)| o.track_id)
+    };
+    assert_eq!(id_of(target.0), Some(held[0]));
+    assert_eq!(id_of(neighbour.0), Some(held[1]));
+    // The unheld one comes back as a new fibre: its old id is never reused.
+    assert_eq!(id_of(other.0), Some(next));
+    // Released, a held track goes as any other.
+    run.tracker.hold(&[]);
+    scene.remove(target.0);
+    for _ in 0..=TrackingParams::default().max_lost_frames {
+        run.step(&scene, None);
+    }
+    assert_eq!(run.tracker.track(held[0]), TrackState::Retired);
+}
