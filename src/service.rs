@@ -35,6 +35,7 @@ use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
+use crate::attempt::AttemptLog;
 use crate::calibration::Calibration;
 use crate::config::{Config, ConfigError, SimMode, SourceKind};
 use crate::fd_budget::Budget;
@@ -43,6 +44,7 @@ use crate::live::{self, WebSettings};
 use crate::pictures::{PictureSettings, Pictures};
 use crate::pipeline::{AnalyzeFn, Pipeline, PipelineSettings, ResultStage, TrackingStage};
 use crate::server::{self, ClientCounts, Responses, ServerSettings};
+use crate::sim_grasp::SimGrasp;
 use crate::sim_stage::SimStage;
 use crate::source::replay::ReplaySource;
 use crate::source::sim::SimSource;
@@ -112,11 +114,12 @@ pub fn kind_name(kind: SourceKind) -> String {
 fn open_source(
     cfg: &Config,
     kind: SourceKind,
-) -> Result<(Box<dyn FrameSource>, Option<SimStage>), ServiceError> {
+) -> Result<(Box<dyn FrameSource>, Option<(SimStage, SimGrasp)>), ServiceError> {
     if kind == SourceKind::Sim && cfg.source.sim.mode == SimMode::Drift {
-        let stage = SimStage::new();
-        let source = SimSource::on_stage(cfg.source.sim.clone(), stage.clone());
-        return Ok((Box::new(source), Some(stage)));
+        let (stage, grasp) = (SimStage::new(), SimGrasp::new());
+        let source =
+            SimSource::on_stage(cfg.source.sim.clone(), stage.clone()).with_grasp(grasp.clone());
+        return Ok((Box::new(source), Some((stage, grasp))));
     }
     Ok((open_other_source(cfg, kind)?, None))
 }
@@ -235,8 +238,9 @@ impl ServiceBuilder {
         }));
         // `sim_jog` reaches the simulated stage through the hub: a cell the
         // camera reads, not the camera.
-        if let Some(stage) = sim_stage {
+        if let Some((stage, grasp)) = sim_stage {
             hub.attach_sim_stage(stage);
+            hub.attach_sim_grasp(grasp);
         }
         let calibration = Calibration::from(&cfg.calibration);
         // Every result gets track ids right after the analysis; the server
@@ -244,8 +248,24 @@ impl ServiceBuilder {
         // the same tracker.
         let mut stages: Vec<Box<dyn ResultStage>> = Vec::new();
         if tracking {
-            let tracker = Tracking::with_calibration(cfg.tracking.clone(), calibration.clone())
-                .map_err(ServiceError::Tracking)?;
+            let log = match &cfg.attempts.log {
+                Some(path) => Some(
+                    AttemptLog::open(path, cfg.attempts.log_max_bytes).map_err(|e| {
+                        ServiceError::Io {
+                            what: format!("attempts.log: cannot open {}", path.display()),
+                            source: e.source,
+                        }
+                    })?,
+                ),
+                None => None,
+            };
+            let tracker = Tracking::with_attempts(
+                cfg.tracking.clone(),
+                calibration.clone(),
+                cfg.attempts.clone(),
+                log,
+            )
+            .map_err(ServiceError::Tracking)?;
             hub.attach_tracking(tracker.clone());
             stages.push(Box::new(TrackingStage(tracker)));
         }

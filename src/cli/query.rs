@@ -21,6 +21,9 @@ pub struct Args {
     /// What to ask.
     #[arg(value_enum)]
     pub command: What,
+    /// `attempt-begin`, `attempt-end`: the target fibre's `track_id`.
+    #[arg(value_name = "TRACK_ID")]
+    pub track_id: Option<u64>,
     /// `latest`, `subscribe`: only the graspable objects.
     #[arg(long)]
     pub graspable_only: bool,
@@ -92,6 +95,14 @@ pub enum What {
     StageMove,
     /// Where a tracked fibre is now (needs `--id`).
     Track,
+    /// The bench is about to grasp fibre TRACK_ID: its pose is recorded.
+    #[value(alias = "attempt_begin")]
+    AttemptBegin,
+    /// The grasp of fibre TRACK_ID is over: waits for its outcome.
+    #[value(alias = "attempt_end")]
+    AttemptEnd,
+    /// The open and recent grasp attempts.
+    Attempts,
 }
 
 /// The failure of an error answer (already printed), with its code when
@@ -113,6 +124,9 @@ pub fn run(args: Args) -> CliResult {
         What::Snapshot => "snapshot",
         What::StageMove => "stage_move",
         What::Track => "track",
+        What::AttemptBegin => "attempt_begin",
+        What::AttemptEnd => "attempt_end",
+        What::Attempts => "attempts",
     };
     request.insert("cmd".into(), name.into());
     if let Some(t) = &args.token {
@@ -138,6 +152,14 @@ pub fn run(args: Args) -> CliResult {
             .id
             .ok_or_else(|| Failure::usage("track needs --id TRACK_ID"))?;
         request.insert("id".into(), id.into());
+    }
+    if let What::AttemptBegin | What::AttemptEnd = args.command {
+        let id = args.track_id.ok_or_else(|| {
+            Failure::usage(format!("{} needs the fibre's TRACK_ID, e.g. `query {} 7`", name, name.replace('_', "-")))
+        })?;
+        request.insert("track_id".into(), id.into());
+    } else if args.track_id.is_some() {
+        return Err(Failure::usage(format!("{name} takes no TRACK_ID")));
     }
     if let What::Snapshot = args.command {
         if args.out.is_none() {

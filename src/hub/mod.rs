@@ -19,6 +19,7 @@ use tokio::sync::{broadcast, watch};
 
 use crate::contract::Status;
 use crate::params::AnalysisParams;
+use crate::sim_grasp::SimGrasp;
 use crate::sim_stage::SimStage;
 use crate::source::SourceState;
 use crate::validate::{quoted_name, ParamError};
@@ -95,6 +96,9 @@ pub struct Hub {
     /// The simulated stage, when the source is the simulated camera on one:
     /// `sim_jog` moves it (a neutral cell, not the camera).
     sim_stage: OnceLock<SimStage>,
+    /// The simulated grasps, when the source is the simulated camera's
+    /// drifting scene: `sim_grasp` asks for one (a neutral cell).
+    sim_grasp: OnceLock<SimGrasp>,
 }
 
 /// How the hub is set up.
@@ -144,6 +148,7 @@ impl Hub {
             acquisition_alive_ms: AtomicU64::new(0),
             tracking: OnceLock::new(),
             sim_stage: OnceLock::new(),
+            sim_grasp: OnceLock::new(),
         }
     }
 
@@ -231,7 +236,17 @@ impl Hub {
         let _ = self.sim_stage.set(stage);
     }
 
+    /// Attaches the simulated grasps the source plays (once).
+    pub fn attach_sim_grasp(&self, grasp: SimGrasp) {
+        let _ = self.sim_grasp.set(grasp);
+    }
+
     // ----- read by the server -----
+
+    /// The simulated grasps, if the source plays them.
+    pub fn sim_grasp(&self) -> Option<&SimGrasp> {
+        self.sim_grasp.get()
+    }
 
     /// The tracker, if one is attached.
     pub fn tracking(&self) -> Option<&Arc<Tracking>> {
@@ -374,6 +389,7 @@ impl Hub {
             "latency_ms": self.latency_percentiles(),
             "latest": latest,
             "set_params_allowed": self.allow_set_params,
+            "attempts": self.tracking().map(|t| t.attempts_status()),
         })
     }
 

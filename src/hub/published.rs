@@ -42,6 +42,9 @@ pub struct Published {
     pub frame: FrameInfo,
     /// The analysis result (calibrated and tracked).
     pub result: Arc<AnalysisResult>,
+    /// The targets (`track_id`) of the grasp attempts open when the frame
+    /// was tracked: the document then carries `"attempt_open": true`.
+    pub attempt_targets: Vec<u64>,
 }
 
 impl Published {
@@ -53,6 +56,7 @@ impl Published {
                 + Duration::from_secs_f64(frame.captured_unix_ms / 1e3),
             frame,
             result: Arc::new(result),
+            attempt_targets: Vec::new(),
         }
     }
 

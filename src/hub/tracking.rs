@@ -3,17 +3,24 @@
 //! `track_id`; the worker's step is `pipeline::tracking`), and reached by
 //! the server to announce stage moves and to ask where a fibre is now.
 //!
-//! The [`Tracker`] itself is a pure library; this is the lock around it.
+//! The [`Tracker`] itself is a pure library; this is the lock around it,
+//! shared with the grasp attempts ([`attempts`]), which the tracker's view
+//! of each frame decides.
 //! Tracking a frame takes well under a millisecond, so the server's short
 //! waits for the lock never matter.
 
 use std::sync::{Arc, Mutex};
 
+use crate::attempt::{AttemptLog, AttemptParams};
 use crate::contract::AnalysisResult;
 use crate::track::{StageMove, TrackState, Tracker, TrackingParams};
 use crate::validate::ParamError;
 
 use crate::calibration::Calibration;
+
+pub mod attempts;
+
+pub use attempts::{AttemptBook, AttemptError, Begun, Which};
 
 /// Stage moves announced and not yet applied, at most: a bench that keeps
 /// announcing while no frame arrives is told so rather than growing a queue.
@@ -35,6 +42,10 @@ struct State {
     pending: Vec<StageMove>,
     /// The source's number of the last frame tracked.
     last_seq: Option<u64>,
+    /// The last frame's calibration (µm per px), for the attempts' distances.
+    um_per_px: Option<f64>,
+    /// The grasp attempts, decided on the tracker's view of each frame.
+    attempts: AttemptBook,
 }
 
 /// A stage move taken.
@@ -69,11 +80,24 @@ impl Tracking {
         params: TrackingParams,
         calibration: Calibration,
     ) -> Result<Arc<Tracking>, ParamError> {
+        Self::with_attempts(params, calibration, AttemptParams::default(), None)
+    }
+
+    /// The same, judging grasp attempts with `attempts` (validated) and
+    /// logging them to `log`.
+    pub fn with_attempts(
+        params: TrackingParams,
+        calibration: Calibration,
+        attempts: AttemptParams,
+        log: Option<AttemptLog>,
+    ) -> Result<Arc<Tracking>, ParamError> {
         Ok(Arc::new(Tracking {
             state: Mutex::new(State {
                 tracker: Tracker::new(params)?,
                 pending: Vec::new(),
                 last_seq: None,
+                um_per_px: None,
+                attempts: AttemptBook::new(attempts, log),
             }),
             calibration,
         }))
@@ -123,6 +147,11 @@ impl Tracking {
                     "frame tracked"
                 );
                 s.last_seq = Some(seq);
+                s.um_per_px = Some(result.um_per_px);
+                let State {
+                    tracker, attempts, ..
+                } = &mut *s;
+                attempts.on_frame(seq, result, &t.motion.motion, tracker);
             }
             Err(e) => tracing::warn!(seq, error = %e, "frame not tracked"),
         }

@@ -58,7 +58,10 @@ pub(crate) fn run(
                         .map(|d| d.as_secs_f64() * 1e3)
                         .unwrap_or(0.0),
                 };
-                let published = Published::new(result, info);
+                let mut published = Published::new(result, info);
+                if let Some(t) = hub.tracking() {
+                    published.attempt_targets = t.attempt_targets();
+                }
                 hub.publish(published, Some(Arc::new(frame.image)));
                 hub.count(|c| {
                     c.in_flight -= 1;

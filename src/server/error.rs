@@ -44,6 +44,12 @@ pub enum ErrorCode {
     NoTracking,
     /// A `track_id` the tracker never gave out.
     UnknownTrack,
+    /// `attempt_begin` on a track that is lost or retired.
+    TrackLost,
+    /// `attempt_begin` on a track already under an open attempt.
+    AttemptOpen,
+    /// `attempt_end` without an open attempt on that track (or of that id).
+    NoAttempt,
     /// Stage units without `[calibration] px_to_stage_um`.
     NoCalibration,
     /// `sim_jog` to a service whose source has no simulated stage.
@@ -62,7 +68,7 @@ pub enum ErrorCode {
 
 impl ErrorCode {
     /// Every code, in the order the README lists them.
-    pub const ALL: [ErrorCode; 22] = [
+    pub const ALL: [ErrorCode; 25] = [
         ErrorCode::BadJson,
         ErrorCode::BadRequest,
         ErrorCode::UnknownCommand,
@@ -79,6 +85,9 @@ impl ErrorCode {
         ErrorCode::InvalidParams,
         ErrorCode::NoTracking,
         ErrorCode::UnknownTrack,
+        ErrorCode::TrackLost,
+        ErrorCode::AttemptOpen,
+        ErrorCode::NoAttempt,
         ErrorCode::NoCalibration,
         ErrorCode::NotSimulated,
         ErrorCode::Busy,

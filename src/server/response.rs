@@ -52,12 +52,17 @@ struct Bodies {
     graspable: String,
 }
 
-/// The document: the result's fields and `frame`.
+/// The document: the result's fields and `frame`, and while a grasp
+/// attempt is open `attempt_open` with its targets.
 #[derive(Serialize)]
 struct Doc<'a> {
     #[serde(flatten)]
     result: &'a AnalysisResult,
     frame: &'a FrameInfo,
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    attempt_open: bool,
+    #[serde(skip_serializing_if = "<[u64]>::is_empty")]
+    attempt_track_ids: &'a [u64],
 }
 
 fn fields_of<T: Serialize>(v: &T) -> String {
@@ -74,6 +79,8 @@ impl Bodies {
         let all = fields_of(&Doc {
             result,
             frame: &p.frame,
+            attempt_open: !p.attempt_targets.is_empty(),
+            attempt_track_ids: &p.attempt_targets,
         });
         let graspable = if result.objects.iter().all(|o| o.status == Status::Graspable) {
             all.clone()
@@ -83,6 +90,8 @@ impl Bodies {
             fields_of(&Doc {
                 result: &only,
                 frame: &p.frame,
+                attempt_open: !p.attempt_targets.is_empty(),
+                attempt_track_ids: &p.attempt_targets,
             })
         };
         Bodies { all, graspable }

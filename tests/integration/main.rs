@@ -5,6 +5,7 @@ use std::process::{Command, Output};
 
 mod abuse;
 mod analyze_cli;
+mod attempts;
 mod calibrate_cli;
 #[cfg(feature = "gige")]
 mod gige;

@@ -13,10 +13,14 @@ use super::error::CmdError;
 use super::shutdown::Shutdown;
 use crate::secret::same_secret;
 
+pub mod attempt_begin;
+pub mod attempt_end;
+pub mod attempts;
 pub mod context;
 pub mod latest;
 pub mod params;
 pub mod set_params;
+pub mod sim_grasp;
 pub mod sim_jog;
 pub mod snapshot;
 pub mod stage_move;
@@ -41,6 +45,10 @@ pub const NAMES: &[&str] = &[
     "stage_move",
     "track",
     "sim_jog",
+    "attempt_begin",
+    "attempt_end",
+    "attempts",
+    "sim_grasp",
 ];
 
 /// A parsed request.
@@ -64,6 +72,14 @@ pub enum Command {
     Track(track::Track),
     /// Move the simulated camera's stage.
     SimJog(sim_jog::SimJog),
+    /// A grasp attempt begins.
+    AttemptBegin(attempt_begin::AttemptBegin),
+    /// A grasp attempt ends: its outcome.
+    AttemptEnd(attempt_end::AttemptEnd),
+    /// The open and recent attempts.
+    Attempts(attempts::AttemptsRequest),
+    /// The simulated camera plays a grasp.
+    SimGrasp(sim_grasp::SimGraspRequest),
     /// A command that does not exist.
     Unknown(unknown::Unknown),
 }
@@ -115,6 +131,12 @@ impl Command {
             "stage_move" => Command::StageMove(stage_move::StageMoveRequest::from_options(obj)?),
             "track" => Command::Track(track::Track::from_options(obj)?),
             "sim_jog" => Command::SimJog(sim_jog::SimJog::from_options(obj)?),
+            "attempt_begin" => {
+                Command::AttemptBegin(attempt_begin::AttemptBegin::from_options(obj)?)
+            }
+            "attempt_end" => Command::AttemptEnd(attempt_end::AttemptEnd::from_options(obj)?),
+            "attempts" => Command::Attempts(options(&name, obj)?),
+            "sim_grasp" => Command::SimGrasp(options(&name, obj)?),
             other => Command::Unknown(unknown::Unknown::new(other, NAMES)),
         })
     }
@@ -136,6 +158,10 @@ impl Command {
             Command::StageMove(c) => c.apply(ctx, conn).await,
             Command::Track(c) => c.apply(ctx, conn).await,
             Command::SimJog(c) => c.apply(ctx, conn).await,
+            Command::AttemptBegin(c) => c.apply(ctx, conn).await,
+            Command::AttemptEnd(c) => c.apply(ctx, conn, shutdown).await,
+            Command::Attempts(c) => c.apply(ctx, conn).await,
+            Command::SimGrasp(c) => c.apply(ctx, conn).await,
             Command::Unknown(c) => c.apply(conn).await,
         }
     }

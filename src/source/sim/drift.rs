@@ -8,7 +8,9 @@ use image::GrayImage;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::grasp::Playing;
 use super::paint::Painter;
+use crate::sim_grasp::GraspPlay;
 use crate::config::SimConfig;
 use crate::synth::{self, FibreKind, FibreShape, Layout, SceneSpec};
 
@@ -31,6 +33,8 @@ pub(crate) struct Events {
     pub arrived: u64,
     /// Fibres that left.
     pub left: u64,
+    /// Simulated grasps played.
+    pub grasps: u64,
 }
 
 /// The scene's slow wandering: a Lissajous path about the start, whose
@@ -80,6 +84,10 @@ pub(crate) struct DriftScene {
     radius: f64,
     /// What happened so far.
     events: Events,
+    /// A simulated grasp being played, if any.
+    playing: Option<Playing>,
+    /// A grasp asked for, started with the next frame.
+    grasp_next: Option<GraspPlay>,
 }
 
 /// Chance per frame of an event that comes on average every `every_s` s.
@@ -127,6 +135,8 @@ impl DriftScene {
             centre,
             radius,
             events: Events::default(),
+            playing: None,
+            grasp_next: None,
         }
     }
 
@@ -138,20 +148,46 @@ impl DriftScene {
         self.frame += 1;
         let drift = self.wander.at(n);
         let offset = [drift[0] + stage_px[0], drift[1] + stage_px[1]];
+        if let Some(play) = self.grasp_next.take() {
+            self.playing =
+                Playing::start(play, &self.layout.fibres, offset, self.layout.width as f64);
+            self.events.grasps += self.playing.is_some() as u64;
+        }
         if n > 0 {
             if self.rng.gen_bool(self.turn_chance) {
                 self.turn(offset);
             }
-            if self.rng.gen_bool(self.churn_chance) {
+            // No fibre comes or goes during a grasp: the play knows its
+            // target by its place in the layout.
+            if self.rng.gen_bool(self.churn_chance) && self.playing.is_none() {
                 self.churn(offset);
             }
+        }
+        let jaws = match &mut self.playing {
+            Some(p) => p
+                .step(&mut self.layout.fibres, self.spec.um_per_px)
+                .then_some(p.jaws),
+            None => None,
+        };
+        if jaws.is_none() {
+            self.playing = None;
         }
         let noise_at = [
             self.rng.gen_range(0..self.layout.width as usize),
             self.rng.gen_range(0..self.layout.height as usize),
         ];
-        self.painter
-            .paint(&self.layout.fibres, &self.layout.specks, offset, noise_at)
+        let mut image =
+            self.painter
+                .paint(&self.layout.fibres, &self.layout.specks, offset, noise_at);
+        if let Some(jaws) = jaws {
+            self.painter.occlude(&mut image, &jaws);
+        }
+        image
+    }
+
+    /// Plays `play` from the next frame on (see [`crate::sim_grasp`]).
+    pub(crate) fn grasp(&mut self, play: GraspPlay) {
+        self.grasp_next = Some(play);
     }
 
     /// What happened so far.

@@ -23,10 +23,12 @@ use super::pace::Pacer;
 use super::{Frame, FrameSource, Next, SourceState};
 use crate::config::{SimConfig, SimMode};
 use crate::mat2::{self, Mat2};
+use crate::sim_grasp::SimGrasp;
 use crate::sim_stage::SimStage;
 use crate::synth;
 
 mod drift;
+mod grasp;
 mod paint;
 
 use drift::DriftScene;
@@ -53,6 +55,9 @@ pub struct SimSource {
     stage: Option<SimStage>,
     /// The inverse of the stage's true map (px per stage µm).
     stage_to_px: Mat2,
+    /// Simulated grasps asked for by the server (`sim_grasp`), when the
+    /// drifting scene has them.
+    grasp: Option<SimGrasp>,
 }
 
 impl SimSource {
@@ -67,6 +72,16 @@ impl SimSource {
             scene: None,
             render_ms: None,
             stage: None,
+            grasp: None,
+        }
+    }
+
+    /// The same, playing the simulated grasps asked for in `grasp` (a
+    /// drifting scene only).
+    pub fn with_grasp(self, grasp: SimGrasp) -> Self {
+        SimSource {
+            grasp: Some(grasp),
+            ..self
         }
     }
 
@@ -93,9 +108,11 @@ impl SimSource {
                     None => [0.0, 0.0],
                 };
                 let cfg = &self.cfg;
-                self.scene
-                    .get_or_insert_with(|| DriftScene::new(cfg))
-                    .next_image(shift)
+                let scene = self.scene.get_or_insert_with(|| DriftScene::new(cfg));
+                if let Some(play) = self.grasp.as_ref().and_then(|g| g.take(seq)) {
+                    scene.grasp(play);
+                }
+                scene.next_image(shift)
             }
         }
     }
@@ -171,6 +188,7 @@ impl FrameSource for SimSource {
             v["last_turn_deg"] = e.last_turn_deg.into();
             v["arrived"] = e.arrived.into();
             v["left"] = e.left.into();
+            v["grasps"] = e.grasps.into();
         }
         if let Some(stage) = &self.stage {
             let (at, jogs) = stage.position();

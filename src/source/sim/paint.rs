@@ -176,6 +176,30 @@ impl Painter {
         out
     }
 
+    /// Covers the rectangles `[x0, y0, x1, y1]` (px, half-open) of a drawn
+    /// frame with opaque gripper jaws: darker than the background whatever
+    /// the polarity, so they hide what lies under them and are never taken
+    /// for fibres; each jaw's rim a shade lighter, so two closed jaws show.
+    pub(crate) fn occlude(&self, image: &mut GrayImage, jaws: &[[f64; 4]]) {
+        let (w, h) = (self.w, self.h);
+        let flip = self.polarity == Polarity::Dark;
+        for r in jaws {
+            let x0 = r[0].floor().clamp(0.0, w as f64) as usize;
+            let y0 = r[1].floor().clamp(0.0, h as f64) as usize;
+            let x1 = r[2].ceil().clamp(0.0, w as f64) as usize;
+            let y1 = r[3].ceil().clamp(0.0, h as f64) as usize;
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let rim = y == y0 || y + 1 == y1 || x == x0 || x + 1 == x1;
+                    let base = self.backdrop.base[y * w + x];
+                    let v = (base * if rim { 0.55 } else { 0.3 }).clamp(0.0, 255.0) as u8;
+                    // Dark polarity inverts the frame: opaque shows bright.
+                    image.put_pixel(x as u32, y as u32, image::Luma([if flip { 255 - v } else { v }]));
+                }
+            }
+        }
+    }
+
     /// How far the signal of an edge reaches beyond it (px).
     fn reach(&self) -> f64 {
         3.0 * self.blur as f64 + 1.0

@@ -1,0 +1,447 @@
+//! Grasp attempts in the service: the open attempts, the recent finished
+//! ones, the tally and the log, kept under the tracker's lock so that an
+//! attempt begins on exactly the tracker's view of a frame, and the tracker
+//! holds the target and its neighbours while the attempt is open.
+//!
+//! The worker's tracking step calls [`AttemptBook::on_frame`] after each
+//! frame tracked: it carries the scene's motion since each begin, counts the
+//! settle frames of the attempts being ended and judges them
+//! ([`crate::attempt::classify`]); `attempt_end` waits on a channel for that
+//! verdict.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant, SystemTime};
+
+use tokio::sync::oneshot;
+
+use super::{State, Tracking};
+use crate::attempt::{
+    classify, Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose,
+};
+use crate::contract::AnalysisResult;
+use crate::hub::unix_ms;
+use crate::track::{Rigid, TrackState, Tracker};
+
+/// Finished attempts kept for `attempts` (the log keeps them all).
+pub const RECENT_KEPT: usize = 200;
+
+/// The latest outcomes `status` names (the live page lists them).
+pub const STATUS_RECENT: usize = 5;
+
+/// Which open attempt `attempt_end` means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Which {
+    /// The open attempt on this `track_id`.
+    Track(u64),
+    /// The attempt of this id.
+    Attempt(u64),
+}
+
+/// Why an attempt could not be begun or ended.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AttemptError {
+    /// A `track_id` the tracker never gave out.
+    #[error("{0}")]
+    UnknownTrack(String),
+    /// The track is lost or retired: its fibre is not seen now.
+    #[error("{0}")]
+    TrackLost(String),
+    /// The track is already under an open attempt.
+    #[error("{0}")]
+    AttemptOpen(String),
+    /// No open attempt matches.
+    #[error("{0}")]
+    NoAttempt(String),
+}
+
+/// An attempt begun: what `attempt_begin` answers.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Begun {
+    /// The attempt's id.
+    pub attempt: u64,
+    /// The target.
+    pub track_id: u64,
+    /// The target's pose as last seen.
+    pub pose: Pose,
+    /// The neighbours held with it.
+    pub neighbours: Vec<u64>,
+    /// Set when the target is not graspable.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warning: Option<String>,
+}
+
+/// An attempt being ended: waiting for its settle frames.
+#[derive(Debug)]
+struct Ending {
+    /// The last frame tracked when `attempt_end` came; frames after it settle.
+    after_seq: Option<u64>,
+    /// Settle frames seen so far.
+    frames: u32,
+    /// The `attempt_end`s waiting for the verdict.
+    waiters: Vec<oneshot::Sender<Finished>>,
+}
+
+/// An open attempt in the book.
+#[derive(Debug)]
+struct Open {
+    /// What was known at the begin.
+    attempt: Attempt,
+    /// When it began, for `max_open_s`.
+    opened: Instant,
+    /// The same, for the record (ms since the Unix epoch).
+    begun_unix_ms: f64,
+    /// The scene's motion from the begin frame to the last frame tracked.
+    motion: Rigid,
+    /// Set once `attempt_end` came.
+    ending: Option<Ending>,
+}
+
+/// The attempts of a service's run.
+#[derive(Debug)]
+pub struct AttemptBook {
+    /// Tolerances, settle frames, limits.
+    params: AttemptParams,
+    /// The next attempt's id.
+    next_id: u64,
+    /// Open attempts, oldest first.
+    open: Vec<Open>,
+    /// Finished attempts, newest last, at most [`RECENT_KEPT`].
+    recent: VecDeque<Finished>,
+    /// Finished attempts by outcome, in the order of [`Outcome::ALL`].
+    tally: [u64; 4],
+    /// The log, when configured.
+    log: Option<AttemptLog>,
+    /// Lines the log could not take (each is warned about).
+    log_errors: u64,
+}
+
+impl AttemptBook {
+    /// An empty book judging with `params`, logging to `log`.
+    pub fn new(params: AttemptParams, log: Option<AttemptLog>) -> AttemptBook {
+        AttemptBook {
+            params,
+            next_id: 1,
+            open: Vec::new(),
+            recent: VecDeque::new(),
+            tally: [0; 4],
+            log,
+            log_errors: 0,
+        }
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &AttemptParams {
+        &self.params
+    }
+
+    /// The tracks the tracker must hold: those of every open attempt.
+    fn held(&self) -> Vec<u64> {
+        self.open.iter().flat_map(|o| o.attempt.held_ids()).collect()
+    }
+
+    /// Records a finished attempt: tally, recent list, log, waiters.
+    fn finish(&mut self, open: Open, finished: Finished) {
+        let k = Outcome::ALL
+            .iter()
+            .position(|&o| o == finished.outcome)
+            .expect("every outcome is counted");
+        self.tally[k] += 1;
+        if let Some(log) = &mut self.log {
+            if let Err(e) = log.append(&finished) {
+                self.log_errors += 1;
+                tracing::error!(error = %e, attempt = finished.attempt, "attempt not logged");
+            }
+        }
+        tracing::info!(
+            attempt = finished.attempt,
+            track_id = finished.track_id,
+            outcome = finished.outcome.as_str(),
+            disturbed = finished.disturbed.len(),
+            "grasp attempt finished"
+        );
+        if let Some(ending) = open.ending {
+            for w in ending.waiters {
+                let _ = w.send(finished.clone());
+            }
+        }
+        self.recent.push_back(finished);
+        while self.recent.len() > RECENT_KEPT {
+            self.recent.pop_front();
+        }
+    }
+
+    /// Ends as `timed_out` every attempt open longer than `max_open_s`.
+    fn time_out(&mut self, now: Instant) -> bool {
+        let limit = Duration::from_secs_f64(self.params.max_open_s);
+        let mut any = false;
+        let mut i = 0;
+        while i < self.open.len() {
+            if now.duration_since(self.open[i].opened) > limit {
+                let o = self.open.remove(i);
+                let f = Finished {
+                    attempt: o.attempt.id,
+                    track_id: o.attempt.track_id,
+                    outcome: Outcome::TimedOut,
+                    seqs: [Some(o.attempt.pose.seq), None],
+                    before: o.attempt.pose.clone(),
+                    found: None,
+                    disturbed: Vec::new(),
+                    warning: o.attempt.warning.clone(),
+                    unix_ms: [o.begun_unix_ms, unix_ms(SystemTime::now())],
+                };
+                self.finish(o, f);
+                any = true;
+            } else {
+                i += 1;
+            }
+        }
+        any
+    }
+
+    /// After frame `seq` was tracked (`result`, with `motion` since the
+    /// frame before): carries the motion, counts settle frames, judges the
+    /// attempts whose settle frames are in, times out the stale ones, and
+    /// updates what the tracker holds.
+    pub fn on_frame(
+        &mut self,
+        seq: u64,
+        result: &AnalysisResult,
+        motion: &Rigid,
+        tracker: &mut Tracker,
+    ) {
+        let mut changed = self.time_out(Instant::now());
+        let settle = self.params.settle_frames;
+        let mut i = 0;
+        while i < self.open.len() {
+            let o = &mut self.open[i];
+            o.motion = motion.after(&o.motion);
+            let due = match &mut o.ending {
+                Some(e) if e.after_seq.is_none_or(|a| seq > a) => {
+                    e.frames += 1;
+                    e.frames >= settle
+                }
+                _ => false,
+            };
+            if !due {
+                i += 1;
+                continue;
+            }
+            let o = self.open.remove(i);
+            let c = classify(&o.attempt, &o.motion, result, seq, &self.params);
+            let f = Finished {
+                attempt: o.attempt.id,
+                track_id: o.attempt.track_id,
+                outcome: c.outcome,
+                seqs: [Some(o.attempt.pose.seq), Some(seq)],
+                before: o.attempt.pose.clone(),
+                found: c.found,
+                disturbed: c.disturbed,
+                warning: o.attempt.warning.clone(),
+                unix_ms: [o.begun_unix_ms, unix_ms(SystemTime::now())],
+            };
+            self.finish(o, f);
+            changed = true;
+        }
+        if changed {
+            tracker.hold(&self.held());
+        }
+    }
+
+    /// The targets of the open attempts, for the results' `attempt_open`.
+    pub fn targets(&self) -> Vec<u64> {
+        self.open.iter().map(|o| o.attempt.track_id).collect()
+    }
+
+    /// `status`'s `attempts`: open, counts by outcome, the lifting success
+    /// rate (lifted among those judged, `timed_out` left out), the log.
+    pub fn status(&self) -> serde_json::Value {
+        let mut v = serde_json::json!({ "open": self.open.len() });
+        for (k, o) in Outcome::ALL.iter().enumerate() {
+            v[o.as_str()] = self.tally[k].into();
+        }
+        let judged = self.tally[0] + self.tally[1] + self.tally[2];
+        v["success_rate"] = if judged > 0 {
+            (self.tally[0] as f64 / judged as f64).into()
+        } else {
+            serde_json::Value::Null
+        };
+        v["log"] = self
+            .log
+            .as_ref()
+            .map(|l| l.path().display().to_string())
+            .into();
+        v["log_errors"] = self.log_errors.into();
+        v["recent"] = self
+            .recent
+            .iter()
+            .rev()
+            .take(STATUS_RECENT)
+            .map(|f| {
+                serde_json::json!({
+                    "attempt": f.attempt,
+                    "track_id": f.track_id,
+                    "outcome": f.outcome,
+                })
+            })
+            .collect::<Vec<_>>()
+            .into();
+        v
+    }
+}
+
+/// The lock's state, as the attempts see it.
+fn begin(s: &mut State, track_id: u64) -> Result<Begun, AttemptError> {
+    let seq = s.last_seq.unwrap_or_default();
+    let object = match s.tracker.track(track_id) {
+        TrackState::Active(r) => r.object,
+        TrackState::Unknown => {
+            return Err(AttemptError::UnknownTrack(match s.last_seq {
+                Some(seq) => format!(
+                    "no track {track_id} was ever started (as of frame {seq}); ids come from \
+                     the objects' `track_id`"
+                ),
+                None => format!("no track {track_id}: no frame has been tracked yet"),
+            }))
+        }
+        TrackState::Lost { frames, .. } => {
+            return Err(AttemptError::TrackLost(format!(
+                "track {track_id} is lost: not seen for {frames} frame(s) as of frame {seq}; \
+                 grasp a fibre that is seen now"
+            )))
+        }
+        TrackState::Retired => {
+            return Err(AttemptError::TrackLost(format!(
+                "track {track_id} was retired (not seen for too long); its id is never reused"
+            )))
+        }
+    };
+    if let Some(o) = s.attempts.open.iter().find(|o| o.attempt.track_id == track_id) {
+        return Err(AttemptError::AttemptOpen(format!(
+            "track {track_id} is already under open attempt {}; end it first",
+            o.attempt.id
+        )));
+    }
+    let book = &mut s.attempts;
+    let seen: Vec<_> = s.tracker.seen_objects().cloned().collect();
+    let um = s.um_per_px.unwrap_or(1.0);
+    let attempt = Attempt::begin(
+        book.next_id,
+        &object,
+        seq,
+        &seen,
+        s.tracker.next_id(),
+        &book.params,
+        um,
+    );
+    book.next_id += 1;
+    let begun = Begun {
+        attempt: attempt.id,
+        track_id,
+        pose: attempt.pose.clone(),
+        neighbours: attempt.neighbours.iter().map(|n| n.track_id).collect(),
+        warning: attempt.warning.clone(),
+    };
+    tracing::info!(
+        attempt = begun.attempt,
+        track_id,
+        seq,
+        neighbours = ?begun.neighbours,
+        "grasp attempt begun"
+    );
+    book.open.push(Open {
+        attempt,
+        opened: Instant::now(),
+        begun_unix_ms: unix_ms(SystemTime::now()),
+        motion: Rigid::IDENTITY,
+        ending: None,
+    });
+    let held = book.held();
+    s.tracker.hold(&held);
+    Ok(begun)
+}
+
+impl Tracking {
+    /// Begins an attempt on `track_id`, seen in the last frame tracked.
+    pub fn attempt_begin(&self, track_id: u64) -> Result<Begun, AttemptError> {
+        let mut s = self.lock();
+        if s.attempts.time_out(Instant::now()) {
+            let held = s.attempts.held();
+            s.tracker.hold(&held);
+        }
+        begin(&mut s, track_id)
+    }
+
+    /// Ends an attempt: its verdict comes on the channel once
+    /// `settle_frames` frames after now were tracked.
+    pub fn attempt_end(&self, which: Which) -> Result<oneshot::Receiver<Finished>, AttemptError> {
+        let mut s = self.lock();
+        let last = s.last_seq;
+        let book = &mut s.attempts;
+        let open = book.open.iter_mut().find(|o| match which {
+            Which::Track(t) => o.attempt.track_id == t,
+            Which::Attempt(a) => o.attempt.id == a,
+        });
+        let Some(open) = open else {
+            let done = book.recent.iter().rev().find(|f| match which {
+                Which::Track(t) => f.track_id == t,
+                Which::Attempt(a) => f.attempt == a,
+            });
+            let what = match which {
+                Which::Track(t) => format!("no open attempt on track {t}"),
+                Which::Attempt(a) => format!("no open attempt {a}"),
+            };
+            return Err(AttemptError::NoAttempt(match done {
+                Some(f) if matches!(which, Which::Attempt(_)) => format!(
+                    "{what}: it ended as `{}`; see {{\"cmd\":\"attempts\"}}",
+                    f.outcome.as_str()
+                ),
+                _ => format!("{what}; begin one with {{\"cmd\":\"attempt_begin\",\"track_id\":N}}"),
+            }));
+        };
+        let (tx, rx) = oneshot::channel();
+        let ending = open.ending.get_or_insert(Ending {
+            after_seq: last,
+            frames: 0,
+            waiters: Vec::new(),
+        });
+        ending.waiters.push(tx);
+        Ok(rx)
+    }
+
+    /// The open attempts (id, target, begin frame) and the `limit` most
+    /// recent finished ones, newest first.
+    pub fn attempts(&self, limit: usize) -> serde_json::Value {
+        let s = self.lock();
+        let b = &s.attempts;
+        let open: Vec<_> = b
+            .open
+            .iter()
+            .map(|o| {
+                serde_json::json!({
+                    "attempt": o.attempt.id,
+                    "track_id": o.attempt.track_id,
+                    "begin_seq": o.attempt.pose.seq,
+                    "open_s": o.opened.elapsed().as_secs_f64(),
+                    "ending": o.ending.is_some(),
+                })
+            })
+            .collect();
+        let recent: Vec<_> = b.recent.iter().rev().take(limit).collect();
+        serde_json::json!({ "open": open, "recent": recent, "counts": b.status() })
+    }
+
+    /// `status`'s `attempts`.
+    pub fn attempts_status(&self) -> serde_json::Value {
+        self.lock().attempts.status()
+    }
+
+    /// The targets of the open attempts.
+    pub fn attempt_targets(&self) -> Vec<u64> {
+        self.lock().attempts.targets()
+    }
+
+    /// How long `attempt_end` waits for its verdict.
+    pub fn attempt_end_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.lock().attempts.params().end_timeout_s)
+    }
+}

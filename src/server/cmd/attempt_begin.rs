@@ -1,0 +1,108 @@
+//! `attempt_begin`: the bench is about to grasp fibre N.
+//!
+//! `{"cmd":"attempt_begin","track_id":7}` records the fibre's pose as last
+//! seen (skeleton, grasp points, stage coordinates when calibrated) and the
+//! tracks near it, and answers `{"ok":true,"attempt":1,"track_id":7,
+//! "pose":{..},"neighbours":[3,9]}`, with a `warning` when the fibre is not
+//! graspable. From then on the tracker holds the fibre and its neighbours
+//! and results carry `"attempt_open": true`. A track never started is
+//! `unknown_track`; one not seen now (lost, retired) is `track_lost`; one
+//! already under an open attempt is `attempt_open`.
+
+use serde_json::{Map, Value};
+
+use super::context::{unknown_option, Context};
+use crate::hub::tracking::AttemptError;
+use crate::server::connection::Connection;
+use crate::server::error::{CmdError, ErrorCode};
+
+/// The request's options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AttemptBegin {
+    /// The target's `track_id`.
+    pub track_id: u64,
+}
+
+/// Reads a `track_id` option of command `name`.
+pub fn track_id(name: &str, v: Value) -> Result<u64, CmdError> {
+    serde_json::from_value::<u64>(v).map_err(|e| {
+        CmdError::bad_request(format!(
+            "{name}: `track_id` must be a track_id (a positive integer): {e}"
+        ))
+    })
+}
+
+/// The error line for a refused attempt command.
+pub fn attempt_error(e: AttemptError) -> String {
+    let code = match &e {
+        AttemptError::UnknownTrack(_) => ErrorCode::UnknownTrack,
+        AttemptError::TrackLost(_) => ErrorCode::TrackLost,
+        AttemptError::AttemptOpen(_) => ErrorCode::AttemptOpen,
+        AttemptError::NoAttempt(_) => ErrorCode::NoAttempt,
+    };
+    CmdError::new(code, e.to_string()).to_line()
+}
+
+/// The error line of a service that does not track.
+pub fn no_tracking() -> String {
+    CmdError::new(
+        ErrorCode::NoTracking,
+        "this service does not track fibres, so it has no attempts",
+    )
+    .to_line()
+}
+
+impl AttemptBegin {
+    /// Reads the options; an error names the option that is wrong or missing.
+    pub fn from_options(options: Map<String, Value>) -> Result<AttemptBegin, CmdError> {
+        let mut id = None;
+        for (key, v) in options {
+            match key.as_str() {
+                "track_id" => id = Some(track_id("attempt_begin", v)?),
+                other => return Err(unknown_option("attempt_begin", other, &["track_id"])),
+            }
+        }
+        id.map(|track_id| AttemptBegin { track_id }).ok_or_else(|| {
+            CmdError::bad_request(
+                "attempt_begin: missing `track_id`, e.g. {\"cmd\":\"attempt_begin\",\"track_id\":7}",
+            )
+        })
+    }
+
+    /// Begins the attempt, or says why not.
+    pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
+        let line = match ctx.hub.tracking() {
+            None => no_tracking(),
+            Some(t) => match t.attempt_begin(self.track_id) {
+                Ok(begun) => {
+                    let mut v = serde_json::to_value(&begun).unwrap_or_default();
+                    v["ok"] = true.into();
+                    v.to_string()
+                }
+                Err(e) => attempt_error(e),
+            },
+        };
+        conn.write_line(&line).await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_track_id_is_required_and_named_when_wrong() {
+        let parse = |j: &str| AttemptBegin::from_options(serde_json::from_str(j).unwrap());
+        assert_eq!(parse(r#"{"track_id":7}"#), Ok(AttemptBegin { track_id: 7 }));
+        for (json, named) in [
+            (r#"{}"#, "missing `track_id`"),
+            (r#"{"track_id":"7"}"#, "`track_id`"),
+            (r#"{"track_id":-2}"#, "`track_id`"),
+            (r#"{"id":7}"#, "`id`"),
+        ] {
+            let e = parse(json).unwrap_err();
+            assert_eq!(e.code, "bad_request", "{json}");
+            assert!(e.message.contains(named), "{json}: {e}");
+        }
+    }
+}

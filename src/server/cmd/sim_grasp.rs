@@ -1,0 +1,120 @@
+//! `sim_grasp`: the simulated camera plays a grasp attempt on a tracked
+//! fibre, so that the attempts' protocol can be tried without a bench.
+//!
+//! `{"cmd":"sim_grasp","track_id":7,"action":"push"}` (actions `lift`,
+//! `leave`, `push`, `turn`; options `push_um` (default 200), `turn_deg`
+//! (20), `nudge_um` (0: neighbours within `neighbour_um`, default 1000, are
+//! pushed this far away), `jaw_frames` (20)) answers
+//! `{"ok":true,"shown_from_seq":41,"clear_from_seq":61}`: the jaws are in
+//! frames 41 to 60; from frame 61 the fibre lies as the play left it. Only
+//! the simulated camera's drifting scene plays grasps (`not_simulated`
+//! otherwise); a play while another runs is `busy`.
+
+use serde::Deserialize;
+
+use super::attempt_begin::no_tracking;
+use super::context::Context;
+use crate::server::connection::Connection;
+use crate::server::error::{CmdError, ErrorCode};
+use crate::sim_grasp::{GraspAction, GraspPlay};
+use crate::track::TrackState;
+
+/// The request's options.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimGraspRequest {
+    /// The fibre played on.
+    pub track_id: u64,
+    /// What happens to it.
+    pub action: GraspAction,
+    /// `push`: how far (µm).
+    #[serde(default = "default_push")]
+    pub push_um: f64,
+    /// `turn`: how far (degrees).
+    #[serde(default = "default_turn")]
+    pub turn_deg: f64,
+    /// Neighbours pushed away this far (µm).
+    #[serde(default)]
+    pub nudge_um: f64,
+    /// Reach of the nudge (µm).
+    #[serde(default = "default_reach")]
+    pub neighbour_um: f64,
+    /// Frames the jaws are in the view.
+    #[serde(default = "default_jaw_frames")]
+    pub jaw_frames: u32,
+}
+
+fn default_push() -> f64 {
+    200.0
+}
+fn default_turn() -> f64 {
+    20.0
+}
+fn default_reach() -> f64 {
+    1000.0
+}
+fn default_jaw_frames() -> u32 {
+    20
+}
+
+impl SimGraspRequest {
+    /// Asks the simulated camera for the play, or says why not.
+    pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
+        let line = self.answer(ctx);
+        conn.write_line(&line).await
+    }
+
+    fn answer(&self, ctx: &Context) -> String {
+        let Some(grasp) = ctx.hub.sim_grasp() else {
+            return CmdError::new(
+                ErrorCode::NotSimulated,
+                format!(
+                    "sim_grasp plays on the simulated camera's drifting scene; this service's \
+                     source is `{}`",
+                    ctx.hub.source_kind()
+                ),
+            )
+            .to_line();
+        };
+        let Some(t) = ctx.hub.tracking() else {
+            return no_tracking();
+        };
+        let at_px = match t.track(self.track_id).0 {
+            TrackState::Active(r) => r.predicted_center_px,
+            TrackState::Unknown => {
+                return CmdError::new(
+                    ErrorCode::UnknownTrack,
+                    format!("no track {} was ever started", self.track_id),
+                )
+                .to_line()
+            }
+            _ => {
+                return CmdError::new(
+                    ErrorCode::TrackLost,
+                    format!("track {} is not seen now", self.track_id),
+                )
+                .to_line()
+            }
+        };
+        let play = GraspPlay {
+            at_px,
+            action: self.action,
+            push_um: self.push_um,
+            turn_deg: self.turn_deg,
+            nudge_um: self.nudge_um,
+            neighbour_um: self.neighbour_um,
+            jaw_frames: self.jaw_frames,
+        };
+        if let Err(m) = play.validate() {
+            return CmdError::bad_request(format!("sim_grasp: {m}")).to_line();
+        }
+        match grasp.request(play) {
+            Ok(s) => {
+                let mut v = serde_json::to_value(s).unwrap_or_default();
+                v["ok"] = true.into();
+                v.to_string()
+            }
+            Err(m) => CmdError::new(ErrorCode::Busy, m).to_line(),
+        }
+    }
+}

@@ -1,0 +1,303 @@
+//! Grasp attempts over TCP against the binary, on the simulated camera's
+//! drifting scene playing simulated grasps (`sim_grasp`): lifted, not
+//! lifted, pushed 200 µm, turned 20°, a neighbour pushed, the jaws hiding
+//! the target and its neighbours for 20 frames; the errors (an unknown or
+//! lost track, an end without a begin); and the log surviving a `kill -9`
+//! in the middle of an attempt, every finished attempt a whole line.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use fibregrasp::config::{SimConfig, SimMode};
+use fibregrasp::synth::SceneSpec;
+use serde_json::{json, Value};
+
+use crate::helpers::{code, Client, Serve};
+
+/// A drifting scene of a few fibres, no ring, no turns, nothing coming or going.
+fn sim() -> SimConfig {
+    SimConfig {
+        mode: SimMode::Drift,
+        seed: 3,
+        fps: 20.0,
+        turn_every_s: 0.0,
+        churn_every_s: 0.0,
+        spec: SceneSpec {
+            width: 1024,
+            height: 800,
+            ring: false,
+            fibres_min: 7,
+            fibres_max: 9,
+            fines: false,
+            hard_cases: false,
+            ..SceneSpec::default()
+        },
+        ..SimConfig::default()
+    }
+}
+
+/// The configuration file of that service, logging attempts to `log`.
+fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
+    let sim = sim();
+    let mut t = toml::Table::new();
+    let mut source = toml::Table::new();
+    source.insert("kind".into(), "sim".into());
+    source.insert("sim".into(), toml::Value::try_from(&sim).unwrap());
+    t.insert("source".into(), source.into());
+    t.insert(
+        "analysis".into(),
+        toml::Value::try_from(sim.spec.oracle_params()).unwrap(),
+    );
+    let mut pipeline = toml::Table::new();
+    pipeline.insert("channel_capacity".into(), 16.into());
+    t.insert("pipeline".into(), pipeline.into());
+    let mut attempts = toml::Table::new();
+    attempts.insert("log".into(), log.display().to_string().into());
+    t.insert("attempts".into(), attempts.into());
+    let path = dir.join("fibregrasp.toml");
+    std::fs::write(&path, toml::to_string(&t).unwrap()).unwrap();
+    path
+}
+
+/// The latest result after frame `after` (any when `None`).
+fn latest(c: &mut Client, after: Option<u64>) -> Value {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let mut req = json!({"cmd": "latest"});
+        if let Some(a) = after {
+            req["min_seq"] = a.into();
+        }
+        let r = c.ask(req);
+        if r["ok"] == true {
+            return r;
+        }
+        assert!(Instant::now() < deadline, "no result: {r}");
+    }
+}
+
+/// Skeleton pixels of an object.
+fn skeleton(o: &Value) -> Vec<[f64; 2]> {
+    o["skeleton_px"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect()
+}
+
+/// Closest approach of two objects' skeletons (px).
+fn gap(a: &Value, b: &Value) -> f64 {
+    let (a, b) = (skeleton(a), skeleton(b));
+    let mut best = f64::INFINITY;
+    for p in a.iter().step_by(3) {
+        for q in b.iter().step_by(3) {
+            best = best.min((p[0] - q[0]).hypot(p[1] - q[1]));
+        }
+    }
+    best
+}
+
+/// Plays a grasp on `track`: its first frame with the jaws, and the first clear of them.
+fn play(c: &mut Client, track: u64, options: Value) -> (u64, u64) {
+    let mut req = json!({"cmd": "sim_grasp", "track_id": track});
+    for (k, v) in options.as_object().unwrap() {
+        req[k] = v.clone();
+    }
+    let r = c.ask(req);
+    assert_eq!(r["ok"], true, "{r}");
+    let (from, clear) = (
+        r["shown_from_seq"].as_u64().unwrap(),
+        r["clear_from_seq"].as_u64().unwrap(),
+    );
+    (from, clear)
+}
+
+/// Waits for frame `seq` to be analysed.
+fn wait_for(c: &mut Client, seq: u64) {
+    let mut at = 0;
+    while at < seq {
+        at = f(&latest(c, Some(at.max(seq - 1))), "/frame/seq") as u64;
+    }
+}
+
+/// A whole attempt: begin, the play, end; the finished attempt.
+fn attempt(c: &mut Client, track: u64, options: Value) -> Value {
+    let b = c.ask(json!({"cmd": "attempt_begin", "track_id": track}));
+    assert_eq!(b["ok"], true, "{b}");
+    let (_, clear) = play(c, track, options);
+    wait_for(c, clear);
+    let e = c.ask(json!({"cmd": "attempt_end", "track_id": track}));
+    assert_eq!(e["ok"], true, "{e}");
+    assert_eq!(e["attempt"], b["attempt"]);
+    e
+}
+
+fn f(v: &Value, ptr: &str) -> f64 {
+    v.pointer(ptr)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("no {ptr} in {v}"))
+}
+
+#[test]
+fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("attempts.jsonl");
+    let cfg = config(dir.path(), &log);
+    let mut serve = Serve::start(&[cfg.as_os_str()], &[("RUST_LOG", "warn".as_ref())]);
+    let mut c = serve.client();
+    // Let the tracker see the scene for a few frames.
+    let first = latest(&mut c, None);
+    let r = latest(&mut c, Some(f(&first, "/frame/seq") as u64 + 5));
+    let objects = r["objects"].as_array().unwrap().clone();
+    // The target: a graspable fibre with a neighbour within 500 µm.
+    let (target, neighbour) = objects
+        .iter()
+        .filter(|o| o["status"] == "graspable")
+        .find_map(|o| {
+            objects
+                .iter()
+                .filter(|n| n["track_id"] != o["track_id"] && gap(o, n) < 45.0)
+                .map(|n| (o.clone(), n.clone()))
+                .next()
+        })
+        .unwrap_or_else(|| panic!("no graspable fibre with a neighbour: {r}"));
+    let mut t = target["track_id"].as_u64().unwrap();
+    let n = neighbour["track_id"].as_u64().unwrap();
+
+    // Errors: an unknown track, an end without a begin.
+    assert_eq!(
+        code(&c.ask(json!({"cmd": "attempt_begin", "track_id": 99_999}))),
+        "unknown_track"
+    );
+    let e = c.ask(json!({"cmd": "attempt_end", "track_id": t}));
+    assert_eq!(code(&e), "no_attempt");
+    assert!(e["error"]["message"].as_str().unwrap().contains("attempt_begin"), "{e}");
+
+    // Not lifted, its neighbour pushed 150 µm; the jaws hide both for 20
+    // frames, and both come back under their ids.
+    let b = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
+    assert_eq!(b["ok"], true, "{b}");
+    assert_eq!(b["pose"]["status"], "graspable");
+    assert!(b["pose"]["grasp"]["points_px"].is_array(), "{b}");
+    assert!(b.get("warning").is_none(), "{b}");
+    let held: Vec<u64> = b["neighbours"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert!(held.contains(&n), "{b}");
+    assert_eq!(
+        code(&c.ask(json!({"cmd": "attempt_begin", "track_id": t}))),
+        "attempt_open"
+    );
+    let (from, clear) = play(
+        &mut c,
+        t,
+        json!({"action": "leave", "nudge_um": 150.0, "jaw_frames": 20}),
+    );
+    assert_eq!(clear - from, 20);
+    let hidden = latest(&mut c, Some(from + 9));
+    assert!(f(&hidden, "/frame/seq") < clear as f64, "the test fell behind: {hidden}");
+    assert_eq!(hidden["attempt_open"], true, "{hidden}");
+    assert_eq!(hidden["attempt_track_ids"], json!([t]));
+    let ids = |r: &Value| -> Vec<u64> {
+        r["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|o| o["track_id"].as_u64())
+            .collect()
+    };
+    assert!(!ids(&hidden).contains(&t) && !ids(&hidden).contains(&n), "{hidden}");
+    wait_for(&mut c, clear);
+    let e = c.ask(json!({"cmd": "attempt_end", "track_id": t}));
+    assert_eq!(e["ok"], true, "{e}");
+    assert_eq!(e["outcome"], "not_lifted", "{e}");
+    assert!(f(&e, "/found/displacement_um") < 50.0, "{e}");
+    assert_eq!(e["found"]["track_id"], t);
+    let pushed = e["disturbed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["track_id"] == n)
+        .unwrap_or_else(|| panic!("neighbour {n} not disturbed: {e}"));
+    assert!((f(pushed, "/displacement_um") - 150.0).abs() < 30.0, "{pushed}");
+    let seqs = e["seqs"].as_array().unwrap();
+    assert!(seqs[1].as_u64().unwrap() >= clear, "{e}");
+    let after = latest(&mut c, None);
+    assert!(after.get("attempt_open").is_none(), "{after}");
+    assert!(ids(&after).contains(&t) && ids(&after).contains(&n), "{after}");
+
+    // Pushed 200 µm: moved, by about that much.
+    let e = attempt(&mut c, t, json!({"action": "push", "push_um": 200.0}));
+    assert_eq!(e["outcome"], "moved", "{e}");
+    assert!((f(&e, "/found/displacement_um") - 200.0).abs() < 30.0, "{e}");
+    assert!(e["found"]["graspable"].is_boolean());
+    t = e["found"]["track_id"].as_u64().unwrap();
+
+    // Turned 20°: moved, by about that angle.
+    let e = attempt(&mut c, t, json!({"action": "turn", "turn_deg": 20.0}));
+    assert_eq!(e["outcome"], "moved", "{e}");
+    assert!((f(&e, "/found/turn_deg") - 20.0).abs() < 4.0, "{e}");
+    assert!(f(&e, "/found/displacement_um") < 50.0, "{e}");
+    t = e["found"]["track_id"].as_u64().unwrap();
+
+    // Lifted: gone.
+    let e = attempt(&mut c, t, json!({"action": "lift"}));
+    assert_eq!(e["outcome"], "lifted", "{e}");
+    assert!(e["found"].is_null(), "{e}");
+    // Its track is lost now: no attempt on it.
+    let e = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
+    assert_eq!(code(&e), "track_lost");
+
+    // The tally and the list.
+    let s = c.ask(json!({"cmd": "status"}));
+    let a = &s["attempts"];
+    assert_eq!(
+        (&a["lifted"], &a["not_lifted"], &a["moved"], &a["open"]),
+        (&json!(1), &json!(1), &json!(2), &json!(0)),
+        "{s}"
+    );
+    assert_eq!(a["success_rate"], 0.25);
+    let l = c.ask(json!({"cmd": "attempts", "limit": 2}));
+    let recent = l["recent"].as_array().unwrap();
+    assert_eq!(recent.len(), 2);
+    assert_eq!(recent[0]["outcome"], "lifted");
+
+    // The same from the command line.
+    let addr = serve.addr.to_string();
+    let out = crate::run(["query", "--addr", &addr, "attempts"]);
+    assert!(out.status.success(), "{out:?}");
+    let listed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(listed["counts"]["lifted"], 1, "{listed}");
+    let out = crate::run(["query", "--addr", &addr, "attempt-end", &t.to_string()]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let answer: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(code(&answer), "no_attempt");
+    let out = crate::run(["query", "--addr", &addr, "attempt-begin"]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("TRACK_ID"), "{out:?}");
+
+    // Killed in the middle of an attempt: the log holds every finished one,
+    // each a whole JSON line.
+    let other = ids(&latest(&mut c, None))[0];
+    let out = crate::run(["query", "--addr", &addr, "attempt-begin", &other.to_string()]);
+    assert!(out.status.success(), "{out:?}");
+    let begun: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(begun["attempt"], 5, "{begun}");
+    serve.child.kill().unwrap();
+    serve.child.wait().unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.ends_with('\n'));
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    let outcomes: Vec<&str> = lines.iter().map(|l| l["outcome"].as_str().unwrap()).collect();
+    assert_eq!(outcomes, ["not_lifted", "moved", "moved", "lifted"]);
+    assert_eq!(
+        lines.iter().map(|l| l["attempt"].as_u64().unwrap()).collect::<Vec<_>>(),
+        [1, 2, 3, 4]
+    );
+}
