@@ -149,8 +149,13 @@ impl DriftScene {
         let drift = self.wander.at(n);
         let offset = [drift[0] + stage_px[0], drift[1] + stage_px[1]];
         if let Some(play) = self.grasp_next.take() {
-            self.playing =
-                Playing::start(play, &self.layout.fibres, offset, self.layout.width as f64);
+            self.playing = Playing::start(
+                play,
+                &self.layout.fibres,
+                offset,
+                self.layout.width as f64,
+                self.spec.um_per_px,
+            );
             self.events.grasps += self.playing.is_some() as u64;
         }
         if n > 0 {

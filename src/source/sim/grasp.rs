@@ -1,6 +1,7 @@
 //! A simulated grasp attempt played on the drifting scene (see
 //! [`crate::sim_grasp`]): the fibre nearest the asked point is the target;
-//! two dark jaws come in from the nearer side edge and close over it for
+//! two dark jaws come in from the nearer side edge and close over it and
+//! its neighbours for
 //! the play's frames; half way through the target is lifted, left, pushed
 //! or turned and its neighbours nudged.
 
@@ -63,12 +64,14 @@ fn gap(a: &FibreShape, b: &FibreShape) -> f64 {
 
 impl Playing {
     /// Starts `play` on `fibres` seen with `offset` (image = layout + offset)
-    /// in a frame `width` px wide; `None` when there is no fibre to play on.
+    /// in a frame `width` px wide at `um_per_px`; `None` when there is no
+    /// fibre to play on.
     pub(crate) fn start(
         play: GraspPlay,
         fibres: &[FibreShape],
         offset: [f64; 2],
         width: f64,
+        um_per_px: f64,
     ) -> Option<Playing> {
         let at = [play.at_px[0] - offset[0], play.at_px[1] - offset[1]];
         let target = (0..fibres.len())
@@ -81,15 +84,24 @@ impl Playing {
                 d(a).total_cmp(&d(b))
             })?;
         let f = &fibres[target];
+        // The jaws cover the target and its neighbours (within `neighbour_um`
+        // of it at `um_per_px`).
+        let reach = play.neighbour_um / um_per_px;
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in &f.points {
-            for k in 0..2 {
-                lo[k] = lo[k].min(p[k] + offset[k]);
-                hi[k] = hi[k].max(p[k] + offset[k]);
+        for g in fibres
+            .iter()
+            .filter(|g| std::ptr::eq(*g, f) || (g.kind != FibreKind::Fine && gap(g, f) <= reach))
+        {
+            for p in &g.points {
+                for k in 0..2 {
+                    lo[k] = lo[k].min(p[k] + offset[k]);
+                    hi[k] = hi[k].max(p[k] + offset[k]);
+                }
             }
         }
         let c = middle(f);
         let cy = c[1] + offset[1];
+        // The jaws close on the target's middle.
         let (x0, x1) = if c[0] + offset[0] < width / 2.0 {
             (0.0, hi[0] + JAW_MARGIN_PX)
         } else {
@@ -197,11 +209,13 @@ mod tests {
     #[test]
     fn the_jaws_cover_the_target_and_it_is_acted_on_half_way() {
         let mut f = fibres();
-        let mut p = Playing::start(play(GraspAction::Push), &f, [5.0, 5.0], 640.0).unwrap();
+        let mut p = Playing::start(play(GraspAction::Push), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
         assert_eq!(p.target, 0);
         // From the right edge (the target's middle is right of centre).
         assert_eq!(p.jaws[0][2], 640.0);
-        assert!(p.jaws[0][1] < 105.0 && p.jaws[1][3] > 105.0 && p.jaws[0][0] < 305.0);
+        assert!(p.jaws[0][1] < 105.0 && p.jaws[0][0] < 305.0);
+        // Down past the neighbour (40 px below), not to the far fibre.
+        assert!(p.jaws[1][3] > 145.0 && p.jaws[1][3] < 300.0, "{:?}", p.jaws);
         let before = middle(&f[0]);
         let neighbour = middle(&f[1]);
         assert!(p.step(&mut f, 11.0) && p.step(&mut f, 11.0));
@@ -219,11 +233,11 @@ mod tests {
     #[test]
     fn lift_removes_and_turn_turns() {
         let mut f = fibres();
-        let mut p = Playing::start(play(GraspAction::Lift), &f, [5.0, 5.0], 640.0).unwrap();
+        let mut p = Playing::start(play(GraspAction::Lift), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
         while p.step(&mut f, 11.0) {}
         assert_eq!(f.len(), 2);
         let mut f = fibres();
-        let mut p = Playing::start(play(GraspAction::Turn), &f, [5.0, 5.0], 640.0).unwrap();
+        let mut p = Playing::start(play(GraspAction::Turn), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
         while p.step(&mut f, 11.0) {}
         assert!((axis(&f[0]).to_degrees() - 20.0).abs() < 0.5, "{}", axis(&f[0]).to_degrees());
     }
