@@ -9,7 +9,7 @@
 
 use super::{Attempt, AttemptParams, Disturbed, Found, NearbyTrack, Outcome, Pose};
 use crate::contract::{AnalysisResult, FibreObject, Status};
-use crate::track::{Rigid, Shape};
+use crate::track::{fit_rigid, Rigid, Shape};
 
 /// What the frame compared says about an attempt.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,17 +65,63 @@ fn change(before: &Shape, now: &Shape) -> (f64, f64) {
     (d, turn)
 }
 
-/// Judges `attempt` on `result` (frame `seq`, tracked), with `motion` the
-/// scene's motion from the begin frame to this one.
+/// The scene's motion from the begin frame to `result`: the rigid motion
+/// fitted to the reference tracks seen in both (not the target nor its
+/// neighbours, which the grippers may have moved), refitted without the
+/// worst one while it lies beyond `tol_px`; `composed` (the tracker's
+/// frame-to-frame estimates composed, whose errors add up) when fewer than
+/// three are left.
+pub fn scene_motion(
+    attempt: &Attempt,
+    result: &AnalysisResult,
+    composed: &Rigid,
+    tol_px: f64,
+) -> Rigid {
+    let mut pairs: Vec<([f64; 2], [f64; 2])> = attempt
+        .references
+        .iter()
+        .filter_map(|&(id, c)| {
+            let o = result.objects.iter().find(|o| o.track_id == Some(id))?;
+            Some((c, Shape::of(o).centroid))
+        })
+        .collect();
+    loop {
+        if pairs.len() < 3 {
+            return *composed;
+        }
+        let (from, to): (Vec<_>, Vec<_>) = pairs.iter().copied().unzip();
+        let Some(m) = fit_rigid(&from, &to) else {
+            return *composed;
+        };
+        // The worst fibre goes, one at a time: one that moved on its own
+        // pulls the fit towards it and makes the others look off too.
+        let off = |&(a, b): &([f64; 2], [f64; 2])| {
+            let p = m.apply(a);
+            (p[0] - b[0]).hypot(p[1] - b[1])
+        };
+        let worst = (0..pairs.len())
+            .max_by(|&i, &j| off(&pairs[i]).total_cmp(&off(&pairs[j])))
+            .expect("three or more");
+        if off(&pairs[worst]) <= tol_px {
+            return m;
+        }
+        pairs.swap_remove(worst);
+    }
+}
+
+/// Judges `attempt` on `result` (frame `seq`, tracked), with `composed`
+/// the tracker's estimate of the scene's motion from the begin frame to
+/// this one (used when too few other fibres are seen to fit it anew).
 pub fn classify(
     attempt: &Attempt,
-    motion: &Rigid,
+    composed: &Rigid,
     result: &AnalysisResult,
     seq: u64,
     params: &AttemptParams,
 ) -> Classified {
     let um = result.um_per_px;
     let tol_px = params.tolerance_um / um;
+    let motion = &scene_motion(attempt, result, composed, tol_px);
     let before = attempt.shape.moved(motion);
     let shapes: Vec<Shape> = result.objects.iter().map(Shape::of).collect();
 
@@ -262,6 +308,38 @@ mod tests {
     }
 
     #[test]
+    fn the_scenes_motion_is_fitted_to_the_other_fibres_when_enough_are_seen() {
+        // Target 1 and five others far from it; the scene moved 40 px and
+        // turned 3°, but the composed estimate says it stood still. One
+        // other fibre (6) drifted 30 px on its own: left out of the fit.
+        let mut objs = vec![fibre(1, [1200.0, 1000.0], 270.0, 30.0, Status::Graspable)];
+        for (k, c) in [[700.0, 500.0], [1700.0, 500.0], [700.0, 1500.0], [1700.0, 1500.0], [1200.0, 1600.0]]
+            .into_iter()
+            .enumerate()
+        {
+            objs.push(fibre(2 + k as u64, c, 200.0, 10.0 * k as f64, Status::TooClose));
+        }
+        let a = Attempt::begin(1, &objs[0], 5, &objs, 7, &AttemptParams::default(), 11.0);
+        assert_eq!(a.references.len(), 5);
+        let m = Rigid::about(3f64.to_radians(), [1226.0, 1028.0], [40.0, -10.0]);
+        let mut now: Vec<FibreObject> = objs
+            .iter()
+            .map(|o| {
+                let s = Shape::of(o).moved(&m);
+                let deg = Pose::of(o, 0).axis_deg + 3.0;
+                let len = o.length_um.unwrap() / 11.0;
+                fibre(o.track_id.unwrap(), s.centroid, len, deg, o.status)
+            })
+            .collect();
+        let c5 = Shape::of(&now[5]).centroid;
+        now[5] = fibre(6, [c5[0] + 30.0, c5[1]], 200.0, 43.0, Status::TooClose);
+        let fitted = scene_motion(&a, &frame(now.clone()), &Rigid::IDENTITY, 50.0 / 11.0);
+        assert!((fitted.angle_deg() - 3.0).abs() < 0.2, "{fitted:?}");
+        let c = judge(&a, now, Rigid::IDENTITY);
+        assert_eq!(c.outcome, Outcome::NotLifted, "{c:?}");
+    }
+
+    #[test]
     fn an_old_track_in_the_targets_place_is_not_the_target() {
         let (a, objs) = before();
         // Target gone; track 3 (older than the attempt) now lies there.
@@ -311,6 +389,6 @@ mod tests {
         assert!((d.displacement_um.unwrap() - 300.0).abs() < 15.0, "{d:?}");
         // Neighbour gone as well: disturbed, not found.
         let c = judge(&a, pushed[1..].to_vec(), m);
-        assert_eq!(c.disturbed[0].found, false);
+        assert!(!c.disturbed[0].found);
     }
 }

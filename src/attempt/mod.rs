@@ -4,7 +4,8 @@
 //! last seen is kept ([`Attempt`]), with the tracks near it. When the
 //! grippers have left, the frame after the settle frames is compared with
 //! that pose ([`classify`]): the scene's own motion since the begin (drift,
-//! turns of the table, as the tracker estimated it) is taken out, then
+//! turns of the table) is taken out — fitted to the other fibres seen then
+//! and now, or as the tracker composed it frame by frame — then
 //! - `lifted`: the target is gone — neither its track nor a fibre of its
 //!   size that lost its track is found within `search_um` of its place;
 //! - `not_lifted`: it is there, within `tolerance_um` and `tolerance_deg`;
@@ -18,6 +19,7 @@
 pub mod classify;
 pub mod log;
 pub mod params;
+pub mod sequence;
 
 pub use classify::{classify, nearby_tracks, Classified};
 pub use log::{AttemptLog, LogError};
@@ -126,6 +128,9 @@ pub struct Attempt {
     pub shape: Shape,
     /// The tracks near the target then.
     pub neighbours: Vec<NearbyTrack>,
+    /// The other tracks seen then, and their centres (px): the scene's motion
+    /// since the begin is fitted to them.
+    pub references: Vec<(u64, [f64; 2])>,
     /// Tracks with this id or higher were started after the begin: where
     /// a pushed target that lost its track is looked for.
     pub first_new_track: u64,
@@ -154,11 +159,21 @@ impl Attempt {
                 target.status.as_str()
             )
         });
+        let neighbours = nearby_tracks(&shape, track_id, tracked, params.neighbour_um / um_per_px);
+        let references = tracked
+            .iter()
+            .filter_map(|o| {
+                let id = o.track_id?;
+                let near = id == track_id || neighbours.iter().any(|n| n.track_id == id);
+                (!near).then(|| (id, Shape::of(o).centroid))
+            })
+            .collect();
         Attempt {
             id,
             track_id,
             pose: Pose::of(target, seq),
-            neighbours: nearby_tracks(&shape, track_id, tracked, params.neighbour_um / um_per_px),
+            neighbours,
+            references,
             shape,
             first_new_track,
             warning,

@@ -116,7 +116,10 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("attempts.jsonl");
     let cfg = config(dir.path(), &log);
-    let mut serve = Serve::start(&[cfg.as_os_str()], &[("RUST_LOG", "warn".as_ref())]);
+    let mut serve = Serve::start(
+        &["--config".as_ref(), cfg.as_os_str()],
+        &[("RUST_LOG", "warn".as_ref())],
+    );
     let mut c = serve.client();
     // Let the tracker see the scene for a few frames.
     let first = latest(&mut c, None);
