@@ -347,6 +347,7 @@ pub fn frame_event(hub: &Hub, p: &Published) -> serde_json::Value {
         "um_per_px": r.um_per_px,
         "ring": r.ring,
         "objects": objects,
+        "attempt_track_ids": p.attempt_targets,
     })
 }
 

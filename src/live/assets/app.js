@@ -118,6 +118,7 @@ function showTable(evenPaused) {
     if (o.track_id !== null && o.track_id !== undefined) tr.dataset.track = String(o.track_id);
     tr.dataset.status = o.status;
     if (keyOf(o) === selected) tr.classList.add("selected");
+    if ((f.attempt_track_ids || []).includes(o.track_id)) tr.classList.add("attempt");
     const g = o.grasp;
     const status = document.createElement("span");
     status.className = "status s-" + o.status;
@@ -204,6 +205,17 @@ function drawMarks() {
     ctx.strokeStyle = colour;
     ctx.strokeRect(x0 * k - pad, y0 * k - pad, (x1 - x0 + 1) * k + 2 * pad, (y1 - y0 + 1) * k + 2 * pad);
   }
+  // The fibre under an open grasp attempt (while the grippers let it be seen).
+  for (const t of f.attempt_track_ids || []) {
+    const o = f.objects.find((x) => x.track_id === t);
+    if (!o) continue;
+    const [x0, y0, x1, y1] = o.bbox_px;
+    ctx.setLineDash([6, 4]);
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = "#ff9f1a";
+    ctx.strokeRect(x0 * k - 10, y0 * k - 10, (x1 - x0 + 1) * k + 20, (y1 - y0 + 1) * k + 20);
+    ctx.setLineDash([]);
+  }
 }
 
 function showStatus(s) {
@@ -231,6 +243,12 @@ function showStatus(s) {
     age.textContent = "no frame yet";
   }
   if (s.web) $("c-viewers").textContent = String(s.web.viewers);
+  const at = s.attempts;
+  if (at) {
+    const recent = (at.recent || []).map((r) => "T" + r.track_id + " " + r.outcome.replaceAll("_", " "));
+    $("c-attempts").textContent = (at.open ? at.open + " open" + (recent.length ? " · " : "") : "") +
+      (recent.join(", ") || (at.open ? "" : "none"));
+  }
 }
 
 const events = new EventSource("/events");
