@@ -2,8 +2,8 @@
 //! camera: fibres of 1–4 mm (11 µm/px) in a 2452×2056 frame, whose true
 //! state the caller changes (the scene drifts or turns, the grippers hide a
 //! band of it, a fibre is lifted, pushed or turned) and which each frame
-//! reports with measurement noise (the skeleton jittered by up to a pixel
-//! and a fraction of a degree, its ends trimmed). The attempts benchmark
+//! reports with measurement noise (the skeleton shifted by up to `jitter_px`
+//! and turned by up to 0.2°, up to 2 px trimmed off either end). The attempts benchmark
 //! (`examples/attempt_confusion.rs`) plays hundreds of attempts on them.
 
 use rand::{Rng, SeedableRng};
@@ -119,7 +119,9 @@ impl AttemptScene {
             let turn = self.rng.gen_range(-0.2f64..=0.2).to_radians();
             let shift = [self.rng.gen_range(-j..=j), self.rng.gen_range(-j..=j)];
             seen.moved(&Rigid::about(turn, seen.middle(), shift));
-            let trim = [self.rng.gen_range(0..3usize), self.rng.gen_range(0..3usize)];
+            // One vertex is 2 px of centreline: the skeleton's ends come and
+            // go by that much, moving its centre by up to about a pixel.
+            let trim = [self.rng.gen_range(0..2usize), self.rng.gen_range(0..2usize)];
             let n = seen.points.len();
             seen.points = seen.points[trim[0]..n - trim[1]].to_vec();
             objects.push(object(&seen));
