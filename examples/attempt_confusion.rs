@@ -67,7 +67,11 @@ fn play(seed: u64, kind: Kind, nudge: bool, params: &AttemptParams) -> Finished 
     let centre = [1226.0, 1028.0];
     let step = |scene: &mut AttemptScene, seq: &mut u64| {
         let r = scene.rng();
-        let turn: f64 = if r.gen_bool(0.05) { r.gen_range(-8.0..8.0) } else { 0.0 };
+        let turn: f64 = if r.gen_bool(0.05) {
+            r.gen_range(-8.0..8.0)
+        } else {
+            0.0
+        };
         let m = Rigid::about(
             turn.to_radians(),
             centre,
@@ -180,7 +184,12 @@ fn main() {
             _ => Kind::Turn(rng.gen_range(0.0..40.0)),
         };
         let nudge = rng.gen_bool(0.3);
-        let finished = play(seed.wrapping_mul(1000).wrapping_add(i), kind, nudge, &params);
+        let finished = play(
+            seed.wrapping_mul(1000).wrapping_add(i),
+            kind,
+            nudge,
+            &params,
+        );
         let (t, reported) = (truth(kind, &params), finished.outcome);
         if t != reported && clear(kind, &params) {
             let f = finished.found.as_ref();

@@ -249,14 +249,12 @@ impl ServiceBuilder {
         let mut stages: Vec<Box<dyn ResultStage>> = Vec::new();
         if tracking {
             let log = match &cfg.attempts.log {
-                Some(path) => Some(
-                    AttemptLog::open(path, cfg.attempts.log_max_bytes).map_err(|e| {
-                        ServiceError::Io {
-                            what: format!("attempts.log: cannot open {}", path.display()),
-                            source: e.source,
-                        }
-                    })?,
-                ),
+                Some(path) => Some(AttemptLog::open(path, cfg.attempts.log_max_bytes).map_err(
+                    |e| ServiceError::Io {
+                        what: format!("attempts.log: cannot open {}", path.display()),
+                        source: e.source,
+                    },
+                )?),
                 None => None,
             };
             let tracker = Tracking::with_attempts(

@@ -56,10 +56,16 @@ impl GraspPlay {
             return Err("`at_px` must be finite".into());
         }
         if !ok(self.push_um, 10_000.0) {
-            return Err(format!("`push_um` must be within 0..=10000, got {}", self.push_um));
+            return Err(format!(
+                "`push_um` must be within 0..=10000, got {}",
+                self.push_um
+            ));
         }
         if !ok(self.turn_deg.abs(), 180.0) {
-            return Err(format!("`turn_deg` must be within -180..=180, got {}", self.turn_deg));
+            return Err(format!(
+                "`turn_deg` must be within -180..=180, got {}",
+                self.turn_deg
+            ));
         }
         if !ok(self.nudge_um, 10_000.0) || !ok(self.neighbour_um, 100_000.0) {
             return Err(format!(
@@ -68,7 +74,10 @@ impl GraspPlay {
             ));
         }
         if !(2..=10_000).contains(&self.jaw_frames) {
-            return Err(format!("`jaw_frames` must be within 2..=10000, got {}", self.jaw_frames));
+            return Err(format!(
+                "`jaw_frames` must be within 2..=10000, got {}",
+                self.jaw_frames
+            ));
         }
         Ok(())
     }

@@ -220,7 +220,12 @@ mod tests {
             }
         }
         let b = px.iter().fold([u32::MAX, u32::MAX, 0, 0], |b, p| {
-            [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])]
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
         });
         let mut o = FibreObject::new(0, status, b, 3 * px.len() as u32, px);
         o.track_id = Some(track);
@@ -276,7 +281,10 @@ mod tests {
     fn gone_is_lifted_and_unchanged_is_not_lifted() {
         let (a, objs) = before();
         let c = judge(&a, objs[1..].to_vec(), Rigid::IDENTITY);
-        assert_eq!((c.outcome, c.found, c.disturbed), (Outcome::Lifted, None, vec![]));
+        assert_eq!(
+            (c.outcome, c.found, c.disturbed),
+            (Outcome::Lifted, None, vec![])
+        );
         // Seen again 2 px (22 µm) off, 1° turned: within the tolerance.
         let mut again = objs.clone();
         again[0] = fibre(1, [1202.0, 1000.0], 270.0, 31.0, Status::Graspable);
@@ -313,11 +321,23 @@ mod tests {
         // turned 3°, but the composed estimate says it stood still. One
         // other fibre (6) drifted 30 px on its own: left out of the fit.
         let mut objs = vec![fibre(1, [1200.0, 1000.0], 270.0, 30.0, Status::Graspable)];
-        for (k, c) in [[700.0, 500.0], [1700.0, 500.0], [700.0, 1500.0], [1700.0, 1500.0], [1200.0, 1600.0]]
-            .into_iter()
-            .enumerate()
+        for (k, c) in [
+            [700.0, 500.0],
+            [1700.0, 500.0],
+            [700.0, 1500.0],
+            [1700.0, 1500.0],
+            [1200.0, 1600.0],
+        ]
+        .into_iter()
+        .enumerate()
         {
-            objs.push(fibre(2 + k as u64, c, 200.0, 10.0 * k as f64, Status::TooClose));
+            objs.push(fibre(
+                2 + k as u64,
+                c,
+                200.0,
+                10.0 * k as f64,
+                Status::TooClose,
+            ));
         }
         let a = Attempt::begin(1, &objs[0], 5, &objs, 7, &AttemptParams::default(), 11.0);
         assert_eq!(a.references.len(), 5);

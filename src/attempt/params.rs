@@ -79,7 +79,12 @@ impl AttemptParams {
         check(
             finite_within(self.tolerance_deg, 0.1..=90.0),
             "tolerance_deg",
-            || format!("must be within 0.1..=90 degrees, got {}", self.tolerance_deg),
+            || {
+                format!(
+                    "must be within 0.1..=90 degrees, got {}",
+                    self.tolerance_deg
+                )
+            },
         )?;
         check(
             finite_within(self.search_um, self.tolerance_um..=100_000.0),

@@ -195,7 +195,12 @@ fn object(f: &SceneFibre) -> FibreObject {
         }
     }
     let bbox = px.iter().fold([u32::MAX, u32::MAX, 0, 0], |b, p| {
-        [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])]
+        [
+            b[0].min(p[0]),
+            b[1].min(p[1]),
+            b[2].max(p[0]),
+            b[3].max(p[1]),
+        ]
     });
     let length: f64 = f
         .points

@@ -155,7 +155,11 @@ pub fn run(args: Args) -> CliResult {
     }
     if let What::AttemptBegin | What::AttemptEnd = args.command {
         let id = args.track_id.ok_or_else(|| {
-            Failure::usage(format!("{} needs the fibre's TRACK_ID, e.g. `query {} 7`", name, name.replace('_', "-")))
+            Failure::usage(format!(
+                "{} needs the fibre's TRACK_ID, e.g. `query {} 7`",
+                name,
+                name.replace('_', "-")
+            ))
         })?;
         request.insert("track_id".into(), id.into());
     } else if args.track_id.is_some() {

@@ -147,7 +147,13 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     );
     let e = c.ask(json!({"cmd": "attempt_end", "track_id": t}));
     assert_eq!(code(&e), "no_attempt");
-    assert!(e["error"]["message"].as_str().unwrap().contains("attempt_begin"), "{e}");
+    assert!(
+        e["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("attempt_begin"),
+        "{e}"
+    );
 
     // Not lifted, its neighbour pushed 150 µm; the jaws hide both for 20
     // frames, and both come back under their ids.
@@ -174,7 +180,10 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     );
     assert_eq!(clear - from, 20);
     let hidden = latest(&mut c, Some(from + 9));
-    assert!(f(&hidden, "/frame/seq") < clear as f64, "the test fell behind: {hidden}");
+    assert!(
+        f(&hidden, "/frame/seq") < clear as f64,
+        "the test fell behind: {hidden}"
+    );
     assert_eq!(hidden["attempt_open"], true, "{hidden}");
     assert_eq!(hidden["attempt_track_ids"], json!([t]));
     let ids = |r: &Value| -> Vec<u64> {
@@ -185,7 +194,10 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
             .filter_map(|o| o["track_id"].as_u64())
             .collect()
     };
-    assert!(!ids(&hidden).contains(&t) && !ids(&hidden).contains(&n), "{hidden}");
+    assert!(
+        !ids(&hidden).contains(&t) && !ids(&hidden).contains(&n),
+        "{hidden}"
+    );
     wait_for(&mut c, clear);
     let e = c.ask(json!({"cmd": "attempt_end", "track_id": t}));
     assert_eq!(e["ok"], true, "{e}");
@@ -198,17 +210,26 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         .iter()
         .find(|d| d["track_id"] == n)
         .unwrap_or_else(|| panic!("neighbour {n} not disturbed: {e}"));
-    assert!((f(pushed, "/displacement_um") - 150.0).abs() < 30.0, "{pushed}");
+    assert!(
+        (f(pushed, "/displacement_um") - 150.0).abs() < 30.0,
+        "{pushed}"
+    );
     let seqs = e["seqs"].as_array().unwrap();
     assert!(seqs[1].as_u64().unwrap() >= clear, "{e}");
     let after = latest(&mut c, None);
     assert!(after.get("attempt_open").is_none(), "{after}");
-    assert!(ids(&after).contains(&t) && ids(&after).contains(&n), "{after}");
+    assert!(
+        ids(&after).contains(&t) && ids(&after).contains(&n),
+        "{after}"
+    );
 
     // Pushed 200 µm: moved, by about that much.
     let e = attempt(&mut c, t, json!({"action": "push", "push_um": 200.0}));
     assert_eq!(e["outcome"], "moved", "{e}");
-    assert!((f(&e, "/found/displacement_um") - 200.0).abs() < 30.0, "{e}");
+    assert!(
+        (f(&e, "/found/displacement_um") - 200.0).abs() < 30.0,
+        "{e}"
+    );
     assert!(e["found"]["graspable"].is_boolean());
     t = e["found"]["track_id"].as_u64().unwrap();
 
@@ -253,12 +274,21 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     assert_eq!(code(&answer), "no_attempt");
     let out = crate::run(["query", "--addr", &addr, "attempt-begin"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("TRACK_ID"), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("TRACK_ID"),
+        "{out:?}"
+    );
 
     // Killed in the middle of an attempt: the log holds every finished one,
     // each a whole JSON line.
     let other = ids(&latest(&mut c, None))[0];
-    let out = crate::run(["query", "--addr", &addr, "attempt-begin", &other.to_string()]);
+    let out = crate::run([
+        "query",
+        "--addr",
+        &addr,
+        "attempt-begin",
+        &other.to_string(),
+    ]);
     assert!(out.status.success(), "{out:?}");
     let begun: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(begun["attempt"], 5, "{begun}");
@@ -270,10 +300,16 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
         .collect();
-    let outcomes: Vec<&str> = lines.iter().map(|l| l["outcome"].as_str().unwrap()).collect();
+    let outcomes: Vec<&str> = lines
+        .iter()
+        .map(|l| l["outcome"].as_str().unwrap())
+        .collect();
     assert_eq!(outcomes, ["not_lifted", "moved", "moved", "lifted"]);
     assert_eq!(
-        lines.iter().map(|l| l["attempt"].as_u64().unwrap()).collect::<Vec<_>>(),
+        lines
+            .iter()
+            .map(|l| l["attempt"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
         [1, 2, 3, 4]
     );
 }

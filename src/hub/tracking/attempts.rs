@@ -15,9 +15,7 @@ use std::time::{Duration, Instant, SystemTime};
 use tokio::sync::oneshot;
 
 use super::{State, Tracking};
-use crate::attempt::{
-    classify, Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose,
-};
+use crate::attempt::{classify, Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose};
 use crate::contract::AnalysisResult;
 use crate::hub::unix_ms;
 use crate::track::{Rigid, TrackState, Tracker};
@@ -136,7 +134,10 @@ impl AttemptBook {
 
     /// The tracks the tracker must hold: those of every open attempt.
     fn held(&self) -> Vec<u64> {
-        self.open.iter().flat_map(|o| o.attempt.held_ids()).collect()
+        self.open
+            .iter()
+            .flat_map(|o| o.attempt.held_ids())
+            .collect()
     }
 
     /// Records a finished attempt: tally, recent list, log, waiters.
@@ -315,7 +316,12 @@ fn begin(s: &mut State, track_id: u64) -> Result<Begun, AttemptError> {
             )))
         }
     };
-    if let Some(o) = s.attempts.open.iter().find(|o| o.attempt.track_id == track_id) {
+    if let Some(o) = s
+        .attempts
+        .open
+        .iter()
+        .find(|o| o.attempt.track_id == track_id)
+    {
         return Err(AttemptError::AttemptOpen(format!(
             "track {track_id} is already under open attempt {}; end it first",
             o.attempt.id

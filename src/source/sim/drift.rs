@@ -10,8 +10,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::grasp::Playing;
 use super::paint::Painter;
-use crate::sim_grasp::GraspPlay;
 use crate::config::SimConfig;
+use crate::sim_grasp::GraspPlay;
 use crate::synth::{self, FibreKind, FibreShape, Layout, SceneSpec};
 
 /// Half the reach of the drift along each axis (µm): the scene stays within

@@ -150,7 +150,9 @@ impl Playing {
             let reach = self.play.neighbour_um / um_per_px;
             let step = self.play.nudge_um / um_per_px;
             for i in 0..fibres.len() {
-                if i == t || fibres[i].kind == FibreKind::Fine || gap(&fibres[i], &fibres[t]) > reach
+                if i == t
+                    || fibres[i].kind == FibreKind::Fine
+                    || gap(&fibres[i], &fibres[t]) > reach
                 {
                     continue;
                 }
@@ -184,12 +186,7 @@ mod tests {
 
     fn fibres() -> Vec<FibreShape> {
         let line = |y: f64, x0: f64| {
-            FibreShape::along(
-                FibreKind::Straight,
-                &[[x0, y], [x0 + 200.0, y]],
-                4.0,
-                80.0,
-            )
+            FibreShape::along(FibreKind::Straight, &[[x0, y], [x0 + 200.0, y]], 4.0, 80.0)
         };
         vec![line(100.0, 300.0), line(140.0, 300.0), line(400.0, 100.0)]
     }
@@ -223,9 +220,14 @@ mod tests {
         assert!(p.step(&mut f, 11.0));
         // Pushed 20 px across its axis; the neighbour 10 px away from it.
         let now = middle(&f[0]);
-        assert!((now[0] - before[0]).abs() < 0.1 && ((now[1] - before[1]).abs() - 20.0).abs() < 0.1);
+        assert!(
+            (now[0] - before[0]).abs() < 0.1 && ((now[1] - before[1]).abs() - 20.0).abs() < 0.1
+        );
         assert!((middle(&f[1])[1] - neighbour[1] - 10.0).abs() < 0.1);
-        assert!((middle(&f[2])[1] - 400.0).abs() < 0.1, "far off: left alone");
+        assert!(
+            (middle(&f[2])[1] - 400.0).abs() < 0.1,
+            "far off: left alone"
+        );
         assert!(p.step(&mut f, 11.0));
         assert!(!p.step(&mut f, 11.0));
     }
@@ -239,6 +241,10 @@ mod tests {
         let mut f = fibres();
         let mut p = Playing::start(play(GraspAction::Turn), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
         while p.step(&mut f, 11.0) {}
-        assert!((axis(&f[0]).to_degrees() - 20.0).abs() < 0.5, "{}", axis(&f[0]).to_degrees());
+        assert!(
+            (axis(&f[0]).to_degrees() - 20.0).abs() < 0.5,
+            "{}",
+            axis(&f[0]).to_degrees()
+        );
     }
 }

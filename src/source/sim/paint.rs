@@ -194,7 +194,11 @@ impl Painter {
                     let base = self.backdrop.base[y * w + x];
                     let v = (base * if rim { 0.55 } else { 0.3 }).clamp(0.0, 255.0) as u8;
                     // Dark polarity inverts the frame: opaque shows bright.
-                    image.put_pixel(x as u32, y as u32, image::Luma([if flip { 255 - v } else { v }]));
+                    image.put_pixel(
+                        x as u32,
+                        y as u32,
+                        image::Luma([if flip { 255 - v } else { v }]),
+                    );
                 }
             }
         }
