@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::attempt::AttemptParams;
 use crate::imageio::ImageLimits;
 use crate::params::AnalysisParams;
 use crate::source::gige_config::GigeConfig;
@@ -73,6 +74,8 @@ pub struct Config {
     pub tracking: TrackingParams,
     /// `[metrics]`: `/metrics` on a listener of its own.
     pub metrics: MetricsConfig,
+    /// `[attempts]`: how grasp attempts are judged and logged.
+    pub attempts: AttemptParams,
 }
 
 impl Config {
@@ -128,6 +131,7 @@ impl Config {
             ("web", self.web.validate()),
             ("tracking", self.tracking.validate()),
             ("metrics", self.metrics.validate()),
+            ("attempts", self.attempts.validate()),
         ];
         for (section, checked) in sections {
             checked.map_err(|e| {

@@ -29,7 +29,8 @@
 //!   [`calibration`] (pixels → stage), [`notify`] (systemd), [`fd_budget`]
 //!   (the descriptor limit shared by the connections), [`service`] (the
 //!   wiring).
-//! - Across frames: [`track`] (fibres keep their ids through stage moves).
+//! - Across frames: [`track`] (fibres keep their ids through stage moves),
+//!   [`attempt`] (did a grasp lift the fibre?).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
 //!   (a person's annotation of an image, and truth as one) and [`eval`]
@@ -48,6 +49,7 @@
 pub mod analysis;
 pub mod annotation;
 pub mod atomic_write;
+pub mod attempt;
 pub mod calibration;
 pub mod config;
 pub mod contract;
@@ -67,6 +69,7 @@ pub mod pipeline;
 pub mod secret;
 pub mod server;
 pub mod service;
+pub mod sim_grasp;
 pub mod sim_stage;
 pub mod source;
 pub mod stats;

@@ -24,6 +24,9 @@ pub struct Args {
     /// What to ask: any command of the protocol.
     #[arg(value_parser = command_parser())]
     pub command: CommandName,
+    /// `attempt-begin`, `attempt-end`: the target fibre's `track_id`.
+    #[arg(value_name = "TRACK_ID")]
+    pub track_id: Option<u64>,
     /// `latest`, `subscribe`: only the graspable objects.
     #[arg(long)]
     pub graspable_only: bool,
@@ -105,6 +108,7 @@ fn answered_error(doc: &serde_json::Value) -> Failure {
 pub fn run(args: Args) -> CliResult {
     let mut request = serde_json::Map::new();
     request.insert("cmd".into(), args.command.as_str().into());
+    let name = args.command.as_str();
     if let Some(t) = &args.token {
         request.insert("token".into(), t.clone().into());
     }
@@ -128,6 +132,18 @@ pub fn run(args: Args) -> CliResult {
             .id
             .ok_or_else(|| Failure::usage("track needs --id TRACK_ID"))?;
         request.insert("id".into(), id.into());
+    }
+    if let CommandName::AttemptBegin | CommandName::AttemptEnd = args.command {
+        let id = args.track_id.ok_or_else(|| {
+            Failure::usage(format!(
+                "{} needs the fibre's TRACK_ID, e.g. `query {} 7`",
+                name,
+                name.replace('_', "-")
+            ))
+        })?;
+        request.insert("track_id".into(), id.into());
+    } else if args.track_id.is_some() {
+        return Err(Failure::usage(format!("{name} takes no TRACK_ID")));
     }
     if let CommandName::Snapshot = args.command {
         if args.out.is_none() {

@@ -14,11 +14,15 @@ use super::error::CmdError;
 use super::shutdown::Shutdown;
 use crate::secret::same_secret;
 
+pub mod attempt_begin;
+pub mod attempt_end;
+pub mod attempts;
 pub mod context;
 pub mod latest;
 pub mod name;
 pub mod params;
 pub mod set_params;
+pub mod sim_grasp;
 pub mod sim_jog;
 pub mod snapshot;
 pub mod stage_move;
@@ -57,6 +61,14 @@ pub enum Command {
     Track(track::Track),
     /// Move the simulated camera's stage.
     SimJog(sim_jog::SimJog),
+    /// A grasp attempt begins.
+    AttemptBegin(attempt_begin::AttemptBegin),
+    /// A grasp attempt ends: its outcome.
+    AttemptEnd(attempt_end::AttemptEnd),
+    /// The open and recent attempts.
+    Attempts(attempts::AttemptsRequest),
+    /// The simulated camera plays a grasp.
+    SimGrasp(sim_grasp::SimGraspRequest),
     /// A command that does not exist.
     Unknown(unknown::Unknown),
 }
@@ -113,6 +125,14 @@ impl Command {
             }
             CommandName::Track => Command::Track(track::Track::from_options(obj)?),
             CommandName::SimJog => Command::SimJog(sim_jog::SimJog::from_options(obj)?),
+            CommandName::AttemptBegin => {
+                Command::AttemptBegin(attempt_begin::AttemptBegin::from_options(obj)?)
+            }
+            CommandName::AttemptEnd => {
+                Command::AttemptEnd(attempt_end::AttemptEnd::from_options(obj)?)
+            }
+            CommandName::Attempts => Command::Attempts(options(&name, obj)?),
+            CommandName::SimGrasp => Command::SimGrasp(options(&name, obj)?),
         })
     }
 
@@ -128,6 +148,10 @@ impl Command {
             Command::StageMove(_) => CommandName::StageMove,
             Command::Track(_) => CommandName::Track,
             Command::SimJog(_) => CommandName::SimJog,
+            Command::AttemptBegin(_) => CommandName::AttemptBegin,
+            Command::AttemptEnd(_) => CommandName::AttemptEnd,
+            Command::Attempts(_) => CommandName::Attempts,
+            Command::SimGrasp(_) => CommandName::SimGrasp,
             Command::Unknown(_) => return None,
         })
     }
@@ -155,6 +179,10 @@ impl Command {
             Command::StageMove(c) => c.apply(ctx, conn).await,
             Command::Track(c) => c.apply(ctx, conn).await,
             Command::SimJog(c) => c.apply(ctx, conn).await,
+            Command::AttemptBegin(c) => c.apply(ctx, conn).await,
+            Command::AttemptEnd(c) => c.apply(ctx, conn, shutdown).await,
+            Command::Attempts(c) => c.apply(ctx, conn).await,
+            Command::SimGrasp(c) => c.apply(ctx, conn).await,
             Command::Unknown(c) => c.apply(conn).await,
         }
     }

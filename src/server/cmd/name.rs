@@ -24,11 +24,19 @@ pub enum CommandName {
     Track,
     /// `sim_jog`: move the simulated camera's stage.
     SimJog,
+    /// `attempt_begin`: the bench is about to grasp a fibre.
+    AttemptBegin,
+    /// `attempt_end`: the grasp is over; its outcome.
+    AttemptEnd,
+    /// `attempts`: the open and recent grasp attempts.
+    Attempts,
+    /// `sim_grasp`: the simulated camera plays a grasp.
+    SimGrasp,
 }
 
 impl CommandName {
     /// Every command, in the order the README and `--help` list them.
-    pub const ALL: [CommandName; 9] = [
+    pub const ALL: [CommandName; 13] = [
         CommandName::Latest,
         CommandName::Subscribe,
         CommandName::Status,
@@ -38,11 +46,15 @@ impl CommandName {
         CommandName::StageMove,
         CommandName::Track,
         CommandName::SimJog,
+        CommandName::AttemptBegin,
+        CommandName::AttemptEnd,
+        CommandName::Attempts,
+        CommandName::SimGrasp,
     ];
 
     /// Every command's wire name, in the order of [`ALL`](Self::ALL).
-    pub const NAMES: [&'static str; 9] = {
-        let mut names = [""; 9];
+    pub const NAMES: [&'static str; 13] = {
+        let mut names = [""; 13];
         let mut i = 0;
         while i < names.len() {
             names[i] = CommandName::ALL[i].as_str();
@@ -63,6 +75,10 @@ impl CommandName {
             CommandName::StageMove => "stage_move",
             CommandName::Track => "track",
             CommandName::SimJog => "sim_jog",
+            CommandName::AttemptBegin => "attempt_begin",
+            CommandName::AttemptEnd => "attempt_end",
+            CommandName::Attempts => "attempts",
+            CommandName::SimGrasp => "sim_grasp",
         }
     }
 
@@ -79,6 +95,14 @@ impl CommandName {
             CommandName::Track => "Where a tracked fibre is now (needs --id)",
             CommandName::SimJog => {
                 "Move the simulated camera's stage (--options '{\"position_stage_um\":[X,Y]}')"
+            }
+            CommandName::AttemptBegin => {
+                "The bench is about to grasp fibre TRACK_ID: its pose is recorded"
+            }
+            CommandName::AttemptEnd => "The grasp of fibre TRACK_ID is over: waits for its outcome",
+            CommandName::Attempts => "The open and recent grasp attempts",
+            CommandName::SimGrasp => {
+                "The simulated camera plays a grasp (its fields with --options)"
             }
         }
     }
