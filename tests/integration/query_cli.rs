@@ -150,6 +150,7 @@ fn query_sends_every_command_of_the_protocols_list_and_the_service_knows_each() 
             CommandName::Track => vec!["--id", "1"],
             CommandName::Snapshot => vec!["--out", png.to_str().unwrap(), "--scale", "0.25"],
             CommandName::Subscribe => vec!["--count", "1"],
+            CommandName::AttemptBegin | CommandName::AttemptEnd => vec!["1"],
             _ => vec![],
         };
         let dashed = c.as_str().replace('_', "-");
