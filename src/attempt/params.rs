@@ -204,7 +204,11 @@ mod tests {
         assert_eq!(AttemptParams::default().log, None);
         let e = toml::from_str::<AttemptParams>("settle = 3").unwrap_err();
         assert!(e.message().contains("settle"), "{e}");
-        let p: AttemptParams = toml::from_str("log = \"/tmp/a.jsonl\"").unwrap();
-        assert_eq!(p.log, Some(PathBuf::from("/tmp/a.jsonl")));
+        let p: AttemptParams =
+            toml::from_str("log = \"/var/lib/fibregrasp/attempts.jsonl\"").unwrap();
+        assert_eq!(
+            p.log,
+            Some(PathBuf::from("/var/lib/fibregrasp/attempts.jsonl"))
+        );
     }
 }

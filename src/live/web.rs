@@ -138,17 +138,7 @@ pub async fn serve_metrics(
         )
         .layer(axum::middleware::from_fn_with_state(guard, guard::check))
         .with_state(responses);
-    tokio::spawn(async move {
-        shutdown.await;
-        let _ = stop_tx.send(true);
-        stop_tx.closed().await;
-    });
-    let limits = ConnectionLimits {
-        max_connections: settings.max_connections,
-        header_timeout: settings.header_timeout,
-        idle_timeout: settings.idle_timeout,
-    };
-    connections::serve(listener, app, limits, stop_rx).await
+    serve_until(listener, app, &settings, stop_tx, stop_rx, shutdown).await
 }
 
 async fn metrics(State(s): State<WebState>) -> Response {
@@ -176,6 +166,19 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
     let app = router(responses, pictures, &settings, stop_rx.clone());
+    serve_until(listener, app, &settings, stop_tx, stop_rx, shutdown).await
+}
+
+/// Serves `app` on `listener` with the page's connection limits; when
+/// `shutdown` completes, `stop_tx` tells the connections (and streams) to end.
+async fn serve_until(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    settings: &WebSettings,
+    stop_tx: watch::Sender<bool>,
+    stop_rx: watch::Receiver<bool>,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
     tokio::spawn(async move {
         shutdown.await;
         let _ = stop_tx.send(true);
