@@ -34,7 +34,8 @@
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
 //!   (a person's annotation of an image, and truth as one) and [`eval`]
-//!   (the paper's figures against either).
+//!   (the paper's figures against either); [`tune`] (the parameters fitted
+//!   to either, cross-validated).
 //! - Shared helpers, each once: [`geom`] (distances in the plane),
 //!   [`stats`] (quantiles), [`validate`] (checks of configuration values
 //!   and the errors naming their keys), [`secret`] (comparing tokens in
@@ -75,4 +76,5 @@ pub mod source;
 pub mod stats;
 pub mod synth;
 pub mod track;
+pub mod tune;
 pub mod validate;

@@ -7,12 +7,11 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use super::{CliResult, Failure};
-use fibregrasp::annotation;
 use fibregrasp::config::Config;
 use fibregrasp::eval::{
-    evaluate_scene, read_truth, scene_files, Case, CaseKind, Report, Strictness, Tally,
+    annotation_files, annotation_sample, scene_files, scene_sample, score_sample, Case, Report,
+    Sample, Strictness, Tally,
 };
-use fibregrasp::imageio::read_gray;
 use fibregrasp::overlay::{draw, OverlayStyle};
 use fibregrasp::synth::GroundTruth;
 use image::{Rgb, RgbImage};
@@ -120,16 +119,15 @@ fn eval_scenes(
         .par_iter()
         .map(|s| {
             let _counted = Counted(&progress);
-            let truth = read_truth(&s.truth)?;
-            let image = read_gray(&s.image, &limits)?;
+            let sample = scene_sample(s, &limits)?;
             let params = match config {
                 Some(c) => c.analysis.clone(),
-                None => truth.params.clone(),
+                None => sample.truth.params.clone(),
             };
-            if params != truth.params {
+            if params != sample.truth.params {
                 tracing::warn!(scene = %s.name, "the analysis parameters differ from the oracle's");
             }
-            score(&s.name, &image, &truth, &params, args)
+            score(&sample, &params, args)
         })
         .collect())
 }
@@ -144,47 +142,14 @@ fn eval_annotations(
 ) -> Result<Vec<anyhow::Result<Tally>>, Failure> {
     let limits = config.map(|c| c.image.clone()).unwrap_or_default();
     let params = config.map(|c| c.analysis.clone()).unwrap_or_default();
-    let files = annotation::files(dir)?;
-    if files.is_empty() {
-        return Err(Failure::Failed(anyhow::anyhow!(
-            "{}: no *{} files",
-            dir.display(),
-            annotation::ANNOTATION_SUFFIX
-        )));
-    }
+    let files = annotation_files(dir)?;
     let progress = super::progress::Progress::new(files.len() as u64, "images");
     Ok(files
         .par_iter()
         .map(|path| {
             let _counted = Counted(&progress);
-            let a = annotation::read(path, None)?;
-            let image_path = path.with_file_name(&a.image);
-            let image = read_gray(&image_path, &limits)
-                .with_context(|| format!("{}: its image", path.display()))?;
-            annotation::validate(&a, Some(image.dimensions())).map_err(|(field, message)| {
-                annotation::AnnotationError::Invalid {
-                    path: path.display().to_string(),
-                    field,
-                    message,
-                }
-            })?;
-            let name = image_path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let truth = annotation::to_truth(&a, &params);
-            let mut tally = score(&name, &image, &truth, &params, args)?;
-            if !a.complete {
-                tally
-                    .cases
-                    .retain(|c| !(c.kind == CaseKind::SpuriousGraspable && c.fibre.is_none()));
-                tally.spurious_graspable = tally
-                    .cases
-                    .iter()
-                    .filter(|c| c.kind == CaseKind::SpuriousGraspable)
-                    .count();
-            }
-            Ok(tally)
+            let sample = annotation_sample(path, &limits, &params)?;
+            score(&sample, &params, args)
         })
         .collect())
 }
@@ -192,16 +157,21 @@ fn eval_annotations(
 /// Analyses one image, scores it, and draws its overlay when asked and it
 /// has cases.
 fn score(
-    name: &str,
-    image: &image::GrayImage,
-    truth: &GroundTruth,
+    sample: &Sample,
     params: &fibregrasp::params::AnalysisParams,
     args: &Args,
 ) -> anyhow::Result<Tally> {
-    let (tally, result) = evaluate_scene(name, image, truth, params, !args.no_rotation);
+    let (tally, result) = score_sample(sample, params, !args.no_rotation);
     if let Some(dir) = &args.overlays {
         if !tally.cases.is_empty() {
-            write_overlay(dir, name, image, truth, &result, &tally.cases)?;
+            write_overlay(
+                dir,
+                &sample.name,
+                &sample.image,
+                &sample.truth,
+                &result,
+                &tally.cases,
+            )?;
         }
     }
     Ok(tally)

@@ -19,6 +19,7 @@ mod progress;
 mod query;
 mod serve;
 mod synth;
+mod tune;
 
 /// Finds graspable paper fibres in backlit images and serves them to a test bench.
 #[derive(Debug, Parser)]
@@ -36,6 +37,8 @@ enum Command {
     Synth(synth::Args),
     /// Evaluate the analysis against synthetic ground truth (the paper's section 4).
     Eval(eval::Args),
+    /// Fit the `[analysis]` parameters to annotated images or scenes, cross-validated.
+    Tune(tune::Args),
     /// Run the grasp-target service.
     Serve(serve::Args),
     /// Measure the service (latency, `latest` throughput, subscribers, memory) and print figures.
@@ -117,6 +120,7 @@ pub fn run() -> i32 {
         Command::Analyze(a) => analyze::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Tune(a) => tune::run(a),
         Command::Serve(a) => serve::run(a),
         Command::BenchServer(a) => bench_server::run(a),
         Command::Query(a) => query::run(a),

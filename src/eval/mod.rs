@@ -7,7 +7,9 @@
 //! (`tally.rs`); tallies of many scenes are merged and summarised in a
 //! [`Report`] (`report.rs`), which also checks the project's targets. The
 //! scenes are found and their truth read by `scenes.rs` ([`scene_files`],
-//! [`read_truth`]). The matching rules are in [`matching`].
+//! [`read_truth`]); a set of images with their truth, scenes or annotated
+//! images, is loaded as [`Sample`]s by `set.rs`. The matching rules are in
+//! [`matching`].
 
 use image::GrayImage;
 
@@ -21,10 +23,15 @@ pub mod metrics;
 mod report;
 pub mod rotation;
 mod scenes;
+mod set;
 mod tally;
 
 pub use report::{Decision, Detection, Report, Rotation, Strictness, TargetCheck, REPORT_SCHEMA};
 pub use scenes::{read_truth, scene_files, EvalError, SceneFiles};
+pub use set::{
+    annotation_files, annotation_sample, load_annotations, load_scenes, scene_sample, score_sample,
+    Sample,
+};
 pub use tally::{
     paired_distances, tally_rotation, tally_scene, Case, CaseKind, RotationTally, Tally,
     FAR_GRASP_UM, LENGTH_OFF_PCT,

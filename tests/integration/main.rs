@@ -27,6 +27,7 @@ mod snapshot_hardening;
 mod synth_eval;
 mod tcp_hardening;
 mod track;
+mod tune;
 mod web_hardening;
 
 /// The built `fibregrasp` binary, ready for arguments.

@@ -1,0 +1,126 @@
+//! `tune`: the paper's "teaching group" step as a command. The analysis
+//! parameters are fitted to a set of images with their truth (a person's
+//! annotations, or synthetic scenes) by a coordinate search
+//! ([`search`]) that minimises a loss weighing a wrongly graspable fibre
+//! most ([`loss`]), over the keys chosen ([`keys`]).
+//!
+//! So that the figures reported do not flatter a fit to a handful of
+//! frames, every image is also scored with the parameters fitted on the
+//! *other* images (leave-one-image-out cross-validation): those figures are
+//! what the fitted parameters can be expected to give on a new frame. The
+//! parameters proposed are those fitted on every image. Nothing here writes
+//! a configuration; the command prints the section to paste.
+
+pub mod keys;
+pub mod loss;
+pub mod search;
+
+use std::time::{Duration, Instant};
+
+use crate::eval::{Sample, Tally};
+use crate::params::AnalysisParams;
+use keys::Key;
+use loss::Loss;
+use search::Evaluator;
+
+/// What to search and for how long.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The keys searched.
+    pub keys: Vec<Key>,
+    /// The time for every search together; searches still running at the
+    /// end keep their best so far (and the outcome says so).
+    pub budget: Duration,
+}
+
+/// The parameters of one fold: fitted without one image.
+#[derive(Debug, Clone)]
+pub struct Fold {
+    /// The image left out, scored with these parameters.
+    pub held_out: String,
+    /// The parameters fitted on the other images.
+    pub params: AnalysisParams,
+}
+
+/// Everything `tune` found.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The parameters it started from.
+    pub start: AnalysisParams,
+    /// The parameters fitted on every image: the ones to use.
+    pub fitted: AnalysisParams,
+    /// Every image scored with `start`.
+    pub before: Tally,
+    /// Every image scored with `fitted` (the figures of the fit itself).
+    pub in_sample: Tally,
+    /// Every image scored with the parameters fitted without it; `None`
+    /// with a single image.
+    pub cross_validated: Option<Tally>,
+    /// The folds of the cross-validation.
+    pub folds: Vec<Fold>,
+    /// The loss before and after, on every image.
+    pub loss_before: Loss,
+    /// See `loss_before`.
+    pub loss_after: Loss,
+    /// Analyses run.
+    pub analyses: usize,
+    /// Whether the budget cut a search short.
+    pub budget_reached: bool,
+}
+
+/// Fits `options.keys` from `start` to `samples`; `on_search` is called
+/// after each of the searches (1 + one per image), with how many are done
+/// and how many there are.
+pub fn tune(
+    samples: &[Sample],
+    start: &AnalysisParams,
+    options: &Options,
+    on_search: &(dyn Fn(usize, usize) + Sync),
+) -> Outcome {
+    let deadline = Instant::now() + options.budget;
+    let eval = Evaluator::new(samples);
+    let all: Vec<usize> = (0..samples.len()).collect();
+    // Leave-one-out needs two images at least.
+    let held_out: &[Sample] = if samples.len() > 1 { samples } else { &[] };
+    let searches = 1 + held_out.len();
+    let whole = eval.search(&all, start, &options.keys, deadline);
+    on_search(1, searches);
+    let mut budget_reached = whole.cut_short;
+    let mut folds = Vec::new();
+    let mut cv: Option<Tally> = None;
+    for (held, sample) in held_out.iter().enumerate() {
+        let others: Vec<usize> = all.iter().copied().filter(|&i| i != held).collect();
+        // From `start`, not from the whole set's fit, which has seen the
+        // image held out.
+        let fit = eval.search(&others, start, &options.keys, deadline);
+        budget_reached |= fit.cut_short;
+        let t = eval.tallies(std::slice::from_ref(&fit.params), &[held]);
+        cv.get_or_insert_with(Tally::default)
+            .merge(t.into_iter().next().unwrap_or_default());
+        folds.push(Fold {
+            held_out: sample.name.clone(),
+            params: fit.params,
+        });
+        on_search(2 + held, searches);
+    }
+    let before = eval
+        .tallies(std::slice::from_ref(start), &all)
+        .pop()
+        .unwrap_or_default();
+    let in_sample = eval
+        .tallies(std::slice::from_ref(&whole.params), &all)
+        .pop()
+        .unwrap_or_default();
+    Outcome {
+        start: start.clone(),
+        loss_before: loss::loss(&before),
+        loss_after: whole.loss,
+        fitted: whole.params,
+        before,
+        in_sample,
+        cross_validated: cv,
+        folds,
+        analyses: eval.analyses(),
+        budget_reached,
+    }
+}
