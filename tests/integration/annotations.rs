@@ -4,28 +4,6 @@
 
 use serde_json::Value;
 
-fn synth(out: &std::path::Path) {
-    let s = crate::run(
-        [
-            "synth",
-            "--seed",
-            "31",
-            "--count",
-            "3",
-            "--fibres",
-            "5..10",
-            "--size",
-            "1000x800",
-            "--no-ring",
-            "--out",
-        ]
-        .iter()
-        .map(std::ffi::OsStr::new)
-        .chain([out.as_os_str()]),
-    );
-    assert!(s.status.success(), "{}", crate::stderr(&s));
-}
-
 fn eval_json(flag: &str, dir: &std::path::Path, config: &std::path::Path) -> Value {
     let out = crate::run(
         ["eval", "--json", "--config"]
@@ -41,7 +19,7 @@ fn eval_json(flag: &str, dir: &std::path::Path, config: &std::path::Path) -> Val
 fn eval_of_the_annotations_synth_writes_gives_the_figures_of_eval_of_its_scenes() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    synth(&set);
+    crate::synth_small_set(&set, 31);
     let config = dir.path().join("defaults.toml");
     std::fs::write(&config, "").unwrap();
     let scenes = eval_json("--scenes", &set, &config);
@@ -83,7 +61,7 @@ fn eval_of_the_annotations_synth_writes_gives_the_figures_of_eval_of_its_scenes(
 fn eval_names_the_annotation_file_and_field_that_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    synth(&set);
+    crate::synth_small_set(&set, 31);
     let path = set.join("scene_0001.annotation.json");
     let mut a: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     a["width"] = Value::from(999);

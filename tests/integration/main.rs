@@ -54,6 +54,29 @@ pub fn stderr(out: &Output) -> String {
     String::from_utf8(out.stderr.clone()).expect("stderr is UTF-8")
 }
 
+/// `fibregrasp synth` of three 1000×800 frames without the ring, of 5 to 10
+/// fibres each, from `seed`, into `out` (images, truth and annotations).
+pub fn synth_small_set(out: &Path, seed: u64) {
+    let seed = seed.to_string();
+    let s = run([
+        "synth",
+        "--seed",
+        &seed,
+        "--count",
+        "3",
+        "--fibres",
+        "5..10",
+        "--size",
+        "1000x800",
+        "--no-ring",
+        "--out",
+    ]
+    .iter()
+    .map(std::ffi::OsStr::new)
+    .chain([out.as_os_str()]));
+    assert!(s.status.success(), "{}", stderr(&s));
+}
+
 /// Writes `img` to `dir/name` (format from the extension) and returns the path.
 pub fn write_image(dir: &Path, name: &str, img: &image::GrayImage) -> PathBuf {
     let path = dir.join(name);

@@ -110,28 +110,6 @@ fn tune_recovers_from_a_threshold_too_high_and_a_width_cap_too_low() {
     );
 }
 
-fn synth(out: &std::path::Path) {
-    let s = crate::run(
-        [
-            "synth",
-            "--seed",
-            "37",
-            "--count",
-            "3",
-            "--fibres",
-            "5..10",
-            "--size",
-            "1000x800",
-            "--no-ring",
-            "--out",
-        ]
-        .iter()
-        .map(std::ffi::OsStr::new)
-        .chain([out.as_os_str()]),
-    );
-    assert!(s.status.success(), "{}", crate::stderr(&s));
-}
-
 fn listing(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
         .unwrap()
@@ -148,7 +126,7 @@ fn listing(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
 fn tune_on_annotations_prints_a_section_to_paste_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    synth(&set);
+    crate::synth_small_set(&set, 37);
     let config = dir.path().join("wrong.toml");
     std::fs::write(&config, "[analysis]\nthreshold = 85\n").unwrap();
     let files_before = listing(&set);
@@ -198,7 +176,7 @@ fn tune_on_annotations_prints_a_section_to_paste_and_writes_nothing() {
 fn tune_names_a_key_it_cannot_search() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    synth(&set);
+    crate::synth_small_set(&set, 37);
     for (key, says) in [("thresold", "thresold"), ("um_per_px", "um_per_px")] {
         let out = crate::run(
             ["tune", "--keys", key, "--scenes"]
