@@ -6,7 +6,7 @@
 //! it, without TCP), and the confusion of the true against the reported
 //! outcome printed.
 //!
-//! `cargo run --release --example attempt_confusion [ATTEMPTS] [SEED]`
+//! `cargo run --release --example attempt_confusion [--attempts N] [--seed S]`
 //!
 //! The truth of a push or a turn is `moved` beyond the tolerance
 //! (`[attempts] tolerance_um`, `tolerance_deg`), `not_lifted` within it. The
@@ -168,13 +168,50 @@ fn print(title: &str, cells: &BTreeMap<(Outcome, Outcome), u64>) -> u64 {
     off
 }
 
+/// `--attempts N` (400) and `--seed S` (1), or the same as two plain
+/// numbers in that order.
+fn arguments(mut args: impl Iterator<Item = String>) -> Result<(u64, u64), String> {
+    let (mut n, mut seed) = (400u64, 1u64);
+    let mut plain = 0;
+    while let Some(a) = args.next() {
+        let (name, value) = match a.as_str() {
+            "--attempts" | "--seed" => {
+                let v = args.next().ok_or_else(|| format!("{a} needs a number"))?;
+                (a.clone(), v)
+            }
+            _ if !a.starts_with('-') && plain < 2 => {
+                plain += 1;
+                let name = if plain == 1 { "--attempts" } else { "--seed" };
+                (name.to_string(), a.clone())
+            }
+            _ => return Err(format!("unknown argument `{a}`")),
+        };
+        let v: u64 = value
+            .parse()
+            .map_err(|_| format!("{name}: `{value}` is not a whole number"))?;
+        if name == "--attempts" {
+            n = v;
+        } else {
+            seed = v;
+        }
+    }
+    Ok((n, seed))
+}
+
 fn main() {
-    let mut args = std::env::args().skip(1);
-    let n: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(400);
-    let seed: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
+    let (n, seed) = match arguments(std::env::args().skip(1)) {
+        Ok(a) => a,
+        Err(m) => {
+            eprintln!("attempt_confusion: {m}\nusage: attempt_confusion [--attempts N] [--seed S]");
+            std::process::exit(2);
+        }
+    };
     let params = AttemptParams::default();
     let mut all = BTreeMap::new();
     let mut clear_cells = BTreeMap::new();
+    // The largest offset measured on a fibre left where it lay: the margin
+    // the noise leaves below the tolerance.
+    let (mut left_um, mut left_deg) = (0.0f64, 0.0f64);
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
     for i in 0..n {
         let kind = match rng.gen_range(0..4) {
@@ -201,6 +238,10 @@ fn main() {
                 f.map(|f| f.turn_deg)
             );
         }
+        if let (Kind::Leave, Some(f)) = (kind, &finished.found) {
+            left_um = left_um.max(f.displacement_um);
+            left_deg = left_deg.max(f.turn_deg);
+        }
         *all.entry((t, reported)).or_insert(0u64) += 1;
         if clear(kind, &params) {
             *clear_cells.entry((t, reported)).or_insert(0u64) += 1;
@@ -215,6 +256,9 @@ fn main() {
     let off = print(
         "Pushes and turns beyond twice the tolerance (or none), lifts and misses:",
         &clear_cells,
+    );
+    println!(
+        "\nFibres left where they lay measured at most {left_um:.0} µm and {left_deg:.1}° off."
     );
     if off > 0 {
         eprintln!("{off} attempts beyond twice the tolerance were misjudged");

@@ -1,17 +1,24 @@
-//! Judging an attempt: the frame after the settle frames against the pose
-//! before, the scene's own motion since taken out.
+//! Judging an attempt: the settle frames against the pose before, the
+//! scene's own motion since taken out.
 //!
-//! The target is looked for first by its track; when the tracker lost it
-//! (pushed or turned further than a fibre drifts), among the tracks started
-//! since the begin, the nearest of its size within `search_um`. Tracks that
-//! existed at the begin are other fibres and never taken for it: a
-//! neighbour pushed onto the target's place does not make a miss of a lift.
+//! Each settle frame is looked at on its own ([`sight`]): the target is
+//! looked for first by its track; when the tracker lost it (pushed or
+//! turned further than a fibre drifts), among the tracks started since the
+//! begin, the nearest of its size within `search_um`. Tracks that existed
+//! at the begin are other fibres and never taken for it: a neighbour pushed
+//! onto the target's place does not make a miss of a lift. The verdict
+//! ([`judge`]) is then taken on the median of the settle frames' offsets,
+//! not on one frame: one frame's measurement noise (a skeleton's ends
+//! coming and going, its jitter) is as large as half the tolerance, and
+//! the median of three frames is robust to one bad one.
 
-use super::{Attempt, AttemptParams, Disturbed, Found, NearbyTrack, Outcome, Pose};
+use super::{
+    middle_px, shape_of, Attempt, AttemptParams, Disturbed, Found, NearbyTrack, Outcome, Pose,
+};
 use crate::contract::{AnalysisResult, FibreObject, Status};
 use crate::track::{fit_rigid, Rigid, Shape};
 
-/// What the frame compared says about an attempt.
+/// What the settle frames say about an attempt.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Classified {
     /// `lifted`, `not_lifted` or `moved`.
@@ -20,6 +27,74 @@ pub struct Classified {
     pub found: Option<Found>,
     /// Neighbours moved beyond the tolerance or not found again.
     pub disturbed: Vec<Disturbed>,
+}
+
+/// How a fibre lies in one frame against how it lay at the begin (moved
+/// into that frame by the scene's motion), in the begin frame's orientation
+/// so that the offsets of several frames can be combined.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Offset {
+    /// Its centre's shift (px).
+    pub shift_px: [f64; 2],
+    /// Its turn (radians, in [−π/2, π/2)); 0 when either shape is not
+    /// elongated, whose axis means nothing.
+    pub turn_rad: f64,
+}
+
+impl Offset {
+    /// The shift's length (px) and the turn's size (degrees, 0..=90).
+    fn size(&self) -> (f64, f64) {
+        (
+            self.shift_px[0].hypot(self.shift_px[1]),
+            self.turn_rad.abs().to_degrees(),
+        )
+    }
+
+    /// The component-wise median of `offsets` (not empty): the middle one
+    /// of an odd number, the mean of the middle two of an even one. Turns
+    /// are taken relative to the first, so that −89° and 89° are 2° apart.
+    fn median(offsets: &[Offset]) -> Offset {
+        let first = offsets.first().map_or(0.0, |o| o.turn_rad);
+        let mid = |f: &dyn Fn(&Offset) -> f64| {
+            let mut v: Vec<f64> = offsets.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            if n % 2 == 1 {
+                v[n / 2]
+            } else {
+                0.5 * (v[n / 2 - 1] + v[n / 2])
+            }
+        };
+        Offset {
+            shift_px: [mid(&|o| o.shift_px[0]), mid(&|o| o.shift_px[1])],
+            turn_rad: half_turn(first + mid(&|o| half_turn(o.turn_rad - first))),
+        }
+    }
+}
+
+/// The target as one frame shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetSeen {
+    /// Its track in that frame: the target's, or a new one.
+    pub track_id: Option<u64>,
+    /// Its pose in that frame.
+    pub pose: Pose,
+    /// Against its pose at the begin.
+    pub offset: Offset,
+}
+
+/// What one settle frame shows of an attempt's target and neighbours.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sighting {
+    /// The frame.
+    pub seq: u64,
+    /// Its scale (µm per px).
+    pub um_per_px: f64,
+    /// The target, when found.
+    pub target: Option<TargetSeen>,
+    /// Each neighbour of the attempt (in its order): its offset, `None`
+    /// when its track is not seen.
+    pub neighbours: Vec<(u64, Option<Offset>)>,
 }
 
 /// The tracked objects other than `track_id` whose skeleton comes within
@@ -37,7 +112,7 @@ pub fn nearby_tracks(
             if id == track_id {
                 return None;
             }
-            let shape = Shape::of(o);
+            let shape = shape_of(o);
             let gap = target
                 .samples
                 .iter()
@@ -51,18 +126,29 @@ pub fn nearby_tracks(
         .collect()
 }
 
-/// How far `now` lies from `before` (already moved into `now`'s frame):
-/// centre displacement (px) and turn (degrees, 0..=90; 0 when either is
-/// not elongated, whose axis means nothing).
-fn change(before: &Shape, now: &Shape) -> (f64, f64) {
-    let d = (now.centroid[0] - before.centroid[0]).hypot(now.centroid[1] - before.centroid[1]);
-    let turn = if before.is_elongated() && now.is_elongated() {
-        let a = (now.axis_rad - before.axis_rad).rem_euclid(std::f64::consts::PI);
-        a.min(std::f64::consts::PI - a).to_degrees()
+/// An angle (radians) folded into [−π/2, π/2): an axis has no head.
+fn half_turn(a: f64) -> f64 {
+    let half = std::f64::consts::FRAC_PI_2;
+    (a + half).rem_euclid(std::f64::consts::PI) - half
+}
+
+/// How `now` lies against `before` (already moved into `now`'s frame by
+/// `motion`), turned back into the begin frame's orientation.
+fn offset(before: &Shape, now: &Shape, motion: &Rigid) -> Offset {
+    let d = [
+        now.centroid[0] - before.centroid[0],
+        now.centroid[1] - before.centroid[1],
+    ];
+    let (s, c) = (-motion.angle_rad).sin_cos();
+    let turn_rad = if before.is_elongated() && now.is_elongated() {
+        half_turn(now.axis_rad - before.axis_rad)
     } else {
         0.0
     };
-    (d, turn)
+    Offset {
+        shift_px: [c * d[0] - s * d[1], s * d[0] + c * d[1]],
+        turn_rad,
+    }
 }
 
 /// The scene's motion from the begin frame to `result`: the rigid motion
@@ -82,7 +168,7 @@ pub fn scene_motion(
         .iter()
         .filter_map(|&(id, c)| {
             let o = result.objects.iter().find(|o| o.track_id == Some(id))?;
-            Some((c, Shape::of(o).centroid))
+            Some((c, middle_px(o)))
         })
         .collect();
     loop {
@@ -109,88 +195,122 @@ pub fn scene_motion(
     }
 }
 
-/// Judges `attempt` on `result` (frame `seq`, tracked), with `composed`
-/// the tracker's estimate of the scene's motion from the begin frame to
-/// this one (used when too few other fibres are seen to fit it anew).
-pub fn classify(
+/// What frame `seq` (`result`, tracked) shows of `attempt`, with
+/// `composed` the tracker's estimate of the scene's motion from the begin
+/// frame to this one (used when too few other fibres are seen to fit it
+/// anew).
+pub fn sight(
     attempt: &Attempt,
     composed: &Rigid,
     result: &AnalysisResult,
     seq: u64,
     params: &AttemptParams,
-) -> Classified {
+) -> Sighting {
     let um = result.um_per_px;
-    let tol_px = params.tolerance_um / um;
-    let motion = &scene_motion(attempt, result, composed, tol_px);
+    let motion = &scene_motion(attempt, result, composed, params.tolerance_um / um);
     let before = attempt.shape.moved(motion);
-    let shapes: Vec<Shape> = result.objects.iter().map(Shape::of).collect();
+    let shapes: Vec<Shape> = result.objects.iter().map(shape_of).collect();
+    let by_track = |id: u64| result.objects.iter().position(|o| o.track_id == Some(id));
 
-    let by_track = result
-        .objects
-        .iter()
-        .position(|o| o.track_id == Some(attempt.track_id));
-    let target = by_track.or_else(|| {
+    let target = by_track(attempt.track_id).or_else(|| {
         let search = params.search_um / um;
+        let distance = |s: &Shape| {
+            (s.centroid[0] - before.centroid[0]).hypot(s.centroid[1] - before.centroid[1])
+        };
         result
             .objects
             .iter()
             .enumerate()
             .filter(|(_, o)| o.track_id.is_none_or(|id| id >= attempt.first_new_track))
             .filter(|(i, _)| before.similar_size(&shapes[*i]))
-            .map(|(i, _)| (i, change(&before, &shapes[i]).0))
+            .map(|(i, _)| (i, distance(&shapes[i])))
             .filter(|&(_, d)| d <= search)
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(i, _)| i)
     });
-    let (outcome, found) = match target {
-        None => (Outcome::Lifted, None),
-        Some(i) => {
-            let o = &result.objects[i];
-            let (d, turn) = change(&before, &shapes[i]);
-            let still = d <= tol_px && turn <= params.tolerance_deg;
+    let target = target.map(|i| TargetSeen {
+        track_id: result.objects[i].track_id,
+        pose: Pose::of(&result.objects[i], seq),
+        offset: offset(&before, &shapes[i], motion),
+    });
+    let neighbours = attempt
+        .neighbours
+        .iter()
+        .map(|n| {
+            let was = n.shape.moved(motion);
+            let now = by_track(n.track_id).map(|i| offset(&was, &shapes[i], motion));
+            (n.track_id, now)
+        })
+        .collect();
+    Sighting {
+        seq,
+        um_per_px: um,
+        target,
+        neighbours,
+    }
+}
+
+/// Judges `attempt` on the `sightings` of its settle frames (at least
+/// one): a fibre seen in at least half of them is there, at the median of
+/// its offsets in those frames; the target's pose after is the last one
+/// seen.
+pub fn judge(attempt: &Attempt, sightings: &[Sighting], params: &AttemptParams) -> Classified {
+    let um = sightings.last().map_or(1.0, |s| s.um_per_px);
+    let present = |seen: usize| seen > 0 && 2 * seen >= sightings.len();
+    let beyond = |o: &Offset| {
+        let (d, turn) = o.size();
+        d * um > params.tolerance_um || turn > params.tolerance_deg
+    };
+
+    let seen: Vec<&TargetSeen> = sightings.iter().filter_map(|s| s.target.as_ref()).collect();
+    let (outcome, found) = match seen.last() {
+        Some(last) if present(seen.len()) => {
+            let offsets: Vec<Offset> = seen.iter().map(|t| t.offset).collect();
+            let median = Offset::median(&offsets);
+            let (d, turn) = median.size();
             (
-                if still {
-                    Outcome::NotLifted
-                } else {
+                if beyond(&median) {
                     Outcome::Moved
+                } else {
+                    Outcome::NotLifted
                 },
                 Some(Found {
-                    track_id: o.track_id,
-                    pose: Pose::of(o, seq),
+                    track_id: last.track_id,
+                    pose: last.pose.clone(),
                     displacement_um: d * um,
                     turn_deg: turn,
-                    graspable: o.status == Status::Graspable,
+                    graspable: last.pose.status == Status::Graspable,
                 }),
             )
         }
+        _ => (Outcome::Lifted, None),
     };
 
     let disturbed = attempt
         .neighbours
         .iter()
-        .filter_map(|n| {
-            let was = n.shape.moved(motion);
-            match result
-                .objects
+        .enumerate()
+        .filter_map(|(k, n)| {
+            let offsets: Vec<Offset> = sightings
                 .iter()
-                .position(|o| o.track_id == Some(n.track_id))
-            {
-                None => Some(Disturbed {
+                .filter_map(|s| s.neighbours.get(k).and_then(|&(_, o)| o))
+                .collect();
+            if !present(offsets.len()) {
+                return Some(Disturbed {
                     track_id: n.track_id,
                     displacement_um: None,
                     turn_deg: None,
                     found: false,
-                }),
-                Some(i) => {
-                    let (d, turn) = change(&was, &shapes[i]);
-                    (d > tol_px || turn > params.tolerance_deg).then_some(Disturbed {
-                        track_id: n.track_id,
-                        displacement_um: Some(d * um),
-                        turn_deg: Some(turn),
-                        found: true,
-                    })
-                }
+                });
             }
+            let median = Offset::median(&offsets);
+            let (d, turn) = median.size();
+            beyond(&median).then_some(Disturbed {
+                track_id: n.track_id,
+                displacement_um: Some(d * um),
+                turn_deg: Some(turn),
+                found: true,
+            })
         })
         .collect();
     Classified {
@@ -198,6 +318,22 @@ pub fn classify(
         found,
         disturbed,
     }
+}
+
+/// Judges `attempt` on the one frame `seq` (`result`, tracked): [`judge`]
+/// on its [`sight`] alone.
+pub fn classify(
+    attempt: &Attempt,
+    composed: &Rigid,
+    result: &AnalysisResult,
+    seq: u64,
+    params: &AttemptParams,
+) -> Classified {
+    judge(
+        attempt,
+        &[sight(attempt, composed, result, seq, params)],
+        params,
+    )
 }
 
 #[cfg(test)]
@@ -410,5 +546,68 @@ mod tests {
         // Neighbour gone as well: disturbed, not found.
         let c = judge(&a, pushed[1..].to_vec(), m);
         assert!(!c.disturbed[0].found);
+    }
+
+    #[test]
+    fn the_verdict_is_the_median_of_the_settle_frames_not_one_bad_frame() {
+        let (a, objs) = before();
+        let p = AttemptParams::default();
+        // The target 11 µm off in two settle frames, 66 µm (6 px) in one.
+        let at = |dx: f64, deg: f64| {
+            let mut o = objs.clone();
+            o[0] = fibre(1, [1200.0 + dx, 1000.0], 270.0, deg, Status::Graspable);
+            frame(o)
+        };
+        let look = |frames: &[AnalysisResult]| -> Vec<Sighting> {
+            frames
+                .iter()
+                .enumerate()
+                .map(|(k, r)| sight(&a, &Rigid::IDENTITY, r, 60 + k as u64, &p))
+                .collect()
+        };
+        let frames = [at(1.0, 30.0), at(6.0, 30.0), at(-1.0, 30.0)];
+        assert_eq!(
+            classify(&a, &Rigid::IDENTITY, &frames[1], 61, &p).outcome,
+            Outcome::Moved,
+            "the bad frame alone"
+        );
+        let c = judge(&a, &look(&frames), &p);
+        assert_eq!(c.outcome, Outcome::NotLifted, "{c:?}");
+        let f = c.found.unwrap();
+        assert!(f.displacement_um < 15.0, "{f:?}");
+        assert_eq!(f.pose.seq, 62, "the pose after is the last frame's");
+        // Turned 20° in all three, one frame reading 28°: moved by the median.
+        let frames = [at(0.0, 50.0), at(0.0, 58.0), at(0.0, 50.0)];
+        let c = judge(&a, &look(&frames), &p);
+        assert_eq!(c.outcome, Outcome::Moved);
+        assert!((c.found.unwrap().turn_deg - 20.0).abs() < 1.5);
+        // An axis turned across ±90° between frames is one turn, not two
+        // opposite ones that cancel: the target at 30° read at 118°, 122°.
+        let frames = [at(0.0, 118.0), at(0.0, 122.0)];
+        let c = judge(&a, &look(&frames), &p);
+        assert!((c.found.unwrap().turn_deg - 90.0).abs() < 1.5, "{c:?}");
+    }
+
+    #[test]
+    fn a_fibre_seen_in_fewer_than_half_of_the_settle_frames_is_not_there() {
+        let (a, objs) = before();
+        let p = AttemptParams::default();
+        let with = frame(objs.clone());
+        let without = frame(objs[1..].to_vec());
+        let look = |frames: &[&AnalysisResult]| -> Vec<Sighting> {
+            frames
+                .iter()
+                .map(|r| sight(&a, &Rigid::IDENTITY, r, 60, &p))
+                .collect()
+        };
+        let c = judge(&a, &look(&[&without, &with, &without]), &p);
+        assert_eq!(c.outcome, Outcome::Lifted);
+        let c = judge(&a, &look(&[&with, &without, &with]), &p);
+        assert_eq!(c.outcome, Outcome::NotLifted);
+        // Neighbour 2 missing from two of three frames: not found again.
+        let no_neighbour = frame(vec![objs[0].clone(), objs[2].clone()]);
+        let c = judge(&a, &look(&[&no_neighbour, &with, &no_neighbour]), &p);
+        assert_eq!(c.disturbed.len(), 1);
+        assert_eq!((c.disturbed[0].track_id, c.disturbed[0].found), (2, false));
     }
 }

@@ -155,6 +155,7 @@ mod tests {
             track_id: 3,
             outcome: Outcome::Lifted,
             seqs: [Some(10), Some(20)],
+            settle_seqs: Some([18, 20]),
             before: Pose {
                 seq: 10,
                 status: Status::Graspable,

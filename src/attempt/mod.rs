@@ -2,8 +2,8 @@
 //!
 //! The bench announces an attempt on a tracked fibre; the fibre's pose as
 //! last seen is kept ([`Attempt`]), with the tracks near it. When the
-//! grippers have left, the frame after the settle frames is compared with
-//! that pose ([`classify`]): the scene's own motion since the begin (drift,
+//! grippers have left, the settle frames are compared with that pose
+//! ([`classify`], on the median of the frames): the scene's own motion since the begin (drift,
 //! turns of the table) is taken out — fitted to the other fibres seen then
 //! and now, or as the tracker composed it frame by frame — then
 //! - `lifted`: the target is gone — neither its track nor a fibre of its
@@ -21,7 +21,7 @@ pub mod log;
 pub mod params;
 pub mod sequence;
 
-pub use classify::{classify, nearby_tracks, Classified};
+pub use classify::{classify, judge, nearby_tracks, sight, Classified, Sighting};
 pub use log::{AttemptLog, LogError};
 pub use params::AttemptParams;
 
@@ -79,7 +79,8 @@ pub struct Pose {
     pub status: Status,
     /// Its pruned skeleton (px), as in the result.
     pub skeleton_px: Vec<[u32; 2]>,
-    /// The mean of its skeleton pixels (px): displacements are measured here.
+    /// Its middle along its length (px; for a cluster, the mean of its
+    /// skeleton pixels): displacements are measured here.
     pub centre_px: [f64; 2],
     /// Direction of its skeleton's principal axis (degrees from +x towards
     /// +y, in (−90, 90]): turns are measured on it.
@@ -93,7 +94,7 @@ pub struct Pose {
 impl Pose {
     /// The pose of `object` as seen in frame `seq`.
     pub fn of(object: &FibreObject, seq: u64) -> Pose {
-        let shape = Shape::of(object);
+        let shape = shape_of(object);
         Pose {
             seq,
             status: object.status,
@@ -104,6 +105,68 @@ impl Pose {
             grasp: object.grasp.clone(),
         }
     }
+}
+
+/// Pixels on either side of a skeleton pixel over which the fibre's local
+/// direction is taken ([`middle_px`]).
+const DIRECTION_REACH: usize = 3;
+
+/// A single fibre's middle along its length (px): the mean of its ordered
+/// skeleton pixels, each weighted by the length of fibre it stands for.
+///
+/// The plain mean of the pixels is not where the fibre lies: an 8-connected
+/// skeleton has one pixel per unit of length where the fibre runs along a
+/// pixel axis but one per √2 where it runs diagonally, so the plain mean of
+/// a curved fibre leans towards its axis-aligned stretches, and moves (by
+/// up to 8 px for a 4 mm fibre) when the fibre merely turns with the table.
+/// Each pixel stands for the length of the chord through its neighbours
+/// [`DIRECTION_REACH`] away, divided by the steps it spans. For a cluster,
+/// whose pixels are not in order, the plain mean.
+///
+/// ```
+/// use fibregrasp::attempt::middle_px;
+/// use fibregrasp::contract::{FibreObject, Status};
+/// // An L: 100 px along x, then 100 px diagonally, 1 px a step each way:
+/// // the same number of pixels, but the diagonal leg is √2 times as long.
+/// let mut px: Vec<[u32; 2]> = (0..100).map(|x| [x, 0]).collect();
+/// px.extend((1..=100).map(|k| [99 + k, k]));
+/// let o = FibreObject::new(0, Status::Graspable, [0, 0, 199, 100], 600, px);
+/// let m = middle_px(&o);
+/// // Plain mean: y = 25.25; by length, the diagonal leg weighs √2 more.
+/// assert!(m[1] > 28.0 && m[1] < 31.0, "{m:?}");
+/// ```
+pub fn middle_px(object: &FibreObject) -> [f64; 2] {
+    let px = &object.skeleton_px;
+    let n = px.len();
+    if !object.status.is_single_fibre() || n < 2 * DIRECTION_REACH + 1 {
+        return Shape::of(object).centroid;
+    }
+    let at = |i: usize| [px[i][0] as f64, px[i][1] as f64];
+    let (mut sum, mut weight) = ([0.0, 0.0], 0.0);
+    for i in 0..n {
+        let (a, b) = (
+            i.saturating_sub(DIRECTION_REACH),
+            (i + DIRECTION_REACH).min(n - 1),
+        );
+        let (p, q) = (at(a), at(b));
+        let w = (q[0] - p[0]).hypot(q[1] - p[1]) / (b - a) as f64;
+        let c = at(i);
+        sum = [sum[0] + w * c[0], sum[1] + w * c[1]];
+        weight += w;
+    }
+    if weight > 0.0 {
+        [sum[0] / weight, sum[1] / weight]
+    } else {
+        Shape::of(object).centroid
+    }
+}
+
+/// The shape of `object` as attempts compare it: the tracker's, centred on
+/// the fibre's [`middle_px`], which moves with the fibre.
+pub fn shape_of(object: &FibreObject) -> Shape {
+    let mut shape = Shape::of(object);
+    shape.centroid = middle_px(object);
+    shape
 }
 
 /// A track near the target when the attempt began.
@@ -152,7 +215,7 @@ impl Attempt {
         um_per_px: f64,
     ) -> Attempt {
         let track_id = target.track_id.unwrap_or_default();
-        let shape = Shape::of(target);
+        let shape = shape_of(target);
         let warning = (target.status != Status::Graspable).then(|| {
             format!(
                 "track {track_id} is `{}`, not graspable, in frame {seq}",
@@ -165,7 +228,7 @@ impl Attempt {
             .filter_map(|o| {
                 let id = o.track_id?;
                 let near = id == track_id || neighbours.iter().any(|n| n.track_id == id);
-                (!near).then(|| (id, Shape::of(o).centroid))
+                (!near).then(|| (id, middle_px(o)))
             })
             .collect();
         Attempt {
@@ -228,9 +291,13 @@ pub struct Finished {
     pub track_id: u64,
     /// What happened.
     pub outcome: Outcome,
-    /// The frames compared: the target's pose at the begin and the frame
-    /// judged (none for `timed_out`).
+    /// The frames compared: the target's pose at the begin and the last
+    /// settle frame (none for `timed_out`).
     pub seqs: [Option<u64>; 2],
+    /// The first and last settle frame: the pose after is judged on the
+    /// median of them all (none for `timed_out`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_seqs: Option<[u64; 2]>,
     /// The target as it lay before.
     pub before: Pose,
     /// The target as found after (`not_lifted`, `moved`).

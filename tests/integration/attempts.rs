@@ -240,10 +240,40 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     assert!(f(&e, "/found/displacement_um") < 100.0, "{e}");
     t = e["found"]["track_id"].as_u64().unwrap();
 
-    // Lifted: gone.
-    let e = attempt(&mut c, t, json!({"action": "lift"}));
+    // Lifted: gone. Ended by the attempt's id this time.
+    let b = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
+    assert_eq!(b["ok"], true, "{b}");
+    let id = b["attempt"].as_u64().unwrap();
+    let (_, clear) = play(&mut c, t, json!({"action": "lift"}));
+    wait_for(&mut c, clear);
+    let e = c.ask(json!({"cmd": "attempt_end", "attempt": id + 1}));
+    assert_eq!(code(&e), "no_attempt", "{e}");
+    let e = c.ask(json!({"cmd": "attempt_end", "attempt": id}));
+    assert_eq!((&e["ok"], &e["attempt"]), (&json!(true), &json!(id)), "{e}");
+    assert_eq!(e["track_id"], t, "{e}");
     assert_eq!(e["outcome"], "lifted", "{e}");
     assert!(e["found"].is_null(), "{e}");
+    // Judged on the 3 settle frames, all analysed after the request.
+    let settle: Vec<u64> = e["settle_seqs"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no settle_seqs: {e}"))
+        .iter()
+        .map(|s| s.as_u64().unwrap())
+        .collect();
+    assert!(
+        settle[0] > clear && settle[1] >= settle[0] + 2,
+        "settle frames {settle:?}, clear from {clear}: {e}"
+    );
+    assert_eq!(e["seqs"][1], settle[1], "{e}");
+    let again = c.ask(json!({"cmd": "attempt_end", "attempt": id}));
+    assert_eq!(code(&again), "no_attempt", "{again}");
+    assert!(
+        again["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("`lifted`"),
+        "{again}"
+    );
     // Its track is lost now: no attempt on it.
     let e = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
     assert_eq!(code(&e), "track_lost");

@@ -6,6 +6,7 @@ use std::process::{Command, Output};
 mod abuse;
 mod analyze_cli;
 mod annotations;
+mod attempt_limits;
 mod attempts;
 mod calibrate_cli;
 mod cli_docs;

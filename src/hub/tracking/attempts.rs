@@ -4,10 +4,10 @@
 //! holds the target and its neighbours while the attempt is open.
 //!
 //! The worker's tracking step calls [`AttemptBook::on_frame`] after each
-//! frame tracked: it carries the scene's motion since each begin, counts the
-//! settle frames of the attempts being ended and judges them
-//! ([`crate::attempt::classify`]); `attempt_end` waits on a channel for that
-//! verdict.
+//! frame tracked: it carries the scene's motion since each begin, looks at
+//! each settle frame of the attempts being ended and, once they are in,
+//! judges them on all of them ([`crate::attempt::classify`]); `attempt_end`
+//! waits on a channel for that verdict.
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant, SystemTime};
@@ -15,7 +15,8 @@ use std::time::{Duration, Instant, SystemTime};
 use tokio::sync::oneshot;
 
 use super::{State, Tracking};
-use crate::attempt::{classify, Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose};
+use crate::attempt::classify::{judge, sight, Sighting};
+use crate::attempt::{Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose};
 use crate::contract::AnalysisResult;
 use crate::hub::unix_ms;
 use crate::track::{Rigid, TrackState, Tracker};
@@ -73,8 +74,8 @@ pub struct Begun {
 struct Ending {
     /// The last frame tracked when `attempt_end` came; frames after it settle.
     after_seq: Option<u64>,
-    /// Settle frames seen so far.
-    frames: u32,
+    /// What each settle frame so far showed of the attempt.
+    sightings: Vec<Sighting>,
     /// The `attempt_end`s waiting for the verdict.
     waiters: Vec<oneshot::Sender<Finished>>,
 }
@@ -184,6 +185,7 @@ impl AttemptBook {
                     track_id: o.attempt.track_id,
                     outcome: Outcome::TimedOut,
                     seqs: [Some(o.attempt.pose.seq), None],
+                    settle_seqs: None,
                     before: o.attempt.pose.clone(),
                     found: None,
                     disturbed: Vec::new(),
@@ -218,8 +220,9 @@ impl AttemptBook {
             o.motion = motion.after(&o.motion);
             let due = match &mut o.ending {
                 Some(e) if e.after_seq.is_none_or(|a| seq > a) => {
-                    e.frames += 1;
-                    e.frames >= settle
+                    let seen = sight(&o.attempt, &o.motion, result, seq, &self.params);
+                    e.sightings.push(seen);
+                    e.sightings.len() >= settle as usize
                 }
                 _ => false,
             };
@@ -228,12 +231,14 @@ impl AttemptBook {
                 continue;
             }
             let o = self.open.remove(i);
-            let c = classify(&o.attempt, &o.motion, result, seq, &self.params);
+            let sightings = o.ending.as_ref().map_or(&[][..], |e| &e.sightings[..]);
+            let c = judge(&o.attempt, sightings, &self.params);
             let f = Finished {
                 attempt: o.attempt.id,
                 track_id: o.attempt.track_id,
                 outcome: c.outcome,
                 seqs: [Some(o.attempt.pose.seq), Some(seq)],
+                settle_seqs: sightings.first().map(|s| [s.seq, seq]),
                 before: o.attempt.pose.clone(),
                 found: c.found,
                 disturbed: c.disturbed,
@@ -407,7 +412,7 @@ impl Tracking {
         let (tx, rx) = oneshot::channel();
         let ending = open.ending.get_or_insert(Ending {
             after_seq: last,
-            frames: 0,
+            sightings: Vec::new(),
             waiters: Vec::new(),
         });
         ending.waiters.push(tx);

@@ -1,0 +1,153 @@
+//! The limits of a grasp attempt, over TCP against the binary: an
+//! `attempt_end` whose settle frames do not come within `[attempts]
+//! end_timeout_s` answers `timeout`, and an attempt left open longer than
+//! `max_open_s` ends as `timed_out` — counted, listed, logged, and its
+//! fibre free for the next attempt. The camera here is slow (2 frames a
+//! second) so that three settle frames take a second, twice the wait.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+
+use crate::helpers::{code, Client, Serve};
+
+/// A slow drifting scene; attempts time out after 1 s, `attempt_end` waits
+/// 0.5 s for its 3 settle frames; logged to `log`.
+fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
+    let text = format!(
+        "[source]\nkind = \"sim\"\n\
+         [source.sim]\nmode = \"drift\"\nseed = 9\nfps = 2.0\nturn_every_s = 0.0\n\
+         churn_every_s = 0.0\n\
+         [source.sim.spec]\nwidth = 1024\nheight = 800\nring = false\nfibres_min = 7\n\
+         fibres_max = 9\nfines = false\nhard_cases = false\n\
+         [analysis]\nring = false\n\
+         [attempts]\nsettle_frames = 3\nend_timeout_s = 0.5\nmax_open_s = 1.0\nlog = {:?}\n",
+        log.display().to_string()
+    );
+    let path = dir.join("fibregrasp.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Asks `request` until `done` holds of the answer (30 s at most).
+fn until(c: &mut Client, request: Value, done: impl Fn(&Value) -> bool) -> Value {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let r = c.ask(request.clone());
+        if done(&r) {
+            return r;
+        }
+        assert!(Instant::now() < deadline, "still not: {r}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn an_end_without_its_settle_frames_is_a_timeout_and_an_attempt_left_open_times_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("attempts.jsonl");
+    let cfg = config(dir.path(), &log);
+    let serve = Serve::start(
+        &["--config".as_ref(), cfg.as_os_str()],
+        &[("RUST_LOG", "warn".as_ref())],
+    );
+    let mut c = serve.client();
+    let tracked = |r: &Value| {
+        r["ok"] == true
+            && r["objects"]
+                .as_array()
+                .is_some_and(|o| o.iter().any(|o| o["track_id"].is_u64()))
+    };
+    let r = until(&mut c, json!({"cmd": "latest"}), tracked);
+    let t = r["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find_map(|o| o["track_id"].as_u64())
+        .unwrap();
+
+    // The end's settle frames take a second; it waits half of one.
+    let b = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
+    assert_eq!(b["ok"], true, "{b}");
+    let asked = Instant::now();
+    let e = c.ask(json!({"cmd": "attempt_end", "track_id": t}));
+    let waited = asked.elapsed();
+    assert_eq!(code(&e), "timeout", "{e}");
+    let message = e["error"]["message"].as_str().unwrap();
+    assert!(message.contains("end_timeout_s"), "{e}");
+    assert!(
+        waited >= Duration::from_millis(450) && waited < Duration::from_secs(5),
+        "answered after {waited:?}"
+    );
+    // Still open (the wait is over, not the attempt), unless it has just
+    // timed out as well.
+    let l = c.ask(json!({"cmd": "attempts"}));
+    let open = l["open"].as_array().unwrap();
+    let recent = l["recent"].as_array().unwrap();
+    assert!(
+        open.iter()
+            .any(|o| o["attempt"] == b["attempt"] && o["ending"] == true)
+            || recent.iter().any(|f| f["attempt"] == b["attempt"]),
+        "{l}"
+    );
+
+    // Open longer than max_open_s (1 s): timed out, nothing judged.
+    let l = until(&mut c, json!({"cmd": "attempts"}), |l| {
+        l["recent"].as_array().is_some_and(|r| !r.is_empty())
+    });
+    let f = &l["recent"][0];
+    assert_eq!(
+        (&f["attempt"], &f["track_id"], &f["outcome"]),
+        (&b["attempt"], &json!(t), &json!("timed_out")),
+        "{l}"
+    );
+    assert!(f["seqs"][1].is_null() && f["found"].is_null(), "{f}");
+    assert!(l["open"].as_array().unwrap().is_empty(), "{l}");
+
+    // The fibre is free again; an attempt begun and never ended times out too.
+    let b2 = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
+    assert_eq!(b2["ok"], true, "{b2}");
+    assert_eq!(b2["attempt"], 2, "{b2}");
+    let s = until(&mut c, json!({"cmd": "status"}), |s| {
+        s["attempts"]["timed_out"] == 2
+    });
+    let a = &s["attempts"];
+    assert_eq!(
+        (&a["open"], &a["lifted"], &a["not_lifted"], &a["moved"]),
+        (&json!(0), &json!(0), &json!(0), &json!(0)),
+        "{s}"
+    );
+    assert!(a["success_rate"].is_null(), "none judged: {s}");
+    until(&mut c, json!({"cmd": "latest"}), |r| {
+        r["ok"] == true && r.get("attempt_open").is_none()
+    });
+
+    // Ending it now, by its id: it is no longer open, and the answer says how it ended.
+    let e = c.ask(json!({"cmd": "attempt_end", "attempt": 2}));
+    assert_eq!(code(&e), "no_attempt", "{e}");
+    assert!(
+        e["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("timed_out"),
+        "{e}"
+    );
+
+    // Both are in the log.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    let logged: Vec<(u64, &str)> = lines
+        .iter()
+        .map(|l| {
+            (
+                l["attempt"].as_u64().unwrap(),
+                l["outcome"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(logged, [(1, "timed_out"), (2, "timed_out")]);
+}
