@@ -397,7 +397,7 @@ mod tests {
         (a, objs)
     }
 
-    fn judge(a: &Attempt, objs: Vec<FibreObject>, motion: Rigid) -> Classified {
+    fn judge_one(a: &Attempt, objs: Vec<FibreObject>, motion: Rigid) -> Classified {
         classify(a, &motion, &frame(objs), 60, &AttemptParams::default())
     }
 
@@ -416,7 +416,7 @@ mod tests {
     #[test]
     fn gone_is_lifted_and_unchanged_is_not_lifted() {
         let (a, objs) = before();
-        let c = judge(&a, objs[1..].to_vec(), Rigid::IDENTITY);
+        let c = judge_one(&a, objs[1..].to_vec(), Rigid::IDENTITY);
         assert_eq!(
             (c.outcome, c.found, c.disturbed),
             (Outcome::Lifted, None, vec![])
@@ -424,7 +424,7 @@ mod tests {
         // Seen again 2 px (22 µm) off, 1° turned: within the tolerance.
         let mut again = objs.clone();
         again[0] = fibre(1, [1202.0, 1000.0], 270.0, 31.0, Status::Graspable);
-        let c = judge(&a, again, Rigid::IDENTITY);
+        let c = judge_one(&a, again, Rigid::IDENTITY);
         assert_eq!(c.outcome, Outcome::NotLifted);
         let f = c.found.unwrap();
         assert!(f.displacement_um < 30.0 && f.graspable, "{f:?}");
@@ -436,7 +436,7 @@ mod tests {
         // Pushed 200 µm (18.2 px) along y; the tracker kept its id.
         let mut pushed = objs.clone();
         pushed[0] = fibre(1, [1200.0, 1018.2], 270.0, 30.0, Status::NoGraspPoints);
-        let c = judge(&a, pushed, Rigid::IDENTITY);
+        let c = judge_one(&a, pushed, Rigid::IDENTITY);
         assert_eq!(c.outcome, Outcome::Moved);
         let f = c.found.unwrap();
         assert!((f.displacement_um - 200.0).abs() < 15.0, "{f:?}");
@@ -444,7 +444,7 @@ mod tests {
         // Turned 20° about its centre, and the tracker gave it a new id (9).
         let mut turned = objs.clone();
         turned[0] = fibre(9, [1200.0, 1000.0], 270.0, 50.0, Status::Graspable);
-        let c = judge(&a, turned, Rigid::IDENTITY);
+        let c = judge_one(&a, turned, Rigid::IDENTITY);
         assert_eq!(c.outcome, Outcome::Moved);
         let f = c.found.unwrap();
         assert_eq!(f.track_id, Some(9));
@@ -491,7 +491,7 @@ mod tests {
         now[5] = fibre(6, [c5[0] + 30.0, c5[1]], 200.0, 43.0, Status::TooClose);
         let fitted = scene_motion(&a, &frame(now.clone()), &Rigid::IDENTITY, 50.0 / 11.0);
         assert!((fitted.angle_deg() - 3.0).abs() < 0.2, "{fitted:?}");
-        let c = judge(&a, now, Rigid::IDENTITY);
+        let c = judge_one(&a, now, Rigid::IDENTITY);
         assert_eq!(c.outcome, Outcome::NotLifted, "{c:?}");
     }
 
@@ -499,7 +499,7 @@ mod tests {
     fn an_old_track_in_the_targets_place_is_not_the_target() {
         let (a, objs) = before();
         // Target gone; track 3 (older than the attempt) now lies there.
-        let c = judge(
+        let c = judge_one(
             &a,
             vec![
                 objs[1].clone(),
@@ -524,7 +524,7 @@ mod tests {
                 fibre(o.track_id.unwrap(), s.centroid, len, deg, o.status)
             })
             .collect();
-        let c = judge(&a, moved.clone(), m);
+        let c = judge_one(&a, moved.clone(), m);
         assert_eq!(c.outcome, Outcome::NotLifted, "{c:?}");
         assert!(c.disturbed.is_empty(), "{:?}", c.disturbed);
         // The same, target lifted and neighbour 2 pushed 300 µm.
@@ -537,14 +537,14 @@ mod tests {
             10.0,
             Status::TooClose,
         );
-        let c = judge(&a, pushed.clone(), m);
+        let c = judge_one(&a, pushed.clone(), m);
         assert_eq!(c.outcome, Outcome::Lifted);
         assert_eq!(c.disturbed.len(), 1);
         let d = &c.disturbed[0];
         assert_eq!((d.track_id, d.found), (2, true));
         assert!((d.displacement_um.unwrap() - 300.0).abs() < 15.0, "{d:?}");
         // Neighbour gone as well: disturbed, not found.
-        let c = judge(&a, pushed[1..].to_vec(), m);
+        let c = judge_one(&a, pushed[1..].to_vec(), m);
         assert!(!c.disturbed[0].found);
     }
 
@@ -571,21 +571,24 @@ mod tests {
             Outcome::Moved,
             "the bad frame alone"
         );
-        let c = judge(&a, &look(&frames), &p);
+        let c = super::judge(&a, &look(&frames), &p);
         assert_eq!(c.outcome, Outcome::NotLifted, "{c:?}");
         let f = c.found.unwrap();
         assert!(f.displacement_um < 15.0, "{f:?}");
         assert_eq!(f.pose.seq, 62, "the pose after is the last frame's");
         // Turned 20° in all three, one frame reading 28°: moved by the median.
         let frames = [at(0.0, 50.0), at(0.0, 58.0), at(0.0, 50.0)];
-        let c = judge(&a, &look(&frames), &p);
+        let c = super::judge(&a, &look(&frames), &p);
         assert_eq!(c.outcome, Outcome::Moved);
         assert!((c.found.unwrap().turn_deg - 20.0).abs() < 1.5);
         // An axis turned across ±90° between frames is one turn, not two
         // opposite ones that cancel: the target at 30° read at 118°, 122°.
         let frames = [at(0.0, 118.0), at(0.0, 122.0)];
-        let c = judge(&a, &look(&frames), &p);
-        assert!((c.found.unwrap().turn_deg - 90.0).abs() < 1.5, "{c:?}");
+        let c = super::judge(&a, &look(&frames), &p);
+        assert!(
+            (c.found.as_ref().unwrap().turn_deg - 90.0).abs() < 1.5,
+            "{c:?}"
+        );
     }
 
     #[test]
@@ -600,13 +603,13 @@ mod tests {
                 .map(|r| sight(&a, &Rigid::IDENTITY, r, 60, &p))
                 .collect()
         };
-        let c = judge(&a, &look(&[&without, &with, &without]), &p);
+        let c = super::judge(&a, &look(&[&without, &with, &without]), &p);
         assert_eq!(c.outcome, Outcome::Lifted);
-        let c = judge(&a, &look(&[&with, &without, &with]), &p);
+        let c = super::judge(&a, &look(&[&with, &without, &with]), &p);
         assert_eq!(c.outcome, Outcome::NotLifted);
         // Neighbour 2 missing from two of three frames: not found again.
         let no_neighbour = frame(vec![objs[0].clone(), objs[2].clone()]);
-        let c = judge(&a, &look(&[&no_neighbour, &with, &no_neighbour]), &p);
+        let c = super::judge(&a, &look(&[&no_neighbour, &with, &no_neighbour]), &p);
         assert_eq!(c.disturbed.len(), 1);
         assert_eq!((c.disturbed[0].track_id, c.disturbed[0].found), (2, false));
     }

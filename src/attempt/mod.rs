@@ -310,3 +310,63 @@ pub struct Finished {
     /// When the attempt began and ended (ms since the Unix epoch).
     pub unix_ms: [f64; 2],
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::Rigid;
+
+    /// A fibre of 330 px bent through 40°, as an 8-connected skeleton, its
+    /// centreline moved by `m`.
+    fn curved(m: &Rigid) -> FibreObject {
+        let (n, bend) = (165, 40f64.to_radians());
+        let mut line = vec![[600.0, 700.0]];
+        let mut dir = 0.3f64;
+        for _ in 0..n {
+            dir += bend / n as f64;
+            let l = line[line.len() - 1];
+            line.push([l[0] + 2.0 * dir.cos(), l[1] + 2.0 * dir.sin()]);
+        }
+        let line: Vec<[f64; 2]> = line.into_iter().map(|p| m.apply(p)).collect();
+        let mut px: Vec<[u32; 2]> = Vec::new();
+        for w in line.windows(2) {
+            for k in 0..=8 {
+                let t = k as f64 / 8.0;
+                let p = [
+                    (w[0][0] + t * (w[1][0] - w[0][0])).round() as u32,
+                    (w[0][1] + t * (w[1][1] - w[0][1])).round() as u32,
+                ];
+                if px.last() != Some(&p) {
+                    px.push(p);
+                }
+            }
+        }
+        FibreObject::new(
+            0,
+            Status::Graspable,
+            [0, 0, 1200, 1200],
+            3 * px.len() as u32,
+            px,
+        )
+    }
+
+    #[test]
+    fn a_fibres_middle_turns_with_it_where_the_mean_of_its_pixels_does_not() {
+        let before = curved(&Rigid::IDENTITY);
+        let mut worst = [0.0f64, 0.0f64];
+        for deg in [-8.0, -3.0, 5.0, 8.0, 20.0, 45.0] {
+            let m = Rigid::about(f64::to_radians(deg), [700.0, 800.0], [0.0, 0.0]);
+            let after = curved(&m);
+            let off = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+            let middle = off(middle_px(&after), m.apply(middle_px(&before)));
+            let mean = off(
+                Shape::of(&after).centroid,
+                m.apply(Shape::of(&before).centroid),
+            );
+            worst = [worst[0].max(middle), worst[1].max(mean)];
+        }
+        // Under half a pixel (0.13 measured), against several for the plain
+        // mean (8.2).
+        assert!(worst[0] < 0.5 && worst[1] > 2.0, "{worst:?}");
+    }
+}

@@ -2,7 +2,8 @@
 //! `attempt_end` whose settle frames do not come within `[attempts]
 //! end_timeout_s` answers `timeout`, and an attempt left open longer than
 //! `max_open_s` ends as `timed_out` — counted, listed, logged, and its
-//! fibre free for the next attempt. The camera here is slow (2 frames a
+//! fibre free for the next attempt; with a bench calibration the pose an
+//! attempt begins with has its grasp points in stage coordinates. The camera here is slow (2 frames a
 //! second) so that three settle frames take a second, twice the wait.
 
 use std::path::Path;
@@ -22,6 +23,7 @@ fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
          [source.sim.spec]\nwidth = 1024\nheight = 800\nring = false\nfibres_min = 7\n\
          fibres_max = 9\nfines = false\nhard_cases = false\n\
          [analysis]\nring = false\n\
+         [calibration]\npx_to_stage_um = [[11.0, 0.0, 500.0], [0.0, -11.0, 9000.0]]\n\
          [attempts]\nsettle_frames = 3\nend_timeout_s = 0.5\nmax_open_s = 1.0\nlog = {:?}\n",
         log.display().to_string()
     );
@@ -53,23 +55,33 @@ fn an_end_without_its_settle_frames_is_a_timeout_and_an_attempt_left_open_times_
         &[("RUST_LOG", "warn".as_ref())],
     );
     let mut c = serve.client();
-    let tracked = |r: &Value| {
-        r["ok"] == true
-            && r["objects"]
-                .as_array()
-                .is_some_and(|o| o.iter().any(|o| o["track_id"].is_u64()))
+    let graspable = |r: &Value| {
+        r["objects"].as_array().and_then(|o| {
+            o.iter()
+                .filter(|o| o["status"] == "graspable")
+                .find_map(|o| o["track_id"].as_u64())
+        })
     };
-    let r = until(&mut c, json!({"cmd": "latest"}), tracked);
-    let t = r["objects"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find_map(|o| o["track_id"].as_u64())
-        .unwrap();
+    let r = until(&mut c, json!({"cmd": "latest"}), |r| graspable(r).is_some());
+    let t = graspable(&r).unwrap();
 
-    // The end's settle frames take a second; it waits half of one.
+    // The pose answered carries the grasp points in stage coordinates too.
     let b = c.ask(json!({"cmd": "attempt_begin", "track_id": t}));
     assert_eq!(b["ok"], true, "{b}");
+    let grasp = &b["pose"]["grasp"];
+    for k in 0..2 {
+        let px = &grasp["points_px"][k];
+        let stage = &grasp["points_stage_um"][k];
+        let (x, y) = (px[0].as_f64().unwrap(), px[1].as_f64().unwrap());
+        let (sx, sy) = (stage[0].as_f64(), stage[1].as_f64());
+        let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-6);
+        assert!(
+            close(sx, 11.0 * x + 500.0) && close(sy, -11.0 * y + 9000.0),
+            "{b}"
+        );
+    }
+
+    // The end's settle frames take a second; it waits half of one.
     let asked = Instant::now();
     let e = c.ask(json!({"cmd": "attempt_end", "track_id": t}));
     let waited = asked.elapsed();

@@ -230,7 +230,22 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         (f(&e, "/found/displacement_um") - 200.0).abs() < 30.0,
         "{e}"
     );
-    assert!(e["found"]["graspable"].is_boolean());
+    // Whether it is still graspable, with its new grasp points if so.
+    let found = &e["found"];
+    assert_eq!(
+        found["graspable"] == true,
+        found["pose"]["status"] == "graspable",
+        "{e}"
+    );
+    assert_eq!(
+        found["graspable"] == true,
+        found["pose"]["grasp"]["points_px"].is_array(),
+        "{e}"
+    );
+    assert!(
+        f(found, "/pose/seq") > f(&e, "/before/seq"),
+        "the pose after is of a settle frame: {e}"
+    );
     t = e["found"]["track_id"].as_u64().unwrap();
 
     // Turned 20°: moved, by about that angle.
