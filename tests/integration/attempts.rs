@@ -2,7 +2,8 @@
 //! drifting scene playing simulated grasps (`sim_grasp`): lifted, not
 //! lifted, pushed 200 µm, turned 20°, a neighbour pushed, the jaws hiding
 //! the target and its neighbours for 20 frames; the errors (an unknown or
-//! lost track, an end without a begin); and the log surviving a `kill -9`
+//! lost track, an end without a begin); the live page told of the fibre
+//! under the attempt and of the outcomes; and the log surviving a `kill -9`
 //! in the middle of an attempt, every finished attempt a whole line.
 
 use std::path::Path;
@@ -45,6 +46,34 @@ fn latest(c: &mut Client, after: Option<u64>) -> Value {
             return r;
         }
         assert!(Instant::now() < deadline, "no result: {r}");
+    }
+}
+
+/// The first frame after `after` that the live page's event stream announces.
+fn page_frame(web: std::net::SocketAddr, after: u64) -> Value {
+    use std::io::{BufRead, BufReader, Write};
+    let mut s = std::net::TcpStream::connect(web).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    write!(s, "GET /events HTTP/1.1\r\nHost: {web}\r\n\r\n").unwrap();
+    let mut r = BufReader::new(s);
+    let (mut line, mut event) = (String::new(), String::new());
+    loop {
+        line.clear();
+        assert!(
+            r.read_line(&mut line).unwrap() > 0,
+            "the event stream ended"
+        );
+        let l = line.trim_end();
+        if let Some(e) = l.strip_prefix("event: ") {
+            event = e.to_string();
+        } else if let Some(d) = l.strip_prefix("data: ") {
+            if event == "frame" {
+                let frame: Value = serde_json::from_str(d).unwrap();
+                if frame["seq"].as_u64().unwrap() > after {
+                    return frame;
+                }
+            }
+        }
     }
 }
 
@@ -117,9 +146,15 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     let log = dir.path().join("attempts.jsonl");
     let cfg = config(dir.path(), &log);
     let mut serve = Serve::start(
-        &["--config".as_ref(), cfg.as_os_str()],
+        &[
+            "--config".as_ref(),
+            cfg.as_os_str(),
+            "--web-listen".as_ref(),
+            "127.0.0.1:0".as_ref(),
+        ],
         &[("RUST_LOG", "warn".as_ref())],
     );
+    let web = serve.web_addr();
     let mut c = serve.client();
     // Let the tracker see the scene for a few frames.
     let first = latest(&mut c, None);
@@ -173,6 +208,9 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         code(&c.ask(json!({"cmd": "attempt_begin", "track_id": t}))),
         "attempt_open"
     );
+    // The live page is told which fibre is under the attempt, to mark it.
+    let shown = page_frame(web, f(&b, "/pose/seq") as u64 + 1);
+    assert_eq!(shown["attempt_track_ids"], json!([t]), "{shown}");
     let (from, clear) = play(
         &mut c,
         t,
@@ -218,6 +256,8 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     assert!(seqs[1].as_u64().unwrap() >= clear, "{e}");
     let after = latest(&mut c, None);
     assert!(after.get("attempt_open").is_none(), "{after}");
+    let shown = page_frame(web, f(&after, "/frame/seq") as u64);
+    assert_eq!(shown["attempt_track_ids"], json!([]), "{shown}");
     assert!(
         ids(&after).contains(&t) && ids(&after).contains(&n),
         "{after}"
@@ -302,6 +342,18 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         "{s}"
     );
     assert_eq!(a["success_rate"], 0.25);
+    // The latest outcomes, newest first, which the live page lists.
+    let listed: Vec<&Value> = a["recent"].as_array().unwrap().iter().collect();
+    assert_eq!(listed.len(), 4, "{s}");
+    assert_eq!(
+        (
+            &listed[0]["outcome"],
+            &listed[0]["attempt"],
+            &listed[3]["outcome"]
+        ),
+        (&json!("lifted"), &json!(4), &json!("not_lifted")),
+        "{s}"
+    );
     let l = c.ask(json!({"cmd": "attempts", "limit": 2}));
     let recent = l["recent"].as_array().unwrap();
     assert_eq!(recent.len(), 2);

@@ -6,7 +6,7 @@
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
+use std::process::{Child, ChildStdout, Stdio};
 use std::time::{Duration, Instant};
 
 use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
@@ -123,6 +123,8 @@ impl Service {
 pub struct Serve {
     pub child: Child,
     pub addr: SocketAddr,
+    /// What it prints after the TCP address (the page's, with `--web-listen`).
+    out: BufReader<ChildStdout>,
 }
 
 impl Serve {
@@ -146,7 +148,20 @@ impl Serve {
             .unwrap_or_else(|| panic!("serve printed {line:?}"))
             .parse()
             .unwrap();
-        Serve { child, addr }
+        Serve { child, addr, out }
+    }
+
+    /// The live page's address, from the line it prints next (started with
+    /// `--web-listen 127.0.0.1:0`).
+    pub fn web_addr(&mut self) -> SocketAddr {
+        let mut line = String::new();
+        self.out.read_line(&mut line).unwrap();
+        line.trim()
+            .strip_prefix("live view on http://")
+            .and_then(|a| a.strip_suffix('/'))
+            .unwrap_or_else(|| panic!("serve printed {line:?}"))
+            .parse()
+            .unwrap()
     }
 
     /// A new client.
