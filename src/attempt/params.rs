@@ -12,7 +12,8 @@ use crate::validate::{check, finite_within, ParamError};
 #[serde(deny_unknown_fields, default)]
 pub struct AttemptParams {
     /// Frames analysed after `attempt_end` before the outcome is judged (on
-    /// the last of them): the water and the fibres settle after the lift.
+    /// the median of them all, so that one frame's noise does not decide):
+    /// the water and the fibres settle after the lift.
     pub settle_frames: u32,
     /// A fibre whose centre moved less than this (µm), after the scene's own
     /// motion is taken out, lies where it lay: beyond it, it was moved.

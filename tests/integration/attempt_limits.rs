@@ -2,8 +2,9 @@
 //! `attempt_end` whose settle frames do not come within `[attempts]
 //! end_timeout_s` answers `timeout`, and an attempt left open longer than
 //! `max_open_s` ends as `timed_out` — counted, listed, logged, and its
-//! fibre free for the next attempt; with a bench calibration the pose an
-//! attempt begins with has its grasp points in stage coordinates. The camera here is slow (2 frames a
+//! fibre free for the next attempt. Also: with a bench calibration the pose
+//! an attempt begins with has its grasp points in stage coordinates, and an
+//! attempt on a fibre that is not graspable is begun with a warning. The camera here is slow (2 frames a
 //! second) so that three settle frames take a second, twice the wait.
 
 use std::path::Path;
@@ -162,4 +163,24 @@ fn an_end_without_its_settle_frames_is_a_timeout_and_an_attempt_left_open_times_
         })
         .collect();
     assert_eq!(logged, [(1, "timed_out"), (2, "timed_out")]);
+
+    // A fibre that is not graspable can be tried, with a warning saying so.
+    let other = |r: &Value| {
+        r["objects"].as_array().and_then(|o| {
+            o.iter()
+                .filter(|o| o["status"] != "graspable" && o["track_id"].is_u64())
+                .map(|o| (o["track_id"].as_u64().unwrap(), o["status"].clone()))
+                .next()
+        })
+    };
+    let r = until(&mut c, json!({"cmd": "latest"}), |r| other(r).is_some());
+    let (n, status) = other(&r).unwrap();
+    let b3 = c.ask(json!({"cmd": "attempt_begin", "track_id": n}));
+    assert_eq!(
+        (&b3["ok"], &b3["pose"]["status"]),
+        (&json!(true), &status),
+        "{b3}"
+    );
+    let warning = b3["warning"].as_str().unwrap_or_else(|| panic!("{b3}"));
+    assert!(warning.contains(status.as_str().unwrap()), "{b3}");
 }
