@@ -33,9 +33,10 @@
 //!   [`attempt`] (did a grasp lift the fibre?).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
-//!   (a person's annotation of an image, and truth as one) and [`eval`]
-//!   (the paper's figures against either); [`tune`] (the parameters fitted
-//!   to either, cross-validated).
+//!   (a person's annotation of an image, and truth as one), [`annotate`]
+//!   (the web page on which a person annotates a directory of images) and
+//!   [`eval`] (the paper's figures against either); [`tune`] (the parameters
+//!   fitted to either, cross-validated).
 //! - Shared helpers, each once: [`geom`] (distances in the plane),
 //!   [`stats`] (quantiles), [`validate`] (checks of configuration values
 //!   and the errors naming their keys), [`secret`] (comparing tokens in
@@ -48,6 +49,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod annotate;
 pub mod annotation;
 pub mod atomic_write;
 pub mod attempt;

@@ -82,9 +82,23 @@ pub struct AnnotatedFibre {
     /// truth says it of every fragment it drew, whatever its length.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fine: Option<bool>,
+    /// `false` for a fibre the annotation page suggested from the analysis
+    /// and the person has not yet confirmed or corrected (its status and
+    /// grasp points are the algorithm's, not a person's); absent or `true`
+    /// for a fibre the person marked. An addition to the shared format: the
+    /// page's progress counts the confirmed ones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confirmed: Option<bool>,
     /// Fields this version does not know, kept when the file is rewritten.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
+}
+
+impl AnnotatedFibre {
+    /// Whether a person marked it (not an unconfirmed suggestion).
+    pub fn is_confirmed(&self) -> bool {
+        self.confirmed != Some(false)
+    }
 }
 
 /// What the person says a fibre is: one of the contract's statuses, or

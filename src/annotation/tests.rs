@@ -151,6 +151,7 @@ fn a_resampled_polyline_has_a_vertex_at_least_every_pixel_and_keeps_its_own() {
             grasp_px: Some([[13.0, 14.0], [40.0, 51.0]]),
             group: None,
             fine: None,
+            confirmed: None,
             extra: Map::new(),
         }],
         extra: Map::new(),

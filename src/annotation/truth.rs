@@ -52,6 +52,7 @@ pub fn from_truth(truth: &GroundTruth, image: &str) -> Annotation {
                 grasp_px,
                 group: (f.blob_fibres > 1).then_some(f.blob),
                 fine: Some(f.is_fine()),
+                confirmed: None,
                 extra: Default::default(),
             }
         })

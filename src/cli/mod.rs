@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use fibregrasp::server::error::ErrorCode;
 
 mod analyze;
+mod annotate;
 mod bench_remote;
 mod bench_server;
 mod calibrate;
@@ -37,6 +38,8 @@ enum Command {
     Synth(synth::Args),
     /// Evaluate the analysis against synthetic ground truth (the paper's section 4).
     Eval(eval::Args),
+    /// Annotate a directory of images in the browser (fibres, statuses, grasp points).
+    Annotate(annotate::Args),
     /// Fit the `[analysis]` parameters to annotated images or scenes, cross-validated.
     Tune(tune::Args),
     /// Run the grasp-target service.
@@ -120,6 +123,7 @@ pub fn run() -> i32 {
         Command::Analyze(a) => analyze::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Annotate(a) => annotate::run(a),
         Command::Tune(a) => tune::run(a),
         Command::Serve(a) => serve::run(a),
         Command::BenchServer(a) => bench_server::run(a),

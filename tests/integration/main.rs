@@ -5,8 +5,11 @@ use std::process::{Command, Output};
 
 mod abuse;
 mod analyze_cli;
+mod annotate_api;
+mod annotate_page;
 mod annotations;
 mod attempts;
+mod browser;
 mod calibrate_cli;
 mod cli_docs;
 #[cfg(feature = "gige")]

@@ -1,0 +1,341 @@
+//! The annotation page's routes, on the live view's stack (axum, its
+//! connection limits and its `Host` and token check).
+//!
+//! | path | what |
+//! | --- | --- |
+//! | `GET /` | the page (with `/annotate.js`, `/edit.js`, `/view.js`, `/style.css`; no external asset) |
+//! | `GET /api/images` | the images in order, each one's progress, and where to resume |
+//! | `GET /api/images/{name}` | the image itself, as stored (PNG, JPEG, BMP), or as PNG (TIFF, PNM) |
+//! | `GET /api/annotations/{name}` | its annotation file (`source: "file"`), or the analysis' suggestion (`source: "analysis"`) |
+//! | `PUT /api/annotations/{name}` | saves the body as its annotation, once validated; answers its progress |
+//!
+//! Errors are the TCP server's form, `{"ok": false, "error": {"code",
+//! "message"}}`: `bad_json` (not an annotation document; the message names
+//! the field, line and column), `bad_request` (a field that does not fit:
+//! the message names it), 404 for a name that is not one of the listed
+//! images, 413 for a body over [`MAX_BODY_BYTES`].
+
+use std::future::Future;
+use std::io::Cursor;
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::body::Body;
+use axum::extract::{DefaultBodyLimit, Path, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
+use tokio::sync::watch;
+
+use crate::live::connections::{self, ConnectionLimits};
+use crate::live::guard::{self, Guard};
+use crate::server::error::ErrorCode;
+
+use super::workspace::{SaveError, Workspace};
+
+const INDEX_HTML: &str = include_str!("assets/index.html");
+const ANNOTATE_JS: &str = include_str!("assets/annotate.js");
+const EDIT_JS: &str = include_str!("assets/edit.js");
+const VIEW_JS: &str = include_str!("assets/view.js");
+const STYLE_CSS: &str = include_str!("assets/style.css");
+
+/// The largest body the page may send (bytes): an annotation of a hundred
+/// fibres with a vertex every pixel stays well below it.
+pub const MAX_BODY_BYTES: usize = 8 * 1024 * 1024;
+
+/// How the annotation page is served (the live view's `[web]` limits).
+#[derive(Debug, Clone)]
+pub struct AnnotateSettings {
+    /// Connections at once; more are answered 503 and closed.
+    pub max_connections: usize,
+    /// Time for a request's head.
+    pub header_timeout: Duration,
+    /// Time without a byte either way before a connection is closed.
+    pub idle_timeout: Duration,
+    /// `[server] token`: when set, every route needs it.
+    pub token: Option<String>,
+    /// Names the page may be opened under besides its own address.
+    pub allowed_hosts: Vec<String>,
+}
+
+/// The page's routes over `workspace`.
+pub fn router(workspace: Arc<Workspace>, settings: &AnnotateSettings) -> Router {
+    let guard = Arc::new(Guard::new(settings.token.clone(), &settings.allowed_hosts));
+    let page = |body: &'static str, kind: &'static str| {
+        get(move || async move {
+            (
+                [
+                    (header::CONTENT_TYPE, kind),
+                    (header::CACHE_CONTROL, "no-cache"),
+                ],
+                body,
+            )
+        })
+    };
+    Router::new()
+        .route("/", page(INDEX_HTML, "text/html; charset=utf-8"))
+        .route(
+            "/annotate.js",
+            page(ANNOTATE_JS, "text/javascript; charset=utf-8"),
+        )
+        .route("/edit.js", page(EDIT_JS, "text/javascript; charset=utf-8"))
+        .route("/view.js", page(VIEW_JS, "text/javascript; charset=utf-8"))
+        .route("/style.css", page(STYLE_CSS, "text/css; charset=utf-8"))
+        .route("/api/images", get(images))
+        .route("/api/images/{name}", get(image))
+        .route("/api/annotations/{name}", get(annotation).put(save))
+        .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+        .layer(axum::middleware::from_fn_with_state(guard, guard::check))
+        .with_state(workspace)
+}
+
+/// Serves the page on `listener` until `shutdown` completes.
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    workspace: Arc<Workspace>,
+    settings: AnnotateSettings,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let (stop_tx, stop_rx) = watch::channel(false);
+    tokio::spawn(async move {
+        shutdown.await;
+        let _ = stop_tx.send(true);
+        stop_tx.closed().await;
+    });
+    let limits = ConnectionLimits {
+        max_connections: settings.max_connections,
+        header_timeout: settings.header_timeout,
+        idle_timeout: settings.idle_timeout,
+    };
+    connections::serve(listener, router(workspace, &settings), limits, stop_rx).await
+}
+
+fn json(code: StatusCode, body: serde_json::Value) -> Response {
+    (
+        code,
+        [
+            (header::CONTENT_TYPE, "application/json"),
+            (header::CACHE_CONTROL, "no-store"),
+        ],
+        body.to_string(),
+    )
+        .into_response()
+}
+
+fn error(code: StatusCode, error: ErrorCode, message: String) -> Response {
+    json(
+        code,
+        serde_json::json!({"ok": false, "error": {"code": error, "message": message}}),
+    )
+}
+
+/// The index of the listed image `name`, or the 404 naming it.
+fn listed(ws: &Workspace, name: &str) -> Result<usize, Response> {
+    ws.find(name).ok_or_else(|| {
+        error(
+            StatusCode::NOT_FOUND,
+            ErrorCode::BadRequest,
+            format!(
+                "no image {name:?} in {}: the page annotates only the images listed by /api/images",
+                ws.dir().display()
+            ),
+        )
+    })
+}
+
+/// Runs blocking work (reading files, the analysis) off the page's threads.
+async fn blocking<T: Send + 'static>(
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, Response> {
+    tokio::task::spawn_blocking(work).await.map_err(|e| {
+        error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            ErrorCode::Internal,
+            format!("the work on the file stopped: {e}"),
+        )
+    })
+}
+
+async fn images(State(ws): State<Arc<Workspace>>) -> Response {
+    let w = ws.clone();
+    let progress = match blocking(move || {
+        (0..w.images().len())
+            .map(|i| w.progress(i))
+            .collect::<Vec<_>>()
+    })
+    .await
+    {
+        Ok(p) => p,
+        Err(r) => return r,
+    };
+    let resume = Workspace::resume(&progress);
+    json(
+        StatusCode::OK,
+        serde_json::json!({
+            "ok": true,
+            "dir": ws.dir().display().to_string(),
+            "images": progress,
+            "resume": resume,
+        }),
+    )
+}
+
+async fn image(State(ws): State<Arc<Workspace>>, Path(name): Path<String>) -> Response {
+    let i = match listed(&ws, &name) {
+        Ok(i) => i,
+        Err(r) => return r,
+    };
+    let path = ws.images()[i].path.clone();
+    let read = blocking(move || -> Result<(Vec<u8>, &'static str), String> {
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let shown_as_is = match image::guess_format(&bytes) {
+            Ok(image::ImageFormat::Png) => Some("image/png"),
+            Ok(image::ImageFormat::Jpeg) => Some("image/jpeg"),
+            Ok(image::ImageFormat::Bmp) => Some("image/bmp"),
+            _ => None,
+        };
+        if let Some(kind) = shown_as_is {
+            return Ok((bytes, kind));
+        }
+        // A browser shows no TIFF or PNM: the grey levels the analysis sees, as PNG.
+        let grey = crate::imageio::decode_gray(&bytes, &crate::imageio::ImageLimits::default())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut png = Vec::new();
+        grey.write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok((png, "image/png"))
+    })
+    .await;
+    match read {
+        Ok(Ok((bytes, kind))) => (
+            [
+                (header::CONTENT_TYPE, kind),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
+            bytes,
+        )
+            .into_response(),
+        Ok(Err(m)) => error(StatusCode::INTERNAL_SERVER_ERROR, ErrorCode::Internal, m),
+        Err(r) => r,
+    }
+}
+
+async fn annotation(State(ws): State<Arc<Workspace>>, Path(name): Path<String>) -> Response {
+    let i = match listed(&ws, &name) {
+        Ok(i) => i,
+        Err(r) => return r,
+    };
+    let w = ws.clone();
+    let found = blocking(
+        move || -> Result<(serde_json::Value, &'static str), (StatusCode, String)> {
+            match w.stored(i) {
+                Ok(Some(a)) => Ok((serde_json::to_value(a).unwrap_or_default(), "file")),
+                Ok(None) => {
+                    let s = w
+                        .suggestion(i)
+                        .map_err(|m| (StatusCode::INTERNAL_SERVER_ERROR, m))?;
+                    Ok((serde_json::to_value(&*s).unwrap_or_default(), "analysis"))
+                }
+                // A file that cannot be read is not replaced: the person fixes it.
+                Err(e) => Err((StatusCode::UNPROCESSABLE_ENTITY, e.to_string())),
+            }
+        },
+    )
+    .await;
+    match found {
+        Ok(Ok((a, source))) => {
+            // Prepare the next image's suggestion meanwhile.
+            let next = i + 1;
+            if next < ws.images().len() {
+                let w = ws.clone();
+                tokio::task::spawn_blocking(move || {
+                    if !w.annotation_path(next).exists() {
+                        let _ = w.suggestion(next);
+                    }
+                });
+            }
+            json(
+                StatusCode::OK,
+                serde_json::json!({"ok": true, "index": i, "source": source, "annotation": a}),
+            )
+        }
+        Ok(Err((code, m))) => error(code, ErrorCode::Internal, m),
+        Err(r) => r,
+    }
+}
+
+async fn save(
+    State(ws): State<Arc<Workspace>>,
+    Path(name): Path<String>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    let i = match listed(&ws, &name) {
+        Ok(i) => i,
+        Err(r) => return r,
+    };
+    let too_large = || {
+        error(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            ErrorCode::BadRequest,
+            format!("the body is larger than the page accepts: at most {MAX_BODY_BYTES} bytes"),
+        )
+    };
+    // Refused before it is read when it says so itself.
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
+        return too_large();
+    }
+    let body = match axum::body::to_bytes(body, MAX_BODY_BYTES).await {
+        Ok(b) => b,
+        Err(_) => return too_large(),
+    };
+    let w = ws.clone();
+    match blocking(move || w.save(i, &body).map(|_| w.progress(i))).await {
+        Ok(Ok(progress)) => json(
+            StatusCode::OK,
+            serde_json::json!({"ok": true, "progress": progress}),
+        ),
+        Ok(Err(e @ SaveError::Json(_))) => {
+            error(StatusCode::BAD_REQUEST, ErrorCode::BadJson, e.to_string())
+        }
+        Ok(Err(e @ SaveError::Invalid { .. })) => error(
+            StatusCode::BAD_REQUEST,
+            ErrorCode::BadRequest,
+            e.to_string(),
+        ),
+        Ok(Err(e @ SaveError::Write(_))) => error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            ErrorCode::Internal,
+            e.to_string(),
+        ),
+        Err(r) => r,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_needs_nothing_from_outside() {
+        for (name, text) in [
+            ("index.html", INDEX_HTML),
+            ("annotate.js", ANNOTATE_JS),
+            ("edit.js", EDIT_JS),
+            ("view.js", VIEW_JS),
+            ("style.css", STYLE_CSS),
+        ] {
+            for external in ["http://", "https://", "//cdn", "@import"] {
+                assert!(!text.contains(external), "{name} refers to {external}");
+            }
+        }
+        for asset in ["/annotate.js", "/edit.js", "/view.js", "/style.css"] {
+            assert!(INDEX_HTML.contains(asset), "index.html lacks {asset}");
+        }
+    }
+}

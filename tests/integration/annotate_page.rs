@@ -1,0 +1,303 @@
+//! The annotation page in a real browser (headless Chromium over WebDriver,
+//! 127.0.0.1 only), on a directory of generated full-size frames without
+//! annotations: a status changed by its key, a grasp point dragged with the
+//! mouse, a missed fibre drawn by clicking along it — each saved at once;
+//! after a reload the page shows them again, and the file on disk holds
+//! exactly them (the other fibres still the analysis' unconfirmed
+//! suggestions). Zoom keys zoom, and the image file is never changed.
+
+use std::time::Duration;
+
+use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
+use fantoccini::Locator;
+use fibregrasp::annotation::{self, Judgement};
+use fibregrasp::contract::Status;
+use serde_json::Value;
+
+use super::annotate_api::{frames, AnnotatePage};
+use super::browser::Browser;
+
+/// The client (viewport) coordinates of image point (x, y), by the SVG's own transform.
+const TO_SCREEN: &str = "const m = document.getElementById('world').getScreenCTM(); \
+     const p = new DOMPoint(arguments[0], arguments[1]).matrixTransform(m); return [p.x, p.y];";
+
+/// The image point under client point (x, y).
+const TO_IMAGE: &str = "const m = document.getElementById('world').getScreenCTM().inverse(); \
+     const p = new DOMPoint(arguments[0], arguments[1]).matrixTransform(m); return [p.x, p.y];";
+
+/// The table's rows: id, status, confirmed.
+const ROWS: &str = "return [...document.querySelectorAll('#fibre-table tbody tr')].map((r) => \
+     [Number(r.dataset.id), r.dataset.status, r.dataset.confirmed === 'true']);";
+
+async fn call(b: &Browser, script: &str, args: Vec<Value>) -> Value {
+    b.client()
+        .execute(script, args)
+        .await
+        .unwrap_or_else(|e| panic!("{script}: {e}"))
+}
+
+fn pair(v: &Value) -> [f64; 2] {
+    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]
+}
+
+async fn saves_reach(b: &Browser, n: u64) {
+    b.until(
+        &format!("save {n}"),
+        &format!(
+            "return Number(document.body.dataset.saves) >= {n} && document.body.dataset.saveState === 'saved'"
+        ),
+    )
+    .await;
+}
+
+async fn press(b: &Browser, keys: &str) {
+    b.client()
+        .active_element()
+        .await
+        .unwrap()
+        .send_keys(keys)
+        .await
+        .unwrap();
+}
+
+/// Clicks (down and up without moving) at each client point.
+async fn click_at(b: &Browser, points: &[[f64; 2]]) {
+    let mut mouse = MouseActions::new("mouse".into());
+    for p in points {
+        mouse = mouse
+            .then(PointerAction::MoveTo {
+                duration: None,
+                x: p[0].round(),
+                y: p[1].round(),
+            })
+            .then(PointerAction::Down {
+                button: MOUSE_BUTTON_LEFT,
+            })
+            .then(PointerAction::Up {
+                button: MOUSE_BUTTON_LEFT,
+            })
+            .then(PointerAction::Pause {
+                duration: Duration::from_millis(700),
+            });
+    }
+    b.client().perform_actions(mouse).await.unwrap();
+}
+
+#[tokio::test]
+async fn the_page_keeps_a_status_a_dragged_grasp_point_and_a_drawn_fibre_across_a_reload() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = frames(dir.path(), 2, (2452, 2056));
+    let image_bytes = std::fs::read(&paths[0]).unwrap();
+    let page = AnnotatePage::start(dir.path());
+    let browser = Browser::start().await;
+    browser
+        .client()
+        .goto(&format!("http://{}/", page.addr))
+        .await
+        .unwrap();
+    browser
+        .until(
+            "the suggestions of the first image",
+            "return document.body.dataset.loads === '1' && document.body.dataset.source === 'analysis' \
+             && document.querySelectorAll('#fibre-table tbody tr').length > 0",
+        )
+        .await;
+    let progress = browser
+        .js("return document.getElementById('progress').textContent")
+        .await;
+    assert!(
+        progress
+            .as_str()
+            .unwrap()
+            .starts_with("image 1 of 2 · scene_00.png · fibres confirmed 0 / "),
+        "{progress}"
+    );
+    let rows = browser.js(ROWS).await;
+    let rows = rows.as_array().unwrap();
+    let graspable = rows
+        .iter()
+        .find(|r| r[1] == "graspable")
+        .expect("a graspable suggestion")[0]
+        .as_u64()
+        .unwrap() as u32;
+    let other = rows
+        .iter()
+        .map(|r| r[0].as_u64().unwrap() as u32)
+        .find(|&id| id != graspable)
+        .unwrap();
+
+    // A status, by clicking the fibre's row and pressing its key (4: too_short).
+    browser
+        .client()
+        .find(Locator::Css(&format!(
+            "#fibre-table tbody tr[data-id='{other}']"
+        )))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    press(&browser, "4").await;
+    saves_reach(&browser, 1).await;
+
+    // A grasp point dragged with the mouse.
+    let handle = format!("#handles circle[data-id='{graspable}'][data-k='0']");
+    let at = call(
+        &browser,
+        &format!(
+            "const r = document.querySelector(\"{handle}\").getBoundingClientRect(); \
+                  return [r.left + r.width / 2, r.top + r.height / 2];"
+        ),
+        vec![],
+    )
+    .await;
+    let from = pair(&at);
+    let to = [from[0].round() + 23.0, from[1].round() + 17.0];
+    let drag = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveTo {
+            duration: None,
+            x: from[0].round(),
+            y: from[1].round(),
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::MoveTo {
+            duration: Some(Duration::from_millis(200)),
+            x: from[0].round() + 10.0,
+            y: from[1].round() + 8.0,
+        })
+        .then(PointerAction::MoveTo {
+            duration: Some(Duration::from_millis(200)),
+            x: to[0],
+            y: to[1],
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    browser.client().perform_actions(drag).await.unwrap();
+    saves_reach(&browser, 2).await;
+    let dragged_to = pair(&call(&browser, TO_IMAGE, vec![to[0].into(), to[1].into()]).await);
+
+    // A missed fibre, drawn by clicking along it in an empty corner, finished with Enter.
+    press(&browser, "d").await;
+    let drawn = [[60.0, 60.0], [160.0, 110.0], [260.0, 130.0]];
+    let mut screen = Vec::new();
+    for p in drawn {
+        screen.push(pair(
+            &call(&browser, TO_SCREEN, vec![p[0].into(), p[1].into()]).await,
+        ));
+    }
+    click_at(&browser, &screen).await;
+    let drawn: Vec<[f64; 2]> = {
+        let mut v = Vec::new();
+        for s in &screen {
+            v.push(pair(
+                &call(
+                    &browser,
+                    TO_IMAGE,
+                    vec![s[0].round().into(), s[1].round().into()],
+                )
+                .await,
+            ));
+        }
+        v
+    };
+    press(&browser, "\u{E007}").await; // Enter
+    saves_reach(&browser, 3).await;
+
+    // The file on disk: the three changes, the rest still unconfirmed suggestions.
+    let path = annotation::path_for(&paths[0]);
+    let a = annotation::read(&path, Some((2452, 2056))).expect("a valid annotation file");
+    let by_id = |id: u32| a.fibres.iter().find(|f| f.id == id).unwrap();
+    assert_eq!(by_id(other).status, Judgement::Object(Status::TooShort));
+    assert_eq!(by_id(other).confirmed, Some(true));
+    let g = by_id(graspable).grasp_px.expect("grasp points kept");
+    assert!(
+        (g[0][0] - dragged_to[0]).abs() < 1.0 && (g[0][1] - dragged_to[1]).abs() < 1.0,
+        "grasp point at {:?}, dragged to {dragged_to:?}",
+        g[0]
+    );
+    let new = a.fibres.iter().max_by_key(|f| f.id).unwrap();
+    assert_eq!(
+        new.id as usize,
+        rows.len(),
+        "the drawn fibre takes the next id"
+    );
+    assert_eq!(new.polyline_px.len(), 3, "{:?}", new.polyline_px);
+    for (got, want) in new.polyline_px.iter().zip(&drawn) {
+        assert!(
+            (got[0] - want[0]).abs() < 1.0 && (got[1] - want[1]).abs() < 1.0,
+            "vertex {got:?}, clicked at {want:?}"
+        );
+    }
+    assert_eq!(new.confirmed, Some(true));
+    let unconfirmed = a.fibres.iter().filter(|f| !f.is_confirmed()).count();
+    assert_eq!(
+        unconfirmed,
+        rows.len() - 2,
+        "only the two fibres touched are confirmed"
+    );
+
+    // Reloaded: the page opens the file, and shows what it holds.
+    browser.client().refresh().await.unwrap();
+    browser
+        .until(
+            "the annotation file after the reload",
+            "return document.body.dataset.loads === '1' && document.body.dataset.source === 'file'",
+        )
+        .await;
+    let shown = browser.js(ROWS).await;
+    let want: Vec<Value> = a
+        .fibres
+        .iter()
+        .map(|f| serde_json::json!([f.id, f.status.as_str(), f.is_confirmed()]))
+        .collect();
+    assert_eq!(shown.as_array().unwrap(), &want);
+    let handle_at = call(
+        &browser,
+        &format!("const c = document.querySelector(\"{handle}\"); return [Number(c.getAttribute('cx')), Number(c.getAttribute('cy'))];"),
+        vec![],
+    )
+    .await;
+    assert_eq!(pair(&handle_at), g[0]);
+    let progress = browser
+        .js("return document.getElementById('progress').textContent")
+        .await;
+    assert!(
+        progress
+            .as_str()
+            .unwrap()
+            .contains(&format!("fibres confirmed 3 / {}", a.fibres.len())),
+        "{progress}"
+    );
+
+    // Zoom in by key, and back to the whole frame.
+    let scale = |v: Value| v.as_str().unwrap().parse::<f64>().unwrap();
+    let fitted = scale(
+        browser
+            .js("return document.getElementById('stage').dataset.scale")
+            .await,
+    );
+    press(&browser, "+").await;
+    let zoomed = scale(
+        browser
+            .js("return document.getElementById('stage').dataset.scale")
+            .await,
+    );
+    assert!((zoomed / fitted - 1.5).abs() < 1e-6, "{fitted} → {zoomed}");
+    press(&browser, "0").await;
+    let back = scale(
+        browser
+            .js("return document.getElementById('stage').dataset.scale")
+            .await,
+    );
+    assert!((back - fitted).abs() < 1e-9);
+
+    assert_eq!(
+        std::fs::read(&paths[0]).unwrap(),
+        image_bytes,
+        "the image was changed"
+    );
+    browser.close().await;
+}
