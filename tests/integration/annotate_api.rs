@@ -55,7 +55,7 @@ impl Drop for AnnotatePage {
     }
 }
 
-/// Frames of `size` with a graspable fibre and at least one other object
+/// Frames of `size` with a graspable fibre and at least two other objects
 /// (3 to 6 fibres, no ring), written as scene_NN.png; their paths.
 pub fn frames(dir: &Path, n: usize, size: (u32, u32)) -> Vec<PathBuf> {
     let spec = SceneSpec {
@@ -75,7 +75,7 @@ pub fn frames(dir: &Path, n: usize, size: (u32, u32)) -> Vec<PathBuf> {
             .iter()
             .filter(|o| o.status == fibregrasp::contract::Status::Graspable)
             .count();
-        if graspable >= 1 && r.objects.len() >= 2 {
+        if graspable >= 1 && r.objects.len() >= 3 {
             let p = dir.join(format!("scene_{:02}.png", out.len()));
             scene.image.save(&p).unwrap();
             out.push(p);

@@ -5,6 +5,9 @@
 //! after a reload the page shows them again, and the file on disk holds
 //! exactly them (the other fibres still the analysis' unconfirmed
 //! suggestions). Zoom keys zoom, and the image file is never changed.
+//!
+//! Set `FIBREGRASP_ANNOTATE_SCREENSHOT=annotate.png` to save what the
+//! browser shows after the reload.
 
 use std::time::Duration;
 
@@ -114,6 +117,7 @@ async fn the_page_keeps_a_status_a_dragged_grasp_point_and_a_drawn_fibre_across_
     );
     let rows = browser.js(ROWS).await;
     let rows = rows.as_array().unwrap();
+    assert!(rows.len() >= 3, "a fibre must stay untouched: {rows:?}");
     let graspable = rows
         .iter()
         .find(|r| r[1] == "graspable")
@@ -271,6 +275,15 @@ async fn the_page_keeps_a_status_a_dragged_grasp_point_and_a_drawn_fibre_across_
             .contains(&format!("fibres confirmed 3 / {}", a.fibres.len())),
         "{progress}"
     );
+
+    if let Ok(path) = std::env::var("FIBREGRASP_ANNOTATE_SCREENSHOT") {
+        let png = browser.client().screenshot().await.unwrap();
+        std::fs::write(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path),
+            png,
+        )
+        .unwrap();
+    }
 
     // Zoom in by key, and back to the whole frame.
     let scale = |v: Value| v.as_str().unwrap().parse::<f64>().unwrap();
