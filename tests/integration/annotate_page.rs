@@ -314,3 +314,167 @@ async fn the_page_keeps_a_status_a_dragged_grasp_point_and_a_drawn_fibre_across_
     );
     browser.close().await;
 }
+
+/// The fibres' polylines as the page draws them, by id.
+async fn drawn_lines(b: &Browser) -> Vec<(u32, Vec<[f64; 2]>)> {
+    let v = b
+        .js("return [...document.querySelectorAll('#fibres g')].map((g) => [Number(g.dataset.id), \
+             g.querySelector('polyline.line').getAttribute('points').split(' ').map((p) => p.split(',').map(Number))]);")
+        .await;
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|f| {
+            let line = f[1].as_array().unwrap().iter().map(pair).collect();
+            (f[0].as_u64().unwrap() as u32, line)
+        })
+        .collect()
+}
+
+/// The point half-way along a polyline.
+fn halfway(line: &[[f64; 2]]) -> [f64; 2] {
+    let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let total: f64 = line.windows(2).map(|w| d(w[0], w[1])).sum();
+    let mut left = total / 2.0;
+    for w in line.windows(2) {
+        let l = d(w[0], w[1]);
+        if left <= l && l > 0.0 {
+            let t = left / l;
+            return [
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            ];
+        }
+        left -= l;
+    }
+    line[line.len() - 1]
+}
+
+#[tokio::test]
+async fn the_page_cuts_groups_merges_and_undoes_and_saves_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = frames(dir.path(), 1, (1200, 1000));
+    let page = AnnotatePage::start(dir.path());
+    let browser = Browser::start().await;
+    browser
+        .client()
+        .goto(&format!("http://{}/", page.addr))
+        .await
+        .unwrap();
+    browser
+        .until(
+            "the suggestions",
+            "return document.body.dataset.source === 'analysis' \
+             && document.querySelectorAll('#fibre-table tbody tr').length > 0",
+        )
+        .await;
+    let before = drawn_lines(&browser).await;
+    let n = before.len();
+    let length = |l: &[[f64; 2]]| -> f64 {
+        l.windows(2)
+            .map(|w| (w[0][0] - w[1][0]).hypot(w[0][1] - w[1][1]))
+            .sum()
+    };
+    let (target, line) = before
+        .iter()
+        .max_by(|a, b| length(&a.1).total_cmp(&length(&b.1)))
+        .cloned()
+        .unwrap();
+    let read = || annotation::read(&annotation::path_for(&paths[0]), Some((1200, 1000))).unwrap();
+    let row = |id: u32| format!("#fibre-table tbody tr[data-id='{id}']");
+
+    // Cut: the longest fibre, at its middle, into two that touch.
+    browser
+        .client()
+        .find(Locator::Css(&row(target)))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    press(&browser, "c").await;
+    let middle = halfway(&line);
+    let at = pair(
+        &call(
+            &browser,
+            TO_SCREEN,
+            vec![middle[0].into(), middle[1].into()],
+        )
+        .await,
+    );
+    click_at(&browser, &[at]).await;
+    saves_reach(&browser, 1).await;
+    let a = read();
+    assert_eq!(a.fibres.len(), n + 1);
+    let first = a.fibres.iter().find(|f| f.id == target).unwrap();
+    let second = a.fibres.iter().find(|f| f.id as usize == n).unwrap();
+    assert!(
+        first.group.is_some() && first.group == second.group,
+        "{first:?} {second:?}"
+    );
+    assert_eq!(first.polyline_px.last(), second.polyline_px.first());
+    assert_eq!(first.polyline_px.first(), line.first());
+    assert_eq!(second.polyline_px.last(), line.last());
+
+    // Undone: as the analysis suggested.
+    press(&browser, "z").await;
+    saves_reach(&browser, 2).await;
+    let a = read();
+    assert_eq!(a.fibres.len(), n);
+    assert_eq!(
+        a.fibres
+            .iter()
+            .find(|f| f.id == target)
+            .unwrap()
+            .polyline_px,
+        line
+    );
+    assert_eq!(
+        a.fibres.iter().find(|f| f.id == target).unwrap().group,
+        None
+    );
+
+    // Grouped: two fibres chosen with a click and a Shift-click.
+    let (x, y) = (before[0].0, before[1].0);
+    browser
+        .client()
+        .find(Locator::Css(&row(x)))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .js(&format!(
+            "document.querySelector(\"{}\").dispatchEvent(new MouseEvent('click', {{bubbles: true, shiftKey: true}})); return true",
+            row(y)
+        ))
+        .await;
+    press(&browser, "g").await;
+    saves_reach(&browser, 3).await;
+    let a = read();
+    let group_of = |id: u32| a.fibres.iter().find(|f| f.id == id).unwrap().group;
+    assert!(group_of(x).is_some() && group_of(x) == group_of(y));
+
+    // Merged into the first: one fibre with the vertices of both.
+    press(&browser, "m").await;
+    saves_reach(&browser, 4).await;
+    let a = read();
+    assert_eq!(a.fibres.len(), n - 1);
+    assert!(a.fibres.iter().all(|f| f.id != y));
+    let merged = a.fibres.iter().find(|f| f.id == x).unwrap();
+    assert_eq!(
+        merged.polyline_px.len(),
+        before[0].1.len() + before[1].1.len()
+    );
+
+    // And the page shows the file after a reload.
+    browser.client().refresh().await.unwrap();
+    browser
+        .until("the file", "return document.body.dataset.source === 'file'")
+        .await;
+    let shown: Vec<u32> = drawn_lines(&browser).await.iter().map(|f| f.0).collect();
+    let saved: Vec<u32> = a.fibres.iter().map(|f| f.id).collect();
+    assert_eq!(shown, saved);
+    browser.close().await;
+}
