@@ -5,9 +5,12 @@ use std::process::{Command, Output};
 
 mod abuse;
 mod analyze_cli;
+mod annotate_api;
+mod annotate_page;
 mod annotations;
 mod attempt_limits;
 mod attempts;
+mod browser;
 mod calibrate_cli;
 mod cli_docs;
 #[cfg(feature = "gige")]
