@@ -78,7 +78,8 @@ pub fn annotation_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// One annotated image: the annotation at `path`, validated against its
+/// One annotated image: the annotation at `path` (but the suggestions
+/// not yet confirmed, which make it incomplete), validated against its
 /// image's size, standing for the truth as `params` would score it (its
 /// `um_per_px` scales an annotation that gives none).
 pub fn annotation_sample(
@@ -86,7 +87,7 @@ pub fn annotation_sample(
     limits: &ImageLimits,
     params: &AnalysisParams,
 ) -> anyhow::Result<Sample> {
-    let a = annotation::read(path, None)?;
+    let mut a = annotation::read(path, None)?;
     let image_path = path.with_file_name(&a.image);
     let image =
         read_gray(&image_path, limits).with_context(|| format!("{}: its image", path.display()))?;
@@ -97,6 +98,18 @@ pub fn annotation_sample(
             message,
         }
     })?;
+    // A suggestion nobody confirmed is the analysis' own judgement:
+    // scoring the analysis against it would flatter it.
+    let unconfirmed = a.fibres.iter().filter(|f| !f.is_confirmed()).count();
+    if unconfirmed > 0 {
+        tracing::warn!(
+            annotation = %path.display(),
+            unconfirmed,
+            "fibres not yet confirmed are left out, and the image is scored as incomplete"
+        );
+        a.fibres.retain(|f| f.is_confirmed());
+        a.complete = false;
+    }
     let name = image_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

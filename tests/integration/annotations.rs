@@ -95,3 +95,46 @@ fn eval_names_the_annotation_file_and_field_that_is_wrong() {
         crate::stderr(&out)
     );
 }
+
+#[test]
+fn suggestions_nobody_confirmed_are_not_scored_as_the_persons_judgement() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    crate::synth_small_set(&set, 31);
+    let config = dir.path().join("defaults.toml");
+    std::fs::write(&config, "").unwrap();
+    let all = eval_json("--annotations", &set, &config);
+    // One image's fibres left as unconfirmed suggestions.
+    let path = set.join("scene_0001.annotation.json");
+    let mut a: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let marked = a["fibres"].as_array().unwrap().len();
+    assert!(marked > 0);
+    for f in a["fibres"].as_array_mut().unwrap() {
+        f["confirmed"] = Value::Bool(false);
+    }
+    std::fs::write(&path, a.to_string()).unwrap();
+    let out = crate::run(
+        ["eval", "--json", "--no-rotation", "--config"]
+            .iter()
+            .map(std::ffi::OsStr::new)
+            .chain([
+                config.as_os_str(),
+                "--annotations".as_ref(),
+                set.as_os_str(),
+            ]),
+    );
+    assert!(out.status.success(), "{}", crate::stderr(&out));
+    let err = crate::stderr(&out);
+    assert!(
+        err.contains("scene_0001.annotation.json") && err.contains("not yet confirmed"),
+        "{err}"
+    );
+    let fewer: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(fewer["scenes"], all["scenes"]);
+    assert!(
+        fewer["fibres"].as_u64().unwrap() + marked as u64 == all["fibres"].as_u64().unwrap(),
+        "{} + {marked} != {}",
+        fewer["fibres"],
+        all["fibres"]
+    );
+}
