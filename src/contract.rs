@@ -8,13 +8,14 @@
 //! Coordinates are image pixels: `x` is the column, `y` the row, origin at the
 //! top-left pixel's centre.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The schema tag every result carries.
 pub const SCHEMA: &str = "fibregrasp.result/1";
 
 /// The analysis of one image.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct AnalysisResult {
     /// Always [`SCHEMA`], so a reader can tell which contract it holds.
     pub schema: String,
@@ -37,7 +38,7 @@ pub struct AnalysisResult {
 }
 
 /// The circle fitted to the ring's inner border.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Ring {
     /// Centre `[x, y]` in pixels.
     pub center_px: [f64; 2],
@@ -46,7 +47,7 @@ pub struct Ring {
 }
 
 /// Why an object is or is not graspable; the first that applies wins.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// Feret diameter above L_max: a cluster of fibres, not inspected further.
@@ -101,7 +102,7 @@ impl std::fmt::Display for Status {
 }
 
 /// One blob that survived trash removal.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct FibreObject {
     /// Index in `objects` (per frame; not stable across frames).
     pub id: u32,
@@ -208,7 +209,7 @@ impl FibreObject {
 /// Why an object has its status: the rule that decided it and the evidence,
 /// so that an operator (and the bench) can see why a fibre was rejected, and
 /// which parameter to change, without reading code.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Reason {
     /// The stable code of the rule; it determines the status.
     pub rule: Rule,
@@ -258,7 +259,7 @@ impl Reason {
 
 /// The rule that decided an object's status: a stable code; a code never
 /// changes meaning, new ones may be added.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
     /// `too_long`: the Feret diameter is above L_max (`l_max_um`).
@@ -364,7 +365,7 @@ impl std::fmt::Display for Rule {
 
 /// What the foreground nearest to a `too_close` fibre belongs to: another
 /// object (its `id`, written as a number), or `"ring"` or `"trash"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub enum Neighbour {
     /// Another object of this result, by `id`.
@@ -374,7 +375,7 @@ pub enum Neighbour {
 }
 
 /// The neighbours that are not objects.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum NeighbourKind {
     /// The plastic ring.
@@ -395,7 +396,7 @@ impl std::fmt::Display for Neighbour {
 }
 
 /// A step beyond the paper that changed an object's outcome.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Note {
     /// Its stable code.
     pub rule: NoteRule,
@@ -406,7 +407,7 @@ pub struct Note {
 }
 
 /// The codes of [`Note`]s.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum NoteRule {
     /// A tip cut off by a dim stretch (below T) was bridged as part of the
@@ -431,7 +432,7 @@ impl NoteRule {
 }
 
 /// The two grasp points B and E and what follows from them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Grasp {
     /// B and E as `[x, y]` pixels.
     pub points_px: [[f64; 2]; 2],
@@ -450,7 +451,7 @@ pub struct Grasp {
 }
 
 /// Time spent, in milliseconds.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Timing {
     /// Wall time of the whole analysis, decoding excluded.
     pub total: f64,

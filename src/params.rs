@@ -4,6 +4,7 @@
 //! the same in pixels, converted in one place ([`AnalysisParams::to_pixels`])
 //! so that no stage of the analysis multiplies by `um_per_px` itself.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::validate::{
@@ -29,6 +30,22 @@ impl Serialize for Threshold {
     }
 }
 
+impl JsonSchema for Threshold {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Threshold".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "A fixed grey level 1..=255, or \"auto\" (the triangle method per image).",
+            "oneOf": [
+                { "type": "integer", "minimum": 1, "maximum": 255 },
+                { "const": "auto" }
+            ]
+        })
+    }
+}
+
 impl<'de> Deserialize<'de> for Threshold {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         #[derive(Deserialize)]
@@ -51,7 +68,7 @@ impl<'de> Deserialize<'de> for Threshold {
 }
 
 /// Which way round fibres appear.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Polarity {
     /// Bright fibres on a dark background: the polarised backlight of the bench.
@@ -61,7 +78,7 @@ pub enum Polarity {
 }
 
 /// The parameters of one analysis, in µm and degrees.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AnalysisParams {
     /// T: global threshold, or `"auto"`.

@@ -31,7 +31,7 @@ use crate::contract::{FibreObject, Grasp, Status};
 use crate::track::Shape;
 
 /// What an attempt ended as.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// The fibre is gone from where it lay: the grippers have it.
@@ -71,7 +71,7 @@ impl Outcome {
 
 /// Where a fibre lies in one frame: what the bench needs to grasp it, and
 /// what an outcome is judged against.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Pose {
     /// The frame it was seen in (the source's `seq`).
     pub seq: u64,
@@ -190,7 +190,7 @@ impl Attempt {
 }
 
 /// The target as found after the attempt.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Found {
     /// Its track now: the target's, or a new one when the tracker lost it.
     pub track_id: Option<u64>,
@@ -205,7 +205,7 @@ pub struct Found {
 }
 
 /// A neighbour the attempt moved.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Disturbed {
     /// Its `track_id`.
     pub track_id: u64,
@@ -220,7 +220,7 @@ pub struct Disturbed {
 
 /// A finished attempt, as answered to `attempt_end`, listed by `attempts`
 /// and written to the log.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Finished {
     /// The attempt's id.
     pub attempt: u64,

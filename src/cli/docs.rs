@@ -1,7 +1,9 @@
 //! `fibregrasp completions SHELL` and `fibregrasp man`: shell completions
 //! and manual pages made from the command line's own definition, so they
 //! name every subcommand and option this build has. `make install` puts
-//! them where the shells and `man` look.
+//! them where the shells and `man` look. `fibregrasp schema`: the
+//! protocol's JSON Schemas, made from the server's types
+//! ([`fibregrasp::server::schema`]).
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -27,6 +29,43 @@ pub struct ManArgs {
     /// the main page.
     #[arg(long, value_name = "DIR")]
     pub dir: Option<PathBuf>,
+}
+
+/// Arguments of `fibregrasp schema`.
+#[derive(Debug, clap::Args)]
+pub struct SchemaArgs {
+    /// The directory to write them into (the repository keeps them in
+    /// `docs/schema`).
+    #[arg(long, value_name = "DIR", default_value = fibregrasp::server::schema::DIR)]
+    pub out: PathBuf,
+    /// Write nothing: list how the files in --out differ from this build's
+    /// schemas, and fail if they do.
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// Writes the protocol's schemas into `--out`, or checks them.
+pub fn schema(args: SchemaArgs) -> CliResult {
+    use fibregrasp::server::schema;
+    if args.check {
+        let drift = schema::drift(&args.out)
+            .with_context(|| format!("cannot read {}", args.out.display()))?;
+        if drift.is_empty() {
+            return Ok(());
+        }
+        for line in &drift {
+            eprintln!("{}: {line}", args.out.display());
+        }
+        return Err(super::Failure::Failed(anyhow::anyhow!(
+            "the schemas in {} are not this build's; regenerate with `{}`",
+            args.out.display(),
+            schema::REGENERATE
+        )));
+    }
+    let written = schema::write(&args.out)
+        .with_context(|| format!("cannot write the schemas into {}", args.out.display()))?;
+    println!("{} files written to {}", written.len(), args.out.display());
+    Ok(())
 }
 
 /// Prints the completion script for a shell.

@@ -50,6 +50,8 @@ enum Command {
     Completions(docs::CompletionsArgs),
     /// Print the manual page (or write every page with --dir).
     Man(docs::ManArgs),
+    /// Write the protocol's JSON Schemas (docs/schema), or check them with --check.
+    Schema(docs::SchemaArgs),
 }
 
 /// How a subcommand failed.
@@ -124,6 +126,7 @@ pub fn run() -> i32 {
         Command::Calibrate(a) => calibrate::run(a),
         Command::Completions(a) => docs::completions(a),
         Command::Man(a) => docs::man(a),
+        Command::Schema(a) => docs::schema(a),
     };
     match result {
         Ok(()) => 0,

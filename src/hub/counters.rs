@@ -8,7 +8,7 @@ use serde::Serialize;
 ///
 /// All counters change together under one lock, so that a snapshot always adds
 /// up: `received = analysed + failed + dropped + skipped + in_flight`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 pub struct FrameCounts {
     /// Every frame the source reported, usable or not.
     pub received: u64,
@@ -41,7 +41,7 @@ pub struct TimingWindow {
 }
 
 /// Percentiles of a [`TimingWindow`].
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Percentiles {
     /// Median (ms), `null` without samples.
     pub p50: Option<f64>,

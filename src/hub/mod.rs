@@ -9,6 +9,7 @@
 //! - [`counters`]: the frame counters and timing percentiles;
 //! - [`histograms`]: analysis time and latency in buckets, for `/metrics`;
 //! - [`rate`]: the measured frame rate;
+//! - [`status`]: the hub's part of the `status` document;
 //! - [`tracking`]: the tracker, shared by the worker and the server.
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -29,16 +30,18 @@ pub mod counters;
 pub mod histograms;
 pub mod published;
 pub mod rate;
+pub mod status;
 pub mod tracking;
 
 pub use counters::{FrameCounts, Percentiles, TimingWindow};
 pub use histograms::Histograms;
 pub use published::{unix_ms, FrameInfo, Published};
 pub use rate::{FrameRate, FRAME_RATE_WINDOW};
+pub use status::{FramesStatus, LatestSummary, ServiceStatus, SourceStatus};
 pub use tracking::Tracking;
 
 /// How fresh a result is, as every answer that carries one reports it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct Freshness {
     /// Age of the frame (ms).
     pub age_ms: f64,
@@ -389,36 +392,47 @@ impl Hub {
 
     /// The state part of the `status` document (without `ok`, and without
     /// the server's own figures, which the server adds).
-    pub fn status(&self) -> serde_json::Value {
+    pub fn service_status(&self) -> ServiceStatus {
         let now = SystemTime::now();
         let (state, _, stats) = self.source.lock().unwrap().clone();
-        let mut source = serde_json::to_value(&state).unwrap_or_default();
-        source["kind"] = self.source_name.0.clone().into();
-        source["description"] = self.source_name.1.clone().into();
-        source["stats"] = stats;
-        source["reconnects"] = self.reconnects().into();
-        let latest = self.latest().map(|p| {
-            serde_json::json!({
-                "seq": p.seq,
-                "age_ms": p.age_ms(now),
-                "fresh": self.is_fresh(&p, now),
-                "objects": p.result.objects.len(),
-                "graspable": p.result.objects.iter().filter(|o| o.status == Status::Graspable).count(),
-            })
+        let latest = self.latest().map(|p| LatestSummary {
+            seq: p.seq,
+            age_ms: p.age_ms(now),
+            fresh: self.is_fresh(&p, now),
+            objects: p.result.objects.len(),
+            graspable: p
+                .result
+                .objects
+                .iter()
+                .filter(|o| o.status == Status::Graspable)
+                .count(),
         });
-        let mut frames = serde_json::to_value(self.counts()).unwrap_or_default();
-        frames["fps_measured"] = self.fps_measured().into();
-        serde_json::json!({
-            "version": env!("CARGO_PKG_VERSION"),
-            "uptime_s": self.uptime().as_secs_f64(),
-            "source": source,
-            "frames": frames,
-            "analysis_ms": self.analysis_percentiles(),
-            "latency_ms": self.latency_percentiles(),
-            "latest": latest,
-            "set_params_allowed": self.allow_set_params,
-            "attempts": self.tracking().map(|t| t.attempts_status()),
-        })
+        ServiceStatus {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            uptime_s: self.uptime().as_secs_f64(),
+            source: SourceStatus {
+                state,
+                kind: self.source_name.0.clone(),
+                description: self.source_name.1.clone(),
+                stats,
+                reconnects: self.reconnects(),
+            },
+            frames: FramesStatus {
+                counts: self.counts(),
+                fps_measured: self.fps_measured(),
+            },
+            analysis_ms: self.analysis_percentiles(),
+            latency_ms: self.latency_percentiles(),
+            latest,
+            set_params_allowed: self.allow_set_params,
+            attempts: self.tracking().map(|t| t.attempts_status()),
+        }
+    }
+
+    /// [`service_status`](Hub::service_status) as JSON, for readers that
+    /// pick fields.
+    pub fn status(&self) -> serde_json::Value {
+        serde_json::to_value(self.service_status()).unwrap_or_default()
     }
 
     /// The parameters the next frame will be analysed with.

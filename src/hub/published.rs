@@ -17,7 +17,7 @@ pub fn unix_ms(t: SystemTime) -> f64 {
 }
 
 /// Where a result came from, added to the contract document as `frame`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct FrameInfo {
     /// The source's frame number.
     pub seq: u64,

@@ -20,7 +20,9 @@ use crate::calibration::Calibration;
 
 pub mod attempts;
 
-pub use attempts::{AttemptBook, AttemptError, Begun, Which};
+pub use attempts::{
+    AttemptBook, AttemptCounts, AttemptError, AttemptsList, Begun, OpenAttempt, RecentAttempt, Which,
+};
 
 /// Stage moves announced and not yet applied, at most: a bench that keeps
 /// announcing while no frame arrives is told so rather than growing a queue.

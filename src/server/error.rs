@@ -1,11 +1,14 @@
 //! Error responses: `{"ok":false,"error":{"code":"...","message":"..."}}`,
 //! and the one list of their codes.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use super::answer::Always;
 
 /// Every error code the service answers with, by its wire name: the one
 /// list, used by the server, the web page, `query` and the README's table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorCode {
     /// The request line is not JSON (or not UTF-8 text).
@@ -135,8 +138,20 @@ impl PartialEq<&str> for ErrorCode {
     }
 }
 
+/// An error line: what every command, and the server itself (a line too
+/// long, a full server, a lagging subscription), answers when it cannot do
+/// what was asked. `error` comes first, so that a reader (and
+/// [`CmdError::code_of_line`]) finds the code at once.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct ErrorAnswer<'a> {
+    /// What went wrong.
+    pub error: &'a CmdError,
+    /// Always `false`: this is an error.
+    pub ok: Always<false>,
+}
+
 /// What went wrong with a request; the code is for programs, the message for people.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, JsonSchema)]
 pub struct CmdError {
     /// A stable machine-readable code, e.g. `bad_json`.
     pub code: ErrorCode,
@@ -187,7 +202,11 @@ impl CmdError {
 
     /// The response line (without the newline).
     pub fn to_line(&self) -> String {
-        serde_json::json!({ "ok": false, "error": self }).to_string()
+        serde_json::to_string(&ErrorAnswer {
+            error: self,
+            ok: Always,
+        })
+        .expect("an error serialises")
     }
 
     /// The code of an error line made by [`to_line`](CmdError::to_line)

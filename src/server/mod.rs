@@ -10,10 +10,13 @@
 //! [`registry`] (the connections' places: the limit, and whom to evict when
 //! full), [`connection`] (line framing with a length limit, socket options),
 //! [`shutdown`] (the shutdown signal), [`cross_protocol`] (closing on HTTP
-//! sent to this port), [`cmd`] (one file per command),
+//! sent to this port), [`cmd`] (one file per command, with its request and
+//! answer types), [`answer`] (what every answer has: `ok`),
 //! [`response`] (the wire format of results and status), [`error`] (error
-//! codes), [`requests`] (requests counted by command and answer).
+//! codes), [`requests`] (requests counted by command and answer),
+//! [`schema`] (the JSON Schemas of `docs/schema`, made from those types).
 
+pub mod answer;
 pub mod cmd;
 pub mod connection;
 pub mod cross_protocol;
@@ -21,6 +24,7 @@ pub mod error;
 pub mod registry;
 pub mod requests;
 pub mod response;
+pub mod schema;
 #[allow(clippy::module_inception)]
 pub mod server;
 pub mod shutdown;

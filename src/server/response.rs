@@ -14,11 +14,13 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::SystemTime;
 
+use schemars::JsonSchema;
 use serde::Serialize;
 
+use super::answer::Always;
 use super::requests::RequestCounts;
 use crate::contract::{AnalysisResult, Status};
-use crate::hub::{FrameInfo, Hub, Published};
+use crate::hub::{FrameInfo, Freshness, Hub, Published, ServiceStatus};
 
 /// Frames whose serialised documents are kept: the newest few, for
 /// subscribers a frame or two behind.
@@ -58,18 +60,62 @@ struct Bodies {
 
 /// The document: the result's fields and `frame`, and while a grasp
 /// attempt is open `attempt_open` with its targets.
-#[derive(Serialize)]
-struct Doc<'a> {
+#[derive(Serialize, JsonSchema)]
+pub struct ResultDocument<'a> {
+    /// The analysis, as the result contract fixes it.
     #[serde(flatten)]
-    result: &'a AnalysisResult,
-    frame: &'a FrameInfo,
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    attempt_open: bool,
-    #[serde(skip_serializing_if = "<[u64]>::is_empty")]
-    attempt_track_ids: &'a [u64],
+    pub result: &'a AnalysisResult,
+    /// Where the result came from: frame number, capture and publish times.
+    pub frame: &'a FrameInfo,
+    /// Present (and `true`) while a grasp attempt is open: the bench is
+    /// working, so the scene is about to change.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub attempt_open: bool,
+    /// The open attempts' targets (`track_id`), with `attempt_open`.
+    #[serde(default, skip_serializing_if = "<[u64]>::is_empty")]
+    pub attempt_track_ids: &'a [u64],
 }
 
-fn fields_of<T: Serialize>(v: &T) -> String {
+/// What a result line adds after the document, worked out per request.
+#[derive(Serialize, JsonSchema)]
+pub struct ResultTail<'a> {
+    /// The frame's age now (ms, to 0.1), whether it is fresh, the
+    /// source's state.
+    #[serde(flatten)]
+    pub freshness: Freshness,
+    /// The configuration's `[source] kind` (`sim`, `replay`, `gige`): a
+    /// client can refuse simulated or replayed frames.
+    pub source_kind: &'a str,
+}
+
+/// A result line of `latest` (and, with [`Skipped`], of `subscribe`), as
+/// [`Responses::render_parts`] writes it in pieces: `ok`, the
+/// [`ResultDocument`], the [`ResultTail`]. The type the schema of the line
+/// is derived from.
+#[derive(Serialize, JsonSchema)]
+pub struct ResultAnswer<'a> {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The result and its frame.
+    #[serde(flatten)]
+    pub document: ResultDocument<'a>,
+    /// Its freshness and source.
+    #[serde(flatten)]
+    pub tail: ResultTail<'a>,
+}
+
+/// What a subscription's result line adds to a [`ResultAnswer`].
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct Skipped {
+    /// Results this subscriber missed since its previous line, because it
+    /// read too slowly.
+    pub skipped: u64,
+    /// Results it missed since it subscribed.
+    pub skipped_total: u64,
+}
+
+/// `v`'s fields as JSON, without the braces: for lines spliced from pieces.
+pub fn fields_of<T: Serialize>(v: &T) -> String {
     let mut s = serde_json::to_string(v).expect("results serialise");
     // An object: drop `{` and `}`.
     s.pop();
@@ -80,7 +126,7 @@ fn fields_of<T: Serialize>(v: &T) -> String {
 impl Bodies {
     fn of(p: &Published) -> Bodies {
         let result = &*p.result;
-        let all = fields_of(&Doc {
+        let all = fields_of(&ResultDocument {
             result,
             frame: &p.frame,
             attempt_open: !p.attempt_targets.is_empty(),
@@ -91,7 +137,7 @@ impl Bodies {
         } else {
             let mut only = result.clone();
             only.objects.retain(|o| o.status == Status::Graspable);
-            fields_of(&Doc {
+            fields_of(&ResultDocument {
                 result: &only,
                 frame: &p.frame,
                 attempt_open: !p.attempt_targets.is_empty(),
@@ -219,15 +265,17 @@ impl Responses {
         graspable_only: bool,
         extra: &str,
     ) -> RenderedLine {
-        use std::fmt::Write as _;
         let f = self.hub.freshness(p, SystemTime::now());
-        let mut tail = String::with_capacity(96 + extra.len());
-        let kind = serde_json::to_string(self.hub.source_kind()).unwrap_or_default();
-        let _ = write!(
-            tail,
-            ",\"age_ms\":{:.1},\"fresh\":{},\"source_state\":\"{}\",\"source_kind\":{kind}",
-            f.age_ms, f.fresh, f.source_state
-        );
+        let fields = fields_of(&ResultTail {
+            freshness: Freshness {
+                age_ms: (f.age_ms * 10.0).round() / 10.0,
+                ..f
+            },
+            source_kind: self.hub.source_kind(),
+        });
+        let mut tail = String::with_capacity(fields.len() + extra.len() + 4);
+        tail.push(',');
+        tail.push_str(&fields);
         if !extra.is_empty() {
             tail.push(',');
             tail.push_str(extra);
@@ -242,19 +290,54 @@ impl Responses {
 
     /// The `status` document (without `ok`): the hub's state and the
     /// server's clients.
-    pub fn status(&self) -> serde_json::Value {
-        let mut doc = self.hub.status();
+    pub fn status_document(&self) -> StatusDocument {
         let c = &self.clients;
-        doc["clients"] = serde_json::json!({
-            "connected": c.connected.load(Ordering::Relaxed),
-            "subscribers": c.subscribers.load(Ordering::Relaxed),
-            "refused": c.refused.load(Ordering::Relaxed),
-            "evicted": c.evicted.load(Ordering::Relaxed),
-            "lagging": c.lagging.load(Ordering::Relaxed),
-            "subscriber_skipped": c.skipped.load(Ordering::Relaxed),
-        });
-        doc
+        StatusDocument {
+            service: self.hub.service_status(),
+            clients: ClientsStatus {
+                connected: c.connected.load(Ordering::Relaxed),
+                subscribers: c.subscribers.load(Ordering::Relaxed),
+                refused: c.refused.load(Ordering::Relaxed),
+                evicted: c.evicted.load(Ordering::Relaxed),
+                lagging: c.lagging.load(Ordering::Relaxed),
+                subscriber_skipped: c.skipped.load(Ordering::Relaxed),
+            },
+        }
     }
+
+    /// [`status_document`](Responses::status_document) as JSON, for the
+    /// page, which adds its own figures.
+    pub fn status(&self) -> serde_json::Value {
+        serde_json::to_value(self.status_document()).unwrap_or_default()
+    }
+}
+
+/// The `status` document without `ok`: the hub's state and the server's
+/// clients.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct StatusDocument {
+    /// The source, the frames, the timings, the attempts.
+    #[serde(flatten)]
+    pub service: ServiceStatus,
+    /// The server's clients.
+    pub clients: ClientsStatus,
+}
+
+/// The server's clients in `status` (see [`ClientCounts`]).
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct ClientsStatus {
+    /// Connections open now.
+    pub connected: usize,
+    /// Of those, subscribed.
+    pub subscribers: usize,
+    /// Connections refused because every place was busy with a request.
+    pub refused: u64,
+    /// Connections closed to make room for a newcomer.
+    pub evicted: u64,
+    /// Subscriptions closed for lagging.
+    pub lagging: u64,
+    /// Results subscribers missed because they read too slowly.
+    pub subscriber_skipped: u64,
 }
 
 #[cfg(test)]

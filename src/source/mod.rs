@@ -27,7 +27,7 @@ pub struct Frame {
 }
 
 /// What the source is doing, for `status`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(tag = "state", content = "message", rename_all = "snake_case")]
 pub enum SourceState {
     /// Opening the device or the files.

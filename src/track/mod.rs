@@ -57,7 +57,7 @@ pub enum TrackError {
 }
 
 /// What the tracker knows of one track, as reported to the bench.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct TrackReport {
     /// The track's id (the objects' `track_id`).
     pub track_id: u64,
@@ -77,7 +77,7 @@ pub struct TrackReport {
 }
 
 /// The answer to "where is fibre N now?".
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(tag = "state", rename_all = "snake_case")]
 pub enum TrackState {
     /// Seen in the latest frame.

@@ -93,7 +93,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// A move of the stage announced by the bench, between the previous frame and
 /// the next one: the scene turns by `rotation_deg` about `center_px`, then
 /// shifts by `translation_px`. Every track is predicted through it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StageMove {
     /// Rotation of the rotary table as seen in the image, degrees from +x

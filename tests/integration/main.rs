@@ -21,6 +21,7 @@ mod properties;
 mod protocol_hardening;
 mod query_cli;
 mod reasons;
+mod schemas;
 mod service;
 mod sim_demo;
 mod snapshot_hardening;

@@ -53,7 +53,7 @@ pub enum AttemptError {
 }
 
 /// An attempt begun: what `attempt_begin` answers.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct Begun {
     /// The attempt's id.
     pub attempt: u64,
@@ -255,39 +255,91 @@ impl AttemptBook {
 
     /// `status`'s `attempts`: open, counts by outcome, the lifting success
     /// rate (lifted among those judged, `timed_out` left out), the log.
-    pub fn status(&self) -> serde_json::Value {
-        let mut v = serde_json::json!({ "open": self.open.len() });
-        for (k, o) in Outcome::ALL.iter().enumerate() {
-            v[o.as_str()] = self.tally[k].into();
-        }
-        let judged = self.tally[0] + self.tally[1] + self.tally[2];
-        v["success_rate"] = if judged > 0 {
-            (self.tally[0] as f64 / judged as f64).into()
-        } else {
-            serde_json::Value::Null
-        };
-        v["log"] = self
-            .log
-            .as_ref()
-            .map(|l| l.path().display().to_string())
-            .into();
-        v["log_errors"] = self.log_errors.into();
-        v["recent"] = self
-            .recent
-            .iter()
-            .rev()
-            .take(STATUS_RECENT)
-            .map(|f| {
-                serde_json::json!({
-                    "attempt": f.attempt,
-                    "track_id": f.track_id,
-                    "outcome": f.outcome,
+    pub fn status(&self) -> AttemptCounts {
+        let [lifted, not_lifted, moved, timed_out] = self.tally;
+        let judged = lifted + not_lifted + moved;
+        AttemptCounts {
+            open: self.open.len(),
+            lifted,
+            not_lifted,
+            moved,
+            timed_out,
+            success_rate: (judged > 0).then(|| lifted as f64 / judged as f64),
+            log: self.log.as_ref().map(|l| l.path().display().to_string()),
+            log_errors: self.log_errors,
+            recent: self
+                .recent
+                .iter()
+                .rev()
+                .take(STATUS_RECENT)
+                .map(|f| RecentAttempt {
+                    attempt: f.attempt,
+                    track_id: f.track_id,
+                    outcome: f.outcome,
                 })
-            })
-            .collect::<Vec<_>>()
-            .into();
-        v
+                .collect(),
+        }
     }
+}
+
+/// `status`'s `attempts`: how the grasps of this run went.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
+pub struct AttemptCounts {
+    /// Attempts begun and not yet judged.
+    pub open: usize,
+    /// Finished as `lifted`.
+    pub lifted: u64,
+    /// Finished as `not_lifted`.
+    pub not_lifted: u64,
+    /// Finished as `moved`.
+    pub moved: u64,
+    /// Finished as `timed_out` (never judged).
+    pub timed_out: u64,
+    /// `lifted` among the judged (`timed_out` left out); `null` before any.
+    pub success_rate: Option<f64>,
+    /// The attempts' log file, when one is configured.
+    pub log: Option<String>,
+    /// Lines the log could not take.
+    pub log_errors: u64,
+    /// The newest finished attempts, newest first (at most five).
+    pub recent: Vec<RecentAttempt>,
+}
+
+/// A finished attempt in `status`: which, and how it ended.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
+pub struct RecentAttempt {
+    /// The attempt's id.
+    pub attempt: u64,
+    /// Its target's `track_id`.
+    pub track_id: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+}
+
+/// An attempt still open, as `attempts` lists it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
+pub struct OpenAttempt {
+    /// The attempt's id.
+    pub attempt: u64,
+    /// Its target's `track_id`.
+    pub track_id: u64,
+    /// The frame the target's pose was taken from.
+    pub begin_seq: u64,
+    /// Seconds since it began.
+    pub open_s: f64,
+    /// Whether `attempt_end` came and it waits for its settle frames.
+    pub ending: bool,
+}
+
+/// What `attempts` answers (without `ok`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
+pub struct AttemptsList {
+    /// The open attempts, oldest first.
+    pub open: Vec<OpenAttempt>,
+    /// The most recent finished attempts, newest first.
+    pub recent: Vec<Finished>,
+    /// As `status`'s `attempts`.
+    pub counts: AttemptCounts,
 }
 
 /// The lock's state, as the attempts see it.
@@ -416,28 +468,28 @@ impl Tracking {
 
     /// The open attempts (id, target, begin frame) and the `limit` most
     /// recent finished ones, newest first.
-    pub fn attempts(&self, limit: usize) -> serde_json::Value {
+    pub fn attempts(&self, limit: usize) -> AttemptsList {
         let s = self.lock();
         let b = &s.attempts;
-        let open: Vec<_> = b
-            .open
-            .iter()
-            .map(|o| {
-                serde_json::json!({
-                    "attempt": o.attempt.id,
-                    "track_id": o.attempt.track_id,
-                    "begin_seq": o.attempt.pose.seq,
-                    "open_s": o.opened.elapsed().as_secs_f64(),
-                    "ending": o.ending.is_some(),
+        AttemptsList {
+            open: b
+                .open
+                .iter()
+                .map(|o| OpenAttempt {
+                    attempt: o.attempt.id,
+                    track_id: o.attempt.track_id,
+                    begin_seq: o.attempt.pose.seq,
+                    open_s: o.opened.elapsed().as_secs_f64(),
+                    ending: o.ending.is_some(),
                 })
-            })
-            .collect();
-        let recent: Vec<_> = b.recent.iter().rev().take(limit).collect();
-        serde_json::json!({ "open": open, "recent": recent, "counts": b.status() })
+                .collect(),
+            recent: b.recent.iter().rev().take(limit).cloned().collect(),
+            counts: b.status(),
+        }
     }
 
     /// `status`'s `attempts`.
-    pub fn attempts_status(&self) -> serde_json::Value {
+    pub fn attempts_status(&self) -> AttemptCounts {
         self.lock().attempts.status()
     }
 

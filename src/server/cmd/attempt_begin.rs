@@ -9,18 +9,33 @@
 //! `unknown_track`; one not seen now (lost, retired) is `track_lost`; one
 //! already under an open attempt is `attempt_open`.
 
+use schemars::JsonSchema;
+use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::context::{unknown_option, Context};
-use crate::hub::tracking::AttemptError;
+use crate::hub::tracking::{AttemptError, Begun};
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 
-/// The request's options.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The request's options (read by [`AttemptBegin::from_options`]; the
+/// schema is derived from this type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct AttemptBegin {
     /// The target's `track_id`.
     pub track_id: u64,
+}
+
+/// What `attempt_begin` answers when the attempt begins.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct AttemptBeginAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The attempt, its target's pose and the neighbours held.
+    #[serde(flatten)]
+    pub begun: Begun,
 }
 
 /// Reads a `track_id` option of command `name`.
@@ -74,11 +89,8 @@ impl AttemptBegin {
         let line = match ctx.hub.tracking() {
             None => no_tracking(),
             Some(t) => match t.attempt_begin(self.track_id) {
-                Ok(begun) => {
-                    let mut v = serde_json::to_value(&begun).unwrap_or_default();
-                    v["ok"] = true.into();
-                    v.to_string()
-                }
+                Ok(begun) => serde_json::to_string(&AttemptBeginAnswer { ok: Always, begun })
+                    .unwrap_or_default(),
                 Err(e) => attempt_error(e),
             },
         };

@@ -9,20 +9,58 @@
 //! graspable), the `disturbed` neighbours and the frame `seqs` compared.
 //! Without an open attempt on that track it is `no_attempt`.
 
+use schemars::JsonSchema;
+use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::attempt_begin::{attempt_error, no_tracking, track_id};
 use super::context::{option, unknown_option, Context};
+use crate::attempt::Finished;
 use crate::hub::tracking::Which;
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
-use crate::server::shutdown::{Shutdown, SHUTDOWN_LINE};
+use crate::server::shutdown::{Shutdown, ShutdownEvent, SHUTDOWN_LINE};
 
 /// The request's options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct AttemptEnd {
     /// The attempt meant, by its target or its id.
     pub which: Which,
+}
+
+/// The request's options as the schema describes them (read by
+/// [`AttemptEnd::from_options`]): exactly one of the two.
+#[derive(JsonSchema)]
+pub enum AttemptEndOptions {
+    /// By the target's `track_id`.
+    #[schemars(rename = "track_id")]
+    TrackId(u64),
+    /// By the attempt's id.
+    #[schemars(rename = "attempt")]
+    Attempt(u64),
+}
+
+/// What `attempt_end` answers but errors: the finished attempt, or (when
+/// the service stops while it waits) the shutdown event.
+#[derive(Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum AttemptEndLine {
+    /// The finished attempt.
+    Finished(AttemptEndAnswer),
+    /// The service stops.
+    Shutdown(ShutdownEvent),
+}
+
+/// The finished attempt, as `attempt_end` answers it.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct AttemptEndAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The outcome, the pose before, the fibre as found after, the
+    /// neighbours disturbed.
+    #[serde(flatten)]
+    pub finished: Finished,
 }
 
 impl AttemptEnd {
@@ -72,11 +110,8 @@ impl AttemptEnd {
         let wait = t.attempt_end_timeout();
         let line = tokio::select! {
             got = tokio::time::timeout(wait, rx) => match got {
-                Ok(Ok(finished)) => {
-                    let mut v = serde_json::to_value(&finished).unwrap_or_default();
-                    v["ok"] = true.into();
-                    v.to_string()
-                }
+                Ok(Ok(finished)) => serde_json::to_string(&AttemptEndAnswer { ok: Always, finished })
+                    .unwrap_or_default(),
                 _ => CmdError::new(
                     ErrorCode::Timeout,
                     format!(

@@ -5,14 +5,27 @@
 //! "begin_seq":..,"open_s":..,"ending":..}],"recent":[<finished>, newest
 //! first],"counts":{..}}`; `counts` is `status`'s `attempts`.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 use super::attempt_begin::no_tracking;
 use super::context::Context;
+use crate::hub::tracking::AttemptsList;
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 
+/// What `attempts` answers.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct AttemptsAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The open attempts, the recent finished ones, the counts.
+    #[serde(flatten)]
+    pub list: AttemptsList,
+}
+
 /// The request's options.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AttemptsRequest {
     /// How many finished attempts to list.
@@ -25,11 +38,11 @@ impl AttemptsRequest {
     pub async fn apply(self, ctx: &Context, conn: &mut Connection) -> std::io::Result<()> {
         let line = match ctx.hub.tracking() {
             None => no_tracking(),
-            Some(t) => {
-                let mut v = t.attempts(self.limit.unwrap_or(20));
-                v["ok"] = true.into();
-                v.to_string()
-            }
+            Some(t) => serde_json::to_string(&AttemptsAnswer {
+                ok: Always,
+                list: t.attempts(self.limit.unwrap_or(20)),
+            })
+            .unwrap_or_default(),
         };
         conn.write_line(&line).await
     }

@@ -5,15 +5,17 @@
 //! newer than N — one already seen). A client still waiting when the service
 //! stops reads the shutdown line subscribers get, not a bare end of stream.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 use super::context::Context;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
-use crate::server::shutdown::{Shutdown, SHUTDOWN_LINE};
+use crate::server::response::ResultAnswer;
+use crate::server::shutdown::{Shutdown, ShutdownEvent, SHUTDOWN_LINE};
 
 /// The request's options.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Latest {
     /// Only the graspable objects.
@@ -22,6 +24,17 @@ pub struct Latest {
     /// Wait for a frame after this one.
     #[serde(default)]
     pub min_seq: Option<u64>,
+}
+
+/// What `latest` answers but errors: the result, or (when the service
+/// stops while it waits for `min_seq`) the shutdown event.
+#[derive(Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum LatestLine<'a> {
+    /// The result.
+    Result(ResultAnswer<'a>),
+    /// The service stops.
+    Shutdown(ShutdownEvent),
 }
 
 impl Latest {

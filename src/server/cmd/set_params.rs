@@ -6,18 +6,34 @@
 //! (`server.allow_set_params`), since a bad threshold changes what the bench
 //! is told it can grasp.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::context::Context;
+use crate::params::AnalysisParams;
+use crate::server::answer::{Always, AppliesFrom};
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 
+/// What `set_params` answers when the change is taken.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct SetParamsAnswer<'a> {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The whole set now in use.
+    pub params: &'a AnalysisParams,
+    /// Always `next frame`.
+    pub applies_from: AppliesFrom,
+}
+
 /// The change.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SetParams {
-    /// Keys of `[analysis]` and their new values.
+    /// Keys of `[analysis]` and their new values; the others keep theirs.
+    /// (Every key has a default, so the schema requires none.)
+    #[schemars(with = "AnalysisParams")]
     pub params: Map<String, Value>,
 }
 
@@ -35,8 +51,12 @@ impl SetParams {
                 Ok(p) => {
                     let change = Value::Object(self.params.clone());
                     tracing::info!(%change, "parameters changed");
-                    serde_json::json!({ "ok": true, "params": *p, "applies_from": "next frame" })
-                        .to_string()
+                    serde_json::to_string(&SetParamsAnswer {
+                        ok: Always,
+                        params: &p,
+                        applies_from: AppliesFrom::NextFrame,
+                    })
+                    .unwrap_or_default()
                 }
                 Err(e) => CmdError::new(ErrorCode::InvalidParams, e.to_string()).to_line(),
             }

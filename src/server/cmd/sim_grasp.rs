@@ -10,17 +10,29 @@
 //! the simulated camera's drifting scene plays grasps (`not_simulated`
 //! otherwise); a play while another runs is `busy`.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 use super::attempt_begin::no_tracking;
 use super::context::Context;
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
-use crate::sim_grasp::{GraspAction, GraspPlay};
+use crate::sim_grasp::{GraspAction, GraspPlay, Scheduled};
 use crate::track::TrackState;
 
+/// What `sim_grasp` answers when the play is taken.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct SimGraspAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The frames the jaws are in, and the first clear of them.
+    #[serde(flatten)]
+    pub scheduled: Scheduled,
+}
+
 /// The request's options.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimGraspRequest {
     /// The fibre played on.
@@ -109,11 +121,11 @@ impl SimGraspRequest {
             return CmdError::bad_request(format!("sim_grasp: {m}")).to_line();
         }
         match grasp.request(play) {
-            Ok(s) => {
-                let mut v = serde_json::to_value(s).unwrap_or_default();
-                v["ok"] = true.into();
-                v.to_string()
-            }
+            Ok(scheduled) => serde_json::to_string(&SimGraspAnswer {
+                ok: Always,
+                scheduled,
+            })
+            .unwrap_or_default(),
             Err(m) => CmdError::new(ErrorCode::Busy, m).to_line(),
         }
     }

@@ -15,18 +15,34 @@
 //! "sim"`), and the calibration against the demo should need no edit of
 //! its configuration. The token, when set, guards it as every command.
 
+use schemars::JsonSchema;
+use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::context::{option, unknown_option, Context};
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 use crate::sim_stage::SimStage;
 
-/// The request's options.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The request's options (read by [`SimJog::from_options`]; the schema is
+/// derived from this type).
+#[derive(Debug, Clone, Copy, PartialEq, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct SimJog {
     /// Where the stage goes (µm).
     pub position_stage_um: [f64; 2],
+}
+
+/// What `sim_jog` answers when the stage moved.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct SimJogAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// Where the stage stands now (µm).
+    pub position_stage_um: [f64; 2],
+    /// The first frame that shows it there.
+    pub shown_from_seq: u64,
 }
 
 impl SimJog {
@@ -65,12 +81,12 @@ impl SimJog {
         match stage.jog(self.position_stage_um) {
             Ok(j) => {
                 tracing::info!(position_stage_um = ?j.position_um, "simulated stage jogged");
-                serde_json::json!({
-                    "ok": true,
-                    "position_stage_um": j.position_um,
-                    "shown_from_seq": j.shown_from_seq,
+                serde_json::to_string(&SimJogAnswer {
+                    ok: Always,
+                    position_stage_um: j.position_um,
+                    shown_from_seq: j.shown_from_seq,
                 })
-                .to_string()
+                .unwrap_or_default()
             }
             Err(message) => {
                 CmdError::bad_request(format!("sim_jog: `position_stage_um` {message}")).to_line()

@@ -16,15 +16,20 @@
 //! fair queue, and `busy` is the answer when too many pictures wait already.
 
 use base64::Engine as _;
+use schemars::JsonSchema;
+use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::context::{option, unknown_option, Context};
 use crate::pictures::{PictureClient, PictureError, PictureRequest};
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 
-/// The request's options.
-#[derive(Debug, Default)]
+/// The request's options (read by [`Snapshot::from_options`], which names
+/// a bad one; the schema is derived from this type).
+#[derive(Debug, Default, JsonSchema)]
+#[schemars(deny_unknown_fields, default)]
 pub struct Snapshot {
     /// Size relative to the frame.
     pub scale: Option<f64>,
@@ -36,6 +41,43 @@ pub struct Snapshot {
     pub highlight: Option<u32>,
     /// The object to emphasise, by `track_id`.
     pub highlight_track: Option<u64>,
+}
+
+/// What `snapshot` answers: the picture and the options it was made with.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct SnapshotAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The frame's number.
+    pub seq: u64,
+    /// When the frame was captured (ms since the Unix epoch).
+    pub captured_unix_ms: f64,
+    /// The picture's width (px).
+    pub width: u32,
+    /// The picture's height (px).
+    pub height: u32,
+    /// Its size relative to the frame.
+    pub scale: f64,
+    /// Whether it is the frame without the drawing.
+    pub raw: bool,
+    /// The region `[x, y, w, h]` (frame px), when one was asked for.
+    pub crop: Option<[u32; 4]>,
+    /// The object emphasised, by `id`.
+    pub highlight: Option<u32>,
+    /// The object emphasised, by `track_id`.
+    pub highlight_track: Option<u64>,
+    /// Always `png`.
+    pub format: PictureFormat,
+    /// The PNG file, in standard base64.
+    pub png_base64: String,
+}
+
+/// The pictures' file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PictureFormat {
+    /// PNG.
+    Png,
 }
 
 /// The options, for messages.
@@ -88,21 +130,21 @@ impl Snapshot {
             }
         }
         let line = match outcome {
-            Ok(p) => serde_json::json!({
-                "ok": true,
-                "seq": p.seq,
-                "captured_unix_ms": p.captured_unix_ms,
-                "width": p.width,
-                "height": p.height,
-                "scale": p.request.scale(),
-                "raw": p.request.raw,
-                "crop": p.request.crop,
-                "highlight": p.request.highlight,
-                "highlight_track": p.request.highlight_track,
-                "format": "png",
-                "png_base64": base64::engine::general_purpose::STANDARD.encode(&p.png),
+            Ok(p) => serde_json::to_string(&SnapshotAnswer {
+                ok: Always,
+                seq: p.seq,
+                captured_unix_ms: p.captured_unix_ms,
+                width: p.width,
+                height: p.height,
+                scale: p.request.scale(),
+                raw: p.request.raw,
+                crop: p.request.crop,
+                highlight: p.request.highlight,
+                highlight_track: p.request.highlight_track,
+                format: PictureFormat::Png,
+                png_base64: base64::engine::general_purpose::STANDARD.encode(&p.png),
             })
-            .to_string(),
+            .unwrap_or_default(),
             Err(PictureError::NoFrame) => CmdError::new(
                 ErrorCode::NoResult,
                 format!(

@@ -18,18 +18,20 @@
 //! A move applies to the next frame analysed; the tracker checks it against
 //! the fibres, so a slightly wrong announcement does not lose the ids.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::context::{option, unknown_option, Context};
 use crate::calibration::Calibration;
 use crate::hub::tracking::AnnounceError;
+use crate::server::answer::{Always, AppliesFrom};
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 use crate::track::StageMove as Move;
 
 /// The units a move is given in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Units {
     /// Image pixels and image degrees.
@@ -38,8 +40,10 @@ pub enum Units {
     Stage,
 }
 
-/// The request's options: a move in pixels or in stage units.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// The request's options: a move in pixels or in stage units (read by
+/// [`StageMoveRequest::from_options`]; the schema is derived from this type).
+#[derive(Debug, Clone, Default, PartialEq, JsonSchema)]
+#[schemars(deny_unknown_fields, default)]
 pub struct StageMoveRequest {
     /// `px` (the default) or `stage`.
     pub units: Option<Units>,
@@ -53,6 +57,22 @@ pub struct StageMoveRequest {
     pub center_stage_um: Option<[f64; 2]>,
     /// Shift after the turn in stage µm.
     pub translation_stage_um: Option<[f64; 2]>,
+}
+
+/// What `stage_move` answers when the tracker takes the move.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct StageMoveAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// Moves waiting for the next frame, this one included.
+    pub pending: usize,
+    /// Always `next frame`.
+    pub applies_from: AppliesFrom,
+    /// The last frame tracked before the move: it applies to the first
+    /// frame after this one (`null`: to the first frame).
+    pub applies_after_seq: Option<u64>,
+    /// The move in the image's terms, as the tracker takes it.
+    pub move_px: Move,
 }
 
 /// The options, for messages.
@@ -156,14 +176,14 @@ impl StageMoveRequest {
                             units = ?self.units().ok(),
                             "stage move announced"
                         );
-                        serde_json::json!({
-                            "ok": true,
-                            "pending": taken.pending,
-                            "applies_from": "next frame",
-                            "applies_after_seq": taken.after_seq,
-                            "move_px": announced,
+                        serde_json::to_string(&StageMoveAnswer {
+                            ok: Always,
+                            pending: taken.pending,
+                            applies_from: AppliesFrom::NextFrame,
+                            applies_after_seq: taken.after_seq,
+                            move_px: announced,
                         })
-                        .to_string()
+                        .unwrap_or_default()
                     }
                     Err(e @ AnnounceError::Invalid(_)) => {
                         CmdError::bad_request(format!("stage_move: {e}")).to_line()

@@ -26,7 +26,8 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use tokio::net::tcp::OwnedWriteHalf;
 use tokio::sync::broadcast::error::RecvError;
 
@@ -34,8 +35,9 @@ use super::context::Context;
 use crate::hub::Published;
 use crate::server::connection::{self, Connection, Incoming};
 use crate::server::error::{CmdError, ErrorCode};
-use crate::server::response::RenderedLine;
-use crate::server::shutdown::Shutdown;
+use crate::server::answer::Always;
+use crate::server::response::{fields_of, RenderedLine, ResultAnswer, Skipped};
+use crate::server::shutdown::{Shutdown, ShutdownEvent};
 
 /// How often a subscription whose socket still holds unacknowledged bytes
 /// looks again whether it can hand over the newest result.
@@ -50,12 +52,48 @@ const ANSWERS_QUEUED: usize = 8;
 const LAST_LINE_TIMEOUT: Duration = Duration::from_millis(200);
 
 /// The request's options.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Subscribe {
     /// Only the graspable objects.
     #[serde(default)]
     pub graspable_only: bool,
+}
+
+/// The subscription's first line.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct Subscribed {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// Always `true`: result lines follow.
+    pub subscribed: Always<true>,
+    /// Results the server queues for this subscriber before it skips.
+    pub queue: usize,
+}
+
+/// A subscription's result line: a `latest` line with what was skipped.
+#[derive(Serialize, JsonSchema)]
+pub struct SubscriptionResult<'a> {
+    /// The result, as `latest` answers it.
+    #[serde(flatten)]
+    pub result: ResultAnswer<'a>,
+    /// What this subscriber missed.
+    #[serde(flatten)]
+    pub skipped: Skipped,
+}
+
+/// Any line of a subscription but an error: the first, a result, or the
+/// last when the service stops. (Errors — `lagging`, `evicted`,
+/// `subscribed` — are error lines.)
+#[derive(Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum SubscriptionLine<'a> {
+    /// The first line.
+    Subscribed(Subscribed),
+    /// A result.
+    Result(SubscriptionResult<'a>),
+    /// The service stops.
+    Shutdown(ShutdownEvent),
 }
 
 /// Decrements the subscriber count however the subscription ends.
@@ -186,10 +224,13 @@ impl Subscribe {
         clients.subscribers.fetch_add(1, Ordering::Relaxed);
         let _counted = Counted(&clients.subscribers);
         let queue = hub.subscriber_queue();
-        conn.write_line(&format!(
-            "{{\"ok\":true,\"subscribed\":true,\"queue\":{queue}}}"
-        ))
-        .await?;
+        let subscribed = Subscribed {
+            ok: Always,
+            subscribed: Always,
+            queue,
+        };
+        conn.write_line(&serde_json::to_string(&subscribed).unwrap_or_default())
+            .await?;
         // A subscription may be evicted (when it is behind, or idle for
         // longest), unlike a request being answered.
         conn.set_busy(false);
@@ -220,7 +261,10 @@ impl Subscribe {
                 && connection::unacknowledged_bytes(w).unwrap_or(0) == 0
             {
                 if let Some(p) = waiting.take() {
-                    let extra = format!("\"skipped\":{skipped},\"skipped_total\":{skipped_total}");
+                    let extra = fields_of(&Skipped {
+                        skipped,
+                        skipped_total,
+                    });
                     skipped = 0;
                     let line = ctx.responses.render_parts(&p, self.graspable_only, &extra);
                     out.lines.push_back(Outgoing::Result(line));

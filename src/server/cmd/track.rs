@@ -7,18 +7,36 @@
 //! seen; or `"retired"` (given up; the id is never reused). An id the tracker
 //! never gave out is the error `unknown_track`.
 
+use schemars::JsonSchema;
+use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::context::{unknown_option, Context};
+use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
 use crate::track::TrackState;
 
-/// The request's options.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// The request's options (read by [`Track::from_options`]; the schema is
+/// derived from this type).
+#[derive(Debug, Clone, PartialEq, Eq, JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct Track {
     /// The `track_id` asked for.
     pub id: u64,
+}
+
+/// What `track` answers for a track that was started.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct TrackAnswer {
+    /// Always `true`.
+    pub ok: Always<true>,
+    /// The `track_id` asked for.
+    pub id: u64,
+    /// The last frame tracked: the state is as of it.
+    pub seq: Option<u64>,
+    /// `active`, `lost` or `retired`, with what is known.
+    pub track: TrackState,
 }
 
 impl Track {
@@ -65,10 +83,13 @@ impl Track {
                     },
                 )
                 .to_line(),
-                (state, seq) => {
-                    serde_json::json!({ "ok": true, "id": self.id, "seq": seq, "track": state })
-                        .to_string()
-                }
+                (state, seq) => serde_json::to_string(&TrackAnswer {
+                    ok: Always,
+                    id: self.id,
+                    seq,
+                    track: state,
+                })
+                .unwrap_or_default(),
             },
         };
         conn.write_line(&line).await
