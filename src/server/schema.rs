@@ -230,10 +230,15 @@ fn schema_file(name: &str, about: String, mut schema: Value) -> SchemaFile {
     }
 }
 
-/// What a command does, without the command line's hints.
-fn summary(c: CommandName) -> &'static str {
+/// What a command does, without the command line's hints, as a clause.
+fn summary(c: CommandName) -> String {
     let about = c.about();
-    about.split(" (").next().unwrap_or(about)
+    let about = about.split(" (").next().unwrap_or(about);
+    let mut chars = about.chars();
+    chars
+        .next()
+        .map(|first| first.to_lowercase().chain(chars).collect())
+        .unwrap_or_default()
 }
 
 /// The directory's `README.md`: what each file describes.

@@ -86,10 +86,6 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
     let mut serve = Serve::start(&["--config".as_ref(), cfg.as_os_str()], &[]);
     let mut c = serve.client();
 
-    let mut sub = serve.client();
-    let first = ask(&mut sub, json!({"cmd": "subscribe", "graspable_only": false}));
-    assert_eq!(first["subscribed"], true, "{first}");
-
     let result = tracked_result(&mut c);
     let seq = result["frame"]["seq"].as_u64().unwrap();
     let track = result["objects"]
@@ -145,7 +141,11 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
     let fly = c.ask(json!({"cmd": "fly"}));
     valid("error.json", &fly);
 
-    // The subscription's lines, to the last.
+    // The subscription's lines, to the last (read at once: a subscriber
+    // that does not read is closed as `lagging`).
+    let mut sub = serve.client();
+    let first = ask(&mut sub, json!({"cmd": "subscribe", "graspable_only": false}));
+    assert_eq!(first["subscribed"], true, "{first}");
     for _ in 0..3 {
         let line = sub.read();
         valid("response.subscribe.json", &line);
