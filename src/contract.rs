@@ -47,7 +47,9 @@ pub struct Ring {
 }
 
 /// Why an object is or is not graspable; the first that applies wins.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// Feret diameter above L_max: a cluster of fibres, not inspected further.
@@ -259,7 +261,9 @@ impl Reason {
 
 /// The rule that decided an object's status: a stable code; a code never
 /// changes meaning, new ones may be added.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
     /// `too_long`: the Feret diameter is above L_max (`l_max_um`).

@@ -21,7 +21,8 @@ use crate::calibration::Calibration;
 pub mod attempts;
 
 pub use attempts::{
-    AttemptBook, AttemptCounts, AttemptError, AttemptsList, Begun, OpenAttempt, RecentAttempt, Which,
+    AttemptBook, AttemptCounts, AttemptError, AttemptsList, Begun, OpenAttempt, RecentAttempt,
+    Which,
 };
 
 /// Stage moves announced and not yet applied, at most: a bench that keeps

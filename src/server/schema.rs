@@ -334,8 +334,9 @@ mod tests {
         for c in CommandName::ALL {
             let schema = request(c);
             assert_eq!(
-                schema.pointer("/additionalProperties").or_else(|| schema
-                    .pointer("/oneOf/0/additionalProperties")),
+                schema
+                    .pointer("/additionalProperties")
+                    .or_else(|| schema.pointer("/oneOf/0/additionalProperties")),
                 Some(&Value::Bool(false)),
                 "{c}: other keys are refused"
             );

@@ -99,9 +99,15 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
     let status = ask(&mut c, json!({"cmd": "status"}));
     assert!(status["attempts"].is_object(), "{status}");
     ask(&mut c, json!({"cmd": "params"}));
-    let set = ask(&mut c, json!({"cmd": "set_params", "params": {"threshold": 60}}));
+    let set = ask(
+        &mut c,
+        json!({"cmd": "set_params", "params": {"threshold": 60}}),
+    );
     assert_eq!(set["ok"], true, "{set}");
-    let snap = ask(&mut c, json!({"cmd": "snapshot", "scale": 0.25, "highlight_track": track}));
+    let snap = ask(
+        &mut c,
+        json!({"cmd": "snapshot", "scale": 0.25, "highlight_track": track}),
+    );
     assert_eq!(snap["ok"], true, "{snap}");
     let moved = ask(&mut c, json!({"cmd": "stage_move", "rotation_deg": 0.0}));
     assert_eq!(moved["ok"], true, "{moved}");
@@ -112,7 +118,10 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
     assert_eq!(moved["ok"], true, "{moved}");
     let t = ask(&mut c, json!({"cmd": "track", "id": track}));
     assert_eq!(t["track"]["state"], "active", "{t}");
-    let jog = ask(&mut c, json!({"cmd": "sim_jog", "position_stage_um": [0.0, 0.0]}));
+    let jog = ask(
+        &mut c,
+        json!({"cmd": "sim_jog", "position_stage_um": [0.0, 0.0]}),
+    );
     assert_eq!(jog["ok"], true, "{jog}");
 
     let begun = ask(&mut c, json!({"cmd": "attempt_begin", "track_id": track}));
@@ -127,7 +136,11 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
     let ended = ask(&mut c, json!({"cmd": "attempt_end", "track_id": track}));
     assert_eq!(ended["ok"], true, "{ended}");
     let listed = ask(&mut c, json!({"cmd": "attempts", "limit": 5}));
-    assert_eq!(listed["recent"].as_array().map(Vec::len), Some(1), "{listed}");
+    assert_eq!(
+        listed["recent"].as_array().map(Vec::len),
+        Some(1),
+        "{listed}"
+    );
 
     // Errors, each valid against error.json (ask checks it).
     for (request, code) in [
@@ -144,7 +157,10 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
     // The subscription's lines, to the last (read at once: a subscriber
     // that does not read is closed as `lagging`).
     let mut sub = serve.client();
-    let first = ask(&mut sub, json!({"cmd": "subscribe", "graspable_only": false}));
+    let first = ask(
+        &mut sub,
+        json!({"cmd": "subscribe", "graspable_only": false}),
+    );
     assert_eq!(first["subscribed"], true, "{first}");
     for _ in 0..3 {
         let line = sub.read();
@@ -170,10 +186,19 @@ fn the_schemas_refuse_what_the_server_refuses() {
     // missing one, a wrong type, two ways of naming an attempt.
     for (name, request) in [
         ("request.latest.json", json!({"cmd": "latest", "bogus": 1})),
-        ("request.latest.json", json!({"cmd": "latest", "min_seq": "x"})),
+        (
+            "request.latest.json",
+            json!({"cmd": "latest", "min_seq": "x"}),
+        ),
         ("request.track.json", json!({"cmd": "track"})),
-        ("request.snapshot.json", json!({"cmd": "snapshot", "crop": [1, 2, 3]})),
-        ("request.sim_jog.json", json!({"cmd": "sim_jog", "position_stage_um": "here"})),
+        (
+            "request.snapshot.json",
+            json!({"cmd": "snapshot", "crop": [1, 2, 3]}),
+        ),
+        (
+            "request.sim_jog.json",
+            json!({"cmd": "sim_jog", "position_stage_um": "here"}),
+        ),
         (
             "request.attempt_end.json",
             json!({"cmd": "attempt_end", "track_id": 7, "attempt": 2}),
@@ -184,5 +209,6 @@ fn the_schemas_refuse_what_the_server_refuses() {
     }
     // Answers of one command are not those of another.
     assert!(!schema("response.params.json").is_valid(&json!({"ok": true})));
-    assert!(!schema("error.json").is_valid(&json!({"ok": false, "error": {"code": "nonsense", "message": ""}})));
+    assert!(!schema("error.json")
+        .is_valid(&json!({"ok": false, "error": {"code": "nonsense", "message": ""}})));
 }

@@ -33,9 +33,9 @@ use tokio::sync::broadcast::error::RecvError;
 
 use super::context::Context;
 use crate::hub::Published;
+use crate::server::answer::Always;
 use crate::server::connection::{self, Connection, Incoming};
 use crate::server::error::{CmdError, ErrorCode};
-use crate::server::answer::Always;
 use crate::server::response::{fields_of, RenderedLine, ResultAnswer, Skipped};
 use crate::server::shutdown::{Shutdown, ShutdownEvent};
 
