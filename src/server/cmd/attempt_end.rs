@@ -47,7 +47,7 @@ pub enum AttemptEndOptions {
 #[serde(untagged)]
 pub enum AttemptEndLine {
     /// The finished attempt.
-    Finished(AttemptEndAnswer),
+    Finished(Box<AttemptEndAnswer>),
     /// The service stops.
     Shutdown(ShutdownEvent),
 }
