@@ -19,4 +19,4 @@ pub mod workspace;
 
 pub use routes::{router, serve, AnnotateSettings, MAX_BODY_BYTES};
 pub use suggest::suggestion;
-pub use workspace::{FrameFile, Progress, SaveError, Workspace, WorkspaceError};
+pub use workspace::{FrameFile, ImageProgress, SaveError, Workspace, WorkspaceError};

@@ -40,7 +40,7 @@ pub struct FrameFile {
 
 /// How far one image's annotation has got, for the page's progress.
 #[derive(Debug, Clone, serde::Serialize)]
-pub struct Progress {
+pub struct ImageProgress {
     /// The image's file name.
     pub name: String,
     /// Width (px).
@@ -234,9 +234,9 @@ impl Workspace {
     }
 
     /// How far image `i` has got.
-    pub fn progress(&self, i: usize) -> Progress {
+    pub fn progress(&self, i: usize) -> ImageProgress {
         let f = &self.images[i];
-        let mut p = Progress {
+        let mut p = ImageProgress {
             name: f.name.clone(),
             width: f.width,
             height: f.height,
@@ -264,7 +264,7 @@ impl Workspace {
 
     /// Where to resume: the first image whose annotation is not complete
     /// (the first image when all are).
-    pub fn resume(progress: &[Progress]) -> usize {
+    pub fn resume(progress: &[ImageProgress]) -> usize {
         progress.iter().position(|p| !p.complete).unwrap_or(0)
     }
 }

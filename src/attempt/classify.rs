@@ -85,7 +85,7 @@ pub struct TargetSeen {
 
 /// What one settle frame shows of an attempt's target and neighbours.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Sighting {
+pub struct SettleView {
     /// The frame.
     pub seq: u64,
     /// Its scale (µm per px).
@@ -205,7 +205,7 @@ pub fn sight(
     result: &AnalysisResult,
     seq: u64,
     params: &AttemptParams,
-) -> Sighting {
+) -> SettleView {
     let um = result.um_per_px;
     let motion = &scene_motion(attempt, result, composed, params.tolerance_um / um);
     let before = attempt.shape.moved(motion);
@@ -242,7 +242,7 @@ pub fn sight(
             (n.track_id, now)
         })
         .collect();
-    Sighting {
+    SettleView {
         seq,
         um_per_px: um,
         target,
@@ -254,7 +254,7 @@ pub fn sight(
 /// one): a fibre seen in at least half of them is there, at the median of
 /// its offsets in those frames; the target's pose after is the last one
 /// seen.
-pub fn judge(attempt: &Attempt, sightings: &[Sighting], params: &AttemptParams) -> Classified {
+pub fn judge(attempt: &Attempt, sightings: &[SettleView], params: &AttemptParams) -> Classified {
     let um = sightings.last().map_or(1.0, |s| s.um_per_px);
     let present = |seen: usize| seen > 0 && 2 * seen >= sightings.len();
     let beyond = |o: &Offset| {
@@ -558,7 +558,7 @@ mod tests {
             o[0] = fibre(1, [1200.0 + dx, 1000.0], 270.0, deg, Status::Graspable);
             frame(o)
         };
-        let look = |frames: &[AnalysisResult]| -> Vec<Sighting> {
+        let look = |frames: &[AnalysisResult]| -> Vec<SettleView> {
             frames
                 .iter()
                 .enumerate()
@@ -597,7 +597,7 @@ mod tests {
         let p = AttemptParams::default();
         let with = frame(objs.clone());
         let without = frame(objs[1..].to_vec());
-        let look = |frames: &[&AnalysisResult]| -> Vec<Sighting> {
+        let look = |frames: &[&AnalysisResult]| -> Vec<SettleView> {
             frames
                 .iter()
                 .map(|r| sight(&a, &Rigid::IDENTITY, r, 60, &p))

@@ -21,7 +21,7 @@ pub mod log;
 pub mod params;
 pub mod sequence;
 
-pub use classify::{classify, judge, nearby_tracks, sight, Classified, Sighting};
+pub use classify::{classify, judge, nearby_tracks, sight, Classified, SettleView};
 pub use log::{AttemptLog, LogError};
 pub use params::AttemptParams;
 

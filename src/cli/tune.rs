@@ -10,7 +10,7 @@ use super::{CliResult, Failure};
 use fibregrasp::config::Config;
 use fibregrasp::eval::{load_annotations, load_scenes, Report, Strictness, Tally};
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::tune::{keys, tune, Options, Outcome};
+use fibregrasp::tune::{keys, tune, Options, Tuning};
 
 /// The schema tag of `tune --json`.
 const TUNE_SCHEMA: &str = "fibregrasp.tune/1";
@@ -96,7 +96,7 @@ fn report(t: &Tally) -> Report {
 }
 
 /// The `--json` document.
-fn document(o: &Outcome, options: &Options) -> serde_json::Value {
+fn document(o: &Tuning, options: &Options) -> serde_json::Value {
     let folds: Vec<serde_json::Value> = o
         .folds
         .iter()
@@ -125,7 +125,7 @@ fn document(o: &Outcome, options: &Options) -> serde_json::Value {
     })
 }
 
-fn print_tables(o: &Outcome, options: &Options, images: usize, took: Duration) {
+fn print_tables(o: &Tuning, options: &Options, images: usize, took: Duration) {
     let names: Vec<&str> = options.keys.iter().map(|k| k.name.as_str()).collect();
     println!(
         "tune: {images} images, keys {}; {} analyses in {:.0} s",

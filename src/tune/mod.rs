@@ -44,7 +44,7 @@ pub struct Fold {
 
 /// Everything `tune` found.
 #[derive(Debug, Clone)]
-pub struct Outcome {
+pub struct Tuning {
     /// The parameters it started from.
     pub start: AnalysisParams,
     /// The parameters fitted on every image: the ones to use.
@@ -76,7 +76,7 @@ pub fn tune(
     start: &AnalysisParams,
     options: &Options,
     on_search: &(dyn Fn(usize, usize) + Sync),
-) -> Outcome {
+) -> Tuning {
     let deadline = Instant::now() + options.budget;
     let eval = Evaluator::new(samples);
     let all: Vec<usize> = (0..samples.len()).collect();
@@ -111,7 +111,7 @@ pub fn tune(
         .tallies(std::slice::from_ref(&whole.params), &all)
         .pop()
         .unwrap_or_default();
-    Outcome {
+    Tuning {
         start: start.clone(),
         loss_before: loss::loss(&before),
         loss_after: whole.loss,

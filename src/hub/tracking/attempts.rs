@@ -15,7 +15,7 @@ use std::time::{Duration, Instant, SystemTime};
 use tokio::sync::oneshot;
 
 use super::{State, Tracking};
-use crate::attempt::classify::{judge, sight, Sighting};
+use crate::attempt::classify::{judge, sight, SettleView};
 use crate::attempt::{Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose};
 use crate::contract::AnalysisResult;
 use crate::hub::unix_ms;
@@ -75,7 +75,7 @@ struct Ending {
     /// The last frame tracked when `attempt_end` came; frames after it settle.
     after_seq: Option<u64>,
     /// What each settle frame so far showed of the attempt.
-    sightings: Vec<Sighting>,
+    sightings: Vec<SettleView>,
     /// The `attempt_end`s waiting for the verdict.
     waiters: Vec<oneshot::Sender<Finished>>,
 }
