@@ -28,7 +28,7 @@ use axum::routing::get;
 use axum::Router;
 use tokio::sync::watch;
 
-use crate::live::connections::{self, ConnectionLimits};
+use crate::live::connections::ConnectionLimits;
 use crate::live::guard::{self, Guard};
 use crate::server::error::ErrorCode;
 
@@ -98,17 +98,13 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
-    tokio::spawn(async move {
-        shutdown.await;
-        let _ = stop_tx.send(true);
-        stop_tx.closed().await;
-    });
     let limits = ConnectionLimits {
         max_connections: settings.max_connections,
         header_timeout: settings.header_timeout,
         idle_timeout: settings.idle_timeout,
     };
-    connections::serve(listener, router(workspace, &settings), limits, stop_rx).await
+    let app = router(workspace, &settings);
+    crate::live::web::serve_until(listener, app, limits, stop_tx, stop_rx, shutdown).await
 }
 
 fn json(code: StatusCode, body: serde_json::Value) -> Response {

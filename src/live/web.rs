@@ -138,7 +138,7 @@ pub async fn serve_metrics(
         )
         .layer(axum::middleware::from_fn_with_state(guard, guard::check))
         .with_state(responses);
-    serve_until(listener, app, &settings, stop_tx, stop_rx, shutdown).await
+    serve_until(listener, app, settings.limits(), stop_tx, stop_rx, shutdown).await
 }
 
 async fn metrics(State(s): State<WebState>) -> Response {
@@ -166,15 +166,16 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
     let app = router(responses, pictures, &settings, stop_rx.clone());
-    serve_until(listener, app, &settings, stop_tx, stop_rx, shutdown).await
+    serve_until(listener, app, settings.limits(), stop_tx, stop_rx, shutdown).await
 }
 
-/// Serves `app` on `listener` with the page's connection limits; when
-/// `shutdown` completes, `stop_tx` tells the connections (and streams) to end.
-async fn serve_until(
+/// Serves `app` on `listener` within `limits`; when `shutdown` completes,
+/// `stop_tx` tells the connections (and streams) to end. The live page,
+/// the metrics listener and the annotation page end so, all three.
+pub async fn serve_until(
     listener: tokio::net::TcpListener,
     app: Router,
-    settings: &WebSettings,
+    limits: ConnectionLimits,
     stop_tx: watch::Sender<bool>,
     stop_rx: watch::Receiver<bool>,
     shutdown: impl Future<Output = ()> + Send + 'static,
@@ -185,12 +186,18 @@ async fn serve_until(
         // Keep the sender until every stream has seen the change.
         stop_tx.closed().await;
     });
-    let limits = ConnectionLimits {
-        max_connections: settings.max_connections,
-        header_timeout: settings.header_timeout,
-        idle_timeout: settings.idle_timeout,
-    };
     connections::serve(listener, app, limits, stop_rx).await
+}
+
+impl WebSettings {
+    /// The connection limits of `[web]`.
+    pub fn limits(&self) -> ConnectionLimits {
+        ConnectionLimits {
+            max_connections: self.max_connections,
+            header_timeout: self.header_timeout,
+            idle_timeout: self.idle_timeout,
+        }
+    }
 }
 
 fn asset(body: &'static str, content_type: &'static str) -> Response {
