@@ -13,7 +13,6 @@ use std::time::Duration;
 use fibregrasp::analysis::analyze;
 use fibregrasp::annotation;
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::synth::SceneSpec;
 use serde_json::{json, Value};
 
 /// `fibregrasp annotate DIR` on a free loopback port; stopped when dropped.
@@ -58,14 +57,7 @@ impl Drop for AnnotatePage {
 /// Frames of `size` with a graspable fibre and at least two other objects
 /// (3 to 6 fibres, no ring), written as scene_NN.png; their paths.
 pub fn frames(dir: &Path, n: usize, size: (u32, u32)) -> Vec<PathBuf> {
-    let spec = SceneSpec {
-        width: size.0,
-        height: size.1,
-        ring: false,
-        fibres_min: 3,
-        fibres_max: 6,
-        ..SceneSpec::default()
-    };
+    let spec = crate::helpers::few_fibres(size);
     let mut out = Vec::new();
     for seed in 0..200u64 {
         let scene = fibregrasp::synth::render(&spec, seed);

@@ -32,6 +32,17 @@ const TO_IMAGE: &str = "const m = document.getElementById('world').getScreenCTM(
 const ROWS: &str = "return [...document.querySelectorAll('#fibre-table tbody tr')].map((r) => \
      [Number(r.dataset.id), r.dataset.status, r.dataset.confirmed === 'true']);";
 
+/// A browser on the page's address.
+async fn open(page: &AnnotatePage) -> Browser {
+    let browser = Browser::start().await;
+    browser
+        .client()
+        .goto(&format!("http://{}/", page.addr))
+        .await
+        .unwrap();
+    browser
+}
+
 async fn call(b: &Browser, script: &str, args: Vec<Value>) -> Value {
     b.client()
         .execute(script, args)
@@ -92,12 +103,7 @@ async fn the_page_keeps_a_status_a_dragged_grasp_point_and_a_drawn_fibre_across_
     let paths = frames(dir.path(), 2, (2452, 2056));
     let image_bytes = std::fs::read(&paths[0]).unwrap();
     let page = AnnotatePage::start(dir.path());
-    let browser = Browser::start().await;
-    browser
-        .client()
-        .goto(&format!("http://{}/", page.addr))
-        .await
-        .unwrap();
+    let browser = open(&page).await;
     browser
         .until(
             "the suggestions of the first image",
@@ -355,12 +361,7 @@ async fn the_page_cuts_groups_merges_and_undoes_and_saves_each() {
     let dir = tempfile::tempdir().unwrap();
     let paths = frames(dir.path(), 1, (1200, 1000));
     let page = AnnotatePage::start(dir.path());
-    let browser = Browser::start().await;
-    browser
-        .client()
-        .goto(&format!("http://{}/", page.addr))
-        .await
-        .unwrap();
+    let browser = open(&page).await;
     browser
         .until(
             "the suggestions",

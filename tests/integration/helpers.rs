@@ -21,17 +21,23 @@ use serde_json::Value;
 /// a loaded machine.
 pub const READ_TIMEOUT: Duration = Duration::from_secs(30);
 
-/// Writes `n` generated scenes (3 to 6 fibres, no ring) of `size` as PNG
-/// files named in playing order.
-pub fn scenes(dir: &Path, n: u64, size: (u32, u32)) -> Vec<PathBuf> {
-    let spec = SceneSpec {
+/// Generated scenes of `size` with 3 to 6 fibres and no ring: small and
+/// quick to analyse, with room around most fibres.
+pub fn few_fibres(size: (u32, u32)) -> SceneSpec {
+    SceneSpec {
         width: size.0,
         height: size.1,
         ring: false,
         fibres_min: 3,
         fibres_max: 6,
         ..SceneSpec::default()
-    };
+    }
+}
+
+/// Writes `n` generated scenes (3 to 6 fibres, no ring) of `size` as PNG
+/// files named in playing order.
+pub fn scenes(dir: &Path, n: u64, size: (u32, u32)) -> Vec<PathBuf> {
+    let spec = few_fibres(size);
     (0..n)
         .map(|i| {
             let p = dir.join(format!("scene{i:04}.png"));
