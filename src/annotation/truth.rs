@@ -152,6 +152,7 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
         ring: None,
         fibres,
         specks: Vec::new(),
+        near_touching: Vec::new(),
     }
 }
 

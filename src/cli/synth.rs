@@ -12,6 +12,10 @@ use fibregrasp::synth::{render, SceneSpec};
 /// Arguments of `fibregrasp synth`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// What kind of frames: the evaluation set's clean ones, or the hard
+    /// preset's (blur, noise, uneven light, faint and near-touching fibres).
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: PresetArg,
     /// Seed of the first scene; scene i uses seed + i.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -40,6 +44,15 @@ pub struct Args {
     /// Configuration whose `[analysis]` parameters the oracle applies.
     #[arg(long)]
     pub config: Option<PathBuf>,
+}
+
+/// `--preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PresetArg {
+    /// The evaluation set's frames (`SceneSpec::default`).
+    Default,
+    /// Frames as the bench sees them at its worst (`SceneSpec::hard`).
+    Hard,
 }
 
 /// `--polarity`.
@@ -87,7 +100,10 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 
 /// The scene description the arguments ask for.
 pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
-    let mut spec = SceneSpec::default();
+    let mut spec = match args.preset {
+        PresetArg::Default => SceneSpec::default(),
+        PresetArg::Hard => SceneSpec::hard(),
+    };
     if let Some(path) = &args.config {
         spec.params = Config::load(path)?.analysis;
         spec.um_per_px = spec.params.um_per_px;

@@ -15,7 +15,11 @@
 //!   the covering object changes, or the first covered vertex after a lost
 //!   tip) lies within [`TIP_SHARE`] of the fibre's length from an end.
 //! - **Fused**: the fibre's primary object also covers at least half of the
-//!   vertices of a fibre of another true blob (fibres that do not touch).
+//!   vertices of a fibre of another true blob (fibres that do not touch),
+//!   unless the two are a near-touching pair with an edge gap below
+//!   [`MERGE_GAP_PX`]: so close, they may stay one object (**merged**), as
+//!   long as it is not called graspable (it then counts among the graspable
+//!   objects of two or more fibres, and as a false positive).
 //! - **Made of two or more fibres**: an object covering at least [`MIN_PIECE`]
 //!   vertices and [`MULTI_SHARE`] of the centreline of each of two or more fibres.
 
@@ -34,6 +38,8 @@ pub const LOST_TIP_PX: usize = 10;
 pub const TIP_SHARE: f64 = 0.15;
 /// Share of a fibre an object must cover to count as made of it too.
 pub const MULTI_SHARE: f64 = 0.10;
+/// Edge gap (px) below which a near-touching pair may stay one object.
+pub const MERGE_GAP_PX: f64 = 1.5;
 
 /// How one true fibre was seen.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,6 +64,9 @@ pub struct FibreMatch {
     pub cut_in_tip: bool,
     /// Fibres of other true blobs that its primary object covers at least half of.
     pub fused_with: Vec<u32>,
+    /// Near-touching partners closer than [`MERGE_GAP_PX`] that its primary
+    /// object covers at least half of: merged, which is allowed.
+    pub merged_with: Vec<u32>,
 }
 
 /// The matching of one scene.
@@ -226,7 +235,7 @@ pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
         let tip = (TIP_SHARE * n as f64).ceil() as usize;
         let cut_in_tip = cut && cuts.iter().all(|&i| i.min(n - 1 - i.min(n - 1)) <= tip);
 
-        let fused_with = match primary {
+        let together: Vec<u32> = match primary {
             Some(o) => covers[o]
                 .iter()
                 .filter(|&&(g, c)| {
@@ -237,6 +246,12 @@ pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
                 .collect(),
             None => Vec::new(),
         };
+        let (merged_with, fused_with): (Vec<u32>, Vec<u32>) =
+            together.into_iter().partition(|&g| {
+                truth
+                    .near_touching_gap(f.id, g)
+                    .is_some_and(|gap| gap < MERGE_GAP_PX)
+            });
         fibres.push(FibreMatch {
             id: f.id,
             vertices: n,
@@ -252,6 +267,7 @@ pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
             cut,
             cut_in_tip,
             fused_with,
+            merged_with,
         });
     }
     SceneMatch {

@@ -239,8 +239,10 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
                 format!("fused with fibres {:?}", m.fused_with),
             ));
         }
-        // Overlap detection, on inspected blobs (too_long is decided first).
+        // Overlap detection, on inspected blobs (too_long is decided first);
+        // a near-touching pair allowed to stay one object is left out.
         if m.detected
+            && m.merged_with.is_empty()
             && truth_status != Some(Status::TooLong)
             && primary_status.is_some_and(|s| s != Status::TooLong)
         {

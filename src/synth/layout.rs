@@ -10,10 +10,13 @@
 use serde::{Deserialize, Serialize};
 
 use super::geom::WidePolyline;
+use super::noise::value_noise;
 use super::SceneSpec;
 use crate::geom::dist;
 
+mod brightness;
 mod generate;
+mod near_touching;
 
 pub use generate::generate;
 
@@ -45,6 +48,9 @@ pub enum Role {
     Entangled,
     /// Laid parallel to another fibre, closer than d_min but not touching.
     NearPair,
+    /// Laid alongside another fibre with an edge gap of 0.5–3 px over a
+    /// stretch: not touching, though blur may merge the two in the image.
+    NearTouching,
     /// Laid across the ring's inner border.
     RingTouch,
     /// Laid across the image border (scenes without a ring).
@@ -203,6 +209,11 @@ pub struct Background {
     pub center: [f64; 2],
     /// Amplitude of the slow unevenness (grey levels).
     pub unevenness: f64,
+    /// A slow additive gradient (grey levels per px, `[x, y]`), zero at the
+    /// frame's centre and added after the illumination: stray light that is
+    /// stronger on one side.
+    #[serde(default)]
+    pub gradient: [f64; 2],
 }
 
 /// Everything in one scene.
@@ -222,6 +233,10 @@ pub struct Layout {
     pub background: Background,
     /// Seed of the ring's and background's textures.
     pub texture_seed: u64,
+    /// Pairs of fibres (indices) laid alongside each other closer than the
+    /// touching gap but apart: the truth keeps them separate.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub near_touching: Vec<[usize; 2]>,
 }
 
 impl Layout {
@@ -247,8 +262,10 @@ impl Layout {
                 vignetting: 0.15,
                 center: centre,
                 unevenness: 2.0,
+                gradient: [0.0, 0.0],
             },
             texture_seed: 0,
+            near_touching: Vec::new(),
         }
     }
 
@@ -290,10 +307,28 @@ fn quantise(p: [f64; 2]) -> [f64; 2] {
 pub(crate) const TOUCH: f64 = -1.0;
 pub(crate) const APART: f64 = 4.0;
 
-/// Relative illumination at `p` (1 at the centre of the light).
+/// Relative illumination at `p` (1 at the centre of the light). The floor
+/// only guards points far outside the frame: within it, the light's centre
+/// being at most 5 % off the frame's, `d² / r²` stays below 1.21, so a
+/// fall-off of 0.6 still leaves 0.27 in the farthest corner.
 pub(crate) fn illumination(l: &Layout, p: [f64; 2]) -> f64 {
     let b = &l.background;
     let r2 = ((l.width as f64).powi(2) + (l.height as f64).powi(2)) / 4.0;
     let d2 = (p[0] - b.center[0]).powi(2) + (p[1] - b.center[1]).powi(2);
-    (1.0 - b.vignetting * d2 / r2).max(0.3)
+    (1.0 - b.vignetting * d2 / r2).max(0.1)
+}
+
+/// The background gradient's value at `p` (grey levels, added after the light).
+pub(crate) fn gradient_at(l: &Layout, p: [f64; 2]) -> f64 {
+    let g = l.background.gradient;
+    let c = [(l.width as f64 - 1.0) / 2.0, (l.height as f64 - 1.0) / 2.0];
+    g[0] * (p[0] - c[0]) + g[1] * (p[1] - c[1])
+}
+
+/// The noise-free grey level of the bare background at `p`: light × (leak
+/// + unevenness) + gradient, as the rasteriser draws it.
+pub(crate) fn background_at(l: &Layout, p: [f64; 2]) -> f64 {
+    let b = &l.background;
+    let level = b.level + b.unevenness * value_noise(l.texture_seed ^ 0xB6, p[0], p[1], 350.0);
+    illumination(l, p) * level + gradient_at(l, p)
 }

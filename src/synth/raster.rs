@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
 use rayon::prelude::*;
 
-use super::layout::{illumination, FibreShape, Layout};
+use super::layout::{gradient_at, illumination, FibreShape, Layout};
 use super::noise::value_noise;
 use crate::geom::point_segment;
 use crate::params::Polarity;
@@ -225,7 +225,8 @@ fn blur(src: &[f32], w: usize, h: usize, sigma: f64) -> Vec<f32> {
 pub(crate) struct Backdrop {
     /// Relative illumination (vignetting), the gain of every signal.
     pub light: Vec<f32>,
-    /// Mean grey level without fibres or trash: `light × (background + ring)`.
+    /// Mean grey level without fibres or trash: `light × (background + ring)
+    /// + gradient`.
     pub base: Vec<f32>,
     /// The ring's signal after the blur, for combining a fibre with it.
     pub ring: Vec<f32>,
@@ -252,7 +253,7 @@ pub(crate) fn backdrop(layout: &Layout, blur_sigma: f64) -> Backdrop {
                 let illum = illumination(layout, p);
                 let level = bg.level + bg.unevenness * value_noise(seed, p[0], p[1], 350.0);
                 *l = illum as f32;
-                *b = (illum * (level + ring[y * w + x] as f64)) as f32;
+                *b = (illum * (level + ring[y * w + x] as f64) + gradient_at(layout, p)) as f32;
             }
         });
     Backdrop { light, base, ring }
@@ -265,7 +266,7 @@ pub(crate) fn overlap(s: f32, c: f32) -> f32 {
     combine(s, c)
 }
 
-/// Light, background, noise, quantisation, polarity. Each row draws its
+/// Light, background (with its gradient), noise, quantisation, polarity. Each row draws its
 /// noise from its own ChaCha stream, so rows can run in parallel and the
 /// bytes still depend only on the seed.
 fn finish(layout: &Layout, optics: &Optics, sig: &[f32], noise_seed: u64) -> GrayImage {
@@ -281,8 +282,8 @@ fn finish(layout: &Layout, optics: &Optics, sig: &[f32], noise_seed: u64) -> Gra
             let p = [x as f64, y as f64];
             let illum = illumination(layout, p);
             let level = bg.level + bg.unevenness * value_noise(seed, p[0], p[1], 350.0);
-            let mean = illum * (level + sig[y * w + x] as f64);
-            let sd = (optics.noise * optics.noise + 0.05 * mean).sqrt();
+            let mean = illum * (level + sig[y * w + x] as f64) + gradient_at(layout, p);
+            let sd = (optics.noise * optics.noise + 0.05 * mean.max(0.0)).sqrt();
             let z: f64 = normal.sample(&mut rng);
             let v = (mean + sd * z).round().clamp(0.0, 255.0) as u8;
             *o = match optics.polarity {

@@ -7,6 +7,10 @@
 //!   centreline) touch when the gap between their edges is below 1.5 px. The
 //!   generator keeps every gap out of the band −1..4 px, where blur,
 //!   threshold and closing decide; moved layouts ([`Layout::moved`]) may not.
+//!   The exception is made on purpose: near-touching pairs (hard preset,
+//!   `Layout::near_touching`) lie 0.5–3 px apart and count as touching only
+//!   if their gap is not positive; the truth lists them with their smallest
+//!   gap ([`NearTouchingPair`]).
 //! - **blob**: fibres that touch, transitively; the ring is a blob of its own.
 //! - **clearance**: the smallest distance from the centreline to the edge of
 //!   other foreground (fibres of other blobs, visible trash, the ring's
@@ -55,6 +59,32 @@ pub struct GroundTruth {
     pub fibres: Vec<FibreTruth>,
     /// Every disc of trash.
     pub specks: Vec<SpeckTruth>,
+    /// The near-touching pairs (hard preset): fibres laid alongside each
+    /// other closer than the touching gap, yet apart. Absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub near_touching: Vec<NearTouchingPair>,
+}
+
+/// Two fibres laid alongside each other with an edge gap of 0.5–3 px: two
+/// blobs, each fibre too close to the other, though the image may merge them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NearTouchingPair {
+    /// The two fibres' ids.
+    pub fibres: [u32; 2],
+    /// Their smallest edge-to-edge gap (px): below 1.5 px the evaluation
+    /// lets them stay one object (never a graspable one).
+    pub gap_px: f64,
+}
+
+impl GroundTruth {
+    /// The smallest edge gap (px) of fibres `a` and `b` if they are a
+    /// near-touching pair.
+    pub fn near_touching_gap(&self, a: u32, b: u32) -> Option<f64> {
+        self.near_touching
+            .iter()
+            .find(|p| p.fibres == [a, b] || p.fibres == [b, a])
+            .map(|p| p.gap_px)
+    }
 }
 
 /// The ring as drawn.
@@ -194,6 +224,15 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
     // distance from i's centreline to j's edge, gap[i][j] the edge-to-edge gap.
     let mut clearance_to_fibre: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
     let mut touching: Vec<Vec<usize>> = vec![Vec::new(); n];
+    // Near-touching pairs are apart whenever their gap is positive, however
+    // small; their smallest gap, either way round.
+    let pair_of = |i: usize, j: usize| {
+        layout
+            .near_touching
+            .iter()
+            .position(|&[a, b]| (a, b) == (i, j) || (a, b) == (j, i))
+    };
+    let mut pair_gap = vec![f64::INFINITY; layout.near_touching.len()];
     for i in 0..n {
         for j in 0..n {
             if i == j || !boxes_near(boxes[i], boxes[j], cap + 2.0) {
@@ -210,7 +249,11 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
             if clear.is_finite() {
                 clearance_to_fibre[i].push((j, clear));
             }
-            if gap < TOUCH_GAP {
+            let pair = pair_of(i, j);
+            if let Some(k) = pair {
+                pair_gap[k] = pair_gap[k].min(gap);
+            }
+            if gap < if pair.is_some() { 0.0 } else { TOUCH_GAP } {
                 touching[i].push(j);
             }
         }
@@ -471,6 +514,16 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
                 center_px: s.center,
                 radius_px: s.radius,
                 visible: s.visible,
+            })
+            .collect(),
+        near_touching: layout
+            .near_touching
+            .iter()
+            .zip(&pair_gap)
+            .filter(|&(&[a, b], _)| a < n && b < n)
+            .map(|(&[a, b], &g)| NearTouchingPair {
+                fibres: [a as u32, b as u32],
+                gap_px: (g * 1000.0).round() / 1000.0,
             })
             .collect(),
     }

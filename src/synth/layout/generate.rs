@@ -1,8 +1,10 @@
 //! The generator of random layouts: [`generate`] places the ring, the
 //! fibres (at random and in the deliberate hard cases: crossings, entangled
 //! pairs, fibres closer than d_min, fibres touching the ring, isolated
-//! fibres), the fines and the trash, and designs each fibre's brightness
-//! around the threshold. One concept in one file: every placement draws
+//! fibres), the fines and the trash; each fibre's brightness is designed
+//! around the threshold in `brightness.rs`, and the near-touching pairs of
+//! the hard preset are laid in `near_touching.rs`, both on this generator's
+//! state. One concept in one file: every placement draws
 //! from the one seeded random stream in a fixed order (that order is what
 //! makes a seed reproduce its scene byte for byte), and each hard case
 //! places its fibres against those already placed, so the steps share the
@@ -12,8 +14,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::{
-    illumination, quantise, Background, DimSpan, FibreKind, FibreShape, Layout, RingShape, Role,
-    Speck, APART, TOUCH,
+    background_at, illumination, quantise, Background, DimSpan, FibreKind, FibreShape, Layout,
+    RingShape, Role, Speck, APART, TOUCH,
 };
 use crate::geom::dist;
 use crate::params::Threshold;
@@ -60,14 +62,19 @@ pub(crate) fn design_threshold(spec: &SceneSpec) -> f64 {
     }
 }
 
-struct Gen<'a> {
-    spec: &'a SceneSpec,
-    rng: ChaCha8Rng,
-    px_per_um: f64,
-    layout: Layout,
-    wides: Vec<WidePolyline>,
-    boxes: Vec<[f64; 4]>,
-    threshold: f64,
+/// The generator's state: the one random stream and the growing layout,
+/// with the placed fibres' outlines for the gap checks.
+pub(super) struct Gen<'a> {
+    pub(super) spec: &'a SceneSpec,
+    pub(super) rng: ChaCha8Rng,
+    pub(super) px_per_um: f64,
+    pub(super) layout: Layout,
+    pub(super) wides: Vec<WidePolyline>,
+    pub(super) boxes: Vec<[f64; 4]>,
+    pub(super) threshold: f64,
+    /// Fibres that already stand in a near-touching pair: no other partner
+    /// is laid against them, so the pair stays the case it was made for.
+    pub(super) taken: Vec<usize>,
 }
 
 /// Generates the random scene of `spec` for `seed`.
@@ -105,8 +112,21 @@ pub fn generate(spec: &SceneSpec, seed: u64) -> Layout {
             (h as f64 - 1.0) / 2.0 + rng.gen_range(-0.05..0.05) * h as f64,
         ],
         unevenness: rng.gen_range(1.0..4.0),
+        gradient: [0.0, 0.0],
     };
     let texture_seed = rng.gen();
+    let mut background = background;
+    if let Some(v) = spec.vignetting {
+        background.vignetting = v;
+    }
+    if spec.background_gradient > 0.0 {
+        // ±amplitude at the frame's farthest points along a random direction.
+        let a: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+        let (s, c) = a.sin_cos();
+        let reach = (w as f64 - 1.0) / 2.0 * c.abs() + (h as f64 - 1.0) / 2.0 * s.abs();
+        let k = spec.background_gradient / reach.max(1.0);
+        background.gradient = [k * c, k * s];
+    }
     let mut g = Gen {
         spec,
         rng,
@@ -119,10 +139,12 @@ pub fn generate(spec: &SceneSpec, seed: u64) -> Layout {
             specks: Vec::new(),
             background,
             texture_seed,
+            near_touching: Vec::new(),
         },
         wides: Vec::new(),
         boxes: Vec::new(),
         threshold: design_threshold(spec),
+        taken: Vec::new(),
     };
     g.populate();
     g.layout
@@ -154,11 +176,22 @@ impl Gen<'_> {
         } else {
             (0, 0, 0, 0, 0)
         };
+        let n_touch = if self.spec.near_touching_share > 0.0 {
+            take(
+                ((n as f64 * self.spec.near_touching_share).round() as usize).max(1),
+                &mut left,
+            )
+        } else {
+            0
+        };
         // Partners count as fibres of the scene: a pair is one random fibre
         // plus its partner.
         for _ in 0..left {
             let kind = self.random_kind();
             self.place_random(kind, Role::Random);
+        }
+        for _ in 0..n_touch {
+            self.place_near_touching();
         }
         for _ in 0..n_pair {
             self.place_partner(Role::Entangled);
@@ -187,7 +220,7 @@ impl Gen<'_> {
         self.assign_brightness();
     }
 
-    fn random_kind(&mut self) -> FibreKind {
+    pub(super) fn random_kind(&mut self) -> FibreKind {
         match self.rng.gen_range(0..100) {
             0..=34 => FibreKind::Straight,
             35..=69 => FibreKind::Curved,
@@ -275,6 +308,14 @@ impl Gen<'_> {
         } else {
             (35.0 + 9.0 * normal(r)).clamp(16.0, 70.0)
         };
+        let w_um = if kind != FibreKind::Fine
+            && self.spec.thin_share > 0.0
+            && r.gen_bool(self.spec.thin_share)
+        {
+            r.gen_range(16.0..22.0)
+        } else {
+            w_um
+        };
         let wvar = Wiggle::new(r, 3, 60.0 * 11.0 * k, 300.0 * 11.0 * k);
         let mut cum = vec![0.0; pts.len()];
         for i in 1..pts.len() {
@@ -353,7 +394,7 @@ impl Gen<'_> {
     }
 
     /// A curve of `kind`, retried until it does not fold onto itself.
-    fn curve(&mut self, kind: FibreKind, length_um: Option<f64>) -> FibreShape {
+    pub(super) fn curve(&mut self, kind: FibreKind, length_um: Option<f64>) -> FibreShape {
         for _ in 0..50 {
             let l = length_um.unwrap_or_else(|| self.random_length_um(kind));
             if let Some(c) = self.make_curve(kind, l) {
@@ -380,7 +421,7 @@ impl Gen<'_> {
 
     /// Smallest gap from the shape's edge to the region's edge (ring's inner
     /// border, or the frame less the border margin without a ring).
-    fn roi_gap(&self, wp: &WidePolyline) -> f64 {
+    pub(super) fn roi_gap(&self, wp: &WidePolyline) -> f64 {
         let (w, h) = (self.layout.width as f64, self.layout.height as f64);
         let margin = if self.layout.ring.is_some() {
             0.0
@@ -399,7 +440,7 @@ impl Gen<'_> {
     }
 
     /// Gap between a candidate and placed fibre `j`, if below `cap`.
-    fn gap(&self, wp: &WidePolyline, bbox: [f64; 4], j: usize, cap: f64) -> Option<f64> {
+    pub(super) fn gap(&self, wp: &WidePolyline, bbox: [f64; 4], j: usize, cap: f64) -> Option<f64> {
         if !boxes_near(bbox, self.boxes[j], cap) {
             return None;
         }
@@ -417,19 +458,20 @@ impl Gen<'_> {
     }
 
     /// Whether the candidate keeps out of the ambiguous band of gaps with
-    /// every placed fibre except `partner`.
-    fn clear_of_others(&self, wp: &WidePolyline, partner: Option<usize>) -> bool {
+    /// every placed fibre except `partner`, and off the fibres of
+    /// near-touching pairs altogether (crossing them would spoil the case).
+    pub(super) fn clear_of_others(&self, wp: &WidePolyline, partner: Option<usize>) -> bool {
         let bbox = wp.bbox();
         (0..self.wides.len()).all(|j| {
             Some(j) == partner
                 || match self.gap(wp, bbox, j, APART) {
-                    Some(g) => g <= TOUCH || g >= APART,
+                    Some(g) => (g <= TOUCH && !self.taken.contains(&j)) || g >= APART,
                     None => true,
                 }
         })
     }
 
-    fn push(&mut self, mut f: FibreShape, role: Role) {
+    pub(super) fn push(&mut self, mut f: FibreShape, role: Role) {
         f.role = role;
         for p in &mut f.points {
             *p = quantise(*p);
@@ -440,7 +482,7 @@ impl Gen<'_> {
         self.layout.fibres.push(f);
     }
 
-    fn place_random(&mut self, kind: FibreKind, role: Role) {
+    pub(super) fn place_random(&mut self, kind: FibreKind, role: Role) {
         let curve = self.curve(kind, None);
         for _ in 0..200 {
             let at = self.random_point();
@@ -462,6 +504,7 @@ impl Gen<'_> {
             .filter(|&i| {
                 self.layout.fibres[i].role == Role::Random
                     && self.layout.fibres[i].kind != FibreKind::Curly
+                    && !self.taken.contains(&i)
             })
             .collect();
         if candidates.is_empty() {
@@ -706,10 +749,25 @@ impl Gen<'_> {
                 let c = [centre[0] + off * a.cos(), centre[1] + off * a.sin()];
                 let illum = illumination(&self.layout, c);
                 let amplitude = if visible {
-                    let need = ((self.threshold + 25.0) / illum - bg) / disc_peak(r, blur);
+                    let mut need = ((self.threshold + 25.0) / illum - bg) / disc_peak(r, blur);
+                    if self.spec.local_contrast {
+                        // Above the threshold both over the local background
+                        // and in absolute grey levels: trash either way.
+                        let local = background_at(&self.layout, c);
+                        let contrast =
+                            (self.threshold - bg + 25.0).max(self.threshold + 25.0 - local);
+                        need = contrast / illum / disc_peak(r, blur);
+                    }
                     self.rng.gen_range(90.0..220.0f64).max(need)
                 } else {
-                    let most = (self.threshold - 20.0) / illum - bg;
+                    let mut most = (self.threshold - 20.0) / illum - bg;
+                    if self.spec.local_contrast {
+                        // Below it both ways: invisible to any reading.
+                        let local = background_at(&self.layout, c);
+                        let contrast =
+                            (self.threshold - bg - 20.0).min(self.threshold - 20.0 - local);
+                        most = contrast / illum;
+                    }
                     self.rng.gen_range(3.0..most.max(4.0))
                 };
                 discs.push(Speck {
@@ -748,57 +806,10 @@ impl Gen<'_> {
             self.layout.specks.extend(discs);
         }
     }
-
-    /// Brightness along each fibre: birefringence makes it depend on the
-    /// angle to the polarisers; it varies slowly, dims in twisted stretches,
-    /// and elsewhere stays safely above the threshold.
-    fn assign_brightness(&mut self) {
-        let pol = self.rng.gen_range(0.0..std::f64::consts::PI);
-        let blur = self.spec.blur_sigma_px;
-        let bg = self.layout.background.level;
-        let t = self.threshold;
-        for i in 0..self.layout.fibres.len() {
-            let base = self.rng.gen_range(110.0..220.0);
-            let var = Wiggle::new(&mut self.rng, 3, 40.0, 250.0);
-            let f = &self.layout.fibres[i];
-            let mut cum = vec![0.0; f.points.len()];
-            for k in 1..f.points.len() {
-                cum[k] = cum[k - 1] + dist(f.points[k - 1], f.points[k]);
-            }
-            let len = *cum.last().unwrap_or(&0.0);
-            let hw_full: Vec<f64> = f.half_widths.clone();
-            let mut amp = Vec::with_capacity(f.points.len());
-            for k in 0..f.points.len() {
-                let th = tangent(&f.points, k);
-                let bire = 0.55 + 0.45 * (2.0 * (th - pol)).sin().powi(2);
-                let mut a = base * bire * (1.0 + 0.15 * var.at(cum[k]));
-                let illum = illumination(&self.layout, f.points[k]);
-                // Away from the tips (whose rounding makes them thin), keep
-                // the centre level at least 22 above the threshold.
-                let d_end = cum[k].min(len - cum[k]);
-                let hw = if d_end < 3.0 {
-                    hw_full[k].max(1.0)
-                } else {
-                    hw_full[k]
-                };
-                let floor = ((t + 22.0) / illum - bg) / bar_peak(hw, blur);
-                a = a.max(floor).min(240.0);
-                for d in &f.dim {
-                    let g = window(cum[k], d.from, d.to);
-                    if g > 0.0 {
-                        let target = ((d.level / illum - bg) / bar_peak(hw, blur)).max(0.0);
-                        a = a.min(a * (1.0 - g) + target * g);
-                    }
-                }
-                amp.push(a);
-            }
-            self.layout.fibres[i].amplitude = amp;
-        }
-    }
 }
 
 /// Raised-cosine window: 1 on the middle half of `from..to`, falling to 0 at its ends.
-fn window(s: f64, from: f64, to: f64) -> f64 {
+pub(super) fn window(s: f64, from: f64, to: f64) -> f64 {
     if s <= from || s >= to {
         return 0.0;
     }
@@ -813,7 +824,7 @@ fn window(s: f64, from: f64, to: f64) -> f64 {
 }
 
 /// Direction (radians) of the centreline at vertex `i`.
-fn tangent(pts: &[[f64; 2]], i: usize) -> f64 {
+pub(super) fn tangent(pts: &[[f64; 2]], i: usize) -> f64 {
     let a = pts[i.saturating_sub(2)];
     let b = pts[(i + 2).min(pts.len() - 1)];
     (b[1] - a[1]).atan2(b[0] - a[0])
@@ -821,7 +832,7 @@ fn tangent(pts: &[[f64; 2]], i: usize) -> f64 {
 
 /// The shape moved so that vertex `anchor` sits at `at` with its tangent
 /// pointing along `dir` (radians).
-fn pose(f: &FibreShape, anchor: usize, at: [f64; 2], dir: f64) -> FibreShape {
+pub(super) fn pose(f: &FibreShape, anchor: usize, at: [f64; 2], dir: f64) -> FibreShape {
     let cur = tangent(&f.points, anchor);
     let rot = dir - cur;
     let (s, c) = rot.sin_cos();
@@ -834,7 +845,7 @@ fn pose(f: &FibreShape, anchor: usize, at: [f64; 2], dir: f64) -> FibreShape {
     g
 }
 
-fn normal<R: Rng>(r: &mut R) -> f64 {
+pub(super) fn normal<R: Rng>(r: &mut R) -> f64 {
     use rand_distr::Distribution;
     rand_distr::StandardNormal.sample(r)
 }
