@@ -634,6 +634,80 @@ mod tests {
         assert_eq!(rep.graspability.confusion.tn, 1);
     }
 
+    /// Two parallel fibres 3 px wide whose edges are `gap` px apart, laid
+    /// as a near-touching pair.
+    fn near_pair(gap: f64) -> GroundTruth {
+        let s = spec();
+        let mut l = Layout::empty(&s);
+        for y in [300.0, 303.0 + gap] {
+            l.fibres.push(FibreShape::along(
+                FibreKind::Straight,
+                &[[100.0, y], [350.0, y]],
+                3.0,
+                150.0,
+            ));
+        }
+        l.near_touching.push([0, 1]);
+        render_layout(&s, &l, 0, 0).truth
+    }
+
+    /// One object whose skeleton runs along both fibres of `t`.
+    fn merged(t: &GroundTruth, status: Status, grasp: Option<Grasp>) -> AnalysisResult {
+        let mut pts = t.fibres[0].centreline_px.clone();
+        pts.extend(t.fibres[1].centreline_px.iter().rev());
+        result(vec![object(0, &pts, status, grasp)])
+    }
+
+    #[test]
+    fn a_near_touching_pair_below_1_5_px_may_stay_one_object_but_never_a_graspable_one() {
+        let t = near_pair(1.0);
+        assert_ne!(t.fibres[0].blob, t.fibres[1].blob);
+        assert_eq!(t.fibres[0].oracle.status, Some(Status::TooClose));
+        // One object, called overlapping: neither fused nor a false overlap.
+        let rep = Report::new(
+            tally_scene("s", &t, &merged(&t, Status::Overlapping, None)),
+            Strictness::Targets,
+        );
+        assert_eq!(rep.detection.fused, 0);
+        assert_eq!(rep.overlap.confusion.fp + rep.overlap.confusion.tn, 0);
+        assert_eq!(rep.graspability.confusion.tn, 2);
+        assert_eq!(rep.multi_fibre_graspable, 0);
+        // Called graspable: made of two fibres, and a false positive.
+        let g = t.fibres[0].oracle.grasp.clone();
+        let rep = Report::new(
+            tally_scene("s", &t, &merged(&t, Status::Graspable, g)),
+            Strictness::Targets,
+        );
+        assert_eq!(rep.detection.fused, 0);
+        assert_eq!(rep.multi_fibre_graspable, 1);
+        assert_eq!(rep.graspability.confusion.fp, 1);
+        assert!(!rep.all_met());
+    }
+
+    #[test]
+    fn a_near_touching_pair_from_1_5_px_on_merged_into_one_object_is_fused() {
+        let t = near_pair(2.0);
+        let rep = Report::new(
+            tally_scene("s", &t, &merged(&t, Status::Overlapping, None)),
+            Strictness::Targets,
+        );
+        assert_eq!(rep.detection.fused, 2);
+        assert_eq!(rep.overlap.confusion.fp, 2);
+        // Seen apart, the close pair is neither fused nor merged.
+        let t = near_pair(1.0);
+        let apart = result(vec![
+            object(0, &t.fibres[0].centreline_px, Status::TooClose, None),
+            object(1, &t.fibres[1].centreline_px, Status::TooClose, None),
+        ]);
+        let sm = matching::match_scene(&t, &apart);
+        assert!(sm
+            .fibres
+            .iter()
+            .all(|m| m.merged_with.is_empty() && m.fused_with.is_empty()));
+        let rep = Report::new(tally_scene("s", &t, &apart), Strictness::Targets);
+        assert_eq!(rep.overlap.confusion.tn, 2);
+    }
+
     #[test]
     fn overlap_detection_counts_crossing_fibres() {
         let t = truth_of(&[LONE, ([220.0, 200.0], [230.0, 420.0])]);

@@ -394,6 +394,105 @@ mod tests {
         assert_ne!(render(&spec, 12).image.as_raw(), a.image.as_raw());
     }
 
+    /// FNV-1a, a hash with no dependency whose value cannot drift.
+    fn fnv1a(bytes: &[u8]) -> u64 {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        })
+    }
+
+    #[test]
+    fn the_default_preset_draws_the_same_scene_as_before_the_hard_preset() {
+        // Hashes of the pixels and the truth document of this scene, taken
+        // before the hard preset's draws were added: the default stream and
+        // every default value must stay as they were.
+        let spec = SceneSpec {
+            width: 400,
+            height: 300,
+            ring: false,
+            ..SceneSpec::default()
+        };
+        let s = render(&spec, 7);
+        assert_eq!(fnv1a(s.image.as_raw()), 0xc0e2_8e39_35bc_ef0f);
+        let json = serde_json::to_string(&s.truth).unwrap();
+        assert_eq!(fnv1a(json.as_bytes()), 0x257b_0f4a_c642_3cc4);
+    }
+
+    #[test]
+    fn a_spec_without_the_hard_preset_fields_reads_as_before() {
+        let mut doc = serde_json::to_value(SceneSpec::default()).unwrap();
+        let fields = doc.as_object_mut().unwrap();
+        for key in [
+            "vignetting",
+            "background_gradient",
+            "thin_share",
+            "near_touching_share",
+            "local_contrast",
+            "faint_share",
+        ] {
+            assert!(fields.remove(key).is_some(), "{key}");
+        }
+        let back: SceneSpec = serde_json::from_value(doc).unwrap();
+        assert_eq!(back, SceneSpec::default());
+        // And a layout's light without a gradient has none.
+        let l = Layout::empty(&small(false));
+        let mut light = serde_json::to_value(l.background).unwrap();
+        light.as_object_mut().unwrap().remove("gradient");
+        let back: layout::Background = serde_json::from_value(light).unwrap();
+        assert_eq!(back.gradient, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn hard_preset_values_are_checked() {
+        assert!(SceneSpec::hard().validate().is_ok());
+        let bad = SceneSpec {
+            faint_share: 1.5,
+            ..SceneSpec::hard()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "faint_share");
+        let bad = SceneSpec {
+            vignetting: Some(0.95),
+            ..SceneSpec::hard()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "vignetting");
+    }
+
+    #[test]
+    fn the_hard_light_falls_to_40_percent_and_its_gradient_spans_plus_minus_15() {
+        let spec = SceneSpec {
+            width: 1200,
+            height: 900,
+            ring: false,
+            fibres_min: 3,
+            fibres_max: 3,
+            ..SceneSpec::hard()
+        };
+        let l = generate(&spec, 5);
+        assert_eq!(l.background.vignetting, 0.6);
+        let corners = [[0.0, 0.0], [1199.0, 0.0], [0.0, 899.0], [1199.0, 899.0]];
+        let g: Vec<f64> = corners
+            .iter()
+            .map(|&p| layout::gradient_at(&l, p))
+            .collect();
+        let (lo, hi) = g
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(
+            (hi - 15.0).abs() < 1e-9 && (lo + 15.0).abs() < 1e-9,
+            "{g:?}"
+        );
+        // Relative light in the corners: 1 − 0.6·d²/r², about 0.4, never
+        // held up by the floor of `illumination`.
+        for &p in &corners {
+            let i = layout::illumination(&l, p);
+            assert!((0.25..0.55).contains(&i), "{p:?}: {i}");
+        }
+        // The default preset has neither.
+        let d = generate(&small(false), 5);
+        assert_eq!(d.background.gradient, [0.0, 0.0]);
+        assert!(d.background.vignetting <= 0.25);
+    }
+
     #[test]
     fn full_frames_have_the_requested_fibres_and_hard_cases() {
         let spec = SceneSpec::default();

@@ -1,6 +1,8 @@
 //! Synthetic scenes through the real analysis, scored against their ground
 //! truth: the project's targets (README, "Synthetic scenes and evaluation")
-//! on a small fixed set, so a regression in the analysis fails here.
+//! on a small fixed set, so a regression in the analysis fails here; and
+//! the same set drawn with the hard preset, held to what the analysis
+//! reaches on it.
 
 use std::process::Command;
 
@@ -10,11 +12,20 @@ use fibregrasp::synth::{render, SceneSpec};
 /// The test suite's fixed set: full frames with the ring, and smaller
 /// frames without it, where more fibres are isolated enough to grasp.
 fn small_set() -> Vec<(String, SceneSpec, u64)> {
+    small_set_of(SceneSpec::default())
+}
+
+/// The same scenes drawn with the hard preset (`synth --preset hard`).
+fn hard_small_set() -> Vec<(String, SceneSpec, u64)> {
+    small_set_of(SceneSpec::hard())
+}
+
+fn small_set_of(preset: SceneSpec) -> Vec<(String, SceneSpec, u64)> {
     let mut set = Vec::new();
     let ring = SceneSpec {
         fibres_min: 8,
         fibres_max: 25,
-        ..SceneSpec::default()
+        ..preset.clone()
     };
     for seed in [101, 102, 103] {
         set.push((format!("ring_{seed}"), ring.clone(), seed));
@@ -25,7 +36,7 @@ fn small_set() -> Vec<(String, SceneSpec, u64)> {
         ring: false,
         fibres_min: 4,
         fibres_max: 12,
-        ..SceneSpec::default()
+        ..preset
     };
     for seed in [201, 202, 203, 204, 205, 206] {
         set.push((format!("open_{seed}"), open.clone(), seed));
@@ -33,14 +44,18 @@ fn small_set() -> Vec<(String, SceneSpec, u64)> {
     set
 }
 
-fn small_set_report() -> Report {
+fn report_of(set: Vec<(String, SceneSpec, u64)>) -> Report {
     let mut total = Tally::default();
-    for (name, spec, seed) in small_set() {
+    for (name, spec, seed) in set {
         let scene = render(&spec, seed);
         let (t, _) = evaluate_scene(&name, &scene.image, &scene.truth, &scene.truth.params, true);
         total.merge(t);
     }
-    let report = Report::new(total, Strictness::SmallSet);
+    Report::new(total, Strictness::SmallSet)
+}
+
+fn small_set_report() -> Report {
+    let report = report_of(small_set());
     assert!(report.expected_objects >= 60, "{}", report.expected_objects);
     assert!(report.graspability.confusion.tp + report.graspability.confusion.fn_ >= 15);
     report
@@ -61,6 +76,89 @@ fn the_analysis_meets_the_targets_on_the_small_set() {
         "targets missed: {missed:#?}\n{report}\ncases: {:#?}",
         report.cases.iter().take(30).collect::<Vec<_>>()
     );
+}
+
+/// The hard small set: what the analysis reaches today, with a margin, so
+/// that it cannot get worse unnoticed. Measured (the analysis of the paper
+/// with its rescues, before any step for hard frames): 9 scenes, 84
+/// expected objects; not detected 11.9 %, fused 9.5 %, overlap 0.846 /
+/// 0.750, graspability 0.727 / 0.986 (11 graspable in truth), 1 graspable
+/// object of two fibres, grasp points 7.2 µm, rotation confidence 1.00 for
+/// all, length error 0.53 %. The targets of the README are far from met
+/// here; as the analysis improves, these bounds tighten towards them.
+#[test]
+fn the_analysis_holds_its_figures_on_the_hard_small_set() {
+    let r = report_of(hard_small_set());
+    let shown = format!("{r}");
+    assert!(r.expected_objects >= 60, "{shown}");
+    let g = &r.graspability.confusion;
+    assert!(g.tp + g.fn_ >= 8, "{shown}");
+    assert!(r.detection.not_detected_pct <= 16.0, "{shown}");
+    assert!(r.detection.fused_pct <= 14.0, "{shown}");
+    assert!(r.overlap.sensitivity.is_some_and(|v| v >= 0.75), "{shown}");
+    assert!(r.overlap.specificity.is_some_and(|v| v >= 0.65), "{shown}");
+    assert!(
+        r.graspability.sensitivity.is_some_and(|v| v >= 0.6),
+        "{shown}"
+    );
+    assert!(
+        r.graspability.specificity.is_some_and(|v| v >= 0.95),
+        "{shown}"
+    );
+    assert!(r.multi_fibre_graspable <= 2, "{shown}");
+    assert!(r.grasp_points_um.mean <= 10.0, "{shown}");
+    assert!(r.length_error_pct.median_abs <= 1.0, "{shown}");
+}
+
+#[test]
+fn synth_hard_preset_writes_the_same_bytes_for_the_same_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_fibregrasp");
+    let synth = |out: &std::path::Path, preset: &str| {
+        let s = Command::new(bin)
+            .args(["synth", "--preset", preset, "--seed", "9", "--count", "1"])
+            .args([
+                "--fibres",
+                "12..16",
+                "--size",
+                "1400x1100",
+                "--no-ring",
+                "--out",
+            ])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    };
+    let (a, b, d) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("d"),
+    );
+    synth(&a, "hard");
+    synth(&b, "hard");
+    synth(&d, "default");
+    for f in ["scene_0000.png", "scene_0000.json"] {
+        let x = std::fs::read(a.join(f)).unwrap();
+        assert!(x == std::fs::read(b.join(f)).unwrap(), "{f} differs");
+        assert!(
+            x != std::fs::read(d.join(f)).unwrap(),
+            "{f} as the default's"
+        );
+    }
+    // The library's preset is the command's.
+    let truth: fibregrasp::synth::GroundTruth =
+        serde_json::from_slice(&std::fs::read(a.join("scene_0000.json")).unwrap()).unwrap();
+    let spec = SceneSpec {
+        width: 1400,
+        height: 1100,
+        ring: false,
+        fibres_min: 12,
+        fibres_max: 16,
+        ..SceneSpec::hard()
+    };
+    assert!(truth == render(&spec, 9).truth);
+    assert!(!truth.near_touching.is_empty());
 }
 
 #[test]

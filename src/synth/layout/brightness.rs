@@ -136,3 +136,105 @@ impl Gen<'_> {
         (p_thin, p_other)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::generate::{bar_peak, design_threshold};
+    use super::*;
+    use crate::synth::{generate, render_layout, SceneSpec};
+
+    fn hard_open() -> SceneSpec {
+        SceneSpec {
+            width: 1400,
+            height: 1100,
+            ring: false,
+            fibres_min: 20,
+            fibres_max: 30,
+            ..SceneSpec::hard()
+        }
+    }
+
+    /// Per fibre of 1 mm or more, the least centre contrast over the local
+    /// background away from its tips and dim stretches.
+    fn least_contrasts(spec: &SceneSpec, seed: u64) -> (f64, Vec<f64>) {
+        let l = generate(spec, seed);
+        let need = design_threshold(spec) - l.background.level;
+        let mut out = Vec::new();
+        for f in l.fibres.iter().filter(|f| f.kind != FibreKind::Fine) {
+            let mut cum = vec![0.0; f.points.len()];
+            for k in 1..f.points.len() {
+                cum[k] = cum[k - 1] + dist(f.points[k - 1], f.points[k]);
+            }
+            let len = *cum.last().unwrap();
+            let least = (0..f.points.len())
+                .filter(|&k| cum[k].min(len - cum[k]) >= 3.0)
+                .filter(|&k| f.dim.iter().all(|d| window(cum[k], d.from, d.to) == 0.0))
+                .map(|k| {
+                    let peak = bar_peak(f.half_widths[k], spec.blur_sigma_px);
+                    illumination(&l, f.points[k]) * peak * f.amplitude[k]
+                })
+                .fold(f64::INFINITY, f64::min);
+            out.push(least);
+        }
+        (need, out)
+    }
+
+    #[test]
+    fn hard_fibres_stand_above_the_local_background_and_a_share_only_just() {
+        let spec = hard_open();
+        let (mut faint, mut all) = (0, 0);
+        for seed in 1..=3 {
+            let (need, least) = least_contrasts(&spec, seed);
+            for c in least.into_iter().filter(|c| c.is_finite()) {
+                assert!(c >= need + FAINT_MARGIN - 1e-6, "{c} < {need} + 4");
+                faint += (c < need + MARGIN - 1e-6) as usize;
+                all += 1;
+            }
+        }
+        // About a quarter are made faint; some of those are bright enough
+        // by their birefringence anyway.
+        assert!(faint * 12 >= all && faint * 3 <= all, "{faint} of {all}");
+    }
+
+    #[test]
+    fn a_hard_dim_stretch_records_the_level_drawn_at_its_dimmest_point() {
+        // Without read noise, the pixel nearest the stretch's middle shows
+        // the recorded level, up to shot noise and the blur's sub-pixel
+        // offset; crossings and sharp bends nearby brighten a few.
+        let spec = SceneSpec {
+            noise_sigma: 0.0,
+            ..hard_open()
+        };
+        let mut errors = Vec::new();
+        for seed in 1..=3 {
+            let layout = generate(&spec, seed);
+            let scene = render_layout(&spec, &layout, seed, seed);
+            for f in &layout.fibres {
+                let mut cum = vec![0.0; f.points.len()];
+                for k in 1..f.points.len() {
+                    cum[k] = cum[k - 1] + dist(f.points[k - 1], f.points[k]);
+                }
+                for d in &f.dim {
+                    let Some(k) = (0..f.points.len()).find(|&k| {
+                        window(cum[k], d.from, d.to) >= 1.0
+                            && (cum[k] - (d.from + d.to) / 2.0).abs() < 1.0
+                    }) else {
+                        continue;
+                    };
+                    let [x, y] = f.points[k].map(|v| v.round() as u32);
+                    let seen = scene.image.get_pixel(x, y)[0] as f64;
+                    errors.push((seen - d.level).abs());
+                }
+            }
+        }
+        errors.sort_by(f64::total_cmp);
+        let n = errors.len();
+        assert!(n >= 10, "{n}");
+        assert!(
+            errors[n / 2] <= 4.0,
+            "median {} of {errors:?}",
+            errors[n / 2]
+        );
+        assert!(errors[n * 4 / 5] <= 8.0, "{errors:?}");
+    }
+}

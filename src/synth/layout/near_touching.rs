@@ -142,3 +142,98 @@ impl Gen<'_> {
 fn length(points: &[[f64; 2]]) -> f64 {
     points.windows(2).map(|w| dist(w[0], w[1])).sum()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::Status;
+    use crate::synth::{generate, render_layout, SceneSpec};
+
+    #[test]
+    fn near_touching_pairs_lie_half_a_pixel_to_3_px_apart_as_two_fibres_each_too_close() {
+        let spec = SceneSpec {
+            width: 1400,
+            height: 1100,
+            ring: false,
+            fibres_min: 12,
+            fibres_max: 20,
+            ..SceneSpec::hard()
+        };
+        let mut pairs = 0;
+        for seed in 1..=4 {
+            let layout = generate(&spec, seed);
+            let t = render_layout(&spec, &layout, seed, seed).truth;
+            assert_eq!(t.near_touching.len(), layout.near_touching.len());
+            for p in &t.near_touching {
+                let [a, b] = p.fibres.map(|i| &t.fibres[i as usize]);
+                assert!(
+                    (NEAR_GAP_MIN - 0.05..=NEAR_GAP_MAX + 0.05).contains(&p.gap_px),
+                    "{p:?}"
+                );
+                assert_eq!(b.role, Role::NearTouching);
+                // Apart: two blobs, neither touching anything.
+                assert_ne!(a.blob, b.blob, "{p:?}");
+                assert!(a.overlaps.is_empty() && b.overlaps.is_empty(), "{p:?}");
+                for f in [a, b] {
+                    assert!(f.clearance_um < spec.params.d_min_um, "{p:?}");
+                    if f.oracle.object {
+                        assert_eq!(f.oracle.status, Some(Status::TooClose), "{p:?}");
+                    }
+                }
+                pairs += 1;
+            }
+        }
+        assert!(pairs >= 4, "{pairs}");
+        // The default preset draws none, and its truth says nothing of them.
+        let t = crate::synth::render(
+            &SceneSpec {
+                hard_cases: true,
+                ..spec_default()
+            },
+            1,
+        )
+        .truth;
+        assert!(t.near_touching.is_empty());
+        assert!(!serde_json::to_string(&t).unwrap().contains("near_touching"));
+    }
+
+    fn spec_default() -> SceneSpec {
+        SceneSpec {
+            width: 1400,
+            height: 1100,
+            ring: false,
+            fibres_min: 12,
+            fibres_max: 20,
+            ..SceneSpec::default()
+        }
+    }
+
+    #[test]
+    fn a_pair_laid_by_hand_below_the_touching_gap_is_still_two_fibres() {
+        // 1 px apart, 3 px wide: below the 1.5 px at which shapes touch.
+        let spec = spec_default();
+        let mut layout = crate::synth::Layout::empty(&spec);
+        for y in [500.0, 504.0] {
+            layout.fibres.push(FibreShape::along(
+                FibreKind::Straight,
+                &[[300.0, y], [500.0, y]],
+                3.0,
+                150.0,
+            ));
+        }
+        let touching = render_layout(&spec, &layout, 0, 0).truth;
+        assert_eq!(touching.fibres[0].blob, touching.fibres[1].blob);
+        layout.near_touching.push([0, 1]);
+        let t = render_layout(&spec, &layout, 0, 0).truth;
+        assert_ne!(t.fibres[0].blob, t.fibres[1].blob);
+        assert_eq!(t.near_touching[0].fibres, [0, 1]);
+        assert!(
+            (t.near_touching[0].gap_px - 1.0).abs() < 0.01,
+            "{:?}",
+            t.near_touching
+        );
+        assert_eq!(t.near_touching_gap(1, 0), Some(t.near_touching[0].gap_px));
+        assert_eq!(t.fibres[0].oracle.status, Some(Status::TooClose));
+        assert_eq!(t.fibres[1].oracle.status, Some(Status::TooClose));
+    }
+}
