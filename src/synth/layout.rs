@@ -17,6 +17,7 @@ use crate::geom::dist;
 mod brightness;
 mod generate;
 mod near_touching;
+mod trash;
 
 pub use generate::generate;
 

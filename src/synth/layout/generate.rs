@@ -1,10 +1,10 @@
 //! The generator of random layouts: [`generate`] places the ring, the
 //! fibres (at random and in the deliberate hard cases: crossings, entangled
 //! pairs, fibres closer than d_min, fibres touching the ring, isolated
-//! fibres), the fines and the trash; each fibre's brightness is designed
-//! around the threshold in `brightness.rs`, and the near-touching pairs of
-//! the hard preset are laid in `near_touching.rs`, both on this generator's
-//! state. One concept in one file: every placement draws
+//! fibres), the fines and the trash; the trash is scattered in `trash.rs`,
+//! each fibre's brightness is designed around the threshold in
+//! `brightness.rs`, and the near-touching pairs of the hard preset are laid
+//! in `near_touching.rs`, all on this generator's state. One concept in one file: every placement draws
 //! from the one seeded random stream in a fixed order (that order is what
 //! makes a seed reproduce its scene byte for byte), and each hard case
 //! places its fibres against those already placed, so the steps share the
@@ -14,8 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::{
-    background_at, illumination, quantise, Background, DimSpan, FibreKind, FibreShape, Layout,
-    RingShape, Role, Speck, APART, TOUCH,
+    quantise, Background, DimSpan, FibreKind, FibreShape, Layout, RingShape, Role, APART, TOUCH,
 };
 use crate::geom::dist;
 use crate::params::Threshold;
@@ -407,7 +406,7 @@ impl Gen<'_> {
     }
 
     /// A random point of the region where fibres lie.
-    fn random_point(&mut self) -> [f64; 2] {
+    pub(super) fn random_point(&mut self) -> [f64; 2] {
         let (w, h) = (self.layout.width as f64, self.layout.height as f64);
         for _ in 0..1000 {
             let p = [self.rng.gen_range(0.0..w), self.rng.gen_range(0.0..h)];
@@ -712,98 +711,6 @@ impl Gen<'_> {
                 self.push(f, Role::Isolated);
                 return;
             }
-        }
-    }
-
-    fn scatter_trash(&mut self, n_fibres: usize) {
-        let n = self.rng.gen_range(10..=25 + n_fibres);
-        let blur = self.spec.blur_sigma_px;
-        let bg = self.layout.background.level;
-        let d_min = self.spec.params.d_min_um * self.px_per_um;
-        for _ in 0..n {
-            let visible = self.rng.gen_bool(0.45);
-            let parts = match self.rng.gen_range(0..100) {
-                0..=59 => 1,
-                60..=84 => 2,
-                _ => 3,
-            };
-            let centre = if self.rng.gen_bool(0.85) {
-                self.random_point()
-            } else {
-                [
-                    self.rng.gen_range(0.0..self.layout.width as f64),
-                    self.rng.gen_range(0.0..self.layout.height as f64),
-                ]
-            };
-            let big = self.rng.gen_range((0.7f64).ln()..(9.0f64).ln()).exp();
-            let mut discs = Vec::new();
-            for k in 0..parts {
-                let r = if k == 0 {
-                    big
-                } else {
-                    big * self.rng.gen_range(0.4..0.9)
-                };
-                let r = if visible { r.max(1.2) } else { r };
-                let off = if k == 0 { 0.0 } else { big * 0.8 };
-                let a = self.rng.gen_range(0.0..std::f64::consts::TAU);
-                let c = [centre[0] + off * a.cos(), centre[1] + off * a.sin()];
-                let illum = illumination(&self.layout, c);
-                let amplitude = if visible {
-                    let mut need = ((self.threshold + 25.0) / illum - bg) / disc_peak(r, blur);
-                    if self.spec.local_contrast {
-                        // Above the threshold both over the local background
-                        // and in absolute grey levels: trash either way.
-                        let local = background_at(&self.layout, c);
-                        let contrast =
-                            (self.threshold - bg + 25.0).max(self.threshold + 25.0 - local);
-                        need = contrast / illum / disc_peak(r, blur);
-                    }
-                    self.rng.gen_range(90.0..220.0f64).max(need)
-                } else {
-                    let mut most = (self.threshold - 20.0) / illum - bg;
-                    if self.spec.local_contrast {
-                        // Below it both ways: invisible to any reading.
-                        let local = background_at(&self.layout, c);
-                        let contrast =
-                            (self.threshold - bg - 20.0).min(self.threshold - 20.0 - local);
-                        most = contrast / illum;
-                    }
-                    self.rng.gen_range(3.0..most.max(4.0))
-                };
-                discs.push(Speck {
-                    center: quantise(c),
-                    radius: r,
-                    amplitude,
-                    visible,
-                });
-            }
-            if visible {
-                // Visible trash keeps clear of fibres, so no blob is part speck.
-                let near = discs.iter().any(|d| {
-                    self.wides.iter().zip(&self.boxes).any(|(wp, b)| {
-                        let bb = [
-                            d.center[0] - d.radius,
-                            d.center[1] - d.radius,
-                            d.center[0] + d.radius,
-                            d.center[1] + d.radius,
-                        ];
-                        boxes_near(bb, *b, APART + 1.0)
-                            && wp.edge_distance(d.center, d.radius + APART).is_some()
-                    })
-                }) || discs.iter().any(|d| {
-                    // ... and out of the isolated fibres' clear zone.
-                    self.layout.fibres.iter().zip(&self.wides).any(|(f, wp)| {
-                        f.role == Role::Isolated
-                            && wp
-                                .edge_distance(d.center, d.radius + 1.3 * d_min + 2.0)
-                                .is_some()
-                    })
-                });
-                if near {
-                    continue;
-                }
-            }
-            self.layout.specks.extend(discs);
         }
     }
 }
