@@ -95,6 +95,14 @@ pub struct AnalysisParams {
     /// Without a ring: blobs within this distance of the image border are not
     /// wholly seen and are not objects (µm).
     pub border_margin_um: f64,
+    /// Beyond the paper: the ring's inner border (the centre the rotary table
+    /// turns the scene about) is measured on the grey image along this many
+    /// rays, robust to the fibres touching it, which pull the circle fitted to
+    /// the binary border inwards; 0 keeps that circle (the paper's).
+    pub ring_edge_rays: u32,
+    /// ... looking for the edge this far (µm) on either side of the binary
+    /// border's circle: as far as touching fibres may have pulled it.
+    pub ring_edge_search_um: f64,
     /// L_min: blobs with a smaller Feret diameter are trash (µm, Table 1).
     pub l_min_um: f64,
     /// L_max: blobs with a larger Feret diameter are clusters, `too_long` (µm, Table 1).
@@ -147,6 +155,8 @@ impl Default for AnalysisParams {
             ring: true,
             ring_min_diameter_um: 8000.0,
             border_margin_um: 55.0,
+            ring_edge_rays: 360,
+            ring_edge_search_um: 220.0,
             l_min_um: 1000.0,
             l_max_um: 4000.0,
             lambda_um: 100.0,
@@ -181,6 +191,10 @@ pub struct PixelParams {
     pub ring_min_diameter: f64,
     /// Border margin without a ring (px, rounded up).
     pub border_margin: u32,
+    /// Rays along which the ring's inner border is measured (0: none).
+    pub ring_edge_rays: u32,
+    /// How far on either side of the binary border's circle (px).
+    pub ring_edge_search: f64,
     /// L_min (px).
     pub l_min: f64,
     /// L_max (px).
@@ -228,6 +242,17 @@ impl AnalysisParams {
         })?;
         non_negative("ring_min_diameter_um", self.ring_min_diameter_um)?;
         non_negative("border_margin_um", self.border_margin_um)?;
+        check(
+            self.ring_edge_rays == 0 || (12..=4096).contains(&self.ring_edge_rays),
+            "ring_edge_rays",
+            || format!("must be 0 or within 12..=4096, got {}", self.ring_edge_rays),
+        )?;
+        positive("ring_edge_search_um", self.ring_edge_search_um)?;
+        check(
+            self.ring_edge_search_um <= 100.0 * self.um_per_px,
+            "ring_edge_search_um",
+            || "must be at most 100 pixels".into(),
+        )?;
         positive("l_min_um", self.l_min_um)?;
         positive("l_max_um", self.l_max_um)?;
         check(self.l_max_um > self.l_min_um, "l_max_um", || {
@@ -309,6 +334,8 @@ impl AnalysisParams {
             ring: self.ring,
             ring_min_diameter: px(self.ring_min_diameter_um),
             border_margin: px(self.border_margin_um).ceil() as u32,
+            ring_edge_rays: self.ring_edge_rays,
+            ring_edge_search: px(self.ring_edge_search_um),
             l_min: px(self.l_min_um),
             l_max: px(self.l_max_um),
             lambda: px(self.lambda_um),
@@ -391,6 +418,13 @@ mod tests {
         assert_eq!(e.key, "alpha_min_deg");
         let e = AnalysisParams::from_toml_str("double_width_step_um = -1").unwrap_err();
         assert_eq!(e.key, "double_width_step_um");
+        let e = AnalysisParams::from_toml_str("ring_edge_rays = 5").unwrap_err();
+        assert_eq!(e.key, "ring_edge_rays");
+        assert!(AnalysisParams::from_toml_str("ring_edge_rays = 0").is_ok());
+        let e = AnalysisParams::from_toml_str("ring_edge_search_um = 0").unwrap_err();
+        assert_eq!(e.key, "ring_edge_search_um");
+        let e = AnalysisParams::from_toml_str("ring_edge_search_um = 1200").unwrap_err();
+        assert_eq!(e.key, "ring_edge_search_um");
         // The step test's ratio may not exceed the one it relaxes.
         let e = AnalysisParams::from_toml_str("double_width_step_ratio = 1.6").unwrap_err();
         assert_eq!(e.key, "double_width_step_ratio");

@@ -10,13 +10,21 @@
 //! largest hole's border is the ring's inner border; a circle is fitted to it
 //! by algebraic least squares (Kåsa 1976), refitted twice without the points
 //! that lie far off (fibres touching the ring make dents in the border).
+//! Fibres touching the ring are border too, and many of them pull that circle
+//! inwards; beyond the paper, [`Region::refined`] measures the border again
+//! on the grey image (`ring/edge.rs`), to a fraction of a pixel and robust to
+//! them. The region (which blobs are inside) stays the binary one.
 //!
 //! Without a ring-like blob (or with `ring = false`) the region is the whole
 //! frame minus a border margin, and blobs reaching into the margin are not
 //! objects: they are not wholly seen.
 
+use image::GrayImage;
+
 use super::geometry::{blob_hull, diameter, PIXEL_EXTENT};
 use super::label::{label_runs, Connectivity, Labelling, Run};
+
+pub mod edge;
 
 /// A circle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,7 +42,8 @@ pub enum Region {
     Ring {
         /// The ring's blob id.
         blob: usize,
-        /// The circle fitted to the inner border.
+        /// The circle fitted to the inner border: the binary border's, or
+        /// after [`Region::refined`] the one measured on the grey image.
         circle: Circle,
         /// First row of `rows`.
         y0: u32,
@@ -86,6 +95,18 @@ impl Region {
             Region::Ring { circle, .. } => Some(*circle),
             Region::Frame { .. } => None,
         }
+    }
+
+    /// The same region with the ring's circle measured on the grey image
+    /// ([`edge::refine`]); where that finds no circle, or without a ring, the
+    /// region is unchanged. Which blobs are inside does not change.
+    pub fn refined(mut self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
+        if let Region::Ring { circle, .. } = &mut self {
+            if let Some(c) = edge::refine(grey, *circle, search) {
+                *circle = c;
+            }
+        }
+        self
     }
 }
 
