@@ -45,6 +45,11 @@ pub enum Region {
         /// The circle fitted to the inner border: the binary border's, or
         /// after [`Region::refined`] the one measured on the grey image.
         circle: Circle,
+        /// The circle inscribed in the bounding box of all the holes
+        /// together: the well's, even where fibres touching the ring on both
+        /// sides split it into several holes, of which the largest then
+        /// gives `circle` only a part. A second start for [`Region::refined`].
+        enclosure: Circle,
         /// First row of `rows`.
         y0: u32,
         /// Per row from `y0`, the sorted column intervals `(x0, x1)`
@@ -98,11 +103,15 @@ impl Region {
     }
 
     /// The same region with the ring's circle measured on the grey image
-    /// ([`edge::refine`]); where that finds no circle, or without a ring, the
+    /// ([`edge::refine`], from the binary border's circle, then from the
+    /// enclosure's); where that finds no circle, or without a ring, the
     /// region is unchanged. Which blobs are inside does not change.
     pub fn refined(mut self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
-        if let Region::Ring { circle, .. } = &mut self {
-            if let Some(c) = edge::refine(grey, *circle, search) {
+        if let Region::Ring {
+            circle, enclosure, ..
+        } = &mut self
+        {
+            if let Some(c) = edge::refine(grey, &[*circle, *enclosure], search) {
                 *circle = c;
             }
         }
@@ -182,6 +191,16 @@ pub fn find_region(lab: &Labelling, detect: bool, min_diameter: f64, margin: u32
     let Some(circle) = fit_circle_robust(&border) else {
         return frame;
     };
+    let mut well = [u32::MAX, u32::MAX, 0, 0];
+    for &h in &holes {
+        let [x0, y0, x1, y1] = comp.blobs[h].bbox;
+        well = [well[0].min(x0), well[1].min(y0), well[2].max(x1), well[3].max(y1)];
+    }
+    let [x0, y0, x1, y1] = well.map(|v| v as f64);
+    let enclosure = Circle {
+        center: [bx0 as f64 + (x0 + x1) / 2.0, by0 as f64 + (y0 + y1) / 2.0],
+        radius: (x1 - x0 + y1 - y0 + 2.0) / 4.0,
+    };
     let mut rows: Vec<Vec<(u32, u32)>> = vec![Vec::new(); wh as usize];
     for &h in &holes {
         for r in comp.blob_runs(h) {
@@ -194,6 +213,7 @@ pub fn find_region(lab: &Labelling, detect: bool, min_diameter: f64, margin: u32
     Region::Ring {
         blob: ring,
         circle,
+        enclosure,
         y0: by0,
         rows,
     }

@@ -44,9 +44,16 @@ const COARSE_STEP: f64 = 1.0;
 /// crossing is interpolated.
 const FINE_STEP: f64 = 0.25;
 
+/// Fine samples: from 2 px beyond the threshold's crossing to 3 px within.
+const FINE_SAMPLES: usize = 21;
+
 /// Where beyond the threshold's crossing the ring's level is read (px): past
-/// the blur of the edge, still near it.
-const RING_LEVEL_AT: [f64; 4] = [2.5, 3.0, 3.5, 4.0];
+/// the blur of the edge. A line through these samples gives the level at the
+/// edge itself, where a ring brighter (or darker) along its rim has it.
+const RING_LEVEL_AT: [f64; 4] = [3.5, 4.5, 5.5, 6.5];
+/// Their mean, and the sum of their squared distances from it.
+const RING_LEVEL_MID: f64 = 5.0;
+const RING_LEVEL_SPREAD: f64 = 5.0;
 
 /// How the inner border is looked for in the grey image.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,27 +81,46 @@ impl EdgeSearch {
     }
 }
 
-/// The ring's inner border measured on `grey` around the `first` circle
-/// (the binary border's), or `None` when too few rays find it (the ring
-/// mostly outside the image, or narrower than the search) or no circle holds
-/// most of them; then the first circle stands.
-pub fn refine(grey: &GrayImage, first: Circle, search: EdgeSearch) -> Option<Circle> {
+/// The ring's inner border measured on `grey`, starting from each of the
+/// `firsts` circles in turn (the binary border's first) until one is held by
+/// three quarters of the rays; the circle held by the most rays wins. `None`
+/// when no start finds one: too few rays find the edge (the ring mostly
+/// outside the image, or narrower than the search) or no circle holds a
+/// third of them; then the binary border's circle stands.
+pub fn refine(grey: &GrayImage, firsts: &[Circle], search: EdgeSearch) -> Option<Circle> {
     if search.rays == 0 {
         return None;
     }
+    let mut best: Option<(usize, Circle)> = None;
+    for &first in firsts {
+        if best.is_some_and(|(held, _)| 4 * held >= 3 * search.rays as usize) {
+            break;
+        }
+        if let Some((held, c)) = refine_from(grey, first, &search) {
+            if best.is_none_or(|(h, _)| held > h) {
+                best = Some((held, c));
+            }
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// [`refine`] from one start: the circle and how many rays hold it.
+fn refine_from(grey: &GrayImage, first: Circle, search: &EdgeSearch) -> Option<(usize, Circle)> {
     let mut circle = first;
+    let mut held = 0;
     // A second look when the first moved the circle by a good part of the
     // window: its rays then saw the edge near the window's ends.
     for _ in 0..2 {
-        let pts = border_points(grey, circle, &search);
-        let next = fit_circle_consensus(&pts)?;
+        let pts = border_points(grey, circle, search);
+        let (next, n) = consensus(&pts)?;
         let moved = dist(next.center, circle.center) + (next.radius - circle.radius).abs();
-        circle = next;
+        (circle, held) = (next, n);
         if moved <= search.reach / 4.0 {
             break;
         }
     }
-    Some(circle)
+    Some((held, circle))
 }
 
 /// The inner border's points along `search.rays` rays from `c`'s centre, in
@@ -114,9 +140,9 @@ pub fn border_points(grey: &GrayImage, c: Circle, search: &EdgeSearch) -> Vec<[f
 }
 
 /// The distance from `c` along the unit direction `u`, within `lo..hi`,
-/// where the grey level falls (inwards) halfway from the ring's to the
-/// background's; `None` when the ray meets no ring, leaves the image, or
-/// finds no such fall within the window.
+/// where the grey level falls (inwards) halfway from the ring's level at the
+/// edge to the background's; `None` when the ray meets no ring, leaves the
+/// image, or finds no such fall within the window.
 fn edge_on_ray(
     grey: &GrayImage,
     c: [f64; 2],
@@ -143,33 +169,38 @@ fn edge_on_ray(
         }
         r -= COARSE_STEP;
     };
-    // The ring's level just beyond the edge, and the middle of the step.
-    let mut ring = 0.0;
+    // The ring's level: a line through the samples beyond the edge.
+    let mut mean = 0.0;
+    let mut slope = 0.0;
     for d in RING_LEVEL_AT {
-        ring += at(coarse + d)?;
+        let v = at(coarse + d)?;
+        mean += v / RING_LEVEL_AT.len() as f64;
+        slope += (d - RING_LEVEL_MID) * v / RING_LEVEL_SPREAD;
     }
-    ring /= RING_LEVEL_AT.len() as f64;
-    if ring < t {
+    if mean < t {
         return None;
     }
-    let half = (ring + search.background) / 2.0;
+    let level = |r: f64| (mean + slope * (r - coarse - RING_LEVEL_MID)).clamp(t, 255.0);
+    // The fine samples, from within the ring inwards past the edge.
     let start = coarse + 2.0;
-    let mut prev = at(start)?;
-    if prev < half {
-        return None;
+    let mut fine = [0.0; FINE_SAMPLES];
+    for (k, v) in fine.iter_mut().enumerate() {
+        *v = at(start - k as f64 * FINE_STEP)?;
     }
-    let steps = (5.0 / FINE_STEP) as usize;
-    for k in 1..=steps {
-        let r = start - k as f64 * FINE_STEP;
-        let v = at(r)?;
-        if v < half {
-            // Linear between the last sample above and this one.
-            let f = (prev - half) / (prev - v);
-            return Some(r + FINE_STEP * (1.0 - f));
+    // Where they first fall below `half`, linear between samples.
+    let crossing = |half: f64| {
+        if fine[0] < half {
+            return None;
         }
-        prev = v;
-    }
-    None
+        let k = fine.iter().position(|&v| v < half)?;
+        let f = (fine[k - 1] - half) / (fine[k - 1] - fine[k]);
+        Some(start - (k as f64 - 1.0 + f) * FINE_STEP)
+    };
+    // Halfway to the ring's level at the threshold's crossing, then at the
+    // edge so found.
+    let bg = search.background;
+    let e = crossing((level(coarse) + bg) / 2.0)?;
+    crossing((level(e) + bg) / 2.0)
 }
 
 /// The grey level at `(x, y)`, bilinear between the four nearest pixel
@@ -303,6 +334,11 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
 /// `None` for fewer than [`MIN_POINTS`] points, or when the circle holds
 /// fewer than a third of them.
 pub fn fit_circle_consensus(pts: &[[f64; 2]]) -> Option<Circle> {
+    consensus(pts).map(|(c, _)| c)
+}
+
+/// [`fit_circle_consensus`]'s circle and how many points it holds.
+fn consensus(pts: &[[f64; 2]]) -> Option<(Circle, usize)> {
     let n = pts.len();
     if n < MIN_POINTS {
         return None;
@@ -358,8 +394,11 @@ pub fn fit_circle_consensus(pts: &[[f64; 2]]) -> Option<Circle> {
         kept = next;
     }
     let held = kept.iter().filter(|&&k| k).count();
-    (held >= MIN_POINTS.max(n / 3)).then_some(c)
+    (held >= MIN_POINTS.max(n / 3)).then_some((c, held))
 }
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod scene_tests;

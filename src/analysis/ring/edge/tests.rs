@@ -6,7 +6,7 @@ use image::GrayImage;
 
 use super::*;
 use crate::analysis::label::{label_at, Connectivity};
-use crate::analysis::ring::{find_region, fit_circle_robust};
+use crate::analysis::ring::{find_region, fit_circle_robust, Region};
 use crate::synth::draw::draw_fibre;
 
 const BACKGROUND: f64 = 12.0;
@@ -57,7 +57,7 @@ fn a_blurred_border_is_found_to_a_twentieth_of_a_pixel_from_a_poor_first_circle(
         center: [C[0] + 3.0, C[1] - 2.0],
         radius: RI - 3.0,
     };
-    let c = refine(&img, first, search()).expect("a circle");
+    let c = refine(&img, &[first], search()).expect("a circle");
     let (dc, dr) = off(c, C, RI);
     assert!(dc < 0.05 && dr < 0.05, "{c:?}");
 }
@@ -87,6 +87,27 @@ fn fibres_touching_the_border_do_not_pull_the_circle_the_binary_border_does() {
 }
 
 #[test]
+fn a_fibre_across_the_well_splits_it_yet_the_whole_border_is_found() {
+    // A fibre from ring to ring, 20 px right of the centre: the largest hole
+    // is the part left of it, whose border is an arc and the fibre's edge.
+    let mut img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
+    let x = C[0] + 20.0;
+    draw_fibre(&mut img, &[[x, C[1] - RI - 3.0], [x, C[1] + RI + 3.0]], 4.0, 140);
+    let lab = label_at(&img, T, Connectivity::Eight);
+    let region = find_region(&lab, true, 50.0, 5);
+    let binary = region.circle().expect("the ring");
+    assert!(off(binary, C, RI).0 > 5.0, "{binary:?}");
+    // The holes together still span the well.
+    let Region::Ring { enclosure, .. } = &region else {
+        unreachable!("a ring")
+    };
+    assert!(off(*enclosure, C, RI).0 < 1.0, "{enclosure:?}");
+    let c = region.refined(&img, search()).circle().unwrap();
+    let (dc, dr) = off(c, C, RI);
+    assert!(dc < 0.1 && dr < 0.1, "{c:?} (binary {binary:?})");
+}
+
+#[test]
 fn the_wobble_of_the_border_averages_out() {
     let wobble = |a: f64| RI + 0.4 * (3.0 * a + 1.0).sin() + 0.3 * (7.0 * a - 0.4).sin();
     let img = annulus((240, 240), C, wobble, 105.0, 1.0);
@@ -94,7 +115,7 @@ fn the_wobble_of_the_border_averages_out() {
         center: [C[0] - 1.0, C[1] + 1.5],
         radius: RI + 1.0,
     };
-    let c = refine(&img, first, search()).expect("a circle");
+    let c = refine(&img, &[first], search()).expect("a circle");
     let (dc, dr) = off(c, C, RI);
     assert!(dc < 0.05 && dr < 0.05, "{c:?}");
 }
@@ -108,7 +129,7 @@ fn a_ring_partly_outside_the_image_is_fitted_to_what_is_seen() {
         center: [c0[0] + 2.0, c0[1]],
         radius: RI - 1.0,
     };
-    let c = refine(&img, first, search()).expect("a circle");
+    let c = refine(&img, &[first], search()).expect("a circle");
     let (dc, dr) = off(c, c0, RI);
     assert!(dc < 0.1 && dr < 0.1, "{c:?}");
 }
@@ -121,16 +142,16 @@ fn without_an_edge_or_rays_the_first_circle_stands() {
     };
     // No ring in the image: every ray stays below T.
     let flat = GrayImage::from_pixel(40, 40, image::Luma([BACKGROUND as u8]));
-    assert_eq!(refine(&flat, first, search()), None);
+    assert_eq!(refine(&flat, &[first], search()), None);
     // All ring: no ray falls below T.
     let bright = GrayImage::from_pixel(40, 40, image::Luma([200]));
-    assert_eq!(refine(&bright, first, search()), None);
+    assert_eq!(refine(&bright, &[first], search()), None);
     // Nothing to sample, and none asked for.
-    assert_eq!(refine(&GrayImage::new(1, 1), first, search()), None);
-    assert_eq!(refine(&GrayImage::new(0, 0), first, search()), None);
+    assert_eq!(refine(&GrayImage::new(1, 1), &[first], search()), None);
+    assert_eq!(refine(&GrayImage::new(0, 0), &[first], search()), None);
     let img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
     let none = EdgeSearch { rays: 0, ..search() };
-    assert_eq!(refine(&img, first, none), None);
+    assert_eq!(refine(&img, &[first], none), None);
 }
 
 #[test]
@@ -185,3 +206,4 @@ fn the_geometric_fit_holds_on_an_arc() {
     assert!(dc < 1e-9 && dr < 1e-9, "{exact:?}");
     assert_eq!(circle_through([0.0, 0.0], [1.0, 1.0], [2.0, 2.0]), None);
 }
+
