@@ -95,8 +95,10 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     sw.lap("label");
 
     // 3. Ring and region of interest.
-    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin)
-        .refined(&grey, ring::edge::EdgeSearch::new(&pp, background, t as f64));
+    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin).refined(
+        &grey,
+        ring::edge::EdgeSearch::new(&pp, background, t as f64),
+    );
     sw.lap("ring");
 
     let ctx = BlobContext {

@@ -194,7 +194,12 @@ pub fn find_region(lab: &Labelling, detect: bool, min_diameter: f64, margin: u32
     let mut well = [u32::MAX, u32::MAX, 0, 0];
     for &h in &holes {
         let [x0, y0, x1, y1] = comp.blobs[h].bbox;
-        well = [well[0].min(x0), well[1].min(y0), well[2].max(x1), well[3].max(y1)];
+        well = [
+            well[0].min(x0),
+            well[1].min(y0),
+            well[2].max(x1),
+            well[3].max(y1),
+        ];
     }
     let [x0, y0, x1, y1] = well.map(|v| v as f64);
     let enclosure = Circle {

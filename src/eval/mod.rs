@@ -26,7 +26,9 @@ mod scenes;
 mod set;
 mod tally;
 
-pub use report::{Decision, Detection, Report, Rotation, Strictness, TargetCheck, REPORT_SCHEMA};
+pub use report::{
+    Decision, Detection, Report, RingFit, Rotation, Strictness, TargetCheck, REPORT_SCHEMA,
+};
 pub use scenes::{read_truth, scene_files, EvalError, SceneFiles};
 pub use set::{
     annotation_files, annotation_sample, load_annotations, load_scenes, scene_sample, score_sample,

@@ -68,6 +68,46 @@ pub struct Rotation {
     pub grasp_points_um: MeanSd,
 }
 
+/// The ring's circle against the truth's, over the scenes with a ring.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RingFit {
+    /// Scenes with a ring in the truth.
+    pub scenes: usize,
+    /// Of those, scenes where the analysis found no ring.
+    pub missed: usize,
+    /// Distance of the found centre from the true one (px), largest.
+    pub center_err_max_px: f64,
+    /// ... and mean.
+    pub center_err_mean_px: f64,
+    /// |found − true| inner radius (px), largest.
+    pub radius_err_max_px: f64,
+    /// ... and mean.
+    pub radius_err_mean_px: f64,
+    /// Mean signed inner radius error (px): negative for a circle too small.
+    pub radius_bias_px: f64,
+}
+
+impl RingFit {
+    fn of(t: &Tally) -> RingFit {
+        let max = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        let mean = |v: &[f64]| MeanSd::of(&v.iter().map(|x| x.abs()).collect::<Vec<_>>()).mean;
+        RingFit {
+            scenes: t.ring_center_err_px.len() + t.ring_missed,
+            missed: t.ring_missed,
+            center_err_max_px: max(&t.ring_center_err_px),
+            center_err_mean_px: mean(&t.ring_center_err_px),
+            radius_err_max_px: max(&t.ring_radius_err_px),
+            radius_err_mean_px: mean(&t.ring_radius_err_px),
+            radius_bias_px: MeanSd::of(&t.ring_radius_err_px).mean,
+        }
+    }
+
+    /// A figure of the scenes with a ring: `None` when one found none.
+    fn figure(&self, v: f64) -> Option<f64> {
+        (self.missed == 0).then_some(v)
+    }
+}
+
 /// A target of the project and whether it is met.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TargetCheck {
@@ -114,6 +154,9 @@ pub struct Report {
     pub curl_error: AbsQuantiles,
     /// The rotation study, when run.
     pub rotation: Option<Rotation>,
+    /// The ring's circle, over the scenes with a ring.
+    #[serde(default)]
+    pub ring: RingFit,
     /// The targets.
     pub targets: Vec<TargetCheck>,
     /// Every case behind a figure that is not perfect.
@@ -168,6 +211,7 @@ impl Report {
             length_error_pct: AbsQuantiles::of(&t.length_err_pct),
             curl_error: AbsQuantiles::of(&t.curl_err),
             rotation,
+            ring: RingFit::of(&t),
             targets: Vec::new(),
             cases: t.cases,
         };
@@ -282,9 +326,26 @@ impl Report {
                 bound: 0.005,
                 small_set_bound: 0.006,
             },
+            Target {
+                figure: "ring: centre error, max px",
+                paper: "-",
+                value: self.ring.figure(self.ring.center_err_max_px),
+                at_most: true,
+                bound: 0.5,
+                small_set_bound: 0.5,
+            },
+            Target {
+                figure: "ring: inner radius error, max px",
+                paper: "-",
+                value: self.ring.figure(self.ring.radius_err_max_px),
+                at_most: true,
+                bound: 0.5,
+                small_set_bound: 0.5,
+            },
         ];
         rows.into_iter()
             .filter(|t| rot.is_some() || !t.figure.starts_with("rotation"))
+            .filter(|t| self.ring.scenes > 0 || !t.figure.starts_with("ring"))
             .map(|t| {
                 let bound = if small { t.small_set_bound } else { t.bound };
                 let met = t
@@ -392,6 +453,23 @@ impl std::fmt::Display for Report {
             "  curl error: median {:.4}, 95th percentile {:.4} (n = {})",
             c.median_abs, c.p95_abs, c.n
         )?;
+        let r = &self.ring;
+        if r.scenes > 0 {
+            writeln!(
+                f,
+                "\nRing ({} scenes with a ring, {} without one found)",
+                r.scenes, r.missed
+            )?;
+            writeln!(
+                f,
+                "  centre error: max {:.3} px, mean {:.3} px; inner radius error: max {:.3} px, mean {:.3} px (mean signed {:+.3} px)",
+                r.center_err_max_px,
+                r.center_err_mean_px,
+                r.radius_err_max_px,
+                r.radius_err_mean_px,
+                r.radius_bias_px
+            )?;
+        }
         if let Some(r) = &self.rotation {
             writeln!(
                 f,

@@ -105,6 +105,13 @@ pub struct Tally {
     pub curl_err: Vec<f64>,
     /// The rotation study, when run.
     pub rotation: Option<RotationTally>,
+    /// Scenes with a ring in the truth: the ring's centre error (px) in each
+    /// where the analysis found one.
+    pub ring_center_err_px: Vec<f64>,
+    /// ... and its signed inner radius error (px).
+    pub ring_radius_err_px: Vec<f64>,
+    /// ... and how many found none.
+    pub ring_missed: usize,
     /// Everything that went wrong.
     pub cases: Vec<Case>,
 }
@@ -140,6 +147,9 @@ impl Tally {
         self.grasp_dist_um.extend(o.grasp_dist_um);
         self.length_err_pct.extend(o.length_err_pct);
         self.curl_err.extend(o.curl_err);
+        self.ring_center_err_px.extend(o.ring_center_err_px);
+        self.ring_radius_err_px.extend(o.ring_radius_err_px);
+        self.ring_missed += o.ring_missed;
         match (&mut self.rotation, o.rotation) {
             (Some(a), Some(b)) => {
                 for k in 0..4 {
@@ -201,6 +211,16 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
         rule: object.and_then(|o| result.objects[o].reason.as_ref().map(|r| r.rule)),
         detail,
     };
+    match (&truth.ring, &result.ring) {
+        (Some(tr), Some(r)) => {
+            t.ring_center_err_px
+                .push(crate::geom::dist(r.center_px, tr.center_px));
+            t.ring_radius_err_px
+                .push(r.inner_radius_px - tr.inner_radius_px);
+        }
+        (Some(_), None) => t.ring_missed += 1,
+        (None, _) => {}
+    }
     for (f, m) in truth.fibres.iter().zip(&sm.fibres) {
         if !f.oracle.object {
             continue;
@@ -584,6 +604,52 @@ mod tests {
         assert_eq!(rep.graspability.confusion.fn_, 1);
         assert_eq!(rep.cases[0].kind, CaseKind::Missed);
         assert!(!rep.all_met());
+    }
+
+    #[test]
+    fn the_ring_row_has_the_circle_errors_and_misses_a_ring_not_found() {
+        let mut t = truth_of(&[LONE]);
+        t.ring = Some(crate::synth::RingTruth {
+            center_px: [400.0, 300.0],
+            inner_radius_px: 250.0,
+            outer_radius_px: 280.0,
+        });
+        let mut r = result(vec![]);
+        r.ring = Some(crate::contract::Ring {
+            center_px: [400.3, 299.6],
+            inner_radius_px: 249.8,
+        });
+        let mut tally = tally_scene("a", &t, &r);
+        r.ring.as_mut().unwrap().center_px = [400.0, 300.1];
+        r.ring.as_mut().unwrap().inner_radius_px = 250.4;
+        tally.merge(tally_scene("b", &t, &r));
+        let rep = Report::new(tally.clone(), Strictness::Targets);
+        assert_eq!((rep.ring.scenes, rep.ring.missed), (2, 0));
+        assert!((rep.ring.center_err_max_px - 0.5).abs() < 1e-9);
+        assert!((rep.ring.center_err_mean_px - 0.3).abs() < 1e-9);
+        assert!((rep.ring.radius_err_max_px - 0.4).abs() < 1e-9);
+        assert!((rep.ring.radius_bias_px - 0.1).abs() < 1e-9);
+        let row = |rep: &Report, name: &str| {
+            rep.targets
+                .iter()
+                .find(|x| x.figure.starts_with(name))
+                .cloned()
+                .unwrap()
+        };
+        assert!(row(&rep, "ring: centre").met && row(&rep, "ring: inner radius").met);
+        assert!(format!("{rep}").contains("centre error: max 0.500 px"));
+        // A ring not found leaves the figures undefined, and the targets missed.
+        r.ring = None;
+        tally.merge(tally_scene("c", &t, &r));
+        let rep = Report::new(tally, Strictness::Targets);
+        assert_eq!((rep.ring.scenes, rep.ring.missed), (3, 1));
+        assert!(!row(&rep, "ring: centre").met);
+        // Without a ring in the truth there is no ring row.
+        let rep = Report::new(
+            tally_scene("d", &truth_of(&[LONE]), &r),
+            Strictness::Targets,
+        );
+        assert!(rep.targets.iter().all(|x| !x.figure.starts_with("ring")));
     }
 
     #[test]

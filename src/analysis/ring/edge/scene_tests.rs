@@ -124,6 +124,9 @@ fn the_ring_is_within_half_a_pixel_on_generated_scenes() {
         binary_worst = (binary_worst.0.max(bc), binary_worst.1.max(br));
     }
     // These scenes are no easy ones for the binary border.
-    assert!(binary_worst.0 > 1.0 && binary_worst.1 > 1.0, "{binary_worst:?}");
+    assert!(
+        binary_worst.0 > 1.0 && binary_worst.1 > 1.0,
+        "{binary_worst:?}"
+    );
     eprintln!("worst centre / radius error: {worst:?} (binary border: {binary_worst:?})");
 }

@@ -77,7 +77,10 @@ fn fibres_touching_the_border_do_not_pull_the_circle_the_binary_border_does() {
     let region = find_region(&lab, true, 50.0, 5);
     let binary = region.circle().expect("the ring");
     let (dc, dr) = off(binary, C, RI);
-    assert!(dc > 1.0 || dr > 1.0, "the binary fit is not pulled: {binary:?}");
+    assert!(
+        dc > 1.0 || dr > 1.0,
+        "the binary fit is not pulled: {binary:?}"
+    );
     let c = region
         .refined(&img, search())
         .circle()
@@ -92,7 +95,12 @@ fn a_fibre_across_the_well_splits_it_yet_the_whole_border_is_found() {
     // is the part left of it, whose border is an arc and the fibre's edge.
     let mut img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
     let x = C[0] + 20.0;
-    draw_fibre(&mut img, &[[x, C[1] - RI - 3.0], [x, C[1] + RI + 3.0]], 4.0, 140);
+    draw_fibre(
+        &mut img,
+        &[[x, C[1] - RI - 3.0], [x, C[1] + RI + 3.0]],
+        4.0,
+        140,
+    );
     let lab = label_at(&img, T, Connectivity::Eight);
     let region = find_region(&lab, true, 50.0, 5);
     let binary = region.circle().expect("the ring");
@@ -150,7 +158,10 @@ fn without_an_edge_or_rays_the_first_circle_stands() {
     assert_eq!(refine(&GrayImage::new(1, 1), &[first], search()), None);
     assert_eq!(refine(&GrayImage::new(0, 0), &[first], search()), None);
     let img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
-    let none = EdgeSearch { rays: 0, ..search() };
+    let none = EdgeSearch {
+        rays: 0,
+        ..search()
+    };
     assert_eq!(refine(&img, &[first], none), None);
 }
 
@@ -206,4 +217,3 @@ fn the_geometric_fit_holds_on_an_arc() {
     assert!(dc < 1e-9 && dr < 1e-9, "{exact:?}");
     assert_eq!(circle_through([0.0, 0.0], [1.0, 1.0], [2.0, 2.0]), None);
 }
-
