@@ -10,13 +10,21 @@
 //! largest hole's border is the ring's inner border; a circle is fitted to it
 //! by algebraic least squares (Kåsa 1976), refitted twice without the points
 //! that lie far off (fibres touching the ring make dents in the border).
+//! Fibres touching the ring are border too, and many of them pull that circle
+//! inwards; beyond the paper, [`Region::refined`] measures the border again
+//! on the grey image (`ring/edge.rs`), to a fraction of a pixel and robust to
+//! them. The region (which blobs are inside) stays the binary one.
 //!
 //! Without a ring-like blob (or with `ring = false`) the region is the whole
 //! frame minus a border margin, and blobs reaching into the margin are not
 //! objects: they are not wholly seen.
 
+use image::GrayImage;
+
 use super::geometry::{blob_hull, diameter, PIXEL_EXTENT};
 use super::label::{label_runs, Connectivity, Labelling, Run};
+
+pub mod edge;
 
 /// A circle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,8 +42,14 @@ pub enum Region {
     Ring {
         /// The ring's blob id.
         blob: usize,
-        /// The circle fitted to the inner border.
+        /// The circle fitted to the inner border: the binary border's, or
+        /// after [`Region::refined`] the one measured on the grey image.
         circle: Circle,
+        /// The circle inscribed in the bounding box of all the holes
+        /// together: the well's, even where fibres touching the ring on both
+        /// sides split it into several holes, of which the largest then
+        /// gives `circle` only a part. A second start for [`Region::refined`].
+        enclosure: Circle,
         /// First row of `rows`.
         y0: u32,
         /// Per row from `y0`, the sorted column intervals `(x0, x1)`
@@ -86,6 +100,22 @@ impl Region {
             Region::Ring { circle, .. } => Some(*circle),
             Region::Frame { .. } => None,
         }
+    }
+
+    /// The same region with the ring's circle measured on the grey image
+    /// ([`edge::refine`], from the binary border's circle, then from the
+    /// enclosure's); where that finds no circle, or without a ring, the
+    /// region is unchanged. Which blobs are inside does not change.
+    pub fn refined(mut self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
+        if let Region::Ring {
+            circle, enclosure, ..
+        } = &mut self
+        {
+            if let Some(c) = edge::refine(grey, &[*circle, *enclosure], search) {
+                *circle = c;
+            }
+        }
+        self
     }
 }
 
@@ -161,6 +191,21 @@ pub fn find_region(lab: &Labelling, detect: bool, min_diameter: f64, margin: u32
     let Some(circle) = fit_circle_robust(&border) else {
         return frame;
     };
+    let mut well = [u32::MAX, u32::MAX, 0, 0];
+    for &h in &holes {
+        let [x0, y0, x1, y1] = comp.blobs[h].bbox;
+        well = [
+            well[0].min(x0),
+            well[1].min(y0),
+            well[2].max(x1),
+            well[3].max(y1),
+        ];
+    }
+    let [x0, y0, x1, y1] = well.map(|v| v as f64);
+    let enclosure = Circle {
+        center: [bx0 as f64 + (x0 + x1) / 2.0, by0 as f64 + (y0 + y1) / 2.0],
+        radius: (x1 - x0 + y1 - y0 + 2.0) / 4.0,
+    };
     let mut rows: Vec<Vec<(u32, u32)>> = vec![Vec::new(); wh as usize];
     for &h in &holes {
         for r in comp.blob_runs(h) {
@@ -173,6 +218,7 @@ pub fn find_region(lab: &Labelling, detect: bool, min_diameter: f64, margin: u32
     Region::Ring {
         blob: ring,
         circle,
+        enclosure,
         y0: by0,
         rows,
     }
