@@ -425,6 +425,10 @@ pub struct PipelineConfig {
     pub stale_after_ms: u64,
     /// Analysis times kept for the p50 / p99 of `status`.
     pub timing_window: usize,
+    /// Threads the analysis of one frame may use (its blobs inspected in
+    /// parallel; the same result on any number): 2 halves the time a frame
+    /// waits for its result where a second core is free.
+    pub analysis_threads: usize,
 }
 
 impl Default for PipelineConfig {
@@ -433,6 +437,7 @@ impl Default for PipelineConfig {
             channel_capacity: 2,
             stale_after_ms: 2000,
             timing_window: 1000,
+            analysis_threads: 2,
         }
     }
 }
@@ -457,6 +462,16 @@ impl PipelineConfig {
             (1..=1_000_000).contains(&self.timing_window),
             "timing_window",
             || format!("must be within 1..=1000000, got {}", self.timing_window),
+        )?;
+        check(
+            (1..=64).contains(&self.analysis_threads),
+            "analysis_threads",
+            || {
+                format!(
+                    "must be within 1..=64 threads, got {}",
+                    self.analysis_threads
+                )
+            },
         )
     }
 }

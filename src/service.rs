@@ -195,8 +195,8 @@ pub struct ServiceBuilder {
     /// A source given by the caller instead of the configured one, with the
     /// kind it reports.
     source: Option<(SourceKind, Box<dyn FrameSource>)>,
-    /// The analysis (a stand-in in tests that inject faults or slowness).
-    analyze: AnalyzeFn,
+    /// A stand-in for the analysis (tests that inject faults or slowness).
+    analyze: Option<AnalyzeFn>,
     /// Whether results get track ids (on, as the service always runs; off
     /// for tests that compare served results with the bare analysis).
     tracking: bool,
@@ -213,9 +213,9 @@ impl ServiceBuilder {
         self
     }
 
-    /// Analyses with `analyze` instead of [`crate::analysis::analyze`].
+    /// Analyses with `analyze` instead of the analysis.
     pub fn analyze(mut self, analyze: AnalyzeFn) -> Self {
-        self.analyze = analyze;
+        self.analyze = Some(analyze);
         self
     }
 
@@ -305,6 +305,7 @@ impl ServiceBuilder {
                 channel_capacity: cfg.pipeline.channel_capacity,
                 calibration,
                 analyze,
+                analysis_threads: cfg.pipeline.analysis_threads,
                 stages,
             },
             responses: Arc::new(Responses::new(hub.clone(), clients)),
@@ -405,7 +406,7 @@ impl Service {
         ServiceBuilder {
             cfg: cfg.clone(),
             source: None,
-            analyze: crate::analysis::analyze,
+            analyze: None,
             tracking: true,
             descriptor_limit: None,
         }

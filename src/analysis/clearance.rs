@@ -101,7 +101,13 @@ pub fn nearest_other(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f
     // The point and run of the best so far, resolved to pixels at the end.
     let mut best: Option<(usize, usize)> = None;
     for (i, p) in pts.iter().enumerate() {
-        for (k, &(y, a, b, _)) in others.iter().enumerate() {
+        // `others` is in row order: only the rows within the best distance
+        // so far (and a pixel more) can come nearer; the test below skips
+        // the others, in the same order, so nothing else changes.
+        let reach = best2.sqrt() + 1.0;
+        let lo = others.partition_point(|o| o.0 < p[1] - reach);
+        let hi = others.partition_point(|o| o.0 <= p[1] + reach);
+        for (k, &(y, a, b, _)) in others.iter().enumerate().take(hi).skip(lo) {
             let dy = y - p[1];
             let dy2 = dy * dy;
             if dy2 >= best2 {

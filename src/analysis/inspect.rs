@@ -24,6 +24,7 @@ use super::geometry::{self, PIXEL_EXTENT};
 use super::grasp::{self, GraspRules, GraspSearch};
 use super::label::Labelling;
 use super::polyline::Polyline;
+use super::sample::bilinear;
 use super::{centreline, clearance, closing, prune, skeleton, why, width, Stopwatch};
 use crate::contract::{FibreObject, Grasp, Reason, Status};
 use crate::geom::dist;
@@ -320,6 +321,7 @@ impl BlobContext<'_> {
     /// Stage 5: blob `b` closed with the disc, in a window of its bounding
     /// box padded for the disc and the thinning; the closed pixels as the
     /// window's buffer and as runs.
+    #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
     fn close(&self, b: usize) -> (Window, closing::RowRuns) {
         let blob = &self.lab.blobs[b];
         let pp = self.pp;
@@ -351,6 +353,7 @@ impl BlobContext<'_> {
     /// Stage 11: the centreline moved to the intensity centroid across the
     /// fibre and smoothed again, and that centreline extended to the tips
     /// ([`BlobContext::extend_tips`]), with the blobs of bridged tips.
+    #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
     fn refine(
         &self,
         b: usize,
@@ -371,6 +374,7 @@ impl BlobContext<'_> {
     /// Stage 12: the median half-maximum width across the refined
     /// centreline (its tapering ends left out), and, if the width profile
     /// shows two fibres side by side, the reason.
+    #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
     fn half_max_width(&self, smoothed: &Polyline, coarse: &CoarseWidth) -> (f64, Option<Reason>) {
         let pp = self.pp;
         let width_px = coarse.width_px;
@@ -409,6 +413,7 @@ impl BlobContext<'_> {
 
     /// Stage 13: the fibre's length L(n) (of the extended centreline
     /// `line`), curl and half-maximum width `width_hm` into `obj`.
+    #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
     fn measure(
         &self,
         obj: &mut Findings,
@@ -436,6 +441,7 @@ impl BlobContext<'_> {
     /// Stage 14: the clearance (px) of blob `b` and its bridged `tips`,
     /// measured from the skeleton `chain` and the ends of `line`, with the
     /// nearest other blob.
+    #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
     fn clearance(
         &self,
         b: usize,
@@ -625,6 +631,7 @@ fn feret_ends(hull: &[[f64; 2]]) -> [[f64; 2]; 2] {
 
 /// Stage 6: the closed blob thinned to a one-pixel skeleton: the skeleton's
 /// buffer (in the window) and its pixels' indices.
+#[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn thin(closed: &Window, closed_runs: &closing::RowRuns) -> (Vec<u8>, Vec<usize>) {
     let mut skel = closed.buf.clone();
     let mut pts: Vec<usize> = closed_runs.indices();
@@ -634,6 +641,7 @@ fn thin(closed: &Window, closed_runs: &closing::RowRuns) -> (Vec<u8>, Vec<usize>
 
 /// Stages 7–8: spurs shorter than `lambda` pruned from the skeleton (in
 /// place), and what is left classified for the overlap test.
+#[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn prune_skeleton(
     skel: &mut [u8],
     w: usize,
@@ -646,6 +654,7 @@ fn prune_skeleton(
 
 /// Stage 9: the skeleton ordered from `start` (an end point) to the other
 /// end, as image pixels and as points, and those points smoothed.
+#[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn order_and_smooth(
     closed: &Window,
     skel: &[u8],
@@ -660,6 +669,7 @@ fn order_and_smooth(
 
 /// Stage 10: the distance-transform width profile along the smoothed
 /// centreline, and the coarse width: its median away from the tapering ends.
+#[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn coarse_width(closed: &Window, smoothed: &Polyline) -> CoarseWidth {
     let local: Vec<[f64; 2]> = smoothed
         .points()
@@ -718,23 +728,4 @@ fn outline_f_max(
     outline.push(line.point_at(line.length()));
     let hull = geometry::convex_hull(outline);
     Some(geometry::min_area_rect(&hull).long)
-}
-
-/// Bilinear interpolation of a grey image at `p`; outside reads as 0.
-fn bilinear(img: &GrayImage, p: [f64; 2]) -> f64 {
-    let (w, h) = (img.width() as i64, img.height() as i64);
-    let (fx, fy) = (p[0].floor(), p[1].floor());
-    let (tx, ty) = (p[0] - fx, p[1] - fy);
-    let (x, y) = (fx as i64, fy as i64);
-    let raw = img.as_raw();
-    let at = |x: i64, y: i64| -> f64 {
-        if x < 0 || y < 0 || x >= w || y >= h {
-            0.0
-        } else {
-            raw[(y * w + x) as usize] as f64
-        }
-    };
-    let top = at(x, y) * (1.0 - tx) + at(x + 1, y) * tx;
-    let bot = at(x, y + 1) * (1.0 - tx) + at(x + 1, y + 1) * tx;
-    top * (1.0 - ty) + bot * ty
 }

@@ -1,5 +1,6 @@
 //! The paper's fibre detection and inspection, as a pure library: an image in,
-//! an [`AnalysisResult`] out. Nothing here knows of cameras, threads or sockets.
+//! an [`AnalysisResult`] out. Nothing here knows of cameras or sockets, nor of
+//! threads but an [`Analyzer`]'s own pool for the blobs.
 //!
 //! One module per stage, each a pure function over image buffers:
 //! [`threshold`] → [`label`] → [`ring`] → trash removal by [`geometry`]'s
@@ -10,7 +11,8 @@
 //! small pad), never on the whole image again.
 //!
 //! [`analyze`] runs stages 1–4 on the whole image; each blob that survives
-//! trash removal goes through stages 5–15 in `inspect.rs`. The stage that
+//! trash removal goes through stages 5–15 in `inspect.rs` (`parallel.rs` runs
+//! those blob by blob, on one thread or several: the same result). The stage that
 //! decides an object's status gives the reason for it, with the evidence
 //! (`why.rs` words it); the status is the reason's rule's.
 
@@ -32,9 +34,11 @@ pub mod geometry;
 pub mod grasp;
 mod inspect;
 pub mod label;
+mod parallel;
 pub mod polyline;
 pub mod prune;
 pub mod ring;
+pub mod sample;
 pub mod skeleton;
 pub mod threshold;
 mod why;
@@ -44,6 +48,8 @@ use geometry::PIXEL_EXTENT;
 use grasp::GraspRules;
 use inspect::{BlobContext, Inspected};
 use label::{Connectivity, Labelling};
+pub use parallel::Analyzer;
+use parallel::BlobOutcome;
 
 /// Stage timings, accumulated over blobs.
 struct Stopwatch {
@@ -65,13 +71,37 @@ impl Stopwatch {
     fn lap(&mut self, stage: &str) {
         let now = Instant::now();
         let ms = (now - self.last).as_secs_f64() * 1e3;
-        *self.stages.entry(stage.to_string()).or_insert(0.0) += ms;
+        match self.stages.get_mut(stage) {
+            Some(t) => *t += ms,
+            None => {
+                self.stages.insert(stage.to_string(), ms);
+            }
+        }
         self.last = now;
+    }
+
+    /// Adds the stages timed by `other` (one blob's, perhaps on another
+    /// thread), and starts the next lap now.
+    fn add(&mut self, other: Stopwatch) {
+        for (stage, ms) in other.stages {
+            *self.stages.entry(stage).or_insert(0.0) += ms;
+        }
+        self.last = Instant::now();
     }
 }
 
-/// Analyses one grey image with validated parameters.
+/// Analyses one grey image with validated parameters, on the calling thread
+/// ([`Analyzer`] gives the same result on several).
 pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
+    analyze_on(image, params, None)
+}
+
+/// [`analyze`], with the blobs inspected on `pool`'s threads if given.
+fn analyze_on(
+    image: &GrayImage,
+    params: &AnalysisParams,
+    pool: Option<&rayon::ThreadPool>,
+) -> AnalysisResult {
     let start = Instant::now();
     let pp = params.to_pixels();
     let mut sw = Stopwatch::new();
@@ -119,32 +149,18 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     } else {
         f64::INFINITY
     };
-    for b in 0..lab.blobs.len() {
-        if !region.contains_blob(&lab, b) {
-            continue;
-        }
-        // 4. Trash removal by Feret diameter (the bounding box's diagonal
-        // bounds it, which spares the hull of most specks).
-        let [x0, y0, x1, y1] = lab.blobs[b].bbox;
-        let diag = ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT;
-        if diag < pp.l_min.min(rescue_min) {
-            sw.lap("trash");
-            continue;
-        }
-        let hull = geometry::blob_hull(&lab, b);
-        let feret = geometry::diameter(&hull) + PIXEL_EXTENT;
-        sw.lap("trash");
-        if feret < pp.l_min {
-            if feret >= rescue_min {
-                cut_candidates.push((b, feret, hull));
+    // 4–15, blob by blob (on the pool's threads if given), in blob order.
+    for (b, outcome) in parallel::sort_blobs(&ctx, &region, rescue_min, pool, &mut sw) {
+        match outcome {
+            BlobOutcome::Trash => {}
+            BlobOutcome::CutCandidate(feret, hull) => cut_candidates.push((b, feret, hull)),
+            BlobOutcome::Inspected(ins) => {
+                for &q in &ins.tips {
+                    absorbed[q] = true;
+                }
+                found.push((b, ins));
             }
-            continue;
         }
-        let ins = ctx.inspect(b, &hull, (feret > pp.l_max).then_some(feret), &mut sw);
-        for &q in &ins.tips {
-            absorbed[q] = true;
-        }
-        found.push((b, ins));
     }
 
     // Beyond the paper: a fibre cut by a dim stretch into pieces that are

@@ -121,8 +121,11 @@ pub fn half_max_widths(
     const STEP: f64 = 0.25;
     let n = pts.len();
     let k = (reach / STEP).ceil() as i64;
-    let kp = ((peak_reach / STEP).ceil() as i64).min(k);
-    let mut vals = Vec::with_capacity(2 * k as usize + 1);
+    let kp = ((peak_reach / STEP).ceil() as i64).min(k).max(0);
+    // Sample j of the normal is at (j − k)·STEP; samples are read only as
+    // the search reaches them (the peak's neighbourhood, then outwards to
+    // each edge), most of the reach beyond the edges never is.
+    let mut vals = vec![0.0; (2 * k + 1).max(0) as usize];
     let mut out = Vec::with_capacity(n);
     let mut peaks = Vec::with_capacity(n);
     for i in 0..n {
@@ -137,11 +140,15 @@ pub fn half_max_widths(
             continue;
         }
         let (p, nrm) = (pts[i], [-(b[1] - a[1]) / l, (b[0] - a[0]) / l]);
-        vals.clear();
-        vals.extend((-k..=k).map(|j| {
-            let t = j as f64 * STEP;
+        let at = |j: i64| {
+            let t = (j - k) as f64 * STEP;
             sample([p[0] + t * nrm[0], p[1] + t * nrm[1]])
-        }));
+        };
+        // Samples lo..=hi have been read.
+        let (mut lo, mut hi) = (k - kp, k + kp);
+        for j in lo..=hi {
+            vals[j as usize] = at(j);
+        }
         // The brightest sample near the point (the first of equals).
         let mut top = k;
         for j in k - kp..=k + kp {
@@ -161,11 +168,21 @@ pub fn half_max_widths(
         // that a dip below half between two fibres side by side does not
         // end the width; the edge is the last half crossing.
         let floor = floor.min(half);
-        let side = |dir: i64| -> f64 {
+        let mut side = |dir: i64| -> f64 {
             let (mut j, mut last) = (top, top);
             loop {
                 let next = j + dir;
-                if next < 0 || next > 2 * k || vals[next as usize] < floor {
+                if next < 0 || next > 2 * k {
+                    break;
+                }
+                if next < lo || next > hi {
+                    // One step beyond what has been read (the walk is
+                    // contiguous from the peak).
+                    vals[next as usize] = at(next);
+                    lo = lo.min(next);
+                    hi = hi.max(next);
+                }
+                if vals[next as usize] < floor {
                     break;
                 }
                 if vals[next as usize] >= half {
@@ -173,6 +190,7 @@ pub fn half_max_widths(
                 }
                 j = next;
             }
+            // Read: last + dir is at most where the walk stopped.
             let next = last + dir;
             if next < 0 || next > 2 * k {
                 return (last - k) as f64 * STEP;
@@ -181,7 +199,8 @@ pub fn half_max_widths(
             let f = if v < half { (u - half) / (u - v) } else { 0.0 };
             (last as f64 + dir as f64 * f - k as f64) * STEP
         };
-        out.push(side(1) - side(-1));
+        let right = side(1);
+        out.push(right - side(-1));
     }
     (out, peaks)
 }
@@ -504,6 +523,131 @@ mod tests {
             // pixel off the middle.
             let want = if n % 2 == 1 { n as f64 } else { n as f64 - 1.0 };
             assert_eq!(p[0], want, "n = {n}");
+        }
+    }
+
+    /// [`half_max_widths`] as it was first written: every sample of the
+    /// normal read before the search.
+    fn half_max_widths_reading_all(
+        pts: &[[f64; 2]],
+        sample: impl Fn([f64; 2]) -> f64,
+        background: f64,
+        floor: f64,
+        peak_reach: f64,
+        reach: f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        const STEP: f64 = 0.25;
+        let n = pts.len();
+        let k = (reach / STEP).ceil() as i64;
+        let kp = ((peak_reach / STEP).ceil() as i64).min(k);
+        let mut vals = Vec::with_capacity(2 * k as usize + 1);
+        let mut out = Vec::with_capacity(n);
+        let mut peaks = Vec::with_capacity(n);
+        for i in 0..n {
+            let (a, b) = (
+                pts[i.saturating_sub(NORMAL_SPAN)],
+                pts[(i + NORMAL_SPAN).min(n - 1)],
+            );
+            let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if l <= 0.0 {
+                out.push(0.0);
+                peaks.push(background);
+                continue;
+            }
+            let (p, nrm) = (pts[i], [-(b[1] - a[1]) / l, (b[0] - a[0]) / l]);
+            vals.clear();
+            vals.extend((-k..=k).map(|j| {
+                let t = j as f64 * STEP;
+                sample([p[0] + t * nrm[0], p[1] + t * nrm[1]])
+            }));
+            // The brightest sample near the point (the first of equals).
+            let mut top = k;
+            for j in k - kp..=k + kp {
+                if vals[j as usize] > vals[top as usize] {
+                    top = j;
+                }
+            }
+            let peak = vals[top as usize];
+            if peak <= background {
+                out.push(0.0);
+                peaks.push(background);
+                continue;
+            }
+            peaks.push(peak);
+            let half = (peak + background) / 2.0;
+            // Walk on through samples at or above `floor` (still the blob), so
+            // that a dip below half between two fibres side by side does not
+            // end the width; the edge is the last half crossing.
+            let floor = floor.min(half);
+            let side = |dir: i64| -> f64 {
+                let (mut j, mut last) = (top, top);
+                loop {
+                    let next = j + dir;
+                    if next < 0 || next > 2 * k || vals[next as usize] < floor {
+                        break;
+                    }
+                    if vals[next as usize] >= half {
+                        last = next;
+                    }
+                    j = next;
+                }
+                let next = last + dir;
+                if next < 0 || next > 2 * k {
+                    return (last - k) as f64 * STEP;
+                }
+                let (u, v) = (vals[last as usize], vals[next as usize]);
+                let f = if v < half { (u - half) / (u - v) } else { 0.0 };
+                (last as f64 + dir as f64 * f - k as f64) * STEP
+            };
+            out.push(side(1) - side(-1));
+        }
+        (out, peaks)
+    }
+
+    #[test]
+    fn reading_samples_as_needed_gives_the_same_widths() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        for _ in 0..300 {
+            // One or two bars of random width, brightness and direction, a
+            // dip between them, noise, on a random background.
+            let bg = rng.gen_range(0.0..40.0);
+            let (w1, w2) = (rng.gen_range(0.5..8.0), rng.gen_range(0.5..8.0));
+            let (v1, v2) = (rng.gen_range(20.0..200.0), rng.gen_range(0.0..200.0));
+            let gap = rng.gen_range(0.0..6.0);
+            let angle: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+            let (c, s) = (angle.cos(), angle.sin());
+            let wobble = rng.gen_range(0.0..1.0);
+            let noise = rng.gen_range(0.0..15.0);
+            let seed = rng.gen::<u64>();
+            let f = move |p: [f64; 2]| {
+                let across = -s * p[0] + c * p[1];
+                let along = c * p[0] + s * p[1];
+                let a = (w1 / 2.0 + 0.5 - across.abs()).clamp(0.0, 1.0) * v1;
+                let b = (w2 / 2.0 + 0.5 - (across - w1 / 2.0 - gap - w2 / 2.0).abs())
+                    .clamp(0.0, 1.0)
+                    * v2;
+                let h = ((p[0] * 7.13 + p[1] * 3.71 + seed as f64).sin() * 43758.5).fract();
+                bg + a.max(b) + noise * h + wobble * (along * 0.3).sin()
+            };
+            let n = rng.gen_range(1..40);
+            let pts: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let t = i as f64 * rng.gen_range(0.5..1.5);
+                    [
+                        c * t + rng.gen_range(-0.5..0.5),
+                        s * t + rng.gen_range(-0.5..0.5),
+                    ]
+                })
+                .collect();
+            let floor = bg + rng.gen_range(0.0..60.0);
+            let peak_reach = rng.gen_range(0.5..6.0);
+            let reach = peak_reach + rng.gen_range(0.0..20.0);
+            let lazy = half_max_widths(&pts, f, bg, floor, peak_reach, reach);
+            let all = half_max_widths_reading_all(&pts, f, bg, floor, peak_reach, reach);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&lazy.0), bits(&all.0));
+            assert_eq!(bits(&lazy.1), bits(&all.1));
         }
     }
 }

@@ -3,7 +3,9 @@
 //! Images are read and analysed in parallel on a pool of `--jobs` threads;
 //! the results are printed in input order as soon as each one's turn comes.
 //! Workers take the next image from a shared counter, so they finish nearly
-//! in order and only a few results ever wait to be printed.
+//! in order and only a few results ever wait to be printed. With `--threads`,
+//! each image's blobs are inspected on that many threads more (one pool for
+//! all images): the same results, each image's sooner.
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -13,7 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::Context as _;
 
 use super::{CliResult, Failure};
-use fibregrasp::analysis::analyze;
+use fibregrasp::analysis::Analyzer;
 use fibregrasp::config::Config;
 use fibregrasp::contract::{AnalysisResult, Status};
 use fibregrasp::imageio::read_gray;
@@ -49,6 +51,10 @@ pub struct Args {
     /// Images analysed at once [default: the number of cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
+    /// Threads inspecting each image's blobs (the same results on any number).
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u16).range(1..=64))]
+    threads: u16,
 }
 
 fn parse_threshold(s: &str) -> Result<Threshold, String> {
@@ -105,6 +111,7 @@ pub fn run(args: Args) -> CliResult {
         .num_threads(jobs)
         .thread_name(|i| format!("analyze-{i}"))
         .build()?;
+    let analyzer = Analyzer::new(args.threads.into())?;
 
     // With --explain the pictures show why, as the table does.
     let style = OverlayStyle {
@@ -121,7 +128,7 @@ pub fn run(args: Args) -> CliResult {
             Ok(img) => img,
             Err(e) => return Outcome::Unreadable(e.to_string()),
         };
-        let result = analyze(&image, &cfg.analysis);
+        let result = analyzer.analyze(&image, &cfg.analysis);
         let overlay_error = overlays.as_ref().and_then(|paths| {
             let picture = overlay::draw(&image, &result, &style);
             let out = &paths[i];

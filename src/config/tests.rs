@@ -101,6 +101,10 @@ fn service_sections_name_the_full_key() {
             "[pipeline]\nchannel_capacity = 0\n",
             "pipeline.channel_capacity",
         ),
+        (
+            "[pipeline]\nanalysis_threads = 0\n",
+            "pipeline.analysis_threads",
+        ),
         ("[server]\nlisten = \"nowhere\"\n", "server.listen"),
         ("[server]\nmax_line_bytes = 1\n", "server.max_line_bytes"),
         (

@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 
 use image::GrayImage;
 
+use crate::analysis::Analyzer;
 use crate::calibration::Calibration;
 use crate::contract::AnalysisResult;
 use crate::hub::Hub;
@@ -29,7 +30,8 @@ mod worker;
 
 pub use tracking::TrackingStage;
 
-/// The analysis the worker runs: `analysis::analyze`, or a stand-in in tests.
+/// A stand-in for the analysis the worker runs (tests that inject faults or
+/// slowness).
 pub type AnalyzeFn = fn(&GrayImage, &AnalysisParams) -> AnalysisResult;
 
 /// A step after the analysis and calibration (e.g. the tracker), run by the
@@ -45,8 +47,12 @@ pub struct PipelineSettings {
     pub channel_capacity: usize,
     /// Pixel → stage calibration applied to every result.
     pub calibration: Calibration,
-    /// The analysis.
-    pub analyze: AnalyzeFn,
+    /// A stand-in for the analysis; `None`: the analysis itself, its blobs
+    /// inspected on `analysis_threads` threads.
+    pub analyze: Option<AnalyzeFn>,
+    /// Threads the analysis of one frame may use (`[pipeline]
+    /// analysis_threads`): 1 analyses on the worker's own thread.
+    pub analysis_threads: usize,
     /// Steps after the analysis, in order.
     pub stages: Vec<Box<dyn ResultStage>>,
 }
@@ -56,7 +62,8 @@ impl Default for PipelineSettings {
         PipelineSettings {
             channel_capacity: 2,
             calibration: Calibration::default(),
-            analyze: crate::analysis::analyze,
+            analyze: None,
+            analysis_threads: 1,
             stages: Vec::new(),
         }
     }
@@ -94,9 +101,19 @@ impl Pipeline {
             let PipelineSettings {
                 calibration,
                 analyze,
+                analysis_threads,
                 stages,
                 ..
             } = settings;
+            let analyze: worker::Analysis = match analyze {
+                Some(f) => Box::new(f),
+                None => {
+                    let analyzer = Analyzer::new(analysis_threads)?;
+                    Box::new(move |image: &GrayImage, params: &AnalysisParams| {
+                        analyzer.analyze(image, params)
+                    })
+                }
+            };
             std::thread::Builder::new()
                 .name("analysis".into())
                 .spawn(move || {
@@ -251,7 +268,7 @@ mod tests {
             }),
             hub.clone(),
             PipelineSettings {
-                analyze: slow,
+                analyze: Some(slow),
                 ..Default::default()
             },
         )
@@ -284,7 +301,7 @@ mod tests {
             Box::new(Counting { next: 0, limit: 1 }),
             hub.clone(),
             PipelineSettings {
-                analyze: hangs,
+                analyze: Some(hangs),
                 ..Default::default()
             },
         )
@@ -344,7 +361,7 @@ mod tests {
             Box::new(Counting { next: 0, limit: 20 }),
             hub.clone(),
             PipelineSettings {
-                analyze: panics_on_seven,
+                analyze: Some(panics_on_seven),
                 channel_capacity: 64,
                 ..Default::default()
             },

@@ -9,10 +9,18 @@ use std::time::{Duration, Instant, SystemTime};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError};
 
-use super::{AnalyzeFn, ResultStage};
+use image::GrayImage;
+
+use super::ResultStage;
 use crate::calibration::Calibration;
+use crate::contract::AnalysisResult;
 use crate::hub::{unix_ms, FrameInfo, Hub, Published};
+use crate::params::AnalysisParams;
 use crate::source::Frame;
+
+/// The analysis the worker runs on each frame: an [`crate::analysis::Analyzer`]'s,
+/// or a stand-in.
+pub(super) type Analysis = Box<dyn Fn(&GrayImage, &AnalysisParams) -> AnalysisResult + Send>;
 
 /// How often an idle worker shows life (for the watchdog) and checks for a stop.
 const IDLE_TICK: Duration = Duration::from_millis(200);
@@ -20,7 +28,7 @@ const IDLE_TICK: Duration = Duration::from_millis(200);
 pub(crate) fn run(
     rx: Receiver<Frame>,
     hub: Arc<Hub>,
-    analyze: AnalyzeFn,
+    analyze: Analysis,
     calibration: Calibration,
     mut stages: Vec<Box<dyn ResultStage>>,
     stop: Arc<AtomicBool>,
