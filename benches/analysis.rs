@@ -2,16 +2,18 @@
 //! of 16 mm inner diameter, ~50 fibres inside it (1–3.6 mm, 2–6 px wide,
 //! straight to curly), some crossing, trash specks, and background noise.
 //!
-//! Reports the whole analysis and the whole-image stages (threshold,
-//! labelling, ring) under criterion, then prints the median of every stage
-//! as `analyze` itself times it (`timing_ms.stages`), per-blob stages
-//! summed over the frame's blobs.
+//! Reports the whole analysis — on one thread (`analyze`), and with the
+//! blobs inspected on two (`Analyzer::new(2)`) — and the whole-image stages
+//! (threshold, labelling, ring) under criterion, then prints the median of
+//! every stage as `analyze` itself times it (`timing_ms.stages`), per-blob
+//! stages summed over the frame's blobs.
 //!
 //! Wall-clock figures on a shared machine are inflated by whatever else runs,
 //! so the bench also prints a load-independent figure: the analysing
 //! thread's own CPU time per frame (`CLOCK_THREAD_CPUTIME_ID`), which counts
-//! only the time the thread was on a core. Every figure is printed with the
-//! load average at the time.
+//! only the time the thread was on a core; with two threads, the process'
+//! CPU time (`CLOCK_PROCESS_CPUTIME_ID`, both threads) and the wall time per
+//! frame. Every figure is printed with the load average at the time.
 //!
 //! `FIBREGRASP_BENCH_FRAMES=N` skips criterion and only analyses N frames
 //! (after one warm-up analysis) and prints their CPU times: the mode to run
@@ -20,7 +22,7 @@
 
 use criterion::Criterion;
 use fibregrasp::analysis::label::{label, Connectivity};
-use fibregrasp::analysis::{analyze, ring, threshold};
+use fibregrasp::analysis::{analyze, ring, threshold, Analyzer};
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::synth::draw::{arc, draw_fibre, draw_ring};
 use image::GrayImage;
@@ -62,17 +64,22 @@ fn frame(seed: u64, fibres: usize) -> GrayImage {
     img
 }
 
-/// The CPU time this thread has used so far (s).
-fn thread_cpu_time() -> f64 {
+/// The CPU time `clock` has counted so far (s).
+fn cpu_time(clock: libc::clockid_t) -> f64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
-    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant
-    // Linux supports.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    // SAFETY: `ts` is a valid, writable timespec; the clock ids passed are
+    // constants Linux supports.
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime({clock}) failed");
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// The CPU time this thread has used so far (s).
+fn thread_cpu_time() -> f64 {
+    cpu_time(libc::CLOCK_THREAD_CPUTIME_ID)
 }
 
 /// The 1-, 5- and 15-minute load averages, as /proc/loadavg states them.
@@ -112,6 +119,29 @@ fn print_cpu_times(mut v: Vec<f64>, load_before: &str) {
     );
 }
 
+/// Process CPU time and wall time (ms) of each of `n` analyses on
+/// `analyzer`'s threads, cycling through `frames`.
+fn two_thread_times(
+    frames: &[GrayImage],
+    p: &AnalysisParams,
+    analyzer: &Analyzer,
+    n: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    (0..n)
+        .map(|k| {
+            let (c0, t0) = (
+                cpu_time(libc::CLOCK_PROCESS_CPUTIME_ID),
+                std::time::Instant::now(),
+            );
+            let r = analyzer.analyze(&frames[k % frames.len()], p);
+            let wall = t0.elapsed().as_secs_f64() * 1e3;
+            let cpu = (cpu_time(libc::CLOCK_PROCESS_CPUTIME_ID) - c0) * 1e3;
+            std::hint::black_box(r);
+            (cpu, wall)
+        })
+        .unzip()
+}
+
 fn frames() -> Vec<GrayImage> {
     (0..4).map(|s| frame(s, 50)).collect()
 }
@@ -133,6 +163,14 @@ fn bench(c: &mut Criterion, frames: &[GrayImage]) {
         b.iter(|| {
             i += 1;
             analyze(&frames[i % frames.len()], &p)
+        })
+    });
+    let two = Analyzer::new(2).expect("two threads");
+    let mut i = 0;
+    g.bench_function("analyze, 2 threads", |b| {
+        b.iter(|| {
+            i += 1;
+            two.analyze(&frames[i % frames.len()], &p)
         })
     });
     g.bench_function("threshold", |b| {
@@ -169,6 +207,17 @@ fn bench(c: &mut Criterion, frames: &[GrayImage]) {
 
     let load = load_average();
     print_cpu_times(cpu_times(frames, &p, 40), &load);
+
+    let load = load_average();
+    let (mut cpu, mut wall) = two_thread_times(frames, &p, &two, 40);
+    eprintln!(
+        "2 threads, over 40 analyses: wall time per frame median {:.2} ms, min {:.2} ms; \
+         process CPU time median {:.2} ms (load average {load} before, {} after)",
+        median(&mut wall),
+        wall[0],
+        median(&mut cpu),
+        load_average()
+    );
 }
 
 fn main() {
