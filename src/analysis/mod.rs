@@ -158,7 +158,7 @@ fn analyze_on(
                 for &q in &ins.tips {
                     absorbed[q] = true;
                 }
-                found.push((b, ins));
+                found.push((b, *ins));
             }
         }
     }

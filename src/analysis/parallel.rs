@@ -80,8 +80,8 @@ pub(super) enum BlobOutcome {
     /// Shorter than L_min but maybe a piece of a cut fibre: looked at again
     /// once every blob is done. Its Feret diameter (px) and hull.
     CutCandidate(f64, Vec<[f64; 2]>),
-    /// Inspected (stages 5–15).
-    Inspected(Inspected),
+    /// Inspected (stages 5–15); boxed, as most outcomes are trash.
+    Inspected(Box<Inspected>),
 }
 
 /// Every blob in `region` that is not trash at a glance, with its outcome,
@@ -137,7 +137,7 @@ fn sort_blob(ctx: &BlobContext, b: usize, rescue_min: f64, sw: &mut Stopwatch) -
         };
     }
     let too_long = (feret > pp.l_max).then_some(feret);
-    BlobOutcome::Inspected(ctx.inspect(b, &hull, too_long, sw))
+    BlobOutcome::Inspected(Box::new(ctx.inspect(b, &hull, too_long, sw)))
 }
 
 /// Stage 4's measure of blob `b`: its hull and Feret diameter (px).
