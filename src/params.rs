@@ -136,6 +136,15 @@ pub struct AnalysisParams {
     /// ... where the dim stretch stays at least this fraction of the way from
     /// the background to the threshold.
     pub tip_bridge_contrast: f64,
+    /// Beyond the paper: the background is flattened before thresholding, in
+    /// tiles this wide (µm), so that T means the same height above the
+    /// background across a gradient or vignetting; 0 keeps the paper's one
+    /// global threshold.
+    pub background_tile_um: f64,
+    /// Beyond the paper: hysteresis. Pixels this fraction of the way from the
+    /// background to T join a blob that has pixels ≥ T, so a fibre dipping
+    /// below T stays whole; 1 is the paper's single threshold.
+    pub hysteresis_low: f64,
 }
 
 impl Default for AnalysisParams {
@@ -164,6 +173,8 @@ impl Default for AnalysisParams {
             fibre_width_max_um: 80.0,
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
+            background_tile_um: 700.0,
+            hysteresis_low: 0.6,
         }
     }
 }
@@ -215,6 +226,10 @@ pub struct PixelParams {
     pub tip_bridge: f64,
     /// Its least contrast, as a fraction of the threshold's above background.
     pub tip_bridge_contrast: f64,
+    /// Tile of the background flattening (px, rounded; 0: off).
+    pub background_tile: u32,
+    /// The hysteresis level, as a fraction from the background to T.
+    pub hysteresis_low: f64,
 }
 
 impl AnalysisParams {
@@ -294,6 +309,17 @@ impl AnalysisParams {
             finite_within(self.tip_bridge_contrast, 0.0..=1.0),
             "tip_bridge_contrast",
             || format!("must be within 0..=1, got {}", self.tip_bridge_contrast),
+        )?;
+        non_negative("background_tile_um", self.background_tile_um)?;
+        check(
+            self.background_tile_um == 0.0 || self.background_tile_um >= 16.0 * self.um_per_px,
+            "background_tile_um",
+            || "must be 0 (off) or at least 16 pixels".into(),
+        )?;
+        check(
+            finite_within(self.hysteresis_low, 0.0..=1.0),
+            "hysteresis_low",
+            || format!("must be within 0..=1, got {}", self.hysteresis_low),
         )
     }
 
@@ -326,6 +352,8 @@ impl AnalysisParams {
             fibre_width_max: px(self.fibre_width_max_um),
             tip_bridge: px(self.tip_bridge_um),
             tip_bridge_contrast: self.tip_bridge_contrast,
+            background_tile: px(self.background_tile_um).round() as u32,
+            hysteresis_low: self.hysteresis_low,
         }
     }
 

@@ -25,11 +25,13 @@ use crate::contract::{
 };
 use crate::params::{AnalysisParams, PixelParams};
 
+pub mod background;
 pub mod centreline;
 pub mod clearance;
 pub mod closing;
 pub mod geometry;
 pub mod grasp;
+pub mod hysteresis;
 mod inspect;
 pub mod label;
 pub mod polyline;
@@ -76,22 +78,36 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     let pp = params.to_pixels();
     let mut sw = Stopwatch::new();
 
-    // 1. Binarisation.
+    // 1. Binarisation, on the flattened background (beyond the paper).
     let grey: Cow<GrayImage> = if pp.invert {
         Cow::Owned(threshold::invert(image))
     } else {
         Cow::Borrowed(image)
+    };
+    let flat = (pp.background_tile > 0)
+        .then(|| {
+            let hint = pp
+                .threshold
+                .unwrap_or_else(|| threshold::triangle_threshold(&sampled_histogram(&grey)));
+            background::BackgroundMap::estimate(&grey, pp.background_tile, hint)
+        })
+        .flatten();
+    let grey: Cow<GrayImage> = match &flat {
+        Some(map) => Cow::Owned(map.flatten(&grey)),
+        None => grey,
     };
     let hist = sampled_histogram(&grey);
     let t = pp
         .threshold
         .unwrap_or_else(|| threshold::triangle_threshold(&hist));
     let background = threshold::background_level(&hist) as f64;
+    let low = hysteresis_level(background, t, pp.hysteresis_low);
     sw.lap("threshold");
 
     // 2. Labelling, reading the grey image at T directly (the binary image
-    // of `threshold::binarize` is never written).
-    let lab = label::label_at(&grey, t, Connectivity::Eight);
+    // of `threshold::binarize` is never written), grown down to the
+    // hysteresis level.
+    let lab = hysteresis::label_hysteresis(&grey, t, low, Connectivity::Eight);
     sw.lap("label");
 
     // 3. Ring and region of interest.
@@ -263,6 +279,13 @@ fn could_bridge_to_l_min(lab: &Labelling, b: usize, pp: &PixelParams) -> bool {
         let (w, h) = (x1.max(u1) - x0.min(u0), y1.max(v1) - y0.min(v0));
         w.hypot(h) + PIXEL_EXTENT >= pp.l_min
     })
+}
+
+/// The hysteresis level: `fraction` of the way from the background to T,
+/// rounded up, never above T.
+fn hysteresis_level(background: f64, t: u8, fraction: f64) -> u8 {
+    let low = background + fraction * (t as f64 - background);
+    (low.ceil().clamp(1.0, t as f64)) as u8
 }
 
 /// The histogram of every fourth row: enough for the triangle threshold and
