@@ -420,17 +420,25 @@ pub enum NoteRule {
     /// Pieces each shorter than L_min, joined across dim stretches, make
     /// this object; without joining them all would be trash.
     CutPiecesJoined,
+    /// The blob holds together only through pixels below T, at the
+    /// hysteresis level (`hysteresis_low`): at T alone it falls into pieces.
+    HeldBelowThreshold,
 }
 
 impl NoteRule {
     /// Every note's code.
-    pub const ALL: [NoteRule; 2] = [NoteRule::TipBridged, NoteRule::CutPiecesJoined];
+    pub const ALL: [NoteRule; 3] = [
+        NoteRule::TipBridged,
+        NoteRule::CutPiecesJoined,
+        NoteRule::HeldBelowThreshold,
+    ];
 
     /// The contract's code.
     pub fn as_str(self) -> &'static str {
         match self {
             NoteRule::TipBridged => "tip_bridged",
             NoteRule::CutPiecesJoined => "cut_pieces_joined",
+            NoteRule::HeldBelowThreshold => "held_below_threshold",
         }
     }
 }

@@ -173,7 +173,7 @@ impl Default for AnalysisParams {
             fibre_width_max_um: 80.0,
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
-            background_tile_um: 700.0,
+            background_tile_um: 0.0,
             hysteresis_low: 0.6,
         }
     }

@@ -280,7 +280,9 @@ mod tests {
     #[test]
     fn tiles_of_ring_take_their_neighbours_level() {
         // The right third is ring (150), the rest background 20.
-        let img = GrayImage::from_fn(300, 200, |x, _| image::Luma([if x >= 200 { 150 } else { 20 }]));
+        let img = GrayImage::from_fn(300, 200, |x, _| {
+            image::Luma([if x >= 200 { 150 } else { 20 }])
+        });
         let map = BackgroundMap::estimate(&img, 32, 60).unwrap();
         assert!((map.reference() - 20.0).abs() < 1.0);
         assert!((map.at(280.0, 100.0) - 20.0).abs() < 1.0);

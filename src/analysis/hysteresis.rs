@@ -56,7 +56,9 @@ pub fn label_hysteresis(grey: &GrayImage, high: u8, low: u8, conn: Connectivity)
             b.runs.iter().any(|&i| {
                 let r = lab.runs[i as usize];
                 let row = &data[r.y as usize * w..];
-                row[r.x0 as usize..=r.x1 as usize].iter().any(|&v| v >= high)
+                row[r.x0 as usize..=r.x1 as usize]
+                    .iter()
+                    .any(|&v| v >= high)
             })
         })
         .collect();
@@ -76,6 +78,81 @@ pub fn label_hysteresis(grey: &GrayImage, high: u8, low: u8, conn: Connectivity)
     }
     row_start.push(runs.len() as u32);
     label_runs(grey.width(), grey.height(), runs, row_start, conn)
+}
+
+/// The pieces blob `blob` falls into at `high` alone, each as its centroid
+/// `[x, y]`, pieces of fewer than `min_area` pixels (noise) left out: two
+/// or more mean that the hysteresis held the blob together through a dim
+/// stretch, which the object's reason says. Run-based union–find over the
+/// blob's stretches of pixels `>= high`, 8-connected, so it costs about the
+/// blob's pixels, never its bounding box.
+pub fn pieces_at(
+    lab: &Labelling,
+    grey: &GrayImage,
+    blob: usize,
+    high: u8,
+    min_area: u32,
+) -> Vec<[f64; 2]> {
+    let w = grey.width() as usize;
+    let data = grey.as_raw();
+    // Stretches (y, x0, x1) of the blob's runs at or above `high`.
+    let mut segs: Vec<(u32, u32, u32)> = Vec::new();
+    for r in lab.blob_runs(blob) {
+        let row = &data[r.y as usize * w..];
+        let mut x = r.x0;
+        while x <= r.x1 {
+            if row[x as usize] < high {
+                x += 1;
+                continue;
+            }
+            let x0 = x;
+            while x <= r.x1 && row[x as usize] >= high {
+                x += 1;
+            }
+            segs.push((r.y, x0, x - 1));
+        }
+    }
+    let mut parent: Vec<usize> = (0..segs.len()).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    // Segments are in raster order: compare each with the previous row's.
+    let mut prev = 0usize;
+    let mut start = 0usize;
+    for i in 0..segs.len() {
+        if i > 0 && segs[i].0 != segs[i - 1].0 {
+            prev = if segs[i].0 == segs[i - 1].0 + 1 {
+                start
+            } else {
+                i
+            };
+            start = i;
+        }
+        let (y, a, b) = segs[i];
+        for j in prev..start {
+            let (py, pa, pb) = segs[j];
+            if py + 1 == y && pa <= b + 1 && a <= pb + 1 {
+                let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
+                parent[ri.max(rj)] = ri.min(rj);
+            }
+        }
+    }
+    let mut acc: std::collections::BTreeMap<usize, (u32, f64, f64)> = Default::default();
+    for (i, &(y, a, b)) in segs.iter().enumerate() {
+        let n = b - a + 1;
+        let e = acc.entry(find(&mut parent, i)).or_insert((0, 0.0, 0.0));
+        e.0 += n;
+        e.1 += (a + b) as f64 / 2.0 * n as f64;
+        e.2 += y as f64 * n as f64;
+    }
+    acc.values()
+        .filter(|(n, _, _)| *n >= min_area)
+        .map(|&(n, sx, sy)| [sx / n as f64, sy / n as f64])
+        .collect()
 }
 
 /// Whether pixel `i` (column `x` of a `w × h` buffer, row `y`) is in the
@@ -158,7 +235,9 @@ mod tests {
                 && y > 0
                 && x + 1 < w
                 && y + 1 < h
-                && [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().all(|&(dx, dy)| at(x + dx, y + dy) >= low)
+                && [(-1, 0), (1, 0), (0, -1), (0, 1)]
+                    .iter()
+                    .all(|&(dx, dy)| at(x + dx, y + dy) >= low)
         };
         let mut on: Vec<bool> = img.as_raw().iter().map(|&v| v >= high).collect();
         loop {
@@ -217,10 +296,39 @@ mod tests {
                 _ => 12,
             }])
         });
-        assert_eq!(label_hysteresis(&img, 60, 60, Connectivity::Eight).blobs.len(), 2);
+        assert_eq!(
+            label_hysteresis(&img, 60, 60, Connectivity::Eight)
+                .blobs
+                .len(),
+            2
+        );
         let lab = label_hysteresis(&img, 60, 40, Connectivity::Eight);
         assert_eq!(lab.blobs.len(), 1);
         assert_eq!(lab.blobs[0].bbox, [0, 0, 39, 39]);
+    }
+
+    #[test]
+    fn the_pieces_at_t_of_a_blob_held_together_are_counted() {
+        // The fibre of the test above: two pieces at T, one blob below.
+        let img = GrayImage::from_fn(40, 40, |x, y| {
+            let on_fibre = (x as i64 - y as i64).abs() <= 2;
+            image::Luma([match (on_fibre, (17..23).contains(&x)) {
+                (true, true) => 50,
+                (true, false) => 80,
+                _ => 12,
+            }])
+        });
+        let lab = label_hysteresis(&img, 60, 40, Connectivity::Eight);
+        let pieces = pieces_at(&lab, &img, 0, 60, 4);
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        assert!(pieces[0][0] < 17.0 && pieces[1][0] > 22.0, "{pieces:?}");
+        // One noise pixel at T inside the dim stretch is no piece.
+        let mut noisy = img.clone();
+        noisy.put_pixel(20, 20, image::Luma([70]));
+        let lab = label_hysteresis(&noisy, 60, 40, Connectivity::Eight);
+        assert_eq!(pieces_at(&lab, &noisy, 0, 60, 4).len(), 2);
+        let whole = label_hysteresis(&img, 45, 40, Connectivity::Eight);
+        assert_eq!(pieces_at(&whole, &img, 0, 45, 4).len(), 1);
     }
 
     #[test]

@@ -198,6 +198,18 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         }
         found.push((b, ins));
     }
+    // Say where the hysteresis made the object: pieces at T (of at least
+    // a few pixels, noise aside) held together by the lower level.
+    if low < t {
+        for (b, ins) in &mut found {
+            let pieces = hysteresis::pieces_at(&lab, &grey, *b, t, 4);
+            if let (true, Some(r)) = (pieces.len() >= 2, ins.object.reason.as_mut()) {
+                r.notes
+                    .push(why::held_below_threshold(params, t, low, &pieces));
+            }
+        }
+        sw.lap("label");
+    }
     found.sort_by_key(|(b, _)| *b);
     let objects = number_objects(found, &region, lab.blobs.len(), params);
 

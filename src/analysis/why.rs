@@ -381,6 +381,25 @@ pub(super) fn cut_pieces_joined(
     }
 }
 
+/// A blob that the hysteresis level `low` holds together: at T alone it is
+/// `pieces.len()` pieces (their centroids are the evidence).
+pub(super) fn held_below_threshold(
+    p: &AnalysisParams,
+    t: u8,
+    low: u8,
+    pieces: &[[f64; 2]],
+) -> Note {
+    Note {
+        rule: NoteRule::HeldBelowThreshold,
+        message: format!(
+            "held together through dim stretches below T = {t} by pixels down to {low} (hysteresis_low = {}): at T alone it falls into {} pieces",
+            num(p.hysteresis_low),
+            pieces.len()
+        ),
+        where_px: pieces.to_vec(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
