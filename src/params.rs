@@ -184,7 +184,7 @@ impl Default for AnalysisParams {
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
             background_tile_um: 0.0,
-            hysteresis_low: 0.6,
+            hysteresis_low: 0.5,
         }
     }
 }
