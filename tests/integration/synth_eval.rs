@@ -79,13 +79,16 @@ fn the_analysis_meets_the_targets_on_the_small_set() {
 }
 
 /// The hard small set: what the analysis reaches today, with a margin, so
-/// that it cannot get worse unnoticed. Measured (the analysis of the paper
-/// with its rescues, before any step for hard frames): 9 scenes, 84
-/// expected objects; not detected 11.9 %, fused 9.5 %, overlap 0.846 /
-/// 0.750, graspability 0.727 / 0.986 (11 graspable in truth), 1 graspable
-/// object of two fibres, grasp points 7.2 µm, rotation confidence 1.00 for
-/// all, length error 0.53 %. The targets of the README are far from met
-/// here; as the analysis improves, these bounds tighten towards them.
+/// that it cannot get worse unnoticed. 9 scenes, 84 expected objects.
+/// Measured with the paper's single threshold (`hysteresis_low = 1`): not
+/// detected 11.9 %, fused 9.5 %, overlap 0.846 / 0.750, graspability
+/// 0.727 / 0.986 (11 graspable in truth), 1 graspable object of two fibres,
+/// grasp points 7.2 µm, length error 0.53 %. With the hysteresis (the
+/// default): not detected 2.4 %, fused 11.9 %, overlap 0.852 / 0.789,
+/// graspability 1.000 / 0.973, 1 graspable object of two fibres (an
+/// entangled pair), grasp points 7.0 µm, rotation confidence 1.00 for all,
+/// length error 0.40 %. The README's targets for fused pairs and overlaps
+/// are not met here: near-touching pairs merge into one blob.
 #[test]
 fn the_analysis_holds_its_figures_on_the_hard_small_set() {
     let r = report_of(hard_small_set());
@@ -93,19 +96,19 @@ fn the_analysis_holds_its_figures_on_the_hard_small_set() {
     assert!(r.expected_objects >= 60, "{shown}");
     let g = &r.graspability.confusion;
     assert!(g.tp + g.fn_ >= 8, "{shown}");
-    assert!(r.detection.not_detected_pct <= 16.0, "{shown}");
+    assert!(r.detection.not_detected_pct <= 5.0, "{shown}");
     assert!(r.detection.fused_pct <= 14.0, "{shown}");
-    assert!(r.overlap.sensitivity.is_some_and(|v| v >= 0.75), "{shown}");
-    assert!(r.overlap.specificity.is_some_and(|v| v >= 0.65), "{shown}");
+    assert!(r.overlap.sensitivity.is_some_and(|v| v >= 0.8), "{shown}");
+    assert!(r.overlap.specificity.is_some_and(|v| v >= 0.72), "{shown}");
     assert!(
-        r.graspability.sensitivity.is_some_and(|v| v >= 0.6),
+        r.graspability.sensitivity.is_some_and(|v| v >= 0.9),
         "{shown}"
     );
     assert!(
         r.graspability.specificity.is_some_and(|v| v >= 0.95),
         "{shown}"
     );
-    assert!(r.multi_fibre_graspable <= 2, "{shown}");
+    assert!(r.multi_fibre_graspable <= 1, "{shown}");
     assert!(r.grasp_points_um.mean <= 10.0, "{shown}");
     assert!(r.length_error_pct.median_abs <= 1.0, "{shown}");
 }
