@@ -47,7 +47,7 @@ callgrind_annotate --inclusive=yes --tree=calling --threshold=100 --auto=no "$pr
         inner = 0
         for (s in st) inner += st[s]
         st["rest of the inspection"] = inspect - inner
-        st["ring"] = f(p "ring::find_region")
+        st["ring"] = f(p "ring::find_region") + f(p "ring::edge::refine")
         # The trash test: its own function, or (before it was one) the hulls
         # and diameters analyze itself asks for.
         trash = f(p "parallel::trash")

@@ -390,6 +390,22 @@ impl BlobContext<'_> {
         let trim = coarse.skip.min(hm.len() / 4);
         let core = &hm[trim..hm.len() - trim];
         let width_hm = width::median(core).unwrap_or(width_px);
+        // Where the hysteresis holds the fibre through a stretch below T,
+        // that stretch is a twist, not where one of two fibres ends (the
+        // other would be bright): its width takes the median's, so that the
+        // double-width test neither sees a step nor a narrow stretch there.
+        let mut held: Vec<f64>;
+        let core = if pp.hysteresis_low < 1.0 {
+            held = core.to_vec();
+            for (w, &peak) in held.iter_mut().zip(&peaks[trim..peaks.len() - trim]) {
+                if peak < self.level {
+                    *w = width_hm;
+                }
+            }
+            &held[..]
+        } else {
+            core
+        };
         let failure = width::width_failure(
             core,
             &peaks[trim..peaks.len() - trim],

@@ -414,8 +414,16 @@ mod tests {
         };
         let s = render(&spec, 7);
         assert_eq!(fnv1a(s.image.as_raw()), 0xc0e2_8e39_35bc_ef0f);
-        let json = serde_json::to_string(&s.truth).unwrap();
-        assert_eq!(fnv1a(json.as_bytes()), 0x257b_0f4a_c642_3cc4);
+        // The truth without the oracle's parameters, which gain a key with
+        // every new step of the analysis (checked to be the oracle's own).
+        // Its hash was taken when the analysis gained the hysteresis; the
+        // truth files of the evaluation set's first scene were then equal,
+        // but for those keys, to the ones written before the hard preset.
+        let mut truth = serde_json::to_value(&s.truth).unwrap();
+        let params = truth.as_object_mut().unwrap().remove("params").unwrap();
+        assert_eq!(params, serde_json::to_value(spec.oracle_params()).unwrap());
+        let json = serde_json::to_string(&truth).unwrap();
+        assert_eq!(fnv1a(json.as_bytes()), 0xc5a7_ea1d_e02e_12bd);
     }
 
     #[test]

@@ -85,12 +85,28 @@ fn check_well_formed(img: &GrayImage, p: &AnalysisParams, r: &AnalysisResult) {
 }
 
 /// Every skeleton pixel lies in the closed blob, hence within the closing
-/// radius of a foreground pixel of the binarised image.
+/// radius of a foreground pixel of the binarised image: at T, or at the
+/// hysteresis level (`hysteresis_low` of the way from the background, the
+/// histogram's mode, to T; one level lower for the analysis' sampled
+/// histogram).
 fn check_skeleton_inside(img: &GrayImage, p: &AnalysisParams, r: &AnalysisResult) {
     let t = match r.params["threshold"].as_u64() {
         Some(t) => t as u8,
         None => return,
     };
+    let mut hist = [0u32; 256];
+    for &v in img.as_raw() {
+        hist[if p.polarity == Polarity::Dark {
+            255 - v
+        } else {
+            v
+        } as usize] += 1;
+    }
+    let mode = (0..256)
+        .max_by_key(|&i| (hist[i], std::cmp::Reverse(i)))
+        .unwrap() as f64;
+    let low = mode + p.hysteresis_low * (t as f64 - mode);
+    let t = (low.floor() - 1.0).clamp(0.0, t as f64) as u8;
     let fg = |x: i64, y: i64| -> bool {
         if x < 0 || y < 0 || x >= img.width() as i64 || y >= img.height() as i64 {
             return false;
@@ -494,9 +510,11 @@ fn check_dim_cut_fibre(
     let length = o.length_um.unwrap_or(0.0) / p.um_per_px;
     prop_assert!(
         (length - len).abs() < 2.5,
-        "length {} px of {}",
+        "length {} px of {}: {:?} {:?}",
         length,
-        len
+        len,
+        o.status,
+        o.reason
     );
     let needed = px.grasp_l_min + 2.0 * px.e_min;
     if len > needed + 5.0 {
