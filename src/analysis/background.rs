@@ -30,11 +30,12 @@
 //!
 //! ```
 //! use fibregrasp::analysis::background::BackgroundMap;
-//! // A ramp of the background from 10 to 40 across 256 columns.
-//! let img = image::GrayImage::from_fn(256, 64, |x, _| image::Luma([10 + (x * 30 / 255) as u8]));
-//! let map = BackgroundMap::estimate(&img, 32, 60).unwrap();
+//! // A ramp of the background from 10 to 40 across 1024 columns.
+//! let img = image::GrayImage::from_fn(1024, 64, |x, _| image::Luma([10 + (x * 30 / 1023) as u8]));
+//! let map = BackgroundMap::estimate(&img, 64, 60).unwrap();
 //! let flat = map.flatten(&img);
 //! let (lo, hi) = flat.as_raw().iter().fold((255, 0), |(l, h), &v| (l.min(v), h.max(v)));
+//! // 30 levels become at most 3: one shift per 32 columns, a level apart.
 //! assert!(hi - lo <= 3, "{lo}..{hi}");
 //! ```
 

@@ -133,8 +133,7 @@ pub fn pieces_at(
             start = i;
         }
         let (y, a, b) = segs[i];
-        for j in prev..start {
-            let (py, pa, pb) = segs[j];
+        for (j, &(py, pa, pb)) in segs.iter().enumerate().take(start).skip(prev) {
             if py + 1 == y && pa <= b + 1 && a <= pb + 1 {
                 let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
                 parent[ri.max(rj)] = ri.min(rj);
