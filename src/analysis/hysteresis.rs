@@ -37,7 +37,7 @@
 
 use image::GrayImage;
 
-use super::label::{label_at, label_runs, Connectivity, Labelling, Run};
+use super::label::{label_at, label_runs, runs_where, Connectivity, Labelling, Run};
 
 /// Labels the pixels `>= low` of `grey`, keeping only the blobs with a pixel
 /// `>= high`. `low` above `high` is taken as `high`.
@@ -47,7 +47,7 @@ pub fn label_hysteresis(grey: &GrayImage, high: u8, low: u8, conn: Connectivity)
     }
     let (w, h) = (grey.width() as usize, grey.height() as usize);
     let data = grey.as_raw();
-    let (runs, row_start) = runs_above(data, w, h, high, low);
+    let (runs, row_start) = runs_where(data, w, h, low, |x, y| on(data, w, h, x, y, high, low));
     let lab = label_runs(grey.width(), grey.height(), runs, row_start, conn);
     let seeded: Vec<bool> = lab
         .blobs
@@ -84,8 +84,8 @@ pub fn label_hysteresis(grey: &GrayImage, high: u8, low: u8, conn: Connectivity)
 /// `[x, y]`, pieces of fewer than `min_area` pixels (noise) left out: two
 /// or more mean that the hysteresis held the blob together through a dim
 /// stretch, which the object's reason says. Run-based union–find over the
-/// blob's stretches of pixels `>= high`, 8-connected, so it costs about the
-/// blob's pixels, never its bounding box.
+/// blob's stretches of pixels `>= high` ([`label_runs`], 8-connected), so it
+/// costs about the blob's pixels and a row index, never its bounding box.
 pub fn pieces_at(
     lab: &Labelling,
     grey: &GrayImage,
@@ -95,8 +95,8 @@ pub fn pieces_at(
 ) -> Vec<[f64; 2]> {
     let w = grey.width() as usize;
     let data = grey.as_raw();
-    // Stretches (y, x0, x1) of the blob's runs at or above `high`.
-    let mut segs: Vec<(u32, u32, u32)> = Vec::new();
+    // The stretches of the blob's runs at or above `high`, labelled again.
+    let mut segs: Vec<Run> = Vec::new();
     for r in lab.blob_runs(blob) {
         let row = &data[r.y as usize * w..];
         let mut x = r.x0;
@@ -109,48 +109,40 @@ pub fn pieces_at(
             while x <= r.x1 && row[x as usize] >= high {
                 x += 1;
             }
-            segs.push((r.y, x0, x - 1));
+            segs.push(Run {
+                y: r.y,
+                x0,
+                x1: x - 1,
+            });
         }
     }
-    let mut parent: Vec<usize> = (0..segs.len()).collect();
-    fn find(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
+    let mut row_start = Vec::with_capacity(grey.height() as usize + 1);
+    let mut k = 0;
+    for y in 0..=grey.height() {
+        while k < segs.len() && segs[k].y < y {
+            k += 1;
         }
-        i
+        row_start.push(k as u32);
     }
-    // Segments are in raster order: compare each with the previous row's.
-    let mut prev = 0usize;
-    let mut start = 0usize;
-    for i in 0..segs.len() {
-        if i > 0 && segs[i].0 != segs[i - 1].0 {
-            prev = if segs[i].0 == segs[i - 1].0 + 1 {
-                start
-            } else {
-                i
-            };
-            start = i;
-        }
-        let (y, a, b) = segs[i];
-        for (j, &(py, pa, pb)) in segs.iter().enumerate().take(start).skip(prev) {
-            if py + 1 == y && pa <= b + 1 && a <= pb + 1 {
-                let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
-                parent[ri.max(rj)] = ri.min(rj);
+    let pieces = label_runs(
+        grey.width(),
+        grey.height(),
+        segs,
+        row_start,
+        Connectivity::Eight,
+    );
+    (0..pieces.blobs.len())
+        .filter(|&p| pieces.blobs[p].area >= min_area)
+        .map(|p| {
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for r in pieces.blob_runs(p) {
+                let n = r.len() as f64;
+                sx += (r.x0 + r.x1) as f64 / 2.0 * n;
+                sy += r.y as f64 * n;
             }
-        }
-    }
-    let mut acc: std::collections::BTreeMap<usize, (u32, f64, f64)> = Default::default();
-    for (i, &(y, a, b)) in segs.iter().enumerate() {
-        let n = b - a + 1;
-        let e = acc.entry(find(&mut parent, i)).or_insert((0, 0.0, 0.0));
-        e.0 += n;
-        e.1 += (a + b) as f64 / 2.0 * n as f64;
-        e.2 += y as f64 * n as f64;
-    }
-    acc.values()
-        .filter(|(n, _, _)| *n >= min_area)
-        .map(|&(n, sx, sy)| [sx / n as f64, sy / n as f64])
+            let n = pieces.blobs[p].area as f64;
+            [sx / n, sy / n]
+        })
         .collect()
 }
 
@@ -172,43 +164,6 @@ fn on(data: &[u8], w: usize, h: usize, x: usize, y: usize, high: u8, low: u8) ->
         && data[i + 1] >= low
         && data[i - w] >= low
         && data[i + w] >= low
-}
-
-/// The runs of the mask of [`on`], in raster order, and each row's first.
-/// Rows are skipped 32 pixels at a time where all are below `low`.
-fn runs_above(data: &[u8], w: usize, h: usize, high: u8, low: u8) -> (Vec<Run>, Vec<u32>) {
-    const CHUNK: usize = 32;
-    let mut runs = Vec::new();
-    let mut row_start = Vec::with_capacity(h + 1);
-    for y in 0..h {
-        row_start.push(runs.len() as u32);
-        let row = &data[y * w..(y + 1) * w];
-        let mut x = 0usize;
-        while x < w {
-            if x.is_multiple_of(CHUNK) && x + CHUNK <= w {
-                let max = row[x..x + CHUNK].iter().fold(0u8, |m, &v| m.max(v));
-                if max < low {
-                    x += CHUNK;
-                    continue;
-                }
-            }
-            if !on(data, w, h, x, y, high, low) {
-                x += 1;
-                continue;
-            }
-            let x0 = x;
-            while x < w && on(data, w, h, x, y, high, low) {
-                x += 1;
-            }
-            runs.push(Run {
-                y: y as u32,
-                x0: x0 as u32,
-                x1: (x - 1) as u32,
-            });
-        }
-    }
-    row_start.push(runs.len() as u32);
-    (runs, row_start)
 }
 
 #[cfg(test)]

@@ -131,8 +131,22 @@ pub fn extract_runs_at(grey: &GrayImage, t: u8) -> (Vec<Run>, Vec<u32>) {
 /// # Panics
 /// When the buffer is not `w × h` long.
 pub fn buffer_runs_at(data: &[u8], w: usize, h: usize, t: u8) -> (Vec<Run>, Vec<u32>) {
-    const CHUNK: usize = 32;
     assert_eq!(data.len(), w * h, "buffer is not {w}×{h}");
+    runs_where(data, w, h, t, |x, y| data[y * w + x] >= t)
+}
+
+/// The runs of the pixels `[x, y]` for which `on` holds, in raster order,
+/// and the index of each row's first run. `on` must be false wherever the
+/// pixel is below `floor`: rows are skipped 32 pixels at a time where all
+/// are (most of a dark frame), without asking `on`.
+pub(crate) fn runs_where(
+    data: &[u8],
+    w: usize,
+    h: usize,
+    floor: u8,
+    on: impl Fn(usize, usize) -> bool,
+) -> (Vec<Run>, Vec<u32>) {
+    const CHUNK: usize = 32;
     let mut runs = Vec::new();
     let mut row_start = Vec::with_capacity(h + 1);
     for y in 0..h {
@@ -142,17 +156,17 @@ pub fn buffer_runs_at(data: &[u8], w: usize, h: usize, t: u8) -> (Vec<Run>, Vec<
         while x < w {
             if x.is_multiple_of(CHUNK) && x + CHUNK <= w {
                 let max = row[x..x + CHUNK].iter().fold(0u8, |m, &v| m.max(v));
-                if max < t {
+                if max < floor {
                     x += CHUNK;
                     continue;
                 }
             }
-            if row[x] < t {
+            if !on(x, y) {
                 x += 1;
                 continue;
             }
             let x0 = x;
-            while x < w && row[x] >= t {
+            while x < w && on(x, y) {
                 x += 1;
             }
             runs.push(Run {
