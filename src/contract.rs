@@ -406,7 +406,8 @@ pub struct Note {
     pub rule: NoteRule,
     /// One sentence with the figure and the parameter by its config key.
     pub message: String,
-    /// The evidence: the ends of each bridged dim stretch.
+    /// The evidence: the ends of each bridged dim stretch, or of each
+    /// dividing valley.
     pub where_px: Vec<[f64; 2]>,
 }
 
@@ -420,17 +421,25 @@ pub enum NoteRule {
     /// Pieces each shorter than L_min, joined across dim stretches, make
     /// this object; without joining them all would be trash.
     CutPiecesJoined,
+    /// The object's blob was divided from a fibre lying beside it along the
+    /// grey-level valley between them (`valley_depth`, `valley_min_um`).
+    ValleySplit,
 }
 
 impl NoteRule {
     /// Every note's code.
-    pub const ALL: [NoteRule; 2] = [NoteRule::TipBridged, NoteRule::CutPiecesJoined];
+    pub const ALL: [NoteRule; 3] = [
+        NoteRule::TipBridged,
+        NoteRule::CutPiecesJoined,
+        NoteRule::ValleySplit,
+    ];
 
     /// The contract's code.
     pub fn as_str(self) -> &'static str {
         match self {
             NoteRule::TipBridged => "tip_bridged",
             NoteRule::CutPiecesJoined => "cut_pieces_joined",
+            NoteRule::ValleySplit => "valley_split",
         }
     }
 }

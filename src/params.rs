@@ -136,6 +136,13 @@ pub struct AnalysisParams {
     /// ... where the dim stretch stays at least this fraction of the way from
     /// the background to the threshold.
     pub tip_bridge_contrast: f64,
+    /// Beyond the paper: a blob is divided along a grey-level valley whose
+    /// floor lies at least this fraction of the way down from the lower of
+    /// the two ridges beside it to the background (two fibres that only
+    /// nearly touch); 0 turns it off.
+    pub valley_depth: f64,
+    /// ... where the valley is at least this long (µm), and so is each part.
+    pub valley_min_um: f64,
 }
 
 impl Default for AnalysisParams {
@@ -164,6 +171,8 @@ impl Default for AnalysisParams {
             fibre_width_max_um: 80.0,
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
+            valley_depth: 0.0,
+            valley_min_um: 150.0,
         }
     }
 }
@@ -215,6 +224,11 @@ pub struct PixelParams {
     pub tip_bridge: f64,
     /// Its least contrast, as a fraction of the threshold's above background.
     pub tip_bridge_contrast: f64,
+    /// Least depth of a dividing valley, as a fraction of the lower ridge's
+    /// height above the background; 0: no division.
+    pub valley_depth: f64,
+    /// Shortest dividing valley, and shortest part (px).
+    pub valley_min: f64,
 }
 
 impl AnalysisParams {
@@ -294,7 +308,13 @@ impl AnalysisParams {
             finite_within(self.tip_bridge_contrast, 0.0..=1.0),
             "tip_bridge_contrast",
             || format!("must be within 0..=1, got {}", self.tip_bridge_contrast),
-        )
+        )?;
+        check(
+            finite_within(self.valley_depth, 0.0..=1.0),
+            "valley_depth",
+            || format!("must be within 0..=1, got {}", self.valley_depth),
+        )?;
+        non_negative("valley_min_um", self.valley_min_um)
     }
 
     /// The same parameters in pixels. Call [`validate`](Self::validate) first.
@@ -326,6 +346,8 @@ impl AnalysisParams {
             fibre_width_max: px(self.fibre_width_max_um),
             tip_bridge: px(self.tip_bridge_um),
             tip_bridge_contrast: self.tip_bridge_contrast,
+            valley_depth: self.valley_depth,
+            valley_min: px(self.valley_min_um),
         }
     }
 
@@ -396,6 +418,10 @@ mod tests {
         assert_eq!(e.key, "double_width_step_ratio");
         let e = AnalysisParams::from_toml_str("double_width_step_ratio = 1.0").unwrap_err();
         assert_eq!(e.key, "double_width_step_ratio");
+        let e = AnalysisParams::from_toml_str("valley_depth = 1.5").unwrap_err();
+        assert_eq!(e.key, "valley_depth");
+        let e = AnalysisParams::from_toml_str("valley_min_um = -1").unwrap_err();
+        assert_eq!(e.key, "valley_min_um");
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! an [`AnalysisResult`] out. Nothing here knows of cameras, threads or sockets.
 //!
 //! One module per stage, each a pure function over image buffers:
-//! [`threshold`] → [`label`] → [`ring`] → trash removal by [`geometry`]'s
+//! [`threshold`] → [`label`] → [`ring`] → [`valley`] (blobs of two fibres
+//! that only nearly touch divided) → trash removal by [`geometry`]'s
 //! Feret diameter (with a second look at pieces of fibres cut by a dim
 //! stretch) → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
 //! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
@@ -37,6 +38,7 @@ pub mod prune;
 pub mod ring;
 pub mod skeleton;
 pub mod threshold;
+pub mod valley;
 mod why;
 pub mod width;
 
@@ -97,6 +99,18 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     // 3. Ring and region of interest.
     let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin);
     sw.lap("ring");
+
+    // Beyond the paper: blobs of two fibres that only nearly touch, divided
+    // along the grey-level valley between them (blobs shorter than L_min
+    // are left as they are).
+    let rule = valley::ValleyRule {
+        level: t as f64,
+        background,
+        depth: pp.valley_depth,
+        min_len: pp.valley_min,
+    };
+    let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule, pp.l_min);
+    sw.lap("valley");
 
     let ctx = BlobContext {
         lab: &lab,
@@ -183,6 +197,12 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
         found.push((b, ins));
     }
     found.sort_by_key(|(b, _)| *b);
+    for (b, ins) in &mut found {
+        if let (Some(from), Some(r)) = (&split_from[*b], ins.object.reason.as_mut()) {
+            r.notes
+                .push(why::valley_split(params, from.length, &from.valleys));
+        }
+    }
     let objects = number_objects(found, &region, lab.blobs.len(), params);
 
     let ring = region.circle().map(|c| Ring {

@@ -381,6 +381,21 @@ pub(super) fn cut_pieces_joined(
     }
 }
 
+/// An object whose blob was divided from a fibre beside it along valleys,
+/// the longest `length` px, with the ends `valleys`.
+pub(super) fn valley_split(p: &AnalysisParams, length: f64, valleys: &[[[f64; 2]; 2]]) -> Note {
+    Note {
+        rule: NoteRule::ValleySplit,
+        message: format!(
+            "divided from a fibre lying beside it along a grey-level valley {:.0} µm long (at least valley_min_um = {} µm) whose floor lies at least valley_depth = {} of the way from the lower ridge down to the background",
+            length * p.um_per_px,
+            num(p.valley_min_um),
+            num(p.valley_depth)
+        ),
+        where_px: valleys.iter().flatten().copied().collect(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

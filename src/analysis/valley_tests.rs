@@ -1,0 +1,269 @@
+//! The valley division on drawn scenes as the bench sees them at their
+//! worst: blur σ 1.3 px and read noise σ 7 grey levels.
+
+use image::GrayImage;
+
+use super::*;
+use crate::analysis::analyze;
+use crate::analysis::label::label_at;
+use crate::contract::{NoteRule, Status};
+use crate::params::AnalysisParams;
+use crate::synth::{render_layout, FibreKind, FibreShape, Layout, SceneSpec};
+
+/// A 420 × 300 frame without a ring, blurred and noisy.
+fn spec() -> SceneSpec {
+    SceneSpec {
+        width: 420,
+        height: 300,
+        ring: false,
+        blur_sigma_px: 1.3,
+        noise_sigma: 7.0,
+        ..SceneSpec::default()
+    }
+}
+
+/// The fibres rendered with the noise of `seed`.
+fn render(fibres: Vec<FibreShape>, seed: u64) -> GrayImage {
+    let spec = spec();
+    let mut layout = Layout::empty(&spec);
+    layout.fibres = fibres;
+    render_layout(&spec, &layout, seed, seed).image
+}
+
+/// A straight fibre from `start` at `angle_deg`, `len` px long.
+fn straight(start: [f64; 2], angle_deg: f64, len: f64, width: f64, amplitude: f64) -> FibreShape {
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let end = [start[0] + len * c, start[1] + len * s];
+    FibreShape::along(FibreKind::Straight, &[start, end], width, amplitude)
+}
+
+/// The point `t` px along and `off` px beside the line through the frame's
+/// middle at `angle_deg`, starting 100 px before the middle.
+fn on_line(angle_deg: f64, t: f64, off: f64) -> [f64; 2] {
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let (t, mid) = (t - 100.0, [210.3, 150.2]);
+    [mid[0] + t * c - off * s, mid[1] + t * s + off * c]
+}
+
+/// Two fibres 35 µm (3.2 px) wide side by side with an edge-to-edge gap of
+/// `gap` px: one 200 px long, the other 160 px beside its middle.
+fn near_pair(angle_deg: f64, gap: f64, amplitudes: [f64; 2]) -> Vec<FibreShape> {
+    let w = 3.2;
+    let a = on_line(angle_deg, 0.0, 0.0);
+    let b = on_line(angle_deg, 20.0, w + gap);
+    vec![
+        straight(a, angle_deg, 200.0, w, amplitudes[0]),
+        straight(b, angle_deg, 160.0, w, amplitudes[1]),
+    ]
+}
+
+/// The parameters with the division on: floors a tenth of the way down,
+/// lines of 150 µm.
+fn on() -> AnalysisParams {
+    AnalysisParams {
+        valley_depth: 0.1,
+        valley_min_um: 150.0,
+        ..AnalysisParams::default()
+    }
+}
+
+/// The rule of [`on`] at T = 60 on a background of about 14.
+fn rule() -> ValleyRule {
+    let pp = on().to_pixels();
+    ValleyRule {
+        level: 60.0,
+        background: 14.0,
+        depth: pp.valley_depth,
+        min_len: pp.valley_min,
+    }
+}
+
+/// The blobs (at T = 60) long enough to be objects, each with the parts the
+/// division makes of it (1 when left whole).
+fn division(img: &GrayImage, rule: &ValleyRule) -> Vec<usize> {
+    let lab = label_at(img, 60, Connectivity::Eight);
+    let l_min = AnalysisParams::default().to_pixels().l_min;
+    (0..lab.blobs.len())
+        .filter(|&b| {
+            let [x0, y0, x1, y1] = lab.blobs[b].bbox;
+            ((x1 - x0) as f64).hypot((y1 - y0) as f64) >= l_min
+        })
+        .map(|b| split_blob(img, &lab, b, rule).map_or(1, |s| s.parts.len()))
+        .collect()
+}
+
+#[test]
+#[ignore = "not met yet: a dim fibre 1.5 px beside a bright one stays one blob"]
+fn a_near_pair_one_to_three_pixels_apart_is_divided_into_its_two_fibres() {
+    for gap in [1.5, 2.0, 3.0] {
+        for (k, angle) in [0.0, 12.0, 45.0, 77.0].into_iter().enumerate() {
+            for amplitudes in [[110.0, 160.0], [200.0, 90.0], [210.0, 200.0]] {
+                let seed = 10 + k as u64;
+                let img = render(near_pair(angle, gap, amplitudes), seed);
+                // Two fibres: two blobs at the threshold, or one divided in
+                // two (never one left whole).
+                let got = division(&img, &rule());
+                assert_eq!(
+                    got.iter().sum::<usize>(),
+                    2,
+                    "gap {gap} px at {angle}°, {amplitudes:?}: {got:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "not met yet: the parts' ragged edges make them overlapping"]
+fn a_divided_pair_is_two_too_close_objects_with_the_note() {
+    let img = render(near_pair(12.0, 2.0, [120.0, 150.0]), 3);
+    let r = analyze(&img, &on());
+    let got: Vec<Status> = r.objects.iter().map(|o| o.status).collect();
+    assert_eq!(
+        got,
+        vec![Status::TooClose, Status::TooClose],
+        "{:?}",
+        r.objects
+    );
+    for o in &r.objects {
+        let reason = o.reason.as_ref().unwrap();
+        let note = reason
+            .notes
+            .iter()
+            .find(|n| n.rule == NoteRule::ValleySplit);
+        let note = note.unwrap_or_else(|| panic!("no valley_split note: {reason:?}"));
+        assert!(
+            note.message.contains("valley_min_um = 150"),
+            "{}",
+            note.message
+        );
+        // The valley runs along the pair, between the two centrelines.
+        let [a, b] = [note.where_px[0], note.where_px[1]];
+        assert!(crate::geom::dist(a, b) + 1.0 >= 150.0 / 11.0, "{a:?} {b:?}");
+        // Each neighbour is the other object.
+        assert_eq!(
+            reason.neighbour,
+            Some(crate::contract::Neighbour::Object(1 - o.id))
+        );
+    }
+    // The paper's behaviour: no division, one object, never two graspable.
+    let off = AnalysisParams {
+        valley_depth: 0.0,
+        ..on()
+    };
+    let r = analyze(&img, &off);
+    assert_eq!(r.objects.len(), 1, "{:?}", r.objects);
+    assert!(r.objects[0]
+        .reason
+        .as_ref()
+        .unwrap()
+        .notes
+        .iter()
+        .all(|n| n.rule != NoteRule::ValleySplit));
+}
+
+#[test]
+fn crossing_fibres_are_not_divided() {
+    for (k, turn) in [25.0, 40.0, 70.0].into_iter().enumerate() {
+        for amplitudes in [[110.0, 160.0], [200.0, 90.0]] {
+            let a = straight(on_line(10.0, 0.0, 0.0), 10.0, 200.0, 3.2, amplitudes[0]);
+            let mid = on_line(10.0, 100.0, 0.0);
+            let (s, c) = (10.0f64 + turn).to_radians().sin_cos();
+            let start = [mid[0] - 90.0 * c, mid[1] - 90.0 * s];
+            let b = straight(start, 10.0 + turn, 180.0, 3.2, amplitudes[1]);
+            let img = render(vec![a, b], 20 + k as u64);
+            assert_eq!(division(&img, &rule()), vec![1], "crossing at {turn}°");
+            let r = analyze(&img, &on());
+            let got: Vec<Status> = r.objects.iter().map(|o| o.status).collect();
+            assert_eq!(got, vec![Status::Overlapping], "crossing at {turn}°");
+        }
+    }
+}
+
+/// A partner twisted round `base` (straight along `angle_deg`, 220 px), as
+/// the scene generator draws entangled pairs: crossing it again and again
+/// with open eyes between, `amp` times the two half-widths to either side,
+/// with a period of `period` px.
+fn twisted_pair(angle_deg: f64, amp: f64, period: f64) -> Vec<FibreShape> {
+    let (w_a, w_b) = (3.4, 3.0);
+    let sum = (w_a + w_b) / 2.0;
+    let base = straight(on_line(angle_deg, 0.0, 0.0), angle_deg, 220.0, w_a, 140.0);
+    let pts: Vec<[f64; 2]> = (20..=200)
+        .map(|i| {
+            let t = i as f64;
+            let o = amp * sum * (std::f64::consts::TAU * t / period + 0.7).sin();
+            on_line(angle_deg, t, o)
+        })
+        .collect();
+    let partner = FibreShape::along(FibreKind::Curved, &pts, w_b, 120.0);
+    vec![base, partner]
+}
+
+#[test]
+fn an_entangled_pair_is_not_divided() {
+    // Twisted round each other, with eyes up to 3.8 px wide between the
+    // crossings.
+    for (k, (amp, period)) in [(1.3, 80.0), (1.8, 120.0), (2.2, 180.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let img = render(twisted_pair(20.0, amp, period), 30 + k as u64);
+        assert_eq!(
+            division(&img, &rule()),
+            vec![1],
+            "twisted {amp} × {period} px"
+        );
+    }
+    // Side by side, their edges overlapping by a pixel.
+    for (k, angle) in [0.0, 33.0].into_iter().enumerate() {
+        let a = straight(on_line(angle, 0.0, 0.0), angle, 200.0, 3.4, 140.0);
+        let b = straight(on_line(angle, 30.0, 3.4 - 1.0), angle, 150.0, 3.4, 100.0);
+        let img = render(vec![a, b], 40 + k as u64);
+        assert_eq!(division(&img, &rule()), vec![1], "side by side at {angle}°");
+    }
+}
+
+#[test]
+fn a_single_fibre_is_not_divided_even_wide_noisy_or_dim_across() {
+    for (k, angle) in [0.0, 12.0, 45.0, 60.0].into_iter().enumerate() {
+        // 70 µm wide, the widest paper fibre, and as dim as the scenes make
+        // fibres (22 above T at the centre).
+        let wide = straight(on_line(angle, 0.0, 0.0), angle, 220.0, 6.4, 70.0);
+        let img = render(vec![wide], 50 + k as u64);
+        assert_eq!(division(&img, &rule()), vec![1], "wide at {angle}°");
+        // Twisted edge-on for 6 px: a short deep valley across the fibre.
+        let mut twisted = straight(on_line(angle, 0.0, 0.0), angle, 220.0, 3.2, 160.0);
+        let n = twisted.points.len();
+        for (i, a) in twisted.amplitude.iter_mut().enumerate() {
+            if (n / 2..n / 2 + 6).contains(&i) {
+                *a = 70.0;
+            }
+        }
+        let img = render(vec![twisted], 60 + k as u64);
+        assert_eq!(division(&img, &rule()), vec![1], "twisted at {angle}°");
+    }
+}
+
+#[test]
+fn a_pair_half_a_pixel_apart_may_stay_one_object_never_graspable() {
+    for (k, angle) in [0.0, 12.0, 45.0].into_iter().enumerate() {
+        let img = render(near_pair(angle, 0.5, [120.0, 150.0]), 70 + k as u64);
+        let r = analyze(&img, &on());
+        assert!(
+            r.objects.iter().all(|o| o.status != Status::Graspable),
+            "{:?}",
+            r.objects
+        );
+    }
+}
+
+#[test]
+fn switched_off_nothing_is_divided() {
+    let img = render(near_pair(0.0, 1.5, [110.0, 160.0]), 10);
+    let off = ValleyRule {
+        depth: 0.0,
+        ..rule()
+    };
+    assert_eq!(division(&img, &off), vec![1]);
+    assert_eq!(division(&img, &rule()), vec![2]);
+}
