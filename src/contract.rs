@@ -406,7 +406,8 @@ pub struct Note {
     pub rule: NoteRule,
     /// One sentence with the figure and the parameter by its config key.
     pub message: String,
-    /// The evidence: the ends of each bridged dim stretch.
+    /// The evidence: the ends of each bridged dim stretch, or of each
+    /// dividing valley.
     pub where_px: Vec<[f64; 2]>,
 }
 
@@ -423,14 +424,18 @@ pub enum NoteRule {
     /// The blob holds together only through pixels below T, at the
     /// hysteresis level (`hysteresis_low`): at T alone it falls into pieces.
     HeldBelowThreshold,
+    /// The object's blob was divided from a fibre lying beside it along the
+    /// grey-level valley between them (`valley_depth`, `valley_min_um`).
+    ValleySplit,
 }
 
 impl NoteRule {
     /// Every note's code.
-    pub const ALL: [NoteRule; 3] = [
+    pub const ALL: [NoteRule; 4] = [
         NoteRule::TipBridged,
         NoteRule::CutPiecesJoined,
         NoteRule::HeldBelowThreshold,
+        NoteRule::ValleySplit,
     ];
 
     /// The contract's code.
@@ -439,6 +444,7 @@ impl NoteRule {
             NoteRule::TipBridged => "tip_bridged",
             NoteRule::CutPiecesJoined => "cut_pieces_joined",
             NoteRule::HeldBelowThreshold => "held_below_threshold",
+            NoteRule::ValleySplit => "valley_split",
         }
     }
 }

@@ -153,6 +153,13 @@ pub struct AnalysisParams {
     /// background to T join a blob that has pixels ≥ T, so a fibre dipping
     /// below T stays whole; 1 is the paper's single threshold.
     pub hysteresis_low: f64,
+    /// Beyond the paper: a blob is divided along a grey-level valley whose
+    /// floor lies at least this fraction of the way down from the lower of
+    /// the two ridges beside it to the background (two fibres that only
+    /// nearly touch); 0 turns it off.
+    pub valley_depth: f64,
+    /// ... where the valley is at least this long (µm), and so is each part.
+    pub valley_min_um: f64,
 }
 
 impl Default for AnalysisParams {
@@ -185,6 +192,8 @@ impl Default for AnalysisParams {
             tip_bridge_contrast: 0.33,
             background_tile_um: 0.0,
             hysteresis_low: 0.5,
+            valley_depth: 0.0,
+            valley_min_um: 150.0,
         }
     }
 }
@@ -244,6 +253,11 @@ pub struct PixelParams {
     pub background_tile: u32,
     /// The hysteresis level, as a fraction from the background to T.
     pub hysteresis_low: f64,
+    /// Least depth of a dividing valley, as a fraction of the lower ridge's
+    /// height above the background; 0: no division.
+    pub valley_depth: f64,
+    /// Shortest dividing valley, and shortest part (px).
+    pub valley_min: f64,
 }
 
 impl AnalysisParams {
@@ -345,7 +359,13 @@ impl AnalysisParams {
             finite_within(self.hysteresis_low, 0.0..=1.0),
             "hysteresis_low",
             || format!("must be within 0..=1, got {}", self.hysteresis_low),
-        )
+        )?;
+        check(
+            finite_within(self.valley_depth, 0.0..=1.0),
+            "valley_depth",
+            || format!("must be within 0..=1, got {}", self.valley_depth),
+        )?;
+        non_negative("valley_min_um", self.valley_min_um)
     }
 
     /// The same parameters in pixels. Call [`validate`](Self::validate) first.
@@ -381,6 +401,8 @@ impl AnalysisParams {
             tip_bridge_contrast: self.tip_bridge_contrast,
             background_tile: px(self.background_tile_um).round() as u32,
             hysteresis_low: self.hysteresis_low,
+            valley_depth: self.valley_depth,
+            valley_min: px(self.valley_min_um),
         }
     }
 
@@ -458,6 +480,10 @@ mod tests {
         assert_eq!(e.key, "double_width_step_ratio");
         let e = AnalysisParams::from_toml_str("double_width_step_ratio = 1.0").unwrap_err();
         assert_eq!(e.key, "double_width_step_ratio");
+        let e = AnalysisParams::from_toml_str("valley_depth = 1.5").unwrap_err();
+        assert_eq!(e.key, "valley_depth");
+        let e = AnalysisParams::from_toml_str("valley_min_um = -1").unwrap_err();
+        assert_eq!(e.key, "valley_min_um");
     }
 
     #[test]

@@ -93,6 +93,25 @@ pub fn pieces_at(
     high: u8,
     min_area: u32,
 ) -> Vec<[f64; 2]> {
+    let pieces = labelled_at(lab, grey, blob, high);
+    (0..pieces.blobs.len())
+        .filter(|&p| pieces.blobs[p].area >= min_area)
+        .map(|p| {
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for r in pieces.blob_runs(p) {
+                let n = r.len() as f64;
+                sx += (r.x0 + r.x1) as f64 / 2.0 * n;
+                sy += r.y as f64 * n;
+            }
+            let n = pieces.blobs[p].area as f64;
+            [sx / n, sy / n]
+        })
+        .collect()
+}
+
+/// Blob `blob`'s pixels `>= high`, labelled again (8-connected): the pieces
+/// it falls into at that level, as a labelling of their own.
+pub fn labelled_at(lab: &Labelling, grey: &GrayImage, blob: usize, high: u8) -> Labelling {
     let w = grey.width() as usize;
     let data = grey.as_raw();
     // The stretches of the blob's runs at or above `high`, labelled again.
@@ -124,26 +143,13 @@ pub fn pieces_at(
         }
         row_start.push(k as u32);
     }
-    let pieces = label_runs(
+    label_runs(
         grey.width(),
         grey.height(),
         segs,
         row_start,
         Connectivity::Eight,
-    );
-    (0..pieces.blobs.len())
-        .filter(|&p| pieces.blobs[p].area >= min_area)
-        .map(|p| {
-            let (mut sx, mut sy) = (0.0, 0.0);
-            for r in pieces.blob_runs(p) {
-                let n = r.len() as f64;
-                sx += (r.x0 + r.x1) as f64 / 2.0 * n;
-                sy += r.y as f64 * n;
-            }
-            let n = pieces.blobs[p].area as f64;
-            [sx / n, sy / n]
-        })
-        .collect()
+    )
 }
 
 /// Whether pixel `i` (column `x` of a `w × h` buffer, row `y`) is in the

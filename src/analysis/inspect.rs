@@ -51,6 +51,11 @@ pub(super) struct BlobContext<'a> {
     pub(super) um_per_px: f64,
     /// The parameters as configured (µm, by their keys), for the reasons.
     pub(super) params: &'a AnalysisParams,
+    /// Per blob, whether it is a part of a blob divided along a valley: it
+    /// lies beside the part it was divided from, so its clearance is tested
+    /// before its shape and width, which the cut's ragged edge and the
+    /// neighbour's light beyond it can mislead.
+    pub(super) divided: &'a [bool],
 }
 
 /// A blob's pixels in a padded window of its bounding box.
@@ -231,9 +236,16 @@ impl BlobContext<'_> {
         } else {
             None
         };
+        // A divided part's shape is held back until its clearance is known.
+        let divided = self.divided.get(b).copied().unwrap_or(false) && too_long.is_none();
+        let mut held_back = None;
         if let Some(reason) = reason {
-            found.skeleton_px = closed.pixels_in_scan_order(&pts);
-            return done(found.decide(reason, None), Tips::default(), None);
+            if divided {
+                held_back = Some(reason);
+            } else {
+                found.skeleton_px = closed.pixels_in_scan_order(&pts);
+                return done(found.decide(reason, None), Tips::default(), None);
+            }
         }
 
         // 9. The ordered, smoothed centreline.
@@ -265,8 +277,12 @@ impl BlobContext<'_> {
         // 13. Length, curl and width.
         self.measure(&mut found, &smoothed, &coarse, &line, hull, width_hm);
         if let Some(reason) = double {
-            // Two fibres side by side: not a single fibre after all.
-            return done(found.decide(reason, None), tips, None);
+            if divided {
+                held_back = held_back.or(Some(reason));
+            } else {
+                // Two fibres side by side: not a single fibre after all.
+                return done(found.decide(reason, None), tips, None);
+            }
         }
 
         // 14. Clearance, from the skeleton and the tips.
@@ -278,6 +294,9 @@ impl BlobContext<'_> {
                 let reason = why::clearance_under_d_min(self.params, near.distance, from, to, None);
                 return done(found.decide(reason, None), tips, near.blob);
             }
+        }
+        if let Some(reason) = held_back {
+            return done(found.decide(reason, None), tips, None);
         }
 
         // 15. The grasp search (the paper's steps 2–4).

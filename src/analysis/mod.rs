@@ -3,7 +3,8 @@
 //! threads but an [`Analyzer`]'s own pool for the blobs.
 //!
 //! One module per stage, each a pure function over image buffers:
-//! [`threshold`] → [`label`] → [`ring`] → trash removal by [`geometry`]'s
+//! [`threshold`] → [`label`] → [`ring`] → [`valley`] (blobs of two fibres
+//! that only nearly touch divided) → trash removal by [`geometry`]'s
 //! Feret diameter (with a second look at pieces of fibres cut by a dim
 //! stretch) → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
 //! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
@@ -43,6 +44,7 @@ pub mod ring;
 pub mod sample;
 pub mod skeleton;
 pub mod threshold;
+pub mod valley;
 mod why;
 pub mod width;
 
@@ -147,6 +149,19 @@ fn analyze_on(
     );
     sw.lap("ring");
 
+    // Beyond the paper: blobs of two fibres that only nearly touch, divided
+    // along the grey-level valley between them (blobs shorter than L_min
+    // are left as they are).
+    let rule = valley::ValleyRule {
+        level: t as f64,
+        background,
+        depth: pp.valley_depth,
+        min_len: pp.valley_min,
+    };
+    let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule, pp.l_min);
+    let divided: Vec<bool> = split_from.iter().map(Option::is_some).collect();
+    sw.lap("valley");
+
     let ctx = BlobContext {
         lab: &lab,
         grey: &grey,
@@ -156,6 +171,7 @@ fn analyze_on(
         rules: GraspRules::from_params(&pp),
         um_per_px: params.um_per_px,
         params,
+        divided: &divided,
     };
     // Blob index and inspection, in blob order at the end.
     let mut found: Vec<(usize, Inspected)> = Vec::new();
@@ -230,6 +246,12 @@ fn analyze_on(
         sw.lap("label");
     }
     found.sort_by_key(|(b, _)| *b);
+    for (b, ins) in &mut found {
+        if let (Some(from), Some(r)) = (&split_from[*b], ins.object.reason.as_mut()) {
+            r.notes
+                .push(why::valley_split(params, from.length, &from.valleys));
+        }
+    }
     let objects = number_objects(found, &region, lab.blobs.len(), params);
 
     let ring = region.circle().map(|c| Ring {
