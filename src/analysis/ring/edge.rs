@@ -127,16 +127,20 @@ fn refine_from(grey: &GrayImage, first: Circle, search: &EdgeSearch) -> Option<(
 /// order of angle; rays that find no edge are left out.
 pub fn border_points(grey: &GrayImage, c: Circle, search: &EdgeSearch) -> Vec<[f64; 2]> {
     let n = search.rays as usize;
+    let Some(image) = Grey::new(grey) else {
+        return Vec::new();
+    };
     let lo = (c.radius - search.reach).max(0.0);
     let hi = c.radius + search.reach;
-    (0..n)
-        .filter_map(|i| {
-            let a = TAU * i as f64 / n as f64;
-            let u = [a.cos(), a.sin()];
-            let r = edge_on_ray(grey, c.center, u, lo, hi, search)?;
-            Some([c.center[0] + r * u[0], c.center[1] + r * u[1]])
-        })
-        .collect()
+    let mut pts = Vec::with_capacity(n);
+    for i in 0..n {
+        let a = TAU * i as f64 / n as f64;
+        let u = [a.cos(), a.sin()];
+        if let Some(r) = edge_on_ray(&image, c.center, u, lo, hi, search) {
+            pts.push([c.center[0] + r * u[0], c.center[1] + r * u[1]]);
+        }
+    }
+    pts
 }
 
 /// The distance from `c` along the unit direction `u`, within `lo..hi`,
@@ -144,14 +148,14 @@ pub fn border_points(grey: &GrayImage, c: Circle, search: &EdgeSearch) -> Vec<[f
 /// edge to the background's; `None` when the ray meets no ring, leaves the
 /// image, or finds no such fall within the window.
 fn edge_on_ray(
-    grey: &GrayImage,
+    grey: &Grey,
     c: [f64; 2],
     u: [f64; 2],
     lo: f64,
     hi: f64,
     search: &EdgeSearch,
 ) -> Option<f64> {
-    let at = |r: f64| sample(grey, c[0] + r * u[0], c[1] + r * u[1]);
+    let at = |r: f64| grey.sample(c[0] + r * u[0], c[1] + r * u[1]);
     let t = search.threshold;
     // Inwards from the window's outer end: into the ring (a narrow one may
     // end within the window), then out of it where the level drops below T.
@@ -203,8 +207,59 @@ fn edge_on_ray(
     crossing((level(e) + bg) / 2.0)
 }
 
+/// The grey image as the rays read it: its bytes and the last pixel centre's
+/// coordinates, looked up once for the tens of thousands of reads of a search.
+struct Grey<'a> {
+    /// Row-major grey levels.
+    raw: &'a [u8],
+    /// Width and height in pixels.
+    w: usize,
+    h: usize,
+    /// The last column's and row's coordinates: reads beyond them are outside.
+    x_max: f64,
+    y_max: f64,
+}
+
+impl<'a> Grey<'a> {
+    /// `None` for an image less than two pixels wide or high, which holds no
+    /// place to interpolate between.
+    fn new(grey: &'a GrayImage) -> Option<Grey<'a>> {
+        let (w, h) = grey.dimensions();
+        (w >= 2 && h >= 2).then(|| Grey {
+            raw: grey.as_raw(),
+            w: w as usize,
+            h: h as usize,
+            x_max: (w - 1) as f64,
+            y_max: (h - 1) as f64,
+        })
+    }
+
+    /// The grey level at `(x, y)`, bilinear between the four nearest pixel
+    /// centres; `None` outside the image. The arithmetic of the plain read
+    /// (`sample`, kept for the tests), term by term; the floor is a truncation (`x` and `y` are not negative),
+    /// which on the baseline x86_64 target is one instruction where
+    /// `f64::floor` is a call into libm.
+    #[inline]
+    fn sample(&self, x: f64, y: f64) -> Option<f64> {
+        if !(x >= 0.0 && y >= 0.0) || x > self.x_max || y > self.y_max {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        let (x1, y1) = ((x0 + 1).min(self.w - 1), (y0 + 1).min(self.h - 1));
+        let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+        let (top_row, bottom_row) = (&self.raw[y0 * self.w..], &self.raw[y1 * self.w..]);
+        let (p00, p10) = (top_row[x0] as f64, top_row[x1] as f64);
+        let (p01, p11) = (bottom_row[x0] as f64, bottom_row[x1] as f64);
+        let top = p00 + fx * (p10 - p00);
+        let bottom = p01 + fx * (p11 - p01);
+        Some(top + fy * (bottom - top))
+    }
+}
+
 /// The grey level at `(x, y)`, bilinear between the four nearest pixel
-/// centres; `None` outside the image.
+/// centres; `None` outside the image. The plain read [`Grey::sample`] must
+/// equal (a test compares them).
+#[cfg(test)]
 fn sample(grey: &GrayImage, x: f64, y: f64) -> Option<f64> {
     let (w, h) = grey.dimensions();
     if w < 2 || h < 2 || !(x >= 0.0 && y >= 0.0) {
@@ -351,7 +406,7 @@ fn consensus(pts: &[[f64; 2]]) -> Option<(Circle, usize)> {
             continue;
         };
         let (mut k, mut sq) = (0usize, 0.0);
-        for e in residuals(pts, &c) {
+        for e in pts.iter().map(|&p| dist(p, c.center) - c.radius) {
             if e.abs() <= CONSENSUS_TOL {
                 k += 1;
                 sq += e * e;
