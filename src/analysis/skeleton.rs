@@ -93,49 +93,116 @@ pub fn thin_padded(buf: &mut [u8], w: usize, h: usize) {
 /// Thins the listed set pixels (all set pixels of the padded buffer, in
 /// increasing order; on return, the pixels still set, in the same order).
 ///
-/// The sweeps of the module's description, visiting the same candidates in
-/// the same order, with one saving: whether a pixel may be deleted depends
-/// only on its 8-neighbourhood, so a pixel found not deletable is not
-/// examined again until one of its neighbours is deleted (most of a thin
-/// fibre's pixels are candidates in round after round and never change).
+/// The sweeps of the module's description, deleting the same pixels in the
+/// same order, with two savings. Whether a pixel may be deleted depends only
+/// on its 8-neighbourhood, so a pixel found not deletable ("stuck") is not
+/// examined again until one of its neighbours is deleted: most of a thin
+/// fibre's pixels are candidates in round after round and never change. And
+/// since a stuck candidate would only be passed over, the candidates are
+/// taken from the open pixels alone (set and not stuck), not from every set
+/// pixel: after the first rounds only the few pixels next to the latest
+/// deletions are open, and the last round, which deletes nothing, reads only
+/// them. A stuck candidate that a deletion earlier in the same sweep opens is
+/// still visited in its turn, as the sweep over every candidate visits it.
 /// A property test compares this with the plain sweeps.
 pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
     let offsets = [-(w as isize), w as isize, 1, -1];
     let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
-    // Found not deletable, and no neighbour deleted since.
-    let mut stuck = vec![false; buf.len()];
-    let mut cand = Vec::with_capacity(pts.len());
+    // Per pixel: STUCK for a set pixel found not deletable with no neighbour
+    // deleted since; for a deleted pixel, the sweep that deleted it (from 1);
+    // 0 otherwise.
+    const STUCK: u32 = u32::MAX;
+    let mut mark = vec![0u32; buf.len()];
+    // The open pixels, in increasing order.
+    let mut open: Vec<usize> = pts.clone();
+    let mut cand = Vec::with_capacity(open.len());
+    // Candidates of this sweep that were stuck when it began and that a
+    // deletion opened before their turn.
+    let mut opened_ahead: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
+    // Pixels opened during this sweep (some more than once).
+    let mut opened: Vec<usize> = Vec::new();
+    let mut merged: Vec<usize> = Vec::with_capacity(open.len());
+    let mut sweep = 0u32;
     loop {
         let mut changed = false;
         for &off in &offsets {
+            sweep += 1;
             // The candidates are fixed before any of them is deleted.
             cand.clear();
             cand.extend(
-                pts.iter()
+                open.iter()
                     .copied()
-                    .filter(|&i| buf[i] != 0 && buf[(i as isize + off) as usize] == 0),
+                    .filter(|&i| buf[(i as isize + off) as usize] == 0),
             );
-            for &i in &cand {
-                if stuck[i] {
-                    continue;
-                }
+            let mut next = 0;
+            loop {
+                let i = match (cand.get(next), opened_ahead.peek()) {
+                    (Some(&a), Some(&Reverse(b))) if b < a => {
+                        opened_ahead.pop();
+                        b
+                    }
+                    (Some(&a), _) => {
+                        next += 1;
+                        a
+                    }
+                    (None, Some(&Reverse(b))) => {
+                        opened_ahead.pop();
+                        b
+                    }
+                    (None, None) => break,
+                };
                 let nb = neighbourhood(buf, w, i);
                 if SIMPLE[nb as usize] && nb.count_ones() >= 2 {
                     buf[i] = 0;
+                    mark[i] = sweep;
                     changed = true;
                     for &o in &around {
-                        stuck[(i as isize + o) as usize] = false;
+                        let j = (i as isize + o) as usize;
+                        if mark[j] != STUCK {
+                            continue;
+                        }
+                        mark[j] = 0;
+                        opened.push(j);
+                        // Still to come in this sweep, and a candidate when
+                        // it began: its neighbour `off` was unset then.
+                        let beyond = (j as isize + off) as usize;
+                        if j > i && buf[beyond] == 0 && mark[beyond] != sweep {
+                            opened_ahead.push(Reverse(j));
+                        }
                     }
                 } else {
-                    stuck[i] = true;
+                    mark[i] = STUCK;
                 }
             }
+            // Open now: the open pixels not examined, and those opened.
+            opened.sort_unstable();
+            merged.clear();
+            let still_open = |&i: &usize| buf[i] != 0 && mark[i] != STUCK;
+            let (mut a, mut b) = (
+                open.iter().copied().filter(still_open).peekable(),
+                opened.iter().copied().filter(still_open).peekable(),
+            );
+            loop {
+                let i = match (a.peek(), b.peek()) {
+                    (Some(&x), Some(&y)) if y < x => b.next(),
+                    (Some(_), _) => a.next(),
+                    (None, _) => b.next(),
+                };
+                let Some(i) = i else { break };
+                if merged.last() != Some(&i) {
+                    merged.push(i);
+                }
+            }
+            std::mem::swap(&mut open, &mut merged);
+            opened.clear();
         }
-        pts.retain(|&i| buf[i] != 0);
         if !changed {
             break;
         }
     }
+    pts.retain(|&i| buf[i] != 0);
 }
 
 /// The skeleton of a binary image (non-zero = foreground) as 0/255.
@@ -197,6 +264,11 @@ pub(crate) mod tests {
     }
 
     fn thick_random_shape(w: u32, h: u32, seed: u64) -> GrayImage {
+        thick_shape(w, h, seed, 3.5)
+    }
+
+    /// A few random segments up to `r_max` pixels in radius.
+    fn thick_shape(w: u32, h: u32, seed: u64, r_max: f64) -> GrayImage {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut img = GrayImage::new(w, h);
@@ -204,7 +276,7 @@ pub(crate) mod tests {
         for _ in 0..rng.gen_range(1..4) {
             let (x0, y0) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
             let (x1, y1) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
-            let r: f64 = rng.gen_range(0.6..3.5);
+            let r: f64 = rng.gen_range(0.6..r_max);
             for y in 0..h {
                 for x in 0..w {
                     let (px, py) = (x as f64, y as f64);
@@ -276,6 +348,23 @@ pub(crate) mod tests {
                 }
             }
             let (pw, ph) = (w as usize + 2, h as usize + 2);
+            let mut buf = vec![0u8; pw * ph];
+            for (x, y, p) in img.enumerate_pixels() {
+                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+            }
+            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+            let (mut slow, mut slow_pts) = (buf.clone(), pts.clone());
+            thin_points(&mut buf, pw, &mut pts);
+            thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
+            prop_assert_eq!(buf, slow);
+            prop_assert_eq!(pts, slow_pts);
+        }
+
+        #[test]
+        fn thinning_equals_the_plain_sweeps_on_wide_blobs(seed in any::<u64>(), r in 3.0f64..9.0) {
+            // Blobs many rounds deep, where most pixels stay open for long.
+            let img = thick_shape(90, 70, seed, r);
+            let (pw, ph) = (92, 72);
             let mut buf = vec![0u8; pw * ph];
             for (x, y, p) in img.enumerate_pixels() {
                 buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
