@@ -82,6 +82,11 @@ pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
     let total = acc;
     let reach = 3.0 * sigma;
     let inv = -1.0 / (2.0 * sigma * sigma);
+    let is_pixel = |v: f64| v == (v as i64) as f64;
+    let mut weights = chain
+        .iter()
+        .all(|p| is_pixel(p[0]) && is_pixel(p[1]))
+        .then(GaussWeights::new);
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let si = s[i];
@@ -89,7 +94,11 @@ pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
         let mut add = |p: [f64; 2], sj: f64| {
             let d = sj - si;
             if d.abs() <= reach {
-                let wt = (d * d * inv).exp();
+                let x = d * d * inv;
+                let wt = match &mut weights {
+                    Some(known) => known.exp(x),
+                    None => x.exp(),
+                };
                 wx += wt * p[0];
                 wy += wt * p[1];
                 wsum += wt;
@@ -129,6 +138,40 @@ pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
     out[0] = chain[0];
     out[n - 1] = chain[n - 1];
     out
+}
+
+/// The smoothing's weights `exp(x)` remembered by the bits of `x`: a chain
+/// of pixel centres steps by 1 or √2 only, so along the whole chain its
+/// arc-length differences, and the weights, take a few dozen values, each
+/// of which would cost a call into libm at every point within reach.
+/// Direct-mapped: a slot holds the last exponent that fell into it.
+struct GaussWeights {
+    /// The exponents' bits; 1.0's in a slot not yet used (the exponents
+    /// are never positive).
+    keys: [u64; 256],
+    /// `exp` of each slot's exponent.
+    values: [f64; 256],
+}
+
+impl GaussWeights {
+    fn new() -> GaussWeights {
+        GaussWeights {
+            keys: [1.0f64.to_bits(); 256],
+            values: [std::f64::consts::E; 256],
+        }
+    }
+
+    /// `x.exp()`, to the bit.
+    #[inline]
+    fn exp(&mut self, x: f64) -> f64 {
+        let k = x.to_bits();
+        let slot = ((k ^ (k >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as usize;
+        if self.keys[slot] != k {
+            self.keys[slot] = k;
+            self.values[slot] = x.exp();
+        }
+        self.values[slot]
+    }
 }
 
 /// Moves every point of a smoothed centreline across the fibre to the
@@ -433,6 +476,85 @@ mod tests {
         let len = Polyline::new(smooth(&chain, SMOOTHING_SIGMA)).length();
         let want = std::f64::consts::PI * r;
         assert!((len / want - 1.0).abs() < 0.01, "{len} vs {want}");
+    }
+
+    /// [`smooth`] as first written, every weight a call to `exp`: what the
+    /// remembered weights must equal to the bit.
+    fn smooth_plain(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
+        let n = chain.len();
+        if n < 3 || sigma <= 0.0 {
+            return chain.to_vec();
+        }
+        let mut s = Vec::with_capacity(n);
+        let mut acc = 0.0;
+        for i in 0..n {
+            if i > 0 {
+                acc += dist(chain[i - 1], chain[i]);
+            }
+            s.push(acc);
+        }
+        let (total, reach, inv) = (acc, 3.0 * sigma, -1.0 / (2.0 * sigma * sigma));
+        let mut out = Vec::with_capacity(n);
+        for i in 0..n {
+            let si = s[i];
+            let (mut wx, mut wy, mut wsum) = (0.0, 0.0, 0.0);
+            let mut add = |p: [f64; 2], sj: f64| {
+                let d = sj - si;
+                if d.abs() <= reach {
+                    let wt = (d * d * inv).exp();
+                    wx += wt * p[0];
+                    wy += wt * p[1];
+                    wsum += wt;
+                }
+            };
+            let lo = s.partition_point(|&v| v < si - reach);
+            let hi = s.partition_point(|&v| v <= si + reach);
+            for j in lo..hi {
+                add(chain[j], s[j]);
+            }
+            if si < reach {
+                let (p0, end) = (chain[0], s.partition_point(|&v| v <= reach - si));
+                for j in 1..end.min(n) {
+                    add([2.0 * p0[0] - chain[j][0], 2.0 * p0[1] - chain[j][1]], -s[j]);
+                }
+            }
+            if total - si < reach {
+                let pn = chain[n - 1];
+                for j in (0..n - 1).rev() {
+                    if total - s[j] > reach {
+                        break;
+                    }
+                    add([2.0 * pn[0] - chain[j][0], 2.0 * pn[1] - chain[j][1]], 2.0 * total - s[j]);
+                }
+            }
+            out.push([wx / wsum, wy / wsum]);
+        }
+        out[0] = chain[0];
+        out[n - 1] = chain[n - 1];
+        out
+    }
+
+    #[test]
+    fn remembered_weights_smooth_to_the_bit_as_exp_does() {
+        // Digital curves (pixel centres: the remembered weights) at many
+        // angles and bends, long and short, and the same curves moved off
+        // the pixel centres (every weight computed).
+        let bits = |v: &[[f64; 2]]| v.iter().map(|p| p.map(f64::to_bits)).collect::<Vec<_>>();
+        for k in 0..40 {
+            let (a, bend) = (k as f64 * 0.079, (k % 5) as f64 * 0.004);
+            let n = 3 + k * 17;
+            let chain: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let t = a + bend * i as f64;
+                    [(i as f64 * t.cos()).round() + 500.0, (i as f64 * t.sin()).round() - 7.0]
+                })
+                .collect();
+            let off: Vec<[f64; 2]> = chain.iter().map(|p| [p[0] + 0.3, p[1] - 0.17]).collect();
+            for sigma in [SMOOTHING_SIGMA, 1.3] {
+                assert_eq!(bits(&smooth(&chain, sigma)), bits(&smooth_plain(&chain, sigma)));
+                assert_eq!(bits(&smooth(&off, sigma)), bits(&smooth_plain(&off, sigma)));
+            }
+        }
     }
 
     #[test]

@@ -115,27 +115,36 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
     // 0 otherwise.
     const STUCK: u32 = u32::MAX;
     let mut mark = vec![0u32; buf.len()];
-    // The open pixels, in increasing order.
+    // Every open pixel is in `open` (in increasing order, with some no
+    // longer open, weeded out once a round) or in `opened` (opened since).
     let mut open: Vec<usize> = pts.clone();
+    let mut opened: Vec<usize> = Vec::new();
     let mut cand = Vec::with_capacity(open.len());
     // Candidates of this sweep that were stuck when it began and that a
     // deletion opened before their turn.
     let mut opened_ahead: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
-    // Pixels opened during this sweep (some more than once).
-    let mut opened: Vec<usize> = Vec::new();
-    let mut merged: Vec<usize> = Vec::with_capacity(open.len());
     let mut sweep = 0u32;
     loop {
         let mut changed = false;
         for &off in &offsets {
             sweep += 1;
-            // The candidates are fixed before any of them is deleted.
+            // The candidates are fixed before any of them is deleted: the
+            // open pixels whose neighbour `off` is unset.
+            let candidate = |i: usize| {
+                buf[i] != 0 && mark[i] != STUCK && buf[(i as isize + off) as usize] == 0
+            };
             cand.clear();
-            cand.extend(
-                open.iter()
-                    .copied()
-                    .filter(|&i| buf[(i as isize + off) as usize] == 0),
-            );
+            if opened.is_empty() {
+                cand.extend(open.iter().copied().filter(|&i| candidate(i)));
+            } else {
+                opened.sort_unstable();
+                opened.dedup();
+                merge_sorted(&open, &opened, |i| {
+                    if candidate(i) {
+                        cand.push(i);
+                    }
+                });
+            }
             let mut next = 0;
             loop {
                 let i = match (cand.get(next), opened_ahead.peek()) {
@@ -176,26 +185,16 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
                     mark[i] = STUCK;
                 }
             }
-            // Open now: the open pixels not examined, and those opened.
+        }
+        // Weed `open`, and take in what was opened.
+        open.retain(|&i| buf[i] != 0 && mark[i] != STUCK);
+        if !opened.is_empty() {
             opened.sort_unstable();
-            merged.clear();
-            let still_open = |&i: &usize| buf[i] != 0 && mark[i] != STUCK;
-            let (mut a, mut b) = (
-                open.iter().copied().filter(still_open).peekable(),
-                opened.iter().copied().filter(still_open).peekable(),
-            );
-            loop {
-                let i = match (a.peek(), b.peek()) {
-                    (Some(&x), Some(&y)) if y < x => b.next(),
-                    (Some(_), _) => a.next(),
-                    (None, _) => b.next(),
-                };
-                let Some(i) = i else { break };
-                if merged.last() != Some(&i) {
-                    merged.push(i);
-                }
-            }
-            std::mem::swap(&mut open, &mut merged);
+            opened.dedup();
+            opened.retain(|&i| buf[i] != 0 && mark[i] != STUCK);
+            cand.clear();
+            merge_sorted(&open, &opened, |i| cand.push(i));
+            std::mem::swap(&mut open, &mut cand);
             opened.clear();
         }
         if !changed {
@@ -203,6 +202,19 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
         }
     }
     pts.retain(|&i| buf[i] != 0);
+}
+
+/// Calls `f` on the union of two increasing lists, in increasing order, once
+/// for a value in both.
+fn merge_sorted(a: &[usize], b: &[usize], mut f: impl FnMut(usize)) {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        f(x.min(y));
+        i += (x <= y) as usize;
+        j += (y <= x) as usize;
+    }
+    a[i..].iter().chain(&b[j..]).for_each(|&v| f(v));
 }
 
 /// The skeleton of a binary image (non-zero = foreground) as 0/255.
