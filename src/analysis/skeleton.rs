@@ -98,36 +98,38 @@ pub fn thin_padded(buf: &mut [u8], w: usize, h: usize) {
 /// on its 8-neighbourhood, so a pixel found not deletable ("stuck") is not
 /// examined again until one of its neighbours is deleted: most of a thin
 /// fibre's pixels are candidates in round after round and never change. And
-/// since a stuck candidate would only be passed over, the candidates are
-/// taken from the open pixels alone (set and not stuck), not from every set
-/// pixel: after the first rounds only the few pixels next to the latest
-/// deletions are open, and the last round, which deletes nothing, reads only
-/// them. A stuck candidate that a deletion earlier in the same sweep opens is
-/// still visited in its turn, as the sweep over every candidate visits it.
-/// A property test compares this with the plain sweeps.
+/// since a stuck candidate would only be passed over, and a pixel whose four
+/// edge neighbours are all set is no candidate in any direction, the
+/// candidates are taken from the open pixels alone (set, not stuck, and with
+/// an unset edge neighbour), not from every set pixel: a thick blob's inside
+/// is not read round after round before it is reached, and the last round,
+/// which deletes nothing, reads only the pixels next to the latest
+/// deletions. A stuck candidate that a deletion earlier in the same sweep
+/// opens is still visited in its turn, as the sweep over every candidate
+/// visits it. Property tests compare this with the plain sweeps.
 pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
     let offsets = [-(w as isize), w as isize, 1, -1];
     let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
     // Per pixel: STUCK for a set pixel found not deletable with no neighbour
-    // deleted since; for a deleted pixel, the sweep that deleted it (from 1);
-    // 0 otherwise.
-    const STUCK: u32 = u32::MAX;
-    let mut mark = vec![0u32; buf.len()];
+    // deleted since, DELETED_NOW for one deleted in the current sweep.
+    const STUCK: u8 = 1;
+    const DELETED_NOW: u8 = 2;
+    let mut mark = vec![0u8; buf.len()];
+    let mut deleted_now: Vec<usize> = Vec::new();
+    let exposed = |buf: &[u8], i: usize| offsets.iter().any(|&o| buf[(i as isize + o) as usize] == 0);
     // Every open pixel is in `open` (in increasing order, with some no
     // longer open, weeded out once a round) or in `opened` (opened since).
-    let mut open: Vec<usize> = pts.clone();
+    let mut open: Vec<usize> = pts.iter().copied().filter(|&i| exposed(buf, i)).collect();
     let mut opened: Vec<usize> = Vec::new();
     let mut cand = Vec::with_capacity(open.len());
     // Candidates of this sweep that were stuck when it began and that a
     // deletion opened before their turn.
     let mut opened_ahead: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
-    let mut sweep = 0u32;
     loop {
         let mut changed = false;
         for &off in &offsets {
-            sweep += 1;
             // The candidates are fixed before any of them is deleted: the
             // open pixels whose neighbour `off` is unset.
             let candidate = |i: usize| {
@@ -163,28 +165,40 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
                     (None, None) => break,
                 };
                 let nb = neighbourhood(buf, w, i);
-                if SIMPLE[nb as usize] && nb.count_ones() >= 2 {
-                    buf[i] = 0;
-                    mark[i] = sweep;
-                    changed = true;
-                    for &o in &around {
-                        let j = (i as isize + o) as usize;
-                        if mark[j] != STUCK {
-                            continue;
-                        }
+                if !(SIMPLE[nb as usize] && nb.count_ones() >= 2) {
+                    mark[i] = STUCK;
+                    continue;
+                }
+                buf[i] = 0;
+                mark[i] = DELETED_NOW;
+                deleted_now.push(i);
+                changed = true;
+                for &o in &around {
+                    let j = (i as isize + o) as usize;
+                    if mark[j] == STUCK {
                         mark[j] = 0;
                         opened.push(j);
                         // Still to come in this sweep, and a candidate when
                         // it began: its neighbour `off` was unset then.
                         let beyond = (j as isize + off) as usize;
-                        if j > i && buf[beyond] == 0 && mark[beyond] != sweep {
+                        if j > i && buf[beyond] == 0 && mark[beyond] != DELETED_NOW {
                             opened_ahead.push(Reverse(j));
                         }
                     }
-                } else {
-                    mark[i] = STUCK;
+                }
+                // Edge neighbours that were inside are open now (they were
+                // no candidates when the sweep began: `i` was set).
+                for &o in &offsets {
+                    let j = (i as isize + o) as usize;
+                    if buf[j] != 0 && mark[j] == 0 {
+                        opened.push(j);
+                    }
                 }
             }
+            for &i in &deleted_now {
+                mark[i] = 0;
+            }
+            deleted_now.clear();
         }
         // Weed `open`, and take in what was opened.
         open.retain(|&i| buf[i] != 0 && mark[i] != STUCK);
