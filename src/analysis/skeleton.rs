@@ -112,17 +112,25 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
     use std::collections::BinaryHeap;
     let offsets = [-(w as isize), w as isize, 1, -1];
     let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
-    // Per pixel: STUCK for a set pixel found not deletable with no neighbour
-    // deleted since, DELETED_NOW for one deleted in the current sweep.
+    // Per pixel, bits: STUCK, a set pixel found not deletable with no
+    // neighbour deleted since; DELETED_NOW, deleted in the current sweep;
+    // LISTED, in `open`, `opened` or `fresh`.
     const STUCK: u8 = 1;
     const DELETED_NOW: u8 = 2;
+    const LISTED: u8 = 4;
     let mut mark = vec![0u8; buf.len()];
     let mut deleted_now: Vec<usize> = Vec::new();
-    let exposed = |buf: &[u8], i: usize| offsets.iter().any(|&o| buf[(i as isize + o) as usize] == 0);
-    // Every open pixel is in `open` (in increasing order, with some no
-    // longer open, weeded out once a round) or in `opened` (opened since).
-    let mut open: Vec<usize> = pts.iter().copied().filter(|&i| exposed(buf, i)).collect();
-    let mut opened: Vec<usize> = Vec::new();
+    // Every open pixel is listed: in `open` (in increasing order, with some
+    // no longer open, weeded out once a round), in `opened` (in increasing
+    // order, opened since) or in `fresh` (opened in the current sweep).
+    let mut open: Vec<usize> = Vec::with_capacity(pts.len());
+    for &i in pts.iter() {
+        if offsets.iter().any(|&o| buf[(i as isize + o) as usize] == 0) {
+            open.push(i);
+            mark[i] = LISTED;
+        }
+    }
+    let (mut opened, mut fresh, mut merged) = (Vec::new(), Vec::new(), Vec::new());
     let mut cand = Vec::with_capacity(open.len());
     // Candidates of this sweep that were stuck when it began and that a
     // deletion opened before their turn.
@@ -130,23 +138,24 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
     loop {
         let mut changed = false;
         for &off in &offsets {
+            if !fresh.is_empty() {
+                fresh.sort_unstable();
+                merged.clear();
+                merge_sorted(&opened, &fresh, |i| merged.push(i));
+                std::mem::swap(&mut opened, &mut merged);
+                fresh.clear();
+            }
             // The candidates are fixed before any of them is deleted: the
             // open pixels whose neighbour `off` is unset.
             let candidate = |i: usize| {
-                buf[i] != 0 && mark[i] != STUCK && buf[(i as isize + off) as usize] == 0
+                buf[i] != 0 && mark[i] & STUCK == 0 && buf[(i as isize + off) as usize] == 0
             };
             cand.clear();
-            if opened.is_empty() {
-                cand.extend(open.iter().copied().filter(|&i| candidate(i)));
-            } else {
-                opened.sort_unstable();
-                opened.dedup();
-                merge_sorted(&open, &opened, |i| {
-                    if candidate(i) {
-                        cand.push(i);
-                    }
-                });
-            }
+            merge_sorted(&open, &opened, |i| {
+                if candidate(i) {
+                    cand.push(i);
+                }
+            });
             let mut next = 0;
             loop {
                 let i = match (cand.get(next), opened_ahead.peek()) {
@@ -166,22 +175,25 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
                 };
                 let nb = neighbourhood(buf, w, i);
                 if !(SIMPLE[nb as usize] && nb.count_ones() >= 2) {
-                    mark[i] = STUCK;
+                    mark[i] |= STUCK;
                     continue;
                 }
                 buf[i] = 0;
-                mark[i] = DELETED_NOW;
+                mark[i] |= DELETED_NOW;
                 deleted_now.push(i);
                 changed = true;
                 for &o in &around {
                     let j = (i as isize + o) as usize;
-                    if mark[j] == STUCK {
-                        mark[j] = 0;
-                        opened.push(j);
+                    if mark[j] & STUCK != 0 {
+                        mark[j] &= !STUCK;
+                        if mark[j] & LISTED == 0 {
+                            mark[j] |= LISTED;
+                            fresh.push(j);
+                        }
                         // Still to come in this sweep, and a candidate when
                         // it began: its neighbour `off` was unset then.
                         let beyond = (j as isize + off) as usize;
-                        if j > i && buf[beyond] == 0 && mark[beyond] != DELETED_NOW {
+                        if j > i && buf[beyond] == 0 && mark[beyond] & DELETED_NOW == 0 {
                             opened_ahead.push(Reverse(j));
                         }
                     }
@@ -190,26 +202,37 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
                 // no candidates when the sweep began: `i` was set).
                 for &o in &offsets {
                     let j = (i as isize + o) as usize;
-                    if buf[j] != 0 && mark[j] == 0 {
-                        opened.push(j);
+                    if buf[j] != 0 && mark[j] & LISTED == 0 {
+                        mark[j] |= LISTED;
+                        fresh.push(j);
                     }
                 }
             }
             for &i in &deleted_now {
-                mark[i] = 0;
+                mark[i] &= !DELETED_NOW;
             }
             deleted_now.clear();
         }
-        // Weed `open`, and take in what was opened.
-        open.retain(|&i| buf[i] != 0 && mark[i] != STUCK);
-        if !opened.is_empty() {
-            opened.sort_unstable();
-            opened.dedup();
-            opened.retain(|&i| buf[i] != 0 && mark[i] != STUCK);
+        // Weed the lists, and take in what was opened.
+        let mut keep = |i: usize| {
+            let open_now = buf[i] != 0 && mark[i] & STUCK == 0;
+            if !open_now {
+                mark[i] &= !LISTED;
+            }
+            open_now
+        };
+        open.retain(|&i| keep(i));
+        opened.retain(|&i| keep(i));
+        fresh.sort_unstable();
+        fresh.retain(|&i| keep(i));
+        if !opened.is_empty() || !fresh.is_empty() {
+            merged.clear();
+            merge_sorted(&opened, &fresh, |i| merged.push(i));
             cand.clear();
-            merge_sorted(&open, &opened, |i| cand.push(i));
+            merge_sorted(&open, &merged, |i| cand.push(i));
             std::mem::swap(&mut open, &mut cand);
             opened.clear();
+            fresh.clear();
         }
         if !changed {
             break;
