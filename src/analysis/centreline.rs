@@ -515,7 +515,10 @@ mod tests {
             if si < reach {
                 let (p0, end) = (chain[0], s.partition_point(|&v| v <= reach - si));
                 for j in 1..end.min(n) {
-                    add([2.0 * p0[0] - chain[j][0], 2.0 * p0[1] - chain[j][1]], -s[j]);
+                    add(
+                        [2.0 * p0[0] - chain[j][0], 2.0 * p0[1] - chain[j][1]],
+                        -s[j],
+                    );
                 }
             }
             if total - si < reach {
@@ -524,7 +527,10 @@ mod tests {
                     if total - s[j] > reach {
                         break;
                     }
-                    add([2.0 * pn[0] - chain[j][0], 2.0 * pn[1] - chain[j][1]], 2.0 * total - s[j]);
+                    add(
+                        [2.0 * pn[0] - chain[j][0], 2.0 * pn[1] - chain[j][1]],
+                        2.0 * total - s[j],
+                    );
                 }
             }
             out.push([wx / wsum, wy / wsum]);
@@ -546,12 +552,18 @@ mod tests {
             let chain: Vec<[f64; 2]> = (0..n)
                 .map(|i| {
                     let t = a + bend * i as f64;
-                    [(i as f64 * t.cos()).round() + 500.0, (i as f64 * t.sin()).round() - 7.0]
+                    [
+                        (i as f64 * t.cos()).round() + 500.0,
+                        (i as f64 * t.sin()).round() - 7.0,
+                    ]
                 })
                 .collect();
             let off: Vec<[f64; 2]> = chain.iter().map(|p| [p[0] + 0.3, p[1] - 0.17]).collect();
             for sigma in [SMOOTHING_SIGMA, 1.3] {
-                assert_eq!(bits(&smooth(&chain, sigma)), bits(&smooth_plain(&chain, sigma)));
+                assert_eq!(
+                    bits(&smooth(&chain, sigma)),
+                    bits(&smooth_plain(&chain, sigma))
+                );
                 assert_eq!(bits(&smooth(&off, sigma)), bits(&smooth_plain(&off, sigma)));
             }
         }

@@ -15,7 +15,7 @@
 //! count as a branch point; after each removal the skeleton is thinned again
 //! (only simple, non-end pixels go, so nothing else changes).
 
-use super::skeleton::{neighbourhood, thin_points, NEIGHBOURS};
+use super::skeleton::{neighbourhood, rethin_near, thin_points, NEIGHBOURS};
 
 /// Number of set 8-neighbours of pixel `i`.
 #[inline]
@@ -100,11 +100,20 @@ fn short_spur(buf: &[u8], w: usize, e: usize, lambda: f64) -> Option<Vec<usize>>
 /// ```
 pub fn prune(buf: &mut [u8], w: usize, h: usize, lambda: f64) -> usize {
     let mut pts: Vec<usize> = (0..w * h).filter(|&i| buf[i] != 0).collect();
-    prune_points(buf, w, &mut pts, lambda)
+    prune_from(buf, w, &mut pts, lambda, false)
 }
 
-/// [`prune`] on a known list of the set pixels (kept up to date).
+/// [`prune`] on a thinned skeleton and a known list of its set pixels (kept
+/// up to date).
 pub(crate) fn prune_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64) -> usize {
+    prune_from(buf, w, pts, lambda, true)
+}
+
+/// [`prune`], on a skeleton already `thinned` or not: after the first
+/// removal, thinned again where the spurs were (the rest cannot change) or,
+/// when it was not thinned, all of it.
+fn prune_from(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64, thinned: bool) -> usize {
+    let mut thinned = thinned;
     let before = pts.len();
     loop {
         let (ends, branches) = end_and_branch_points(buf, w, pts);
@@ -124,7 +133,13 @@ pub(crate) fn prune_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambd
             }
         }
         pts.retain(|&i| buf[i] != 0);
-        thin_points(buf, w, pts);
+        if thinned {
+            let removed: Vec<usize> = spurs.concat();
+            rethin_near(buf, w, pts, &removed);
+        } else {
+            thin_points(buf, w, pts);
+            thinned = true;
+        }
     }
     before - pts.len()
 }

@@ -93,43 +93,109 @@ pub fn thin_padded(buf: &mut [u8], w: usize, h: usize) {
 /// Thins the listed set pixels (all set pixels of the padded buffer, in
 /// increasing order; on return, the pixels still set, in the same order).
 ///
-/// The sweeps of the module's description, deleting the same pixels in the
-/// same order, with two savings. Whether a pixel may be deleted depends only
-/// on its 8-neighbourhood, so a pixel found not deletable ("stuck") is not
-/// examined again until one of its neighbours is deleted: most of a thin
-/// fibre's pixels are candidates in round after round and never change. And
-/// since a stuck candidate would only be passed over, and a pixel whose four
-/// edge neighbours are all set is no candidate in any direction, the
-/// candidates are taken from the open pixels alone (set, not stuck, and with
-/// an unset edge neighbour), not from every set pixel: a thick blob's inside
-/// is not read round after round before it is reached, and the last round,
-/// which deletes nothing, reads only the pixels next to the latest
-/// deletions. A stuck candidate that a deletion earlier in the same sweep
-/// opens is still visited in its turn, as the sweep over every candidate
-/// visits it. Property tests compare this with the plain sweeps.
+/// The sweeps of the module's description, visiting the same candidates in
+/// the same order, with one saving: whether a pixel may be deleted depends
+/// only on its 8-neighbourhood, so a pixel found not deletable is not
+/// examined again until one of its neighbours is deleted (most of a thin
+/// fibre's pixels are candidates in round after round and never change).
+/// Property tests compare this with the plain sweeps.
 pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
+    let offsets = [-(w as isize), w as isize, 1, -1];
+    let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
+    // Found not deletable, and no neighbour deleted since.
+    let mut stuck = vec![false; buf.len()];
+    let mut cand = Vec::with_capacity(pts.len());
+    loop {
+        let mut changed = false;
+        for &off in &offsets {
+            // The candidates are fixed before any of them is deleted.
+            cand.clear();
+            cand.extend(
+                pts.iter()
+                    .copied()
+                    .filter(|&i| buf[i] != 0 && buf[(i as isize + off) as usize] == 0),
+            );
+            for &i in &cand {
+                if stuck[i] {
+                    continue;
+                }
+                let nb = neighbourhood(buf, w, i);
+                if SIMPLE[nb as usize] && nb.count_ones() >= 2 {
+                    buf[i] = 0;
+                    changed = true;
+                    for &o in &around {
+                        stuck[(i as isize + o) as usize] = false;
+                    }
+                } else {
+                    stuck[i] = true;
+                }
+            }
+        }
+        pts.retain(|&i| buf[i] != 0);
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// [`thin_points`] again after the pixels `removed` were unset in a buffer
+/// that was thinned (every set pixel listed in `pts`, in increasing order;
+/// on return, the pixels still set). Whether a pixel may be deleted depends
+/// only on its 8-neighbourhood, and thinning stopped where every candidate
+/// was found not deletable: so only the pixels next to those removed may go
+/// now, and the rest count as found not deletable (stuck) until a neighbour
+/// goes. The same pixels go, in the same order, as in a thinning of every
+/// pixel (a property test compares them); the sweeps read only the pixels
+/// that may change, not the whole skeleton round after round.
+pub(crate) fn rethin_near(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, removed: &[usize]) {
+    let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
+    let mut mark = vec![0u8; buf.len()];
+    for &i in pts.iter() {
+        mark[i] = STUCK;
+    }
+    let mut open = Vec::new();
+    for &r in removed {
+        for &o in &around {
+            let j = (r as isize + o) as usize;
+            if buf[j] != 0 && mark[j] & LISTED == 0 {
+                mark[j] = LISTED;
+                open.push(j);
+            }
+        }
+    }
+    open.sort_unstable();
+    thin_open(buf, w, pts, mark, open);
+}
+
+/// Per pixel of [`thin_open`]'s marks, bits: a set pixel found not deletable
+/// with no neighbour deleted since.
+const STUCK: u8 = 1;
+/// Deleted in the current sweep.
+const DELETED_NOW: u8 = 2;
+/// In one of the lists of open pixels.
+const LISTED: u8 = 4;
+
+/// The sweeps of [`thin_points`] over the open pixels alone: set, not
+/// stuck, and with an unset edge neighbour (no other is a candidate in any
+/// direction). `mark` holds STUCK for the stuck pixels and LISTED for those
+/// in `open` (in increasing order), which are all the open ones. A stuck
+/// candidate that a deletion earlier in the same sweep opens is still
+/// visited in its turn, as the sweep over every candidate visits it.
+fn thin_open(
+    buf: &mut [u8],
+    w: usize,
+    pts: &mut Vec<usize>,
+    mut mark: Vec<u8>,
+    mut open: Vec<usize>,
+) {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
     let offsets = [-(w as isize), w as isize, 1, -1];
     let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
-    // Per pixel, bits: STUCK, a set pixel found not deletable with no
-    // neighbour deleted since; DELETED_NOW, deleted in the current sweep;
-    // LISTED, in `open`, `opened` or `fresh`.
-    const STUCK: u8 = 1;
-    const DELETED_NOW: u8 = 2;
-    const LISTED: u8 = 4;
-    let mut mark = vec![0u8; buf.len()];
     let mut deleted_now: Vec<usize> = Vec::new();
     // Every open pixel is listed: in `open` (in increasing order, with some
     // no longer open, weeded out once a round), in `opened` (in increasing
     // order, opened since) or in `fresh` (opened in the current sweep).
-    let mut open: Vec<usize> = Vec::with_capacity(pts.len());
-    for &i in pts.iter() {
-        if offsets.iter().any(|&o| buf[(i as isize + o) as usize] == 0) {
-            open.push(i);
-            mark[i] = LISTED;
-        }
-    }
     let (mut opened, mut fresh, mut merged) = (Vec::new(), Vec::new(), Vec::new());
     let mut cand = Vec::with_capacity(open.len());
     // Candidates of this sweep that were stuck when it began and that a
@@ -411,7 +477,7 @@ pub(crate) mod tests {
 
         #[test]
         fn thinning_equals_the_plain_sweeps_on_wide_blobs(seed in any::<u64>(), r in 3.0f64..9.0) {
-            // Blobs many rounds deep, where most pixels stay open for long.
+            // Blobs many rounds deep.
             let img = thick_shape(90, 70, seed, r);
             let (pw, ph) = (92, 72);
             let mut buf = vec![0u8; pw * ph];
@@ -424,6 +490,34 @@ pub(crate) mod tests {
             thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
             prop_assert_eq!(buf, slow);
             prop_assert_eq!(pts, slow_pts);
+        }
+
+        #[test]
+        fn thinning_again_near_removed_pixels_equals_thinning_all(
+            seed in any::<u64>(), w in 3u32..70, h in 3u32..70, share in 0.0f64..0.3
+        ) {
+            // A thinned shape with pixels taken out (as spurs are), then
+            // thinned again: near those pixels only, and all of it.
+            use rand::{Rng, SeedableRng};
+            let img = thick_shape(w, h, seed, 4.0);
+            let (pw, ph) = (w as usize + 2, h as usize + 2);
+            let mut buf = vec![0u8; pw * ph];
+            for (x, y, p) in img.enumerate_pixels() {
+                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+            }
+            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+            thin_points(&mut buf, pw, &mut pts);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5bu64);
+            let removed: Vec<usize> = pts.iter().copied().filter(|_| rng.gen_bool(share)).collect();
+            for &i in &removed {
+                buf[i] = 0;
+            }
+            pts.retain(|&i| buf[i] != 0);
+            let (mut all, mut all_pts) = (buf.clone(), pts.clone());
+            rethin_near(&mut buf, pw, &mut pts, &removed);
+            thin_points(&mut all, pw, &mut all_pts);
+            prop_assert_eq!(buf, all);
+            prop_assert_eq!(pts, all_pts);
         }
 
         #[test]

@@ -228,14 +228,28 @@ fn the_rays_read_equals_the_plain_read_to_the_bit() {
         let img = GrayImage::from_fn(w, h, |_, _| image::Luma([rng.gen::<u8>()]));
         let grey = Grey::new(&img).expect("at least 2×2");
         let mut points: Vec<(f64, f64)> = (0..4000)
-            .map(|_| (rng.gen_range(-1.5..w as f64 + 0.5), rng.gen_range(-1.5..h as f64 + 0.5)))
+            .map(|_| {
+                (
+                    rng.gen_range(-1.5..w as f64 + 0.5),
+                    rng.gen_range(-1.5..h as f64 + 0.5),
+                )
+            })
             .collect();
         let (xm, ym) = ((w - 1) as f64, (h - 1) as f64);
         points.extend([(0.0, 0.0), (xm, ym), (xm, 0.3), (0.7, ym), (-0.0, 1.0)]);
-        points.extend([(xm + 1e-9, 0.0), (0.0, ym + 1e-9), (f64::NAN, 1.0), (1.0, f64::NAN)]);
+        points.extend([
+            (xm + 1e-9, 0.0),
+            (0.0, ym + 1e-9),
+            (f64::NAN, 1.0),
+            (1.0, f64::NAN),
+        ]);
         for (x, y) in points {
             let (fast, plain) = (grey.sample(x, y), sample(&img, x, y));
-            assert_eq!(fast.map(f64::to_bits), plain.map(f64::to_bits), "at ({x}, {y})");
+            assert_eq!(
+                fast.map(f64::to_bits),
+                plain.map(f64::to_bits),
+                "at ({x}, {y})"
+            );
         }
     }
     for (w, h) in [(1, 5), (5, 1), (0, 0)] {
