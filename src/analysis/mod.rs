@@ -141,12 +141,10 @@ fn analyze_on(
     sw.lap("label");
 
     // 3. Ring and region of interest.
-    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin)
-        .refined_on(
-            &grey,
-            ring::edge::EdgeSearch::new(&pp, background, t as f64),
-            pool,
-        );
+    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin).refined(
+        &grey,
+        ring::edge::EdgeSearch::new(&pp, background, t as f64),
+    );
     sw.lap("ring");
 
     let ctx = BlobContext {

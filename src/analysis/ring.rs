@@ -106,23 +106,12 @@ impl Region {
     /// ([`edge::refine`], from the binary border's circle, then from the
     /// enclosure's); where that finds no circle, or without a ring, the
     /// region is unchanged. Which blobs are inside does not change.
-    pub fn refined(self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
-        self.refined_on(grey, search, None)
-    }
-
-    /// [`Region::refined`], the rays spread over `pool`'s threads if given
-    /// (the same region: each ray is read alone, and they are taken in order).
-    pub fn refined_on(
-        mut self,
-        grey: &GrayImage,
-        search: edge::EdgeSearch,
-        pool: Option<&rayon::ThreadPool>,
-    ) -> Region {
+    pub fn refined(mut self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
         if let Region::Ring {
             circle, enclosure, ..
         } = &mut self
         {
-            if let Some(c) = edge::refine_on(grey, &[*circle, *enclosure], search, pool) {
+            if let Some(c) = edge::refine(grey, &[*circle, *enclosure], search) {
                 *circle = c;
             }
         }

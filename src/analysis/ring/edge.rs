@@ -88,17 +88,6 @@ impl EdgeSearch {
 /// outside the image, or narrower than the search) or no circle holds a
 /// third of them; then the binary border's circle stands.
 pub fn refine(grey: &GrayImage, firsts: &[Circle], search: EdgeSearch) -> Option<Circle> {
-    refine_on(grey, firsts, search, None)
-}
-
-/// [`refine`], the rays spread over `pool`'s threads if given: the same
-/// circle, since each ray is read alone and the points are taken in order.
-pub fn refine_on(
-    grey: &GrayImage,
-    firsts: &[Circle],
-    search: EdgeSearch,
-    pool: Option<&rayon::ThreadPool>,
-) -> Option<Circle> {
     if search.rays == 0 {
         return None;
     }
@@ -107,7 +96,7 @@ pub fn refine_on(
         if best.is_some_and(|(held, _)| 4 * held >= 3 * search.rays as usize) {
             break;
         }
-        if let Some((held, c)) = refine_from(grey, first, &search, pool) {
+        if let Some((held, c)) = refine_from(grey, first, &search) {
             if best.is_none_or(|(h, _)| held > h) {
                 best = Some((held, c));
             }
@@ -117,18 +106,13 @@ pub fn refine_on(
 }
 
 /// [`refine`] from one start: the circle and how many rays hold it.
-fn refine_from(
-    grey: &GrayImage,
-    first: Circle,
-    search: &EdgeSearch,
-    pool: Option<&rayon::ThreadPool>,
-) -> Option<(usize, Circle)> {
+fn refine_from(grey: &GrayImage, first: Circle, search: &EdgeSearch) -> Option<(usize, Circle)> {
     let mut circle = first;
     let mut held = 0;
     // A second look when the first moved the circle by a good part of the
     // window: its rays then saw the edge near the window's ends.
     for _ in 0..2 {
-        let pts = border_points_on(grey, circle, search, pool);
+        let pts = border_points(grey, circle, search);
         let (next, n) = consensus(&pts)?;
         let moved = dist(next.center, circle.center) + (next.radius - circle.radius).abs();
         (circle, held) = (next, n);
@@ -142,41 +126,21 @@ fn refine_from(
 /// The inner border's points along `search.rays` rays from `c`'s centre, in
 /// order of angle; rays that find no edge are left out.
 pub fn border_points(grey: &GrayImage, c: Circle, search: &EdgeSearch) -> Vec<[f64; 2]> {
-    border_points_on(grey, c, search, None)
-}
-
-/// [`border_points`], the rays spread over `pool`'s threads if given.
-fn border_points_on(
-    grey: &GrayImage,
-    c: Circle,
-    search: &EdgeSearch,
-    pool: Option<&rayon::ThreadPool>,
-) -> Vec<[f64; 2]> {
-    use rayon::prelude::*;
     let n = search.rays as usize;
     let Some(image) = Grey::new(grey) else {
         return Vec::new();
     };
     let lo = (c.radius - search.reach).max(0.0);
     let hi = c.radius + search.reach;
-    let ray = |i: usize| {
+    let mut pts = Vec::with_capacity(n);
+    for i in 0..n {
         let a = TAU * i as f64 / n as f64;
         let u = [a.cos(), a.sin()];
-        let r = edge_on_ray(&image, c.center, u, lo, hi, search)?;
-        Some([c.center[0] + r * u[0], c.center[1] + r * u[1]])
-    };
-    match pool {
-        Some(pool) => {
-            let found: Vec<Option<[f64; 2]>> =
-                pool.install(|| (0..n).into_par_iter().map(ray).collect());
-            found.into_iter().flatten().collect()
-        }
-        None => {
-            let mut pts = Vec::with_capacity(n);
-            pts.extend((0..n).filter_map(ray));
-            pts
+        if let Some(r) = edge_on_ray(&image, c.center, u, lo, hi, search) {
+            pts.push([c.center[0] + r * u[0], c.center[1] + r * u[1]]);
         }
     }
+    pts
 }
 
 /// The distance from `c` along the unit direction `u`, within `lo..hi`,

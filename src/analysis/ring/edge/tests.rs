@@ -256,37 +256,3 @@ fn the_rays_read_equals_the_plain_read_to_the_bit() {
         assert!(Grey::new(&GrayImage::new(w, h)).is_none());
     }
 }
-
-#[test]
-fn rays_on_two_threads_find_the_points_of_one() {
-    // Fibres touching the border, so that some rays find no edge: the points
-    // of two threads are those of one, in the same order, to the bit.
-    let mut img = annulus((240, 240), C, |_| 90.0, 110.0, 1.0);
-    for k in 0..6 {
-        let a = k as f64 * 1.1;
-        let (x, y) = (C[0] + 95.0 * a.cos(), C[1] + 95.0 * a.sin());
-        draw_fibre(
-            &mut img,
-            &[[x, y], [C[0] + 40.0 * a.cos(), C[1] + 40.0 * a.sin()]],
-            2.0,
-            180,
-        );
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
-    let first = Circle {
-        center: [C[0] + 3.0, C[1] - 2.0],
-        radius: 86.0,
-    };
-    let one = border_points(&img, first, &search());
-    let two = border_points_on(&img, first, &search(), Some(&pool));
-    assert!(one.len() > 100 && one.len() < 360, "{} points", one.len());
-    let bits = |v: &[[f64; 2]]| v.iter().map(|p| p.map(f64::to_bits)).collect::<Vec<_>>();
-    assert_eq!(bits(&one), bits(&two));
-    assert_eq!(
-        refine_on(&img, &[first], search(), Some(&pool)),
-        refine(&img, &[first], search())
-    );
-}
