@@ -98,7 +98,7 @@ pub fn thin_padded(buf: &mut [u8], w: usize, h: usize) {
 /// only on its 8-neighbourhood, so a pixel found not deletable is not
 /// examined again until one of its neighbours is deleted (most of a thin
 /// fibre's pixels are candidates in round after round and never change).
-/// A property test compares this with the plain sweeps.
+/// Property tests compare this with the plain sweeps.
 pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
     let offsets = [-(w as isize), w as isize, 1, -1];
     let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
@@ -136,6 +136,188 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
             break;
         }
     }
+}
+
+/// [`thin_points`] again after the pixels `removed` were unset in a buffer
+/// that was thinned (every set pixel listed in `pts`, in increasing order;
+/// on return, the pixels still set). Whether a pixel may be deleted depends
+/// only on its 8-neighbourhood, and thinning stopped where every candidate
+/// was found not deletable: so only the pixels next to those removed may go
+/// now, and the rest count as found not deletable (stuck) until a neighbour
+/// goes. The same pixels go, in the same order, as in a thinning of every
+/// pixel (a property test compares them); the sweeps read only the pixels
+/// that may change, not the whole skeleton round after round.
+pub(crate) fn rethin_near(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, removed: &[usize]) {
+    let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
+    let mut mark = vec![0u8; buf.len()];
+    for &i in pts.iter() {
+        mark[i] = STUCK;
+    }
+    let mut open = Vec::new();
+    for &r in removed {
+        for &o in &around {
+            let j = (r as isize + o) as usize;
+            if buf[j] != 0 && mark[j] & LISTED == 0 {
+                mark[j] = LISTED;
+                open.push(j);
+            }
+        }
+    }
+    open.sort_unstable();
+    thin_open(buf, w, pts, mark, open);
+}
+
+/// Per pixel of [`thin_open`]'s marks, bits: a set pixel found not deletable
+/// with no neighbour deleted since.
+const STUCK: u8 = 1;
+/// Deleted in the current sweep.
+const DELETED_NOW: u8 = 2;
+/// In one of the lists of open pixels.
+const LISTED: u8 = 4;
+
+/// The sweeps of [`thin_points`] over the open pixels alone: set, not
+/// stuck, and with an unset edge neighbour (no other is a candidate in any
+/// direction). `mark` holds STUCK for the stuck pixels and LISTED for those
+/// in `open` (in increasing order), which are all the open ones. A stuck
+/// candidate that a deletion earlier in the same sweep opens is still
+/// visited in its turn, as the sweep over every candidate visits it.
+fn thin_open(
+    buf: &mut [u8],
+    w: usize,
+    pts: &mut Vec<usize>,
+    mut mark: Vec<u8>,
+    mut open: Vec<usize>,
+) {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let offsets = [-(w as isize), w as isize, 1, -1];
+    let around: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
+    let mut deleted_now: Vec<usize> = Vec::new();
+    // Every open pixel is listed: in `open` (in increasing order, with some
+    // no longer open, weeded out once a round), in `opened` (in increasing
+    // order, opened since) or in `fresh` (opened in the current sweep).
+    let (mut opened, mut fresh, mut merged) = (Vec::new(), Vec::new(), Vec::new());
+    let mut cand = Vec::with_capacity(open.len());
+    // Candidates of this sweep that were stuck when it began and that a
+    // deletion opened before their turn.
+    let mut opened_ahead: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
+    loop {
+        let mut changed = false;
+        for &off in &offsets {
+            if !fresh.is_empty() {
+                fresh.sort_unstable();
+                merged.clear();
+                merge_sorted(&opened, &fresh, |i| merged.push(i));
+                std::mem::swap(&mut opened, &mut merged);
+                fresh.clear();
+            }
+            // The candidates are fixed before any of them is deleted: the
+            // open pixels whose neighbour `off` is unset.
+            let candidate = |i: usize| {
+                buf[i] != 0 && mark[i] & STUCK == 0 && buf[(i as isize + off) as usize] == 0
+            };
+            cand.clear();
+            merge_sorted(&open, &opened, |i| {
+                if candidate(i) {
+                    cand.push(i);
+                }
+            });
+            let mut next = 0;
+            loop {
+                let i = match (cand.get(next), opened_ahead.peek()) {
+                    (Some(&a), Some(&Reverse(b))) if b < a => {
+                        opened_ahead.pop();
+                        b
+                    }
+                    (Some(&a), _) => {
+                        next += 1;
+                        a
+                    }
+                    (None, Some(&Reverse(b))) => {
+                        opened_ahead.pop();
+                        b
+                    }
+                    (None, None) => break,
+                };
+                let nb = neighbourhood(buf, w, i);
+                if !(SIMPLE[nb as usize] && nb.count_ones() >= 2) {
+                    mark[i] |= STUCK;
+                    continue;
+                }
+                buf[i] = 0;
+                mark[i] |= DELETED_NOW;
+                deleted_now.push(i);
+                changed = true;
+                for &o in &around {
+                    let j = (i as isize + o) as usize;
+                    if mark[j] & STUCK != 0 {
+                        mark[j] &= !STUCK;
+                        if mark[j] & LISTED == 0 {
+                            mark[j] |= LISTED;
+                            fresh.push(j);
+                        }
+                        // Still to come in this sweep, and a candidate when
+                        // it began: its neighbour `off` was unset then.
+                        let beyond = (j as isize + off) as usize;
+                        if j > i && buf[beyond] == 0 && mark[beyond] & DELETED_NOW == 0 {
+                            opened_ahead.push(Reverse(j));
+                        }
+                    }
+                }
+                // Edge neighbours that were inside are open now (they were
+                // no candidates when the sweep began: `i` was set).
+                for &o in &offsets {
+                    let j = (i as isize + o) as usize;
+                    if buf[j] != 0 && mark[j] & LISTED == 0 {
+                        mark[j] |= LISTED;
+                        fresh.push(j);
+                    }
+                }
+            }
+            for &i in &deleted_now {
+                mark[i] &= !DELETED_NOW;
+            }
+            deleted_now.clear();
+        }
+        // Weed the lists, and take in what was opened.
+        let mut keep = |i: usize| {
+            let open_now = buf[i] != 0 && mark[i] & STUCK == 0;
+            if !open_now {
+                mark[i] &= !LISTED;
+            }
+            open_now
+        };
+        open.retain(|&i| keep(i));
+        opened.retain(|&i| keep(i));
+        fresh.sort_unstable();
+        fresh.retain(|&i| keep(i));
+        if !opened.is_empty() || !fresh.is_empty() {
+            merged.clear();
+            merge_sorted(&opened, &fresh, |i| merged.push(i));
+            cand.clear();
+            merge_sorted(&open, &merged, |i| cand.push(i));
+            std::mem::swap(&mut open, &mut cand);
+            opened.clear();
+            fresh.clear();
+        }
+        if !changed {
+            break;
+        }
+    }
+    pts.retain(|&i| buf[i] != 0);
+}
+
+/// Calls `f` on the union of two increasing lists, in increasing order, once
+/// for a value in both.
+fn merge_sorted(a: &[usize], b: &[usize], mut f: impl FnMut(usize)) {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        f(x.min(y));
+        i += (x <= y) as usize;
+        j += (y <= x) as usize;
+    }
+    a[i..].iter().chain(&b[j..]).for_each(|&v| f(v));
 }
 
 /// The skeleton of a binary image (non-zero = foreground) as 0/255.
@@ -197,6 +379,11 @@ pub(crate) mod tests {
     }
 
     fn thick_random_shape(w: u32, h: u32, seed: u64) -> GrayImage {
+        thick_shape(w, h, seed, 3.5)
+    }
+
+    /// A few random segments up to `r_max` pixels in radius.
+    fn thick_shape(w: u32, h: u32, seed: u64, r_max: f64) -> GrayImage {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut img = GrayImage::new(w, h);
@@ -204,7 +391,7 @@ pub(crate) mod tests {
         for _ in 0..rng.gen_range(1..4) {
             let (x0, y0) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
             let (x1, y1) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
-            let r: f64 = rng.gen_range(0.6..3.5);
+            let r: f64 = rng.gen_range(0.6..r_max);
             for y in 0..h {
                 for x in 0..w {
                     let (px, py) = (x as f64, y as f64);
@@ -286,6 +473,51 @@ pub(crate) mod tests {
             thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
             prop_assert_eq!(buf, slow);
             prop_assert_eq!(pts, slow_pts);
+        }
+
+        #[test]
+        fn thinning_equals_the_plain_sweeps_on_wide_blobs(seed in any::<u64>(), r in 3.0f64..9.0) {
+            // Blobs many rounds deep.
+            let img = thick_shape(90, 70, seed, r);
+            let (pw, ph) = (92, 72);
+            let mut buf = vec![0u8; pw * ph];
+            for (x, y, p) in img.enumerate_pixels() {
+                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+            }
+            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+            let (mut slow, mut slow_pts) = (buf.clone(), pts.clone());
+            thin_points(&mut buf, pw, &mut pts);
+            thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
+            prop_assert_eq!(buf, slow);
+            prop_assert_eq!(pts, slow_pts);
+        }
+
+        #[test]
+        fn thinning_again_near_removed_pixels_equals_thinning_all(
+            seed in any::<u64>(), w in 3u32..70, h in 3u32..70, share in 0.0f64..0.3
+        ) {
+            // A thinned shape with pixels taken out (as spurs are), then
+            // thinned again: near those pixels only, and all of it.
+            use rand::{Rng, SeedableRng};
+            let img = thick_shape(w, h, seed, 4.0);
+            let (pw, ph) = (w as usize + 2, h as usize + 2);
+            let mut buf = vec![0u8; pw * ph];
+            for (x, y, p) in img.enumerate_pixels() {
+                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+            }
+            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+            thin_points(&mut buf, pw, &mut pts);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5bu64);
+            let removed: Vec<usize> = pts.iter().copied().filter(|_| rng.gen_bool(share)).collect();
+            for &i in &removed {
+                buf[i] = 0;
+            }
+            pts.retain(|&i| buf[i] != 0);
+            let (mut all, mut all_pts) = (buf.clone(), pts.clone());
+            rethin_near(&mut buf, pw, &mut pts, &removed);
+            thin_points(&mut all, pw, &mut all_pts);
+            prop_assert_eq!(buf, all);
+            prop_assert_eq!(pts, all_pts);
         }
 
         #[test]
