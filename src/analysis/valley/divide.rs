@@ -1,0 +1,395 @@
+//! A blob divided along its cuts into parts that lie side by side.
+
+use super::{Grey, Line, Split, ValleyRule};
+use crate::analysis::geometry::PIXEL_EXTENT;
+use crate::analysis::label::{Labelling, Run};
+
+/// The blob's window: its bounding box, one label per pixel.
+pub(super) struct Window {
+    /// Image x of the first column.
+    pub(super) x0: u32,
+    /// Image y of the first row.
+    pub(super) y0: u32,
+    /// Width (px).
+    pub(super) w: usize,
+    /// Height (px).
+    pub(super) h: usize,
+    /// Per pixel: [`OUT`], [`CUT`], [`FREE`] or a part's label.
+    pub(super) label: Vec<u32>,
+}
+
+/// Not the blob's.
+pub(super) const OUT: u32 = u32::MAX;
+/// On a cut.
+pub(super) const CUT: u32 = u32::MAX - 1;
+/// The blob's, not yet labelled.
+pub(super) const FREE: u32 = u32::MAX - 2;
+
+impl Window {
+    /// The window index of image pixel (x, y), if inside.
+    fn index(&self, x: i64, y: i64) -> Option<usize> {
+        let (lx, ly) = (x - self.x0 as i64, y - self.y0 as i64);
+        (lx >= 0 && ly >= 0 && (lx as usize) < self.w && (ly as usize) < self.h)
+            .then(|| ly as usize * self.w + lx as usize)
+    }
+
+    /// The 8 neighbours' window indices of index `i` (`None` outside).
+    fn neighbours(&self, i: usize) -> [Option<usize>; 8] {
+        let (x, y) = ((i % self.w) as i64, (i / self.w) as i64);
+        let (w, h) = (self.w as i64, self.h as i64);
+        let mut out = [None; 8];
+        let mut k = 0;
+        for dy in -1..=1i64 {
+            for dx in -1..=1i64 {
+                if (dx, dy) == (0, 0) {
+                    continue;
+                }
+                let (nx, ny) = (x + dx, y + dy);
+                if nx >= 0 && ny >= 0 && nx < w && ny < h {
+                    out[k] = Some((ny * w + nx) as usize);
+                }
+                k += 1;
+            }
+        }
+        out
+    }
+}
+
+/// How near (px, along rows and columns) a pixel of one part must be to the
+/// other for the two to touch there: a gap of up to 3 px with the cut in it.
+pub(super) const CONTACT_REACH: i64 = 3;
+
+/// `mask` (a `w × h` buffer) grown by `r` pixels along rows and columns
+/// (a square of side 2r + 1), in two passes of running counts: linear in
+/// the buffer, whatever `r`.
+pub(super) fn grow_square(mask: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
+    let mut rows = vec![false; w * h];
+    for y in 0..h {
+        let line = &mask[y * w..(y + 1) * w];
+        let mut count = line[..r.min(w)].iter().filter(|&&m| m).count();
+        for x in 0..w {
+            if x + r < w && line[x + r] {
+                count += 1;
+            }
+            if x > r && line[x - r - 1] {
+                count -= 1;
+            }
+            rows[y * w + x] = count > 0;
+        }
+    }
+    let mut out = vec![false; w * h];
+    for x in 0..w {
+        let mut count = (0..r.min(h)).filter(|&y| rows[y * w + x]).count();
+        for y in 0..h {
+            if y + r < h && rows[(y + r) * w + x] {
+                count += 1;
+            }
+            if y > r && rows[(y - r - 1) * w + x] {
+                count -= 1;
+            }
+            out[y * w + x] = count > 0;
+        }
+    }
+    out
+}
+
+/// How far the pixels `px` of one piece that lie in `near` (another piece
+/// grown by [`CONTACT_REACH`]) run along it in one stretch: the largest
+/// bounding-box diagonal of a connected group of them (px), 0 if none. One
+/// stretch, not all of them: in a cluster of crossing fibres two pieces may
+/// touch at spots far apart, which is no pair lying side by side.
+pub(super) fn contact_extent(win: &Window, px: &[usize], near: &[bool]) -> f64 {
+    let mut todo: Vec<bool> = vec![false; win.w * win.h];
+    let mut any = false;
+    for &i in px {
+        if near[i] {
+            todo[i] = true;
+            any = true;
+        }
+    }
+    if !any {
+        return 0.0;
+    }
+    let mut best: f64 = 0.0;
+    let mut stack = Vec::new();
+    for &start in px {
+        if !todo[start] {
+            continue;
+        }
+        todo[start] = false;
+        stack.push(start);
+        let mut bb = [usize::MAX, usize::MAX, 0, 0];
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % win.w, i / win.w);
+            bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
+            for n in win.neighbours(i).into_iter().flatten() {
+                if todo[n] {
+                    todo[n] = false;
+                    stack.push(n);
+                }
+            }
+        }
+        best = best.max(((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT);
+    }
+    best
+}
+
+/// Divides blob `b` along the floor `lines`: the parts, if two or more are
+/// at least `rule.min_len` long.
+pub(super) fn divide(
+    g: &Grey,
+    lab: &Labelling,
+    b: usize,
+    lines: &[Line],
+    rule: &ValleyRule,
+) -> Option<Split> {
+    let [x0, y0, x1, y1] = lab.blobs[b].bbox;
+    let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
+    let mut win = Window {
+        x0,
+        y0,
+        w,
+        h,
+        label: vec![OUT; w * h],
+    };
+    for r in lab.blob_runs(b) {
+        let row = (r.y - y0) as usize * w;
+        for x in r.x0..=r.x1 {
+            win.label[row + (x - x0) as usize] = FREE;
+        }
+    }
+    let grey_at = |i: usize| g.at((i % w) as i64 + x0 as i64, (i / w) as i64 + y0 as i64);
+    for (px, _) in lines {
+        for p in px {
+            let i = win.index(p[0] as i64, p[1] as i64).expect("in the blob");
+            win.label[i] = CUT;
+        }
+        // Where the line steps diagonally, cut the darker of the two pixels
+        // beside the step too, so that no 8-connected path crosses it.
+        for p in px {
+            let (x, y) = (p[0] as i64, p[1] as i64);
+            for (dx, dy) in [(1i64, 1i64), (-1, 1)] {
+                let is_cut = |x: i64, y: i64| win.index(x, y).is_some_and(|i| win.label[i] == CUT);
+                if !is_cut(x + dx, y + dy) || is_cut(x + dx, y) || is_cut(x, y + dy) {
+                    continue;
+                }
+                let corners = [win.index(x + dx, y), win.index(x, y + dy)];
+                let darker = corners
+                    .into_iter()
+                    .flatten()
+                    .filter(|&i| win.label[i] == FREE)
+                    .min_by_key(|&i| grey_at(i));
+                if let Some(i) = darker {
+                    win.label[i] = CUT;
+                }
+            }
+        }
+    }
+    // The pieces left between the cuts.
+    let mut pieces: Vec<([i64; 4], Vec<usize>)> = Vec::new();
+    for start in 0..w * h {
+        if win.label[start] != FREE {
+            continue;
+        }
+        let id = pieces.len() as u32;
+        let mut stack = vec![start];
+        win.label[start] = id;
+        let mut px = Vec::new();
+        let mut bb = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
+        while let Some(i) = stack.pop() {
+            px.push(i);
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
+            for n in win.neighbours(i).into_iter().flatten() {
+                if win.label[n] == FREE {
+                    win.label[n] = id;
+                    stack.push(n);
+                }
+            }
+        }
+        pieces.push((bb, px));
+    }
+    let long: Vec<usize> = (0..pieces.len())
+        .filter(|&k| {
+            let bb = pieces[k].0;
+            ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT >= rule.min_len
+        })
+        .collect();
+    if long.len() < 2 {
+        return None;
+    }
+    // The cuts and the small pieces go to the long piece that reaches them
+    // over the brightest way (a flood that takes the brightest pixel on its
+    // front first, ties in the order reached): a faint fibre's own pieces,
+    // cut at T where it dips, join each other along the fibre before the
+    // bright neighbour reaches them across the deeper valley.
+    let mut part = vec![OUT; w * h];
+    let mut front = std::collections::BinaryHeap::new();
+    let mut order: u64 = 0;
+    for (k, &p) in long.iter().enumerate() {
+        for &i in &pieces[p].1 {
+            part[i] = k as u32;
+        }
+    }
+    for i in 0..w * h {
+        if part[i] == OUT {
+            continue;
+        }
+        for n in win.neighbours(i).into_iter().flatten() {
+            if part[n] == OUT && win.label[n] != OUT {
+                front.push((grey_at(n), std::cmp::Reverse(order), n, part[i]));
+                order += 1;
+            }
+        }
+    }
+    while let Some((_, _, i, k)) = front.pop() {
+        if part[i] != OUT {
+            continue;
+        }
+        part[i] = k;
+        for n in win.neighbours(i).into_iter().flatten() {
+            if part[n] == OUT && win.label[n] != OUT {
+                front.push((grey_at(n), std::cmp::Reverse(order), n, k));
+                order += 1;
+            }
+        }
+    }
+    let nl = long.len();
+    let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nl];
+    for (i, &k) in part.iter().enumerate() {
+        if k != OUT {
+            regions[k as usize].push(i);
+        }
+    }
+    // Two regions must lie side by side along at least `min_len`: the
+    // pixels of one within [`CONTACT_REACH`] of the other run that far in
+    // one stretch. Regions that touch only end to end (a dim twist across
+    // one fibre, or a faint fibre in pieces at T) are one fibre.
+    let mut contact = vec![0.0f64; nl * nl];
+    for kc in 1..nl {
+        let mut mask = vec![false; w * h];
+        for &i in &regions[kc] {
+            mask[i] = true;
+        }
+        let near = grow_square(&mask, w, h, CONTACT_REACH as usize);
+        for ka in 0..kc {
+            let e = contact_extent(&win, &regions[ka], &near);
+            contact[ka * nl + kc] = e;
+            contact[kc * nl + ka] = e;
+        }
+    }
+    let length = contact.iter().copied().fold(0.0, f64::max);
+    if length < rule.min_len {
+        return None;
+    }
+    // Joined again, the regions that touch end to end, unless that would
+    // put two lying side by side into one part.
+    let mut group: Vec<usize> = (0..nl).collect();
+    let mut pairs: Vec<(usize, usize)> = (0..nl)
+        .flat_map(|a| (a + 1..nl).map(move |c| (a, c)))
+        .filter(|&(a, c)| {
+            let e = contact[a * nl + c];
+            e > 0.0 && e < rule.min_len
+        })
+        .collect();
+    pairs.sort_by(|x, y| contact[y.0 * nl + y.1].total_cmp(&contact[x.0 * nl + x.1]));
+    for (a, c) in pairs {
+        let (ga, gc) = (group[a], group[c]);
+        if ga == gc {
+            continue;
+        }
+        let clash = (0..nl).any(|i| {
+            (0..nl).any(|j| group[i] == ga && group[j] == gc && contact[i * nl + j] >= rule.min_len)
+        });
+        if !clash {
+            for g in group.iter_mut() {
+                if *g == gc {
+                    *g = ga;
+                }
+            }
+        }
+    }
+    // Groups numbered 0.. in order of their first piece.
+    let mut ids: Vec<usize> = Vec::new();
+    let group: Vec<u32> = group
+        .iter()
+        .map(|g| match ids.iter().position(|x| x == g) {
+            Some(i) => i as u32,
+            None => {
+                ids.push(*g);
+                (ids.len() - 1) as u32
+            }
+        })
+        .collect();
+    let n_parts = ids.len();
+    if n_parts < 2 {
+        return None;
+    }
+    for k in part.iter_mut() {
+        if *k != OUT {
+            *k = group[*k as usize];
+        }
+    }
+    // The evidence: the lines beside two parts.
+    let mut valleys = Vec::new();
+    for (px, ends) in lines {
+        let mut beside: Vec<u32> = Vec::new();
+        for p in px {
+            let i = win.index(p[0] as i64, p[1] as i64).expect("in the blob");
+            for n in win.neighbours(i).into_iter().flatten() {
+                let k = part[n];
+                if k != OUT && part[i] != k && !beside.contains(&k) {
+                    beside.push(k);
+                }
+            }
+            if part[i] != OUT && !beside.contains(&part[i]) {
+                beside.push(part[i]);
+            }
+        }
+        if beside.len() >= 2 {
+            valleys.push(*ends);
+        }
+    }
+    if valleys.is_empty() {
+        return None;
+    }
+    // Where two parts touch, the darker pixel of each touching pair goes.
+    let mut drop = vec![false; w * h];
+    for i in 0..w * h {
+        if part[i] == OUT {
+            continue;
+        }
+        for n in win.neighbours(i).into_iter().flatten().filter(|&n| n > i) {
+            if part[n] != OUT && part[n] != part[i] {
+                let lower = if grey_at(n) <= grey_at(i) { n } else { i };
+                drop[lower] = true;
+            }
+        }
+    }
+    let mut parts: Vec<Vec<Run>> = vec![Vec::new(); n_parts];
+    for y in 0..h {
+        let mut x = 0;
+        while x < w {
+            let i = y * w + x;
+            if part[i] == OUT || drop[i] {
+                x += 1;
+                continue;
+            }
+            let k = part[i];
+            let start = x;
+            while x < w && part[y * w + x] == k && !drop[y * w + x] {
+                x += 1;
+            }
+            parts[k as usize].push(Run {
+                y: y as u32 + y0,
+                x0: start as u32 + x0,
+                x1: (x - 1) as u32 + x0,
+            });
+        }
+    }
+    Some(Split {
+        parts,
+        valleys,
+        length,
+    })
+}
