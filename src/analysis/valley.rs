@@ -148,24 +148,25 @@ pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
         h: grey.height() as i64,
     };
     // The floor's pixels, in raster order, with their direction and ridge.
+    // Also, in the same pass, the pixels below T that the hysteresis added:
+    // where they alone join two fibres side by side (a ladder of dim rungs
+    // across the gap), they are the cut.
+    let level = rule.level as i32;
     let mut strong: Vec<[u32; 2]> = Vec::new();
+    let mut below: Vec<[u32; 2]> = Vec::new();
     let mut floor: Vec<([u32; 2], usize, f64)> = lab
         .blob_pixels(b)
         .filter_map(|p| {
-            let (d, m, deep) = on_floor(&g, p[0] as i64, p[1] as i64, rule)?;
+            let (x, y) = (p[0] as i64, p[1] as i64);
+            if g.at(x, y) < level {
+                below.push(p);
+            }
+            let (d, m, deep) = on_floor(&g, x, y, rule)?;
             if deep {
                 strong.push(p);
             }
             Some((p, d, m))
         })
-        .collect();
-    // The pixels below T that the hysteresis added: where they alone join
-    // two fibres side by side (a ladder of dim rungs across the gap), they
-    // are the cut.
-    let level = rule.level as i32;
-    let below: Vec<[u32; 2]> = lab
-        .blob_pixels(b)
-        .filter(|p| g.at(p[0] as i64, p[1] as i64) < level)
         .collect();
     if (strong.len() as f64) < rule.min_len / 2.0 {
         // Without a long floor, the pixels below T can divide the blob only
