@@ -21,8 +21,10 @@
 //! on the load at all (see the README's "Analysis speed").
 
 use criterion::Criterion;
+use fibregrasp::analysis::hysteresis::label_hysteresis_on;
 use fibregrasp::analysis::label::{label, Connectivity};
 use fibregrasp::analysis::{analyze, ring, threshold, Analyzer};
+use fibregrasp::contract::AnalysisResult;
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::synth::draw::{arc, draw_fibre, draw_ring};
 use image::GrayImage;
@@ -142,6 +144,25 @@ fn two_thread_times(
         .unzip()
 }
 
+/// Prints the median of each stage's time, and of the whole analysis', over
+/// 40 analyses by `analysis(k)`, k = 0, 1, ...
+fn print_stage_medians(title: &str, analysis: impl Fn(usize) -> AnalysisResult) {
+    let mut per: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    let mut totals = Vec::new();
+    for k in 0..40 {
+        let r = analysis(k);
+        totals.push(r.timing_ms.total);
+        for (s, v) in r.timing_ms.stages {
+            per.entry(s).or_default().push(v);
+        }
+    }
+    eprintln!("{title} (ms, load average {}):", load_average());
+    for (s, v) in per.iter_mut() {
+        eprintln!("  {s:<12} {:8.3}", median(v));
+    }
+    eprintln!("  {:<12} {:8.3}", "total", median(&mut totals));
+}
+
 fn frames() -> Vec<GrayImage> {
     (0..4).map(|s| frame(s, 50)).collect()
 }
@@ -179,6 +200,19 @@ fn bench(c: &mut Criterion, frames: &[GrayImage]) {
     let mask = threshold::binarize(&frames[0], 60);
     g.bench_function("label", |b| b.iter(|| label(&mask, Connectivity::Eight)));
     let lab = label(&mask, Connectivity::Eight);
+    // The analysis' own labelling: at T, grown down to the hysteresis level.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("two threads");
+    for (name, pool) in [
+        ("label, hysteresis", None),
+        ("label, hysteresis, 2 threads", Some(&pool)),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| label_hysteresis_on(&frames[0], 60, 40, Connectivity::Eight, pool))
+        });
+    }
     let px = p.to_pixels();
     g.bench_function("ring", |b| {
         b.iter(|| ring::find_region(&lab, true, px.ring_min_diameter, px.border_margin))
@@ -187,26 +221,18 @@ fn bench(c: &mut Criterion, frames: &[GrayImage]) {
     eprintln!("load average after criterion: {}", load_average());
 
     // Median per stage as analyze() reports it.
-    let mut per: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
-    let mut totals = Vec::new();
-    for k in 0..40 {
-        let r = analyze(&frames[k % frames.len()], &p);
-        totals.push(r.timing_ms.total);
-        for (s, v) in r.timing_ms.stages {
-            per.entry(s).or_default().push(v);
-        }
-    }
-    eprintln!(
-        "median wall time per stage over 40 analyses (ms, load average {}):",
-        load_average()
-    );
-    for (s, v) in per.iter_mut() {
-        eprintln!("  {s:<12} {:8.3}", median(v));
-    }
-    eprintln!("  {:<12} {:8.3}", "total", median(&mut totals));
+    print_stage_medians("median wall time per stage over 40 analyses", |k| {
+        analyze(&frames[k % frames.len()], &p)
+    });
 
     let load = load_average();
     print_cpu_times(cpu_times(frames, &p, 40), &load);
+
+    // The same on two threads: the whole-image stages (threshold, label,
+    // ring, valley) in wall time, the per-blob ones summed over the threads.
+    print_stage_medians("2 threads: median time per stage over 40 analyses", |k| {
+        two.analyze(&frames[k % frames.len()], &p)
+    });
 
     let load = load_average();
     let (mut cpu, mut wall) = two_thread_times(frames, &p, &two, 40);

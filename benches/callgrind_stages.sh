@@ -43,11 +43,11 @@ callgrind_annotate --inclusive=yes --tree=calling --threshold=100 --auto=no "$pr
         st["centreline"] = f(i "order_and_smooth") + f(b "refine")
         st["width"] = f(i "coarse_width") + f(b "half_max_width")
         st["clearance"] = f(b "measure") + f(b "clearance")
-        st["grasp"] = f(p "grasp::search") + f(p "grasp::shortfall") + f(p "grasp::pair_margins")
         inner = 0
         for (s in st) inner += st[s]
-        st["rest of the inspection"] = inspect - inner
-        st["ring"] = f(p "ring::find_region") + f(p "ring::edge::refine")
+        # The grasp search is inlined into the inspection: it is counted here.
+        st["grasp and the rest"] = inspect - inner
+        st["ring"] = f(p "ring::find_region") + f(p "ring::edge::refine") + f(p "ring::edge::refine_on")
         # The trash test: its own function, or (before it was one) the hulls
         # and diameters analyze itself asks for.
         trash = f(p "parallel::trash")

@@ -67,6 +67,15 @@ pub fn order_path(buf: &[u8], w: usize, start: usize) -> Vec<usize> {
 /// for p in &s[6..25] { assert!((p[1] - p[0] / 3.0).abs() < 0.15, "{p:?}"); }
 /// ```
 pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
+    let is_pixel = |v: f64| v == (v as i64) as f64;
+    let remember = chain.iter().all(|p| is_pixel(p[0]) && is_pixel(p[1]));
+    smooth_weighted(chain, sigma, remember)
+}
+
+/// [`smooth`], the Gaussian's weights remembered by their exponent's bits
+/// when `remember` (a chain of pixel centres steps by 1 or √2 only, so its
+/// weights take a few dozen values), each an `exp` call otherwise.
+fn smooth_weighted(chain: &[[f64; 2]], sigma: f64, remember: bool) -> Vec<[f64; 2]> {
     let n = chain.len();
     if n < 3 || sigma <= 0.0 {
         return chain.to_vec();
@@ -82,11 +91,7 @@ pub fn smooth(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
     let total = acc;
     let reach = 3.0 * sigma;
     let inv = -1.0 / (2.0 * sigma * sigma);
-    let is_pixel = |v: f64| v == (v as i64) as f64;
-    let mut weights = chain
-        .iter()
-        .all(|p| is_pixel(p[0]) && is_pixel(p[1]))
-        .then(GaussWeights::new);
+    let mut weights = remember.then(GaussWeights::new);
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let si = s[i];
@@ -478,66 +483,10 @@ mod tests {
         assert!((len / want - 1.0).abs() < 0.01, "{len} vs {want}");
     }
 
-    /// [`smooth`] as first written, every weight a call to `exp`: what the
-    /// remembered weights must equal to the bit.
+    /// [`smooth`] with every weight a call to `exp`: what the remembered
+    /// weights must equal to the bit.
     fn smooth_plain(chain: &[[f64; 2]], sigma: f64) -> Vec<[f64; 2]> {
-        let n = chain.len();
-        if n < 3 || sigma <= 0.0 {
-            return chain.to_vec();
-        }
-        let mut s = Vec::with_capacity(n);
-        let mut acc = 0.0;
-        for i in 0..n {
-            if i > 0 {
-                acc += dist(chain[i - 1], chain[i]);
-            }
-            s.push(acc);
-        }
-        let (total, reach, inv) = (acc, 3.0 * sigma, -1.0 / (2.0 * sigma * sigma));
-        let mut out = Vec::with_capacity(n);
-        for i in 0..n {
-            let si = s[i];
-            let (mut wx, mut wy, mut wsum) = (0.0, 0.0, 0.0);
-            let mut add = |p: [f64; 2], sj: f64| {
-                let d = sj - si;
-                if d.abs() <= reach {
-                    let wt = (d * d * inv).exp();
-                    wx += wt * p[0];
-                    wy += wt * p[1];
-                    wsum += wt;
-                }
-            };
-            let lo = s.partition_point(|&v| v < si - reach);
-            let hi = s.partition_point(|&v| v <= si + reach);
-            for j in lo..hi {
-                add(chain[j], s[j]);
-            }
-            if si < reach {
-                let (p0, end) = (chain[0], s.partition_point(|&v| v <= reach - si));
-                for j in 1..end.min(n) {
-                    add(
-                        [2.0 * p0[0] - chain[j][0], 2.0 * p0[1] - chain[j][1]],
-                        -s[j],
-                    );
-                }
-            }
-            if total - si < reach {
-                let pn = chain[n - 1];
-                for j in (0..n - 1).rev() {
-                    if total - s[j] > reach {
-                        break;
-                    }
-                    add(
-                        [2.0 * pn[0] - chain[j][0], 2.0 * pn[1] - chain[j][1]],
-                        2.0 * total - s[j],
-                    );
-                }
-            }
-            out.push([wx / wsum, wy / wsum]);
-        }
-        out[0] = chain[0];
-        out[n - 1] = chain[n - 1];
-        out
+        smooth_weighted(chain, sigma, false)
     }
 
     #[test]

@@ -34,8 +34,49 @@ fn d2(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// assert_eq!(h.len(), 4);
 /// ```
 pub fn convex_hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    pts.sort_by(|a, b| a.partial_cmp(b).expect("finite coordinates"));
+    // Unstable: points that compare equal are equal, and go in the dedup.
+    pts.sort_unstable_by(|a, b| a.partial_cmp(b).expect("finite coordinates"));
     pts.dedup();
+    monotone_chain(pts)
+}
+
+/// [`convex_hull`] of points given in increasing (y, x) order without
+/// repeats, as a blob's rows give them: the same hull, vertex for vertex,
+/// without the sort (which was most of the hull's cost). The chain runs on
+/// the points with their axes swapped, which are in its order; swapping
+/// mirrors the plane, so its hull comes back clockwise, and is reversed and
+/// started at the smallest (x, y) vertex as [`convex_hull`]'s is.
+///
+/// ```
+/// use fibregrasp::analysis::geometry::{convex_hull, convex_hull_of_rows};
+/// let rows = [[1.0, 0.0], [3.0, 0.0], [0.0, 1.0], [4.0, 1.0], [2.0, 2.0]];
+/// assert_eq!(convex_hull_of_rows(&rows), convex_hull(rows.to_vec()));
+/// ```
+pub fn convex_hull_of_rows(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    debug_assert!(pts
+        .windows(2)
+        .all(|w| (w[0][1], w[0][0]) < (w[1][1], w[1][0])));
+    if pts.len() < 3 {
+        let mut v = pts.to_vec();
+        v.sort_unstable_by(|a, b| a.partial_cmp(b).expect("finite coordinates"));
+        return v;
+    }
+    let swapped = pts.iter().map(|p| [p[1], p[0]]).collect();
+    let mut hull: Vec<[f64; 2]> = monotone_chain(swapped)
+        .iter()
+        .rev()
+        .map(|q| [q[1], q[0]])
+        .collect();
+    let first = (0..hull.len())
+        .min_by(|&i, &j| hull[i].partial_cmp(&hull[j]).expect("finite coordinates"))
+        .unwrap_or(0);
+    hull.rotate_left(first);
+    hull
+}
+
+/// Andrew's monotone chain over points sorted in (x, y) order without
+/// repeats (fewer than three: those points).
+fn monotone_chain(pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     if pts.len() < 3 {
         return pts;
     }
@@ -79,7 +120,7 @@ pub fn blob_hull(lab: &Labelling, blob: usize) -> Vec<[f64; 2]> {
             pts.push([z as f64, y]);
         }
     }
-    convex_hull(pts)
+    convex_hull_of_rows(&pts)
 }
 
 /// The largest distance between two hull vertices (the Feret diameter of the
@@ -205,6 +246,27 @@ pub fn min_area_rect(hull: &[[f64; 2]]) -> RotatedRect {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        /// The hull of a blob's rows without the sort is the sorted one's,
+        /// vertex for vertex: rows of random extents, some empty, some of
+        /// one pixel (a vertical line, a single point).
+        #[test]
+        fn the_hull_of_rows_is_the_convex_hull(
+            rows in prop::collection::vec(prop::option::of((0u32..40, 0u32..12)), 1..30),
+        ) {
+            let mut pts = Vec::new();
+            for (y, r) in rows.iter().enumerate() {
+                if let Some((a, len)) = *r {
+                    pts.push([a as f64, y as f64]);
+                    if len > 0 {
+                        pts.push([(a + len) as f64, y as f64]);
+                    }
+                }
+            }
+            prop_assert_eq!(convex_hull_of_rows(&pts), convex_hull(pts.clone()));
+        }
+    }
 
     fn brute_diameter(pts: &[[f64; 2]]) -> f64 {
         let mut b = 0.0f64;

@@ -37,17 +37,38 @@
 
 use image::GrayImage;
 
-use super::label::{label_at, label_runs, runs_where, Connectivity, Labelling, Run};
+use super::label::{label_runs, runs_where_on, Connectivity, Labelling, Run};
 
 /// Labels the pixels `>= low` of `grey`, keeping only the blobs with a pixel
 /// `>= high`. `low` above `high` is taken as `high`.
 pub fn label_hysteresis(grey: &GrayImage, high: u8, low: u8, conn: Connectivity) -> Labelling {
-    if low >= high {
-        return label_at(grey, high, conn);
-    }
+    label_hysteresis_on(grey, high, low, conn, None)
+}
+
+/// [`label_hysteresis`], with the runs found on `pool`'s threads if given:
+/// the same labelling.
+pub fn label_hysteresis_on(
+    grey: &GrayImage,
+    high: u8,
+    low: u8,
+    conn: Connectivity,
+    pool: Option<&rayon::ThreadPool>,
+) -> Labelling {
     let (w, h) = (grey.width() as usize, grey.height() as usize);
     let data = grey.as_raw();
-    let (runs, row_start) = runs_where(data, w, h, low, |x, y| on(data, w, h, x, y, high, low));
+    if low >= high {
+        let (runs, row_start) =
+            runs_where_on(data, w, h, high, |x, y| data[y * w + x] >= high, pool);
+        return label_runs(grey.width(), grey.height(), runs, row_start, conn);
+    }
+    let (runs, row_start) = runs_where_on(
+        data,
+        w,
+        h,
+        low,
+        |x, y| on(data, w, h, x, y, high, low),
+        pool,
+    );
     let lab = label_runs(grey.width(), grey.height(), runs, row_start, conn);
     let seeded: Vec<bool> = lab
         .blobs
@@ -231,7 +252,7 @@ mod tests {
     proptest! {
         #[test]
         fn hysteresis_equals_growing_the_seeds(
-            w in 1u32..20, h in 1u32..20, seed in any::<u64>(), low in 1u8..120, gap in 0u8..100
+            w in 1u32..80, h in 1u32..20, seed in any::<u64>(), low in 1u8..120, gap in 0u8..100
         ) {
             use rand::{Rng, SeedableRng};
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -240,7 +261,15 @@ mod tests {
             let high = low.saturating_add(gap);
             let got = label_hysteresis(&img, high, low, Connectivity::Eight);
             let want = super::super::label::label(&grown(&img, high, low), Connectivity::Eight);
-            prop_assert_eq!(got, want);
+            prop_assert_eq!(&got, &want);
+            // In bands on three threads (more bands than rows, at times):
+            // the same labelling.
+            static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+            let pool = POOL.get_or_init(|| {
+                rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap()
+            });
+            let banded = label_hysteresis_on(&img, high, low, Connectivity::Eight, Some(pool));
+            prop_assert_eq!(banded, want);
         }
     }
 

@@ -606,11 +606,16 @@ impl BlobContext<'_> {
         if pieces.is_empty() {
             return None;
         }
-        // Each must be a fibre's tip: too small to be an object itself, and
-        // lying along the path (no speck or neighbour beside it).
+        // Each must be a fibre's tip: too small to be an object itself at T
+        // (its pixels below T, which the hysteresis added, are the dim
+        // stretch bridged, so they do not count: as with a single
+        // threshold), no longer than the piece it is bridged from (so no
+        // two pieces take each other as tips), and lying along the path (no
+        // speck or neighbour beside it).
+        let own = geometry::diameter(&geometry::blob_hull(self.lab, blob));
         for &q in &pieces {
-            let hull = geometry::blob_hull(self.lab, q);
-            if geometry::diameter(&hull) + PIXEL_EXTENT >= pp.l_min {
+            let whole = geometry::diameter(&geometry::blob_hull(self.lab, q));
+            if self.extent_at_level(q) + PIXEL_EXTENT >= pp.l_min || (whole, q) > (own, blob) {
                 return None;
             }
             let along = self.lab.blob_pixels(q).all(|px| {
@@ -629,6 +634,35 @@ impl BlobContext<'_> {
             pieces,
             gap: [end, entry?],
         })
+    }
+
+    /// The Feret diameter (px, pixel centres) of blob `q`'s pixels at or
+    /// above T; 0 if it has none.
+    fn extent_at_level(&self, q: usize) -> f64 {
+        let mut pts = Vec::new();
+        let mut row: Option<(u32, u32, u32)> = None;
+        let mut flush = |r: Option<(u32, u32, u32)>| {
+            if let Some((y, a, z)) = r {
+                pts.push([a as f64, y as f64]);
+                if z != a {
+                    pts.push([z as f64, y as f64]);
+                }
+            }
+        };
+        for [x, y] in self.lab.blob_pixels(q) {
+            if (self.grey.get_pixel(x, y)[0] as f64) < self.level {
+                continue;
+            }
+            row = match row {
+                Some((ry, a, _)) if ry == y => Some((y, a, x)),
+                other => {
+                    flush(other);
+                    Some((y, x, x))
+                }
+            };
+        }
+        flush(row);
+        geometry::diameter(&geometry::convex_hull_of_rows(&pts))
     }
 
     /// The blob whose run holds pixel (x, y), if any.

@@ -11,6 +11,7 @@
 //! then have to rebuild runs from it.
 
 use image::GrayImage;
+use rayon::prelude::*;
 
 /// Which neighbours connect two pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -146,10 +147,59 @@ pub(crate) fn runs_where(
     floor: u8,
     on: impl Fn(usize, usize) -> bool,
 ) -> (Vec<Run>, Vec<u32>) {
+    let (runs, mut row_start) = band_runs(data, w, 0..h, floor, on);
+    row_start.push(runs.len() as u32);
+    (runs, row_start)
+}
+
+/// [`runs_where`], with the rows cut into bands whose runs are found on
+/// `pool`'s threads if there is one: the same runs, in the same order.
+pub(crate) fn runs_where_on(
+    data: &[u8],
+    w: usize,
+    h: usize,
+    floor: u8,
+    on: impl Fn(usize, usize) -> bool + Sync + Copy,
+    pool: Option<&rayon::ThreadPool>,
+) -> (Vec<Run>, Vec<u32>) {
+    let Some(pool) = pool else {
+        return runs_where(data, w, h, floor, on);
+    };
+    // A few bands per thread, so a thread that is preempted holds up less.
+    let bands = (4 * pool.current_num_threads()).clamp(1, h.max(1));
+    let per = h.div_ceil(bands).max(1);
+    let parts: Vec<(Vec<Run>, Vec<u32>)> = pool.install(|| {
+        (0..bands)
+            .into_par_iter()
+            .map(|k| band_runs(data, w, (k * per).min(h)..((k + 1) * per).min(h), floor, on))
+            .collect()
+    });
+    let mut runs = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+    let mut row_start = Vec::with_capacity(h + 1);
+    for (band, starts) in parts {
+        let offset = runs.len() as u32;
+        row_start.extend(starts.iter().map(|&s| s + offset));
+        runs.extend(band);
+    }
+    row_start.push(runs.len() as u32);
+    (runs, row_start)
+}
+
+/// The runs of rows `rows` (see [`runs_where`]) and the index of each of
+/// those rows' first run among them (no closing entry). Inlined, so that
+/// `on` is compiled into the loop (2 M instructions a frame otherwise).
+#[inline(always)]
+fn band_runs(
+    data: &[u8],
+    w: usize,
+    rows: std::ops::Range<usize>,
+    floor: u8,
+    on: impl Fn(usize, usize) -> bool,
+) -> (Vec<Run>, Vec<u32>) {
     const CHUNK: usize = 32;
     let mut runs = Vec::new();
-    let mut row_start = Vec::with_capacity(h + 1);
-    for y in 0..h {
+    let mut row_start = Vec::with_capacity(rows.len());
+    for y in rows {
         row_start.push(runs.len() as u32);
         let row = &data[y * w..(y + 1) * w];
         let mut x = 0usize;
@@ -176,7 +226,6 @@ pub(crate) fn runs_where(
             });
         }
     }
-    row_start.push(runs.len() as u32);
     (runs, row_start)
 }
 

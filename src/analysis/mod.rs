@@ -139,14 +139,16 @@ fn analyze_on(
     // 2. Labelling, reading the grey image at T directly (the binary image
     // of `threshold::binarize` is never written), grown down to the
     // hysteresis level.
-    let lab = hysteresis::label_hysteresis(&grey, t, low, Connectivity::Eight);
+    let lab = hysteresis::label_hysteresis_on(&grey, t, low, Connectivity::Eight, pool);
     sw.lap("label");
 
     // 3. Ring and region of interest.
-    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin).refined(
-        &grey,
-        ring::edge::EdgeSearch::new(&pp, background, t as f64),
-    );
+    let region = ring::find_region(&lab, pp.ring, pp.ring_min_diameter, pp.border_margin)
+        .refined_on(
+            &grey,
+            ring::edge::EdgeSearch::new(&pp, background, t as f64),
+            pool,
+        );
     sw.lap("ring");
 
     // Beyond the paper: blobs of two fibres that only nearly touch, divided
@@ -189,14 +191,10 @@ fn analyze_on(
         match outcome {
             BlobOutcome::Trash => {}
             BlobOutcome::CutCandidate(feret, hull) => cut_candidates.push((b, feret, hull)),
-            BlobOutcome::Inspected(ins) => {
-                for &q in &ins.tips {
-                    absorbed[q] = true;
-                }
-                found.push((b, *ins));
-            }
+            BlobOutcome::Inspected(ins) => found.push((b, *ins)),
         }
     }
+    drop_absorbed(&mut found, &mut absorbed, &lab);
 
     // Beyond the paper: a fibre cut by a dim stretch into pieces that are
     // each shorter than L_min is still a fibre when its bridged pieces
@@ -314,6 +312,53 @@ fn number_objects(
         .collect()
 }
 
+/// The objects of the blobs that are another object's bridged tips taken
+/// out, and every tip marked `absorbed`. A piece that the hysteresis made
+/// as long as L_min, but shorter at T, is inspected as an object of its own
+/// and may also be the tip of a longer piece: it is then part of that fibre.
+/// Longer pieces are settled first, of equal ones the later in blob order
+/// (a tip is never longer than the piece it is bridged from, nor as long and
+/// later), so a piece whose absorber is itself a tip stays.
+fn drop_absorbed(found: &mut Vec<(usize, Inspected)>, absorbed: &mut [bool], lab: &Labelling) {
+    let is_found = {
+        let mut v = vec![false; absorbed.len()];
+        for (b, _) in found.iter() {
+            v[*b] = true;
+        }
+        v
+    };
+    if !found
+        .iter()
+        .any(|(_, ins)| ins.tips.iter().any(|&q| is_found[q]))
+    {
+        for (_, ins) in found.iter() {
+            for &q in &ins.tips {
+                absorbed[q] = true;
+            }
+        }
+        return;
+    }
+    let extent = |b: usize| geometry::diameter(&geometry::blob_hull(lab, b)) + PIXEL_EXTENT;
+    let mut order: Vec<(f64, usize)> = (0..found.len()).map(|i| (extent(found[i].0), i)).collect();
+    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(found[b.1].0.cmp(&found[a.1].0)));
+    let mut keep = vec![false; found.len()];
+    for (_, i) in order {
+        let (b, ins) = &found[i];
+        if absorbed[*b] {
+            continue;
+        }
+        keep[i] = true;
+        for &q in &ins.tips {
+            absorbed[q] = true;
+        }
+    }
+    let mut k = 0;
+    found.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+}
+
 /// Whether some other blob lies within `tip_bridge` of blob `b`'s bounding
 /// box such that the box around both is long enough for L_min: a cheap
 /// test that spares the inspection of pieces with nothing to bridge to.
@@ -349,10 +394,25 @@ fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
     if w == 0 {
         return h;
     }
+    // Four histograms, filled in turn and summed: most pixels are of a few
+    // background levels, and one histogram's increments of the same bin
+    // would wait on each other (store to load), which made this stage take
+    // as long as the labelling of the whole image.
+    let mut part = [[0u32; 256]; 4];
     for row in img.as_raw().chunks_exact(w).step_by(4) {
-        for &v in row {
-            h[v as usize] += 1;
+        let mut quads = row.chunks_exact(4);
+        for q in &mut quads {
+            part[0][q[0] as usize] += 1;
+            part[1][q[1] as usize] += 1;
+            part[2][q[2] as usize] += 1;
+            part[3][q[3] as usize] += 1;
         }
+        for &v in quads.remainder() {
+            part[0][v as usize] += 1;
+        }
+    }
+    for (k, bin) in h.iter_mut().enumerate() {
+        *bin = part[0][k] + part[1][k] + part[2][k] + part[3][k];
     }
     h
 }

@@ -106,12 +106,23 @@ impl Region {
     /// ([`edge::refine`], from the binary border's circle, then from the
     /// enclosure's); where that finds no circle, or without a ring, the
     /// region is unchanged. Which blobs are inside does not change.
-    pub fn refined(mut self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
+    pub fn refined(self, grey: &GrayImage, search: edge::EdgeSearch) -> Region {
+        self.refined_on(grey, search, None)
+    }
+
+    /// [`Region::refined`], with the rays read on `pool`'s threads if
+    /// given: the same region.
+    pub(crate) fn refined_on(
+        mut self,
+        grey: &GrayImage,
+        search: edge::EdgeSearch,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> Region {
         if let Region::Ring {
             circle, enclosure, ..
         } = &mut self
         {
-            if let Some(c) = edge::refine(grey, &[*circle, *enclosure], search) {
+            if let Some(c) = edge::refine_on(grey, &[*circle, *enclosure], search, pool) {
                 *circle = c;
             }
         }
@@ -283,9 +294,11 @@ pub fn fit_circle_robust(pts: &[[f64; 2]]) -> Option<Circle> {
             .iter()
             .map(|p| ((p[0] - c.center[0]).hypot(p[1] - c.center[1]) - c.radius).abs())
             .collect();
+        // The median (the upper one of an even count): the element a sort
+        // would put there, without sorting the rest.
         let mut sorted = res.clone();
-        sorted.sort_by(f64::total_cmp);
-        let mad = sorted[sorted.len() / 2];
+        let mid = sorted.len() / 2;
+        let mad = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
         let tol = (3.0 * 1.4826 * mad).max(1.5);
         kept = pts
             .iter()

@@ -378,6 +378,29 @@ pub(crate) mod tests {
         )
     }
 
+    /// The image's set pixels in a buffer with a one-pixel pad (as thinning
+    /// wants it), its width, and the set pixels' indices in order.
+    fn padded(img: &GrayImage) -> (Vec<u8>, usize, Vec<usize>) {
+        let (pw, ph) = (img.width() as usize + 2, img.height() as usize + 2);
+        let mut buf = vec![0u8; pw * ph];
+        for (x, y, p) in img.enumerate_pixels() {
+            buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
+        }
+        let pts = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+        (buf, pw, pts)
+    }
+
+    /// Whether [`thin_points`] leaves the pixels the plain sweeps leave.
+    fn thins_as_the_plain_sweeps(img: &GrayImage) -> Result<(), TestCaseError> {
+        let (mut buf, pw, mut pts) = padded(img);
+        let (mut slow, mut slow_pts) = (buf.clone(), pts.clone());
+        thin_points(&mut buf, pw, &mut pts);
+        thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
+        prop_assert_eq!(buf, slow);
+        prop_assert_eq!(pts, slow_pts);
+        Ok(())
+    }
+
     fn thick_random_shape(w: u32, h: u32, seed: u64) -> GrayImage {
         thick_shape(w, h, seed, 3.5)
     }
@@ -462,34 +485,14 @@ pub(crate) mod tests {
                     p[0] = 255 - p[0];
                 }
             }
-            let (pw, ph) = (w as usize + 2, h as usize + 2);
-            let mut buf = vec![0u8; pw * ph];
-            for (x, y, p) in img.enumerate_pixels() {
-                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
-            }
-            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
-            let (mut slow, mut slow_pts) = (buf.clone(), pts.clone());
-            thin_points(&mut buf, pw, &mut pts);
-            thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
-            prop_assert_eq!(buf, slow);
-            prop_assert_eq!(pts, slow_pts);
+            thins_as_the_plain_sweeps(&img)?;
         }
 
         #[test]
         fn thinning_equals_the_plain_sweeps_on_wide_blobs(seed in any::<u64>(), r in 3.0f64..9.0) {
             // Blobs many rounds deep.
             let img = thick_shape(90, 70, seed, r);
-            let (pw, ph) = (92, 72);
-            let mut buf = vec![0u8; pw * ph];
-            for (x, y, p) in img.enumerate_pixels() {
-                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
-            }
-            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
-            let (mut slow, mut slow_pts) = (buf.clone(), pts.clone());
-            thin_points(&mut buf, pw, &mut pts);
-            thin_points_by_sweeps(&mut slow, pw, &mut slow_pts);
-            prop_assert_eq!(buf, slow);
-            prop_assert_eq!(pts, slow_pts);
+            thins_as_the_plain_sweeps(&img)?;
         }
 
         #[test]
@@ -500,12 +503,7 @@ pub(crate) mod tests {
             // thinned again: near those pixels only, and all of it.
             use rand::{Rng, SeedableRng};
             let img = thick_shape(w, h, seed, 4.0);
-            let (pw, ph) = (w as usize + 2, h as usize + 2);
-            let mut buf = vec![0u8; pw * ph];
-            for (x, y, p) in img.enumerate_pixels() {
-                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
-            }
-            let mut pts: Vec<usize> = (0..pw * ph).filter(|&i| buf[i] != 0).collect();
+            let (mut buf, pw, mut pts) = padded(&img);
             thin_points(&mut buf, pw, &mut pts);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5bu64);
             let removed: Vec<usize> = pts.iter().copied().filter(|_| rng.gen_bool(share)).collect();
@@ -534,11 +532,7 @@ pub(crate) mod tests {
             prop_assert_eq!(topology(&s), topology(&img));
             // One pixel wide: every pixel is an end point or not simple, so
             // no staircase corner and no 2×2 patch is left to peel.
-            let (pw, ph) = (w as usize + 2, h as usize + 2);
-            let mut buf = vec![0u8; pw * ph];
-            for (x, y, p) in s.enumerate_pixels() {
-                buf[(y as usize + 1) * pw + x as usize + 1] = (p[0] != 0) as u8;
-            }
+            let (buf, pw, _) = padded(&s);
             for i in 0..buf.len() {
                 if buf[i] != 0 {
                     let nb = neighbourhood(&buf, pw, i);

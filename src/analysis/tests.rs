@@ -462,3 +462,19 @@ fn rotating_the_image_keeps_statuses_and_grasp_points() {
         }
     }
 }
+
+#[test]
+fn the_sampled_histogram_counts_every_fourth_row_as_the_plain_count_does() {
+    for (w, h) in [(1, 1), (3, 9), (37, 21), (64, 8), (2452, 13)] {
+        let img = GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([((x * 31 + y * 17 + x * y) % 7 * 9 + (x % 3)) as u8])
+        });
+        let mut plain = [0u32; 256];
+        for y in (0..h).step_by(4) {
+            for x in 0..w {
+                plain[img.get_pixel(x, y)[0] as usize] += 1;
+            }
+        }
+        assert_eq!(sampled_histogram(&img), plain, "{w}×{h}");
+    }
+}

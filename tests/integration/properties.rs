@@ -652,3 +652,19 @@ proptest! {
         );
     }
 }
+
+/// A case the property above found: the hysteresis grows the short piece
+/// (81 px at T) through most of the 12 px dim stretch to 93 px, past L_min
+/// (91 px), leaving a hair's gap to the long piece. It is still the long
+/// piece's tip: a piece is judged by its extent at T, so the fibre is one
+/// object of its whole length, not two `too_close` ones.
+#[test]
+fn a_short_piece_the_hysteresis_grows_past_l_min_is_still_a_tip() {
+    let (angle, len, short, gap) = (
+        130.755626848944,
+        218.61443474027692,
+        80.94277209331032,
+        12.399118280636658,
+    );
+    check_dim_cut_fibre(angle, len, short, gap, 40, 6861404855005038553).unwrap();
+}

@@ -25,6 +25,7 @@
 use std::f64::consts::TAU;
 
 use image::GrayImage;
+use rayon::prelude::*;
 
 use super::Circle;
 use crate::geom::dist;
@@ -88,6 +89,17 @@ impl EdgeSearch {
 /// outside the image, or narrower than the search) or no circle holds a
 /// third of them; then the binary border's circle stands.
 pub fn refine(grey: &GrayImage, firsts: &[Circle], search: EdgeSearch) -> Option<Circle> {
+    refine_on(grey, firsts, search, None)
+}
+
+/// [`refine`], with the rays read on `pool`'s threads if given: the same
+/// circle.
+pub(crate) fn refine_on(
+    grey: &GrayImage,
+    firsts: &[Circle],
+    search: EdgeSearch,
+    pool: Option<&rayon::ThreadPool>,
+) -> Option<Circle> {
     if search.rays == 0 {
         return None;
     }
@@ -96,7 +108,7 @@ pub fn refine(grey: &GrayImage, firsts: &[Circle], search: EdgeSearch) -> Option
         if best.is_some_and(|(held, _)| 4 * held >= 3 * search.rays as usize) {
             break;
         }
-        if let Some((held, c)) = refine_from(grey, first, &search) {
+        if let Some((held, c)) = refine_from(grey, first, &search, pool) {
             if best.is_none_or(|(h, _)| held > h) {
                 best = Some((held, c));
             }
@@ -106,13 +118,21 @@ pub fn refine(grey: &GrayImage, firsts: &[Circle], search: EdgeSearch) -> Option
 }
 
 /// [`refine`] from one start: the circle and how many rays hold it.
-fn refine_from(grey: &GrayImage, first: Circle, search: &EdgeSearch) -> Option<(usize, Circle)> {
+fn refine_from(
+    grey: &GrayImage,
+    first: Circle,
+    search: &EdgeSearch,
+    pool: Option<&rayon::ThreadPool>,
+) -> Option<(usize, Circle)> {
     let mut circle = first;
     let mut held = 0;
     // A second look when the first moved the circle by a good part of the
     // window: its rays then saw the edge near the window's ends.
     for _ in 0..2 {
-        let pts = border_points(grey, circle, search);
+        let pts = match pool {
+            Some(pool) => pool.install(|| border_points_par(grey, circle, search)),
+            None => border_points(grey, circle, search),
+        };
         let (next, n) = consensus(&pts)?;
         let moved = dist(next.center, circle.center) + (next.radius - circle.radius).abs();
         (circle, held) = (next, n);
@@ -126,21 +146,37 @@ fn refine_from(grey: &GrayImage, first: Circle, search: &EdgeSearch) -> Option<(
 /// The inner border's points along `search.rays` rays from `c`'s centre, in
 /// order of angle; rays that find no edge are left out.
 pub fn border_points(grey: &GrayImage, c: Circle, search: &EdgeSearch) -> Vec<[f64; 2]> {
-    let n = search.rays as usize;
     let Some(image) = Grey::new(grey) else {
         return Vec::new();
     };
+    (0..search.rays as usize)
+        .filter_map(|i| border_point(&image, c, search, i))
+        .collect()
+}
+
+/// [`border_points`], the rays read in parallel (on the current rayon
+/// pool): the same points in the same order.
+fn border_points_par(grey: &GrayImage, c: Circle, search: &EdgeSearch) -> Vec<[f64; 2]> {
+    let Some(image) = Grey::new(grey) else {
+        return Vec::new();
+    };
+    (0..search.rays as usize)
+        .into_par_iter()
+        .with_min_len(32)
+        .filter_map(|i| border_point(&image, c, search, i))
+        .collect()
+}
+
+/// The inner border's point on ray `i` of `search.rays` from `c`'s centre,
+/// if the ray finds the edge.
+fn border_point(image: &Grey, c: Circle, search: &EdgeSearch, i: usize) -> Option<[f64; 2]> {
+    let n = search.rays as usize;
     let lo = (c.radius - search.reach).max(0.0);
     let hi = c.radius + search.reach;
-    let mut pts = Vec::with_capacity(n);
-    for i in 0..n {
-        let a = TAU * i as f64 / n as f64;
-        let u = [a.cos(), a.sin()];
-        if let Some(r) = edge_on_ray(&image, c.center, u, lo, hi, search) {
-            pts.push([c.center[0] + r * u[0], c.center[1] + r * u[1]]);
-        }
-    }
-    pts
+    let a = TAU * i as f64 / n as f64;
+    let u = [a.cos(), a.sin()];
+    let r = edge_on_ray(image, c.center, u, lo, hi, search)?;
+    Some([c.center[0] + r * u[0], c.center[1] + r * u[1]])
 }
 
 /// The distance from `c` along the unit direction `u`, within `lo..hi`,

@@ -90,6 +90,33 @@ fn fibres_touching_the_border_do_not_pull_the_circle_the_binary_border_does() {
 }
 
 #[test]
+fn the_rays_read_on_two_threads_give_the_same_points_and_circle() {
+    let mut img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
+    for k in 0..5 {
+        let a = (30.0 + 61.0 * k as f64).to_radians();
+        let u = [a.cos(), a.sin()];
+        let at = |r: f64| [C[0] + r * u[0], C[1] + r * u[1]];
+        draw_fibre(&mut img, &[at(RI + 3.0), at(RI - 30.0)], 4.0, 140);
+    }
+    let first = Circle {
+        center: [C[0] + 2.0, C[1] - 1.5],
+        radius: RI - 3.0,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let one = border_points(&img, first, &search());
+    assert!(one.len() > 300, "{} points", one.len());
+    assert_eq!(
+        pool.install(|| border_points_par(&img, first, &search())),
+        one
+    );
+    let c = refine(&img, &[first], search()).expect("a circle");
+    assert_eq!(refine_on(&img, &[first], search(), Some(&pool)), Some(c));
+}
+
+#[test]
 fn a_fibre_across_the_well_splits_it_yet_the_whole_border_is_found() {
     // A fibre from ring to ring, 20 px right of the centre: the largest hole
     // is the part left of it, whose border is an arc and the fibre's edge.
