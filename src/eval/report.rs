@@ -266,7 +266,7 @@ impl Report {
                 paper: "0.83 (vs a human)",
                 value: self.graspability.sensitivity,
                 at_most: false,
-                bound: 0.95,
+                bound: 0.97,
                 small_set_bound: 0.92,
             },
             Target {
@@ -274,7 +274,7 @@ impl Report {
                 paper: "0.92 (vs a human)",
                 value: self.graspability.specificity,
                 at_most: false,
-                bound: 0.97,
+                bound: 0.995,
                 small_set_bound: 0.95,
             },
             Target {
