@@ -46,12 +46,27 @@ const rows = [...document.querySelectorAll("#objects tbody tr")].map((tr) => ({
   why: tr.querySelector("td.c-status").title, rule: tr.querySelector("td.c-status").dataset.rule,
   cells: Object.fromEntries([...tr.cells].map((td) => [td.className.replace(/^c-/, ""), td.textContent])) }));
 return { seq: Number(img.dataset.seq), highlight: img.dataset.highlight,
+         current: img.currentSrc, named: img.dataset.url || "",
          png: c.toDataURL("image/png"),
          table_seq: Number(document.querySelector("#objects tbody").dataset.seq), rows };
 "##;
 
 async fn read_page(b: &Browser) -> Shown {
-    let v = b.js(READ_PAGE).await;
+    // The element shows a new picture a moment before the page names its
+    // frame (its load event comes after): read again until the picture
+    // shown is the one named.
+    let mut v = b.js(READ_PAGE).await;
+    for _ in 0..100 {
+        if v["current"] == v["named"] {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        v = b.js(READ_PAGE).await;
+    }
+    assert_eq!(
+        v["current"], v["named"],
+        "the picture shown is never the one named"
+    );
     let png = v["png"]
         .as_str()
         .unwrap()

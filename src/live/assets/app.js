@@ -88,6 +88,9 @@ async function fetchPicture() {
     const lit = hlTrack !== null ? "t" + hlTrack : hl !== null ? "i" + hl : null;
     shown = { seq, url, highlight: lit };
     view.dataset.seq = String(seq);
+    // Which picture the frame number names: until the next one's load is
+    // announced, the element may already show it.
+    view.dataset.url = url;
     view.dataset.highlight = hl === null ? "" : hl;
     view.dataset.highlightTrack = hlTrack === null ? "" : hlTrack;
     view.dataset.loads = String(Number(view.dataset.loads || 0) + 1);
