@@ -30,10 +30,15 @@
 //! The cuts leave pieces; the long ones (at least `min_len`) take the rest
 //! of the blob by a flood along the brightest way, so a faint fibre's own
 //! pieces join each other along the fibre before the bright neighbour
-//! reaches them across the deeper valley. Regions that touch only end to
-//! end (a dim twist across one fibre, a faint fibre in pieces at T) are one
-//! part again; the blob is divided only where two parts lie side by side,
-//! within 3 px of each other along one stretch of at least `min_len`. The
+//! reaches them across the deeper valley. Where two regions touch, they
+//! lie side by side (on two lines, running along each other), end to end
+//! (on one line: one fibre cut across) or offset (on two lines, apart along
+//! them: the ends of two fibres of one band, cut at staggered places).
+//! Regions end to end are one part again; the blob is divided only where
+//! two parts lie side by side along one unbroken stretch of at least
+//! `min_len` and at least 0.4 of the shorter one's extent (a band of two
+//! fused fibres cut by dim stretches at staggered places falls into halves
+//! that each hold both fibres, side by side only along the stagger). The
 //! pixels where two parts meet go to neither (the darker of each touching
 //! pair), so the parts are blobs of their own; a divided part's clearance
 //! is tested before its shape and width (see `inspect`), so it is
@@ -45,12 +50,12 @@
 //! found `overlapping` by the branch points or the width test. In a cluster
 //! two parts may touch at spots far apart; only one unbroken stretch counts.
 //!
-//! Off by default (`valley_depth = 0`): on the hard synthetic sets it halves
-//! the fused pairs and lifts the overlap specificity from 0.77 to 0.92–0.95,
-//! but some pairs are divided across rather than along their fibres, and
-//! fibres are lost (README, "Synthetic scenes and evaluation"). It costs
-//! 70–80 M instructions on a crowded hard frame, most of it in the
-//! window of each blob it tries to divide.
+//! Off by default (`valley_depth = 0`): on the hard synthetic sets it cuts
+//! the fused pairs to a third and lifts the overlap specificity from 0.74–
+//! 0.77 to 0.94, but fibres of pairs it divides into several parts are
+//! lost, and it cuts more fibres on the evaluation set (README, "Synthetic
+//! scenes and evaluation"). It costs about 100 M instructions on a crowded
+//! hard frame, most of it in the window of each blob it tries to divide.
 
 use image::GrayImage;
 

@@ -93,12 +93,23 @@ pub(super) fn grow_square(mask: &[bool], w: usize, h: usize, r: usize) -> Vec<bo
     out
 }
 
-/// How far the pixels `px` of one piece that lie in `near` (another piece
-/// grown by [`CONTACT_REACH`]) run along it in one stretch: the largest
-/// bounding-box diagonal of a connected group of them (px), 0 if none. One
-/// stretch, not all of them: in a cluster of crossing fibres two pieces may
-/// touch at spots far apart, which is no pair lying side by side.
-pub(super) fn contact_extent(win: &Window, px: &[usize], near: &[bool]) -> f64 {
+/// How two regions touch, each figure the longest connected stretch of
+/// pixels of one region within [`CONTACT_REACH`] of the other (as its
+/// bounding-box diagonal, px; 0 if none) of its kind: where they lie side by
+/// side, and where one continues the other end to end (see [`Touch`]).
+/// Stretches, not all contact: in a cluster of crossing fibres two pieces
+/// may touch at spots far apart, which is no pair lying side by side.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct Contact {
+    /// The longest stretch along which the two lie side by side.
+    pub(super) beside: f64,
+    /// The longest stretch where one continues the other.
+    pub(super) end_to_end: f64,
+}
+
+/// How two regions touch: `px` (one region) against `near` (the other
+/// region, `other`, grown by [`CONTACT_REACH`]).
+pub(super) fn contact(win: &Window, px: &[usize], near: &[bool], other: &[usize]) -> Contact {
     let mut todo: Vec<bool> = vec![false; win.w * win.h];
     let mut any = false;
     for &i in px {
@@ -107,19 +118,22 @@ pub(super) fn contact_extent(win: &Window, px: &[usize], near: &[bool]) -> f64 {
             any = true;
         }
     }
+    let mut out = Contact::default();
     if !any {
-        return 0.0;
+        return out;
     }
-    let mut best: f64 = 0.0;
     let mut stack = Vec::new();
+    let mut stretch = Vec::new();
     for &start in px {
         if !todo[start] {
             continue;
         }
         todo[start] = false;
         stack.push(start);
+        stretch.clear();
         let mut bb = [usize::MAX, usize::MAX, 0, 0];
         while let Some(i) = stack.pop() {
+            stretch.push(i);
             let (x, y) = (i % win.w, i / win.w);
             bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
             for n in win.neighbours(i).into_iter().flatten() {
@@ -129,9 +143,108 @@ pub(super) fn contact_extent(win: &Window, px: &[usize], near: &[bool]) -> f64 {
                 }
             }
         }
-        best = best.max(((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT);
+        let e = ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT;
+        match touch(win, px, other, &stretch, e) {
+            Touch::Beside => out.beside = out.beside.max(e),
+            Touch::EndToEnd => out.end_to_end = out.end_to_end.max(e),
+            Touch::Offset => {}
+        }
     }
-    best
+    out
+}
+
+/// The share of the shorter of two regions (of its extent) along which
+/// they must lie side by side to count as two fibres.
+const BESIDE_SHARE: f64 = 0.4;
+
+/// How two regions meet along a stretch where they touch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Touch {
+    /// On two lines, side by side along the stretch: two fibres.
+    Beside,
+    /// On one line: one fibre, cut across.
+    EndToEnd,
+    /// On two lines, but apart along them: the end of one fibre against
+    /// the end of another beside it, as where a dim stretch crosses two
+    /// fibres of one band at staggered places.
+    Offset,
+}
+
+/// How far apart (px) one region's middle may lie from the other's line
+/// for the two to be on one line: less than the 2 px between the middles of
+/// the thinnest fibres (16 µm, 1.5 px at 11 µm/px) half a pixel apart.
+const ONE_LINE: f64 = 2.0;
+
+/// How regions `a` and `c` meet along `stretch` (pixels of `a`, `extent`
+/// px long). Each region's line is its principal axis through its middle,
+/// both taken over its pixels near the stretch (within half the stretch's
+/// extent and a few pixels more of the stretch's middle).
+fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64) -> Touch {
+    let xy = |i: usize| ((i % win.w) as f64, (i / win.w) as f64);
+    let n = stretch.len() as f64;
+    let (mut mx, mut my) = (0.0, 0.0);
+    for &i in stretch {
+        let (x, y) = xy(i);
+        mx += x;
+        my += y;
+    }
+    let (mx, my) = (mx / n, my / n);
+    let r = (extent / 2.0).max(2.0 * CONTACT_REACH as f64) + CONTACT_REACH as f64 + 2.0;
+    let near = |i: usize| {
+        let (x, y) = xy(i);
+        let (dx, dy) = (x - mx, y - my);
+        (dx * dx + dy * dy <= r * r).then_some([dx, dy])
+    };
+    // A region's middle and unit direction near the stretch.
+    let line = |region: &[usize]| {
+        let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for [dx, dy] in region.iter().filter_map(|&i| near(i)) {
+            n += 1.0;
+            sx += dx;
+            sy += dy;
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        if n == 0.0 {
+            return None;
+        }
+        let count = n;
+        let (cx, cy) = (sx / n, sy / n);
+        let (vxx, vxy, vyy) = (sxx / n - cx * cx, sxy / n - cx * cy, syy / n - cy * cy);
+        let (uy, ux) = (0.5 * (2.0 * vxy).atan2(vxx - vyy)).sin_cos();
+        Some(([cx, cy], [ux, uy], count))
+    };
+    let (Some((ma, ua, na)), Some((mc, uc, nc))) = (line(a), line(c)) else {
+        return Touch::Offset;
+    };
+    let off =
+        |m: [f64; 2], u: [f64; 2], p: [f64; 2]| ((p[1] - m[1]) * u[0] - (p[0] - m[0]) * u[1]).abs();
+    // Along the line of the region with more pixels there: a short piece's
+    // own direction is unsure.
+    let apart = if na >= nc {
+        off(ma, ua, mc)
+    } else {
+        off(mc, uc, ma)
+    };
+    if apart < ONE_LINE {
+        return Touch::EndToEnd;
+    }
+    // Side by side, the two run along each other for at least half the
+    // stretch (along the first one's line).
+    let span = |region: &[usize]| {
+        region
+            .iter()
+            .filter_map(|&i| near(i))
+            .map(|[dx, dy]| dx * ua[0] + dy * ua[1])
+            .fold([f64::MAX, f64::MIN], |s, t| [s[0].min(t), s[1].max(t)])
+    };
+    let (sa, sc) = (span(a), span(c));
+    if sa[1].min(sc[1]) - sa[0].max(sc[0]) >= extent / 2.0 {
+        Touch::Beside
+    } else {
+        Touch::Offset
+    }
 }
 
 /// Divides blob `b` along the floor `lines`: the parts, if two or more are
@@ -263,9 +376,22 @@ pub(super) fn divide(
     }
     // Two regions must lie side by side along at least `min_len`: the
     // pixels of one within [`CONTACT_REACH`] of the other run that far in
-    // one stretch. Regions that touch only end to end (a dim twist across
-    // one fibre, or a faint fibre in pieces at T) are one fibre.
+    // one stretch. Regions that touch end to end (a dim twist across one
+    // fibre, or a faint fibre in pieces at T) are one fibre. Per pair: how
+    // far they lie side by side, and how far end to end.
+    let extent: Vec<f64> = regions
+        .iter()
+        .map(|r| {
+            let mut bb = [usize::MAX, usize::MAX, 0, 0];
+            for &i in r {
+                let (x, y) = (i % w, i / w);
+                bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
+            }
+            ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT
+        })
+        .collect();
     let mut contact = vec![0.0f64; nl * nl];
+    let mut end_to_end = vec![0.0f64; nl * nl];
     for kc in 1..nl {
         let mut mask = vec![false; w * h];
         for &i in &regions[kc] {
@@ -273,26 +399,33 @@ pub(super) fn divide(
         }
         let near = grow_square(&mask, w, h, CONTACT_REACH as usize);
         for ka in 0..kc {
-            let e = contact_extent(&win, &regions[ka], &near);
-            contact[ka * nl + kc] = e;
-            contact[kc * nl + ka] = e;
+            let t = self::contact(&win, &regions[ka], &near, &regions[kc]);
+            // Side by side along a share of the shorter one: a junction of
+            // two halves of a band (each holding both fibres) is side by
+            // side along the stagger of the two fibres' cuts only.
+            let beside = if t.beside >= BESIDE_SHARE * extent[ka].min(extent[kc]) {
+                t.beside
+            } else {
+                0.0
+            };
+            contact[ka * nl + kc] = beside;
+            contact[kc * nl + ka] = beside;
+            end_to_end[ka * nl + kc] = t.end_to_end;
+            end_to_end[kc * nl + ka] = t.end_to_end;
         }
     }
     let length = contact.iter().copied().fold(0.0, f64::max);
     if length < rule.min_len {
         return None;
     }
-    // Joined again, the regions that touch end to end, unless that would
-    // put two lying side by side into one part.
+    // Joined again, the regions that touch end to end, longest contact
+    // first, unless that would put two lying side by side into one part.
     let mut group: Vec<usize> = (0..nl).collect();
     let mut pairs: Vec<(usize, usize)> = (0..nl)
         .flat_map(|a| (a + 1..nl).map(move |c| (a, c)))
-        .filter(|&(a, c)| {
-            let e = contact[a * nl + c];
-            e > 0.0 && e < rule.min_len
-        })
+        .filter(|&(a, c)| end_to_end[a * nl + c] > 0.0 && contact[a * nl + c] < rule.min_len)
         .collect();
-    pairs.sort_by(|x, y| contact[y.0 * nl + y.1].total_cmp(&contact[x.0 * nl + x.1]));
+    pairs.sort_by(|x, y| end_to_end[y.0 * nl + y.1].total_cmp(&end_to_end[x.0 * nl + x.1]));
     for (a, c) in pairs {
         let (ga, gc) = (group[a], group[c]);
         if ga == gc {

@@ -248,6 +248,55 @@ fn a_single_fibre_is_not_divided_even_wide_noisy_or_dim_across() {
 }
 
 #[test]
+fn a_pair_dim_across_at_staggered_places_is_divided_along_its_fibres_or_not_at_all() {
+    // Two fibres 1.5 px apart, each twisted dim below T for 6 px, one 12 px
+    // further along than the other: the dim pixels and the gap between them
+    // (below T too) cut the pair into two pieces that meet along an oblique
+    // junction as long as `min_len`, each holding half of both fibres.
+    // Divided there, both fibres would be lost; a division must run along
+    // the gap, each part on one side of it.
+    for (k, angle) in [0.0, 12.0, 45.0, 77.0].into_iter().enumerate() {
+        for stagger in [10, 12, 14] {
+            let (w, gap) = (3.2, 1.5);
+            let mut pair = [
+                straight(on_line(angle, 0.0, 0.0), angle, 200.0, w, 110.0),
+                straight(on_line(angle, 0.0, w + gap), angle, 200.0, w, 110.0),
+            ];
+            for (f, at) in pair.iter_mut().zip([94, 94 + stagger]) {
+                for a in &mut f.amplitude[at..at + 6] {
+                    *a = 30.0;
+                }
+            }
+            let img = render(pair.to_vec(), 80 + k as u64);
+            let lab = label_hysteresis(&img, 60, 37, Connectivity::Eight);
+            let (sin, cos) = angle.to_radians().sin_cos();
+            let mid = on_line(angle, 0.0, (w + gap) / 2.0);
+            for b in 0..lab.blobs.len() {
+                let Some(split) = split_blob(&img, &lab, b, &rule()) else {
+                    continue;
+                };
+                for (i, part) in split.parts.iter().enumerate() {
+                    // Pixels of the part beside the gap's middle line, on
+                    // one side and on the other.
+                    let mut side = [0usize; 2];
+                    for r in part {
+                        for x in r.x0..=r.x1 {
+                            let (dx, dy) = (x as f64 - mid[0], r.y as f64 - mid[1]);
+                            side[usize::from(dy * cos - dx * sin > 0.0)] += 1;
+                        }
+                    }
+                    let (most, all) = (side[0].max(side[1]), side[0] + side[1]);
+                    assert!(
+                        most as f64 >= 0.8 * all as f64,
+                        "at {angle}°, stagger {stagger}: part {i} lies on both sides {side:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn a_pair_half_a_pixel_apart_may_stay_one_object_never_graspable() {
     for (k, angle) in [0.0, 12.0, 45.0].into_iter().enumerate() {
         let img = render(near_pair(angle, 0.5, [120.0, 150.0]), 70 + k as u64);
