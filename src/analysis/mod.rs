@@ -159,8 +159,9 @@ fn analyze_on(
         background,
         depth: pp.valley_depth,
         min_len: pp.valley_min,
+        min_part: pp.l_min,
     };
-    let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule, pp.l_min);
+    let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule);
     let divided: Vec<bool> = split_from.iter().map(Option::is_some).collect();
     sw.lap("valley");
 

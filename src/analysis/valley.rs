@@ -38,7 +38,10 @@
 //! two parts lie side by side along one unbroken stretch of at least
 //! `min_len` and at least 0.4 of the shorter one's extent (a band of two
 //! fused fibres cut by dim stretches at staggered places falls into halves
-//! that each hold both fibres, side by side only along the stagger). The
+//! that each hold both fibres, side by side only along the stagger). Every
+//! part must be at least L_min long: a shorter one is a piece of a fibre the
+//! division broke up, most often a faint fibre beside a bright one, whose
+//! pixels below T the bright one's flood took across the gap. The
 //! pixels where two parts meet go to neither (the darker of each touching
 //! pair), so the parts are blobs of their own; a divided part's clearance
 //! is tested before its shape and width (see `inspect`), so it is
@@ -50,12 +53,12 @@
 //! found `overlapping` by the branch points or the width test. In a cluster
 //! two parts may touch at spots far apart; only one unbroken stretch counts.
 //!
-//! Off by default (`valley_depth = 0`): on the hard synthetic sets it cuts
-//! the fused pairs to a third and lifts the overlap specificity from 0.74–
-//! 0.77 to 0.94, but fibres of pairs it divides into several parts are
-//! lost, and it cuts more fibres on the evaluation set (README, "Synthetic
-//! scenes and evaluation"). It costs about 100 M instructions on a crowded
-//! hard frame, most of it in the window of each blob it tries to divide.
+//! Off by default (`valley_depth = 0`): on the hard synthetic sets it finds
+//! more fibres and fuses fewer pairs (fused 10.4 → 4.3 %, overlap
+//! specificity 0.77 → 0.90), and on the clean sets it changes nothing, but
+//! it costs 43 M instructions on a clean frame (the rest of the analysis is
+//! 85 M), two thirds of it finding the floor (README, "Synthetic scenes and
+//! evaluation").
 
 use image::GrayImage;
 
@@ -84,8 +87,13 @@ pub struct ValleyRule {
     /// background (so the test does not depend on the fibres' brightness);
     /// 0 turns the division off.
     pub depth: f64,
-    /// The shortest floor line that divides (px), and the shortest part.
+    /// The shortest floor line that divides (px), and the shortest piece
+    /// that seeds a part.
     pub min_len: f64,
+    /// The shortest part a division may leave (px): L_min, so that every
+    /// part is as long as a fibre the analysis keeps, and a division that
+    /// breaks a fibre into pieces is none.
+    pub min_part: f64,
 }
 
 /// A blob divided along valleys.
@@ -142,7 +150,8 @@ impl Grey<'_> {
 }
 
 /// Blob `b` of `lab` divided along its valleys, or `None` if no floor line
-/// of `rule.min_len` leaves two parts that long.
+/// of `rule.min_len` leaves two parts side by side that far, each at least
+/// `rule.min_part` long.
 pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule) -> Option<Split> {
     if rule.depth <= 0.0 {
         return None;
@@ -250,7 +259,7 @@ fn long_pieces_at(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
 }
 
 /// The labelling with every blob in `region` whose bounding box's diagonal
-/// is at least `min_diagonal` (px) divided along its valleys, the region
+/// is at least `rule.min_part` (px) divided along its valleys, the region
 /// (the ring's blob renumbered) and, per blob of the new labelling, where it
 /// came from a division. With nothing divided, the labelling is returned as
 /// it was.
@@ -259,14 +268,13 @@ pub fn split_blobs(
     lab: Labelling,
     region: Region,
     rule: &ValleyRule,
-    min_diagonal: f64,
 ) -> (Labelling, Region, Vec<Option<SplitOrigin>>) {
     let mut splits: Vec<(usize, Split)> = Vec::new();
     if rule.depth > 0.0 {
         for b in 0..lab.blobs.len() {
             let [x0, y0, x1, y1] = lab.blobs[b].bbox;
             let diag = ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT;
-            if diag < min_diagonal || !region.contains_blob(&lab, b) {
+            if diag < rule.min_part || !region.contains_blob(&lab, b) {
                 continue;
             }
             if let Some(s) = split_blob(grey, &lab, b, rule) {

@@ -458,6 +458,23 @@ pub(super) fn divide(
     if n_parts < 2 {
         return None;
     }
+    // Every part as long as a fibre can be: a part shorter than L_min is a
+    // piece of a fibre the division broke up (a faint fibre beside a bright
+    // one, whose dim pixels the bright one's flood took across the gap), and
+    // the fibre would be lost.
+    let mut part_box = vec![[usize::MAX, usize::MAX, 0, 0]; n_parts];
+    for (k, r) in regions.iter().enumerate() {
+        let bb = &mut part_box[group[k] as usize];
+        for &i in r {
+            let (x, y) = (i % w, i / w);
+            *bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
+        }
+    }
+    if part_box.iter().any(|bb| {
+        ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT < rule.min_part
+    }) {
+        return None;
+    }
     for k in part.iter_mut() {
         if *k != OUT {
             *k = group[*k as usize];

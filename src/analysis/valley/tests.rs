@@ -75,6 +75,7 @@ fn rule() -> ValleyRule {
         background: 14.0,
         depth: pp.valley_depth,
         min_len: pp.valley_min,
+        min_part: pp.l_min,
     }
 }
 
@@ -293,6 +294,31 @@ fn a_pair_dim_across_at_staggered_places_is_divided_along_its_fibres_or_not_at_a
                 }
             }
         }
+    }
+}
+
+#[test]
+fn a_division_that_leaves_a_part_shorter_than_l_min_is_none() {
+    // A fibre 70 px long (770 µm, under L_min) 2.5 px beside the middle of
+    // one 200 px long: it lies side by side with it along its whole length,
+    // but a part that short is not a fibre the analysis keeps, so a
+    // division that leaves one is taken for a fibre broken up.
+    let l_min = on().to_pixels().l_min;
+    for (k, angle) in [0.0, 12.0, 45.0, 77.0].into_iter().enumerate() {
+        let w = 3.2;
+        let pair = vec![
+            straight(on_line(angle, 0.0, 0.0), angle, 200.0, w, 160.0),
+            straight(on_line(angle, 65.0, w + 2.5), angle, 70.0, w, 160.0),
+        ];
+        let img = render(pair, 90 + k as u64);
+        assert_eq!(division(&img, &rule()), vec![1], "at {angle}°");
+        // With no such floor, the same pair is divided.
+        let short = ValleyRule {
+            min_part: 60.0,
+            ..rule()
+        };
+        assert!(l_min > 70.0);
+        assert_eq!(division(&img, &short), vec![2], "at {angle}°");
     }
 }
 
