@@ -158,7 +158,8 @@ pub struct AnalysisParams {
     /// the two ridges beside it to the background (two fibres that only
     /// nearly touch); 0 turns it off.
     pub valley_depth: f64,
-    /// ... where the valley is at least this long (µm), and so is each part.
+    /// ... where two parts lie side by side at least this far (µm); each
+    /// part is also at least `l_min_um` long.
     pub valley_min_um: f64,
 }
 
@@ -256,7 +257,7 @@ pub struct PixelParams {
     /// Least depth of a dividing valley, as a fraction of the lower ridge's
     /// height above the background; 0: no division.
     pub valley_depth: f64,
-    /// Shortest dividing valley, and shortest part (px).
+    /// Shortest dividing valley, and shortest piece that seeds a part (px).
     pub valley_min: f64,
 }
 
