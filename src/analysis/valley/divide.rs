@@ -55,6 +55,12 @@ impl Window {
     }
 }
 
+/// The diagonal of a bounding box `[x0, y0, x1, y1]` of window pixels
+/// (px, the pixels' own extent included): how long a region is.
+fn diagonal(bb: [usize; 4]) -> f64 {
+    ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT
+}
+
 /// How near (px, along rows and columns) a pixel of one part must be to the
 /// other for the two to touch there: a gap of up to 3 px with the cut in it.
 pub(super) const CONTACT_REACH: i64 = 3;
@@ -143,7 +149,7 @@ pub(super) fn contact(win: &Window, px: &[usize], near: &[bool], other: &[usize]
                 }
             }
         }
-        let e = ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT;
+        let e = diagonal(bb);
         match touch(win, px, other, &stretch, e) {
             Touch::Beside => out.beside = out.beside.max(e),
             Touch::EndToEnd => out.end_to_end = out.end_to_end.max(e),
@@ -209,11 +215,10 @@ fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64)
         if n == 0.0 {
             return None;
         }
-        let count = n;
         let (cx, cy) = (sx / n, sy / n);
         let (vxx, vxy, vyy) = (sxx / n - cx * cx, sxy / n - cx * cy, syy / n - cy * cy);
         let (uy, ux) = (0.5 * (2.0 * vxy).atan2(vxx - vyy)).sin_cos();
-        Some(([cx, cy], [ux, uy], count))
+        Some(([cx, cy], [ux, uy], n))
     };
     let (Some((ma, ua, na)), Some((mc, uc, nc))) = (line(a), line(c)) else {
         return Touch::Offset;
@@ -379,17 +384,16 @@ pub(super) fn divide(
     // one stretch. Regions that touch end to end (a dim twist across one
     // fibre, or a faint fibre in pieces at T) are one fibre. Per pair: how
     // far they lie side by side, and how far end to end.
-    let extent: Vec<f64> = regions
+    let region_box: Vec<[usize; 4]> = regions
         .iter()
         .map(|r| {
-            let mut bb = [usize::MAX, usize::MAX, 0, 0];
-            for &i in r {
+            r.iter().fold([usize::MAX, usize::MAX, 0, 0], |bb, &i| {
                 let (x, y) = (i % w, i / w);
-                bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
-            }
-            ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT
+                [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)]
+            })
         })
         .collect();
+    let extent: Vec<f64> = region_box.iter().map(|&bb| diagonal(bb)).collect();
     let mut contact = vec![0.0f64; nl * nl];
     let mut end_to_end = vec![0.0f64; nl * nl];
     for kc in 1..nl {
@@ -463,16 +467,16 @@ pub(super) fn divide(
     // one, whose dim pixels the bright one's flood took across the gap), and
     // the fibre would be lost.
     let mut part_box = vec![[usize::MAX, usize::MAX, 0, 0]; n_parts];
-    for (k, r) in regions.iter().enumerate() {
+    for (k, r) in region_box.iter().enumerate() {
         let bb = &mut part_box[group[k] as usize];
-        for &i in r {
-            let (x, y) = (i % w, i / w);
-            *bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
-        }
+        *bb = [
+            bb[0].min(r[0]),
+            bb[1].min(r[1]),
+            bb[2].max(r[2]),
+            bb[3].max(r[3]),
+        ];
     }
-    if part_box.iter().any(|bb| {
-        ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT < rule.min_part
-    }) {
+    if part_box.iter().any(|&bb| diagonal(bb) < rule.min_part) {
         return None;
     }
     for k in part.iter_mut() {
