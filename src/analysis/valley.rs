@@ -71,7 +71,7 @@ mod floor;
 mod link;
 
 use divide::divide;
-use floor::{fill_gaps, groups, line_ends, on_floor, ALONG};
+use floor::{fill_gaps, groups, line_ends, on_floor};
 use link::{link_segments, Segment, SEGMENT_MIN};
 
 /// What makes a valley, and when it divides a blob.
@@ -139,13 +139,6 @@ impl Grey<'_> {
         } else {
             self.raw[(y * self.w + x) as usize] as i32
         }
-    }
-
-    /// The sum of [`ALONG`] grey levels centred on (x, y) along (ux, uy).
-    #[inline]
-    fn along(&self, x: i64, y: i64, ux: i64, uy: i64) -> i32 {
-        let r = ALONG / 2;
-        (-r..=r).map(|j| self.at(x + j * ux, y + j * uy)).sum()
     }
 }
 

@@ -114,9 +114,15 @@ pub(super) struct Contact {
 }
 
 /// How two regions touch: `px` (one region) against `near` (the other
-/// region, `other`, grown by [`CONTACT_REACH`]).
-pub(super) fn contact(win: &Window, px: &[usize], near: &[bool], other: &[usize]) -> Contact {
-    let mut todo: Vec<bool> = vec![false; win.w * win.h];
+/// region, `other`, grown by [`CONTACT_REACH`]). `todo` is a window-sized
+/// buffer, all false, and left so.
+pub(super) fn contact(
+    win: &Window,
+    px: &[usize],
+    near: &[bool],
+    other: &[usize],
+    todo: &mut [bool],
+) -> Contact {
     let mut any = false;
     for &i in px {
         if near[i] {
@@ -396,14 +402,38 @@ pub(super) fn divide(
     let extent: Vec<f64> = region_box.iter().map(|&bb| diagonal(bb)).collect();
     let mut contact = vec![0.0f64; nl * nl];
     let mut end_to_end = vec![0.0f64; nl * nl];
+    // Each region grown only within its box and the reach around it, into
+    // one window-sized buffer cleared after use: a cluster's window is many
+    // times any one region's box.
+    let reach = CONTACT_REACH as usize;
+    let around = |bb: [usize; 4]| {
+        [
+            bb[0].saturating_sub(reach),
+            bb[1].saturating_sub(reach),
+            (bb[2] + reach).min(w - 1),
+            (bb[3] + reach).min(h - 1),
+        ]
+    };
+    let mut near = vec![false; w * h];
+    let mut todo = vec![false; w * h];
     for kc in 1..nl {
-        let mut mask = vec![false; w * h];
+        let [bx0, by0, bx1, by1] = around(region_box[kc]);
+        let (bw, bh) = (bx1 - bx0 + 1, by1 - by0 + 1);
+        let mut mask = vec![false; bw * bh];
         for &i in &regions[kc] {
-            mask[i] = true;
+            mask[(i / w - by0) * bw + i % w - bx0] = true;
         }
-        let near = grow_square(&mask, w, h, CONTACT_REACH as usize);
+        let grown = grow_square(&mask, bw, bh, reach);
+        for y in 0..bh {
+            let row = (by0 + y) * w + bx0;
+            near[row..row + bw].copy_from_slice(&grown[y * bw..(y + 1) * bw]);
+        }
         for ka in 0..kc {
-            let t = self::contact(&win, &regions[ka], &near, &regions[kc]);
+            let a = region_box[ka];
+            if a[0] > bx1 || a[2] < bx0 || a[1] > by1 || a[3] < by0 {
+                continue;
+            }
+            let t = self::contact(&win, &regions[ka], &near, &regions[kc], &mut todo);
             // Side by side along a share of the shorter one: a junction of
             // two halves of a band (each holding both fibres) is side by
             // side along the stagger of the two fibres' cuts only.
@@ -416,6 +446,10 @@ pub(super) fn divide(
             contact[kc * nl + ka] = beside;
             end_to_end[ka * nl + kc] = t.end_to_end;
             end_to_end[kc * nl + ka] = t.end_to_end;
+        }
+        for y in 0..bh {
+            let row = (by0 + y) * w + bx0;
+            near[row..row + bw].fill(false);
         }
     }
     let length = contact.iter().copied().fold(0.0, f64::max);

@@ -16,44 +16,91 @@ pub(super) const DIRECTIONS: [(i64, i64, i64, i64); 4] =
 /// fibres stays as deep.
 pub(super) const ALONG: i64 = 5;
 
+/// How far from a pixel [`on_floor`] reads along either axis: 3 px across
+/// the valley and [`ALONG`]` / 2` along it, 4 at most together (on a
+/// diagonal), and one more to spare.
+const REACH: i64 = 5;
+
 /// Whether pixel (x, y) lies on a valley floor across one of the four
 /// directions ([`DIRECTIONS`]): the index of the direction across which it
 /// is deepest (relative to the lower ridge's height) and the lower ridge's
 /// grey level.
+///
+/// Every pixel of every blob is tested, so this is the division's hot
+/// loop: a pixel at least [`REACH`] from the image's border (nearly all of
+/// them) is read by its offset in the raw pixels, without the border test
+/// of [`Grey::at`] on each read (43 → 9 M instructions for the division on
+/// a clean frame, `benches/callgrind_stages.sh`).
 pub(super) fn on_floor(g: &Grey, x: i64, y: i64, rule: &ValleyRule) -> Option<(usize, f64, bool)> {
-    let (t, bg) = (rule.level, rule.background);
-    let v = g.at(x, y);
-    let mut best: Option<(usize, f64, f64)> = None;
-    for (d, &(dx, dy, near, far)) in DIRECTIONS.iter().enumerate() {
-        // First on the raw pixels: a ridge above T on both sides, brighter
-        // than the pixel. Most pixels fail here after a few reads (at an
-        // edge of the blob one side is background).
-        let side = |s: i64| {
-            (near..=far)
-                .map(|k| g.at(x + s * k * dx, y + s * k * dy))
-                .max()
-        };
-        let ridge = |m: Option<i32>| m.is_some_and(|m| m as f64 >= t && m > v);
-        let a = side(-1);
-        if !ridge(a) || !ridge(side(1)) {
-            continue;
-        }
-        // Then averaged along the valley (perpendicular to the step).
-        let (ux, uy) = (-dy, dx);
-        let smooth = |s: i64| {
-            (near..=far)
-                .map(|k| g.along(x + s * k * dx, y + s * k * dy, ux, uy))
-                .max()
-        };
-        let n = ALONG as f64;
-        let m = smooth(-1).min(smooth(1)).unwrap_or(0) as f64 / n;
-        let v = g.along(x, y, ux, uy) as f64 / n;
-        let depth = (m - v) / (m - bg).max(1.0);
-        if m >= t && depth >= WEAK * rule.depth && best.is_none_or(|b| depth > b.1) {
-            best = Some((d, depth, m));
-        }
+    if x >= REACH && y >= REACH && x < g.w - REACH && y < g.h - REACH {
+        let (raw, w, i) = (g.raw, g.w, y * g.w + x);
+        floor_with(|ox, oy| raw[(i + oy * w + ox) as usize] as i32, rule)
+    } else {
+        floor_with(|ox, oy| g.at(x + ox, y + oy), rule)
     }
+}
+
+/// [`on_floor`] with the grey level at offset (ox, oy) from the pixel read
+/// by `px`.
+#[inline(always)]
+fn floor_with(px: impl Fn(i64, i64) -> i32, rule: &ValleyRule) -> Option<(usize, f64, bool)> {
+    let v = px(0, 0);
+    // A ridge is at least T and brighter than the pixel: for grey levels,
+    // at least `q`.
+    let q = (rule.level.ceil() as i32).max(v + 1);
+    let mut best: Option<(usize, f64, f64)> = None;
+    across::<0>(&px, q, rule, &mut best);
+    across::<1>(&px, q, rule, &mut best);
+    across::<2>(&px, q, rule, &mut best);
+    across::<3>(&px, q, rule, &mut best);
     best.map(|(d, depth, m)| (d, m, depth >= rule.depth))
+}
+
+/// The valley test across direction `D` of [`DIRECTIONS`] (a constant, so
+/// that every offset is one): `best` (direction, depth, lower ridge) set to
+/// this direction's if the pixel lies on a floor across it, deeper than
+/// `best`'s. `q` is the least grey level of a ridge on the raw pixels.
+#[inline(always)]
+fn across<const D: usize>(
+    px: &impl Fn(i64, i64) -> i32,
+    q: i32,
+    rule: &ValleyRule,
+    best: &mut Option<(usize, f64, f64)>,
+) {
+    let (dx, dy, near, far) = DIRECTIONS[D];
+    let (t, bg) = (rule.level, rule.background);
+    // First on the raw pixels: a ridge on both sides. Most pixels fail here
+    // after a few reads (at an edge of the blob one side is background).
+    let ridge = |s: i64| (near..far + 1).any(|k| px(s * k * dx, s * k * dy) >= q);
+    if !ridge(-1) || !ridge(1) {
+        return;
+    }
+    // Then averaged along the valley (perpendicular to the step), one side
+    // at a time: the lower ridge is at least T.
+    let (ux, uy) = (-dy, dx);
+    let r = ALONG / 2;
+    let along =
+        |ox: i64, oy: i64| -> i32 { (-r..r + 1).map(|j| px(ox + j * ux, oy + j * uy)).sum() };
+    let n = ALONG as f64;
+    let smooth = |s: i64| {
+        (near..far + 1)
+            .map(|k| along(s * k * dx, s * k * dy))
+            .fold(i32::MIN, i32::max)
+    };
+    let a = smooth(-1);
+    if (a as f64 / n) < t {
+        return;
+    }
+    let c = smooth(1);
+    if (c as f64 / n) < t {
+        return;
+    }
+    let m = a.min(c) as f64 / n;
+    let v = along(0, 0) as f64 / n;
+    let depth = (m - v) / (m - bg).max(1.0);
+    if depth >= WEAK * rule.depth && best.is_none_or(|b| depth > b.1) {
+        *best = Some((D, depth, m));
+    }
 }
 
 /// A floor pixel only half as deep as `depth` is part of a line, but a line
