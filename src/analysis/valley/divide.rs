@@ -276,10 +276,16 @@ pub(super) fn divide(
         h,
         label: vec![OUT; w * h],
     };
+    // The blob's pixels' window indices, in raster order: every pass below
+    // runs over them, not over the window, which for a cluster of crossing
+    // fibres is many times the blob.
+    let mut blob_px: Vec<usize> = Vec::with_capacity(lab.blobs[b].area as usize);
     for r in lab.blob_runs(b) {
         let row = (r.y - y0) as usize * w;
         for x in r.x0..=r.x1 {
-            win.label[row + (x - x0) as usize] = FREE;
+            let i = row + (x - x0) as usize;
+            win.label[i] = FREE;
+            blob_px.push(i);
         }
     }
     let grey_at = |i: usize| g.at((i % w) as i64 + x0 as i64, (i / w) as i64 + y0 as i64);
@@ -311,7 +317,7 @@ pub(super) fn divide(
     }
     // The pieces left between the cuts.
     let mut pieces: Vec<([i64; 4], Vec<usize>)> = Vec::new();
-    for start in 0..w * h {
+    for &start in &blob_px {
         if win.label[start] != FREE {
             continue;
         }
@@ -355,7 +361,7 @@ pub(super) fn divide(
             part[i] = k as u32;
         }
     }
-    for i in 0..w * h {
+    for &i in &blob_px {
         if part[i] == OUT {
             continue;
         }
@@ -380,7 +386,8 @@ pub(super) fn divide(
     }
     let nl = long.len();
     let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nl];
-    for (i, &k) in part.iter().enumerate() {
+    for &i in &blob_px {
+        let k = part[i];
         if k != OUT {
             regions[k as usize].push(i);
         }
@@ -513,9 +520,9 @@ pub(super) fn divide(
     if part_box.iter().any(|&bb| diagonal(bb) < rule.min_part) {
         return None;
     }
-    for k in part.iter_mut() {
-        if *k != OUT {
-            *k = group[*k as usize];
+    for &i in &blob_px {
+        if part[i] != OUT {
+            part[i] = group[part[i] as usize];
         }
     }
     // The evidence: the lines beside two parts.
@@ -543,7 +550,7 @@ pub(super) fn divide(
     }
     // Where two parts touch, the darker pixel of each touching pair goes.
     let mut drop = vec![false; w * h];
-    for i in 0..w * h {
+    for &i in &blob_px {
         if part[i] == OUT {
             continue;
         }
@@ -555,21 +562,23 @@ pub(super) fn divide(
         }
     }
     let mut parts: Vec<Vec<Run>> = vec![Vec::new(); n_parts];
-    for y in 0..h {
-        let mut x = 0;
-        while x < w {
-            let i = y * w + x;
+    for r in lab.blob_runs(b) {
+        let row = (r.y - y0) as usize * w;
+        let (lo, hi) = ((r.x0 - x0) as usize, (r.x1 - x0) as usize);
+        let mut x = lo;
+        while x <= hi {
+            let i = row + x;
             if part[i] == OUT || drop[i] {
                 x += 1;
                 continue;
             }
             let k = part[i];
             let start = x;
-            while x < w && part[y * w + x] == k && !drop[y * w + x] {
+            while x <= hi && part[row + x] == k && !drop[row + x] {
                 x += 1;
             }
             parts[k as usize].push(Run {
-                y: y as u32 + y0,
+                y: r.y,
                 x0: start as u32 + x0,
                 x1: (x - 1) as u32 + x0,
             });
