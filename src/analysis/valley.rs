@@ -71,7 +71,7 @@ mod floor;
 mod link;
 
 use divide::divide;
-use floor::{fill_gaps, groups, line_ends, on_floor};
+use floor::{fill_gaps, groups, line_ends, on_floor, FloorRule};
 use link::{link_segments, Segment, SEGMENT_MIN};
 
 /// What makes a valley, and when it divides a blob.
@@ -159,6 +159,7 @@ pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
     // where they alone join two fibres side by side (a ladder of dim rungs
     // across the gap), they are the cut.
     let level = rule.level as i32;
+    let fr = FloorRule::new(rule);
     let mut strong: Vec<[u32; 2]> = Vec::new();
     let mut below: Vec<[u32; 2]> = Vec::new();
     let mut floor: Vec<([u32; 2], usize, f64)> = lab
@@ -168,7 +169,7 @@ pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
             if g.at(x, y) < level {
                 below.push(p);
             }
-            let (d, m, deep) = on_floor(&g, x, y, rule)?;
+            let (d, m, deep) = on_floor(&g, x, y, &fr)?;
             if deep {
                 strong.push(p);
             }

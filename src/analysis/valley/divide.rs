@@ -33,25 +33,23 @@ impl Window {
             .then(|| ly as usize * self.w + lx as usize)
     }
 
-    /// The 8 neighbours' window indices of index `i` (`None` outside).
+    /// The 8 neighbours' window indices of index `i` (`None` outside), row
+    /// by row from the top left.
+    #[inline]
     fn neighbours(&self, i: usize) -> [Option<usize>; 8] {
-        let (x, y) = ((i % self.w) as i64, (i / self.w) as i64);
-        let (w, h) = (self.w as i64, self.h as i64);
-        let mut out = [None; 8];
-        let mut k = 0;
-        for dy in -1..=1i64 {
-            for dx in -1..=1i64 {
-                if (dx, dy) == (0, 0) {
-                    continue;
-                }
-                let (nx, ny) = (x + dx, y + dy);
-                if nx >= 0 && ny >= 0 && nx < w && ny < h {
-                    out[k] = Some((ny * w + nx) as usize);
-                }
-                k += 1;
-            }
-        }
-        out
+        let w = self.w;
+        let (x, y) = (i % w, i / w);
+        let (l, r, u, d) = (x > 0, x + 1 < w, y > 0, y + 1 < self.h);
+        [
+            (u && l).then(|| i - w - 1),
+            u.then(|| i - w),
+            (u && r).then(|| i - w + 1),
+            l.then(|| i - 1),
+            r.then(|| i + 1),
+            (d && l).then(|| i + w - 1),
+            d.then(|| i + w),
+            (d && r).then(|| i + w + 1),
+        ]
     }
 }
 

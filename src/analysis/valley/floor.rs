@@ -31,7 +31,7 @@ const REACH: i64 = 5;
 /// them) is read by its offset in the raw pixels, without the border test
 /// of [`Grey::at`] on each read (43 → 9 M instructions for the division on
 /// a clean frame, `benches/callgrind_stages.sh`).
-pub(super) fn on_floor(g: &Grey, x: i64, y: i64, rule: &ValleyRule) -> Option<(usize, f64, bool)> {
+pub(super) fn on_floor(g: &Grey, x: i64, y: i64, rule: &FloorRule) -> Option<(usize, f64, bool)> {
     if x >= REACH && y >= REACH && x < g.w - REACH && y < g.h - REACH {
         let (raw, w, i) = (g.raw, g.w, y * g.w + x);
         floor_with(|ox, oy| raw[(i + oy * w + ox) as usize] as i32, rule)
@@ -40,14 +40,32 @@ pub(super) fn on_floor(g: &Grey, x: i64, y: i64, rule: &ValleyRule) -> Option<(u
     }
 }
 
+/// The [`ValleyRule`] as [`on_floor`] reads it.
+pub(super) struct FloorRule {
+    /// The rule.
+    pub(super) rule: ValleyRule,
+    /// The least grey level at or above T: found once, not per pixel.
+    pub(super) level_up: i32,
+}
+
+impl FloorRule {
+    pub(super) fn new(rule: &ValleyRule) -> Self {
+        FloorRule {
+            rule: *rule,
+            level_up: rule.level.ceil() as i32,
+        }
+    }
+}
+
 /// [`on_floor`] with the grey level at offset (ox, oy) from the pixel read
 /// by `px`.
 #[inline(always)]
-fn floor_with(px: impl Fn(i64, i64) -> i32, rule: &ValleyRule) -> Option<(usize, f64, bool)> {
+fn floor_with(px: impl Fn(i64, i64) -> i32, fr: &FloorRule) -> Option<(usize, f64, bool)> {
+    let rule = &fr.rule;
     let v = px(0, 0);
     // A ridge is at least T and brighter than the pixel: for grey levels,
     // at least `q`.
-    let q = (rule.level.ceil() as i32).max(v + 1);
+    let q = fr.level_up.max(v + 1);
     let mut best: Option<(usize, f64, f64)> = None;
     across::<0>(&px, q, rule, &mut best);
     across::<1>(&px, q, rule, &mut best);
