@@ -53,7 +53,8 @@ callgrind_annotate --inclusive=yes --tree=calling --threshold=100 --auto=no "$pr
         trash = f(p "parallel::trash")
         if (trash == 0) trash = e(p "analyze", p "geometry::blob_hull") + e(p "analyze", p "geometry::diameter")
         st["trash"] = trash
-        st["threshold and label"] = total - inspect - st["ring"] - trash
+        st["valley"] = f(p "valley::split_blobs")
+        st["threshold and label"] = total - inspect - st["ring"] - trash - st["valley"]
         printf "%-24s %10s\n", "stage", "M instr."
         for (s in st) printf "%-24s %10.2f\n", s, st[s] / n / 1e6 | "sort"
         close("sort")

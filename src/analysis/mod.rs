@@ -161,7 +161,7 @@ fn analyze_on(
         min_len: pp.valley_min,
         min_part: pp.l_min,
     };
-    let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule);
+    let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule, pool);
     let divided: Vec<bool> = split_from.iter().map(Option::is_some).collect();
     sw.lap("valley");
 

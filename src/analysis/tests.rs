@@ -235,7 +235,12 @@ fn a_fibre_cut_into_pieces_shorter_than_l_min_is_still_one_fibre() {
 
 #[test]
 fn statuses_follow_the_contracts_precedence() {
-    let p = params();
+    // The paper's tests, without the valley division (which parts 7 and 8:
+    // see the end).
+    let p = AnalysisParams {
+        valley_depth: 0.0,
+        ..params()
+    };
     let mut img = dark(1200, 900);
     // 0: a lone straight fibre: graspable.
     draw_fibre(&mut img, &arc([60.0, 60.0], 5.0, 0.0, 220.0), 4.0, 200);
@@ -312,6 +317,16 @@ fn statuses_follow_the_contracts_precedence() {
         .collect();
     assert!(close.iter().all(|&c| (c - 25.0).abs() < 5.0), "{close:?}");
     assert!(r.timing_ms.stages.contains_key("skeleton"));
+
+    // With the valley division (the default), the pairs 7 and 8 are two
+    // fibres each, every one `too_close`; nothing else changes.
+    let r = analyze(&img, &params());
+    let mut got: Vec<Status> = r.objects.iter().map(|o| o.status).collect();
+    got.sort();
+    let mut want = want[..7].to_vec();
+    want.extend([TooClose; 4]);
+    want.sort();
+    assert_eq!(got, want);
 }
 
 #[test]

@@ -53,12 +53,12 @@
 //! found `overlapping` by the branch points or the width test. In a cluster
 //! two parts may touch at spots far apart; only one unbroken stretch counts.
 //!
-//! Off by default (`valley_depth = 0`): on the hard synthetic sets it finds
-//! more fibres and fuses fewer pairs (fused 10.4 → 4.3 %, overlap
-//! specificity 0.77 → 0.90), and on the clean sets it changes nothing, but
-//! it costs 43 M instructions on a clean frame (the rest of the analysis is
-//! 85 M), two thirds of it finding the floor (README, "Synthetic scenes and
-//! evaluation").
+//! On by default (`valley_depth = 0.1`; 0 turns it off): on the hard
+//! synthetic sets it finds more fibres and fuses fewer pairs (fused 10.4 →
+//! 4.3 %, overlap specificity 0.77 → 0.90), and on the clean sets it changes
+//! nothing. It costs about 15 M instructions on a clean frame (the rest of
+//! the analysis is 85 M), a third of it finding the floor (README,
+//! "Synthetic scenes and evaluation").
 
 use image::GrayImage;
 
@@ -256,26 +256,34 @@ fn long_pieces_at(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
 /// is at least `rule.min_part` (px) divided along its valleys, the region
 /// (the ring's blob renumbered) and, per blob of the new labelling, where it
 /// came from a division. With nothing divided, the labelling is returned as
-/// it was.
+/// it was. The blobs are tried on `pool`'s threads if given, with the same
+/// result.
 pub fn split_blobs(
     grey: &GrayImage,
     lab: Labelling,
     region: Region,
     rule: &ValleyRule,
+    pool: Option<&rayon::ThreadPool>,
 ) -> (Labelling, Region, Vec<Option<SplitOrigin>>) {
-    let mut splits: Vec<(usize, Split)> = Vec::new();
-    if rule.depth > 0.0 {
-        for b in 0..lab.blobs.len() {
-            let [x0, y0, x1, y1] = lab.blobs[b].bbox;
-            let diag = ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT;
-            if diag < rule.min_part || !region.contains_blob(&lab, b) {
-                continue;
-            }
-            if let Some(s) = split_blob(grey, &lab, b, rule) {
-                splits.push((b, s));
-            }
+    let candidates: Vec<usize> = if rule.depth > 0.0 {
+        (0..lab.blobs.len())
+            .filter(|&b| {
+                let [x0, y0, x1, y1] = lab.blobs[b].bbox;
+                let diag = ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT;
+                diag >= rule.min_part && region.contains_blob(&lab, b)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let try_blob = |&b: &usize| split_blob(grey, &lab, b, rule).map(|s| (b, s));
+    let splits: Vec<(usize, Split)> = match pool {
+        Some(pool) if candidates.len() > 1 => {
+            use rayon::prelude::*;
+            pool.install(|| candidates.par_iter().filter_map(try_blob).collect())
         }
-    }
+        _ => candidates.iter().filter_map(try_blob).collect(),
+    };
     if splits.is_empty() {
         let n = lab.blobs.len();
         return (lab, region, vec![None; n]);

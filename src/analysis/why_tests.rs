@@ -142,12 +142,12 @@ fn one_fibre_going_on_alone_from_a_pair_is_narrow_there() {
     // 3 px each, 6 px (66 µm) together: within fibre_width_max_um.
     draw_fibre(&mut img, &[along(0.0, 0.0), along(250.0, 0.0)], 3.0, 200);
     draw_fibre(&mut img, &[along(0.0, 3.0), along(190.0, 3.0)], 3.0, 200);
-    let (_, why) = only(
-        &img,
-        &AnalysisParams::default(),
-        Rule::NarrowWidth,
-        "double_width_ratio",
-    );
+    // Without the valley division, which would part the two.
+    let p = AnalysisParams {
+        valley_depth: 0.0,
+        ..AnalysisParams::default()
+    };
+    let (_, why) = only(&img, &p, Rule::NarrowWidth, "double_width_ratio");
     assert!(why.value.unwrap() <= 1.0 / 1.5, "{why:?}");
     assert!(
         has_near(&why.where_px, along(190.0, 0.0)),
