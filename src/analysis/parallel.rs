@@ -180,12 +180,31 @@ mod tests {
             },
             ..crowded.clone()
         };
-        let mut objects = 0;
-        for (spec, seed) in [(&crowded, 1), (&crowded, 2), (&crowded, 3), (&dark, 4)] {
+        // A hard frame: blobs of near-touching pairs divided along valleys.
+        let hard = SceneSpec::hard();
+        let (mut objects, mut divided) = (0, 0);
+        for (spec, seed) in [
+            (&crowded, 1),
+            (&crowded, 2),
+            (&crowded, 3),
+            (&dark, 4),
+            (&hard, 2000),
+        ] {
             let scene = render(spec, seed);
             let params = &scene.truth.params;
             let one = super::super::analyze(&scene.image, params);
             objects += one.objects.len();
+            divided += one
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.reason.as_ref().is_some_and(|r| {
+                        r.notes
+                            .iter()
+                            .any(|n| n.rule == crate::contract::NoteRule::ValleySplit)
+                    })
+                })
+                .count();
             for analyzer in [&two, &three] {
                 // Twice: the pool's threads take the blobs in another order.
                 for _ in 0..2 {
@@ -201,5 +220,6 @@ mod tests {
             objects > 100,
             "{objects} objects: the frames are not crowded"
         );
+        assert!(divided >= 2, "{divided} objects divided along a valley");
     }
 }
