@@ -5,7 +5,7 @@ use crate::analysis::geometry::PIXEL_EXTENT;
 use crate::analysis::label::{Labelling, Run};
 
 /// The blob's window: its bounding box, one label per pixel.
-pub(super) struct Window {
+pub(super) struct Window<'a> {
     /// Image x of the first column.
     pub(super) x0: u32,
     /// Image y of the first row.
@@ -15,7 +15,7 @@ pub(super) struct Window {
     /// Height (px).
     pub(super) h: usize,
     /// Per pixel: [`OUT`], [`CUT`], [`FREE`] or a part's label.
-    pub(super) label: Vec<u32>,
+    pub(super) label: &'a mut [u32],
 }
 
 /// Not the blob's.
@@ -25,7 +25,7 @@ pub(super) const CUT: u32 = u32::MAX - 1;
 /// The blob's, not yet labelled.
 pub(super) const FREE: u32 = u32::MAX - 2;
 
-impl Window {
+impl Window<'_> {
     /// The window index of image pixel (x, y), if inside.
     fn index(&self, x: i64, y: i64) -> Option<usize> {
         let (lx, ly) = (x - self.x0 as i64, y - self.y0 as i64);
@@ -200,6 +200,14 @@ fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64)
     }
     let (mx, my) = (mx / n, my / n);
     let r = (extent / 2.0).max(2.0 * CONTACT_REACH as f64) + CONTACT_REACH as f64 + 2.0;
+    // Only the rows within r of the middle: the regions come in raster
+    // order, and a cluster's are many times the stretch.
+    let (y_lo, y_hi) = ((my - r).floor().max(0.0) as usize, (my + r).ceil() as usize);
+    let rows = |v: &'_ [usize]| -> std::ops::Range<usize> {
+        debug_assert!(v.windows(2).all(|p| p[0] < p[1]));
+        v.partition_point(|&i| i < y_lo * win.w)..v.partition_point(|&i| i < (y_hi + 1) * win.w)
+    };
+    let (a, c) = (&a[rows(a)], &c[rows(c)]);
     let near = |i: usize| {
         let (x, y) = xy(i);
         let (dx, dy) = (x - mx, y - my);
@@ -256,6 +264,30 @@ fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64)
     }
 }
 
+/// A thread's window-sized buffers, kept between blobs and frames with
+/// every label [`OUT`] and every flag false: a cluster of crossing fibres
+/// has a window many times its pixels (24,613 px in 767 × 636 on the
+/// benchmark's frame), and fresh buffers for it cost more in page faults
+/// and filling (1.5 ms) than the whole division of a blob does in reading
+/// its pixels. Only the blob's pixels are written, and they are reset after.
+#[derive(Default)]
+struct Scratch {
+    /// [`Window::label`].
+    label: Vec<u32>,
+    /// The part of each pixel, or [`OUT`].
+    part: Vec<u32>,
+    /// Within reach of the region being compared.
+    near: Vec<bool>,
+    /// Not yet reached in a contact's stretches.
+    todo: Vec<bool>,
+    /// Dropped where two parts meet.
+    drop: Vec<bool>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
+}
+
 /// Divides blob `b` along the floor `lines`: the parts, if two or more are
 /// at least `rule.min_len` long.
 pub(super) fn divide(
@@ -267,25 +299,85 @@ pub(super) fn divide(
 ) -> Option<Split> {
     let [x0, y0, x1, y1] = lab.blobs[b].bbox;
     let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
-    let mut win = Window {
-        x0,
-        y0,
-        w,
-        h,
-        label: vec![OUT; w * h],
-    };
-    // The blob's pixels' window indices, in raster order: every pass below
-    // runs over them, not over the window, which for a cluster of crossing
-    // fibres is many times the blob.
-    let mut blob_px: Vec<usize> = Vec::with_capacity(lab.blobs[b].area as usize);
-    for r in lab.blob_runs(b) {
-        let row = (r.y - y0) as usize * w;
-        for x in r.x0..=r.x1 {
-            let i = row + (x - x0) as usize;
-            win.label[i] = FREE;
-            blob_px.push(i);
+    SCRATCH.with(|cell| {
+        let mut sc = cell.borrow_mut();
+        let n = w * h;
+        if sc.label.len() < n {
+            sc.label.resize(n, OUT);
+            sc.part.resize(n, OUT);
+            sc.near.resize(n, false);
+            sc.todo.resize(n, false);
+            sc.drop.resize(n, false);
         }
-    }
+        let Scratch {
+            label,
+            part,
+            near,
+            todo,
+            drop,
+        } = &mut *sc;
+        let mut win = Window {
+            x0,
+            y0,
+            w,
+            h,
+            label: &mut label[..n],
+        };
+        // The blob's pixels' window indices, in raster order: every pass
+        // below runs over them, not over the window.
+        let mut blob_px: Vec<usize> = Vec::with_capacity(lab.blobs[b].area as usize);
+        for r in lab.blob_runs(b) {
+            let row = (r.y - y0) as usize * w;
+            for x in r.x0..=r.x1 {
+                let i = row + (x - x0) as usize;
+                win.label[i] = FREE;
+                blob_px.push(i);
+            }
+        }
+        let bufs = Buffers {
+            part: &mut part[..n],
+            near: &mut near[..n],
+            todo: &mut todo[..n],
+            drop: &mut drop[..n],
+        };
+        let out = divide_in(g, lab, b, lines, rule, &mut win, &blob_px, bufs);
+        for &i in &blob_px {
+            win.label[i] = OUT;
+            part[i] = OUT;
+            drop[i] = false;
+        }
+        out
+    })
+}
+
+/// The buffers of [`Scratch`] but the labels, cut to the window.
+struct Buffers<'a> {
+    part: &'a mut [u32],
+    near: &'a mut [bool],
+    todo: &'a mut [bool],
+    drop: &'a mut [bool],
+}
+
+/// [`divide`] in the window `win`, whose labels are [`FREE`] at the blob's
+/// pixels `blob_px` and [`OUT`] elsewhere.
+#[allow(clippy::too_many_arguments)]
+fn divide_in(
+    g: &Grey,
+    lab: &Labelling,
+    b: usize,
+    lines: &[Line],
+    rule: &ValleyRule,
+    win: &mut Window,
+    blob_px: &[usize],
+    bufs: Buffers,
+) -> Option<Split> {
+    let Buffers {
+        part,
+        near,
+        todo,
+        drop,
+    } = bufs;
+    let (x0, y0, w, h) = (win.x0, win.y0, win.w, win.h);
     let grey_at = |i: usize| g.at((i % w) as i64 + x0 as i64, (i / w) as i64 + y0 as i64);
     for (px, _) in lines {
         for p in px {
@@ -315,7 +407,7 @@ pub(super) fn divide(
     }
     // The pieces left between the cuts.
     let mut pieces: Vec<([i64; 4], Vec<usize>)> = Vec::new();
-    for &start in &blob_px {
+    for &start in blob_px {
         if win.label[start] != FREE {
             continue;
         }
@@ -351,7 +443,6 @@ pub(super) fn divide(
     // front first, ties in the order reached): a faint fibre's own pieces,
     // cut at T where it dips, join each other along the fibre before the
     // bright neighbour reaches them across the deeper valley.
-    let mut part = vec![OUT; w * h];
     let mut front = std::collections::BinaryHeap::new();
     let mut order: u64 = 0;
     for (k, &p) in long.iter().enumerate() {
@@ -359,7 +450,7 @@ pub(super) fn divide(
             part[i] = k as u32;
         }
     }
-    for &i in &blob_px {
+    for &i in blob_px {
         if part[i] == OUT {
             continue;
         }
@@ -384,7 +475,7 @@ pub(super) fn divide(
     }
     let nl = long.len();
     let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nl];
-    for &i in &blob_px {
+    for &i in blob_px {
         let k = part[i];
         if k != OUT {
             regions[k as usize].push(i);
@@ -419,8 +510,6 @@ pub(super) fn divide(
             (bb[3] + reach).min(h - 1),
         ]
     };
-    let mut near = vec![false; w * h];
-    let mut todo = vec![false; w * h];
     for kc in 1..nl {
         let [bx0, by0, bx1, by1] = around(region_box[kc]);
         let (bw, bh) = (bx1 - bx0 + 1, by1 - by0 + 1);
@@ -438,7 +527,7 @@ pub(super) fn divide(
             if a[0] > bx1 || a[2] < bx0 || a[1] > by1 || a[3] < by0 {
                 continue;
             }
-            let t = self::contact(&win, &regions[ka], &near, &regions[kc], &mut todo);
+            let t = self::contact(win, &regions[ka], near, &regions[kc], todo);
             // Side by side along a share of the shorter one: a junction of
             // two halves of a band (each holding both fibres) is side by
             // side along the stagger of the two fibres' cuts only.
@@ -518,7 +607,7 @@ pub(super) fn divide(
     if part_box.iter().any(|&bb| diagonal(bb) < rule.min_part) {
         return None;
     }
-    for &i in &blob_px {
+    for &i in blob_px {
         if part[i] != OUT {
             part[i] = group[part[i] as usize];
         }
@@ -547,8 +636,7 @@ pub(super) fn divide(
         return None;
     }
     // Where two parts touch, the darker pixel of each touching pair goes.
-    let mut drop = vec![false; w * h];
-    for &i in &blob_px {
+    for &i in blob_px {
         if part[i] == OUT {
             continue;
         }
