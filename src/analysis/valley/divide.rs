@@ -38,8 +38,10 @@ impl Window<'_> {
     #[inline]
     fn neighbours(&self, i: usize) -> [Option<usize>; 8] {
         let w = self.w;
-        let (x, y) = (i % w, i / w);
-        let (l, r, u, d) = (x > 0, x + 1 < w, y > 0, y + 1 < self.h);
+        // On 32 bits: a window is never 2^32 pixels (the image's are
+        // bounded far below), and the division is the call's main cost.
+        let x = (i as u32 % w as u32) as usize;
+        let (l, r, u, d) = (x > 0, x + 1 < w, i >= w, i + w < self.w * self.h);
         [
             (u && l).then(|| i - w - 1),
             u.then(|| i - w),
@@ -270,6 +272,9 @@ fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64)
 /// benchmark's frame), and fresh buffers for it cost more in page faults
 /// and filling (1.5 ms) than the whole division of a blob does in reading
 /// its pixels. Only the blob's pixels are written, and they are reset after.
+/// The buffers grow to the largest window a thread has met (11 bytes a
+/// pixel: 5.4 MB for that cluster, about 23 MB for a window as large as the
+/// ring's inside) and are kept while the thread lives.
 #[derive(Default)]
 struct Scratch {
     /// [`Window::label`].
