@@ -87,8 +87,10 @@ fn the_analysis_meets_the_targets_on_the_small_set() {
 /// default): not detected 2.4 %, fused 11.9 %, overlap 0.852 / 0.789,
 /// graspability 1.000 / 0.973, 1 graspable object of two fibres (an
 /// entangled pair), grasp points 7.0 µm, rotation confidence 1.00 for all,
-/// length error 0.40 %. The README's targets for fused pairs and overlaps
-/// are not met here: near-touching pairs merge into one blob.
+/// length error 0.40 %. With the valley division too (the default): fused
+/// 4.8 %, overlap 0.852 / 0.905, the rest as with the hysteresis alone. The
+/// README's targets for fused pairs and overlaps are not met here: some
+/// near-touching pairs are still one blob.
 #[test]
 fn the_analysis_holds_its_figures_on_the_hard_small_set() {
     let r = report_of(hard_small_set());
@@ -97,9 +99,9 @@ fn the_analysis_holds_its_figures_on_the_hard_small_set() {
     let g = &r.graspability.confusion;
     assert!(g.tp + g.fn_ >= 8, "{shown}");
     assert!(r.detection.not_detected_pct <= 5.0, "{shown}");
-    assert!(r.detection.fused_pct <= 14.0, "{shown}");
+    assert!(r.detection.fused_pct <= 7.0, "{shown}");
     assert!(r.overlap.sensitivity.is_some_and(|v| v >= 0.8), "{shown}");
-    assert!(r.overlap.specificity.is_some_and(|v| v >= 0.72), "{shown}");
+    assert!(r.overlap.specificity.is_some_and(|v| v >= 0.85), "{shown}");
     assert!(
         r.graspability.sensitivity.is_some_and(|v| v >= 0.9),
         "{shown}"
