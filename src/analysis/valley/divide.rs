@@ -26,6 +26,12 @@ pub(super) const CUT: u32 = u32::MAX - 1;
 pub(super) const FREE: u32 = u32::MAX - 2;
 
 impl Window<'_> {
+    /// The column and row of window index `i`.
+    #[inline]
+    pub(super) fn xy(&self, i: usize) -> (usize, usize) {
+        col_row(i, self.w)
+    }
+
     /// The window index of image pixel (x, y), if inside.
     fn index(&self, x: i64, y: i64) -> Option<usize> {
         let (lx, ly) = (x - self.x0 as i64, y - self.y0 as i64);
@@ -38,9 +44,7 @@ impl Window<'_> {
     #[inline]
     fn neighbours(&self, i: usize) -> [Option<usize>; 8] {
         let w = self.w;
-        // On 32 bits: a window is never 2^32 pixels (the image's are
-        // bounded far below), and the division is the call's main cost.
-        let x = (i as u32 % w as u32) as usize;
+        let x = self.xy(i).0;
         let (l, r, u, d) = (x > 0, x + 1 < w, i >= w, i + w < self.w * self.h);
         [
             (u && l).then(|| i - w - 1),
@@ -53,6 +57,15 @@ impl Window<'_> {
             (d && r).then(|| i + w + 1),
         ]
     }
+}
+
+/// The column and row of index `i` in rows `w` wide, divided on 32 bits: a
+/// window is never 2^32 pixels (the image's are bounded far below), and the
+/// division is most of the cost of the passes that call this per pixel.
+#[inline]
+fn col_row(i: usize, w: usize) -> (usize, usize) {
+    let (i, w) = (i as u32, w as u32);
+    ((i % w) as usize, (i / w) as usize)
 }
 
 /// The diagonal of a bounding box `[x0, y0, x1, y1]` of window pixels
@@ -146,7 +159,7 @@ pub(super) fn contact(
         let mut bb = [usize::MAX, usize::MAX, 0, 0];
         while let Some(i) = stack.pop() {
             stretch.push(i);
-            let (x, y) = (i % win.w, i / win.w);
+            let (x, y) = win.xy(i);
             bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
             for n in win.neighbours(i).into_iter().flatten() {
                 if todo[n] {
@@ -192,7 +205,10 @@ const ONE_LINE: f64 = 2.0;
 /// both taken over its pixels near the stretch (within half the stretch's
 /// extent and a few pixels more of the stretch's middle).
 fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64) -> Touch {
-    let xy = |i: usize| ((i % win.w) as f64, (i / win.w) as f64);
+    let xy = |i: usize| {
+        let (x, y) = win.xy(i);
+        (x as f64, y as f64)
+    };
     let n = stretch.len() as f64;
     let (mut mx, mut my) = (0.0, 0.0);
     for &i in stretch {
@@ -383,7 +399,10 @@ fn divide_in(
         drop,
     } = bufs;
     let (x0, y0, w, h) = (win.x0, win.y0, win.w, win.h);
-    let grey_at = |i: usize| g.at((i % w) as i64 + x0 as i64, (i / w) as i64 + y0 as i64);
+    let grey_at = |i: usize| {
+        let (x, y) = col_row(i, w);
+        g.at(x as i64 + x0 as i64, y as i64 + y0 as i64)
+    };
     for (px, _) in lines {
         for p in px {
             let i = win.index(p[0] as i64, p[1] as i64).expect("in the blob");
@@ -423,7 +442,8 @@ fn divide_in(
         let mut bb = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
         while let Some(i) = stack.pop() {
             px.push(i);
-            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            let (x, y) = win.xy(i);
+            let (x, y) = (x as i64, y as i64);
             bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
             for n in win.neighbours(i).into_iter().flatten() {
                 if win.label[n] == FREE {
@@ -495,7 +515,7 @@ fn divide_in(
         .iter()
         .map(|r| {
             r.iter().fold([usize::MAX, usize::MAX, 0, 0], |bb, &i| {
-                let (x, y) = (i % w, i / w);
+                let (x, y) = win.xy(i);
                 [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)]
             })
         })
@@ -520,7 +540,8 @@ fn divide_in(
         let (bw, bh) = (bx1 - bx0 + 1, by1 - by0 + 1);
         let mut mask = vec![false; bw * bh];
         for &i in &regions[kc] {
-            mask[(i / w - by0) * bw + i % w - bx0] = true;
+            let (x, y) = win.xy(i);
+            mask[(y - by0) * bw + x - bx0] = true;
         }
         let grown = grow_square(&mask, bw, bh, reach);
         for y in 0..bh {
