@@ -367,6 +367,16 @@ pub(super) fn divide(
             part[i] = OUT;
             drop[i] = false;
         }
+        debug_assert!(
+            win.label.iter().all(|&l| l == OUT)
+                && part[..n].iter().all(|&k| k == OUT)
+                && !near[..n]
+                    .iter()
+                    .chain(&todo[..n])
+                    .chain(&drop[..n])
+                    .any(|&f| f),
+            "the division's buffers are left as they were found"
+        );
         out
     })
 }

@@ -369,3 +369,49 @@ fn growing_a_mask_by_running_counts_equals_the_square_around_each_pixel() {
         }
     }
 }
+
+/// A thread keeps the division's buffers between frames: the result of a
+/// frame is the same after other frames (with divisions, and with large
+/// windows) as on a thread that analyses it first.
+#[test]
+fn a_frame_analysed_after_others_on_a_thread_is_as_analysed_alone() {
+    let hard = SceneSpec::hard();
+    let doc = |r: crate::contract::AnalysisResult| {
+        let mut v = serde_json::to_value(r).unwrap();
+        v.as_object_mut().unwrap().remove("timing_ms");
+        v
+    };
+    let last = crate::synth::render(&hard, 2001);
+    let before: Vec<_> = [2000, 2002]
+        .into_iter()
+        .map(|seed| crate::synth::render(&hard, seed))
+        .collect();
+    let alone = {
+        let s = last.clone();
+        std::thread::spawn(move || analyze(&s.image, &s.truth.params))
+            .join()
+            .unwrap()
+    };
+    let after = std::thread::spawn(move || {
+        let mut divided = 0;
+        for s in &before {
+            divided += analyze(&s.image, &s.truth.params)
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.reason
+                        .as_ref()
+                        .is_some_and(|r| r.notes.iter().any(|n| n.rule == NoteRule::ValleySplit))
+                })
+                .count();
+        }
+        assert!(divided > 0, "the frames before divide nothing");
+        analyze(&last.image, &last.truth.params)
+    })
+    .join()
+    .unwrap();
+    assert!(
+        doc(after) == doc(alone),
+        "the frame's result depends on the frames analysed before it"
+    );
+}
