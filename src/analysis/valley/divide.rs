@@ -383,9 +383,13 @@ pub(super) fn divide(
 
 /// The buffers of [`Scratch`] but the labels, cut to the window.
 struct Buffers<'a> {
+    /// [`Scratch::part`].
     part: &'a mut [u32],
+    /// [`Scratch::near`].
     near: &'a mut [bool],
+    /// [`Scratch::todo`].
     todo: &'a mut [bool],
+    /// [`Scratch::drop`].
     drop: &'a mut [bool],
 }
 

@@ -29,8 +29,9 @@ const REACH: i64 = 5;
 /// Every pixel of every blob is tested, so this is the division's hot
 /// loop: a pixel at least [`REACH`] from the image's border (nearly all of
 /// them) is read by its offset in the raw pixels, without the border test
-/// of [`Grey::at`] on each read (43 → 9 M instructions for the division on
-/// a clean frame, `benches/callgrind_stages.sh`).
+/// of [`Grey::at`] on each read (with the smoothing side by side below, the
+/// division on a clean frame went from 43 to 20 M instructions; see
+/// docs/evaluation.md, "The valley division").
 pub(super) fn on_floor(g: &Grey, x: i64, y: i64, rule: &FloorRule) -> Option<(usize, f64, bool)> {
     if x >= REACH && y >= REACH && x < g.w - REACH && y < g.h - REACH {
         let (raw, w, i) = (g.raw, g.w, y * g.w + x);

@@ -62,17 +62,23 @@ fn a_blurred_border_is_found_to_a_twentieth_of_a_pixel_from_a_poor_first_circle(
     assert!(dc < 0.05 && dr < 0.05, "{c:?}");
 }
 
+/// Fibres at the angles `deg` from 3 px within the ring `inwards` px
+/// towards the centre, 4 px wide and as bright as the threshold's double:
+/// part of the ring's blob.
+fn fibres_from_the_ring(img: &mut GrayImage, deg: impl Iterator<Item = f64>, inwards: f64) {
+    for a in deg.map(f64::to_radians) {
+        let u = [a.cos(), a.sin()];
+        let at = |r: f64| [C[0] + r * u[0], C[1] + r * u[1]];
+        draw_fibre(img, &[at(RI + 3.0), at(RI - inwards)], 4.0, 140);
+    }
+}
+
 #[test]
 fn fibres_touching_the_border_do_not_pull_the_circle_the_binary_border_does() {
     let mut img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
     // Twelve fibres from within the ring 45 px inwards, over the upper half,
     // as bright as the threshold's double: part of the ring's blob.
-    for k in 0..12 {
-        let a = (200.0 + 12.5 * k as f64).to_radians();
-        let u = [a.cos(), a.sin()];
-        let at = |r: f64| [C[0] + r * u[0], C[1] + r * u[1]];
-        draw_fibre(&mut img, &[at(RI + 3.0), at(RI - 45.0)], 4.0, 140);
-    }
+    fibres_from_the_ring(&mut img, (0..12).map(|k| 200.0 + 12.5 * k as f64), 45.0);
     let lab = label_at(&img, T, Connectivity::Eight);
     let region = find_region(&lab, true, 50.0, 5);
     let binary = region.circle().expect("the ring");
@@ -92,12 +98,7 @@ fn fibres_touching_the_border_do_not_pull_the_circle_the_binary_border_does() {
 #[test]
 fn the_rays_read_on_two_threads_give_the_same_points_and_circle() {
     let mut img = annulus((240, 240), C, |_| RI, 105.0, 1.0);
-    for k in 0..5 {
-        let a = (30.0 + 61.0 * k as f64).to_radians();
-        let u = [a.cos(), a.sin()];
-        let at = |r: f64| [C[0] + r * u[0], C[1] + r * u[1]];
-        draw_fibre(&mut img, &[at(RI + 3.0), at(RI - 30.0)], 4.0, 140);
-    }
+    fibres_from_the_ring(&mut img, (0..5).map(|k| 30.0 + 61.0 * k as f64), 30.0);
     let first = Circle {
         center: [C[0] + 2.0, C[1] - 1.5],
         radius: RI - 3.0,
