@@ -303,13 +303,23 @@ fn a_stopped_source_is_never_served_as_fresh() {
         assert!(Instant::now() < deadline);
         std::thread::sleep(Duration::from_millis(10));
     }
-    let a = c.ask(json!({"cmd": "latest"}));
-    assert_eq!(
-        (a["fresh"].clone(), a["source_state"].clone()),
-        (json!(false), json!("stopped"))
-    );
-    std::thread::sleep(Duration::from_millis(50));
-    let b = c.ask(json!({"cmd": "latest"}));
+    // The last frame read may still be in analysis when the source stops:
+    // two answers 50 ms apart about one frame, each stale.
+    let mut a = c.ask(json!({"cmd": "latest"}));
+    let b = loop {
+        assert_eq!(
+            (a["fresh"].clone(), a["source_state"].clone()),
+            (json!(false), json!("stopped"))
+        );
+        std::thread::sleep(Duration::from_millis(50));
+        let b = c.ask(json!({"cmd": "latest"}));
+        if b["frame"]["seq"] == a["frame"]["seq"] {
+            break b;
+        }
+        assert!(Instant::now() < deadline, "frames keep coming: {b}");
+        a = b;
+    };
+    assert_eq!(b["fresh"], json!(false));
     assert!(b["age_ms"].as_f64().unwrap() > a["age_ms"].as_f64().unwrap() + 40.0);
     // No newer frame will come: min_seq times out with its error.
     let seq = b["frame"]["seq"].as_u64().unwrap();
