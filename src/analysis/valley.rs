@@ -12,7 +12,9 @@
 //!
 //! Layout: [`floor`] finds the floor's pixels and groups them, [`link`]
 //! joins the groups along one valley, [`divide`] cuts the blob and keeps
-//! the division only if its parts lie side by side.
+//! the division only if its parts lie side by side, [`flood`] gives the
+//! pixels between the pieces to the piece that reaches them over the
+//! brightest way.
 //!
 //! A pixel of the blob is on a valley floor when, across it in one of four
 //! directions (along a row, a column or a diagonal), the brightest pixel
@@ -67,6 +69,7 @@ use super::label::{label_runs, Connectivity, Labelling, Run};
 use super::ring::Region;
 
 mod divide;
+mod flood;
 mod floor;
 mod link;
 

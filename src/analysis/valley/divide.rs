@@ -1,72 +1,164 @@
 //! A blob divided along its cuts into parts that lie side by side.
 
+use super::flood::{flood_brightest, NO_PART, NO_PIXEL};
 use super::{Grey, Line, Split, ValleyRule};
 use crate::analysis::geometry::PIXEL_EXTENT;
 use crate::analysis::label::{Labelling, Run};
 
-/// The blob's window: its bounding box, one label per pixel.
-pub(super) struct Window<'a> {
-    /// Image x of the first column.
-    pub(super) x0: u32,
-    /// Image y of the first row.
-    pub(super) y0: u32,
-    /// Width (px).
-    pub(super) w: usize,
-    /// Height (px).
-    pub(super) h: usize,
-    /// Per pixel: [`OUT`], [`CUT`], [`FREE`] or a part's label.
-    pub(super) label: &'a mut [u32],
+/// No pixel: a neighbour outside the blob.
+const NONE: u32 = NO_PIXEL;
+
+/// The blob's pixels numbered 0.. in raster order, with what the division
+/// reads of each: every pass below runs over these numbers, in arrays as
+/// long as the blob, not over its bounding box. A cluster of crossing
+/// fibres has a box many times its pixels (24,613 px in 767 × 636 on the
+/// benchmark's frame); buffers the size of the box, read a row above and
+/// below each pixel, cost 2.4 ms for that cluster, mostly in misses of the
+/// address cache, where arrays of its pixels cost about a third of it.
+pub(super) struct Pixels {
+    /// Image y of the box's first row.
+    y0: u32,
+    /// The window column and row of each pixel: coordinates in the box, as
+    /// the division's geometry is counted.
+    xy: Vec<[u32; 2]>,
+    /// The grey level of each pixel, which the flood and the cut compare.
+    grey: Vec<u8>,
+    /// The numbers of each pixel's 8 neighbours ([`NONE`] outside the
+    /// blob), row by row from the top left: the order the passes visit
+    /// them in, which decides ties.
+    nb: Vec<[u32; 8]>,
+    /// The blob's runs with the number of each one's first pixel.
+    runs: Vec<(Run, u32)>,
+    /// Per window row, the range of `runs` in it.
+    rows: Vec<std::ops::Range<usize>>,
 }
 
-/// Not the blob's.
-pub(super) const OUT: u32 = u32::MAX;
+impl Pixels {
+    /// Blob `b` of `lab` numbered, its grey levels read from `g`.
+    fn of(g: &Grey, lab: &Labelling, b: usize) -> Pixels {
+        let [x0, y0, _, y1] = lab.blobs[b].bbox;
+        let n = lab.blobs[b].area as usize;
+        let mut runs = Vec::with_capacity(lab.blobs[b].runs.len());
+        let mut rows = vec![0..0; (y1 - y0 + 1) as usize];
+        let mut xy = Vec::with_capacity(n);
+        let mut grey = Vec::with_capacity(n);
+        for r in lab.blob_runs(b) {
+            let row = &mut rows[(r.y - y0) as usize];
+            if row.start == row.end {
+                *row = runs.len()..runs.len();
+            }
+            row.end += 1;
+            runs.push((r, xy.len() as u32));
+            let line = (r.y as i64 * g.w) as usize;
+            for x in r.x0..=r.x1 {
+                xy.push([x - x0, r.y - y0]);
+                grey.push(g.raw[line + x as usize]);
+            }
+        }
+        let mut px = Pixels {
+            y0,
+            xy,
+            grey,
+            nb: Vec::new(),
+            runs,
+            rows,
+        };
+        px.nb = px.neighbour_table();
+        px
+    }
+
+    /// Each pixel's neighbours, the rows above and below found by walking
+    /// their runs along with the pixel's own.
+    fn neighbour_table(&self) -> Vec<[u32; 8]> {
+        let mut nb = Vec::with_capacity(self.xy.len());
+        let h = self.rows.len();
+        for (y, range) in self.rows.iter().enumerate() {
+            let row = |yy: Option<usize>| match yy {
+                Some(yy) if yy < h => &self.runs[self.rows[yy].clone()],
+                _ => &self.runs[0..0],
+            };
+            let (up, here, down) = (row(y.checked_sub(1)), row(Some(y)), row(Some(y + 1)));
+            let (mut pu, mut ph, mut pd) = (0, 0, 0);
+            for &(r, _) in &self.runs[range.clone()] {
+                for x in r.x0..=r.x1 {
+                    let x = x as i64;
+                    let (u, c, d) = (
+                        from(up, &mut pu, x - 1),
+                        from(here, &mut ph, x - 1),
+                        from(down, &mut pd, x - 1),
+                    );
+                    let at = |line: &[(Run, u32)], q: i64| {
+                        line.iter()
+                            .take(2)
+                            .find(|(r, _)| r.x0 as i64 <= q && q <= r.x1 as i64)
+                            .map_or(NONE, |(r, first)| first + (q - r.x0 as i64) as u32)
+                    };
+                    nb.push([
+                        at(u, x - 1),
+                        at(u, x),
+                        at(u, x + 1),
+                        at(c, x - 1),
+                        at(c, x + 1),
+                        at(d, x - 1),
+                        at(d, x),
+                        at(d, x + 1),
+                    ]);
+                }
+            }
+        }
+        nb
+    }
+
+    /// How many pixels.
+    #[allow(clippy::len_without_is_empty)]
+    fn len(&self) -> usize {
+        self.xy.len()
+    }
+
+    /// The window column and row of pixel `i`.
+    #[inline]
+    fn xy(&self, i: usize) -> (usize, usize) {
+        let [x, y] = self.xy[i];
+        (x as usize, y as usize)
+    }
+
+    /// The number of image pixel (x, y), if the blob's.
+    fn at(&self, x: i64, y: i64) -> Option<usize> {
+        let ly = y - self.y0 as i64;
+        let range = self.rows.get(usize::try_from(ly).ok()?)?;
+        self.runs[range.clone()]
+            .iter()
+            .find(|(r, _)| r.x0 as i64 <= x && x <= r.x1 as i64)
+            .map(|(r, first)| (first + (x - r.x0 as i64) as u32) as usize)
+    }
+
+    /// The neighbours of pixel `i` in the blob, row by row from the top left.
+    #[inline]
+    fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> {
+        self.nb[i]
+            .into_iter()
+            .filter(|&n| n != NONE)
+            .map(|n| n as usize)
+    }
+}
+
+/// The runs of `line` from the first that ends at `lo` or after, `p` moved
+/// up to it: the walk along a row above, at or below a run's pixels, whose
+/// columns only grow. A pixel's three columns `lo..lo + 3` lie in at most
+/// two of those runs, which a gap parts.
+fn from<'a>(line: &'a [(Run, u32)], p: &mut usize, lo: i64) -> &'a [(Run, u32)] {
+    while *p < line.len() && (line[*p].0.x1 as i64) < lo {
+        *p += 1;
+    }
+    &line[*p..]
+}
+
 /// On a cut.
-pub(super) const CUT: u32 = u32::MAX - 1;
+const CUT: u32 = u32::MAX - 1;
 /// The blob's, not yet labelled.
-pub(super) const FREE: u32 = u32::MAX - 2;
-
-impl Window<'_> {
-    /// The column and row of window index `i`.
-    #[inline]
-    pub(super) fn xy(&self, i: usize) -> (usize, usize) {
-        col_row(i, self.w)
-    }
-
-    /// The window index of image pixel (x, y), if inside.
-    fn index(&self, x: i64, y: i64) -> Option<usize> {
-        let (lx, ly) = (x - self.x0 as i64, y - self.y0 as i64);
-        (lx >= 0 && ly >= 0 && (lx as usize) < self.w && (ly as usize) < self.h)
-            .then(|| ly as usize * self.w + lx as usize)
-    }
-
-    /// The 8 neighbours' window indices of index `i` (`None` outside), row
-    /// by row from the top left.
-    #[inline]
-    fn neighbours(&self, i: usize) -> [Option<usize>; 8] {
-        let w = self.w;
-        let x = self.xy(i).0;
-        let (l, r, u, d) = (x > 0, x + 1 < w, i >= w, i + w < self.w * self.h);
-        [
-            (u && l).then(|| i - w - 1),
-            u.then(|| i - w),
-            (u && r).then(|| i - w + 1),
-            l.then(|| i - 1),
-            r.then(|| i + 1),
-            (d && l).then(|| i + w - 1),
-            d.then(|| i + w),
-            (d && r).then(|| i + w + 1),
-        ]
-    }
-}
-
-/// The column and row of index `i` in rows `w` wide, divided on 32 bits: a
-/// window is never 2^32 pixels (the image's are bounded far below), and the
-/// division is most of the cost of the passes that call this per pixel.
-#[inline]
-fn col_row(i: usize, w: usize) -> (usize, usize) {
-    let (i, w) = (i as u32, w as u32);
-    ((i % w) as usize, (i / w) as usize)
-}
+const FREE: u32 = u32::MAX - 2;
+/// In no part yet.
+const OUT: u32 = NO_PART;
 
 /// The diagonal of a bounding box `[x0, y0, x1, y1]` of window pixels
 /// (px, the pixels' own extent included): how long a region is.
@@ -126,19 +218,19 @@ pub(super) struct Contact {
     pub(super) end_to_end: f64,
 }
 
-/// How two regions touch: `px` (one region) against `near` (the other
-/// region, `other`, grown by [`CONTACT_REACH`]). `todo` is a window-sized
-/// buffer, all false, and left so.
+/// How two regions touch: `px` (one region) against `near` (whether a
+/// pixel is within [`CONTACT_REACH`] of the other region, `other`). `todo`
+/// has a flag per pixel of the blob, all false, and is left so.
 pub(super) fn contact(
-    win: &Window,
+    blob: &Pixels,
     px: &[usize],
-    near: &[bool],
+    near: impl Fn(usize) -> bool,
     other: &[usize],
     todo: &mut [bool],
 ) -> Contact {
     let mut any = false;
     for &i in px {
-        if near[i] {
+        if near(i) {
             todo[i] = true;
             any = true;
         }
@@ -159,9 +251,9 @@ pub(super) fn contact(
         let mut bb = [usize::MAX, usize::MAX, 0, 0];
         while let Some(i) = stack.pop() {
             stretch.push(i);
-            let (x, y) = win.xy(i);
+            let (x, y) = blob.xy(i);
             bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
-            for n in win.neighbours(i).into_iter().flatten() {
+            for n in blob.neighbours(i) {
                 if todo[n] {
                     todo[n] = false;
                     stack.push(n);
@@ -169,7 +261,7 @@ pub(super) fn contact(
             }
         }
         let e = diagonal(bb);
-        match touch(win, px, other, &stretch, e) {
+        match touch(blob, px, other, &stretch, e) {
             Touch::Beside => out.beside = out.beside.max(e),
             Touch::EndToEnd => out.end_to_end = out.end_to_end.max(e),
             Touch::Offset => {}
@@ -204,9 +296,9 @@ const ONE_LINE: f64 = 2.0;
 /// px long). Each region's line is its principal axis through its middle,
 /// both taken over its pixels near the stretch (within half the stretch's
 /// extent and a few pixels more of the stretch's middle).
-fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64) -> Touch {
+fn touch(blob: &Pixels, a: &[usize], c: &[usize], stretch: &[usize], extent: f64) -> Touch {
     let xy = |i: usize| {
-        let (x, y) = win.xy(i);
+        let (x, y) = blob.xy(i);
         (x as f64, y as f64)
     };
     let n = stretch.len() as f64;
@@ -223,7 +315,8 @@ fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64)
     let (y_lo, y_hi) = ((my - r).floor().max(0.0) as usize, (my + r).ceil() as usize);
     let rows = |v: &'_ [usize]| -> std::ops::Range<usize> {
         debug_assert!(v.windows(2).all(|p| p[0] < p[1]));
-        v.partition_point(|&i| i < y_lo * win.w)..v.partition_point(|&i| i < (y_hi + 1) * win.w)
+        let row = |i: usize| blob.xy(i).1;
+        v.partition_point(|&i| row(i) < y_lo)..v.partition_point(|&i| row(i) <= y_hi)
     };
     let (a, c) = (&a[rows(a)], &c[rows(c)]);
     let near = |i: usize| {
@@ -282,33 +375,6 @@ fn touch(win: &Window, a: &[usize], c: &[usize], stretch: &[usize], extent: f64)
     }
 }
 
-/// A thread's window-sized buffers, kept between blobs and frames with
-/// every label [`OUT`] and every flag false: a cluster of crossing fibres
-/// has a window many times its pixels (24,613 px in 767 × 636 on the
-/// benchmark's frame), and fresh buffers for it cost more in page faults
-/// and filling (1.5 ms) than the whole division of a blob does in reading
-/// its pixels. Only the blob's pixels are written, and they are reset after.
-/// The buffers grow to the largest window a thread has met (11 bytes a
-/// pixel: 5.4 MB for that cluster, about 23 MB for a window as large as the
-/// ring's inside) and are kept while the thread lives.
-#[derive(Default)]
-struct Scratch {
-    /// [`Window::label`].
-    label: Vec<u32>,
-    /// The part of each pixel, or [`OUT`].
-    part: Vec<u32>,
-    /// Within reach of the region being compared.
-    near: Vec<bool>,
-    /// Not yet reached in a contact's stretches.
-    todo: Vec<bool>,
-    /// Dropped where two parts meet.
-    drop: Vec<bool>,
-}
-
-thread_local! {
-    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
-}
-
 /// Divides blob `b` along the floor `lines`: the parts, if two or more are
 /// at least `rule.min_len` long.
 pub(super) fn divide(
@@ -318,150 +384,55 @@ pub(super) fn divide(
     lines: &[Line],
     rule: &ValleyRule,
 ) -> Option<Split> {
-    let [x0, y0, x1, y1] = lab.blobs[b].bbox;
-    let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
-    SCRATCH.with(|cell| {
-        let mut sc = cell.borrow_mut();
-        let n = w * h;
-        if sc.label.len() < n {
-            sc.label.resize(n, OUT);
-            sc.part.resize(n, OUT);
-            sc.near.resize(n, false);
-            sc.todo.resize(n, false);
-            sc.drop.resize(n, false);
-        }
-        let Scratch {
-            label,
-            part,
-            near,
-            todo,
-            drop,
-        } = &mut *sc;
-        let mut win = Window {
-            x0,
-            y0,
-            w,
-            h,
-            label: &mut label[..n],
-        };
-        // The blob's pixels' window indices, in raster order: every pass
-        // below runs over them, not over the window.
-        let mut blob_px: Vec<usize> = Vec::with_capacity(lab.blobs[b].area as usize);
-        for r in lab.blob_runs(b) {
-            let row = (r.y - y0) as usize * w;
-            for x in r.x0..=r.x1 {
-                let i = row + (x - x0) as usize;
-                win.label[i] = FREE;
-                blob_px.push(i);
-            }
-        }
-        let bufs = Buffers {
-            part: &mut part[..n],
-            near: &mut near[..n],
-            todo: &mut todo[..n],
-            drop: &mut drop[..n],
-        };
-        let out = divide_in(g, lab, b, lines, rule, &mut win, &blob_px, bufs);
-        for &i in &blob_px {
-            win.label[i] = OUT;
-            part[i] = OUT;
-            drop[i] = false;
-        }
-        debug_assert!(
-            win.label.iter().all(|&l| l == OUT)
-                && part[..n].iter().all(|&k| k == OUT)
-                && !near[..n]
-                    .iter()
-                    .chain(&todo[..n])
-                    .chain(&drop[..n])
-                    .any(|&f| f),
-            "the division's buffers are left as they were found"
-        );
-        out
-    })
-}
-
-/// The buffers of [`Scratch`] but the labels, cut to the window.
-struct Buffers<'a> {
-    /// [`Scratch::part`].
-    part: &'a mut [u32],
-    /// [`Scratch::near`].
-    near: &'a mut [bool],
-    /// [`Scratch::todo`].
-    todo: &'a mut [bool],
-    /// [`Scratch::drop`].
-    drop: &'a mut [bool],
-}
-
-/// [`divide`] in the window `win`, whose labels are [`FREE`] at the blob's
-/// pixels `blob_px` and [`OUT`] elsewhere.
-#[allow(clippy::too_many_arguments)]
-fn divide_in(
-    g: &Grey,
-    lab: &Labelling,
-    b: usize,
-    lines: &[Line],
-    rule: &ValleyRule,
-    win: &mut Window,
-    blob_px: &[usize],
-    bufs: Buffers,
-) -> Option<Split> {
-    let Buffers {
-        part,
-        near,
-        todo,
-        drop,
-    } = bufs;
-    let (x0, y0, w, h) = (win.x0, win.y0, win.w, win.h);
-    let grey_at = |i: usize| {
-        let (x, y) = col_row(i, w);
-        g.at(x as i64 + x0 as i64, y as i64 + y0 as i64)
-    };
+    let blob = Pixels::of(g, lab, b);
+    let n = blob.len();
+    // Per pixel: [`CUT`], [`FREE`] or its piece.
+    let mut label = vec![FREE; n];
     for (px, _) in lines {
         for p in px {
-            let i = win.index(p[0] as i64, p[1] as i64).expect("in the blob");
-            win.label[i] = CUT;
+            let i = blob.at(p[0] as i64, p[1] as i64).expect("in the blob");
+            label[i] = CUT;
         }
         // Where the line steps diagonally, cut the darker of the two pixels
         // beside the step too, so that no 8-connected path crosses it.
         for p in px {
             let (x, y) = (p[0] as i64, p[1] as i64);
             for (dx, dy) in [(1i64, 1i64), (-1, 1)] {
-                let is_cut = |x: i64, y: i64| win.index(x, y).is_some_and(|i| win.label[i] == CUT);
+                let is_cut = |x: i64, y: i64| blob.at(x, y).is_some_and(|i| label[i] == CUT);
                 if !is_cut(x + dx, y + dy) || is_cut(x + dx, y) || is_cut(x, y + dy) {
                     continue;
                 }
-                let corners = [win.index(x + dx, y), win.index(x, y + dy)];
+                let corners = [blob.at(x + dx, y), blob.at(x, y + dy)];
                 let darker = corners
                     .into_iter()
                     .flatten()
-                    .filter(|&i| win.label[i] == FREE)
-                    .min_by_key(|&i| grey_at(i));
+                    .filter(|&i| label[i] == FREE)
+                    .min_by_key(|&i| blob.grey[i]);
                 if let Some(i) = darker {
-                    win.label[i] = CUT;
+                    label[i] = CUT;
                 }
             }
         }
     }
     // The pieces left between the cuts.
     let mut pieces: Vec<([i64; 4], Vec<usize>)> = Vec::new();
-    for &start in blob_px {
-        if win.label[start] != FREE {
+    for start in 0..n {
+        if label[start] != FREE {
             continue;
         }
         let id = pieces.len() as u32;
         let mut stack = vec![start];
-        win.label[start] = id;
+        label[start] = id;
         let mut px = Vec::new();
         let mut bb = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
         while let Some(i) = stack.pop() {
             px.push(i);
-            let (x, y) = win.xy(i);
+            let (x, y) = blob.xy(i);
             let (x, y) = (x as i64, y as i64);
             bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
-            for n in win.neighbours(i).into_iter().flatten() {
-                if win.label[n] == FREE {
-                    win.label[n] = id;
+            for n in blob.neighbours(i) {
+                if label[n] == FREE {
+                    label[n] = id;
                     stack.push(n);
                 }
             }
@@ -482,40 +453,16 @@ fn divide_in(
     // front first, ties in the order reached): a faint fibre's own pieces,
     // cut at T where it dips, join each other along the fibre before the
     // bright neighbour reaches them across the deeper valley.
-    let mut front = std::collections::BinaryHeap::new();
-    let mut order: u64 = 0;
+    let mut part = vec![OUT; n];
     for (k, &p) in long.iter().enumerate() {
         for &i in &pieces[p].1 {
             part[i] = k as u32;
         }
     }
-    for &i in blob_px {
-        if part[i] == OUT {
-            continue;
-        }
-        for n in win.neighbours(i).into_iter().flatten() {
-            if part[n] == OUT && win.label[n] != OUT {
-                front.push((grey_at(n), std::cmp::Reverse(order), n, part[i]));
-                order += 1;
-            }
-        }
-    }
-    while let Some((_, _, i, k)) = front.pop() {
-        if part[i] != OUT {
-            continue;
-        }
-        part[i] = k;
-        for n in win.neighbours(i).into_iter().flatten() {
-            if part[n] == OUT && win.label[n] != OUT {
-                front.push((grey_at(n), std::cmp::Reverse(order), n, k));
-                order += 1;
-            }
-        }
-    }
+    flood_brightest(&blob.grey, &blob.nb, &mut part);
     let nl = long.len();
     let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nl];
-    for &i in blob_px {
-        let k = part[i];
+    for (i, &k) in part.iter().enumerate() {
         if k != OUT {
             regions[k as usize].push(i);
         }
@@ -529,7 +476,7 @@ fn divide_in(
         .iter()
         .map(|r| {
             r.iter().fold([usize::MAX, usize::MAX, 0, 0], |bb, &i| {
-                let (x, y) = win.xy(i);
+                let (x, y) = blob.xy(i);
                 [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)]
             })
         })
@@ -537,9 +484,11 @@ fn divide_in(
     let extent: Vec<f64> = region_box.iter().map(|&bb| diagonal(bb)).collect();
     let mut contact = vec![0.0f64; nl * nl];
     let mut end_to_end = vec![0.0f64; nl * nl];
-    // Each region grown only within its box and the reach around it, into
-    // one window-sized buffer cleared after use: a cluster's window is many
-    // times any one region's box.
+    // Each region grown only within its box and the reach around it: a
+    // cluster's box is many times any one region's.
+    let [bx0, by0, bx1, by1] = lab.blobs[b].bbox;
+    let (w, h) = ((bx1 - bx0 + 1) as usize, (by1 - by0 + 1) as usize);
+    let mut todo = vec![false; n];
     let reach = CONTACT_REACH as usize;
     let around = |bb: [usize; 4]| {
         [
@@ -554,20 +503,20 @@ fn divide_in(
         let (bw, bh) = (bx1 - bx0 + 1, by1 - by0 + 1);
         let mut mask = vec![false; bw * bh];
         for &i in &regions[kc] {
-            let (x, y) = win.xy(i);
+            let (x, y) = blob.xy(i);
             mask[(y - by0) * bw + x - bx0] = true;
         }
         let grown = grow_square(&mask, bw, bh, reach);
-        for y in 0..bh {
-            let row = (by0 + y) * w + bx0;
-            near[row..row + bw].copy_from_slice(&grown[y * bw..(y + 1) * bw]);
-        }
+        let near = |i: usize| {
+            let (x, y) = blob.xy(i);
+            (bx0..=bx1).contains(&x) && (by0..=by1).contains(&y) && grown[(y - by0) * bw + x - bx0]
+        };
         for ka in 0..kc {
             let a = region_box[ka];
             if a[0] > bx1 || a[2] < bx0 || a[1] > by1 || a[3] < by0 {
                 continue;
             }
-            let t = self::contact(win, &regions[ka], near, &regions[kc], todo);
+            let t = self::contact(&blob, &regions[ka], near, &regions[kc], &mut todo);
             // Side by side along a share of the shorter one: a junction of
             // two halves of a band (each holding both fibres) is side by
             // side along the stagger of the two fibres' cuts only.
@@ -580,10 +529,6 @@ fn divide_in(
             contact[kc * nl + ka] = beside;
             end_to_end[ka * nl + kc] = t.end_to_end;
             end_to_end[kc * nl + ka] = t.end_to_end;
-        }
-        for y in 0..bh {
-            let row = (by0 + y) * w + bx0;
-            near[row..row + bw].fill(false);
         }
     }
     let length = contact.iter().copied().fold(0.0, f64::max);
@@ -647,18 +592,16 @@ fn divide_in(
     if part_box.iter().any(|&bb| diagonal(bb) < rule.min_part) {
         return None;
     }
-    for &i in blob_px {
-        if part[i] != OUT {
-            part[i] = group[part[i] as usize];
-        }
+    for k in part.iter_mut().filter(|k| **k != OUT) {
+        *k = group[*k as usize];
     }
     // The evidence: the lines beside two parts.
     let mut valleys = Vec::new();
     for (px, ends) in lines {
         let mut beside: Vec<u32> = Vec::new();
         for p in px {
-            let i = win.index(p[0] as i64, p[1] as i64).expect("in the blob");
-            for n in win.neighbours(i).into_iter().flatten() {
+            let i = blob.at(p[0] as i64, p[1] as i64).expect("in the blob");
+            for n in blob.neighbours(i) {
                 let k = part[n];
                 if k != OUT && part[i] != k && !beside.contains(&k) {
                     beside.push(k);
@@ -676,37 +619,37 @@ fn divide_in(
         return None;
     }
     // Where two parts touch, the darker pixel of each touching pair goes.
-    for &i in blob_px {
+    let mut drop = vec![false; n];
+    for i in 0..n {
         if part[i] == OUT {
             continue;
         }
-        for n in win.neighbours(i).into_iter().flatten().filter(|&n| n > i) {
+        for n in blob.neighbours(i).filter(|&n| n > i) {
             if part[n] != OUT && part[n] != part[i] {
-                let lower = if grey_at(n) <= grey_at(i) { n } else { i };
+                let lower = if blob.grey[n] <= blob.grey[i] { n } else { i };
                 drop[lower] = true;
             }
         }
     }
     let mut parts: Vec<Vec<Run>> = vec![Vec::new(); n_parts];
-    for r in lab.blob_runs(b) {
-        let row = (r.y - y0) as usize * w;
-        let (lo, hi) = ((r.x0 - x0) as usize, (r.x1 - x0) as usize);
-        let mut x = lo;
-        while x <= hi {
-            let i = row + x;
+    for &(r, first) in &blob.runs {
+        let (first, len) = (first as usize, r.len() as usize);
+        let mut x = 0;
+        while x < len {
+            let i = first + x;
             if part[i] == OUT || drop[i] {
                 x += 1;
                 continue;
             }
             let k = part[i];
             let start = x;
-            while x <= hi && part[row + x] == k && !drop[row + x] {
+            while x < len && part[first + x] == k && !drop[first + x] {
                 x += 1;
             }
             parts[k as usize].push(Run {
                 y: r.y,
-                x0: start as u32 + x0,
-                x1: (x - 1) as u32 + x0,
+                x0: r.x0 + start as u32,
+                x1: r.x0 + (x - 1) as u32,
             });
         }
     }

@@ -370,9 +370,9 @@ fn growing_a_mask_by_running_counts_equals_the_square_around_each_pixel() {
     }
 }
 
-/// A thread keeps the division's buffers between frames: the result of a
+/// Nothing of one frame's division is kept for the next: the result of a
 /// frame is the same after other frames (with divisions, and with large
-/// windows) as on a thread that analyses it first.
+/// clusters) as on a thread that analyses it first.
 #[test]
 fn a_frame_analysed_after_others_on_a_thread_is_as_analysed_alone() {
     let hard = SceneSpec::hard();
