@@ -14,7 +14,7 @@
 //! joins the groups along one valley, [`divide`] cuts the blob and keeps
 //! the division only if its parts lie side by side, [`flood`] gives the
 //! pixels between the pieces to the piece that reaches them over the
-//! brightest way.
+//! brightest way, [`reach`] holds the pixels near a region.
 //!
 //! A pixel of the blob is on a valley floor when, across it in one of four
 //! directions (along a row, a column or a diagonal), the brightest pixel
@@ -72,6 +72,7 @@ mod divide;
 mod flood;
 mod floor;
 mod link;
+mod reach;
 
 use divide::divide;
 use floor::{fill_gaps, groups, line_ends, on_floor, FloorRule};

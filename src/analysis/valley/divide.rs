@@ -1,6 +1,7 @@
 //! A blob divided along its cuts into parts that lie side by side.
 
 use super::flood::{flood_brightest, NO_PART, NO_PIXEL};
+use super::reach::Reach;
 use super::{Grey, Line, Split, ValleyRule};
 use crate::analysis::geometry::PIXEL_EXTENT;
 use crate::analysis::label::{Labelling, Run};
@@ -67,43 +68,30 @@ impl Pixels {
         px
     }
 
-    /// Each pixel's neighbours, the rows above and below found by walking
-    /// their runs along with the pixel's own.
+    /// Each pixel's neighbours: for each row and each of its three lines
+    /// (the row above, itself, the row below) and each column offset, the
+    /// runs that meet there filled in ranges, by walking both rows' runs.
     fn neighbour_table(&self) -> Vec<[u32; 8]> {
-        let mut nb = Vec::with_capacity(self.xy.len());
+        let mut nb = vec![[NONE; 8]; self.xy.len()];
         let h = self.rows.len();
         for (y, range) in self.rows.iter().enumerate() {
-            let row = |yy: Option<usize>| match yy {
+            let row = &self.runs[range.clone()];
+            let line = |yy: Option<usize>| match yy {
                 Some(yy) if yy < h => &self.runs[self.rows[yy].clone()],
                 _ => &self.runs[0..0],
             };
-            let (up, here, down) = (row(y.checked_sub(1)), row(Some(y)), row(Some(y + 1)));
-            let (mut pu, mut ph, mut pd) = (0, 0, 0);
-            for &(r, _) in &self.runs[range.clone()] {
-                for x in r.x0..=r.x1 {
-                    let x = x as i64;
-                    let (u, c, d) = (
-                        from(up, &mut pu, x - 1),
-                        from(here, &mut ph, x - 1),
-                        from(down, &mut pd, x - 1),
-                    );
-                    let at = |line: &[(Run, u32)], q: i64| {
-                        line.iter()
-                            .take(2)
-                            .find(|(r, _)| r.x0 as i64 <= q && q <= r.x1 as i64)
-                            .map_or(NONE, |(r, first)| first + (q - r.x0 as i64) as u32)
-                    };
-                    nb.push([
-                        at(u, x - 1),
-                        at(u, x),
-                        at(u, x + 1),
-                        at(c, x - 1),
-                        at(c, x + 1),
-                        at(d, x - 1),
-                        at(d, x),
-                        at(d, x + 1),
-                    ]);
-                }
+            let (up, down) = (line(y.checked_sub(1)), line(Some(y + 1)));
+            for (slot, line, dx) in [
+                (0, up, -1),
+                (1, up, 0),
+                (2, up, 1),
+                (3, row, -1),
+                (4, row, 1),
+                (5, down, -1),
+                (6, down, 0),
+                (7, down, 1),
+            ] {
+                fill(&mut nb, row, line, dx, slot);
             }
         }
         nb
@@ -142,15 +130,30 @@ impl Pixels {
     }
 }
 
-/// The runs of `line` from the first that ends at `lo` or after, `p` moved
-/// up to it: the walk along a row above, at or below a run's pixels, whose
-/// columns only grow. A pixel's three columns `lo..lo + 3` lie in at most
-/// two of those runs, which a gap parts.
-fn from<'a>(line: &'a [(Run, u32)], p: &mut usize, lo: i64) -> &'a [(Run, u32)] {
-    while *p < line.len() && (line[*p].0.x1 as i64) < lo {
-        *p += 1;
+/// Sets `slot` of the neighbours of each pixel of the runs `row` to the
+/// pixel `dx` columns over in the runs `line` (each run with the number of
+/// its first pixel), where there is one. Both are in column order, so one
+/// walk along `line` serves the whole row.
+fn fill(nb: &mut [[u32; 8]], row: &[(Run, u32)], line: &[(Run, u32)], dx: i64, slot: usize) {
+    let mut j = 0;
+    for &(r, first) in row {
+        let (x0, x1) = (r.x0 as i64, r.x1 as i64);
+        while j < line.len() && (line[j].0.x1 as i64 - dx) < x0 {
+            j += 1;
+        }
+        for &(o, o_first) in line[j..].iter().take_while(|(o, _)| o.x0 as i64 - dx <= x1) {
+            let lo = x0.max(o.x0 as i64 - dx);
+            let hi = x1.min(o.x1 as i64 - dx);
+            if lo > hi {
+                continue;
+            }
+            let at = (first as i64 - x0 + lo) as usize;
+            let to = (o_first as i64 - o.x0 as i64 + dx + lo) as u32;
+            for (e, to) in nb[at..=at + (hi - lo) as usize].iter_mut().zip(to..) {
+                e[slot] = to;
+            }
+        }
     }
-    &line[*p..]
 }
 
 /// On a cut.
@@ -169,40 +172,6 @@ fn diagonal(bb: [usize; 4]) -> f64 {
 /// How near (px, along rows and columns) a pixel of one part must be to the
 /// other for the two to touch there: a gap of up to 3 px with the cut in it.
 pub(super) const CONTACT_REACH: i64 = 3;
-
-/// `mask` (a `w × h` buffer) grown by `r` pixels along rows and columns
-/// (a square of side 2r + 1), in two passes of running counts: linear in
-/// the buffer, whatever `r`.
-pub(super) fn grow_square(mask: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
-    let mut rows = vec![false; w * h];
-    for y in 0..h {
-        let line = &mask[y * w..(y + 1) * w];
-        let mut count = line[..r.min(w)].iter().filter(|&&m| m).count();
-        for x in 0..w {
-            if x + r < w && line[x + r] {
-                count += 1;
-            }
-            if x > r && line[x - r - 1] {
-                count -= 1;
-            }
-            rows[y * w + x] = count > 0;
-        }
-    }
-    let mut out = vec![false; w * h];
-    for x in 0..w {
-        let mut count = (0..r.min(h)).filter(|&y| rows[y * w + x]).count();
-        for y in 0..h {
-            if y + r < h && rows[(y + r) * w + x] {
-                count += 1;
-            }
-            if y > r && rows[(y - r - 1) * w + x] {
-                count -= 1;
-            }
-            out[y * w + x] = count > 0;
-        }
-    }
-    out
-}
 
 /// How two regions touch, each figure the longest connected stretch of
 /// pixels of one region within [`CONTACT_REACH`] of the other (as its
@@ -484,8 +453,8 @@ pub(super) fn divide(
     let extent: Vec<f64> = region_box.iter().map(|&bb| diagonal(bb)).collect();
     let mut contact = vec![0.0f64; nl * nl];
     let mut end_to_end = vec![0.0f64; nl * nl];
-    // Each region grown only within its box and the reach around it: a
-    // cluster's box is many times any one region's.
+    // Each region grown by the reach over its runs: a cluster's box is many
+    // times any one region's pixels.
     let [bx0, by0, bx1, by1] = lab.blobs[b].bbox;
     let (w, h) = ((bx1 - bx0 + 1) as usize, (by1 - by0 + 1) as usize);
     let mut todo = vec![false; n];
@@ -498,18 +467,16 @@ pub(super) fn divide(
             (bb[3] + reach).min(h - 1),
         ]
     };
+    let at = |i: usize| {
+        let (x, y) = blob.xy(i);
+        (x as i64, y as i64)
+    };
     for kc in 1..nl {
         let [bx0, by0, bx1, by1] = around(region_box[kc]);
-        let (bw, bh) = (bx1 - bx0 + 1, by1 - by0 + 1);
-        let mut mask = vec![false; bw * bh];
-        for &i in &regions[kc] {
-            let (x, y) = blob.xy(i);
-            mask[(y - by0) * bw + x - bx0] = true;
-        }
-        let grown = grow_square(&mask, bw, bh, reach);
+        let grown = Reach::of(regions[kc].iter().map(|&i| at(i)), CONTACT_REACH);
         let near = |i: usize| {
-            let (x, y) = blob.xy(i);
-            (bx0..=bx1).contains(&x) && (by0..=by1).contains(&y) && grown[(y - by0) * bw + x - bx0]
+            let (x, y) = at(i);
+            grown.contains(x, y)
         };
         for ka in 0..kc {
             let a = region_box[ka];

@@ -346,30 +346,6 @@ fn switched_off_nothing_is_divided() {
     assert_eq!(division(&img, &rule()), vec![2]);
 }
 
-#[test]
-fn growing_a_mask_by_running_counts_equals_the_square_around_each_pixel() {
-    use super::divide::grow_square;
-    let (w, h) = (23, 17);
-    for (seed, r) in [(1u64, 1usize), (2, 3), (3, 5), (4, 30)] {
-        let mask: Vec<bool> = (0..w * h)
-            .map(|i| {
-                (i as u64)
-                    .wrapping_mul(2654435761)
-                    .wrapping_add(seed * 97)
-                    .is_multiple_of(29)
-            })
-            .collect();
-        let got = grow_square(&mask, w, h, r);
-        for y in 0..h {
-            for x in 0..w {
-                let want = (y.saturating_sub(r)..=(y + r).min(h - 1))
-                    .any(|v| (x.saturating_sub(r)..=(x + r).min(w - 1)).any(|u| mask[v * w + u]));
-                assert_eq!(got[y * w + x], want, "r {r} at ({x}, {y})");
-            }
-        }
-    }
-}
-
 /// Nothing of one frame's division is kept for the next: the result of a
 /// frame is the same after other frames (with divisions, and with large
 /// clusters) as on a thread that analyses it first.
