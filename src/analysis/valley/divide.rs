@@ -4,7 +4,7 @@ use super::flood::{flood_brightest, NO_PART, NO_PIXEL};
 use super::reach::Reach;
 use super::{Grey, Line, Split, ValleyRule};
 use crate::analysis::geometry::PIXEL_EXTENT;
-use crate::analysis::label::{Labelling, Run};
+use crate::analysis::label::{label_runs, Connectivity, Labelling, Run};
 
 /// No pixel: a neighbour outside the blob.
 const NONE: u32 = NO_PIXEL;
@@ -26,7 +26,9 @@ pub(super) struct Pixels {
     grey: Vec<u8>,
     /// The numbers of each pixel's 8 neighbours ([`NONE`] outside the
     /// blob), row by row from the top left: the order the passes visit
-    /// them in, which decides ties.
+    /// them in, which decides ties. Empty until the division has two long
+    /// pieces to flood from ([`Pixels::neighbour_table`]): most blobs are
+    /// not cut into two.
     nb: Vec<[u32; 8]>,
     /// The blob's runs with the number of each one's first pixel.
     runs: Vec<(Run, u32)>,
@@ -35,7 +37,8 @@ pub(super) struct Pixels {
 }
 
 impl Pixels {
-    /// Blob `b` of `lab` numbered, its grey levels read from `g`.
+    /// Blob `b` of `lab` numbered, its grey levels read from `g`; no
+    /// neighbour table yet.
     fn of(g: &Grey, lab: &Labelling, b: usize) -> Pixels {
         let [x0, y0, _, y1] = lab.blobs[b].bbox;
         let n = lab.blobs[b].area as usize;
@@ -56,16 +59,14 @@ impl Pixels {
                 grey.push(g.raw[line + x as usize]);
             }
         }
-        let mut px = Pixels {
+        Pixels {
             y0,
             xy,
             grey,
             nb: Vec::new(),
             runs,
             rows,
-        };
-        px.nb = px.neighbour_table();
-        px
+        }
     }
 
     /// Each pixel's neighbours: for each row and each of its three lines
@@ -353,9 +354,9 @@ pub(super) fn divide(
     lines: &[Line],
     rule: &ValleyRule,
 ) -> Option<Split> {
-    let blob = Pixels::of(g, lab, b);
+    let mut blob = Pixels::of(g, lab, b);
     let n = blob.len();
-    // Per pixel: [`CUT`], [`FREE`] or its piece.
+    // Per pixel: [`CUT`] or [`FREE`].
     let mut label = vec![FREE; n];
     for (px, _) in lines {
         for p in px {
@@ -383,35 +384,43 @@ pub(super) fn divide(
             }
         }
     }
-    // The pieces left between the cuts.
-    let mut pieces: Vec<([i64; 4], Vec<usize>)> = Vec::new();
-    for start in 0..n {
-        if label[start] != FREE {
-            continue;
-        }
-        let id = pieces.len() as u32;
-        let mut stack = vec![start];
-        label[start] = id;
-        let mut px = Vec::new();
-        let mut bb = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
-        while let Some(i) = stack.pop() {
-            px.push(i);
-            let (x, y) = blob.xy(i);
-            let (x, y) = (x as i64, y as i64);
-            bb = [bb[0].min(x), bb[1].min(y), bb[2].max(x), bb[3].max(y)];
-            for n in blob.neighbours(i) {
-                if label[n] == FREE {
-                    label[n] = id;
-                    stack.push(n);
+    // The pieces left between the cuts: the blob's runs without the cut
+    // pixels, labelled (numbered, as the blob's pixels are, in raster
+    // order), with the number of each run's first pixel.
+    let [bx0, by0, bx1, by1] = lab.blobs[b].bbox;
+    let (w, h) = ((bx1 - bx0 + 1) as usize, (by1 - by0 + 1) as usize);
+    let mut runs: Vec<Run> = Vec::with_capacity(blob.runs.len() + lines.len());
+    let mut run_first: Vec<usize> = Vec::with_capacity(runs.capacity());
+    let mut row_start: Vec<u32> = Vec::with_capacity(h + 1);
+    for y in 0..h {
+        row_start.push(runs.len() as u32);
+        for &(r, first) in &blob.runs[blob.rows[y].clone()] {
+            let (first, len) = (first as usize, r.len() as usize);
+            let mut x = 0;
+            while x < len {
+                if label[first + x] == CUT {
+                    x += 1;
+                    continue;
                 }
+                let start = x;
+                while x < len && label[first + x] != CUT {
+                    x += 1;
+                }
+                runs.push(Run {
+                    y: y as u32,
+                    x0: r.x0 - bx0 + start as u32,
+                    x1: r.x0 - bx0 + (x - 1) as u32,
+                });
+                run_first.push(first + start);
             }
         }
-        pieces.push((bb, px));
     }
-    let long: Vec<usize> = (0..pieces.len())
+    row_start.push(runs.len() as u32);
+    let pieces = label_runs(w as u32, h as u32, runs, row_start, Connectivity::Eight);
+    let long: Vec<usize> = (0..pieces.blobs.len())
         .filter(|&k| {
-            let bb = pieces[k].0;
-            ((bb[2] - bb[0]) as f64).hypot((bb[3] - bb[1]) as f64) + PIXEL_EXTENT >= rule.min_len
+            let [x0, y0, x1, y1] = pieces.blobs[k].bbox;
+            ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT >= rule.min_len
         })
         .collect();
     if long.len() < 2 {
@@ -424,10 +433,12 @@ pub(super) fn divide(
     // bright neighbour reaches them across the deeper valley.
     let mut part = vec![OUT; n];
     for (k, &p) in long.iter().enumerate() {
-        for &i in &pieces[p].1 {
-            part[i] = k as u32;
+        for &ri in &pieces.blobs[p].runs {
+            let first = run_first[ri as usize];
+            part[first..first + pieces.runs[ri as usize].len() as usize].fill(k as u32);
         }
     }
+    blob.nb = blob.neighbour_table();
     flood_brightest(&blob.grey, &blob.nb, &mut part);
     let nl = long.len();
     let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nl];
@@ -455,8 +466,6 @@ pub(super) fn divide(
     let mut end_to_end = vec![0.0f64; nl * nl];
     // Each region grown by the reach over its runs: a cluster's box is many
     // times any one region's pixels.
-    let [bx0, by0, bx1, by1] = lab.blobs[b].bbox;
-    let (w, h) = ((bx1 - bx0 + 1) as usize, (by1 - by0 + 1) as usize);
     let mut todo = vec![false; n];
     let reach = CONTACT_REACH as usize;
     let around = |bb: [usize; 4]| {
