@@ -58,8 +58,8 @@
 //! On by default (`valley_depth = 0.1`; 0 turns it off): on the hard
 //! synthetic sets it finds more fibres and fuses fewer pairs (fused 10.4 →
 //! 4.3 %, overlap specificity 0.77 → 0.90), and on the clean sets it changes
-//! nothing. It costs about 15 M instructions on a clean frame (the rest of
-//! the analysis is 85 M), a third of it finding the floor (README,
+//! nothing. It costs about 12 M instructions on a clean frame (the rest of
+//! the analysis is 85 M), nearly half of it finding the floor (README,
 //! "Synthetic scenes and evaluation").
 
 use image::GrayImage;
