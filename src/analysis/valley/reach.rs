@@ -18,13 +18,9 @@ pub(super) struct Reach {
 }
 
 impl Reach {
-    /// The pixels `px` (column and row, in raster order) grown by `r`.
-    ///
-    /// ```ignore
-    /// // A pixel at (5, 5) grown by 1: the 3 × 3 square around it.
-    /// let reach = Reach::of([(5, 5)], 1);
-    /// assert!(reach.contains(4, 6) && !reach.contains(7, 5));
-    /// ```
+    /// The pixels `px` (column and row, in raster order) grown by `r`: a
+    /// pixel at (5, 5) grown by 1 is the 3 × 3 square around it (tested
+    /// below).
     pub(super) fn of(px: impl IntoIterator<Item = (i64, i64)>, r: i64) -> Reach {
         // The region's runs: (row, first column, last column).
         let mut runs: Vec<(i64, i64, i64)> = Vec::new();
