@@ -13,10 +13,9 @@ const NONE: u32 = NO_PIXEL;
 /// reads of each: every pass below runs over these numbers, in arrays as
 /// long as the blob, not over its bounding box. A cluster of crossing
 /// fibres has a box many times its pixels (24,613 px in 767 × 636 on the
-/// benchmark's frame); buffers the size of the box, read a row above and
-/// below each pixel, cost 2.4 ms for that cluster, mostly in misses of the
-/// address cache, where arrays of its pixels cost about a third of it.
-pub(super) struct Pixels {
+/// benchmark's frame): with buffers the size of the box its division took
+/// about 2.4 ms, with arrays of its pixels about 1.1 ms.
+struct Pixels {
     /// Image y of the box's first row.
     y0: u32,
     /// The window column and row of each pixel: coordinates in the box, as
@@ -157,12 +156,32 @@ fn fill(nb: &mut [[u32; 8]], row: &[(Run, u32)], line: &[(Run, u32)], dx: i64, s
     }
 }
 
-/// On a cut.
-const CUT: u32 = u32::MAX - 1;
-/// The blob's, not yet labelled.
-const FREE: u32 = u32::MAX - 2;
 /// In no part yet.
 const OUT: u32 = NO_PART;
+
+/// The stretches of `0..len` along which `key` is one value, not `None`:
+/// each as (first, one past the last, the value). A run of the blob split
+/// where its pixels change piece or part.
+fn stretches(
+    len: usize,
+    key: impl Fn(usize) -> Option<u32>,
+) -> impl Iterator<Item = (usize, usize, u32)> {
+    let mut x = 0;
+    std::iter::from_fn(move || {
+        while x < len {
+            let Some(k) = key(x) else {
+                x += 1;
+                continue;
+            };
+            let start = x;
+            while x < len && key(x) == Some(k) {
+                x += 1;
+            }
+            return Some((start, x, k));
+        }
+        None
+    })
+}
 
 /// The diagonal of a bounding box `[x0, y0, x1, y1]` of window pixels
 /// (px, the pixels' own extent included): how long a region is.
@@ -191,7 +210,7 @@ pub(super) struct Contact {
 /// How two regions touch: `px` (one region) against `near` (whether a
 /// pixel is within [`CONTACT_REACH`] of the other region, `other`). `todo`
 /// has a flag per pixel of the blob, all false, and is left so.
-pub(super) fn contact(
+fn contact(
     blob: &Pixels,
     px: &[usize],
     near: impl Fn(usize) -> bool,
@@ -356,19 +375,19 @@ pub(super) fn divide(
 ) -> Option<Split> {
     let mut blob = Pixels::of(g, lab, b);
     let n = blob.len();
-    // Per pixel: [`CUT`] or [`FREE`].
-    let mut label = vec![FREE; n];
+    // Per pixel: on a cut.
+    let mut cut = vec![false; n];
     for (px, _) in lines {
         for p in px {
             let i = blob.at(p[0] as i64, p[1] as i64).expect("in the blob");
-            label[i] = CUT;
+            cut[i] = true;
         }
         // Where the line steps diagonally, cut the darker of the two pixels
         // beside the step too, so that no 8-connected path crosses it.
         for p in px {
             let (x, y) = (p[0] as i64, p[1] as i64);
             for (dx, dy) in [(1i64, 1i64), (-1, 1)] {
-                let is_cut = |x: i64, y: i64| blob.at(x, y).is_some_and(|i| label[i] == CUT);
+                let is_cut = |x: i64, y: i64| blob.at(x, y).is_some_and(|i| cut[i]);
                 if !is_cut(x + dx, y + dy) || is_cut(x + dx, y) || is_cut(x, y + dy) {
                     continue;
                 }
@@ -376,10 +395,10 @@ pub(super) fn divide(
                 let darker = corners
                     .into_iter()
                     .flatten()
-                    .filter(|&i| label[i] == FREE)
+                    .filter(|&i| !cut[i])
                     .min_by_key(|&i| blob.grey[i]);
                 if let Some(i) = darker {
-                    label[i] = CUT;
+                    cut[i] = true;
                 }
             }
         }
@@ -395,21 +414,13 @@ pub(super) fn divide(
     for y in 0..h {
         row_start.push(runs.len() as u32);
         for &(r, first) in &blob.runs[blob.rows[y].clone()] {
-            let (first, len) = (first as usize, r.len() as usize);
-            let mut x = 0;
-            while x < len {
-                if label[first + x] == CUT {
-                    x += 1;
-                    continue;
-                }
-                let start = x;
-                while x < len && label[first + x] != CUT {
-                    x += 1;
-                }
+            let first = first as usize;
+            let free = |x: usize| (!cut[first + x]).then_some(0);
+            for (start, end, _) in stretches(r.len() as usize, free) {
                 runs.push(Run {
                     y: y as u32,
                     x0: r.x0 - bx0 + start as u32,
-                    x1: r.x0 - bx0 + (x - 1) as u32,
+                    x1: r.x0 - bx0 + (end - 1) as u32,
                 });
                 run_first.push(first + start);
             }
@@ -418,10 +429,7 @@ pub(super) fn divide(
     row_start.push(runs.len() as u32);
     let pieces = label_runs(w as u32, h as u32, runs, row_start, Connectivity::Eight);
     let long: Vec<usize> = (0..pieces.blobs.len())
-        .filter(|&k| {
-            let [x0, y0, x1, y1] = pieces.blobs[k].bbox;
-            ((x1 - x0) as f64).hypot((y1 - y0) as f64) + PIXEL_EXTENT >= rule.min_len
-        })
+        .filter(|&k| diagonal(pieces.blobs[k].bbox.map(|v| v as usize)) >= rule.min_len)
         .collect();
     if long.len() < 2 {
         return None;
@@ -609,23 +617,16 @@ pub(super) fn divide(
     }
     let mut parts: Vec<Vec<Run>> = vec![Vec::new(); n_parts];
     for &(r, first) in &blob.runs {
-        let (first, len) = (first as usize, r.len() as usize);
-        let mut x = 0;
-        while x < len {
+        let first = first as usize;
+        let kept = |x: usize| {
             let i = first + x;
-            if part[i] == OUT || drop[i] {
-                x += 1;
-                continue;
-            }
-            let k = part[i];
-            let start = x;
-            while x < len && part[first + x] == k && !drop[first + x] {
-                x += 1;
-            }
+            (part[i] != OUT && !drop[i]).then_some(part[i])
+        };
+        for (start, end, k) in stretches(r.len() as usize, kept) {
             parts[k as usize].push(Run {
                 y: r.y,
                 x0: r.x0 + start as u32,
-                x1: r.x0 + (x - 1) as u32,
+                x1: r.x0 + (end - 1) as u32,
             });
         }
     }
