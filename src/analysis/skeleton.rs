@@ -109,12 +109,15 @@ pub(crate) fn thin_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>) {
         let mut changed = false;
         for &off in &offsets {
             // The candidates are fixed before any of them is deleted.
-            cand.clear();
-            cand.extend(
-                pts.iter()
-                    .copied()
-                    .filter(|&i| buf[i] != 0 && buf[(i as isize + off) as usize] == 0),
-            );
+            // Written for every pixel and kept by the test's outcome: a
+            // branch on it is mispredicted at every border pixel.
+            cand.resize(pts.len(), 0);
+            let mut n = 0;
+            for &i in pts.iter() {
+                cand[n] = i;
+                n += ((buf[i] != 0) & (buf[(i as isize + off) as usize] == 0)) as usize;
+            }
+            cand.truncate(n);
             for &i in &cand {
                 if stuck[i] {
                     continue;
