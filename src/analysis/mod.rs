@@ -160,6 +160,7 @@ fn analyze_on(
         depth: pp.valley_depth,
         min_len: pp.valley_min,
         min_part: pp.l_min,
+        pair_max: 2.0 * pp.l_max,
     };
     let (lab, region, split_from) = valley::split_blobs(&grey, lab, region, &rule, pool);
     let divided: Vec<bool> = split_from.iter().map(Option::is_some).collect();

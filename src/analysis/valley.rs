@@ -73,6 +73,7 @@ mod flood;
 mod floor;
 mod link;
 mod reach;
+mod ridge;
 
 use divide::divide;
 use floor::{fill_gaps, groups, line_ends, on_floor, FloorRule};
@@ -98,6 +99,11 @@ pub struct ValleyRule {
     /// part is as long as a fibre the analysis keeps, and a division that
     /// breaks a fibre into pieces is none.
     pub min_part: f64,
+    /// The longest box diagonal (px) of a blob the ridges may divide when
+    /// its pieces do not: twice L_max, about the most two touching fibres
+    /// the analysis keeps can span, so that a large cluster is not flooded
+    /// a second time.
+    pub pair_max: f64,
 }
 
 /// A blob divided along valleys.
@@ -188,7 +194,7 @@ pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
             return None;
         }
         let ends = line_ends(&below);
-        return divide(&g, lab, b, &[(below, ends)], rule);
+        return divide(&g, lab, b, &[(below, ends)], 0, rule);
     }
     fill_gaps(lab, b, &mut floor);
     let px: Vec<[u32; 2]> = floor.iter().map(|e| e.0).collect();
@@ -231,6 +237,7 @@ pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
     if !long_line && (below.is_empty() || long_pieces_at(grey, lab, b, rule) < 2) {
         return None;
     }
+    let floor_lines = lines.len();
     if !below.is_empty() {
         let ends = line_ends(&below);
         lines.push((below, ends));
@@ -238,7 +245,7 @@ pub fn split_blob(grey: &GrayImage, lab: &Labelling, b: usize, rule: &ValleyRule
     if lines.is_empty() {
         return None;
     }
-    divide(&g, lab, b, &lines, rule)
+    divide(&g, lab, b, &lines, floor_lines, rule)
 }
 
 /// How many pieces at least `rule.min_len` long (their bounding box's

@@ -2,6 +2,7 @@
 
 use super::flood::{flood_brightest, NO_PART, NO_PIXEL};
 use super::reach::Reach;
+use super::ridge;
 use super::{Grey, Line, Split, ValleyRule};
 use crate::analysis::geometry::PIXEL_EXTENT;
 use crate::analysis::label::{label_runs, Connectivity, Labelling, Run};
@@ -364,13 +365,22 @@ fn touch(blob: &Pixels, a: &[usize], c: &[usize], stretch: &[usize], extent: f64
     }
 }
 
-/// Divides blob `b` along the floor `lines`: the parts, if two or more are
+/// Divides blob `b` along the `lines` (the first `floor_lines` of them
+/// floor lines, the rest pixels below T): the parts, if two or more are
 /// at least `rule.min_len` long.
+///
+/// First by the pieces the cuts leave. Where those make a part shorter
+/// than L_min and there are floor lines, again from seeds on the ridges on
+/// either side of each floor line ([`ridge::seeds`]): a floor with gaps,
+/// or one that ends before the pair parts, leaves the two fibres joined in
+/// one piece around its ends, and the pieces it did cut off are too short
+/// to be parts.
 pub(super) fn divide(
     g: &Grey,
     lab: &Labelling,
     b: usize,
     lines: &[Line],
+    floor_lines: usize,
     rule: &ValleyRule,
 ) -> Option<Split> {
     let mut blob = Pixels::of(g, lab, b);
@@ -448,7 +458,46 @@ pub(super) fn divide(
     }
     blob.nb = blob.neighbour_table();
     flood_brightest(&blob.grey, &blob.nb, &mut part);
-    let nl = long.len();
+    match parted(&blob, part, long.len(), lines, rule, [w, h]) {
+        Ok(split) => return Some(split),
+        Err(Unparted::Short)
+            if floor_lines > 0 && diagonal([0, 0, w - 1, h - 1]) <= rule.pair_max => {}
+        Err(_) => return None,
+    }
+    // A part too short: the cuts left a piece of each fibre of the pair
+    // joined around the lines' ends. Again from the ridges.
+    let at = |x: i64, y: i64| blob.at(x, y).filter(|&i| !cut[i]);
+    let floors = &lines[..floor_lines];
+    let (mut part, nl) = ridge::seeds(blob.len(), at, &blob.grey, floors, rule.min_len);
+    if nl < 2 {
+        return None;
+    }
+    flood_brightest(&blob.grey, &blob.nb, &mut part);
+    parted(&blob, part, nl, lines, rule, [w, h]).ok()
+}
+
+/// Why regions make no division.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unparted {
+    /// A part would be shorter than L_min.
+    Short,
+    /// They do not lie side by side, or no line parts them.
+    Other,
+}
+
+/// The division of `blob` into the regions `part` gives its pixels (`nl`
+/// of them, numbered 0..; [`OUT`] for none), if they make two or more
+/// parts that lie side by side; `size` is the blob's box (columns, rows).
+fn parted(
+    blob: &Pixels,
+    mut part: Vec<u32>,
+    nl: usize,
+    lines: &[Line],
+    rule: &ValleyRule,
+    size: [usize; 2],
+) -> Result<Split, Unparted> {
+    let n = blob.len();
+    let [w, h] = size;
     let mut regions: Vec<Vec<usize>> = vec![Vec::new(); nl];
     for (i, &k) in part.iter().enumerate() {
         if k != OUT {
@@ -500,7 +549,7 @@ pub(super) fn divide(
             if a[0] > bx1 || a[2] < bx0 || a[1] > by1 || a[3] < by0 {
                 continue;
             }
-            let t = self::contact(&blob, &regions[ka], near, &regions[kc], &mut todo);
+            let t = self::contact(blob, &regions[ka], near, &regions[kc], &mut todo);
             // Side by side along a share of the shorter one: a junction of
             // two halves of a band (each holding both fibres) is side by
             // side along the stagger of the two fibres' cuts only.
@@ -517,7 +566,7 @@ pub(super) fn divide(
     }
     let length = contact.iter().copied().fold(0.0, f64::max);
     if length < rule.min_len {
-        return None;
+        return Err(Unparted::Other);
     }
     // Joined again, the regions that touch end to end, longest contact
     // first, unless that would put two lying side by side into one part.
@@ -557,7 +606,7 @@ pub(super) fn divide(
         .collect();
     let n_parts = ids.len();
     if n_parts < 2 {
-        return None;
+        return Err(Unparted::Other);
     }
     // Every part as long as a fibre can be: a part shorter than L_min is a
     // piece of a fibre the division broke up (a faint fibre beside a bright
@@ -574,7 +623,7 @@ pub(super) fn divide(
         ];
     }
     if part_box.iter().any(|&bb| diagonal(bb) < rule.min_part) {
-        return None;
+        return Err(Unparted::Short);
     }
     for k in part.iter_mut().filter(|k| **k != OUT) {
         *k = group[*k as usize];
@@ -600,7 +649,7 @@ pub(super) fn divide(
         }
     }
     if valleys.is_empty() {
-        return None;
+        return Err(Unparted::Other);
     }
     // Where two parts touch, the darker pixel of each touching pair goes.
     let mut drop = vec![false; n];
@@ -630,7 +679,7 @@ pub(super) fn divide(
             });
         }
     }
-    Some(Split {
+    Ok(Split {
         parts,
         valleys,
         length,

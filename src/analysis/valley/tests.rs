@@ -48,7 +48,11 @@ fn on_line(angle_deg: f64, t: f64, off: f64) -> [f64; 2] {
 /// Two fibres 35 µm (3.2 px) wide side by side with an edge-to-edge gap of
 /// `gap` px: one 200 px long, the other 160 px beside its middle.
 fn near_pair(angle_deg: f64, gap: f64, amplitudes: [f64; 2]) -> Vec<FibreShape> {
-    let w = 3.2;
+    pair_of_width(3.2, angle_deg, gap, amplitudes)
+}
+
+/// [`near_pair`] of fibres `w` px wide.
+fn pair_of_width(w: f64, angle_deg: f64, gap: f64, amplitudes: [f64; 2]) -> Vec<FibreShape> {
     let a = on_line(angle_deg, 0.0, 0.0);
     let b = on_line(angle_deg, 20.0, w + gap);
     vec![
@@ -76,6 +80,7 @@ fn rule() -> ValleyRule {
         depth: pp.valley_depth,
         min_len: pp.valley_min,
         min_part: pp.l_min,
+        pair_max: 2.0 * pp.l_max,
     }
 }
 
@@ -116,6 +121,33 @@ fn a_near_pair_one_and_three_quarters_to_three_pixels_apart_is_divided_into_its_
                 );
             }
         }
+    }
+}
+
+#[test]
+fn a_thin_pair_whose_floor_the_noise_breaks_is_divided_from_its_ridges() {
+    // Fibres 16 µm (1.5 px) wide, 3 px apart edge to edge: the noise breaks
+    // the floor between them into lines with gaps, the two fibres stay one
+    // piece around the gaps and the lines' ends, and the pieces the lines
+    // do cut off are too short to be parts. From seeds on the ridges beside
+    // the lines the pair is divided.
+    for (angle, seed) in [(0.0, 10), (45.0, 12), (77.0, 13)] {
+        let img = render(pair_of_width(1.5, angle, 3.0, [170.0, 120.0]), seed);
+        assert_eq!(division(&img, &rule()), vec![2], "at {angle}°");
+        let pieces_only = ValleyRule {
+            pair_max: 0.0,
+            ..rule()
+        };
+        assert_eq!(division(&img, &pieces_only), vec![1], "at {angle}°");
+        // Two objects, neither graspable. At 45° one of them measures
+        // 89 µm wide, more than a fibre: across the faint pair the grey
+        // level stays above T between them, so the width still spans both
+        // (it is `overlapping`, which is as safe).
+        let r = analyze(&img, &on());
+        let got: Vec<Status> = r.objects.iter().map(|o| o.status).collect();
+        assert_eq!(got.len(), 2, "at {angle}°: {got:?}");
+        assert!(got.contains(&Status::TooClose), "at {angle}°: {got:?}");
+        assert!(!got.contains(&Status::Graspable), "at {angle}°: {got:?}");
     }
 }
 
