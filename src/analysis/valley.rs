@@ -14,7 +14,8 @@
 //! joins the groups along one valley, [`divide`] cuts the blob and keeps
 //! the division only if its parts lie side by side, [`flood`] gives the
 //! pixels between the pieces to the piece that reaches them over the
-//! brightest way, [`reach`] holds the pixels near a region.
+//! brightest way, [`ridge`] seeds a second try on the ridges beside the
+//! floor lines, [`reach`] holds the pixels near a region.
 //!
 //! A pixel of the blob is on a valley floor when, across it in one of four
 //! directions (along a row, a column or a diagonal), the brightest pixel
@@ -43,8 +44,13 @@
 //! that each hold both fibres, side by side only along the stagger). Every
 //! part must be at least L_min long: a shorter one is a piece of a fibre the
 //! division broke up, most often a faint fibre beside a bright one, whose
-//! pixels below T the bright one's flood took across the gap. The
-//! pixels where two parts meet go to neither (the darker of each touching
+//! pixels below T the bright one's flood took across the gap. Where the
+//! cuts do make such a short part, the floor lines most often had gaps or
+//! ended before the pair parted, leaving both fibres in one piece around
+//! them; the blob (if at most 2 L_max across, as a pair can be) is then
+//! divided once more by the same flood, tests and rules, from seeds on the
+//! brightest pixels 1–3 px to either side of each floor line instead of
+//! from the pieces. The pixels where two parts meet go to neither (the darker of each touching
 //! pair), so the parts are blobs of their own; a divided part's clearance
 //! is tested before its shape and width (see `inspect`), so it is
 //! `too_close` to the fibre it was divided from.
@@ -57,7 +63,8 @@
 //!
 //! On by default (`valley_depth = 0.1`; 0 turns it off): on the hard
 //! synthetic sets it finds more fibres and fuses fewer pairs (fused 10.4 →
-//! 4.3 %, overlap specificity 0.77 → 0.90), and on the clean sets it changes
+//! 3.9 %, overlap specificity 0.77 → 0.91; the ridges' second try 4.3 →
+//! 3.9 % and 0.90 → 0.91 of that), and on the clean sets it changes
 //! nothing. It costs about 12 M instructions on a clean frame (the rest of
 //! the analysis is 85 M), nearly half of it finding the floor (README,
 //! "Synthetic scenes and evaluation").
