@@ -315,24 +315,7 @@ fn touch(blob: &Pixels, a: &[usize], c: &[usize], stretch: &[usize], extent: f64
         (dx * dx + dy * dy <= r * r).then_some([dx, dy])
     };
     // A region's middle and unit direction near the stretch.
-    let line = |region: &[usize]| {
-        let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for [dx, dy] in region.iter().filter_map(|&i| near(i)) {
-            n += 1.0;
-            sx += dx;
-            sy += dy;
-            sxx += dx * dx;
-            sxy += dx * dy;
-            syy += dy * dy;
-        }
-        if n == 0.0 {
-            return None;
-        }
-        let (cx, cy) = (sx / n, sy / n);
-        let (vxx, vxy, vyy) = (sxx / n - cx * cx, sxy / n - cx * cy, syy / n - cy * cy);
-        let (uy, ux) = (0.5 * (2.0 * vxy).atan2(vxx - vyy)).sin_cos();
-        Some(([cx, cy], [ux, uy], n))
-    };
+    let line = |region: &[usize]| principal_axis(region.iter().filter_map(|&i| near(i)));
     let (Some((ma, ua, na)), Some((mc, uc, nc))) = (line(a), line(c)) else {
         return Touch::Offset;
     };
@@ -363,6 +346,29 @@ fn touch(blob: &Pixels, a: &[usize], c: &[usize], stretch: &[usize], extent: f64
     } else {
         Touch::Offset
     }
+}
+
+/// The middle, unit direction and number of `points`, along their
+/// principal axis (the direction pointing either way); `None` for none.
+pub(super) fn principal_axis(
+    points: impl Iterator<Item = [f64; 2]>,
+) -> Option<([f64; 2], [f64; 2], f64)> {
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for [dx, dy] in points {
+        n += 1.0;
+        sx += dx;
+        sy += dy;
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    if n == 0.0 {
+        return None;
+    }
+    let (cx, cy) = (sx / n, sy / n);
+    let (vxx, vxy, vyy) = (sxx / n - cx * cx, sxy / n - cx * cy, syy / n - cy * cy);
+    let (uy, ux) = (0.5 * (2.0 * vxy).atan2(vxx - vyy)).sin_cos();
+    Some(([cx, cy], [ux, uy], n))
 }
 
 /// Divides blob `b` along the `lines` (the first `floor_lines` of them

@@ -13,6 +13,7 @@
 
 use crate::analysis::geometry::PIXEL_EXTENT;
 
+use super::divide::principal_axis;
 use super::flood::NO_PART;
 use super::Line;
 
@@ -96,36 +97,24 @@ pub(super) fn seeds(
 /// `ends` where those are too few to tell.
 fn local_normal(pts: &[[f64; 2]], k: usize, ends: &[[f64; 2]; 2]) -> [f64; 2] {
     let p = pts[k];
-    let (mut m, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for q in pts {
-        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-        if dx * dx + dy * dy <= LOCAL * LOCAL {
-            m += 1.0;
-            sx += dx;
-            sy += dy;
-            sxx += dx * dx;
-            sxy += dx * dy;
-            syy += dy * dy;
-        }
-    }
+    let near = pts.iter().map(|q| [q[0] - p[0], q[1] - p[1]]);
+    let near = near.filter(|[dx, dy]| dx * dx + dy * dy <= LOCAL * LOCAL);
     let d = crate::geom::dist(ends[0], ends[1]).max(1e-9);
     let chord = [(ends[1][0] - ends[0][0]) / d, (ends[1][1] - ends[0][1]) / d];
-    let (ux, uy) = if m >= 3.0 {
-        let (cx, cy) = (sx / m, sy / m);
-        let (vxx, vxy, vyy) = (sxx / m - cx * cx, sxy / m - cx * cy, syy / m - cy * cy);
-        let (s, c) = (0.5 * (2.0 * vxy).atan2(vxx - vyy)).sin_cos();
+    let u = match principal_axis(near) {
         // Pointing the way of the chord from end to end, so that one side
         // of the line is one side all along it (the axis alone turns over
         // where the line passes the vertical).
-        if c * chord[0] + s * chord[1] < 0.0 {
-            (-c, -s)
-        } else {
-            (c, s)
+        Some((_, u, m)) if m >= 3.0 => {
+            if u[0] * chord[0] + u[1] * chord[1] < 0.0 {
+                [-u[0], -u[1]]
+            } else {
+                u
+            }
         }
-    } else {
-        (chord[0], chord[1])
+        _ => chord,
     };
-    [-uy, ux]
+    [-u[1], u[0]]
 }
 
 #[cfg(test)]
