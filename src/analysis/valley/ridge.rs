@@ -48,8 +48,10 @@ pub(super) fn seeds(
             continue;
         }
         let pts: Vec<[f64; 2]> = px.iter().map(|p| [p[0] as f64, p[1] as f64]).collect();
+        let d = crate::geom::dist(ends[0], ends[1]).max(1e-9);
+        let chord = [(ends[1][0] - ends[0][0]) / d, (ends[1][1] - ends[0][1]) / d];
         for (k, p) in pts.iter().enumerate() {
-            let u = local_normal(&pts, k, ends);
+            let u = local_normal(&pts, k, chord);
             for (side, s) in [(0, -1.0), (1, 1.0)] {
                 let mut best: Option<usize> = None;
                 for t in ACROSS {
@@ -93,14 +95,12 @@ pub(super) fn seeds(
 }
 
 /// The unit normal of a floor line at its pixel `k`: across the principal
-/// axis of the line's pixels within [`LOCAL`] of it, or of the line's
-/// `ends` where those are too few to tell.
-fn local_normal(pts: &[[f64; 2]], k: usize, ends: &[[f64; 2]; 2]) -> [f64; 2] {
+/// axis of the line's pixels within [`LOCAL`] of it, or of its `chord`
+/// (the unit direction from end to end) where those are too few to tell.
+fn local_normal(pts: &[[f64; 2]], k: usize, chord: [f64; 2]) -> [f64; 2] {
     let p = pts[k];
     let near = pts.iter().map(|q| [q[0] - p[0], q[1] - p[1]]);
     let near = near.filter(|[dx, dy]| dx * dx + dy * dy <= LOCAL * LOCAL);
-    let d = crate::geom::dist(ends[0], ends[1]).max(1e-9);
-    let chord = [(ends[1][0] - ends[0][0]) / d, (ends[1][1] - ends[0][1]) / d];
     let u = match principal_axis(near) {
         // Pointing the way of the chord from end to end, so that one side
         // of the line is one side all along it (the axis alone turns over
