@@ -58,7 +58,7 @@ pub fn label_hysteresis_on(
     let data = grey.as_raw();
     if low >= high {
         let (runs, row_start) =
-            runs_where_on(data, w, h, high, |x, y| data[y * w + x] >= high, pool);
+            runs_where_on(data, w, h, high, high, |x, y| data[y * w + x] >= high, pool);
         return label_runs(grey.width(), grey.height(), runs, row_start, conn);
     }
     let (runs, row_start) = runs_where_on(
@@ -66,6 +66,7 @@ pub fn label_hysteresis_on(
         w,
         h,
         low,
+        high,
         |x, y| on(data, w, h, x, y, high, low),
         pool,
     );

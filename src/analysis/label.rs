@@ -13,6 +13,8 @@
 use image::GrayImage;
 use rayon::prelude::*;
 
+use super::row_mask;
+
 /// Which neighbours connect two pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Connectivity {
@@ -133,21 +135,23 @@ pub fn extract_runs_at(grey: &GrayImage, t: u8) -> (Vec<Run>, Vec<u32>) {
 /// When the buffer is not `w × h` long.
 pub fn buffer_runs_at(data: &[u8], w: usize, h: usize, t: u8) -> (Vec<Run>, Vec<u32>) {
     assert_eq!(data.len(), w * h, "buffer is not {w}×{h}");
-    runs_where(data, w, h, t, |x, y| data[y * w + x] >= t)
+    runs_where(data, w, h, t, t, |x, y| data[y * w + x] >= t)
 }
 
 /// The runs of the pixels `[x, y]` for which `on` holds, in raster order,
 /// and the index of each row's first run. `on` must be false wherever the
-/// pixel is below `floor`: rows are skipped 32 pixels at a time where all
-/// are (most of a dark frame), without asking `on`.
+/// pixel is below `floor`, and true wherever it is at or above `sure`: it
+/// is asked only of the pixels between the two, and never when `sure` is
+/// not above `floor`.
 pub(crate) fn runs_where(
     data: &[u8],
     w: usize,
     h: usize,
     floor: u8,
+    sure: u8,
     on: impl Fn(usize, usize) -> bool,
 ) -> (Vec<Run>, Vec<u32>) {
-    let (runs, mut row_start) = band_runs(data, w, 0..h, floor, on);
+    let (runs, mut row_start) = band_runs(data, w, 0..h, floor, sure, on);
     row_start.push(runs.len() as u32);
     (runs, row_start)
 }
@@ -159,11 +163,12 @@ pub(crate) fn runs_where_on(
     w: usize,
     h: usize,
     floor: u8,
+    sure: u8,
     on: impl Fn(usize, usize) -> bool + Sync + Copy,
     pool: Option<&rayon::ThreadPool>,
 ) -> (Vec<Run>, Vec<u32>) {
     let Some(pool) = pool else {
-        return runs_where(data, w, h, floor, on);
+        return runs_where(data, w, h, floor, sure, on);
     };
     // A few bands per thread, so a thread that is preempted holds up less.
     let bands = (4 * pool.current_num_threads()).clamp(1, h.max(1));
@@ -171,7 +176,10 @@ pub(crate) fn runs_where_on(
     let parts: Vec<(Vec<Run>, Vec<u32>)> = pool.install(|| {
         (0..bands)
             .into_par_iter()
-            .map(|k| band_runs(data, w, (k * per).min(h)..((k + 1) * per).min(h), floor, on))
+            .map(|k| {
+                let rows = (k * per).min(h)..((k + 1) * per).min(h);
+                band_runs(data, w, rows, floor, sure, on)
+            })
             .collect()
     });
     let mut runs = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
@@ -186,43 +194,76 @@ pub(crate) fn runs_where_on(
 }
 
 /// The runs of rows `rows` (see [`runs_where`]) and the index of each of
-/// those rows' first run among them (no closing entry). Inlined, so that
-/// `on` is compiled into the loop (2 M instructions a frame otherwise).
+/// those rows' first run among them (no closing entry), read from the rows'
+/// masks at `floor` and `sure` ([`row_mask`]): `on` is asked only of the
+/// pixels between the two. Inlined, so that `on` is compiled into the loop
+/// (2 M instructions a frame otherwise).
 #[inline(always)]
 fn band_runs(
     data: &[u8],
     w: usize,
     rows: std::ops::Range<usize>,
     floor: u8,
+    sure: u8,
     on: impl Fn(usize, usize) -> bool,
 ) -> (Vec<Run>, Vec<u32>) {
-    const CHUNK: usize = 32;
     let mut runs = Vec::new();
     let mut row_start = Vec::with_capacity(rows.len());
     for y in rows {
         row_start.push(runs.len() as u32);
         let row = &data[y * w..(y + 1) * w];
-        let mut x = 0usize;
-        while x < w {
-            if x.is_multiple_of(CHUNK) && x + CHUNK <= w {
-                let max = row[x..x + CHUNK].iter().fold(0u8, |m, &v| m.max(v));
-                if max < floor {
-                    x += CHUNK;
-                    continue;
-                }
-            }
-            if !on(x, y) {
-                x += 1;
+        // The first column of the run still open at the word's start.
+        let mut open: Option<usize> = None;
+        for (k, px) in row.chunks(row_mask::WORD).enumerate() {
+            let base = k * row_mask::WORD;
+            let mut m = row_mask::at_least(px, floor);
+            if m == 0 && open.is_none() {
                 continue;
             }
-            let x0 = x;
-            while x < w && on(x, y) {
-                x += 1;
+            if sure > floor && m != 0 {
+                let s = row_mask::at_least(px, sure);
+                let mut ask = m & !s;
+                m = s;
+                while ask != 0 {
+                    let i = ask.trailing_zeros() as usize;
+                    ask &= ask - 1;
+                    if on(base + i, y) {
+                        m |= 1 << i;
+                    }
+                }
             }
+            // The word's runs of set bits: `m` has none beyond `px.len()`.
+            let n = px.len();
+            let mut i = 0usize;
+            while i < n {
+                let rest = m >> i;
+                match open {
+                    Some(x0) => {
+                        i += ((!rest).trailing_zeros() as usize).min(n - i);
+                        if i < n {
+                            runs.push(Run {
+                                y: y as u32,
+                                x0: x0 as u32,
+                                x1: (base + i - 1) as u32,
+                            });
+                            open = None;
+                        }
+                    }
+                    None => {
+                        if rest == 0 {
+                            break;
+                        }
+                        i += rest.trailing_zeros() as usize;
+                        open = Some(base + i);
+                    }
+                }
+            }
+        }
+        if let Some(x0) = open {
             runs.push(Run {
                 y: y as u32,
                 x0: x0 as u32,
-                x1: (x - 1) as u32,
+                x1: (w - 1) as u32,
             });
         }
     }
@@ -408,6 +449,76 @@ mod tests {
             }
             // Flood fill numbers components by first pixel in raster order, as we do.
             prop_assert_eq!(got, want);
+        }
+    }
+
+    /// The obvious runs: every pixel asked in turn.
+    fn runs_pixel_by_pixel(
+        w: usize,
+        h: usize,
+        on: impl Fn(usize, usize) -> bool,
+    ) -> (Vec<Run>, Vec<u32>) {
+        let (mut runs, mut row_start) = (Vec::new(), Vec::new());
+        for y in 0..h {
+            row_start.push(runs.len() as u32);
+            let mut x = 0;
+            while x < w {
+                if !on(x, y) {
+                    x += 1;
+                    continue;
+                }
+                let x0 = x;
+                while x < w && on(x, y) {
+                    x += 1;
+                }
+                let (y, x0, x1) = (y as u32, x0 as u32, x as u32 - 1);
+                runs.push(Run { y, x0, x1 });
+            }
+        }
+        row_start.push(runs.len() as u32);
+        (runs, row_start)
+    }
+
+    proptest! {
+        /// Rows of stretches up to 150 px long (runs across the 64-pixel
+        /// words and to the row's end), of levels below, between and above
+        /// the two, with `on` true for some of the pixels between.
+        #[test]
+        fn the_runs_from_masks_are_the_runs_pixel_by_pixel(
+            w in 1usize..300, h in 1usize..6, seed in any::<u64>(),
+            floor in 1u8..200, gap in 0u8..50
+        ) {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let sure = floor.saturating_add(gap);
+            let mut data = Vec::with_capacity(w * h);
+            while data.len() < w * h {
+                let len = rng.gen_range(1..150);
+                let v = match rng.gen_range(0..4) {
+                    0 => rng.gen_range(0..floor),
+                    1 => rng.gen_range(floor..=sure),
+                    2 => rng.gen_range(sure..=255),
+                    _ => rng.gen(),
+                };
+                data.extend(std::iter::repeat_n(v, len));
+            }
+            data.truncate(w * h);
+            for d in data.iter_mut() {
+                if rng.gen_bool(0.02) {
+                    *d = rng.gen();
+                }
+            }
+            let on = |x: usize, y: usize| {
+                let v = data[y * w + x];
+                v >= sure || (v >= floor && (x + 2 * y) % 3 != 0)
+            };
+            let want = runs_pixel_by_pixel(w, h, on);
+            prop_assert_eq!(runs_where(&data, w, h, floor, sure, on), want.clone());
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+            prop_assert_eq!(runs_where_on(&data, w, h, floor, sure, on, Some(&pool)), want);
+            let plain = |x: usize, y: usize| data[y * w + x] >= floor;
+            let want = runs_pixel_by_pixel(w, h, plain);
+            prop_assert_eq!(buffer_runs_at(&data, w, h, floor), want);
         }
     }
 

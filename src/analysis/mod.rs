@@ -9,7 +9,8 @@
 //! stretch) → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
 //! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
 //! After labelling, every stage works on one blob's bounding box (grown by a
-//! small pad), never on the whole image again.
+//! small pad), never on the whole image again. `row_mask.rs` reads rows 64
+//! pixels at a time for the labelling.
 //!
 //! [`analyze`] runs stages 1–4 on the whole image; each blob that survives
 //! trash removal goes through stages 5–15 in `inspect.rs` (`parallel.rs` runs
@@ -41,6 +42,7 @@ mod parallel;
 pub mod polyline;
 pub mod prune;
 pub mod ring;
+mod row_mask;
 pub mod sample;
 pub mod skeleton;
 pub mod threshold;
