@@ -510,7 +510,7 @@ mod tests {
             }
             let on = |x: usize, y: usize| {
                 let v = data[y * w + x];
-                v >= sure || (v >= floor && (x + 2 * y) % 3 != 0)
+                v >= sure || (v >= floor && !(x + 2 * y).is_multiple_of(3))
             };
             let want = runs_pixel_by_pixel(w, h, on);
             prop_assert_eq!(runs_where(&data, w, h, floor, sure, on), want.clone());
