@@ -170,3 +170,26 @@ fn phi(x: f64) -> f64 {
     let erf = 1.0 - poly * (-z * z).exp();
     0.5 * (1.0 + erf.copysign(x))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_normal_distribution_function_to_seven_places() {
+        for (x, want) in [(0.0, 0.5), (1.0, 0.841_344_75), (-1.96, 0.024_997_9)] {
+            assert!((phi(x) - want).abs() < 2e-7, "Φ({x}) = {}", phi(x));
+        }
+    }
+
+    #[test]
+    fn two_wide_fibres_3_px_apart_leave_a_deep_valley_a_thin_one_beside_a_wide_one_none() {
+        // 4 px bars 3 px apart: a floor of about 2·(1 − Φ(1.5/1.3)) = 0.25
+        // against peaks of about 2·Φ(2/1.3) − 1 = 0.88.
+        let deep = valley_depth(4.0, 4.0, 3.0, 1.3);
+        assert!((0.5..0.8).contains(&deep), "{deep}");
+        assert_eq!(valley_depth(1.3, 3.5, 1.6, 1.3), 0.0);
+        // The sharper the optics, the deeper the valley.
+        assert!(valley_depth(1.8, 1.8, 1.8, 0.9) > valley_depth(1.8, 1.8, 1.8, 1.3));
+    }
+}
