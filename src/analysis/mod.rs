@@ -120,9 +120,9 @@ fn analyze_on(
     };
     let flat = (pp.background_tile > 0)
         .then(|| {
-            let hint = pp
-                .threshold
-                .unwrap_or_else(|| threshold::triangle_threshold(&sampled_histogram(&grey)));
+            let hint = pp.threshold.unwrap_or_else(|| {
+                threshold::triangle_threshold(&sampled_histogram_on(&grey, pool))
+            });
             background::BackgroundMap::estimate(&grey, pp.background_tile, hint)
         })
         .flatten();
@@ -130,7 +130,7 @@ fn analyze_on(
         Some(map) => Cow::Owned(map.flatten(&grey)),
         None => grey,
     };
-    let hist = sampled_histogram(&grey);
+    let hist = sampled_histogram_on(&grey, pool);
     let t = pp
         .threshold
         .unwrap_or_else(|| threshold::triangle_threshold(&hist));
@@ -391,19 +391,57 @@ fn hysteresis_level(background: f64, t: u8, fraction: f64) -> u8 {
 }
 
 /// The histogram of every fourth row: enough for the triangle threshold and
-/// the background level at a quarter of the cost.
+/// the background level at a quarter of the cost. With a pool, the rows are
+/// counted in bands on its threads and the counts summed: the same
+/// histogram.
+fn sampled_histogram_on(img: &GrayImage, pool: Option<&rayon::ThreadPool>) -> [u32; 256] {
+    let w = img.width() as usize;
+    let rows = img.height() as usize;
+    let Some(pool) = pool.filter(|_| w > 0 && rows > 0) else {
+        return rows_histogram(img, 0..rows);
+    };
+    use rayon::prelude::*;
+    // Bands of a multiple of four rows, so that each counts the rows the
+    // whole image's every fourth row does.
+    let bands = (2 * pool.current_num_threads()).max(1);
+    let per = rows.div_ceil(bands).div_ceil(4) * 4;
+    let parts: Vec<[u32; 256]> = pool.install(|| {
+        (0..rows.div_ceil(per))
+            .into_par_iter()
+            .map(|k| rows_histogram(img, k * per..((k + 1) * per).min(rows)))
+            .collect()
+    });
+    let mut h = [0u32; 256];
+    for part in parts {
+        for (bin, n) in h.iter_mut().zip(part) {
+            *bin += n;
+        }
+    }
+    h
+}
+
+/// [`sampled_histogram_on`] on one thread.
+#[cfg(test)]
 fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
+    sampled_histogram_on(img, None)
+}
+
+/// The histogram of every fourth row of `rows` (whose start is a multiple
+/// of four).
+fn rows_histogram(img: &GrayImage, rows: std::ops::Range<usize>) -> [u32; 256] {
     let mut h = [0u32; 256];
     let w = img.width() as usize;
-    if w == 0 {
+    if w == 0 || rows.is_empty() {
         return h;
     }
+    debug_assert!(rows.start.is_multiple_of(4));
     // Four histograms, filled in turn and summed: most pixels are of a few
     // background levels, and one histogram's increments of the same bin
     // would wait on each other (store to load), which made this stage take
     // as long as the labelling of the whole image.
     let mut part = [[0u32; 256]; 4];
-    for row in img.as_raw().chunks_exact(w).step_by(4) {
+    let band = &img.as_raw()[rows.start * w..rows.end * w];
+    for row in band.chunks_exact(w).step_by(4) {
         let mut quads = row.chunks_exact(4);
         for q in &mut quads {
             part[0][q[0] as usize] += 1;

@@ -480,7 +480,7 @@ fn rotating_the_image_keeps_statuses_and_grasp_points() {
 
 #[test]
 fn the_sampled_histogram_counts_every_fourth_row_as_the_plain_count_does() {
-    for (w, h) in [(1, 1), (3, 9), (37, 21), (64, 8), (2452, 13)] {
+    for (w, h) in [(1, 1), (3, 9), (37, 21), (64, 8), (2452, 13), (50, 103)] {
         let img = GrayImage::from_fn(w, h, |x, y| {
             image::Luma([((x * 31 + y * 17 + x * y) % 7 * 9 + (x % 3)) as u8])
         });
@@ -491,5 +491,15 @@ fn the_sampled_histogram_counts_every_fourth_row_as_the_plain_count_does() {
             }
         }
         assert_eq!(sampled_histogram(&img), plain, "{w}×{h}");
+        // In bands on three threads: the same counts.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        assert_eq!(
+            sampled_histogram_on(&img, Some(&pool)),
+            plain,
+            "{w}×{h}, 3 threads"
+        );
     }
 }
