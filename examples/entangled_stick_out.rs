@@ -22,29 +22,14 @@ use std::process::ExitCode;
 use fibregrasp::eval::{read_truth, scene_files};
 use fibregrasp::synth::truth::FibreTruth;
 
+mod common;
+
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("entangled_stick_out: {e}");
-            ExitCode::from(2)
-        }
-    }
+    common::main_of("entangled_stick_out", run)
 }
 
 fn run() -> Result<(), String> {
-    let (mut scenes, mut eval) = (None, None);
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut value = || args.next().ok_or(format!("{a} needs a value"));
-        match a.as_str() {
-            "--scenes" => scenes = Some(PathBuf::from(value()?)),
-            "--eval" => eval = Some(PathBuf::from(value()?)),
-            _ => return Err(format!("unknown argument {a:?}")),
-        }
-    }
-    let scenes = scenes.ok_or("--scenes DIR is required")?;
-    let eval = eval.ok_or("--eval EVAL.json is required")?;
+    let (scenes, eval) = common::scenes_and_eval(|_, _| Ok(false))?;
     let cases = multi_fibre_cases(&eval)?;
     println!("scene | fibres (wider, narrower) | widths (px) | stick-out (px) | wider fibre's own width along the overlap, 10th–90th percentile (px)");
     let files = scene_files(&scenes).map_err(|e| e.to_string())?;
@@ -84,18 +69,8 @@ fn run() -> Result<(), String> {
 /// Each `multi_fibre_graspable` case's scene and the fibres its object
 /// covers, once per object.
 fn multi_fibre_cases(path: &PathBuf) -> Result<Vec<(String, Vec<u32>)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let doc: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let cases = doc["cases"].as_array().ok_or(format!(
-        "{}: no `cases` list (not an eval document?)",
-        path.display()
-    ))?;
     let mut out: Vec<(String, Vec<u32>)> = Vec::new();
-    for c in cases
-        .iter()
-        .filter(|c| c["kind"] == "multi_fibre_graspable")
-    {
+    for c in common::cases_of_kind(path, "multi_fibre_graspable")? {
         let scene = c["scene"].as_str().unwrap_or_default().to_string();
         // "covers fibres [5, 14]"
         let detail = c["detail"].as_str().unwrap_or_default();

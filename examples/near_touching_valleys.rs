@@ -28,37 +28,25 @@ use fibregrasp::eval::{read_truth, scene_files};
 /// Upper ends of the depth classes of the table.
 const CLASSES: [f64; 5] = [0.05, 0.1, 0.2, 0.3, f64::INFINITY];
 
+mod common;
+
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("near_touching_valleys: {e}");
-            ExitCode::from(2)
-        }
-    }
+    common::main_of("near_touching_valleys", run)
 }
 
 fn run() -> Result<(), String> {
-    let (mut scenes, mut eval, mut blur) = (None, None, 1.3);
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut value = || args.next().ok_or(format!("{a} needs a value"));
-        match a.as_str() {
-            "--scenes" => scenes = Some(PathBuf::from(value()?)),
-            "--eval" => eval = Some(PathBuf::from(value()?)),
-            "--blur-px" => {
-                let v = value()?;
-                blur = v
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|s| *s > 0.0 && s.is_finite())
-                    .ok_or(format!("--blur-px: {v:?} is not a positive number"))?;
-            }
-            _ => return Err(format!("unknown argument {a:?}")),
+    let mut blur = 1.3;
+    let (scenes, eval) = common::scenes_and_eval(|key, v| {
+        if key != "--blur-px" {
+            return Ok(false);
         }
-    }
-    let scenes = scenes.ok_or("--scenes DIR is required")?;
-    let eval = eval.ok_or("--eval EVAL.json is required")?;
+        blur = v
+            .parse::<f64>()
+            .ok()
+            .filter(|s| *s > 0.0 && s.is_finite())
+            .ok_or(format!("--blur-px: {v:?} is not a positive number"))?;
+        Ok(true)
+    })?;
     let fused = fused_cases(&eval)?;
     // Per class: pairs fused, pairs not.
     let mut table = [[0usize; 2]; CLASSES.len()];
@@ -102,16 +90,8 @@ fn run() -> Result<(), String> {
 
 /// The (scene, fibre) of every `fused` case of an eval document.
 fn fused_cases(path: &PathBuf) -> Result<BTreeSet<(String, u32)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let doc: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let cases = doc["cases"].as_array().ok_or(format!(
-        "{}: no `cases` list (not an eval document?)",
-        path.display()
-    ))?;
-    Ok(cases
+    Ok(common::cases_of_kind(path, "fused")?
         .iter()
-        .filter(|c| c["kind"] == "fused")
         .filter_map(|c| {
             Some((
                 c["scene"].as_str()?.to_string(),
