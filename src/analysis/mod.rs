@@ -420,12 +420,6 @@ fn sampled_histogram_on(img: &GrayImage, pool: Option<&rayon::ThreadPool>) -> [u
     h
 }
 
-/// [`sampled_histogram_on`] on one thread.
-#[cfg(test)]
-fn sampled_histogram(img: &GrayImage) -> [u32; 256] {
-    sampled_histogram_on(img, None)
-}
-
 /// The histogram of every fourth row of `rows` (whose start is a multiple
 /// of four).
 fn rows_histogram(img: &GrayImage, rows: std::ops::Range<usize>) -> [u32; 256] {

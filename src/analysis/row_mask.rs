@@ -30,7 +30,7 @@ pub(crate) fn at_least(px: &[u8], level: u8) -> u64 {
 
 /// [`at_least`], a pixel at a time: the reference, and the tail of a row.
 #[inline(always)]
-pub(crate) fn plain(px: &[u8], level: u8) -> u64 {
+fn plain(px: &[u8], level: u8) -> u64 {
     px.iter()
         .enumerate()
         .fold(0u64, |m, (i, &v)| m | (u64::from(v >= level) << i))

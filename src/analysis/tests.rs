@@ -490,7 +490,7 @@ fn the_sampled_histogram_counts_every_fourth_row_as_the_plain_count_does() {
                 plain[img.get_pixel(x, y)[0] as usize] += 1;
             }
         }
-        assert_eq!(sampled_histogram(&img), plain, "{w}×{h}");
+        assert_eq!(sampled_histogram_on(&img, None), plain, "{w}×{h}");
         // In bands on three threads: the same counts.
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(3)
