@@ -609,13 +609,13 @@ impl BlobContext<'_> {
         // Each must be a fibre's tip: too small to be an object itself at T
         // (its pixels below T, which the hysteresis added, are the dim
         // stretch bridged, so they do not count: as with a single
-        // threshold), no longer than the piece it is bridged from (so no
-        // two pieces take each other as tips), and lying along the path (no
-        // speck or neighbour beside it).
-        let own = geometry::diameter(&geometry::blob_hull(self.lab, blob));
+        // threshold), no longer at T than the piece it is bridged from (no
+        // two pieces take each other as tips, whatever the hysteresis added
+        // to either), and lying along the path (no speck or neighbour).
+        let own = self.extent_at_level(blob);
         for &q in &pieces {
-            let whole = geometry::diameter(&geometry::blob_hull(self.lab, q));
-            if self.extent_at_level(q) + PIXEL_EXTENT >= pp.l_min || (whole, q) > (own, blob) {
+            let at_t = self.extent_at_level(q);
+            if at_t + PIXEL_EXTENT >= pp.l_min || (at_t, q) > (own, blob) {
                 return None;
             }
             let along = self.lab.blob_pixels(q).all(|px| {
@@ -638,7 +638,7 @@ impl BlobContext<'_> {
 
     /// The Feret diameter (px, pixel centres) of blob `q`'s pixels at or
     /// above T; 0 if it has none.
-    fn extent_at_level(&self, q: usize) -> f64 {
+    pub(super) fn extent_at_level(&self, q: usize) -> f64 {
         let mut pts = Vec::new();
         let mut row: Option<(u32, u32, u32)> = None;
         let mut flush = |r: Option<(u32, u32, u32)>| {

@@ -198,7 +198,7 @@ fn analyze_on(
             BlobOutcome::Inspected(ins) => found.push((b, *ins)),
         }
     }
-    drop_absorbed(&mut found, &mut absorbed, &lab);
+    drop_absorbed(&mut found, &mut absorbed, &ctx);
 
     // Beyond the paper: a fibre cut by a dim stretch into pieces that are
     // each shorter than L_min is still a fibre when its bridged pieces
@@ -320,10 +320,10 @@ fn number_objects(
 /// out, and every tip marked `absorbed`. A piece that the hysteresis made
 /// as long as L_min, but shorter at T, is inspected as an object of its own
 /// and may also be the tip of a longer piece: it is then part of that fibre.
-/// Longer pieces are settled first, of equal ones the later in blob order
-/// (a tip is never longer than the piece it is bridged from, nor as long and
-/// later), so a piece whose absorber is itself a tip stays.
-fn drop_absorbed(found: &mut Vec<(usize, Inspected)>, absorbed: &mut [bool], lab: &Labelling) {
+/// Pieces longer at T are settled first, of equal ones the later in blob
+/// order (a tip is never longer at T than the piece it is bridged from, nor
+/// as long and later), so a piece whose absorber is itself a tip stays.
+fn drop_absorbed(found: &mut Vec<(usize, Inspected)>, absorbed: &mut [bool], ctx: &BlobContext) {
     let is_found = {
         let mut v = vec![false; absorbed.len()];
         for (b, _) in found.iter() {
@@ -342,8 +342,9 @@ fn drop_absorbed(found: &mut Vec<(usize, Inspected)>, absorbed: &mut [bool], lab
         }
         return;
     }
-    let extent = |b: usize| geometry::diameter(&geometry::blob_hull(lab, b)) + PIXEL_EXTENT;
-    let mut order: Vec<(f64, usize)> = (0..found.len()).map(|i| (extent(found[i].0), i)).collect();
+    let mut order: Vec<(f64, usize)> = (0..found.len())
+        .map(|i| (ctx.extent_at_level(found[i].0), i))
+        .collect();
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(found[b.1].0.cmp(&found[a.1].0)));
     let mut keep = vec![false; found.len()];
     for (_, i) in order {
