@@ -1,39 +1,34 @@
 //! The integration tests: one binary, one module per area, small shared helpers.
+//!
+//! Layout: [`server`] the TCP protocol (its commands, subscriptions,
+//! limits, abuse, pictures, schemas and `query`); [`page`] the live page
+//! (its routes, its hardening, the browser); [`annotate`] the annotation
+//! page and API and the evaluation of annotations; [`attempts`] grasp
+//! attempts; [`process`] `serve` as a process (signals, systemd, start-up,
+//! descriptors, replay files, the log); [`analysis`] the analysis and its
+//! offline tools (`analyze`, properties, reasons, `synth`/`eval`, `tune`);
+//! [`calibration`]; [`track`] the tracker and the demo; [`metrics`];
+//! [`cli_docs`] the command line's documents. [`helpers`] starts the
+//! service (in this process or as `serve`), talks to it and waits;
+//! [`browser`] drives headless Chromium for the pages' tests.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-mod abuse;
-mod analyze_cli;
-mod annotate_api;
-mod annotate_page;
-mod annotations;
-mod attempt_limits;
+mod analysis;
+mod annotate;
 mod attempts;
 mod browser;
-mod calibrate_cli;
+mod calibration;
 mod cli_docs;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
-mod live;
-mod live_view;
-mod logging;
 mod metrics;
-mod process_hardening;
-mod properties;
-mod protocol_hardening;
-mod query_cli;
-mod reasons;
-mod schemas;
-mod service;
-mod sim_demo;
-mod snapshot_hardening;
-mod synth_eval;
-mod tcp_hardening;
+mod page;
+mod process;
+mod server;
 mod track;
-mod tune;
-mod web_hardening;
 
 /// The built `fibregrasp` binary, ready for arguments.
 pub fn fibregrasp() -> Command {

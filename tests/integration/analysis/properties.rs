@@ -452,7 +452,7 @@ proptest! {
     /// Their distance-transform width near a pixel axis alternates between
     /// n and n + 2 px, which the double-width test once took for two fibres
     /// side by side; the half-maximum width does not (the shrunk case is
-    /// kept in tests/proptest-regressions/properties.txt).
+    /// kept in tests/proptest-regressions/analysis/properties.txt).
     #[test]
     fn a_lone_thin_straight_fibre_is_graspable_e_min_from_its_tips(
         angle in 0.0f64..180.0,

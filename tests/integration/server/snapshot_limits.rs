@@ -20,7 +20,7 @@ use fibregrasp::source::replay::ReplaySource;
 use serde_json::{json, Value};
 
 use crate::helpers::{code, Client, Serve};
-use crate::live::{http_get, Scenes};
+use super::snapshot::{http_get, Scenes};
 
 /// One replayed frame served with the page, pictures capped at `rate` a second.
 struct Pictured {

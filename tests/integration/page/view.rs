@@ -21,9 +21,9 @@ use fibregrasp::overlay::{self, Evidence, OverlayStyle};
 use image::RgbImage;
 use serde_json::Value;
 
-use super::browser::Browser;
+use crate::browser::Browser;
 
-use super::live::{LiveService, Scenes};
+use crate::server::snapshot::{LiveService, Scenes};
 
 /// What the page shows at one moment: the picture's frame and pixels and the
 /// table's frame and rows, read in one go.

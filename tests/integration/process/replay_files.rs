@@ -464,7 +464,7 @@ fn two_instances_of_one_configuration_serve_side_by_side_on_ports_of_their_own()
         serve.wait_status(Duration::from_secs(20), "frames analysed", |s| {
             analysed(s) > 0
         });
-        let (code, _, body) = crate::live::http_get(*web, "/status.json");
+        let (code, _, body) = crate::server::snapshot::http_get(*web, "/status.json");
         assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
         let page: Value = serde_json::from_slice(&body).unwrap();
         assert_eq!(page["source"]["kind"], "replay", "{page}");

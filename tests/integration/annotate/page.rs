@@ -17,8 +17,8 @@ use fibregrasp::annotation::{self, Judgement};
 use fibregrasp::contract::Status;
 use serde_json::Value;
 
-use super::annotate_api::{frames, AnnotatePage};
-use super::browser::Browser;
+use super::api::{frames, AnnotatePage};
+use crate::browser::Browser;
 
 /// The client (viewport) coordinates of image point (x, y), by the SVG's own transform.
 const TO_SCREEN: &str = "const m = document.getElementById('world').getScreenCTM(); \

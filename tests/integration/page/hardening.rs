@@ -17,7 +17,7 @@ use fibregrasp::source::replay::ReplaySource;
 use serde_json::{json, Value};
 
 use crate::helpers::Client;
-use crate::live::Scenes;
+use crate::server::snapshot::Scenes;
 
 /// An HTTP answer: status, headers (lower-case names), body.
 struct Answer {

@@ -1,0 +1,11 @@
+//! The analysis and its offline tools, through the library and the
+//! binary: `fibregrasp analyze` ([`cli`]), the properties every result
+//! has on random scenes ([`properties`]), the reasons every object gives
+//! ([`reasons`]), synthetic scenes scored by `eval` ([`synth_eval`]), and
+//! `tune` ([`tune`]).
+
+mod cli;
+mod properties;
+mod reasons;
+mod synth_eval;
+mod tune;

@@ -1,0 +1,6 @@
+//! A person's annotations: `fibregrasp annotate`'s HTTP API ([`api`]), its
+//! page in a real browser ([`page`]), and `eval --annotations` ([`eval`]).
+
+mod api;
+mod eval;
+mod page;

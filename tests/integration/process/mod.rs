@@ -1,0 +1,5 @@
+//! `fibregrasp serve` as a process.
+
+mod logging;
+mod replay_files;
+mod startup;

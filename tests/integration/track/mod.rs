@@ -1,0 +1,4 @@
+//! The tracker.
+
+mod analysis;
+mod demo;
