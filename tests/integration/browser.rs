@@ -36,11 +36,9 @@ impl Browser {
             .stderr(Stdio::null())
             .spawn()
             .expect("chromedriver is missing: install Debian's chromium-driver (make deps)");
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while TcpStream::connect(("127.0.0.1", port)).is_err() {
-            assert!(Instant::now() < deadline, "chromedriver did not start");
-            std::thread::sleep(Duration::from_millis(50));
-        }
+        crate::helpers::wait_until(Duration::from_secs(20), "chromedriver to start", || {
+            TcpStream::connect(("127.0.0.1", port)).is_ok()
+        });
         let profile = tempfile::tempdir().unwrap();
         let caps = json!({
             "goog:chromeOptions": {

@@ -8,13 +8,12 @@
 
 use std::path::Path;
 
-use fibregrasp::config::{Config, PipelineConfig, SimConfig, SimMode, SourceConfig, SourceKind};
+use fibregrasp::config::{Config, SimConfig, SimMode, SourceConfig, SourceKind};
 use fibregrasp::mat2::{self, Mat2};
-use fibregrasp::service::{LocalService, Service};
 use fibregrasp::synth::SceneSpec;
 use serde_json::json;
 
-use crate::helpers::{code, scenes, Service as Replay, Setup};
+use crate::helpers::{code, scenes, Service, Setup};
 use crate::{run, stderr, stdout};
 
 /// The true map: 11 µm/px along x, 11.05 along y (pixels not quite
@@ -29,7 +28,7 @@ fn true_map() -> Mat2 {
 /// 2452×2056 px, with 40 to 55 fibres and no ring, on the simulated stage
 /// of [`true_map`]. (On seeds 1–8 the map is recovered within 0.06–0.12 µm
 /// per mm: `cargo run --release --example calibration_accuracy`.)
-fn sim_service() -> LocalService {
+fn sim_service() -> Service {
     let sim = SimConfig {
         mode: SimMode::Drift,
         seed: 3,
@@ -50,21 +49,18 @@ fn sim_service() -> LocalService {
         },
         ..SimConfig::default()
     };
-    let cfg = Config {
-        analysis: sim.spec.oracle_params(),
-        source: SourceConfig {
-            kind: Some(SourceKind::Sim),
-            sim,
-            ..SourceConfig::default()
-        },
-        pipeline: PipelineConfig::default(),
-        ..Config::default()
+    let mut setup = Setup {
+        tracking: true,
+        analyze: None,
+        ..Setup::default()
     };
-    Service::builder(&cfg)
-        .build()
-        .unwrap()
-        .start_local()
-        .unwrap()
+    setup.config.analysis = sim.spec.oracle_params();
+    setup.config.source = SourceConfig {
+        kind: Some(SourceKind::Sim),
+        sim,
+        ..SourceConfig::default()
+    };
+    Service::configured(setup)
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
@@ -131,7 +127,7 @@ fn calibrate_recovers_the_simulated_stages_map() {
 fn jogging_a_source_without_a_simulated_stage_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let files = scenes(dir.path(), 2, (320, 256));
-    let svc = Replay::replay(files, 20.0, false, Setup::default());
+    let svc = Service::replay(files, 20.0, false, Setup::default());
     svc.wait_for_results(1);
     let refused = svc
         .client()

@@ -4,73 +4,31 @@
 //! counters agree with `status` taken right after.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::process::{Child, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde_json::{json, Value};
 
-use crate::helpers::Client;
-
-/// The service, killed when dropped.
-struct Sim {
-    child: Child,
-    tcp: SocketAddr,
-    web: SocketAddr,
-    metrics: SocketAddr,
-    _dir: tempfile::TempDir,
-}
-
-impl Drop for Sim {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use crate::helpers::{wait_until_every, Client, Serve};
 
 const TOKEN: &str = "s3cret";
 
-fn start() -> Sim {
-    let dir = tempfile::tempdir().unwrap();
-    let config = dir.path().join("fibregrasp.toml");
-    std::fs::write(
-        &config,
-        format!(
+/// `serve` on the simulated camera with a token, the page and the metrics
+/// listener; its TCP, page and metrics addresses.
+fn start() -> (Serve, SocketAddr, SocketAddr, SocketAddr) {
+    let mut serve = Serve::builder()
+        .config(format!(
             "[source]\nkind = \"sim\"\n[source.sim]\nfps = 20.0\n\
              [server]\nlisten = \"127.0.0.1:0\"\ntoken = \"{TOKEN}\"\n\
              [web]\nenabled = true\nlisten = \"127.0.0.1:0\"\n\
              [metrics]\nlisten = \"127.0.0.1:0\"\n"
-        ),
-    )
-    .unwrap();
-    let mut child = crate::fibregrasp()
-        .args(["serve", "--config", config.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
-    let mut addr = |prefix: &str, suffix: &str| -> SocketAddr {
-        let mut line = String::new();
-        out.read_line(&mut line).unwrap();
-        line.trim()
-            .strip_prefix(prefix)
-            .and_then(|l| l.strip_suffix(suffix))
-            .unwrap_or_else(|| panic!("serve printed {line:?}"))
-            .parse()
-            .unwrap()
-    };
-    let tcp = addr("listening on ", "");
-    let web = addr("live view on http://", "/");
-    let metrics = addr("metrics on http://", "/metrics");
-    Sim {
-        child,
-        tcp,
-        web,
-        metrics,
-        _dir: dir,
-    }
+        ))
+        .start();
+    let tcp = serve.addr;
+    let web = serve.web_addr();
+    let metrics = serve.metrics_addr();
+    (serve, tcp, web, metrics)
 }
 
 /// `GET /metrics` with the token when `token`: status, content type, body.
@@ -164,32 +122,35 @@ fn ask(c: &mut Client, cmd: &str) -> Value {
 
 #[test]
 fn metrics_parse_need_the_token_and_agree_with_status() {
-    let sim = start();
-    let mut client = Client::connect(sim.tcp);
+    let (_serve, tcp, web, metrics) = start();
+    let mut client = Client::connect(tcp);
     let mut statuses = 0u64;
-    let t0 = Instant::now();
-    loop {
-        let s = ask(&mut client, "status");
-        statuses += 1;
-        if s["frames"]["analysed"].as_u64().unwrap() >= 3 {
-            break;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(60), "no frames: {s}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_until_every(
+        Duration::from_secs(60),
+        Duration::from_millis(50),
+        "three frames analysed",
+        || {
+            let s = ask(&mut client, "status");
+            statuses += 1;
+            match s["frames"]["analysed"].as_u64().unwrap() >= 3 {
+                true => Ok(()),
+                false => Err(s),
+            }
+        },
+    );
     // A subscriber, a request with a bad option, an unknown command.
-    let mut subscriber = Client::connect(sim.tcp);
+    let mut subscriber = Client::connect(tcp);
     assert_eq!(ask(&mut subscriber, "subscribe")["ok"], true);
     let bad = client.ask(json!({"cmd": "latest", "bogus": 1, "token": TOKEN}));
     assert_eq!(bad["error"]["code"], "bad_request", "{bad}");
     let unknown = ask(&mut client, "fly");
     assert_eq!(unknown["error"]["code"], "unknown_command", "{unknown}");
 
-    for addr in [sim.web, sim.metrics] {
+    for addr in [web, metrics] {
         let (code, _, body) = scrape(addr, false);
         assert_eq!(code, 401, "{addr} without the token: {body}");
     }
-    let (code, content_type, body) = scrape(sim.web, true);
+    let (code, content_type, body) = scrape(web, true);
     let status = ask(&mut client, "status");
     assert_eq!(code, 200, "{body}");
     assert!(
@@ -265,7 +226,7 @@ fn metrics_parse_need_the_token_and_agree_with_status() {
     );
 
     // The listener of its own answers the same metrics.
-    let (code, _, body) = scrape(sim.metrics, true);
+    let (code, _, body) = scrape(metrics, true);
     assert_eq!(code, 200, "{body}");
     let own = parse(&body);
     assert!(own["fibregrasp_frames_received_total"] >= get("fibregrasp_frames_received_total"));

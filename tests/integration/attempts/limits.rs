@@ -12,12 +12,12 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 
-use crate::helpers::{code, Client, Serve};
+use crate::helpers::{code, wait_until_every, Client, Serve};
 
 /// A slow drifting scene; attempts time out after 1 s, `attempt_end` waits
 /// 0.5 s for its 3 settle frames; logged to `log`.
-fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
-    let text = format!(
+fn config(log: &Path) -> String {
+    format!(
         "[source]\nkind = \"sim\"\n\
          [source.sim]\nmode = \"drift\"\nseed = 9\nfps = 2.0\nturn_every_s = 0.0\n\
          churn_every_s = 0.0\n\
@@ -27,34 +27,33 @@ fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
          [calibration]\npx_to_stage_um = [[11.0, 0.0, 500.0], [0.0, -11.0, 9000.0]]\n\
          [attempts]\nsettle_frames = 3\nend_timeout_s = 0.5\nmax_open_s = 1.0\nlog = {:?}\n",
         log.display().to_string()
-    );
-    let path = dir.join("fibregrasp.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    )
 }
 
 /// Asks `request` until `done` holds of the answer (30 s at most).
 fn until(c: &mut Client, request: Value, done: impl Fn(&Value) -> bool) -> Value {
-    let deadline = Instant::now() + Duration::from_secs(30);
-    loop {
-        let r = c.ask(request.clone());
-        if done(&r) {
-            return r;
-        }
-        assert!(Instant::now() < deadline, "still not: {r}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    wait_until_every(
+        Duration::from_secs(30),
+        Duration::from_millis(100),
+        &format!("an answer to {request}"),
+        || {
+            let r = c.ask(request.clone());
+            match done(&r) {
+                true => Ok(r),
+                false => Err(r),
+            }
+        },
+    )
 }
 
 #[test]
 fn an_end_without_its_settle_frames_is_a_timeout_and_an_attempt_left_open_times_out() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("attempts.jsonl");
-    let cfg = config(dir.path(), &log);
-    let serve = Serve::start(
-        &["--config".as_ref(), cfg.as_os_str()],
-        &[("RUST_LOG", "warn".as_ref())],
-    );
+    let serve = Serve::builder()
+        .config(config(&log))
+        .env("RUST_LOG", "warn")
+        .start();
     let mut c = serve.client();
     let graspable = |r: &Value| {
         r["objects"].as_array().and_then(|o| {

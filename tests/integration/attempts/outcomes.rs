@@ -7,17 +7,17 @@
 //! in the middle of an attempt, every finished attempt a whole line.
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde_json::{json, Value};
 
-use crate::helpers::{code, Client, Serve};
+use crate::helpers::{code, wait_until_every, Client, Serve};
 
 /// The service's configuration: a drifting scene of a few fibres (its
 /// seed's first frames have a graspable fibre with a neighbour 47 px away),
 /// no ring, no turns, nothing coming or going; attempts logged to `log`.
-fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
-    let text = format!(
+fn config(log: &Path) -> String {
+    format!(
         "[source]\nkind = \"sim\"\n\
          [source.sim]\nmode = \"drift\"\nseed = 9\nfps = 20.0\nturn_every_s = 0.0\n\
          churn_every_s = 0.0\n\
@@ -27,26 +27,22 @@ fn config(dir: &Path, log: &Path) -> std::path::PathBuf {
          [pipeline]\nchannel_capacity = 16\n\
          [attempts]\nlog = {:?}\n",
         log.display().to_string()
-    );
-    let path = dir.join("fibregrasp.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    )
 }
 
 /// The latest result after frame `after` (any when `None`).
 fn latest(c: &mut Client, after: Option<u64>) -> Value {
-    let deadline = Instant::now() + Duration::from_secs(30);
-    loop {
+    wait_until_every(Duration::from_secs(30), Duration::ZERO, "a result", || {
         let mut req = json!({"cmd": "latest"});
         if let Some(a) = after {
             req["min_seq"] = a.into();
         }
         let r = c.ask(req);
-        if r["ok"] == true {
-            return r;
+        match r["ok"] == true {
+            true => Ok(r),
+            false => Err(r),
         }
-        assert!(Instant::now() < deadline, "no result: {r}");
-    }
+    })
 }
 
 /// The first frame after `after` that the live page's event stream announces.
@@ -144,16 +140,11 @@ fn f(v: &Value, ptr: &str) -> f64 {
 fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("attempts.jsonl");
-    let cfg = config(dir.path(), &log);
-    let mut serve = Serve::start(
-        &[
-            "--config".as_ref(),
-            cfg.as_os_str(),
-            "--web-listen".as_ref(),
-            "127.0.0.1:0".as_ref(),
-        ],
-        &[("RUST_LOG", "warn".as_ref())],
-    );
+    let mut serve = Serve::builder()
+        .config(config(&log))
+        .args(["--web-listen", "127.0.0.1:0"])
+        .env("RUST_LOG", "warn")
+        .start();
     let web = serve.web_addr();
     let mut c = serve.client();
     // Let the tracker see the scene for a few frames.

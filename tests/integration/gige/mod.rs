@@ -25,7 +25,7 @@ use fibregrasp::source::{Frame, FrameSource, Next, SourceState};
 use image::GrayImage;
 use serde_json::json;
 
-use crate::helpers::Serve;
+use crate::helpers::{wait_until, wait_until_every, Serve};
 
 /// Only one camera can listen on 127.0.0.1:3956: these tests take turns,
 /// within this process (the mutex) and with any other process running them
@@ -52,24 +52,21 @@ fn take_port() -> PortTurn {
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     // Another run's GigE Vision tests take a few minutes at most.
     let t0 = Instant::now();
-    // SAFETY: flock on a descriptor this function owns.
-    while unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
-        assert!(
-            t0.elapsed() < Duration::from_secs(600),
-            "another process holds {} for over 10 minutes",
-            path.display()
-        );
-        std::thread::sleep(Duration::from_millis(200));
-    }
+    wait_until_every(
+        Duration::from_secs(600),
+        Duration::from_millis(200),
+        &format!("the lock {} another process holds", path.display()),
+        // SAFETY: flock on a descriptor this function owns.
+        || unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0,
+    );
     // A process that does not take the lock (or a camera a failed test
     // left) may still hold the port.
-    while !loopback::port_is_free() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(660),
-            "127.0.0.1:3956 stays in use by another process"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    wait_until_every(
+        Duration::from_secs(660).saturating_sub(t0.elapsed()),
+        Duration::from_millis(100),
+        "127.0.0.1:3956, in use by another process",
+        loopback::port_is_free,
+    );
     PortTurn {
         _lock: lock,
         _guard: guard,
@@ -157,14 +154,11 @@ impl External {
             .expect("arv-fake-gv-camera-0.8 (Debian package aravis-tools; `make deps`)");
         // Polled without binding the port: a probe that binds it, even for
         // a moment, can make the simulator's own bind fail.
-        let t0 = Instant::now();
-        while !loopback::port_is_listened_on() {
-            assert!(
-                t0.elapsed() < Duration::from_secs(30),
-                "the simulator does not listen"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        wait_until(
+            Duration::from_secs(30),
+            "the simulator to listen",
+            loopback::port_is_listened_on,
+        );
         External { child }
     }
 

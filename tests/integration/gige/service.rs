@@ -4,7 +4,7 @@ use super::*;
 
 /// `fibregrasp serve --config config`, as a user runs it.
 fn serve(config: &std::path::Path) -> Serve {
-    Serve::start(&["--config".as_ref(), config.as_ref()], &[])
+    Serve::builder().arg("--config").arg(config).start()
 }
 
 #[test]
@@ -105,22 +105,18 @@ impl<S: FrameSource> FrameSource for Recording<S> {
     }
 }
 
-/// Waits (up to `limit`) until `done`; `what` and `context` explain a failure.
-fn wait_until(
+/// [`wait_until`] of `done`, explained by `context` when it fails.
+#[track_caller]
+fn wait_explained(
     limit: Duration,
     what: &str,
     mut done: impl FnMut() -> bool,
     context: impl Fn() -> String,
 ) {
-    let t0 = Instant::now();
-    while !done() {
-        assert!(
-            t0.elapsed() < limit,
-            "{what} within {limit:?}: {}",
-            context()
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(limit, what, || match done() {
+        true => Ok(()),
+        false => Err(context()),
+    });
 }
 
 #[test]
@@ -149,7 +145,7 @@ fn frames_of_the_wrong_size_or_pixel_format_are_named_counted_and_skipped() {
         Pipeline::start(Box::new(source), hub.clone(), PipelineSettings::default()).unwrap();
     let status = || hub.status().to_string();
     let errors_seen = || format!("{:?}", errors.lock().unwrap());
-    wait_until(
+    wait_explained(
         RECONNECT_LIMIT,
         "two frames analysed",
         || hub.counts().analysed >= 2,
@@ -161,7 +157,7 @@ fn frames_of_the_wrong_size_or_pixel_format_are_named_counted_and_skipped() {
     cam.set_sent_format(300, 240, PixelFormatName::Mono8)
         .unwrap();
     let wrong_size = "bad frame: frame of 300×240 pixels, the camera was configured for 320×240";
-    wait_until(
+    wait_explained(
         RECONNECT_LIMIT,
         "a frame of the wrong size",
         || has_error(wrong_size),
@@ -172,7 +168,7 @@ fn frames_of_the_wrong_size_or_pixel_format_are_named_counted_and_skipped() {
         .unwrap();
     let wrong_format =
         "bad frame: frame in pixel format Mono16 (0x01100007), the camera was configured for Mono8";
-    wait_until(
+    wait_explained(
         RECONNECT_LIMIT,
         "a frame in the wrong pixel format",
         || has_error(wrong_format),
@@ -181,7 +177,7 @@ fn frames_of_the_wrong_size_or_pixel_format_are_named_counted_and_skipped() {
     // ... and then what it was configured for again: the source went on.
     cam.restore_format();
     let analysed = hub.counts().analysed;
-    wait_until(
+    wait_explained(
         RECONNECT_LIMIT,
         "good frames analysed again",
         || hub.counts().analysed >= analysed + 3,
@@ -328,7 +324,7 @@ fn the_service_rides_out_ten_camera_losses_and_never_serves_a_stale_result_as_fr
     };
 
     // Before any camera: `status` says the source is not running yet.
-    wait_until(
+    wait_explained(
         LOSS_LIMIT,
         "a first status",
         || last_status(&polls).is_some(),
@@ -349,7 +345,7 @@ fn the_service_rides_out_ten_camera_losses_and_never_serves_a_stale_result_as_fr
         camera = Some(LoopbackCamera::start(&serial, scenes.clone()).unwrap());
         // Reconnected: the subscriber has results of frames this camera
         // sent, and `status` runs and names it.
-        wait_until(
+        wait_explained(
             RECONNECT_LIMIT,
             &format!("cycle {k}: streaming from {serial}"),
             || {
@@ -380,7 +376,7 @@ fn the_service_rides_out_ten_camera_losses_and_never_serves_a_stale_result_as_fr
         drop(camera.take());
         let killed = SystemTime::now();
         let mut noticed = None;
-        wait_until(
+        wait_explained(
             LOSS_LIMIT,
             &format!("cycle {k}: the loss reported"),
             || {

@@ -5,19 +5,12 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::os::unix::process::CommandExt as _;
-use std::path::Path;
-use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{Config, SourceKind, WebConfig};
-use fibregrasp::imageio::ImageLimits;
-use fibregrasp::service::{LocalService, Service};
-use fibregrasp::source::replay::ReplaySource;
+use fibregrasp::config::WebConfig;
 use serde_json::{json, Value};
 
-use crate::helpers::Client;
-use crate::server::snapshot::Scenes;
+use crate::helpers::{wait_until, wait_until_every, Client, Scenes, Serve, Service};
 
 /// An HTTP answer: status, headers (lower-case names), body.
 struct Answer {
@@ -96,37 +89,12 @@ fn get(addr: SocketAddr, path: &str, extra: &[&str]) -> Answer {
 
 /// The service in this process on a looping replay of `scenes` at `fps`,
 /// with `token` and the page's `web` settings.
-fn page_service(scenes: &Scenes, fps: f64, token: Option<&str>, web: WebConfig) -> LocalService {
-    let source =
-        ReplaySource::from_files(scenes.files.clone(), fps, false, ImageLimits::default()).unwrap();
-    let mut cfg = Config {
-        analysis: scenes.params.clone(),
-        web: WebConfig {
-            enabled: true,
-            ..web
-        },
-        ..Config::default()
-    };
-    cfg.server.token = token.map(str::to_owned);
-    Service::builder(&cfg)
-        .source(SourceKind::Replay, Box::new(source))
-        .without_tracking()
-        .build()
-        .unwrap()
-        .start_local()
-        .unwrap()
-}
-
-fn wait_for_frames(svc: &LocalService, n: u64) {
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while svc.hub.counts().analysed < n {
-        assert!(
-            Instant::now() < deadline,
-            "no frames: {:?}",
-            svc.hub.counts()
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+fn page_service(scenes: &Scenes, fps: f64, token: Option<&str>, web: WebConfig) -> Service {
+    let mut setup = scenes.setup(web);
+    setup.config.server.token = token.map(str::to_owned);
+    let svc = Service::replay(scenes.files.clone(), fps, false, setup);
+    svc.wait_for_analysed(1, Duration::from_secs(30));
+    svc
 }
 
 const ROUTES: [&str; 8] = [
@@ -145,8 +113,7 @@ fn with_a_token_every_route_needs_it_as_bearer_or_cookie_and_other_hosts_are_ref
     let dir = tempfile::tempdir().unwrap();
     let scenes = Scenes::write(dir.path(), 2, 160, 128);
     let svc = page_service(&scenes, 20.0, Some("s3cret token"), WebConfig::default());
-    let web = svc.web_addr.unwrap();
-    wait_for_frames(&svc, 1);
+    let web = svc.web();
 
     for route in ROUTES {
         let a = get(web, route, &[]);
@@ -213,8 +180,7 @@ fn without_a_token_the_routes_answer_and_only_listed_hosts_besides_their_own() {
         ..WebConfig::default()
     };
     let svc = page_service(&scenes, 20.0, None, web_cfg);
-    let web = svc.web_addr.unwrap();
-    wait_for_frames(&svc, 1);
+    let web = svc.web();
     for route in ROUTES {
         assert_eq!(get(web, route, &[]).status, 200, "{route}");
     }
@@ -253,8 +219,7 @@ fn event_streams_that_never_read_give_their_places_to_a_new_viewer() {
         ..WebConfig::default()
     };
     let svc = page_service(&scenes, 30.0, None, web_cfg);
-    let web = svc.web_addr.unwrap();
-    wait_for_frames(&svc, 1);
+    let web = svc.web();
 
     // 20 streams that never read: 16 take every place, 4 more are refused.
     let mut hogs = Vec::new();
@@ -263,39 +228,38 @@ fn event_streams_that_never_read_give_their_places_to_a_new_viewer() {
         write!(s, "GET /events HTTP/1.1\r\nHost: {web}\r\n\r\n").unwrap();
         hogs.push(s);
     }
-    let deadline = Instant::now() + Duration::from_secs(10);
-    loop {
-        let status: Value = serde_json::from_slice(&get(web, "/status.json", &[]).body).unwrap();
-        if status["web"]["viewers"] == 16 {
-            break;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "the streams took no places: {status}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(
+        Duration::from_secs(10),
+        "the streams to take every place",
+        || {
+            let status: Value =
+                serde_json::from_slice(&get(web, "/status.json", &[]).body).unwrap();
+            match status["web"]["viewers"] == 16 {
+                true => Ok(()),
+                false => Err(format!("the streams took no places: {status}")),
+            }
+        },
+    );
     let started = Instant::now();
-    let deadline = started + Duration::from_secs(25);
     let mut refused = 0;
-    let mut stream = loop {
-        let mut s = TcpStream::connect(web).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-        write!(s, "GET /events HTTP/1.1\r\nHost: {web}\r\n\r\n").unwrap();
-        let a = read_answer(&mut s).unwrap();
-        if a.status == 200 {
-            break s;
-        }
-        assert_eq!(a.status, 503, "{}", a.text());
-        assert!(a.text().contains("max_viewers"), "{}", a.text());
-        refused += 1;
-        assert!(
-            Instant::now() < deadline,
-            "no place for a new viewer after {:?} ({refused} refusals)",
-            started.elapsed()
-        );
-        std::thread::sleep(Duration::from_millis(250));
-    };
+    let mut stream = wait_until_every(
+        Duration::from_secs(25),
+        Duration::from_millis(250),
+        "a place for a new viewer",
+        || {
+            let mut s = TcpStream::connect(web).unwrap();
+            s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            write!(s, "GET /events HTTP/1.1\r\nHost: {web}\r\n\r\n").unwrap();
+            let a = read_answer(&mut s).unwrap();
+            if a.status == 200 {
+                return Ok(s);
+            }
+            assert_eq!(a.status, 503, "{}", a.text());
+            assert!(a.text().contains("max_viewers"), "{}", a.text());
+            refused += 1;
+            Err(format!("{refused} refusals after {:?}", started.elapsed()))
+        },
+    );
     let waited = started.elapsed();
     // The new viewer gets its events.
     let mut seen = Vec::new();
@@ -314,44 +278,6 @@ fn event_streams_that_never_read_give_their_places_to_a_new_viewer() {
 
 // ----- a thousand idle connections against 1,024 descriptors -----
 
-/// `fibregrasp serve --config config` with at most `nofile` descriptors:
-/// the child, its TCP address and its page's.
-fn serve_limited(config: &Path, nofile: u64, log: &Path) -> (Child, SocketAddr, SocketAddr) {
-    let mut cmd = crate::fibregrasp();
-    cmd.args(["serve", "--listen", "127.0.0.1:0", "--config"])
-        .arg(config)
-        .stdout(Stdio::piped())
-        .stderr(std::fs::File::create(log).unwrap());
-    // SAFETY: only setrlimit, which is async-signal-safe, between fork and exec.
-    unsafe {
-        cmd.pre_exec(move || {
-            let lim = libc::rlimit {
-                rlim_cur: nofile,
-                rlim_max: nofile,
-            };
-            if libc::setrlimit(libc::RLIMIT_NOFILE, &lim) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            Ok(())
-        });
-    }
-    let mut child = cmd.spawn().unwrap();
-    let mut out = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut line = |prefix: &str| -> SocketAddr {
-        let mut l = String::new();
-        std::io::BufRead::read_line(&mut out, &mut l).unwrap();
-        l.trim()
-            .strip_prefix(prefix)
-            .unwrap_or_else(|| panic!("serve printed {l:?}"))
-            .trim_end_matches('/')
-            .parse()
-            .unwrap()
-    };
-    let tcp = line("listening on ");
-    let page = line("live view on http://");
-    (child, tcp, page)
-}
-
 fn analysed(status: &Value) -> u64 {
     status["frames"]["analysed"].as_u64().unwrap()
 }
@@ -363,25 +289,18 @@ fn a_thousand_idle_page_connections_neither_exhaust_descriptors_nor_stop_the_ser
     let frames = dir.path().join("frames");
     std::fs::create_dir(&frames).unwrap();
     crate::helpers::scenes(&frames, 3, (160, 128));
-    let config = dir.path().join("serve.toml");
-    std::fs::write(
-        &config,
-        format!(
-            "[source]\nkind = \"replay\"\n[source.replay]\ndir = {:?}\nfps = 20.0\n\
-             [web]\nenabled = true\nlisten = \"127.0.0.1:0\"\nmax_connections = 128\n\
-             header_timeout_ms = 3000\n",
-            frames.to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let log = dir.path().join("serve.log");
-    let (mut child, tcp, web) = serve_limited(&config, 1024, &log);
+    let config = format!(
+        "[source]\nkind = \"replay\"\n[source.replay]\ndir = {:?}\nfps = 20.0\n\
+         [web]\nenabled = true\nlisten = \"127.0.0.1:0\"\nmax_connections = 128\n\
+         header_timeout_ms = 3000\n",
+        frames.to_str().unwrap()
+    );
+    let mut serve = Serve::builder().config(config).nofile(1024).start();
+    let (tcp, web) = (serve.addr, serve.web_addr());
     let mut client = Client::connect(tcp);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while analysed(&client.ask(json!({"cmd": "status"}))) == 0 {
-        assert!(Instant::now() < deadline, "no frame analysed");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(Duration::from_secs(30), "a frame analysed", || {
+        analysed(&client.ask(json!({"cmd": "status"}))) > 0
+    });
     drop(client);
 
     // 1,100 connections that send nothing.
@@ -392,7 +311,7 @@ fn a_thousand_idle_page_connections_neither_exhaust_descriptors_nor_stop_the_ser
         }
     }
     assert!(idle.len() > 1024, "only {} connections opened", idle.len());
-    let held = crate::helpers::open_descriptors(child.id());
+    let held = crate::helpers::open_descriptors(serve.child.id());
     assert!(held < 1024 - 100, "the service holds {held} descriptors");
 
     // The TCP server answers all along.
@@ -426,26 +345,27 @@ fn a_thousand_idle_page_connections_neither_exhaust_descriptors_nor_stop_the_ser
     // The page answers a new request as soon as the idle ones time out.
     let t = Instant::now();
     let mut first_answer = None;
-    let page = loop {
-        let mut s = TcpStream::connect(web).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-        // Over the cap the 503 may come (and the connection close) before
-        // the request is written.
-        let _ = write!(
-            s,
-            "GET /status.json HTTP/1.1\r\nHost: {web}\r\nConnection: close\r\n\r\n"
-        );
-        let a = read_answer(&mut s).map(|a| a.status).unwrap_or(0);
-        first_answer.get_or_insert(a);
-        if a == 200 {
-            break t.elapsed();
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(15),
-            "the page never answered"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let page = wait_until_every(
+        Duration::from_secs(15),
+        Duration::from_millis(100),
+        "the page to answer",
+        || {
+            let mut s = TcpStream::connect(web).unwrap();
+            s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            // Over the cap the 503 may come (and the connection close)
+            // before the request is written.
+            let _ = write!(
+                s,
+                "GET /status.json HTTP/1.1\r\nHost: {web}\r\nConnection: close\r\n\r\n"
+            );
+            let a = read_answer(&mut s).map(|a| a.status).unwrap_or(0);
+            first_answer.get_or_insert(a);
+            match a {
+                200 => Ok(t.elapsed()),
+                other => Err(other),
+            }
+        },
+    );
     // The first idle connections were closed by the header timeout.
     let mut first = idle.remove(0);
     first
@@ -460,20 +380,19 @@ fn a_thousand_idle_page_connections_neither_exhaust_descriptors_nor_stop_the_ser
     drop(idle);
     let mut client = Client::connect(tcp);
     let before = analysed(&client.ask(json!({"cmd": "status"})));
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while analysed(&client.ask(json!({"cmd": "status"}))) < before + 5 {
-        assert!(Instant::now() < deadline, "the service stopped analysing");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    assert!(child.try_wait().unwrap().is_none(), "the service exited");
+    wait_until_every(
+        Duration::from_secs(20),
+        Duration::from_millis(50),
+        "five more frames analysed",
+        || analysed(&client.ask(json!({"cmd": "status"}))) >= before + 5,
+    );
+    assert!(serve.running(), "the service exited");
     assert_eq!(get(web, "/status.json", &[]).status, 200);
     eprintln!(
         "descriptors held under 1,100 idle connections: {held}; {refused} told 503; status \
          answered in {tcp_answer:?}; the page answered {page:?} later (first try: {})",
         first_answer.unwrap_or(0)
     );
-    let _ = child.kill();
-    let _ = child.wait();
 }
 
 #[test]
@@ -483,71 +402,61 @@ fn the_page_keeps_accepting_after_running_out_of_descriptors() {
     let frames = dir.path().join("frames");
     std::fs::create_dir(&frames).unwrap();
     crate::helpers::scenes(&frames, 3, (160, 128));
-    let config = dir.path().join("serve.toml");
     // A cap above what will be left of the descriptors, so that accepting
     // fails (EMFILE).
-    std::fs::write(
-        &config,
-        format!(
-            "[source]\nkind = \"replay\"\n[source.replay]\ndir = {:?}\nfps = 20.0\n\
-             [web]\nenabled = true\nlisten = \"127.0.0.1:0\"\nmax_connections = 1000\n\
-             header_timeout_ms = 60000\n",
-            frames.to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let log = dir.path().join("serve.log");
-    let (mut child, tcp, web) = serve_limited(&config, 4096, &log);
+    let config = format!(
+        "[source]\nkind = \"replay\"\n[source.replay]\ndir = {:?}\nfps = 20.0\n\
+         [web]\nenabled = true\nlisten = \"127.0.0.1:0\"\nmax_connections = 1000\n\
+         header_timeout_ms = 60000\n",
+        frames.to_str().unwrap()
+    );
+    let mut serve = Serve::builder().config(config).nofile(4096).start();
+    let (tcp, web) = (serve.addr, serve.web_addr());
     let mut client = Client::connect(tcp);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while analysed(&client.ask(json!({"cmd": "status"}))) == 0 {
-        assert!(Instant::now() < deadline, "no frame analysed");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(Duration::from_secs(30), "a frame analysed", || {
+        analysed(&client.ask(json!({"cmd": "status"}))) > 0
+    });
     // The limits were sized to 4,096 descriptors at start-up; now all but
     // 40 are gone, as if taken by something else.
-    crate::helpers::leave_spare_descriptors(child.id(), 40);
+    crate::helpers::leave_spare_descriptors(serve.child.id(), 40);
     let idle: Vec<TcpStream> = (0..300)
         .filter_map(|_| TcpStream::connect_timeout(&web, Duration::from_secs(5)).ok())
         .collect();
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while !std::fs::read_to_string(&log)
-        .unwrap_or_default()
+    wait_until(Duration::from_secs(20), "accepting to fail", || match serve
+        .log()
         .contains("the page could not accept a connection")
     {
-        assert!(
-            Instant::now() < deadline,
-            "accepting never failed ({} descriptors held)",
-            crate::helpers::open_descriptors(child.id())
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+        true => Ok(()),
+        false => Err(format!(
+            "{} descriptors held",
+            crate::helpers::open_descriptors(serve.child.id())
+        )),
+    });
     drop(idle);
     // Accepting goes on: a new request is answered, the service runs on.
-    let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
-        let answered = TcpStream::connect(web).ok().and_then(|mut s| {
-            s.set_read_timeout(Some(Duration::from_secs(5))).ok()?;
-            write!(
-                s,
-                "GET /status.json HTTP/1.1\r\nHost: {web}\r\nConnection: close\r\n\r\n"
-            )
-            .ok()?;
-            read_answer(&mut s).ok()
-        });
-        if answered.is_some_and(|a| a.status == 200) {
-            break;
-        }
-        assert!(Instant::now() < deadline, "the page no longer answers");
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    wait_until_every(
+        Duration::from_secs(20),
+        Duration::from_millis(100),
+        "the page to answer again",
+        || {
+            let answered = TcpStream::connect(web).ok().and_then(|mut s| {
+                s.set_read_timeout(Some(Duration::from_secs(5))).ok()?;
+                write!(
+                    s,
+                    "GET /status.json HTTP/1.1\r\nHost: {web}\r\nConnection: close\r\n\r\n"
+                )
+                .ok()?;
+                read_answer(&mut s).ok()
+            });
+            answered.is_some_and(|a| a.status == 200)
+        },
+    );
     let before = analysed(&client.ask(json!({"cmd": "status"})));
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while analysed(&client.ask(json!({"cmd": "status"}))) < before + 5 {
-        assert!(Instant::now() < deadline, "the service stopped analysing");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    assert!(child.try_wait().unwrap().is_none(), "the service exited");
-    let _ = child.kill();
-    let _ = child.wait();
+    wait_until_every(
+        Duration::from_secs(20),
+        Duration::from_millis(50),
+        "five more frames analysed",
+        || analysed(&client.ask(json!({"cmd": "status"}))) >= before + 5,
+    );
+    assert!(serve.running(), "the service exited");
 }

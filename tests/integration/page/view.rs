@@ -22,8 +22,7 @@ use image::RgbImage;
 use serde_json::Value;
 
 use crate::browser::Browser;
-
-use crate::server::snapshot::{LiveService, Scenes};
+use crate::helpers::Scenes;
 
 /// What the page shows at one moment: the picture's frame and pixels and the
 /// table's frame and rows, read in one go.
@@ -156,11 +155,11 @@ async fn the_page_shows_the_live_overlay_the_objects_and_highlights_a_clicked_fi
         "the scenes must hold objects for the table to list"
     );
     assert_ne!(expected(&scenes, 0, None), expected(&scenes, 1, None));
-    let svc = LiveService::start(scenes.files.clone(), scenes.params.clone(), 2.0, false);
+    let svc = scenes.service(2.0, false);
     let browser = Browser::start().await;
     browser
         .client()
-        .goto(&format!("http://{}/", svc.web))
+        .goto(&format!("http://{}/", svc.web()))
         .await
         .unwrap();
 

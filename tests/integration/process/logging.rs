@@ -4,31 +4,24 @@
 
 use std::io::{BufRead, BufReader};
 use std::os::fd::{FromRawFd, OwnedFd};
-use std::process::{Child, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use crate::helpers::scenes;
+use crate::helpers::{scenes, Serve};
 
 /// `serve` on a replay of `dir`, its standard error into `stderr`, with
 /// `envs`; the caller reads the log.
-fn serve(dir: &std::path::Path, stderr: Stdio, envs: &[(&str, String)]) -> Child {
-    crate::fibregrasp()
-        .args([
-            "serve",
-            "--listen",
-            "127.0.0.1:0",
-            "--fps",
-            "20",
-            "--replay",
-        ])
+fn serve(dir: &std::path::Path, stderr: Stdio, envs: &[(&str, String)]) -> Serve {
+    let mut serve = Serve::builder()
+        .args(["--fps", "20", "--replay"])
         .arg(dir)
         .env("RUST_LOG", "info")
         .env_remove("JOURNAL_STREAM")
-        .envs(envs.iter().map(|(k, v)| (*k, v.as_str())))
-        .stdout(Stdio::null())
-        .stderr(stderr)
-        .spawn()
-        .unwrap()
+        .stderr(stderr);
+    for (key, value) in envs {
+        serve = serve.env(key, value);
+    }
+    serve.start()
 }
 
 /// The lines `from` gives within `limit`, or until it has given `enough`.
@@ -60,18 +53,17 @@ fn stamped(line: &str) -> bool {
     b.len() > 10 && b[..4].iter().all(u8::is_ascii_digit) && b[4] == b'-' && b[10] == b'T'
 }
 
-fn stop(mut child: Child) {
-    let _ = child.kill();
-    let _ = child.wait();
-}
-
 #[test]
 fn the_services_log_through_a_pipe_has_no_colour_codes() {
     let dir = tempfile::tempdir().unwrap();
     scenes(dir.path(), 1, (320, 240));
-    let mut child = serve(dir.path(), Stdio::piped(), &[]);
-    let log = lines(child.stderr.take().unwrap(), 3, Duration::from_secs(20));
-    stop(child);
+    let mut serve = serve(dir.path(), Stdio::piped(), &[]);
+    let log = lines(
+        serve.child.stderr.take().unwrap(),
+        3,
+        Duration::from_secs(20),
+    );
+    drop(serve);
     assert!(log.len() >= 3, "too few lines: {log:?}");
     for line in &log {
         assert!(!line.contains('\u{1b}'), "a colour code in {line:?}");
@@ -101,13 +93,13 @@ fn under_systemd_without_a_journal_the_lines_have_no_second_timestamp() {
     let mut st: libc::stat = unsafe { std::mem::zeroed() };
     assert_eq!(unsafe { libc::fstat(fds[1], &mut st) }, 0);
     let stream = format!("{}:{}", st.st_dev, st.st_ino);
-    let child = serve(
+    let serve = serve(
         dir.path(),
         Stdio::from(write),
         &[("JOURNAL_STREAM", stream)],
     );
     let log = lines(std::fs::File::from(read), 3, Duration::from_secs(20));
-    stop(child);
+    drop(serve);
     assert!(log.len() >= 3, "too few lines: {log:?}");
     for line in &log {
         assert!(!line.contains('\u{1b}'), "a colour code in {line:?}");

@@ -1,139 +1,27 @@
-//! What the protocol refuses or tells a client, found by probing the service
-//! as a hostile or buggy local program would: an HTTP request sent to the
-//! JSON-lines port (what any web page in the bench's browser can make it
-//! send), a `latest` waiting when the service stops, and a service that
-//! must not start on a source nobody chose.
+//! What `fibregrasp serve` refuses at start-up and how instances share a
+//! machine: the installed configuration does not start until a source is
+//! chosen, flags it cannot honour are named, two instances of one
+//! configuration serve on ports of their own, and a port in use fails at
+//! once, before the source is opened.
 
 use std::io::Read;
-use std::net::TcpStream;
+use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use serde_json::json;
+use serde_json::{json, Value};
 
-use crate::helpers::{code, scenes, Serve, Service, Setup};
+use super::{analysed, frames, replay_config, serve};
+use crate::helpers::{wait_until, wait_until_every, Serve};
 
-/// A service allowing `set_params`, so that a request that ran would show.
-fn service_allowing_set_params(dir: &std::path::Path) -> Service {
-    let files = scenes(dir, 2, (320, 256));
-    let mut setup = Setup::default();
-    setup.server.allow_set_params = true;
-    let svc = Service::replay(files, 20.0, false, setup);
-    svc.wait_for_results(1);
-    svc
-}
+/// A child killed when dropped, however the test ends.
+struct Reaped(std::process::Child);
 
-fn threshold(svc: &Service) -> u64 {
-    let params = svc.client().ask(json!({"cmd": "params"}));
-    params["params"]["threshold"]
-        .as_u64()
-        .unwrap_or_else(|| panic!("{params}"))
-}
-
-#[test]
-fn an_http_request_to_the_json_port_is_closed_before_its_body_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let svc = service_allowing_set_params(dir.path());
-    let before = threshold(&svc);
-    let body = format!(
-        "{}\n",
-        json!({"cmd": "set_params", "params": {"threshold": before + 7}})
-    );
-    // What `curl -X POST --data-binary @body http://127.0.0.1:PORT/` and a
-    // browser's no-cors `fetch` send.
-    for request in [
-        format!(
-            "POST / HTTP/1.1\r\nHost: {}\r\nUser-Agent: curl/8.5.0\r\nAccept: */*\r\n\
-             Content-Length: {}\r\nContent-Type: application/x-www-form-urlencoded\r\n\r\n{body}",
-            svc.addr,
-            body.len()
-        ),
-        format!(
-            "POST /x HTTP/1.1\r\nHost: 127.0.0.1\r\nOrigin: http://evil.example\r\n\
-             sec-fetch-mode: no-cors\r\nContent-Type: text/plain;charset=UTF-8\r\n\
-             Content-Length: {}\r\n\r\n{body}",
-            body.len()
-        ),
-    ] {
-        let mut s = TcpStream::connect(svc.addr).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-        std::io::Write::write_all(&mut s, request.as_bytes()).unwrap();
-        // The server closes: at most its one error line, then the end (or a
-        // reset, when the unread body was still in its buffer).
-        let mut answer = Vec::new();
-        let _ = s.read_to_end(&mut answer);
-        let answer = String::from_utf8_lossy(&answer);
-        let lines: Vec<_> = answer.lines().collect();
-        assert!(lines.len() <= 1, "{answer}");
-        if let Some(line) = lines.first() {
-            let v: serde_json::Value = serde_json::from_str(line).unwrap();
-            assert_eq!(code(&v), "bad_request", "{v}");
-            assert!(v["error"]["message"].as_str().unwrap().contains("HTTP"));
-        }
-        assert_eq!(threshold(&svc), before, "the body ran: {answer}");
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
     }
-    // The same body as a request of its own does run: the check above can fail.
-    let mut c = svc.client();
-    c.send_raw(body.as_bytes());
-    assert_eq!(c.read()["ok"], true);
-    assert_eq!(threshold(&svc), before + 7);
-}
-
-#[test]
-fn a_key_given_twice_is_refused_on_the_wire_and_the_connection_goes_on() {
-    let dir = tempfile::tempdir().unwrap();
-    let files = scenes(dir.path(), 1, (320, 256));
-    let mut setup = Setup::default();
-    setup.server.token = Some("right".into());
-    let svc = Service::replay(files, 20.0, false, setup);
-    let mut c = svc.client();
-    c.send_raw(b"{\"cmd\":\"status\",\"token\":\"bad\",\"token\":\"right\"}\n");
-    let v = c.read();
-    assert_eq!(code(&v), "bad_request", "{v}");
-    assert!(v["error"]["message"]
-        .as_str()
-        .unwrap()
-        .contains("duplicate key `token`"));
-    assert_eq!(
-        c.ask(json!({"cmd": "status", "token": "right"}))["ok"],
-        true
-    );
-}
-
-#[test]
-fn a_client_waiting_in_latest_gets_the_shutdown_line_at_sigterm() {
-    let dir = tempfile::tempdir().unwrap();
-    let frames = dir.path().join("frames");
-    std::fs::create_dir(&frames).unwrap();
-    scenes(&frames, 2, (320, 256));
-    let config = dir.path().join("fibregrasp.toml");
-    std::fs::write(
-        &config,
-        format!(
-            "[source]\nkind = \"replay\"\n[source.replay]\ndir = {:?}\nfps = 2.0\n\
-             [server]\nlatest_wait_timeout_ms = 120000\n",
-            frames.display().to_string()
-        ),
-    )
-    .unwrap();
-    let mut serve = Serve::start(&["--config".as_ref(), config.as_ref()], &[]);
-    let mut c = serve.client();
-    assert_eq!(c.ask(json!({"cmd": "status"}))["ok"], true);
-    // No frame will ever be that new: the request waits (120 s at most).
-    c.send_raw(format!("{}\n", json!({"cmd": "latest", "min_seq": 1u64 << 60})).as_bytes());
-    // Time for the server to read the request (nothing tells a client it waits).
-    std::thread::sleep(Duration::from_millis(500));
-    let start = Instant::now();
-    serve.terminate();
-    let last = c.read();
-    assert_eq!(last["event"], "shutdown", "{last}");
-    assert_eq!(last["ok"], true, "{last}");
-    assert!(c.closed());
-    assert!(serve.wait_exit(Duration::from_secs(20)).success());
-    assert!(
-        start.elapsed() < Duration::from_secs(10),
-        "{:?}",
-        start.elapsed()
-    );
 }
 
 #[test]
@@ -143,25 +31,22 @@ fn the_installed_configuration_does_not_start_until_a_source_is_chosen() {
         vec!["serve", "--listen", "127.0.0.1:0", "--config", installed],
         vec!["serve", "--listen", "127.0.0.1:0"],
     ] {
-        let mut child = crate::fibregrasp()
-            .args(&args)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = child.try_wait().unwrap() {
-                break s;
-            }
-            if start.elapsed() > Duration::from_secs(30) {
-                let _ = child.kill();
-                panic!("{args:?}: started without a source chosen");
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        };
+        let mut child = Reaped(
+            crate::fibregrasp()
+                .args(&args)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap(),
+        );
+        let status = wait_until(
+            Duration::from_secs(30),
+            &format!("{args:?} to refuse to start without a source chosen"),
+            || child.0.try_wait().unwrap().ok_or("still running"),
+        );
         let mut err = String::new();
         child
+            .0
             .stderr
             .take()
             .unwrap()
@@ -174,45 +59,19 @@ fn the_installed_configuration_does_not_start_until_a_source_is_chosen() {
         }
     }
     // Chosen on purpose, the same file serves, and says what it serves.
-    let serve = Serve::start(
-        &[
-            "--config".as_ref(),
-            installed.as_ref(),
-            "--sim".as_ref(),
-            "--fps".as_ref(),
-            "20".as_ref(),
-        ],
-        &[],
-    );
+    let serve = Serve::builder()
+        .args(["--config", installed, "--sim", "--fps", "20"])
+        .start();
     let mut c = serve.client();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let latest = loop {
+    let latest = wait_until_every(Duration::from_secs(60), Duration::ZERO, "a result", || {
         let v = c.ask(json!({"cmd": "latest"}));
-        if v["ok"] == true || Instant::now() > deadline {
-            break v;
+        match v["ok"] == true {
+            true => Ok(v),
+            false => Err(v),
         }
-    };
+    });
     assert_eq!(latest["ok"], true, "{latest}");
     assert_eq!(latest["source_kind"], "sim", "{latest}");
-}
-
-#[test]
-fn every_result_line_says_which_kind_of_source_made_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let files = scenes(dir.path(), 2, (320, 256));
-    let svc = Service::replay(files, 20.0, false, Setup::default());
-    svc.wait_for_results(1);
-    let mut c = svc.client();
-    let latest = c.ask(json!({"cmd": "latest"}));
-    assert_eq!(latest["source_kind"], "replay", "{latest}");
-    let only = c.ask(json!({"cmd": "latest", "graspable_only": true}));
-    assert_eq!(only["source_kind"], "replay", "{only}");
-    let mut sub = svc.client();
-    assert_eq!(sub.ask(json!({"cmd": "subscribe"}))["subscribed"], true);
-    for _ in 0..2 {
-        let line = sub.read();
-        assert_eq!(line["source_kind"], "replay", "{line}");
-    }
 }
 
 #[test]
@@ -238,4 +97,99 @@ fn serve_refuses_flags_it_cannot_honour_naming_the_flag() {
         assert!(err.contains(flag) && err.contains(says), "{args:?}: {err}");
         assert!(!err.contains("source.replay.fps"), "{err}");
     }
+}
+
+#[test]
+fn two_instances_of_one_configuration_serve_side_by_side_on_ports_of_their_own() {
+    let dir = tempfile::tempdir().unwrap();
+    frames(dir.path(), 2);
+    // A configuration with the page on 8080, as the demo's: each instance
+    // is given another address for it (never 8080 itself, which may be taken).
+    let mut config = replay_config(dir.path(), 0);
+    config.push_str("[web]\nenabled = true\nlisten = \"127.0.0.1:8080\"\n");
+    // `--web` is the flag's short name.
+    let mut serves: Vec<Serve> = ["--web-listen", "--web"]
+        .into_iter()
+        .map(|flag| serve().config(&config).args([flag, "127.0.0.1:0"]).start())
+        .collect();
+    let webs: Vec<SocketAddr> = serves.iter_mut().map(|s| s.web_addr()).collect();
+    assert_ne!(serves[0].addr, serves[1].addr);
+    assert_ne!(webs[0], webs[1]);
+    for (serve, web) in serves.iter().zip(&webs) {
+        assert!(web.ip().is_loopback() && web.port() != 8080, "{web}");
+        serve.wait_status(Duration::from_secs(20), "frames analysed", |s| {
+            analysed(s) > 0
+        });
+        let (code, _, body) = crate::page::http_get(*web, "/status.json");
+        assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+        let page: Value = serde_json::from_slice(&body).unwrap();
+        assert_eq!(page["source"]["kind"], "replay", "{page}");
+        // The replay's configured rate, as the page's counters show it.
+        assert_eq!(page["source"]["stats"]["fps"], 20.0, "{page}");
+    }
+}
+
+#[test]
+fn a_port_in_use_fails_at_once_naming_it_without_opening_the_source() {
+    let dir = tempfile::tempdir().unwrap();
+    frames(dir.path(), 2);
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let taken_addr = taken.local_addr().unwrap().to_string();
+    let replay = dir.path().join("fibregrasp.toml");
+    std::fs::write(&replay, replay_config(dir.path(), 0)).unwrap();
+    let mut configs = vec![("replay", replay.clone())];
+    if cfg!(feature = "gige") {
+        // A camera by address on loopback: with the port refused first,
+        // nothing is ever sent to it.
+        let gige = dir.path().join("gige.toml");
+        std::fs::write(
+            &gige,
+            "[source]\nkind = \"gige\"\n\n[source.gige]\naddress = \"127.0.0.1\"\n",
+        )
+        .unwrap();
+        configs.push(("gige", gige));
+    }
+    let mut cases: Vec<(&str, PathBuf, Vec<&str>, &str)> = configs
+        .into_iter()
+        .map(|(kind, config)| (kind, config, vec!["--listen", &taken_addr], "server.listen"))
+        .collect();
+    // The page's port in use, the TCP port free.
+    cases.push((
+        "replay",
+        replay,
+        vec!["--listen", "127.0.0.1:0", "--web-listen", &taken_addr],
+        "web.listen",
+    ));
+    for (kind, config, flags, key) in cases {
+        let t0 = Instant::now();
+        let out = crate::fibregrasp()
+            .args(["serve", "--config", config.to_str().unwrap()])
+            .args(&flags)
+            .env("RUST_LOG", "debug")
+            .output()
+            .unwrap();
+        let took = t0.elapsed();
+        let log = crate::stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{kind} {flags:?}: {log}");
+        assert!(
+            log.contains(&format!("{key}: cannot listen on {taken_addr}")),
+            "{kind} {flags:?}: the error does not name {key} and {taken_addr}: {log}"
+        );
+        assert!(
+            !log.contains("source open") && !log.contains("camera"),
+            "{kind} {flags:?}: the source was opened before the port was refused: {log}"
+        );
+        assert!(
+            crate::stdout(&out).is_empty(),
+            "{kind}: {}",
+            crate::stdout(&out)
+        );
+        // At once: no camera timeout or replay scan before the refusal
+        // (generous for a loaded machine).
+        assert!(
+            took < Duration::from_secs(10),
+            "{kind} {flags:?}: took {took:?}"
+        );
+    }
+    drop(taken);
 }

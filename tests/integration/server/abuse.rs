@@ -1,11 +1,12 @@
 //! Abuse of the endpoint, over real TCP on 127.0.0.1: clients that send
 //! nothing, a byte a second, 100 MB without a newline, a thousand connections
-//! at once, requests without the token, and bad image files in the replay —
-//! each is handled, and a well-behaved client is served all along.
+//! at once, requests without the token, an HTTP request sent to the
+//! JSON-lines port (what any web page in the bench's browser can make it
+//! send), and bad image files in the replay — each is handled, and a
+//! well-behaved client is served all along.
 
-use std::io::Write;
+use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -13,35 +14,10 @@ use std::time::{Duration, Instant};
 use fibregrasp::config::ServerConfig;
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::params::AnalysisParams;
-use fibregrasp::pipeline::AnalyzeFn;
 use image::GrayImage;
 use serde_json::json;
 
-use crate::helpers::{self, code, Client, Service, Setup};
-
-fn scenes(dir: &Path, n: u64) -> Vec<PathBuf> {
-    helpers::scenes(dir, n, (320, 256))
-}
-
-/// The service on a replay of `files`, with `cfg` and `analyze`.
-fn service(
-    files: Vec<PathBuf>,
-    fps: f64,
-    once: bool,
-    cfg: ServerConfig,
-    analyze: AnalyzeFn,
-) -> Service {
-    Service::replay(
-        files,
-        fps,
-        once,
-        Setup {
-            server: cfg,
-            analyze,
-            ..Setup::default()
-        },
-    )
-}
+use crate::helpers::{code, scenes, wait_until, Client, Service, Setup};
 
 /// A client that asks `status` every 50 ms on its own thread and records
 /// its slowest answer, to show that the others never hold it up.
@@ -89,27 +65,17 @@ fn rss_kib() -> u64 {
 }
 
 #[test]
-fn the_server_listens_on_loopback_by_default() {
-    let cfg = ServerConfig::default();
-    assert!(cfg.listen_addr().ip().is_loopback(), "{}", cfg.listen);
-    assert!(cfg.token.is_none());
-    assert!(!cfg.allow_set_params);
-    assert!(cfg.max_clients <= 1024 && cfg.max_line_bytes <= 1 << 20 && cfg.idle_timeout_s > 0);
-}
-
-#[test]
 fn silent_and_trickling_clients_are_closed_while_others_are_served() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = ServerConfig {
         idle_timeout_s: 2,
         ..Default::default()
     };
-    let svc = service(
-        scenes(dir.path(), 2),
+    let svc = Service::replay(
+        scenes(dir.path(), 2, (320, 256)),
         20.0,
         false,
-        cfg,
-        fibregrasp::analysis::analyze,
+        Setup::server(cfg),
     );
     let bystander = Bystander::start(svc.addr);
     let mut silent = Client::connect(svc.addr);
@@ -152,26 +118,24 @@ fn silent_and_trickling_clients_are_closed_while_others_are_served() {
     assert!(worst < Duration::from_secs(8), "slowest status {worst:?}");
     // Every place is given back (the server notices the bystander's close
     // a moment after it happened).
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while svc.clients.connected.load(Ordering::Relaxed) != 0 {
-        assert!(
-            Instant::now() < deadline,
-            "{} clients still counted",
-            svc.clients.connected.load(Ordering::Relaxed)
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(
+        Duration::from_secs(20),
+        "every place given back",
+        || match svc.clients.connected.load(Ordering::Relaxed) {
+            0 => Ok(()),
+            n => Err(format!("{n} clients still counted")),
+        },
+    );
 }
 
 #[test]
 fn a_hundred_megabytes_without_a_newline_is_discarded_in_bounded_memory() {
     let dir = tempfile::tempdir().unwrap();
-    let svc = service(
-        scenes(dir.path(), 2),
+    let svc = Service::replay(
+        scenes(dir.path(), 2, (320, 256)),
         20.0,
         false,
-        ServerConfig::default(),
-        fibregrasp::analysis::analyze,
+        Setup::server(ServerConfig::default()),
     );
     let bystander = Bystander::start(svc.addr);
     let mut flood = Client::connect(svc.addr);
@@ -211,12 +175,11 @@ fn a_thousand_connections_at_once_are_served_or_evicted_and_none_refused() {
         max_clients: 256,
         ..Default::default()
     };
-    let svc = service(
-        scenes(dir.path(), 2),
+    let svc = Service::replay(
+        scenes(dir.path(), 2, (320, 256)),
         20.0,
         false,
-        cfg,
-        fibregrasp::analysis::analyze,
+        Setup::server(cfg),
     );
     let mut first = Client::connect(svc.addr);
     assert_eq!(first.ask(json!({"cmd": "status"}))["ok"], true);
@@ -245,11 +208,9 @@ fn a_thousand_connections_at_once_are_served_or_evicted_and_none_refused() {
     // so the 256 newest hold the places and the other 745 (the first client
     // among them, or one of the thousand if the first asked later) are told
     // `evicted`; none is refused.
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while svc.clients.evicted.load(Ordering::Relaxed) < 745 {
-        assert!(Instant::now() < deadline, "accepted too slowly");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(Duration::from_secs(30), "every connection accepted", || {
+        svc.clients.evicted.load(Ordering::Relaxed) >= 745
+    });
     std::thread::sleep(Duration::from_millis(500));
     // ... then an evicted client has its error waiting (read before writing:
     // writing to a closed socket could reset it and lose the error), and a
@@ -276,11 +237,9 @@ fn a_thousand_connections_at_once_are_served_or_evicted_and_none_refused() {
     assert_eq!(svc.clients.refused.load(Ordering::Relaxed), 0);
     drop(first);
     // Every place is free again once they have gone.
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while svc.clients.connected.load(Ordering::Relaxed) > 0 {
-        assert!(Instant::now() < deadline);
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until(Duration::from_secs(10), "every place free again", || {
+        svc.clients.connected.load(Ordering::Relaxed) == 0
+    });
     assert_eq!(
         Client::connect(svc.addr).ask(json!({"cmd": "status"}))["ok"],
         true
@@ -295,12 +254,11 @@ fn with_a_token_every_request_needs_it() {
         allow_set_params: true,
         ..Default::default()
     };
-    let svc = service(
-        scenes(dir.path(), 2),
+    let svc = Service::replay(
+        scenes(dir.path(), 2, (320, 256)),
         20.0,
         false,
-        cfg,
-        fibregrasp::analysis::analyze,
+        Setup::server(cfg),
     );
     let mut c = Client::connect(svc.addr);
     for cmd in ["latest", "status", "params", "subscribe"] {
@@ -342,7 +300,7 @@ fn panics_on_marked_frames(img: &GrayImage, p: &AnalysisParams) -> AnalysisResul
 fn bad_files_and_a_panicking_frame_are_counted_and_the_service_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let good = scenes(d, 3);
+    let good = scenes(d, 3, (320, 256));
     let mut files = vec![good[0].clone()];
     // Truncated and corrupt PNGs, a zero-sized PGM, a header announcing
     // 100000x100000 pixels, and a text file.
@@ -383,23 +341,23 @@ fn bad_files_and_a_panicking_frame_are_counted_and_the_service_goes_on() {
     files.extend([wide_path, colour_path, marked_path, good[2].clone()]);
     let n = files.len() as u64;
 
-    let svc = service(
+    let svc = Service::replay(
         files,
         50.0,
         true,
-        ServerConfig::default(),
-        panics_on_marked_frames,
+        Setup {
+            analyze: Some(panics_on_marked_frames),
+            ..Setup::server(ServerConfig::default())
+        },
     );
     let mut c = Client::connect(svc.addr);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let status = loop {
+    let status = wait_until(Duration::from_secs(30), "the replay to end", || {
         let s = c.ask(json!({"cmd": "status"}));
-        if s["source"]["state"] == "stopped" && s["frames"]["in_flight"] == 0 {
-            break s;
+        match s["source"]["state"] == "stopped" && s["frames"]["in_flight"] == 0 {
+            true => Ok(s),
+            false => Err(s),
         }
-        assert!(Instant::now() < deadline, "{s}");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    });
     let f = &status["frames"];
     let k = |name: &str| f[name].as_u64().unwrap();
     assert_eq!(k("received"), n, "{f}");
@@ -412,4 +370,70 @@ fn bad_files_and_a_panicking_frame_are_counted_and_the_service_goes_on() {
     // The last frame, after the panic, was analysed and is the latest.
     let latest = c.ask(json!({"cmd": "latest"}));
     assert_eq!(latest["frame"]["seq"], n - 1, "{latest}");
+}
+
+/// A service allowing `set_params`, so that a request that ran would show.
+fn service_allowing_set_params(dir: &std::path::Path) -> Service {
+    let files = scenes(dir, 2, (320, 256));
+    let mut setup = Setup::default();
+    setup.config.server.allow_set_params = true;
+    let svc = Service::replay(files, 20.0, false, setup);
+    svc.wait_for_results(1);
+    svc
+}
+
+fn threshold(svc: &Service) -> u64 {
+    let params = svc.client().ask(json!({"cmd": "params"}));
+    params["params"]["threshold"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("{params}"))
+}
+
+#[test]
+fn an_http_request_to_the_json_port_is_closed_before_its_body_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let svc = service_allowing_set_params(dir.path());
+    let before = threshold(&svc);
+    let body = format!(
+        "{}\n",
+        json!({"cmd": "set_params", "params": {"threshold": before + 7}})
+    );
+    // What `curl -X POST --data-binary @body http://127.0.0.1:PORT/` and a
+    // browser's no-cors `fetch` send.
+    for request in [
+        format!(
+            "POST / HTTP/1.1\r\nHost: {}\r\nUser-Agent: curl/8.5.0\r\nAccept: */*\r\n\
+             Content-Length: {}\r\nContent-Type: application/x-www-form-urlencoded\r\n\r\n{body}",
+            svc.addr,
+            body.len()
+        ),
+        format!(
+            "POST /x HTTP/1.1\r\nHost: 127.0.0.1\r\nOrigin: http://evil.example\r\n\
+             sec-fetch-mode: no-cors\r\nContent-Type: text/plain;charset=UTF-8\r\n\
+             Content-Length: {}\r\n\r\n{body}",
+            body.len()
+        ),
+    ] {
+        let mut s = TcpStream::connect(svc.addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        std::io::Write::write_all(&mut s, request.as_bytes()).unwrap();
+        // The server closes: at most its one error line, then the end (or a
+        // reset, when the unread body was still in its buffer).
+        let mut answer = Vec::new();
+        let _ = s.read_to_end(&mut answer);
+        let answer = String::from_utf8_lossy(&answer);
+        let lines: Vec<_> = answer.lines().collect();
+        assert!(lines.len() <= 1, "{answer}");
+        if let Some(line) = lines.first() {
+            let v: serde_json::Value = serde_json::from_str(line).unwrap();
+            assert_eq!(code(&v), "bad_request", "{v}");
+            assert!(v["error"]["message"].as_str().unwrap().contains("HTTP"));
+        }
+        assert_eq!(threshold(&svc), before, "the body ran: {answer}");
+    }
+    // The same body as a request of its own does run: the check above can fail.
+    let mut c = svc.client();
+    c.send_raw(body.as_bytes());
+    assert_eq!(c.read()["ok"], true);
+    assert_eq!(threshold(&svc), before + 7);
 }

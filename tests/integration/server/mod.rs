@@ -1,9 +1,14 @@
-//! The TCP/JSON protocol over real TCP on 127.0.0.1.
+//! The TCP/JSON protocol over real TCP on 127.0.0.1: the commands and their
+//! errors ([`commands`]), subscriptions ([`subscribe`]), the connection
+//! limits ([`limits`]), hostile clients and bad input ([`abuse`]), pictures
+//! (`snapshot`: [`snapshot`], their bounds: [`snapshot_limits`]), the
+//! published schemas ([`schemas`]) and `fibregrasp query` ([`query`]).
 
 mod abuse;
 mod commands;
 mod limits;
 mod query;
 mod schemas;
-pub mod snapshot;
+mod snapshot;
 mod snapshot_limits;
+mod subscribe;

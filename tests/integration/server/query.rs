@@ -10,7 +10,7 @@ fn service() -> (tempfile::TempDir, Service) {
     let dir = tempfile::tempdir().unwrap();
     let files = scenes(dir.path(), 2, (320, 256));
     let mut setup = Setup::default();
-    setup.server.allow_set_params = true;
+    setup.config.server.allow_set_params = true;
     let svc = Service::replay(files, 20.0, false, setup);
     svc.wait_for_results(1);
     (dir, svc)
@@ -113,7 +113,7 @@ fn query_takes_the_address_and_the_token_from_the_environment() {
     let dir = tempfile::tempdir().unwrap();
     let files = scenes(dir.path(), 1, (320, 256));
     let mut setup = Setup::default();
-    setup.server.token = Some("a-long-enough-secret".into());
+    setup.config.server.token = Some("a-long-enough-secret".into());
     let svc = Service::replay(files, 20.0, false, setup);
     svc.wait_for_results(1);
     let query = |token: Option<&str>| {

@@ -7,11 +7,11 @@
 //! the schemas as well.
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde_json::{json, Value};
 
-use crate::helpers::{Client, Serve};
+use crate::helpers::{wait_until_every, Client, Serve};
 
 /// The committed schema `name` of docs/schema, ready to validate.
 fn schema(name: &str) -> jsonschema::Validator {
@@ -48,8 +48,7 @@ fn ask(c: &mut Client, request: Value) -> Value {
 }
 
 /// The drifting scene of a few fibres, tracked, calibrated, with `set_params`.
-fn config(dir: &Path) -> std::path::PathBuf {
-    let text = "[source]\nkind = \"sim\"\n\
+const CONFIG: &str = "[source]\nkind = \"sim\"\n\
          [source.sim]\nmode = \"drift\"\nseed = 9\nfps = 20.0\nturn_every_s = 0.0\n\
          churn_every_s = 0.0\n\
          [source.sim.spec]\nwidth = 1024\nheight = 800\nring = false\nfibres_min = 7\n\
@@ -58,32 +57,29 @@ fn config(dir: &Path) -> std::path::PathBuf {
          [calibration]\npx_to_stage_um = [[11.0, 0.0, 0.0], [0.0, -11.0, 0.0]]\n\
          [server]\nallow_set_params = true\n\
          [pipeline]\nchannel_capacity = 16\n";
-    let path = dir.join("fibregrasp.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 /// The latest result whose objects are tracked.
 fn tracked_result(c: &mut Client) -> Value {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        let r = ask(c, json!({"cmd": "latest"}));
-        let tracked = r["objects"]
-            .as_array()
-            .is_some_and(|o| o.iter().any(|o| o["track_id"].is_u64()));
-        if r["ok"] == true && tracked {
-            return r;
-        }
-        assert!(Instant::now() < deadline, "no tracked result: {r}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_until_every(
+        Duration::from_secs(60),
+        Duration::from_millis(50),
+        "a tracked result",
+        || {
+            let r = ask(c, json!({"cmd": "latest"}));
+            let tracked = r["objects"]
+                .as_array()
+                .is_some_and(|o| o.iter().any(|o| o["track_id"].is_u64()));
+            match r["ok"] == true && tracked {
+                true => Ok(r),
+                false => Err(r),
+            }
+        },
+    )
 }
 
 #[test]
 fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = config(dir.path());
-    let mut serve = Serve::start(&["--config".as_ref(), cfg.as_os_str()], &[]);
+    let mut serve = Serve::builder().config(CONFIG).start();
     let mut c = serve.client();
 
     let result = tracked_result(&mut c);
@@ -168,15 +164,16 @@ fn every_answer_of_the_binary_is_valid_against_the_published_schemas() {
         assert!(line["skipped"].is_u64(), "{line}");
     }
     serve.terminate();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    loop {
-        let line = sub.read();
-        valid("response.subscribe.json", &line);
-        if line["event"] == "shutdown" {
-            break;
-        }
-        assert!(Instant::now() < deadline, "no shutdown line");
-    }
+    wait_until_every(
+        Duration::from_secs(30),
+        Duration::ZERO,
+        "the shutdown line",
+        || {
+            let line = sub.read();
+            valid("response.subscribe.json", &line);
+            line["event"] == "shutdown"
+        },
+    );
     serve.wait_exit(Duration::from_secs(30));
 }
 

@@ -6,25 +6,20 @@
 
 use std::io::{BufRead, BufReader, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{Config, PipelineConfig, SourceKind, WebConfig};
-use fibregrasp::imageio::ImageLimits;
-use fibregrasp::params::AnalysisParams;
+use fibregrasp::config::WebConfig;
 use fibregrasp::pictures::{MAX_WAITING, MAX_WAITING_PER_CLIENT};
-use fibregrasp::service::{LocalService, Service};
-use fibregrasp::source::replay::ReplaySource;
 use serde_json::{json, Value};
 
-use crate::helpers::{code, Client, Serve};
-use super::snapshot::{http_get, Scenes};
+use crate::helpers::{code, wait_until, wait_until_every, Client, Scenes, Serve, Service};
+use crate::page::http_get;
 
 /// One replayed frame served with the page, pictures capped at `rate` a second.
 struct Pictured {
-    service: LocalService,
+    service: Service,
     web: SocketAddr,
     /// The frame's size.
     size: (u32, u32),
@@ -35,14 +30,18 @@ impl Pictured {
     fn start(width: u32, height: u32, rate: f64) -> Pictured {
         let dir = tempfile::tempdir().unwrap();
         let scenes = Scenes::write(dir.path(), 1, width, height);
-        let service = start(scenes.files.clone(), scenes.params.clone(), rate);
-        let deadline = Instant::now() + Duration::from_secs(60);
-        while service.hub.latest().is_none() {
-            assert!(Instant::now() < deadline, "no frame analysed");
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        // One frame, played once, fresh for a minute.
+        let mut setup = scenes.setup(WebConfig {
+            max_render_rate: rate,
+            ..WebConfig::default()
+        });
+        setup.config.pipeline.stale_after_ms = 60_000;
+        let service = Service::replay(scenes.files.clone(), 5.0, true, setup);
+        wait_until(Duration::from_secs(60), "a frame analysed", || {
+            service.hub.latest().is_some()
+        });
         Pictured {
-            web: service.web_addr.unwrap(),
+            web: service.web(),
             service,
             size: (width, height),
             _dir: dir,
@@ -67,30 +66,6 @@ impl Pictured {
             h - 64
         )
     }
-}
-
-fn start(files: Vec<PathBuf>, params: AnalysisParams, rate: f64) -> LocalService {
-    let source = ReplaySource::from_files(files, 5.0, true, ImageLimits::default()).unwrap();
-    let cfg = Config {
-        analysis: params,
-        pipeline: PipelineConfig {
-            stale_after_ms: 60_000,
-            ..PipelineConfig::default()
-        },
-        web: WebConfig {
-            enabled: true,
-            max_render_rate: rate,
-            ..WebConfig::default()
-        },
-        ..Config::default()
-    };
-    Service::builder(&cfg)
-        .source(SourceKind::Replay, Box::new(source))
-        .without_tracking()
-        .build()
-        .unwrap()
-        .start_local()
-        .unwrap()
 }
 
 /// The time one answer to `request` takes on a fresh connection.
@@ -127,22 +102,18 @@ fn pipelined_enlarged_one_pixel_crops_are_cheap_in_time_and_memory() {
         .image
         .save(&frame)
         .unwrap();
-    let serve = Serve::start(
-        &[
-            "--replay".as_ref(),
-            frame.as_os_str(),
-            "--once".as_ref(),
-            "--fps".as_ref(),
-            "5".as_ref(),
-        ],
-        &[],
-    );
+    let serve = Serve::builder()
+        .arg("--replay")
+        .arg(&frame)
+        .args(["--once", "--fps", "5"])
+        .start();
     let mut c = serve.client();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while c.ask(json!({"cmd": "latest"}))["ok"] != true {
-        assert!(Instant::now() < deadline, "no frame analysed");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_until_every(
+        Duration::from_secs(60),
+        Duration::from_millis(50),
+        "a frame analysed",
+        || c.ask(json!({"cmd": "latest"}))["ok"] == true,
+    );
     // Whatever a first picture allocates, before the measurement.
     assert_eq!(c.ask(json!({"cmd": "snapshot", "scale": 0.25}))["ok"], true);
     let before = peak_kb(serve.child.id());
@@ -247,11 +218,9 @@ fn one_clients_flood_delays_anothers_picture_by_about_one_render() {
             })
         })
         .collect();
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while served.load(Ordering::Relaxed) < 2 || refused.load(Ordering::Relaxed) < 2 {
-        assert!(Instant::now() < deadline, "the page's flood did not start");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_until(Duration::from_secs(20), "the page's flood to start", || {
+        served.load(Ordering::Relaxed) >= 2 && refused.load(Ordering::Relaxed) >= 2
+    });
     let during_both = median(
         (0..3)
             .map(|n| {

@@ -6,13 +6,11 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use fibregrasp::config::{Config, PipelineConfig, SimConfig, SimMode, SourceKind};
-use fibregrasp::service::{LocalService, Service};
-use fibregrasp::source::sim::SimSource;
+use fibregrasp::config::{SimConfig, SimMode};
 use fibregrasp::synth::SceneSpec;
 use serde_json::{json, Value};
 
-use crate::helpers::Client;
+use crate::helpers::{Client, Service, Setup};
 
 /// A small frame with a few fibres and no fines, for speed; the demo's
 /// drift, no ring. Its seed's first frame has two graspable fibres among
@@ -42,21 +40,15 @@ fn sim(fps: f64, churn_every_s: f64) -> SimConfig {
 /// The service on the sim source, tracking, on 127.0.0.1 (ports the system
 /// picks); a channel that
 /// holds every frame, so the tracker sees each one however slow the machine.
-fn start(sim: SimConfig) -> LocalService {
-    let cfg = Config {
-        analysis: sim.spec.oracle_params(),
-        pipeline: PipelineConfig {
-            channel_capacity: 16,
-            ..PipelineConfig::default()
-        },
-        ..Config::default()
+fn start(sim: SimConfig) -> Service {
+    let mut setup = Setup {
+        tracking: true,
+        analyze: None,
+        ..Setup::default()
     };
-    Service::builder(&cfg)
-        .source(SourceKind::Sim, Box::new(SimSource::new(sim)))
-        .build()
-        .unwrap()
-        .start_local()
-        .unwrap()
+    setup.config.analysis = sim.spec.oracle_params();
+    setup.config.pipeline.channel_capacity = 16;
+    Service::sim(sim, setup)
 }
 
 /// The next `n` result lines of a subscription.
@@ -144,7 +136,7 @@ fn the_drifting_demo_keeps_track_ids_and_stable_frames_grow() {
     );
 
     // `status`: the configured rate and the measured one.
-    let s = c_status(&service);
+    let s = service.status();
     assert_eq!(s["source"]["kind"], "sim", "{s}");
     assert_eq!(s["source"]["stats"]["mode"], "drift", "{s}");
     assert_eq!(s["source"]["stats"]["fps"], 12.0, "{s}");
@@ -169,7 +161,7 @@ fn fibres_arriving_in_the_demo_get_new_ids() {
         }
         seen.extend(now);
     }
-    let s = c_status(&service);
+    let s = service.status();
     let stats = &s["source"]["stats"];
     let (arrived, left) = (
         stats["arrived"].as_u64().unwrap(),
@@ -184,11 +176,4 @@ fn fibres_arriving_in_the_demo_get_new_ids() {
     }
     let n = stats["fibres"].as_u64().unwrap();
     assert!((3..=5).contains(&n), "{stats}");
-}
-
-/// `status` over a connection of its own.
-fn c_status(service: &LocalService) -> Value {
-    let s = Client::connect(service.addr).ask(json!({"cmd": "status"}));
-    assert_eq!(s["ok"], true, "{s}");
-    s
 }
