@@ -758,7 +758,7 @@ impl WebConfig {
         )?;
         for host in &self.allowed_hosts {
             check(
-                crate::live::guard::HostName::parse(host).is_some(),
+                crate::http::guard::HostName::parse(host).is_some(),
                 "allowed_hosts",
                 || format!("{host:?} is not a host name or host:port, e.g. \"bench-pc.lab:8080\""),
             )?;

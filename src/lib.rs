@@ -24,7 +24,8 @@
 //! - The service: [`pipeline`] (threads and channel), [`hub`] (the shared
 //!   state: latest result, broadcast, counters, parameters, tracker),
 //!   [`server`] (the TCP/JSON protocol and its wire format), [`live`] (the
-//!   web page), [`metrics`] (the counters for Prometheus), [`pictures`]
+//!   web page), [`metrics`] (the counters for Prometheus), [`http`] (the
+//!   listeners under the pages: connections, `Host` and token, errors), [`pictures`]
 //!   (overlays of the latest frame, shared by `snapshot` and the page),
 //!   [`calibration`] (pixels → stage), [`notify`] (systemd), [`fd_budget`]
 //!   (the descriptor limit shared by the connections), [`service`] (the
@@ -59,6 +60,7 @@ pub mod contract;
 pub mod eval;
 pub mod fd_budget;
 pub mod geom;
+pub mod http;
 pub mod hub;
 pub mod imageio;
 pub mod live;

@@ -1,6 +1,6 @@
 //! `GET /metrics`: the service's counters in the Prometheus text format
 //! (version 0.0.4), for a monitoring system to scrape, on the page's
-//! listener and, with `[metrics] listen`, on one of its own.
+//! listener and, with `[metrics] listen`, on one of its own ([`serve`]).
 //!
 //! Every figure is read at the scrape from where `status` reads it (the
 //! hub's frame counters, the server's client and request counters), so
@@ -8,14 +8,23 @@
 //! hub ([`crate::hub::Histograms`]). Names follow Prometheus' conventions:
 //! prefixed `fibregrasp_`, counters end in `_total`, times in `_seconds`.
 
+use std::future::Future;
 use std::sync::atomic::Ordering;
+use std::sync::Arc;
 
+use axum::extract::State;
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
 use prometheus_client::encoding::prometheus_text;
 use prometheus_client::metrics::counter::{ConstCounter, Counter};
 use prometheus_client::metrics::family::Family;
 use prometheus_client::metrics::gauge::{ConstGauge, Gauge};
 use prometheus_client::registry::{Registry, Unit};
 
+use crate::http::connections::{self, ConnectionLimits};
+use crate::http::guard::{self, Guard};
 use crate::server::Responses;
 use crate::source::SourceState;
 
@@ -187,6 +196,42 @@ pub fn render(responses: &Responses) -> String {
     text
 }
 
+/// The answer to `GET /metrics`: [`render`] with its `Content-Type`, never cached.
+pub fn response(responses: &Responses) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, CONTENT_TYPE),
+            (header::CACHE_CONTROL, "no-store"),
+        ],
+        render(responses),
+    )
+        .into_response()
+}
+
+/// Serves only `/metrics` on `listener` (`[metrics] listen`), behind
+/// `guard` (the page's token and `Host` rules) within `limits`, until
+/// `shutdown` completes.
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    responses: Arc<Responses>,
+    limits: ConnectionLimits,
+    guard: Guard,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let app = Router::new()
+        .route(
+            "/metrics",
+            get(|State(r): State<Arc<Responses>>| async move { response(&r) }),
+        )
+        .layer(axum::middleware::from_fn_with_state(
+            Arc::new(guard),
+            guard::check,
+        ))
+        .with_state(responses);
+    connections::serve_until(listener, app, limits, stop_tx, stop_rx, shutdown).await
+}
+
 /// The source's kind as a label: one of the configuration's names (the
 /// hub's is a `String`; the labels here are `'static`).
 fn kind_label(kind: &str) -> &'static str {
@@ -200,8 +245,6 @@ fn kind_label(kind: &str) -> &'static str {
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
-
     use super::*;
     use crate::hub::fixtures::{self, hub};
     use crate::server::error::ErrorCode;

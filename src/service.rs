@@ -607,10 +607,11 @@ impl Running {
             .zip(self.metrics.clone())
             .map(|(listener, settings)| {
                 let mut stopping = web_stop.subscribe();
-                tokio::spawn(live::serve_metrics(
+                tokio::spawn(crate::metrics::serve(
                     listener,
                     self.responses.clone(),
-                    settings,
+                    settings.limits(),
+                    settings.guard(),
                     async move {
                         let _ = stopping.wait_for(|s| *s).await;
                     },

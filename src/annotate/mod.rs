@@ -7,8 +7,8 @@
 //!   analysis' suggestions, and saving (validated, atomic; images are never
 //!   written).
 //! - [`suggest`]: the analysis' objects as an annotation to confirm.
-//! - [`routes`]: the page and its API, on the live view's stack (its
-//!   connection limits, `Host` check and token).
+//! - [`routes`]: the page and its API, on the service's HTTP listener
+//!   ([`crate::http`]: its connection limits, `Host` check and token).
 //!
 //! The page itself (`assets/`) draws the image with the fibres as
 //! polylines, and sends the whole annotation after every change.

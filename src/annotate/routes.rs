@@ -1,5 +1,5 @@
-//! The annotation page's routes, on the live view's stack (axum, its
-//! connection limits and its `Host` and token check).
+//! The annotation page's routes, on the service's HTTP listener
+//! ([`crate::http`]: its connection limits and its `Host` and token check).
 //!
 //! | path | what |
 //! | --- | --- |
@@ -28,8 +28,9 @@ use axum::routing::get;
 use axum::Router;
 use tokio::sync::watch;
 
-use crate::live::connections::ConnectionLimits;
-use crate::live::guard::{self, Guard};
+use crate::http::connections::{self, ConnectionLimits};
+use crate::http::guard::{self, Guard};
+use crate::http::json::json_response;
 use crate::server::error::ErrorCode;
 
 use super::workspace::{SaveError, Workspace};
@@ -104,19 +105,11 @@ pub async fn serve(
         idle_timeout: settings.idle_timeout,
     };
     let app = router(workspace, &settings);
-    crate::live::web::serve_until(listener, app, limits, stop_tx, stop_rx, shutdown).await
+    connections::serve_until(listener, app, limits, stop_tx, stop_rx, shutdown).await
 }
 
 fn json(code: StatusCode, body: serde_json::Value) -> Response {
-    (
-        code,
-        [
-            (header::CONTENT_TYPE, "application/json"),
-            (header::CACHE_CONTROL, "no-store"),
-        ],
-        body.to_string(),
-    )
-        .into_response()
+    json_response(code, body.to_string())
 }
 
 fn error(code: StatusCode, error: ErrorCode, message: String) -> Response {

@@ -2,9 +2,9 @@
 //! by the service itself (`[web]` in the configuration): the live overlay,
 //! the table of objects and the counters, updated by server-sent events.
 //!
-//! - [`web`]: the page's routes and its event streams.
-//! - [`connections`]: accepting connections, their cap and timeouts.
-//! - [`guard`]: the `Host` check and the token.
+//! - [`web`]: the page's routes and its event streams, served on the
+//!   [`http`](crate::http) listener (its connection limits, `Host` check
+//!   and token).
 //! - [`viewers`]: the viewer places, and taking a stalled stream's place.
 //!
 //! Like the server, it knows results, status and finished pictures through
@@ -13,9 +13,7 @@
 //! [`Pictures`](crate::pictures::Pictures), never cameras or the analysis'
 //! internals.
 
-pub mod connections;
-pub mod guard;
 pub mod viewers;
 pub mod web;
 
-pub use web::{serve, serve_metrics, WebSettings};
+pub use web::{serve, WebSettings};

@@ -32,13 +32,14 @@ use serde::Deserialize;
 use tokio::sync::{broadcast, watch};
 use tokio_util::sync::CancellationToken;
 
+use crate::http::connections::{self, ConnectionLimits, PageConnection};
+use crate::http::guard::{self, Guard};
+use crate::http::json::{error_json, json_response};
 use crate::hub::{unix_ms, Hub, Published};
 use crate::pictures::{PictureError, PictureRequest, Pictures};
 use crate::server::error::ErrorCode;
 use crate::server::response::Responses;
 
-use super::connections::{self, ConnectionLimits, PageConnection};
-use super::guard::{self, Guard};
 use super::viewers::{ViewerPlace, Viewers};
 
 const INDEX_HTML: &str = include_str!("assets/index.html");
@@ -97,7 +98,7 @@ fn router(
         viewers: Viewers::new(settings.max_viewers),
         stopping,
     };
-    let guard = Arc::new(Guard::new(settings.token.clone(), &settings.allowed_hosts));
+    let guard = Arc::new(settings.guard());
     Router::new()
         .route(
             "/",
@@ -120,40 +121,8 @@ fn router(
         .with_state(state)
 }
 
-/// Serves only `/metrics` on `listener` (`[metrics] listen`), with the
-/// page's token and `Host` rules and connection limits, until `shutdown`
-/// completes.
-pub async fn serve_metrics(
-    listener: tokio::net::TcpListener,
-    responses: Arc<Responses>,
-    settings: WebSettings,
-    shutdown: impl Future<Output = ()> + Send + 'static,
-) -> std::io::Result<()> {
-    let (stop_tx, stop_rx) = watch::channel(false);
-    let guard = Arc::new(Guard::new(settings.token.clone(), &settings.allowed_hosts));
-    let app = Router::new()
-        .route(
-            "/metrics",
-            get(|State(r): State<Arc<Responses>>| async move { metrics_response(&r) }),
-        )
-        .layer(axum::middleware::from_fn_with_state(guard, guard::check))
-        .with_state(responses);
-    serve_until(listener, app, settings.limits(), stop_tx, stop_rx, shutdown).await
-}
-
 async fn metrics(State(s): State<WebState>) -> Response {
-    metrics_response(&s.responses)
-}
-
-fn metrics_response(responses: &Responses) -> Response {
-    (
-        [
-            (header::CONTENT_TYPE, crate::metrics::CONTENT_TYPE),
-            (header::CACHE_CONTROL, "no-store"),
-        ],
-        crate::metrics::render(responses),
-    )
-        .into_response()
+    crate::metrics::response(&s.responses)
 }
 
 /// Serves the page on `listener` until `shutdown` completes.
@@ -166,27 +135,7 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let (stop_tx, stop_rx) = watch::channel(false);
     let app = router(responses, pictures, &settings, stop_rx.clone());
-    serve_until(listener, app, settings.limits(), stop_tx, stop_rx, shutdown).await
-}
-
-/// Serves `app` on `listener` within `limits`; when `shutdown` completes,
-/// `stop_tx` tells the connections (and streams) to end. The live page,
-/// the metrics listener and the annotation page end so, all three.
-pub async fn serve_until(
-    listener: tokio::net::TcpListener,
-    app: Router,
-    limits: ConnectionLimits,
-    stop_tx: watch::Sender<bool>,
-    stop_rx: watch::Receiver<bool>,
-    shutdown: impl Future<Output = ()> + Send + 'static,
-) -> std::io::Result<()> {
-    tokio::spawn(async move {
-        shutdown.await;
-        let _ = stop_tx.send(true);
-        // Keep the sender until every stream has seen the change.
-        stop_tx.closed().await;
-    });
-    connections::serve(listener, app, limits, stop_rx).await
+    connections::serve_until(listener, app, settings.limits(), stop_tx, stop_rx, shutdown).await
 }
 
 impl WebSettings {
@@ -197,6 +146,11 @@ impl WebSettings {
             header_timeout: self.header_timeout,
             idle_timeout: self.idle_timeout,
         }
+    }
+
+    /// The `Host` check and the token of `[web]` and `[server]`.
+    pub fn guard(&self) -> Guard {
+        Guard::new(self.token.clone(), &self.allowed_hosts)
     }
 }
 
@@ -209,24 +163,6 @@ fn asset(body: &'static str, content_type: &'static str) -> Response {
         body,
     )
         .into_response()
-}
-
-fn json_response(code: StatusCode, body: String) -> Response {
-    (
-        code,
-        [
-            (header::CONTENT_TYPE, "application/json"),
-            (header::CACHE_CONTROL, "no-store"),
-        ],
-        body,
-    )
-        .into_response()
-}
-
-/// An error answer in the TCP server's form.
-pub(super) fn error_json(code: StatusCode, error: ErrorCode, message: String) -> Response {
-    let body = serde_json::json!({"ok": false, "error": {"code": error, "message": message}});
-    json_response(code, body.to_string())
 }
 
 async fn latest(State(s): State<WebState>) -> Response {

@@ -1,4 +1,4 @@
-//! The page's connections: accepting them, their limits, and closing them.
+//! A listener's connections: accepting them, their limits, and closing them.
 //!
 //! - At most `[web] max_connections` at once; one more is answered `503`
 //!   with a line naming the limit and closed (at once when even that
@@ -15,6 +15,7 @@
 //!   closes (event streams end by themselves), and [`serve`] returns when
 //!   all are closed.
 
+use std::future::Future;
 use std::io;
 use std::net::SocketAddr;
 use std::pin::Pin;
@@ -53,7 +54,7 @@ const LEAST_BACKOFF: Duration = Duration::from_millis(10);
 /// seconds rather than after megabytes, plenty for pictures on a LAN.
 const SEND_BUFFER_BYTES: usize = 64 * 1024;
 
-/// The limits of the page's connections.
+/// The limits of a listener's connections (`[web]`'s for every page).
 #[derive(Debug, Clone, Copy)]
 pub struct ConnectionLimits {
     /// Connections at once.
@@ -73,6 +74,27 @@ pub struct PageConnection {
     /// take a stalled event stream's place (its task is not polled while
     /// its socket is full, so it could not notice a signal itself).
     pub close: CancellationToken,
+}
+
+/// Serves `app` on `listener` within `limits`; when `shutdown` completes,
+/// `stop_tx` tells the connections (and the page's streams, which watch
+/// `stop_rx` too) to end. The live page, the metrics listener and the
+/// annotation page end so, all three.
+pub async fn serve_until(
+    listener: TcpListener,
+    app: Router,
+    limits: ConnectionLimits,
+    stop_tx: watch::Sender<bool>,
+    stop_rx: watch::Receiver<bool>,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> io::Result<()> {
+    tokio::spawn(async move {
+        shutdown.await;
+        let _ = stop_tx.send(true);
+        // Keep the sender until every stream has seen the change.
+        stop_tx.closed().await;
+    });
+    serve(listener, app, limits, stop_rx).await
 }
 
 /// Serves `app` on `listener` within `limits` until `stopping` turns true,

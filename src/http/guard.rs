@@ -26,7 +26,7 @@ use crate::secret::same_secret;
 use crate::server::error::ErrorCode;
 
 use super::connections::PageConnection;
-use super::web::error_json;
+use super::json::error_json;
 
 /// A name a request may give in `Host`: lower-case, IPv6 addresses in
 /// brackets, with its port when one was given.
