@@ -16,6 +16,7 @@ mod cli_docs;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
+mod layout;
 mod live;
 mod live_view;
 mod logging;
