@@ -495,13 +495,11 @@ fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
         let from = name(file);
         let edges = g.entry(from.clone()).or_default();
         for (here, p, from_use) in &f.paths {
-            let mut abs: Vec<String> = match p[0].as_str() {
-                "crate" => Vec::new(),
-                "super" | "self" => here.clone(),
-                _ => here.clone(),
-            };
+            // The module the path starts from, and the rest of it.
+            let mut abs = here.clone();
             let mut rest = &p[..];
             if rest[0] == "crate" {
+                abs.clear();
                 rest = &rest[1..];
             } else if rest[0] == "self" {
                 rest = &rest[1..];
