@@ -24,6 +24,7 @@ mod cli_docs;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
+mod layout;
 mod metrics;
 mod page;
 mod process;
