@@ -770,6 +770,8 @@ impl WebConfig {
 mod metrics;
 pub use metrics::MetricsConfig;
 
+pub mod reference;
+
 #[cfg(test)]
 mod tests;
 

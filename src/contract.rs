@@ -550,16 +550,20 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_lists_every_code() {
-        let readme = include_str!("../README.md");
+    fn the_reference_lists_every_code() {
+        let page = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/docs/reference/result.md"
+        ))
+        .expect("docs/reference/result.md is committed");
         let codes = Rule::ALL
             .iter()
             .map(|r| r.as_str())
             .chain(NoteRule::ALL.iter().map(|n| n.as_str()));
         for code in codes {
             assert!(
-                readme.contains(&format!("`{code}`")),
-                "README lacks `{code}`"
+                page.contains(&format!("| `{code}` |")),
+                "docs/reference/result.md lacks `{code}`: run `cargo run -- reference`"
             );
         }
     }

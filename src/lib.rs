@@ -41,6 +41,7 @@
 //!   [`stats`] (quantiles), [`validate`] (checks of configuration values
 //!   and the errors naming their keys), [`secret`] (comparing tokens in
 //!   constant time), [`atomic_write`] (files replaced whole or not at all).
+//! - The book: [`reference`] (its reference pages, made from the code).
 //!
 //! Dependencies point one way: the analysis imports none of the service;
 //! sources know no analysis; the server and the page know results, status
@@ -69,6 +70,7 @@ pub mod overlay;
 pub mod params;
 pub mod pictures;
 pub mod pipeline;
+pub mod reference;
 pub mod secret;
 pub mod server;
 pub mod service;

@@ -58,6 +58,8 @@ enum Command {
     Man(docs::ManArgs),
     /// Write the protocol's JSON Schemas (docs/schema), or check them with --check.
     Schema(docs::SchemaArgs),
+    /// Write the book's reference pages (docs/reference), or check them with --check.
+    Reference(docs::ReferenceArgs),
 }
 
 /// How a subcommand failed.
@@ -135,6 +137,7 @@ pub fn run() -> i32 {
         Command::Completions(a) => docs::completions(a),
         Command::Man(a) => docs::man(a),
         Command::Schema(a) => docs::schema(a),
+        Command::Reference(a) => docs::reference(a),
     };
     match result {
         Ok(()) => 0,
@@ -166,14 +169,18 @@ fn one_line(e: &anyhow::Error) -> String {
 #[cfg(test)]
 mod tests {
     #[test]
-    fn the_readmes_command_table_lists_every_subcommand() {
+    fn the_reference_lists_every_subcommand() {
         use clap::CommandFactory as _;
-        let readme = include_str!("../../README.md");
+        let page = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/docs/reference/cli.md"
+        ))
+        .expect("docs/reference/cli.md is committed");
         for sub in super::Cli::command().get_subcommands() {
-            let row = format!("| `fibregrasp {}", sub.get_name());
+            let heading = format!("## fibregrasp {}\n", sub.get_name());
             assert!(
-                readme.contains(&row),
-                "README's command table lacks `fibregrasp {}`",
+                page.contains(&heading),
+                "docs/reference/cli.md lacks `fibregrasp {}`: run `cargo run -- reference`",
                 sub.get_name()
             );
         }

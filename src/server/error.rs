@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::answer::Always;
 
 /// Every error code the service answers with, by its wire name: the one
-/// list, used by the server, the web page, `query` and the README's table.
+/// list, used by the server, the web page, `query` and the reference's table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorCode {
@@ -70,7 +70,7 @@ pub enum ErrorCode {
 }
 
 impl ErrorCode {
-    /// Every code, in the order the README lists them.
+    /// Every code, in the order the reference lists them.
     pub const ALL: [ErrorCode; 25] = [
         ErrorCode::BadJson,
         ErrorCode::BadRequest,
@@ -261,12 +261,16 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_lists_every_code() {
-        let readme = include_str!("../../README.md");
+    fn the_reference_lists_every_code() {
+        let page = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/docs/reference/errors.md"
+        ))
+        .expect("docs/reference/errors.md is committed");
         for code in ErrorCode::ALL {
             assert!(
-                readme.contains(&format!("| `{}` |", code.as_str())),
-                "README's table of error codes lacks `{code}`"
+                page.contains(&format!("| `{}` |", code.as_str())),
+                "docs/reference/errors.md lacks `{code}`: run `cargo run -- reference`"
             );
         }
     }

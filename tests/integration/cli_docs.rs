@@ -1,7 +1,8 @@
 //! The command line's own documents and manners: shell completions and
-//! manual pages made from its definition name every subcommand, and long
-//! work shows no progress bar (nor any escape code) when standard error is
-//! a pipe.
+//! manual pages made from its definition name every subcommand, the
+//! book's reference pages are what this build makes (`reference --check`),
+//! and long work shows no progress bar (nor any escape code) when standard
+//! error is a pipe.
 
 use crate::{run, stderr, stdout};
 
@@ -61,6 +62,43 @@ fn completions_and_manual_pages_name_every_subcommand() {
         let text = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(text.contains(".TH"), "{} missing or empty", path.display());
     }
+}
+
+/// The repository's `docs/reference`.
+fn committed_reference() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/reference")
+}
+
+#[test]
+fn the_committed_reference_pages_are_what_this_build_makes() {
+    let dir = committed_reference();
+    let out = run(["reference", "--check", "--out", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "docs/reference is not what the code makes; regenerate with \
+         `cargo run -- reference` and commit it:\n{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn a_reference_page_that_drifts_fails_the_check_and_is_named() {
+    let copy = tempfile::tempdir().unwrap();
+    let out = run(["reference", "--out", copy.path().to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let ok = run(["reference", "--check", "--out", copy.path().to_str().unwrap()]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let errors = copy.path().join("errors.md");
+    let page = std::fs::read_to_string(&errors).unwrap();
+    let stale = page.replace("| `busy` |", "| `busy_once` |");
+    assert_ne!(stale, page, "errors.md lists `busy`");
+    std::fs::write(&errors, stale).unwrap();
+    std::fs::remove_file(copy.path().join("cli.md")).unwrap();
+    let drifted = run(["reference", "--check", "--out", copy.path().to_str().unwrap()]);
+    assert_eq!(drifted.status.code(), Some(1), "{}", stderr(&drifted));
+    let err = stderr(&drifted);
+    assert!(err.contains("errors.md differs from the code"), "{err}");
+    assert!(err.contains("cli.md is missing"), "{err}");
 }
 
 #[test]
