@@ -45,7 +45,7 @@ clippy: deps
 	$(CARGO) clippy --all-targets --no-default-features
 
 ## Install the service: binary, configuration (kept if present), systemd unit, its user,
-## manual pages and shell completions (bash, zsh, fish).
+## manual pages, shell completions (bash, zsh, fish) and the book (docs/).
 ## `make install DESTDIR=/some/staging/dir` stages the files only (no root needed);
 ## PREFIX, SYSCONFDIR and UNITDIR move them, and the unit is rewritten to match.
 PREFIX ?= /usr/local
@@ -75,6 +75,9 @@ install-files:
 	fi
 	$(INSTALL_SUDO) install -D -m 0644 config/demo.toml $(DESTDIR)$(PREFIX)/share/fibregrasp/demo.toml
 	$(INSTALL_SUDO) install -D -m 0644 README.md $(DESTDIR)$(PREFIX)/share/doc/fibregrasp/README.md
+	@for f in $$(cd docs && find . -type f \( -name '*.md' -o -name '*.png' -o -name '*.json' \) | sort); do \
+	  $(INSTALL_SUDO) install -D -m 0644 docs/$$f $(DESTDIR)$(PREFIX)/share/doc/fibregrasp/docs/$${f#./} || exit 1; \
+	done
 	@made=$$(mktemp -d) && \
 	$(BIN) man --dir $$made/man1 && \
 	$(BIN) completions bash > $$made/fibregrasp.bash && \

@@ -13,6 +13,7 @@ mod attempts;
 mod browser;
 mod calibrate_cli;
 mod cli_docs;
+mod doc_links;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
