@@ -172,7 +172,10 @@ impl Walker<'_> {
     /// `schema` resolved, and the definition's name when it was a `$ref`.
     fn deref<'v>(&'v self, schema: &'v Value) -> (&'v Value, Option<String>) {
         match schema.get("$ref").and_then(Value::as_str) {
-            Some(r) => (resolve(self.root, schema), r.rsplit('/').next().map(str::to_string)),
+            Some(r) => (
+                resolve(self.root, schema),
+                r.rsplit('/').next().map(str::to_string),
+            ),
             None => (schema, None),
         }
     }
@@ -238,7 +241,9 @@ impl Walker<'_> {
             let word = match t {
                 "array" => match prop.get("items") {
                     Some(items) => {
-                        let n = prop.get("minItems").filter(|n| prop.get("maxItems") == Some(*n));
+                        let n = prop
+                            .get("minItems")
+                            .filter(|n| prop.get("maxItems") == Some(*n));
                         match n {
                             Some(n) => format!("array of {n} × {}", self.kind(items)),
                             None => format!("array of {}", self.kind(items)),
@@ -365,7 +370,8 @@ mod tests {
             .into_iter()
             .map(|f| (f.path, f.kind, f.required, f.about))
             .collect();
-        let row = |p: &str, k: &str, r: bool, a: &str| (p.to_string(), k.to_string(), r, a.to_string());
+        let row =
+            |p: &str, k: &str, r: bool, a: &str| (p.to_string(), k.to_string(), r, a.to_string());
         assert_eq!(
             rows,
             [
@@ -373,13 +379,21 @@ mod tests {
                 row("objects[].status", "`\"a\"`, `\"b\"`", false, "Why."),
                 row("ok", "`true`", true, "Always `true`."),
                 row("ring", "object or null", false, "The ring."),
-                row("ring.center_px", "array of 2 × number", true, "Its centre, see `Ring`."),
+                row(
+                    "ring.center_px",
+                    "array of 2 × number",
+                    true,
+                    "Its centre, see `Ring`."
+                ),
                 row("seq", "integer or null", false, "The frame."),
             ]
         );
         assert_eq!(
             variants(&schema["$defs"]["Status"]),
-            [("a".to_string(), "First.".to_string()), ("b".into(), "Second line.".into())]
+            [
+                ("a".to_string(), "First.".to_string()),
+                ("b".into(), "Second line.".into())
+            ]
         );
     }
 }

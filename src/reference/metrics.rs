@@ -131,7 +131,11 @@ mod tests {
         assert_eq!(f.len(), 2);
         assert_eq!(
             (f[0].sample_name(), f[0].kind.as_str(), f[0].labels.clone()),
-            ("x_requests_total".to_string(), "counter", vec!["cmd".to_string(), "code".into()])
+            (
+                "x_requests_total".to_string(),
+                "counter",
+                vec!["cmd".to_string(), "code".into()]
+            )
         );
         assert_eq!((f[1].help.as_str(), f[1].labels.len()), ("Time.", 0));
     }

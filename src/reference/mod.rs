@@ -201,7 +201,10 @@ mod tests {
             ]
         );
         write(dir.path(), &pages).unwrap();
-        assert!(!dir.path().join("old.md").exists(), "a stale page is removed");
+        assert!(
+            !dir.path().join("old.md").exists(),
+            "a stale page is removed"
+        );
         assert_eq!(drift(dir.path(), &pages).unwrap(), Vec::<String>::new());
     }
 

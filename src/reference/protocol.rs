@@ -39,7 +39,12 @@ pub fn page() -> String {
         &["command", "what it does"],
         &CommandName::ALL
             .iter()
-            .map(|c| vec![format!("[`{c}`](#{})", anchor(c.as_str())), c.about().into()])
+            .map(|c| {
+                vec![
+                    format!("[`{c}`](#{})", anchor(c.as_str())),
+                    c.about().into(),
+                ]
+            })
             .collect::<Vec<_>>(),
     ));
     for c in CommandName::ALL {
@@ -62,7 +67,12 @@ pub fn page() -> String {
                     .iter()
                     .map(|f| {
                         let default = default_of(&request, &f.path);
-                        vec![format!("`{}`", f.path), f.kind.clone(), default, f.about.clone()]
+                        vec![
+                            format!("`{}`", f.path),
+                            f.kind.clone(),
+                            default,
+                            f.about.clone(),
+                        ]
                     })
                     .collect::<Vec<_>>(),
             ));
@@ -90,7 +100,10 @@ pub fn page() -> String {
     out.push_str(
         "Schema [`error.json`](../schema/error.json); the codes are in [errors.md](errors.md).\n\n",
     );
-    out.push_str(&fields_table(&fields(&parsed("error.json"), &["ErrorCode"])));
+    out.push_str(&fields_table(&fields(
+        &parsed("error.json"),
+        &["ErrorCode"],
+    )));
     out.trim_end().to_string() + "\n"
 }
 
@@ -104,7 +117,11 @@ pub fn fields_table(fields: &[Field]) -> String {
                 vec![
                     format!("`{}`", f.path),
                     f.kind.clone(),
-                    if f.required { "always".into() } else { String::new() },
+                    if f.required {
+                        "always".into()
+                    } else {
+                        String::new()
+                    },
                     f.about.clone(),
                 ]
             })

@@ -46,10 +46,14 @@ pub fn page() -> String {
         &Rule::ALL
             .iter()
             .map(|r| {
+                // The doc comments open with the status, which has its column.
+                let about = about(&rules, r.as_str());
+                let prefix = format!("`{}`: ", r.status());
+                let about = about.strip_prefix(&prefix).unwrap_or(&about);
                 vec![
                     format!("`{r}`"),
                     format!("`{}`", r.status()),
-                    about(&rules, r.as_str()),
+                    about.to_string(),
                 ]
             })
             .collect::<Vec<_>>(),

@@ -86,7 +86,12 @@ fn a_reference_page_that_drifts_fails_the_check_and_is_named() {
     let copy = tempfile::tempdir().unwrap();
     let out = run(["reference", "--out", copy.path().to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let ok = run(["reference", "--check", "--out", copy.path().to_str().unwrap()]);
+    let ok = run([
+        "reference",
+        "--check",
+        "--out",
+        copy.path().to_str().unwrap(),
+    ]);
     assert!(ok.status.success(), "{}", stderr(&ok));
     let errors = copy.path().join("errors.md");
     let page = std::fs::read_to_string(&errors).unwrap();
@@ -94,7 +99,12 @@ fn a_reference_page_that_drifts_fails_the_check_and_is_named() {
     assert_ne!(stale, page, "errors.md lists `busy`");
     std::fs::write(&errors, stale).unwrap();
     std::fs::remove_file(copy.path().join("cli.md")).unwrap();
-    let drifted = run(["reference", "--check", "--out", copy.path().to_str().unwrap()]);
+    let drifted = run([
+        "reference",
+        "--check",
+        "--out",
+        copy.path().to_str().unwrap(),
+    ]);
     assert_eq!(drifted.status.code(), Some(1), "{}", stderr(&drifted));
     let err = stderr(&drifted);
     assert!(err.contains("errors.md differs from the code"), "{err}");
