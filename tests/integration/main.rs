@@ -21,6 +21,7 @@ mod attempts;
 mod browser;
 mod calibration;
 mod cli_docs;
+mod doc_links;
 #[cfg(feature = "gige")]
 mod gige;
 mod helpers;
