@@ -23,8 +23,10 @@
 //!   nothing of analysis) and [`imageio`] (reading image files).
 //! - The service: [`pipeline`] (threads and channel), [`hub`] (the shared
 //!   state: latest result, broadcast, counters, parameters, tracker),
-//!   [`server`] (the TCP/JSON protocol and its wire format), [`live`] (the
-//!   web page), [`metrics`] (the counters for Prometheus), [`pictures`]
+//!   [`server`] (the TCP/JSON server: connections, their places, the
+//!   commands' execution), [`protocol`] (the requests, answers and page
+//!   documents both sides share, their schemas, and the client that `query`,
+//!   `calibrate` and the benches speak through), [`live`] (the web page), [`metrics`] (the counters for Prometheus), [`pictures`]
 //!   (overlays of the latest frame, shared by `snapshot` and the page),
 //!   [`calibration`] (pixels → stage), [`notify`] (systemd), [`fd_budget`]
 //!   (the descriptor limit shared by the connections), [`service`] (the
@@ -69,6 +71,7 @@ pub mod overlay;
 pub mod params;
 pub mod pictures;
 pub mod pipeline;
+pub mod protocol;
 pub mod secret;
 pub mod server;
 pub mod service;

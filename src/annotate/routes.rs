@@ -9,8 +9,8 @@
 //! | `GET /api/annotations/{name}` | its annotation file (`source: "file"`), or the analysis' suggestion (`source: "analysis"`) |
 //! | `PUT /api/annotations/{name}` | saves the body as its annotation, once validated; answers its progress |
 //!
-//! Errors are the TCP server's form, `{"ok": false, "error": {"code",
-//! "message"}}`: `bad_json` (not an annotation document; the message names
+//! Errors are the protocol's error line ([`CmdError::to_line`]),
+//! `{"error": {"code", "message"}, "ok": false}`: `bad_json` (not an annotation document; the message names
 //! the field, line and column), `bad_request` (a field that does not fit:
 //! the message names it), 404 for a name that is not one of the listed
 //! images, 413 for a body over [`MAX_BODY_BYTES`].
@@ -30,7 +30,7 @@ use tokio::sync::watch;
 
 use crate::live::connections::ConnectionLimits;
 use crate::live::guard::{self, Guard};
-use crate::server::error::ErrorCode;
+use crate::protocol::error::{CmdError, ErrorCode};
 
 use super::workspace::{SaveError, Workspace};
 
@@ -108,22 +108,24 @@ pub async fn serve(
 }
 
 fn json(code: StatusCode, body: serde_json::Value) -> Response {
+    json_text(code, body.to_string())
+}
+
+fn json_text(code: StatusCode, body: String) -> Response {
     (
         code,
         [
             (header::CONTENT_TYPE, "application/json"),
             (header::CACHE_CONTROL, "no-store"),
         ],
-        body.to_string(),
+        body,
     )
         .into_response()
 }
 
+/// The error line of the protocol, as the body of an error response.
 fn error(code: StatusCode, error: ErrorCode, message: String) -> Response {
-    json(
-        code,
-        serde_json::json!({"ok": false, "error": {"code": error, "message": message}}),
-    )
+    json_text(code, CmdError::new(error, message).to_line())
 }
 
 /// The index of the listed image `name`, or the 404 naming it.

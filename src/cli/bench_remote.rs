@@ -9,13 +9,13 @@
 //! service's `frame.published_unix_ms`) to its arrival at the client. Both
 //! sides share the machine's clock, so this only means something on loopback.
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::{SocketAddr, TcpStream};
+use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use fibregrasp::protocol::client::{Client, ClientError};
 use fibregrasp::stats::quantile;
 
 use super::{CliResult, Failure};
@@ -41,61 +41,42 @@ fn unix_ms_now() -> f64 {
         .unwrap_or(0.0)
 }
 
-fn connect(addr: SocketAddr) -> Result<(BufReader<TcpStream>, TcpStream)> {
-    let s = TcpStream::connect_timeout(&addr, Duration::from_secs(5))
-        .with_context(|| format!("cannot connect to {addr}"))?;
-    s.set_nodelay(true)?;
-    s.set_read_timeout(Some(Duration::from_secs(5)))?;
-    Ok((BufReader::new(s.try_clone()?), s))
+fn connect(addr: SocketAddr, token: Option<String>) -> Result<Client> {
+    let c = Client::connect_timeout(addr, Duration::from_secs(5))?.with_token(token);
+    c.set_read_timeout(Some(Duration::from_secs(5)))?;
+    Ok(c)
 }
 
-fn latest_client(addr: SocketAddr, request: &str, stop: &AtomicBool) -> Tally {
+fn latest_client(mut c: Client, stop: &AtomicBool) -> Tally {
     let mut t = Tally::default();
-    let Ok((mut r, mut w)) = connect(addr) else {
-        t.broken = true;
-        return t;
-    };
-    let mut line = String::new();
+    let request = serde_json::json!({ "cmd": "latest" });
     while !stop.load(Ordering::Relaxed) {
         let start = Instant::now();
-        if w.write_all(request.as_bytes()).is_err() {
-            t.broken = true;
-            break;
-        }
-        line.clear();
-        match r.read_line(&mut line) {
-            Ok(n) if n > 0 => {}
-            _ => {
+        let answer = c.ask(&request);
+        match answer {
+            // "no result yet" is an answer too; only malformed ones count.
+            Ok(a) if a.doc.get("ok").is_some() => {}
+            Ok(_) | Err(ClientError::NotJson(_)) => t.errors += 1,
+            Err(_) => {
                 t.broken = true;
                 break;
             }
         }
         t.latencies.push(start.elapsed().as_secs_f64() * 1e3);
-        match serde_json::from_str::<Value>(&line) {
-            // "no result yet" is an answer too; only malformed ones count.
-            Ok(v) if v.get("ok").is_some() => {}
-            _ => t.errors += 1,
-        }
     }
     t
 }
 
-fn subscribe_client(addr: SocketAddr, request: &str, stop: &AtomicBool) -> Tally {
+fn subscribe_client(c: Client, stop: &AtomicBool) -> Tally {
     let mut t = Tally::default();
-    let Ok((mut r, mut w)) = connect(addr) else {
+    let Ok(mut results) = c.subscribe(&serde_json::json!({ "cmd": "subscribe" })) else {
         t.broken = true;
         return t;
     };
-    if w.write_all(request.as_bytes()).is_err() {
-        t.broken = true;
-        return t;
-    }
-    let mut line = String::new();
     while !stop.load(Ordering::Relaxed) {
-        line.clear();
-        match r.read_line(&mut line) {
-            Ok(n) if n > 0 => {}
-            Err(e)
+        let v = match results.next() {
+            Some(Ok(a)) => a.doc,
+            Some(Err(ClientError::Io(e)))
                 if matches!(
                     e.kind(),
                     std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
@@ -103,16 +84,16 @@ fn subscribe_client(addr: SocketAddr, request: &str, stop: &AtomicBool) -> Tally
             {
                 continue; // no frame within the read timeout
             }
+            Some(Err(ClientError::NotJson(_))) => {
+                t.errors += 1;
+                continue;
+            }
             _ => {
                 t.broken = true;
                 break;
             }
-        }
-        let now = unix_ms_now();
-        let Ok(v) = serde_json::from_str::<Value>(&line) else {
-            t.errors += 1;
-            continue;
         };
+        let now = unix_ms_now();
         if v["ok"] != true {
             t.errors += 1;
             continue;
@@ -174,7 +155,7 @@ pub fn run(a: Remote) -> CliResult {
         )));
     }
     // Fail early and clearly if nothing listens there.
-    connect(a.addr)?;
+    connect(a.addr, None)?;
     let stop = Arc::new(AtomicBool::new(false));
     let token = a.token.clone();
     let spawn = |subscribe: bool| {
@@ -192,17 +173,16 @@ pub fn run(a: Remote) -> CliResult {
             )
             .stack_size(256 * 1024)
             .spawn(move || {
-                let req = |cmd: &str| {
-                    let mut v = serde_json::json!({ "cmd": cmd });
-                    if let Some(t) = &token {
-                        v["token"] = t.clone().into();
-                    }
-                    format!("{v}\n")
+                let Ok(c) = connect(addr, token) else {
+                    return Tally {
+                        broken: true,
+                        ..Tally::default()
+                    };
                 };
                 if subscribe {
-                    subscribe_client(addr, &req("subscribe"), &stop)
+                    subscribe_client(c, &stop)
                 } else {
-                    latest_client(addr, &req("latest"), &stop)
+                    latest_client(c, &stop)
                 }
             })
     };

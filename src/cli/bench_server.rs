@@ -5,8 +5,6 @@
 //! and clients on their own threads. Figures, not pass/fail: the machine may be
 //! shared and noisy, so run it on an idle machine and quote medians.
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::{SocketAddr, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -16,6 +14,7 @@ use anyhow::Context as _;
 use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
 use fibregrasp::hub::TimingWindow;
 use fibregrasp::imageio::ImageLimits;
+use fibregrasp::protocol::client::Client;
 use fibregrasp::service::{LocalService, Service};
 use fibregrasp::source::replay::ReplaySource;
 use fibregrasp::synth::{self, SceneSpec};
@@ -134,11 +133,9 @@ fn wait_analysed(svc: &LocalService, n: u64) {
     }
 }
 
-fn connect(addr: SocketAddr) -> anyhow::Result<(BufReader<TcpStream>, TcpStream)> {
-    let s = TcpStream::connect(addr)?;
-    s.set_nodelay(true)?;
-    // A result line is up to ~100 kB: read it in a few system calls, not a dozen.
-    Ok((BufReader::with_capacity(128 * 1024, s.try_clone()?), s))
+/// The request of a subscription.
+fn subscribe_request() -> serde_json::Value {
+    serde_json::json!({"cmd": "subscribe"})
 }
 
 fn pct(w: &TimingWindow) -> String {
@@ -194,10 +191,9 @@ pub fn run(args: Args) -> CliResult {
     if wants(&args, "latency") {
         let svc = start_service(files.clone(), args.fps, ServerConfig::default())?;
         wait_analysed(&svc, 2);
-        let (mut r, mut w) = connect(svc.addr)?;
-        writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
-        let mut line = String::new();
-        r.read_line(&mut line)?;
+        let mut results = Client::connect(svc.addr)?.subscribe(&subscribe_request())?;
+        // The acknowledgement.
+        results.client().read()?;
         let (mut latency, mut analysis, mut overhead) = (
             TimingWindow::new(1 << 20),
             TimingWindow::new(1 << 20),
@@ -206,11 +202,9 @@ pub fn run(args: Args) -> CliResult {
         let mut bytes = 0usize;
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(args.latency_s) {
-            line.clear();
-            r.read_line(&mut line)?;
-            bytes = line.len();
-            let v: serde_json::Value = serde_json::from_str(&line)?;
-            let f = &v["frame"];
+            let answer = results.client().read()?;
+            bytes = answer.line.len();
+            let f = &answer.doc["frame"];
             let (l, a) = (
                 f["latency_ms"].as_f64().unwrap_or(0.0),
                 f["analysis_ms"].as_f64().unwrap_or(0.0),
@@ -260,15 +254,14 @@ pub fn run(args: Args) -> CliResult {
                     let (count, bytes, go) = (count.clone(), bytes.clone(), go.clone());
                     let addr = svc.addr;
                     std::thread::spawn(move || -> anyhow::Result<()> {
-                        let (mut r, mut w) = connect(addr)?;
+                        let mut c = Client::connect(addr)?;
                         // Bytes, not a String: the clients share the machine
                         // with the server, so they do no more than count
                         // lines (no UTF-8 check, no parse).
                         let mut line = Vec::with_capacity(128 * 1024);
                         while go.load(Ordering::Relaxed) {
-                            w.write_all(request.as_bytes())?;
-                            line.clear();
-                            r.read_until(b'\n', &mut line)?;
+                            c.send_raw(request.as_bytes())?;
+                            c.read_raw(&mut line)?;
                             anyhow::ensure!(
                                 line.starts_with(b"{\"ok\":true") && line.ends_with(b"\n"),
                                 "error: {}",
@@ -319,20 +312,19 @@ pub fn run(args: Args) -> CliResult {
                 std::thread::Builder::new()
                     .stack_size(256 * 1024)
                     .spawn(move || -> anyhow::Result<(u64, u64, u64)> {
-                        let (mut r, mut w) = connect(addr)?;
-                        r.get_ref()
-                            .set_read_timeout(Some(Duration::from_millis(500)))?;
-                        writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
-                        let mut line = String::new();
+                        let mut c = Client::connect(addr)?;
+                        c.set_read_timeout(Some(Duration::from_millis(500)))?;
+                        c.send(&subscribe_request())?;
+                        let mut bytes = Vec::with_capacity(128 * 1024);
                         let (mut results, mut skipped, mut gaps) = (0u64, 0u64, 0u64);
                         let mut last_seq: Option<u64> = None;
                         while go.load(Ordering::Relaxed) {
-                            line.clear();
-                            match r.read_line(&mut line) {
-                                Ok(0) => break,
-                                Ok(_) => {}
+                            match c.read_raw(&mut bytes) {
+                                Ok(false) => break,
+                                Ok(true) => {}
                                 Err(_) => continue,
                             }
+                            let line = String::from_utf8_lossy(&bytes);
                             // Only the head of the line is looked at: a client that keeps up.
                             if let Some(i) = line.find("\"skipped\":") {
                                 let n: String = line[i + 10..]
@@ -386,13 +378,10 @@ pub fn run(args: Args) -> CliResult {
 
     if wants(&args, "rss") {
         let svc = start_service(files.clone(), 1000.0, ServerConfig::default())?;
-        let (mut r, mut w) = connect(svc.addr)?;
-        writeln!(w, "{{\"cmd\":\"subscribe\"}}")?;
+        let mut results = Client::connect(svc.addr)?.subscribe(&subscribe_request())?;
         let reader = std::thread::spawn(move || {
-            let mut line = String::new();
-            while r.read_line(&mut line).map(|n| n > 0).unwrap_or(false) {
-                line.clear();
-            }
+            let mut line = Vec::new();
+            while results.client().read_raw(&mut line).unwrap_or(false) {}
         });
         println!("\n[rss] replay as fast as it goes, one subscriber:");
         let step = (args.rss_frames / 10).max(1);
@@ -412,7 +401,6 @@ pub fn run(args: Args) -> CliResult {
             }
             std::thread::sleep(Duration::from_millis(50));
         }
-        drop(w);
         drop(svc);
         let _ = reader.join();
     }

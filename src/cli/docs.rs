@@ -3,7 +3,7 @@
 //! name every subcommand and option this build has. `make install` puts
 //! them where the shells and `man` look. `fibregrasp schema`: the
 //! protocol's JSON Schemas, made from the server's types
-//! ([`fibregrasp::server::schema`]).
+//! ([`fibregrasp::protocol::schema`]).
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -36,7 +36,7 @@ pub struct ManArgs {
 pub struct SchemaArgs {
     /// The directory to write them into (the repository keeps them in
     /// `docs/schema`).
-    #[arg(long, value_name = "DIR", default_value = fibregrasp::server::schema::DIR)]
+    #[arg(long, value_name = "DIR", default_value = fibregrasp::protocol::schema::DIR)]
     pub out: PathBuf,
     /// Write nothing: list how the files in --out differ from this build's
     /// schemas, and fail if they do.
@@ -46,7 +46,7 @@ pub struct SchemaArgs {
 
 /// Writes the protocol's schemas into `--out`, or checks them.
 pub fn schema(args: SchemaArgs) -> CliResult {
-    use fibregrasp::server::schema;
+    use fibregrasp::protocol::schema;
     if args.check {
         let drift = schema::drift(&args.out)
             .with_context(|| format!("cannot read {}", args.out.display()))?;

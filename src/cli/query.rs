@@ -5,13 +5,12 @@
 //! (`set_params`, `stage_move`) or the command line's (`set-params`,
 //! `stage-move`).
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::TcpStream;
+use std::io::Write;
 use std::time::Duration;
 
 use anyhow::Context as _;
-use fibregrasp::server::cmd::CommandName;
-use fibregrasp::server::error::ErrorCode;
+use fibregrasp::protocol::client::{self, Answer, Client};
+use fibregrasp::protocol::command::CommandName;
 
 use super::{CliResult, Failure};
 
@@ -19,7 +18,7 @@ use super::{CliResult, Failure};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The service's address (or from `FIBREGRASP_ADDR`).
-    #[arg(long, env = "FIBREGRASP_ADDR", default_value = "127.0.0.1:7878")]
+    #[arg(long, env = client::ADDR_ENV, default_value = client::DEFAULT_ADDR)]
     pub addr: String,
     /// What to ask: any command of the protocol.
     #[arg(value_parser = command_parser())]
@@ -73,7 +72,7 @@ pub struct Args {
     pub summary: bool,
     /// The server's shared token (`[server] token`), if it has one; better
     /// from `FIBREGRASP_TOKEN`, which `ps` does not show.
-    #[arg(long, env = "FIBREGRASP_TOKEN", hide_env_values = true)]
+    #[arg(long, env = client::TOKEN_ENV, hide_env_values = true)]
     pub token: Option<String>,
 }
 
@@ -99,8 +98,8 @@ fn command_parser() -> impl clap::builder::TypedValueParser<Value = CommandName>
 
 /// The failure of an error answer (already printed), with its code when
 /// it is one this build knows.
-fn answered_error(doc: &serde_json::Value) -> Failure {
-    Failure::Answered(serde_json::from_value::<ErrorCode>(doc["error"]["code"].clone()).ok())
+fn answered_error(answer: &Answer) -> Failure {
+    Failure::Answered(answer.refusal().and_then(|r| r.known_code()))
 }
 
 /// Runs the subcommand; an error answer is printed and exits 1, a request
@@ -109,9 +108,6 @@ pub fn run(args: Args) -> CliResult {
     let mut request = serde_json::Map::new();
     request.insert("cmd".into(), args.command.as_str().into());
     let name = args.command.as_str();
-    if let Some(t) = &args.token {
-        request.insert("token".into(), t.clone().into());
-    }
     if args.graspable_only {
         request.insert("graspable_only".into(), true.into());
     }
@@ -181,56 +177,49 @@ pub fn run(args: Args) -> CliResult {
             request.insert(key, value);
         }
     }
-    let stream = TcpStream::connect(&args.addr)
-        .with_context(|| format!("cannot connect to {}", args.addr))?;
-    stream.set_nodelay(true).ok();
-    let mut writer = stream.try_clone()?;
-    writeln!(writer, "{}", serde_json::Value::Object(request))?;
+    // The client adds the token, unless `--options` gave one.
+    let mut client = Client::connect(&args.addr)?.with_token(args.token.clone());
     let subscribing = args.command == CommandName::Subscribe;
     if !subscribing {
-        stream.set_read_timeout(Some(Duration::from_secs(60)))?;
+        client.set_read_timeout(Some(Duration::from_secs(60)))?;
     }
-    let mut reader = BufReader::new(stream);
+    client.send(&serde_json::Value::Object(request))?;
     let stdout = std::io::stdout();
     let mut results = 0u64;
-    let mut line = String::new();
     loop {
-        line.clear();
-        if reader.read_line(&mut line)? == 0 {
+        let Some(mut answer) = client.next_answer()? else {
             if !subscribing {
                 return Err(
                     anyhow::anyhow!("the service closed the connection without answering").into(),
                 );
             }
             return Ok(());
-        }
-        let mut doc: serde_json::Value =
-            serde_json::from_str(&line).context("the service sent a line that is not JSON")?;
+        };
         if let (CommandName::Snapshot, Some(path)) = (args.command, &args.out) {
-            return write_snapshot(&mut doc, path);
+            return write_snapshot(&mut answer, path);
         }
         let mut out = stdout.lock();
         if args.pretty {
-            writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
-        } else if args.summary && doc.get("frame").is_some() {
-            writeln!(out, "{}", summary(&doc))?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&answer.doc)?)?;
+        } else if args.summary && answer.is_result() {
+            writeln!(out, "{}", summary(&answer.doc))?;
         } else {
-            out.write_all(line.as_bytes())?;
+            out.write_all(answer.line.as_bytes())?;
         }
         out.flush()?;
-        if doc["ok"] != serde_json::Value::Bool(true) {
-            return Err(answered_error(&doc));
+        if !answer.is_ok() {
+            return Err(answered_error(&answer));
         }
         if !subscribing {
             return Ok(());
         }
-        if doc.get("frame").is_some() {
+        if answer.is_result() {
             results += 1;
             if args.count.is_some_and(|n| results >= n) {
                 return Ok(());
             }
         }
-        if doc.get("event").is_some_and(|e| e == "shutdown") {
+        if answer.is_shutdown() {
             return Ok(());
         }
     }
@@ -238,12 +227,13 @@ pub fn run(args: Args) -> CliResult {
 
 /// Writes the picture of a `snapshot` response to `path` and prints the rest
 /// of the response (with `"out"`); an error answer is printed and fails.
-fn write_snapshot(doc: &mut serde_json::Value, path: &std::path::Path) -> CliResult {
+fn write_snapshot(answer: &mut Answer, path: &std::path::Path) -> CliResult {
     use base64::Engine as _;
-    if doc["ok"] != serde_json::Value::Bool(true) {
-        println!("{doc}");
-        return Err(answered_error(doc));
+    if !answer.is_ok() {
+        println!("{}", answer.doc);
+        return Err(answered_error(answer));
     }
+    let doc = &mut answer.doc;
     let b64 = doc
         .as_object_mut()
         .and_then(|o| o.remove("png_base64"))

@@ -21,6 +21,7 @@ use tokio::sync::{broadcast, watch};
 
 use crate::contract::Status;
 use crate::params::AnalysisParams;
+use crate::protocol::status::{FramesStatus, LatestSummary, ServiceStatus, SourceStatus};
 use crate::sim_grasp::SimGrasp;
 use crate::sim_stage::SimStage;
 use crate::source::SourceState;
@@ -30,14 +31,12 @@ pub mod counters;
 pub mod histograms;
 pub mod published;
 pub mod rate;
-pub mod status;
 pub mod tracking;
 
 pub use counters::{FrameCounts, Percentiles, TimingWindow};
 pub use histograms::Histograms;
 pub use published::{unix_ms, FrameInfo, Published};
 pub use rate::{FrameRate, FRAME_RATE_WINDOW};
-pub use status::{FramesStatus, LatestSummary, ServiceStatus, SourceStatus};
 pub use tracking::Tracking;
 
 /// How fresh a result is, as every answer that carries one reports it.

@@ -34,7 +34,11 @@ use tokio_util::sync::CancellationToken;
 
 use crate::hub::{unix_ms, Hub, Published};
 use crate::pictures::{PictureError, PictureRequest, Pictures};
-use crate::server::error::ErrorCode;
+use crate::protocol::answer::Always;
+use crate::protocol::error::{CmdError, ErrorCode};
+use crate::protocol::frame_event::{EventObject, FrameEvent};
+use crate::protocol::status::{LiveFigures, LiveStatus};
+use crate::protocol::to_sorted_json;
 use crate::server::response::Responses;
 
 use super::connections::{self, ConnectionLimits, PageConnection};
@@ -223,10 +227,9 @@ fn json_response(code: StatusCode, body: String) -> Response {
         .into_response()
 }
 
-/// An error answer in the TCP server's form.
+/// An error answer: the protocol's error line.
 pub(super) fn error_json(code: StatusCode, error: ErrorCode, message: String) -> Response {
-    let body = serde_json::json!({"ok": false, "error": {"code": error, "message": message}});
-    json_response(code, body.to_string())
+    json_response(code, CmdError::new(error, message).to_line())
 }
 
 async fn latest(State(s): State<WebState>) -> Response {
@@ -241,20 +244,22 @@ async fn latest(State(s): State<WebState>) -> Response {
 }
 
 async fn status(State(s): State<WebState>) -> Response {
-    json_response(StatusCode::OK, status_doc(&s).to_string())
+    json_response(StatusCode::OK, status_doc(&s))
 }
 
-/// The service's status with what the page adds: its own viewers and pictures.
-fn status_doc(s: &WebState) -> serde_json::Value {
-    let mut doc = s.responses.status();
-    doc["ok"] = true.into();
-    doc["now_unix_ms"] = unix_ms(SystemTime::now()).into();
-    doc["web"] = serde_json::json!({
-        "viewers": s.viewers.count(),
-        "pictures_rendered": s.pictures.renders(),
-        "pictures_from_cache": s.pictures.cache_hits(),
-    });
-    doc
+/// The service's status with what the page adds: its own viewers and
+/// pictures ([`LiveStatus`]), as JSON.
+fn status_doc(s: &WebState) -> String {
+    to_sorted_json(&LiveStatus {
+        ok: Always,
+        status: s.responses.status_document(),
+        now_unix_ms: unix_ms(SystemTime::now()),
+        web: LiveFigures {
+            viewers: s.viewers.count(),
+            pictures_rendered: s.pictures.renders(),
+            pictures_from_cache: s.pictures.cache_hits(),
+        },
+    })
 }
 
 /// The query of `/snapshot.png`.
@@ -369,46 +374,23 @@ async fn snapshot(
     }
 }
 
-/// What the page's table needs of a result: everything but the skeletons'
-/// pixels (the picture shows them), so that an event is a few hundred bytes
-/// per fibre rather than the full document. The reason goes whole (its
-/// message is the status' tooltip).
-pub fn frame_event(hub: &Hub, p: &Published) -> serde_json::Value {
+/// The page's `frame` event of a result ([`FrameEvent`]).
+pub fn frame_event<'a>(hub: &Hub, p: &'a Published) -> FrameEvent<'a> {
     let r = &p.result;
-    let objects: Vec<_> = r
-        .objects
-        .iter()
-        .map(|o| {
-            serde_json::json!({
-                "id": o.id,
-                "track_id": o.track_id,
-                "status": o.status,
-                "bbox_px": o.bbox_px,
-                "area_px": o.area_px,
-                "length_um": o.length_um,
-                "curl": o.curl,
-                "width_um": o.width_um,
-                "clearance_um": o.clearance_um,
-                "grasp": o.grasp,
-                "stable_frames": o.stable_frames,
-                "reason": o.reason,
-            })
-        })
-        .collect();
     let now = SystemTime::now();
-    serde_json::json!({
-        "seq": p.seq,
-        "captured_unix_ms": p.frame.captured_unix_ms,
-        "analysis_ms": p.frame.analysis_ms,
-        "age_ms": p.age_ms(now),
-        "fresh": hub.is_fresh(p, now),
-        "width": r.width,
-        "height": r.height,
-        "um_per_px": r.um_per_px,
-        "ring": r.ring,
-        "objects": objects,
-        "attempt_track_ids": p.attempt_targets,
-    })
+    FrameEvent {
+        age_ms: p.age_ms(now),
+        analysis_ms: p.frame.analysis_ms,
+        attempt_track_ids: &p.attempt_targets,
+        captured_unix_ms: p.frame.captured_unix_ms,
+        fresh: hub.is_fresh(p, now),
+        height: r.height,
+        objects: r.objects.iter().map(EventObject::from).collect(),
+        ring: &r.ring,
+        seq: p.seq,
+        um_per_px: r.um_per_px,
+        width: r.width,
+    }
 }
 
 /// One page's event stream: its place, the results it has not seen, the clock.
@@ -473,7 +455,7 @@ fn stream(viewer: Viewer) -> impl Stream<Item = Result<Event, Infallible>> {
         let ev = tokio::select! {
             _ = stopping.changed() => return None,
             _ = v.close.cancelled() => return None,
-            _ = v.tick.tick() => Event::default().event("status").data(status_doc(&v.state).to_string()),
+            _ = v.tick.tick() => Event::default().event("status").data(status_doc(&v.state)),
             r = v.results.recv() => match r {
                 Ok(p) if v.last_seq.is_some_and(|s| p.seq <= s) => Event::default().comment("seen"),
                 Ok(p) => {
@@ -493,7 +475,7 @@ fn frame(s: &WebState, p: &Published) -> Event {
     Event::default()
         .event("frame")
         .id(p.seq.to_string())
-        .data(frame_event(s.responses.hub(), p).to_string())
+        .data(to_sorted_json(&frame_event(s.responses.hub(), p)))
 }
 
 #[cfg(test)]

@@ -12,10 +12,10 @@ use tokio::net::TcpStream;
 use tokio_util::bytes::BytesMut;
 use tokio_util::codec::{Decoder, LinesCodec, LinesCodecError};
 
-use super::error::CmdError;
 use super::registry::{Eviction, Ticket};
 use super::requests::RequestCounts;
 use super::response::RenderedLine;
+use crate::protocol::error::CmdError;
 
 /// How long a connection being closed gets to take its last line (the
 /// reason it is closed) before it is closed without it.

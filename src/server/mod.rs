@@ -10,27 +10,27 @@
 //! [`registry`] (the connections' places: the limit, and whom to evict when
 //! full), [`connection`] (line framing with a length limit, socket options),
 //! [`shutdown`] (the shutdown signal), [`cross_protocol`] (closing on HTTP
-//! sent to this port), [`cmd`] (one file per command, with its request and
-//! answer types), [`answer`] (what every answer has: `ok`),
-//! [`response`] (the wire format of results and status), [`error`] (error
-//! codes), [`requests`] (requests counted by command and answer),
-//! [`schema`] (the JSON Schemas of `docs/schema`, made from those types).
+//! sent to this port), [`cmd`] (one file per command, executing it),
+//! [`response`] (results and status rendered for the wire, each frame's
+//! document serialised once), [`requests`] (requests counted by command and
+//! answer). The requests, the answers, the error line and their schemas are
+//! the [`protocol`](crate::protocol)'s.
 
-pub mod answer;
 pub mod cmd;
 pub mod connection;
 pub mod cross_protocol;
-pub mod error;
 pub mod registry;
 pub mod requests;
 pub mod response;
-pub mod schema;
 #[allow(clippy::module_inception)]
 pub mod server;
 pub mod shutdown;
 
 use std::time::Duration;
 
+/// The error line and its codes, by the path the web pages' HTTP stack
+/// still takes (they are the [`protocol`](crate::protocol)'s).
+pub use crate::protocol::error;
 pub use response::{ClientCounts, Responses};
 pub use server::run;
 

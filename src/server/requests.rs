@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 use std::sync::Mutex;
 
-use super::error::ErrorCode;
+use crate::protocol::error::ErrorCode;
 
 /// The `cmd` label of a line that was no request of a known command.
 pub const NOT_A_COMMAND: &str = "invalid";

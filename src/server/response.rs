@@ -14,13 +14,11 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::SystemTime;
 
-use schemars::JsonSchema;
-use serde::Serialize;
-
-use super::answer::Always;
 use super::requests::RequestCounts;
-use crate::contract::{AnalysisResult, Status};
-use crate::hub::{FrameInfo, Freshness, Hub, Published, ServiceStatus};
+use crate::contract::Status;
+use crate::hub::{Freshness, Hub, Published};
+use crate::protocol::result_line::{fields_of, ResultDocument, ResultTail};
+use crate::protocol::status::{ClientsStatus, StatusDocument};
 
 /// Frames whose serialised documents are kept: the newest few, for
 /// subscribers a frame or two behind.
@@ -56,71 +54,6 @@ struct Bodies {
     all: String,
     /// Only the graspable objects (`"graspable_only": true`).
     graspable: String,
-}
-
-/// The document: the result's fields and `frame`, and while a grasp
-/// attempt is open `attempt_open` with its targets.
-#[derive(Serialize, JsonSchema)]
-pub struct ResultDocument<'a> {
-    /// The analysis, as the result contract fixes it.
-    #[serde(flatten)]
-    pub result: &'a AnalysisResult,
-    /// Where the result came from: frame number, capture and publish times.
-    pub frame: &'a FrameInfo,
-    /// Present (and `true`) while a grasp attempt is open: the bench is
-    /// working, so the scene is about to change.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub attempt_open: bool,
-    /// The open attempts' targets (`track_id`), with `attempt_open`.
-    #[serde(default, skip_serializing_if = "<[u64]>::is_empty")]
-    pub attempt_track_ids: &'a [u64],
-}
-
-/// What a result line adds after the document, worked out per request.
-#[derive(Serialize, JsonSchema)]
-pub struct ResultTail<'a> {
-    /// The frame's age now (ms, to 0.1), whether it is fresh, the
-    /// source's state.
-    #[serde(flatten)]
-    pub freshness: Freshness,
-    /// The configuration's `[source] kind` (`sim`, `replay`, `gige`): a
-    /// client can refuse simulated or replayed frames.
-    pub source_kind: &'a str,
-}
-
-/// A result line of `latest` (and, with [`Skipped`], of `subscribe`), as
-/// [`Responses::render_parts`] writes it in pieces: `ok`, the
-/// [`ResultDocument`], the [`ResultTail`]. The type the schema of the line
-/// is derived from.
-#[derive(Serialize, JsonSchema)]
-pub struct ResultAnswer<'a> {
-    /// Always `true`.
-    pub ok: Always<true>,
-    /// The result and its frame.
-    #[serde(flatten)]
-    pub document: ResultDocument<'a>,
-    /// Its freshness and source.
-    #[serde(flatten)]
-    pub tail: ResultTail<'a>,
-}
-
-/// What a subscription's result line adds to a [`ResultAnswer`].
-#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
-pub struct Skipped {
-    /// Results this subscriber missed since its previous line, because it
-    /// read too slowly.
-    pub skipped: u64,
-    /// Results it missed since it subscribed.
-    pub skipped_total: u64,
-}
-
-/// `v`'s fields as JSON, without the braces: for lines spliced from pieces.
-pub fn fields_of<T: Serialize>(v: &T) -> String {
-    let mut s = serde_json::to_string(v).expect("results serialise");
-    // An object: drop `{` and `}`.
-    s.pop();
-    s.remove(0);
-    s
 }
 
 impl Bodies {
@@ -305,39 +238,11 @@ impl Responses {
         }
     }
 
-    /// [`status_document`](Responses::status_document) as JSON, for the
-    /// page, which adds its own figures.
+    /// [`status_document`](Responses::status_document) as JSON, for readers
+    /// that pick fields.
     pub fn status(&self) -> serde_json::Value {
         serde_json::to_value(self.status_document()).unwrap_or_default()
     }
-}
-
-/// The `status` document without `ok`: the hub's state and the server's
-/// clients.
-#[derive(Debug, Clone, Serialize, JsonSchema)]
-pub struct StatusDocument {
-    /// The source, the frames, the timings, the attempts.
-    #[serde(flatten)]
-    pub service: ServiceStatus,
-    /// The server's clients.
-    pub clients: ClientsStatus,
-}
-
-/// The server's clients in `status` (see [`ClientCounts`]).
-#[derive(Debug, Clone, Serialize, JsonSchema)]
-pub struct ClientsStatus {
-    /// Connections open now.
-    pub connected: usize,
-    /// Of those, subscribed.
-    pub subscribers: usize,
-    /// Connections refused because every place was busy with a request.
-    pub refused: u64,
-    /// Connections closed to make room for a newcomer.
-    pub evicted: u64,
-    /// Subscriptions closed for lagging.
-    pub lagging: u64,
-    /// Results subscribers missed because they read too slowly.
-    pub subscriber_skipped: u64,
 }
 
 #[cfg(test)]

@@ -14,13 +14,13 @@ use tokio::sync::{broadcast, mpsc};
 use super::cmd::{self, Context};
 use super::connection::{self, Connection, Incoming};
 use super::cross_protocol;
-use super::error::{CmdError, ErrorCode};
 use super::registry::Registry;
 use super::requests::NOT_A_COMMAND;
 use super::response::Responses;
 use super::shutdown::Shutdown;
 use super::ServerSettings;
 use crate::pictures::Pictures;
+use crate::protocol::error::{CmdError, ErrorCode};
 
 /// The first pause after a failed accept; it doubles up to [`ACCEPT_BACKOFF_MAX`].
 const ACCEPT_BACKOFF_MIN: Duration = Duration::from_millis(5);

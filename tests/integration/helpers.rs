@@ -3,7 +3,7 @@
 //! ([`Service`]), `fibregrasp serve` as a user runs it ([`Serve`]), and a
 //! newline-delimited JSON client ([`Client`]).
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read};
 use std::net::{SocketAddr, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Stdio};
@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::pipeline::AnalyzeFn;
+use fibregrasp::protocol::{self, client::ClientError};
 use fibregrasp::service::{LocalService, Service as Wired};
 use fibregrasp::source::{replay::ReplaySource, FrameSource};
 use fibregrasp::synth::SceneSpec;
@@ -204,10 +205,23 @@ impl Drop for Serve {
     }
 }
 
-/// A newline-delimited JSON client.
-pub struct Client {
-    pub reader: BufReader<TcpStream>,
-    pub writer: TcpStream,
+/// A newline-delimited JSON client: the protocol's [`protocol::Client`]
+/// with a read timeout of [`READ_TIMEOUT`], failing the test where the
+/// library returns an error. Its `reader` and `writer` are the library
+/// client's, for tests of the framing.
+pub struct Client(protocol::Client);
+
+impl std::ops::Deref for Client {
+    type Target = protocol::Client;
+    fn deref(&self) -> &protocol::Client {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Client {
+    fn deref_mut(&mut self) -> &mut protocol::Client {
+        &mut self.0
+    }
 }
 
 impl Client {
@@ -218,36 +232,35 @@ impl Client {
 
     /// A client over an open connection.
     pub fn from_stream(s: TcpStream) -> Client {
-        s.set_read_timeout(Some(READ_TIMEOUT)).unwrap();
-        Client {
-            writer: s.try_clone().unwrap(),
-            reader: BufReader::new(s),
-        }
+        let c = protocol::Client::from_stream(s).unwrap();
+        c.set_read_timeout(Some(READ_TIMEOUT)).unwrap();
+        Client(c)
     }
 
     /// Sends bytes as they are.
     pub fn send_raw(&mut self, bytes: &[u8]) {
-        self.writer.write_all(bytes).unwrap();
+        self.0.send_raw(bytes).unwrap();
     }
 
     /// The next line, as JSON.
     pub fn read(&mut self) -> Value {
-        let mut line = String::new();
-        let n = self.reader.read_line(&mut line).unwrap();
-        assert!(n > 0, "connection closed");
-        serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"))
+        match self.0.read() {
+            Ok(answer) => answer.doc,
+            Err(ClientError::Closed) => panic!("connection closed"),
+            Err(e) => panic!("{e} ({e:?})"),
+        }
     }
 
     /// One request and its answer.
     pub fn ask(&mut self, request: Value) -> Value {
-        self.send_raw(format!("{request}\n").as_bytes());
+        self.0.send(&request).unwrap();
         self.read()
     }
 
     /// Whether the server closed the connection (reads to the end first).
     pub fn closed(&mut self) -> bool {
         let mut rest = Vec::new();
-        self.reader.read_to_end(&mut rest).is_ok()
+        self.0.reader.read_to_end(&mut rest).is_ok()
     }
 }
 

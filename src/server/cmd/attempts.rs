@@ -1,37 +1,11 @@
-//! `attempts`: the open grasp attempts and the recent finished ones.
-//!
-//! `{"cmd":"attempts"}` (option `"limit": N`, default 20, at most the 200
-//! kept) answers `{"ok":true,"open":[{"attempt":..,"track_id":..,
-//! "begin_seq":..,"open_s":..,"ending":..}],"recent":[<finished>, newest
-//! first],"counts":{..}}`; `counts` is `status`'s `attempts`.
-
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
+//! `attempts`: answering it. The request and its answer are the protocol's
+//! ([`crate::protocol::cmd::attempts`]).
 
 use super::attempt_begin::no_tracking;
 use super::context::Context;
-use crate::hub::tracking::AttemptsList;
-use crate::server::answer::Always;
+use crate::protocol::answer::Always;
+use crate::protocol::cmd::attempts::{AttemptsAnswer, AttemptsRequest};
 use crate::server::connection::Connection;
-
-/// What `attempts` answers.
-#[derive(Debug, Clone, Serialize, JsonSchema)]
-pub struct AttemptsAnswer {
-    /// Always `true`.
-    pub ok: Always<true>,
-    /// The open attempts, the recent finished ones, the counts.
-    #[serde(flatten)]
-    pub list: AttemptsList,
-}
-
-/// The request's options.
-#[derive(Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AttemptsRequest {
-    /// How many finished attempts to list.
-    #[serde(default)]
-    pub limit: Option<usize>,
-}
 
 impl AttemptsRequest {
     /// Answers the list.

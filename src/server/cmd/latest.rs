@@ -1,41 +1,12 @@
-//! `latest`: the result of the newest analysed frame.
-//!
-//! `{"cmd":"latest"}`; options `"graspable_only": true` (only graspable
-//! objects) and `"min_seq": N` (wait, up to the server's timeout, for a frame
-//! newer than N — one already seen). A client still waiting when the service
-//! stops reads the shutdown line subscribers get, not a bare end of stream.
-
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
+//! `latest`: answering it. The request and its answer are the protocol's
+//! ([`crate::protocol::cmd::latest`]).
 
 use super::context::Context;
+use crate::protocol::cmd::latest::Latest;
+use crate::protocol::error::{CmdError, ErrorCode};
+use crate::protocol::event::SHUTDOWN_LINE;
 use crate::server::connection::Connection;
-use crate::server::error::{CmdError, ErrorCode};
-use crate::server::response::ResultAnswer;
-use crate::server::shutdown::{Shutdown, ShutdownEvent, SHUTDOWN_LINE};
-
-/// The request's options.
-#[derive(Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Latest {
-    /// Only the graspable objects.
-    #[serde(default)]
-    pub graspable_only: bool,
-    /// Wait for a frame after this one.
-    #[serde(default)]
-    pub min_seq: Option<u64>,
-}
-
-/// What `latest` answers but errors: the result, or (when the service
-/// stops while it waits for `min_seq`) the shutdown event.
-#[derive(Serialize, JsonSchema)]
-#[serde(untagged)]
-pub enum LatestLine<'a> {
-    /// The result.
-    Result(ResultAnswer<'a>),
-    /// The service stops.
-    Shutdown(ShutdownEvent),
-}
+use crate::server::shutdown::Shutdown;
 
 impl Latest {
     /// Answers with the result (waiting if asked), or `no_result` / `timeout`.

@@ -1,17 +1,18 @@
 //! The commands, one per file (as mini-redis' `cmd/`), with [`unknown`]
-//! for the rest. A request is a JSON object with `"cmd"` and the command's
-//! options; unknown options are errors naming them. What the commands
-//! share — their [`Context`] and the option reader — is in [`context`].
+//! for the rest: each executes its request, read into the protocol's type
+//! ([`crate::protocol::cmd`]). What the commands share — their
+//! [`Context`] — is in [`context`].
 //!
-//! To add a command: a file with a struct read from the options and an
-//! `apply`, a variant of [`Command`], and its name in [`CommandName`] (the
-//! one list, which `fibregrasp query` also takes).
+//! To add a command: its request and answer in a file of
+//! [`crate::protocol::cmd`], an `apply` in a file here, a variant of
+//! [`Command`], and its name in [`CommandName`] (the one list, which
+//! `fibregrasp query` also takes).
 
 use serde_json::Value;
 
 use super::connection::Connection;
-use super::error::CmdError;
 use super::shutdown::Shutdown;
+use crate::protocol::error::CmdError;
 use crate::secret::same_secret;
 
 pub mod attempt_begin;
@@ -19,7 +20,6 @@ pub mod attempt_end;
 pub mod attempts;
 pub mod context;
 pub mod latest;
-pub mod name;
 pub mod params;
 pub mod set_params;
 pub mod sim_grasp;
@@ -32,9 +32,10 @@ pub mod subscribe;
 pub mod track;
 pub mod unknown;
 
-use context::options;
+use crate::protocol::cmd as request;
+use crate::protocol::cmd::options::options;
+pub use crate::protocol::command::CommandName;
 pub use context::Context;
-pub use name::CommandName;
 
 /// Every command's name (see [`CommandName`]), for the `unknown_command`
 /// message.
@@ -44,31 +45,31 @@ pub const NAMES: &[&str] = &CommandName::NAMES;
 #[derive(Debug)]
 pub enum Command {
     /// The latest result.
-    Latest(latest::Latest),
+    Latest(request::latest::Latest),
     /// Results as they come.
-    Subscribe(subscribe::Subscribe),
+    Subscribe(request::subscribe::Subscribe),
     /// Source state and counters.
-    Status(status::StatusRequest),
+    Status(request::status::StatusRequest),
     /// The parameters in use.
-    Params(params::Params),
+    Params(request::params::Params),
     /// Change parameters live.
-    SetParams(set_params::SetParams),
+    SetParams(request::set_params::SetParams),
     /// A picture of the latest frame.
-    Snapshot(snapshot::Snapshot),
+    Snapshot(request::snapshot::Snapshot),
     /// Announce a move of the stage to the tracker.
-    StageMove(stage_move::StageMoveRequest),
+    StageMove(request::stage_move::StageMoveRequest),
     /// Where a tracked fibre is now.
-    Track(track::Track),
+    Track(request::track::Track),
     /// Move the simulated camera's stage.
-    SimJog(sim_jog::SimJog),
+    SimJog(request::sim_jog::SimJog),
     /// A grasp attempt begins.
-    AttemptBegin(attempt_begin::AttemptBegin),
+    AttemptBegin(request::attempt_begin::AttemptBegin),
     /// A grasp attempt ends: its outcome.
-    AttemptEnd(attempt_end::AttemptEnd),
+    AttemptEnd(request::attempt_end::AttemptEnd),
     /// The open and recent attempts.
-    Attempts(attempts::AttemptsRequest),
+    Attempts(request::attempts::AttemptsRequest),
     /// The simulated camera plays a grasp.
-    SimGrasp(sim_grasp::SimGraspRequest),
+    SimGrasp(request::sim_grasp::SimGraspRequest),
     /// A command that does not exist.
     Unknown(unknown::Unknown),
 }
@@ -119,17 +120,19 @@ impl Command {
             CommandName::Status => Command::Status(options(&name, obj)?),
             CommandName::Params => Command::Params(options(&name, obj)?),
             CommandName::SetParams => Command::SetParams(options(&name, obj)?),
-            CommandName::Snapshot => Command::Snapshot(snapshot::Snapshot::from_options(obj)?),
-            CommandName::StageMove => {
-                Command::StageMove(stage_move::StageMoveRequest::from_options(obj)?)
+            CommandName::Snapshot => {
+                Command::Snapshot(request::snapshot::Snapshot::from_options(obj)?)
             }
-            CommandName::Track => Command::Track(track::Track::from_options(obj)?),
-            CommandName::SimJog => Command::SimJog(sim_jog::SimJog::from_options(obj)?),
+            CommandName::StageMove => {
+                Command::StageMove(request::stage_move::StageMoveRequest::from_options(obj)?)
+            }
+            CommandName::Track => Command::Track(request::track::Track::from_options(obj)?),
+            CommandName::SimJog => Command::SimJog(request::sim_jog::SimJog::from_options(obj)?),
             CommandName::AttemptBegin => {
-                Command::AttemptBegin(attempt_begin::AttemptBegin::from_options(obj)?)
+                Command::AttemptBegin(request::attempt_begin::AttemptBegin::from_options(obj)?)
             }
             CommandName::AttemptEnd => {
-                Command::AttemptEnd(attempt_end::AttemptEnd::from_options(obj)?)
+                Command::AttemptEnd(request::attempt_end::AttemptEnd::from_options(obj)?)
             }
             CommandName::Attempts => Command::Attempts(options(&name, obj)?),
             CommandName::SimGrasp => Command::SimGrasp(options(&name, obj)?),
@@ -307,5 +310,61 @@ mod tests {
             "{message}"
         );
         assert!(message.contains("latest"), "{message}");
+    }
+
+    /// The options an error message lists as known: after `known: `
+    /// (the commands that read their options one by one), or in backticks
+    /// (serde's `expected one of ...`), `skip` aside.
+    fn quoted(message: &str, skip: &str) -> Vec<String> {
+        let mut names: Vec<String> = match message.split_once("known: ") {
+            Some((_, list)) => list.split(", ").map(str::to_string).collect(),
+            None => message
+                .split('`')
+                .skip(1)
+                .step_by(2)
+                .map(str::to_string)
+                .collect(),
+        };
+        names.retain(|n| n != skip);
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// The option names a request's schema allows, `cmd` and `token` aside.
+    fn options_of(schema: &Value) -> Vec<String> {
+        let shapes = match schema.get("oneOf").and_then(Value::as_array) {
+            Some(shapes) => shapes.clone(),
+            None => vec![schema.clone()],
+        };
+        let mut names: Vec<String> = shapes
+            .iter()
+            .filter_map(|s| s.get("properties").and_then(Value::as_object))
+            .flat_map(|p| p.keys().cloned())
+            .filter(|k| k != "cmd" && k != "token")
+            .collect();
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    #[test]
+    fn each_request_schema_allows_exactly_the_options_the_server_reads() {
+        for c in CommandName::ALL {
+            let schema = crate::protocol::schema::request(c);
+            assert_eq!(
+                schema
+                    .pointer("/additionalProperties")
+                    .or_else(|| schema.pointer("/oneOf/0/additionalProperties")),
+                Some(&Value::Bool(false)),
+                "{c}: other keys are refused"
+            );
+            // The server names the options it knows when it refuses one.
+            let e = Command::parse(&format!(r#"{{"cmd":"{c}","zz_unknown":1}}"#))
+                .expect_err("an unknown option is refused");
+            assert_eq!(e.code, "bad_request", "{c}: {e}");
+            let known = quoted(&e.message, "zz_unknown");
+            assert_eq!(options_of(&schema), known, "{c}: {}", e.message);
+        }
     }
 }

@@ -1,27 +1,10 @@
-//! `status`: the source's state, the frame counters, analysis times, uptime, version.
-
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
+//! `status`: answering it. The request and its answer are the protocol's
+//! ([`crate::protocol::cmd::status`]).
 
 use super::context::Context;
-use crate::server::answer::Always;
+use crate::protocol::answer::Always;
+use crate::protocol::cmd::status::{StatusAnswer, StatusRequest};
 use crate::server::connection::Connection;
-use crate::server::response::StatusDocument;
-
-/// No options.
-#[derive(Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct StatusRequest {}
-
-/// What `status` answers.
-#[derive(Debug, Clone, Serialize, JsonSchema)]
-pub struct StatusAnswer {
-    /// Always `true`.
-    pub ok: Always<true>,
-    /// The source, frames, timings, attempts and clients.
-    #[serde(flatten)]
-    pub status: StatusDocument,
-}
 
 impl StatusRequest {
     /// Answers with the status document (the hub's state and the server's clients).

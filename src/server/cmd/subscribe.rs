@@ -1,43 +1,22 @@
-//! `subscribe`: one result per line as frames are analysed, until the client
-//! closes or the server stops.
-//!
-//! First `{"ok":true,"subscribed":true,"queue":N}`, then result lines, each
-//! with `"skipped"`: results this subscriber missed since its previous line
-//! because it read too slowly. A slow subscriber only ever loses its own
-//! results; the pipeline and other clients do not wait for it. The last
-//! line, when the server stops, is `{"ok":true,"event":"shutdown",..}`.
-//!
-//! A result is handed to the socket only once everything written before it
-//! has been acknowledged by the client's system (`TIOCOUTQ` is zero), and
-//! its `age_ms` and `fresh` are worked out at that moment: no result waits
-//! in the server's buffers while it ages. Until then only the newest result
-//! is kept, the others skipped. A subscription that cannot take a result
-//! for `server.subscriber_lag_ms` is told `lagging` and closed. What the
-//! server cannot reach is what the client's own system has received and
-//! the client has not yet read (at most its receive buffer): a client
-//! should compare `captured_unix_ms` with its own clock.
-//!
-//! Further requests on the connection are answered `subscribed`: it is
-//! one-way from then on.
+//! `subscribe`: answering it. The request and its answer are the protocol's
+//! ([`crate::protocol::cmd::subscribe`]).
 
+use super::context::Context;
+use crate::hub::Published;
+use crate::protocol::answer::Always;
+use crate::protocol::cmd::subscribe::{Subscribe, Subscribed};
+use crate::protocol::error::{CmdError, ErrorCode};
+use crate::protocol::result_line::{fields_of, Skipped};
+use crate::server::connection::{self, Connection, Incoming};
+use crate::server::response::RenderedLine;
+use crate::server::shutdown::Shutdown;
 use std::collections::VecDeque;
 use std::io::{self, IoSlice};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
-
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 use tokio::net::tcp::OwnedWriteHalf;
 use tokio::sync::broadcast::error::RecvError;
-
-use super::context::Context;
-use crate::hub::Published;
-use crate::server::answer::Always;
-use crate::server::connection::{self, Connection, Incoming};
-use crate::server::error::{CmdError, ErrorCode};
-use crate::server::response::{fields_of, RenderedLine, ResultAnswer, Skipped};
-use crate::server::shutdown::{Shutdown, ShutdownEvent};
 
 /// How often a subscription whose socket still holds unacknowledged bytes
 /// looks again whether it can hand over the newest result.
@@ -50,51 +29,6 @@ const ANSWERS_QUEUED: usize = 8;
 
 /// How long the last line (shutdown, eviction, lag) may take to go out.
 const LAST_LINE_TIMEOUT: Duration = Duration::from_millis(200);
-
-/// The request's options.
-#[derive(Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Subscribe {
-    /// Only the graspable objects.
-    #[serde(default)]
-    pub graspable_only: bool,
-}
-
-/// The subscription's first line.
-#[derive(Debug, Clone, Serialize, JsonSchema)]
-pub struct Subscribed {
-    /// Always `true`.
-    pub ok: Always<true>,
-    /// Always `true`: result lines follow.
-    pub subscribed: Always<true>,
-    /// Results the server queues for this subscriber before it skips.
-    pub queue: usize,
-}
-
-/// A subscription's result line: a `latest` line with what was skipped.
-#[derive(Serialize, JsonSchema)]
-pub struct SubscriptionResult<'a> {
-    /// The result, as `latest` answers it.
-    #[serde(flatten)]
-    pub result: ResultAnswer<'a>,
-    /// What this subscriber missed.
-    #[serde(flatten)]
-    pub skipped: Skipped,
-}
-
-/// Any line of a subscription but an error: the first, a result, or the
-/// last when the service stops. (Errors — `lagging`, `evicted`,
-/// `subscribed` — are error lines.)
-#[derive(Serialize, JsonSchema)]
-#[serde(untagged)]
-pub enum SubscriptionLine<'a> {
-    /// The first line.
-    Subscribed(Subscribed),
-    /// A result.
-    Result(SubscriptionResult<'a>),
-    /// The service stops.
-    Shutdown(ShutdownEvent),
-}
 
 /// Decrements the subscriber count however the subscription ends.
 struct Counted<'a>(&'a std::sync::atomic::AtomicUsize);
@@ -302,7 +236,7 @@ impl Subscribe {
             tokio::select! {
                 biased;
                 _ = shutdown.recv() => {
-                    let line = crate::server::shutdown::SHUTDOWN_LINE;
+                    let line = crate::protocol::event::SHUTDOWN_LINE;
                     out.finish(w, Some(line.into()), LAST_LINE_TIMEOUT).await;
                     return Ok(());
                 }

@@ -3,8 +3,8 @@
 //! [`ECHOED_NAME_CHARS`] characters: a request line may be 64 KiB long, and an
 //! answer should not repeat it.
 
+use crate::protocol::error::CmdError;
 use crate::server::connection::Connection;
-use crate::server::error::CmdError;
 
 use super::strict_json::shortened;
 

@@ -1,5 +1,6 @@
-//! Error responses: `{"ok":false,"error":{"code":"...","message":"..."}}`,
-//! and the one list of their codes.
+//! The error line `{"error":{"code":"...","message":"..."},"ok":false}`,
+//! written once for every speaker of the protocol — the TCP server, the
+//! live page and the annotation page — and the one list of its codes.
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -102,7 +103,7 @@ impl ErrorCode {
     /// The wire name, e.g. `bad_json`: the serde name, spelt once.
     ///
     /// ```
-    /// use fibregrasp::server::error::ErrorCode;
+    /// use fibregrasp::protocol::error::ErrorCode;
     /// assert_eq!(ErrorCode::LineTooLong.as_str(), "line_too_long");
     /// ```
     pub fn as_str(self) -> &'static str {
@@ -200,7 +201,16 @@ impl CmdError {
         }
     }
 
-    /// The response line (without the newline).
+    /// The error line (without the newline): the TCP server's answer, and
+    /// the body of the web pages' error responses.
+    ///
+    /// ```
+    /// use fibregrasp::protocol::error::{CmdError, ErrorCode};
+    /// assert_eq!(
+    ///     CmdError::new(ErrorCode::NoResult, "none yet").to_line(),
+    ///     r#"{"error":{"code":"no_result","message":"none yet"},"ok":false}"#
+    /// );
+    /// ```
     pub fn to_line(&self) -> String {
         serde_json::to_string(&ErrorAnswer {
             error: self,

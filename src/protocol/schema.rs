@@ -1,9 +1,10 @@
 //! The protocol's JSON Schemas (draft 2020-12), derived from the types the
 //! server reads requests into and writes its answers from, so that what
 //! `docs/schema` says is what the server does: the result document
-//! (`result.json`), the error line (`error.json`), and for every command
+//! (`result.json`), the error line (`error.json`), for every command
 //! of [`CommandName`] its request (`request.<cmd>.json`) and its answer
-//! (`response.<cmd>.json`), with an index (`README.md`).
+//! (`response.<cmd>.json`), the live page's documents (`live.status.json`,
+//! `live.frame.json`), with an index (`README.md`).
 //!
 //! `fibregrasp schema --out docs/schema` writes them; a test compares the
 //! committed files with [`files`] and fails, saying how to regenerate, when
@@ -17,8 +18,11 @@ use schemars::generate::{Contract, SchemaSettings};
 use schemars::JsonSchema;
 use serde_json::{json, Map, Value};
 
-use super::cmd::{self, CommandName};
+use super::cmd;
+use super::command::CommandName;
 use super::error::ErrorAnswer;
+use super::frame_event::FrameEvent;
+use super::status::LiveStatus;
 use crate::contract::AnalysisResult;
 
 /// Where the schemas are kept, from the crate's root.
@@ -67,6 +71,19 @@ pub fn files() -> Vec<SchemaFile> {
             response(c),
         ));
     }
+    out.push(schema_file(
+        "live.status.json",
+        "The live page's `/status.json` and its `status` events: `status` with the page's \
+         clock and figures."
+            .into(),
+        sent::<LiveStatus>(),
+    ));
+    out.push(schema_file(
+        "live.frame.json",
+        "The live page's `frame` event: a result for the page's table, without the skeletons."
+            .into(),
+        sent::<FrameEvent<'static>>(),
+    ));
     let index = index(&out);
     out.push(index);
     out
@@ -122,7 +139,7 @@ fn extra_files(dir: &Path, files: &[SchemaFile]) -> std::io::Result<Vec<String>>
 }
 
 /// The schema of a request: the options' type, with `cmd` and `token`.
-fn request(c: CommandName) -> Value {
+pub fn request(c: CommandName) -> Value {
     use cmd::*;
     let mut schema = match c {
         CommandName::Latest => read::<latest::Latest>(),
@@ -252,7 +269,8 @@ fn index(files: &[SchemaFile]) -> SchemaFile {
     text.push_str(
         "`. A test fails when they and the code differ.\n\n\
          One request per line, one answer per line; every answer has `\"ok\"`: `true`\n\
-         (the `response.*` schemas) or `false` (`error.json`).\n\n\
+         (the `response.*` schemas) or `false` (`error.json`). The live page's\n\
+         documents are the `live.*` schemas; its errors are `error.json` too.\n\n\
          | file | describes |\n| --- | --- |\n",
     );
     for f in files {
@@ -291,61 +309,5 @@ mod tests {
         }
         assert!(names.contains(&"result.json".to_string()));
         assert!(names.contains(&"error.json".to_string()));
-    }
-
-    /// The options an error message lists as known: after `known: `
-    /// (the commands that read their options one by one), or in backticks
-    /// (serde's `expected one of ...`), `skip` aside.
-    fn quoted(message: &str, skip: &str) -> Vec<String> {
-        let mut names: Vec<String> = match message.split_once("known: ") {
-            Some((_, list)) => list.split(", ").map(str::to_string).collect(),
-            None => message
-                .split('`')
-                .skip(1)
-                .step_by(2)
-                .map(str::to_string)
-                .collect(),
-        };
-        names.retain(|n| n != skip);
-        names.sort();
-        names.dedup();
-        names
-    }
-
-    /// The option names a request's schema allows, `cmd` and `token` aside.
-    fn options_of(schema: &Value) -> Vec<String> {
-        let shapes = match schema.get("oneOf").and_then(Value::as_array) {
-            Some(shapes) => shapes.clone(),
-            None => vec![schema.clone()],
-        };
-        let mut names: Vec<String> = shapes
-            .iter()
-            .filter_map(|s| s.get("properties").and_then(Value::as_object))
-            .flat_map(|p| p.keys().cloned())
-            .filter(|k| k != "cmd" && k != "token")
-            .collect();
-        names.sort();
-        names.dedup();
-        names
-    }
-
-    #[test]
-    fn each_request_schema_allows_exactly_the_options_the_server_reads() {
-        for c in CommandName::ALL {
-            let schema = request(c);
-            assert_eq!(
-                schema
-                    .pointer("/additionalProperties")
-                    .or_else(|| schema.pointer("/oneOf/0/additionalProperties")),
-                Some(&Value::Bool(false)),
-                "{c}: other keys are refused"
-            );
-            // The server names the options it knows when it refuses one.
-            let e = cmd::Command::parse(&format!(r#"{{"cmd":"{c}","zz_unknown":1}}"#))
-                .expect_err("an unknown option is refused");
-            assert_eq!(e.code, "bad_request", "{c}: {e}");
-            let known = quoted(&e.message, "zz_unknown");
-            assert_eq!(options_of(&schema), known, "{c}: {}", e.message);
-        }
     }
 }
