@@ -9,13 +9,14 @@
 //! `unknown_track`; one not seen now (lost, retired) is `track_lost`; one
 //! already under an open attempt is `attempt_open`.
 
+use schemars::JsonSchema;
+use serde::Serialize;
+use serde_json::{Map, Value};
+
 use super::options::unknown_option;
 use crate::hub::tracking::Begun;
 use crate::protocol::answer::Always;
 use crate::protocol::error::CmdError;
-use schemars::JsonSchema;
-use serde::Serialize;
-use serde_json::{Map, Value};
 
 /// The request's options (read by [`AttemptBegin::from_options`]; the
 /// schema is derived from this type).

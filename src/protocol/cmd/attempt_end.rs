@@ -9,6 +9,10 @@
 //! graspable), the `disturbed` neighbours and the frame `seqs` compared.
 //! Without an open attempt on that track it is `no_attempt`.
 
+use schemars::JsonSchema;
+use serde::Serialize;
+use serde_json::{Map, Value};
+
 use super::attempt_begin::track_id;
 use super::options::{option, unknown_option};
 use crate::attempt::Finished;
@@ -16,9 +20,6 @@ use crate::hub::tracking::Which;
 use crate::protocol::answer::Always;
 use crate::protocol::error::CmdError;
 use crate::protocol::event::ShutdownEvent;
-use schemars::JsonSchema;
-use serde::Serialize;
-use serde_json::{Map, Value};
 
 /// The request's options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -5,10 +5,11 @@
 //! "begin_seq":..,"open_s":..,"ending":..}],"recent":[<finished>, newest
 //! first],"counts":{..}}`; `counts` is `status`'s `attempts`.
 
-use crate::hub::tracking::AttemptsList;
-use crate::protocol::answer::Always;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use crate::hub::tracking::AttemptsList;
+use crate::protocol::answer::Always;
 
 /// What `attempts` answers.
 #[derive(Debug, Clone, Serialize, JsonSchema)]

@@ -5,10 +5,11 @@
 //! newer than N — one already seen). A client still waiting when the service
 //! stops reads the shutdown line subscribers get, not a bare end of stream.
 
-use crate::protocol::event::ShutdownEvent;
-use crate::protocol::result_line::ResultAnswer;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use crate::protocol::event::ShutdownEvent;
+use crate::protocol::result_line::ResultAnswer;
 
 /// The request's options.
 #[derive(Debug, Default, Deserialize, JsonSchema)]

@@ -1,9 +1,10 @@
 //! `params`: the analysis parameters the next frame will be analysed with.
 
-use crate::params::AnalysisParams;
-use crate::protocol::answer::Always;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use crate::params::AnalysisParams;
+use crate::protocol::answer::Always;
 
 /// No options.
 #[derive(Debug, Default, Deserialize, JsonSchema)]

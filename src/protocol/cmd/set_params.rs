@@ -6,11 +6,12 @@
 //! (`server.allow_set_params`), since a bad threshold changes what the bench
 //! is told it can grasp.
 
-use crate::params::AnalysisParams;
-use crate::protocol::answer::{Always, AppliesFrom};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
+
+use crate::params::AnalysisParams;
+use crate::protocol::answer::{Always, AppliesFrom};
 
 /// What `set_params` answers when the change is taken.
 #[derive(Debug, Clone, Serialize, JsonSchema)]

@@ -10,10 +10,11 @@
 //! the simulated camera's drifting scene plays grasps (`not_simulated`
 //! otherwise); a play while another runs is `busy`.
 
-use crate::protocol::answer::Always;
-use crate::sim_grasp::{GraspAction, Scheduled};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use crate::protocol::answer::Always;
+use crate::sim_grasp::{GraspAction, Scheduled};
 
 /// What `sim_grasp` answers when the play is taken.
 #[derive(Debug, Clone, Copy, Serialize, JsonSchema)]

@@ -15,12 +15,13 @@
 //! "sim"`), and the calibration against the demo should need no edit of
 //! its configuration. The token, when set, guards it as every command.
 
-use super::options::{option, unknown_option};
-use crate::protocol::answer::Always;
-use crate::protocol::error::CmdError;
 use schemars::JsonSchema;
 use serde::Serialize;
 use serde_json::{Map, Value};
+
+use super::options::{option, unknown_option};
+use crate::protocol::answer::Always;
+use crate::protocol::error::CmdError;
 
 /// The request's options (read by [`SimJog::from_options`]; the schema is
 /// derived from this type).

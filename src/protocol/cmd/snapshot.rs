@@ -15,12 +15,13 @@
 //! asking costs the analysis nothing; the connection is one client of its
 //! fair queue, and `busy` is the answer when too many pictures wait already.
 
-use super::options::{option, unknown_option};
-use crate::protocol::answer::Always;
-use crate::protocol::error::CmdError;
 use schemars::JsonSchema;
 use serde::Serialize;
 use serde_json::{Map, Value};
+
+use super::options::{option, unknown_option};
+use crate::protocol::answer::Always;
+use crate::protocol::error::CmdError;
 
 /// The request's options (read by [`Snapshot::from_options`], which names
 /// a bad one; the schema is derived from this type).

@@ -18,13 +18,14 @@
 //! A move applies to the next frame analysed; the tracker checks it against
 //! the fibres, so a slightly wrong announcement does not lose the ids.
 
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
 use super::options::{option, unknown_option};
 use crate::protocol::answer::{Always, AppliesFrom};
 use crate::protocol::error::CmdError;
 use crate::track::StageMove as Move;
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
-use serde_json::{Map, Value};
 
 /// The units a move is given in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]

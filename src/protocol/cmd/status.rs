@@ -1,9 +1,10 @@
 //! `status`: the source's state, the frame counters, analysis times, uptime, version.
 
-use crate::protocol::answer::Always;
-use crate::protocol::status::StatusDocument;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use crate::protocol::answer::Always;
+use crate::protocol::status::StatusDocument;
 
 /// No options.
 #[derive(Debug, Default, Deserialize, JsonSchema)]

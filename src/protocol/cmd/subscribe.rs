@@ -20,11 +20,12 @@
 //! Further requests on the connection are answered `subscribed`: it is
 //! one-way from then on.
 
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
 use crate::protocol::answer::Always;
 use crate::protocol::event::ShutdownEvent;
 use crate::protocol::result_line::{ResultAnswer, Skipped};
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
 /// The request's options.
 #[derive(Debug, Default, Deserialize, JsonSchema)]

@@ -7,13 +7,14 @@
 //! seen; or `"retired"` (given up; the id is never reused). An id the tracker
 //! never gave out is the error `unknown_track`.
 
+use schemars::JsonSchema;
+use serde::Serialize;
+use serde_json::{Map, Value};
+
 use super::options::unknown_option;
 use crate::protocol::answer::Always;
 use crate::protocol::error::CmdError;
 use crate::track::TrackState;
-use schemars::JsonSchema;
-use serde::Serialize;
-use serde_json::{Map, Value};
 
 /// The request's options (read by [`Track::from_options`]; the schema is
 /// derived from this type).

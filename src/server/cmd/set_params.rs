@@ -1,12 +1,13 @@
 //! `set_params`: answering it. The request and its answer are the protocol's
 //! ([`crate::protocol::cmd::set_params`]).
 
+use serde_json::Value;
+
 use super::context::Context;
 use crate::protocol::answer::{Always, AppliesFrom};
 use crate::protocol::cmd::set_params::{SetParams, SetParamsAnswer};
 use crate::protocol::error::{CmdError, ErrorCode};
 use crate::server::connection::Connection;
-use serde_json::Value;
 
 impl SetParams {
     /// Applies the change, or explains why not.

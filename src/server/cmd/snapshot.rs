@@ -1,13 +1,14 @@
 //! `snapshot`: answering it. The request and its answer are the protocol's
 //! ([`crate::protocol::cmd::snapshot`]).
 
+use base64::Engine as _;
+
 use super::context::Context;
 use crate::pictures::{PictureClient, PictureError, PictureRequest};
 use crate::protocol::answer::Always;
 use crate::protocol::cmd::snapshot::{PictureFormat, Snapshot, SnapshotAnswer};
 use crate::protocol::error::{CmdError, ErrorCode};
 use crate::server::connection::Connection;
-use base64::Engine as _;
 
 impl Snapshot {
     /// The picture's options.

@@ -1,6 +1,15 @@
 //! `subscribe`: answering it. The request and its answer are the protocol's
 //! ([`crate::protocol::cmd::subscribe`]).
 
+use std::collections::VecDeque;
+use std::io::{self, IoSlice};
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+use tokio::net::tcp::OwnedWriteHalf;
+use tokio::sync::broadcast::error::RecvError;
+
 use super::context::Context;
 use crate::hub::Published;
 use crate::protocol::answer::Always;
@@ -10,13 +19,6 @@ use crate::protocol::result_line::{fields_of, Skipped};
 use crate::server::connection::{self, Connection, Incoming};
 use crate::server::response::RenderedLine;
 use crate::server::shutdown::Shutdown;
-use std::collections::VecDeque;
-use std::io::{self, IoSlice};
-use std::sync::atomic::Ordering;
-use std::sync::Arc;
-use std::time::Duration;
-use tokio::net::tcp::OwnedWriteHalf;
-use tokio::sync::broadcast::error::RecvError;
 
 /// How often a subscription whose socket still holds unacknowledged bytes
 /// looks again whether it can hand over the newest result.
