@@ -247,7 +247,7 @@ fn kind_label(kind: &str) -> &'static str {
 mod tests {
     use super::*;
     use crate::hub::fixtures::{self, hub};
-    use crate::server::error::ErrorCode;
+    use crate::protocol::error::ErrorCode;
 
     #[test]
     fn every_line_is_a_sample_or_a_comment_and_the_counters_are_the_hubs() {

@@ -9,8 +9,8 @@
 //! | `GET /api/annotations/{name}` | its annotation file (`source: "file"`), or the analysis' suggestion (`source: "analysis"`) |
 //! | `PUT /api/annotations/{name}` | saves the body as its annotation, once validated; answers its progress |
 //!
-//! Errors are the TCP server's form, `{"ok": false, "error": {"code",
-//! "message"}}`: `bad_json` (not an annotation document; the message names
+//! Errors are the protocol's error line ([`CmdError::to_line`]),
+//! `{"error": {"code", "message"}, "ok": false}`: `bad_json` (not an annotation document; the message names
 //! the field, line and column), `bad_request` (a field that does not fit:
 //! the message names it), 404 for a name that is not one of the listed
 //! images, 413 for a body over [`MAX_BODY_BYTES`].
@@ -30,8 +30,8 @@ use tokio::sync::watch;
 
 use crate::http::connections::{self, ConnectionLimits};
 use crate::http::guard::{self, Guard};
-use crate::http::json::json_response;
-use crate::server::error::ErrorCode;
+use crate::http::json::{error_json, json_response};
+use crate::protocol::error::ErrorCode;
 
 use super::workspace::{SaveError, Workspace};
 
@@ -112,11 +112,9 @@ fn json(code: StatusCode, body: serde_json::Value) -> Response {
     json_response(code, body.to_string())
 }
 
+/// The error line of the protocol, as the body of an error response.
 fn error(code: StatusCode, error: ErrorCode, message: String) -> Response {
-    json(
-        code,
-        serde_json::json!({"ok": false, "error": {"code": error, "message": message}}),
-    )
+    error_json(code, error, message)
 }
 
 /// The index of the listed image `name`, or the 404 naming it.

@@ -3,7 +3,7 @@
 //! name every subcommand and option this build has. `make install` puts
 //! them where the shells and `man` look. `fibregrasp schema`: the
 //! protocol's JSON Schemas, made from the server's types
-//! ([`fibregrasp::server::schema`]). `fibregrasp reference`: the book's
+//! ([`fibregrasp::protocol::schema`]). `fibregrasp reference`: the book's
 //! reference pages ([`fibregrasp::reference`]), with the two made here
 //! from the command line's definition: every subcommand and option, and
 //! the exit codes.
@@ -39,7 +39,7 @@ pub struct ManArgs {
 pub struct SchemaArgs {
     /// The directory to write them into (the repository keeps them in
     /// `docs/schema`).
-    #[arg(long, value_name = "DIR", default_value = fibregrasp::server::schema::DIR)]
+    #[arg(long, value_name = "DIR", default_value = fibregrasp::protocol::schema::DIR)]
     pub out: PathBuf,
     /// Write nothing: list how the files in --out differ from this build's
     /// schemas, and fail if they do.
@@ -230,8 +230,8 @@ fn help_of(help: Option<&clap::builder::StyledStr>) -> String {
 /// `run` decides it.
 fn exit_codes_page() -> String {
     use super::Failure;
+    use fibregrasp::protocol::error::ErrorCode;
     use fibregrasp::reference::table;
-    use fibregrasp::server::error::ErrorCode;
     // Every kind of failure, with what it is; the match makes a new kind
     // a compile error here until it is described.
     let kinds = [
@@ -278,7 +278,7 @@ fn exit_codes_page() -> String {
 
 /// Writes the protocol's schemas into `--out`, or checks them.
 pub fn schema(args: SchemaArgs) -> CliResult {
-    use fibregrasp::server::schema;
+    use fibregrasp::protocol::schema;
     if args.check {
         let drift = schema::drift(&args.out)
             .with_context(|| format!("cannot read {}", args.out.display()))?;

@@ -5,7 +5,7 @@
 //! here, at the edge, with their context.
 
 use clap::{Parser, Subcommand};
-use fibregrasp::server::error::ErrorCode;
+use fibregrasp::protocol::error::ErrorCode;
 
 mod analyze;
 mod annotate;

@@ -168,11 +168,11 @@ fn is_connection_error(e: &io::Error) -> bool {
 
 /// The whole answer to a connection over the limit.
 fn refusal_text(max: usize) -> Vec<u8> {
-    let body = serde_json::json!({"ok": false, "error": {
-        "code": crate::server::error::ErrorCode::TooManyClients,
-        "message": format!("the page already serves its maximum of {max} connections ([web] max_connections)"),
-    }})
-    .to_string();
+    let body = crate::protocol::error::CmdError::new(
+        crate::protocol::error::ErrorCode::TooManyClients,
+        format!("the page already serves its maximum of {max} connections ([web] max_connections)"),
+    )
+    .to_line();
     format!(
         "HTTP/1.1 503 Service Unavailable\r\ncontent-type: application/json\r\n\
          content-length: {}\r\nretry-after: 1\r\nconnection: close\r\n\r\n{body}",

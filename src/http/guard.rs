@@ -22,8 +22,8 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use base64::Engine as _;
 
+use crate::protocol::error::ErrorCode;
 use crate::secret::same_secret;
-use crate::server::error::ErrorCode;
 
 use super::connections::PageConnection;
 use super::json::error_json;

@@ -1,10 +1,10 @@
-//! JSON answers of the HTTP listeners: a document, or an error in the TCP
-//! server's form (`{"ok": false, "error": {"code", "message"}}`).
+//! JSON answers of the HTTP listeners: a document, or an error in the protocol's
+//! one form (`{"ok": false, "error": {"code", "message"}}`).
 
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 
-use crate::server::error::ErrorCode;
+use crate::protocol::error::{CmdError, ErrorCode};
 
 /// `body` (a JSON document) as the answer, never cached.
 pub fn json_response(code: StatusCode, body: String) -> Response {
@@ -21,6 +21,5 @@ pub fn json_response(code: StatusCode, body: String) -> Response {
 
 /// An error answer in the TCP server's form.
 pub fn error_json(code: StatusCode, error: ErrorCode, message: String) -> Response {
-    let body = serde_json::json!({"ok": false, "error": {"code": error, "message": message}});
-    json_response(code, body.to_string())
+    json_response(code, CmdError::new(error, message).to_line())
 }

@@ -3,7 +3,7 @@
 use super::fields::variants;
 use super::result::schema_of;
 use super::table;
-use crate::server::error::ErrorCode;
+use crate::protocol::error::ErrorCode;
 
 /// The page.
 pub fn page() -> String {

@@ -1,8 +1,8 @@
 //! The book's reference pages (`docs/reference/`), made from the code so
 //! that they say what this build does: the protocol (from the schemas of
-//! [`crate::server::schema`]), the result's fields and its reason and note
+//! [`crate::protocol::schema`]), the result's fields and its reason and note
 //! codes (from [`crate::contract`]), the error codes
-//! ([`crate::server::error::ErrorCode`]), the metrics (from what
+//! ([`crate::protocol::error::ErrorCode`]), the metrics (from what
 //! [`crate::metrics::render`] writes) and the configuration's keys
 //! ([`crate::config::reference`]). One file per page.
 //!

@@ -1,5 +1,5 @@
 //! `protocol.md`: every command of the TCP protocol, from the JSON
-//! Schemas the server's own types make ([`crate::server::schema`]): its
+//! Schemas the server's own types make ([`crate::protocol::schema`]): its
 //! options as the server reads them and its answer's fields as it writes
 //! them.
 
@@ -7,8 +7,8 @@ use serde_json::Value;
 
 use super::fields::{fields, shapes, Field};
 use super::table;
-use crate::server::cmd::CommandName;
-use crate::server::schema;
+use crate::protocol::command::CommandName;
+use crate::protocol::schema;
 
 /// Definitions with a page of their own: a field of that type is not
 /// expanded here.

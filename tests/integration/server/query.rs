@@ -139,7 +139,7 @@ fn query_takes_the_address_and_the_token_from_the_environment() {
 
 #[test]
 fn query_sends_every_command_of_the_protocols_list_and_the_service_knows_each() {
-    use fibregrasp::server::cmd::CommandName;
+    use fibregrasp::protocol::command::CommandName;
     let (dir, svc) = service();
     let addr = svc.addr.to_string();
     let png = dir.path().join("snap.png");
