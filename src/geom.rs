@@ -1,7 +1,8 @@
 //! Plane geometry on `[x, y]` points in `f64`: the distance between two
-//! points and from a point to a segment.
+//! points and from a point to a segment, and the line through a set of
+//! points.
 //!
-//! It depends on nothing else in the crate, so that the analysis, the
+//! It depends on nothing else in the crate but [`crate::mat2`], so that the analysis, the
 //! synthetic scenes and the tracker can all use it without depending on each
 //! other. Each function keeps the exact order of floating-point operations
 //! its users were tuned with: the two point–segment distances below are not
@@ -98,4 +99,33 @@ pub fn point_segment_along(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) 
     let tc = t.clamp(0.0, 1.0);
     let d = (p[0] - a[0] - tc * dx).hypot(p[1] - a[1] - tc * dy);
     (d, t * l2.sqrt())
+}
+
+/// The line through `points`: their middle, the unit direction of their
+/// principal axis ([`crate::mat2::principal_axis`] of their covariance;
+/// pointing either way) and their number; `None` for none.
+///
+/// ```
+/// use fibregrasp::geom::fit_line;
+/// let pts = [[0.0, 1.0], [1.0, 1.0], [2.0, 1.0], [3.0, 1.0]];
+/// assert_eq!(fit_line(pts.into_iter()), Some(([1.5, 1.0], [1.0, 0.0], 4.0)));
+/// assert_eq!(fit_line(std::iter::empty()), None);
+/// ```
+pub fn fit_line(points: impl Iterator<Item = [f64; 2]>) -> Option<([f64; 2], [f64; 2], f64)> {
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for [dx, dy] in points {
+        n += 1.0;
+        sx += dx;
+        sy += dy;
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    if n == 0.0 {
+        return None;
+    }
+    let (cx, cy) = (sx / n, sy / n);
+    let (vxx, vxy, vyy) = (sxx / n - cx * cx, sxy / n - cx * cy, syy / n - cy * cy);
+    let u = crate::mat2::principal_axis([[vxx, vxy], [vxy, vyy]]);
+    Some(([cx, cy], u, n))
 }

@@ -1,7 +1,8 @@
 //! 2×2 matrices as `[[a, b], [c, d]]` (rows): the linear parts of the maps
 //! between image pixels and stage µm, used by the calibration, its fit and
-//! the simulated stage. Written once here; it depends on nothing else in
-//! the crate.
+//! the simulated stage, and the principal axis of a scatter of points, used
+//! by the valley division and the calibration's settling. Written once here;
+//! it depends on nothing else in the crate.
 
 /// A 2×2 matrix, rows first.
 pub type Mat2 = [[f64; 2]; 2];
@@ -52,4 +53,21 @@ pub fn inverse(m: Mat2) -> Option<Mat2> {
         return None;
     }
     Some([[m[1][1] / d, -m[0][1] / d], [-m[1][0] / d, m[0][0] / d]])
+}
+
+/// The principal axis of a symmetric matrix (the scatter or covariance of a
+/// set of points; `m[0][1]` is its off-diagonal term, `m[1][0]` is not
+/// read): the unit eigenvector of its larger eigenvalue, pointing either
+/// way, as `[cos θ, sin θ]` with θ in (−90°, 90°].
+///
+/// ```
+/// use fibregrasp::mat2::principal_axis;
+/// assert_eq!(principal_axis([[4.0, 0.0], [0.0, 1.0]]), [1.0, 0.0]);
+/// // Points along the diagonal: the axis is the diagonal.
+/// let [x, y] = principal_axis([[1.0, 1.0], [1.0, 1.0]]);
+/// assert!((x - y).abs() < 1e-15 && (x - 0.5f64.sqrt()).abs() < 1e-15);
+/// ```
+pub fn principal_axis(m: Mat2) -> [f64; 2] {
+    let angle = 0.5 * (2.0 * m[0][1]).atan2(m[0][0] - m[1][1]);
+    [angle.cos(), angle.sin()]
 }

@@ -78,55 +78,17 @@ use super::ring::Region;
 mod divide;
 mod flood;
 mod floor;
+mod grey;
 mod link;
 mod reach;
 mod ridge;
+mod rule;
 
 use divide::divide;
 use floor::{fill_gaps, groups, line_ends, on_floor, FloorRule};
+use grey::Grey;
 use link::{link_segments, Segment, SEGMENT_MIN};
-
-/// What makes a valley, and when it divides a blob.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ValleyRule {
-    /// The threshold T: both ridges beside a valley floor are at least this
-    /// bright, so the valley lies between two things above T.
-    pub level: f64,
-    /// The background's grey level, from which a ridge's height is counted.
-    pub background: f64,
-    /// How far down from the lower ridge towards the background the floor
-    /// lies at least, as a fraction of that ridge's height above the
-    /// background (so the test does not depend on the fibres' brightness);
-    /// 0 turns the division off.
-    pub depth: f64,
-    /// The shortest floor line that divides (px), and the shortest piece
-    /// that seeds a part.
-    pub min_len: f64,
-    /// The shortest part a division may leave (px): L_min, so that every
-    /// part is as long as a fibre the analysis keeps, and a division that
-    /// breaks a fibre into pieces is none.
-    pub min_part: f64,
-    /// The longest box diagonal (px) of a blob the ridges may divide when
-    /// its pieces do not: twice L_max, about the most two touching fibres
-    /// the analysis keeps can span, so that a large cluster is not flooded
-    /// a second time.
-    pub pair_max: f64,
-}
-
-/// A blob divided along valleys.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Split {
-    /// The parts, each as runs in raster order; pixels of the blob where
-    /// two parts met are in none.
-    pub parts: Vec<Vec<Run>>,
-    /// The evidence: the ends of each floor line that parts two of them.
-    pub valleys: Vec<[[f64; 2]; 2]>,
-    /// The longest of those lines (px).
-    pub length: f64,
-}
-
-/// A cut through a blob: its pixels, and its two ends (the evidence).
-type Line = (Vec<[u32; 2]>, [[f64; 2]; 2]);
+pub use rule::{Split, ValleyRule};
 
 /// Where a blob of the new labelling came from a division.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,28 +97,6 @@ pub struct SplitOrigin {
     pub valleys: Vec<[[f64; 2]; 2]>,
     /// The longest of those lines (px).
     pub length: f64,
-}
-
-/// The grey image read with zeros outside.
-struct Grey<'a> {
-    /// The pixels, row by row.
-    raw: &'a [u8],
-    /// Width (px).
-    w: i64,
-    /// Height (px).
-    h: i64,
-}
-
-impl Grey<'_> {
-    /// The grey level at (x, y); 0 outside.
-    #[inline]
-    fn at(&self, x: i64, y: i64) -> i32 {
-        if x < 0 || y < 0 || x >= self.w || y >= self.h {
-            0
-        } else {
-            self.raw[(y * self.w + x) as usize] as i32
-        }
-    }
 }
 
 /// Blob `b` of `lab` divided along its valleys, or `None` if no floor line

@@ -78,16 +78,17 @@ pub fn fibres_of(result: &AnalysisResult) -> Vec<FibreSeen> {
             FibreSeen {
                 px: c,
                 length_px: n,
-                axis: principal_axis(&o.skeleton_px, c),
+                axis: elongation_axis(&o.skeleton_px, c),
                 track_id: o.track_id,
             }
         })
         .collect()
 }
 
-/// The principal axis of `points` about their centroid `c`, when they
-/// spread along it ten times more than across (variance ratio).
-fn principal_axis(points: &[[u32; 2]], c: [f64; 2]) -> Option<[f64; 2]> {
+/// The principal axis ([`crate::mat2::principal_axis`] of their scatter)
+/// of `points` about their centroid `c`, when they spread along it ten
+/// times more than across (variance ratio).
+fn elongation_axis(points: &[[u32; 2]], c: [f64; 2]) -> Option<[f64; 2]> {
     let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
     for p in points {
         let (dx, dy) = (p[0] as f64 - c[0], p[1] as f64 - c[1]);
@@ -101,8 +102,7 @@ fn principal_axis(points: &[[u32; 2]], c: [f64; 2]) -> Option<[f64; 2]> {
     if !(big > 0.0 && small < 0.1 * big) {
         return None;
     }
-    let angle = 0.5 * (2.0 * xy).atan2(xx - yy);
-    Some([angle.cos(), angle.sin()])
+    Some(crate::mat2::principal_axis([[xx, xy], [xy, yy]]))
 }
 
 /// The fibres steady over `frames` (consecutive frames at one position):

@@ -1,11 +1,13 @@
 //! A blob divided along its cuts into parts that lie side by side.
 
 use super::flood::{flood_brightest, NO_PART, NO_PIXEL};
+use super::grey::Grey;
 use super::reach::Reach;
 use super::ridge;
-use super::{Grey, Line, Split, ValleyRule};
+use super::rule::{Line, Split, ValleyRule};
 use crate::analysis::geometry::PIXEL_EXTENT;
 use crate::analysis::label::{label_runs, Connectivity, Labelling, Run};
+use crate::geom::fit_line;
 
 /// No pixel: a neighbour outside the blob.
 const NONE: u32 = NO_PIXEL;
@@ -315,7 +317,7 @@ fn touch(blob: &Pixels, a: &[usize], c: &[usize], stretch: &[usize], extent: f64
         (dx * dx + dy * dy <= r * r).then_some([dx, dy])
     };
     // A region's middle and unit direction near the stretch.
-    let line = |region: &[usize]| principal_axis(region.iter().filter_map(|&i| near(i)));
+    let line = |region: &[usize]| fit_line(region.iter().filter_map(|&i| near(i)));
     let (Some((ma, ua, na)), Some((mc, uc, nc))) = (line(a), line(c)) else {
         return Touch::Offset;
     };
@@ -346,29 +348,6 @@ fn touch(blob: &Pixels, a: &[usize], c: &[usize], stretch: &[usize], extent: f64
     } else {
         Touch::Offset
     }
-}
-
-/// The middle, unit direction and number of `points`, along their
-/// principal axis (the direction pointing either way); `None` for none.
-pub(super) fn principal_axis(
-    points: impl Iterator<Item = [f64; 2]>,
-) -> Option<([f64; 2], [f64; 2], f64)> {
-    let (mut n, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for [dx, dy] in points {
-        n += 1.0;
-        sx += dx;
-        sy += dy;
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
-    }
-    if n == 0.0 {
-        return None;
-    }
-    let (cx, cy) = (sx / n, sy / n);
-    let (vxx, vxy, vyy) = (sxx / n - cx * cx, sxy / n - cx * cy, syy / n - cy * cy);
-    let (uy, ux) = (0.5 * (2.0 * vxy).atan2(vxx - vyy)).sin_cos();
-    Some(([cx, cy], [ux, uy], n))
 }
 
 /// Divides blob `b` along the `lines` (the first `floor_lines` of them

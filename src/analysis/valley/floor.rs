@@ -1,7 +1,8 @@
 //! The valley floor: the pixels of a blob that lie lower than a ridge on
 //! either side, grouped into lines.
 
-use super::{Grey, ValleyRule};
+use super::grey::Grey;
+use super::rule::ValleyRule;
 use crate::analysis::label::Labelling;
 
 /// The steps across a valley, with the nearest and farthest step at which

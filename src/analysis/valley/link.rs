@@ -2,7 +2,8 @@
 //! where noise hid the floor.
 
 use super::floor::{extend_line, in_blob};
-use super::{Grey, Line};
+use super::grey::Grey;
+use super::rule::Line;
 use crate::analysis::geometry::PIXEL_EXTENT;
 use crate::analysis::label::Labelling;
 

@@ -12,10 +12,10 @@
 //! darkest pixels between them: the valley.
 
 use crate::analysis::geometry::PIXEL_EXTENT;
+use crate::geom::fit_line;
 
-use super::divide::principal_axis;
 use super::flood::NO_PART;
-use super::Line;
+use super::rule::Line;
 
 /// How far across a floor pixel (px) its ridge is looked for on each side:
 /// the steps at which the floor test reads its ridges (2–3 px along rows and
@@ -95,13 +95,13 @@ pub(super) fn seeds(
 }
 
 /// The unit normal of a floor line at its pixel `k`: across the principal
-/// axis of the line's pixels within [`LOCAL`] of it, or of its `chord`
+/// axis ([`fit_line`]) of the line's pixels within [`LOCAL`] of it, or of its `chord`
 /// (the unit direction from end to end) where those are too few to tell.
 fn local_normal(pts: &[[f64; 2]], k: usize, chord: [f64; 2]) -> [f64; 2] {
     let p = pts[k];
     let near = pts.iter().map(|q| [q[0] - p[0], q[1] - p[1]]);
     let near = near.filter(|[dx, dy]| dx * dx + dy * dy <= LOCAL * LOCAL);
-    let u = match principal_axis(near) {
+    let u = match fit_line(near) {
         // Pointing the way of the chord from end to end, so that one side
         // of the line is one side all along it (the axis alone turns over
         // where the line passes the vertical).
