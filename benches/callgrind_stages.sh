@@ -34,15 +34,14 @@ callgrind_annotate --inclusive=yes --tree=calling --threshold=100 --auto=no "$pr
     END {
         p = "fibregrasp::analysis::"
         i = p "inspect::"
-        b = i "BlobContext::"
         total = f(p "analyze")
-        inspect = f(b "inspect")
-        st["closing"] = f(b "close")
+        inspect = f(i "inspect")
+        st["closing"] = f(i "close")
         st["skeleton"] = f(i "thin")
         st["prune"] = f(i "prune_skeleton")
-        st["centreline"] = f(i "order_and_smooth") + f(b "refine")
-        st["width"] = f(i "coarse_width") + f(b "half_max_width")
-        st["clearance"] = f(b "measure") + f(b "clearance")
+        st["centreline"] = f(i "order_and_smooth") + f(i "refine")
+        st["width"] = f(i "coarse_width") + f(i "half_max_width")
+        st["clearance"] = f(i "measure") + f(i "clearance")
         inner = 0
         for (s in st) inner += st[s]
         # The grasp search is inlined into the inspection: it is counted here.

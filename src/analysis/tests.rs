@@ -2,9 +2,10 @@
 
 use image::GrayImage;
 
+use super::image_passes::sampled_histogram_on;
 use super::polyline::Polyline;
 use super::*;
-use crate::contract::Status;
+use crate::contract::{FibreObject, Status};
 use crate::geom;
 use crate::params::{AnalysisParams, Polarity};
 use crate::synth::draw::{arc, draw_fibre, draw_ring};
@@ -502,4 +503,75 @@ fn the_sampled_histogram_counts_every_fourth_row_as_the_plain_count_does() {
             "{w}×{h}, 3 threads"
         );
     }
+}
+
+/// The result document without its timings, which alone may differ.
+fn document(r: &crate::contract::AnalysisResult) -> serde_json::Value {
+    let mut v = serde_json::to_value(r).unwrap();
+    v.as_object_mut().unwrap().remove("timing_ms");
+    v
+}
+
+#[test]
+fn two_and_three_threads_give_the_single_threaded_result_on_full_frames() {
+    use crate::synth::{render, SceneSpec};
+    let (two, three) = (Analyzer::new(2).unwrap(), Analyzer::new(3).unwrap());
+    assert_eq!((two.threads(), three.threads()), (2, 3));
+    assert_eq!(Analyzer::new(1).unwrap().threads(), 1);
+    // Full frames, crowded (crossings, clusters, cut pieces, fibres at
+    // the ring), bright and dark.
+    let crowded = SceneSpec {
+        fibres_min: 45,
+        fibres_max: 55,
+        ..SceneSpec::default()
+    };
+    let dark = SceneSpec {
+        polarity: crate::params::Polarity::Dark,
+        params: crate::params::AnalysisParams {
+            polarity: crate::params::Polarity::Dark,
+            ..Default::default()
+        },
+        ..crowded.clone()
+    };
+    // A hard frame: blobs of near-touching pairs divided along valleys.
+    let hard = SceneSpec::hard();
+    let (mut objects, mut divided) = (0, 0);
+    for (spec, seed) in [
+        (&crowded, 1),
+        (&crowded, 2),
+        (&crowded, 3),
+        (&dark, 4),
+        (&hard, 2000),
+    ] {
+        let scene = render(spec, seed);
+        let params = &scene.truth.params;
+        let one = analyze(&scene.image, params);
+        objects += one.objects.len();
+        divided += one
+            .objects
+            .iter()
+            .filter(|o| {
+                o.reason.as_ref().is_some_and(|r| {
+                    r.notes
+                        .iter()
+                        .any(|n| n.rule == crate::contract::NoteRule::ValleySplit)
+                })
+            })
+            .count();
+        for analyzer in [&two, &three] {
+            // Twice: the pool's threads take the blobs in another order.
+            for _ in 0..2 {
+                let many = analyzer.analyze(&scene.image, params);
+                assert_eq!(document(&many), document(&one), "seed {seed}");
+                // The stage times are summed over the threads' blobs.
+                let stages: Vec<&String> = many.timing_ms.stages.keys().collect();
+                assert_eq!(stages, one.timing_ms.stages.keys().collect::<Vec<_>>());
+            }
+        }
+    }
+    assert!(
+        objects > 100,
+        "{objects} objects: the frames are not crowded"
+    );
+    assert!(divided >= 2, "{divided} objects divided along a valley");
 }

@@ -5,7 +5,7 @@
 use image::GrayImage;
 
 use super::*;
-use crate::contract::{NoteRule, Reason, Status};
+use crate::contract::{FibreObject, Neighbour, NeighbourKind, NoteRule, Reason, Rule, Status};
 use crate::geom::dist;
 use crate::params::AnalysisParams;
 use crate::synth::draw::{arc, draw_fibre, draw_ring};

@@ -214,28 +214,6 @@ pub fn half_max_widths(
 /// Points on either side over which [`half_max_widths`] takes the normal.
 pub const NORMAL_SPAN: usize = 2;
 
-/// The median (mean of the middle two for an even count); `None` if empty.
-///
-/// ```
-/// use fibregrasp::analysis::width::median;
-/// assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
-/// assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
-/// assert_eq!(median(&[]), None);
-/// ```
-pub fn median(v: &[f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    Some(if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        (s[n / 2 - 1] + s[n / 2]) / 2.0
-    })
-}
-
 /// The rule of [`has_double_width`], in pixels.
 #[derive(Debug, Clone, Copy)]
 pub struct DoubleWidth {
@@ -350,13 +328,13 @@ pub fn width_failure(
     spacing: f64,
     rule: &DoubleWidth,
 ) -> Option<WidthFailure> {
-    let med = median(profile)?;
+    let med = crate::stats::median(profile)?;
     let samples = |len: f64| ((len / spacing.max(1e-9)).round() as usize).max(1);
     let mut buf = Vec::new();
     let mut window_median = |w: &[f64]| -> f64 {
         buf.clear();
         buf.extend_from_slice(w);
-        median_in_place(&mut buf)
+        crate::stats::median_in_place(&mut buf)
     };
     let ratio = rule.ratio;
     let n = samples(rule.min_len);
@@ -460,23 +438,6 @@ pub fn width_failure(
     })
 }
 
-/// The median of `v`, reordering it: [`median`] without its copy and sort
-/// (a selection, linear on average); the same value.
-fn median_in_place(v: &mut [f64]) -> f64 {
-    let n = v.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let (left, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
-    let hi = *mid;
-    if n % 2 == 1 {
-        hi
-    } else {
-        let lo = left.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (lo + hi) / 2.0
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -499,20 +460,6 @@ mod tests {
                 }
             }
             assert!((distance_to_background(&b, w, h, c) - want).abs() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn median_in_place_is_the_median() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        for _ in 0..500 {
-            let n = rng.gen_range(1..40);
-            let v: Vec<f64> = (0..n)
-                .map(|_| (rng.gen_range(0..20) as f64) / 4.0)
-                .collect();
-            let mut w = v.clone();
-            assert_eq!(median_in_place(&mut w), median(&v).unwrap(), "{v:?}");
         }
     }
 
