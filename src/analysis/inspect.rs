@@ -290,18 +290,10 @@ fn passes(
     }
 
     // 9. The ordered, smoothed centreline.
-    let start = sk
-        .shape
-        .ends
-        .iter()
-        .copied()
-        .min()
-        .or(sk.pts.first().copied());
-    let Some(start) = start else {
+    let Some((skeleton_px, centre)) = order_and_smooth(&sk) else {
         // Nothing left of the skeleton: too short to search.
         return Verdict::of(why::length_under_minimum(ctx.params, 0.0));
     };
-    let (skeleton_px, centre) = order_and_smooth(&sk.closed, &sk.skel, start);
     found.skeleton_px = skeleton_px;
     sw.lap(Stage::Centreline);
 
@@ -637,8 +629,9 @@ fn thin(closed: &Window, closed_runs: &closing::RowRuns) -> (Vec<u8>, Vec<usize>
     (skel, pts)
 }
 
-/// Stages 7–8: spurs shorter than `lambda` pruned from the skeleton (in
-/// place), and what is left classified for the overlap test.
+/// Stage 7: spurs shorter than `lambda` pruned from the skeleton (in
+/// place), and what is left classified (ends, branch points, loop) for
+/// stage 8's overlap test.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn prune_skeleton(
     skel: &mut [u8],
@@ -650,15 +643,25 @@ fn prune_skeleton(
     prune::shape(skel, w, pts)
 }
 
-/// Stage 9: the skeleton ordered from `start` (an end point) to the other
-/// end, as image pixels and as points, and those points smoothed.
+/// Stage 9: the skeleton ordered from an end (the first, or any pixel of
+/// a skeleton without ends) to the other end, as image pixels and as
+/// points, and those points smoothed; `None` when nothing is left of the
+/// skeleton.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
-fn order_and_smooth(closed: &Window, skel: &[u8], start: usize) -> (Vec<[u32; 2]>, Centreline) {
-    let order = centreline::order_path(skel, closed.w, start);
+fn order_and_smooth(sk: &Skeleton) -> Option<(Vec<[u32; 2]>, Centreline)> {
+    let start = sk
+        .shape
+        .ends
+        .iter()
+        .copied()
+        .min()
+        .or(sk.pts.first().copied())?;
+    let closed = &sk.closed;
+    let order = centreline::order_path(&sk.skel, closed.w, start);
     let skeleton_px = order.iter().map(|&i| closed.pixel(i)).collect();
     let chain: Vec<[f64; 2]> = order.iter().map(|&i| closed.to_image(i)).collect();
     let smoothed = Polyline::new(centreline::smooth(&chain, centreline::SMOOTHING_SIGMA));
-    (skeleton_px, Centreline { chain, smoothed })
+    Some((skeleton_px, Centreline { chain, smoothed }))
 }
 
 /// Stage 10: the distance-transform width profile along the smoothed

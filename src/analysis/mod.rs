@@ -13,19 +13,23 @@
 //! pixels at a time for the labelling.
 //!
 //! [`analyze`] runs the analysis as a list of passes in order, each a
-//! function with a typed result. On the whole image (`image_passes.rs`):
-//! 1. binarisation, on the flattened background; 2. labelling, grown down
-//! to the hysteresis level; 3. the ring and the region of interest; then,
-//! beyond the paper, the division of blobs along their valleys. Blob by blob
-//! (`parallel.rs`, on one thread or several: the same result): 4. trash
-//! removal by the Feret diameter, and stages 5–15 of every blob that
-//! survives it (`inspect.rs`, which lists them). After the blobs, what
-//! depends on more than one of them: the settling of bridged tips, the
-//! second look at pieces of cut fibres, the hysteresis and valley notes
-//! (all beyond the paper), and the numbering of the objects. The pass
-//! that decides an object's status gives the reason for it, with the
-//! evidence (`why.rs` words it); the status is the reason's rule's. Stage
-//! timings are charged to a `stopwatch::Stage` each, the result's
+//! function with a typed result:
+//!
+//! - on the whole image (`image_passes.rs`): stage 1, binarisation, on the
+//!   flattened background; stage 2, labelling, grown down to the hysteresis
+//!   level; stage 3, the ring and the region of interest; then, beyond the
+//!   paper, the division of blobs along their valleys;
+//! - blob by blob (`parallel.rs`, on one thread or several: the same
+//!   result): stage 4, trash removal by the Feret diameter, and stages 5–15
+//!   of every blob that survives it (`inspect.rs`, which lists them);
+//! - after the blobs, what depends on more than one of them: the settling
+//!   of bridged tips, the second look at pieces of cut fibres, the
+//!   hysteresis and valley notes (all beyond the paper), and the numbering
+//!   of the objects.
+//!
+//! The pass that decides an object's status gives the reason for it, with
+//! the evidence (`why.rs` words it); the status is the reason's rule's.
+//! Stage timings are charged to a `stopwatch::Stage` each, the result's
 //! `timing_ms.stages`.
 
 use std::time::Instant;

@@ -51,7 +51,6 @@ fn inspect_at(img: &GrayImage, at: [f64; 2], divided: bool) -> (Inspected, Label
     let feret = geometry::diameter(&hull) + PIXEL_EXTENT;
     let too_long = (feret > pp.l_max).then_some(feret);
     let ins = inspect(&ctx, b, &hull, too_long, &mut Stopwatch::new());
-    drop(ctx);
     (ins, lab)
 }
 
