@@ -2,7 +2,7 @@
 //! mixed kinds played on the library's synthetic sequences
 //! (`fibregrasp::attempt::sequence`, with measurement noise, drift and the
 //! grippers hiding a band of the scene), judged by the service's own
-//! attempt book (`hub::Tracking`, as `attempt_begin` / `attempt_end` reach
+//! attempt book (`attempt_book`, under `hub::Tracking`, as `attempt_begin` / `attempt_end` reach
 //! it, without TCP), and the confusion of the true against the reported
 //! outcome printed.
 //!
@@ -18,8 +18,8 @@ use std::collections::BTreeMap;
 
 use fibregrasp::attempt::sequence::{AttemptScene, UM_PER_PX};
 use fibregrasp::attempt::{AttemptParams, Finished, Outcome};
+use fibregrasp::attempt_book::Which;
 use fibregrasp::calibration::Calibration;
-use fibregrasp::hub::tracking::Which;
 use fibregrasp::hub::Tracking;
 use fibregrasp::track::{Rigid, TrackingParams};
 use rand::Rng;

@@ -53,6 +53,7 @@ pub mod annotate;
 pub mod annotation;
 pub mod atomic_write;
 pub mod attempt;
+pub mod attempt_book;
 pub mod calibration;
 pub mod config;
 pub mod contract;

@@ -4,26 +4,26 @@
 //! the server to announce stage moves and to ask where a fibre is now.
 //!
 //! The [`Tracker`] itself is a pure library; this is the lock around it,
-//! shared with the grasp attempts ([`attempts`]), which the tracker's view
-//! of each frame decides.
+//! shared with the grasp attempts (the [`AttemptBook`]), which the
+//! tracker's view of each frame decides.
 //! Tracking a frame takes well under a millisecond, so the server's short
 //! waits for the lock never matter.
 
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime};
 
-use crate::attempt::{AttemptLog, AttemptParams};
+use tokio::sync::oneshot;
+
+use super::unix_ms;
+use crate::attempt::{AttemptLog, AttemptParams, Finished};
+use crate::attempt_book::{AttemptBook, AttemptError, AttemptsList, Begun, LastFrame, Which};
+// Also named by the hub's part of `status`.
+pub(super) use crate::attempt_book::AttemptCounts;
 use crate::contract::AnalysisResult;
 use crate::track::{StageMove, TrackState, Tracker, TrackingParams};
 use crate::validate::ParamError;
 
 use crate::calibration::Calibration;
-
-pub mod attempts;
-
-pub use attempts::{
-    AttemptBook, AttemptCounts, AttemptError, AttemptsList, Begun, OpenAttempt, RecentAttempt,
-    Which,
-};
 
 /// Stage moves announced and not yet applied, at most: a bench that keeps
 /// announcing while no frame arrives is told so rather than growing a queue.
@@ -154,10 +154,58 @@ impl Tracking {
                 let State {
                     tracker, attempts, ..
                 } = &mut *s;
-                attempts.on_frame(seq, result, &t.motion.motion, tracker);
+                attempts.on_frame(
+                    seq,
+                    result,
+                    &t.motion.motion,
+                    tracker,
+                    unix_ms(SystemTime::now()),
+                );
             }
             Err(e) => tracing::warn!(seq, error = %e, "frame not tracked"),
         }
+    }
+
+    /// Begins an attempt on `track_id`, seen in the last frame tracked.
+    pub fn attempt_begin(&self, track_id: u64) -> Result<Begun, AttemptError> {
+        let mut s = self.lock();
+        let last = LastFrame {
+            seq: s.last_seq,
+            um_per_px: s.um_per_px,
+        };
+        let State {
+            tracker, attempts, ..
+        } = &mut *s;
+        attempts.begin(track_id, tracker, last, unix_ms(SystemTime::now()))
+    }
+
+    /// Ends an attempt: its verdict comes on the channel once
+    /// `settle_frames` frames after now were tracked.
+    pub fn attempt_end(&self, which: Which) -> Result<oneshot::Receiver<Finished>, AttemptError> {
+        let mut s = self.lock();
+        let last = s.last_seq;
+        s.attempts.end(which, last)
+    }
+
+    /// The open attempts (id, target, begin frame) and the `limit` most
+    /// recent finished ones, newest first.
+    pub fn attempts(&self, limit: usize) -> AttemptsList {
+        self.lock().attempts.list(limit)
+    }
+
+    /// `status`'s `attempts`.
+    pub fn attempts_status(&self) -> AttemptCounts {
+        self.lock().attempts.status()
+    }
+
+    /// The targets of the open attempts.
+    pub fn attempt_targets(&self) -> Vec<u64> {
+        self.lock().attempts.targets()
+    }
+
+    /// How long `attempt_end` waits for its verdict.
+    pub fn attempt_end_timeout(&self) -> Duration {
+        self.lock().attempts.end_timeout()
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, State> {

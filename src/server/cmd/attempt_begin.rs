@@ -14,7 +14,7 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::context::{unknown_option, Context};
-use crate::hub::tracking::{AttemptError, Begun};
+use crate::attempt_book::{AttemptError, Begun};
 use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};

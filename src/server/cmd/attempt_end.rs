@@ -16,7 +16,7 @@ use serde_json::{Map, Value};
 use super::attempt_begin::{attempt_error, no_tracking, track_id};
 use super::context::{option, unknown_option, Context};
 use crate::attempt::Finished;
-use crate::hub::tracking::Which;
+use crate::attempt_book::Which;
 use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::attempt_begin::no_tracking;
 use super::context::Context;
-use crate::hub::tracking::AttemptsList;
+use crate::attempt_book::AttemptsList;
 use crate::server::answer::Always;
 use crate::server::connection::Connection;
 

@@ -1,24 +1,28 @@
-//! Grasp attempts in the service: the open attempts, the recent finished
-//! ones, the tally and the log, kept under the tracker's lock so that an
+//! The attempt book: a service's grasp attempts, open and finished, their
+//! tally and their log. The pure [`crate::attempt`] library says what an
+//! attempt is and judges one; the book keeps a run's attempts and answers
+//! `attempt_begin`, `attempt_end`, `attempts` and `status`'s `attempts`.
+//!
+//! The book lives under the tracker's lock (`hub::Tracking`), so that an
 //! attempt begins on exactly the tracker's view of a frame, and the tracker
-//! holds the target and its neighbours while the attempt is open.
+//! holds the target and its neighbours while the attempt is open: every
+//! call that changes what is held takes the [`Tracker`].
 //!
 //! The worker's tracking step calls [`AttemptBook::on_frame`] after each
 //! frame tracked: it carries the scene's motion since each begin, looks at
 //! each settle frame of the attempts being ended and, once they are in,
 //! judges them on all of them ([`crate::attempt::classify`]); `attempt_end`
-//! waits on a channel for that verdict.
+//! waits on a channel for that verdict. Wall times (ms since the Unix
+//! epoch, for the record) come from the caller.
 
 use std::collections::VecDeque;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 
 use tokio::sync::oneshot;
 
-use super::{State, Tracking};
 use crate::attempt::classify::{judge, sight, SettleView};
 use crate::attempt::{Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose};
 use crate::contract::AnalysisResult;
-use crate::hub::unix_ms;
 use crate::track::{Rigid, TrackState, Tracker};
 
 /// Finished attempts kept for `attempts` (the log keeps them all).
@@ -172,8 +176,9 @@ impl AttemptBook {
         }
     }
 
-    /// Ends as `timed_out` every attempt open longer than `max_open_s`.
-    fn time_out(&mut self, now: Instant) -> bool {
+    /// Ends as `timed_out` every attempt open longer than `max_open_s` at
+    /// `now` (`now_unix_ms` on the wall clock).
+    fn time_out(&mut self, now: Instant, now_unix_ms: f64) -> bool {
         let limit = Duration::from_secs_f64(self.params.max_open_s);
         let mut any = false;
         let mut i = 0;
@@ -190,7 +195,7 @@ impl AttemptBook {
                     found: None,
                     disturbed: Vec::new(),
                     warning: o.attempt.warning.clone(),
-                    unix_ms: [o.begun_unix_ms, unix_ms(SystemTime::now())],
+                    unix_ms: [o.begun_unix_ms, now_unix_ms],
                 };
                 self.finish(o, f);
                 any = true;
@@ -202,17 +207,18 @@ impl AttemptBook {
     }
 
     /// After frame `seq` was tracked (`result`, with `motion` since the
-    /// frame before): carries the motion, counts settle frames, judges the
-    /// attempts whose settle frames are in, times out the stale ones, and
-    /// updates what the tracker holds.
+    /// frame before) at `now_unix_ms`: carries the motion, counts settle
+    /// frames, judges the attempts whose settle frames are in, times out the
+    /// stale ones, and updates what the tracker holds.
     pub fn on_frame(
         &mut self,
         seq: u64,
         result: &AnalysisResult,
         motion: &Rigid,
         tracker: &mut Tracker,
+        now_unix_ms: f64,
     ) {
-        let mut changed = self.time_out(Instant::now());
+        let mut changed = self.time_out(Instant::now(), now_unix_ms);
         let settle = self.params.settle_frames;
         let mut i = 0;
         while i < self.open.len() {
@@ -243,7 +249,7 @@ impl AttemptBook {
                 found: c.found,
                 disturbed: c.disturbed,
                 warning: o.attempt.warning.clone(),
-                unix_ms: [o.begun_unix_ms, unix_ms(SystemTime::now())],
+                unix_ms: [o.begun_unix_ms, now_unix_ms],
             };
             self.finish(o, f);
             changed = true;
@@ -347,105 +353,111 @@ pub struct AttemptsList {
     pub counts: AttemptCounts,
 }
 
-/// The lock's state, as the attempts see it.
-fn begin(s: &mut State, track_id: u64) -> Result<Begun, AttemptError> {
-    let seq = s.last_seq.unwrap_or_default();
-    let object = match s.tracker.track(track_id) {
-        TrackState::Active(r) => r.object,
-        TrackState::Unknown => {
-            return Err(AttemptError::UnknownTrack(match s.last_seq {
-                Some(seq) => format!(
-                    "no track {track_id} was ever started (as of frame {seq}); ids come from \
-                     the objects' `track_id`"
-                ),
-                None => format!("no track {track_id}: no frame has been tracked yet"),
-            }))
-        }
-        TrackState::Lost { frames, .. } => {
-            return Err(AttemptError::TrackLost(format!(
-                "track {track_id} is lost: not seen for {frames} frame(s) as of frame {seq}; \
-                 grasp a fibre that is seen now"
-            )))
-        }
-        TrackState::Retired => {
-            return Err(AttemptError::TrackLost(format!(
-                "track {track_id} was retired (not seen for too long); its id is never reused"
-            )))
-        }
-    };
-    if let Some(o) = s
-        .attempts
-        .open
-        .iter()
-        .find(|o| o.attempt.track_id == track_id)
-    {
-        return Err(AttemptError::AttemptOpen(format!(
-            "track {track_id} is already under open attempt {}; end it first",
-            o.attempt.id
-        )));
-    }
-    let book = &mut s.attempts;
-    let seen: Vec<_> = s.tracker.seen_objects().cloned().collect();
-    let um = s.um_per_px.unwrap_or(1.0);
-    let attempt = Attempt::begin(
-        book.next_id,
-        &object,
-        seq,
-        &seen,
-        s.tracker.next_id(),
-        &book.params,
-        um,
-    );
-    book.next_id += 1;
-    let begun = Begun {
-        attempt: attempt.id,
-        track_id,
-        pose: attempt.pose.clone(),
-        neighbours: attempt.neighbours.iter().map(|n| n.track_id).collect(),
-        warning: attempt.warning.clone(),
-    };
-    tracing::info!(
-        attempt = begun.attempt,
-        track_id,
-        seq,
-        neighbours = ?begun.neighbours,
-        "grasp attempt begun"
-    );
-    book.open.push(Open {
-        attempt,
-        opened: Instant::now(),
-        begun_unix_ms: unix_ms(SystemTime::now()),
-        motion: Rigid::IDENTITY,
-        ending: None,
-    });
-    let held = book.held();
-    s.tracker.hold(&held);
-    Ok(begun)
+/// What the tracker last saw, as an attempt begins on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LastFrame {
+    /// The source's number of the last frame tracked (`None`: none yet).
+    pub seq: Option<u64>,
+    /// Its calibration (µm per px), for the attempt's distances.
+    pub um_per_px: Option<f64>,
 }
 
-impl Tracking {
-    /// Begins an attempt on `track_id`, seen in the last frame tracked.
-    pub fn attempt_begin(&self, track_id: u64) -> Result<Begun, AttemptError> {
-        let mut s = self.lock();
-        if s.attempts.time_out(Instant::now()) {
-            let held = s.attempts.held();
-            s.tracker.hold(&held);
+impl AttemptBook {
+    /// Begins an attempt on `track_id`, as the `tracker` saw it in the last
+    /// frame tracked (`last`), at `now_unix_ms`; attempts open too long are
+    /// timed out first. The tracker holds the target and its neighbours
+    /// from now on.
+    pub fn begin(
+        &mut self,
+        track_id: u64,
+        tracker: &mut Tracker,
+        last: LastFrame,
+        now_unix_ms: f64,
+    ) -> Result<Begun, AttemptError> {
+        if self.time_out(Instant::now(), now_unix_ms) {
+            tracker.hold(&self.held());
         }
-        begin(&mut s, track_id)
+        let seq = last.seq.unwrap_or_default();
+        let object = match tracker.track(track_id) {
+            TrackState::Active(r) => r.object,
+            TrackState::Unknown => {
+                return Err(AttemptError::UnknownTrack(match last.seq {
+                    Some(seq) => format!(
+                        "no track {track_id} was ever started (as of frame {seq}); ids come from \
+                         the objects' `track_id`"
+                    ),
+                    None => format!("no track {track_id}: no frame has been tracked yet"),
+                }))
+            }
+            TrackState::Lost { frames, .. } => {
+                return Err(AttemptError::TrackLost(format!(
+                    "track {track_id} is lost: not seen for {frames} frame(s) as of frame {seq}; \
+                     grasp a fibre that is seen now"
+                )))
+            }
+            TrackState::Retired => {
+                return Err(AttemptError::TrackLost(format!(
+                    "track {track_id} was retired (not seen for too long); its id is never reused"
+                )))
+            }
+        };
+        if let Some(o) = self.open.iter().find(|o| o.attempt.track_id == track_id) {
+            return Err(AttemptError::AttemptOpen(format!(
+                "track {track_id} is already under open attempt {}; end it first",
+                o.attempt.id
+            )));
+        }
+        let seen: Vec<_> = tracker.seen_objects().cloned().collect();
+        let um = last.um_per_px.unwrap_or(1.0);
+        let attempt = Attempt::begin(
+            self.next_id,
+            &object,
+            seq,
+            &seen,
+            tracker.next_id(),
+            &self.params,
+            um,
+        );
+        self.next_id += 1;
+        let begun = Begun {
+            attempt: attempt.id,
+            track_id,
+            pose: attempt.pose.clone(),
+            neighbours: attempt.neighbours.iter().map(|n| n.track_id).collect(),
+            warning: attempt.warning.clone(),
+        };
+        tracing::info!(
+            attempt = begun.attempt,
+            track_id,
+            seq,
+            neighbours = ?begun.neighbours,
+            "grasp attempt begun"
+        );
+        self.open.push(Open {
+            attempt,
+            opened: Instant::now(),
+            begun_unix_ms: now_unix_ms,
+            motion: Rigid::IDENTITY,
+            ending: None,
+        });
+        tracker.hold(&self.held());
+        Ok(begun)
     }
 
     /// Ends an attempt: its verdict comes on the channel once
-    /// `settle_frames` frames after now were tracked.
-    pub fn attempt_end(&self, which: Which) -> Result<oneshot::Receiver<Finished>, AttemptError> {
-        let mut s = self.lock();
-        let last = s.last_seq;
-        let book = &mut s.attempts;
-        let open = book.open.iter_mut().find(|o| match which {
+    /// `settle_frames` frames after `last_seq` (the last frame tracked)
+    /// were tracked.
+    pub fn end(
+        &mut self,
+        which: Which,
+        last_seq: Option<u64>,
+    ) -> Result<oneshot::Receiver<Finished>, AttemptError> {
+        let open = self.open.iter_mut().find(|o| match which {
             Which::Track(t) => o.attempt.track_id == t,
             Which::Attempt(a) => o.attempt.id == a,
         });
         let Some(open) = open else {
-            let done = book.recent.iter().rev().find(|f| match which {
+            let done = self.recent.iter().rev().find(|f| match which {
                 Which::Track(t) => f.track_id == t,
                 Which::Attempt(a) => f.attempt == a,
             });
@@ -463,7 +475,7 @@ impl Tracking {
         };
         let (tx, rx) = oneshot::channel();
         let ending = open.ending.get_or_insert(Ending {
-            after_seq: last,
+            after_seq: last_seq,
             sightings: Vec::new(),
             waiters: Vec::new(),
         });
@@ -473,11 +485,9 @@ impl Tracking {
 
     /// The open attempts (id, target, begin frame) and the `limit` most
     /// recent finished ones, newest first.
-    pub fn attempts(&self, limit: usize) -> AttemptsList {
-        let s = self.lock();
-        let b = &s.attempts;
+    pub fn list(&self, limit: usize) -> AttemptsList {
         AttemptsList {
-            open: b
+            open: self
                 .open
                 .iter()
                 .map(|o| OpenAttempt {
@@ -488,23 +498,13 @@ impl Tracking {
                     ending: o.ending.is_some(),
                 })
                 .collect(),
-            recent: b.recent.iter().rev().take(limit).cloned().collect(),
-            counts: b.status(),
+            recent: self.recent.iter().rev().take(limit).cloned().collect(),
+            counts: self.status(),
         }
     }
 
-    /// `status`'s `attempts`.
-    pub fn attempts_status(&self) -> AttemptCounts {
-        self.lock().attempts.status()
-    }
-
-    /// The targets of the open attempts.
-    pub fn attempt_targets(&self) -> Vec<u64> {
-        self.lock().attempts.targets()
-    }
-
     /// How long `attempt_end` waits for its verdict.
-    pub fn attempt_end_timeout(&self) -> Duration {
-        Duration::from_secs_f64(self.lock().attempts.params().end_timeout_s)
+    pub fn end_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.params.end_timeout_s)
     }
 }
