@@ -18,8 +18,8 @@ use fibregrasp::calibration::follow::Catalogue;
 use fibregrasp::calibration::settle::{fibres_of, steady};
 use fibregrasp::config::{SimConfig, SimMode};
 use fibregrasp::mat2::{self, Mat2};
-use fibregrasp::sim_stage::SimStage;
 use fibregrasp::source::sim::SimSource;
+use fibregrasp::source::sim::SimStage;
 use fibregrasp::source::{FrameSource, Next};
 use fibregrasp::synth::SceneSpec;
 

@@ -73,8 +73,6 @@ pub mod pipeline;
 pub mod secret;
 pub mod server;
 pub mod service;
-pub mod sim_grasp;
-pub mod sim_stage;
 pub mod source;
 pub mod stats;
 pub mod synth;

@@ -10,11 +10,13 @@
 //! ```
 //!
 //! - [`Service`] holds every part, built once: the frame source, the
-//!   [`Hub`] with the tracker attached, the pipeline's settings with the
-//!   tracker as its stage, the server's [`Responses`], the [`Pictures`]
+//!   [`Hub`] made with the tracker it holds, the pipeline's settings with
+//!   the tracker as its stage, the server's [`Responses`], the [`Pictures`]
 //!   shared by `snapshot` and the page, and the listen addresses. A
-//!   simulated camera's drifting scene sits on a [`SimStage`], a cell the
-//!   hub hands to the server's `sim_jog`, so the server never holds the
+//!   simulated camera's drifting scene sits on a
+//!   [`SimStage`](crate::source::sim::SimStage) and plays the grasps of a
+//!   [`SimGrasp`](crate::source::sim::SimGrasp): cells the hub is made with and hands to the
+//!   server's `sim_jog` and `sim_grasp`, so the server never holds the
 //!   camera.
 //! - [`Running`] is the service with its pipeline threads started; its
 //!   [`serve`](Running::serve) runs the TCP server and the page on listeners
@@ -39,15 +41,13 @@ use crate::attempt::AttemptLog;
 use crate::calibration::Calibration;
 use crate::config::{Config, ConfigError, SimMode, SourceKind};
 use crate::fd_budget::Budget;
-use crate::hub::{Hub, HubSettings, Tracking};
+use crate::hub::{Hub, HubParts, HubSettings, Tracking};
 use crate::live::{self, WebSettings};
 use crate::pictures::{PictureSettings, Pictures};
 use crate::pipeline::{AnalyzeFn, Pipeline, PipelineSettings, ResultStage, TrackingStage};
 use crate::server::{self, ClientCounts, Responses, ServerSettings};
-use crate::sim_grasp::SimGrasp;
-use crate::sim_stage::SimStage;
 use crate::source::replay::ReplaySource;
-use crate::source::sim::SimSource;
+use crate::source::sim::{SimCells, SimSource};
 use crate::source::{FrameSource, SourceError};
 use crate::validate::ParamError;
 
@@ -111,22 +111,19 @@ pub fn kind_name(kind: SourceKind) -> String {
         .unwrap_or_default()
 }
 
-/// The simulated camera's cells the server may move (its stage, its
-/// grasps): only its drifting scene has them.
-type SimCells = Option<(SimStage, SimGrasp)>;
-
-/// Opens the configured frame source, with the simulated stage it draws
-/// when it is the simulated camera's drifting scene. The camera itself is
-/// opened (by address) on the acquisition thread's first poll.
+/// Opens the configured frame source, with the simulated stage and grasps
+/// it draws when it is the simulated camera's drifting scene (only that
+/// scene has them). The camera itself is opened (by address) on the
+/// acquisition thread's first poll.
 fn open_source(
     cfg: &Config,
     kind: SourceKind,
-) -> Result<(Box<dyn FrameSource>, SimCells), ServiceError> {
+) -> Result<(Box<dyn FrameSource>, Option<SimCells>), ServiceError> {
     if kind == SourceKind::Sim && cfg.source.sim.mode == SimMode::Drift {
-        let (stage, grasp) = (SimStage::new(), SimGrasp::new());
-        let source =
-            SimSource::on_stage(cfg.source.sim.clone(), stage.clone()).with_grasp(grasp.clone());
-        return Ok((Box::new(source), Some((stage, grasp))));
+        let cells = SimCells::default();
+        let source = SimSource::on_stage(cfg.source.sim.clone(), cells.stage.clone())
+            .with_grasp(cells.grasp.clone());
+        return Ok((Box::new(source), Some(cells)));
     }
     Ok((open_other_source(cfg, kind)?, None))
 }
@@ -244,7 +241,7 @@ impl ServiceBuilder {
         } = self;
         cfg.validate("configuration")?;
         let budget = descriptor_limit.map(|limit| descriptor_budget(&cfg, limit));
-        let (kind, source, sim_stage) = match source {
+        let (kind, source, sim) = match source {
             Some((kind, given)) => (kind, given, None),
             None => {
                 let kind = cfg.source.chosen().map_err(|e| {
@@ -254,50 +251,36 @@ impl ServiceBuilder {
                         message: e.message,
                     })
                 })?;
-                let (source, stage) = open_source(&cfg, kind)?;
-                (kind, source, stage)
+                let (source, sim) = open_source(&cfg, kind)?;
+                (kind, source, sim)
             }
         };
-        let hub = Arc::new(Hub::new(HubSettings {
-            source_kind: kind_name(kind),
-            source_description: source.describe(),
-            params: cfg.analysis.clone(),
-            allow_set_params: cfg.server.allow_set_params,
-            subscriber_queue: cfg.server.subscriber_queue,
-            stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
-            timing_window: cfg.pipeline.timing_window,
-        }));
-        // `sim_jog` reaches the simulated stage through the hub: a cell the
-        // camera reads, not the camera.
-        if let Some((stage, grasp)) = sim_stage {
-            hub.attach_sim_stage(stage);
-            hub.attach_sim_grasp(grasp);
-        }
         let calibration = Calibration::from(&cfg.calibration);
         // Every result gets track ids right after the analysis; the server
         // announces stage moves (in stage units through the calibration) to
-        // the same tracker.
+        // the same tracker, which the hub holds.
+        let tracking = match tracking {
+            true => Some(open_tracking(&cfg, &calibration)?),
+            false => None,
+        };
         let mut stages: Vec<Box<dyn ResultStage>> = Vec::new();
-        if tracking {
-            let log = match &cfg.attempts.log {
-                Some(path) => Some(AttemptLog::open(path, cfg.attempts.log_max_bytes).map_err(
-                    |e| ServiceError::Io {
-                        what: format!("attempts.log: cannot open {}", path.display()),
-                        source: e.source,
-                    },
-                )?),
-                None => None,
-            };
-            let tracker = Tracking::with_attempts(
-                cfg.tracking.clone(),
-                calibration.clone(),
-                cfg.attempts.clone(),
-                log,
-            )
-            .map_err(ServiceError::Tracking)?;
-            hub.attach_tracking(tracker.clone());
-            stages.push(Box::new(TrackingStage(tracker)));
+        if let Some(tracker) = &tracking {
+            stages.push(Box::new(TrackingStage(tracker.clone())));
         }
+        // `sim_jog` and `sim_grasp` reach the simulated camera's cells
+        // through the hub: cells the camera reads, not the camera.
+        let hub = Arc::new(Hub::new(
+            HubSettings {
+                source_kind: kind_name(kind),
+                source_description: source.describe(),
+                params: cfg.analysis.clone(),
+                allow_set_params: cfg.server.allow_set_params,
+                subscriber_queue: cfg.server.subscriber_queue,
+                stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
+                timing_window: cfg.pipeline.timing_window,
+            },
+            HubParts { tracking, sim },
+        ));
         let clients = Arc::new(ClientCounts::default());
         Ok(Service {
             source,
@@ -340,6 +323,27 @@ impl ServiceBuilder {
             budget,
         })
     }
+}
+
+/// The tracker of `cfg`, with its attempt book and the book's log (opened
+/// here, so that a log that cannot be written fails the build).
+fn open_tracking(cfg: &Config, calibration: &Calibration) -> Result<Arc<Tracking>, ServiceError> {
+    let log = match &cfg.attempts.log {
+        Some(path) => Some(
+            AttemptLog::open(path, cfg.attempts.log_max_bytes).map_err(|e| ServiceError::Io {
+                what: format!("attempts.log: cannot open {}", path.display()),
+                source: e.source,
+            })?,
+        ),
+        None => None,
+    };
+    Tracking::with_attempts(
+        cfg.tracking.clone(),
+        calibration.clone(),
+        cfg.attempts.clone(),
+        log,
+    )
+    .map_err(ServiceError::Tracking)
 }
 
 /// The web page's connections wanted before sizing: its cap

@@ -120,7 +120,7 @@ mod tests {
         hub.count(|c| c.analysed += 0);
         let fps = hub.status()["frames"]["fps_measured"].as_f64();
         assert!(fps.is_some_and(|f| f > 0.0), "{fps:?}");
-        assert_eq!(hub.frame_rate.lock().unwrap().arrivals.len(), 3);
+        assert_eq!(hub.meters.frame_rate.lock().unwrap().arrivals.len(), 3);
     }
 
     #[test]

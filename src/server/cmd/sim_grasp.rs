@@ -18,7 +18,7 @@ use super::context::Context;
 use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
-use crate::sim_grasp::{GraspAction, GraspPlay, Scheduled};
+use crate::source::sim::grasp::{GraspAction, GraspPlay, Scheduled};
 use crate::track::TrackState;
 
 /// What `sim_grasp` answers when the play is taken.

@@ -23,7 +23,7 @@ use super::context::{option, unknown_option, Context};
 use crate::server::answer::Always;
 use crate::server::connection::Connection;
 use crate::server::error::{CmdError, ErrorCode};
-use crate::sim_stage::SimStage;
+use crate::source::sim::SimStage;
 
 /// The request's options (read by [`SimJog::from_options`]; the schema is
 /// derived from this type).

@@ -8,10 +8,10 @@ use image::GrayImage;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::grasp::Playing;
+use super::grasp::GraspPlay;
 use super::paint::Painter;
+use super::playing::Playing;
 use crate::config::SimConfig;
-use crate::sim_grasp::GraspPlay;
 use crate::synth::{self, FibreKind, FibreShape, Layout, SceneSpec};
 
 /// Half the reach of the drift along each axis (µm): the scene stays within
@@ -190,7 +190,7 @@ impl DriftScene {
         image
     }
 
-    /// Plays `play` from the next frame on (see [`crate::sim_grasp`]).
+    /// Plays `play` from the next frame on (see [`super::grasp`]).
     pub(crate) fn grasp(&mut self, play: GraspPlay) {
         self.grasp_next = Some(play);
     }

@@ -1,250 +1,170 @@
-//! A simulated grasp attempt played on the drifting scene (see
-//! [`crate::sim_grasp`]): the fibre nearest the asked point is the target;
-//! two dark jaws come in from the nearer side edge and close over it and
-//! its neighbours for
-//! the play's frames; half way through the target is lifted, left, pushed
-//! or turned and its neighbours nudged.
+//! The simulated grasp: a grasp attempt the simulated camera plays, asked
+//! for by the server (`sim_grasp`) and drawn by the drifting scene
+//! ([`playing`](super::playing)), so that the demo and the tests exercise
+//! the attempts' protocol end to end.
+//!
+//! A neutral cell like the simulated [`stage`](super::stage): the server puts a [`GraspPlay`]
+//! in, the camera takes it out when it draws its next frame. While it plays,
+//! two dark gripper jaws come in from the nearer side edge of the frame and
+//! close over the fibre, hiding it and whatever else lies under them; half
+//! way through the fibre is lifted (removed), left, pushed or turned, and its
+//! neighbours are nudged; then the jaws are gone.
 
-use crate::sim_grasp::{GraspAction, GraspPlay};
-use crate::synth::{FibreKind, FibreShape};
+use std::sync::{Arc, Mutex};
 
-/// Extra reach of the jaws beyond the target's box (px), above, below and
-/// past its far end.
-const JAW_MARGIN_PX: f64 = 30.0;
+use serde::{Deserialize, Serialize};
 
-/// A play in progress.
-#[derive(Debug, Clone)]
-pub(crate) struct Playing {
-    /// What was asked.
-    play: GraspPlay,
-    /// Frames drawn of it so far.
-    frame: u32,
-    /// Index of the target in the layout's fibres (the scene's churn waits
-    /// while a play runs, so indices hold).
-    target: usize,
-    /// Whether the action was done.
-    acted: bool,
-    /// The two jaws, `[x0, y0, x1, y1]` in image px (half-open).
-    pub(crate) jaws: [[f64; 4]; 2],
+/// What the grippers do to the fibre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspAction {
+    /// The fibre comes up: it is gone.
+    Lift,
+    /// The grippers miss: the fibre stays as it lay.
+    Leave,
+    /// The fibre is pushed across its axis by `push_um`.
+    Push,
+    /// The fibre is turned about its middle by `turn_deg`.
+    Turn,
 }
 
-/// Mean of a fibre's vertices.
-fn middle(f: &FibreShape) -> [f64; 2] {
-    let n = f.points.len().max(1) as f64;
-    let s = f
-        .points
-        .iter()
-        .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
-    [s[0] / n, s[1] / n]
+/// One simulated attempt.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GraspPlay {
+    /// Where the target fibre's centre is seen (image px): the fibre played
+    /// on is the one nearest to it.
+    pub at_px: [f64; 2],
+    /// What happens to it.
+    pub action: GraspAction,
+    /// `push`: how far (µm).
+    pub push_um: f64,
+    /// `turn`: how far (degrees).
+    pub turn_deg: f64,
+    /// The fibres within `neighbour_um` of the target are pushed this far
+    /// away from it (µm); 0: left alone.
+    pub nudge_um: f64,
+    /// Reach of the nudge (µm, closest approach to the target).
+    pub neighbour_um: f64,
+    /// Frames the jaws are in the view.
+    pub jaw_frames: u32,
 }
 
-/// Direction of a fibre's principal axis (radians).
-fn axis(f: &FibreShape) -> f64 {
-    let c = middle(f);
-    let (mut xx, mut yy, mut xy) = (0.0, 0.0, 0.0);
-    for p in &f.points {
-        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-        xx += dx * dx;
-        yy += dy * dy;
-        xy += dx * dy;
-    }
-    0.5 * (2.0 * xy).atan2(xx - yy)
-}
-
-/// Closest approach of two fibres' vertices (px).
-fn gap(a: &FibreShape, b: &FibreShape) -> f64 {
-    let mut best = f64::INFINITY;
-    for p in a.points.iter().step_by(2) {
-        for q in b.points.iter().step_by(2) {
-            best = best.min((p[0] - q[0]).hypot(p[1] - q[1]));
+impl GraspPlay {
+    /// Checks the values, naming the first bad one.
+    pub fn validate(&self) -> Result<(), String> {
+        let ok = |v: f64, hi: f64| v.is_finite() && (0.0..=hi).contains(&v);
+        if !self.at_px.iter().all(|v| v.is_finite()) {
+            return Err("`at_px` must be finite".into());
         }
+        if !ok(self.push_um, 10_000.0) {
+            return Err(format!(
+                "`push_um` must be within 0..=10000, got {}",
+                self.push_um
+            ));
+        }
+        if !ok(self.turn_deg.abs(), 180.0) {
+            return Err(format!(
+                "`turn_deg` must be within -180..=180, got {}",
+                self.turn_deg
+            ));
+        }
+        if !ok(self.nudge_um, 10_000.0) || !ok(self.neighbour_um, 100_000.0) {
+            return Err(format!(
+                "`nudge_um` must be within 0..=10000 and `neighbour_um` within 0..=100000, got {} and {}",
+                self.nudge_um, self.neighbour_um
+            ));
+        }
+        if !(2..=10_000).contains(&self.jaw_frames) {
+            return Err(format!(
+                "`jaw_frames` must be within 2..=10000, got {}",
+                self.jaw_frames
+            ));
+        }
+        Ok(())
     }
-    best
 }
 
-impl Playing {
-    /// Starts `play` on `fibres` seen with `offset` (image = layout + offset)
-    /// in a frame `width` px wide at `um_per_px`; `None` when there is no
-    /// fibre to play on.
-    pub(crate) fn start(
-        play: GraspPlay,
-        fibres: &[FibreShape],
-        offset: [f64; 2],
-        width: f64,
-        um_per_px: f64,
-    ) -> Option<Playing> {
-        let at = [play.at_px[0] - offset[0], play.at_px[1] - offset[1]];
-        let target = (0..fibres.len())
-            .filter(|&i| fibres[i].kind != FibreKind::Fine)
-            .min_by(|&a, &b| {
-                let d = |i: usize| {
-                    let m = middle(&fibres[i]);
-                    (m[0] - at[0]).hypot(m[1] - at[1])
-                };
-                d(a).total_cmp(&d(b))
-            })?;
-        let f = &fibres[target];
-        // The jaws cover the target and its neighbours (within `neighbour_um`
-        // of it at `um_per_px`).
-        let reach = play.neighbour_um / um_per_px;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for g in fibres
-            .iter()
-            .filter(|g| std::ptr::eq(*g, f) || (g.kind != FibreKind::Fine && gap(g, f) <= reach))
-        {
-            for p in &g.points {
-                for k in 0..2 {
-                    lo[k] = lo[k].min(p[k] + offset[k]);
-                    hi[k] = hi[k].max(p[k] + offset[k]);
-                }
-            }
+/// When a play is seen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, schemars::JsonSchema)]
+pub struct Scheduled {
+    /// The first frame with the jaws in it.
+    pub shown_from_seq: u64,
+    /// The first frame after them, with the fibre as the play left it.
+    pub clear_from_seq: u64,
+}
+
+#[derive(Debug, Default)]
+struct Cell {
+    /// The play asked for, not yet taken by the camera.
+    pending: Option<GraspPlay>,
+    /// The number of the next frame the camera draws.
+    next_seq: u64,
+    /// Frames after this one are clear of the last play's jaws.
+    busy_until: u64,
+    /// Plays so far.
+    played: u64,
+}
+
+/// The shared cell; clones share it.
+#[derive(Debug, Clone, Default)]
+pub struct SimGrasp(Arc<Mutex<Cell>>);
+
+impl SimGrasp {
+    /// A cell with nothing to play.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn cell(&self) -> std::sync::MutexGuard<'_, Cell> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Asks for `play` from the next frame the camera draws; refused while
+    /// another play is asked for or playing.
+    ///
+    /// ```
+    /// use fibregrasp::source::sim::grasp::{GraspAction, GraspPlay, SimGrasp};
+    /// let g = SimGrasp::new();
+    /// let play = GraspPlay { at_px: [100.0, 80.0], action: GraspAction::Lift, push_um: 0.0,
+    ///     turn_deg: 0.0, nudge_um: 0.0, neighbour_um: 1000.0, jaw_frames: 20 };
+    /// let s = g.request(play).unwrap();
+    /// assert_eq!((s.shown_from_seq, s.clear_from_seq), (0, 20));
+    /// assert!(g.request(play).is_err());
+    /// assert_eq!(g.take(0), Some(play));
+    /// ```
+    pub fn request(&self, play: GraspPlay) -> Result<Scheduled, String> {
+        play.validate()?;
+        let mut c = self.cell();
+        if c.pending.is_some() || c.busy_until > c.next_seq {
+            return Err(format!(
+                "a simulated grasp is still playing (until frame {})",
+                c.busy_until.max(c.next_seq)
+            ));
         }
-        let c = middle(f);
-        let cy = c[1] + offset[1];
-        // The jaws close on the target's middle.
-        let (x0, x1) = if c[0] + offset[0] < width / 2.0 {
-            (0.0, hi[0] + JAW_MARGIN_PX)
-        } else {
-            (lo[0] - JAW_MARGIN_PX, width)
-        };
-        let jaws = [
-            [x0, lo[1] - JAW_MARGIN_PX, x1, cy],
-            [x0, cy, x1, hi[1] + JAW_MARGIN_PX],
-        ];
-        tracing::info!(
-            action = ?play.action,
-            at_px = ?play.at_px,
-            frames = play.jaw_frames,
-            "simulated camera: a grasp plays"
-        );
-        Some(Playing {
-            play,
-            frame: 0,
-            target,
-            acted: false,
-            jaws,
+        c.pending = Some(play);
+        let from = c.next_seq;
+        c.busy_until = from + play.jaw_frames as u64;
+        Ok(Scheduled {
+            shown_from_seq: from,
+            clear_from_seq: from + play.jaw_frames as u64,
         })
     }
 
-    /// Advances one frame: does the action half way through. `false` once
-    /// the play is over (this frame is drawn without jaws).
-    pub(crate) fn step(&mut self, fibres: &mut Vec<FibreShape>, um_per_px: f64) -> bool {
-        if self.frame >= self.play.jaw_frames {
-            return false;
+    /// The play to start in frame `seq`, which the camera is about to draw.
+    pub fn take(&self, seq: u64) -> Option<GraspPlay> {
+        let mut c = self.cell();
+        c.next_seq = c.next_seq.max(seq + 1);
+        let p = c.pending.take();
+        if let Some(p) = &p {
+            // Counted from the frame it really starts in.
+            c.busy_until = seq + p.jaw_frames as u64;
+            c.played += 1;
         }
-        if !self.acted && self.frame >= self.play.jaw_frames / 2 {
-            self.act(fibres, um_per_px);
-            self.acted = true;
-        }
-        self.frame += 1;
-        true
+        p
     }
 
-    fn act(&self, fibres: &mut Vec<FibreShape>, um_per_px: f64) {
-        let t = self.target;
-        if t >= fibres.len() {
-            return;
-        }
-        let c = middle(&fibres[t]);
-        if self.play.nudge_um > 0.0 {
-            let reach = self.play.neighbour_um / um_per_px;
-            let step = self.play.nudge_um / um_per_px;
-            for i in 0..fibres.len() {
-                if i == t
-                    || fibres[i].kind == FibreKind::Fine
-                    || gap(&fibres[i], &fibres[t]) > reach
-                {
-                    continue;
-                }
-                let m = middle(&fibres[i]);
-                let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
-                let n = dx.hypot(dy).max(1e-9);
-                fibres[i] = fibres[i].transformed(step * dx / n, step * dy / n, 0.0, m);
-            }
-        }
-        let p = &self.play;
-        match p.action {
-            GraspAction::Lift => {
-                fibres.remove(t);
-            }
-            GraspAction::Leave => {}
-            GraspAction::Push => {
-                let across = axis(&fibres[t]) + std::f64::consts::FRAC_PI_2;
-                let d = p.push_um / um_per_px;
-                fibres[t] = fibres[t].transformed(d * across.cos(), d * across.sin(), 0.0, c);
-            }
-            GraspAction::Turn => {
-                fibres[t] = fibres[t].transformed(0.0, 0.0, p.turn_deg, c);
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn fibres() -> Vec<FibreShape> {
-        let line = |y: f64, x0: f64| {
-            FibreShape::along(FibreKind::Straight, &[[x0, y], [x0 + 200.0, y]], 4.0, 80.0)
-        };
-        vec![line(100.0, 300.0), line(140.0, 300.0), line(400.0, 100.0)]
-    }
-
-    fn play(action: GraspAction) -> GraspPlay {
-        GraspPlay {
-            at_px: [405.0, 105.0],
-            action,
-            push_um: 220.0,
-            turn_deg: 20.0,
-            nudge_um: 110.0,
-            neighbour_um: 1000.0,
-            jaw_frames: 4,
-        }
-    }
-
-    #[test]
-    fn the_jaws_cover_the_target_and_it_is_acted_on_half_way() {
-        let mut f = fibres();
-        let mut p = Playing::start(play(GraspAction::Push), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
-        assert_eq!(p.target, 0);
-        // From the right edge (the target's middle is right of centre).
-        assert_eq!(p.jaws[0][2], 640.0);
-        assert!(p.jaws[0][1] < 105.0 && p.jaws[0][0] < 305.0);
-        // Down past the neighbour (40 px below), not to the far fibre.
-        assert!(p.jaws[1][3] > 145.0 && p.jaws[1][3] < 300.0, "{:?}", p.jaws);
-        let before = middle(&f[0]);
-        let neighbour = middle(&f[1]);
-        assert!(p.step(&mut f, 11.0) && p.step(&mut f, 11.0));
-        assert_eq!(middle(&f[0]), before, "not yet");
-        assert!(p.step(&mut f, 11.0));
-        // Pushed 20 px across its axis; the neighbour 10 px away from it.
-        let now = middle(&f[0]);
-        assert!(
-            (now[0] - before[0]).abs() < 0.1 && ((now[1] - before[1]).abs() - 20.0).abs() < 0.1
-        );
-        assert!((middle(&f[1])[1] - neighbour[1] - 10.0).abs() < 0.1);
-        assert!(
-            (middle(&f[2])[1] - 400.0).abs() < 0.1,
-            "far off: left alone"
-        );
-        assert!(p.step(&mut f, 11.0));
-        assert!(!p.step(&mut f, 11.0));
-    }
-
-    #[test]
-    fn lift_removes_and_turn_turns() {
-        let mut f = fibres();
-        let mut p = Playing::start(play(GraspAction::Lift), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
-        while p.step(&mut f, 11.0) {}
-        assert_eq!(f.len(), 2);
-        let mut f = fibres();
-        let mut p = Playing::start(play(GraspAction::Turn), &f, [5.0, 5.0], 640.0, 11.0).unwrap();
-        while p.step(&mut f, 11.0) {}
-        assert!(
-            (axis(&f[0]).to_degrees() - 20.0).abs() < 0.5,
-            "{}",
-            axis(&f[0]).to_degrees()
-        );
+    /// Plays so far.
+    pub fn played(&self) -> u64 {
+        self.cell().played
     }
 }

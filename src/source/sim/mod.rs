@@ -23,15 +23,27 @@ use super::pace::Pacer;
 use super::{Frame, FrameSource, Next, SourceState};
 use crate::config::{SimConfig, SimMode};
 use crate::mat2::{self, Mat2};
-use crate::sim_grasp::SimGrasp;
-use crate::sim_stage::SimStage;
 use crate::synth;
 
 mod drift;
-mod grasp;
+pub mod grasp;
 mod paint;
+mod playing;
+pub mod stage;
 
 use drift::DriftScene;
+pub use grasp::SimGrasp;
+pub use stage::SimStage;
+
+/// The simulated camera's cells that the server may move, shared with a
+/// drifting scene: its stage (`sim_jog`) and its grasps (`sim_grasp`).
+#[derive(Debug, Clone, Default)]
+pub struct SimCells {
+    /// The stage the scene sits on.
+    pub stage: SimStage,
+    /// The grasps the scene plays.
+    pub grasp: SimGrasp,
+}
 
 /// Weight of the newest frame in the mean render time.
 const RENDER_MEAN_WEIGHT: f64 = 0.1;

@@ -136,15 +136,18 @@ fn frames_of_the_wrong_size_or_pixel_format_are_named_counted_and_skipped() {
         errors: errors.clone(),
     };
     // Through the real pipeline, whose counters `status` reports.
-    let hub = Arc::new(Hub::new(HubSettings {
-        source_kind: "gige".into(),
-        source_description: source.describe(),
-        params: AnalysisParams::default(),
-        allow_set_params: false,
-        subscriber_queue: 16,
-        stale_after: Duration::from_secs(2),
-        timing_window: 100,
-    }));
+    let hub = Arc::new(Hub::new(
+        HubSettings {
+            source_kind: "gige".into(),
+            source_description: source.describe(),
+            params: AnalysisParams::default(),
+            allow_set_params: false,
+            subscriber_queue: 16,
+            stale_after: Duration::from_secs(2),
+            timing_window: 100,
+        },
+        Default::default(),
+    ));
     let pipeline =
         Pipeline::start(Box::new(source), hub.clone(), PipelineSettings::default()).unwrap();
     let status = || hub.status().to_string();

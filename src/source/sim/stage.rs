@@ -49,7 +49,7 @@ impl SimStage {
     /// on it is seen there.
     ///
     /// ```
-    /// use fibregrasp::sim_stage::SimStage;
+    /// use fibregrasp::source::sim::SimStage;
     /// let stage = SimStage::new();
     /// assert_eq!(stage.for_frame(0), [0.0, 0.0]);
     /// let j = stage.jog([1500.0, -200.0]).unwrap();
