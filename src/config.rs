@@ -11,7 +11,9 @@ use serde::{Deserialize, Serialize};
 use crate::attempt::AttemptParams;
 use crate::imageio::ImageLimits;
 use crate::params::AnalysisParams;
+use crate::source::check_fps;
 use crate::source::gige_config::GigeConfig;
+use crate::source::watchdog::check_watchdog_ms;
 use crate::track::TrackingParams;
 use crate::validate::{
     check, finite_within, key_of_toml_error, key_position, socket_addr, toml_place, ParamError,
@@ -151,13 +153,6 @@ impl Config {
 // The service's sections: [source], [pipeline], [server], [calibration], [log].
 // ---------------------------------------------------------------------------
 
-/// Checks an `fps` key: frames per second of a source.
-fn check_fps(fps: f64) -> Result<(), ParamError> {
-    check(fps.is_finite() && fps > 0.0 && fps <= 1000.0, "fps", || {
-        format!("must be within (0, 1000] frames per second, got {fps}")
-    })
-}
-
 /// Which camera feeds the service.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -269,21 +264,12 @@ impl ReplayConfig {
     /// Checks the values, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
         check_fps(self.fps)?;
-        check(
-            self.watchdog_ms == 0 || (200..=600_000).contains(&self.watchdog_ms),
-            "watchdog_ms",
-            || {
-                format!(
-                    "{} is outside 200..=600000 ms (or 0 for off)",
-                    self.watchdog_ms
-                )
-            },
-        )
+        check_watchdog_ms(self.watchdog_ms)
     }
 
     /// The watchdog, `None` when off.
     pub fn watchdog(&self) -> Option<std::time::Duration> {
-        (self.watchdog_ms > 0).then(|| std::time::Duration::from_millis(self.watchdog_ms.into()))
+        crate::source::watchdog::watchdog(self.watchdog_ms)
     }
 }
 

@@ -102,13 +102,11 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
     if let Some(fps) = args.fps {
         // The flag's own name in the error: the user typed `--fps`, and it
         // sets only the chosen source's rate.
-        if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
-            return Err(ConfigError::Invalid {
-                path: "command line".into(),
-                key: "--fps".into(),
-                message: format!("must be within (0, 1000] frames per second, got {fps}"),
-            });
-        }
+        fibregrasp::source::check_fps(fps).map_err(|e| ConfigError::Invalid {
+            path: "command line".into(),
+            key: "--fps".into(),
+            message: e.message,
+        })?;
         match cfg.source.kind {
             Some(SourceKind::Sim) => cfg.source.sim.fps = fps,
             Some(SourceKind::Replay) => cfg.source.replay.fps = fps,

@@ -307,7 +307,7 @@ impl GigeSource {
     }
 
     fn watchdog(&self) -> Option<Duration> {
-        (self.cfg.watchdog_ms > 0).then(|| Duration::from_millis(u64::from(self.cfg.watchdog_ms)))
+        super::watchdog::watchdog(self.cfg.watchdog_ms)
     }
 }
 

@@ -269,16 +269,7 @@ impl GigeConfig {
                 format!("{v} is outside {lo}..=60000 ms")
             })?;
         }
-        check(
-            self.watchdog_ms == 0 || (200..=600_000).contains(&self.watchdog_ms),
-            "watchdog_ms",
-            || {
-                format!(
-                    "{} is outside 200..=600000 ms (or 0 for off)",
-                    self.watchdog_ms
-                )
-            },
-        )
+        super::watchdog::check_watchdog_ms(self.watchdog_ms)
     }
 
     /// How pixels deeper than 8 bits are reduced (`None` for Mono8).

@@ -96,3 +96,6 @@ pub trait FrameSource: Send {
 mod pace;
 pub mod replay;
 pub mod sim;
+pub mod watchdog;
+
+pub use pace::check_fps;

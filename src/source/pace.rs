@@ -4,6 +4,23 @@
 
 use std::time::{Duration, Instant};
 
+use crate::validate::{check, ParamError};
+
+/// Checks an `fps` key, the frame rate of a source that makes its own
+/// frames: within (0, 1000] frames per second.
+///
+/// ```
+/// use fibregrasp::source::check_fps;
+/// assert!(check_fps(9.0).is_ok());
+/// let e = check_fps(0.0).unwrap_err();
+/// assert_eq!((e.key.as_str(), e.message.as_str()), ("fps", "must be within (0, 1000] frames per second, got 0"));
+/// ```
+pub fn check_fps(fps: f64) -> Result<(), ParamError> {
+    check(fps.is_finite() && fps > 0.0 && fps <= 1000.0, "fps", || {
+        format!("must be within (0, 1000] frames per second, got {fps}")
+    })
+}
+
 /// When each frame is due.
 #[derive(Debug, Clone)]
 pub(crate) struct Pacer {
