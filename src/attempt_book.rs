@@ -508,3 +508,135 @@ impl AttemptBook {
         Duration::from_secs_f64(self.params.end_timeout_s)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::{FibreObject, Ring, Status, Timing, SCHEMA};
+    use crate::track::TrackingParams;
+
+    /// Three straight fibres, the middle one (`[1]`) left out when `lifted`.
+    fn frame(lifted: bool) -> AnalysisResult {
+        let fibre = |y: u32, len: u32| {
+            FibreObject::new(
+                0,
+                Status::Graspable,
+                [1000, y, 1000 + len - 1, y],
+                3 * len,
+                (0..len).map(|x| [1000 + x, y]).collect(),
+            )
+        };
+        let mut objects = vec![fibre(900, 150), fibre(1100, 220), fibre(1300, 100)];
+        if lifted {
+            objects.remove(1);
+        }
+        AnalysisResult {
+            schema: SCHEMA.into(),
+            width: 2452,
+            height: 2056,
+            um_per_px: 11.0,
+            params: serde_json::Value::Null,
+            ring: Some(Ring {
+                center_px: [1226.0, 1028.0],
+                inner_radius_px: 727.0,
+            }),
+            objects,
+            timing_ms: Timing::default(),
+        }
+    }
+
+    /// Tracks `r` as frame `seq` and shows it to the book at `unix_ms`.
+    fn step(
+        book: &mut AttemptBook,
+        tracker: &mut Tracker,
+        seq: u64,
+        mut r: AnalysisResult,
+        unix_ms: f64,
+    ) -> AnalysisResult {
+        let t = tracker.update_after(&mut r, &[]).unwrap();
+        book.on_frame(seq, &r, &t.motion.motion, tracker, unix_ms);
+        r
+    }
+
+    fn last(seq: u64) -> LastFrame {
+        LastFrame {
+            seq: Some(seq),
+            um_per_px: Some(11.0),
+        }
+    }
+
+    #[test]
+    fn an_attempt_on_a_fibre_that_is_gone_in_its_settle_frames_is_lifted() {
+        let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
+        let mut book = AttemptBook::new(AttemptParams::default(), None);
+        let none = LastFrame {
+            seq: None,
+            um_per_px: None,
+        };
+        assert_eq!(
+            book.begin(1, &mut tracker, none, 0.0),
+            Err(AttemptError::UnknownTrack(
+                "no track 1: no frame has been tracked yet".into()
+            ))
+        );
+        let r = step(&mut book, &mut tracker, 1, frame(false), 1.0);
+        let target = r.objects[1].track_id.unwrap();
+        let begun = book.begin(target, &mut tracker, last(1), 1000.0).unwrap();
+        assert_eq!((begun.attempt, begun.track_id), (1, target));
+        assert_eq!(book.targets(), vec![target]);
+        assert!(matches!(
+            book.begin(target, &mut tracker, last(1), 1000.0),
+            Err(AttemptError::AttemptOpen(m)) if m.contains("already under open attempt 1")
+        ));
+
+        let mut verdict = book.end(Which::Track(target), Some(1)).unwrap();
+        // `settle_frames` (3) frames after the end, the verdict comes.
+        for seq in 2..=3 {
+            step(&mut book, &mut tracker, seq, frame(true), 2000.0);
+            assert!(verdict.try_recv().is_err(), "no verdict after frame {seq}");
+        }
+        step(&mut book, &mut tracker, 4, frame(true), 3000.0);
+        let f = verdict.try_recv().expect("the verdict");
+        assert_eq!((f.attempt, f.outcome), (1, Outcome::Lifted));
+        assert_eq!(f.seqs, [Some(1), Some(4)]);
+        assert_eq!(f.settle_seqs, Some([2, 4]));
+        assert_eq!(f.unix_ms, [1000.0, 3000.0]);
+
+        let s = book.status();
+        assert_eq!((s.open, s.lifted, s.success_rate), (0, 1, Some(1.0)));
+        assert_eq!(s.recent[0].outcome, Outcome::Lifted);
+        assert!(book.targets().is_empty());
+        let list = book.list(10);
+        assert!(list.open.is_empty());
+        assert_eq!(list.recent, vec![f]);
+        assert!(matches!(
+            book.end(Which::Attempt(1), Some(4)),
+            Err(AttemptError::NoAttempt(m)) if m.contains("it ended as `lifted`")
+        ));
+    }
+
+    #[test]
+    fn an_attempt_open_too_long_times_out_at_the_callers_time() {
+        let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
+        let params = AttemptParams {
+            max_open_s: 0.0,
+            ..AttemptParams::default()
+        };
+        let mut book = AttemptBook::new(params, None);
+        let r = step(&mut book, &mut tracker, 1, frame(false), 1.0);
+        let target = r.objects[1].track_id.unwrap();
+        book.begin(target, &mut tracker, last(1), 1000.0).unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+        step(&mut book, &mut tracker, 2, frame(false), 5000.0);
+        let list = book.list(10);
+        assert!(list.open.is_empty());
+        let f = &list.recent[0];
+        assert_eq!(
+            (f.outcome, f.unix_ms),
+            (Outcome::TimedOut, [1000.0, 5000.0])
+        );
+        assert_eq!(list.counts.timed_out, 1);
+        // Timed out attempts are not judged: no success rate yet.
+        assert_eq!(list.counts.success_rate, None);
+    }
+}
