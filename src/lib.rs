@@ -30,7 +30,8 @@
 //!   (the descriptor limit shared by the connections), [`service`] (the
 //!   wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves),
-//!   [`attempt`] (did a grasp lift the fibre?).
+//!   [`attempt`] (did a grasp lift the fibre?), [`attempt_book`] (the
+//!   attempts of a run, kept under the tracker's lock).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
 //!   (a person's annotation of an image, and truth as one), [`annotate`]
