@@ -11,9 +11,9 @@
 //! The worker's tracking step calls [`AttemptBook::on_frame`] after each
 //! frame tracked: it carries the scene's motion since each begin, looks at
 //! each settle frame of the attempts being ended and, once they are in,
-//! judges them on all of them ([`crate::attempt::classify`]); `attempt_end`
-//! waits on a channel for that verdict. Wall times (ms since the Unix
-//! epoch, for the record) come from the caller.
+//! judges them on all of them ([`classify`](mod@crate::attempt::classify));
+//! `attempt_end` waits on a channel for that verdict. Wall times (ms since
+//! the Unix epoch, for the record) come from the caller.
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};

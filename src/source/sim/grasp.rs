@@ -1,7 +1,7 @@
 //! The simulated grasp: a grasp attempt the simulated camera plays, asked
-//! for by the server (`sim_grasp`) and drawn by the drifting scene
-//! ([`playing`](super::playing)), so that the demo and the tests exercise
-//! the attempts' protocol end to end.
+//! for by the server (`sim_grasp`) and drawn by the drifting scene (its
+//! `playing` module), so that the demo and the tests exercise the
+//! attempts' protocol end to end.
 //!
 //! A neutral cell like the simulated [`stage`](super::stage): the server puts a [`GraspPlay`]
 //! in, the camera takes it out when it draws its next frame. While it plays,
