@@ -15,9 +15,9 @@
 //!   shared by `snapshot` and the page, and the listen addresses. A
 //!   simulated camera's drifting scene sits on a
 //!   [`SimStage`](crate::source::sim::SimStage) and plays the grasps of a
-//!   [`SimGrasp`](crate::source::sim::SimGrasp): cells the hub is made with and hands to the
-//!   server's `sim_jog` and `sim_grasp`, so the server never holds the
-//!   camera.
+//!   [`SimGrasp`](crate::source::sim::SimGrasp): cells the hub is made
+//!   with and hands to the server's `sim_jog` and `sim_grasp`, so the
+//!   server never holds the camera.
 //! - [`Running`] is the service with its pipeline threads started; its
 //!   [`serve`](Running::serve) runs the TCP server and the page on listeners
 //!   the caller bound, until a shutdown future completes.
@@ -259,9 +259,10 @@ impl ServiceBuilder {
         // Every result gets track ids right after the analysis; the server
         // announces stage moves (in stage units through the calibration) to
         // the same tracker, which the hub holds.
-        let tracking = match tracking {
-            true => Some(open_tracking(&cfg, &calibration)?),
-            false => None,
+        let tracking = if tracking {
+            Some(open_tracking(&cfg, &calibration)?)
+        } else {
+            None
         };
         let mut stages: Vec<Box<dyn ResultStage>> = Vec::new();
         if let Some(tracker) = &tracking {

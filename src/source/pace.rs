@@ -13,7 +13,8 @@ use crate::validate::{check, ParamError};
 /// use fibregrasp::source::check_fps;
 /// assert!(check_fps(9.0).is_ok());
 /// let e = check_fps(0.0).unwrap_err();
-/// assert_eq!((e.key.as_str(), e.message.as_str()), ("fps", "must be within (0, 1000] frames per second, got 0"));
+/// assert_eq!(e.key, "fps");
+/// assert_eq!(e.message, "must be within (0, 1000] frames per second, got 0");
 /// ```
 pub fn check_fps(fps: f64) -> Result<(), ParamError> {
     check(fps.is_finite() && fps > 0.0 && fps <= 1000.0, "fps", || {

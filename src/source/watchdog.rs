@@ -13,7 +13,8 @@ use crate::validate::{check, ParamError};
 /// use fibregrasp::source::watchdog::check_watchdog_ms;
 /// assert!(check_watchdog_ms(0).is_ok() && check_watchdog_ms(3000).is_ok());
 /// let e = check_watchdog_ms(50).unwrap_err();
-/// assert_eq!((e.key.as_str(), e.message.as_str()), ("watchdog_ms", "50 is outside 200..=600000 ms (or 0 for off)"));
+/// assert_eq!(e.key, "watchdog_ms");
+/// assert_eq!(e.message, "50 is outside 200..=600000 ms (or 0 for off)");
 /// ```
 pub fn check_watchdog_ms(watchdog_ms: u32) -> Result<(), ParamError> {
     check(
