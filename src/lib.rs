@@ -34,7 +34,8 @@
 //!   (the descriptor limit shared by the connections), [`service`] (the
 //!   wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves),
-//!   [`attempt`] (did a grasp lift the fibre?).
+//!   [`attempt`] (did a grasp lift the fibre?), [`attempt_book`] (the
+//!   attempts of a run, kept under the tracker's lock).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
 //!   (a person's annotation of an image, and truth as one), [`annotate`]
@@ -58,6 +59,7 @@ pub mod annotate;
 pub mod annotation;
 pub mod atomic_write;
 pub mod attempt;
+pub mod attempt_book;
 pub mod calibration;
 pub mod config;
 pub mod contract;
@@ -80,8 +82,6 @@ pub mod reference;
 pub mod secret;
 pub mod server;
 pub mod service;
-pub mod sim_grasp;
-pub mod sim_stage;
 pub mod source;
 pub mod stats;
 pub mod synth;

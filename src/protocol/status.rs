@@ -8,8 +8,8 @@ use schemars::JsonSchema;
 use serde::Serialize;
 
 use super::answer::Always;
+use crate::attempt_book::AttemptCounts;
 use crate::hub::counters::{FrameCounts, Percentiles};
-use crate::hub::tracking::AttemptCounts;
 use crate::source::SourceState;
 
 /// The `status` document without `ok`: the hub's state and the server's

@@ -6,21 +6,24 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use super::table;
-use crate::hub::{Hub, HubSettings};
+use crate::hub::{Hub, HubParts, HubSettings};
 use crate::params::AnalysisParams;
 use crate::server::Responses;
 
 /// The page.
 pub fn page() -> String {
-    let hub = Arc::new(Hub::new(HubSettings {
-        source_kind: "sim".into(),
-        source_description: "reference".into(),
-        params: AnalysisParams::default(),
-        allow_set_params: false,
-        subscriber_queue: 1,
-        stale_after: Duration::from_secs(2),
-        timing_window: 1,
-    }));
+    let hub = Arc::new(Hub::new(
+        HubSettings {
+            source_kind: "sim".into(),
+            source_description: "reference".into(),
+            params: AnalysisParams::default(),
+            allow_set_params: false,
+            subscriber_queue: 1,
+            stale_after: Duration::from_secs(2),
+            timing_window: 1,
+        },
+        HubParts::default(),
+    ));
     let responses = Responses::new(hub, Arc::default());
     // One request, so that the requests' family shows its labels.
     responses.clients().requests.record("status", None);

@@ -14,7 +14,7 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use super::options::unknown_option;
-use crate::hub::tracking::Begun;
+use crate::attempt_book::Begun;
 use crate::protocol::answer::Always;
 use crate::protocol::error::CmdError;
 

@@ -16,7 +16,7 @@ use serde_json::{Map, Value};
 use super::attempt_begin::track_id;
 use super::options::{option, unknown_option};
 use crate::attempt::Finished;
-use crate::hub::tracking::Which;
+use crate::attempt_book::Which;
 use crate::protocol::answer::Always;
 use crate::protocol::error::CmdError;
 use crate::protocol::event::ShutdownEvent;

@@ -8,7 +8,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::hub::tracking::AttemptsList;
+use crate::attempt_book::AttemptsList;
 use crate::protocol::answer::Always;
 
 /// What `attempts` answers.

@@ -14,7 +14,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::protocol::answer::Always;
-use crate::sim_grasp::{GraspAction, Scheduled};
+use crate::source::sim::grasp::{GraspAction, Scheduled};
 
 /// What `sim_grasp` answers when the play is taken.
 #[derive(Debug, Clone, Copy, Serialize, JsonSchema)]

@@ -2,7 +2,7 @@
 //! ([`crate::protocol::cmd::attempt_begin`]).
 
 use super::context::Context;
-use crate::hub::tracking::AttemptError;
+use crate::attempt_book::AttemptError;
 use crate::protocol::answer::Always;
 use crate::protocol::cmd::attempt_begin::{AttemptBegin, AttemptBeginAnswer};
 use crate::protocol::error::{CmdError, ErrorCode};

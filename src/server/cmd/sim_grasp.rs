@@ -7,7 +7,7 @@ use crate::protocol::answer::Always;
 use crate::protocol::cmd::sim_grasp::{SimGraspAnswer, SimGraspRequest};
 use crate::protocol::error::{CmdError, ErrorCode};
 use crate::server::connection::Connection;
-use crate::sim_grasp::GraspPlay;
+use crate::source::sim::grasp::GraspPlay;
 use crate::track::TrackState;
 
 impl SimGraspRequest {

@@ -6,7 +6,7 @@ use crate::protocol::answer::Always;
 use crate::protocol::cmd::sim_jog::{SimJog, SimJogAnswer};
 use crate::protocol::error::{CmdError, ErrorCode};
 use crate::server::connection::Connection;
-use crate::sim_stage::SimStage;
+use crate::source::sim::SimStage;
 
 impl SimJog {
     /// The answer: the stage moved, or why not (`source_kind` for the message).
