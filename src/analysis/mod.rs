@@ -193,5 +193,3 @@ fn analyze_on(
 #[cfg(test)]
 mod tests;
 
-#[cfg(test)]
-mod why_tests;

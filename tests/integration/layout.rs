@@ -739,3 +739,25 @@ fn the_graph_reads_uses_groups_and_inline_paths() {
     assert_eq!(parts.len(), 1);
     assert_eq!(cycles_in(&g, &parts[0]), ["a → b → c → a"]);
 }
+
+/// `lib.rs` opens with the crate's Layout: a reader finds every top-level
+/// module there, linked by name, before reading any of them.
+#[test]
+fn the_layout_names_every_module() {
+    let lib = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/lib.rs"))
+        .expect("src/lib.rs");
+    let layout: String = lib
+        .lines()
+        .take_while(|l| l.starts_with("//!") || l.trim().is_empty())
+        .collect::<Vec<_>>()
+        .join("\n");
+    let missing: Vec<&str> = lib
+        .lines()
+        .filter_map(|l| l.strip_prefix("pub mod ")?.strip_suffix(';'))
+        .filter(|m| !layout.contains(&format!("[`{m}`]")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "lib.rs's Layout does not name these modules: {missing:?}"
+    );
+}

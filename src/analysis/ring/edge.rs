@@ -491,5 +491,3 @@ fn consensus(pts: &[[f64; 2]]) -> Option<(Circle, usize)> {
 #[cfg(test)]
 mod tests;
 
-#[cfg(test)]
-mod scene_tests;

@@ -4,7 +4,7 @@
 
 use image::GrayImage;
 
-use super::*;
+use crate::analysis::*;
 use crate::contract::{FibreObject, Neighbour, NeighbourKind, NoteRule, Reason, Rule, Status};
 use crate::geom::dist;
 use crate::params::AnalysisParams;

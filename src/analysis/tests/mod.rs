@@ -1,4 +1,5 @@
-//! Whole-pipeline tests on drawn scenes whose right answer is known.
+//! Whole-pipeline tests on drawn scenes whose right answer is known; [`why`]:
+//! every object says why, one drawn scene per rule code.
 
 use image::GrayImage;
 
@@ -575,3 +576,5 @@ fn two_and_three_threads_give_the_single_threaded_result_on_full_frames() {
     );
     assert!(divided >= 2, "{divided} objects divided along a valley");
 }
+
+mod why;

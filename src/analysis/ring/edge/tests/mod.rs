@@ -284,3 +284,5 @@ fn the_rays_read_equals_the_plain_read_to_the_bit() {
         assert!(Grey::new(&GrayImage::new(w, h)).is_none());
     }
 }
+
+mod scenes;
