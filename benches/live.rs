@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
-use fibregrasp::config::{Config, PipelineConfig, SourceKind, WebConfig};
+use fibregrasp::config::{PipelineConfig, RawConfig, SourceKind, WebConfig};
 use fibregrasp::service::Service;
 use fibregrasp::source::{Frame, FrameSource, Next, SourceState};
 use fibregrasp::synth::SceneSpec;
@@ -164,7 +164,7 @@ fn main() {
         seq: 0,
     };
     // The service as `serve` wires it, with the page on.
-    let cfg = Config {
+    let cfg = RawConfig {
         analysis: spec.oracle_params(),
         pipeline: PipelineConfig {
             timing_window: 100_000,
@@ -174,9 +174,9 @@ fn main() {
             enabled: true,
             ..WebConfig::default()
         },
-        ..Config::default()
+        ..RawConfig::default()
     };
-    let service = Service::builder(&cfg)
+    let service = Service::builder(&cfg.validate().unwrap())
         .source(SourceKind::Sim, Box::new(camera))
         .build()
         .unwrap()

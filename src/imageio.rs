@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::validate::{check, ParamError};
 
 /// Limits on, and conversion of, input images (`[image]` in the config).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImageLimits {
     /// Largest accepted width (px); a little above the sensor's 2452.

@@ -242,18 +242,11 @@ impl ServiceBuilder {
             tracking,
             descriptor_limit,
         } = self;
-        cfg.validate("configuration")?;
         let budget = descriptor_limit.map(|limit| descriptor_budget(&cfg, limit));
         let (kind, source, sim_stage) = match source {
             Some((kind, given)) => (kind, given, None),
             None => {
-                let kind = cfg.source.chosen().map_err(|e| {
-                    ServiceError::Config(ConfigError::Invalid {
-                        path: "configuration".into(),
-                        key: format!("source.{}", e.key),
-                        message: e.message,
-                    })
-                })?;
+                let kind = cfg.source_kind()?;
                 let (source, stage) = open_source(&cfg, kind)?;
                 (kind, source, stage)
             }
@@ -401,7 +394,9 @@ pub struct Service {
 }
 
 impl Service {
-    /// A builder from `cfg`, which is checked again when built.
+    /// A builder from `cfg`, validated once where it was loaded (see
+    /// [`crate::config::load`]); building checks only that a source was
+    /// chosen, when none is given.
     pub fn builder(cfg: &Config) -> ServiceBuilder {
         ServiceBuilder {
             cfg: cfg.clone(),

@@ -8,6 +8,10 @@
 //! messages are each caller's: a helper here that words its error itself
 //! says so, and a caller that words the same check differently passes its
 //! own message to [`check`].
+//!
+//! A numeric key's allowed values are a [`Range`] declared beside its
+//! section: the check tests it ([`within`]) and the configuration
+//! reference (`config::reference`) shows it, from the one declaration.
 
 use std::net::{Ipv4Addr, SocketAddr};
 use std::ops::RangeInclusive;
@@ -204,7 +208,7 @@ pub struct TomlPlace {
 /// ```
 /// use fibregrasp::validate::toml_place;
 /// let text = "[server]\nlisten = \"x\"\n\n[analysis]\nthreshold = \"seventy\"\n";
-/// let e = toml::from_str::<fibregrasp::config::Config>(text).unwrap_err();
+/// let e = toml::from_str::<fibregrasp::config::RawConfig>(text).unwrap_err();
 /// let place = toml_place(text, &e).unwrap();
 /// assert_eq!((place.line, place.column), (5, 13));
 /// assert_eq!(place.key.as_deref(), Some("analysis.threshold"));
@@ -287,4 +291,106 @@ pub fn key_position(text: &str, full_key: &str) -> Option<(usize, usize)> {
         }
     }
     None
+}
+
+/// The values a numeric key takes, declared once beside its section: the
+/// section's check tests a value with [`contains`](Range::contains) and
+/// words its error with the range's text, and the configuration reference
+/// shows the same text, so that the page cannot say another range than
+/// the check.
+///
+/// ```
+/// use fibregrasp::validate::Range;
+/// let r = Range::Within(1.0, 64.0);
+/// assert!(r.contains(1.0) && r.contains(64.0) && !r.contains(0.0) && !r.contains(f64::NAN));
+/// assert_eq!(r.to_string(), "1..=64");
+/// assert_eq!(Range::AboveUpTo(0.0, 1000.0).to_string(), "(0, 1000]");
+/// assert!(!Range::AboveUpTo(0.0, 1000.0).contains(0.0));
+/// assert_eq!(Range::AtLeast(1.0).to_string(), "at least 1");
+/// let w = Range::ZeroOrWithin(200.0, 600_000.0);
+/// assert!(w.contains(0.0) && !w.contains(50.0));
+/// assert_eq!(w.to_string(), "0 (off) or 200..=600000");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    /// From the first to the second, both included: `1..=64`.
+    Within(f64, f64),
+    /// Above the first, up to the second included: `(0, 1000]`.
+    AboveUpTo(f64, f64),
+    /// The number or more.
+    AtLeast(f64),
+    /// 0, which turns the key's feature off, or from the first to the
+    /// second, both included.
+    ZeroOrWithin(f64, f64),
+}
+
+impl Range {
+    /// Whether `v` is a finite number in the range.
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite()
+            && match *self {
+                Range::Within(lo, hi) => (lo..=hi).contains(&v),
+                Range::AboveUpTo(lo, hi) => v > lo && v <= hi,
+                Range::AtLeast(lo) => v >= lo,
+                Range::ZeroOrWithin(lo, hi) => v == 0.0 || (lo..=hi).contains(&v),
+            }
+    }
+
+    /// The span alone, without what 0 means: `200..=600000` of
+    /// `ZeroOrWithin(200, 600000)`; the same as the whole for the others.
+    pub fn span(&self) -> String {
+        match *self {
+            Range::ZeroOrWithin(lo, hi) => Range::Within(lo, hi).to_string(),
+            other => other.to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Range::Within(lo, hi) => write!(f, "{lo}..={hi}"),
+            Range::AboveUpTo(lo, hi) => write!(f, "({lo}, {hi}]"),
+            Range::AtLeast(lo) => write!(f, "at least {lo}"),
+            Range::ZeroOrWithin(lo, hi) => write!(f, "0 (off) or {lo}..={hi}"),
+        }
+    }
+}
+
+/// A section's declared ranges: each key (relative to the section's
+/// table) with its [`Range`].
+pub type Ranges = &'static [(&'static str, Range)];
+
+/// A key's value that a [`Range`] can hold: shown as it was written,
+/// compared as an `f64`.
+pub trait Number: Copy + std::fmt::Display {
+    /// The value as an `f64`, to compare with a range's ends.
+    fn as_f64(self) -> f64;
+}
+
+macro_rules! number {
+    ($($t:ty),*) => {
+        $(impl Number for $t {
+            fn as_f64(self) -> f64 {
+                self as f64
+            }
+        })*
+    };
+}
+number!(u8, u16, u32, u64, usize, f64);
+
+/// Checks that `key`'s value `v` is within `range`; the error says "must
+/// be within `range``unit`, got `v`" (`unit` with its leading space, or
+/// empty).
+///
+/// ```
+/// use fibregrasp::validate::{within, Range};
+/// assert!(within("max_viewers", 16usize, Range::Within(1.0, 1000.0), "").is_ok());
+/// let e = within("channel_capacity", 0usize, Range::Within(1.0, 64.0), " frames").unwrap_err();
+/// assert_eq!(e.message, "must be within 1..=64 frames, got 0");
+/// ```
+pub fn within<T: Number>(key: &str, v: T, range: Range, unit: &str) -> Result<(), ParamError> {
+    check(range.contains(v.as_f64()), key, || {
+        format!("must be within {range}{unit}, got {v}")
+    })
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::validate::{check, finite_within, ParamError};
 
 /// How grasp attempts are judged and kept.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AttemptParams {
     /// Frames analysed after `attempt_end` before the outcome is judged (on

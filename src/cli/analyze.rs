@@ -16,7 +16,7 @@ use anyhow::Context as _;
 
 use super::{CliResult, Failure};
 use fibregrasp::analysis::Analyzer;
-use fibregrasp::config::Config;
+use fibregrasp::config;
 use fibregrasp::contract::{AnalysisResult, Status};
 use fibregrasp::imageio::read_gray;
 use fibregrasp::overlay::{self, Evidence, OverlayStyle};
@@ -77,17 +77,16 @@ enum Outcome {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
-    let mut cfg = match &args.config {
-        Some(path) => Config::load(path).map_err(Failure::usage)?,
-        None => Config::default(),
-    };
-    if let Some(t) = args.threshold {
-        cfg.analysis.threshold = t;
-    }
-    if let Some(s) = args.um_per_px {
-        cfg.analysis.um_per_px = s;
-    }
-    cfg.validate("command line").map_err(Failure::usage)?;
+    let cfg = config::load_with(args.config.as_deref(), |flags| {
+        if let Some(t) = args.threshold {
+            flags.set("analysis.threshold").analysis.threshold = t;
+        }
+        if let Some(s) = args.um_per_px {
+            flags.set("analysis.um_per_px").analysis.um_per_px = s;
+        }
+        Ok(())
+    })
+    .map_err(Failure::usage)?;
 
     let overlays = match &args.overlay {
         Some(dir) => Some(

@@ -10,7 +10,7 @@ use anyhow::Context as _;
 
 use super::{CliResult, Failure};
 use fibregrasp::annotate::{serve, AnnotateSettings, Workspace};
-use fibregrasp::config::Config;
+use fibregrasp::config;
 
 /// Arguments of `fibregrasp annotate`.
 #[derive(Debug, clap::Args)]
@@ -30,11 +30,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
-    let cfg = match &args.config {
-        Some(path) => Config::load(path).map_err(Failure::usage)?,
-        None => Config::default(),
-    };
-    cfg.validate("command line").map_err(Failure::usage)?;
+    let cfg = config::load(args.config.as_deref()).map_err(Failure::usage)?;
     let (workspace, skipped) = Workspace::open(&args.dir, cfg.analysis.clone(), cfg.image.clone())
         .map_err(Failure::usage)?;
     for why in &skipped {

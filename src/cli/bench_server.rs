@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
+use fibregrasp::config::{PipelineConfig, RawConfig, ServerConfig, SourceKind};
 use fibregrasp::hub::TimingWindow;
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::service::{LocalService, Service};
@@ -114,14 +114,15 @@ fn start_service(
     server_cfg: ServerConfig,
 ) -> anyhow::Result<LocalService> {
     let source = ReplaySource::from_files(files, fps, false, ImageLimits::default())?;
-    let cfg = Config {
+    let cfg = RawConfig {
         server: server_cfg,
         pipeline: PipelineConfig {
             timing_window: 100_000,
             ..PipelineConfig::default()
         },
-        ..Config::default()
-    };
+        ..RawConfig::default()
+    }
+    .validate()?;
     Ok(Service::builder(&cfg)
         .source(SourceKind::Replay, Box::new(source))
         .build()?

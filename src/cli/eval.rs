@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use super::{CliResult, Failure};
-use fibregrasp::config::Config;
+use fibregrasp::config::{self, Config};
 use fibregrasp::eval::{
     annotation_files, annotation_sample, scene_files, scene_sample, score_sample, Case, Report,
     Sample, Strictness, Tally,
@@ -60,8 +60,11 @@ impl Drop for Counted<'_> {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
+    // Without a file, each scene's own parameters (the oracle's).
     let config = match &args.config {
-        Some(path) => Some(Config::load(path).map_err(|e| Failure::usage(format!("eval: {e}")))?),
+        Some(path) => {
+            Some(config::load(Some(path)).map_err(|e| Failure::usage(format!("eval: {e}")))?)
+        }
         None => None,
     };
     if let Some(dir) = &args.overlays {

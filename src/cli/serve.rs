@@ -19,7 +19,7 @@ use anyhow::Context as _;
 
 use tokio::signal::unix::{signal, Signal, SignalKind};
 
-use fibregrasp::config::{Config, ConfigError, SourceKind};
+use fibregrasp::config::{self, Config, ConfigError, Flags, SourceConfig, SourceKind};
 use fibregrasp::fd_budget::{self, Budget};
 use fibregrasp::hub::Hub;
 use fibregrasp::notify::Notifier;
@@ -64,16 +64,23 @@ const STOP_BUDGET: Duration = Duration::from_millis(1900);
 /// How often the pipeline's threads are checked for an unexpected end.
 const PIPELINE_CHECK: Duration = Duration::from_millis(250);
 
+/// The configuration file (or the defaults) with the flags set over it,
+/// validated once; and a source chosen, since the service serves nothing
+/// without one.
 fn load_config(args: &Args) -> Result<Config, ConfigError> {
-    let mut cfg = match &args.config {
-        Some(path) => Config::load(path)?,
-        None => Config::default(),
-    };
+    let cfg = config::load_with(args.config.as_deref(), |flags| set_flags(args, flags))?;
+    // Never a source by default: see `SourceConfig::kind`.
+    cfg.source_kind()?;
+    Ok(cfg)
+}
+
+/// Sets what the flags say over the file's values.
+fn set_flags(args: &Args, flags: &mut Flags<'_>) -> Result<(), ConfigError> {
     if let Some(listen) = &args.listen {
-        cfg.server.listen = listen.clone();
+        flags.set("server.listen").server.listen = listen.clone();
     }
     if args.sim {
-        cfg.source.kind = Some(SourceKind::Sim);
+        flags.set("source.kind").source.kind = Some(SourceKind::Sim);
     }
     if let Some(missing) = args.replay.iter().find(|p| !p.exists()) {
         // Refused now rather than started to skip every frame.
@@ -84,34 +91,40 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
         });
     }
     if !args.replay.is_empty() {
-        cfg.source.kind = Some(SourceKind::Replay);
+        flags.set("source.kind").source.kind = Some(SourceKind::Replay);
+        flags.set("source.replay.files");
+        let replay = &mut flags.set("source.replay.dir").source.replay;
         if args.replay.len() == 1 && args.replay[0].is_dir() {
-            cfg.source.replay.dir = Some(args.replay[0].clone());
-            cfg.source.replay.files.clear();
+            replay.dir = Some(args.replay[0].clone());
+            replay.files.clear();
         } else {
-            cfg.source.replay.files = args.replay.clone();
+            replay.files = args.replay.clone();
         }
     }
     if args.once {
-        cfg.source.replay.once = true;
+        flags.set("source.replay.once").source.replay.once = true;
     }
     if let Some(web) = &args.web_listen {
+        let cfg = flags.set("web.listen");
         cfg.web.enabled = true;
         cfg.web.listen = web.clone();
     }
     if let Some(fps) = args.fps {
         // The flag's own name in the error: the user typed `--fps`, and it
         // sets only the chosen source's rate.
-        if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
+        if !SourceConfig::FPS.contains(fps) {
             return Err(ConfigError::Invalid {
                 path: "command line".into(),
                 key: "--fps".into(),
-                message: format!("must be within (0, 1000] frames per second, got {fps}"),
+                message: format!(
+                    "must be within {} frames per second, got {fps}",
+                    SourceConfig::FPS
+                ),
             });
         }
-        match cfg.source.kind {
-            Some(SourceKind::Sim) => cfg.source.sim.fps = fps,
-            Some(SourceKind::Replay) => cfg.source.replay.fps = fps,
+        match flags.get().source.kind {
+            Some(SourceKind::Sim) => flags.set("source.sim.fps").source.sim.fps = fps,
+            Some(SourceKind::Replay) => flags.set("source.replay.fps").source.replay.fps = fps,
             _ => {
                 return Err(ConfigError::Invalid {
                     path: "command line".into(),
@@ -123,17 +136,7 @@ fn load_config(args: &Args) -> Result<Config, ConfigError> {
             }
         }
     }
-    cfg.validate("command line")?;
-    // Never a source by default: see `SourceConfig::kind`.
-    cfg.source.chosen().map_err(|e| ConfigError::Invalid {
-        path: match &args.config {
-            Some(path) => path.display().to_string(),
-            None => "command line (no --config)".into(),
-        },
-        key: format!("source.{}", e.key),
-        message: e.message,
-    })?;
-    Ok(cfg)
+    Ok(())
 }
 
 /// The signals the service handles, registered before it listens, so that

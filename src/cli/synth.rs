@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::{CliResult, Failure};
-use fibregrasp::config::Config;
+use fibregrasp::config;
 use fibregrasp::params::Polarity;
 use fibregrasp::synth::{render, SceneSpec};
 
@@ -105,7 +105,7 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
         PresetArg::Hard => SceneSpec::hard(),
     };
     if let Some(path) = &args.config {
-        spec.params = Config::load(path)?.analysis;
+        spec.params = config::load(Some(path))?.into_raw().analysis;
         spec.um_per_px = spec.params.um_per_px;
     }
     if let Some((a, b)) = args.fibres {

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use super::{CliResult, Failure};
-use fibregrasp::config::Config;
+use fibregrasp::config;
 use fibregrasp::eval::{load_annotations, load_scenes, Report, Strictness, Tally};
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::tune::{keys, tune, Options, Tuning};
@@ -47,7 +47,9 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
     let config = match &args.config {
-        Some(path) => Some(Config::load(path).map_err(|e| Failure::usage(format!("tune: {e}")))?),
+        Some(path) => {
+            Some(config::load(Some(path)).map_err(|e| Failure::usage(format!("tune: {e}")))?)
+        }
         None => None,
     };
     let limits = config.as_ref().map(|c| c.image.clone()).unwrap_or_default();

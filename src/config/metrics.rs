@@ -7,7 +7,7 @@ use crate::validate::{socket_addr, ParamError};
 /// The `[metrics]` table. The page serves `/metrics` whenever it is
 /// enabled; this gives it a listener of its own, e.g. for a scraper on
 /// another port than the page, or with the page off.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsConfig {
     /// `address:port`, or `:port` for 127.0.0.1 (loopback unless

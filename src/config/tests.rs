@@ -52,7 +52,8 @@ fn every_config_error_names_the_full_key_and_its_line_and_column() {
 
 #[test]
 fn empty_file_is_the_defaults() {
-    assert_eq!(Config::from_toml_str("", "t").unwrap(), Config::default());
+    let cfg = Config::from_toml_str("", "t").unwrap();
+    assert_eq!(cfg.into_raw(), RawConfig::default());
 }
 
 #[test]
@@ -134,7 +135,7 @@ fn service_sections_name_the_full_key() {
 
 #[test]
 fn metrics_listen_is_off_by_default_and_a_bare_port_is_on_loopback() {
-    assert_eq!(Config::default().metrics.listen_addr(), None);
+    assert_eq!(RawConfig::default().metrics.listen_addr(), None);
     let cfg = Config::from_toml_str("[metrics]\nlisten = \":9464\"\n", "f.toml").unwrap();
     assert_eq!(
         cfg.metrics.listen_addr(),

@@ -12,7 +12,7 @@ use crate::validate::{check, ipv4_addr, is_positive, ParamError};
 
 /// The camera pixel formats the source accepts; everything is delivered as
 /// 8-bit grey.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum PixelFormatName {
     /// 8 bits per pixel, delivered as is.
     Mono8,
@@ -60,7 +60,7 @@ pub enum ToEightBits {
 }
 
 /// The `[source.gige]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GigeConfig {
     /// The camera's IPv4 address. Opening by address sends nothing but
@@ -100,6 +100,7 @@ pub struct GigeConfig {
     pub trigger_source: Option<String>,
     /// Any other GenICam feature, by its name, set after the ones above:
     /// integers, floats, booleans, or strings (enumeration entries).
+    #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     pub features: BTreeMap<String, toml::Value>,
     /// Receive with a packet socket (faster; needs CAP_NET_RAW). Must be off
     /// for a camera on the loopback interface.

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::validate::{check, non_negative, positive, ParamError};
 
 /// How the tracker associates fibres between frames.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackingParams {
     /// Frames a fibre may go unseen before its track is retired: a gripper or

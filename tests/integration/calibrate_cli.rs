@@ -8,7 +8,9 @@
 
 use std::path::Path;
 
-use fibregrasp::config::{Config, PipelineConfig, SimConfig, SimMode, SourceConfig, SourceKind};
+use fibregrasp::config::{
+    Config, PipelineConfig, RawConfig, SimConfig, SimMode, SourceConfig, SourceKind,
+};
 use fibregrasp::mat2::{self, Mat2};
 use fibregrasp::service::{LocalService, Service};
 use fibregrasp::synth::SceneSpec;
@@ -50,7 +52,7 @@ fn sim_service() -> LocalService {
         },
         ..SimConfig::default()
     };
-    let cfg = Config {
+    let cfg = RawConfig {
         analysis: sim.spec.oracle_params(),
         source: SourceConfig {
             kind: Some(SourceKind::Sim),
@@ -58,9 +60,9 @@ fn sim_service() -> LocalService {
             ..SourceConfig::default()
         },
         pipeline: PipelineConfig::default(),
-        ..Config::default()
+        ..RawConfig::default()
     };
-    Service::builder(&cfg)
+    Service::builder(&cfg.validate().unwrap())
         .build()
         .unwrap()
         .start_local()

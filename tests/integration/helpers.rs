@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Stdio};
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
+use fibregrasp::config::{PipelineConfig, RawConfig, ServerConfig, SourceKind};
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::pipeline::AnalyzeFn;
 use fibregrasp::service::{LocalService, Service as Wired};
@@ -82,15 +82,15 @@ impl Service {
     /// Starts the pipeline on `source` and the server on 127.0.0.1:0,
     /// serving the bare analysis (no track ids, so results compare with it).
     pub fn start(source: Box<dyn FrameSource>, setup: Setup) -> Service {
-        let cfg = Config {
+        let cfg = RawConfig {
             server: setup.server,
             pipeline: PipelineConfig {
                 channel_capacity: setup.channel_capacity,
                 ..PipelineConfig::default()
             },
-            ..Config::default()
+            ..RawConfig::default()
         };
-        let service = Wired::builder(&cfg)
+        let service = Wired::builder(&cfg.validate().unwrap())
             .source(SourceKind::Replay, source)
             .analyze(setup.analyze)
             .without_tracking()

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use base64::Engine as _;
-use fibregrasp::config::{Config, PipelineConfig, SourceKind, WebConfig};
+use fibregrasp::config::{PipelineConfig, RawConfig, SourceKind, WebConfig};
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
@@ -82,7 +82,7 @@ impl LiveService {
     /// Replays `files` at `fps` (looping unless `once`).
     pub fn start(files: Vec<PathBuf>, params: AnalysisParams, fps: f64, once: bool) -> LiveService {
         let source = ReplaySource::from_files(files, fps, once, ImageLimits::default()).unwrap();
-        let cfg = Config {
+        let cfg = RawConfig {
             analysis: params,
             pipeline: PipelineConfig {
                 stale_after_ms: 5000,
@@ -94,9 +94,9 @@ impl LiveService {
                 max_viewers: 8,
                 ..WebConfig::default()
             },
-            ..Config::default()
+            ..RawConfig::default()
         };
-        let service = Service::builder(&cfg)
+        let service = Service::builder(&cfg.validate().unwrap())
             .source(SourceKind::Replay, Box::new(source))
             .without_tracking()
             .build()

@@ -6,7 +6,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use fibregrasp::config::{Config, PipelineConfig, SimConfig, SimMode, SourceKind};
+use fibregrasp::config::{PipelineConfig, RawConfig, SimConfig, SimMode, SourceKind};
 use fibregrasp::service::{LocalService, Service};
 use fibregrasp::source::sim::SimSource;
 use fibregrasp::synth::SceneSpec;
@@ -43,15 +43,15 @@ fn sim(fps: f64, churn_every_s: f64) -> SimConfig {
 /// picks); a channel that
 /// holds every frame, so the tracker sees each one however slow the machine.
 fn start(sim: SimConfig) -> LocalService {
-    let cfg = Config {
+    let cfg = RawConfig {
         analysis: sim.spec.oracle_params(),
         pipeline: PipelineConfig {
             channel_capacity: 16,
             ..PipelineConfig::default()
         },
-        ..Config::default()
+        ..RawConfig::default()
     };
-    Service::builder(&cfg)
+    Service::builder(&cfg.validate().unwrap())
         .source(SourceKind::Sim, Box::new(SimSource::new(sim)))
         .build()
         .unwrap()

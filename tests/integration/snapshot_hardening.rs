@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{Config, PipelineConfig, SourceKind, WebConfig};
+use fibregrasp::config::{PipelineConfig, RawConfig, SourceKind, WebConfig};
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
 use fibregrasp::pictures::{MAX_WAITING, MAX_WAITING_PER_CLIENT};
@@ -71,7 +71,7 @@ impl Pictured {
 
 fn start(files: Vec<PathBuf>, params: AnalysisParams, rate: f64) -> LocalService {
     let source = ReplaySource::from_files(files, 5.0, true, ImageLimits::default()).unwrap();
-    let cfg = Config {
+    let cfg = RawConfig {
         analysis: params,
         pipeline: PipelineConfig {
             stale_after_ms: 60_000,
@@ -82,9 +82,9 @@ fn start(files: Vec<PathBuf>, params: AnalysisParams, rate: f64) -> LocalService
             max_render_rate: rate,
             ..WebConfig::default()
         },
-        ..Config::default()
+        ..RawConfig::default()
     };
-    Service::builder(&cfg)
+    Service::builder(&cfg.validate().unwrap())
         .source(SourceKind::Replay, Box::new(source))
         .without_tracking()
         .build()

@@ -13,7 +13,7 @@ use std::process::Stdio;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use fibregrasp::config::{Config, PipelineConfig, ServerConfig, SourceKind};
+use fibregrasp::config::{PipelineConfig, RawConfig, ServerConfig, SourceKind};
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::service::{LocalService, Service as Wired};
 use fibregrasp::source::replay::ReplaySource;
@@ -41,17 +41,17 @@ fn service(dir: &Path, server: ServerConfig) -> Service {
 /// The same with `[pipeline] stale_after_ms` too (the shared helper keeps
 /// the default).
 fn service_stale_after(dir: &Path, server: ServerConfig, stale_after_ms: u64) -> LocalService {
-    let cfg = Config {
+    let cfg = RawConfig {
         server,
         pipeline: PipelineConfig {
             stale_after_ms,
             ..PipelineConfig::default()
         },
-        ..Config::default()
+        ..RawConfig::default()
     };
     let source =
         ReplaySource::from_files(scenes(dir, 2), 20.0, false, ImageLimits::default()).unwrap();
-    Wired::builder(&cfg)
+    Wired::builder(&cfg.validate().unwrap())
         .source(SourceKind::Replay, Box::new(source))
         .without_tracking()
         .build()

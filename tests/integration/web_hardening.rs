@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{Config, SourceKind, WebConfig};
+use fibregrasp::config::{RawConfig, SourceKind, WebConfig};
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::service::{LocalService, Service};
 use fibregrasp::source::replay::ReplaySource;
@@ -99,16 +99,16 @@ fn get(addr: SocketAddr, path: &str, extra: &[&str]) -> Answer {
 fn page_service(scenes: &Scenes, fps: f64, token: Option<&str>, web: WebConfig) -> LocalService {
     let source =
         ReplaySource::from_files(scenes.files.clone(), fps, false, ImageLimits::default()).unwrap();
-    let mut cfg = Config {
+    let mut cfg = RawConfig {
         analysis: scenes.params.clone(),
         web: WebConfig {
             enabled: true,
             ..web
         },
-        ..Config::default()
+        ..RawConfig::default()
     };
     cfg.server.token = token.map(str::to_owned);
-    Service::builder(&cfg)
+    Service::builder(&cfg.validate().unwrap())
         .source(SourceKind::Replay, Box::new(source))
         .without_tracking()
         .build()
