@@ -377,7 +377,13 @@ macro_rules! number {
         })*
     };
 }
-number!(u8, u16, u32, u64, usize, f64);
+number!(u8, u16, u32, u64, usize);
+
+impl Number for f64 {
+    fn as_f64(self) -> f64 {
+        self
+    }
+}
 
 /// Checks that `key`'s value `v` is within `range`; the error says "must
 /// be within `range``unit`, got `v`" (`unit` with its leading space, or

@@ -150,3 +150,68 @@ fn metrics_listen_is_off_by_default_and_a_bare_port_is_on_loopback() {
     assert!(e.to_string().contains("metrics.listen"), "{e}");
     assert!(e.to_string().contains(":9464"), "{e}");
 }
+
+/// A configuration file in a directory of its own, removed when dropped.
+fn file(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("f.toml");
+    std::fs::write(&path, text).unwrap();
+    (dir, path)
+}
+
+#[test]
+fn a_loaded_file_names_its_bad_key_by_line_and_a_flag_by_the_command_line() {
+    let (_dir, path) = file("[server]\n\n  max_clients = 0\n");
+    let origin = path.display().to_string();
+    let e = load(Some(&path)).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{origin}:3:3: `server.max_clients`: must be within 1..=100000, got 0")
+    );
+    // A flag's bad value is the command line's; the file's still by line.
+    let e = load_with(Some(&path), |flags| {
+        flags.set("server.max_clients").server.max_clients = 7;
+        flags.set("server.listen").server.listen = "nowhere".into();
+        Ok(())
+    })
+    .unwrap_err();
+    assert!(
+        e.to_string().starts_with("command line: `server.listen`: "),
+        "{e}"
+    );
+    // A flag that mends the file's value is taken: one validation, after it.
+    let cfg = load_with(Some(&path), |flags| {
+        flags.set("server.max_clients").server.max_clients = 7;
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(cfg.server.max_clients, 7);
+    let e = load(Some(&path.with_extension("missing"))).unwrap_err();
+    assert!(matches!(e, ConfigError::Read { .. }), "{e}");
+}
+
+#[test]
+fn a_source_must_be_chosen_and_the_error_names_where_it_was_not() {
+    let (_dir, path) = file("[server]\nlisten = \"127.0.0.1:0\"\n");
+    let e = load(Some(&path)).unwrap().source_kind().unwrap_err();
+    let want = format!("{}: `source.kind`: not set", path.display());
+    assert!(e.to_string().starts_with(&want), "{e}");
+    let e = load(None).unwrap().source_kind().unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("command line (no --config): `source.kind`: not set"),
+        "{e}"
+    );
+    let e = RawConfig::default().validate().unwrap().source_kind();
+    assert!(
+        e.unwrap_err()
+            .to_string()
+            .starts_with("configuration: `source.kind`"),
+    );
+    let cfg = load_with(None, |flags| {
+        flags.set("source.kind").source.kind = Some(SourceKind::Sim);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(cfg.source_kind().unwrap(), SourceKind::Sim);
+}
