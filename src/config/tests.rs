@@ -203,11 +203,8 @@ fn a_source_must_be_chosen_and_the_error_names_where_it_was_not() {
         "{e}"
     );
     let e = RawConfig::default().validate().unwrap().source_kind();
-    assert!(
-        e.unwrap_err()
-            .to_string()
-            .starts_with("configuration: `source.kind`"),
-    );
+    let e = e.unwrap_err().to_string();
+    assert!(e.starts_with("configuration: `source.kind`"), "{e}");
     let cfg = load_with(None, |flags| {
         flags.set("source.kind").source.kind = Some(SourceKind::Sim);
         Ok(())
