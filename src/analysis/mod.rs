@@ -192,4 +192,3 @@ fn analyze_on(
 
 #[cfg(test)]
 mod tests;
-

@@ -98,4 +98,4 @@ pub mod replay;
 pub mod sim;
 pub mod watchdog;
 
-pub use pace::check_fps;
+pub use pace::{check_fps, FPS};

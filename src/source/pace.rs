@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::validate::{check, ParamError};
+use crate::validate::{within, ParamError, Range};
 
 /// Checks an `fps` key, the frame rate of a source that makes its own
 /// frames: within (0, 1000] frames per second.
@@ -17,10 +17,12 @@ use crate::validate::{check, ParamError};
 /// assert_eq!(e.message, "must be within (0, 1000] frames per second, got 0");
 /// ```
 pub fn check_fps(fps: f64) -> Result<(), ParamError> {
-    check(fps.is_finite() && fps > 0.0 && fps <= 1000.0, "fps", || {
-        format!("must be within (0, 1000] frames per second, got {fps}")
-    })
+    within("fps", fps, FPS, " frames per second")
 }
+
+/// The frame rates a replay or the simulated camera may run at (`fps` of
+/// `[source.replay]` and `[source.sim]`, and `serve --fps`).
+pub const FPS: Range = Range::AboveUpTo(0.0, 1000.0);
 
 /// When each frame is due.
 #[derive(Debug, Clone)]

@@ -5,7 +5,10 @@
 
 use std::time::Duration;
 
-use crate::validate::{check, ParamError};
+use crate::validate::{check, ParamError, Range};
+
+/// `watchdog_ms`: 0 is off, else at least 0.2 s and at most 10 minutes.
+pub const WATCHDOG_MS: Range = Range::ZeroOrWithin(200.0, 600_000.0);
 
 /// Checks a `watchdog_ms` key: 0 (off) or within 200..=600000 ms.
 ///
@@ -18,9 +21,14 @@ use crate::validate::{check, ParamError};
 /// ```
 pub fn check_watchdog_ms(watchdog_ms: u32) -> Result<(), ParamError> {
     check(
-        watchdog_ms == 0 || (200..=600_000).contains(&watchdog_ms),
+        WATCHDOG_MS.contains(watchdog_ms.into()),
         "watchdog_ms",
-        || format!("{watchdog_ms} is outside 200..=600000 ms (or 0 for off)"),
+        || {
+            format!(
+                "{watchdog_ms} is outside {} ms (or 0 for off)",
+                WATCHDOG_MS.span()
+            )
+        },
     )
 }
 

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Stdio};
 use std::time::{Duration, Instant};
 
-use fibregrasp::config::{Config, ServerConfig, SimConfig, SourceKind, WebConfig};
+use fibregrasp::config::{Config, RawConfig, ServerConfig, SimConfig, SourceKind, WebConfig};
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::imageio::ImageLimits;
 use fibregrasp::params::AnalysisParams;
@@ -199,8 +199,9 @@ impl Scenes {
 pub struct Setup {
     /// The configuration: its `[server]`, `[pipeline]`, `[web]`,
     /// `[analysis]` and so on (and its `[source]` for
-    /// [`Service::configured`]).
-    pub config: Config,
+    /// [`Service::configured`]), as written: validated when the service is
+    /// built, as `serve` validates a file.
+    pub config: RawConfig,
     /// The analysis: by default the bare [`fibregrasp::analysis::analyze`]
     /// on the pipeline's thread (what served results are compared with), a
     /// stand-in to inject faults or slowness, or `None` for the service's
@@ -214,7 +215,7 @@ pub struct Setup {
 impl Default for Setup {
     fn default() -> Self {
         Setup {
-            config: Config::default(),
+            config: RawConfig::default(),
             analyze: Some(fibregrasp::analysis::analyze),
             tracking: false,
         }
@@ -222,6 +223,15 @@ impl Default for Setup {
 }
 
 impl Setup {
+    /// The configuration validated, as the service takes it (a test's
+    /// configuration is meant to be valid: a bad one fails the test here).
+    pub fn validated(&self) -> Config {
+        self.config
+            .clone()
+            .validate()
+            .expect("the test's configuration is valid")
+    }
+
     /// The defaults with `server` as the `[server]` section.
     pub fn server(server: ServerConfig) -> Setup {
         let mut setup = Setup::default();
@@ -258,13 +268,16 @@ impl Service {
     /// Starts the pipeline on `source` (reported as of `kind`) and the
     /// server (and the page, when enabled) on 127.0.0.1:0.
     pub fn start(kind: SourceKind, source: Box<dyn FrameSource>, setup: Setup) -> Service {
-        Service::build(Wired::builder(&setup.config).source(kind, source), setup)
+        Service::build(
+            Wired::builder(&setup.validated()).source(kind, source),
+            setup,
+        )
     }
 
     /// Starts the source the configuration names, as `serve` opens it (the
     /// simulated camera with its stage, say).
     pub fn configured(setup: Setup) -> Service {
-        Service::build(Wired::builder(&setup.config), setup)
+        Service::build(Wired::builder(&setup.validated()), setup)
     }
 
     /// A replay of `files` at `fps`, once or looping.

@@ -490,4 +490,3 @@ fn consensus(pts: &[[f64; 2]]) -> Option<(Circle, usize)> {
 
 #[cfg(test)]
 mod tests;
-
