@@ -2,7 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ReplayConfig, SimConfig};
+use super::replay::ReplayConfig;
+use super::sim::SimConfig;
 use crate::source::gige_config::GigeConfig;
 use crate::validate::{check, ParamError};
 

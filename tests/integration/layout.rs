@@ -19,25 +19,6 @@
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
-/// Circles wholly inside `src/analysis/`, tolerated while that folder is
-/// being reordered into passes: each entry is the files of one strongly
-/// connected part of the graph. DELETE THIS LIST once `src/analysis/` has
-/// no circle left (the test says so when an entry is stale).
-const KNOWN_ANALYSIS_CYCLES: &[&[&str]] = &[
-    &[
-        "analysis/inspect.rs",
-        "analysis/mod.rs",
-        "analysis/parallel.rs",
-    ],
-    &[
-        "analysis/valley.rs",
-        "analysis/valley/divide.rs",
-        "analysis/valley/floor.rs",
-        "analysis/valley/link.rs",
-        "analysis/valley/ridge.rs",
-    ],
-];
-
 /// Circles inside one folder, each between a parent that re-exports a
 /// child's items (`pub use child::X`) and a child that uses the parent's
 /// own items (`use super::Y`), tolerated until each folder is reordered
@@ -643,19 +624,11 @@ fn no_file_imports_itself_through_others() {
         g.keys().collect::<Vec<_>>()
     );
     let parts = circles(&g);
-    let known = || {
-        KNOWN_ANALYSIS_CYCLES
-            .iter()
-            .map(|c| (c, true))
-            .chain(KNOWN_FOLDER_CYCLES.iter().map(|c| (c, false)))
-    };
+    let known = || KNOWN_FOLDER_CYCLES.iter();
     let mut report = Vec::new();
     for part in &parts {
         // Tolerated: within one known entry (a circle that shrank is still one).
-        let tolerated = known().any(|(c, analysis)| {
-            part.iter()
-                .all(|f| c.contains(&f.as_str()) && (!analysis || f.starts_with("analysis/")))
-        });
+        let tolerated = known().any(|c| part.iter().all(|f| c.contains(&f.as_str())));
         if !tolerated {
             report.push(format!(
                 "files {}:\n    {}",
@@ -664,7 +637,7 @@ fn no_file_imports_itself_through_others() {
             ));
         }
     }
-    for (c, _) in known() {
+    for c in known() {
         if !parts.iter().any(|p| c.iter().any(|f| p.contains(*f))) {
             report.push(format!(
                 "{c:?} is in no circle any more: delete it from the known circles"
