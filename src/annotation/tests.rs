@@ -1,7 +1,12 @@
 //! The annotation format: what is refused (and how it is named), what is
 //! kept, and the conversion from and to synthetic truth.
 
+use std::path::Path;
+
+use serde_json::{Map, Value};
+
 use super::*;
+use crate::contract::Status;
 use crate::eval::tally_scene;
 use crate::synth::{render, SceneSpec};
 

@@ -22,7 +22,7 @@ use crate::params::AnalysisParams;
 use crate::synth::geom::min_area_rect_long_side;
 use crate::synth::{FibreKind, FibreTruth, GroundTruth, Oracle, Role, TRUTH_SCHEMA};
 
-use super::{AnnotatedFibre, Annotation, Judgement, ANNOTATION_SCHEMA};
+use super::document::{AnnotatedFibre, Annotation, Judgement, ANNOTATION_SCHEMA};
 
 /// Fibres shorter than this (µm) are fines: the paper counts the fibres of
 /// 1 mm or more, and `complete` promises only those.

@@ -44,7 +44,6 @@ const KNOWN_ANALYSIS_CYCLES: &[&[&str]] = &[
 /// (the parent's items in a child of their own, or no re-export). DELETE
 /// EACH ENTRY when its folder has no circle left (the test says so).
 const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
-    &["annotation/mod.rs", "annotation/truth.rs"],
     &["attempt/classify.rs", "attempt/log.rs", "attempt/mod.rs"],
     &["eval/mod.rs", "eval/set.rs"],
     &[
