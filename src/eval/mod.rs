@@ -3,7 +3,7 @@
 //! (against the oracle instead of a human), grasp points, length and curl,
 //! and the rotation study of Fig. 7 and Table 4.
 //!
-//! A scene is evaluated ([`evaluate_scene`], here) into a [`Tally`]
+//! A scene is evaluated ([`evaluate_scene`], `evaluate.rs`) into a [`Tally`]
 //! (`tally.rs`); tallies of many scenes are merged and summarised in a
 //! [`Report`] (`report.rs`), which also checks the project's targets. The
 //! scenes are found and their truth read by `scenes.rs` ([`scene_files`],
@@ -11,13 +11,7 @@
 //! images, is loaded as [`Sample`]s by `set.rs`. The matching rules are in
 //! [`matching`].
 
-use image::GrayImage;
-
-use crate::analysis::analyze;
-use crate::contract::AnalysisResult;
-use crate::params::AnalysisParams;
-use crate::synth::GroundTruth;
-
+mod evaluate;
 pub mod matching;
 pub mod metrics;
 mod report;
@@ -26,6 +20,7 @@ mod scenes;
 mod set;
 mod tally;
 
+pub use evaluate::evaluate_scene;
 pub use report::{
     Decision, Detection, Report, RingFit, Rotation, Strictness, TargetCheck, REPORT_SCHEMA,
 };
@@ -38,29 +33,3 @@ pub use tally::{
     paired_distances, tally_rotation, tally_scene, Case, CaseKind, RotationTally, Tally,
     FAR_GRASP_UM, LENGTH_OFF_PCT,
 };
-
-use rotation::QuarterTurn;
-
-/// Analyses one scene (and, with `rotation`, its three rotations) and
-/// compares with the truth. Returns the tally and the unrotated result.
-pub fn evaluate_scene(
-    scene: &str,
-    image: &GrayImage,
-    truth: &GroundTruth,
-    params: &AnalysisParams,
-    rotation: bool,
-) -> (Tally, AnalysisResult) {
-    let result = analyze(image, params);
-    let mut t = tally_scene(scene, truth, &result);
-    if rotation {
-        let mut results = vec![result.clone()];
-        for deg in [90, 180, 270] {
-            let turn = QuarterTurn::new(deg, image.width(), image.height());
-            results.push(turn.map_back(&analyze(&turn.rotate(image), params)));
-        }
-        let (rt, cases) = tally_rotation(scene, truth, &results);
-        t.rotation = Some(rt);
-        t.cases.extend(cases);
-    }
-    (t, result)
-}

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use image::GrayImage;
 
-use super::{evaluate_scene, read_truth, scene_files, CaseKind, SceneFiles, Tally};
+use super::evaluate::evaluate_scene;
+use super::scenes::{read_truth, scene_files, SceneFiles};
+use super::tally::{CaseKind, Tally};
 use crate::annotation;
 use crate::contract::AnalysisResult;
 use crate::imageio::{read_gray, ImageLimits};

@@ -447,5 +447,4 @@ pub fn tally_rotation(
 }
 
 #[cfg(test)]
-#[path = "tally_tests.rs"]
 mod tests;

@@ -45,7 +45,6 @@ const KNOWN_ANALYSIS_CYCLES: &[&[&str]] = &[
 /// EACH ENTRY when its folder has no circle left (the test says so).
 const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
     &["attempt/classify.rs", "attempt/log.rs", "attempt/mod.rs"],
-    &["eval/mod.rs", "eval/set.rs"],
     &[
         "hub/mod.rs",
         "hub/status.rs",
