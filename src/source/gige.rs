@@ -19,20 +19,19 @@
 //! Every connection first stops acquisition, so a camera left streaming by a
 //! killed client is reset.
 //!
-//! Beside this file: `open` (opening and configuring the camera, and what
-//! its errors mean), `unpack` (camera pixels to 8-bit grey), `discover`
-//! (the broadcast of `fibregrasp cameras`) and [`loopback`] (a GigE Vision
+//! Beside this file: `link` (one open camera, its identity and its stream's
+//! counters), `open` (opening and configuring the camera, and what its
+//! errors mean), `unpack` (camera pixels to 8-bit grey), `discover` (the
+//! broadcast of `fibregrasp cameras`) and [`loopback`] (a GigE Vision
 //! camera in this process, for the tests).
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::mpsc;
-use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
 use aravis::prelude::*;
-use aravis::{BufferStatus, Camera, GvStream, Stream};
-use glib::prelude::*;
+use aravis::BufferStatus;
 use glib::translate::ToGlibPtr;
 use serde::Serialize;
 
@@ -40,11 +39,14 @@ use super::gige_config::{GigeConfig, PixelFormatName, ToEightBits};
 use super::{Frame, FrameSource, Next, SourceError, SourceState};
 
 mod discover;
+mod link;
 pub mod loopback;
 mod open;
 mod unpack;
 
 pub use discover::{list_cameras, CameraInfo};
+use link::Link;
+pub use link::{CameraIdentity, StreamStats};
 use open::{open, OpenError};
 pub use unpack::{image_bytes, reduce, to_gray};
 
@@ -53,94 +55,6 @@ const POLL: Duration = Duration::from_millis(200);
 /// The first wait between reconnection attempts; it doubles up to
 /// `reconnect_max_ms`.
 const BACKOFF_MIN: Duration = Duration::from_millis(100);
-/// GVCP port: used to find the local interface that routes to the camera.
-const GVCP_PORT: u16 = 3956;
-
-/// Stream counters of Aravis, summed over connections.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct StreamStats {
-    /// Frames the stream completed successfully.
-    pub completed: u64,
-    /// Frames the stream gave up on (missing packets, timeouts...).
-    pub failures: u64,
-    /// Frames lost because no buffer was free.
-    pub underruns: u64,
-    /// Packets the camera resent on request.
-    pub resent_packets: u64,
-    /// Packets never received.
-    pub missing_packets: u64,
-}
-
-impl std::ops::Add for StreamStats {
-    type Output = StreamStats;
-    fn add(self, o: StreamStats) -> StreamStats {
-        StreamStats {
-            completed: self.completed + o.completed,
-            failures: self.failures + o.failures,
-            underruns: self.underruns + o.underruns,
-            resent_packets: self.resent_packets + o.resent_packets,
-            missing_packets: self.missing_packets + o.missing_packets,
-        }
-    }
-}
-
-/// What the camera said about itself when it was opened.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct CameraIdentity {
-    /// Vendor name.
-    pub vendor: String,
-    /// Model name.
-    pub model: String,
-    /// Serial number.
-    pub serial: String,
-    /// The address it was opened by (or its id).
-    pub address: String,
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// GenICam pixel format.
-    pub pixel_format: String,
-    /// GVSP packet size in use, bytes.
-    pub packet_size: u32,
-}
-
-/// One open camera: stream first, so that it is dropped (its thread joined)
-/// before the camera.
-struct Link {
-    stream: Stream,
-    camera: Camera,
-    /// Set by the heartbeat thread when control of the camera is lost.
-    control_lost: Arc<AtomicBool>,
-    identity: CameraIdentity,
-    format: PixelFormatName,
-    /// When the last buffer (of any status) arrived: the watchdog's clock.
-    last_buffer: Instant,
-    /// Whether a frame has been delivered on this link yet.
-    delivered: bool,
-    /// The GVSP block id of the last buffer, to count frames that never
-    /// reached us (underruns, lost leaders) as gaps in `Frame::seq`.
-    last_frame_id: Option<u64>,
-}
-
-impl Link {
-    fn stream_stats(&self) -> StreamStats {
-        let (completed, failures, underruns) = self.stream.statistics();
-        let (resent_packets, missing_packets) = self
-            .stream
-            .downcast_ref::<GvStream>()
-            .map(|g| g.statistics())
-            .unwrap_or((0, 0));
-        StreamStats {
-            completed,
-            failures,
-            underruns,
-            resent_packets,
-            missing_packets,
-        }
-    }
-}
-
 /// Counters for `status`.
 #[derive(Debug, Clone, Default, Serialize)]
 struct Counters {

@@ -67,7 +67,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
         "server/mod.rs",
         "server/server.rs",
     ],
-    &["source/gige.rs", "source/gige/open.rs"],
     &[
         "synth/layout.rs",
         "synth/layout/generate.rs",

@@ -15,8 +15,11 @@ use aravis::{
 };
 use glib::prelude::*;
 
-use super::{CameraIdentity, Link, GVCP_PORT};
+use super::link::{CameraIdentity, Link};
 use crate::source::gige_config::GigeConfig;
+
+/// GVCP port: used to find the local interface that routes to the camera.
+const GVCP_PORT: u16 = 3956;
 
 /// Why a camera could not be opened.
 #[derive(Debug, Clone)]
