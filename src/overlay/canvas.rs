@@ -7,12 +7,7 @@
 
 use image::{GrayImage, Rgb, RgbImage};
 
-use super::PictureWindow;
-
-/// A length of `len` image pixels in the picture, at least one pixel.
-pub(super) fn scaled_len(len: u32, scale: f64) -> u32 {
-    ((f64::from(len) * scale).round() as u32).max(1)
-}
+use super::window::PictureWindow;
 
 /// The window of the grey image scaled to a `full_w`x`full_h` picture, as
 /// RGB: box-averaged when smaller, pixel-replicated when larger. Only the

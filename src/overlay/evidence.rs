@@ -20,21 +20,8 @@ use image::Rgb;
 use super::canvas::Canvas;
 use super::outline::Tube;
 use super::result::emphasised;
-use super::{OverlayStyle, EVIDENCE_COLOUR, SHADOW};
+use super::style::{Evidence, OverlayStyle, EVIDENCE_COLOUR, SHADOW};
 use crate::contract::{AnalysisResult, FibreObject, Rule};
-
-/// Which objects' evidence a picture draws.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Evidence {
-    /// None: the picture shows statuses only.
-    Off,
-    /// The highlighted object's (by id or by track): what a viewer who
-    /// picked one fibre wants to see explained.
-    #[default]
-    Highlighted,
-    /// Every object's, as `analyze --overlay --explain` draws them.
-    Every,
-}
 
 /// One mark, in the whole picture's pixels.
 #[derive(Debug, Clone, PartialEq)]
@@ -226,5 +213,4 @@ fn draw_mark(pic: &mut Canvas, m: &Mark, edge: u32, c: Rgb<u8>) {
 }
 
 #[cfg(test)]
-#[path = "evidence_tests.rs"]
 mod tests;

@@ -6,7 +6,7 @@
 use image::Rgb;
 
 use super::canvas::Canvas;
-use super::SHADOW;
+use super::style::SHADOW;
 
 /// Glyph width in dots.
 pub const WIDTH: usize = 5;

@@ -13,7 +13,7 @@ use image::Rgb;
 
 use super::canvas::{whole, Canvas};
 use super::outline::Tube;
-use super::{label, status_colour};
+use super::style::status_colour;
 use crate::contract::{AnalysisResult, FibreObject};
 
 /// Rings of places tried round an object: the first next to it, each next
@@ -181,5 +181,21 @@ pub(super) fn draw_labels(
     }
     for (placed, text, colour) in &labels {
         pic.text(placed.rect.x0, placed.rect.y0, text, *colour);
+    }
+}
+
+/// An object's label: `T7` for track 7, else its per-frame id.
+///
+/// ```
+/// # let mut o: fibregrasp::contract::FibreObject = serde_json::from_str(
+/// #     r#"{"id":3,"status":"graspable","bbox_px":[0,0,1,1],"area_px":2,"skeleton_px":[]}"#).unwrap();
+/// assert_eq!(fibregrasp::overlay::label(&o), "3");
+/// o.track_id = Some(17);
+/// assert_eq!(fibregrasp::overlay::label(&o), "T17");
+/// ```
+pub fn label(obj: &FibreObject) -> String {
+    match obj.track_id {
+        Some(t) => format!("T{t}"),
+        None => obj.id.to_string(),
     }
 }

@@ -12,18 +12,19 @@
 //! which the usual drawing crates do not offer, and they are a few lines each.
 //!
 //! This file holds the entry points ([`draw`], [`draw_window`] for a part
-//! of the picture, [`PictureWindow`], [`OverlayStyle`], [`label`]) and the
-//! colours; the drawing is split by topic: `canvas` is the picture (or the
-//! window of it) being drawn on (the background image at the picture's
-//! scale, lines, discs, rectangles), `font` the bitmap face and the drawing
-//! of text, `outline` the objects' outlines and grasp axes, `labels` the
-//! placing of labels clear of each other, `evidence` the marks of the
-//! objects' reasons, and `result` the rest of an analysis' result on the
-//! canvas: ring, grasp points and legend.
+//! of the picture); `style` holds [`OverlayStyle`] and the colours, and
+//! `window` the picture's size and [`PictureWindow`]. The drawing is split
+//! by topic: `canvas` is the picture (or the window of it) being drawn on
+//! (the background image at the picture's scale, lines, discs,
+//! rectangles), `font` the bitmap face and the drawing of text, `outline`
+//! the objects' outlines and grasp axes, `labels` the objects' labels
+//! ([`label`]) and their placing clear of each other, `evidence` the marks
+//! of the objects' reasons, and `result` the rest of an analysis' result
+//! on the canvas: ring, grasp points and legend.
 
-use image::{GrayImage, Rgb, RgbImage};
+use image::{GrayImage, RgbImage};
 
-use crate::contract::{AnalysisResult, FibreObject, Status};
+use crate::contract::AnalysisResult;
 
 mod canvas;
 mod evidence;
@@ -31,167 +32,18 @@ mod font;
 mod labels;
 mod outline;
 mod result;
+mod style;
+mod window;
 
 use canvas::Canvas;
-pub use evidence::Evidence;
+pub use labels::label;
 use outline::Tube;
-
-/// How to draw an overlay.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OverlayStyle {
-    /// Size of the picture relative to the image, e.g. `0.5` for the live
-    /// view's half-size pictures. Clamped to `1/64..=4`.
-    pub scale: f64,
-    /// An object (by `id`) to emphasise, e.g. the one the bench is about to
-    /// grasp: outlined wider, with a frame round it.
-    pub highlight: Option<u32>,
-    /// The same by `track_id`, which, unlike `id`, names the same fibre in
-    /// every frame: what a viewer following one fibre asks for.
-    pub highlight_track: Option<u64>,
-    /// Draw the key of colours (status names and counts), top left.
-    pub legend: bool,
-    /// Draw each object's label next to it: `T` and its `track_id` when the
-    /// result was tracked (the name that stays with the fibre), else its id;
-    /// labels never cover each other nor the legend (one moved far from its
-    /// object is joined to it by a line).
-    pub labels: bool,
-    /// Whose reason's evidence to draw (`reason.where_px`: rings round
-    /// branch points, the failing stretch thickened, a line to the nearest
-    /// neighbour): by default the highlighted object's, so that a fibre
-    /// picked on the page or in a snapshot shows why it has its status.
-    pub evidence: Evidence,
-}
-
-impl Default for OverlayStyle {
-    fn default() -> Self {
-        OverlayStyle {
-            scale: 1.0,
-            highlight: None,
-            highlight_track: None,
-            legend: true,
-            labels: true,
-            evidence: Evidence::default(),
-        }
-    }
-}
-
-/// The colour of an object's skeleton with this status.
-pub fn status_colour(status: Status) -> Rgb<u8> {
-    match status {
-        Status::Graspable => Rgb([0, 230, 0]),
-        Status::NoGraspPoints => Rgb([255, 230, 0]),
-        Status::TooShort => Rgb([255, 140, 0]),
-        Status::TooClose => Rgb([255, 0, 255]),
-        Status::Overlapping => Rgb([255, 40, 40]),
-        Status::TooLong => Rgb([70, 130, 255]),
-    }
-}
-
-/// The colour of the ring's inner border.
-pub const RING_COLOUR: Rgb<u8> = Rgb([0, 210, 255]);
-/// The colour of the grasp points and the grasp axis.
-pub const GRASP_COLOUR: Rgb<u8> = Rgb([255, 255, 255]);
-/// The colour of the frame round the highlighted object.
-pub const HIGHLIGHT_COLOUR: Rgb<u8> = Rgb([255, 255, 255]);
-/// The colour of the evidence of the objects' reasons (a hue no status has).
-pub const EVIDENCE_COLOUR: Rgb<u8> = Rgb([210, 160, 255]);
-/// Outline of the grasp marks and background of text, for contrast.
-const SHADOW: Rgb<u8> = Rgb([0, 0, 0]);
-
-/// A rectangle of a picture, in the picture's pixels: the part of it drawn.
-///
-/// [`PictureWindow::of_crop`] defines the window of a crop of the image once, for
-/// whoever draws it and whoever checks it: the crop's corners scaled and
-/// rounded, kept within the picture, at least one pixel each way.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PictureWindow {
-    /// Left edge (px from the picture's left).
-    pub x: u32,
-    /// Top edge (px from the picture's top).
-    pub y: u32,
-    /// Width (px), at least 1.
-    pub width: u32,
-    /// Height (px), at least 1.
-    pub height: u32,
-}
-
-impl PictureWindow {
-    /// The whole picture of an image of `image` (width, height) at `scale`.
-    pub fn whole(image: (u32, u32), scale: f64) -> PictureWindow {
-        let (width, height) = picture_size(image, scale);
-        PictureWindow {
-            x: 0,
-            y: 0,
-            width,
-            height,
-        }
-    }
-
-    /// The picture's pixels of the image's region `crop` `[x, y, w, h]` (in
-    /// image pixels; the whole image when `None`), at `scale`.
-    ///
-    /// ```
-    /// use fibregrasp::overlay::PictureWindow;
-    /// let w = PictureWindow::of_crop((400, 300), 0.5, Some([101, 50, 3, 1]));
-    /// assert_eq!((w.x, w.y, w.width, w.height), (51, 25, 1, 1));
-    /// assert_eq!(PictureWindow::of_crop((400, 300), 4.0, None), PictureWindow::whole((400, 300), 4.0));
-    /// ```
-    pub fn of_crop(image: (u32, u32), scale: f64, crop: Option<[u32; 4]>) -> PictureWindow {
-        let scale = clamp_scale(scale);
-        let whole = PictureWindow::whole(image, scale);
-        let Some([cx, cy, cw, ch]) = crop else {
-            return whole;
-        };
-        let to_pic = |v: u32| (f64::from(v) * scale).round() as u32;
-        let x = to_pic(cx).min(whole.width - 1);
-        let y = to_pic(cy).min(whole.height - 1);
-        let right = to_pic(cx.saturating_add(cw)).min(whole.width);
-        let bottom = to_pic(cy.saturating_add(ch)).min(whole.height);
-        PictureWindow {
-            x,
-            y,
-            width: right.saturating_sub(x).max(1),
-            height: bottom.saturating_sub(y).max(1),
-        }
-    }
-
-    /// Pixels in the window.
-    pub fn pixels(&self) -> u64 {
-        u64::from(self.width) * u64::from(self.height)
-    }
-
-    /// This window, cut to a picture of `size`; at least one pixel.
-    fn within(self, size: (u32, u32)) -> PictureWindow {
-        let x = self.x.min(size.0 - 1);
-        let y = self.y.min(size.1 - 1);
-        PictureWindow {
-            x,
-            y,
-            width: self.width.min(size.0 - x).max(1),
-            height: self.height.min(size.1 - y).max(1),
-        }
-    }
-}
-
-/// The scale as the overlay draws it: within `1/64..=4`, 1 when not a number.
-fn clamp_scale(scale: f64) -> f64 {
-    if scale.is_finite() {
-        scale.clamp(1.0 / 64.0, 4.0)
-    } else {
-        1.0
-    }
-}
-
-/// The size of the picture of an image of `image` (width, height) at
-/// `scale` (clamped as [`draw`] clamps it): each side scaled and rounded, at
-/// least one pixel.
-pub fn picture_size(image: (u32, u32), scale: f64) -> (u32, u32) {
-    let scale = clamp_scale(scale);
-    (
-        canvas::scaled_len(image.0, scale),
-        canvas::scaled_len(image.1, scale),
-    )
-}
+pub use style::{
+    status_colour, Evidence, OverlayStyle, EVIDENCE_COLOUR, GRASP_COLOUR, HIGHLIGHT_COLOUR,
+    RING_COLOUR,
+};
+use window::clamp_scale;
+pub use window::{picture_size, PictureWindow};
 
 /// Draws `result` over `image` (which it describes) and returns the picture,
 /// `style.scale` times the image's size.
@@ -273,22 +125,6 @@ pub fn draw_window(
         result::draw_legend(&mut pic, result, keyed);
     }
     pic.img
-}
-
-/// An object's label: `T7` for track 7, else its per-frame id.
-///
-/// ```
-/// # let mut o: fibregrasp::contract::FibreObject = serde_json::from_str(
-/// #     r#"{"id":3,"status":"graspable","bbox_px":[0,0,1,1],"area_px":2,"skeleton_px":[]}"#).unwrap();
-/// assert_eq!(fibregrasp::overlay::label(&o), "3");
-/// o.track_id = Some(17);
-/// assert_eq!(fibregrasp::overlay::label(&o), "T17");
-/// ```
-pub fn label(obj: &FibreObject) -> String {
-    match obj.track_id {
-        Some(t) => format!("T{t}"),
-        None => obj.id.to_string(),
-    }
 }
 
 #[cfg(test)]

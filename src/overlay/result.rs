@@ -11,7 +11,7 @@ use image::Rgb;
 use super::canvas::Canvas;
 use super::labels::Rect;
 use super::outline::{Covered, Tube};
-use super::{
+use super::style::{
     status_colour, OverlayStyle, EVIDENCE_COLOUR, GRASP_COLOUR, HIGHLIGHT_COLOUR, RING_COLOUR,
     SHADOW,
 };

@@ -2,8 +2,11 @@
 //! the fibre left visible, grasp points, ring, scale, highlighting, labels
 //! clear of each other, legend, clipping.
 
+use image::Rgb;
+
+use super::style::SHADOW;
 use super::*;
-use crate::contract::{Grasp, Ring, Timing, SCHEMA};
+use crate::contract::{FibreObject, Grasp, Ring, Status, Timing, SCHEMA};
 
 fn object(id: u32, status: Status, skeleton: Vec<[u32; 2]>) -> FibreObject {
     let xs = skeleton.iter().map(|p| p[0]);

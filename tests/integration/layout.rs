@@ -51,14 +51,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
         "hub/tracking.rs",
         "hub/tracking/attempts.rs",
     ],
-    &[
-        "overlay/canvas.rs",
-        "overlay/evidence.rs",
-        "overlay/labels.rs",
-        "overlay/mod.rs",
-        "overlay/outline.rs",
-        "overlay/result.rs",
-    ],
     &["pictures/make.rs", "pictures/mod.rs"],
     &["pipeline/mod.rs", "pipeline/tracking.rs"],
     &[

@@ -3,8 +3,8 @@
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 
-use super::super::{draw, draw_window, OverlayStyle, PictureWindow, EVIDENCE_COLOUR, SHADOW};
-use super::Evidence;
+use super::super::style::SHADOW;
+use super::super::{draw, draw_window, Evidence, OverlayStyle, PictureWindow, EVIDENCE_COLOUR};
 use crate::contract::{
     AnalysisResult, FibreObject, Neighbour, Note, NoteRule, Reason, Rule, Timing, SCHEMA,
 };
