@@ -5,21 +5,20 @@
 //! A [`Layout`] is pure geometry and brightness, drawn by the rasteriser and
 //! judged by the oracle. Its fields are public so that sequences can be made
 //! by moving fibres and rendering again ([`Layout::moved`]). The generator
-//! that draws a random layout, [`generate`], is in `layout/generate.rs`.
+//! that draws a random layout, [`generate`](super::generate), is in
+//! `layout/generate.rs`.
 
 use serde::{Deserialize, Serialize};
 
 use super::geom::WidePolyline;
 use super::noise::value_noise;
-use super::SceneSpec;
+use super::spec::SceneSpec;
 use crate::geom::dist;
 
 mod brightness;
-mod generate;
+pub(super) mod generate;
 mod near_touching;
 mod trash;
-
-pub use generate::generate;
 
 /// The shape family a fibre was drawn from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

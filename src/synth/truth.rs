@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use super::geom::{boxes_near, feret_diameter, min_area_rect_long_side, WidePolyline};
 use super::layout::{FibreKind, Layout, Role, APART, TOUCH};
-use super::SceneSpec;
+use super::spec::SceneSpec;
 use crate::analysis::grasp::{search, GraspRules, GraspSearch};
 use crate::analysis::polyline::Polyline;
 use crate::contract::{Grasp, Status};

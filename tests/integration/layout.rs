@@ -59,13 +59,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
         "server/mod.rs",
         "server/server.rs",
     ],
-    &[
-        "synth/layout.rs",
-        "synth/layout/generate.rs",
-        "synth/mod.rs",
-        "synth/raster.rs",
-        "synth/truth.rs",
-    ],
 ];
 
 /// A token of Rust source, as much as this test needs.

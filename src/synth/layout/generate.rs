@@ -20,7 +20,7 @@ use crate::geom::dist;
 use crate::params::Threshold;
 use crate::synth::geom::{boxes_near, WidePolyline};
 use crate::synth::noise::Wiggle;
-use crate::synth::SceneSpec;
+use crate::synth::spec::SceneSpec;
 
 /// Error function (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7).
 pub(crate) fn erf(x: f64) -> f64 {

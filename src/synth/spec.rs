@@ -1,0 +1,182 @@
+//! What a synthetic scene is to show ([`SceneSpec`]): its size, optics,
+//! fibres and trash, with the presets and their validation.
+
+use serde::{Deserialize, Serialize};
+
+use crate::params::{AnalysisParams, Polarity};
+use crate::validate::{check, finite_within, is_positive, ParamError};
+
+/// What to draw.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneSpec {
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Scale (µm per px); all physical sizes are converted with it.
+    pub um_per_px: f64,
+    /// Fewest fibres of 1 mm or more (fines come on top).
+    pub fibres_min: u32,
+    /// Most fibres of 1 mm or more.
+    pub fibres_max: u32,
+    /// Draw the plastic ring (inner diameter `ring_inner_diameter_um`).
+    pub ring: bool,
+    /// Inner diameter of the ring (µm); the paper's sticker has 16 mm.
+    pub ring_inner_diameter_um: f64,
+    /// Bright fibres on dark (polarised backlight) or the inverse.
+    pub polarity: Polarity,
+    /// Add fines (fragments below 1 mm).
+    pub fines: bool,
+    /// Add trash specks.
+    pub trash: bool,
+    /// Add the deliberate hard cases: crossings, entangled pairs, fibres
+    /// closer than d_min, fibres touching the ring, isolated straight fibres.
+    pub hard_cases: bool,
+    /// σ of the optics blur (px).
+    pub blur_sigma_px: f64,
+    /// σ of the sensor's read noise (grey levels).
+    pub noise_sigma: f64,
+    /// Relative fall-off of the illumination at the frame's corners, fixed;
+    /// `None` draws it within 0.12–0.25 (a well-centred lamp). 0.6 leaves
+    /// the corners 40 % of the centre's light, as at the edge of the well.
+    pub vignetting: Option<f64>,
+    /// Amplitude (grey levels) of a slow additive background gradient, from
+    /// −this to +this across the frame in a random direction (uneven stray
+    /// light); 0 draws none.
+    pub background_gradient: f64,
+    /// Share of the fibres of 1 mm or more drawn thin, 16–22 µm wide: they
+    /// lose most of their peak to the blur.
+    pub thin_share: f64,
+    /// Near-touching pairs, as a share of the fibre budget: a fibre laid
+    /// alongside another with an edge gap of 0.5–3 px over a stretch, two
+    /// separate fibres (each too close), where the image may merge them.
+    pub near_touching_share: f64,
+    /// Design the fibres' contrast against the local background
+    /// (illumination × level + gradient) rather than in absolute grey levels,
+    /// so that a global threshold sees them fade where the light is low.
+    pub local_contrast: bool,
+    /// Share of the fibres of 1 mm or more made faint (thin ones twice as
+    /// often): their centre stands only 4 grey levels above what the
+    /// threshold needs instead of 22, so noise takes it below in places.
+    pub faint_share: f64,
+    /// The parameters the oracle applies (its `um_per_px` is replaced by the
+    /// scene's). The renderer designs its contrasts around their threshold.
+    pub params: AnalysisParams,
+}
+
+impl Default for SceneSpec {
+    /// A full Manta G-504B frame at 11 µm/px with the ring and 4–55 fibres.
+    fn default() -> Self {
+        SceneSpec {
+            width: 2452,
+            height: 2056,
+            um_per_px: 11.0,
+            fibres_min: 4,
+            fibres_max: 55,
+            ring: true,
+            ring_inner_diameter_um: 16_000.0,
+            polarity: Polarity::Bright,
+            fines: true,
+            trash: true,
+            hard_cases: true,
+            blur_sigma_px: 0.9,
+            noise_sigma: 2.5,
+            vignetting: None,
+            background_gradient: 0.0,
+            thin_share: 0.0,
+            near_touching_share: 0.0,
+            local_contrast: false,
+            faint_share: 0.0,
+            params: AnalysisParams::default(),
+        }
+    }
+}
+
+impl SceneSpec {
+    /// The hard preset: frames as the bench sees them at the edge of its
+    /// range. Blur σ 1.3 px, read noise σ 7, the corners at 40 % of the
+    /// centre's light, a background gradient of ±15 grey levels, 40 % of the
+    /// fibres thin (16–22 µm), near-touching pairs, and contrasts designed
+    /// against the local background with a quarter of the fibres faint.
+    /// Everything else is the default's.
+    pub fn hard() -> Self {
+        SceneSpec {
+            blur_sigma_px: 1.3,
+            noise_sigma: 7.0,
+            vignetting: Some(0.6),
+            background_gradient: 15.0,
+            thin_share: 0.4,
+            near_touching_share: 1.0 / 12.0,
+            local_contrast: true,
+            faint_share: 0.25,
+            ..SceneSpec::default()
+        }
+    }
+
+    /// Checks every value, naming the first bad one.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check((16..=16_384).contains(&self.width), "width", || {
+            format!("must be within 16..=16384, got {}", self.width)
+        })?;
+        check((16..=16_384).contains(&self.height), "height", || {
+            format!("must be within 16..=16384, got {}", self.height)
+        })?;
+        check(
+            finite_within(self.um_per_px, 0.5..=100.0),
+            "um_per_px",
+            || format!("must be within 0.5..=100, got {}", self.um_per_px),
+        )?;
+        check(self.fibres_min <= self.fibres_max, "fibres", || {
+            format!("range {}..{} is empty", self.fibres_min, self.fibres_max)
+        })?;
+        check(self.fibres_max <= 1000, "fibres", || {
+            format!("at most 1000 fibres, got {}", self.fibres_max)
+        })?;
+        check(
+            is_positive(self.ring_inner_diameter_um),
+            "ring_inner_diameter_um",
+            || "must be a positive number".into(),
+        )?;
+        check(
+            finite_within(self.blur_sigma_px, 0.0..=10.0),
+            "blur_sigma_px",
+            || "must be within 0..=10".into(),
+        )?;
+        check(
+            finite_within(self.noise_sigma, 0.0..=50.0),
+            "noise_sigma",
+            || "must be within 0..=50".into(),
+        )?;
+        if let Some(v) = self.vignetting {
+            check(finite_within(v, 0.0..=0.8), "vignetting", || {
+                format!("must be within 0..=0.8, got {v}")
+            })?;
+        }
+        check(
+            finite_within(self.background_gradient, 0.0..=100.0),
+            "background_gradient",
+            || "must be within 0..=100".into(),
+        )?;
+        for (share, key) in [
+            (self.thin_share, "thin_share"),
+            (self.near_touching_share, "near_touching_share"),
+            (self.faint_share, "faint_share"),
+        ] {
+            check(finite_within(share, 0.0..=1.0), key, || {
+                format!("must be within 0..=1, got {share}")
+            })?;
+        }
+        self.oracle_params().validate()
+    }
+
+    /// The oracle's parameters: `params` at the scene's scale and polarity.
+    pub fn oracle_params(&self) -> AnalysisParams {
+        AnalysisParams {
+            um_per_px: self.um_per_px,
+            polarity: self.polarity,
+            ring: self.ring,
+            ..self.params.clone()
+        }
+    }
+}
