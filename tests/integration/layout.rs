@@ -25,22 +25,12 @@ use std::path::{Path, PathBuf};
 /// (the parent's items in a child of their own, or no re-export). DELETE
 /// EACH ENTRY when its folder has no circle left (the test says so).
 const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
-    &["annotation/mod.rs", "annotation/truth.rs"],
     &["attempt/classify.rs", "attempt/log.rs", "attempt/mod.rs"],
-    &["eval/mod.rs", "eval/set.rs"],
     &[
         "hub/mod.rs",
         "hub/status.rs",
         "hub/tracking.rs",
         "hub/tracking/attempts.rs",
-    ],
-    &[
-        "overlay/canvas.rs",
-        "overlay/evidence.rs",
-        "overlay/labels.rs",
-        "overlay/mod.rs",
-        "overlay/outline.rs",
-        "overlay/result.rs",
     ],
     &["pictures/make.rs", "pictures/mod.rs"],
     &["pipeline/mod.rs", "pipeline/tracking.rs"],
@@ -49,14 +39,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
         "server/cmd/mod.rs",
         "server/mod.rs",
         "server/server.rs",
-    ],
-    &["source/gige.rs", "source/gige/open.rs"],
-    &[
-        "synth/layout.rs",
-        "synth/layout/generate.rs",
-        "synth/mod.rs",
-        "synth/raster.rs",
-        "synth/truth.rs",
     ],
 ];
 
