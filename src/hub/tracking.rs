@@ -14,7 +14,7 @@ use std::time::{Duration, SystemTime};
 
 use tokio::sync::oneshot;
 
-use super::unix_ms;
+use super::published::unix_ms;
 use crate::attempt::{AttemptLog, AttemptParams, Finished};
 use crate::attempt_book::{AttemptBook, AttemptError, AttemptsList, Begun, LastFrame, Which};
 // Also named by the hub's part of `status`.

@@ -29,12 +29,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
     &["attempt/classify.rs", "attempt/log.rs", "attempt/mod.rs"],
     &["eval/mod.rs", "eval/set.rs"],
     &[
-        "hub/mod.rs",
-        "hub/status.rs",
-        "hub/tracking.rs",
-        "hub/tracking/attempts.rs",
-    ],
-    &[
         "overlay/canvas.rs",
         "overlay/evidence.rs",
         "overlay/labels.rs",
