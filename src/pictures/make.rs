@@ -4,7 +4,8 @@
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{GrayImage, ImageEncoder};
 
-use super::{Picture, PictureError, PictureRequest};
+use super::picture::Picture;
+use super::request::{PictureError, PictureRequest};
 use crate::hub::Published;
 use crate::overlay::{self, OverlayStyle};
 

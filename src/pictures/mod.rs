@@ -15,7 +15,7 @@
 //! first one renders, the others wait for it or find it in the cache.
 //!
 //! The request and its checks are in `request`, the drawing and encoding in
-//! `make`, the turns in `queue`.
+//! `make`, the turns in `queue`, the finished picture in `picture`.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -27,10 +27,12 @@ use tokio::sync::OnceCell;
 use crate::hub::{Hub, Published};
 
 mod make;
+mod picture;
 mod queue;
 mod request;
 
 pub use make::make;
+pub use picture::Picture;
 pub use queue::PictureClient;
 pub use request::{PictureError, PictureRequest, SCALE_RANGE};
 
@@ -50,23 +52,6 @@ pub const MAX_WAITING_PER_CLIENT: usize = 4;
 /// Requests waiting to be drawn at most, all clients together: beyond, a
 /// request waits longer than is worth it (at 10 pictures a second, 3 s).
 pub const MAX_WAITING: usize = 32;
-
-/// A finished picture: PNG bytes and what they show.
-#[derive(Debug)]
-pub struct Picture {
-    /// The frame's sequence number.
-    pub seq: u64,
-    /// When the frame was captured (ms since the Unix epoch).
-    pub captured_unix_ms: f64,
-    /// Picture width (px).
-    pub width: u32,
-    /// Picture height (px).
-    pub height: u32,
-    /// The options it was made with.
-    pub request: PictureRequest,
-    /// The PNG file.
-    pub png: Vec<u8>,
-}
 
 /// How pictures are made.
 #[derive(Debug, Clone, Copy)]
