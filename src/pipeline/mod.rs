@@ -25,21 +25,16 @@ use crate::params::AnalysisParams;
 use crate::source::FrameSource;
 
 mod acquisition;
+mod stage;
 pub mod tracking;
 mod worker;
 
+pub use stage::ResultStage;
 pub use tracking::TrackingStage;
 
 /// A stand-in for the analysis the worker runs (tests that inject faults or
 /// slowness).
 pub type AnalyzeFn = fn(&GrayImage, &AnalysisParams) -> AnalysisResult;
-
-/// A step after the analysis and calibration (e.g. the tracker), run by the
-/// worker on every result before it is published.
-pub trait ResultStage: Send {
-    /// Amends the result of frame `seq`.
-    fn apply(&mut self, seq: u64, result: &mut AnalysisResult);
-}
 
 /// How the pipeline is set up.
 pub struct PipelineSettings {

@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use super::ResultStage;
+use super::stage::ResultStage;
 use crate::contract::AnalysisResult;
 use crate::hub::Tracking;
 

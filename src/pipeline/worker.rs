@@ -11,7 +11,7 @@ use crossbeam_channel::{Receiver, RecvTimeoutError};
 
 use image::GrayImage;
 
-use super::ResultStage;
+use super::stage::ResultStage;
 use crate::calibration::Calibration;
 use crate::contract::AnalysisResult;
 use crate::hub::{unix_ms, FrameInfo, Hub, Published};

@@ -36,7 +36,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
         "overlay/outline.rs",
         "overlay/result.rs",
     ],
-    &["pipeline/mod.rs", "pipeline/tracking.rs"],
     &[
         "server/cmd/context.rs",
         "server/cmd/mod.rs",
