@@ -17,8 +17,8 @@ use super::cross_protocol;
 use super::registry::Registry;
 use super::requests::NOT_A_COMMAND;
 use super::response::Responses;
+use super::settings::ServerSettings;
 use super::shutdown::Shutdown;
-use super::ServerSettings;
 use crate::pictures::Pictures;
 use crate::protocol::error::{CmdError, ErrorCode};
 

@@ -36,12 +36,6 @@ const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
         "overlay/outline.rs",
         "overlay/result.rs",
     ],
-    &[
-        "server/cmd/context.rs",
-        "server/cmd/mod.rs",
-        "server/mod.rs",
-        "server/server.rs",
-    ],
     &["source/gige.rs", "source/gige/open.rs"],
     &[
         "synth/layout.rs",

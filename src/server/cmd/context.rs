@@ -6,7 +6,7 @@ use std::sync::Arc;
 use crate::hub::Hub;
 use crate::pictures::Pictures;
 use crate::server::response::Responses;
-use crate::server::ServerSettings;
+use crate::server::settings::ServerSettings;
 
 /// What every command may use.
 pub struct Context {
