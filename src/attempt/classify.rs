@@ -12,10 +12,11 @@
 //! coming and going, its jitter) is as large as half the tolerance, and
 //! the median of three frames is robust to one bad one.
 
-use super::{
-    middle_px, shape_of, Attempt, AttemptParams, Disturbed, Found, NearbyTrack, Outcome, Pose,
-};
-use crate::contract::{AnalysisResult, FibreObject, Status};
+use super::open::Attempt;
+use super::outcome::{Disturbed, Found, Outcome};
+use super::params::AttemptParams;
+use super::pose::{middle_px, shape_of, Pose};
+use crate::contract::{AnalysisResult, Status};
 use crate::track::{fit_rigid, Rigid, Shape};
 
 /// What the settle frames say about an attempt.
@@ -95,35 +96,6 @@ pub struct SettleView {
     /// Each neighbour of the attempt (in its order): its offset, `None`
     /// when its track is not seen.
     pub neighbours: Vec<(u64, Option<Offset>)>,
-}
-
-/// The tracked objects other than `track_id` whose skeleton comes within
-/// `reach_px` of `target`'s.
-pub fn nearby_tracks(
-    target: &Shape,
-    track_id: u64,
-    tracked: &[FibreObject],
-    reach_px: f64,
-) -> Vec<NearbyTrack> {
-    tracked
-        .iter()
-        .filter_map(|o| {
-            let id = o.track_id?;
-            if id == track_id {
-                return None;
-            }
-            let shape = shape_of(o);
-            let gap = target
-                .samples
-                .iter()
-                .map(|&p| shape.distance_to(p))
-                .fold(f64::INFINITY, f64::min);
-            (gap <= reach_px).then_some(NearbyTrack {
-                track_id: id,
-                shape,
-            })
-        })
-        .collect()
 }
 
 /// An angle (radians) folded into [−π/2, π/2): an axis has no head.
@@ -339,6 +311,7 @@ pub fn classify(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contract::FibreObject;
     use crate::contract::{Ring, Timing, SCHEMA};
 
     /// A straight fibre of `len` px through `centre` at `deg` (px, degrees).

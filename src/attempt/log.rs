@@ -13,7 +13,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-use super::Finished;
+use super::outcome::Finished;
 
 /// Why the log could not be opened or written.
 #[derive(Debug, thiserror::Error)]
@@ -146,7 +146,8 @@ fn whole_lines(file: &mut File, size: u64) -> std::io::Result<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::attempt::{Outcome, Pose};
+    use crate::attempt::outcome::Outcome;
+    use crate::attempt::pose::Pose;
     use crate::contract::Status;
 
     fn finished(id: u64) -> Finished {

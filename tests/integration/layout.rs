@@ -26,7 +26,6 @@ use std::path::{Path, PathBuf};
 /// EACH ENTRY when its folder has no circle left (the test says so).
 const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
     &["annotation/mod.rs", "annotation/truth.rs"],
-    &["attempt/classify.rs", "attempt/log.rs", "attempt/mod.rs"],
     &["eval/mod.rs", "eval/set.rs"],
     &[
         "overlay/canvas.rs",
