@@ -19,29 +19,6 @@
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
-/// Circles inside one folder, each between a parent that re-exports a
-/// child's items (`pub use child::X`) and a child that uses the parent's
-/// own items (`use super::Y`), tolerated until each folder is reordered
-/// (the parent's items in a child of their own, or no re-export). DELETE
-/// EACH ENTRY when its folder has no circle left (the test says so).
-const KNOWN_FOLDER_CYCLES: &[&[&str]] = &[
-    &["attempt/classify.rs", "attempt/log.rs", "attempt/mod.rs"],
-    &[
-        "hub/mod.rs",
-        "hub/status.rs",
-        "hub/tracking.rs",
-        "hub/tracking/attempts.rs",
-    ],
-    &["pictures/make.rs", "pictures/mod.rs"],
-    &["pipeline/mod.rs", "pipeline/tracking.rs"],
-    &[
-        "server/cmd/context.rs",
-        "server/cmd/mod.rs",
-        "server/mod.rs",
-        "server/server.rs",
-    ],
-];
-
 /// A token of Rust source, as much as this test needs.
 #[derive(Debug, Clone, PartialEq, Eq)]
 enum Token {
@@ -606,26 +583,16 @@ fn no_file_imports_itself_through_others() {
         g.keys().collect::<Vec<_>>()
     );
     let parts = circles(&g);
-    let known = || KNOWN_FOLDER_CYCLES.iter();
-    let mut report = Vec::new();
-    for part in &parts {
-        // Tolerated: within one known entry (a circle that shrank is still one).
-        let tolerated = known().any(|c| part.iter().all(|f| c.contains(&f.as_str())));
-        if !tolerated {
-            report.push(format!(
+    let report: Vec<String> = parts
+        .iter()
+        .map(|part| {
+            format!(
                 "files {}:\n    {}",
                 part.iter().cloned().collect::<Vec<_>>().join(", "),
                 cycles_in(&g, part).join("\n    ")
-            ));
-        }
-    }
-    for c in known() {
-        if !parts.iter().any(|p| c.iter().any(|f| p.contains(*f))) {
-            report.push(format!(
-                "{c:?} is in no circle any more: delete it from the known circles"
-            ));
-        }
-    }
+            )
+        })
+        .collect();
     assert!(
         report.is_empty(),
         "import circles in src/ (by the crate's own paths):\n  {}",
