@@ -23,9 +23,9 @@
 use criterion::Criterion;
 use fibregrasp::analysis::hysteresis::label_hysteresis_on;
 use fibregrasp::analysis::label::{label, Connectivity};
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::analysis::{analyze, ring, threshold, Analyzer};
 use fibregrasp::contract::AnalysisResult;
-use fibregrasp::params::AnalysisParams;
 use fibregrasp::synth::draw::{arc, draw_fibre, draw_ring};
 use image::GrayImage;
 use rand::{Rng, SeedableRng};

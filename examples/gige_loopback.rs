@@ -214,7 +214,7 @@ fn main() {
     let checker = std::thread::Builder::new()
         .name("analysis".into())
         .spawn(move || {
-            let params = fibregrasp::params::AnalysisParams::default();
+            let params = fibregrasp::analysis::params::AnalysisParams::default();
             let (mut checked, mut mismatched) = (0u64, 0u64);
             for f in rx {
                 checked += 1;

@@ -24,9 +24,9 @@ use std::path::Path;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::params::AnalysisParams;
 use crate::attempt::AttemptParams;
 use crate::imageio::ImageLimits;
-use crate::params::AnalysisParams;
 use crate::track::TrackingParams;
 use crate::validate::{key_of_toml_error, key_position, toml_place};
 

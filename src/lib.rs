@@ -21,7 +21,7 @@
 //! validated [`config`]. Both sides of the wire speak [`protocol`].
 //!
 //! - The method, pure (image in, result out): [`analysis`], writing the
-//!   result format of [`contract`] with the parameters of [`params`].
+//!   result format of [`contract`] with the parameters of [`analysis::params`].
 //! - Frames: [`source`] (the camera, replays, the simulated camera with its
 //!   stage and grasp; it knows nothing of analysis) and [`imageio`]
 //!   (reading image files).
@@ -84,7 +84,6 @@ pub mod mat2;
 pub mod metrics;
 pub mod notify;
 pub mod overlay;
-pub mod params;
 pub mod pictures;
 pub mod pipeline;
 pub mod protocol;

@@ -180,9 +180,9 @@ pub fn quoted_name(message: &str) -> Option<&str> {
 ///
 /// ```
 /// use fibregrasp::validate::key_of_toml_error;
-/// let e = toml::from_str::<fibregrasp::params::AnalysisParams>("l_mni_um = 3").unwrap_err();
+/// let e = toml::from_str::<fibregrasp::analysis::params::AnalysisParams>("l_mni_um = 3").unwrap_err();
 /// assert_eq!(key_of_toml_error(&e), "l_mni_um");
-/// let e = toml::from_str::<fibregrasp::params::AnalysisParams>("= 3").unwrap_err();
+/// let e = toml::from_str::<fibregrasp::analysis::params::AnalysisParams>("= 3").unwrap_err();
 /// assert_eq!(key_of_toml_error(&e), "(config)");
 /// ```
 pub fn key_of_toml_error(e: &toml::de::Error) -> String {

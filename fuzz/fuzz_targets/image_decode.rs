@@ -6,7 +6,7 @@
 
 use fibregrasp::analysis::analyze;
 use fibregrasp::imageio::{decode_gray, ImageLimits};
-use fibregrasp::params::AnalysisParams;
+use fibregrasp::analysis::params::AnalysisParams;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

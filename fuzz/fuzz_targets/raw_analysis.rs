@@ -12,7 +12,7 @@
 
 use fibregrasp::analysis::analyze;
 use fibregrasp::contract::Status;
-use fibregrasp::params::{AnalysisParams, Polarity, Threshold};
+use fibregrasp::analysis::params::{AnalysisParams, Polarity, Threshold};
 use image::GrayImage;
 use libfuzzer_sys::fuzz_target;
 

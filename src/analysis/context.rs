@@ -8,7 +8,7 @@ use image::GrayImage;
 use super::geometry;
 use super::grasp::GraspRules;
 use super::label::Labelling;
-use crate::params::{AnalysisParams, PixelParams};
+use crate::analysis::params::{AnalysisParams, PixelParams};
 
 /// What every blob's inspection needs from the whole image.
 pub(super) struct BlobContext<'a> {

@@ -26,8 +26,8 @@
 //! assert_eq!(g.axis_deg, 0.0);
 //! ```
 
+use crate::analysis::params::PixelParams;
 use crate::contract::fold_axis_deg;
-use crate::params::PixelParams;
 
 use super::polyline::{angle_deg, Polyline};
 

@@ -23,8 +23,8 @@ use super::ring::{self, Region};
 use super::stopwatch::{Stage, Stopwatch};
 use super::valley::{self, SplitOrigin};
 use super::{background, hysteresis, threshold, why};
+use crate::analysis::params::{AnalysisParams, PixelParams};
 use crate::contract::{FibreObject, Neighbour, NeighbourKind, NoteRule, Rule};
-use crate::params::{AnalysisParams, PixelParams};
 
 /// Stage 1's result: the image the later stages read, and its levels.
 pub(super) struct Binarised<'a> {

@@ -1,6 +1,8 @@
 //! The paper's fibre detection and inspection, as a pure library: an image in,
 //! an [`AnalysisResult`] out. Nothing here knows of cameras or sockets, nor of
-//! threads but an [`Analyzer`]'s own pool for the blobs.
+//! threads but an [`Analyzer`]'s own pool for the blobs. What it is asked
+//! to do is [`params`]: the paper's parameters in µm and degrees, as the
+//! configuration's `[analysis]` table writes them.
 //!
 //! One module per stage, each a pure function over image buffers:
 //! [`threshold`] → [`label`] → [`ring`] → [`valley`] (blobs of two fibres
@@ -37,7 +39,7 @@ use std::time::Instant;
 use image::GrayImage;
 
 use crate::contract::{AnalysisResult, Ring, Timing, SCHEMA};
-use crate::params::AnalysisParams;
+use params::AnalysisParams;
 
 pub mod background;
 pub mod centreline;
@@ -51,6 +53,7 @@ mod image_passes;
 mod inspect;
 pub mod label;
 mod parallel;
+pub mod params;
 pub mod polyline;
 pub mod prune;
 pub mod ring;

@@ -8,8 +8,8 @@
 //! messages cost nothing on the pixels' path. Lengths are given in the
 //! units of their keys (µm), or in mm where a fibre's length reads better.
 
+use crate::analysis::params::AnalysisParams;
 use crate::contract::{Neighbour, Note, NoteRule, Reason, Rule};
-use crate::params::AnalysisParams;
 
 use super::grasp::{PairMargins, Shortfall};
 use super::width::{WidthFailure, WidthTest};

@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use crate::analysis::analyze;
+use crate::analysis::params::AnalysisParams;
 use crate::annotation::{self, Annotation, AnnotationError};
 use crate::imageio::{read_gray, ImageLimits};
-use crate::params::AnalysisParams;
 
 use super::suggest::suggestion;
 

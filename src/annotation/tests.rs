@@ -161,7 +161,7 @@ fn a_resampled_polyline_has_a_vertex_at_least_every_pixel_and_keeps_its_own() {
         }],
         extra: Map::new(),
     };
-    let t = to_truth(&a, &crate::params::AnalysisParams::default());
+    let t = to_truth(&a, &crate::analysis::params::AnalysisParams::default());
     let f = &t.fibres[0];
     assert!(f
         .centreline_px

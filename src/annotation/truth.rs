@@ -15,10 +15,10 @@
 //! not hold is not invented: the clearance is unknown (NaN, left out of the
 //! cases' details), the curl is that of the polyline itself.
 
+use crate::analysis::params::AnalysisParams;
 use crate::analysis::polyline::Polyline;
 use crate::contract::{Grasp, Status};
 use crate::geom::{dist, point_segment_along};
-use crate::params::AnalysisParams;
 use crate::synth::geom::min_area_rect_long_side;
 use crate::synth::{FibreKind, FibreTruth, GroundTruth, Oracle, Role, TRUTH_SCHEMA};
 

@@ -177,7 +177,7 @@ mod tests {
     fn a_fibres_point_is_its_skeletons_centroid() {
         let mut r = crate::analysis::analyze(
             &image::GrayImage::new(8, 8),
-            &crate::params::AnalysisParams::default(),
+            &crate::analysis::params::AnalysisParams::default(),
         );
         let line: Vec<[u32; 2]> = (10..40).map(|x| [x, 7]).collect();
         let mut o = FibreObject::new(0, Status::TooShort, [10, 7, 39, 7], 30, line);

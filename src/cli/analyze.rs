@@ -15,12 +15,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::Context as _;
 
 use super::{CliResult, Failure};
+use fibregrasp::analysis::params::Threshold;
 use fibregrasp::analysis::Analyzer;
 use fibregrasp::config;
 use fibregrasp::contract::{AnalysisResult, Status};
 use fibregrasp::imageio::read_gray;
 use fibregrasp::overlay::{self, Evidence, OverlayStyle};
-use fibregrasp::params::Threshold;
 
 /// Arguments of `fibregrasp analyze`.
 #[derive(Debug, clap::Args)]

@@ -161,7 +161,7 @@ fn eval_annotations(
 /// has cases.
 fn score(
     sample: &Sample,
-    params: &fibregrasp::params::AnalysisParams,
+    params: &fibregrasp::analysis::params::AnalysisParams,
     args: &Args,
 ) -> anyhow::Result<Tally> {
     let (tally, result) = score_sample(sample, params, !args.no_rotation);

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use super::{CliResult, Failure};
+use fibregrasp::analysis::params::Polarity;
 use fibregrasp::config;
-use fibregrasp::params::Polarity;
 use fibregrasp::synth::{render, SceneSpec};
 
 /// Arguments of `fibregrasp synth`.

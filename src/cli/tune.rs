@@ -7,9 +7,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use super::{CliResult, Failure};
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::config;
 use fibregrasp::eval::{load_annotations, load_scenes, Report, Strictness, Tally};
-use fibregrasp::params::AnalysisParams;
 use fibregrasp::tune::{keys, tune, Options, Tuning};
 
 /// The schema tag of `tune --json`.

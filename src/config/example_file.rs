@@ -5,7 +5,10 @@
 fn the_documented_example_is_valid_and_is_the_defaults() {
     let text = include_str!("../../config/fibregrasp.toml");
     let cfg = super::Config::from_toml_str(text, "config/fibregrasp.toml").unwrap();
-    assert_eq!(cfg.analysis, crate::params::AnalysisParams::default());
+    assert_eq!(
+        cfg.analysis,
+        crate::analysis::params::AnalysisParams::default()
+    );
     assert_eq!(cfg.tracking, crate::track::TrackingParams::default());
     assert_eq!(cfg.into_raw(), super::RawConfig::default());
 }

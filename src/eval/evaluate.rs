@@ -6,8 +6,8 @@ use image::GrayImage;
 use super::rotation::QuarterTurn;
 use super::tally::{tally_rotation, tally_scene, Tally};
 use crate::analysis::analyze;
+use crate::analysis::params::AnalysisParams;
 use crate::contract::AnalysisResult;
-use crate::params::AnalysisParams;
 use crate::synth::GroundTruth;
 
 /// Analyses one scene (and, with `rotation`, its three rotations) and

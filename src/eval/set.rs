@@ -14,10 +14,10 @@ use image::GrayImage;
 use super::evaluate::evaluate_scene;
 use super::scenes::{read_truth, scene_files, SceneFiles};
 use super::tally::{CaseKind, Tally};
+use crate::analysis::params::AnalysisParams;
 use crate::annotation;
 use crate::contract::AnalysisResult;
 use crate::imageio::{read_gray, ImageLimits};
-use crate::params::AnalysisParams;
 use crate::synth::GroundTruth;
 
 /// One image of a set, with what it should give.

@@ -23,8 +23,8 @@ use std::time::{Duration, Instant, SystemTime};
 use image::GrayImage;
 use tokio::sync::{broadcast, watch};
 
+use crate::analysis::params::AnalysisParams;
 use crate::contract::Status;
-use crate::params::AnalysisParams;
 use crate::protocol::status::{FramesStatus, LatestSummary, ServiceStatus, SourceStatus};
 use crate::source::sim::{SimCells, SimGrasp, SimStage};
 use crate::source::SourceState;

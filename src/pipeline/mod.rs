@@ -17,11 +17,11 @@ use std::time::{Duration, Instant};
 
 use image::GrayImage;
 
+use crate::analysis::params::AnalysisParams;
 use crate::analysis::Analyzer;
 use crate::calibration::Calibration;
 use crate::contract::AnalysisResult;
 use crate::hub::Hub;
-use crate::params::AnalysisParams;
 use crate::source::FrameSource;
 
 mod acquisition;

@@ -12,10 +12,10 @@ use crossbeam_channel::{Receiver, RecvTimeoutError};
 use image::GrayImage;
 
 use super::stage::ResultStage;
+use crate::analysis::params::AnalysisParams;
 use crate::calibration::Calibration;
 use crate::contract::AnalysisResult;
 use crate::hub::{unix_ms, FrameInfo, Hub, Published};
-use crate::params::AnalysisParams;
 use crate::source::Frame;
 
 /// The analysis the worker runs on each frame: an [`crate::analysis::Analyzer`]'s,

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use super::table;
+use crate::analysis::params::AnalysisParams;
 use crate::hub::{Hub, HubParts, HubSettings};
-use crate::params::AnalysisParams;
 use crate::server::Responses;
 
 /// The page.

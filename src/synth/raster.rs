@@ -14,8 +14,8 @@ use rayon::prelude::*;
 
 use super::layout::{gradient_at, illumination, FibreShape, Layout};
 use super::noise::value_noise;
+use crate::analysis::params::Polarity;
 use crate::geom::point_segment;
-use crate::params::Polarity;
 
 /// What the rasteriser needs besides the layout.
 #[derive(Debug, Clone, Copy)]

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::{AnalysisParams, Polarity};
+use crate::analysis::params::{AnalysisParams, Polarity};
 use crate::validate::{check, finite_within, is_positive, ParamError};
 
 /// What to draw.

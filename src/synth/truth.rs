@@ -28,10 +28,10 @@ use super::geom::{boxes_near, feret_diameter, min_area_rect_long_side, WidePolyl
 use super::layout::{FibreKind, Layout, Role, APART, TOUCH};
 use super::spec::SceneSpec;
 use crate::analysis::grasp::{search, GraspRules, GraspSearch};
+use crate::analysis::params::{AnalysisParams, Polarity};
 use crate::analysis::polyline::Polyline;
 use crate::contract::{Grasp, Status};
 use crate::geom::dist;
-use crate::params::{AnalysisParams, Polarity};
 
 /// The schema tag of a ground-truth document.
 pub const TRUTH_SCHEMA: &str = "fibregrasp.truth/1";

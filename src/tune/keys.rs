@@ -7,7 +7,7 @@
 //! a search from a value that is off by half covers the distance in a few
 //! moves and stops at a resolution the figures cannot tell apart.
 
-use crate::params::{AnalysisParams, Threshold};
+use crate::analysis::params::{AnalysisParams, Threshold};
 
 /// The keys searched when none are given: those that depend on the images
 /// (light, focus, the fibres' width and contrast) rather than on the
@@ -121,7 +121,7 @@ impl Key {
     /// or `None` when the parameters would not be valid.
     ///
     /// ```
-    /// use fibregrasp::params::AnalysisParams;
+    /// use fibregrasp::analysis::params::AnalysisParams;
     /// use fibregrasp::tune::keys;
     /// let p = AnalysisParams::default();
     /// let k = &keys::parse(&["threshold".into()], &p).unwrap()[0];

@@ -17,8 +17,8 @@ pub mod search;
 
 use std::time::{Duration, Instant};
 
+use crate::analysis::params::AnalysisParams;
 use crate::eval::{Sample, Tally};
-use crate::params::AnalysisParams;
 use keys::Key;
 use loss::Loss;
 use search::Evaluator;

@@ -20,8 +20,8 @@ use rayon::prelude::*;
 
 use super::keys::Key;
 use super::loss::{loss, Loss};
+use crate::analysis::params::AnalysisParams;
 use crate::eval::{score_sample, Sample, Tally};
-use crate::params::AnalysisParams;
 
 /// The images and the analyses done so far.
 pub struct Evaluator<'a> {

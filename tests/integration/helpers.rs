@@ -14,10 +14,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Stdio};
 use std::time::{Duration, Instant};
 
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::config::{Config, RawConfig, ServerConfig, SimConfig, SourceKind, WebConfig};
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::imageio::ImageLimits;
-use fibregrasp::params::AnalysisParams;
 use fibregrasp::pipeline::AnalyzeFn;
 use fibregrasp::protocol::{self, client::ClientError};
 use fibregrasp::service::{LocalService, Service as Wired};

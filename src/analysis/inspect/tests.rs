@@ -8,8 +8,8 @@ use super::*;
 use crate::analysis::grasp::GraspRules;
 use crate::analysis::image_passes::{binarise, label};
 use crate::analysis::label::Labelling;
+use crate::analysis::params::AnalysisParams;
 use crate::contract::Rule;
-use crate::params::AnalysisParams;
 use crate::synth::draw::{arc, draw_fibre};
 
 /// µm per pixel of the default parameters.

@@ -28,8 +28,8 @@ use image::GrayImage;
 use rayon::prelude::*;
 
 use super::Circle;
+use crate::analysis::params::PixelParams;
 use crate::geom::dist;
-use crate::params::PixelParams;
 
 /// Residual bound of the consensus (px): the border's wobble and the noise
 /// of a ray's edge stay within it, where a fibre touches the border mostly not.

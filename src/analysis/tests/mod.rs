@@ -6,9 +6,9 @@ use image::GrayImage;
 use super::image_passes::sampled_histogram_on;
 use super::polyline::Polyline;
 use super::*;
+use crate::analysis::params::{AnalysisParams, Polarity};
 use crate::contract::{FibreObject, Status};
 use crate::geom;
-use crate::params::{AnalysisParams, Polarity};
 use crate::synth::draw::{arc, draw_fibre, draw_ring};
 
 const UM: f64 = 11.0;
@@ -53,8 +53,8 @@ fn degenerate_images_give_valid_empty_documents() {
     ];
     for img in &cases {
         for threshold in [
-            crate::params::Threshold::Fixed(60),
-            crate::params::Threshold::Auto,
+            crate::analysis::params::Threshold::Fixed(60),
+            crate::analysis::params::Threshold::Auto,
         ] {
             let mut p = p.clone();
             p.threshold = threshold;
@@ -380,7 +380,7 @@ fn dark_polarity_inverts_first() {
 #[test]
 fn automatic_threshold_finds_the_fibres() {
     let mut p = params();
-    p.threshold = crate::params::Threshold::Auto;
+    p.threshold = crate::analysis::params::Threshold::Auto;
     let mut img = GrayImage::from_fn(600, 500, |x, y| {
         image::Luma([10 + ((x * 31 + y * 17) % 7) as u8])
     });
@@ -527,9 +527,9 @@ fn two_and_three_threads_give_the_single_threaded_result_on_full_frames() {
         ..SceneSpec::default()
     };
     let dark = SceneSpec {
-        polarity: crate::params::Polarity::Dark,
-        params: crate::params::AnalysisParams {
-            polarity: crate::params::Polarity::Dark,
+        polarity: crate::analysis::params::Polarity::Dark,
+        params: crate::analysis::params::AnalysisParams {
+            polarity: crate::analysis::params::Polarity::Dark,
             ..Default::default()
         },
         ..crowded.clone()

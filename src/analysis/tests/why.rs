@@ -4,10 +4,10 @@
 
 use image::GrayImage;
 
+use crate::analysis::params::AnalysisParams;
 use crate::analysis::*;
 use crate::contract::{FibreObject, Neighbour, NeighbourKind, NoteRule, Reason, Rule, Status};
 use crate::geom::dist;
-use crate::params::AnalysisParams;
 use crate::synth::draw::{arc, draw_fibre, draw_ring};
 
 const UM: f64 = 11.0;

@@ -6,8 +6,8 @@ use image::GrayImage;
 use super::*;
 use crate::analysis::analyze;
 use crate::analysis::hysteresis::label_hysteresis;
+use crate::analysis::params::AnalysisParams;
 use crate::contract::{NoteRule, Status};
-use crate::params::AnalysisParams;
 use crate::synth::{render_layout, FibreKind, FibreShape, Layout, SceneSpec};
 
 /// A 420 × 300 frame without a ring, blurred and noisy.

@@ -4,9 +4,9 @@ use image::GrayImage;
 
 use super::*;
 use crate::analysis::analyze;
+use crate::analysis::params::AnalysisParams;
 use crate::contract::{FibreObject, Grasp};
 use crate::eval::{Report, Strictness};
-use crate::params::AnalysisParams;
 use crate::synth::{render_layout, FibreKind, FibreShape, Layout, SceneSpec};
 
 fn spec() -> SceneSpec {

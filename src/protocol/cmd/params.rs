@@ -3,7 +3,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::params::AnalysisParams;
+use crate::analysis::params::AnalysisParams;
 use crate::protocol::answer::Always;
 
 /// No options.

@@ -10,7 +10,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use crate::params::AnalysisParams;
+use crate::analysis::params::AnalysisParams;
 use crate::protocol::answer::{Always, AppliesFrom};
 
 /// What `set_params` answers when the change is taken.

@@ -16,7 +16,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
 
-use crate::params::Polarity;
+use crate::analysis::params::Polarity;
 use crate::synth::{self, Backdrop, FibreShape, Layout, SceneSpec, Speck};
 
 /// Noise-field values per σ: the field is stored as `i8`, ±5.3 σ.

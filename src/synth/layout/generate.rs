@@ -16,8 +16,8 @@ use rand_chacha::ChaCha8Rng;
 use super::{
     quantise, Background, DimSpan, FibreKind, FibreShape, Layout, RingShape, Role, APART, TOUCH,
 };
+use crate::analysis::params::Threshold;
 use crate::geom::dist;
-use crate::params::Threshold;
 use crate::synth::geom::{boxes_near, WidePolyline};
 use crate::synth::noise::Wiggle;
 use crate::synth::spec::SceneSpec;

@@ -15,10 +15,10 @@
 
 use fibregrasp::analysis::analyze;
 use fibregrasp::analysis::label::{label, Connectivity};
+use fibregrasp::analysis::params::{AnalysisParams, Polarity, Threshold};
 use fibregrasp::analysis::prune::prune;
 use fibregrasp::analysis::skeleton::{skeletonize, thin_padded};
 use fibregrasp::contract::{fold_axis_deg, AnalysisResult, Status};
-use fibregrasp::params::{AnalysisParams, Polarity, Threshold};
 use fibregrasp::synth::draw::{arc, draw_fibre, draw_ring};
 use image::{imageops, GrayImage, Luma};
 use proptest::prelude::*;

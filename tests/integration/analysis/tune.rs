@@ -4,8 +4,8 @@
 //! targets; the command prints a section that parses as `[analysis]`, and
 //! writes nothing.
 
+use fibregrasp::analysis::params::{AnalysisParams, Threshold};
 use fibregrasp::eval::{score_sample, Report, Sample, Strictness, Tally};
-use fibregrasp::params::{AnalysisParams, Threshold};
 use fibregrasp::synth::{render, SceneSpec};
 use fibregrasp::tune::{keys, tune, Options};
 

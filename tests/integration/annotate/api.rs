@@ -11,8 +11,8 @@ use std::process::{Child, Stdio};
 use std::time::Duration;
 
 use fibregrasp::analysis::analyze;
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::annotation;
-use fibregrasp::params::AnalysisParams;
 use serde_json::{json, Value};
 
 /// `fibregrasp annotate DIR` on a free loopback port; stopped when dropped.

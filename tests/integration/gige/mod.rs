@@ -14,8 +14,8 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::hub::{Hub, HubSettings};
-use fibregrasp::params::AnalysisParams;
 use fibregrasp::pipeline::{Pipeline, PipelineSettings};
 
 use fibregrasp::source::gige::loopback::{self, LoopbackCamera};

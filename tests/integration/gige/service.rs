@@ -19,7 +19,7 @@ fn serve_streams_from_the_camera_and_serves_the_scenes_results() {
         .map(|seed| fibregrasp::synth::render(&spec, 10 + seed).image)
         .collect();
     // What the analysis says about each scene, computed here directly.
-    let params = fibregrasp::params::AnalysisParams::default();
+    let params = fibregrasp::analysis::params::AnalysisParams::default();
     let expected: Vec<serde_json::Value> = scenes
         .iter()
         .map(|s| serde_json::to_value(fibregrasp::analysis::analyze(s, &params).objects).unwrap())

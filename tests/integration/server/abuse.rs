@@ -11,9 +11,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::config::ServerConfig;
 use fibregrasp::contract::AnalysisResult;
-use fibregrasp::params::AnalysisParams;
 use image::GrayImage;
 use serde_json::json;
 
@@ -284,7 +284,7 @@ fn with_a_token_every_request_needs_it() {
     assert_eq!(r["ok"], true, "{r}");
     assert_eq!(
         svc.hub.params().threshold,
-        fibregrasp::params::Threshold::Fixed(70)
+        fibregrasp::analysis::params::Threshold::Fixed(70)
     );
 }
 

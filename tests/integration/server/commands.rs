@@ -6,9 +6,9 @@
 
 use std::time::Duration;
 
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::config::ServerConfig;
 use fibregrasp::contract::AnalysisResult;
-use fibregrasp::params::AnalysisParams;
 use image::GrayImage;
 use serde_json::json;
 

@@ -11,9 +11,9 @@ use std::process::Stdio;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::config::ServerConfig;
 use fibregrasp::contract::{AnalysisResult, FibreObject, Status};
-use fibregrasp::params::AnalysisParams;
 use image::GrayImage;
 use serde_json::{json, Value};
 

@@ -8,9 +8,9 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use fibregrasp::analysis::analyze;
+use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::contract::AnalysisResult;
 use fibregrasp::eval::matching::match_scene;
-use fibregrasp::params::AnalysisParams;
 use fibregrasp::synth::{generate, render_layout, Layout, SceneSpec};
 use serde_json::{json, Value};
 

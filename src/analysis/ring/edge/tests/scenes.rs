@@ -5,9 +5,9 @@
 //! project's target: centre and inner radius within 0.5 px of the truth.
 
 use crate::analysis::analyze;
+use crate::analysis::params::{AnalysisParams, Polarity};
 use crate::contract::{AnalysisResult, Ring};
 use crate::geom::dist;
-use crate::params::{AnalysisParams, Polarity};
 use crate::synth::{
     generate, render_layout, FibreKind, FibreShape, Layout, RingTruth, Role, SceneSpec,
 };
