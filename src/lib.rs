@@ -53,7 +53,7 @@
 //!   configuration values and the errors naming their keys), [`secret`]
 //!   (comparing tokens in constant time), [`atomic_write`] (files replaced
 //!   whole or not at all).
-//! - The book: [`reference`] (its reference pages, made from the code;
+//! - The book: [`reference`](mod@reference) (its reference pages, made from the code;
 //!   `fibregrasp reference --check` fails when `docs/reference` drifts).
 //!
 //! Dependencies point one way: the analysis imports none of the service;

@@ -9,7 +9,7 @@
 //! | `GET /api/annotations/{name}` | its annotation file (`source: "file"`), or the analysis' suggestion (`source: "analysis"`) |
 //! | `PUT /api/annotations/{name}` | saves the body as its annotation, once validated; answers its progress |
 //!
-//! Errors are the protocol's error line ([`CmdError::to_line`]),
+//! Errors are the protocol's error line ([`CmdError::to_line`](crate::protocol::error::CmdError::to_line)),
 //! `{"error": {"code", "message"}, "ok": false}`: `bad_json` (not an annotation document; the message names
 //! the field, line and column), `bad_request` (a field that does not fit:
 //! the message names it), 404 for a name that is not one of the listed

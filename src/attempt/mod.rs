@@ -3,7 +3,7 @@
 //! The bench announces an attempt on a tracked fibre; the fibre's pose as
 //! last seen is kept ([`Attempt`]), with the tracks near it. When the
 //! grippers have left, the settle frames are compared with that pose
-//! ([`classify`], on the median of the frames): the scene's own motion since the begin (drift,
+//! ([`classify`](mod@classify), on the median of the frames): the scene's own motion since the begin (drift,
 //! turns of the table) is taken out — fitted to the other fibres seen then
 //! and now, or as the tracker composed it frame by frame — then
 //! - `lifted`: the target is gone — neither its track nor a fibre of its

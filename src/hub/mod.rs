@@ -12,7 +12,8 @@
 //! - [`counters`]: the frame counters and timing percentiles;
 //! - [`histograms`]: analysis time and latency in buckets, for `/metrics`;
 //! - [`rate`]: the measured frame rate;
-//! - [`status`]: the hub's part of the `status` document;
+//! - [`Hub::service_status`]: the hub's part of the `status` document, in
+//!   the protocol's types ([`crate::protocol::status`]);
 //! - [`tracking`]: the tracker and the attempt book under its lock, shared
 //!   by the worker and the server.
 

@@ -9,7 +9,7 @@
 //! [`pages`] are the pages the library can make; the binary adds the
 //! command line's and the exit codes' (the command line is defined there)
 //! and writes or checks them all with `fibregrasp reference [--check]`,
-//! through [`write`] and [`drift`], as `fibregrasp schema` does the
+//! through [`write`](fn@write) and [`drift`], as `fibregrasp schema` does the
 //! schemas. A test runs the check against the committed pages, so a page
 //! that no longer says what the code does fails the build.
 

@@ -8,7 +8,7 @@
 //! first frame that shows the stage there. Only a simulated camera in
 //! `drift` mode has a stage; any other source (the camera, a replay)
 //! answers `not_simulated`: a real stage is moved by the bench.
-//! The server holds only the neutral [`SimStage`] cell, never the camera.
+//! The server holds only the neutral [`SimStage`](crate::source::sim::SimStage) cell, never the camera.
 //!
 //! It is not behind `server.allow_set_params`: it changes nothing the
 //! bench acts on (a simulated scene, whose results carry `source_kind:
