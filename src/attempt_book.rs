@@ -512,7 +512,7 @@ impl AttemptBook {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contract::{FibreObject, Ring, Status, Timing, SCHEMA};
+    use crate::contract::{FibreObject, Status};
     use crate::track::TrackingParams;
 
     /// Three straight fibres, the middle one (`[1]`) left out when `lifted`.
@@ -530,19 +530,7 @@ mod tests {
         if lifted {
             objects.remove(1);
         }
-        AnalysisResult {
-            schema: SCHEMA.into(),
-            width: 2452,
-            height: 2056,
-            um_per_px: 11.0,
-            params: serde_json::Value::Null,
-            ring: Some(Ring {
-                center_px: [1226.0, 1028.0],
-                inner_radius_px: 727.0,
-            }),
-            objects,
-            timing_ms: Timing::default(),
-        }
+        crate::contract::bench_frame(objects)
     }
 
     /// Tracks `r` as frame `seq` and shows it to the book at `unix_ms`.

@@ -501,6 +501,26 @@ pub fn fold_axis_deg(deg: f64) -> f64 {
     }
 }
 
+/// A full bench frame (2452×2056 px at 11 µm/px, the ring in the middle)
+/// holding `objects`: the result the tracker and the attempts' tests feed
+/// in, frame after frame.
+#[cfg(test)]
+pub(crate) fn bench_frame(objects: Vec<FibreObject>) -> AnalysisResult {
+    AnalysisResult {
+        schema: SCHEMA.into(),
+        width: 2452,
+        height: 2056,
+        um_per_px: 11.0,
+        params: serde_json::Value::Null,
+        ring: Some(Ring {
+            center_px: [1226.0, 1028.0],
+            inner_radius_px: 727.0,
+        }),
+        objects,
+        timing_ms: Timing::default(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -312,7 +312,6 @@ pub fn classify(
 mod tests {
     use super::*;
     use crate::contract::FibreObject;
-    use crate::contract::{Ring, Timing, SCHEMA};
 
     /// A straight fibre of `len` px through `centre` at `deg` (px, degrees).
     fn fibre(track: u64, centre: [f64; 2], len: f64, deg: f64, status: Status) -> FibreObject {
@@ -343,19 +342,7 @@ mod tests {
     }
 
     fn frame(objects: Vec<FibreObject>) -> AnalysisResult {
-        AnalysisResult {
-            schema: SCHEMA.into(),
-            width: 2452,
-            height: 2056,
-            um_per_px: 11.0,
-            params: serde_json::Value::Null,
-            ring: Some(Ring {
-                center_px: [1226.0, 1028.0],
-                inner_radius_px: 727.0,
-            }),
-            objects,
-            timing_ms: Timing::default(),
-        }
+        crate::contract::bench_frame(objects)
     }
 
     /// The scene before: target 1 at (1200, 1000), 3 mm long, at 30°;

@@ -218,7 +218,7 @@ impl Tracking {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contract::{FibreObject, Ring, Status, Timing, SCHEMA};
+    use crate::contract::{FibreObject, Status};
 
     fn frame(dx: u32) -> AnalysisResult {
         let fibre = |y: u32, len: u32| {
@@ -230,19 +230,7 @@ mod tests {
                 (0..len).map(|x| [1000 + dx + x, y]).collect(),
             )
         };
-        AnalysisResult {
-            schema: SCHEMA.into(),
-            width: 2452,
-            height: 2056,
-            um_per_px: 11.0,
-            params: serde_json::Value::Null,
-            ring: Some(Ring {
-                center_px: [1226.0, 1028.0],
-                inner_radius_px: 727.0,
-            }),
-            objects: vec![fibre(900, 150), fibre(1100, 220), fibre(1300, 100)],
-            timing_ms: Timing::default(),
-        }
+        crate::contract::bench_frame(vec![fibre(900, 150), fibre(1100, 220), fibre(1300, 100)])
     }
 
     #[test]
