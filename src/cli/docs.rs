@@ -67,17 +67,7 @@ pub fn reference(args: ReferenceArgs) -> CliResult {
     if args.check {
         let drift = reference::drift(&args.out, &pages)
             .with_context(|| format!("cannot read {}", args.out.display()))?;
-        if drift.is_empty() {
-            return Ok(());
-        }
-        for line in &drift {
-            eprintln!("{}: {line}", args.out.display());
-        }
-        return Err(super::Failure::Failed(anyhow::anyhow!(
-            "the reference pages in {} are not this build's; regenerate with `{}`",
-            args.out.display(),
-            reference::REGENERATE
-        )));
+        return drifted(&args.out, &drift, "reference pages", reference::REGENERATE);
     }
     let written = reference::write(&args.out, &pages)
         .with_context(|| format!("cannot write the pages into {}", args.out.display()))?;
@@ -276,23 +266,29 @@ fn exit_codes_page() -> String {
     out.trim_end().to_string() + "\n"
 }
 
+/// The end of a `--check`: success when nothing drifted, else each
+/// difference on standard error and a failure saying how to regenerate
+/// `what` in `dir`.
+fn drifted(dir: &std::path::Path, drift: &[String], what: &str, regenerate: &str) -> CliResult {
+    if drift.is_empty() {
+        return Ok(());
+    }
+    for line in drift {
+        eprintln!("{}: {line}", dir.display());
+    }
+    Err(super::Failure::Failed(anyhow::anyhow!(
+        "the {what} in {} are not this build's; regenerate with `{regenerate}`",
+        dir.display()
+    )))
+}
+
 /// Writes the protocol's schemas into `--out`, or checks them.
 pub fn schema(args: SchemaArgs) -> CliResult {
     use fibregrasp::protocol::schema;
     if args.check {
         let drift = schema::drift(&args.out)
             .with_context(|| format!("cannot read {}", args.out.display()))?;
-        if drift.is_empty() {
-            return Ok(());
-        }
-        for line in &drift {
-            eprintln!("{}: {line}", args.out.display());
-        }
-        return Err(super::Failure::Failed(anyhow::anyhow!(
-            "the schemas in {} are not this build's; regenerate with `{}`",
-            args.out.display(),
-            schema::REGENERATE
-        )));
+        return drifted(&args.out, &drift, "schemas", schema::REGENERATE);
     }
     let written = schema::write(&args.out)
         .with_context(|| format!("cannot write the schemas into {}", args.out.display()))?;
