@@ -7,7 +7,7 @@ CARGO ?= cargo
 APT_PACKAGES := pkg-config libaravis-dev libusb-1.0-0-dev aravis-tools chromium chromium-driver
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps build test demo bench fmt clippy install install-files install-check fuzz fuzz-seeds
+.PHONY: all deps build test explore demo bench fmt clippy install install-files install-check fuzz fuzz-seeds
 
 all: build
 
@@ -27,6 +27,18 @@ test: deps
 	$(CARGO) test --all-targets
 	$(CARGO) test --doc
 	$(MAKE) --no-print-directory install-check
+
+## Explore the property tests with EXPLORE cases each (default 10000) from a new
+## seed (FIBREGRASP_SEED=N repeats one run's); FILTER narrows them to matching tests
+## (default: every library test, and the analysis properties and reasons of the
+## integration tests). `make test` runs the same properties from a fixed seed. A
+## failure found is appended to its file in tests/proptest-regressions/: commit
+## that line to keep the case for every later `make test`.
+EXPLORE ?= 10000
+FILTER ?=
+explore: deps
+	FIBREGRASP_EXPLORE=$(EXPLORE) $(CARGO) test --lib -- $(FILTER)
+	FIBREGRASP_EXPLORE=$(EXPLORE) $(CARGO) test --test integration -- $(or $(FILTER),analysis::properties analysis::reasons)
 
 ## Run the service on its built-in demo (no camera needed): the simulated camera
 ## through the real pipeline on 127.0.0.1:7878. Try `fibregrasp query subscribe`.

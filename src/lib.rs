@@ -52,7 +52,8 @@
 //!   [`stats`] (quantiles and the median), [`validate`] (checks of
 //!   configuration values and the errors naming their keys), [`secret`]
 //!   (comparing tokens in constant time), [`atomic_write`] (files replaced
-//!   whole or not at all).
+//!   whole or not at all); in test builds, `property_cases` (the fixed seed
+//!   of every property test, and `make explore`'s new ones).
 //! - The book: [`reference`](mod@reference) (its reference pages, made from the code;
 //!   `fibregrasp reference --check` fails when `docs/reference` drifts).
 //!
@@ -97,3 +98,6 @@ pub mod synth;
 pub mod track;
 pub mod tune;
 pub mod validate;
+
+#[cfg(test)]
+pub(crate) mod property_cases;

@@ -331,6 +331,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn dilation_and_erosion_equal_the_definition(
             w in 1usize..20, h in 1usize..20, r in 0u32..5, seed in any::<u64>(), p in 0.05f64..0.9

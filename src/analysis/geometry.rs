@@ -248,6 +248,8 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         /// The hull of a blob's rows without the sort is the sorted one's,
         /// vertex for vertex: rows of random extents, some empty, some of
         /// one pixel (a vertical line, a single point).
@@ -302,6 +304,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn calipers_equal_brute_force(pts in proptest::collection::vec((0i32..40, 0i32..40), 3..40)) {
             let pts: Vec<[f64; 2]> = pts.into_iter().map(|(x, y)| [x as f64, y as f64]).collect();

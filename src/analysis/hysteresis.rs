@@ -251,6 +251,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn hysteresis_equals_growing_the_seeds(
             w in 1u32..80, h in 1u32..20, seed in any::<u64>(), low in 1u8..120, gap in 0u8..100

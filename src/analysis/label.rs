@@ -423,6 +423,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn runs_labelling_equals_flood_fill(
             w in 1u32..24, h in 1u32..24, seed in any::<u64>(), density in 0.1f64..0.7, eight in any::<bool>()
@@ -480,6 +482,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         /// Rows of stretches up to 150 px long (runs across the 64-pixel
         /// words and to the row's end), of levels below, between and above
         /// the two, with `on` true for some of the pixels between.

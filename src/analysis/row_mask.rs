@@ -78,6 +78,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn the_fast_mask_is_the_plain_one(
             px in proptest::collection::vec(any::<u8>(), 0..=64), level in any::<u8>()

@@ -475,6 +475,8 @@ pub(crate) mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn thinning_equals_the_plain_sweeps(
             seed in any::<u64>(), w in 3u32..60, h in 3u32..60, noise in 0.0f64..0.4

@@ -350,7 +350,7 @@ fn tracked_scene() -> (GrayImage, AnalysisResult) {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    #![proptest_config(crate::property_cases::config(48))]
 
     /// A window of the picture is the whole picture cropped, pixel for
     /// pixel, at any scale and crop: what the pictures' crops rely on.

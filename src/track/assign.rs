@@ -202,6 +202,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn the_assignment_is_optimal_and_one_to_one(
             n_tracks in 0usize..6,

@@ -267,6 +267,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn composition_is_applying_in_turn(
             a in -7.0f64..7.0, b in -7.0f64..7.0,

@@ -29,6 +29,8 @@ mod layout;
 mod metrics;
 mod page;
 mod process;
+#[path = "../../src/property_cases.rs"]
+mod property_cases;
 mod server;
 mod track;
 

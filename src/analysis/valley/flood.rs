@@ -176,6 +176,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn the_bucket_queue_floods_as_the_heap_does(
             (w, h, grey, hole, seed) in (1usize..14, 1usize..14).prop_flat_map(|(w, h)| (

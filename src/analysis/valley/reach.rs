@@ -89,6 +89,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::property_cases::config(256))]
+
         #[test]
         fn the_runs_grown_hold_the_pixels_within_the_square_of_a_pixel(
             (w, h, mask, r) in (1usize..24, 1usize..18).prop_flat_map(|(w, h)| (

@@ -230,7 +230,7 @@ impl RandomScene {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 160, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(160))]
 
     #[test]
     fn random_small_scenes_give_well_formed_results(scene in random_scene()) {
@@ -353,7 +353,7 @@ fn symmetries(img: &GrayImage) -> Vec<(&'static str, GrayImage)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(24))]
 
     #[test]
     fn statuses_do_not_depend_on_orientation(
@@ -433,7 +433,7 @@ fn check_lone_straight_fibre(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(96))]
 
     #[test]
     fn a_lone_straight_fibre_is_graspable_e_min_from_its_tips(
@@ -526,7 +526,7 @@ fn check_dim_cut_fibre(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(128))]
 
     /// A piece of 30-85 px (below L_min, 91 px) on one side of the
     /// stretch; the rest, 30-180 px, is often below L_min too, when both
@@ -548,7 +548,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(512))]
 
     #[test]
     fn pruning_never_removes_a_branch_longer_than_lambda(
@@ -668,3 +668,4 @@ fn a_short_piece_the_hysteresis_grows_past_l_min_is_still_a_tip() {
     );
     check_dim_cut_fibre(angle, len, short, gap, 40, 6861404855005038553).unwrap();
 }
+

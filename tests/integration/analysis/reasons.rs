@@ -54,7 +54,7 @@ fn check_reasons(r: &AnalysisResult) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(12))]
 
     /// Random generated scenes: every object says why.
     #[test]
