@@ -153,13 +153,16 @@ fn positions_on_a_line_or_fibres_that_do_not_move_are_refused() {
     assert!(e.to_string().contains("position 2"), "{e}");
 }
 
-/// The model solved directly: unknowns `B` (4) and each fibre's offset
-/// `q_k` (2 each), weighted by each sighting's `weight` (the same for all
-/// of a fibre's here), normal equations by Gaussian elimination.
+/// The model solved directly, as a reference that is accurate by itself:
+/// unknowns `B` (4) and each fibre's offset `q_k` (2 each), the residual of
+/// each sighting weighted by the square root of its `weight`, every column
+/// scaled to unit length, solved by Householder QR (backward stable, so its
+/// error grows with the design's condition number, not with its square as
+/// normal equations' would).
 fn direct(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> Mat2 {
     let n = 4 + 2 * fibres;
-    let mut ata = vec![vec![0.0; n]; n];
-    let mut atb = vec![0.0; n];
+    let mut a: Vec<Vec<f64>> = Vec::new();
+    let mut y: Vec<f64> = Vec::new();
     for x in s {
         let q = positions[x.position];
         // Row r of the residual: p[r] − (B[r][0]·s0 + B[r][1]·s1 + q_k[r]).
@@ -172,35 +175,179 @@ fn direct(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> Mat2 {
                 c
             })
             .collect();
+        let root = sqrt_psd(x.weight);
         for r in 0..2 {
-            for t in 0..2 {
-                let w = x.weight[r][t];
-                for i in 0..n {
-                    atb[i] += coef[r][i] * w * x.px[t];
-                    for j in 0..n {
-                        ata[i][j] += coef[r][i] * w * coef[t][j];
+            a.push((0..n).map(|i| root[r][0] * coef[0][i] + root[r][1] * coef[1][i]).collect());
+            y.push(root[r][0] * x.px[0] + root[r][1] * x.px[1]);
+        }
+    }
+    let norms: Vec<f64> = (0..n)
+        .map(|i| a.iter().map(|row| row[i] * row[i]).sum::<f64>().sqrt().max(f64::MIN_POSITIVE))
+        .collect();
+    for row in &mut a {
+        for (v, norm) in row.iter_mut().zip(&norms) {
+            *v /= norm;
+        }
+    }
+    let x = householder_solve(a, y, n);
+    [[x[0] / norms[0], x[1] / norms[1]], [x[2] / norms[2], x[3] / norms[3]]]
+}
+
+/// The square root of a symmetric positive semi-definite 2×2 matrix:
+/// `(M + √det·I) / √(tr + 2√det)`.
+fn sqrt_psd(m: Mat2) -> Mat2 {
+    let d = mat2::det(m).max(0.0).sqrt();
+    let t = (m[0][0] + m[1][1] + 2.0 * d).sqrt();
+    [[(m[0][0] + d) / t, m[0][1] / t], [m[1][0] / t, (m[1][1] + d) / t]]
+}
+
+/// The least-squares solution of `a·x ≈ y` (`a` of `n` columns, more rows
+/// than columns, full rank) by Householder reflections.
+fn householder_solve(mut a: Vec<Vec<f64>>, mut y: Vec<f64>, n: usize) -> Vec<f64> {
+    let m = a.len();
+    for c in 0..n {
+        let norm = (c..m).map(|r| a[r][c] * a[r][c]).sum::<f64>().sqrt();
+        let alpha = if a[c][c] > 0.0 { -norm } else { norm };
+        let mut v: Vec<f64> = (c..m).map(|r| a[r][c]).collect();
+        v[0] -= alpha;
+        let vv: f64 = v.iter().map(|x| x * x).sum();
+        if vv == 0.0 {
+            continue;
+        }
+        for k in c..n {
+            let f = 2.0 * (c..m).map(|r| v[r - c] * a[r][k]).sum::<f64>() / vv;
+            for r in c..m {
+                a[r][k] -= f * v[r - c];
+            }
+        }
+        let f = 2.0 * (c..m).map(|r| v[r - c] * y[r]).sum::<f64>() / vv;
+        for r in c..m {
+            y[r] -= f * v[r - c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let tail: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (y[r] - tail) / a[r][r];
+    }
+    x
+}
+
+/// The condition number (largest over smallest eigenvalue) of the normal
+/// matrix the fit solves: `Σ Mᵀ·W·M` over each fibre's sightings less its
+/// means, `M = [[Δs0, Δs1, 0, 0], [0, 0, Δs0, Δs1]]`, `W` the fibre's weight.
+fn normal_condition(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> f64 {
+    let mut normal = [[0.0; 4]; 4];
+    for k in 0..fibres {
+        let own: Vec<&Sighting> = s.iter().filter(|x| x.fibre == k).collect();
+        let count = own.len() as f64;
+        let mean = own.iter().fold([0.0; 2], |m, x| {
+            let q = positions[x.position];
+            [m[0] + q[0] / count, m[1] + q[1] / count]
+        });
+        for x in own {
+            let q = positions[x.position];
+            let ds = [q[0] - mean[0], q[1] - mean[1]];
+            let m = [[ds[0], ds[1], 0.0, 0.0], [0.0, 0.0, ds[0], ds[1]]];
+            let w = x.weight;
+            for a in 0..4 {
+                for c in 0..4 {
+                    for r in 0..2 {
+                        for t in 0..2 {
+                            normal[a][c] += m[r][a] * w[r][t] * m[t][c];
+                        }
                     }
                 }
             }
         }
     }
-    for c in 0..n {
-        let p = (c..n)
-            .max_by(|&i, &j| ata[i][c].abs().total_cmp(&ata[j][c].abs()))
-            .unwrap();
-        ata.swap(c, p);
-        atb.swap(c, p);
-        let pivot = ata[c].clone();
-        for r in (0..n).filter(|&r| r != c) {
-            let f = ata[r][c] / pivot[c];
-            for (x, p) in ata[r].iter_mut().zip(&pivot).skip(c) {
-                *x -= f * p;
-            }
-            atb[r] -= f * atb[c];
+    let e = jacobi_eigenvalues(normal);
+    let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    hi / lo
+}
+
+/// How much taking each fibre's means magnifies the rounding of the
+/// inputs: the largest pixel coordinate over the typical (root mean
+/// square) move in pixels, and the same for the stage positions, at least 1.
+fn centring_magnification(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> f64 {
+    let (mut p_max, mut s_max, mut dp2, mut ds2, mut count) = (0.0f64, 0.0f64, 0.0, 0.0, 0.0);
+    for k in 0..fibres {
+        let own: Vec<&Sighting> = s.iter().filter(|x| x.fibre == k).collect();
+        let n = own.len() as f64;
+        let (mp, ms) = own.iter().fold(([0.0; 2], [0.0; 2]), |(mp, ms), x| {
+            let q = positions[x.position];
+            (
+                [mp[0] + x.px[0] / n, mp[1] + x.px[1] / n],
+                [ms[0] + q[0] / n, ms[1] + q[1] / n],
+            )
+        });
+        for x in own {
+            let q = positions[x.position];
+            p_max = p_max.max(x.px[0].abs()).max(x.px[1].abs());
+            s_max = s_max.max(q[0].abs()).max(q[1].abs());
+            dp2 += (x.px[0] - mp[0]).powi(2) + (x.px[1] - mp[1]).powi(2);
+            ds2 += (q[0] - ms[0]).powi(2) + (q[1] - ms[1]).powi(2);
+            count += 1.0;
         }
     }
-    let x: Vec<f64> = (0..n).map(|i| atb[i] / ata[i][i]).collect();
-    [[x[0], x[1]], [x[2], x[3]]]
+    let dp = (dp2 / count).sqrt();
+    let ds = (ds2 / count).sqrt();
+    (p_max / dp).max(s_max / ds).max(1.0)
+}
+
+/// The eigenvalues of a symmetric 4×4 matrix, by cyclic Jacobi rotations.
+fn jacobi_eigenvalues(mut m: [[f64; 4]; 4]) -> [f64; 4] {
+    for _sweep in 0..64 {
+        let off: f64 = (0..4)
+            .flat_map(|i| (0..4).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| m[i][j] * m[i][j])
+            .sum();
+        let diag: f64 = (0..4).map(|i| m[i][i] * m[i][i]).sum();
+        if off <= 1e-32 * diag {
+            break;
+        }
+        for p in 0..4 {
+            for q in p + 1..4 {
+                if m[p][q] == 0.0 {
+                    continue;
+                }
+                let theta = (m[q][q] - m[p][p]) / (2.0 * m[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..4 {
+                    let (mkp, mkq) = (m[k][p], m[k][q]);
+                    m[k][p] = c * mkp - s * mkq;
+                    m[k][q] = s * mkp + c * mkq;
+                }
+                for k in 0..4 {
+                    let (mpk, mqk) = (m[p][k], m[q][k]);
+                    m[p][k] = c * mpk - s * mqk;
+                    m[q][k] = s * mpk + c * mqk;
+                }
+            }
+        }
+    }
+    [m[0][0], m[1][1], m[2][2], m[3][3]]
+}
+
+#[test]
+fn the_reference_solve_and_the_condition_are_right_on_a_known_case() {
+    // Exact sightings: the reference gives the true map to rounding.
+    let a = map(7.0, 25.0, true, 0.0);
+    let starts = [[200.0, 300.0], [640.0, 120.0]];
+    let want = mat2::inverse(a).unwrap();
+    let got = direct(&CROSS, &exact(a, &CROSS, &starts), starts.len());
+    assert!(close(got, want, 1e-14), "{got:?} vs {want:?}");
+    // The cross spreads equally in X and Y: a perfectly conditioned design.
+    let s = exact(a, &CROSS, &starts);
+    let k = normal_condition(&CROSS, &s, starts.len());
+    assert!((k - 1.0).abs() < 1e-12, "{k}");
+    // Moves of 1500 µm in X and 15 µm in Y: 10⁴ in the normal matrix.
+    let flat: Vec<[f64; 2]> = CROSS.iter().map(|p| [p[0], p[1] / 100.0]).collect();
+    let k = normal_condition(&flat, &exact(a, &flat, &starts), starts.len());
+    assert!((k / 1e4 - 1.0).abs() < 1e-9, "{k}");
 }
 
 /// The weight of a fibre at `angle` (radians) whose point is `along`
@@ -249,6 +396,8 @@ fn noise_along_the_fibres_hardly_moves_a_weighted_fit() {
 }
 
 proptest! {
+    #![proptest_config(crate::property_cases::config(256))]
+
     #[test]
     fn the_fit_is_the_least_squares_solution(
         scale in 2.0f64..30.0,
@@ -273,9 +422,22 @@ proptest! {
         }
         match fit(&positions, &s) {
             Ok(f) => {
+                // The fit solves 4×4 normal equations in the sightings less
+                // their means: its forward error is at most a small multiple
+                // of ε·κ(normal matrix)·|b|, times how much the centring
+                // magnifies the rounding of the inputs (pixels of up to
+                // |p| whose moves are |Δp|, positions of up to |s| whose
+                // moves are |Δs|). The multiple covers forming the sums and
+                // the elimination; the reference's own error, of order
+                // ε·κ(design), is smaller. Over 20,000 explored cases the
+                // error was at most 3.6 ε·κ·magnification·|b|.
                 let want = direct(&positions, &s, starts.len());
-                prop_assert!(close(f.um_to_px, want, 1e-7 * want.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))),
-                    "{:?} vs {want:?}", f.um_to_px);
+                let kappa = normal_condition(&positions, &s, starts.len());
+                let size = want.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+                let magnified = centring_magnification(&positions, &s, starts.len());
+                let tol = 32.0 * f64::EPSILON * kappa * magnified * size;
+                prop_assert!(close(f.um_to_px, want, tol),
+                    "{:?} vs {want:?} (κ = {kappa:.3e}, tolerance {tol:.3e})", f.um_to_px);
             }
             // Random positions may nearly lie on a line.
             Err(FitError::Collinear) | Err(FitError::Singular) => {}
