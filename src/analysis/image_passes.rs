@@ -262,13 +262,27 @@ pub(super) fn settle_bridged_tips(
 /// of the `candidates` with its bridged pieces marked `absorbed`. Larger
 /// pieces first, so that a fibre is found from its main piece, and every
 /// piece belongs to one object at most.
+///
+/// A bridged piece may be an object of `found` itself: shorter than L_min
+/// at T, the hysteresis grew it into the dim stretch past L_min (it is
+/// never longer at T than the piece it is bridged from). It is then part
+/// of this fibre, as [`settle_bridged_tips`] has it, and marked `absorbed`
+/// too (the caller drops its object), not left beside its own fibre as a
+/// neighbour too close to it. A found piece with tips of its own is left
+/// as it is, and so is the candidate.
 pub(super) fn rescue_cut_pieces(
     ctx: &BlobContext,
     mut candidates: Vec<CutCandidate>,
     absorbed: &mut [bool],
+    found: &[(usize, Inspected)],
     sw: &mut Stopwatch,
 ) -> Vec<(usize, Inspected)> {
     let (lab, pp) = (ctx.lab, ctx.pp);
+    // Per blob: `Some(whether it has tips)` for the objects found.
+    let mut found_with_tips: Vec<Option<bool>> = vec![None; lab.blobs.len()];
+    for (q, ins) in found {
+        found_with_tips[*q] = Some(!ins.tips.is_empty());
+    }
     let mut rescued = Vec::new();
     candidates.sort_by(|a, b| b.feret.total_cmp(&a.feret).then(a.blob.cmp(&b.blob)));
     for CutCandidate { blob: b, hull, .. } in candidates {
@@ -276,7 +290,12 @@ pub(super) fn rescue_cut_pieces(
             continue;
         }
         let mut ins = inspect(ctx, b, &hull, None, sw);
-        if ins.tips.is_empty() || ins.tips.iter().any(|&q| absorbed[q]) {
+        if ins.tips.is_empty()
+            || ins
+                .tips
+                .iter()
+                .any(|&q| absorbed[q] || found_with_tips[q] == Some(true))
+        {
             continue;
         }
         let mut pts = hull;

@@ -163,12 +163,10 @@ fn analyze_on(
         cut_candidates,
     } = pass::sort_blobs(&ctx, &div.region, pool, &mut sw);
     let mut absorbed = pass::settle_bridged_tips(&mut found, &ctx);
-    found.extend(pass::rescue_cut_pieces(
-        &ctx,
-        cut_candidates,
-        &mut absorbed,
-        &mut sw,
-    ));
+    let rescued = pass::rescue_cut_pieces(&ctx, cut_candidates, &mut absorbed, &found, &mut sw);
+    // An object that a rescued fibre took as its tip is part of it.
+    found.retain(|(b, _)| !absorbed[*b]);
+    found.extend(rescued);
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);

@@ -669,3 +669,36 @@ fn a_short_piece_the_hysteresis_grows_past_l_min_is_still_a_tip() {
     check_dim_cut_fibre(angle, len, short, gap, 40, 6861404855005038553).unwrap();
 }
 
+/// Issue 34's case: a fibre 163.5 px long cut 49.7 px from one end by a
+/// dim stretch of 17.7 px at grey 36 (the bottom of the property's range).
+/// What the hysteresis kept of the stretch beside the long piece was
+/// counted as trash next to it (`too_close`, 189 µm from the skeleton to
+/// trash), and the short piece was lost with it.
+#[test]
+fn the_remains_of_a_dim_stretch_beside_its_own_fibre_are_no_neighbour() {
+    let (angle, len, short, gap, dim, seed) = (20.07, 163.5, 49.7, 17.7, 36, 937259521139055424);
+    for from_start in [true, false] {
+        let at = if from_start { short } else { len - short - gap };
+        if let Err(e) = check_dim_cut_fibre(angle, len, at, gap, dim, seed) {
+            panic!("from_start = {from_start}: {e}");
+        }
+    }
+}
+
+/// The case `make explore` found (issue 34): a fibre 183.9 px long cut
+/// 82.3 px from one end by a dim stretch of 17 px at grey 47. The
+/// hysteresis grew the 82 px piece past L_min, an object of its own; the
+/// 85 px piece was joined to it as one fibre, and the 82 px piece stayed
+/// beside it, `too_close` to its own fibre. It is now part of that fibre.
+#[test]
+fn a_piece_the_hysteresis_grew_past_l_min_is_part_of_the_fibre_rescued_through_it() {
+    check_dim_cut_fibre(
+        178.59712396823977,
+        183.87946213036093,
+        183.87946213036093 - 84.62269158302611 - 16.957507434336208,
+        16.957507434336208,
+        47,
+        288078572141857687,
+    )
+    .unwrap();
+}
