@@ -145,8 +145,8 @@ impl Guard {
             .get_all(header::AUTHORIZATION)
             .iter()
             .filter_map(|v| v.to_str().ok())
-            .filter_map(|v| v.strip_prefix("Bearer "))
-            .any(|given| same_secret(given.trim().as_bytes(), token.as_bytes()));
+            .filter_map(bearer_credentials)
+            .any(|given| same_secret(given.as_bytes(), token.as_bytes()));
         let name = cookie_name(port);
         let cookie = headers
             .get_all(header::COOKIE)
@@ -183,6 +183,18 @@ impl Guard {
             .insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
         r
     }
+}
+
+/// The credentials of an `Authorization: Bearer <token>` header value: the
+/// scheme's name is case-insensitive (`bearer`, `BEARER`), as every HTTP
+/// authentication scheme's is (RFC 9110, 11.1); white space around the
+/// token is not part of it.
+fn bearer_credentials(value: &str) -> Option<&str> {
+    let value = value.trim_start();
+    let (scheme, rest) = value.split_at(value.find([' ', '\t'])?);
+    scheme
+        .eq_ignore_ascii_case("bearer")
+        .then(|| rest.trim())
 }
 
 /// The token in `/?token=...`, when the query has one.
@@ -252,6 +264,33 @@ mod tests {
 
     fn at(addr: &str) -> SocketAddr {
         addr.parse().unwrap()
+    }
+
+    #[test]
+    fn the_bearer_scheme_is_case_insensitive() {
+        let token = "s3cret token";
+        let with = |auth: &str| {
+            let mut h = HeaderMap::new();
+            h.insert(header::AUTHORIZATION, HeaderValue::from_str(auth).unwrap());
+            Guard::carries_token(token, &h, 8080)
+        };
+        for ok in [
+            "Bearer s3cret token",
+            "bearer s3cret token",
+            "BEARER s3cret token",
+            "bEaReR   s3cret token ",
+        ] {
+            assert!(with(ok), "{ok}");
+        }
+        for bad in [
+            "Bearer wrong",
+            "Basic s3cret token",
+            "Bearers3cret token",
+            "s3cret token",
+            "Bearer",
+        ] {
+            assert!(!with(bad), "{bad}");
+        }
     }
 
     #[test]
