@@ -198,15 +198,17 @@ pub fn run(args: Args) -> CliResult {
         if let (CommandName::Snapshot, Some(path)) = (args.command, &args.out) {
             return write_snapshot(&mut answer, path);
         }
-        let mut out = stdout.lock();
-        if args.pretty {
-            writeln!(out, "{}", serde_json::to_string_pretty(&answer.doc)?)?;
+        let text = if args.pretty {
+            format!("{}\n", serde_json::to_string_pretty(&answer.doc)?)
         } else if args.summary && answer.is_result() {
-            writeln!(out, "{}", summary(&answer.doc))?;
+            format!("{}\n", summary(&answer.doc))
         } else {
-            out.write_all(answer.line.as_bytes())?;
+            answer.line.clone()
+        };
+        if !print(&stdout, &text)? {
+            // The reader went away (`| head`): nothing more to say.
+            return Ok(());
         }
-        out.flush()?;
         if !answer.is_ok() {
             return Err(answered_error(&answer));
         }
@@ -230,7 +232,7 @@ pub fn run(args: Args) -> CliResult {
 fn write_snapshot(answer: &mut Answer, path: &std::path::Path) -> CliResult {
     use base64::Engine as _;
     if !answer.is_ok() {
-        println!("{}", answer.doc);
+        print(&std::io::stdout(), &format!("{}\n", answer.doc))?;
         return Err(answered_error(answer));
     }
     let doc = &mut answer.doc;
@@ -244,8 +246,20 @@ fn write_snapshot(answer: &mut Answer, path: &std::path::Path) -> CliResult {
     std::fs::write(path, &png).with_context(|| format!("cannot write {}", path.display()))?;
     doc["out"] = path.display().to_string().into();
     doc["bytes"] = png.len().into();
-    println!("{doc}");
+    print(&std::io::stdout(), &format!("{doc}\n"))?;
     Ok(())
+}
+
+/// Writes `text` to standard output and flushes it: `Ok(false)` when the
+/// reader has closed its end (`fibregrasp query latest | head -c 100`),
+/// which ends the command quietly, as other tools on a pipe do.
+fn print(stdout: &std::io::Stdout, text: &str) -> std::io::Result<bool> {
+    let mut out = stdout.lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(e),
+    }
 }
 
 /// One line for a result: its frame, age and source, its objects by status,

@@ -170,3 +170,36 @@ fn query_sends_every_command_of_the_protocols_list_and_the_service_knows_each() 
         }
     }
 }
+
+/// `fibregrasp query latest | head -c 1500`: the reader closes the pipe
+/// before (or while) the answer is written; the command ends quietly, with
+/// no `Broken pipe` on the terminal, as other tools on a pipe do.
+#[test]
+fn query_on_a_closed_pipe_ends_quietly() {
+    use std::os::fd::{FromRawFd, OwnedFd};
+    use std::process::Stdio;
+    let (_dir, svc) = service();
+    let addr = svc.addr.to_string();
+    for args in [
+        vec!["latest"],
+        vec!["latest", "--pretty"],
+        vec!["subscribe", "--count", "3"],
+    ] {
+        let mut fds = [0; 2];
+        assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+        let (read, write) = unsafe { (OwnedFd::from_raw_fd(fds[0]), OwnedFd::from_raw_fd(fds[1])) };
+        drop(read);
+        let out = crate::fibregrasp()
+            .args(["query", "--addr", &addr])
+            .args(&args)
+            .stdout(Stdio::from(write))
+            .output()
+            .unwrap();
+        let err = crate::stderr(&out);
+        assert!(out.status.success(), "{args:?}: {:?} {err}", out.status);
+        assert!(
+            !err.contains("Broken pipe") && !err.contains("os error"),
+            "{args:?}: {err}"
+        );
+    }
+}
