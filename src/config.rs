@@ -28,7 +28,7 @@ use crate::analysis::params::AnalysisParams;
 use crate::attempt::AttemptParams;
 use crate::imageio::ImageLimits;
 use crate::track::TrackingParams;
-use crate::validate::{key_of_toml_error, key_position, toml_place};
+use crate::validate::{key_of_toml_error, toml_message, toml_place, written_place};
 
 mod calibration;
 mod log;
@@ -63,11 +63,12 @@ pub enum ConfigError {
         source: std::io::Error,
     },
     /// Malformed TOML, an unknown key or a value of the wrong type.
-    #[error("{path}: `{key}`: {message}")]
+    #[error("{path}: {}{message}", keyed(key))]
     Parse {
         /// The file.
         path: String,
-        /// The offending key, as far as it can be told.
+        /// The offending key, as far as it can be told; empty when the
+        /// error is about none (a character in a comment).
         key: String,
         /// The parser's message.
         message: String,
@@ -82,6 +83,15 @@ pub enum ConfigError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// `` `key`: `` before a message, or nothing when there is no key.
+fn keyed(key: &str) -> String {
+    if key.is_empty() {
+        String::new()
+    } else {
+        format!("`{key}`: ")
+    }
 }
 
 /// The whole configuration as written: every section, with the defaults
@@ -179,11 +189,11 @@ pub fn load_with(
     let (text, origin) = match path {
         Some(path) => {
             let origin = path.display().to_string();
-            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
                 path: origin.clone(),
                 source,
             })?;
-            (text, origin)
+            (utf8_text(bytes, &origin)?, origin)
         }
         None => (String::new(), format!("{COMMAND_LINE} (no --config)")),
     };
@@ -202,10 +212,7 @@ pub fn load_with(
         {
             COMMAND_LINE.to_string()
         } else {
-            match key_position(&text, key) {
-                Some((line, column)) => format!("{origin}:{line}:{column}"),
-                None => origin.clone(),
-            }
+            at_key(&text, &origin, key)
         }
     })
 }
@@ -238,18 +245,28 @@ impl RawConfig {
     /// Parses configuration text; `origin` names it in errors, with the
     /// line and column.
     fn parse(text: &str, origin: &str) -> Result<RawConfig, ConfigError> {
-        toml::from_str(text).map_err(|e| match toml_place(text, &e) {
-            // `file:line:column`, as compilers say it, and the full key.
-            Some(place) => ConfigError::Parse {
-                path: format!("{origin}:{}:{}", place.line, place.column),
-                key: place.key.unwrap_or_else(|| key_of_toml_error(&e)),
-                message: e.message().trim_end().replace('\n', "; "),
-            },
-            None => ConfigError::Parse {
-                path: origin.to_string(),
-                key: key_of_toml_error(&e),
-                message: e.message().to_string(),
-            },
+        toml::from_str(text).map_err(|e| {
+            let message = toml_message(text, &e);
+            match toml_place(text, &e) {
+                // `file:line:column`, as compilers say it, and the full key
+                // (none for an error inside a comment).
+                Some(place) => ConfigError::Parse {
+                    path: format!("{origin}:{}:{}", place.line, place.column),
+                    key: place.key.unwrap_or_default(),
+                    message,
+                },
+                // No span (a key left out): where its table is written.
+                None => {
+                    let key = Some(key_of_toml_error(&e))
+                        .filter(|k| k != "(config)")
+                        .unwrap_or_default();
+                    ConfigError::Parse {
+                        path: at_key(text, origin, &key),
+                        key,
+                        message,
+                    }
+                }
+            }
         })
     }
 
@@ -311,10 +328,7 @@ impl Config {
     /// Parses and validates configuration text; `origin` names it in
     /// errors, with the line and column.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
-        RawConfig::parse(text, origin)?.validate_as(origin, |key| match key_position(text, key) {
-            Some((line, column)) => format!("{origin}:{line}:{column}"),
-            None => origin.to_string(),
-        })
+        RawConfig::parse(text, origin)?.validate_as(origin, |key| at_key(text, origin, key))
     }
 
     /// The source `[source] kind` chose, or the error naming the key and
@@ -335,8 +349,43 @@ impl Config {
     }
 }
 
+/// A file's bytes as text, or the error naming the line and column of the
+/// first byte that is not UTF-8.
+fn utf8_text(bytes: Vec<u8>, origin: &str) -> Result<String, ConfigError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let before = String::from_utf8_lossy(&bytes[..at]);
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().unwrap_or("").chars().count() + 1;
+        ConfigError::Parse {
+            path: format!("{origin}:{line}:{column}"),
+            key: String::new(),
+            message: format!(
+                "the file is not UTF-8 text (byte 0x{:02X}); TOML files are UTF-8",
+                bytes[at]
+            ),
+        }
+    })
+}
+
+/// `origin:line:column` of where `key` is written in `text`, or of the
+/// nearest table around it; `origin` alone when no part of it is written
+/// (a key of a table the file leaves out), or line 1 of a file that has
+/// text.
+fn at_key(text: &str, origin: &str, key: &str) -> String {
+    match written_place(text, key) {
+        Some((line, column)) => format!("{origin}:{line}:{column}"),
+        None if text.trim().is_empty() => origin.to_string(),
+        None => format!("{origin}:1:1"),
+    }
+}
+
 #[cfg(test)]
 mod tests;
 
 #[cfg(test)]
 mod example_file;
+
+#[cfg(test)]
+mod malformed;

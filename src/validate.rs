@@ -233,7 +233,12 @@ pub fn toml_place(text: &str, e: &toml::de::Error) -> Option<TomlPlace> {
             None
         }
     });
-    let key = if this_line.trim_start().starts_with('[') {
+    // An error inside a comment is about no key.
+    let in_comment = comment_start(this_line)
+        .is_some_and(|c| this_line[..c].chars().count() < column);
+    let key = if in_comment {
+        None
+    } else if this_line.trim_start().starts_with('[') {
         header(this_line).or_else(|| Some(this_line.trim().to_string()))
     } else {
         let own = this_line
@@ -246,7 +251,165 @@ pub fn toml_place(text: &str, e: &toml::de::Error) -> Option<TomlPlace> {
             None => k,
         })
     };
+    // A key written with a control character in it names nothing a
+    // reader could find: the message and the place say what is wrong.
+    // Nor does one that a comment's text made (a control character before
+    // the `#` hides the comment from the test above).
+    let key = key.filter(|k| !k.chars().any(char::is_control) && !k.contains('#'));
     Some(TomlPlace { line, column, key })
+}
+
+/// Where a line's comment begins (the byte of its `#`), if it has one: the
+/// first `#` outside a quoted string.
+///
+/// ```
+/// use fibregrasp::validate::comment_start;
+/// assert_eq!(comment_start("x = 1 # one"), Some(6));
+/// assert_eq!(comment_start("token = \"a#b\" # c"), Some(14));
+/// assert_eq!(comment_start("x = 1"), None);
+/// ```
+pub fn comment_start(line: &str) -> Option<usize> {
+    let mut quote: Option<char> = None;
+    let mut escaped = false;
+    for (i, c) in line.char_indices() {
+        match quote {
+            Some(q) => {
+                if escaped {
+                    escaped = false;
+                } else if c == '\\' && q == '"' {
+                    escaped = true;
+                } else if c == q {
+                    quote = None;
+                }
+            }
+            None if c == '#' => return Some(i),
+            None if c == '"' || c == '\'' => quote = Some(c),
+            None => {}
+        }
+    }
+    None
+}
+
+/// What a TOML error says is wrong, in words: the parser's message on one
+/// line, or, where the parser has none (a control character, the file
+/// ending early), what is at the place of the error.
+///
+/// ```
+/// use fibregrasp::validate::toml_message;
+/// let text = "# a comment\r with a lone CR\n";
+/// let e = toml::from_str::<toml::Table>(text).unwrap_err();
+/// assert!(toml_message(text, &e).contains("carriage return"), "{}", toml_message(text, &e));
+/// let text = "[web]\nlisten =";
+/// let e = toml::from_str::<toml::Table>(text).unwrap_err();
+/// assert!(toml_message(text, &e).contains("the file ends"), "{}", toml_message(text, &e));
+/// let e = toml::from_str::<toml::Table>("x = 1.5.2").unwrap_err();
+/// assert!(!toml_message("x = 1.5.2", &e).is_empty());
+/// ```
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let message = plain_words(&e.message().trim().replace('\n', "; "));
+    if !message.is_empty() {
+        return message;
+    }
+    let start = e.span().map_or(text.len(), |s| s.start.min(text.len()));
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let in_comment = comment_start(line).is_some_and(|c| line_start + c < start);
+    let place = if in_comment { "in a comment" } else { "here" };
+    let rest = text.get(start..).unwrap_or("");
+    match rest.chars().next() {
+        None => "the file ends here, before this line is complete (a value or a closing \
+                 bracket or quote is missing: is the file cut off?)"
+            .to_string(),
+        Some('\r') => format!(
+            "a carriage return (CR) not followed by a line feed is not allowed {place}: \
+             lines end with LF or CR LF"
+        ),
+        Some(c) if c.is_control() => format!(
+            "the control character U+{:04X}{} is not allowed {place} (TOML allows only tabs \
+             among control characters)",
+            c as u32,
+            match c {
+                '\u{7f}' => " (DEL)",
+                '\0' => " (NUL)",
+                _ => "",
+            }
+        ),
+        Some(c) => format!("unexpected {c:?} {place}"),
+    }
+}
+
+/// A serde message in the configuration's words: the Rust type a key
+/// wants named for what it holds (`expected u32` → `expected a whole
+/// number`), the rest as it is.
+///
+/// ```
+/// use fibregrasp::validate::plain_words;
+/// assert_eq!(
+///     plain_words("invalid type: floating point `70.5`, expected u8"),
+///     "invalid type: floating point `70.5`, expected a whole number (0..=255)"
+/// );
+/// assert_eq!(plain_words("invalid type: string \"x\", expected f64"), "invalid type: string \"x\", expected a number");
+/// ```
+pub fn plain_words(message: &str) -> String {
+    let mut out = message.replace(
+        "number too large to fit in target type",
+        "the number is too large for this key",
+    );
+    for (ty, words) in [
+        ("u8", "a whole number (0..=255)"),
+        ("u16", "a whole number (0..=65535)"),
+        ("u32", "a whole number (0..=4294967295)"),
+        ("u64", "a whole number of 0 or more"),
+        ("usize", "a whole number of 0 or more"),
+        ("i64", "a whole number"),
+        ("f64", "a number"),
+        ("f32", "a number"),
+    ] {
+        let from = format!("expected {ty}");
+        if let Some(i) = out.find(&from) {
+            let end = i + from.len();
+            let at_word_end = out[end..].chars().next().is_none_or(|c| !c.is_alphanumeric());
+            if at_word_end {
+                out.replace_range(i..end, &format!("expected {words}"));
+            }
+        }
+    }
+    out
+}
+
+/// Where `full_key` is written in `text` ([`key_position`]), or else where
+/// the nearest table around it is (its header, or its own key), so that an
+/// error about a key left out still names a line: `None` only when no
+/// part of the key is written.
+///
+/// ```
+/// use fibregrasp::validate::written_place;
+/// let text = "[source]\nkind = \"gige\"\n[source.gige]\nfeatures = {}\n";
+/// assert_eq!(written_place(text, "source.gige.address"), Some((3, 1)));
+/// assert_eq!(written_place(text, "source.kind"), Some((2, 1)));
+/// assert_eq!(written_place(text, "server.token"), None);
+/// ```
+pub fn written_place(text: &str, full_key: &str) -> Option<(usize, usize)> {
+    let mut key = full_key;
+    loop {
+        if let Some(p) = key_position(text, key) {
+            return Some(p);
+        }
+        if let Some(p) = header_position(text, key) {
+            return Some(p);
+        }
+        key = key.rsplit_once('.')?.0;
+    }
+}
+
+/// The line and column of `[table]`'s header in `text`.
+fn header_position(text: &str, table: &str) -> Option<(usize, usize)> {
+    text.lines().enumerate().find_map(|(i, line)| {
+        let t = line.trim_start();
+        let name = t.strip_prefix('[')?.trim_start_matches('[');
+        let name = name.split(']').next()?.trim();
+        (name == table).then(|| (i + 1, line.chars().count() - t.chars().count() + 1))
+    })
 }
 
 /// The line and column (from 1) where `full_key` (`server.max_clients`) is
