@@ -7,9 +7,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::validate::{
-    check, finite_within, key_of_toml_error, non_negative, positive, ParamError,
-};
+use crate::validate::{check, key_of_toml_error, plain_words, within, ParamError, Range, Ranges};
 
 /// Global threshold T of the binarisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,21 +46,52 @@ impl JsonSchema for Threshold {
 
 impl<'de> Deserialize<'de> for Threshold {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Raw {
-            N(i64),
-            S(String),
+        d.deserialize_any(ThresholdVisitor)
+    }
+}
+
+/// Reads a threshold: a whole number 1..=255 or `"auto"`, and says which of
+/// the two a wrong value is not.
+struct ThresholdVisitor;
+
+impl ThresholdVisitor {
+    /// The threshold of a whole number, or the error naming its range.
+    fn whole<E: serde::de::Error>(n: i128) -> Result<Threshold, E> {
+        match u8::try_from(n) {
+            Ok(t) if t >= 1 => Ok(Threshold::Fixed(t)),
+            _ => Err(E::custom(format!("threshold {n} is outside 1..=255"))),
         }
-        match Raw::deserialize(d)? {
-            Raw::N(n) if (1..=255).contains(&n) => Ok(Threshold::Fixed(n as u8)),
-            Raw::N(n) => Err(serde::de::Error::custom(format!(
-                "threshold {n} is outside 1..=255"
-            ))),
-            Raw::S(s) if s == "auto" => Ok(Threshold::Auto),
-            Raw::S(s) => Err(serde::de::Error::custom(format!(
-                "threshold must be a number 1..=255 or \"auto\", not {s:?}"
-            ))),
+    }
+}
+
+impl serde::de::Visitor<'_> for ThresholdVisitor {
+    type Value = Threshold;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a whole number 1..=255 or \"auto\"")
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, n: i64) -> Result<Threshold, E> {
+        Self::whole(n.into())
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<Threshold, E> {
+        Self::whole(n.into())
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Threshold, E> {
+        Err(E::custom(format!(
+            "threshold must be a whole number 1..=255 (a grey level) or \"auto\", not {v}"
+        )))
+    }
+
+    fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Threshold, E> {
+        if s == "auto" {
+            Ok(Threshold::Auto)
+        } else {
+            Err(E::custom(format!(
+                "threshold must be a whole number 1..=255 or \"auto\", not {s:?}"
+            )))
         }
     }
 }
@@ -264,52 +293,79 @@ pub struct PixelParams {
 }
 
 impl AnalysisParams {
+    /// Every numeric key's range, as [`validate`](Self::validate) checks it
+    /// (and the configuration reference shows it). Some keys are also held
+    /// to another (`l_max_um` above `l_min_um`, `e_max_um` at least
+    /// `e_min_um`, `clearance_search_um` at least 2·`d_min_um`) or to a
+    /// number of pixels; those checks say so when they refuse a value.
+    pub const RANGES: Ranges = &[
+        ("um_per_px", Range::AboveUpTo(0.0, 1000.0)),
+        ("ring_min_diameter_um", Range::Within(0.0, 100_000.0)),
+        ("border_margin_um", Range::Within(0.0, 10_000.0)),
+        ("ring_edge_rays", Range::ZeroOrWithin(12.0, 4096.0)),
+        ("ring_edge_search_um", Range::AboveUpTo(0.0, 10_000.0)),
+        ("l_min_um", Range::AboveUpTo(0.0, 100_000.0)),
+        ("l_max_um", Range::AboveUpTo(0.0, 100_000.0)),
+        ("lambda_um", Range::Within(0.0, 10_000.0)),
+        ("closing_radius_um", Range::Within(0.0, 1000.0)),
+        ("d_min_um", Range::Within(0.0, 10_000.0)),
+        ("clearance_search_um", Range::AboveUpTo(0.0, 20_000.0)),
+        ("grasp_l_min_um", Range::AboveUpTo(0.0, 100_000.0)),
+        ("e_min_um", Range::AboveUpTo(0.0, 10_000.0)),
+        ("e_max_um", Range::AboveUpTo(0.0, 100_000.0)),
+        ("alpha_min_deg", Range::Within(90.0, 180.0)),
+        ("double_width_ratio", Range::AboveUpTo(1.0, 10.0)),
+        ("double_width_min_um", Range::Within(0.0, 10_000.0)),
+        ("double_width_step_um", Range::Within(0.0, 10_000.0)),
+        ("double_width_step_ratio", Range::AboveUpTo(1.0, 10.0)),
+        ("fibre_width_max_um", Range::AboveUpTo(0.0, 1000.0)),
+        ("tip_bridge_um", Range::Within(0.0, 10_000.0)),
+        ("tip_bridge_contrast", Range::Within(0.0, 1.0)),
+        ("background_tile_um", Range::Within(0.0, 100_000.0)),
+        ("hysteresis_low", Range::Within(0.0, 1.0)),
+        ("valley_depth", Range::Within(0.0, 1.0)),
+        ("valley_min_um", Range::Within(0.0, 10_000.0)),
+    ];
+
+    /// `key`'s declared range.
+    pub fn range(key: &str) -> Option<Range> {
+        Self::RANGES.iter().find(|(k, _)| *k == key).map(|(_, r)| *r)
+    }
+
     /// Checks every value, naming the first bad key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        // The comparisons below come after the checks that their operands
-        // are finite numbers, so no NaN passes them.
-        positive("um_per_px", self.um_per_px)?;
-        check(self.um_per_px <= 1000.0, "um_per_px", || {
-            format!("{} µm per pixel is implausible (max 1000)", self.um_per_px)
-        })?;
-        non_negative("ring_min_diameter_um", self.ring_min_diameter_um)?;
-        non_negative("border_margin_um", self.border_margin_um)?;
-        check(
-            self.ring_edge_rays == 0 || (12..=4096).contains(&self.ring_edge_rays),
-            "ring_edge_rays",
-            || format!("must be 0 or within 12..=4096, got {}", self.ring_edge_rays),
-        )?;
-        positive("ring_edge_search_um", self.ring_edge_search_um)?;
+        // Each key within its range first (no NaN or infinity passes one),
+        // then the checks between keys.
+        let doc = serde_json::to_value(self).expect("parameters serialise");
+        for (key, range) in Self::RANGES {
+            let v = doc.get(*key).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+            if *key == "ring_edge_rays" {
+                within(key, self.ring_edge_rays, *range, "")?;
+            } else {
+                within(key, v, *range, "")?;
+            }
+        }
         check(
             self.ring_edge_search_um <= 100.0 * self.um_per_px,
             "ring_edge_search_um",
             || "must be at most 100 pixels".into(),
         )?;
-        positive("l_min_um", self.l_min_um)?;
-        positive("l_max_um", self.l_max_um)?;
         check(self.l_max_um > self.l_min_um, "l_max_um", || {
             format!(
                 "must exceed l_min_um ({} <= {})",
                 self.l_max_um, self.l_min_um
             )
         })?;
-        non_negative("lambda_um", self.lambda_um)?;
-        non_negative("closing_radius_um", self.closing_radius_um)?;
         check(
             self.closing_radius_um <= 20.0 * self.um_per_px,
             "closing_radius_um",
             || "must be at most 20 pixels".into(),
         )?;
-        non_negative("d_min_um", self.d_min_um)?;
-        positive("clearance_search_um", self.clearance_search_um)?;
         check(
             self.clearance_search_um >= 2.0 * self.d_min_um,
             "clearance_search_um",
             || format!("must be at least 2·d_min_um = {}", 2.0 * self.d_min_um),
         )?;
-        positive("grasp_l_min_um", self.grasp_l_min_um)?;
-        positive("e_min_um", self.e_min_um)?;
-        positive("e_max_um", self.e_max_um)?;
         check(self.e_max_um >= self.e_min_um, "e_max_um", || {
             format!(
                 "must be at least e_min_um ({} < {})",
@@ -317,58 +373,66 @@ impl AnalysisParams {
             )
         })?;
         check(
-            finite_within(self.alpha_min_deg, 90.0..=180.0),
-            "alpha_min_deg",
-            || {
-                format!(
-                    "must be within 90..=180 degrees, got {}",
-                    self.alpha_min_deg
-                )
-            },
-        )?;
-        check(
-            self.double_width_ratio.is_finite() && self.double_width_ratio > 1.0,
-            "double_width_ratio",
-            || format!("must be greater than 1, got {}", self.double_width_ratio),
-        )?;
-        non_negative("double_width_min_um", self.double_width_min_um)?;
-        non_negative("double_width_step_um", self.double_width_step_um)?;
-        check(
-            self.double_width_step_ratio.is_finite()
-                && self.double_width_step_ratio > 1.0
-                && self.double_width_step_ratio <= self.double_width_ratio,
+            self.double_width_step_ratio <= self.double_width_ratio,
             "double_width_step_ratio",
             || {
                 format!(
-                    "must be greater than 1 and at most double_width_ratio ({}), got {}",
+                    "must be at most double_width_ratio ({}), got {}",
                     self.double_width_ratio, self.double_width_step_ratio
                 )
             },
         )?;
-        positive("fibre_width_max_um", self.fibre_width_max_um)?;
-        non_negative("tip_bridge_um", self.tip_bridge_um)?;
-        check(
-            finite_within(self.tip_bridge_contrast, 0.0..=1.0),
-            "tip_bridge_contrast",
-            || format!("must be within 0..=1, got {}", self.tip_bridge_contrast),
-        )?;
-        non_negative("background_tile_um", self.background_tile_um)?;
         check(
             self.background_tile_um == 0.0 || self.background_tile_um >= 16.0 * self.um_per_px,
             "background_tile_um",
             || "must be 0 (off) or at least 16 pixels".into(),
-        )?;
-        check(
-            finite_within(self.hysteresis_low, 0.0..=1.0),
-            "hysteresis_low",
-            || format!("must be within 0..=1, got {}", self.hysteresis_low),
-        )?;
-        check(
-            finite_within(self.valley_depth, 0.0..=1.0),
-            "valley_depth",
-            || format!("must be within 0..=1, got {}", self.valley_depth),
-        )?;
-        non_negative("valley_min_um", self.valley_min_um)
+        )
+    }
+
+    /// These parameters with the keys of `change` (a partial `[analysis]`
+    /// table as JSON, `{"threshold": 70}`) set, validated as a whole. A key
+    /// that is unknown or of the wrong type is named with what is wrong,
+    /// and a value out of range with its range.
+    ///
+    /// ```
+    /// use fibregrasp::analysis::params::{AnalysisParams, Threshold};
+    /// let p = AnalysisParams::default();
+    /// let change = |j: &str| serde_json::from_str::<serde_json::Map<_, _>>(j).unwrap();
+    /// let e = p.with_changes(&change(r#"{"polarity":"sideways"}"#)).unwrap_err();
+    /// assert_eq!(e.key, "polarity");
+    /// let e = p.with_changes(&change(r#"{"lambda_um":1e30}"#)).unwrap_err();
+    /// assert_eq!(e.to_string(), "parameter `lambda_um`: must be within 0..=10000, got 1000000000000000000000000000000");
+    /// assert_eq!(p.with_changes(&change(r#"{"threshold":70}"#)).unwrap().threshold, Threshold::Fixed(70));
+    /// ```
+    pub fn with_changes(
+        &self,
+        change: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<AnalysisParams, ParamError> {
+        let base = serde_json::to_value(self).expect("parameters serialise");
+        let read = |doc: serde_json::Value, key: &str| {
+            serde_json::from_value::<AnalysisParams>(doc).map_err(|e| {
+                let message = plain_words(&e.to_string());
+                match Self::range(key) {
+                    Some(range) if !message.contains("unknown field") => {
+                        ParamError::new(key, format!("{message}; it takes {range}"))
+                    }
+                    _ => ParamError::new(key, message),
+                }
+            })
+        };
+        // Each key alone first, so that an error names the key it is about.
+        for (k, v) in change {
+            let mut doc = base.clone();
+            doc[k] = v.clone();
+            read(doc, k)?;
+        }
+        let mut doc = base;
+        for (k, v) in change {
+            doc[k] = v.clone();
+        }
+        let new = read(doc, "")?;
+        new.validate()?;
+        Ok(new)
     }
 
     /// The same parameters in pixels. Call [`validate`](Self::validate) first.

@@ -11,10 +11,12 @@
 use serde_json::{Map, Value};
 
 use super::{PipelineConfig, RawConfig, ReplayConfig, ServerConfig, SimConfig, WebConfig};
+use crate::analysis::params::AnalysisParams;
 use crate::validate::{Range, Ranges};
 
 /// The tables whose keys declare their ranges, by their full name.
 const RANGES: &[(&str, Ranges)] = &[
+    ("analysis", AnalysisParams::RANGES),
     ("source.replay", ReplayConfig::RANGES),
     ("source.sim", SimConfig::RANGES),
     ("pipeline", PipelineConfig::RANGES),

@@ -29,7 +29,7 @@ use crate::contract::Status;
 use crate::protocol::status::{FramesStatus, LatestSummary, ServiceStatus, SourceStatus};
 use crate::source::sim::{SimCells, SimGrasp, SimStage};
 use crate::source::SourceState;
-use crate::validate::{quoted_name, ParamError};
+use crate::validate::ParamError;
 
 pub mod counters;
 pub mod histograms;
@@ -512,20 +512,7 @@ impl Hub {
         change: &serde_json::Map<String, serde_json::Value>,
     ) -> Result<Arc<AnalysisParams>, ParamError> {
         let mut guard = self.params.current.write().unwrap();
-        let mut doc = serde_json::to_value(&**guard).expect("parameters serialise");
-        for (k, v) in change {
-            doc[k] = v.clone();
-        }
-        let new: AnalysisParams = serde_json::from_value(doc).map_err(|e| {
-            let msg = e.to_string();
-            let key = quoted_name(&msg)
-                .map(str::to_string)
-                .or_else(|| change.keys().next().cloned())
-                .unwrap_or_default();
-            ParamError::new(key, msg)
-        })?;
-        new.validate()?;
-        let new = Arc::new(new);
+        let new = Arc::new(guard.with_changes(change)?);
         *guard = new.clone();
         Ok(new)
     }

@@ -2,13 +2,15 @@
 //! errors ([`commands`]), subscriptions ([`subscribe`]), the connection
 //! limits ([`limits`]), hostile clients and bad input ([`abuse`]), pictures
 //! (`snapshot`: [`snapshot`], their bounds: [`snapshot_limits`]), the
-//! published schemas ([`schemas`]) and `fibregrasp query` ([`query`]).
+//! published schemas ([`schemas`]), `set_params`' refusals
+//! ([`set_params_errors`]) and `fibregrasp query` ([`query`]).
 
 mod abuse;
 mod commands;
 mod limits;
 mod query;
 mod schemas;
+mod set_params_errors;
 mod snapshot;
 mod snapshot_limits;
 mod subscribe;
