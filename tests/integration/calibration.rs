@@ -2,7 +2,7 @@
 //! of known map: the tool jogs the stage (`--jog-sim`) to five positions
 //! spanning ±1.5 mm (the centre and the corners of a square), follows the
 //! fibres, and the `[calibration]` section it prints recovers the true map
-//! within 0.5 µm per mm. Also: `sim_jog` is
+//! within 0.5 µm per mm, and puts the stage back where it stood. Also: `sim_jog` is
 //! refused by a source without a simulated stage, and a bad positions file
 //! is named with its line.
 
@@ -79,6 +79,12 @@ fn calibrate_recovers_the_simulated_stages_map() {
         "# the centre and the corners of ±1.5 mm\n0 0\n1500 1500\n-1500 1500\n\
          1500 -1500\n-1500 -1500\n",
     );
+    // The stage stands somewhere of its own before; calibrate puts it back.
+    let start = [250.0, -400.0];
+    let jogged = svc
+        .client()
+        .ask(json!({"cmd": "sim_jog", "position_stage_um": start}));
+    assert_eq!(jogged["ok"], true, "{jogged}");
     let out = run([
         "calibrate",
         "--addr",
@@ -121,6 +127,12 @@ fn calibrate_recovers_the_simulated_stages_map() {
         "{m:?}"
     );
     assert!(text.contains("mirrored (det A < 0)"), "{text}");
+    // Back where it started, five jogs and the one home later.
+    let status = svc.client().ask(json!({"cmd": "status"}));
+    let stats = &status["source"]["stats"];
+    assert_eq!(stats["stage_um"], json!(start), "{status}");
+    assert_eq!(stats["stage_jogs"], 7, "{status}");
+    assert!(err.contains("back at (250, -400) µm"), "{err}");
 }
 
 #[test]

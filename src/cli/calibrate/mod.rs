@@ -155,6 +155,35 @@ pub fn run(args: Args) -> CliResult {
         None => None,
     };
     let mut link = Link::open(&args.addr, args.token.clone())?;
+    // The simulated stage goes back to where it stood before the first
+    // jog, however the calibration ends, so that the demo goes on as it was.
+    let mut home = None;
+    let outcome = calibrate(&mut link, &args, origin, planned.as_deref(), &mut home);
+    if let Some(home) = home {
+        match jog(&mut link, home) {
+            Ok(_) => eprintln!(
+                "the simulated stage is back at ({}, {}) µm, where it started",
+                home[0], home[1]
+            ),
+            Err(Failure::Failed(e) | Failure::Usage(e)) => eprintln!(
+                "fibregrasp: warning: the simulated stage could not be put back at ({}, {}) µm: {e}",
+                home[0], home[1]
+            ),
+            Err(_) => {}
+        }
+    }
+    outcome
+}
+
+/// The positions measured, the fit and its report; `home` is set to where
+/// the simulated stage stood before its first jog.
+fn calibrate(
+    link: &mut Link,
+    args: &Args,
+    origin: Option<([f64; 2], [f64; 2])>,
+    planned: Option<&[[f64; 2]]>,
+    home: &mut Option<[f64; 2]>,
+) -> CliResult {
     let stdin = std::io::stdin();
     let mut input = stdin.lock();
     let mut measured: Vec<Measured> = Vec::new();
@@ -163,15 +192,17 @@ pub fn run(args: Args) -> CliResult {
     let mut sightings: Vec<Sighting> = Vec::new();
     loop {
         let j = measured.len();
-        let Some(stage_um) = next_position(&args, planned.as_deref(), j, &mut input)? else {
+        let Some(stage_um) = next_position(args, planned, j, &mut input)? else {
             break;
         };
         let after_seq = if args.jog_sim {
-            jog(&mut link, stage_um)?
+            let (seq, from) = jog(link, stage_um)?;
+            home.get_or_insert(from);
+            seq
         } else {
-            latest_seq(&mut link)?.map_or(0, |s| s + 1)
+            latest_seq(link)?.map_or(0, |s| s + 1)
         };
-        let (m, image) = settle(&mut link, &args, stage_um, after_seq, j)?;
+        let (m, image) = settle(link, args, stage_um, after_seq, j)?;
         info.get_or_insert(image);
         let followed = catalogue.follow(&m.fibres, args.match_px).map_err(|e| {
             anyhow::anyhow!(
@@ -358,14 +389,19 @@ fn next_position(
     }
 }
 
-/// Moves the simulated stage; the first result that shows it moved.
-fn jog(link: &mut Link, to: [f64; 2]) -> Result<u64, Failure> {
+/// Moves the simulated stage: the first result that shows it moved, and
+/// where it stood before.
+fn jog(link: &mut Link, to: [f64; 2]) -> Result<(u64, [f64; 2]), Failure> {
     match link.ask(json!({"cmd": "sim_jog", "position_stage_um": to}))? {
-        Ok(a) => a["shown_from_seq"].as_u64().ok_or_else(|| {
-            Failure::Failed(anyhow::anyhow!(
-                "sim_jog's answer has no shown_from_seq: {a}"
-            ))
-        }),
+        Ok(a) => {
+            let seq = a["shown_from_seq"].as_u64();
+            let from = serde_json::from_value::<[f64; 2]>(a["from_stage_um"].clone()).ok();
+            seq.zip(from).ok_or_else(|| {
+                Failure::Failed(anyhow::anyhow!(
+                    "sim_jog's answer has no shown_from_seq or from_stage_um: {a}"
+                ))
+            })
+        }
         Err(r) => Err(Failure::Failed(anyhow::anyhow!(
             "--jog-sim: the service refused sim_jog ({}): {}",
             r.code,

@@ -4,7 +4,7 @@
 //!
 //! `{"cmd":"sim_jog","position_stage_um":[1500,0]}` puts the stage at that
 //! position (stage µm; it starts at 0, 0) and answers
-//! `{"ok":true,"position_stage_um":[1500.0,0.0],"shown_from_seq":41}`: the
+//! `{"ok":true,"position_stage_um":[1500.0,0.0],"from_stage_um":[0.0,0.0],"shown_from_seq":41}`: the
 //! first frame that shows the stage there. Only a simulated camera in
 //! `drift` mode has a stage; any other source (the camera, a replay)
 //! answers `not_simulated`: a real stage is moved by the bench.
@@ -39,6 +39,9 @@ pub struct SimJogAnswer {
     pub ok: Always<true>,
     /// Where the stage stands now (µm).
     pub position_stage_um: [f64; 2],
+    /// Where it stood before this move (µm), so that a client can put it
+    /// back (`calibrate --jog-sim` does when it ends).
+    pub from_stage_um: [f64; 2],
     /// The first frame that shows it there.
     pub shown_from_seq: u64,
 }

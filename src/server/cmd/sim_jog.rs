@@ -28,6 +28,7 @@ impl SimJog {
                 serde_json::to_string(&SimJogAnswer {
                     ok: Always,
                     position_stage_um: j.position_um,
+                    from_stage_um: j.from_um,
                     shown_from_seq: j.shown_from_seq,
                 })
                 .unwrap_or_default()

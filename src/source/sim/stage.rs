@@ -30,6 +30,8 @@ struct Cell {
 pub struct Jogged {
     /// Where the stage stands now (µm).
     pub position_um: [f64; 2],
+    /// Where it stood before the move (µm): where to put it back.
+    pub from_um: [f64; 2],
     /// The first frame that shows it there; frames before it show it where
     /// it stood.
     pub shown_from_seq: u64,
@@ -68,10 +70,12 @@ impl SimStage {
             ));
         }
         let mut c = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let from_um = c.position_um;
         c.position_um = position_um;
         c.jogs += 1;
         Ok(Jogged {
             position_um,
+            from_um,
             shown_from_seq: c.next_seq,
         })
     }
