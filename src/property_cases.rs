@@ -18,9 +18,7 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use proptest::test_runner::{
-    Config, FailurePersistence, PersistedSeed, RngAlgorithm, RngSeed,
-};
+use proptest::test_runner::{Config, FailurePersistence, PersistedSeed, RngAlgorithm, RngSeed};
 
 /// The seed of every property's cases in `make test`. Any fixed value would
 /// do; changing it draws other cases, so it changes only with a reason.

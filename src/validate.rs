@@ -234,8 +234,8 @@ pub fn toml_place(text: &str, e: &toml::de::Error) -> Option<TomlPlace> {
         }
     });
     // An error inside a comment is about no key.
-    let in_comment = comment_start(this_line)
-        .is_some_and(|c| this_line[..c].chars().count() < column);
+    let in_comment =
+        comment_start(this_line).is_some_and(|c| this_line[..c].chars().count() < column);
     let key = if in_comment {
         None
     } else if this_line.trim_start().starts_with('[') {
@@ -368,7 +368,10 @@ pub fn plain_words(message: &str) -> String {
         let from = format!("expected {ty}");
         if let Some(i) = out.find(&from) {
             let end = i + from.len();
-            let at_word_end = out[end..].chars().next().is_none_or(|c| !c.is_alphanumeric());
+            let at_word_end = out[end..]
+                .chars()
+                .next()
+                .is_none_or(|c| !c.is_alphanumeric());
             if at_word_end {
                 out.replace_range(i..end, &format!("expected {words}"));
             }

@@ -329,7 +329,10 @@ impl AnalysisParams {
 
     /// `key`'s declared range.
     pub fn range(key: &str) -> Option<Range> {
-        Self::RANGES.iter().find(|(k, _)| *k == key).map(|(_, r)| *r)
+        Self::RANGES
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, r)| *r)
     }
 
     /// Checks every value, naming the first bad key.
@@ -338,7 +341,10 @@ impl AnalysisParams {
         // then the checks between keys.
         let doc = serde_json::to_value(self).expect("parameters serialise");
         for (key, range) in Self::RANGES {
-            let v = doc.get(*key).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+            let v = doc
+                .get(*key)
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN);
             if *key == "ring_edge_rays" {
                 within(key, self.ring_edge_rays, *range, "")?;
             } else {

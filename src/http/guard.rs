@@ -192,9 +192,7 @@ impl Guard {
 fn bearer_credentials(value: &str) -> Option<&str> {
     let value = value.trim_start();
     let (scheme, rest) = value.split_at(value.find([' ', '\t'])?);
-    scheme
-        .eq_ignore_ascii_case("bearer")
-        .then(|| rest.trim())
+    scheme.eq_ignore_ascii_case("bearer").then(|| rest.trim())
 }
 
 /// The token in `/?token=...`, when the query has one.

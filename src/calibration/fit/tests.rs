@@ -176,13 +176,23 @@ fn direct(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> Mat2 {
             })
             .collect();
         let root = sqrt_psd(x.weight);
-        for r in 0..2 {
-            a.push((0..n).map(|i| root[r][0] * coef[0][i] + root[r][1] * coef[1][i]).collect());
-            y.push(root[r][0] * x.px[0] + root[r][1] * x.px[1]);
+        for row in &root {
+            a.push(
+                (0..n)
+                    .map(|i| row[0] * coef[0][i] + row[1] * coef[1][i])
+                    .collect(),
+            );
+            y.push(row[0] * x.px[0] + row[1] * x.px[1]);
         }
     }
     let norms: Vec<f64> = (0..n)
-        .map(|i| a.iter().map(|row| row[i] * row[i]).sum::<f64>().sqrt().max(f64::MIN_POSITIVE))
+        .map(|i| {
+            a.iter()
+                .map(|row| row[i] * row[i])
+                .sum::<f64>()
+                .sqrt()
+                .max(f64::MIN_POSITIVE)
+        })
         .collect();
     for row in &mut a {
         for (v, norm) in row.iter_mut().zip(&norms) {
@@ -190,7 +200,10 @@ fn direct(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> Mat2 {
         }
     }
     let x = householder_solve(a, y, n);
-    [[x[0] / norms[0], x[1] / norms[1]], [x[2] / norms[2], x[3] / norms[3]]]
+    [
+        [x[0] / norms[0], x[1] / norms[1]],
+        [x[2] / norms[2], x[3] / norms[3]],
+    ]
 }
 
 /// The square root of a symmetric positive semi-definite 2×2 matrix:
@@ -198,11 +211,15 @@ fn direct(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> Mat2 {
 fn sqrt_psd(m: Mat2) -> Mat2 {
     let d = mat2::det(m).max(0.0).sqrt();
     let t = (m[0][0] + m[1][1] + 2.0 * d).sqrt();
-    [[(m[0][0] + d) / t, m[0][1] / t], [m[1][0] / t, (m[1][1] + d) / t]]
+    [
+        [(m[0][0] + d) / t, m[0][1] / t],
+        [m[1][0] / t, (m[1][1] + d) / t],
+    ]
 }
 
 /// The least-squares solution of `a·x ≈ y` (`a` of `n` columns, more rows
 /// than columns, full rank) by Householder reflections.
+#[allow(clippy::needless_range_loop)] // indices as the algorithm is written
 fn householder_solve(mut a: Vec<Vec<f64>>, mut y: Vec<f64>, n: usize) -> Vec<f64> {
     let m = a.len();
     for c in 0..n {
@@ -262,7 +279,9 @@ fn normal_condition(positions: &[[f64; 2]], s: &[Sighting], fibres: usize) -> f6
         }
     }
     let e = jacobi_eigenvalues(normal);
-    let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
+        (lo.min(v), hi.max(v))
+    });
     hi / lo
 }
 
@@ -296,6 +315,7 @@ fn centring_magnification(positions: &[[f64; 2]], s: &[Sighting], fibres: usize)
 }
 
 /// The eigenvalues of a symmetric 4×4 matrix, by cyclic Jacobi rotations.
+#[allow(clippy::needless_range_loop)] // indices as the algorithm is written
 fn jacobi_eigenvalues(mut m: [[f64; 4]; 4]) -> [f64; 4] {
     for _sweep in 0..64 {
         let off: f64 = (0..4)

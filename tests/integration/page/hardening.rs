@@ -124,7 +124,11 @@ fn with_a_token_every_route_needs_it_as_bearer_or_cookie_and_other_hosts_are_ref
         assert_eq!(a.status, 401, "{route} with another token");
         // The scheme's name is case-insensitive, on every route.
         for scheme in ["Bearer", "bearer", "BEARER"] {
-            let a = get(web, route, &[&format!("Authorization: {scheme} s3cret token")]);
+            let a = get(
+                web,
+                route,
+                &[&format!("Authorization: {scheme} s3cret token")],
+            );
             assert_eq!(a.status, 200, "{route} with `{scheme}`: {}", a.text());
         }
     }
