@@ -230,7 +230,7 @@ impl RandomScene {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 160, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(160))]
 
     #[test]
     fn random_small_scenes_give_well_formed_results(scene in random_scene()) {
@@ -353,7 +353,7 @@ fn symmetries(img: &GrayImage) -> Vec<(&'static str, GrayImage)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(24))]
 
     #[test]
     fn statuses_do_not_depend_on_orientation(
@@ -433,7 +433,7 @@ fn check_lone_straight_fibre(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(96))]
 
     #[test]
     fn a_lone_straight_fibre_is_graspable_e_min_from_its_tips(
@@ -526,7 +526,7 @@ fn check_dim_cut_fibre(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(128))]
 
     /// A piece of 30-85 px (below L_min, 91 px) on one side of the
     /// stretch; the rest, 30-180 px, is often below L_min too, when both
@@ -548,7 +548,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(crate::property_cases::config(512))]
 
     #[test]
     fn pruning_never_removes_a_branch_longer_than_lambda(
@@ -667,4 +667,38 @@ fn a_short_piece_the_hysteresis_grows_past_l_min_is_still_a_tip() {
         12.399118280636658,
     );
     check_dim_cut_fibre(angle, len, short, gap, 40, 6861404855005038553).unwrap();
+}
+
+/// Issue 34's case: a fibre 163.5 px long cut 49.7 px from one end by a
+/// dim stretch of 17.7 px at grey 36 (the bottom of the property's range).
+/// What the hysteresis kept of the stretch beside the long piece was
+/// counted as trash next to it (`too_close`, 189 µm from the skeleton to
+/// trash), and the short piece was lost with it.
+#[test]
+fn the_remains_of_a_dim_stretch_beside_its_own_fibre_are_no_neighbour() {
+    let (angle, len, short, gap, dim, seed) = (20.07, 163.5, 49.7, 17.7, 36, 937259521139055424);
+    for from_start in [true, false] {
+        let at = if from_start { short } else { len - short - gap };
+        if let Err(e) = check_dim_cut_fibre(angle, len, at, gap, dim, seed) {
+            panic!("from_start = {from_start}: {e}");
+        }
+    }
+}
+
+/// The case `make explore` found (issue 34): a fibre 183.9 px long cut
+/// 82.3 px from one end by a dim stretch of 17 px at grey 47. The
+/// hysteresis grew the 82 px piece past L_min, an object of its own; the
+/// 85 px piece was joined to it as one fibre, and the 82 px piece stayed
+/// beside it, `too_close` to its own fibre. It is now part of that fibre.
+#[test]
+fn a_piece_the_hysteresis_grew_past_l_min_is_part_of_the_fibre_rescued_through_it() {
+    check_dim_cut_fibre(
+        178.59712396823977,
+        183.87946213036093,
+        183.87946213036093 - 84.62269158302611 - 16.957507434336208,
+        16.957507434336208,
+        47,
+        288078572141857687,
+    )
+    .unwrap();
 }
