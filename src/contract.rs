@@ -11,6 +11,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+mod morphology;
+pub use morphology::{Kink, KinkClasses, Morphology, WidthSpread};
+
 /// The schema tag every result carries.
 pub const SCHEMA: &str = "fibregrasp.result/1";
 
@@ -128,6 +131,11 @@ pub struct FibreObject {
     pub width_um: Option<f64>,
     /// The chosen grasp, only when `status` is `graspable`.
     pub grasp: Option<Grasp>,
+    /// Length, curl, kinks and widths by the fibre analysts' definitions,
+    /// for single fibres (statuses 3–6); `null` otherwise, and read as
+    /// `null` from older documents.
+    #[serde(default)]
+    pub morphology: Option<Morphology>,
     /// Why the object has its status: the rule that decided it, with the
     /// evidence. The analysis gives every object one; `None` only for
     /// objects made by hand (tests, older documents).
@@ -144,7 +152,8 @@ pub struct FibreObject {
 impl FibreObject {
     /// An object with what every blob has — its id, verdict, box, area and
     /// skeleton — and no measurements yet: `length_um`, `curl`,
-    /// `clearance_um`, `width_um` and `grasp` are `None` (written as `null`),
+    /// `clearance_um`, `width_um`, `grasp` and `morphology` are `None`
+    /// (written as `null`),
     /// and so are `track_id` and `stable_frames` (left out of the document
     /// until a tracker sets them). Set the measurements that apply afterwards,
     /// or with `FibreObject { grasp: Some(g), ..FibreObject::new(..) }`.
@@ -154,7 +163,7 @@ impl FibreObject {
     /// let cluster = FibreObject::new(2, Status::TooLong, [4, 5, 6, 5], 9, vec![[4, 5], [5, 5], [6, 5]]);
     /// assert_eq!(
     ///     serde_json::to_string(&cluster).unwrap(),
-    ///     r#"{"id":2,"status":"too_long","bbox_px":[4,5,6,5],"area_px":9,"skeleton_px":[[4,5],[5,5],[6,5]],"length_um":null,"curl":null,"clearance_um":null,"width_um":null,"grasp":null}"#
+    ///     r#"{"id":2,"status":"too_long","bbox_px":[4,5,6,5],"area_px":9,"skeleton_px":[[4,5],[5,5],[6,5]],"length_um":null,"curl":null,"clearance_um":null,"width_um":null,"grasp":null,"morphology":null}"#
     /// );
     /// ```
     pub fn new(
@@ -175,6 +184,7 @@ impl FibreObject {
             clearance_um: None,
             width_um: None,
             grasp: None,
+            morphology: None,
             reason: None,
             track_id: None,
             stable_frames: None,

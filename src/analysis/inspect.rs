@@ -14,7 +14,8 @@
 //!   `tips.rs`);
 //! - 12, [`half_max_width`]: the half-maximum width and the double-width
 //!   (overlap) test;
-//! - 13, [`measure`]: length, curl and width;
+//! - 13, [`measure`]: length, curl and width, and the fibre's morphology
+//!   ([`super::morphology`]: curl index, kinks, the width's spread);
 //! - 14, [`clearance`]: the d_min test;
 //! - 15, [`grasp_search`]: the paper's steps 2–4; then, beyond the paper,
 //!   [`note_tip_bridged`]: whether the bridged tips spared the fibre
@@ -33,8 +34,8 @@ use super::polyline::Polyline;
 use super::prune::SkeletonShape;
 use super::sample::bilinear;
 use super::stopwatch::{Stage, Stopwatch};
-use super::{centreline, clearance, closing, prune, skeleton, why, width};
-use crate::contract::{FibreObject, Grasp, Reason, Status};
+use super::{centreline, clearance, closing, morphology, prune, skeleton, why, width};
+use crate::contract::{FibreObject, Grasp, Morphology, Reason, Status};
 use crate::geom::dist;
 use crate::stats::median;
 
@@ -194,6 +195,8 @@ struct Findings {
     clearance_um: Option<f64>,
     /// The half-maximum width in µm, once measured.
     width_um: Option<f64>,
+    /// The analysts' morphology (curl index, kinks, widths), once measured.
+    morphology: Option<Morphology>,
 }
 
 impl Findings {
@@ -213,6 +216,7 @@ impl Findings {
             obj.curl = self.curl;
             obj.clearance_um = self.clearance_um;
             obj.width_um = self.width_um;
+            obj.morphology = self.morphology;
         }
         if obj.status == Status::Graspable {
             obj.grasp = grasp;
@@ -260,6 +264,7 @@ pub(super) fn inspect(
         curl: None,
         clearance_um: None,
         width_um: None,
+        morphology: None,
     };
     let verdict = passes(ctx, b, hull, too_long, &mut found, sw);
     found.decide(verdict)
@@ -304,16 +309,22 @@ fn passes(
 
     // 11. Sub-pixel: the intensity centroid across the fibre, smoothed
     // again, and extended to the tips.
-    let (smoothed, line, tips) = refine(ctx, b, &centre, coarse.width_px);
+    let (refined, smoothed, line, tips) = refine(ctx, b, &centre, coarse.width_px);
     sw.lap(Stage::Centreline);
 
     // 12. The half-maximum width across the refined centreline, and the
     // double-width test on it.
-    let (width_hm, double) = half_max_width(ctx, &smoothed, &coarse);
+    let (width_hm, widths, double) = half_max_width(ctx, &smoothed, &coarse);
     sw.lap(Stage::Width);
 
-    // 13. Length, curl and width.
-    measure(ctx, found, &smoothed, &coarse, &line, hull, width_hm);
+    // 13. Length, curl and width, and the morphology.
+    let widths = Widths {
+        median: width_hm,
+        core: &widths,
+    };
+    measure(
+        ctx, found, &refined, &smoothed, &coarse, &line, hull, widths,
+    );
     if let Some(reason) = held.or_decide(double) {
         // Two fibres side by side: not a single fibre after all.
         return Verdict::with_tips(reason, tips);
@@ -468,35 +479,34 @@ fn close(ctx: &BlobContext, b: usize) -> (Window, closing::RowRuns) {
 }
 
 /// Stage 11: the centreline moved to the intensity centroid across the
-/// fibre and smoothed again, and that centreline extended to the tips
-/// (`tips.rs`), with the blobs of bridged tips.
+/// fibre (those points, for the kinks, which smoothing would round) and
+/// smoothed again, and that centreline extended to the tips (`tips.rs`),
+/// with the blobs of bridged tips.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn refine(
     ctx: &BlobContext,
     b: usize,
     centre: &Centreline,
     width_px: f64,
-) -> (Polyline, Polyline, Tips) {
+) -> (Vec<[f64; 2]>, Polyline, Polyline, Tips) {
     let (smoothed, chain) = (&centre.smoothed, &centre.chain[..]);
     let sample = |p: [f64; 2]| bilinear(ctx.grey, p);
-    let smoothed = {
-        let refined =
-            centreline::refine_by_centroid(smoothed.points(), sample, width_px / 2.0 + 2.0);
-        Polyline::new(centreline::smooth(&refined, centreline::SMOOTHING_SIGMA))
-    };
+    let refined = centreline::refine_by_centroid(smoothed.points(), sample, width_px / 2.0 + 2.0);
+    let smoothed = Polyline::new(centreline::smooth(&refined, centreline::SMOOTHING_SIGMA));
     let (line, tips) = extend_tips(ctx, b, &smoothed, chain, width_px);
-    (smoothed, line, tips)
+    (refined, smoothed, line, tips)
 }
 
 /// Stage 12: the median half-maximum width across the refined
-/// centreline (its tapering ends left out), and, if the width profile
-/// shows two fibres side by side, the reason.
+/// centreline and the widths it is the median of (its tapering ends left
+/// out), and, if the width profile shows two fibres side by side, the
+/// reason.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn half_max_width(
     ctx: &BlobContext,
     smoothed: &Polyline,
     coarse: &CoarseWidth,
-) -> (f64, Option<Reason>) {
+) -> (f64, Vec<f64>, Option<Reason>) {
     let pp = ctx.pp;
     let width_px = coarse.width_px;
     let sample = |p: [f64; 2]| bilinear(ctx.grey, p);
@@ -511,6 +521,7 @@ fn half_max_width(
     let trim = coarse.skip.min(hm.len() / 4);
     let core = &hm[trim..hm.len() - trim];
     let width_hm = median(core).unwrap_or(width_px);
+    let widths = core.to_vec();
     // Where the hysteresis holds the fibre through a stretch below T,
     // that stretch is a twist, not where one of two fibres ends (the
     // other would be bright): its width takes the median's, so that the
@@ -545,20 +556,31 @@ fn half_max_width(
         let [i, j] = f.stretch.map(|k| (trim + k).min(pts.len() - 1));
         why::width(ctx.params, &f, cum[i], cum[j] - cum[i], [pts[i], pts[j]])
     });
-    (width_hm, reason)
+    (width_hm, widths, reason)
+}
+
+/// Stage 12's half-maximum widths, for stage 13.
+struct Widths<'a> {
+    /// Their median (px): the fibre's width.
+    median: f64,
+    /// The widths along the centreline, the tapering ends left out (px).
+    core: &'a [f64],
 }
 
 /// Stage 13: the fibre's length L(n) (of the extended centreline
-/// `line`), curl and half-maximum width `width_hm` into `obj`.
+/// `line`), curl and half-maximum width into `obj`, and its morphology
+/// (the kinks on the `refined` centreline, the widths' spread).
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
+#[allow(clippy::too_many_arguments)] // the stages' findings, each once
 fn measure(
     ctx: &BlobContext,
     obj: &mut Findings,
+    refined: &[[f64; 2]],
     smoothed: &Polyline,
     coarse: &CoarseWidth,
     line: &Polyline,
     hull: &[[f64; 2]],
-    width_hm: f64,
+    widths: Widths,
 ) {
     let length = line.length();
     let f_max = outline_f_max(smoothed, &coarse.profile, coarse.width_px, line)
@@ -572,7 +594,14 @@ fn measure(
     } else {
         0.0
     });
-    obj.width_um = Some(ctx.um(width_hm));
+    obj.width_um = Some(ctx.um(widths.median));
+    obj.morphology = Some(morphology::morphology(&morphology::FibreMeasures {
+        centreline_px: refined,
+        contour_px: length,
+        f_max_px: f_max,
+        widths_px: widths.core,
+        um_per_px: ctx.um(1.0),
+    }));
 }
 
 /// Stage 14: the clearance (px) of blob `b` and its bridged `tips`,

@@ -9,7 +9,9 @@
 //! that only nearly touch divided) → trash removal by [`geometry`]'s
 //! Feret diameter (with a second look at pieces of fibres cut by a dim
 //! stretch) → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
-//! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
+//! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`]; a
+//! single fibre's [`morphology`] (curl, kinks, widths) is measured with its
+//! length.
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again. `row_mask.rs` reads rows 64
 //! pixels at a time for the labelling.
@@ -52,6 +54,7 @@ pub mod hysteresis;
 mod image_passes;
 mod inspect;
 pub mod label;
+pub mod morphology;
 mod parallel;
 pub mod params;
 pub mod polyline;

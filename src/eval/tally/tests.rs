@@ -57,6 +57,7 @@ fn object(id: u32, pts: &[[f64; 2]], status: Status, grasp: Option<Grasp>) -> Fi
         clearance_um: None,
         width_um: None,
         grasp,
+        morphology: None,
         reason: None,
         track_id: None,
         stable_frames: None,
