@@ -131,6 +131,7 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
                 blob_feret_um: 0.0,
                 clearance_um: f64::NAN,
                 dim_stretches: Vec::new(),
+                kinks: Vec::new(),
                 oracle: Oracle {
                     object,
                     excluded: None,

@@ -44,6 +44,9 @@ pub struct Args {
     /// Configuration whose `[analysis]` parameters the oracle applies.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// σ of the optics blur (px), instead of the preset's.
+    #[arg(long)]
+    pub blur_sigma_px: Option<f64>,
 }
 
 /// `--preset`.
@@ -53,6 +56,9 @@ pub enum PresetArg {
     Default,
     /// Frames as the bench sees them at its worst (`SceneSpec::hard`).
     Hard,
+    /// The evaluation set's frames with more curly and kinked fibres,
+    /// kinks of 10–120° (`SceneSpec::morphology`).
+    Morphology,
 }
 
 /// `--polarity`.
@@ -103,6 +109,7 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
     let mut spec = match args.preset {
         PresetArg::Default => SceneSpec::default(),
         PresetArg::Hard => SceneSpec::hard(),
+        PresetArg::Morphology => SceneSpec::morphology(),
     };
     if let Some(path) = &args.config {
         spec.params = config::load(Some(path))?.into_raw().analysis;
@@ -118,6 +125,9 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
     }
     if let Some(s) = args.um_per_px {
         spec.um_per_px = s;
+    }
+    if let Some(b) = args.blur_sigma_px {
+        spec.blur_sigma_px = b;
     }
     spec.ring = !args.no_ring;
     spec.polarity = match args.polarity {

@@ -89,6 +89,21 @@ pub struct FibreShape {
     pub amplitude: Vec<f64>,
     /// Dim stretches.
     pub dim: Vec<DimSpan>,
+    /// The kinks drawn into the centreline, in arc length (none for most).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kinks: Vec<DrawnKink>,
+}
+
+/// A kink drawn into a centreline: a turn whose curvature is a Gaussian
+/// bump along the arc, so its position, angle and sharpness are known.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DrawnKink {
+    /// Where the turn is centred, px of arc length from the first vertex.
+    pub at: f64,
+    /// The turn (radians, signed: positive turns from +x towards +y).
+    pub angle: f64,
+    /// σ of the curvature's bump (px): its sharpness.
+    pub spread: f64,
 }
 
 impl FibreShape {
@@ -135,6 +150,7 @@ impl FibreShape {
             points,
             half_widths,
             dim: Vec::new(),
+            kinks: Vec::new(),
         }
     }
 

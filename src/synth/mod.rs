@@ -39,10 +39,10 @@ mod spec;
 pub mod truth;
 
 pub use layout::generate::generate;
-pub use layout::{FibreKind, FibreShape, Layout, Role, Speck};
+pub use layout::{DrawnKink, FibreKind, FibreShape, Layout, Role, Speck};
 pub use spec::SceneSpec;
 pub use truth::{
-    DimStretch, Exclusion, FibreTruth, GroundTruth, NearTouchingPair, Oracle, RingTruth,
+    DimStretch, Exclusion, FibreTruth, GroundTruth, KinkTruth, NearTouchingPair, Oracle, RingTruth,
     SpeckTruth, TRUTH_SCHEMA,
 };
 

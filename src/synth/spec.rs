@@ -60,6 +60,11 @@ pub struct SceneSpec {
     /// often): their centre stands only 4 grey levels above what the
     /// threshold needs instead of 22, so noise takes it below in places.
     pub faint_share: f64,
+    /// The morphology set: more curly fibres (a quarter, without kinks) and
+    /// kinked ones (three in ten), whose one to three kinks turn by 10–120°
+    /// with a sharpness σ of 0.5–3 px, at least 0.6 mm apart and 0.4 mm
+    /// from the tips. Every fibre's kinks are in the truth either way.
+    pub morphology_set: bool,
     /// The parameters the oracle applies (its `um_per_px` is replaced by the
     /// scene's). The renderer designs its contrasts around their threshold.
     pub params: AnalysisParams,
@@ -88,6 +93,7 @@ impl Default for SceneSpec {
             near_touching_share: 0.0,
             local_contrast: false,
             faint_share: 0.0,
+            morphology_set: false,
             params: AnalysisParams::default(),
         }
     }
@@ -110,6 +116,16 @@ impl SceneSpec {
             near_touching_share: 1.0 / 12.0,
             local_contrast: true,
             faint_share: 0.25,
+            ..SceneSpec::default()
+        }
+    }
+
+    /// The morphology set: the default's frames with `morphology_set`, more
+    /// curly and kinked fibres and kinks of 10–120° in the truth, for the
+    /// kink detector and the curl index.
+    pub fn morphology() -> Self {
+        SceneSpec {
+            morphology_set: true,
             ..SceneSpec::default()
         }
     }

@@ -121,6 +121,22 @@ pub struct DimStretch {
     pub level: f64,
 }
 
+/// A kink drawn into a fibre: a turn of known position, angle and
+/// sharpness.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct KinkTruth {
+    /// Where the turn is centred, on the centreline (`[x, y]` px).
+    pub at_px: [f64; 2],
+    /// Its arc length from the first centreline vertex (µm).
+    pub at_um: f64,
+    /// The angle the centreline turns by (degrees, 0–180).
+    pub angle_deg: f64,
+    /// The arc it takes (µm): 3.2 σ of its curvature's Gaussian bump, the
+    /// span of the turn's central 80 % over 0.8, as the analysis measures
+    /// its kinks' arcs.
+    pub arc_um: f64,
+}
+
 /// Why a fibre's blob is not an object of the analysis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -191,6 +207,9 @@ pub struct FibreTruth {
     pub clearance_um: f64,
     /// Dim twisted stretches.
     pub dim_stretches: Vec<DimStretch>,
+    /// The kinks drawn into the centreline (absent when none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kinks: Vec<KinkTruth>,
     /// The paper's verdict on the true geometry.
     pub oracle: Oracle,
 }
@@ -482,6 +501,16 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
                     from_um: d.from * um,
                     to_um: d.to * um,
                     level: d.level,
+                })
+                .collect(),
+            kinks: f
+                .kinks
+                .iter()
+                .map(|k| KinkTruth {
+                    at_px: Polyline::new(f.points.clone()).point_at(k.at),
+                    at_um: k.at * um,
+                    angle_deg: k.angle.abs().to_degrees(),
+                    arc_um: 3.2 * k.spread * um,
                 })
                 .collect(),
             oracle: Oracle {

@@ -14,7 +14,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::{
-    quantise, Background, DimSpan, FibreKind, FibreShape, Layout, RingShape, Role, APART, TOUCH,
+    quantise, Background, DimSpan, DrawnKink, FibreKind, FibreShape, Layout, RingShape, Role,
+    APART, TOUCH,
 };
 use crate::analysis::params::Threshold;
 use crate::geom::dist;
@@ -220,6 +221,14 @@ impl Gen<'_> {
     }
 
     pub(super) fn random_kind(&mut self) -> FibreKind {
+        if self.spec.morphology_set {
+            return match self.rng.gen_range(0..100) {
+                0..=24 => FibreKind::Straight,
+                25..=44 => FibreKind::Curved,
+                45..=69 => FibreKind::Curly,
+                _ => FibreKind::Kinked,
+            };
+        }
         match self.rng.gen_range(0..100) {
             0..=34 => FibreKind::Straight,
             35..=69 => FibreKind::Curved,
@@ -268,7 +277,9 @@ impl Gen<'_> {
         let wig = Wiggle::new(r, 3, wl.0 * 11.0 * k, wl.1 * 11.0 * k);
         let scale = 11.0 * k;
         let mut kinks = Vec::new();
-        if kind == FibreKind::Kinked {
+        if kind == FibreKind::Kinked && self.spec.morphology_set {
+            kinks = morphology_kinks(r, len, k);
+        } else if kind == FibreKind::Kinked {
             for _ in 0..r.gen_range(1..=2) {
                 let at = r.gen_range(0.15..0.85) * len;
                 let angle =
@@ -389,6 +400,10 @@ impl Gen<'_> {
             half_widths: hws,
             amplitude: Vec::new(),
             dim,
+            kinks: kinks
+                .iter()
+                .map(|&(at, angle, spread)| DrawnKink { at, angle, spread })
+                .collect(),
         })
     }
 
@@ -632,6 +647,7 @@ impl Gen<'_> {
             half_widths: hws,
             amplitude: Vec::new(),
             dim: Vec::new(),
+            kinks: Vec::new(),
         }
     }
 
@@ -713,6 +729,28 @@ impl Gen<'_> {
             }
         }
     }
+}
+
+/// The kinks of a kinked fibre of the morphology set, `len` px long at
+/// `px_per_um`: one to three, each turning by 10–120° either way with a
+/// sharpness σ of 0.5–3 px, at least 0.6 mm apart and 0.4 mm (or a tenth
+/// of the length) from the tips, as `(at px, angle rad, σ px)`.
+fn morphology_kinks<R: Rng>(r: &mut R, len: f64, px_per_um: f64) -> Vec<(f64, f64, f64)> {
+    let margin = (400.0 * px_per_um).max(0.1 * len);
+    let apart = 600.0 * px_per_um;
+    let mut kinks: Vec<(f64, f64, f64)> = Vec::new();
+    if len <= 2.0 * margin {
+        return kinks;
+    }
+    for _ in 0..r.gen_range(1..=3) {
+        let at = r.gen_range(margin..len - margin);
+        let angle = r.gen_range(10f64..120.0).to_radians() * if r.gen() { 1.0 } else { -1.0 };
+        let spread = r.gen_range(0.5..3.0);
+        if kinks.iter().all(|k| (k.0 - at).abs() >= apart) {
+            kinks.push((at, angle, spread));
+        }
+    }
+    kinks
 }
 
 /// Raised-cosine window: 1 on the middle half of `from..to`, falling to 0 at its ends.

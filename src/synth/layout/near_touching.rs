@@ -134,6 +134,7 @@ impl Gen<'_> {
             half_widths: hws,
             amplitude: Vec::new(),
             dim: Vec::new(),
+            kinks: Vec::new(),
         }
     }
 }
