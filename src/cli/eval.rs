@@ -8,6 +8,7 @@ use anyhow::Context;
 
 use super::{CliResult, Failure};
 use fibregrasp::config::{self, Config};
+use fibregrasp::eval::morphology::{tally_morphology, MorphologyReport, MorphologyTally};
 use fibregrasp::eval::{
     annotation_files, annotation_sample, scene_files, scene_sample, score_sample, Case, Report,
     Sample, Strictness, Tally,
@@ -76,14 +77,19 @@ pub fn run(args: Args) -> CliResult {
         (None, None) => unreachable!("clap requires --scenes or --annotations"),
     };
     let mut total = Tally::default();
+    let mut morphology = MorphologyTally::default();
     for o in outcomes {
-        total.merge(o?);
+        let (t, m) = o?;
+        total.merge(t);
+        morphology.merge(m);
     }
     let report = Report::new(total, Strictness::Targets);
+    let morphology = MorphologyReport::new(&morphology);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{report}");
+        print!("\n{morphology}");
         let n = report.cases.len();
         if n > 0 {
             println!("\n{n} cases (all of them with --json); the first 40:");
@@ -114,7 +120,7 @@ fn eval_scenes(
     dir: &Path,
     config: Option<&Config>,
     args: &Args,
-) -> Result<Vec<anyhow::Result<Tally>>, Failure> {
+) -> Result<Vec<anyhow::Result<Scored>>, Failure> {
     let limits = config.map(|c| c.image.clone()).unwrap_or_default();
     let files = scene_files(dir)?;
     let progress = super::progress::Progress::new(files.len() as u64, "scenes");
@@ -142,7 +148,7 @@ fn eval_annotations(
     dir: &Path,
     config: Option<&Config>,
     args: &Args,
-) -> Result<Vec<anyhow::Result<Tally>>, Failure> {
+) -> Result<Vec<anyhow::Result<Scored>>, Failure> {
     let limits = config.map(|c| c.image.clone()).unwrap_or_default();
     let params = config.map(|c| c.analysis.clone()).unwrap_or_default();
     let files = annotation_files(dir)?;
@@ -157,14 +163,18 @@ fn eval_annotations(
         .collect())
 }
 
-/// Analyses one image, scores it, and draws its overlay when asked and it
-/// has cases.
+/// An image's tally, and its morphology's.
+type Scored = (Tally, MorphologyTally);
+
+/// Analyses one image, scores it (the morphology too), and draws its
+/// overlay when asked and it has cases.
 fn score(
     sample: &Sample,
     params: &fibregrasp::analysis::params::AnalysisParams,
     args: &Args,
-) -> anyhow::Result<Tally> {
+) -> anyhow::Result<Scored> {
     let (tally, result) = score_sample(sample, params, !args.no_rotation);
+    let morphology = tally_morphology(&sample.truth, &result);
     if let Some(dir) = &args.overlays {
         if !tally.cases.is_empty() {
             write_overlay(
@@ -177,7 +187,7 @@ fn score(
             )?;
         }
     }
-    Ok(tally)
+    Ok((tally, morphology))
 }
 
 fn write_overlay(

@@ -9,11 +9,13 @@
 //! scenes are found and their truth read by `scenes.rs` ([`scene_files`],
 //! [`read_truth`]); a set of images with their truth, scenes or annotated
 //! images, is loaded as [`Sample`]s by `set.rs`. The matching rules are in
-//! [`matching`].
+//! [`matching`]. The fibre analysts' morphology (kinks, curl index,
+//! L_l) is scored in [`morphology`].
 
 mod evaluate;
 pub mod matching;
 pub mod metrics;
+pub mod morphology;
 mod report;
 pub mod rotation;
 mod scenes;
