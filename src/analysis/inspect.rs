@@ -14,8 +14,9 @@
 //!   `tips.rs`);
 //! - 12, [`half_max_width`]: the half-maximum width and the double-width
 //!   (overlap) test;
-//! - 13, [`measure`]: length, curl and width, and the fibre's morphology
-//!   ([`super::morphology`]: curl index, kinks, the width's spread);
+//! - 13, [`measure`]: length, curl and width, and then the fibre's
+//!   morphology ([`super::morphology`]: curl index, kinks, the width's
+//!   spread), timed as a stage of its own;
 //! - 14, [`clearance`]: the d_min test;
 //! - 15, [`grasp_search`]: the paper's steps 2–4; then, beyond the paper,
 //!   [`note_tip_bridged`]: whether the bridged tips spared the fibre
@@ -318,13 +319,16 @@ fn passes(
     sw.lap(Stage::Width);
 
     // 13. Length, curl and width, and the morphology.
-    let widths = Widths {
-        median: width_hm,
-        core: &widths,
-    };
-    measure(
-        ctx, found, &refined, &smoothed, &coarse, &line, hull, widths,
-    );
+    let f_max = measure(ctx, found, &smoothed, &coarse, &line, hull, width_hm);
+    sw.lap(Stage::Clearance);
+    found.morphology = Some(morphology::morphology(&morphology::FibreMeasures {
+        centreline_px: &refined,
+        contour_px: line.length(),
+        f_max_px: f_max,
+        widths_px: &widths,
+        um_per_px: ctx.um(1.0),
+    }));
+    sw.lap(Stage::Morphology);
     if let Some(reason) = held.or_decide(double) {
         // Two fibres side by side: not a single fibre after all.
         return Verdict::with_tips(reason, tips);
@@ -559,29 +563,19 @@ fn half_max_width(
     (width_hm, widths, reason)
 }
 
-/// Stage 12's half-maximum widths, for stage 13.
-struct Widths<'a> {
-    /// Their median (px): the fibre's width.
-    median: f64,
-    /// The widths along the centreline, the tapering ends left out (px).
-    core: &'a [f64],
-}
-
 /// Stage 13: the fibre's length L(n) (of the extended centreline
-/// `line`), curl and half-maximum width into `obj`, and its morphology
-/// (the kinks on the `refined` centreline, the widths' spread).
+/// `line`), curl and half-maximum width `width_hm` into `obj`; F_max
+/// (px), for the morphology.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
-#[allow(clippy::too_many_arguments)] // the stages' findings, each once
 fn measure(
     ctx: &BlobContext,
     obj: &mut Findings,
-    refined: &[[f64; 2]],
     smoothed: &Polyline,
     coarse: &CoarseWidth,
     line: &Polyline,
     hull: &[[f64; 2]],
-    widths: Widths,
-) {
+    width_hm: f64,
+) -> f64 {
     let length = line.length();
     let f_max = outline_f_max(smoothed, &coarse.profile, coarse.width_px, line)
         .unwrap_or_else(|| geometry::min_area_rect(hull).long + PIXEL_EXTENT);
@@ -594,14 +588,8 @@ fn measure(
     } else {
         0.0
     });
-    obj.width_um = Some(ctx.um(widths.median));
-    obj.morphology = Some(morphology::morphology(&morphology::FibreMeasures {
-        centreline_px: refined,
-        contour_px: length,
-        f_max_px: f_max,
-        widths_px: widths.core,
-        um_per_px: ctx.um(1.0),
-    }));
+    obj.width_um = Some(ctx.um(width_hm));
+    f_max
 }
 
 /// Stage 14: the clearance (px) of blob `b` and its bridged `tips`,

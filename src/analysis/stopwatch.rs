@@ -38,11 +38,13 @@ pub(super) enum Stage {
     Clearance,
     /// The grasp search.
     Grasp,
+    /// A single fibre's morphology: its kinks and the width's spread.
+    Morphology,
 }
 
 impl Stage {
     /// Every stage, in the order of [`Stage`]'s variants.
-    const ALL: [Stage; 12] = [
+    const ALL: [Stage; 13] = [
         Stage::Threshold,
         Stage::Label,
         Stage::Ring,
@@ -55,6 +57,7 @@ impl Stage {
         Stage::Width,
         Stage::Clearance,
         Stage::Grasp,
+        Stage::Morphology,
     ];
 
     /// The stage's key in `timing_ms.stages`.
@@ -72,6 +75,7 @@ impl Stage {
             Stage::Width => "width",
             Stage::Clearance => "clearance",
             Stage::Grasp => "grasp",
+            Stage::Morphology => "morphology",
         }
     }
 }
@@ -161,7 +165,8 @@ mod tests {
                 "centreline",
                 "width",
                 "clearance",
-                "grasp"
+                "grasp",
+                "morphology"
             ]
         );
         for (i, s) in Stage::ALL.iter().enumerate() {

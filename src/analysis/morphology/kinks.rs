@@ -2,7 +2,10 @@
 //!
 //! A kink is a change of direction of at least [`KinkRule::min_angle_deg`]
 //! (10°) that happens within the *kink arc*, [`KinkRule::arc_widths`] (3)
-//! fibre widths of centreline, at least [`MIN_ARC_PX`] px. Its angle is the
+//! fibre widths of centreline: its turn's arc (the central 80 % of the
+//! turn, over 0.8) is at most that, or [`MIN_KINK_ARC_PX`] for thin
+//! fibres, and the stretches are fitted beyond it ([`MIN_ARC_PX`] at
+//! least). Its angle is the
 //! angle between the directions of the straight stretches before and after
 //! that arc, each a line fitted to [`KinkRule::stretch_widths`] (4) fibre
 //! widths of centreline (at least [`MIN_STRETCH_PX`] px), never taken from
@@ -78,9 +81,12 @@ pub const KINK_RULE: KinkRule = KinkRule {
     min_angle_deg: 10.0,
 };
 
-/// The shortest kink arc (px), for thin fibres: the centreline keeps a
-/// rounding of a few pixels at a sharp corner.
+/// The shortest kink arc (px) between the stretches, for thin fibres.
 pub const MIN_ARC_PX: f64 = 8.0;
+
+/// The shortest arc (px) a turn may take and still be a kink: the
+/// centreline's smoothing rounds even a sharp corner over some 8–10 px.
+pub const MIN_KINK_ARC_PX: f64 = 12.0;
 
 /// The shortest stretch fitted (px): a line fitted to fewer pixels of a
 /// sub-pixel centreline is off by a degree or more.
@@ -125,6 +131,7 @@ pub fn find_kinks_by(points: &[[f64; 2]], width_px: f64, rule: &KinkRule) -> Vec
         h,
         l,
         min_turn: rule.min_angle_deg.to_radians(),
+        max_arc: (rule.arc_widths * w).max(MIN_KINK_ARC_PX),
     };
     // The fibre's own curvature at every point: the turn between the
     // stretches before and after it, per px.
@@ -161,6 +168,8 @@ struct Fits<'a> {
     l: usize,
     /// The minimum angle (radians).
     min_turn: f64,
+    /// The most arc a kink's turn may take (px): a turn over more is curl.
+    max_arc: f64,
 }
 
 impl Fits<'_> {
@@ -227,13 +236,19 @@ impl Fits<'_> {
             }
             let centre = if sw > 0.0 { st / sw } else { peak_at as f64 };
             let ci = (centre.round() as usize).clamp(lo_c, hi_c - 1);
+            let arc_px = kink_arc(&self.sums, self.q, ci, h, l, background[ci]);
+            if arc_px > self.max_arc {
+                // A bend, however strong, spread over more than the kink
+                // arc: the curl of a curly fibre.
+                continue;
+            }
             found.push((
                 peak,
                 FoundKink {
                     at: self.q[ci],
                     s: centre,
                     angle_deg: peak.to_degrees().min(180.0),
-                    arc_px: kink_arc(&self.sums, self.q, ci, h, l, background[ci]),
+                    arc_px,
                 },
             ));
         }

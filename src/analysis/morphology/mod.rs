@@ -2,7 +2,8 @@
 //! result contract's "Morphology (single fibres)"): contour and projected
 //! length, Jordan & Page's curl index and the shape factor, the kinks
 //! (`kinks.rs`) with their angle classes and Kibblewhite's kink index,
-//! and the spread of the width along the centreline (`width.rs`).
+//! and the spread of the width along the centreline (`width.rs`); and the
+//! statistics of a population of fibres (`population.rs`).
 //!
 //! Pure: the inspection's measurements of one fibre in, the contract's
 //! [`Morphology`] out. The definitions, their formulas and sources, and
@@ -31,6 +32,7 @@
 use crate::contract::{Kink, KinkClasses, Morphology};
 
 pub mod kinks;
+pub mod population;
 pub mod width;
 
 /// What the inspection measured of one single fibre, in pixels.
