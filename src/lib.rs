@@ -40,7 +40,8 @@
 //!   wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves),
 //!   [`attempt`] (did a grasp lift the fibre? pure), [`attempt_book`] (the
-//!   attempts of a run, kept under the tracker's lock).
+//!   attempts of a run, kept under the tracker's lock), [`report`] (the
+//!   experiment record: attempt logs as tables and a page of plots).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
 //!   (a person's annotation of an image, and truth as one), [`annotate`]
@@ -88,6 +89,7 @@ pub mod pictures;
 pub mod pipeline;
 pub mod protocol;
 pub mod reference;
+pub mod report;
 pub mod secret;
 pub mod server;
 pub mod service;

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::contract::{FibreObject, Grasp, Status};
+use crate::contract::{FibreObject, Grasp, Morphology, Status};
 use crate::track::Shape;
 
 /// Where a fibre lies in one frame: what the bench needs to grasp it, and
@@ -26,6 +26,11 @@ pub struct Pose {
     pub length_um: Option<f64>,
     /// Its grasp points (with stage coordinates when calibrated), when graspable.
     pub grasp: Option<Grasp>,
+    /// Its morphology in that frame (curl index, kinks, widths), for
+    /// single fibres: the experiment's record of what was tested. Absent
+    /// in older logs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub morphology: Option<Morphology>,
 }
 
 impl Pose {
@@ -40,6 +45,7 @@ impl Pose {
             axis_deg: crate::contract::fold_axis_deg(shape.axis_rad.to_degrees()),
             length_um: object.length_um,
             grasp: object.grasp.clone(),
+            morphology: object.morphology.clone(),
         }
     }
 }

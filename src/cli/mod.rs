@@ -18,6 +18,7 @@ mod eval;
 mod logging;
 mod progress;
 mod query;
+mod report;
 mod serve;
 mod synth;
 mod tune;
@@ -52,6 +53,8 @@ enum Command {
     Cameras(cameras::Args),
     /// Fit `[calibration] px_to_stage_um` while the stage is jogged to known positions.
     Calibrate(calibrate::Args),
+    /// Turn attempt logs into the experiment record: attempts.csv, fibres.csv, report.html.
+    Report(report::Args),
     /// Print the shell completion script (bash, zsh, fish, ...).
     Completions(docs::CompletionsArgs),
     /// Print the manual page (or write every page with --dir).
@@ -134,6 +137,7 @@ pub fn run() -> i32 {
         Command::Query(a) => query::run(a),
         Command::Cameras(a) => cameras::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Report(a) => report::run(a),
         Command::Completions(a) => docs::completions(a),
         Command::Man(a) => docs::man(a),
         Command::Schema(a) => docs::schema(a),

@@ -1,0 +1,92 @@
+//! The experiment record: attempt logs turned into tables and a report.
+//!
+//! `fibregrasp report LOG… --out DIR` reads the attempts' logs
+//! ([`read_logs`]: one finished attempt per JSON line, other lines skipped)
+//! and writes `attempts.csv` (one row per attempt, every morphology field a
+//! column; `csv.rs`), `fibres.csv` (the population: each tested fibre
+//! once, as first tested) and `report.html`, a self-contained page whose
+//! plots (`html.rs`) are SVG drawn by `plotters`, inlined, so that it opens
+//! with no network.
+
+use std::path::{Path, PathBuf};
+
+use crate::attempt::Finished;
+
+mod csv;
+mod html;
+
+pub use csv::{attempts_csv, fibres_csv, ATTEMPT_COLUMNS, FIBRE_COLUMNS};
+pub use html::report_html;
+
+/// Why a log could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        source: std::io::Error,
+    },
+    /// A line is not JSON, or an attempt's line not a finished attempt.
+    #[error("{path}:{line}: {message}")]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// The line's number (from 1).
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+/// The finished attempts of the logs at `paths`, in the order read. A line
+/// that is JSON but not an attempt's end (no `outcome`, such as a begin
+/// line) is skipped; a blank line too.
+pub fn read_logs(paths: &[PathBuf]) -> Result<Vec<Finished>, ReportError> {
+    let mut out = Vec::new();
+    for path in paths {
+        let text = std::fs::read_to_string(path).map_err(|source| ReportError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        out.extend(parse_log(path, &text)?);
+    }
+    Ok(out)
+}
+
+/// The finished attempts of one log's `text` (read from `path`).
+///
+/// ```
+/// use fibregrasp::report::parse_log;
+/// let path = std::path::Path::new("attempts.jsonl");
+/// assert!(parse_log(path, "\n{\"begin\": 3}\n").unwrap().is_empty());
+/// let e = parse_log(path, "{\"outcome\": \"lifted\"}").unwrap_err();
+/// assert!(e.to_string().starts_with("attempts.jsonl:1: "), "{e}");
+/// ```
+pub fn parse_log(path: &Path, text: &str) -> Result<Vec<Finished>, ReportError> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let err = |message: String| ReportError::Line {
+            path: path.to_path_buf(),
+            line: i + 1,
+            message,
+        };
+        let v: serde_json::Value =
+            serde_json::from_str(line).map_err(|e| err(format!("not JSON: {e}")))?;
+        if v.get("outcome").is_none() {
+            continue;
+        }
+        let f: Finished =
+            serde_json::from_value(v).map_err(|e| err(format!("not a finished attempt: {e}")))?;
+        out.push(f);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests;
