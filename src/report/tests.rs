@@ -50,7 +50,9 @@ fn attempt(id: u64, track: u64, outcome: Outcome, m: Option<Morphology>) -> Fini
                 points_px: [[100.5 + id as f64, 200.25], [300.0, 210.0 + id as f64]],
                 span_um: 1500.0,
                 axis_deg: 3.0,
-                points_stage_um: (id % 2 == 0).then_some([[1.0e4, -2.5e3], [1.2e4, -2.4e3]]),
+                points_stage_um: id
+                    .is_multiple_of(2)
+                    .then_some([[1.0e4, -2.5e3], [1.2e4, -2.4e3]]),
                 table_rotation_deg: None,
             }),
             morphology: m,
