@@ -4,8 +4,8 @@
 //!
 //! ```
 //! use fibregrasp::analysis::morphology::width::spread;
-//! let s = spread(&[4.0, 3.0, 3.5, 3.0, 5.0, 3.2, 3.1, 3.3, 3.4, 3.6]);
-//! assert_eq!((s.p10, s.median, s.p90), (3.0, 3.35, 4.0));
+//! let s = spread(&[4.0, 3.0, 3.5, 3.0, 5.0, 3.25, 3.125, 3.75, 3.5, 3.625]);
+//! assert_eq!((s.p10, s.median, s.p90), (3.0, 3.5, 4.0));
 //! assert_eq!(spread(&[]).median, 0.0);
 //! ```
 
