@@ -142,7 +142,10 @@ fn play(seed: u64, kind: Kind, nudge: bool, params: &AttemptParams) -> Finished 
     for _ in 0..params.settle_frames {
         step(&mut scene, &mut seq);
     }
-    verdict.try_recv().expect("judged after the settle frames")
+    verdict
+        .try_recv()
+        .expect("judged after the settle frames")
+        .finished
 }
 
 fn print(title: &str, cells: &BTreeMap<(Outcome, Outcome), u64>) -> u64 {

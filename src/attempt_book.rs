@@ -14,6 +14,17 @@
 //! judges them on all of them ([`classify`](mod@crate::attempt::classify));
 //! `attempt_end` waits on a channel for that verdict. Wall times (ms since
 //! the Unix epoch, for the record) come from the caller.
+//!
+//! With a log, every begin and every end is a line of it, on the disk
+//! before the answer goes out ([`crate::attempt::log`]). The book opens on
+//! what the log says: attempt ids continue from the highest one in it (so
+//! an id names one attempt across restarts; why ids are not taken from the
+//! clock: [`crate::attempt::line`]), and the attempts begun and never ended
+//! — the service stopped while they were open — are ended as
+//! `interrupted`, in the log and in `attempts`. A line the disk does not
+//! take waits in memory and is tried again on every frame (at most once a
+//! second) and before the next line; the answers say whether their line is
+//! on the disk (`logged`), and `status` how many wait.
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
@@ -21,7 +32,9 @@ use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
 
 use crate::attempt::classify::{judge, sight, SettleView};
-use crate::attempt::{Attempt, AttemptLog, AttemptParams, Finished, Outcome, Pose};
+use crate::attempt::{
+    Attempt, AttemptLog, AttemptParams, BeginLine, Finished, LogLine, Outcome, Pose,
+};
 use crate::contract::AnalysisResult;
 use crate::track::{Rigid, TrackState, Tracker};
 
@@ -57,6 +70,47 @@ pub enum AttemptError {
     NoAttempt(String),
 }
 
+/// Whether an attempt's line is on the log's disk, as its answer says.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, schemars::JsonSchema)]
+pub struct Logged {
+    /// Whether the line is in the log, synced to the disk; left out when no
+    /// log is configured. `false`: the disk did not take it (full, say); it
+    /// waits in memory and is written when the disk takes lines again
+    /// (`status`'s `attempts.log_waiting` counts the lines waiting).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub logged: Option<bool>,
+    /// Why the line is not in the log, when it is not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_error: Option<String>,
+}
+
+impl Logged {
+    /// What writing a line to `log` (if any) came to.
+    fn of(log: Option<&mut AttemptLog>, line: &LogLine, now: Instant) -> Logged {
+        match log.map(|l| l.write(line, now)) {
+            None => Logged::default(),
+            Some(Ok(())) => Logged {
+                logged: Some(true),
+                log_error: None,
+            },
+            Some(Err(e)) => Logged {
+                logged: Some(false),
+                log_error: Some(e.to_string()),
+            },
+        }
+    }
+}
+
+/// A finished attempt as `attempt_end` is told of it: the attempt, and
+/// whether its line is in the log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ended {
+    /// The finished attempt.
+    pub finished: Finished,
+    /// Whether its `end` line is on the disk.
+    pub logged: Logged,
+}
+
 /// An attempt begun: what `attempt_begin` answers.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct Begun {
@@ -71,6 +125,9 @@ pub struct Begun {
     /// Set when the target is not graspable.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub warning: Option<String>,
+    /// Whether the attempt's `begin` line is on the log's disk.
+    #[serde(flatten)]
+    pub logged: Logged,
 }
 
 /// An attempt being ended: waiting for its settle frames.
@@ -81,7 +138,7 @@ struct Ending {
     /// What each settle frame so far showed of the attempt.
     sightings: Vec<SettleView>,
     /// The `attempt_end`s waiting for the verdict.
-    waiters: Vec<oneshot::Sender<Finished>>,
+    waiters: Vec<oneshot::Sender<Ended>>,
 }
 
 /// An open attempt in the book.
@@ -104,32 +161,50 @@ struct Open {
 pub struct AttemptBook {
     /// Tolerances, settle frames, limits.
     params: AttemptParams,
-    /// The next attempt's id.
+    /// The next attempt's id: one more than the highest in the log.
     next_id: u64,
     /// Open attempts, oldest first.
     open: Vec<Open>,
     /// Finished attempts, newest last, at most [`RECENT_KEPT`].
     recent: VecDeque<Finished>,
     /// Finished attempts by outcome, in the order of [`Outcome::ALL`].
-    tally: [u64; 4],
+    tally: [u64; Outcome::ALL.len()],
     /// The log, when configured.
     log: Option<AttemptLog>,
-    /// Lines the log could not take (each is warned about).
+    /// Lines the disk did not take when they were written (each is warned
+    /// about; they wait and are written later).
     log_errors: u64,
 }
 
 impl AttemptBook {
-    /// An empty book judging with `params`, logging to `log`.
-    pub fn new(params: AttemptParams, log: Option<AttemptLog>) -> AttemptBook {
-        AttemptBook {
+    /// A book judging with `params`, logging to `log`, opened at
+    /// `now_unix_ms` on what the log says: ids continue from it, and the
+    /// attempts it has open are ended as `interrupted`.
+    pub fn new(params: AttemptParams, log: Option<AttemptLog>, now_unix_ms: f64) -> AttemptBook {
+        let mut book = AttemptBook {
             params,
             next_id: 1,
             open: Vec::new(),
             recent: VecDeque::new(),
-            tally: [0; 4],
+            tally: [0; Outcome::ALL.len()],
             log,
             log_errors: 0,
+        };
+        let Some(log) = &mut book.log else {
+            return book;
+        };
+        let recovered = log.take_recovered();
+        book.next_id = recovered.last_id + 1;
+        for b in recovered.open {
+            tracing::warn!(
+                attempt = b.attempt,
+                track_id = b.track_id,
+                "an attempt was open when the service stopped; it ends as `interrupted`"
+            );
+            let f = interrupted(b, now_unix_ms);
+            book.record(f, Vec::new());
         }
+        book
     }
 
     /// The parameters in use.
@@ -147,17 +222,37 @@ impl AttemptBook {
 
     /// Records a finished attempt: tally, recent list, log, waiters.
     fn finish(&mut self, open: Open, finished: Finished) {
+        let waiters = open.ending.map(|e| e.waiters).unwrap_or_default();
+        self.record(finished, waiters);
+    }
+
+    /// Writes `line` to the log, if any; what it came to.
+    fn log(&mut self, line: &LogLine) -> Logged {
+        let logged = Logged::of(self.log.as_mut(), line, Instant::now());
+        if let Some(e) = &logged.log_error {
+            self.log_errors += 1;
+            tracing::error!(error = %e, attempt = line.attempt(), "attempt line not logged yet");
+        }
+        logged
+    }
+
+    /// Tries the log's lines waiting for the disk again (at most every
+    /// [`RETRY_EVERY`](crate::attempt::log::RETRY_EVERY)).
+    fn retry_log(&mut self, now: Instant) {
+        if let Some(Ok(())) = self.log.as_mut().and_then(|l| l.retry(now)) {
+            tracing::info!("attempt lines that waited for the disk are logged");
+        }
+    }
+
+    /// Records a finished attempt (tally, recent list, log) and tells the
+    /// `waiters`.
+    fn record(&mut self, finished: Finished, waiters: Vec<oneshot::Sender<Ended>>) {
         let k = Outcome::ALL
             .iter()
             .position(|&o| o == finished.outcome)
             .expect("every outcome is counted");
         self.tally[k] += 1;
-        if let Some(log) = &mut self.log {
-            if let Err(e) = log.append(&finished) {
-                self.log_errors += 1;
-                tracing::error!(error = %e, attempt = finished.attempt, "attempt not logged");
-            }
-        }
+        let logged = self.log(&LogLine::End(finished.clone()));
         tracing::info!(
             attempt = finished.attempt,
             track_id = finished.track_id,
@@ -165,10 +260,11 @@ impl AttemptBook {
             disturbed = finished.disturbed.len(),
             "grasp attempt finished"
         );
-        if let Some(ending) = open.ending {
-            for w in ending.waiters {
-                let _ = w.send(finished.clone());
-            }
+        for w in waiters {
+            let _ = w.send(Ended {
+                finished: finished.clone(),
+                logged: logged.clone(),
+            });
         }
         self.recent.push_back(finished);
         while self.recent.len() > RECENT_KEPT {
@@ -218,6 +314,7 @@ impl AttemptBook {
         tracker: &mut Tracker,
         now_unix_ms: f64,
     ) {
+        self.retry_log(Instant::now());
         let mut changed = self.time_out(Instant::now(), now_unix_ms);
         let settle = self.params.settle_frames;
         let mut i = 0;
@@ -267,17 +364,22 @@ impl AttemptBook {
     /// `status`'s `attempts`: open, counts by outcome, the lifting success
     /// rate (lifted among those judged, `timed_out` left out), the log.
     pub fn status(&self) -> AttemptCounts {
-        let [lifted, not_lifted, moved, timed_out] = self.tally;
+        let [lifted, not_lifted, moved, timed_out, interrupted] = self.tally;
         let judged = lifted + not_lifted + moved;
+        let log = self.log.as_ref();
         AttemptCounts {
             open: self.open.len(),
             lifted,
             not_lifted,
             moved,
             timed_out,
+            interrupted,
             success_rate: (judged > 0).then(|| lifted as f64 / judged as f64),
-            log: self.log.as_ref().map(|l| l.path().display().to_string()),
+            log: log.map(|l| l.path().display().to_string()),
             log_errors: self.log_errors,
+            log_waiting: log.map_or(0, |l| l.waiting()),
+            log_lost: log.map_or(0, |l| l.lost()),
+            log_error: log.and_then(|l| l.error()).map(str::to_string),
             recent: self
                 .recent
                 .iter()
@@ -290,6 +392,22 @@ impl AttemptBook {
                 })
                 .collect(),
         }
+    }
+}
+
+/// An attempt the log has open, ended as `interrupted` at `now_unix_ms`.
+fn interrupted(b: BeginLine, now_unix_ms: f64) -> Finished {
+    Finished {
+        attempt: b.attempt,
+        track_id: b.track_id,
+        outcome: Outcome::Interrupted,
+        seqs: [Some(b.before.seq), None],
+        settle_seqs: None,
+        before: b.before,
+        found: None,
+        disturbed: Vec::new(),
+        warning: b.warning,
+        unix_ms: [b.begun_unix_ms, now_unix_ms],
     }
 }
 
@@ -306,12 +424,25 @@ pub struct AttemptCounts {
     pub moved: u64,
     /// Finished as `timed_out` (never judged).
     pub timed_out: u64,
-    /// `lifted` among the judged (`timed_out` left out); `null` before any.
+    /// Found open in the log when the service started, and ended as
+    /// `interrupted` (never judged).
+    pub interrupted: u64,
+    /// `lifted` among the judged (`timed_out` and `interrupted` left out);
+    /// `null` before any.
     pub success_rate: Option<f64>,
     /// The attempts' log file, when one is configured.
     pub log: Option<String>,
-    /// Lines the log could not take.
+    /// Lines the disk did not take when they were written (they waited, and
+    /// are in the log once `log_waiting` is back to 0).
     pub log_errors: u64,
+    /// Lines waiting in memory for the disk to take them (tried again every
+    /// second); 0 when every line is in the log.
+    pub log_waiting: usize,
+    /// Lines given up after waiting too long (a `lost` line in the log says
+    /// which attempts'); 0 unless the disk stayed full for very long.
+    pub log_lost: u64,
+    /// Why the disk did not take the last line, while lines wait.
+    pub log_error: Option<String>,
     /// The newest finished attempts, newest first (at most five).
     pub recent: Vec<RecentAttempt>,
 }
@@ -419,12 +550,22 @@ impl AttemptBook {
             um,
         );
         self.next_id += 1;
+        let neighbours: Vec<u64> = attempt.neighbours.iter().map(|n| n.track_id).collect();
+        let logged = self.log(&LogLine::Begin(BeginLine {
+            attempt: attempt.id,
+            track_id,
+            before: attempt.pose.clone(),
+            neighbours: neighbours.clone(),
+            warning: attempt.warning.clone(),
+            begun_unix_ms: now_unix_ms,
+        }));
         let begun = Begun {
             attempt: attempt.id,
             track_id,
             pose: attempt.pose.clone(),
-            neighbours: attempt.neighbours.iter().map(|n| n.track_id).collect(),
+            neighbours,
             warning: attempt.warning.clone(),
+            logged,
         };
         tracing::info!(
             attempt = begun.attempt,
@@ -451,7 +592,7 @@ impl AttemptBook {
         &mut self,
         which: Which,
         last_seq: Option<u64>,
-    ) -> Result<oneshot::Receiver<Finished>, AttemptError> {
+    ) -> Result<oneshot::Receiver<Ended>, AttemptError> {
         let open = self.open.iter_mut().find(|o| match which {
             Which::Track(t) => o.attempt.track_id == t,
             Which::Attempt(a) => o.attempt.id == a,
@@ -556,7 +697,7 @@ mod tests {
     #[test]
     fn an_attempt_on_a_fibre_that_is_gone_in_its_settle_frames_is_lifted() {
         let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
-        let mut book = AttemptBook::new(AttemptParams::default(), None);
+        let mut book = AttemptBook::new(AttemptParams::default(), None, 0.0);
         let none = LastFrame {
             seq: None,
             um_per_px: None,
@@ -584,7 +725,7 @@ mod tests {
             assert!(verdict.try_recv().is_err(), "no verdict after frame {seq}");
         }
         step(&mut book, &mut tracker, 4, frame(true), 3000.0);
-        let f = verdict.try_recv().expect("the verdict");
+        let f = verdict.try_recv().expect("the verdict").finished;
         assert_eq!((f.attempt, f.outcome), (1, Outcome::Lifted));
         assert_eq!(f.seqs, [Some(1), Some(4)]);
         assert_eq!(f.settle_seqs, Some([2, 4]));
@@ -610,7 +751,7 @@ mod tests {
             max_open_s: 0.0,
             ..AttemptParams::default()
         };
-        let mut book = AttemptBook::new(params, None);
+        let mut book = AttemptBook::new(params, None, 0.0);
         let r = step(&mut book, &mut tracker, 1, frame(false), 1.0);
         let target = r.objects[1].track_id.unwrap();
         book.begin(target, &mut tracker, last(1), 1000.0).unwrap();
@@ -626,5 +767,101 @@ mod tests {
         assert_eq!(list.counts.timed_out, 1);
         // Timed out attempts are not judged: no success rate yet.
         assert_eq!(list.counts.success_rate, None);
+    }
+
+    #[test]
+    fn ids_go_on_from_the_log_and_an_attempt_left_open_is_ended_as_interrupted() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.jsonl");
+        let open = |now: f64| {
+            let log = AttemptLog::open(&p, 1 << 20).unwrap();
+            AttemptBook::new(AttemptParams::default(), Some(log), now)
+        };
+        let begin = |book: &mut AttemptBook| {
+            let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
+            let r = step(book, &mut tracker, 1, frame(false), 1.0);
+            let target = r.objects[1].track_id.unwrap();
+            book.begin(target, &mut tracker, last(1), 1000.0).unwrap()
+        };
+        let mut book = open(0.0);
+        let b = begin(&mut book);
+        assert_eq!((b.attempt, b.logged.logged), (1, Some(true)));
+        // The service stops with the attempt open.
+        drop(book);
+
+        let mut book = open(5000.0);
+        let list = book.list(10);
+        assert!(list.open.is_empty());
+        let f = &list.recent[0];
+        assert_eq!((f.attempt, f.outcome), (1, Outcome::Interrupted));
+        assert_eq!((f.unix_ms, f.seqs), ([1000.0, 5000.0], [Some(1), None]));
+        assert_eq!(f.before, b.pose);
+        assert_eq!(
+            (list.counts.interrupted, list.counts.success_rate),
+            (1, None)
+        );
+        assert_eq!(begin(&mut book).attempt, 2);
+        drop(book);
+
+        // Once ended, attempt 1 stays ended; 2 was left open in its turn.
+        let book = open(9000.0);
+        let recent: Vec<_> = book.list(10).recent.iter().map(|f| f.attempt).collect();
+        assert_eq!(recent, [2]);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let events: Vec<(String, u64)> = text
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).unwrap();
+                (
+                    v["event"].as_str().unwrap().into(),
+                    v["attempt"].as_u64().unwrap(),
+                )
+            })
+            .collect();
+        let e = |k: &str, a| (k.to_string(), a);
+        assert_eq!(
+            events,
+            [e("begin", 1), e("end", 1), e("begin", 2), e("end", 2)]
+        );
+    }
+
+    #[test]
+    fn a_line_the_disk_refuses_is_said_so_in_the_answers_and_the_status() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.jsonl");
+        std::os::unix::fs::symlink("/dev/full", &p).unwrap();
+        let log = AttemptLog::open(&p, 1 << 20).unwrap();
+        let mut book = AttemptBook::new(AttemptParams::default(), Some(log), 0.0);
+        let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
+        let r = step(&mut book, &mut tracker, 1, frame(false), 1.0);
+        let target = r.objects[1].track_id.unwrap();
+        let b = book.begin(target, &mut tracker, last(1), 1000.0).unwrap();
+        assert_eq!(b.logged.logged, Some(false));
+        assert!(b
+            .logged
+            .log_error
+            .as_deref()
+            .unwrap()
+            .contains("No space left"));
+        let mut verdict = book.end(Which::Track(target), Some(1)).unwrap();
+        for seq in 2..=4 {
+            step(&mut book, &mut tracker, seq, frame(false), 2000.0);
+        }
+        let ended = verdict.try_recv().unwrap();
+        assert_eq!(ended.finished.outcome, Outcome::NotLifted);
+        assert_eq!(ended.logged.logged, Some(false));
+        let s = book.status();
+        assert_eq!((s.log_waiting, s.log_errors, s.log_lost), (2, 2, 0));
+        assert!(s.log_error.unwrap().contains("No space left"));
+        // Room again: the next frame after the retry interval writes both.
+        std::fs::remove_file(&p).unwrap();
+        std::thread::sleep(crate::attempt::log::RETRY_EVERY);
+        step(&mut book, &mut tracker, 5, frame(false), 3000.0);
+        let s = book.status();
+        assert_eq!((s.log_waiting, s.log_error), (0, None));
+        assert_eq!(std::fs::read_to_string(&p).unwrap().lines().count(), 2);
+        // Without a log, the answers say nothing of it.
+        let plain = serde_json::to_value(Logged::default()).unwrap();
+        assert_eq!(plain, serde_json::json!({}));
     }
 }

@@ -14,9 +14,11 @@
 //! and the neighbours that moved beyond the tolerances are `disturbed`.
 //!
 //! Like the tracker, this is a pure library (poses and results in, an
-//! outcome out); the only I/O is the attempts' log ([`log`]).
+//! outcome out); the only I/O is the attempts' log ([`log`], its lines and
+//! what it says when read back in [`line`]).
 
 pub mod classify;
+pub mod line;
 pub mod log;
 mod open;
 mod outcome;
@@ -25,6 +27,7 @@ mod pose;
 pub mod sequence;
 
 pub use classify::{classify, judge, sight, Classified, SettleView};
+pub use line::{BeginLine, LogLine, LostLine, Recovered};
 pub use log::{AttemptLog, LogError};
 pub use open::{nearby_tracks, Attempt, NearbyTrack};
 pub use outcome::{Disturbed, Finished, Found, Outcome};

@@ -29,15 +29,20 @@ pub enum Outcome {
     Moved,
     /// The attempt stayed open longer than `max_open_s`; nothing was judged.
     TimedOut,
+    /// The service stopped while the attempt was open (its begin is in the
+    /// log, its end is not); closed when the service started again, nothing
+    /// judged.
+    Interrupted,
 }
 
 impl Outcome {
     /// Every outcome, in the order `status` counts them.
-    pub const ALL: [Outcome; 4] = [
+    pub const ALL: [Outcome; 5] = [
         Outcome::Lifted,
         Outcome::NotLifted,
         Outcome::Moved,
         Outcome::TimedOut,
+        Outcome::Interrupted,
     ];
 
     /// The wire name, e.g. `not_lifted`.
@@ -52,6 +57,7 @@ impl Outcome {
             Outcome::NotLifted => "not_lifted",
             Outcome::Moved => "moved",
             Outcome::TimedOut => "timed_out",
+            Outcome::Interrupted => "interrupted",
         }
     }
 }
@@ -96,10 +102,10 @@ pub struct Finished {
     /// What happened.
     pub outcome: Outcome,
     /// The frames compared: the target's pose at the begin and the last
-    /// settle frame (none for `timed_out`).
+    /// settle frame (none for `timed_out` and `interrupted`).
     pub seqs: [Option<u64>; 2],
     /// The first and last settle frame: the pose after is judged on the
-    /// median of them all (none for `timed_out`).
+    /// median of them all (none for `timed_out` and `interrupted`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settle_seqs: Option<[u64; 2]>,
     /// The target as it lay before.
@@ -111,6 +117,7 @@ pub struct Finished {
     /// The warning of the begin, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warning: Option<String>,
-    /// When the attempt began and ended (ms since the Unix epoch).
+    /// When the attempt began and ended (ms since the Unix epoch; for
+    /// `interrupted`, when the service found it open on starting again).
     pub unix_ms: [f64; 2],
 }

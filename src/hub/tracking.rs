@@ -15,8 +15,10 @@ use std::time::{Duration, SystemTime};
 use tokio::sync::oneshot;
 
 use super::published::unix_ms;
-use crate::attempt::{AttemptLog, AttemptParams, Finished};
-use crate::attempt_book::{AttemptBook, AttemptError, AttemptsList, Begun, LastFrame, Which};
+use crate::attempt::{AttemptLog, AttemptParams};
+use crate::attempt_book::{
+    AttemptBook, AttemptError, AttemptsList, Begun, Ended, LastFrame, Which,
+};
 // Also named by the hub's part of `status`.
 use crate::attempt_book::AttemptCounts;
 use crate::contract::AnalysisResult;
@@ -87,7 +89,8 @@ impl Tracking {
     }
 
     /// The same, judging grasp attempts with `attempts` (validated) and
-    /// logging them to `log`.
+    /// logging them to `log`: attempt ids continue from the log's, and the
+    /// attempts it has open are ended as `interrupted` now.
     pub fn with_attempts(
         params: TrackingParams,
         calibration: Calibration,
@@ -100,7 +103,7 @@ impl Tracking {
                 pending: Vec::new(),
                 last_seq: None,
                 um_per_px: None,
-                attempts: AttemptBook::new(attempts, log),
+                attempts: AttemptBook::new(attempts, log, unix_ms(SystemTime::now())),
             }),
             calibration,
         }))
@@ -181,7 +184,7 @@ impl Tracking {
 
     /// Ends an attempt: its verdict comes on the channel once
     /// `settle_frames` frames after now were tracked.
-    pub fn attempt_end(&self, which: Which) -> Result<oneshot::Receiver<Finished>, AttemptError> {
+    pub fn attempt_end(&self, which: Which) -> Result<oneshot::Receiver<Ended>, AttemptError> {
         let mut s = self.lock();
         let last = s.last_seq;
         s.attempts.end(which, last)

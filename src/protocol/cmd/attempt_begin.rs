@@ -4,7 +4,9 @@
 //! seen (skeleton, grasp points, stage coordinates when calibrated) and the
 //! tracks near it, and answers `{"ok":true,"attempt":1,"track_id":7,
 //! "pose":{..},"neighbours":[3,9]}`, with a `warning` when the fibre is not
-//! graspable. From then on the tracker holds the fibre and its neighbours
+//! graspable, and with a log `"logged":true` once its begin is on the disk
+//! (`false` and `log_error` when the disk did not take it: it waits in
+//! memory). From then on the tracker holds the fibre and its neighbours
 //! and results carry `"attempt_open": true`. A track never started is
 //! `unknown_track`; one not seen now (lost, retired) is `track_lost`; one
 //! already under an open attempt is `attempt_open`.

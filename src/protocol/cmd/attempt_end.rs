@@ -7,7 +7,10 @@
 //! attempt: `outcome` (`lifted`, `not_lifted`, `moved`), the pose `before`,
 //! the fibre as `found` after (new pose, displacement, turn, whether still
 //! graspable), the `disturbed` neighbours and the frame `seqs` compared.
-//! Without an open attempt on that track it is `no_attempt`.
+//! With a log, `logged` says whether the attempt's line is on the disk
+//! (`false`, with `log_error`: it waits in memory and is written when the
+//! disk takes lines again). Without an open attempt on that track it is
+//! `no_attempt`.
 
 use schemars::JsonSchema;
 use serde::Serialize;
@@ -16,7 +19,7 @@ use serde_json::{Map, Value};
 use super::attempt_begin::track_id;
 use super::options::{option, unknown_option};
 use crate::attempt::Finished;
-use crate::attempt_book::Which;
+use crate::attempt_book::{Logged, Which};
 use crate::protocol::answer::Always;
 use crate::protocol::error::CmdError;
 use crate::protocol::event::ShutdownEvent;
@@ -60,6 +63,9 @@ pub struct AttemptEndAnswer {
     /// neighbours disturbed.
     #[serde(flatten)]
     pub finished: Finished,
+    /// Whether its line is in the log (with a log).
+    #[serde(flatten)]
+    pub logged: Logged,
 }
 
 impl AttemptEnd {

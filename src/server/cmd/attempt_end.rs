@@ -28,8 +28,12 @@ impl AttemptEnd {
         let wait = t.attempt_end_timeout();
         let line = tokio::select! {
             got = tokio::time::timeout(wait, rx) => match got {
-                Ok(Ok(finished)) => serde_json::to_string(&AttemptEndAnswer { ok: Always, finished })
-                    .unwrap_or_default(),
+                Ok(Ok(ended)) => serde_json::to_string(&AttemptEndAnswer {
+                    ok: Always,
+                    finished: ended.finished,
+                    logged: ended.logged,
+                })
+                .unwrap_or_default(),
                 _ => CmdError::new(
                     ErrorCode::Timeout,
                     format!(
