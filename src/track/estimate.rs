@@ -269,6 +269,7 @@ mod tests {
                     axis_rad: dir,
                     major_px: len,
                     minor_px: 1.0,
+                    footprint: None,
                 }
             })
             .collect()

@@ -12,9 +12,15 @@
 //!    motion when most fibres disagree ([`estimate`]), so ids survive a turn
 //!    nobody announced;
 //! 2. compares each predicted track with the objects near it by the mean
-//!    distance between their skeletons ([`Shape::distance`]);
+//!    distance between their skeletons ([`Shape::distance`]), or, for the
+//!    same blob seen again, between their footprints
+//!    ([`shape::Footprint::distance`]): a blob whose box and area did not
+//!    change is the same fibre whatever its status says, though a status
+//!    that flips can change the skeleton it reports;
 //! 3. assigns tracks to objects for the least total cost ([`assign`]), not
-//!    first come first served;
+//!    first come first served; a lost track is searched for farther, but
+//!    wins no object from a track seen in the frame before at the same
+//!    distance (else two tracks of one blob would take it in turns);
 //! 4. starts a track for every unmatched object, and keeps an unmatched track
 //!    as lost for up to `max_lost_frames` frames (a gripper can hide a fibre
 //!    for a moment) before retiring it. Ids are never reused. Tracks the
@@ -44,6 +50,14 @@ pub use shape::Shape;
 use crate::contract::{AnalysisResult, FibreObject};
 use crate::validate::ParamError;
 use assign::Candidate;
+
+/// What a lost track pays beyond a track seen in the frame before at the
+/// same distance (px): the seen one keeps a fibre both match equally.
+const LOST_TIE_PX: f64 = 0.25;
+
+/// The least gain (px below its miss cost) of a pair the assignment may
+/// make: a lost track found within its widened gate is still matched.
+const MIN_GAIN_PX: f64 = 1.0 / 256.0;
 
 /// Why a frame could not be tracked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -223,7 +237,12 @@ impl Tracker {
             t.shape = t.shape.moved(&motion.motion);
         }
 
-        // Plausible pairs and their costs.
+        // Plausible pairs and their costs. A lost track's gate is widened
+        // (it may have drifted unseen), but not the gain of matching it:
+        // its cost is raised by the widening, and a little more, so that a
+        // track seen in the frame before keeps its fibre against a lost one
+        // at the same distance (the lost one would win by its wider gate
+        // otherwise, and two tracks of one blob take it in turns).
         let allowed: Vec<f64> = self
             .tracks
             .iter()
@@ -233,23 +252,39 @@ impl Tracker {
         for (ti, t) in self.tracks.iter().enumerate() {
             let gate = 2.0 * allowed[ti];
             for (oi, s) in shapes.iter().enumerate() {
+                // The same blob: the same fibre, whatever its skeleton (and
+                // the skeleton's centre) says.
+                let by_footprint = t.shape.footprint_distance(s);
                 let (a, b) = (t.shape.centroid, s.centroid);
-                if (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) > gate * gate {
+                let far = (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) > gate * gate;
+                if far && by_footprint.is_none() {
                     continue;
                 }
                 // A lost track's position is only a guess, so it must also
-                // look like the fibre (size, direction): otherwise a fibre
-                // pipetted in where a grasped one was would inherit its id.
-                if t.missed > 0 && !t.shape.looks_like(s) {
+                // look like the fibre (size, direction) or be its blob:
+                // otherwise a fibre pipetted in where a grasped one was
+                // would inherit its id.
+                if t.missed > 0 && by_footprint.is_none() && !t.shape.looks_like(s) {
                     continue;
                 }
-                if let Some(cost) = t.shape.distance_within(s, allowed[ti]) {
-                    candidates.push(Candidate {
-                        track: ti,
-                        object: oi,
-                        cost,
-                    });
-                }
+                let by_skeleton = t.shape.distance_within(s, allowed[ti]);
+                let cost = match (by_skeleton, by_footprint) {
+                    (Some(a), Some(b)) => a.min(b),
+                    (a, b) => match a.or(b) {
+                        Some(c) => c,
+                        None => continue,
+                    },
+                };
+                let cost = match t.missed {
+                    0 => cost,
+                    _ => (cost + (allowed[ti] - px.match_distance) + LOST_TIE_PX)
+                        .min(allowed[ti] - MIN_GAIN_PX),
+                };
+                candidates.push(Candidate {
+                    track: ti,
+                    object: oi,
+                    cost,
+                });
             }
         }
         let chosen = assign::assign(&allowed, shapes.len(), &candidates);

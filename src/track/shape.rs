@@ -1,5 +1,16 @@
 //! What the tracker sees of a fibre: a few points along its skeleton, where
-//! it lies, and measures of its size that do not change when the scene turns.
+//! it lies, measures of its size that do not change when the scene turns,
+//! and its footprint (the blob's box and area).
+//!
+//! The skeleton an object reports depends on its status: a cluster's or an
+//! overlap's is its pruned skeleton in scan order, a single fibre's is
+//! ordered along it, and the samples kept differ (48 scattered points
+//! against 16 along a line). When the same blob's status flips between
+//! frames (a cluster whose Feret diameter is near L_max, a crossing whose
+//! branch point comes and goes) its shape can change more than a fibre
+//! drifts in a frame. Its footprint does not: the box and the area are
+//! the blob's pixels, whatever was decided about them
+//! ([`Footprint::distance`]).
 
 use super::motion::Rigid;
 use crate::contract::FibreObject;
@@ -13,6 +24,58 @@ pub const SAMPLES_ORDERED: usize = 16;
 /// Skeleton points kept of a cluster, whose skeleton is not ordered: the
 /// distance is taken to the nearest point, so they must lie closer together.
 pub const SAMPLES_UNORDERED: usize = 48;
+
+/// Largest difference (px) of a box edge between two frames for a blob to
+/// be the same footprint: a fibre drifts well under a pixel a frame, and an
+/// edge pixel comes and goes with the threshold's noise.
+pub const FOOTPRINT_EDGE_PX: f64 = 2.0;
+
+/// Largest relative difference of the area for the same footprint.
+pub const FOOTPRINT_AREA: f64 = 0.1;
+
+/// Largest turn of the scene (degrees) across which footprints are
+/// compared: a box turned is not the box of the turned blob.
+pub const FOOTPRINT_TURN_DEG: f64 = 0.5;
+
+/// A blob's footprint: its bounding box (px, moved with the scene as
+/// predicted) and its area.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// `[x_min, y_min, x_max, y_max]`, px.
+    pub bbox: [f64; 4],
+    /// Pixels of the blob.
+    pub area_px: f64,
+}
+
+impl Footprint {
+    /// How far apart two footprints are (px): the mean difference of their
+    /// box edges, when every edge is within [`FOOTPRINT_EDGE_PX`] and the
+    /// areas within [`FOOTPRINT_AREA`]; else `None` (not the same blob).
+    ///
+    /// ```
+    /// use fibregrasp::track::shape::Footprint;
+    /// let a = Footprint { bbox: [862.0, 1169.0, 1101.0, 1589.0], area_px: 9000.0 };
+    /// let b = Footprint { bbox: [863.0, 1169.0, 1101.0, 1590.0], area_px: 9100.0 };
+    /// assert_eq!(a.distance(&b), Some(0.5));
+    /// let moved = Footprint { bbox: [866.0, 1169.0, 1105.0, 1589.0], ..a };
+    /// assert_eq!(a.distance(&moved), None);
+    /// ```
+    pub fn distance(&self, other: &Footprint) -> Option<f64> {
+        let big = self.area_px.max(other.area_px);
+        if (self.area_px - other.area_px).abs() > FOOTPRINT_AREA * big {
+            return None;
+        }
+        let mut sum = 0.0;
+        for k in 0..4 {
+            let d = (self.bbox[k] - other.bbox[k]).abs();
+            if d > FOOTPRINT_EDGE_PX {
+                return None;
+            }
+            sum += d;
+        }
+        Some(sum / 4.0)
+    }
+}
 
 /// A fibre as the tracker compares it.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,12 +95,20 @@ pub struct Shape {
     pub major_px: f64,
     /// Extent across the principal axis, px (turn-invariant).
     pub minor_px: f64,
+    /// The blob's footprint, while it can be compared: `None` once the
+    /// scene turned since it was seen.
+    pub footprint: Option<Footprint>,
 }
 
 impl Shape {
     /// The shape of an analysed object, from its skeleton (or, if the
     /// skeleton is empty, the centre of its bounding box).
     pub fn of(object: &FibreObject) -> Shape {
+        let b = object.bbox_px;
+        let footprint = Some(Footprint {
+            bbox: [b[0] as f64, b[1] as f64, b[2] as f64, b[3] as f64],
+            area_px: object.area_px as f64,
+        });
         let pts = &object.skeleton_px;
         if pts.is_empty() {
             let b = object.bbox_px;
@@ -52,6 +123,7 @@ impl Shape {
                 axis_rad: 0.0,
                 major_px: b[2].saturating_sub(b[0]) as f64,
                 minor_px: b[3].saturating_sub(b[1]) as f64,
+                footprint,
             };
         }
         let n = pts.len() as f64;
@@ -105,6 +177,7 @@ impl Shape {
             axis_rad: axis,
             major_px: hi - lo,
             minor_px: hi2 - lo2,
+            footprint,
         }
     }
 
@@ -117,7 +190,27 @@ impl Shape {
             axis_rad: self.axis_rad + m.angle_rad,
             major_px: self.major_px,
             minor_px: self.minor_px,
+            // Shifted with the scene; across a turn, not comparable.
+            footprint: self
+                .footprint
+                .filter(|_| m.angle_deg().abs() <= FOOTPRINT_TURN_DEG)
+                .map(|f| {
+                    let b = f.bbox;
+                    let c = [(b[0] + b[2]) / 2.0, (b[1] + b[3]) / 2.0];
+                    let to = m.apply(c);
+                    let (dx, dy) = (to[0] - c[0], to[1] - c[1]);
+                    Footprint {
+                        bbox: [b[0] + dx, b[1] + dy, b[2] + dx, b[3] + dy],
+                        area_px: f.area_px,
+                    }
+                }),
         }
+    }
+
+    /// How far apart the two blobs' footprints are (px), when both are
+    /// known and they are the same blob's ([`Footprint::distance`]).
+    pub fn footprint_distance(&self, other: &Shape) -> Option<f64> {
+        self.footprint?.distance(other.footprint.as_ref()?)
     }
 
     /// Whether the principal axis is well defined (the skeleton is clearly

@@ -1,5 +1,6 @@
 //! The tracker on synthetic sequences with known identities.
 
+mod flips;
 mod scene;
 
 use std::collections::HashMap;
