@@ -146,14 +146,20 @@ fn an_end_without_its_settle_frames_is_a_timeout_and_an_attempt_left_open_times_
         "{e}"
     );
 
-    // Both are in the log.
+    // Both are in the log, each begin before its end.
     let text = std::fs::read_to_string(&log).unwrap();
     let lines: Vec<Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
         .collect();
+    let events: Vec<(&str, u64)> = lines
+        .iter()
+        .map(|l| (l["event"].as_str().unwrap(), l["attempt"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(events, [("begin", 1), ("end", 1), ("begin", 2), ("end", 2)]);
     let logged: Vec<(u64, &str)> = lines
         .iter()
+        .filter(|l| l["event"] == "end")
         .map(|l| {
             (
                 l["attempt"].as_u64().unwrap(),

@@ -4,7 +4,9 @@
 //! the target and its neighbours for 20 frames; the errors (an unknown or
 //! lost track, an end without a begin); the live page told of the fibre
 //! under the attempt and of the outcomes; and the log surviving a `kill -9`
-//! in the middle of an attempt, every finished attempt a whole line.
+//! in the middle of an attempt, every begin and end a whole line, the
+//! attempt left open ended as `interrupted` when the service starts again
+//! on the log, and the ids going on from the log's.
 
 use std::path::Path;
 use std::time::Duration;
@@ -108,6 +110,58 @@ fn play(c: &mut Client, track: u64, options: Value) -> (u64, u64) {
         r["clear_from_seq"].as_u64().unwrap(),
     );
     (from, clear)
+}
+
+/// Begins an attempt from the command line on a fibre seen now: the one of
+/// the latest result longest in its status. A fibre can go unseen for a
+/// frame between the result read and the begin (`track_lost`); then it is
+/// tried again on a newer result.
+fn begin_on_any(c: &mut Client, addr: &str) -> Value {
+    wait_until_every(
+        Duration::from_secs(30),
+        Duration::ZERO,
+        "an attempt begun",
+        || {
+            let r = latest(c, None);
+            let steadiest = r["objects"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .max_by_key(|o| o["stable_frames"].as_u64())
+                .and_then(|o| o["track_id"].as_u64())
+                .unwrap_or_else(|| panic!("no object: {r}"));
+            let out = crate::run([
+                "query",
+                "--addr",
+                addr,
+                "attempt-begin",
+                &steadiest.to_string(),
+            ]);
+            let answer: Value = serde_json::from_slice(&out.stdout).unwrap_or_default();
+            match out.status.success() {
+                true => Ok(answer),
+                false => Err(answer),
+            }
+        },
+    )
+}
+
+/// The log's lines, each a whole JSON object.
+fn log_lines(log: &Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(log).unwrap();
+    assert!(text.ends_with('\n'));
+    text.lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+/// The attempt ids of the log's lines of `event`.
+fn logged(lines: &[Value], event: &str) -> Vec<u64> {
+    lines
+        .iter()
+        .filter(|l| l["event"] == event)
+        .map(|l| l["attempt"].as_u64().unwrap())
+        .collect()
 }
 
 /// Waits for frame `seq` to be analysed.
@@ -244,8 +298,12 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         "{pushed}"
     );
     let seqs = e["seqs"].as_array().unwrap();
-    assert!(seqs[1].as_u64().unwrap() >= clear, "{e}");
-    let after = latest(&mut c, None);
+    let judged = seqs[1].as_u64().unwrap();
+    assert!(judged >= clear, "{e}");
+    // The verdict is sent while its frame is tracked, before that frame is
+    // published: the latest result may still be the one before it, tracked
+    // while the attempt was open. From the judged frame on, none is open.
+    let after = latest(&mut c, Some(judged - 1));
     assert!(after.get("attempt_open").is_none(), "{after}");
     let shown = page_frame(web, f(&after, "/frame/seq") as u64);
     assert_eq!(shown["attempt_track_ids"], json!([]), "{shown}");
@@ -367,37 +425,81 @@ fn grasp_attempts_over_tcp_from_begin_to_outcome_and_the_log_survives_kill_9() {
         "{out:?}"
     );
 
-    // Killed in the middle of an attempt: the log holds every finished one,
-    // each a whole JSON line.
-    let other = ids(&latest(&mut c, None))[0];
-    let out = crate::run([
-        "query",
-        "--addr",
-        &addr,
-        "attempt-begin",
-        &other.to_string(),
-    ]);
-    assert!(out.status.success(), "{out:?}");
-    let begun: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Killed (SIGKILL) in the middle of an attempt: the log holds every
+    // begin and every end, each a whole JSON line, each begin before its
+    // end; the open attempt's begin is there, on the disk before its answer.
+    let begun = begin_on_any(&mut c, &addr);
     assert_eq!(begun["attempt"], 5, "{begun}");
+    assert_eq!(begun["logged"], true, "{begun}");
     serve.child.kill().unwrap();
     serve.child.wait().unwrap();
-    let text = std::fs::read_to_string(&log).unwrap();
-    assert!(text.ends_with('\n'));
-    let lines: Vec<Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .collect();
-    let outcomes: Vec<&str> = lines
+    let lines = log_lines(&log);
+    let ends: Vec<&Value> = lines.iter().filter(|l| l["event"] == "end").collect();
+    let outcomes: Vec<&str> = ends
         .iter()
         .map(|l| l["outcome"].as_str().unwrap())
         .collect();
     assert_eq!(outcomes, ["not_lifted", "moved", "moved", "lifted"]);
+    assert_eq!(logged(&lines, "end"), [1, 2, 3, 4]);
+    assert_eq!(logged(&lines, "begin"), [1, 2, 3, 4, 5]);
+    for id in 1..=4u64 {
+        let at = |event: &str| {
+            lines
+                .iter()
+                .position(|l| l["event"] == event && l["attempt"] == id)
+                .unwrap()
+        };
+        assert!(at("begin") < at("end"), "attempt {id}: {lines:?}");
+    }
+    let open = lines.iter().find(|l| l["attempt"] == 5).unwrap();
+    assert_eq!(open["track_id"], begun["track_id"], "{open}");
+    assert_eq!(open["before"], begun["pose"], "{open}");
+
+    // Started again on the log: the attempt left open is ended as
+    // `interrupted`, in the log and in `attempts`, and ids go on from 6.
+    let serve = Serve::builder()
+        .config(config(&log))
+        .env("RUST_LOG", "warn")
+        .start();
+    let mut c = serve.client();
+    let l = c.ask(json!({"cmd": "attempts"}));
+    assert_eq!(l["open"], json!([]), "{l}");
+    let recent = l["recent"].as_array().unwrap();
+    assert_eq!(recent.len(), 1, "{l}");
     assert_eq!(
-        lines
-            .iter()
-            .map(|l| l["attempt"].as_u64().unwrap())
-            .collect::<Vec<_>>(),
-        [1, 2, 3, 4]
+        (
+            &recent[0]["attempt"],
+            &recent[0]["outcome"],
+            &recent[0]["track_id"]
+        ),
+        (&json!(5), &json!("interrupted"), &begun["track_id"]),
+        "{l}"
     );
+    assert_eq!(recent[0]["before"], begun["pose"], "{l}");
+    assert_eq!(l["counts"]["interrupted"], 1, "{l}");
+    assert_eq!(l["counts"]["success_rate"], Value::Null, "{l}");
+    let e = c.ask(json!({"cmd": "attempt_end", "attempt": 5}));
+    assert_eq!(code(&e), "no_attempt", "{e}");
+    assert!(
+        e["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("`interrupted`"),
+        "{e}"
+    );
+    let lines = log_lines(&log);
+    let last = lines.last().unwrap();
+    assert_eq!(
+        (&last["event"], &last["attempt"]),
+        (&json!("end"), &json!(5)),
+        "{last}"
+    );
+    assert_eq!(last["outcome"], "interrupted", "{last}");
+    assert!(f(last, "/unix_ms/1") >= f(last, "/unix_ms/0"), "{last}");
+    let addr = serve.addr.to_string();
+    let begun = begin_on_any(&mut c, &addr);
+    assert_eq!(begun["attempt"], 6, "{begun}");
+    let lines = log_lines(&log);
+    assert_eq!(logged(&lines, "begin"), [1, 2, 3, 4, 5, 6]);
+    assert_eq!(logged(&lines, "end"), [1, 2, 3, 4, 5]);
 }
