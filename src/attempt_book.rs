@@ -252,7 +252,7 @@ impl AttemptBook {
             .position(|&o| o == finished.outcome)
             .expect("every outcome is counted");
         self.tally[k] += 1;
-        let logged = self.log(&LogLine::End(finished.clone()));
+        let logged = self.log(&LogLine::End(Box::new(finished.clone())));
         tracing::info!(
             attempt = finished.attempt,
             track_id = finished.track_id,
@@ -551,14 +551,14 @@ impl AttemptBook {
         );
         self.next_id += 1;
         let neighbours: Vec<u64> = attempt.neighbours.iter().map(|n| n.track_id).collect();
-        let logged = self.log(&LogLine::Begin(BeginLine {
+        let logged = self.log(&LogLine::Begin(Box::new(BeginLine {
             attempt: attempt.id,
             track_id,
             before: attempt.pose.clone(),
             neighbours: neighbours.clone(),
             warning: attempt.warning.clone(),
             begun_unix_ms: now_unix_ms,
-        }));
+        })));
         let begun = Begun {
             attempt: attempt.id,
             track_id,

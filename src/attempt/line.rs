@@ -38,9 +38,9 @@ use super::pose::Pose;
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum LogLine {
     /// An attempt begun.
-    Begin(BeginLine),
+    Begin(Box<BeginLine>),
     /// An attempt finished (judged, timed out, or interrupted).
-    End(Finished),
+    End(Box<Finished>),
     /// Lines given up.
     Lost(LostLine),
 }
@@ -231,11 +231,11 @@ mod tests {
     fn an_end_line_is_the_finished_attempt_with_its_event_and_nothing_renamed() {
         let f = end(7);
         let line: serde_json::Value =
-            serde_json::to_value(LogLine::End(f.clone())).expect("serialises");
+            serde_json::to_value(LogLine::End(Box::new(f.clone()))).expect("serialises");
         let mut plain = serde_json::to_value(&f).unwrap();
         plain["event"] = "end".into();
         assert_eq!(line, plain);
-        let b = serde_json::to_value(LogLine::Begin(begin(7))).unwrap();
+        let b = serde_json::to_value(LogLine::Begin(Box::new(begin(7)))).unwrap();
         assert_eq!(b["event"], "begin");
         assert_eq!(b["before"], serde_json::to_value(pose()).unwrap());
     }
@@ -249,16 +249,16 @@ mod tests {
         let old = serde_json::to_string(&end(1)).unwrap() + "\n";
         std::fs::write(
             dir.path().join("a.jsonl.1"),
-            old + &text(&[LogLine::Begin(begin(2))]),
+            old + &text(&[LogLine::Begin(Box::new(begin(2)))]),
         )
         .unwrap();
         std::fs::write(
             &p,
             text(&[
-                LogLine::End(end(2)),
-                LogLine::Begin(begin(3)),
-                LogLine::Begin(begin(4)),
-                LogLine::Begin(begin(5)),
+                LogLine::End(Box::new(end(2))),
+                LogLine::Begin(Box::new(begin(3))),
+                LogLine::Begin(Box::new(begin(4))),
+                LogLine::Begin(Box::new(begin(5))),
                 LogLine::Lost(LostLine {
                     lines: 1,
                     attempts: vec![4],

@@ -353,7 +353,7 @@ mod tests {
     }
 
     fn end(id: u64) -> LogLine {
-        LogLine::End(finished(id))
+        LogLine::End(Box::new(finished(id)))
     }
 
     /// The log's lines: the attempt of each, and its event.
