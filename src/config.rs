@@ -33,6 +33,7 @@ use crate::validate::{key_of_toml_error, key_position, toml_place};
 mod calibration;
 mod log;
 mod metrics;
+mod pairs;
 mod pipeline;
 pub mod reference;
 mod replay;
@@ -44,6 +45,7 @@ mod web;
 pub use calibration::CalibrationConfig;
 pub use log::{LogConfig, LogFormat};
 pub use metrics::MetricsConfig;
+pub use pairs::PairsParams;
 pub use pipeline::PipelineConfig;
 pub use replay::ReplayConfig;
 pub use server::ServerConfig;
@@ -112,6 +114,8 @@ pub struct RawConfig {
     pub metrics: MetricsConfig,
     /// `[attempts]`: how grasp attempts are judged and logged.
     pub attempts: AttemptParams,
+    /// `[pairs]`: how fibre pairs for bonds are planned, checked and logged.
+    pub pairs: PairsParams,
 }
 
 /// A configuration that passed validation: every section in range. Made
@@ -289,6 +293,7 @@ impl RawConfig {
             ("tracking", self.tracking.validate()),
             ("metrics", self.metrics.validate()),
             ("attempts", self.attempts.validate()),
+            ("pairs", self.pairs.validate()),
         ];
         for (section, checked) in sections {
             checked.map_err(|e| {

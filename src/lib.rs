@@ -40,7 +40,9 @@
 //!   wiring).
 //! - Across frames: [`track`] (fibres keep their ids through stage moves),
 //!   [`attempt`] (did a grasp lift the fibre? pure), [`attempt_book`] (the
-//!   attempts of a run, kept under the tracker's lock).
+//!   attempts of a run, kept under the tracker's lock), [`pairs`] (which
+//!   fibre to lay across which for a bond, and whether the crossing made
+//!   is the one planned; pure, with the room the service keeps its plans in).
 //! - Pictures: [`overlay`] (the result drawn on the frame).
 //! - Proof: [`synth`] (synthetic scenes with ground truth), [`annotation`]
 //!   (a person's annotation of an image, and truth as one), [`annotate`]
@@ -84,6 +86,7 @@ pub mod mat2;
 pub mod metrics;
 pub mod notify;
 pub mod overlay;
+pub mod pairs;
 pub mod pictures;
 pub mod pipeline;
 pub mod protocol;

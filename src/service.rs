@@ -43,6 +43,7 @@ use crate::config::{Config, ConfigError, SimMode, SourceKind};
 use crate::fd_budget::Budget;
 use crate::hub::{Hub, HubParts, HubSettings, Tracking};
 use crate::live::{self, WebSettings};
+use crate::pairs::{PairLog, Pairs};
 use crate::pictures::{PictureSettings, Pictures};
 use crate::pipeline::{AnalyzeFn, Pipeline, PipelineSettings, ResultStage, TrackingStage};
 use crate::server::{self, ClientCounts, Responses, ServerSettings};
@@ -122,7 +123,8 @@ fn open_source(
     if kind == SourceKind::Sim && cfg.source.sim.mode == SimMode::Drift {
         let cells = SimCells::default();
         let source = SimSource::on_stage(cfg.source.sim.clone(), cells.stage.clone())
-            .with_grasp(cells.grasp.clone());
+            .with_grasp(cells.grasp.clone())
+            .with_place(cells.place.clone());
         return Ok((Box::new(source), Some(cells)));
     }
     Ok((open_other_source(cfg, kind)?, None))
@@ -273,7 +275,11 @@ impl ServiceBuilder {
                 stale_after: Duration::from_millis(cfg.pipeline.stale_after_ms),
                 timing_window: cfg.pipeline.timing_window,
             },
-            HubParts { tracking, sim },
+            HubParts {
+                tracking,
+                sim,
+                pairs: Arc::new(open_pairs(&cfg, &calibration)?),
+            },
         ));
         let clients = Arc::new(ClientCounts::default());
         Ok(Service {
@@ -338,6 +344,22 @@ fn open_tracking(cfg: &Config, calibration: &Calibration) -> Result<Arc<Tracking
         log,
     )
     .map_err(ServiceError::Tracking)
+}
+
+/// The pairs' room of `cfg`, with its log (opened here, so that a log
+/// that cannot be written fails the build).
+fn open_pairs(cfg: &Config, calibration: &Calibration) -> Result<Pairs, ServiceError> {
+    let log =
+        match &cfg.pairs.log {
+            Some(path) => Some(PairLog::open(path, cfg.pairs.log_max_bytes).map_err(|e| {
+                ServiceError::Io {
+                    what: format!("pairs.log: cannot open {}", path.display()),
+                    source: e.source,
+                }
+            })?),
+            None => None,
+        };
+    Ok(Pairs::new(cfg.pairs.clone(), calibration.clone(), log))
 }
 
 /// The web page's connections wanted before sizing: its cap

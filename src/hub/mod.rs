@@ -26,8 +26,9 @@ use tokio::sync::{broadcast, watch};
 
 use crate::analysis::params::AnalysisParams;
 use crate::contract::Status;
+use crate::pairs::Pairs;
 use crate::protocol::status::{FramesStatus, LatestSummary, ServiceStatus, SourceStatus};
-use crate::source::sim::{SimCells, SimGrasp, SimStage};
+use crate::source::sim::{SimCells, SimGrasp, SimPlace, SimStage};
 use crate::source::SourceState;
 use crate::validate::{quoted_name, ParamError};
 
@@ -89,6 +90,9 @@ pub struct Hub {
     /// `sim_jog` moves its stage and `sim_grasp` asks for a grasp through
     /// them (neutral cells, not the camera).
     sim: Option<SimCells>,
+    /// The fibre pairs: their parameters, plans kept for their checks, and
+    /// the pair attempts' log.
+    pairs: Arc<Pairs>,
 }
 
 /// The analysed frames as they are shared.
@@ -186,6 +190,8 @@ pub struct HubParts {
     pub tracking: Option<Arc<Tracking>>,
     /// The simulated camera's stage and grasp cells, shared with the camera.
     pub sim: Option<SimCells>,
+    /// The fibre pairs' plans and their log (`pairs`, `pair_check`).
+    pub pairs: Arc<Pairs>,
 }
 
 impl Hub {
@@ -229,6 +235,7 @@ impl Hub {
             },
             tracking: parts.tracking,
             sim: parts.sim,
+            pairs: parts.pairs,
         }
     }
 
@@ -321,6 +328,16 @@ impl Hub {
     /// The tracker, if the service tracks.
     pub fn tracking(&self) -> Option<&Arc<Tracking>> {
         self.tracking.as_ref()
+    }
+
+    /// The simulated put-downs, if the source plays them.
+    pub fn sim_place(&self) -> Option<&SimPlace> {
+        self.sim.as_ref().map(|c| &c.place)
+    }
+
+    /// The fibre pairs' room.
+    pub fn pairs(&self) -> &Arc<Pairs> {
+        &self.pairs
     }
 
     /// The simulated stage, if the source has one.

@@ -8,6 +8,7 @@
 //! | `GET /snapshot.png` | the latest overlay; query `scale`, `raw`, `crop=x,y,w,h`, `highlight=ID`, `highlight_track=N` (drawn with the evidence of its reason) |
 //! | `GET /latest.json` | the latest result, as `latest` over TCP |
 //! | `GET /status.json` | the counters, as `status` over TCP |
+//! | `GET /pairs.json` | the fibre pairs for bonds on the latest frame, as `pairs` over TCP (not kept for `pair_check`) |
 //! | `GET /metrics` | the counters for Prometheus ([`crate::metrics`]); also alone on `[metrics] listen` |
 //!
 //! The page does not poll pictures: it is told of every analysed frame and
@@ -120,6 +121,7 @@ fn router(
         .route("/snapshot.png", get(snapshot))
         .route("/latest.json", get(latest))
         .route("/status.json", get(status))
+        .route("/pairs.json", get(pairs))
         .route("/metrics", get(metrics))
         .layer(axum::middleware::from_fn_with_state(guard, guard::check))
         .with_state(state)
@@ -172,6 +174,28 @@ fn asset(body: &'static str, content_type: &'static str) -> Response {
 async fn latest(State(s): State<WebState>) -> Response {
     match s.responses.hub().latest() {
         Some(p) => json_response(StatusCode::OK, s.responses.render(&p, false, "")),
+        None => error_json(
+            StatusCode::SERVICE_UNAVAILABLE,
+            ErrorCode::NoResult,
+            "no frame analysed yet".into(),
+        ),
+    }
+}
+
+/// The pairs the plan proposes on the latest frame, as `pairs` answers
+/// them; planned for the page only (no `pair_check` acts on them).
+async fn pairs(State(s): State<WebState>) -> Response {
+    let hub = s.responses.hub();
+    match hub.latest() {
+        Some(p) => json_response(
+            StatusCode::OK,
+            serde_json::to_string(&crate::protocol::cmd::pairs::PairsAnswer {
+                ok: Always,
+                seq: p.seq,
+                pairs: hub.pairs().preview(&p.result),
+            })
+            .unwrap_or_default(),
+        ),
         None => error_json(
             StatusCode::SERVICE_UNAVAILABLE,
             ErrorCode::NoResult,

@@ -32,11 +32,17 @@ pub enum CommandName {
     Attempts,
     /// `sim_grasp`: the simulated camera plays a grasp.
     SimGrasp,
+    /// `pairs`: fibre pairs for bonds, planned on the latest frame.
+    Pairs,
+    /// `pair_check`: does the pair put down cross as planned?
+    PairCheck,
+    /// `sim_place`: the simulated camera puts a pair's A down across B.
+    SimPlace,
 }
 
 impl CommandName {
     /// Every command, in the order the README and `--help` list them.
-    pub const ALL: [CommandName; 13] = [
+    pub const ALL: [CommandName; 16] = [
         CommandName::Latest,
         CommandName::Subscribe,
         CommandName::Status,
@@ -50,11 +56,14 @@ impl CommandName {
         CommandName::AttemptEnd,
         CommandName::Attempts,
         CommandName::SimGrasp,
+        CommandName::Pairs,
+        CommandName::PairCheck,
+        CommandName::SimPlace,
     ];
 
     /// Every command's wire name, in the order of [`ALL`](Self::ALL).
-    pub const NAMES: [&'static str; 13] = {
-        let mut names = [""; 13];
+    pub const NAMES: [&'static str; 16] = {
+        let mut names = [""; 16];
         let mut i = 0;
         while i < names.len() {
             names[i] = CommandName::ALL[i].as_str();
@@ -79,6 +88,9 @@ impl CommandName {
             CommandName::AttemptEnd => "attempt_end",
             CommandName::Attempts => "attempts",
             CommandName::SimGrasp => "sim_grasp",
+            CommandName::Pairs => "pairs",
+            CommandName::PairCheck => "pair_check",
+            CommandName::SimPlace => "sim_place",
         }
     }
 
@@ -103,6 +115,13 @@ impl CommandName {
             CommandName::Attempts => "The open and recent grasp attempts",
             CommandName::SimGrasp => {
                 "The simulated camera plays a grasp (its fields with --options)"
+            }
+            CommandName::Pairs => "Fibre pairs for bonds: which fibre to lay across which, and how",
+            CommandName::PairCheck => {
+                "Does a pair put down cross as planned? (--options '{\"lift\":A,\"base\":B}')"
+            }
+            CommandName::SimPlace => {
+                "The simulated camera puts a pair's A across its B (--options '{\"lift\":A,\"base\":B}')"
             }
         }
     }

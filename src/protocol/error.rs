@@ -54,6 +54,8 @@ pub enum ErrorCode {
     AttemptOpen,
     /// `attempt_end` without an open attempt on that track (or of that id).
     NoAttempt,
+    /// `pair_check` or `sim_place` on a pair `pairs` never proposed.
+    UnknownPair,
     /// Stage units without `[calibration] px_to_stage_um`.
     NoCalibration,
     /// `sim_jog` to a service whose source has no simulated stage.
@@ -72,7 +74,7 @@ pub enum ErrorCode {
 
 impl ErrorCode {
     /// Every code, in the order the reference lists them.
-    pub const ALL: [ErrorCode; 25] = [
+    pub const ALL: [ErrorCode; 26] = [
         ErrorCode::BadJson,
         ErrorCode::BadRequest,
         ErrorCode::UnknownCommand,
@@ -92,6 +94,7 @@ impl ErrorCode {
         ErrorCode::TrackLost,
         ErrorCode::AttemptOpen,
         ErrorCode::NoAttempt,
+        ErrorCode::UnknownPair,
         ErrorCode::NoCalibration,
         ErrorCode::NotSimulated,
         ErrorCode::Busy,

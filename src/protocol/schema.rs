@@ -155,6 +155,9 @@ pub fn request(c: CommandName) -> Value {
         CommandName::AttemptEnd => read::<attempt_end::AttemptEndOptions>(),
         CommandName::Attempts => read::<attempts::AttemptsRequest>(),
         CommandName::SimGrasp => read::<sim_grasp::SimGraspRequest>(),
+        CommandName::Pairs => read::<pairs::PairsRequest>(),
+        CommandName::PairCheck => read::<pair_check::PairCheckRequest>(),
+        CommandName::SimPlace => read::<sim_place::SimPlaceRequest>(),
     };
     match schema.get_mut("oneOf").and_then(Value::as_array_mut) {
         // Options that are one of several shapes: each shape is a request.
@@ -212,6 +215,9 @@ fn response(c: CommandName) -> Value {
         CommandName::AttemptEnd => sent::<attempt_end::AttemptEndLine>(),
         CommandName::Attempts => sent::<attempts::AttemptsAnswer>(),
         CommandName::SimGrasp => sent::<sim_grasp::SimGraspAnswer>(),
+        CommandName::Pairs => sent::<pairs::PairsAnswer>(),
+        CommandName::PairCheck => sent::<pair_check::PairCheckAnswer>(),
+        CommandName::SimPlace => sent::<sim_place::SimPlaceAnswer>(),
     }
 }
 

@@ -4,9 +4,10 @@
 //! limits, abuse, pictures, schemas and `query`); [`page`] the live page
 //! (its routes, its hardening, the browser); [`annotate`] the annotation
 //! page and API and the evaluation of annotations; [`attempts`] grasp
-//! attempts; [`process`] `serve` as a process (signals, systemd, start-up,
-//! descriptors, replay files, the log); [`analysis`] the analysis and its
-//! offline tools (`analyze`, properties, reasons, `synth`/`eval`, `tune`);
+//! attempts; [`pairs`] fibre pairs for bonds; [`process`] `serve` as a
+//! process (signals, systemd, start-up, descriptors, replay files, the
+//! log); [`analysis`] the analysis and its offline tools (`analyze`,
+//! properties, reasons, `synth`/`eval`, `tune`);
 //! [`calibration`]; [`track`] the tracker and the demo; [`metrics`];
 //! [`cli_docs`] the command line's documents. [`helpers`] starts the
 //! service (in this process or as `serve`), talks to it and waits;
@@ -28,6 +29,7 @@ mod helpers;
 mod layout;
 mod metrics;
 mod page;
+mod pairs;
 mod process;
 mod server;
 mod track;

@@ -296,3 +296,42 @@ $("stage-toggle").addEventListener("click", () => {
   $("stage-toggle").textContent = open ? "stage µm ▾" : "stage µm ▸";
 });
 window.addEventListener("resize", drawMarks);
+
+// The pairs for bonds on the latest frame (`/pairs.json`, as `pairs` over
+// TCP), asked for every two seconds while not paused; one request at a time.
+let pairsLoading = false;
+function showPairs(doc) {
+  const body = document.querySelector("#pairs tbody");
+  body.replaceChildren();
+  const list = doc.pairs || [];
+  $("pairs-summary").textContent = "frame " + doc.seq + " · " + (list.length ? list.length + " proposed" : "none proposed");
+  const who = (m) => (m.track_id === null || m.track_id === undefined ? "" : "T" + m.track_id + " ") + "(" + m.object + ")";
+  for (const p of list) {
+    const tr = document.createElement("tr");
+    const cells = [
+      who(p.lift),
+      who(p.base),
+      pts([p.crossing_px], 0),
+      fmt(p.angle_deg, 0),
+      fmt(p.free_um.lift[0], 0) + " / " + fmt(p.free_um.lift[1], 0) + " | " + fmt(p.free_um.base[0], 0) + " / " + fmt(p.free_um.base[1], 0),
+      pts(p.place_px, 0),
+      fmt(p.score, 2),
+    ];
+    for (const c of cells) {
+      const td = document.createElement("td");
+      if (Array.isArray(c)) td.append(...c); else td.textContent = c;
+      tr.append(td);
+    }
+    body.append(tr);
+  }
+}
+function fetchPairs() {
+  if (paused || pairsLoading || latestSeq === null) return;
+  pairsLoading = true;
+  fetch("/pairs.json", { cache: "no-store" })
+    .then((r) => (r.ok ? r.json() : null))
+    .then((doc) => { if (doc && doc.ok) showPairs(doc); })
+    .catch(() => {})
+    .finally(() => { pairsLoading = false; });
+}
+setInterval(fetchPairs, 2000);

@@ -20,10 +20,13 @@ pub mod attempt_end;
 pub mod attempts;
 pub mod context;
 pub mod latest;
+pub mod pair_check;
+pub mod pairs;
 pub mod params;
 pub mod set_params;
 pub mod sim_grasp;
 pub mod sim_jog;
+pub mod sim_place;
 pub mod snapshot;
 pub mod stage_move;
 pub mod status;
@@ -70,6 +73,12 @@ pub enum Command {
     Attempts(request::attempts::AttemptsRequest),
     /// The simulated camera plays a grasp.
     SimGrasp(request::sim_grasp::SimGraspRequest),
+    /// Fibre pairs for bonds.
+    Pairs(request::pairs::PairsRequest),
+    /// The check of a pair put down.
+    PairCheck(request::pair_check::PairCheckRequest),
+    /// The simulated camera puts a pair's A down.
+    SimPlace(request::sim_place::SimPlaceRequest),
     /// A command that does not exist.
     Unknown(unknown::Unknown),
 }
@@ -136,6 +145,9 @@ impl Command {
             }
             CommandName::Attempts => Command::Attempts(options(&name, obj)?),
             CommandName::SimGrasp => Command::SimGrasp(options(&name, obj)?),
+            CommandName::Pairs => Command::Pairs(options(&name, obj)?),
+            CommandName::PairCheck => Command::PairCheck(options(&name, obj)?),
+            CommandName::SimPlace => Command::SimPlace(options(&name, obj)?),
         })
     }
 
@@ -155,6 +167,9 @@ impl Command {
             Command::AttemptEnd(_) => CommandName::AttemptEnd,
             Command::Attempts(_) => CommandName::Attempts,
             Command::SimGrasp(_) => CommandName::SimGrasp,
+            Command::Pairs(_) => CommandName::Pairs,
+            Command::PairCheck(_) => CommandName::PairCheck,
+            Command::SimPlace(_) => CommandName::SimPlace,
             Command::Unknown(_) => return None,
         })
     }
@@ -186,6 +201,9 @@ impl Command {
             Command::AttemptEnd(c) => c.apply(ctx, conn, shutdown).await,
             Command::Attempts(c) => c.apply(ctx, conn).await,
             Command::SimGrasp(c) => c.apply(ctx, conn).await,
+            Command::Pairs(c) => c.apply(ctx, conn).await,
+            Command::PairCheck(c) => c.apply(ctx, conn, shutdown).await,
+            Command::SimPlace(c) => c.apply(ctx, conn).await,
             Command::Unknown(c) => c.apply(conn).await,
         }
     }

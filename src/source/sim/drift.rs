@@ -10,6 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::grasp::GraspPlay;
 use super::paint::Painter;
+use super::place::PlacePlay;
 use super::playing::Playing;
 use crate::config::SimConfig;
 use crate::synth::{self, FibreKind, FibreShape, Layout, SceneSpec};
@@ -35,6 +36,8 @@ pub(crate) struct Events {
     pub left: u64,
     /// Simulated grasps played.
     pub grasps: u64,
+    /// Simulated put-downs played.
+    pub placed: u64,
 }
 
 /// The scene's slow wandering: a Lissajous path about the start, whose
@@ -88,6 +91,8 @@ pub(crate) struct DriftScene {
     playing: Option<Playing>,
     /// A grasp asked for, started with the next frame.
     grasp_next: Option<GraspPlay>,
+    /// A put-down asked for, shown from the next frame.
+    place_next: Option<PlacePlay>,
 }
 
 /// Chance per frame of an event that comes on average every `every_s` s.
@@ -137,6 +142,7 @@ impl DriftScene {
             events: Events::default(),
             playing: None,
             grasp_next: None,
+            place_next: None,
         }
     }
 
@@ -148,6 +154,11 @@ impl DriftScene {
         self.frame += 1;
         let drift = self.wander.at(n);
         let offset = [drift[0] + stage_px[0], drift[1] + stage_px[1]];
+        if let Some(play) = self.place_next.take() {
+            if play.play(&mut self.layout.fibres, offset).is_some() {
+                self.events.placed += 1;
+            }
+        }
         if let Some(play) = self.grasp_next.take() {
             self.playing = Playing::start(
                 play,
@@ -193,6 +204,11 @@ impl DriftScene {
     /// Plays `play` from the next frame on (see [`super::grasp`]).
     pub(crate) fn grasp(&mut self, play: GraspPlay) {
         self.grasp_next = Some(play);
+    }
+
+    /// Plays the put-down `play` in the next frame (see [`super::place`]).
+    pub(crate) fn place(&mut self, play: PlacePlay) {
+        self.place_next = Some(play);
     }
 
     /// What happened so far.

@@ -28,11 +28,13 @@ use crate::synth;
 mod drift;
 pub mod grasp;
 mod paint;
+pub mod place;
 mod playing;
 pub mod stage;
 
 use drift::DriftScene;
 pub use grasp::SimGrasp;
+pub use place::SimPlace;
 pub use stage::SimStage;
 
 /// The simulated camera's cells that the server may move, shared with a
@@ -43,6 +45,8 @@ pub struct SimCells {
     pub stage: SimStage,
     /// The grasps the scene plays.
     pub grasp: SimGrasp,
+    /// The put-downs the scene plays (`sim_place`).
+    pub place: SimPlace,
 }
 
 /// Weight of the newest frame in the mean render time.
@@ -70,6 +74,8 @@ pub struct SimSource {
     /// Simulated grasps asked for by the server (`sim_grasp`), when the
     /// drifting scene has them.
     grasp: Option<SimGrasp>,
+    /// Simulated put-downs asked for by the server (`sim_place`).
+    place: Option<SimPlace>,
 }
 
 impl SimSource {
@@ -85,6 +91,7 @@ impl SimSource {
             render_ms: None,
             stage: None,
             grasp: None,
+            place: None,
         }
     }
 
@@ -93,6 +100,15 @@ impl SimSource {
     pub fn with_grasp(self, grasp: SimGrasp) -> Self {
         SimSource {
             grasp: Some(grasp),
+            ..self
+        }
+    }
+
+    /// The same, playing the simulated put-downs asked for in `place` (a
+    /// drifting scene only).
+    pub fn with_place(self, place: SimPlace) -> Self {
+        SimSource {
+            place: Some(place),
             ..self
         }
     }
@@ -123,6 +139,9 @@ impl SimSource {
                 let scene = self.scene.get_or_insert_with(|| DriftScene::new(cfg));
                 if let Some(play) = self.grasp.as_ref().and_then(|g| g.take(seq)) {
                     scene.grasp(play);
+                }
+                if let Some(play) = self.place.as_ref().and_then(|p| p.take(seq)) {
+                    scene.place(play);
                 }
                 scene.next_image(shift)
             }
@@ -201,6 +220,7 @@ impl FrameSource for SimSource {
             v["arrived"] = e.arrived.into();
             v["left"] = e.left.into();
             v["grasps"] = e.grasps.into();
+            v["placed"] = e.placed.into();
         }
         if let Some(stage) = &self.stage {
             let (at, jogs) = stage.position();

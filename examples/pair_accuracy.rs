@@ -1,0 +1,460 @@
+//! How well the pairs for bonds are planned and checked, against the truth
+//! of generated frames (`fibregrasp::pairs`, without the service):
+//!
+//! 1. **plan**: on `--frames` generated frames (the generator's defaults: a
+//!    full bench frame with the ring and 4–55 fibres with the hard cases),
+//!    every pair the plan proposes on the analysis is judged by the truth
+//!    (A a graspable single fibre, B a single fibre, no other fibre, speck
+//!    or the ring within `clearance_um` of C or of A where it is put down);
+//!    the plan is also run on the truth itself (its objects, statuses,
+//!    centrelines and grasps), and of the frames where it finds a pair, the
+//!    share where the analysis' plan finds one too is the recall. The plan's
+//!    time per frame is printed (median and largest).
+//! 2. **check**: `--placements` put-downs of the best pair of a frame, A
+//!    moved in the layout by the simulated placement
+//!    (`source::sim::place`) with errors drawn around the plan — a third
+//!    near the plan (σ 1.5 px, 1.5°: `crossed`), a third shifted along A
+//!    past B by 8–30 px beyond the crossing (`not_crossed`), a third with
+//!    B pushed across by 2–4 × `moved_um` (`moved`) — the frame rendered and
+//!    analysed again and checked (`pairs::check`). The crossing measured is
+//!    compared with the true centrelines' crossing, the angle with theirs,
+//!    and the verdict with the truth's.
+//!
+//! ```sh
+//! cargo run --release --example pair_accuracy -- --frames 100 --placements 200 --seed 1
+//! ```
+//!
+//! Exits 1 when a target is missed: a proposed pair invalid by the truth,
+//! recall under 95 %, a crossing off by more than 1 px or an angle by more
+//! than 2°, a verdict wrong, or the plan slower than 1 ms per frame.
+
+use std::time::Instant;
+
+use fibregrasp::analysis::analyze;
+use fibregrasp::analysis::polyline::Polyline;
+use fibregrasp::calibration::Calibration;
+use fibregrasp::config::PairsParams;
+use fibregrasp::contract::{AnalysisResult, FibreObject, Grasp, Status, Timing, SCHEMA};
+use fibregrasp::pairs::geometry::{self, Grid};
+use fibregrasp::pairs::{check, plan, PairVerdict, Planned};
+use fibregrasp::source::sim::place::{moved, PlacePlay};
+use fibregrasp::synth::{self, GroundTruth, Layout, SceneSpec};
+use fibregrasp::track::Rigid;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+struct Args {
+    frames: u64,
+    placements: usize,
+    seed: u64,
+}
+
+fn args() -> Result<Args, String> {
+    let mut a = Args {
+        frames: 100,
+        placements: 200,
+        seed: 1,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(k) = it.next() {
+        let v = it.next().ok_or(format!("{k} needs a value"))?;
+        let n: u64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
+        match k.as_str() {
+            "--frames" => a.frames = n,
+            "--placements" => a.placements = n as usize,
+            "--seed" => a.seed = n,
+            _ => return Err(format!("unknown option {k}")),
+        }
+    }
+    Ok(a)
+}
+
+/// The truth fibre an analysed single fibre is (its skeleton within 3 px of
+/// that fibre's centreline, at least 80 % of it), if any.
+fn truth_of(o: &FibreObject, truth: &GroundTruth, grid: &Grid) -> Option<usize> {
+    if o.skeleton_px.is_empty() {
+        return None;
+    }
+    let mut votes = std::collections::HashMap::new();
+    for p in &o.skeleton_px {
+        if let Some((q, _)) = grid.nearest([p[0] as f64, p[1] as f64], 3.0, |_| true) {
+            *votes.entry(q.object).or_insert(0usize) += 1;
+        }
+    }
+    let (f, n) = votes.into_iter().max_by_key(|(_, n)| *n)?;
+    (n as f64 >= 0.8 * o.skeleton_px.len() as f64 && !truth.fibres[f].is_fine()).then_some(f)
+}
+
+fn truth_grid(truth: &GroundTruth) -> Grid {
+    let mut g = Grid::new(8.0, truth.width, truth.height);
+    for f in &truth.fibres {
+        for p in &f.centreline_px {
+            g.add(f.id as usize, *p);
+        }
+    }
+    g
+}
+
+/// The edge distance (px) from `p` to truth fibre `f`.
+fn edge_distance(truth: &GroundTruth, f: usize, p: [f64; 2]) -> f64 {
+    let fib = &truth.fibres[f];
+    let um = truth.um_per_px;
+    fib.centreline_px
+        .iter()
+        .zip(&fib.widths_um)
+        .map(|(q, w)| geometry_dist(*q, p) - w / um / 2.0)
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn geometry_dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Why a proposed pair is invalid by the truth, if it is.
+fn invalid(
+    p: &Planned,
+    result: &AnalysisResult,
+    truth: &GroundTruth,
+    params: &PairsParams,
+) -> Option<String> {
+    let grid = truth_grid(truth);
+    let um = truth.um_per_px;
+    let obj = |i: u32| &result.objects[i as usize];
+    let a = truth_of(obj(p.pair.lift.object), truth, &grid)?;
+    let b = truth_of(obj(p.pair.base.object), truth, &grid)?;
+    let (fa, fb) = (&truth.fibres[a], &truth.fibres[b]);
+    if fa.oracle.status != Some(Status::Graspable) || fa.blob_fibres != 1 {
+        return Some(format!("A is {:?} in the truth", fa.oracle.status));
+    }
+    if !fb.oracle.status.is_some_and(Status::is_single_fibre) || fb.blob_fibres > 2 {
+        return Some(format!("B is {:?} in the truth", fb.oracle.status));
+    }
+    if fb.blob_fibres == 2 && !fb.overlaps.contains(&(a as u32)) {
+        return Some("B touches a fibre other than A".into());
+    }
+    let clear = params.clearance_um / um;
+    let c = p.pair.crossing_px;
+    for f in &truth.fibres {
+        let i = f.id as usize;
+        if i == a || i == b {
+            continue;
+        }
+        let d = edge_distance(truth, i, c);
+        if d < clear {
+            return Some(format!("fibre {i} lies {:.0} µm from C", d * um));
+        }
+    }
+    for s in truth.specks.iter().filter(|s| s.visible) {
+        if geometry_dist(s.center_px, c) - s.radius_px < clear {
+            return Some("a speck lies within the clearance of C".into());
+        }
+    }
+    // A where the plan puts it.
+    let half_a = fa.width_um / um / 2.0;
+    let s_c = geometry::arc_of_nearest(&Polyline::new(fa.centreline_px.clone()), {
+        let inv = inverse(&p.placement);
+        inv.apply(c)
+    });
+    let line = Polyline::new(fa.centreline_px.clone());
+    let window =
+        (clear + half_a + fb.width_um / um / 2.0) / p.pair.angle_deg.to_radians().sin() + half_a;
+    for (q, s) in line.points().iter().zip(line.cumulative()) {
+        let q = p.placement.apply(*q);
+        for f in &truth.fibres {
+            let i = f.id as usize;
+            if i == a || (i == b && (s - s_c).abs() <= window) {
+                continue;
+            }
+            let d = edge_distance(truth, i, q) - half_a;
+            if d < clear {
+                return Some(format!("A put down comes {:.0} µm from fibre {i}", d * um));
+            }
+        }
+        if let Some(r) = &truth.ring {
+            if geometry_dist(q, r.center_px) > r.inner_radius_px - half_a {
+                return Some("A put down crosses the ring".into());
+            }
+        }
+    }
+    None
+}
+
+fn inverse(m: &Rigid) -> Rigid {
+    let r = Rigid {
+        angle_rad: -m.angle_rad,
+        translation: [0.0, 0.0],
+    };
+    let t = r.apply(m.translation);
+    Rigid {
+        angle_rad: -m.angle_rad,
+        translation: [-t[0], -t[1]],
+    }
+}
+
+/// The truth as a result: its objects with their oracle statuses, their
+/// centrelines as skeletons, their grasps.
+fn truth_result(truth: &GroundTruth) -> AnalysisResult {
+    let mut by_blob: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+    for f in &truth.fibres {
+        if f.oracle.object {
+            by_blob.entry(f.blob).or_default().push(f.id as usize);
+        }
+    }
+    let mut objects = Vec::new();
+    for ids in by_blob.values() {
+        let f0 = &truth.fibres[ids[0]];
+        let Some(status) = f0.oracle.status else {
+            continue;
+        };
+        let mut skeleton: Vec<[u32; 2]> = Vec::new();
+        for &i in ids {
+            for p in &truth.fibres[i].centreline_px {
+                let q = [p[0].round().max(0.0) as u32, p[1].round().max(0.0) as u32];
+                if skeleton.last() != Some(&q) {
+                    skeleton.push(q);
+                }
+            }
+        }
+        let b = skeleton.iter().fold([u32::MAX, u32::MAX, 0, 0], |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        });
+        let mut o = FibreObject::new(objects.len() as u32, status, b, 0, skeleton);
+        if status.is_single_fibre() {
+            o.width_um = Some(f0.width_um);
+            o.length_um = Some(f0.length_um);
+        }
+        o.grasp = f0.oracle.grasp.clone().map(|g: Grasp| g);
+        objects.push(o);
+    }
+    AnalysisResult {
+        schema: SCHEMA.into(),
+        width: truth.width,
+        height: truth.height,
+        um_per_px: truth.um_per_px,
+        params: serde_json::Value::Null,
+        ring: truth.ring.as_ref().map(|r| fibregrasp::contract::Ring {
+            center_px: r.center_px,
+            inner_radius_px: r.inner_radius_px,
+        }),
+        objects,
+        timing_ms: Timing::default(),
+    }
+}
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// The truth's crossing of A and B in a layout: point and angle.
+fn true_crossing(
+    layout: &Layout,
+    a: usize,
+    b: usize,
+    near: [f64; 2],
+    h: f64,
+) -> Option<([f64; 2], f64)> {
+    let la = Polyline::new(layout.fibres[a].points.clone());
+    let lb = Polyline::new(layout.fibres[b].points.clone());
+    let c = geometry::crossing(&la, &lb, near)?;
+    let angle = geometry::line_angle_deg(
+        geometry::tangent(&la, c.s_a, h),
+        geometry::tangent(&lb, c.s_b, h),
+    );
+    Some((c.at, angle))
+}
+
+fn run() -> Result<bool, String> {
+    let args = args()?;
+    let spec = SceneSpec::default();
+    let params = PairsParams::default();
+    let cal = Calibration::default();
+    let analysis = spec.oracle_params();
+    let mut ok = true;
+
+    // 1. The plan.
+    let (mut proposed, mut bad, mut allowed, mut found) = (0, 0, 0, 0);
+    let mut plan_ms = Vec::new();
+    let mut frames_with_pairs = Vec::new();
+    for seed in args.seed..args.seed + args.frames {
+        let scene = synth::render(&spec, seed);
+        let result = analyze(&scene.image, &analysis);
+        let t = Instant::now();
+        let pairs = plan(&result, &params, &cal);
+        plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        proposed += pairs.len();
+        for p in &pairs {
+            if let Some(why) = invalid(p, &result, &scene.truth, &params) {
+                bad += 1;
+                println!(
+                    "seed {seed}: pair A object {} B object {} invalid: {why}",
+                    p.pair.lift.object, p.pair.base.object
+                );
+            }
+        }
+        let truth_pairs = plan(&truth_result(&scene.truth), &params, &cal);
+        if !truth_pairs.is_empty() {
+            allowed += 1;
+            found += (!pairs.is_empty()) as usize;
+            if pairs.is_empty() {
+                println!(
+                    "seed {seed}: the truth allows {} pairs, the analysis none",
+                    truth_pairs.len()
+                );
+            }
+        }
+        if !pairs.is_empty() {
+            frames_with_pairs.push(seed);
+        }
+    }
+    let recall = found as f64 / allowed.max(1) as f64;
+    let (p50, pmax) = (
+        quantile(&mut plan_ms.clone(), 0.5),
+        quantile(&mut plan_ms, 1.0),
+    );
+    println!(
+        "plan: {} frames (seeds {}..{}), {proposed} pairs proposed, {bad} invalid by the truth; \
+         the truth allows a pair in {allowed} frames, the analysis proposes one in {found} of them ({:.1} %); \
+         plan time median {p50:.3} ms, largest {pmax:.3} ms",
+        args.frames,
+        args.seed,
+        args.seed + args.frames - 1,
+        100.0 * recall
+    );
+    ok &= bad == 0 && recall >= 0.95 && p50 <= 1.0;
+
+    // 2. The check.
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x9A1E);
+    let normal = Normal::new(0.0, 1.5).expect("a normal");
+    let mut confusion = std::collections::BTreeMap::new();
+    let (mut c_err, mut a_err) = (Vec::new(), Vec::new());
+    let mut wrong = 0;
+    let mut n = 0;
+    let mut k = 0usize;
+    while n < args.placements && !frames_with_pairs.is_empty() {
+        let seed = frames_with_pairs[k % frames_with_pairs.len()];
+        k += 1;
+        let layout0 = synth::generate(&spec, seed);
+        let scene = synth::render_layout(&spec, &layout0, seed, seed);
+        let result = analyze(&scene.image, &analysis);
+        let pairs = plan(&result, &params, &cal);
+        // A different pair of the frame each round through the frames.
+        let Some(p) = pairs.get((k / frames_with_pairs.len()) % pairs.len().max(1)) else {
+            continue;
+        };
+        let grid = truth_grid(&scene.truth);
+        let (Some(a), Some(b)) = (
+            truth_of(
+                &result.objects[p.pair.lift.object as usize],
+                &scene.truth,
+                &grid,
+            ),
+            truth_of(
+                &result.objects[p.pair.base.object as usize],
+                &scene.truth,
+                &grid,
+            ),
+        ) else {
+            continue;
+        };
+        let kind = n % 3;
+        let mut play = PlacePlay {
+            from_px: p.pair.grasp_px,
+            to_px: p.pair.place_px,
+            turn_deg: normal.sample(&mut rng),
+            shift_px: [normal.sample(&mut rng), normal.sample(&mut rng)],
+            push_at_px: None,
+            push_px: [0.0, 0.0],
+        };
+        let um = spec.um_per_px;
+        if kind == 1 {
+            // Along A, past B: A's end beyond C by 8–30 px.
+            let u = geometry::tangent(&geometry::moved(&p.lift_line, &p.placement), 0.0, 1.0e9);
+            let (behind, ahead) = (p.pair.free_um.lift[0] / um, p.pair.free_um.lift[1] / um);
+            let beyond = rng.gen_range(8.0..30.0);
+            let d = if rng.gen_bool(0.5) {
+                behind + beyond
+            } else {
+                -(ahead + beyond)
+            };
+            play.shift_px = [u[0] * d, u[1] * d];
+            play.turn_deg = 0.0;
+        }
+        let mut layout = layout0.clone();
+        layout.fibres[a] = moved(&layout.fibres[a], &play.motion(), [0.0, 0.0]);
+        if kind == 2 {
+            let lb = &p.base_line;
+            let t = geometry::tangent(lb, lb.length() / 2.0, lb.length());
+            let d = rng.gen_range(2.0..4.0) * params.moved_um / um
+                * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+            let push = Rigid {
+                angle_rad: 0.0,
+                translation: [-t[1] * d, t[0] * d],
+            };
+            layout.fibres[b] = moved(&layout.fibres[b], &push, [0.0, 0.0]);
+        }
+        let after = synth::render_layout(&spec, &layout, seed, seed + 1_000_003);
+        let result2 = analyze(&after.image, &analysis);
+        let got = check(p, &result2, &params, &cal);
+        let h = params.straight_um / um / 2.0;
+        let truth_cross = true_crossing(&layout, a, b, p.pair.crossing_px, h);
+        let want = match kind {
+            2 => PairVerdict::Moved,
+            _ if truth_cross.is_some() => PairVerdict::Crossed,
+            _ => PairVerdict::NotCrossed,
+        };
+        *confusion
+            .entry((want.as_str(), got.outcome.as_str()))
+            .or_insert(0usize) += 1;
+        if want != got.outcome {
+            wrong += 1;
+            println!(
+                "placement {n} (seed {seed}): truth {} check {}: {}",
+                want.as_str(),
+                got.outcome.as_str(),
+                got.message
+            );
+        }
+        if let (Some((tc, ta)), Some(mc), Some(ma), PairVerdict::Crossed) =
+            (truth_cross, got.crossing_px, got.angle_deg, want)
+        {
+            c_err.push(geometry_dist(tc, mc));
+            a_err.push((ta - ma).abs());
+        }
+        n += 1;
+    }
+    let (c50, cmax) = (quantile(&mut c_err.clone(), 0.5), quantile(&mut c_err, 1.0));
+    let (a50, amax) = (quantile(&mut a_err.clone(), 0.5), quantile(&mut a_err, 1.0));
+    println!("check: {n} placements; truth → check:");
+    for ((w, g), c) in &confusion {
+        println!("  {w:>12} → {g:<12} {c}");
+    }
+    println!(
+        "  crossing point off by median {c50:.2} px, largest {cmax:.2} px; angle off by median {a50:.2}°, largest {amax:.2}°; {wrong} verdicts wrong"
+    );
+    ok &= wrong == 0 && cmax <= 1.0 && amax <= 2.0 && n == args.placements;
+    Ok(ok)
+}
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(true) => std::process::ExitCode::SUCCESS,
+        Ok(false) => {
+            println!("a target was missed");
+            std::process::ExitCode::from(1)
+        }
+        Err(e) => {
+            eprintln!("pair_accuracy: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

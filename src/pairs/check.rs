@@ -1,0 +1,428 @@
+//! The check: after the bench put A down, does it cross B, where, at what
+//! angle, and how far from the plan?
+//!
+//! A laid across B makes one blob, which the analysis reports as one
+//! `overlapping` (or `too_long`) object with one `track_id`. The two are
+//! told apart inside it by their shapes before the move, which the plan
+//! kept ([`Planned`]): each is found by fitting its own centreline rigidly
+//! to the skeletons of the frame (a few rounds of nearest points and
+//! [`fit_rigid`], as ICP), B from where it lay, A from where the plan put
+//! it, A's fit leaving out the skeleton pixels along B. Their fitted
+//! centrelines then cross (or do not) at a point measured to a fraction of
+//! a pixel, at an angle from their tangents there. So both track ids keep
+//! meaning their fibres through the move, whichever of them the tracker
+//! gave the merged object.
+//!
+//! The verdict, first that applies: `lost` (A or B not found within
+//! `search_um` of where it should be), `moved` (B moved by more than
+//! `moved_um` at some point), `crossed` (the fitted centrelines cross),
+//! `not_crossed`.
+
+use serde::Serialize;
+
+use super::geometry::{self, Grid};
+use super::plan::{FreeLengths, Planned};
+use crate::analysis::polyline::Polyline;
+use crate::calibration::Calibration;
+use crate::config::PairsParams;
+use crate::contract::AnalysisResult;
+use crate::geom::dist;
+use crate::track::{fit_rigid, Rigid};
+
+/// Rounds of nearest points and fit.
+const ROUNDS: usize = 12;
+
+/// Share of a fibre's centreline that must find skeleton pixels for the
+/// fibre to be found.
+const FOUND_SHARE: f64 = 0.5;
+
+/// The final rounds' reach (px): the skeleton's own jitter.
+const TIGHT_PX: f64 = 2.5;
+
+/// What the check says.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum PairVerdict {
+    /// A lies across B, B where it lay.
+    Crossed,
+    /// A and B were found, B where it lay, and they do not cross.
+    NotCrossed,
+    /// B moved beyond `moved_um` from where it lay.
+    Moved,
+    /// A or B was not found near where it should be.
+    Lost,
+}
+
+impl PairVerdict {
+    /// Its wire name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PairVerdict::Crossed => "crossed",
+            PairVerdict::NotCrossed => "not_crossed",
+            PairVerdict::Moved => "moved",
+            PairVerdict::Lost => "lost",
+        }
+    }
+}
+
+/// How far the crossing made is from the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub struct PairDeviation {
+    /// C measured to C planned (µm).
+    pub crossing_um: f64,
+    /// The angle measured minus the angle planned (degrees).
+    pub angle_deg: f64,
+    /// Each free length measured minus planned (µm).
+    pub free_um: FreeLengths,
+    /// Where A's grasp points are now, to where the plan put them (µm).
+    pub place_um: [f64; 2],
+}
+
+/// The check of one pair.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub struct PairCheck {
+    /// The verdict.
+    pub outcome: PairVerdict,
+    /// Why, in a sentence with the figures.
+    pub message: String,
+    /// C measured (px), when they cross.
+    pub crossing_px: Option<[f64; 2]>,
+    /// C measured in stage µm, with a calibration.
+    pub crossing_stage_um: Option<[f64; 2]>,
+    /// The angle measured (degrees, 0..=90), when they cross.
+    pub angle_deg: Option<f64>,
+    /// Whether that angle is within `angle_tolerance_deg` of the angle asked.
+    pub angle_within_tolerance: Option<bool>,
+    /// The free lengths measured on both sides of C (µm).
+    pub free_um: Option<FreeLengths>,
+    /// The measured against the plan, when they cross.
+    pub deviation: Option<PairDeviation>,
+    /// Farthest B moved from where it lay (µm), when found.
+    pub base_moved_um: Option<f64>,
+    /// Where A's grasp points are now (px), when A was found.
+    pub lift_grasp_px: Option<[[f64; 2]; 2]>,
+    /// The objects of the frame A and B were found in (A's, B's): the same
+    /// one when they make one blob.
+    pub objects: [Option<u32>; 2],
+}
+
+/// A fibre's centreline fitted to the frame's skeletons.
+struct Fit {
+    motion: Rigid,
+    /// Share of the centreline's points that found a skeleton pixel.
+    share: f64,
+    /// The object most of them found.
+    object: Option<usize>,
+}
+
+/// Fits `line`, first moved by `start`, to the grid's points that `keep`
+/// accepts; `reach` px at first, [`TIGHT_PX`] at last. Points of `line`
+/// that `skip` (as moved) are left out.
+fn fit(
+    line: &Polyline,
+    start: Rigid,
+    grid: &Grid,
+    reach: f64,
+    keep: &impl Fn(usize, [f64; 2]) -> bool,
+    skip: &impl Fn([f64; 2]) -> bool,
+) -> Fit {
+    let mut m = start;
+    let pts = line.points();
+    let mut share = 0.0;
+    let mut counts = std::collections::HashMap::new();
+    for round in 0..ROUNDS {
+        let t = round as f64 / (ROUNDS - 1) as f64;
+        let r = reach * (1.0 - t) + TIGHT_PX.min(reach) * t;
+        let (mut from, mut to) = (Vec::new(), Vec::new());
+        let mut used = 0usize;
+        counts.clear();
+        for p in pts {
+            let q = m.apply(*p);
+            if skip(q) {
+                continue;
+            }
+            used += 1;
+            if let Some((o, _)) = grid.nearest_where(q, r, |o| keep(o.object, o.at)) {
+                from.push(*p);
+                to.push(o.at);
+                *counts.entry(o.object).or_insert(0usize) += 1;
+            }
+        }
+        share = if used == 0 {
+            0.0
+        } else {
+            from.len() as f64 / used as f64
+        };
+        match fit_rigid(&from, &to) {
+            Some(f) if from.len() >= 4 => m = f,
+            _ => break,
+        }
+    }
+    Fit {
+        motion: m,
+        share,
+        object: counts.into_iter().max_by_key(|(_, n)| *n).map(|(o, _)| o),
+    }
+}
+
+/// How many of `line`'s points, moved by `m` (those `skip` leaves out
+/// aside), lie within [`TIGHT_PX`] of a skeleton pixel `keep` accepts.
+fn covered(
+    line: &Polyline,
+    m: &Rigid,
+    grid: &Grid,
+    keep: &impl Fn(usize, [f64; 2]) -> bool,
+    skip: &impl Fn([f64; 2]) -> bool,
+) -> usize {
+    line.points()
+        .iter()
+        .map(|p| m.apply(*p))
+        .filter(|q| !skip(*q))
+        .filter(|q| {
+            grid.nearest_where(*q, TIGHT_PX, |o| keep(o.object, o.at))
+                .is_some()
+        })
+        .count()
+}
+
+/// `found` slid along the fitted line by the whole pixels (within `reach`)
+/// that cover the skeleton best (the least slide of those), then fitted
+/// again tightly.
+fn slide(
+    line: &Polyline,
+    found: Fit,
+    grid: &Grid,
+    reach: f64,
+    keep: &impl Fn(usize, [f64; 2]) -> bool,
+    skip: &impl Fn([f64; 2]) -> bool,
+) -> Fit {
+    let pts = line.points();
+    let (Some(first), Some(last)) = (pts.first(), pts.last()) else {
+        return found;
+    };
+    let (a, b) = (found.motion.apply(*first), found.motion.apply(*last));
+    let d = dist(a, b);
+    if d < 1.0 {
+        return found;
+    }
+    let u = [(b[0] - a[0]) / d, (b[1] - a[1]) / d];
+    let shifted = |k: f64| Rigid {
+        angle_rad: found.motion.angle_rad,
+        translation: [
+            found.motion.translation[0] + k * u[0],
+            found.motion.translation[1] + k * u[1],
+        ],
+    };
+    let r = reach.ceil() as i64;
+    let mut best = (covered(line, &found.motion, grid, keep, skip), 0i64);
+    for k in (-r..=r).filter(|k| *k != 0) {
+        let c = covered(line, &shifted(k as f64), grid, keep, skip);
+        if c > best.0 || (c == best.0 && k.abs() < best.1.abs()) {
+            best = (c, k);
+        }
+    }
+    if best.1 == 0 {
+        return found;
+    }
+    fit(
+        line,
+        shifted(best.1 as f64),
+        grid,
+        2.0 * TIGHT_PX,
+        keep,
+        skip,
+    )
+}
+
+/// Checks `planned` on `result` (a frame after A was put down).
+pub fn check(
+    planned: &Planned,
+    result: &AnalysisResult,
+    params: &PairsParams,
+    cal: &Calibration,
+) -> PairCheck {
+    let um = result.um_per_px;
+    let plan = &planned.pair;
+    let mut out = PairCheck {
+        outcome: PairVerdict::Lost,
+        message: String::new(),
+        crossing_px: None,
+        crossing_stage_um: None,
+        angle_deg: None,
+        angle_within_tolerance: None,
+        free_um: None,
+        deviation: None,
+        base_moved_um: None,
+        lift_grasp_px: None,
+        objects: [None, None],
+    };
+    if !(um.is_finite() && um > 0.0) {
+        out.message = format!("the frame's um_per_px ({um}) is no calibration");
+        return out;
+    }
+    let mut grid = Grid::new(8.0, result.width, result.height);
+    for (i, o) in result.objects.iter().enumerate() {
+        for p in &o.skeleton_px {
+            grid.add(i, [p[0] as f64, p[1] as f64]);
+        }
+    }
+    let reach = params.search_um / um;
+    let id = |i: Option<usize>| i.map(|i| result.objects[i].id);
+
+    // B from where it lay.
+    let b = fit(
+        &planned.base_line,
+        Rigid::IDENTITY,
+        &grid,
+        reach,
+        &|_, _| true,
+        &|_| false,
+    );
+    out.objects[1] = id(b.object);
+    if b.share < FOUND_SHARE {
+        out.message = format!(
+            "B (track {}) was not found within {} µm of where it lay ({:.0} % of it seen)",
+            show(plan.base.track_id),
+            params.search_um,
+            100.0 * b.share
+        );
+        return out;
+    }
+    let base_now = geometry::moved(&planned.base_line, &b.motion);
+    let moved_px = planned
+        .base_line
+        .points()
+        .iter()
+        .map(|p| dist(*p, b.motion.apply(*p)))
+        .fold(0.0, f64::max);
+    out.base_moved_um = Some(round1(moved_px * um));
+
+    // A from where the plan put it, B's pixels aside.
+    let along_b = planned.base_half_px + planned.lift_half_px + TIGHT_PX;
+    let near_b = |q: [f64; 2]| near_line(&base_now, q, along_b);
+    let a = fit(
+        &planned.lift_line,
+        planned.placement,
+        &grid,
+        reach,
+        &|_, at| !near_b(at),
+        &near_b,
+    );
+    // Along a straight fibre the fit cannot tell how far A slid along
+    // itself (every shift along the line matches as well): the slide is
+    // the one that covers A's skeleton best, ends included.
+    let a = slide(
+        &planned.lift_line,
+        a,
+        &grid,
+        reach,
+        &|_, at| !near_b(at),
+        &near_b,
+    );
+    out.objects[0] = id(a.object);
+    if a.share < FOUND_SHARE {
+        out.message = format!(
+            "A (track {}) was not found within {} µm of where it was to be put down ({:.0} % of it seen)",
+            show(plan.lift.track_id),
+            params.search_um,
+            100.0 * a.share
+        );
+        return out;
+    }
+    let lift_now = geometry::moved(&planned.lift_line, &a.motion);
+    // A's grasp points: where they were, through A's whole motion (the
+    // plan's pose, then the fit's correction, both from the grasp frame).
+    let grasp_now = plan.grasp_px.map(|g| a.motion.apply(g));
+    out.lift_grasp_px = Some(grasp_now.map(round2));
+
+    let crossing = geometry::crossing(&lift_now, &base_now, plan.crossing_px);
+    if let Some(c) = crossing {
+        let h = params.straight_um / um / 2.0;
+        let ta = geometry::tangent(&lift_now, c.s_a, h);
+        let tb = geometry::tangent(&base_now, c.s_b, h);
+        let angle = geometry::line_angle_deg(ta, tb);
+        let free = FreeLengths {
+            lift: [c.s_a * um, (lift_now.length() - c.s_a) * um].map(round1),
+            base: [c.s_b * um, (base_now.length() - c.s_b) * um].map(round1),
+        };
+        let d = |x: [f64; 2], y: [f64; 2]| [x[0] - y[0], x[1] - y[1]].map(round1);
+        out.crossing_px = Some(round2(c.at));
+        out.crossing_stage_um = cal.to_stage(c.at).map(round2);
+        out.angle_deg = Some(round2([angle, 0.0])[0]);
+        out.angle_within_tolerance =
+            Some((angle - params.angle_deg).abs() <= params.angle_tolerance_deg);
+        out.free_um = Some(free);
+        out.deviation = Some(PairDeviation {
+            crossing_um: round1(dist(c.at, plan.crossing_px) * um),
+            angle_deg: round2([angle - plan.angle_deg, 0.0])[0],
+            free_um: FreeLengths {
+                lift: d(free.lift, plan.free_um.lift),
+                base: d(free.base, plan.free_um.base),
+            },
+            place_um: [0, 1].map(|k| round1(dist(grasp_now[k], plan.place_px[k]) * um)),
+        });
+    }
+    let moved_um = moved_px * um;
+    out.outcome = if moved_um > params.moved_um {
+        PairVerdict::Moved
+    } else if crossing.is_some() {
+        PairVerdict::Crossed
+    } else {
+        PairVerdict::NotCrossed
+    };
+    out.message = match out.outcome {
+        PairVerdict::Moved => format!(
+            "B moved by up to {moved_um:.0} µm (`pairs.moved_um` is {})",
+            params.moved_um
+        ),
+        PairVerdict::Crossed => format!(
+            "A crosses B {:.0} µm from the planned C, at {:.1}° (planned {:.1}°)",
+            out.deviation.map_or(0.0, |d| d.crossing_um),
+            out.angle_deg.unwrap_or(0.0),
+            plan.angle_deg
+        ),
+        _ => {
+            let gap = lift_now
+                .points()
+                .iter()
+                .map(|p| nearest_distance(&base_now, *p))
+                .fold(f64::INFINITY, f64::min);
+            format!(
+                "A and B do not cross: their centrelines come within {:.0} µm",
+                gap * um
+            )
+        }
+    };
+    out
+}
+
+/// Whether `q` lies within `d` px of the polyline's vertices.
+fn near_line(line: &Polyline, q: [f64; 2], d: f64) -> bool {
+    nearest_distance(line, q) <= d
+}
+
+/// Distance (px) from `q` to the polyline.
+fn nearest_distance(line: &Polyline, q: [f64; 2]) -> f64 {
+    let p = line.points();
+    if p.len() == 1 {
+        return dist(p[0], q);
+    }
+    p.windows(2)
+        .map(|w| crate::geom::point_segment(q, w[0], w[1]).0)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A track id for a message (`-` for none).
+pub fn show(id: Option<u64>) -> String {
+    id.map_or_else(|| "-".into(), |i| i.to_string())
+}
+
+fn round1(v: f64) -> f64 {
+    (v * 10.0).round() / 10.0
+}
+
+fn round2(p: [f64; 2]) -> [f64; 2] {
+    p.map(|v| (v * 100.0).round() / 100.0)
+}

@@ -1,0 +1,321 @@
+//! The plane geometry of crossings: centrelines made from skeletons, their
+//! tangents and straightness, where two centrelines cross, and a grid of
+//! the frame's skeleton points for the nearest other object.
+//!
+//! All in image pixels; the planner and the check convert µm once.
+
+use crate::analysis::polyline::Polyline;
+use crate::geom::{dist, dist2, fit_line};
+use crate::track::Rigid;
+
+/// Skeleton pixels averaged over this many neighbours on each side: the
+/// staircase of an 8-connected chain smoothed away (its arc length
+/// otherwise overestimates a diagonal fibre's by up to 8 %), while a bend
+/// of a fibre (tens of pixels) is kept.
+pub const SMOOTH_HALF: usize = 2;
+
+/// The centreline of an ordered skeleton: the pixels' moving average,
+/// ends kept.
+///
+/// ```
+/// use fibregrasp::pairs::geometry::centreline;
+/// let line = centreline(&[[0, 0], [1, 1], [2, 1], [3, 2], [4, 2], [5, 3]]);
+/// assert_eq!(line.len(), 6);
+/// assert_eq!(line.points()[0], [0.0, 0.0]);
+/// assert_eq!(line.points()[5], [5.0, 3.0]);
+/// assert!(line.length() < 5.0f64.hypot(3.0) + 0.5);
+/// ```
+pub fn centreline(skeleton: &[[u32; 2]]) -> Polyline {
+    let n = skeleton.len();
+    let pts: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let h = SMOOTH_HALF.min(i).min(n - 1 - i);
+            let (lo, hi) = (i - h, i + h);
+            let mut s = [0.0, 0.0];
+            for p in &skeleton[lo..=hi] {
+                s[0] += p[0] as f64;
+                s[1] += p[1] as f64;
+            }
+            let k = (hi - lo + 1) as f64;
+            [s[0] / k, s[1] / k]
+        })
+        .collect();
+    Polyline::new(pts)
+}
+
+/// The polyline moved by `m`.
+pub fn moved(line: &Polyline, m: &Rigid) -> Polyline {
+    Polyline::new(line.points().iter().map(|&p| m.apply(p)).collect())
+}
+
+/// The unit tangent at arc length `s`: from the point `h` before to the
+/// point `h` after (clamped to the ends).
+pub fn tangent(line: &Polyline, s: f64, h: f64) -> [f64; 2] {
+    let a = line.point_at((s - h).max(0.0));
+    let b = line.point_at((s + h).min(line.length()));
+    let d = dist(a, b).max(1e-12);
+    [(b[0] - a[0]) / d, (b[1] - a[1]) / d]
+}
+
+/// How far (px) the vertices within `h` of arc length `s` stray from the
+/// line fitted through them: 0 for a straight stretch.
+///
+/// ```
+/// use fibregrasp::analysis::polyline::Polyline;
+/// use fibregrasp::pairs::geometry::deviation;
+/// let bent = Polyline::new((0..=40).map(|i| [i as f64, if i > 20 { (i - 20) as f64 } else { 0.0 }]).collect());
+/// assert!(deviation(&bent, 5.0, 5.0) < 1e-9);
+/// assert!(deviation(&bent, 20.0, 15.0) > 2.0);
+/// ```
+pub fn deviation(line: &Polyline, s: f64, h: f64) -> f64 {
+    let cum = line.cumulative();
+    let lo = cum.partition_point(|c| *c < s - h);
+    let hi = cum.partition_point(|c| *c <= s + h);
+    let window = &line.points()[lo..hi];
+    if window.len() < 2 {
+        return f64::INFINITY;
+    }
+    let Some((c, u, _)) = fit_line(window.iter().copied()) else {
+        return f64::INFINITY;
+    };
+    window
+        .iter()
+        .map(|p| ((p[0] - c[0]) * u[1] - (p[1] - c[1]) * u[0]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The arc length of the vertex of `line` nearest to `p`.
+pub fn arc_of_nearest(line: &Polyline, p: [f64; 2]) -> f64 {
+    let mut best = (f64::INFINITY, 0.0);
+    for (q, c) in line.points().iter().zip(line.cumulative()) {
+        let d = dist2(*q, p);
+        if d < best.0 {
+            best = (d, *c);
+        }
+    }
+    best.1
+}
+
+/// Where two centrelines cross.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// The point (px).
+    pub at: [f64; 2],
+    /// Its arc length along the first line (px).
+    pub s_a: f64,
+    /// Its arc length along the second line (px).
+    pub s_b: f64,
+}
+
+/// The crossing of `a` and `b` nearest to `near` (their segments'
+/// intersections), `None` when they do not cross.
+///
+/// ```
+/// use fibregrasp::analysis::polyline::Polyline;
+/// use fibregrasp::pairs::geometry::crossing;
+/// let a = Polyline::new(vec![[0.0, 5.0], [10.0, 5.0]]);
+/// let b = Polyline::new(vec![[3.0, 0.0], [3.0, 10.0]]);
+/// let c = crossing(&a, &b, [0.0, 0.0]).unwrap();
+/// assert_eq!((c.at, c.s_a, c.s_b), ([3.0, 5.0], 3.0, 5.0));
+/// let far = Polyline::new(vec![[20.0, 0.0], [20.0, 10.0]]);
+/// assert!(crossing(&a, &far, [0.0, 0.0]).is_none());
+/// ```
+pub fn crossing(a: &Polyline, b: &Polyline, near: [f64; 2]) -> Option<Crossing> {
+    let (pa, ca) = (a.points(), a.cumulative());
+    let (pb, cb) = (b.points(), b.cumulative());
+    let bb = bbox(pb);
+    let mut best: Option<(f64, Crossing)> = None;
+    for i in 1..pa.len() {
+        let (p, q) = (pa[i - 1], pa[i]);
+        if p[0].max(q[0]) < bb[0] || p[0].min(q[0]) > bb[2] {
+            continue;
+        }
+        if p[1].max(q[1]) < bb[1] || p[1].min(q[1]) > bb[3] {
+            continue;
+        }
+        for j in 1..pb.len() {
+            let (r, s) = (pb[j - 1], pb[j]);
+            if let Some((t, u)) = segments(p, q, r, s) {
+                let at = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
+                let c = Crossing {
+                    at,
+                    s_a: ca[i - 1] + t * (ca[i] - ca[i - 1]),
+                    s_b: cb[j - 1] + u * (cb[j] - cb[j - 1]),
+                };
+                let d = dist2(at, near);
+                if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+                    best = Some((d, c));
+                }
+            }
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// The parameters `(t, u)` in 0..=1 where the segments `p`–`q` and `r`–`s`
+/// meet, if they do (parallel ones never).
+fn segments(p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]) -> Option<(f64, f64)> {
+    let d1 = [q[0] - p[0], q[1] - p[1]];
+    let d2 = [s[0] - r[0], s[1] - r[1]];
+    let den = d1[0] * d2[1] - d1[1] * d2[0];
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    let w = [r[0] - p[0], r[1] - p[1]];
+    let t = (w[0] * d2[1] - w[1] * d2[0]) / den;
+    let u = (w[0] * d1[1] - w[1] * d1[0]) / den;
+    ((0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u)).then_some((t, u))
+}
+
+/// `[x0, y0, x1, y1]` of points.
+pub fn bbox(points: &[[f64; 2]]) -> [f64; 4] {
+    points.iter().fold(
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        },
+    )
+}
+
+/// The angle (degrees, 0..=90) between two directions, either way along
+/// each.
+///
+/// ```
+/// use fibregrasp::pairs::geometry::line_angle_deg;
+/// assert!((line_angle_deg([1.0, 0.0], [0.0, -1.0]) - 90.0).abs() < 1e-9);
+/// assert!((line_angle_deg([1.0, 0.0], [-1.0, 0.1]) - 5.71).abs() < 0.01);
+/// ```
+pub fn line_angle_deg(u: [f64; 2], v: [f64; 2]) -> f64 {
+    let cross = (u[0] * v[1] - u[1] * v[0]).abs();
+    let dot = (u[0] * v[0] + u[1] * v[1]).abs();
+    cross.atan2(dot).to_degrees()
+}
+
+/// One skeleton point of an object, as the grid keeps it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Owned {
+    /// Index of the object in the result.
+    pub object: usize,
+    /// The point (px).
+    pub at: [f64; 2],
+}
+
+/// The skeleton points of a frame's objects in square cells, for the
+/// nearest point of another object within a short reach. The cells cover
+/// the frame densely (points outside it go to its border cells).
+#[derive(Debug, Clone, Default)]
+pub struct Grid {
+    /// Side of a cell (px).
+    cell: f64,
+    /// Cells across and down.
+    size: [i64; 2],
+    /// The points of each cell, row by row.
+    cells: Vec<Vec<Owned>>,
+}
+
+impl Grid {
+    /// A grid of cells `cell` px wide over a frame `width` × `height` px.
+    pub fn new(cell: f64, width: u32, height: u32) -> Grid {
+        let cell = cell.max(1.0);
+        let size = [
+            ((width as f64 / cell).ceil() as i64).max(1),
+            ((height as f64 / cell).ceil() as i64).max(1),
+        ];
+        Grid {
+            cell,
+            size,
+            cells: vec![Vec::new(); (size[0] * size[1]) as usize],
+        }
+    }
+
+    fn key(&self, p: [f64; 2]) -> (i64, i64) {
+        (
+            ((p[0] / self.cell).floor() as i64).clamp(0, self.size[0] - 1),
+            ((p[1] / self.cell).floor() as i64).clamp(0, self.size[1] - 1),
+        )
+    }
+
+    /// Adds a point of `object`.
+    pub fn add(&mut self, object: usize, at: [f64; 2]) {
+        let (x, y) = self.key(at);
+        self.cells[(y * self.size[0] + x) as usize].push(Owned { object, at });
+    }
+
+    /// The nearest point within `reach` of `p` among those `keep` accepts,
+    /// and its distance.
+    ///
+    /// ```
+    /// use fibregrasp::pairs::geometry::Grid;
+    /// let mut g = Grid::new(10.0, 200, 100);
+    /// g.add(0, [0.0, 0.0]);
+    /// g.add(1, [3.0, 4.0]);
+    /// let (o, d) = g.nearest([0.0, 0.0], 20.0, |o| o != 0).unwrap();
+    /// assert_eq!((o.object, d), (1, 5.0));
+    /// assert!(g.nearest([100.0, 0.0], 20.0, |_| true).is_none());
+    /// ```
+    pub fn nearest(
+        &self,
+        p: [f64; 2],
+        reach: f64,
+        keep: impl Fn(usize) -> bool,
+    ) -> Option<(Owned, f64)> {
+        self.nearest_where(p, reach, |o| keep(o.object))
+    }
+
+    /// The nearest point within `reach` of `p` among those `keep` accepts
+    /// (by their object and place), and its distance.
+    pub fn nearest_where(
+        &self,
+        p: [f64; 2],
+        reach: f64,
+        keep: impl Fn(&Owned) -> bool,
+    ) -> Option<(Owned, f64)> {
+        let r = (reach / self.cell).ceil() as i64;
+        let (kx, ky) = self.key(p);
+        let mut best: Option<(Owned, f64)> = None;
+        let reach2 = reach * reach;
+        for y in (ky - r).max(0)..=(ky + r).min(self.size[1] - 1) {
+            for x in (kx - r).max(0)..=(kx + r).min(self.size[0] - 1) {
+                for o in &self.cells[(y * self.size[0] + x) as usize] {
+                    let d = dist2(o.at, p);
+                    if d <= reach2 && best.is_none_or(|(_, b)| d < b) && keep(o) {
+                        best = Some((*o, d));
+                    }
+                }
+            }
+        }
+        best.map(|(o, d)| (o, d.sqrt()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tangent_follows_the_line_and_a_moved_line_is_moved() {
+        let l = Polyline::new(vec![[0.0, 0.0], [10.0, 10.0]]);
+        let t = tangent(&l, 5.0, 2.0);
+        assert!((t[0] - t[1]).abs() < 1e-9 && t[0] > 0.0);
+        let m = moved(
+            &l,
+            &Rigid::about(std::f64::consts::FRAC_PI_2, [0.0, 0.0], [1.0, 0.0]),
+        );
+        let p = m.points()[1];
+        assert!(
+            (p[0] + 9.0).abs() < 1e-9 && (p[1] - 10.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert!((arc_of_nearest(&l, [9.0, 11.0]) - l.length()).abs() < 1e-9);
+    }
+}

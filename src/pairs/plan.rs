@@ -1,0 +1,522 @@
+//! The plan: from one frame's result, the pairs (A, B) for a bond, ranked,
+//! each with the crossing C and the pose to put A down in.
+//!
+//! 1. Every single fibre gets its smoothed centreline
+//!    ([`geometry::centreline`]); every object's skeleton goes into one
+//!    [`Grid`], the nearest other object's edge a cell or two away.
+//! 2. A lift A is a `graspable` fibre with a point P on a straight stretch
+//!    (`straight_um`, `straight_dev_um`) at least `lift_free_um` from both
+//!    its ends, as near its middle as can be.
+//! 3. A base B is a single fibre (`graspable`, `no_grasp_points`, or
+//!    `too_close` with A as its nearest neighbour) with crossing points C on
+//!    a straight stretch, at least `base_free_um` from both its ends and
+//!    from any object but A (which is lifted away) and B.
+//! 4. For each pair, A is turned so that its tangent at P makes the angle
+//!    (`angle_deg`, then angles within `angle_tolerance_deg`) with B's at C,
+//!    either side and either way round, and moved so that P lies on C. The
+//!    first pose (best C first) in which A lies inside the frame and the
+//!    ring and keeps `clearance_um` from every other object, and from B
+//!    away from C, is the pair's pose: A's grasp points moved by it are
+//!    where the grippers put them down.
+//! 5. Pairs are ranked by their score (the free lengths', the clearances'
+//!    and the straightness' margins, 0..1) and the best `max_pairs` kept.
+
+use serde::Serialize;
+
+use super::geometry::{self, Grid};
+use crate::analysis::polyline::Polyline;
+use crate::calibration::Calibration;
+use crate::config::PairsParams;
+use crate::contract::{AnalysisResult, FibreObject, Neighbour, Status};
+use crate::geom::dist;
+use crate::track::Rigid;
+
+/// Half width (µm) assumed of an object that is not a single fibre (no
+/// `width_um`): the widest fibres of the bench's pulp.
+pub const CLUSTER_HALF_WIDTH_UM: f64 = 25.0;
+
+/// Step (px) between the candidate crossing points along B.
+const STEP_PX: f64 = 2.0;
+
+/// Side of the grid's cells (px): about the clearance's reach, so that a
+/// query looks at a few cells of few points.
+const GRID_CELL_PX: f64 = 12.0;
+
+/// Crossing points tried per pair at most, best first.
+const TRIES_PER_PAIR: usize = 8;
+
+/// Margin (px) the plan keeps beyond every stated clearance: the skeleton's
+/// own error, so that the truth, not only the skeleton, keeps it.
+const MARGIN_PX: f64 = 1.5;
+
+/// One fibre of a pair: its track and its place in the frame's result.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+pub struct PairMember {
+    /// The fibre's `track_id` (`None` when the service does not track).
+    pub track_id: Option<u64>,
+    /// Its index in `objects` of the frame planned on.
+    pub object: u32,
+}
+
+/// The free lengths (µm) on both sides of the crossing, along each fibre:
+/// from its first skeleton end to C, and from C to its other end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub struct FreeLengths {
+    /// A's, in the order of its skeleton.
+    pub lift: [f64; 2],
+    /// B's, in the order of its skeleton.
+    pub base: [f64; 2],
+}
+
+/// One proposed pair.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub struct PairPlan {
+    /// A, the fibre to lift and lay across B.
+    pub lift: PairMember,
+    /// B, the fibre that stays.
+    pub base: PairMember,
+    /// C, where A will cross B (px).
+    pub crossing_px: [f64; 2],
+    /// C in stage µm, when a calibration is configured.
+    pub crossing_stage_um: Option<[f64; 2]>,
+    /// The crossing's angle (degrees, 0..=90).
+    pub angle_deg: f64,
+    /// The free lengths of A (once put down) and B on both sides of C (µm).
+    pub free_um: FreeLengths,
+    /// A's grasp points now (its `grasp.points_px`).
+    pub grasp_px: [[f64; 2]; 2],
+    /// Where A's two grasp points must be put down (px), in the order of
+    /// its `grasp.points_px`.
+    pub place_px: [[f64; 2]; 2],
+    /// The same in stage µm, when a calibration is configured.
+    pub place_stage_um: Option<[[f64; 2]; 2]>,
+    /// How far A turns between its grasp and its put-down (degrees, from
+    /// +x towards +y).
+    pub turn_deg: f64,
+    /// How good the pair is, 0..1 (its margins over the free lengths,
+    /// the clearances and the straightness asked): higher is better.
+    pub score: f64,
+}
+
+/// A pair with the shapes the check needs later: A's and B's centrelines
+/// as they lay in the frame planned on, and A's pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    /// The pair as proposed.
+    pub pair: PairPlan,
+    /// A's centreline before the move (px).
+    pub lift_line: Polyline,
+    /// B's centreline (px).
+    pub base_line: Polyline,
+    /// The motion that puts A down (px).
+    pub placement: Rigid,
+    /// A's half width (px).
+    pub lift_half_px: f64,
+    /// B's half width (px).
+    pub base_half_px: f64,
+}
+
+/// A single fibre's centreline and half width, in px.
+struct Body {
+    line: Polyline,
+    half: f64,
+}
+
+/// A lift's crossing point: arc length, tangent.
+struct LiftPoint {
+    s: f64,
+    tangent: [f64; 2],
+}
+
+/// A crossing point on a base.
+struct BaseCandidate {
+    s: f64,
+    at: [f64; 2],
+    tangent: [f64; 2],
+    deviation: f64,
+    /// The nearest objects (index, edge distance px), nearest first: the
+    /// nearest but A counts. Found when first asked for (most candidates
+    /// are never tried).
+    nearest: std::cell::OnceCell<[(usize, f64); 2]>,
+}
+
+/// The parameters in px for one frame.
+struct Px {
+    base_free: f64,
+    lift_free: f64,
+    clearance: f64,
+    straight_half: f64,
+    straight_dev: f64,
+    cluster_half: f64,
+}
+
+/// The pairs proposed for `result`, best first (at most `max_pairs`).
+pub fn plan(result: &AnalysisResult, params: &PairsParams, cal: &Calibration) -> Vec<Planned> {
+    let um = result.um_per_px;
+    if !(um.is_finite() && um > 0.0) {
+        return Vec::new();
+    }
+    let px = Px {
+        base_free: params.base_free_um / um,
+        lift_free: params.lift_free_um / um,
+        clearance: params.clearance_um / um + MARGIN_PX,
+        straight_half: params.straight_um / um / 2.0,
+        straight_dev: params.straight_dev_um / um,
+        cluster_half: CLUSTER_HALF_WIDTH_UM / um,
+    };
+    let objects = &result.objects;
+    let bodies: Vec<Option<Body>> = objects.iter().map(|o| body(o, um)).collect();
+    let half = |i: usize| bodies[i].as_ref().map_or(px.cluster_half, |b| b.half);
+    let mut grid = Grid::new(GRID_CELL_PX, result.width, result.height);
+    for (i, o) in objects.iter().enumerate() {
+        for p in &o.skeleton_px {
+            grid.add(i, [p[0] as f64, p[1] as f64]);
+        }
+    }
+
+    let lifts: Vec<(usize, LiftPoint)> = objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.status == Status::Graspable && o.grasp.is_some())
+        .filter_map(|(i, _)| Some((i, lift_point(bodies[i].as_ref()?, &px)?)))
+        .collect();
+    let bases: Vec<(usize, Vec<BaseCandidate>)> = objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| {
+            matches!(
+                o.status,
+                Status::Graspable | Status::NoGraspPoints | Status::TooClose
+            )
+        })
+        .filter_map(|(i, _)| {
+            let b = bodies[i].as_ref()?;
+            let c = base_candidates(b, &px);
+            (!c.is_empty()).then_some((i, c))
+        })
+        .collect();
+
+    let angles = angles(params.angle_deg, params.angle_tolerance_deg);
+    let mut out = Vec::new();
+    for (ai, lp) in &lifts {
+        let a = bodies[*ai].as_ref().expect("a lift is a single fibre");
+        for (bi, cands) in &bases {
+            if ai == bi || !base_allowed(&objects[*bi], objects[*ai].id) {
+                continue;
+            }
+            let b = bodies[*bi].as_ref().expect("a base is a single fibre");
+            if let Some(p) = pair(
+                result, *ai, lp, a, *bi, b, cands, &angles, &grid, &px, &half, params, cal,
+            ) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort_by(|x, y| y.pair.score.total_cmp(&x.pair.score));
+    out.truncate(params.max_pairs);
+    out
+}
+
+/// A single fibre's centreline, long enough to hold a crossing.
+fn body(o: &FibreObject, um: f64) -> Option<Body> {
+    if !o.status.is_single_fibre() || o.skeleton_px.len() < 8 {
+        return None;
+    }
+    Some(Body {
+        line: geometry::centreline(&o.skeleton_px),
+        half: o.width_um.unwrap_or(2.0 * CLUSTER_HALF_WIDTH_UM) / um / 2.0,
+    })
+}
+
+/// B may be `too_close` only to A.
+fn base_allowed(b: &FibreObject, lift_id: u32) -> bool {
+    match b.status {
+        Status::Graspable | Status::NoGraspPoints => true,
+        Status::TooClose => matches!(
+            b.reason.as_ref().and_then(|r| r.neighbour),
+            Some(Neighbour::Object(id)) if id == lift_id
+        ),
+        _ => false,
+    }
+}
+
+/// The angles tried: the asked one, then half the tolerance and the whole
+/// of it on either side (within 0..=90).
+fn angles(deg: f64, tol: f64) -> Vec<f64> {
+    let mut v = vec![deg];
+    for k in [tol / 2.0, tol] {
+        for a in [deg - k, deg + k] {
+            if k > 0.0 && a > 0.0 && a <= 90.0 && !v.contains(&a) {
+                v.push(a);
+            }
+        }
+    }
+    v
+}
+
+/// A's crossing point: on a straight stretch, free on both sides, as near
+/// its middle as can be.
+fn lift_point(a: &Body, px: &Px) -> Option<LiftPoint> {
+    let len = a.line.length();
+    let mid = len / 2.0;
+    let lo = px.lift_free.max(px.straight_half);
+    let mut k = 0.0;
+    while k <= mid {
+        for s in [mid - k, mid + k] {
+            if s >= lo
+                && len - s >= lo
+                && geometry::deviation(&a.line, s, px.straight_half) <= px.straight_dev
+            {
+                return Some(LiftPoint {
+                    s,
+                    tangent: geometry::tangent(&a.line, s, px.straight_half),
+                });
+            }
+        }
+        k += STEP_PX;
+    }
+    None
+}
+
+/// B's crossing points, best first: straight, free of B's ends and of
+/// other objects (A aside, which the pair decides).
+fn base_candidates(b: &Body, px: &Px) -> Vec<BaseCandidate> {
+    let len = b.line.length();
+    let lo = px.base_free.max(px.straight_half);
+    let mut out = Vec::new();
+    let mut s = lo;
+    while s <= len - lo {
+        let dev = geometry::deviation(&b.line, s, px.straight_half);
+        if dev <= px.straight_dev {
+            let at = b.line.point_at(s);
+            out.push(BaseCandidate {
+                s,
+                at,
+                tangent: geometry::tangent(&b.line, s, px.straight_half),
+                deviation: dev,
+                nearest: std::cell::OnceCell::new(),
+            });
+        }
+        s += STEP_PX;
+    }
+    // Nearest the middle first: the free lengths' margin is the smaller one.
+    out.sort_by(|x, y| {
+        let m = |c: &BaseCandidate| c.s.min(len - c.s);
+        m(y).total_cmp(&m(x))
+    });
+    out
+}
+
+/// The two objects nearest to `at` (but `bi`), by edge distance (px).
+fn nearest_two(
+    at: [f64; 2],
+    bi: usize,
+    grid: &Grid,
+    px: &Px,
+    half: &impl Fn(usize) -> f64,
+) -> [(usize, f64); 2] {
+    let reach = px.base_free + 2.0 * px.cluster_half + MARGIN_PX;
+    let none = (usize::MAX, f64::INFINITY);
+    match grid.nearest(at, reach, |o| o != bi) {
+        None => [none; 2],
+        Some((o1, d1)) => [
+            (o1.object, d1 - half(o1.object)),
+            grid.nearest(at, reach, |o| o != bi && o != o1.object)
+                .map_or(none, |(o2, d2)| (o2.object, d2 - half(o2.object))),
+        ],
+    }
+}
+
+/// The best pose of A across B, if any fits.
+#[allow(clippy::too_many_arguments)]
+fn pair(
+    result: &AnalysisResult,
+    ai: usize,
+    lp: &LiftPoint,
+    a: &Body,
+    bi: usize,
+    b: &Body,
+    cands: &[BaseCandidate],
+    angles: &[f64],
+    grid: &Grid,
+    px: &Px,
+    half: &impl Fn(usize) -> f64,
+    params: &PairsParams,
+    cal: &Calibration,
+) -> Option<Planned> {
+    let p_at = a.line.point_at(lp.s);
+    let blen = b.line.length();
+    let alen = a.line.length();
+    let mut tried = 0;
+    for c in cands {
+        // C's distance to the nearest object but A.
+        let nearest = c
+            .nearest
+            .get_or_init(|| nearest_two(c.at, bi, grid, px, half));
+        let free_c = if nearest[0].0 == ai {
+            nearest[1].1
+        } else {
+            nearest[0].1
+        };
+        if free_c < px.base_free + MARGIN_PX {
+            continue;
+        }
+        tried += 1;
+        if tried > TRIES_PER_PAIR {
+            break;
+        }
+        let tb = heading(c.tangent);
+        let ta = heading(lp.tangent);
+        for &deg in angles {
+            for side in [1.0, -1.0] {
+                for flip in [0.0, std::f64::consts::PI] {
+                    let phi = tb + side * deg.to_radians() + flip - ta;
+                    let r = Rigid {
+                        angle_rad: phi,
+                        translation: [0.0, 0.0],
+                    };
+                    let rp = r.apply(p_at);
+                    let m = Rigid {
+                        angle_rad: phi,
+                        translation: [c.at[0] - rp[0], c.at[1] - rp[1]],
+                    };
+                    let Some(clear) =
+                        footprint_clear(result, ai, a, lp.s, &m, bi, deg, grid, px, half)
+                    else {
+                        continue;
+                    };
+                    let grasp = result.objects[ai]
+                        .grasp
+                        .as_ref()
+                        .expect("a lift has a grasp");
+                    let place_px = grasp.points_px.map(|g| m.apply(g));
+                    let um = result.um_per_px;
+                    let free_um = FreeLengths {
+                        lift: [lp.s * um, (alen - lp.s) * um],
+                        base: [c.s * um, (blen - c.s) * um],
+                    };
+                    let need = params.lift_free_um.max(params.base_free_um).max(1e-9);
+                    let free_margin = (free_um.lift[0].min(free_um.lift[1]))
+                        .min(free_um.base[0].min(free_um.base[1]))
+                        / (2.0 * need);
+                    let clear_margin =
+                        (clear.min(free_c) / (2.0 * px.clearance.max(1e-9))).min(1.0);
+                    let straight = 1.0 - c.deviation / px.straight_dev.max(1e-9);
+                    let on_angle = 1.0 - (deg - params.angle_deg).abs() / 90.0;
+                    let score = (0.35 * free_margin.min(1.0)
+                        + 0.35 * clear_margin
+                        + 0.15 * straight.clamp(0.0, 1.0)
+                        + 0.15 * on_angle)
+                        .clamp(0.0, 1.0);
+                    let stage = |p: [f64; 2]| cal.to_stage(p);
+                    let turn_deg = crate::track::motion::wrap_angle(phi).to_degrees();
+                    let o = |i: usize| PairMember {
+                        track_id: result.objects[i].track_id,
+                        object: result.objects[i].id,
+                    };
+                    return Some(Planned {
+                        pair: PairPlan {
+                            lift: o(ai),
+                            base: o(bi),
+                            crossing_px: round2(c.at),
+                            crossing_stage_um: stage(c.at).map(round2),
+                            angle_deg: deg,
+                            free_um: FreeLengths {
+                                lift: free_um.lift.map(round1),
+                                base: free_um.base.map(round1),
+                            },
+                            grasp_px: grasp.points_px,
+                            place_px: place_px.map(round2),
+                            place_stage_um: place_px
+                                .iter()
+                                .map(|p| stage(*p).map(round2))
+                                .collect::<Option<Vec<_>>>()
+                                .map(|v| [v[0], v[1]]),
+                            turn_deg: (turn_deg * 100.0).round() / 100.0,
+                            score: (score * 1000.0).round() / 1000.0,
+                        },
+                        lift_line: a.line.clone(),
+                        base_line: b.line.clone(),
+                        placement: m,
+                        lift_half_px: a.half,
+                        base_half_px: b.half,
+                    });
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Whether A, moved by `m`, lies inside the frame and the ring and clear
+/// of every other object (and of B away from the crossing at arc `s_p`
+/// of A); its least edge distance (px) to them if so.
+#[allow(clippy::too_many_arguments)]
+fn footprint_clear(
+    result: &AnalysisResult,
+    ai: usize,
+    a: &Body,
+    s_p: f64,
+    m: &Rigid,
+    bi: usize,
+    deg: f64,
+    grid: &Grid,
+    px: &Px,
+    half: &impl Fn(usize) -> f64,
+) -> Option<f64> {
+    let (w, h) = (result.width as f64, result.height as f64);
+    let edge = px.clearance + a.half;
+    // Away from C by this much along A, A must be clear of B too: a
+    // straight crossing at `deg` reaches the clearance there.
+    let window = (px.clearance + a.half + half(bi)) / deg.to_radians().sin().max(0.05) + a.half;
+    let reach = px.clearance + a.half + 2.0 * px.cluster_half + 2.0;
+    let inside = |q: [f64; 2]| {
+        q[0] >= edge
+            && q[1] >= edge
+            && q[0] <= w - 1.0 - edge
+            && q[1] <= h - 1.0 - edge
+            && result
+                .ring
+                .as_ref()
+                .is_none_or(|r| dist(q, r.center_px) <= r.inner_radius_px - edge)
+    };
+    // Both ends first: most poses that do not fit leave the frame or the ring.
+    let pts = a.line.points();
+    if !pts.is_empty() && !(inside(m.apply(pts[0])) && inside(m.apply(pts[pts.len() - 1]))) {
+        return None;
+    }
+    let mut least = f64::INFINITY;
+    for (i, (p, s)) in pts.iter().zip(a.line.cumulative()).enumerate() {
+        if i % 2 == 1 && i + 1 != a.line.len() {
+            continue;
+        }
+        let q = m.apply(*p);
+        if !inside(q) {
+            return None;
+        }
+        let near_c = (s - s_p).abs() <= window;
+        if let Some((o, d)) = grid.nearest(q, reach, |o| o != ai && (o != bi || !near_c)) {
+            let gap = d - half(o.object) - a.half;
+            if gap < px.clearance {
+                return None;
+            }
+            least = least.min(gap);
+        }
+    }
+    Some(least)
+}
+
+/// The angle of a direction (radians, from +x towards +y).
+fn heading(v: [f64; 2]) -> f64 {
+    v[1].atan2(v[0])
+}
+
+fn round1(v: f64) -> f64 {
+    (v * 10.0).round() / 10.0
+}
+
+fn round2(p: [f64; 2]) -> [f64; 2] {
+    p.map(|v| (v * 100.0).round() / 100.0)
+}
