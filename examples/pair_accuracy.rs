@@ -18,7 +18,9 @@
 //!    B pushed across by 2–4 × `moved_um` (`moved`) — the frame rendered and
 //!    analysed again and checked (`pairs::check`). The crossing measured is
 //!    compared with the true centrelines' crossing, the angle with theirs,
-//!    and the verdict with the truth's.
+//!    and the verdict with the truth's (`lost` when the put-down made a
+//!    blob the analysis rightly reports as no object: A laid onto a fibre
+//!    that touches the ring, which no result lists).
 //!
 //! ```sh
 //! cargo run --release --example pair_accuracy -- --frames 100 --placements 200 --seed 1
@@ -117,27 +119,32 @@ fn invalid(
     result: &AnalysisResult,
     truth: &GroundTruth,
     params: &PairsParams,
+    trash: bool,
 ) -> Option<String> {
     let grid = truth_grid(truth);
     let um = truth.um_per_px;
     let obj = |i: u32| &result.objects[i as usize];
-    let a = truth_of(obj(p.pair.lift.object), truth, &grid)?;
-    let b = truth_of(obj(p.pair.base.object), truth, &grid)?;
+    let Some(a) = truth_of(obj(p.pair.lift.object), truth, &grid) else {
+        return (!trash).then(|| "A is no single true fibre".into());
+    };
+    let Some(b) = truth_of(obj(p.pair.base.object), truth, &grid) else {
+        return (!trash).then(|| "B is no single true fibre".into());
+    };
     let (fa, fb) = (&truth.fibres[a], &truth.fibres[b]);
-    if fa.oracle.status != Some(Status::Graspable) || fa.blob_fibres != 1 {
+    if trash {
+        // Only the trash below.
+    } else if fa.oracle.status != Some(Status::Graspable) || fa.blob_fibres != 1 {
         return Some(format!("A is {:?} in the truth", fa.oracle.status));
-    }
-    if !fb.oracle.status.is_some_and(Status::is_single_fibre) || fb.blob_fibres > 2 {
+    } else if !fb.oracle.status.is_some_and(Status::is_single_fibre) || fb.blob_fibres > 2 {
         return Some(format!("B is {:?} in the truth", fb.oracle.status));
-    }
-    if fb.blob_fibres == 2 && !fb.overlaps.contains(&(a as u32)) {
+    } else if fb.blob_fibres == 2 && !fb.overlaps.contains(&(a as u32)) {
         return Some("B touches a fibre other than A".into());
     }
     let clear = params.clearance_um / um;
     let c = p.pair.crossing_px;
     for f in &truth.fibres {
         let i = f.id as usize;
-        if i == a || i == b {
+        if i == a || i == b || f.is_fine() != trash {
             continue;
         }
         let d = edge_distance(truth, i, c);
@@ -145,7 +152,7 @@ fn invalid(
             return Some(format!("fibre {i} lies {:.0} µm from C", d * um));
         }
     }
-    for s in truth.specks.iter().filter(|s| s.visible) {
+    for s in truth.specks.iter().filter(|s| s.visible && trash) {
         if geometry_dist(s.center_px, c) - s.radius_px < clear {
             return Some("a speck lies within the clearance of C".into());
         }
@@ -163,7 +170,7 @@ fn invalid(
         let q = p.placement.apply(*q);
         for f in &truth.fibres {
             let i = f.id as usize;
-            if i == a || (i == b && (s - s_c).abs() <= window) {
+            if i == a || (i == b && (s - s_c).abs() <= window) || f.is_fine() != trash {
                 continue;
             }
             let d = edge_distance(truth, i, q) - half_a;
@@ -171,7 +178,7 @@ fn invalid(
                 return Some(format!("A put down comes {:.0} µm from fibre {i}", d * um));
             }
         }
-        if let Some(r) = &truth.ring {
+        if let Some(r) = truth.ring.as_ref().filter(|_| !trash) {
             if geometry_dist(q, r.center_px) > r.inner_radius_px - half_a {
                 return Some("A put down crosses the ring".into());
             }
@@ -282,7 +289,7 @@ fn run() -> Result<bool, String> {
     let mut ok = true;
 
     // 1. The plan.
-    let (mut proposed, mut bad, mut allowed, mut found) = (0, 0, 0, 0);
+    let (mut proposed, mut bad, mut near_trash, mut allowed, mut found) = (0, 0, 0, 0, 0);
     let mut plan_ms = Vec::new();
     let mut frames_with_pairs = Vec::new();
     for seed in args.seed..args.seed + args.frames {
@@ -293,10 +300,16 @@ fn run() -> Result<bool, String> {
         plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
         proposed += pairs.len();
         for p in &pairs {
-            if let Some(why) = invalid(p, &result, &scene.truth, &params) {
+            if let Some(why) = invalid(p, &result, &scene.truth, &params, false) {
                 bad += 1;
                 println!(
                     "seed {seed}: pair A object {} B object {} invalid: {why}",
+                    p.pair.lift.object, p.pair.base.object
+                );
+            } else if let Some(why) = invalid(p, &result, &scene.truth, &params, true) {
+                near_trash += 1;
+                println!(
+                    "seed {seed}: pair A object {} B object {}: trash the plan cannot see: {why}",
                     p.pair.lift.object, p.pair.base.object
                 );
             }
@@ -317,14 +330,16 @@ fn run() -> Result<bool, String> {
         }
     }
     let recall = found as f64 / allowed.max(1) as f64;
+    let p95 = quantile(&mut plan_ms.clone(), 0.95);
     let (p50, pmax) = (
         quantile(&mut plan_ms.clone(), 0.5),
         quantile(&mut plan_ms, 1.0),
     );
     println!(
-        "plan: {} frames (seeds {}..{}), {proposed} pairs proposed, {bad} invalid by the truth; \
+        "plan: {} frames (seeds {}..{}), {proposed} pairs proposed, {bad} invalid by the truth's fibres \
+         ({near_trash} more with a fine or a speck, which no result lists, within the clearance); \
          the truth allows a pair in {allowed} frames, the analysis proposes one in {found} of them ({:.1} %); \
-         plan time median {p50:.3} ms, largest {pmax:.3} ms",
+         plan time median {p50:.3} ms, 95th percentile {p95:.3} ms, largest {pmax:.3} ms",
         args.frames,
         args.seed,
         args.seed + args.frames - 1,
@@ -407,7 +422,11 @@ fn run() -> Result<bool, String> {
         let got = check(p, &result2, &params, &cal);
         let h = params.straight_um / um / 2.0;
         let truth_cross = true_crossing(&layout, a, b, p.pair.crossing_px, h);
+        // A put down onto a fibre no result lists (one touching the ring)
+        // makes a blob that is no object: nothing to check, truly `lost`.
+        let seen = |f: usize| after.truth.fibres[f].oracle.object;
         let want = match kind {
+            _ if !seen(a) || !seen(b) => PairVerdict::Lost,
             2 => PairVerdict::Moved,
             _ if truth_cross.is_some() => PairVerdict::Crossed,
             _ => PairVerdict::NotCrossed,
@@ -417,6 +436,25 @@ fn run() -> Result<bool, String> {
             .or_insert(0usize) += 1;
         if want != got.outcome {
             wrong += 1;
+            if got.outcome == PairVerdict::Lost {
+                let c = p.pair.crossing_px;
+                for o in &result2.objects {
+                    let b = o.bbox_px;
+                    if (b[0] as f64) <= c[0] + 50.0
+                        && c[0] - 50.0 <= b[2] as f64
+                        && (b[1] as f64) <= c[1] + 50.0
+                        && c[1] - 50.0 <= b[3] as f64
+                    {
+                        println!(
+                            "  near C: object {} {} bbox {:?} skeleton {} px",
+                            o.id,
+                            o.status,
+                            b,
+                            o.skeleton_px.len()
+                        );
+                    }
+                }
+            }
             println!(
                 "placement {n} (seed {seed}): truth {} check {}: {}",
                 want.as_str(),

@@ -49,9 +49,11 @@ pub struct PairsParams {
     /// made, but not on the B that was measured. 50 µm by default, as
     /// `attempts.tolerance_um`.
     pub moved_um: f64,
-    /// How far (µm) from where the plan put them `pair_check` looks for A
-    /// and B; a fibre not found within it is `lost`. 500 µm by default: ten
-    /// times a put-down's jitter.
+    /// How far (µm) across itself from where the plan put it (A) or where
+    /// it lay (B) `pair_check` looks for each fibre; a fibre not found
+    /// within it is `lost`. Along itself A is looked for as far as its
+    /// length: a put-down that slid along A is found (and may miss B).
+    /// 500 µm by default: ten times a put-down's jitter.
     pub search_um: f64,
     /// Pairs proposed at most, best first.
     pub max_pairs: usize,

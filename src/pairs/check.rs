@@ -36,6 +36,10 @@ const ROUNDS: usize = 12;
 /// fibre to be found.
 const FOUND_SHARE: f64 = 0.5;
 
+/// How near (px) the skeleton must be for the first slide along A: a
+/// put-down's error across A and its turn over half its length.
+const LOOSE_PX: f64 = 8.0;
+
 /// The final rounds' reach (px): the skeleton's own jitter.
 const TIGHT_PX: f64 = 2.5;
 
@@ -168,10 +172,11 @@ fn fit(
 }
 
 /// How many of `line`'s points, moved by `m` (those `skip` leaves out
-/// aside), lie within [`TIGHT_PX`] of a skeleton pixel `keep` accepts.
+/// aside), lie within `radius` px of a skeleton pixel `keep` accepts.
 fn covered(
     line: &Polyline,
     m: &Rigid,
+    radius: f64,
     grid: &Grid,
     keep: &impl Fn(usize, [f64; 2]) -> bool,
     skip: &impl Fn([f64; 2]) -> bool,
@@ -181,59 +186,62 @@ fn covered(
         .map(|p| m.apply(*p))
         .filter(|q| !skip(*q))
         .filter(|q| {
-            grid.nearest_where(*q, TIGHT_PX, |o| keep(o.object, o.at))
+            grid.nearest_where(*q, radius, |o| keep(o.object, o.at))
                 .is_some()
         })
         .count()
 }
 
-/// `found` slid along the fitted line by the whole pixels (within `reach`)
-/// that cover the skeleton best (the least slide of those), then fitted
-/// again tightly.
-fn slide(
+/// `m` slid along the line it puts `line` on by the whole pixels (within
+/// `reach`; every other pixel, then the best's neighbours) that put the
+/// most of `line` within `radius` of the skeleton (the least slide of
+/// those).
+#[allow(clippy::too_many_arguments)]
+fn slid(
     line: &Polyline,
-    found: Fit,
+    m: Rigid,
     grid: &Grid,
     reach: f64,
+    radius: f64,
     keep: &impl Fn(usize, [f64; 2]) -> bool,
     skip: &impl Fn([f64; 2]) -> bool,
-) -> Fit {
+) -> Rigid {
     let pts = line.points();
     let (Some(first), Some(last)) = (pts.first(), pts.last()) else {
-        return found;
+        return m;
     };
-    let (a, b) = (found.motion.apply(*first), found.motion.apply(*last));
+    let (a, b) = (m.apply(*first), m.apply(*last));
     let d = dist(a, b);
     if d < 1.0 {
-        return found;
+        return m;
     }
     let u = [(b[0] - a[0]) / d, (b[1] - a[1]) / d];
-    let shifted = |k: f64| Rigid {
-        angle_rad: found.motion.angle_rad,
+    let shifted = |k: i64| Rigid {
+        angle_rad: m.angle_rad,
         translation: [
-            found.motion.translation[0] + k * u[0],
-            found.motion.translation[1] + k * u[1],
+            m.translation[0] + k as f64 * u[0],
+            m.translation[1] + k as f64 * u[1],
         ],
     };
-    let r = reach.ceil() as i64;
-    let mut best = (covered(line, &found.motion, grid, keep, skip), 0i64);
-    for k in (-r..=r).filter(|k| *k != 0) {
-        let c = covered(line, &shifted(k as f64), grid, keep, skip);
-        if c > best.0 || (c == best.0 && k.abs() < best.1.abs()) {
+    let r = (reach / 2.0).ceil() as i64;
+    let score = |k: i64| covered(line, &shifted(k), radius, grid, keep, skip);
+    let better = |c: usize, k: i64, best: (usize, i64)| {
+        c > best.0 || (c == best.0 && k.abs() < best.1.abs())
+    };
+    let mut best = (score(0), 0i64);
+    for k in (-r..=r).map(|k| 2 * k).filter(|k| *k != 0) {
+        let c = score(k);
+        if better(c, k, best) {
             best = (c, k);
         }
     }
-    if best.1 == 0 {
-        return found;
+    for k in [best.1 - 1, best.1 + 1] {
+        let c = score(k);
+        if better(c, k, best) {
+            best = (c, k);
+        }
     }
-    fit(
-        line,
-        shifted(best.1 as f64),
-        grid,
-        2.0 * TIGHT_PX,
-        keep,
-        skip,
-    )
+    shifted(best.1)
 }
 
 /// Checks `planned` on `result` (a frame after A was put down).
@@ -302,23 +310,38 @@ pub fn check(
     // A from where the plan put it, B's pixels aside.
     let along_b = planned.base_half_px + planned.lift_half_px + TIGHT_PX;
     let near_b = |q: [f64; 2]| near_line(&base_now, q, along_b);
-    let a = fit(
+    // Along a straight fibre a fit cannot tell how far A slid along itself
+    // (every shift along the line matches as well, and a put-down that
+    // missed B may lie far along): the slide is the one that covers A's
+    // skeleton best, ends included: first loosely from the plan's pose,
+    // then tightly after the fit.
+    let keep_a = |_: usize, at: [f64; 2]| !near_b(at);
+    let along = planned.lift_line.length() + reach;
+    let start = slid(
         &planned.lift_line,
         planned.placement,
         &grid,
-        reach,
-        &|_, at| !near_b(at),
+        along,
+        LOOSE_PX,
+        &keep_a,
         &near_b,
     );
-    // Along a straight fibre the fit cannot tell how far A slid along
-    // itself (every shift along the line matches as well): the slide is
-    // the one that covers A's skeleton best, ends included.
-    let a = slide(
+    let a = fit(&planned.lift_line, start, &grid, reach, &keep_a, &near_b);
+    let end = slid(
         &planned.lift_line,
-        a,
+        a.motion,
         &grid,
-        reach,
-        &|_, at| !near_b(at),
+        2.0 * LOOSE_PX,
+        TIGHT_PX,
+        &keep_a,
+        &near_b,
+    );
+    let a = fit(
+        &planned.lift_line,
+        end,
+        &grid,
+        2.0 * TIGHT_PX,
+        &keep_a,
         &near_b,
     );
     out.objects[0] = id(a.object);
