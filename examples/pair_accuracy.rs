@@ -18,9 +18,7 @@
 //!    B pushed across by 2–4 × `moved_um` (`moved`) — the frame rendered and
 //!    analysed again and checked (`pairs::check`). The crossing measured is
 //!    compared with the true centrelines' crossing, the angle with theirs,
-//!    and the verdict with the truth's (`lost` when the put-down made a
-//!    blob the analysis rightly reports as no object: A laid onto a fibre
-//!    that touches the ring, which no result lists).
+//!    and the verdict with the truth's.
 //!
 //! ```sh
 //! cargo run --release --example pair_accuracy -- --frames 100 --placements 200 --seed 1
@@ -422,11 +420,7 @@ fn run() -> Result<bool, String> {
         let got = check(p, &result2, &params, &cal);
         let h = params.straight_um / um / 2.0;
         let truth_cross = true_crossing(&layout, a, b, p.pair.crossing_px, h);
-        // A put down onto a fibre no result lists (one touching the ring)
-        // makes a blob that is no object: nothing to check, truly `lost`.
-        let seen = |f: usize| after.truth.fibres[f].oracle.object;
         let want = match kind {
-            _ if !seen(a) || !seen(b) => PairVerdict::Lost,
             2 => PairVerdict::Moved,
             _ if truth_cross.is_some() => PairVerdict::Crossed,
             _ => PairVerdict::NotCrossed,
