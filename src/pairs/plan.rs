@@ -484,8 +484,10 @@ fn footprint_clear(
     };
     // Both ends first: most poses that do not fit leave the frame or the ring.
     let pts = a.line.points();
-    if !pts.is_empty() && !(inside(m.apply(pts[0])) && inside(m.apply(pts[pts.len() - 1]))) {
-        return None;
+    if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
+        if !inside(m.apply(*first)) || !inside(m.apply(*last)) {
+            return None;
+        }
     }
     let mut least = f64::INFINITY;
     for (i, (p, s)) in pts.iter().zip(a.line.cumulative()).enumerate() {
