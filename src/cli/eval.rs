@@ -196,7 +196,7 @@ fn write_overlay(
     let cyan = Rgb([0, 255, 255]);
     for c in cases {
         let Some(fid) = c.fibre else { continue };
-        let Some(f) = truth.fibres.get(fid as usize) else {
+        let Some(f) = truth.fibres.iter().find(|f| f.id == fid) else {
             continue;
         };
         for p in &f.centreline_px {

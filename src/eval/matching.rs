@@ -26,7 +26,7 @@
 use std::collections::HashMap;
 
 use crate::contract::AnalysisResult;
-use crate::synth::GroundTruth;
+use crate::synth::{FibreTruth, GroundTruth};
 
 /// Distance (px) within which a skeleton pixel covers a centreline vertex.
 pub const TOL_PX: f64 = 3.0;
@@ -78,15 +78,27 @@ pub struct SceneMatch {
     pub owner: Vec<Option<u32>>,
     /// Per object: `(fibre id, vertices covered)` for every fibre it covers.
     pub covers: Vec<Vec<(u32, usize)>>,
+    /// Index into the truth's fibres (and into `fibres`) by fibre id: ids
+    /// are unique but need not be `0..n` (a person deletes a fibre, an
+    /// unconfirmed suggestion is left out).
+    pub by_id: HashMap<u32, usize>,
 }
 
 impl SceneMatch {
+    /// The true fibre of id `id`.
+    pub fn fibre<'t>(&self, truth: &'t GroundTruth, id: u32) -> Option<&'t FibreTruth> {
+        self.by_id.get(&id).and_then(|&i| truth.fibres.get(i))
+    }
+
     /// Whether object `o` is made of two or more fibres.
     pub fn multi_fibre(&self, o: usize, truth: &GroundTruth) -> Vec<u32> {
         self.covers[o]
             .iter()
             .filter(|&&(f, n)| {
-                let total = truth.fibres[f as usize].centreline_px.len().max(1);
+                let total = self
+                    .fibre(truth, f)
+                    .map_or(0, |t| t.centreline_px.len())
+                    .max(1);
                 n >= MIN_PIECE && n as f64 >= MULTI_SHARE * total as f64
             })
             .map(|&(f, _)| f)
@@ -146,6 +158,12 @@ impl Grid {
 
 /// Matches `result` (in the truth's coordinates) to `truth`.
 pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
+    let by_id: HashMap<u32, usize> = truth
+        .fibres
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (f.id, i))
+        .collect();
     let grid = Grid::new(result);
     let n_obj = result.objects.len();
     let mut covers: Vec<HashMap<u32, usize>> = vec![HashMap::new(); n_obj];
@@ -239,8 +257,9 @@ pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
             Some(o) => covers[o]
                 .iter()
                 .filter(|&&(g, c)| {
-                    let gt = &truth.fibres[g as usize];
-                    g != f.id && gt.blob != f.blob && c * 2 >= gt.centreline_px.len()
+                    by_id.get(&g).map(|&k| &truth.fibres[k]).is_some_and(|gt| {
+                        g != f.id && gt.blob != f.blob && c * 2 >= gt.centreline_px.len()
+                    })
                 })
                 .map(|&(g, _)| g)
                 .collect(),
@@ -274,5 +293,6 @@ pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
         fibres,
         owner,
         covers,
+        by_id,
     }
 }

@@ -358,12 +358,16 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
                 CaseKind::MultiFibreGraspable,
                 sm.owner[oi],
                 Some(oi),
-                sm.owner[oi].and_then(|f| truth.fibres[f as usize].oracle.status),
+                sm.owner[oi]
+                    .and_then(|f| sm.fibre(truth, f))
+                    .and_then(|f| f.oracle.status),
                 Some(o.status),
                 format!("covers fibres {multi:?}"),
             ));
         }
-        let expected_owner = sm.owner[oi].is_some_and(|f| truth.fibres[f as usize].oracle.object);
+        let expected_owner = sm.owner[oi]
+            .and_then(|f| sm.fibre(truth, f))
+            .is_some_and(|f| f.oracle.object);
         if !expected_owner {
             t.spurious_graspable += 1;
             t.cases.push(case(
@@ -389,11 +393,11 @@ pub fn tally_rotation(
     let matches: Vec<SceneMatch> = results.iter().map(|r| match_scene(truth, r)).collect();
     let mut rt = RotationTally::default();
     let mut cases = Vec::new();
-    for f in &truth.fibres {
+    // `match_scene` keeps the truth's order: a fibre's match is at its index.
+    for (fi, f) in truth.fibres.iter().enumerate() {
         if !f.oracle.object {
             continue;
         }
-        let fi = f.id as usize;
         let grasps: Vec<Option<[[f64; 2]; 2]>> = matches
             .iter()
             .zip(results)

@@ -3,4 +3,5 @@
 
 mod api;
 mod eval;
+mod ids;
 mod page;
