@@ -19,4 +19,6 @@ pub mod workspace;
 
 pub use routes::{router, serve, AnnotateSettings, MAX_BODY_BYTES};
 pub use suggest::suggestion;
-pub use workspace::{FrameFile, ImageProgress, SaveError, Workspace, WorkspaceError};
+pub use workspace::{
+    FrameFile, ImageProgress, Refused, SaveError, Stored, Version, Workspace, WorkspaceError,
+};

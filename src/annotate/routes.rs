@@ -3,17 +3,20 @@
 //!
 //! | path | what |
 //! | --- | --- |
-//! | `GET /` | the page (with `/annotate.js`, `/edit.js`, `/view.js`, `/style.css`; no external asset) |
-//! | `GET /api/images` | the images in order, each one's progress, and where to resume |
+//! | `GET /` | the page (with `/annotate.js`, `/edit.js`, `/merge.js`, `/view.js`, `/style.css`; no external asset) |
+//! | `GET /api/images` | the images in order, each one's progress, where to resume, and the entries refused (not regular files, unreadable headers) with why |
 //! | `GET /api/images/{name}` | the image itself, as stored (PNG, JPEG, BMP), or as PNG (TIFF, PNM) |
-//! | `GET /api/annotations/{name}` | its annotation file (`source: "file"`), or the analysis' suggestion (`source: "analysis"`) |
-//! | `PUT /api/annotations/{name}` | saves the body as its annotation, once validated; answers its progress |
+//! | `GET /api/annotations/{name}` | its annotation file (`source: "file"`), or the analysis' suggestion (`source: "analysis"`), with its `version` (also the `ETag`) |
+//! | `PUT /api/annotations/{name}` | saves the body as its annotation, once validated and if `If-Match` names the file's current version; answers its progress and new `version` |
 //!
 //! Errors are the protocol's error line ([`CmdError::to_line`](crate::protocol::error::CmdError::to_line)),
 //! `{"error": {"code", "message"}, "ok": false}`: `bad_json` (not an annotation document; the message names
 //! the field, line and column), `bad_request` (a field that does not fit:
-//! the message names it), 404 for a name that is not one of the listed
-//! images, 413 for a body over [`MAX_BODY_BYTES`].
+//! the message names it; 428 without `If-Match`), `conflict` (409: the
+//! file changed since that version; the answer carries the current
+//! `annotation` and `version`), 404 for a name that is not one of the
+//! listed images, 413 for a body over [`MAX_BODY_BYTES`], 422 for an
+//! annotation file that cannot be read.
 
 use std::future::Future;
 use std::io::Cursor;
@@ -33,11 +36,12 @@ use crate::http::guard::{self, Guard};
 use crate::http::json::{error_json, json_response};
 use crate::protocol::error::ErrorCode;
 
-use super::workspace::{SaveError, Workspace};
+use super::workspace::{SaveError, Stored, Version, Workspace};
 
 const INDEX_HTML: &str = include_str!("assets/index.html");
 const ANNOTATE_JS: &str = include_str!("assets/annotate.js");
 const EDIT_JS: &str = include_str!("assets/edit.js");
+const MERGE_JS: &str = include_str!("assets/merge.js");
 const VIEW_JS: &str = include_str!("assets/view.js");
 const STYLE_CSS: &str = include_str!("assets/style.css");
 
@@ -81,6 +85,10 @@ pub fn router(workspace: Arc<Workspace>, settings: &AnnotateSettings) -> Router 
             page(ANNOTATE_JS, "text/javascript; charset=utf-8"),
         )
         .route("/edit.js", page(EDIT_JS, "text/javascript; charset=utf-8"))
+        .route(
+            "/merge.js",
+            page(MERGE_JS, "text/javascript; charset=utf-8"),
+        )
         .route("/view.js", page(VIEW_JS, "text/javascript; charset=utf-8"))
         .route("/style.css", page(STYLE_CSS, "text/css; charset=utf-8"))
         .route("/api/images", get(images))
@@ -110,6 +118,15 @@ pub async fn serve(
 
 fn json(code: StatusCode, body: serde_json::Value) -> Response {
     json_response(code, body.to_string())
+}
+
+/// `body` with the annotation's version as its `ETag`.
+fn versioned(code: StatusCode, version: &Version, body: serde_json::Value) -> Response {
+    let mut r = json(code, body);
+    if let Ok(v) = header::HeaderValue::from_str(&version.etag()) {
+        r.headers_mut().insert(header::ETAG, v);
+    }
+    r
 }
 
 /// The error line of the protocol, as the body of an error response.
@@ -164,6 +181,7 @@ async fn images(State(ws): State<Arc<Workspace>>) -> Response {
             "dir": ws.dir().display().to_string(),
             "images": progress,
             "resume": resume,
+            "refused": ws.refused(),
         }),
     )
 }
@@ -175,7 +193,12 @@ async fn image(State(ws): State<Arc<Workspace>>, Path(name): Path<String>) -> Re
     };
     let path = ws.images()[i].path.clone();
     let read = blocking(move || -> Result<(Vec<u8>, &'static str), String> {
-        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let bytes = crate::annotation::open_regular(&path)
+            .and_then(|mut f| {
+                let mut b = Vec::new();
+                std::io::Read::read_to_end(&mut f, &mut b).map(|_| b)
+            })
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         let shown_as_is = match image::guess_format(&bytes) {
             Ok(image::ImageFormat::Png) => Some("image/png"),
             Ok(image::ImageFormat::Jpeg) => Some("image/jpeg"),
@@ -215,14 +238,25 @@ async fn annotation(State(ws): State<Arc<Workspace>>, Path(name): Path<String>) 
     };
     let w = ws.clone();
     let found = blocking(
-        move || -> Result<(serde_json::Value, &'static str), (StatusCode, String)> {
+        move || -> Result<(serde_json::Value, &'static str, Version), (StatusCode, String)> {
             match w.stored(i) {
-                Ok(Some(a)) => Ok((serde_json::to_value(a).unwrap_or_default(), "file")),
+                Ok(Some(Stored {
+                    annotation,
+                    version,
+                })) => Ok((
+                    serde_json::to_value(annotation).unwrap_or_default(),
+                    "file",
+                    version,
+                )),
                 Ok(None) => {
                     let s = w
                         .suggestion(i)
                         .map_err(|m| (StatusCode::INTERNAL_SERVER_ERROR, m))?;
-                    Ok((serde_json::to_value(&*s).unwrap_or_default(), "analysis"))
+                    Ok((
+                        serde_json::to_value(&*s).unwrap_or_default(),
+                        "analysis",
+                        Version::none(),
+                    ))
                 }
                 // A file that cannot be read is not replaced: the person fixes it.
                 Err(e) => Err((StatusCode::UNPROCESSABLE_ENTITY, e.to_string())),
@@ -231,20 +265,24 @@ async fn annotation(State(ws): State<Arc<Workspace>>, Path(name): Path<String>) 
     )
     .await;
     match found {
-        Ok(Ok((a, source))) => {
+        Ok(Ok((a, source, version))) => {
             // Prepare the next image's suggestion meanwhile.
             let next = i + 1;
             if next < ws.images().len() {
                 let w = ws.clone();
                 tokio::task::spawn_blocking(move || {
-                    if !w.annotation_path(next).exists() {
+                    if !w.has_file(next) {
                         let _ = w.suggestion(next);
                     }
                 });
             }
-            json(
+            versioned(
                 StatusCode::OK,
-                serde_json::json!({"ok": true, "index": i, "source": source, "annotation": a}),
+                &version,
+                serde_json::json!({
+                    "ok": true, "index": i, "source": source,
+                    "version": version.as_str(), "annotation": a,
+                }),
             )
         }
         Ok(Err((code, m))) => error(code, ErrorCode::Internal, m),
@@ -281,11 +319,52 @@ async fn save(
         Ok(b) => b,
         Err(_) => return too_large(),
     };
+    let if_match = headers
+        .get(header::IF_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_owned);
     let w = ws.clone();
-    match blocking(move || w.save(i, &body).map(|_| w.progress(i))).await {
-        Ok(Ok(progress)) => json(
+    match blocking(move || {
+        w.save(i, &body, if_match.as_deref())
+            .map(|(_, v)| (w.progress(i), v))
+    })
+    .await
+    {
+        Ok(Ok((progress, version))) => versioned(
             StatusCode::OK,
-            serde_json::json!({"ok": true, "progress": progress}),
+            &version,
+            serde_json::json!({"ok": true, "progress": progress, "version": version.as_str()}),
+        ),
+        Ok(Err(e @ SaveError::VersionRequired(_))) => error(
+            StatusCode::PRECONDITION_REQUIRED,
+            ErrorCode::BadRequest,
+            e.to_string(),
+        ),
+        Ok(Err(e @ SaveError::Stale { .. })) => {
+            let SaveError::Stale {
+                current,
+                annotation,
+                ..
+            } = &e
+            else {
+                unreachable!("matched as stale")
+            };
+            let mut body = serde_json::json!({
+                "ok": false,
+                "error": {"code": ErrorCode::Conflict.as_str(), "message": e.to_string()},
+                "version": current.as_str(),
+                "source": if annotation.is_some() { "file" } else { "none" },
+                "annotation": annotation,
+            });
+            if annotation.is_none() {
+                body["annotation"] = serde_json::Value::Null;
+            }
+            versioned(StatusCode::CONFLICT, current, body)
+        }
+        Ok(Err(e @ SaveError::Unreadable(_))) => error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            ErrorCode::Internal,
+            e.to_string(),
         ),
         Ok(Err(e @ SaveError::Json(_))) => {
             error(StatusCode::BAD_REQUEST, ErrorCode::BadJson, e.to_string())
@@ -314,6 +393,7 @@ mod tests {
             ("index.html", INDEX_HTML),
             ("annotate.js", ANNOTATE_JS),
             ("edit.js", EDIT_JS),
+            ("merge.js", MERGE_JS),
             ("view.js", VIEW_JS),
             ("style.css", STYLE_CSS),
         ] {
@@ -321,7 +401,13 @@ mod tests {
                 assert!(!text.contains(external), "{name} refers to {external}");
             }
         }
-        for asset in ["/annotate.js", "/edit.js", "/view.js", "/style.css"] {
+        for asset in [
+            "/annotate.js",
+            "/edit.js",
+            "/merge.js",
+            "/view.js",
+            "/style.css",
+        ] {
             assert!(INDEX_HTML.contains(asset), "index.html lacks {asset}");
         }
     }

@@ -11,7 +11,8 @@ use crate::contract::Status;
 /// The schema tag of an annotation document.
 pub const ANNOTATION_SCHEMA: &str = "fibregrasp.annotation/1";
 
-/// The file name suffix that marks an annotation: `<stem>.annotation.json`.
+/// The file name suffix that marks an annotation: `<image>.annotation.json`
+/// (and, as written before, `<stem>.annotation.json`).
 pub const ANNOTATION_SUFFIX: &str = ".annotation.json";
 
 /// One image's annotation, as stored.
@@ -176,8 +177,20 @@ pub enum AnnotationError {
     },
 }
 
-/// Where the annotation of `image` is stored: `<stem>.annotation.json` beside it.
+/// Where the annotation of `image` is written: `<image>.annotation.json`
+/// beside it, the image's whole file name kept, so that `x.png` and `x.tif`
+/// have an annotation each.
 pub fn path_for(image: &Path) -> PathBuf {
+    let name = image
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    image.with_file_name(format!("{name}{ANNOTATION_SUFFIX}"))
+}
+
+/// The name annotations had before [`path_for`] kept the extension:
+/// `<stem>.annotation.json`, still read ([`find_for`]).
+pub fn legacy_path_for(image: &Path) -> PathBuf {
     let stem = image
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -185,15 +198,53 @@ pub fn path_for(image: &Path) -> PathBuf {
     image.with_file_name(format!("{stem}{ANNOTATION_SUFFIX}"))
 }
 
+/// Where the annotation of `image` is read from, if it has one:
+/// [`path_for`] when that name exists (it wins); else the older
+/// `<stem>.annotation.json` when it exists and its `image` field names this
+/// image (`x.annotation.json` of `x.png` is not `x.tif`'s), or cannot be
+/// read at all (its error is then shown rather than the file ignored).
+pub fn find_for(image: &Path) -> Option<PathBuf> {
+    let new = path_for(image);
+    if std::fs::symlink_metadata(&new).is_ok() {
+        return Some(new);
+    }
+    let old = legacy_path_for(image);
+    std::fs::symlink_metadata(&old).ok()?;
+    #[derive(Deserialize)]
+    struct Names {
+        image: String,
+    }
+    let own = image.file_name().map(|n| n.to_string_lossy().into_owned());
+    match super::read_regular(&old, super::MAX_FILE_BYTES)
+        .ok()
+        .and_then(|b| serde_json::from_slice::<Names>(&b).ok())
+    {
+        Some(n) if Some(&n.image) != own.as_ref() => None,
+        _ => Some(old),
+    }
+}
+
 /// Reads and validates an annotation file, with the size of its image
-/// (`None` to check the document alone).
+/// (`None` to check the document alone). Only a regular file is read, and
+/// never with a blocking open ([`read_regular`](super::read_regular)).
 pub fn read(path: &Path, image_size: Option<(u32, u32)>) -> Result<Annotation, AnnotationError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| AnnotationError::Io {
-        path: name.clone(),
-        source,
-    })?;
-    let a: Annotation = serde_json::from_str(&text).map_err(|e| AnnotationError::Parse {
+    let text =
+        super::read_regular(path, super::MAX_FILE_BYTES).map_err(|source| AnnotationError::Io {
+            path: name.clone(),
+            source,
+        })?;
+    parse_bytes(&name, &text, image_size)
+}
+
+/// Parses and validates the bytes of the annotation file `name` (as [`read`]).
+pub fn parse_bytes(
+    name: &str,
+    text: &[u8],
+    image_size: Option<(u32, u32)>,
+) -> Result<Annotation, AnnotationError> {
+    let name = name.to_string();
+    let a: Annotation = serde_json::from_slice(text).map_err(|e| AnnotationError::Parse {
         path: name.clone(),
         message: e.to_string(),
     })?;
@@ -208,16 +259,24 @@ pub fn read(path: &Path, image_size: Option<(u32, u32)>) -> Result<Annotation, A
 /// Writes an annotation atomically (a temporary file beside it, synced, then
 /// renamed over it), so that a crash never leaves half a file.
 pub fn write(path: &Path, a: &Annotation) -> Result<(), AnnotationError> {
-    let mut text = serde_json::to_vec_pretty(a).expect("an annotation serialises");
-    text.push(b'\n');
+    let text = to_bytes(a);
     crate::atomic_write::write_atomically(path, &text).map_err(|source| AnnotationError::Io {
         path: path.display().to_string(),
         source,
     })
 }
 
+/// The bytes of an annotation file: the document, pretty-printed, and a
+/// newline.
+pub fn to_bytes(a: &Annotation) -> Vec<u8> {
+    let mut text = serde_json::to_vec_pretty(a).expect("an annotation serialises");
+    text.push(b'\n');
+    text
+}
+
 /// Checks a parsed annotation: the schema, the size against the image's,
-/// unique ids, polylines of two or more finite vertices inside the frame,
+/// unique ids, polylines of two or more finite vertices inside the frame
+/// within the [`Bounds`](super::Bounds) of the image's size,
 /// grasp points for `graspable` only, inside the frame. The error is the
 /// field and what is wrong.
 ///
@@ -273,6 +332,19 @@ pub fn validate(a: &Annotation, image_size: Option<(u32, u32)>) -> Result<(), (S
             p[0], p[1], a.width, a.height
         )
     };
+    let bounds = super::Bounds::of(a.width, a.height);
+    let size = format!("a {}×{} image", a.width, a.height);
+    if a.fibres.len() as u64 > bounds.fibres {
+        return err(
+            "fibres".into(),
+            format!(
+                "{} fibres; at most {} for {size} (one per px of its width + height)",
+                a.fibres.len(),
+                bounds.fibres
+            ),
+        );
+    }
+    let (mut total_vertices, mut total_length) = (0u64, 0.0);
     let mut ids = std::collections::HashSet::new();
     for (i, f) in a.fibres.iter().enumerate() {
         if !ids.insert(f.id) {
@@ -287,10 +359,46 @@ pub fn validate(a: &Annotation, image_size: Option<(u32, u32)>) -> Result<(), (S
                 ),
             );
         }
+        let vertices = f.polyline_px.len() as u64;
+        if vertices > bounds.fibre_vertices {
+            return err(
+                format!("fibres[{i}].polyline_px"),
+                format!(
+                    "fibre {}: {vertices} vertices; at most {} for {size} (two per px of its width + height)",
+                    f.id, bounds.fibre_vertices
+                ),
+            );
+        }
         for (k, &p) in f.polyline_px.iter().enumerate() {
             if !inside(p) {
                 return err(format!("fibres[{i}].polyline_px[{k}]"), outside(p));
             }
+        }
+        let length: f64 = f
+            .polyline_px
+            .windows(2)
+            .map(|w| crate::geom::dist(w[0], w[1]))
+            .sum();
+        if length > bounds.fibre_length_px {
+            return err(
+                format!("fibres[{i}].polyline_px"),
+                format!(
+                    "fibre {}: {length:.0} px long; at most {:.0} px for {size} (twice its width + height)",
+                    f.id, bounds.fibre_length_px
+                ),
+            );
+        }
+        total_vertices += vertices;
+        total_length += length;
+        if total_vertices > bounds.total_vertices || total_length > bounds.total_length_px {
+            return err(
+                format!("fibres[{i}].polyline_px"),
+                format!(
+                    "fibre {}: with it the polylines have {total_vertices} vertices and {total_length:.0} px; \
+                     at most {} vertices and {:.0} px together for {size} (32 per px of its width + height)",
+                    f.id, bounds.total_vertices, bounds.total_length_px
+                ),
+            );
         }
         match (f.status, &f.grasp_px) {
             (Judgement::Object(Status::Graspable), Some(g)) => {

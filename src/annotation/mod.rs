@@ -4,8 +4,13 @@
 //! version of the analysis.
 //!
 //! - [`Annotation`] is the document as stored beside its image
-//!   (`<stem>.annotation.json`); unknown fields are kept (`extra`), so a tool
-//!   that rewrites the file loses nothing.
+//!   (`<image>.annotation.json`, [`path_for`]; the older
+//!   `<stem>.annotation.json` is still read, [`find_for`]); unknown fields
+//!   are kept (`extra`), so a tool that rewrites the file loses nothing.
+//! - `bounds.rs`: how much one annotation may hold ([`Bounds`]), relative
+//!   to its image's size.
+//! - `regular.rs`: files opened without blocking, and only when regular
+//!   ([`open_regular`]).
 //! - [`read`] parses and validates it against its image ([`validate`]):
 //!   size, statuses, polylines inside the frame, grasp points where they
 //!   belong; every error names the file and the field.
@@ -14,13 +19,21 @@
 //! - `truth.rs` converts synthetic ground truth into an annotation (what
 //!   `synth` writes) and an annotation into the truth `eval` compares with.
 
+mod bounds;
 mod document;
+mod regular;
 mod truth;
 
-pub use document::{
-    files, files_name_is_annotation, path_for, read, validate, write, AnnotatedFibre, Annotation,
-    AnnotationError, Judgement, ANNOTATION_SCHEMA, ANNOTATION_SUFFIX,
+pub use bounds::{
+    Bounds, FIBRES_PER_PX, FIBRE_LENGTH_PER_PX, FIBRE_VERTICES_PER_PX, MAX_FILE_BYTES,
+    TOTAL_LENGTH_PER_PX, TOTAL_VERTICES_PER_PX,
 };
+pub use document::{
+    files, files_name_is_annotation, find_for, legacy_path_for, parse_bytes, path_for, read,
+    to_bytes, validate, write, AnnotatedFibre, Annotation, AnnotationError, Judgement,
+    ANNOTATION_SCHEMA, ANNOTATION_SUFFIX,
+};
+pub use regular::{kind_of, open_regular, read_regular};
 pub use truth::{from_truth, to_truth, FINE_BELOW_UM};
 
 #[cfg(test)]

@@ -125,6 +125,10 @@ fn a_valid_annotation_is_read_and_unknown_fields_survive_a_rewrite() {
 fn the_annotation_of_an_image_is_beside_it_and_found_in_its_directory() {
     assert_eq!(
         path_for(Path::new("d/frame_0042.png")),
+        Path::new("d/frame_0042.png.annotation.json")
+    );
+    assert_eq!(
+        legacy_path_for(Path::new("d/frame_0042.png")),
         Path::new("d/frame_0042.annotation.json")
     );
     let dir = tempfile::tempdir().unwrap();
@@ -281,4 +285,95 @@ fn truth_as_an_annotation_scores_as_the_truth() {
         assert_eq!((x.overlap, x.graspability), (y.overlap, y.graspability));
         assert_eq!(x.grasp_dist_um, y.grasp_dist_um);
     }
+}
+
+/// A minimal annotation of `image` (100×80), as the file's text.
+fn doc_of(image: &str, id: u32) -> String {
+    doc(&format!(
+        r#"{{"id": {id}, "polyline_px": [[1, 1], [50, 5]], "status": "too_short",
+             "grasp_px": null, "group": null}}"#
+    ))
+    .replace("\"a.png\"", &format!("{image:?}"))
+}
+
+#[test]
+fn x_png_and_x_tif_have_an_annotation_each_and_the_old_name_is_still_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, tif) = (dir.path().join("x.png"), dir.path().join("x.tif"));
+    assert_ne!(path_for(&png), path_for(&tif));
+    assert_eq!(find_for(&png), None);
+    // The old name, written for x.png: it is x.png's, not x.tif's.
+    std::fs::write(dir.path().join("x.annotation.json"), doc_of("x.png", 7)).unwrap();
+    assert_eq!(find_for(&png), Some(dir.path().join("x.annotation.json")));
+    assert_eq!(find_for(&tif), None);
+    // x.tif's own file, by the new name.
+    std::fs::write(path_for(&tif), doc_of("x.tif", 8)).unwrap();
+    assert_eq!(find_for(&tif), Some(path_for(&tif)));
+    assert_eq!(
+        read(&find_for(&tif).unwrap(), None).unwrap().fibres[0].id,
+        8
+    );
+    // Once x.png has a file by the new name, it wins over the old one.
+    std::fs::write(path_for(&png), doc_of("x.png", 9)).unwrap();
+    assert_eq!(find_for(&png), Some(path_for(&png)));
+    assert_eq!(
+        read(&find_for(&png).unwrap(), None).unwrap().fibres[0].id,
+        9
+    );
+}
+
+#[test]
+fn a_fifo_under_an_annotations_name_is_refused_without_blocking() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.png.annotation.json");
+    let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let e = read(&path, None).unwrap_err().to_string();
+    assert!(e.ends_with("not a regular file (a FIFO)"), "{e}");
+}
+
+#[test]
+fn polylines_beyond_the_bounds_of_the_image_are_refused_naming_the_fibre() {
+    let b = Bounds::of(100, 80);
+    let zigzag = |n: usize| -> String {
+        let pts: Vec<String> = (0..n)
+            .map(|k| format!("[{}, {}]", if k % 2 == 0 { 1 } else { 98 }, 1 + (k % 70)))
+            .collect();
+        format!("[{}]", pts.join(", "))
+    };
+    let fibre = |id: u32, poly: &str| {
+        format!(
+            r#"{{"id": {id}, "polyline_px": {poly}, "status": "too_short", "grasp_px": null, "group": null}}"#
+        )
+    };
+    // Too many vertices (each segment short, so the count decides).
+    let many: Vec<String> = (0..=b.fibre_vertices)
+        .map(|k| format!("[{}, 1]", k % 2))
+        .collect();
+    let e = read_text(&doc(&fibre(41, &format!("[{}]", many.join(", ")))), None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fibres[0].polyline_px: fibre 41: 361 vertices; at most 360 for a 100×80 image"),
+        "{e}"
+    );
+    // Too long: a few vertices zig-zagging across the frame.
+    let e = read_text(&doc(&fibre(5, &zigzag(5))), None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fibre 5:") && e.contains("px long; at most 360 px"),
+        "{e}"
+    );
+    // Every fibre within its bound, too many together.
+    let fibres: Vec<String> = (0..40).map(|i| fibre(i, &zigzag(3))).collect();
+    let e = read_text(&doc(&fibres.join(", ")), None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("polylines have") && e.contains("together for a 100×80 image"),
+        "{e}"
+    );
+    // Within the bounds: read.
+    read_text(&doc(&fibre(1, &zigzag(3))), None).unwrap();
 }

@@ -16,7 +16,8 @@ use fibregrasp::config;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Directory of images (PNG, TIFF, BMP, PGM/PNM, JPEG); each one's
-    /// annotation is written beside it as NAME.annotation.json.
+    /// annotation is written beside it as NAME.EXT.annotation.json (an
+    /// older NAME.annotation.json naming the image is read until then).
     #[arg(value_name = "DIR")]
     dir: PathBuf,
     /// Configuration whose `[analysis]` parameters make the suggestions
@@ -56,7 +57,7 @@ pub fn run(args: Args) -> CliResult {
         .enable_all()
         .build()
         .context("starting the page's threads")?;
-    runtime.block_on(async move {
+    let served = runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(args.listen)
             .await
             .with_context(|| format!("--listen {}", args.listen))
@@ -77,5 +78,13 @@ pub fn run(args: Args) -> CliResult {
         };
         serve(listener, workspace, settings, shutdown).await?;
         Ok::<(), Failure>(())
-    })
+    });
+    // Work still running on a file (an analysis, a read) does not hold the
+    // exit: no read blocks (only regular files are opened, never waiting),
+    // and what it would give is no longer asked for.
+    runtime.shutdown_timeout(SHUTDOWN_WAIT);
+    served
 }
+
+/// How long the exit waits for work on files still running.
+const SHUTDOWN_WAIT: Duration = Duration::from_millis(500);

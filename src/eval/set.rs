@@ -1,7 +1,14 @@
 //! A set of images with their truth, as `eval` and `tune` read it: the
 //! synthetic scenes of `synth` (`NAME.png` + `NAME.json`) or images with a
-//! person's annotations beside them (`NAME.annotation.json`), loaded into
-//! [`Sample`]s, and one sample scored against its truth ([`score_sample`]).
+//! person's annotations beside them (`NAME.png.annotation.json`, or the
+//! older `NAME.annotation.json`), loaded into [`Sample`]s, and one sample
+//! scored against its truth ([`score_sample`]).
+//!
+//! Each image is scored once: when two annotation files name the same
+//! image (`x.annotation.json` written before the names kept the extension,
+//! and `x.png.annotation.json`), the one named after the whole image wins
+//! and the other is said to be left out; two files claiming an image under
+//! neither name are an error naming both.
 //!
 //! Both commands load a set here, so that `tune` fits the parameters to
 //! exactly what `eval` scores.
@@ -17,13 +24,14 @@ use super::tally::{CaseKind, Tally};
 use crate::analysis::params::AnalysisParams;
 use crate::annotation;
 use crate::contract::AnalysisResult;
-use crate::imageio::{read_gray, ImageLimits};
+use crate::imageio::{read_gray_file, ImageLimits};
 use crate::synth::GroundTruth;
 
 /// One image of a set, with what it should give.
 #[derive(Debug, Clone)]
 pub struct Sample {
-    /// The file stem, e.g. `scene_0003`: how cases name the image.
+    /// The file stem, e.g. `scene_0003`: how cases name the image (its
+    /// whole file name when another image of the set has its stem).
     pub name: String,
     /// The image.
     pub image: GrayImage,
@@ -49,12 +57,13 @@ pub fn scene_sample(s: &SceneFiles, limits: &ImageLimits) -> anyhow::Result<Samp
     Ok(Sample {
         name: s.name.clone(),
         truth: read_truth(&s.truth)?,
-        image: read_gray(&s.image, limits)?,
+        image: read_regular_image(&s.image, limits)?,
         complete: true,
     })
 }
 
-/// The annotated images of `dir`, read in parallel, by name.
+/// The annotated images of `dir`, read in parallel, by name; one sample
+/// per image (see the module's note on two files of one image).
 pub fn load_annotations(
     dir: &Path,
     limits: &ImageLimits,
@@ -67,7 +76,8 @@ pub fn load_annotations(
         .collect()
 }
 
-/// The annotation files of `dir`; an error when there are none.
+/// The annotation files of `dir`, one per image; an error when there are
+/// none, or when two files claim one image and neither is named after it.
 pub fn annotation_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let files = annotation::files(dir)?;
     if files.is_empty() {
@@ -77,7 +87,45 @@ pub fn annotation_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
             annotation::ANNOTATION_SUFFIX
         );
     }
-    Ok(files)
+    #[derive(serde::Deserialize)]
+    struct Names {
+        image: String,
+    }
+    // A file whose image cannot be read now is kept: reading it says why.
+    let mut by_image: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
+    for path in files {
+        let image = annotation::read_regular(&path, annotation::MAX_FILE_BYTES)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<Names>(&b).ok())
+            .map_or_else(|| format!("\0{}", path.display()), |n| n.image);
+        by_image.entry(image).or_default().push(path);
+    }
+    let mut out = Vec::new();
+    for (image, mut claims) in by_image {
+        if claims.len() > 1 {
+            let own = annotation::path_for(&dir.join(&image));
+            let Some(k) = claims.iter().position(|p| *p == own) else {
+                let names: Vec<String> = claims.iter().map(|p| p.display().to_string()).collect();
+                anyhow::bail!(
+                    "{}: annotations of one image {image:?}; keep one, named {}",
+                    names.join(" and "),
+                    own.display()
+                );
+            };
+            let kept = claims.swap_remove(k);
+            for other in &claims {
+                tracing::warn!(
+                    annotation = %other.display(),
+                    by = %kept.display(),
+                    "left out: an older annotation of the same image"
+                );
+            }
+            claims = vec![kept];
+        }
+        out.extend(claims);
+    }
+    out.sort();
+    Ok(out)
 }
 
 /// One annotated image: the annotation at `path` (but the suggestions
@@ -89,10 +137,19 @@ pub fn annotation_sample(
     limits: &ImageLimits,
     params: &AnalysisParams,
 ) -> anyhow::Result<Sample> {
+    annotated_image(path, limits, params).map(|(_, s)| s)
+}
+
+/// [`annotation_sample`], with the file name of the image it annotates.
+fn annotated_image(
+    path: &Path,
+    limits: &ImageLimits,
+    params: &AnalysisParams,
+) -> anyhow::Result<(String, Sample)> {
     let mut a = annotation::read(path, None)?;
     let image_path = path.with_file_name(&a.image);
-    let image =
-        read_gray(&image_path, limits).with_context(|| format!("{}: its image", path.display()))?;
+    let image = read_regular_image(&image_path, limits)
+        .with_context(|| format!("{}: its image", path.display()))?;
     annotation::validate(&a, Some(image.dimensions())).map_err(|(field, message)| {
         annotation::AnnotationError::Invalid {
             path: path.display().to_string(),
@@ -112,16 +169,48 @@ pub fn annotation_sample(
         a.fibres.retain(|f| f.is_confirmed());
         a.complete = false;
     }
-    let name = image_path
+    Ok((
+        a.image.clone(),
+        Sample {
+            name: sample_name(&image_path),
+            truth: annotation::to_truth(&a, params),
+            image,
+            complete: a.complete,
+        },
+    ))
+}
+
+/// How cases name an annotated image: its stem (`scene_0003`, as the
+/// synthetic scenes are named), or its whole file name when another image
+/// of the directory has that stem (`x.png` beside `x.tif`).
+fn sample_name(image: &Path) -> String {
+    let stem = image
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    Ok(Sample {
-        name,
-        truth: annotation::to_truth(&a, params),
-        image,
-        complete: a.complete,
-    })
+    let own = image.extension().map(|e| e.to_ascii_lowercase());
+    let twin = crate::annotate::workspace::IMAGE_EXTENSIONS
+        .iter()
+        .any(|e| {
+            own.as_deref() != Some(std::ffi::OsStr::new(e))
+                && [e.to_string(), e.to_ascii_uppercase()]
+                    .iter()
+                    .any(|x| image.with_extension(x).exists())
+        });
+    if twin {
+        image
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or(stem)
+    } else {
+        stem
+    }
+}
+
+/// An image read only if it is a regular file, opened without blocking.
+fn read_regular_image(path: &Path, limits: &ImageLimits) -> anyhow::Result<GrayImage> {
+    let file = annotation::open_regular(path).with_context(|| path.display().to_string())?;
+    Ok(read_gray_file(file, &path.display().to_string(), limits)?)
 }
 
 /// Analyses a sample with `params` (and, with `rotation`, its three

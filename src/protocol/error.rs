@@ -66,13 +66,17 @@ pub enum ErrorCode {
     /// A page request whose `Host` is neither the page's own address nor in
     /// `web.allowed_hosts`.
     UnknownHost,
+    /// A save of the annotation page made from a version that is no longer
+    /// the file's (another tab or person saved since): the answer carries
+    /// the current document, nothing is written.
+    Conflict,
     /// Something failed inside the service (e.g. a picture could not be drawn).
     Internal,
 }
 
 impl ErrorCode {
     /// Every code, in the order the reference lists them.
-    pub const ALL: [ErrorCode; 25] = [
+    pub const ALL: [ErrorCode; 26] = [
         ErrorCode::BadJson,
         ErrorCode::BadRequest,
         ErrorCode::UnknownCommand,
@@ -97,6 +101,7 @@ impl ErrorCode {
         ErrorCode::Busy,
         ErrorCode::TooManyViewers,
         ErrorCode::UnknownHost,
+        ErrorCode::Conflict,
         ErrorCode::Internal,
     ];
 

@@ -2,7 +2,12 @@
 // each with its annotation (or, when it has none, the analysis' objects as
 // suggestions to confirm), lets the person correct it with the tools of
 // edit.js, and sends the whole annotation to the server after every change
-// (the server validates it and replaces the file atomically). It opens on
+// (the server validates it and replaces the file atomically). Each save
+// says which version of the file it was made from (If-Match); a save the
+// server refuses because the file changed since (another tab) shows the
+// conflict and offers to reload the file or merge (merge.js); a save that
+// fails (no answer, no place free, the server busy) is retried with
+// back-off, saying "not saved, retrying" until it is saved. It opens on
 // the image named in the address (#image=NAME), else on the first image
 // that is not complete.
 "use strict";
@@ -22,9 +27,13 @@ let edits = new Edit.History();
 let selection = [];     // ids of the selected fibres, in the order chosen
 let mode = "select";    // "select", "draw" or "cut"
 let drawing = [];       // the vertices of the fibre being drawn
-let pending = null;     // the newest {name, body} not yet sent
+const pending = new Map(); // by image name: the newest body not yet saved
 let sending = false;
 let saves = 0;
+const versions = {};    // by image name: the file's version this page's edits start from
+const bases = {};       // by image name: the document at that version (for a merge)
+let conflict = null;    // {name, version, annotation}: a save refused as stale
+const FIRST_RETRY_MS = 500, LAST_RETRY_MS = 8000;
 
 const body = document.body;
 body.dataset.loads = "0";
@@ -45,33 +54,114 @@ function save() {
   if (!doc || readOnly) return;
   const annotator = $("annotator").value.trim();
   if (annotator) doc.annotator = annotator;
-  pending = { name: images[index].name, body: JSON.stringify(doc) };
+  pending.set(images[index].name, JSON.stringify(doc));
+  if (conflict) { showConflict(); return; }   // held until the person chooses
   if (!sending) send();
 }
 
+const sleep = (ms) => new Promise((done) => setTimeout(done, ms));
+
+// Sends the newest pending save; a failure that may pass (no answer, 5xx,
+// 503 when the page's places are full) is retried with back-off, the
+// newest edit always being what is sent.
 async function send() {
   sending = true;
-  while (pending) {
-    const { name, body: text } = pending;
-    pending = null;
+  let wait = FIRST_RETRY_MS;
+  while (pending.size && !conflict) {
+    const [name, text] = pending.entries().next().value;
     setSave("saving", "saving…");
+    let r = null, answer = null;
     try {
-      const r = await fetch(`/api/annotations/${encodeURIComponent(name)}`, {
-        method: "PUT", headers: { "content-type": "application/json" }, body: text });
-      const answer = await r.json();
-      if (!answer.ok) throw new Error(`${answer.error.code}: ${answer.error.message}`);
+      r = await fetch(`/api/annotations/${encodeURIComponent(name)}`, {
+        method: "PUT",
+        headers: { "content-type": "application/json", "if-match": `"${versions[name] || "none"}"` },
+        body: text,
+      });
+      answer = await r.json().catch(() => null);
+    } catch (e) {
+      r = null;
+    }
+    if (r && r.ok && answer && answer.ok) {
+      if (pending.get(name) === text) pending.delete(name);
+      versions[name] = answer.version;
+      bases[name] = JSON.parse(text);
       const i = images.findIndex((m) => m.name === name);
       if (i >= 0) images[i] = answer.progress;
       saves += 1;
       body.dataset.saves = String(saves);
       setSave("saved", "saved");
-    } catch (e) {
-      setSave("error", "not saved");
-      message(`not saved: ${e.message}`);
+      wait = FIRST_RETRY_MS;
+      continue;
     }
+    if (r && r.status === 409 && answer) {
+      conflict = { name, version: answer.version, annotation: answer.annotation };
+      body.dataset.conflicts = String(Number(body.dataset.conflicts || "0") + 1);
+      showConflict();
+      break;
+    }
+    if (r && r.status >= 400 && r.status < 500 && r.status !== 408 && r.status !== 429) {
+      // Refused for what it is: sending it again cannot help.
+      if (pending.get(name) === text) pending.delete(name);
+      setSave("error", "not saved");
+      message(`not saved: ${answer && answer.error ? `${answer.error.code}: ${answer.error.message}` : `HTTP ${r.status}`}`);
+      continue;
+    }
+    const why = r ? (answer && answer.error ? answer.error.message : `HTTP ${r.status}`) : "no answer from the page's server";
+    setSave("retrying", "not saved, retrying");
+    body.dataset.retries = String(Number(body.dataset.retries || "0") + 1);
+    message(`not saved, retrying in ${(wait / 1000).toFixed(1)} s: ${why}`);
+    await sleep(wait);
+    wait = Math.min(LAST_RETRY_MS, wait * 2);
   }
   sending = false;
   progress();
+}
+
+// ----- a save refused because the file changed since -----
+
+function showConflict() {
+  if (!conflict) return;
+  setSave("conflict", "not saved: changed elsewhere");
+  body.dataset.saveState = "conflict";
+  $("conflict").hidden = false;
+  const theirs = conflict.annotation ? conflict.annotation.fibres.length : 0;
+  $("conflict-text").textContent = `${conflict.name}'s annotation was saved elsewhere (another tab or person) ` +
+    `since this page loaded it (it now has ${theirs} fibres); your changes are not saved. ` +
+    "Reload theirs (your changes since are dropped), or merge both (theirs, with your changes on top).";
+}
+
+function resolve(how) {
+  const c = conflict;
+  if (!c) return;
+  conflict = null;
+  $("conflict").hidden = true;
+  const mine = pending.has(c.name) ? JSON.parse(pending.get(c.name)) : null;
+  pending.delete(c.name);
+  versions[c.name] = c.version;
+  const theirs = c.annotation;
+  if (how === "merge" && mine) {
+    const { doc: merged, renumbered } = Merge.threeWay(bases[c.name], mine, theirs);
+    bases[c.name] = theirs;
+    if (images[index].name === c.name) { doc = merged; edits = new Edit.History(); }
+    message(renumbered.length
+      ? `merged; your fibres ${renumbered.map(([a, b]) => `${a} → ${b}`).join(", ")} were renumbered`
+      : "merged: theirs with your changes");
+    pending.set(c.name, JSON.stringify(merged));
+    render();
+    if (!sending) send();
+    return;
+  }
+  bases[c.name] = theirs;
+  if (!theirs) { if (images[index].name === c.name) go(index); return; }   // the file was removed
+  if (images[index].name === c.name) {
+    doc = theirs;
+    edits = new Edit.History();
+    selection = [];
+  }
+  setSave("saved", "reloaded");
+  message("reloaded: the annotation as saved elsewhere");
+  render();
+  if (pending.size && !sending) send();
 }
 
 // One change: remembered for undo, drawn, saved.
@@ -405,6 +495,8 @@ async function go(i) {
       body.dataset.source = "error";
     } else {
       doc = answer.annotation;
+      versions[m.name] = answer.version;
+      bases[m.name] = JSON.parse(JSON.stringify(answer.annotation));
       body.dataset.source = answer.source;
       $("caption").textContent = answer.source === "file"
         ? "its annotation file, as saved"
@@ -428,6 +520,7 @@ async function start() {
     "t-group": () => { if (needSelection(2)) change((d) => Edit.group(d, selection)); },
     "t-ungroup": () => { if (needSelection(1)) change((d) => Edit.ungroup(d, selection)); },
     "t-delete": removeSelected, "t-undo": undo,
+    "c-reload": () => resolve("reload"), "c-merge": () => resolve("merge"),
     "t-fit": () => View.fit(), "t-zoom-in": () => View.zoomCentre(1.5), "t-zoom-out": () => View.zoomCentre(1 / 1.5),
   })) $(id).addEventListener("click", act);
   $("annotator").value = localStorage.getItem("fibregrasp-annotator") || "";

@@ -47,6 +47,33 @@ impl AnnotatePage {
     }
 }
 
+impl AnnotatePage {
+    /// Sends SIGTERM and returns how long the page took to exit (panics
+    /// after 10 s).
+    pub fn terminate(&mut self) -> Duration {
+        let began = std::time::Instant::now();
+        assert_eq!(
+            unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) },
+            0
+        );
+        loop {
+            if self.child.try_wait().unwrap().is_some() {
+                return began.elapsed();
+            }
+            assert!(
+                began.elapsed() < Duration::from_secs(10),
+                "annotate still running 10 s after SIGTERM"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// The process id (for the names it would have used).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+}
+
 impl Drop for AnnotatePage {
     fn drop(&mut self) {
         let _ = self.child.kill();
@@ -85,20 +112,37 @@ pub fn request(addr: SocketAddr, method: &str, path: &str, body: &[u8]) -> (u16,
 }
 
 fn request_as(addr: SocketAddr, host: &str, method: &str, path: &str, body: &[u8]) -> (u16, Value) {
+    request_full(addr, host, method, path, "", body).0
+}
+
+/// A request with extra header lines (`extra`, each ending in `\r\n`):
+/// status and body, and the answer's `ETag`.
+pub fn request_full(
+    addr: SocketAddr,
+    host: &str,
+    method: &str,
+    path: &str,
+    extra: &str,
+    body: &[u8],
+) -> ((u16, Value), Option<String>) {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
     write!(
         s,
         "{method} {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\
-         Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+         Content-Type: application/json\r\n{extra}Content-Length: {}\r\n\r\n",
         body.len()
     )
     .unwrap();
     s.write_all(body).unwrap();
-    read_answer(s)
+    read_answer_tagged(s)
 }
 
-fn read_answer(mut s: TcpStream) -> (u16, Value) {
+fn read_answer(s: TcpStream) -> (u16, Value) {
+    read_answer_tagged(s).0
+}
+
+fn read_answer_tagged(mut s: TcpStream) -> ((u16, Value), Option<String>) {
     let mut raw = Vec::new();
     s.read_to_end(&mut raw).unwrap();
     let split = raw
@@ -109,15 +153,44 @@ fn read_answer(mut s: TcpStream) -> (u16, Value) {
     let status: u16 = head.split(' ').nth(1).unwrap().parse().unwrap();
     let text = String::from_utf8_lossy(&raw[split + 4..]).to_string();
     let v = serde_json::from_str(&text).unwrap_or_else(|_| json!({ "text": text }));
-    (status, v)
+    let etag = head
+        .lines()
+        .find_map(|l| {
+            l.strip_prefix("etag: ")
+                .or_else(|| l.strip_prefix("ETag: "))
+        })
+        .map(str::to_owned);
+    ((status, v), etag)
 }
 
 fn get(addr: SocketAddr, path: &str) -> (u16, Value) {
     request(addr, "GET", path, b"")
 }
 
+/// A save from the version the page would have loaded just before.
 fn put(addr: SocketAddr, path: &str, doc: &Value) -> (u16, Value) {
-    request(addr, "PUT", path, doc.to_string().as_bytes())
+    let version = get(addr, path).1["version"]
+        .as_str()
+        .unwrap_or("none")
+        .to_string();
+    put_at(addr, path, doc, &version).0
+}
+
+/// A save made from `version` (`If-Match`), with the answer's `ETag`.
+pub fn put_at(
+    addr: SocketAddr,
+    path: &str,
+    doc: &Value,
+    version: &str,
+) -> ((u16, Value), Option<String>) {
+    request_full(
+        addr,
+        &addr.to_string(),
+        "PUT",
+        path,
+        &format!("If-Match: \"{version}\"\r\n"),
+        doc.to_string().as_bytes(),
+    )
 }
 
 /// The error's code and message.
@@ -231,7 +304,11 @@ fn the_page_suggests_the_analysis_and_saves_what_the_person_changed() {
     assert_eq!(std::fs::read(&paths[0]).unwrap(), image_bytes);
     assert_eq!(
         names(dir.path()),
-        ["scene_00.annotation.json", "scene_00.png", "scene_01.png"]
+        [
+            "scene_00.png",
+            "scene_00.png.annotation.json",
+            "scene_01.png"
+        ]
     );
 }
 
@@ -367,6 +444,7 @@ fn names_outside_the_list_of_images_are_refused() {
         "/api/annotations/..%2Fsecret.png",
         "/api/annotations/%2Fetc%2Fpasswd",
         "/api/images/scene_00.annotation.json",
+        "/api/images/scene_00.png.annotation.json",
     ] {
         let (code, answer) = get(page.addr, path);
         assert_eq!(code, 404, "{path}: {answer}");
@@ -384,6 +462,7 @@ fn names_outside_the_list_of_images_are_refused() {
     let (code, answer) = put(page.addr, "/api/annotations/..%2Fsecret.png", &doc);
     assert_eq!(code, 404, "{answer}");
     assert!(!root.path().join("secret.annotation.json").exists());
+    assert!(!root.path().join("secret.png.annotation.json").exists());
     assert_eq!(
         std::fs::read(root.path().join("secret.png")).unwrap(),
         b"not for the page"

@@ -3,5 +3,6 @@
 
 mod api;
 mod eval;
+mod files;
 mod ids;
 mod page;
