@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use super::{CliResult, Failure};
 use fibregrasp::analysis::params::AnalysisParams;
 use fibregrasp::config;
-use fibregrasp::eval::{load_annotations, load_scenes, Report, Strictness, Tally};
-use fibregrasp::tune::{keys, tune, Options, Tuning};
+use fibregrasp::eval::{count, load_annotations, load_scenes, Report, Strictness, Tally};
+use fibregrasp::tune::{keys, tune, Options, Tuning, MARGIN};
 
 /// The schema tag of `tune --json`.
 const TUNE_SCHEMA: &str = "fibregrasp.tune/1";
@@ -116,8 +116,12 @@ fn document(o: &Tuning, options: &Options) -> serde_json::Value {
         "keys": options.keys.iter().map(|k| k.name.clone()).collect::<Vec<_>>(),
         "start": o.start,
         "fitted": o.fitted,
+        "proposed": o.proposed,
+        "left_alone": o.left_alone,
+        "margin": MARGIN,
         "loss_before": o.loss_before,
         "loss_after": o.loss_after,
+        "loss_proposed": o.loss_proposed,
         "before": report(&o.before),
         "in_sample": report(&o.in_sample),
         "cross_validated": o.cross_validated.as_ref().map(report),
@@ -130,7 +134,8 @@ fn document(o: &Tuning, options: &Options) -> serde_json::Value {
 fn print_tables(o: &Tuning, options: &Options, images: usize, took: Duration) {
     let names: Vec<&str> = options.keys.iter().map(|k| k.name.as_str()).collect();
     println!(
-        "tune: {images} images, keys {}; {} analyses in {:.0} s",
+        "tune: {}, keys {}; {} analyses in {:.0} s",
+        count(images, "image", "images"),
         names.join(", "),
         o.analyses,
         took.as_secs_f64()
@@ -147,14 +152,14 @@ fn print_tables(o: &Tuning, options: &Options, images: usize, took: Duration) {
             .iter()
             .find(|t| t.figure == figure)
             .and_then(|t| t.value)
-            .map_or("-".to_string(), |v| format!("{v:.3}"))
+            .map_or("n/a".to_string(), |v| format!("{v:.3}"))
     };
     for t in &before.targets {
         println!(
             "  {:<42} {:>10} {:>12} {:>12} {:>10}",
             t.figure,
             value(&before, &t.figure),
-            cv.as_ref().map_or("-".into(), |r| value(r, &t.figure)),
+            cv.as_ref().map_or("n/a".into(), |r| value(r, &t.figure)),
             value(&after, &t.figure),
             t.target
         );
@@ -184,11 +189,23 @@ fn print_tables(o: &Tuning, options: &Options, images: usize, took: Duration) {
             println!("    {}: {lo} ..= {hi} over the folds", k.name);
         }
     }
-    println!("\nPaste into the configuration (fitted on all {images} images):\n");
-    print!("{}", section(&o.start, &o.fitted, options));
+    if o.proposed == o.start {
+        println!("\nNothing to change: no key's change lowers the loss by the margin {MARGIN}.");
+    }
+    for k in &o.left_alone {
+        println!("  left alone: {} = {} ({})", k.key, k.value, k.why);
+    }
+    let on = if images == 1 {
+        "fitted on the one image".to_string()
+    } else {
+        format!("fitted on all {images} images")
+    };
+    println!("\nPaste into the configuration ({on}):\n");
+    print!("{}", section(&o.start, &o.proposed, options));
 }
 
-/// The `[analysis]` section of `fitted`, with a comment on each key changed.
+/// The `[analysis]` section of `fitted` (the parameters proposed), with a
+/// comment on each key changed.
 fn section(start: &AnalysisParams, fitted: &AnalysisParams, options: &Options) -> String {
     let mut out = String::from("[analysis]\n");
     for k in &options.keys {

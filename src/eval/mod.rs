@@ -22,7 +22,7 @@ mod tally;
 
 pub use evaluate::evaluate_scene;
 pub use report::{
-    Decision, Detection, Report, RingFit, Rotation, Strictness, TargetCheck, REPORT_SCHEMA,
+    count, Decision, Detection, Report, RingFit, Rotation, Strictness, TargetCheck, REPORT_SCHEMA,
 };
 pub use scenes::{read_truth, scene_files, EvalError, SceneFiles};
 pub use set::{

@@ -388,12 +388,20 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".to_string(), |x| format!("{x:.digits$}"))
 }
 
+/// `n` and the noun, singular for one: "1 scene", "3 scenes".
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "{} scenes, {} fibres ({} of 1 mm or more), {} expected objects",
-            self.scenes, self.fibres, self.long_fibres, self.expected_objects
+            "{}, {} ({} of 1 mm or more), {}",
+            count(self.scenes, "scene", "scenes"),
+            count(self.fibres, "fibre", "fibres"),
+            self.long_fibres,
+            count(self.expected_objects, "expected object", "expected objects")
         )?;
         let d = &self.detection;
         writeln!(f, "\nFibre detection (Table 2)")?;
@@ -504,8 +512,14 @@ impl std::fmt::Display for Report {
                 t.figure,
                 t.paper,
                 t.target,
-                opt(t.value, 3),
-                if t.met { "ok" } else { "MISSED" }
+                t.value.map_or("n/a".to_string(), |v| format!("{v:.3}")),
+                match (t.value, t.met) {
+                    // Nothing to measure (no overlap in the set, no graspable
+                    // fibre in both): not a miss.
+                    (None, _) => "(nothing to measure)",
+                    (Some(_), true) => "ok",
+                    (Some(_), false) => "MISSED",
+                }
             )?;
         }
         Ok(())

@@ -7,9 +7,16 @@
 //! So that the figures reported do not flatter a fit to a handful of
 //! frames, every image is also scored with the parameters fitted on the
 //! *other* images (leave-one-image-out cross-validation): those figures are
-//! what the fitted parameters can be expected to give on a new frame. The
-//! parameters proposed are those fitted on every image. Nothing here writes
-//! a configuration; the command prints the section to paste.
+//! what the fitted parameters can be expected to give on a new frame.
+//!
+//! The parameters proposed are those fitted on every image, but only where
+//! the change pays ([`MARGIN`]): a key whose fitted value lowers the loss
+//! on the images by less than the margin (a value moved along a plateau of
+//! equal scores) keeps its starting value, and when the cross-validated
+//! loss does not beat the starting parameters' by the margin, nothing is
+//! proposed at all. Each key left alone is reported with why
+//! ([`Tuning::left_alone`]). Nothing here writes a configuration; the
+//! command prints the section to paste.
 
 pub mod keys;
 pub mod loss;
@@ -22,6 +29,23 @@ use crate::eval::{Sample, Tally};
 use keys::Key;
 use loss::Loss;
 use search::Evaluator;
+
+/// How much lower (in [`loss`] units) a change must make the loss to be
+/// proposed: half the weight of one wrong count (an overlap or a
+/// detection), so that a change must set a fibre right, or bring the grasp
+/// points 10 µm closer on average, not merely score the same.
+pub const MARGIN: f64 = 0.5;
+
+/// A key `tune` did not propose to change, and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LeftAlone {
+    /// The key's name in `[analysis]`.
+    pub key: String,
+    /// Its value, kept.
+    pub value: f64,
+    /// Why it is kept.
+    pub why: String,
+}
 
 /// What to search and for how long.
 #[derive(Debug, Clone)]
@@ -47,8 +71,15 @@ pub struct Fold {
 pub struct Tuning {
     /// The parameters it started from.
     pub start: AnalysisParams,
-    /// The parameters fitted on every image: the ones to use.
+    /// The parameters fitted on every image (the search's result).
     pub fitted: AnalysisParams,
+    /// The parameters proposed: `fitted` where a change pays by [`MARGIN`],
+    /// else `start`.
+    pub proposed: AnalysisParams,
+    /// The keys of `start` that `proposed` keeps, with why.
+    pub left_alone: Vec<LeftAlone>,
+    /// The loss of `proposed` on every image.
+    pub loss_proposed: Loss,
     /// Every image scored with `start`.
     pub before: Tally,
     /// Every image scored with `fitted` (the figures of the fit itself).
@@ -111,10 +142,23 @@ pub fn tune(
         .tallies(std::slice::from_ref(&whole.params), &all)
         .pop()
         .unwrap_or_default();
+    let loss_before = loss::loss(&before);
+    let (proposed, left_alone, loss_proposed) = propose(
+        &eval,
+        &all,
+        start,
+        &whole.params,
+        &options.keys,
+        loss_before,
+        cv.as_ref().map(loss::loss),
+    );
     Tuning {
         start: start.clone(),
-        loss_before: loss::loss(&before),
+        loss_before,
         loss_after: whole.loss,
+        proposed,
+        left_alone,
+        loss_proposed,
         fitted: whole.params,
         before,
         in_sample,
@@ -123,4 +167,72 @@ pub fn tune(
         analyses: eval.analyses(),
         budget_reached,
     }
+}
+
+/// The parameters to propose from the fit: each changed key is set back to
+/// its start when that costs less than [`MARGIN`] on the images (one key at
+/// a time, the search's order); then, unless the cross-validated loss
+/// (`cv_loss`, or the fit's own with a single image) beats the start's by
+/// [`MARGIN`], everything is set back.
+fn propose(
+    eval: &Evaluator<'_>,
+    all: &[usize],
+    start: &AnalysisParams,
+    fitted: &AnalysisParams,
+    keys: &[Key],
+    loss_before: Loss,
+    cv_loss: Option<Loss>,
+) -> (AnalysisParams, Vec<LeftAlone>, Loss) {
+    let loss_of = |p: &AnalysisParams| loss::loss(&eval.tallies(std::slice::from_ref(p), all)[0]);
+    let mut proposed = fitted.clone();
+    let mut current = loss_of(&proposed);
+    let mut left_alone = Vec::new();
+    for k in keys {
+        let (from, to) = (k.get(start), k.get(&proposed));
+        if from == to {
+            left_alone.push(LeftAlone {
+                key: k.name.clone(),
+                value: from,
+                why: "the search found no value that scores better".into(),
+            });
+            continue;
+        }
+        let Some(back) = k.set(&proposed, from) else {
+            continue;
+        };
+        let l = loss_of(&back);
+        if l.value < current.value + MARGIN {
+            left_alone.push(LeftAlone {
+                key: k.name.clone(),
+                value: from,
+                why: format!(
+                    "{to} scores {:.2} on the images, {from} {:.2}: less than the margin {MARGIN} better",
+                    current.value, l.value
+                ),
+            });
+            proposed = back;
+            current = l;
+        }
+    }
+    let judged = cv_loss.unwrap_or(current);
+    if proposed != *start && judged.value > loss_before.value - MARGIN {
+        let why =
+            format!(
+            "the {} loss of the fit, {:.2}, is not {MARGIN} below the starting parameters' {:.2}",
+            if cv_loss.is_some() { "cross-validated" } else { "in-sample" },
+            judged.value,
+            loss_before.value
+        );
+        for k in keys {
+            if k.get(start) != k.get(&proposed) {
+                left_alone.push(LeftAlone {
+                    key: k.name.clone(),
+                    value: k.get(start),
+                    why: why.clone(),
+                });
+            }
+        }
+        return (start.clone(), left_alone, loss_before);
+    }
+    (proposed, left_alone, current)
 }

@@ -189,3 +189,35 @@ fn tune_names_a_key_it_cannot_search() {
         assert!(err.contains("--keys") && err.contains(says), "{err}");
     }
 }
+
+#[test]
+fn tune_from_parameters_already_right_proposes_nothing_and_says_why() {
+    let samples = frames(401..404);
+    let oracle = samples[0].truth.params.clone();
+    let names = ["threshold".to_string(), "double_width_ratio".to_string()];
+    let options = Options {
+        keys: keys::parse(&names, &oracle).unwrap(),
+        budget: std::time::Duration::from_secs(1800),
+    };
+    let outcome = tune(&samples, &oracle, &options, &|_, _| {});
+    assert_eq!(
+        outcome.proposed, oracle,
+        "left alone: {:?}",
+        outcome.left_alone
+    );
+    let mut kept: Vec<&str> = outcome.left_alone.iter().map(|k| k.key.as_str()).collect();
+    kept.sort_unstable();
+    assert_eq!(kept, ["double_width_ratio", "threshold"]);
+    for k in &outcome.left_alone {
+        assert!(!k.why.is_empty());
+        assert_eq!(
+            Some(k.value),
+            options
+                .keys
+                .iter()
+                .find(|o| o.name == k.key)
+                .map(|o| o.get(&oracle))
+        );
+    }
+    assert_eq!(outcome.loss_proposed, outcome.loss_before);
+}
