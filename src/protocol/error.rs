@@ -68,6 +68,10 @@ pub enum ErrorCode {
     /// A page request whose `Host` is neither the page's own address nor in
     /// `web.allowed_hosts`.
     UnknownHost,
+    /// A save of the annotation page made from a version that is no longer
+    /// the file's (another tab or person saved since): the answer carries
+    /// the current document, nothing is written.
+    Conflict,
     /// Something failed inside the service (e.g. a picture could not be drawn).
     Internal,
 }
@@ -100,6 +104,7 @@ impl ErrorCode {
         ErrorCode::Busy,
         ErrorCode::TooManyViewers,
         ErrorCode::UnknownHost,
+        ErrorCode::Conflict,
         ErrorCode::Internal,
     ];
 
