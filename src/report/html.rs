@@ -26,6 +26,7 @@ fn colour(o: Outcome) -> RGBColor {
         Outcome::NotLifted => RGBColor(200, 30, 30),
         Outcome::Moved => RGBColor(30, 80, 200),
         Outcome::TimedOut => RGBColor(90, 90, 90),
+        Outcome::Interrupted => RGBColor(200, 140, 0),
     }
 }
 
