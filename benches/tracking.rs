@@ -87,6 +87,7 @@ fn frame(fibres: &[Vec<[f64; 2]>], m: &Rigid) -> AnalysisResult {
         }),
         objects,
         timing_ms: Timing::default(),
+        width_reference: None,
     }
 }
 

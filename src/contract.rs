@@ -35,6 +35,38 @@ pub struct AnalysisResult {
     pub objects: Vec<FibreObject>,
     /// Wall time of the analysis, decoding excluded.
     pub timing_ms: Timing,
+    /// What the width rules judged this frame's objects against: the
+    /// width of its single fibres and the optics' blur, measured on the
+    /// frame itself, or the configured values where it holds too few
+    /// single fibres. `None` only in results not made by the analysis
+    /// (tests, older documents).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width_reference: Option<WidthReference>,
+}
+
+/// The frame's own measure of a single fibre, which the width rules
+/// (`double_width`, `narrow_width`, `width_step`, `width_over_max`) judge
+/// against, so that a lone fibre of a wider species is not "too wide" and
+/// a pair side by side stands out whatever the blur.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct WidthReference {
+    /// The single fibre's half-maximum width (µm): the main mode of the
+    /// median widths of the frame's objects with no branch point, or the
+    /// configured `fibre_width_um` when `reference_fibres` is too few.
+    pub reference_width_um: f64,
+    /// How many single fibres `reference_width_um` came from; below the
+    /// configured `reference_min_fibres` it is the configured value.
+    pub reference_fibres: u32,
+    /// Whether `reference_width_um` was measured on the frame (`false`:
+    /// the configured value).
+    pub reference_measured: bool,
+    /// σ of the optics' blur (px), from the edge profiles across the
+    /// frame's single fibres, or the configured `blur_px`.
+    pub blur_px: f64,
+    /// How many single fibres `blur_px` came from.
+    pub blur_fibres: u32,
+    /// Whether `blur_px` was measured on the frame (`false`: configured).
+    pub blur_measured: bool,
 }
 
 /// The circle fitted to the ring's inner border.
@@ -52,7 +84,8 @@ pub struct Ring {
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
-    /// Feret diameter above L_max: a cluster of fibres, not inspected further.
+    /// Feret diameter above L_max: a cluster, or a fibre too long to grasp;
+    /// not inspected further.
     TooLong,
     /// The pruned skeleton has a branch point or a loop, or the width profile
     /// shows two fibres lying side by side.
@@ -518,6 +551,7 @@ pub(crate) fn bench_frame(objects: Vec<FibreObject>) -> AnalysisResult {
         }),
         objects,
         timing_ms: Timing::default(),
+        width_reference: None,
     }
 }
 

@@ -22,7 +22,11 @@ use super::parallel::{self, BlobOutcome};
 use super::ring::{self, Region};
 use super::stopwatch::{Stage, Stopwatch};
 use super::valley::{self, SplitOrigin};
-use super::{background, hysteresis, threshold, why};
+use super::{background, hysteresis, noise_threshold, threshold, why};
+
+/// The automatic threshold's least height above the background (grey
+/// levels), where the noise is below a level or two.
+const NOISE_MIN_CONTRAST: f64 = 4.0;
 use crate::analysis::params::{AnalysisParams, PixelParams};
 use crate::contract::{FibreObject, Neighbour, NeighbourKind, NoteRule, Rule};
 
@@ -66,9 +70,13 @@ pub(super) fn binarise<'a>(
         None => grey,
     };
     let hist = sampled_histogram_on(&grey, pool);
-    let t = pp
-        .threshold
-        .unwrap_or_else(|| threshold::triangle_threshold(&hist));
+    let t = pp.threshold.unwrap_or_else(|| {
+        if pp.triangle {
+            threshold::triangle_threshold(&hist)
+        } else {
+            noise_threshold::noise_threshold(&grey, pp.threshold_sigmas, NOISE_MIN_CONTRAST).t
+        }
+    });
     let background = threshold::background_level(&hist) as f64;
     let low = hysteresis_level(background, t, pp.hysteresis_low);
     Binarised {

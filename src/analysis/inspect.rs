@@ -33,6 +33,7 @@ use super::polyline::Polyline;
 use super::prune::SkeletonShape;
 use super::sample::bilinear;
 use super::stopwatch::{Stage, Stopwatch};
+use super::frame_widths::WidthCheck;
 use super::{centreline, clearance, closing, prune, skeleton, why, width};
 use crate::contract::{FibreObject, Grasp, Reason, Status};
 use crate::geom::dist;
@@ -194,6 +195,9 @@ struct Findings {
     clearance_um: Option<f64>,
     /// The half-maximum width in µm, once measured.
     width_um: Option<f64>,
+    /// Stage 12's width profile, for the width rules judged against the
+    /// frame's reference once every blob is inspected (`frame_widths.rs`).
+    width: Option<WidthCheck>,
 }
 
 impl Findings {
@@ -222,6 +226,7 @@ impl Findings {
             tips: tips.blobs,
             gaps: tips.gaps,
             neighbour,
+            width: self.width,
         }
     }
 }
@@ -237,6 +242,9 @@ pub(super) struct Inspected {
     pub(super) gaps: Vec<[[f64; 2]; 2]>,
     /// For `too_close`: the nearest other blob, named once ids are known.
     pub(super) neighbour: Option<usize>,
+    /// The width profile, for the width rules (`frame_widths.rs`); `None`
+    /// for a blob decided before stage 12 (by its shape or length).
+    pub(super) width: Option<WidthCheck>,
 }
 
 /// Stages 5–15 (see the module's header) for one blob that survived
@@ -260,6 +268,7 @@ pub(super) fn inspect(
         curl: None,
         clearance_um: None,
         width_um: None,
+        width: None,
     };
     let verdict = passes(ctx, b, hull, too_long, &mut found, sw);
     found.decide(verdict)
@@ -307,17 +316,16 @@ fn passes(
     let (smoothed, line, tips) = refine(ctx, b, &centre, coarse.width_px);
     sw.lap(Stage::Centreline);
 
-    // 12. The half-maximum width across the refined centreline, and the
-    // double-width test on it.
-    let (width_hm, double) = half_max_width(ctx, &smoothed, &coarse);
+    // 12. The half-maximum width across the refined centreline, kept for
+    // the width rules, which judge it against the frame's reference once
+    // every blob is measured (`frame_widths.rs`): two fibres side by side
+    // are then not a single fibre after all, whatever is decided below.
+    let (width_hm, check) = half_max_width(ctx, &smoothed, &coarse);
     sw.lap(Stage::Width);
 
     // 13. Length, curl and width.
     measure(ctx, found, &smoothed, &coarse, &line, hull, width_hm);
-    if let Some(reason) = held.or_decide(double) {
-        // Two fibres side by side: not a single fibre after all.
-        return Verdict::with_tips(reason, tips);
-    }
+    found.width = Some(check);
 
     // 14. Clearance, from the skeleton and the tips.
     let near = clearance(ctx, b, &centre.chain, &line, &tips.blobs);
@@ -326,6 +334,12 @@ fn passes(
     if near.distance < pp.d_min {
         if let (Some(from), Some(to)) = (near.from, near.to) {
             let reason = why::clearance_under_d_min(ctx.params, near.distance, from, to, None);
+            if held.divided {
+                // A divided part's nearness decides it before its width.
+                if let Some(c) = found.width.as_mut() {
+                    c.decides = false;
+                }
+            }
             return Verdict {
                 neighbour: near.blob,
                 ..Verdict::with_tips(reason, tips)
@@ -333,6 +347,10 @@ fn passes(
         }
     }
     if let Some(reason) = held.reason {
+        // A reason of the shape, held back: it comes before the width's.
+        if let Some(c) = found.width.as_mut() {
+            c.decides = false;
+        }
         return Verdict::with_tips(reason, tips);
     }
 
@@ -353,7 +371,7 @@ fn skeletonise(ctx: &BlobContext, b: usize, sw: &mut Stopwatch) -> Skeleton {
     sw.lap(Stage::Closing);
     let (mut skel, mut pts) = thin(&closed, &closed_runs);
     sw.lap(Stage::Skeleton);
-    let shape = prune_skeleton(&mut skel, closed.w, &mut pts, ctx.pp.lambda);
+    let shape = prune_skeleton(&mut skel, &closed, &mut pts, ctx.pp);
     sw.lap(Stage::Prune);
     Skeleton {
         closed,
@@ -489,24 +507,22 @@ fn refine(
 }
 
 /// Stage 12: the median half-maximum width across the refined
-/// centreline (its tapering ends left out), and, if the width profile
-/// shows two fibres side by side, the reason.
+/// centreline (its tapering ends left out), and the profile the width
+/// rules judge once the frame's reference is known, with the blur of the
+/// profiles across the fibre.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
-fn half_max_width(
-    ctx: &BlobContext,
-    smoothed: &Polyline,
-    coarse: &CoarseWidth,
-) -> (f64, Option<Reason>) {
+fn half_max_width(ctx: &BlobContext, smoothed: &Polyline, coarse: &CoarseWidth) -> (f64, WidthCheck) {
     let pp = ctx.pp;
     let width_px = coarse.width_px;
     let sample = |p: [f64; 2]| bilinear(ctx.grey, p);
+    let (peak_reach, reach) = (width_px / 2.0 + 1.5, 2.0 * width_px + 4.0);
     let (hm, peaks) = width::half_max_widths(
         smoothed.points(),
         sample,
         ctx.background,
         ctx.level,
-        width_px / 2.0 + 1.5,
-        2.0 * width_px + 4.0,
+        peak_reach,
+        reach,
     );
     let trim = coarse.skip.min(hm.len() / 4);
     let core = &hm[trim..hm.len() - trim];
@@ -515,37 +531,78 @@ fn half_max_width(
     // that stretch is a twist, not where one of two fibres ends (the
     // other would be bright): its width takes the median's, so that the
     // double-width test neither sees a step nor a narrow stretch there.
-    let mut held: Vec<f64>;
-    let core = if pp.hysteresis_low < 1.0 {
-        held = core.to_vec();
-        for (w, &peak) in held.iter_mut().zip(&peaks[trim..peaks.len() - trim]) {
+    let mut core = core.to_vec();
+    if pp.hysteresis_low < 1.0 {
+        for (w, &peak) in core.iter_mut().zip(&peaks[trim..peaks.len() - trim]) {
             if peak < ctx.level {
                 *w = width_hm;
             }
         }
-        &held[..]
-    } else {
-        core
-    };
-    let failure = width::width_failure(
+    }
+    let blur_px = fibre_blur(ctx, smoothed, trim, peak_reach, reach);
+    let check = WidthCheck {
         core,
-        &peaks[trim..peaks.len() - trim],
-        coarse.spacing,
-        &width::DoubleWidth {
-            ratio: pp.double_width_ratio,
-            min_len: pp.double_width_min,
-            step_len: pp.double_width_step,
-            step_ratio: pp.double_width_step_ratio,
-            max_width: pp.fibre_width_max,
-        },
-    );
-    let reason = failure.map(|f| {
-        // Core sample k is centreline point trim + k.
-        let (pts, cum) = (smoothed.points(), smoothed.cumulative());
-        let [i, j] = f.stretch.map(|k| (trim + k).min(pts.len() - 1));
-        why::width(ctx.params, &f, cum[i], cum[j] - cum[i], [pts[i], pts[j]])
-    });
-    (width_hm, reason)
+        peaks: peaks[trim..peaks.len() - trim].to_vec(),
+        spacing: coarse.spacing,
+        trim,
+        line: smoothed.clone(),
+        width_px: width_hm,
+        blur_px,
+        decides: true,
+    };
+    (width_hm, check)
+}
+
+/// Profiles across the fibre read for its blur: one every this many
+/// centreline points of its core.
+const BLUR_EVERY: usize = 4;
+/// ... and at least this many of them with clean edges for a blur of the
+/// fibre's own.
+const BLUR_MIN_PROFILES: usize = 8;
+
+/// The fibre's blur σ (px): the median over profiles across its core
+/// (every [`BLUR_EVERY`] points, those with clean edges and a peak at T or
+/// above), `None` with fewer than [`BLUR_MIN_PROFILES`].
+fn fibre_blur(
+    ctx: &BlobContext,
+    smoothed: &Polyline,
+    trim: usize,
+    peak_reach: f64,
+    reach: f64,
+) -> Option<f64> {
+    let pts = smoothed.points();
+    let n = pts.len();
+    if n < 2 * trim + 1 {
+        return None;
+    }
+    let sample = |p: [f64; 2]| bilinear(ctx.grey, p);
+    let contrast = (ctx.level - ctx.background).max(1.0);
+    let mut sigmas = Vec::new();
+    for i in (trim..n - trim).step_by(BLUR_EVERY) {
+        let (a, b) = (
+            pts[i.saturating_sub(width::NORMAL_SPAN)],
+            pts[(i + width::NORMAL_SPAN).min(n - 1)],
+        );
+        let l = dist(a, b);
+        if l <= 0.0 {
+            continue;
+        }
+        let nrm = [-(b[1] - a[1]) / l, (b[0] - a[0]) / l];
+        if let Some((fwhm, rise)) = super::blur::edge_profile(
+            pts[i],
+            nrm,
+            sample,
+            ctx.background,
+            contrast,
+            peak_reach,
+            reach,
+        ) {
+            sigmas.extend(super::blur::sigma_of_profile(fwhm, rise));
+        }
+    }
+    (sigmas.len() >= BLUR_MIN_PROFILES)
+        .then(|| median(&sigmas))
+        .flatten()
 }
 
 /// Stage 13: the fibre's length L(n) (of the extended centreline
@@ -629,17 +686,24 @@ fn thin(closed: &Window, closed_runs: &closing::RowRuns) -> (Vec<u8>, Vec<usize>
     (skel, pts)
 }
 
-/// Stage 7: spurs shorter than `lambda` pruned from the skeleton (in
-/// place), and what is left classified (ends, branch points, loop) for
-/// stage 8's overlap test.
+/// Stage 7: spurs shorter than λ pruned from the skeleton (in place), or
+/// beyond the paper shorter than `spur_width_ratio` times the fibre's
+/// width where they join it (the distance-transform width of the closed
+/// blob `closed` there), and what is left classified (ends, branch points,
+/// loop) for stage 8's overlap test.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
 fn prune_skeleton(
     skel: &mut [u8],
-    w: usize,
+    closed: &Window,
     pts: &mut Vec<usize>,
-    lambda: f64,
+    pp: &crate::analysis::params::PixelParams,
 ) -> prune::SkeletonShape {
-    prune::prune_points(skel, w, pts, lambda);
+    let w = closed.w;
+    let width_at = |i: usize| {
+        let c = [(i % w) as f64, (i / w) as f64];
+        (2.0 * width::distance_to_background(&closed.buf, w, closed.h, c) - 1.0).max(0.0)
+    };
+    prune::prune_relative(skel, w, pts, pp.lambda, pp.spur_width_ratio, &width_at);
     prune::shape(skel, w, pts)
 }
 

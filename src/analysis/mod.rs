@@ -9,7 +9,9 @@
 //! that only nearly touch divided) → trash removal by [`geometry`]'s
 //! Feret diameter (with a second look at pieces of fibres cut by a dim
 //! stretch) → [`closing`] → [`skeleton`] → [`prune`] (and the overlap
-//! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`].
+//! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`]; the
+//! width rules are judged after every blob, against the frame's own single
+//! fibre ([`reference_width`], [`blur`], `frame_widths.rs`).
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again. `row_mask.rs` reads rows 64
 //! pixels at a time for the labelling.
@@ -42,20 +44,24 @@ use crate::contract::{AnalysisResult, Ring, Timing, SCHEMA};
 use params::AnalysisParams;
 
 pub mod background;
+pub mod blur;
 pub mod centreline;
 pub mod clearance;
 pub mod closing;
 mod context;
+mod frame_widths;
 pub mod geometry;
 pub mod grasp;
 pub mod hysteresis;
 mod image_passes;
 mod inspect;
+pub mod noise_threshold;
 pub mod label;
 mod parallel;
 pub mod params;
 pub mod polyline;
 pub mod prune;
+pub mod reference_width;
 pub mod ring;
 mod row_mask;
 pub mod sample;
@@ -162,6 +168,7 @@ fn analyze_on(
         mut found,
         cut_candidates,
     } = pass::sort_blobs(&ctx, &div.region, pool, &mut sw);
+    let basis = frame_widths::Basis::new(frame_widths::estimate(&found, &ctx), &ctx);
     let mut absorbed = pass::settle_bridged_tips(&mut found, &ctx);
     found.extend(pass::rescue_cut_pieces(
         &ctx,
@@ -169,6 +176,8 @@ fn analyze_on(
         &mut absorbed,
         &mut sw,
     ));
+    frame_widths::judge(&mut found, &ctx, &basis);
+    sw.lap(Stage::Width);
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);
@@ -190,6 +199,7 @@ fn analyze_on(
             total: start.elapsed().as_secs_f64() * 1e3,
             stages: sw.into_stages(),
         },
+        width_reference: Some(basis.reference.to_contract(params.um_per_px)),
     }
 }
 

@@ -17,8 +17,12 @@ pub enum Threshold {
     /// A fixed grey level: pixels `>= T` are foreground (after inversion for
     /// dark polarity).
     Fixed(u8),
-    /// Chosen per image by the triangle method (see `analysis::threshold`).
+    /// Chosen per image, `threshold_sigmas` noise σ above the background,
+    /// both measured locally (see `analysis::noise_threshold`).
     Auto,
+    /// Chosen per image by the triangle method (see `analysis::threshold`):
+    /// the knee where one narrow background peak ends.
+    Triangle,
 }
 
 impl Serialize for Threshold {
@@ -26,6 +30,7 @@ impl Serialize for Threshold {
         match self {
             Threshold::Fixed(t) => s.serialize_u8(*t),
             Threshold::Auto => s.serialize_str("auto"),
+            Threshold::Triangle => s.serialize_str("triangle"),
         }
     }
 }
@@ -37,10 +42,11 @@ impl JsonSchema for Threshold {
 
     fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
         schemars::json_schema!({
-            "description": "A fixed grey level 1..=255, or \"auto\" (the triangle method per image).",
+            "description": "A fixed grey level 1..=255, \"auto\" (threshold_sigmas noise σ above the local background, per image) or \"triangle\" (the triangle method per image).",
             "oneOf": [
                 { "type": "integer", "minimum": 1, "maximum": 255 },
-                { "const": "auto" }
+                { "const": "auto" },
+                { "const": "triangle" }
             ]
         })
     }
@@ -60,8 +66,9 @@ impl<'de> Deserialize<'de> for Threshold {
                 "threshold {n} is outside 1..=255"
             ))),
             Raw::S(s) if s == "auto" => Ok(Threshold::Auto),
+            Raw::S(s) if s == "triangle" => Ok(Threshold::Triangle),
             Raw::S(s) => Err(serde::de::Error::custom(format!(
-                "threshold must be a number 1..=255 or \"auto\", not {s:?}"
+                "threshold must be a number 1..=255, \"auto\" or \"triangle\", not {s:?}"
             ))),
         }
     }
@@ -81,8 +88,12 @@ pub enum Polarity {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AnalysisParams {
-    /// T: global threshold, or `"auto"`.
+    /// T: global threshold, or `"auto"` (`threshold_sigmas` noise σ above
+    /// the local background), or `"triangle"` (the triangle method).
     pub threshold: Threshold,
+    /// For `threshold = "auto"`: T stands this many noise σ above the
+    /// brighter parts of the background (and at least 4 grey levels).
+    pub threshold_sigmas: f64,
     /// Bright fibres on dark (`bright`), or dark on bright (`dark`).
     pub polarity: Polarity,
     /// Calibration: micrometres per pixel.
@@ -109,6 +120,10 @@ pub struct AnalysisParams {
     pub l_max_um: f64,
     /// λ: maximum spur length removed by pruning (µm, Table 1).
     pub lambda_um: f64,
+    /// Beyond the paper: a spur shorter than this many times the fibre's
+    /// width where it joins it is pruned too, even if longer than λ: a bump
+    /// or a speck on the edge of a wide fibre, not a branch; 0 is λ alone.
+    pub spur_width_ratio: f64,
     /// Radius of the disc used for the morphological closing (µm).
     pub closing_radius_um: f64,
     /// d_min: minimum distance between the fibre and the closest object (µm, Table 3).
@@ -135,9 +150,31 @@ pub struct AnalysisParams {
     /// ... or by this ratio, where the narrower of the two is not dim (a
     /// twisted stretch is narrower and darker).
     pub double_width_step_ratio: f64,
-    /// No single fibre is wider than this (µm): a stretch of at least
-    /// `double_width_min_um` whose half-maximum width exceeds it is two fibres.
+    /// A hard cap: no single fibre is wider than this (µm), whatever the
+    /// frame's fibres are: a stretch of at least `double_width_min_um`
+    /// wider is two fibres. Generous by default; the frame's own limit is
+    /// `fibre_width_max_ratio`.
     pub fibre_width_max_um: f64,
+    /// No single fibre is wider than this many times the frame's reference
+    /// width (the main mode of its single fibres' widths, or
+    /// `fibre_width_um`): a stretch of at least `double_width_min_um` wider
+    /// is two fibres.
+    pub fibre_width_max_ratio: f64,
+    /// The single fibre's half-maximum width (µm) where a frame has fewer
+    /// than `reference_min_fibres` objects with no branch point to measure
+    /// it on.
+    pub fibre_width_um: f64,
+    /// σ of the optics' blur (px) where a frame has fewer than
+    /// `reference_min_fibres` fibres with clean edges to measure it on.
+    pub blur_px: f64,
+    /// The fewest single fibres a frame's reference width and blur are
+    /// measured from; with fewer, `fibre_width_um` and `blur_px` are used.
+    pub reference_min_fibres: u32,
+    /// The width rules take the blur out of the half-maximum widths (the
+    /// width of the bar that, blurred by the frame's σ, measures so), so
+    /// that a pair of fibres thinner than the blur still measures twice
+    /// one; false judges the measured widths.
+    pub width_deblur: bool,
     /// Beyond the paper: a fibre goes on through a dim (twisted) stretch below
     /// the threshold up to this long (µm) to a cut-off tip; 0 turns it off.
     pub tip_bridge_um: f64,
@@ -169,6 +206,7 @@ impl Default for AnalysisParams {
     fn default() -> Self {
         AnalysisParams {
             threshold: Threshold::Fixed(60),
+            threshold_sigmas: 6.0,
             polarity: Polarity::Bright,
             um_per_px: 11.0,
             ring: true,
@@ -179,6 +217,7 @@ impl Default for AnalysisParams {
             l_min_um: 1000.0,
             l_max_um: 4000.0,
             lambda_um: 100.0,
+            spur_width_ratio: 1.5,
             closing_radius_um: 11.0,
             d_min_um: 500.0,
             clearance_search_um: 1000.0,
@@ -190,7 +229,12 @@ impl Default for AnalysisParams {
             double_width_min_um: 150.0,
             double_width_step_um: 200.0,
             double_width_step_ratio: 1.4,
-            fibre_width_max_um: 80.0,
+            fibre_width_max_um: 500.0,
+            fibre_width_max_ratio: 2.3,
+            fibre_width_um: 35.0,
+            blur_px: 0.9,
+            reference_min_fibres: 3,
+            width_deblur: false,
             tip_bridge_um: 300.0,
             tip_bridge_contrast: 0.33,
             background_tile_um: 0.0,
@@ -206,6 +250,10 @@ impl Default for AnalysisParams {
 pub struct PixelParams {
     /// T, or `None` for automatic.
     pub threshold: Option<u8>,
+    /// For automatic T: the triangle method rather than the noise's.
+    pub triangle: bool,
+    /// For automatic T by the noise: how many σ above the background.
+    pub threshold_sigmas: f64,
     /// Invert before thresholding.
     pub invert: bool,
     /// Look for the ring.
@@ -224,6 +272,8 @@ pub struct PixelParams {
     pub l_max: f64,
     /// λ (px).
     pub lambda: f64,
+    /// Spurs shorter than this many times the fibre's width are pruned.
+    pub spur_width_ratio: f64,
     /// Closing disc radius (px, rounded).
     pub closing_radius: u32,
     /// d_min (px).
@@ -246,8 +296,18 @@ pub struct PixelParams {
     pub double_width_step: f64,
     /// The step test's ratio where the narrow stretch is not dim.
     pub double_width_step_ratio: f64,
-    /// Widest single fibre (px).
+    /// Widest single fibre, the hard cap (px).
     pub fibre_width_max: f64,
+    /// Widest single fibre, as a multiple of the frame's reference width.
+    pub fibre_width_max_ratio: f64,
+    /// The reference width without enough single fibres (px).
+    pub fibre_width: f64,
+    /// The blur σ without enough single fibres (px).
+    pub blur: f64,
+    /// Fewest single fibres the reference is measured from.
+    pub reference_min_fibres: u32,
+    /// Whether the width rules take the blur out of the widths.
+    pub width_deblur: bool,
     /// Longest dim stretch bridged to a cut-off tip (px).
     pub tip_bridge: f64,
     /// Its least contrast, as a fraction of the threshold's above background.
@@ -269,6 +329,11 @@ impl AnalysisParams {
         // The comparisons below come after the checks that their operands
         // are finite numbers, so no NaN passes them.
         positive("um_per_px", self.um_per_px)?;
+        check(
+            finite_within(self.threshold_sigmas, 1.0..=50.0),
+            "threshold_sigmas",
+            || format!("must be within 1..=50, got {}", self.threshold_sigmas),
+        )?;
         check(self.um_per_px <= 1000.0, "um_per_px", || {
             format!("{} µm per pixel is implausible (max 1000)", self.um_per_px)
         })?;
@@ -294,6 +359,11 @@ impl AnalysisParams {
             )
         })?;
         non_negative("lambda_um", self.lambda_um)?;
+        check(
+            finite_within(self.spur_width_ratio, 0.0..=10.0),
+            "spur_width_ratio",
+            || format!("must be within 0..=10, got {}", self.spur_width_ratio),
+        )?;
         non_negative("closing_radius_um", self.closing_radius_um)?;
         check(
             self.closing_radius_um <= 20.0 * self.um_per_px,
@@ -346,6 +416,22 @@ impl AnalysisParams {
             },
         )?;
         positive("fibre_width_max_um", self.fibre_width_max_um)?;
+        check(
+            self.fibre_width_max_ratio.is_finite() && self.fibre_width_max_ratio > 1.0,
+            "fibre_width_max_ratio",
+            || format!("must be greater than 1, got {}", self.fibre_width_max_ratio),
+        )?;
+        positive("fibre_width_um", self.fibre_width_um)?;
+        check(
+            finite_within(self.blur_px, 0.0..=10.0),
+            "blur_px",
+            || format!("must be within 0..=10 px, got {}", self.blur_px),
+        )?;
+        check(
+            self.reference_min_fibres >= 1,
+            "reference_min_fibres",
+            || "must be at least 1".into(),
+        )?;
         non_negative("tip_bridge_um", self.tip_bridge_um)?;
         check(
             finite_within(self.tip_bridge_contrast, 0.0..=1.0),
@@ -377,8 +463,10 @@ impl AnalysisParams {
         PixelParams {
             threshold: match self.threshold {
                 Threshold::Fixed(t) => Some(t),
-                Threshold::Auto => None,
+                Threshold::Auto | Threshold::Triangle => None,
             },
+            triangle: self.threshold == Threshold::Triangle,
+            threshold_sigmas: self.threshold_sigmas,
             invert: self.polarity == Polarity::Dark,
             ring: self.ring,
             ring_min_diameter: px(self.ring_min_diameter_um),
@@ -388,6 +476,7 @@ impl AnalysisParams {
             l_min: px(self.l_min_um),
             l_max: px(self.l_max_um),
             lambda: px(self.lambda_um),
+            spur_width_ratio: self.spur_width_ratio,
             closing_radius: px(self.closing_radius_um).round() as u32,
             d_min: px(self.d_min_um),
             clearance_search: px(self.clearance_search_um),
@@ -400,6 +489,11 @@ impl AnalysisParams {
             double_width_step: px(self.double_width_step_um),
             double_width_step_ratio: self.double_width_step_ratio,
             fibre_width_max: px(self.fibre_width_max_um),
+            fibre_width_max_ratio: self.fibre_width_max_ratio,
+            fibre_width: px(self.fibre_width_um),
+            blur: self.blur_px,
+            reference_min_fibres: self.reference_min_fibres,
+            width_deblur: self.width_deblur,
             tip_bridge: px(self.tip_bridge_um),
             tip_bridge_contrast: self.tip_bridge_contrast,
             background_tile: px(self.background_tile_um).round() as u32,
@@ -423,7 +517,8 @@ impl AnalysisParams {
         let mut v = serde_json::to_value(self).expect("parameters serialise");
         let method = match self.threshold {
             Threshold::Fixed(_) => "fixed",
-            Threshold::Auto => "triangle",
+            Threshold::Auto => "noise",
+            Threshold::Triangle => "triangle",
         };
         v["threshold"] = serde_json::json!(threshold_used);
         v["threshold_method"] = serde_json::json!(method);

@@ -51,8 +51,16 @@ fn neighbour_indices(buf: &[u8], w: usize, i: usize) -> impl Iterator<Item = (us
 }
 
 /// The pixels of the section from end point `e` up to (not including) the
-/// first branch point, if that section is shorter than `lambda`.
-fn short_spur(buf: &[u8], w: usize, e: usize, lambda: f64) -> Option<Vec<usize>> {
+/// first branch point, if that section is shorter than `limit(branch)`
+/// (the paper's λ, or more on a wide fibre); no section of `cap` or longer
+/// is.
+fn short_spur_within(
+    buf: &[u8],
+    w: usize,
+    e: usize,
+    cap: f64,
+    limit: &dyn Fn(usize) -> f64,
+) -> Option<Spur> {
     let mut path = vec![e];
     let mut len = 0.0;
     let mut prev = usize::MAX;
@@ -67,11 +75,17 @@ fn short_spur(buf: &[u8], w: usize, e: usize, lambda: f64) -> Option<Vec<usize>>
         }
         let (j, step) = next?;
         len += step;
-        if len >= lambda {
+        if len >= cap {
             return None;
         }
         match degree(buf, w, j) {
-            d if d >= 3 => return Some(path),
+            d if d >= 3 => {
+                return (len < limit(j)).then_some(Spur {
+                    path,
+                    branch: j,
+                    len,
+                })
+            }
             2 => {
                 prev = cur;
                 cur = j;
@@ -81,6 +95,16 @@ fn short_spur(buf: &[u8], w: usize, e: usize, lambda: f64) -> Option<Vec<usize>>
             _ => return None,
         }
     }
+}
+
+/// A section from an end point to a branch point, to be pruned.
+struct Spur {
+    /// Its pixels, from the end, the branch point left out.
+    path: Vec<usize>,
+    /// The branch point it joins.
+    branch: usize,
+    /// Its length (px).
+    len: f64,
 }
 
 /// Prunes spurs shorter than `lambda` (px) from a padded skeleton buffer in
@@ -103,16 +127,69 @@ pub fn prune(buf: &mut [u8], w: usize, h: usize, lambda: f64) -> usize {
     prune_from(buf, w, &mut pts, lambda, false)
 }
 
-/// [`prune`] on a thinned skeleton and a known list of its set pixels (kept
-/// up to date).
-pub(crate) fn prune_points(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64) -> usize {
-    prune_from(buf, w, pts, lambda, true)
+/// Beyond the paper: a spur is what the fibre's own width makes of a bump
+/// or a speck on its edge, not a branch. [`prune`] on a thinned skeleton
+/// and a known list of its set pixels (kept up to date), where a section
+/// from an end to a branch point is also pruned when it is shorter than
+/// `ratio` times the fibre's width at that branch point, as `width(branch)`
+/// (px) gives it: a bump's spur runs half the width to the edge and on
+/// through the bump, so on a wide fibre it outgrows λ. `ratio` 0 is the
+/// paper's λ alone.
+///
+/// ```
+/// use fibregrasp::analysis::prune::{prune_relative, shape};
+/// // A line with a 6 px spur up from its middle: longer than λ = 3, but
+/// // shorter than 1.5 times a width of 5 px at the junction.
+/// let (w, h) = (20, 10);
+/// let mut b = vec![0u8; w * h];
+/// for x in 1..19 { b[8 * w + x] = 1; }
+/// for y in 2..8 { b[y * w + 9] = 1; }
+/// let mut pts: Vec<usize> = (0..w * h).filter(|&i| b[i] != 0).collect();
+/// let mut kept = b.clone();
+/// let mut kept_pts = pts.clone();
+/// prune_relative(&mut kept, w, &mut kept_pts, 3.0, 0.0, &|_| 5.0);
+/// assert!(shape(&kept, w, &kept_pts).overlapping());
+/// prune_relative(&mut b, w, &mut pts, 3.0, 1.5, &|_| 5.0);
+/// assert!(!shape(&b, w, &pts).overlapping());
+/// ```
+pub fn prune_relative(
+    buf: &mut [u8],
+    w: usize,
+    pts: &mut Vec<usize>,
+    lambda: f64,
+    ratio: f64,
+    width: &dyn Fn(usize) -> f64,
+) -> usize {
+    let removed = prune_from(buf, w, pts, lambda, true);
+    if ratio <= 0.0 {
+        return removed;
+    }
+    // Then the longer spurs of a wide fibre; where every section but one
+    // at a branch point would go (the fork of a wide, rounded tip), the
+    // longest stays, so the fibre keeps its length.
+    let limit = |j: usize| lambda.max(ratio * width(j));
+    removed + prune_with(buf, w, pts, f64::INFINITY, &limit, true, true)
 }
 
 /// [`prune`], on a skeleton already `thinned` or not: after the first
 /// removal, thinned again where the spurs were (the rest cannot change) or,
 /// when it was not thinned, all of it.
 fn prune_from(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64, thinned: bool) -> usize {
+    prune_with(buf, w, pts, lambda, &|_| lambda, thinned, false)
+}
+
+/// [`prune_from`] with [`short_spur_within`]'s `cap` and `limit`; with
+/// `keep_longest`, of the spurs at a branch point that would leave it one
+/// section, the longest stays.
+fn prune_with(
+    buf: &mut [u8],
+    w: usize,
+    pts: &mut Vec<usize>,
+    cap: f64,
+    limit: &dyn Fn(usize) -> f64,
+    thinned: bool,
+    keep_longest: bool,
+) -> usize {
     let mut thinned = thinned;
     let before = pts.len();
     loop {
@@ -120,10 +197,32 @@ fn prune_from(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64, thinn
         if branches.is_empty() {
             break;
         }
-        let spurs: Vec<Vec<usize>> = ends
+        let mut found: Vec<Spur> = ends
             .iter()
-            .filter_map(|&e| short_spur(buf, w, e, lambda))
+            .filter_map(|&e| short_spur_within(buf, w, e, cap, limit))
             .collect();
+        if keep_longest {
+            let mut keep = vec![false; found.len()];
+            for (i, sp) in found.iter().enumerate() {
+                let at: Vec<usize> = (0..found.len())
+                    .filter(|&k| found[k].branch == sp.branch)
+                    .collect();
+                if at.len() + 1 >= degree(buf, w, sp.branch) as usize {
+                    let longest = at
+                        .iter()
+                        .copied()
+                        .max_by(|&a, &b| found[a].len.total_cmp(&found[b].len).then(b.cmp(&a)))
+                        .unwrap_or(i);
+                    keep[longest] = true;
+                }
+            }
+            let mut k = 0;
+            found.retain(|_| {
+                k += 1;
+                !keep[k - 1]
+            });
+        }
+        let spurs: Vec<Vec<usize>> = found.into_iter().map(|s| s.path).collect();
         if spurs.is_empty() {
             break;
         }

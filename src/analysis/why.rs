@@ -12,6 +12,7 @@ use crate::analysis::params::AnalysisParams;
 use crate::contract::{Neighbour, Note, NoteRule, Reason, Rule};
 
 use super::grasp::{PairMargins, Shortfall};
+use super::frame_widths::Basis;
 use super::width::{WidthFailure, WidthTest};
 
 /// A parameter's value as written in a configuration: no trailing zeros.
@@ -30,7 +31,7 @@ pub(super) fn feret_over_l_max(p: &AnalysisParams, feret: f64, ends: [[f64; 2]; 
     Reason::new(
         Rule::FeretOverLMax,
         format!(
-            "Feret diameter {} is more than l_max_um = {} µm: a cluster of fibres, not inspected further",
+            "Feret diameter {}, longer than L_max (l_max_um = {} µm): a cluster, or a fibre too long to grasp",
             mm(v),
             num(p.l_max_um)
         ),
@@ -108,10 +109,12 @@ pub(super) fn closed_loop(p: &AnalysisParams, pixels: usize) -> Reason {
 }
 
 /// `overlapping` by a width test: `f` found on the stretch from `from`
-/// (px along the centreline) of length `len` (px), whose ends are `ends`.
+/// (px along the centreline) of length `len` (px), whose ends are `ends`,
+/// judged against the frame's reference `basis`, which the message cites.
 pub(super) fn width(
     p: &AnalysisParams,
     f: &WidthFailure,
+    basis: &Basis,
     from: f64,
     len: f64,
     ends: [[f64; 2]; 2],
@@ -119,11 +122,12 @@ pub(super) fn width(
     let um = p.um_per_px;
     let (w, r) = (f.width * um, f.reference * um);
     let stretch = format!("{} of the fibre from {}", mm(len * um), mm(from * um));
+    let judged = reference_basis(p, basis);
     let (rule, message, value, limit) = match f.test {
         WidthTest::Double => (
             Rule::DoubleWidth,
             format!(
-                "median width {w:.0} µm over {stretch} is {:.2} times the fibre's median {r:.0} µm, at least double_width_ratio = {}: two fibres side by side",
+                "median width {w:.0} µm over {stretch} is {:.2} times the fibre's median {r:.0} µm, at least double_width_ratio = {}: two fibres side by side ({judged})",
                 f.value,
                 num(p.double_width_ratio)
             ),
@@ -133,7 +137,7 @@ pub(super) fn width(
         WidthTest::Narrow => (
             Rule::NarrowWidth,
             format!(
-                "median width {w:.0} µm over {stretch} is {:.2} of the fibre's median {r:.0} µm, at most 1/double_width_ratio = {}: one fibre going on alone beside a pair",
+                "median width {w:.0} µm over {stretch} is {:.2} of the fibre's median {r:.0} µm, at most 1/double_width_ratio = {}: one fibre going on alone beside a pair ({judged})",
                 f.value,
                 num(1.0 / p.double_width_ratio)
             ),
@@ -152,7 +156,7 @@ pub(super) fn width(
             (
                 Rule::WidthStep,
                 format!(
-                    "the width steps from {r:.0} µm to {w:.0} µm ({:.2} times, at least {key}) between adjacent stretches of double_width_step_um = {} µm, where one fibre of a pair ends; the wider runs {}",
+                    "the width steps from {r:.0} µm to {w:.0} µm ({:.2} times, at least {key}) between adjacent stretches of double_width_step_um = {} µm, where one fibre of a pair ends; the wider runs {} ({judged})",
                     f.value,
                     num(p.double_width_step_um),
                     stretch.replacen(" of the fibre", "", 1)
@@ -161,17 +165,56 @@ pub(super) fn width(
                 f.limit,
             )
         }
-        WidthTest::OverMax => (
-            Rule::WidthOverMax,
-            format!(
-                "median width {w:.0} µm over {stretch} is more than fibre_width_max_um = {} µm",
-                num(p.fibre_width_max_um)
-            ),
-            w,
-            p.fibre_width_max_um,
-        ),
+        WidthTest::OverMax => {
+            let max = basis.max_px * um;
+            let over = if basis.capped {
+                format!("the hard cap fibre_width_max_um = {} µm", num(p.fibre_width_max_um))
+            } else {
+                format!(
+                    "{max:.0} µm, fibre_width_max_ratio = {} times the single fibre's {:.0} µm",
+                    num(p.fibre_width_max_ratio),
+                    basis.reference_px * um
+                )
+            };
+            (
+                Rule::WidthOverMax,
+                format!("median width {w:.0} µm over {stretch} is more than {over}: no single fibre here is so wide ({judged})"),
+                w,
+                max,
+            )
+        }
     };
     Reason::new(rule, message, Some(value), Some(limit), ends.to_vec())
+}
+
+/// What the width rules judged against, for their messages: the frame's
+/// single fibre, measured or configured, and the blur.
+fn reference_basis(p: &AnalysisParams, basis: &Basis) -> String {
+    let r = &basis.reference;
+    let width = if r.width_measured {
+        format!(
+            "the frame's single fibre measures {:.0} µm, the main mode of {} fibres",
+            r.width_px * p.um_per_px,
+            r.width_fibres
+        )
+    } else {
+        format!(
+            "too few single fibres to measure one on the frame (reference_min_fibres = {}): fibre_width_um = {} µm",
+            p.reference_min_fibres,
+            num(p.fibre_width_um)
+        )
+    };
+    let blur = if r.blur_measured {
+        format!("blur σ {:.2} px from {} fibres", r.blur_px, r.blur_fibres)
+    } else {
+        format!("blur_px = {} (too few fibres to measure it)", num(p.blur_px))
+    };
+    let widths = if basis.deblurred {
+        "; widths are the fibres' own, the blur taken out"
+    } else {
+        ""
+    };
+    format!("{width}; {blur}{widths}")
 }
 
 /// `too_close`: other foreground `clear` px from the skeleton point `from`,

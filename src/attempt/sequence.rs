@@ -139,6 +139,7 @@ impl AttemptScene {
             ring: None,
             objects,
             timing_ms: Timing::default(),
+            width_reference: None,
         };
         (result, truth)
     }

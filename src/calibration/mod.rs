@@ -207,6 +207,7 @@ mod tests {
                 ..FibreObject::new(0, Status::Graspable, [0, 0, 10, 10], 10, vec![])
             }],
             timing_ms: Timing::default(),
+            width_reference: None,
         }
     }
 

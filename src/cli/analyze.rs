@@ -383,6 +383,7 @@ mod tests {
                 total: 21.4,
                 ..Default::default()
             },
+            width_reference: None,
         };
         let t = table(Path::new("a.png"), &r, false);
         assert!(

@@ -52,6 +52,7 @@ fn scene() -> (GrayImage, AnalysisResult) {
         }),
         objects: vec![graspable, close, overlapping],
         timing_ms: Timing::default(),
+        width_reference: None,
     };
     (img, result)
 }

@@ -43,6 +43,7 @@ mod tests {
                 (100..250).map(|x| [x, 200]).collect(),
             )],
             timing_ms: Timing::default(),
+            width_reference: None,
         };
         stage.apply(3, &mut r);
         let id = r.objects[0].track_id.expect("a track id");

@@ -390,7 +390,7 @@ fn automatic_threshold_finds_the_fibres() {
     assert_eq!(statuses(&r), vec![Status::Graspable, Status::Graspable]);
     let t = r.params["threshold"].as_u64().unwrap();
     assert!((17..=100).contains(&t), "threshold {t}");
-    assert_eq!(r.params["threshold_method"], "triangle");
+    assert_eq!(r.params["threshold_method"], "noise");
 }
 
 /// A scene of assorted fibres for the rotation test.

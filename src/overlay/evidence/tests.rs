@@ -40,6 +40,7 @@ fn scene(objects: Vec<FibreObject>) -> (GrayImage, AnalysisResult) {
         ring: None,
         objects,
         timing_ms: Timing::default(),
+        width_reference: None,
     };
     (img, result)
 }

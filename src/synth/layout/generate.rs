@@ -57,7 +57,7 @@ pub(crate) fn disc_peak(radius: f64, blur: f64) -> f64 {
 pub(crate) fn design_threshold(spec: &SceneSpec) -> f64 {
     match spec.params.threshold {
         Threshold::Fixed(t) => t as f64,
-        Threshold::Auto => 60.0,
+        Threshold::Auto | Threshold::Triangle => 60.0,
     }
 }
 
@@ -304,6 +304,8 @@ impl Gen<'_> {
         // Width: a base value with a slow variation, rounded at the tips.
         let w_um: f64 = if kind == FibreKind::Fine {
             (24.0 + 6.0 * normal(r)).clamp(14.0, 45.0)
+        } else if let Some(w) = self.spec.draw_width(r) {
+            w
         } else {
             (35.0 + 9.0 * normal(r)).clamp(16.0, 70.0)
         };
@@ -321,9 +323,10 @@ impl Gen<'_> {
             cum[i] = cum[i - 1] + dist(pts[i - 1], pts[i]);
         }
         let hw0 = w_um / 2.0 * k;
+        let (hw_lo, hw_hi) = self.spec.half_width_clamp_um();
         let mut hws: Vec<f64> = cum
             .iter()
-            .map(|&s| (hw0 * (1.0 + 0.12 * wvar.at(s))).clamp(7.0 * k, 37.0 * k))
+            .map(|&s| (hw0 * (1.0 + 0.12 * wvar.at(s))).clamp(hw_lo * k, hw_hi * k))
             .collect();
         // Dim twisted stretches: narrower and darker.
         let mut dim = Vec::new();
@@ -581,7 +584,10 @@ impl Gen<'_> {
         let r = &mut self.rng;
         let s0 = r.gen_range(0..n / 3 + 1);
         let s1 = r.gen_range((2 * n / 3).min(n - 1)..n);
-        let w_um = (35.0 + 9.0 * normal(r)).clamp(16.0, 70.0);
+        let w_um = match self.spec.draw_width(r) {
+            Some(w) => w,
+            None => (35.0 + 9.0 * normal(r)).clamp(16.0, 70.0),
+        };
         let hw_b = w_um / 2.0 * self.px_per_um;
         let side = if r.gen() { 1.0 } else { -1.0 };
         let twisted = r.gen_bool(0.5);

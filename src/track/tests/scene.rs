@@ -162,6 +162,7 @@ impl Scene {
                 }),
                 objects,
                 timing_ms: Timing::default(),
+                width_reference: None,
             },
             truth,
         }
