@@ -53,6 +53,12 @@ pub enum PresetArg {
     Default,
     /// Frames as the bench sees them at its worst (`SceneSpec::hard`).
     Hard,
+    /// Wide fibres, 60–110 µm at 7.6 µm/px, blur 0.8–1.5 px, no ring
+    /// (`SceneSpec::wide`).
+    Wide,
+    /// Narrow hardwood-like fibres, 15–25 µm at 11 µm/px, blur 0.8–1.5 px
+    /// (`SceneSpec::narrow`).
+    Narrow,
 }
 
 /// `--polarity`.
@@ -103,6 +109,8 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
     let mut spec = match args.preset {
         PresetArg::Default => SceneSpec::default(),
         PresetArg::Hard => SceneSpec::hard(),
+        PresetArg::Wide => SceneSpec::wide(),
+        PresetArg::Narrow => SceneSpec::narrow(),
     };
     if let Some(path) = &args.config {
         spec.params = config::load(Some(path))?.into_raw().analysis;
@@ -119,7 +127,7 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
     if let Some(s) = args.um_per_px {
         spec.um_per_px = s;
     }
-    spec.ring = !args.no_ring;
+    spec.ring = spec.ring && !args.no_ring;
     spec.polarity = match args.polarity {
         PolarityArg::Bright => Polarity::Bright,
         PolarityArg::Dark => Polarity::Dark,

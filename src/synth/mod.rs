@@ -37,6 +37,7 @@ mod raster;
 pub(crate) use raster::{backdrop, overlap, Backdrop};
 mod spec;
 pub mod truth;
+pub mod visible;
 
 pub use layout::generate::generate;
 pub use layout::{FibreKind, FibreShape, Layout, Role, Speck};
@@ -59,8 +60,9 @@ pub struct Scene {
 /// `spec` should be valid ([`SceneSpec::validate`]); out-of-range values are
 /// clamped rather than refused.
 pub fn render(spec: &SceneSpec, seed: u64) -> Scene {
-    let layout = generate(spec, seed);
-    render_layout(spec, &layout, seed, seed)
+    let spec = spec.for_seed(seed);
+    let layout = generate(&spec, seed);
+    render_layout(&spec, &layout, seed, seed)
 }
 
 /// Renders a given layout with the noise of `noise_seed`; `seed` is only

@@ -35,6 +35,13 @@ pub struct SceneSpec {
     pub hard_cases: bool,
     /// σ of the optics blur (px).
     pub blur_sigma_px: f64,
+    /// When set, each scene's blur σ is drawn from `blur_sigma_px` up to
+    /// this (px), by its seed: a set of frames from optics that differ.
+    pub blur_sigma_px_max: Option<f64>,
+    /// When set, the fibres of 1 mm or more (and the partners of entangled
+    /// pairs) are drawn this wide (µm, `[lo, hi]`, evenly), instead of
+    /// paper fibres' 35 ± 9 µm within 16–70 µm: other species.
+    pub fibre_width_um: Option<[f64; 2]>,
     /// σ of the sensor's read noise (grey levels).
     pub noise_sigma: f64,
     /// Relative fall-off of the illumination at the frame's corners, fixed;
@@ -81,6 +88,8 @@ impl Default for SceneSpec {
             trash: true,
             hard_cases: true,
             blur_sigma_px: 0.9,
+            blur_sigma_px_max: None,
+            fibre_width_um: None,
             noise_sigma: 2.5,
             vignetting: None,
             background_gradient: 0.0,
@@ -114,6 +123,63 @@ impl SceneSpec {
         }
     }
 
+    /// Wide fibres, as hair or softwood: 60–110 µm at 7.6 µm/px, blur σ
+    /// 0.8–1.5 px by scene, no ring (a 16 mm ring does not fit a frame at
+    /// that scale). Everything else is the default's.
+    pub fn wide() -> Self {
+        SceneSpec {
+            um_per_px: 7.6,
+            ring: false,
+            blur_sigma_px: 0.8,
+            blur_sigma_px_max: Some(1.5),
+            fibre_width_um: Some([60.0, 110.0]),
+            ..SceneSpec::default()
+        }
+    }
+
+    /// Narrow fibres, as hardwood: 15–25 µm at 11 µm/px, blur σ 0.8–1.5 px
+    /// by scene. Everything else is the default's.
+    pub fn narrow() -> Self {
+        SceneSpec {
+            blur_sigma_px: 0.8,
+            blur_sigma_px_max: Some(1.5),
+            fibre_width_um: Some([15.0, 25.0]),
+            ..SceneSpec::default()
+        }
+    }
+
+    /// The spec of the scene of `seed`: the blur σ drawn within
+    /// `blur_sigma_px..=blur_sigma_px_max` when that is set (by the seed
+    /// alone, so the layout's draws are those of a fixed blur).
+    pub fn for_seed(&self, seed: u64) -> SceneSpec {
+        let mut spec = self.clone();
+        if let Some(max) = self.blur_sigma_px_max {
+            use rand::{Rng, SeedableRng};
+            let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0xb1_u64.rotate_left(40));
+            let lo = self.blur_sigma_px.min(max);
+            spec.blur_sigma_px = lo + r.gen::<f64>() * (max.max(lo) - lo);
+            spec.blur_sigma_px_max = None;
+        }
+        spec
+    }
+
+    /// A fibre's width (µm) from `fibre_width_um`, or `None` to draw it
+    /// the paper fibres' way.
+    pub(crate) fn draw_width(&self, r: &mut impl rand::Rng) -> Option<f64> {
+        self.fibre_width_um
+            .map(|[lo, hi]| if hi > lo { r.gen_range(lo..hi) } else { lo })
+    }
+
+    /// The bounds (µm) of a fibre's half-width along it: paper fibres'
+    /// 7–37 µm, widened to hold `fibre_width_um` and its variation along
+    /// the fibre.
+    pub(crate) fn half_width_clamp_um(&self) -> (f64, f64) {
+        match self.fibre_width_um {
+            None => (7.0, 37.0),
+            Some([lo, hi]) => ((lo / 2.0 * 0.85).min(7.0), (hi / 2.0 * 1.15).max(37.0)),
+        }
+    }
+
     /// Checks every value, naming the first bad one.
     pub fn validate(&self) -> Result<(), ParamError> {
         check((16..=16_384).contains(&self.width), "width", || {
@@ -143,6 +209,20 @@ impl SceneSpec {
             "blur_sigma_px",
             || "must be within 0..=10".into(),
         )?;
+        if let Some(max) = self.blur_sigma_px_max {
+            check(
+                finite_within(max, self.blur_sigma_px..=10.0),
+                "blur_sigma_px_max",
+                || format!("must be within blur_sigma_px..=10, got {max}"),
+            )?;
+        }
+        if let Some([lo, hi]) = self.fibre_width_um {
+            check(
+                finite_within(lo, 1.0..=1000.0) && finite_within(hi, lo..=1000.0),
+                "fibre_width_um",
+                || format!("must be [lo, hi] within 1..=1000 µm, lo ≤ hi, got [{lo}, {hi}]"),
+            )?;
+        }
         check(
             finite_within(self.noise_sigma, 0.0..=50.0),
             "noise_sigma",
