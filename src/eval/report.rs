@@ -142,8 +142,13 @@ pub struct Report {
     pub overlap: Decision,
     /// Table 6, against the oracle.
     pub graspability: Decision,
-    /// Graspable objects made of two or more fibres.
+    /// Graspable objects made of two or more fibres that the image shows
+    /// as two (a partner's edge 0.5 px beyond its host's along l_min).
     pub multi_fibre_graspable: usize,
+    /// Graspable objects made of two or more fibres that the image cannot
+    /// show as more than one, counted apart.
+    #[serde(default)]
+    pub multi_fibre_graspable_invisible: usize,
     /// Graspable objects that are no expected fibre.
     pub spurious_graspable: usize,
     /// Distance of grasp points to the oracle's (µm), fibres graspable in both.
@@ -206,6 +211,7 @@ impl Report {
             overlap: t.overlap.into(),
             graspability: t.graspability.into(),
             multi_fibre_graspable: t.multi_fibre_graspable,
+            multi_fibre_graspable_invisible: t.multi_fibre_graspable_invisible,
             spurious_graspable: t.spurious_graspable,
             grasp_points_um: MeanSd::of(&t.grasp_dist_um),
             length_error_pct: AbsQuantiles::of(&t.length_err_pct),
@@ -427,8 +433,8 @@ impl std::fmt::Display for Report {
         dec(f, "graspable", &self.graspability)?;
         writeln!(
             f,
-            "  graspable objects of two or more fibres: {}",
-            self.multi_fibre_graspable
+            "  graspable objects of two or more fibres: {} (and {} the image cannot show as two)",
+            self.multi_fibre_graspable, self.multi_fibre_graspable_invisible
         )?;
         writeln!(
             f,

@@ -93,8 +93,12 @@ pub struct Tally {
     pub overlap: Confusion,
     /// Graspability against the oracle.
     pub graspability: Confusion,
-    /// Graspable objects made of two or more fibres.
+    /// Graspable objects made of two or more fibres, some two of which
+    /// the image shows as two (`synth::visible`).
     pub multi_fibre_graspable: usize,
+    /// Graspable objects made of two or more fibres that the image cannot
+    /// show as more than one: counted apart.
+    pub multi_fibre_graspable_invisible: usize,
     /// Graspable objects whose owner is no expected fibre.
     pub spurious_graspable: usize,
     /// Distance of each grasp point to the oracle's (µm), fibres graspable in both.
@@ -143,6 +147,7 @@ impl Tally {
         self.overlap.merge(&o.overlap);
         self.graspability.merge(&o.graspability);
         self.multi_fibre_graspable += o.multi_fibre_graspable;
+        self.multi_fibre_graspable_invisible += o.multi_fibre_graspable_invisible;
         self.spurious_graspable += o.spurious_graspable;
         self.grasp_dist_um.extend(o.grasp_dist_um);
         self.length_err_pct.extend(o.length_err_pct);
@@ -353,14 +358,23 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
         }
         let multi = sm.multi_fibre(oi, truth);
         if multi.len() >= 2 {
-            t.multi_fibre_graspable += 1;
+            let visible = crate::synth::visible::any_pair_visible(truth, &multi);
+            if visible {
+                t.multi_fibre_graspable += 1;
+            } else {
+                t.multi_fibre_graspable_invisible += 1;
+            }
             t.cases.push(case(
                 CaseKind::MultiFibreGraspable,
                 sm.owner[oi],
                 Some(oi),
                 sm.owner[oi].and_then(|f| truth.fibres[f as usize].oracle.status),
                 Some(o.status),
-                format!("covers fibres {multi:?}"),
+                if visible {
+                    format!("covers fibres {multi:?}")
+                } else {
+                    format!("covers fibres {multi:?}, a pair the image cannot show (no edge 0.5 px beyond the other's along l_min)")
+                },
             ));
         }
         let expected_owner = sm.owner[oi].is_some_and(|f| truth.fibres[f as usize].oracle.object);
