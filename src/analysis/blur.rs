@@ -63,7 +63,8 @@ fn table() -> &'static [(f64, f64)] {
     TABLE.get_or_init(|| {
         (0..=(U_MAX * STEPS) as usize)
             .map(|i| {
-                let u = i as f64 / STEPS;
+                // A bar of no width has no profile: the thinnest one's.
+                let u = (i as f64 / STEPS).max(1e-3);
                 (
                     2.0 * crossing(u, 0.5),
                     crossing(u, 0.25) - crossing(u, 0.75),
@@ -261,7 +262,9 @@ mod tests {
                     edge_profile([5.0, 20.0], [0.0, 1.0], f, 10.0, 5.0, 3.0, 12.0).unwrap();
                 assert!((fwhm - blurred_width(w, sigma)).abs() < 0.05, "{w} {sigma}");
                 let s = sigma_of_profile(fwhm, rise).unwrap();
-                assert!((s - sigma).abs() < 0.1 * sigma, "w {w} σ {sigma}: {s}");
+                // A bar thinner than the blur tells σ less well.
+                let tol = if w <= 2.0 * sigma { 0.15 } else { 0.05 };
+                assert!((s - sigma).abs() < tol * sigma, "w {w} σ {sigma}: {s}");
             }
         }
     }

@@ -186,8 +186,10 @@ fn a_pair_along_half_a_fibre_is_a_width_step_where_it_ends() {
 }
 
 #[test]
-fn a_hair_is_wider_than_any_paper_fibre() {
-    // 9 px = 99 µm wide, uniformly: over fibre_width_max_um = 80 µm.
+fn a_lone_hair_is_wider_than_the_configured_single_fibre() {
+    // 9 px = 99 µm wide, uniformly, alone in its frame: too few single
+    // fibres to measure one, so fibre_width_um = 35 µm is the reference,
+    // and 2.3 times it (80.5 µm) the widest single fibre.
     let (a, b) = (along(0.0, 0.0), along(220.0, 0.0));
     let mut img = dark(500, 300);
     draw_fibre(&mut img, &[a, b], 9.0, 200);
@@ -195,23 +197,54 @@ fn a_hair_is_wider_than_any_paper_fibre() {
         &img,
         &AnalysisParams::default(),
         Rule::WidthOverMax,
-        "fibre_width_max_um = 80 µm",
+        "fibre_width_max_ratio = 2.3 times the single fibre's 35 µm",
     );
+    let r = analyze(&img, &AnalysisParams::default());
+    assert!(why.message.contains("fibre_width_um = 35 µm"), "{}", why.message);
     let v = why.value.unwrap();
     assert!((v - 99.0).abs() < 11.0, "{v}");
-    assert_eq!(why.limit, Some(80.0));
+    assert!((why.limit.unwrap() - 80.5).abs() < 0.01, "{why:?}");
+    let used = r.width_reference.unwrap();
+    assert!(!used.reference_measured && used.reference_fibres == 0, "{used:?}");
     assert_eq!(why.where_px.len(), 2);
     for q in &why.where_px {
         assert!(to_segment(*q, a, b) <= 2.0, "{q:?}");
     }
     // The stretch is most of the fibre.
     assert!(dist(why.where_px[0], why.where_px[1]) > 110.0, "{why:?}");
-    // Wider fibres allowed: graspable.
+    // The single fibre configured as wide as hair: graspable.
     let hair = AnalysisParams {
-        fibre_width_max_um: 150.0,
+        fibre_width_um: 100.0,
         ..AnalysisParams::default()
     };
     only(&img, &hair, Rule::Graspable, "alpha_min_deg");
+    // The hard cap fires whatever the reference.
+    let capped = AnalysisParams {
+        fibre_width_um: 100.0,
+        fibre_width_max_um: 80.0,
+        ..AnalysisParams::default()
+    };
+    let (_, why) = only(&img, &capped, Rule::WidthOverMax, "the hard cap fibre_width_max_um = 80 µm");
+    assert_eq!(why.limit, Some(80.0));
+}
+
+#[test]
+fn hair_among_hairs_is_a_single_fibre_and_says_what_it_was_held_against() {
+    // Three hairs 9 px (99 µm) wide, far apart: the frame's own single
+    // fibre is about 99 µm wide, and none of them is too wide.
+    let mut img = dark(700, 600);
+    for y in [60.0, 280.0, 500.0] {
+        draw_fibre(&mut img, &[[100.3, y + 0.2], [330.3, y + 0.2]], 9.0, 200);
+    }
+    let r = analyze(&img, &AnalysisParams::default());
+    assert_eq!(r.objects.len(), 3);
+    for o in &r.objects {
+        assert_eq!(o.status, Status::Graspable, "{:?}", o.reason);
+    }
+    let used = r.width_reference.unwrap();
+    assert!(used.reference_measured && used.reference_fibres == 3, "{used:?}");
+    assert!((used.reference_width_um - 99.0).abs() < 11.0, "{used:?}");
+    assert!(used.blur_measured, "{used:?}");
 }
 
 #[test]

@@ -439,7 +439,8 @@ proptest! {
     fn a_lone_straight_fibre_is_graspable_e_min_from_its_tips(
         angle in 0.0f64..180.0,
         len in 175.0f64..330.0,
-        // Up to `fibre_width_max_um` (80 µm): anything wider is two fibres.
+        // Up to `fibre_width_max_ratio` × `fibre_width_um` (80.5 µm) for a
+        // fibre alone in its frame: anything wider is two fibres.
         width in 4.5f64..7.2,
         value in 110u8..=250,
         offset in (-40.0f64..40.0, -40.0f64..40.0),
