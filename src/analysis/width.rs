@@ -349,10 +349,30 @@ pub fn width_failure(
             None
         }
     };
+    // A narrow window whose peak is dim against the object's is a stretch
+    // twisted edge-on, narrower and darker, not one fibre going on alone
+    // (which is as bright as itself beside the pair).
+    let peak_med = if peaks.len() == profile.len() {
+        crate::stats::median(peaks)
+    } else {
+        None
+    };
+    let mut pbuf = Vec::new();
+    let mut dim_at = |i: usize| -> bool {
+        let Some(pm) = peak_med else {
+            return false;
+        };
+        pbuf.clear();
+        pbuf.extend_from_slice(&peaks[i..i + n]);
+        crate::stats::median_in_place(&mut pbuf) < TWIST_PEAK_FRACTION * pm
+    };
     if profile.len() >= n {
         let first = profile.windows(n).enumerate().find_map(|(i, w)| {
             let m = window_median(w);
-            test_of(m).map(|t| (i, m, t))
+            match test_of(m) {
+                Some(WidthTest::Narrow) if dim_at(i) => None,
+                t => t.map(|t| (i, m, t)),
+            }
         });
         if let Some((i, m, test)) = first {
             // Follow the stretch on while the windows fail the same way.
