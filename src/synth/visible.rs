@@ -49,7 +49,8 @@ pub fn any_pair_visible(truth: &GroundTruth, ids: &[u32]) -> bool {
 }
 
 /// The longest stretch (px of arc length) along which `partner`'s outer
-/// edge lies at least [`STICK_OUT_PX`] beyond `host`'s, its tips left out.
+/// edge lies at least [`STICK_OUT_PX`] beyond `host`'s, beside it (not
+/// beyond its ends), the partner's tips left out.
 fn stands_out(partner: &FibreTruth, host: &FibreTruth, um_per_px: f64) -> f64 {
     let (p, h) = (&partner.centreline_px, &host.centreline_px);
     if p.len() < 2 || h.len() < 2 {
@@ -73,7 +74,11 @@ fn stands_out(partner: &FibreTruth, host: &FibreTruth, um_per_px: f64) -> f64 {
             }
         }
         let tip = partner.widths_um.get(i).is_some_and(|&w| w <= 0.0);
-        if !tip && d + hw(partner, i) - hw(host, at) >= STICK_OUT_PX {
+        // Beyond the host's ends the partner only goes on where the host
+        // stops, as one longer fibre would: only its edge beside the host
+        // shows two.
+        let beside = at > 0 && at + 1 < h.len();
+        if !tip && beside && d + hw(partner, i) - hw(host, at) >= STICK_OUT_PX {
             run += step;
             best = best.max(run);
         } else {
