@@ -74,12 +74,7 @@ pub(super) fn estimate(found: &[(usize, Inspected)], ctx: &BlobContext) -> Frame
         .filter_map(|(_, ins)| ins.width.as_ref().map(WidthCheck::single_fibre))
         .collect();
     let pp = ctx.pp;
-    reference_width::estimate(
-        &fibres,
-        pp.reference_min_fibres,
-        pp.fibre_width,
-        pp.blur,
-    )
+    reference_width::estimate(&fibres, pp.reference_min_fibres, pp.fibre_width, pp.blur)
 }
 
 /// The width rules' limits for a frame of reference `r`, in the width
@@ -171,7 +166,14 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
         };
         let (pts, cum) = (check.line.points(), check.line.cumulative());
         let [i, j] = f.stretch.map(|k| (check.trim + k).min(pts.len() - 1));
-        let mut reason = why::width(ctx.params, &f, basis, cum[i], cum[j] - cum[i], [pts[i], pts[j]]);
+        let mut reason = why::width(
+            ctx.params,
+            &f,
+            basis,
+            cum[i],
+            cum[j] - cum[i],
+            [pts[i], pts[j]],
+        );
         // What the whole image's passes said of the object stays.
         if let Some(old) = ins.object.reason.as_ref() {
             reason.notes.extend(

@@ -27,13 +27,13 @@
 //! shape and width until its clearance is known ([`HeldBack`]).
 
 use super::context::BlobContext;
+use super::frame_widths::WidthCheck;
 use super::geometry::{self, PIXEL_EXTENT};
 use super::grasp::{self, GraspSearch};
 use super::polyline::Polyline;
 use super::prune::SkeletonShape;
 use super::sample::bilinear;
 use super::stopwatch::{Stage, Stopwatch};
-use super::frame_widths::WidthCheck;
 use super::{centreline, clearance, closing, prune, skeleton, why, width};
 use crate::contract::{FibreObject, Grasp, Reason, Status};
 use crate::geom::dist;
@@ -511,7 +511,11 @@ fn refine(
 /// rules judge once the frame's reference is known, with the blur of the
 /// profiles across the fibre.
 #[inline(never)] // a stage of its own in callgrind (docs/performance.md)
-fn half_max_width(ctx: &BlobContext, smoothed: &Polyline, coarse: &CoarseWidth) -> (f64, WidthCheck) {
+fn half_max_width(
+    ctx: &BlobContext,
+    smoothed: &Polyline,
+    coarse: &CoarseWidth,
+) -> (f64, WidthCheck) {
     let pp = ctx.pp;
     let width_px = coarse.width_px;
     let sample = |p: [f64; 2]| bilinear(ctx.grey, p);

@@ -422,11 +422,9 @@ impl AnalysisParams {
             || format!("must be greater than 1, got {}", self.fibre_width_max_ratio),
         )?;
         positive("fibre_width_um", self.fibre_width_um)?;
-        check(
-            finite_within(self.blur_px, 0.0..=10.0),
-            "blur_px",
-            || format!("must be within 0..=10 px, got {}", self.blur_px),
-        )?;
+        check(finite_within(self.blur_px, 0.0..=10.0), "blur_px", || {
+            format!("must be within 0..=10 px, got {}", self.blur_px)
+        })?;
         check(
             self.reference_min_fibres >= 1,
             "reference_min_fibres",

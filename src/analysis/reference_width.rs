@@ -119,7 +119,11 @@ pub fn estimate(
         },
         width_measured: width.is_some(),
         blur_px: blur.unwrap_or(blur_px),
-        blur_fibres: if blur.is_some() { blurs.len() as u32 } else { 0 },
+        blur_fibres: if blur.is_some() {
+            blurs.len() as u32
+        } else {
+            0
+        },
         blur_measured: blur.is_some(),
     }
 }

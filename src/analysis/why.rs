@@ -11,8 +11,8 @@
 use crate::analysis::params::AnalysisParams;
 use crate::contract::{Neighbour, Note, NoteRule, Reason, Rule};
 
-use super::grasp::{PairMargins, Shortfall};
 use super::frame_widths::Basis;
+use super::grasp::{PairMargins, Shortfall};
 use super::width::{WidthFailure, WidthTest};
 
 /// A parameter's value as written in a configuration: no trailing zeros.
@@ -207,7 +207,10 @@ fn reference_basis(p: &AnalysisParams, basis: &Basis) -> String {
     let blur = if r.blur_measured {
         format!("blur σ {:.2} px from {} fibres", r.blur_px, r.blur_fibres)
     } else {
-        format!("blur_px = {} (too few fibres to measure it)", num(p.blur_px))
+        format!(
+            "blur_px = {} (too few fibres to measure it)",
+            num(p.blur_px)
+        )
     };
     let widths = if basis.deblurred {
         "; widths are the fibres' own, the blur taken out"

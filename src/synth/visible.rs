@@ -30,10 +30,7 @@ pub fn pair_visible(truth: &GroundTruth, a: u32, b: u32) -> bool {
     if a == b {
         return false;
     }
-    let (Some(fa), Some(fb)) = (
-        truth.fibres.get(a as usize),
-        truth.fibres.get(b as usize),
-    ) else {
+    let (Some(fa), Some(fb)) = (truth.fibres.get(a as usize), truth.fibres.get(b as usize)) else {
         return false;
     };
     let need = truth.params.grasp_l_min_um / truth.um_per_px;
@@ -56,7 +53,9 @@ fn stands_out(partner: &FibreTruth, host: &FibreTruth, um_per_px: f64) -> f64 {
     if p.len() < 2 || h.len() < 2 {
         return 0.0;
     }
-    let hw = |f: &FibreTruth, i: usize| f.widths_um.get(i).copied().unwrap_or(f.width_um) / um_per_px / 2.0;
+    let hw = |f: &FibreTruth, i: usize| {
+        f.widths_um.get(i).copied().unwrap_or(f.width_um) / um_per_px / 2.0
+    };
     let (mut best, mut run) = (0.0f64, 0.0f64);
     for i in 0..p.len() {
         let step = if i > 0 {

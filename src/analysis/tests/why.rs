@@ -200,12 +200,19 @@ fn a_lone_hair_is_wider_than_the_configured_single_fibre() {
         "fibre_width_max_ratio = 2.3 times the single fibre's 35 µm",
     );
     let r = analyze(&img, &AnalysisParams::default());
-    assert!(why.message.contains("fibre_width_um = 35 µm"), "{}", why.message);
+    assert!(
+        why.message.contains("fibre_width_um = 35 µm"),
+        "{}",
+        why.message
+    );
     let v = why.value.unwrap();
     assert!((v - 99.0).abs() < 11.0, "{v}");
     assert!((why.limit.unwrap() - 80.5).abs() < 0.01, "{why:?}");
     let used = r.width_reference.unwrap();
-    assert!(!used.reference_measured && used.reference_fibres == 0, "{used:?}");
+    assert!(
+        !used.reference_measured && used.reference_fibres == 0,
+        "{used:?}"
+    );
     assert_eq!(why.where_px.len(), 2);
     for q in &why.where_px {
         assert!(to_segment(*q, a, b) <= 2.0, "{q:?}");
@@ -224,7 +231,12 @@ fn a_lone_hair_is_wider_than_the_configured_single_fibre() {
         fibre_width_max_um: 80.0,
         ..AnalysisParams::default()
     };
-    let (_, why) = only(&img, &capped, Rule::WidthOverMax, "the hard cap fibre_width_max_um = 80 µm");
+    let (_, why) = only(
+        &img,
+        &capped,
+        Rule::WidthOverMax,
+        "the hard cap fibre_width_max_um = 80 µm",
+    );
     assert_eq!(why.limit, Some(80.0));
 }
 
@@ -242,7 +254,10 @@ fn hair_among_hairs_is_a_single_fibre_and_says_what_it_was_held_against() {
         assert_eq!(o.status, Status::Graspable, "{:?}", o.reason);
     }
     let used = r.width_reference.unwrap();
-    assert!(used.reference_measured && used.reference_fibres == 3, "{used:?}");
+    assert!(
+        used.reference_measured && used.reference_fibres == 3,
+        "{used:?}"
+    );
     assert!((used.reference_width_um - 99.0).abs() < 11.0, "{used:?}");
     assert!(used.blur_measured, "{used:?}");
 }
