@@ -59,6 +59,12 @@ pub enum PresetArg {
     /// The evaluation set's frames with more curly and kinked fibres,
     /// kinks of 10–120° (`SceneSpec::morphology`).
     Morphology,
+    /// Wide fibres, 60–110 µm at 7.6 µm/px, blur 0.8–1.5 px, no ring
+    /// (`SceneSpec::wide`).
+    Wide,
+    /// Narrow hardwood-like fibres, 15–25 µm at 11 µm/px, blur 0.8–1.5 px
+    /// (`SceneSpec::narrow`).
+    Narrow,
 }
 
 /// `--polarity`.
@@ -110,6 +116,8 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
         PresetArg::Default => SceneSpec::default(),
         PresetArg::Hard => SceneSpec::hard(),
         PresetArg::Morphology => SceneSpec::morphology(),
+        PresetArg::Wide => SceneSpec::wide(),
+        PresetArg::Narrow => SceneSpec::narrow(),
     };
     if let Some(path) = &args.config {
         spec.params = config::load(Some(path))?.into_raw().analysis;
@@ -128,8 +136,9 @@ pub fn spec_of(args: &Args) -> anyhow::Result<SceneSpec> {
     }
     if let Some(b) = args.blur_sigma_px {
         spec.blur_sigma_px = b;
+        spec.blur_sigma_px_max = None;
     }
-    spec.ring = !args.no_ring;
+    spec.ring = spec.ring && !args.no_ring;
     spec.polarity = match args.polarity {
         PolarityArg::Bright => Polarity::Bright,
         PolarityArg::Dark => Polarity::Dark,
