@@ -249,6 +249,7 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
         }),
         objects,
         timing_ms: Timing::default(),
+        width_reference: None,
     }
 }
 
