@@ -29,13 +29,13 @@
 //! shape and width until its clearance is known ([`HeldBack`]).
 
 use super::context::BlobContext;
-use super::frame_widths::WidthCheck;
 use super::geometry::{self, PIXEL_EXTENT};
 use super::grasp::{self, GraspSearch};
 use super::polyline::Polyline;
 use super::prune::SkeletonShape;
 use super::sample::bilinear;
 use super::stopwatch::{Stage, Stopwatch};
+use super::width_basis::WidthCheck;
 use super::{centreline, clearance, closing, morphology, prune, skeleton, why, width};
 use crate::contract::{FibreObject, Grasp, Morphology, Reason, Status};
 use crate::geom::dist;

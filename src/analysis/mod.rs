@@ -73,6 +73,7 @@ pub mod threshold;
 pub mod valley;
 mod why;
 pub mod width;
+mod width_basis;
 
 use context::BlobContext;
 use grasp::GraspRules;
@@ -170,7 +171,7 @@ fn analyze_on(
         mut found,
         cut_candidates,
     } = pass::sort_blobs(&ctx, &div.region, pool, &mut sw);
-    let basis = frame_widths::Basis::new(frame_widths::estimate(&found, &ctx), &ctx);
+    let basis = width_basis::Basis::new(frame_widths::estimate(&found, &ctx), &ctx);
     let mut absorbed = pass::settle_bridged_tips(&mut found, &ctx);
     let rescued = pass::rescue_cut_pieces(&ctx, cut_candidates, &mut absorbed, &found, &mut sw);
     // An object that a rescued fibre took as its tip is part of it.

@@ -11,9 +11,9 @@
 use crate::analysis::params::AnalysisParams;
 use crate::contract::{Neighbour, Note, NoteRule, Reason, Rule};
 
-use super::frame_widths::Basis;
 use super::grasp::{PairMargins, Shortfall};
 use super::width::{WidthFailure, WidthTest};
+use super::width_basis::Basis;
 
 /// A parameter's value as written in a configuration: no trailing zeros.
 fn num(v: f64) -> String {

@@ -146,7 +146,7 @@ fn distribution(attempts: &[Finished], label: &str, value: Value) -> Result<Stri
     let Some((lo, w, n)) = bins(&all) else {
         return Err(format!("no attempt has a {label}"));
     };
-    let mut counts = vec![[0usize; 4]; n];
+    let mut counts = vec![[0usize; Outcome::ALL.len()]; n];
     for f in attempts {
         if let Some(v) = value(f) {
             let k = Outcome::ALL

@@ -7,13 +7,14 @@
 //! is named with its line.
 
 use std::path::Path;
+use std::time::Duration;
 
 use fibregrasp::config::{Config, SimConfig, SimMode, SourceConfig, SourceKind};
 use fibregrasp::mat2::{self, Mat2};
 use fibregrasp::synth::SceneSpec;
 use serde_json::json;
 
-use crate::helpers::{code, scenes, Service, Setup};
+use crate::helpers::{code, scenes, wait_until, Service, Setup};
 use crate::{run, stderr, stdout};
 
 /// The true map: 11 µm/px along x, 11.05 along y (pixels not quite
@@ -127,8 +128,15 @@ fn calibrate_recovers_the_simulated_stages_map() {
         "{m:?}"
     );
     assert!(text.contains("mirrored (det A < 0)"), "{text}");
-    // Back where it started, five jogs and the one home later.
-    let status = svc.client().ask(json!({"cmd": "status"}));
+    // Back where it started, five jogs and the one home later (the source
+    // moves the stage when it renders its next frame, after the answer).
+    let status = wait_until(Duration::from_secs(30), "the stage's last jog", || {
+        let s = svc.client().ask(json!({"cmd": "status"}));
+        match s["source"]["stats"]["stage_jogs"].as_u64() >= Some(7) {
+            true => Ok(s),
+            false => Err(s.to_string()),
+        }
+    });
     let stats = &status["source"]["stats"];
     assert_eq!(stats["stage_um"], json!(start), "{status}");
     assert_eq!(stats["stage_jogs"], 7, "{status}");
