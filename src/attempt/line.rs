@@ -191,6 +191,7 @@ mod tests {
             axis_deg: 0.0,
             length_um: Some(11.0),
             grasp: None,
+            morphology: None,
         }
     }
 
