@@ -7,11 +7,13 @@
 //! are only ever read, and only when they are regular files (opened
 //! without blocking, [`annotation::open_regular`]; anything else is listed
 //! as refused, with why); the one file written per image is its
-//! annotation, `<image>.annotation.json` beside it
-//! ([`annotation::path_for`]; an older `<stem>.annotation.json` naming the
-//! image is read until then, [`annotation::find_for`]), replaced
+//! annotation, `<stem>.annotation.json` beside it
+//! ([`annotation::path_for`], the shared format's name), replaced
 //! atomically after the body has been validated as an annotation of that
 //! image and checked to be made from the file's current [`Version`].
+//! Two images of one stem (`x.png` and `x.tif`) would share that file: both
+//! are refused, each naming the other, and their annotation is never
+//! opened nor written ([`annotation::shared_annotations`]).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -71,7 +73,8 @@ pub struct Refused {
     /// Its file name.
     pub name: String,
     /// Why: not a regular file (a FIFO, a device...), a header that cannot
-    /// be read, larger than `[image]` allows.
+    /// be read, larger than `[image]` allows, another image of its stem
+    /// (which would share its annotation file).
     pub reason: String,
 }
 
@@ -236,6 +239,7 @@ impl Workspace {
             }
         }
         paths.sort();
+        let shared = annotation::shared_annotations(&paths);
         let mut images = Vec::new();
         let mut skipped = Vec::new();
         let mut refused = Vec::new();
@@ -244,6 +248,12 @@ impl Workspace {
                 skipped.push(format!("{}: a file name that is not UTF-8", path.display()));
                 continue;
             };
+            if let Some(others) = shared.get(&annotation::path_for(&path)) {
+                let why = annotation::shared_reason(&path, others);
+                skipped.push(format!("{}: {why}", path.display()));
+                refused.push(Refused { name, reason: why });
+                continue;
+            }
             match header_size(&path, &limits) {
                 Ok((width, height)) => images.push(FrameFile {
                     name,
@@ -316,17 +326,15 @@ impl Workspace {
         }))
     }
 
-    /// Whether image `i` has an annotation file (by either name).
+    /// Whether image `i` has an annotation file (whatever kind of file).
     pub fn has_file(&self, i: usize) -> bool {
-        annotation::find_for(&self.images[i].path).is_some()
+        std::fs::symlink_metadata(self.annotation_path(i)).is_ok()
     }
 
     /// The bytes of image `i`'s annotation file and where it is; `None`
     /// when it has none. Only a regular file is read, never blocking.
     fn stored_bytes(&self, i: usize) -> Result<Option<(PathBuf, Vec<u8>)>, AnnotationError> {
-        let Some(path) = annotation::find_for(&self.images[i].path) else {
-            return Ok(None);
-        };
+        let path = self.annotation_path(i);
         match annotation::read_regular(&path, annotation::MAX_FILE_BYTES) {
             Ok(bytes) => Ok(Some((path, bytes))),
             // Removed between the look and the read.

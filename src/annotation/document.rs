@@ -177,51 +177,16 @@ pub enum AnnotationError {
     },
 }
 
-/// Where the annotation of `image` is written: `<image>.annotation.json`
-/// beside it, the image's whole file name kept, so that `x.png` and `x.tif`
-/// have an annotation each.
+/// Where the annotation of `image` is stored: `<stem>.annotation.json`
+/// beside it, as the shared format fixes it. Two images of one stem (`x.png`
+/// and `x.tif`) would share that file: they are refused
+/// ([`shared_annotations`](super::shared_annotations)).
 pub fn path_for(image: &Path) -> PathBuf {
-    let name = image
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    image.with_file_name(format!("{name}{ANNOTATION_SUFFIX}"))
-}
-
-/// The name annotations had before [`path_for`] kept the extension:
-/// `<stem>.annotation.json`, still read ([`find_for`]).
-pub fn legacy_path_for(image: &Path) -> PathBuf {
     let stem = image
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     image.with_file_name(format!("{stem}{ANNOTATION_SUFFIX}"))
-}
-
-/// Where the annotation of `image` is read from, if it has one:
-/// [`path_for`] when that name exists (it wins); else the older
-/// `<stem>.annotation.json` when it exists and its `image` field names this
-/// image (`x.annotation.json` of `x.png` is not `x.tif`'s), or cannot be
-/// read at all (its error is then shown rather than the file ignored).
-pub fn find_for(image: &Path) -> Option<PathBuf> {
-    let new = path_for(image);
-    if std::fs::symlink_metadata(&new).is_ok() {
-        return Some(new);
-    }
-    let old = legacy_path_for(image);
-    std::fs::symlink_metadata(&old).ok()?;
-    #[derive(Deserialize)]
-    struct Names {
-        image: String,
-    }
-    let own = image.file_name().map(|n| n.to_string_lossy().into_owned());
-    match super::read_regular(&old, super::MAX_FILE_BYTES)
-        .ok()
-        .and_then(|b| serde_json::from_slice::<Names>(&b).ok())
-    {
-        Some(n) if Some(&n.image) != own.as_ref() => None,
-        _ => Some(old),
-    }
 }
 
 /// Reads and validates an annotation file, with the size of its image

@@ -4,9 +4,11 @@
 //! version of the analysis.
 //!
 //! - [`Annotation`] is the document as stored beside its image
-//!   (`<image>.annotation.json`, [`path_for`]; the older
-//!   `<stem>.annotation.json` is still read, [`find_for`]); unknown fields
-//!   are kept (`extra`), so a tool that rewrites the file loses nothing.
+//!   (`<stem>.annotation.json`, [`path_for`], as the shared format fixes
+//!   it); unknown fields are kept (`extra`), so a tool that rewrites the
+//!   file loses nothing.
+//! - `shared.rs`: images of one stem, which would share one annotation
+//!   file, found so that they are refused ([`shared_annotations`]).
 //! - `bounds.rs`: how much one annotation may hold ([`Bounds`]), relative
 //!   to its image's size.
 //! - `regular.rs`: files opened without blocking, and only when regular
@@ -22,6 +24,7 @@
 mod bounds;
 mod document;
 mod regular;
+mod shared;
 mod truth;
 
 pub use bounds::{
@@ -29,11 +32,11 @@ pub use bounds::{
     TOTAL_LENGTH_PER_PX, TOTAL_VERTICES_PER_PX,
 };
 pub use document::{
-    files, files_name_is_annotation, find_for, legacy_path_for, parse_bytes, path_for, read,
-    to_bytes, validate, write, AnnotatedFibre, Annotation, AnnotationError, Judgement,
-    ANNOTATION_SCHEMA, ANNOTATION_SUFFIX,
+    files, files_name_is_annotation, parse_bytes, path_for, read, to_bytes, validate, write,
+    AnnotatedFibre, Annotation, AnnotationError, Judgement, ANNOTATION_SCHEMA, ANNOTATION_SUFFIX,
 };
 pub use regular::{kind_of, open_regular, read_regular};
+pub use shared::{shared_annotations, shared_reason};
 pub use truth::{from_truth, to_truth, FINE_BELOW_UM};
 
 #[cfg(test)]

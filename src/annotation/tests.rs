@@ -125,10 +125,6 @@ fn a_valid_annotation_is_read_and_unknown_fields_survive_a_rewrite() {
 fn the_annotation_of_an_image_is_beside_it_and_found_in_its_directory() {
     assert_eq!(
         path_for(Path::new("d/frame_0042.png")),
-        Path::new("d/frame_0042.png.annotation.json")
-    );
-    assert_eq!(
-        legacy_path_for(Path::new("d/frame_0042.png")),
         Path::new("d/frame_0042.annotation.json")
     );
     let dir = tempfile::tempdir().unwrap();
@@ -287,45 +283,40 @@ fn truth_as_an_annotation_scores_as_the_truth() {
     }
 }
 
-/// A minimal annotation of `image` (100×80), as the file's text.
-fn doc_of(image: &str, id: u32) -> String {
-    doc(&format!(
-        r#"{{"id": {id}, "polyline_px": [[1, 1], [50, 5]], "status": "too_short",
-             "grasp_px": null, "group": null}}"#
-    ))
-    .replace("\"a.png\"", &format!("{image:?}"))
-}
-
 #[test]
-fn x_png_and_x_tif_have_an_annotation_each_and_the_old_name_is_still_read() {
+fn x_png_and_x_tif_share_one_annotation_file_and_each_names_the_other() {
     let dir = tempfile::tempdir().unwrap();
-    let (png, tif) = (dir.path().join("x.png"), dir.path().join("x.tif"));
-    assert_ne!(path_for(&png), path_for(&tif));
-    assert_eq!(find_for(&png), None);
-    // The old name, written for x.png: it is x.png's, not x.tif's.
-    std::fs::write(dir.path().join("x.annotation.json"), doc_of("x.png", 7)).unwrap();
-    assert_eq!(find_for(&png), Some(dir.path().join("x.annotation.json")));
-    assert_eq!(find_for(&tif), None);
-    // x.tif's own file, by the new name.
-    std::fs::write(path_for(&tif), doc_of("x.tif", 8)).unwrap();
-    assert_eq!(find_for(&tif), Some(path_for(&tif)));
-    assert_eq!(
-        read(&find_for(&tif).unwrap(), None).unwrap().fibres[0].id,
-        8
+    let (png, tif, y) = (
+        dir.path().join("x.png"),
+        dir.path().join("x.tif"),
+        dir.path().join("y.png"),
     );
-    // Once x.png has a file by the new name, it wins over the old one.
-    std::fs::write(path_for(&png), doc_of("x.png", 9)).unwrap();
-    assert_eq!(find_for(&png), Some(path_for(&png)));
+    let shared = shared_annotations(&[tif.clone(), y.clone(), png.clone()]);
     assert_eq!(
-        read(&find_for(&png).unwrap(), None).unwrap().fibres[0].id,
-        9
+        shared.into_iter().collect::<Vec<_>>(),
+        vec![(
+            dir.path().join("x.annotation.json"),
+            vec![png.clone(), tif.clone()]
+        )]
+    );
+    let others = [png.clone(), tif.clone()];
+    let why_png = shared_reason(&png, &others);
+    assert!(
+        why_png.contains("x.tif") && !why_png.contains("x.png"),
+        "{why_png}"
+    );
+    assert!(why_png.contains("x.annotation.json"), "{why_png}");
+    let why_tif = shared_reason(&tif, &others);
+    assert!(
+        why_tif.contains("x.png") && !why_tif.contains("x.tif"),
+        "{why_tif}"
     );
 }
 
 #[test]
 fn a_fifo_under_an_annotations_name_is_refused_without_blocking() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("a.png.annotation.json");
+    let path = dir.path().join("a.annotation.json");
     let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).unwrap();
     assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
     let e = read(&path, None).unwrap_err().to_string();

@@ -16,8 +16,8 @@ use fibregrasp::config;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Directory of images (PNG, TIFF, BMP, PGM/PNM, JPEG); each one's
-    /// annotation is written beside it as NAME.EXT.annotation.json (an
-    /// older NAME.annotation.json naming the image is read until then).
+    /// annotation is written beside it as NAME.annotation.json (the shared
+    /// format's name); two images of one NAME are refused.
     #[arg(value_name = "DIR")]
     dir: PathBuf,
     /// Configuration whose `[analysis]` parameters make the suggestions

@@ -1,14 +1,11 @@
 //! A set of images with their truth, as `eval` and `tune` read it: the
 //! synthetic scenes of `synth` (`NAME.png` + `NAME.json`) or images with a
-//! person's annotations beside them (`NAME.png.annotation.json`, or the
-//! older `NAME.annotation.json`), loaded into [`Sample`]s, and one sample
-//! scored against its truth ([`score_sample`]).
+//! person's annotations beside them (`NAME.annotation.json`), loaded into
+//! [`Sample`]s, and one sample scored against its truth ([`score_sample`]).
 //!
-//! Each image is scored once: when two annotation files name the same
-//! image (`x.annotation.json` written before the names kept the extension,
-//! and `x.png.annotation.json`), the one named after the whole image wins
-//! and the other is said to be left out; two files claiming an image under
-//! neither name are an error naming both.
+//! Each image is scored once: two images of one stem (`x.png` and `x.tif`,
+//! which would share `x.annotation.json`) are an error naming both, and so
+//! are two annotation files claiming one image.
 //!
 //! Both commands load a set here, so that `tune` fits the parameters to
 //! exactly what `eval` scores.
@@ -30,8 +27,7 @@ use crate::synth::GroundTruth;
 /// One image of a set, with what it should give.
 #[derive(Debug, Clone)]
 pub struct Sample {
-    /// The file stem, e.g. `scene_0003`: how cases name the image (its
-    /// whole file name when another image of the set has its stem).
+    /// The file stem, e.g. `scene_0003`: how cases name the image.
     pub name: String,
     /// The image.
     pub image: GrayImage,
@@ -77,8 +73,10 @@ pub fn load_annotations(
 }
 
 /// The annotation files of `dir`, one per image; an error when there are
-/// none, or when two files claim one image and neither is named after it.
+/// none, when two images of `dir` share a stem (and so an annotation
+/// file), or when two files claim one image.
 pub fn annotation_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    refuse_shared_stems(dir)?;
     let files = annotation::files(dir)?;
     if files.is_empty() {
         anyhow::bail!(
@@ -101,31 +99,44 @@ pub fn annotation_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         by_image.entry(image).or_default().push(path);
     }
     let mut out = Vec::new();
-    for (image, mut claims) in by_image {
+    for (image, claims) in by_image {
         if claims.len() > 1 {
-            let own = annotation::path_for(&dir.join(&image));
-            let Some(k) = claims.iter().position(|p| *p == own) else {
-                let names: Vec<String> = claims.iter().map(|p| p.display().to_string()).collect();
-                anyhow::bail!(
-                    "{}: annotations of one image {image:?}; keep one, named {}",
-                    names.join(" and "),
-                    own.display()
-                );
-            };
-            let kept = claims.swap_remove(k);
-            for other in &claims {
-                tracing::warn!(
-                    annotation = %other.display(),
-                    by = %kept.display(),
-                    "left out: an older annotation of the same image"
-                );
-            }
-            claims = vec![kept];
+            let names: Vec<String> = claims.iter().map(|p| p.display().to_string()).collect();
+            anyhow::bail!(
+                "{}: annotations of one image {image:?}; keep one, named {}",
+                names.join(" and "),
+                annotation::path_for(&dir.join(&image)).display()
+            );
         }
         out.extend(claims);
     }
     out.sort();
     Ok(out)
+}
+
+/// An error naming both images when two images of `dir` have one stem:
+/// which of them an annotation file stands for cannot be told.
+fn refuse_shared_stems(dir: &Path) -> anyhow::Result<()> {
+    let io = |e| anyhow::anyhow!("{}: {e}", dir.display());
+    let mut images = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        let is_image = path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+            crate::annotate::workspace::IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str())
+        });
+        if is_image {
+            images.push(path);
+        }
+    }
+    if let Some((file, shared)) = annotation::shared_annotations(&images).into_iter().next() {
+        let names: Vec<String> = shared.iter().map(|p| p.display().to_string()).collect();
+        anyhow::bail!(
+            "{}: images of one stem, which would share the annotation file {}; rename one of them",
+            names.join(" and "),
+            file.display()
+        );
+    }
+    Ok(())
 }
 
 /// One annotated image: the annotation at `path` (but the suggestions
@@ -181,30 +192,12 @@ fn annotated_image(
 }
 
 /// How cases name an annotated image: its stem (`scene_0003`, as the
-/// synthetic scenes are named), or its whole file name when another image
-/// of the directory has that stem (`x.png` beside `x.tif`).
+/// synthetic scenes are named; no two images of the set share one).
 fn sample_name(image: &Path) -> String {
-    let stem = image
+    image
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let own = image.extension().map(|e| e.to_ascii_lowercase());
-    let twin = crate::annotate::workspace::IMAGE_EXTENSIONS
-        .iter()
-        .any(|e| {
-            own.as_deref() != Some(std::ffi::OsStr::new(e))
-                && [e.to_string(), e.to_ascii_uppercase()]
-                    .iter()
-                    .any(|x| image.with_extension(x).exists())
-        });
-    if twin {
-        image
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or(stem)
-    } else {
-        stem
-    }
+        .unwrap_or_default()
 }
 
 /// An image read only if it is a regular file, opened without blocking.

@@ -25,10 +25,16 @@ pub struct AnnotatePage {
 impl AnnotatePage {
     /// Starts the page on `dir` and waits for the line naming its address.
     pub fn start(dir: &Path) -> AnnotatePage {
+        AnnotatePage::start_with(dir, &[])
+    }
+
+    /// As [`AnnotatePage::start`], with more arguments (e.g. `--config`).
+    pub fn start_with(dir: &Path, args: &[&std::ffi::OsStr]) -> AnnotatePage {
         let mut child = crate::fibregrasp()
             .arg("annotate")
             .arg(dir)
             .args(["--listen", "127.0.0.1:0"])
+            .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -304,11 +310,7 @@ fn the_page_suggests_the_analysis_and_saves_what_the_person_changed() {
     assert_eq!(std::fs::read(&paths[0]).unwrap(), image_bytes);
     assert_eq!(
         names(dir.path()),
-        [
-            "scene_00.png",
-            "scene_00.png.annotation.json",
-            "scene_01.png"
-        ]
+        ["scene_00.annotation.json", "scene_00.png", "scene_01.png"]
     );
 }
 
@@ -444,7 +446,6 @@ fn names_outside_the_list_of_images_are_refused() {
         "/api/annotations/..%2Fsecret.png",
         "/api/annotations/%2Fetc%2Fpasswd",
         "/api/images/scene_00.annotation.json",
-        "/api/images/scene_00.png.annotation.json",
     ] {
         let (code, answer) = get(page.addr, path);
         assert_eq!(code, 404, "{path}: {answer}");
@@ -462,7 +463,6 @@ fn names_outside_the_list_of_images_are_refused() {
     let (code, answer) = put(page.addr, "/api/annotations/..%2Fsecret.png", &doc);
     assert_eq!(code, 404, "{answer}");
     assert!(!root.path().join("secret.annotation.json").exists());
-    assert!(!root.path().join("secret.png.annotation.json").exists());
     assert_eq!(
         std::fs::read(root.path().join("secret.png")).unwrap(),
         b"not for the page"

@@ -62,7 +62,7 @@ fn eval_names_the_annotation_file_and_field_that_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
     crate::synth_small_set(&set, 31);
-    let path = set.join("scene_0001.png.annotation.json");
+    let path = set.join("scene_0001.annotation.json");
     let mut a: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     a["width"] = Value::from(999);
     std::fs::write(&path, a.to_string()).unwrap();
@@ -76,7 +76,7 @@ fn eval_names_the_annotation_file_and_field_that_is_wrong() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
         err.contains(
-            "scene_0001.png.annotation.json: width, height: the annotation is of a 999×800 image"
+            "scene_0001.annotation.json: width, height: the annotation is of a 999×800 image"
         ),
         "{err}"
     );
@@ -105,7 +105,7 @@ fn suggestions_nobody_confirmed_are_not_scored_as_the_persons_judgement() {
     std::fs::write(&config, "").unwrap();
     let all = eval_json("--annotations", &set, &config);
     // One image's fibres left as unconfirmed suggestions.
-    let path = set.join("scene_0001.png.annotation.json");
+    let path = set.join("scene_0001.annotation.json");
     let mut a: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let marked = a["fibres"].as_array().unwrap().len();
     assert!(marked > 0);
@@ -126,7 +126,7 @@ fn suggestions_nobody_confirmed_are_not_scored_as_the_persons_judgement() {
     assert!(out.status.success(), "{}", crate::stderr(&out));
     let err = crate::stderr(&out);
     assert!(
-        err.contains("scene_0001.png.annotation.json") && err.contains("not yet confirmed"),
+        err.contains("scene_0001.annotation.json") && err.contains("not yet confirmed"),
         "{err}"
     );
     let fewer: Value = serde_json::from_slice(&out.stdout).unwrap();

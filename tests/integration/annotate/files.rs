@@ -58,7 +58,7 @@ fn fifos_are_listed_as_refused_never_read_and_sigterm_ends_the_page_within_2_s()
     let dir = tempfile::tempdir().unwrap();
     frames(dir.path(), 2, (640, 480));
     mkfifo(&dir.path().join("fifo.png"));
-    mkfifo(&dir.path().join("scene_00.png.annotation.json"));
+    mkfifo(&dir.path().join("scene_00.annotation.json"));
     let mut page = AnnotatePage::start(dir.path());
     let began = Instant::now();
     let (code, list) = get(page.addr, "/api/images");
@@ -78,7 +78,7 @@ fn fifos_are_listed_as_refused_never_read_and_sigterm_ends_the_page_within_2_s()
         images[0]["error"]
             .as_str()
             .unwrap()
-            .ends_with("scene_00.png.annotation.json: not a regular file (a FIFO)"),
+            .ends_with("scene_00.annotation.json: not a regular file (a FIFO)"),
         "{list}"
     );
     let (code, answer) = get(page.addr, "/api/annotations/scene_00.png");
@@ -124,7 +124,7 @@ fn a_save_never_writes_through_a_link_and_replaces_a_linked_annotation_by_a_file
     let target = outside.path().join("theirs.json");
     let theirs = doc("scene_00.png", 1).to_string();
     std::fs::write(&target, &theirs).unwrap();
-    let path = dir.path().join("scene_00.png.annotation.json");
+    let path = dir.path().join("scene_00.annotation.json");
     symlink(&target, &path).unwrap();
     let mut page = AnnotatePage::start(dir.path());
     // Links at the temporary names the page used to write through.
@@ -173,9 +173,9 @@ fn a_save_never_writes_through_a_link_and_replaces_a_linked_annotation_by_a_file
 }
 
 #[test]
-fn x_png_and_x_tif_are_annotated_apart_and_the_older_name_is_still_read() {
+fn x_png_and_x_tif_are_both_refused_naming_each_other_and_nothing_is_lost() {
     let dir = tempfile::tempdir().unwrap();
-    let made = frames(dir.path(), 1, (640, 480));
+    let made = frames(dir.path(), 2, (640, 480));
     let png = dir.path().join("x.png");
     std::fs::rename(&made[0], &png).unwrap();
     image::open(&png)
@@ -183,59 +183,68 @@ fn x_png_and_x_tif_are_annotated_apart_and_the_older_name_is_still_read() {
         .to_luma8()
         .save(dir.path().join("x.tif"))
         .unwrap();
-    // x.png's annotation under the name it had before.
-    let old = dir.path().join("x.annotation.json");
-    std::fs::write(&old, doc("x.png", 2).to_string()).unwrap();
+    // x.png's annotation, under the one name the two images would share.
+    let shared = dir.path().join("x.annotation.json");
+    let kept = doc("x.png", 2).to_string();
+    std::fs::write(&shared, &kept).unwrap();
     let page = AnnotatePage::start(dir.path());
-    let (_, of_png) = get(page.addr, "/api/annotations/x.png");
-    assert_eq!(of_png["source"], "file", "{of_png}");
-    assert_eq!(of_png["annotation"], doc("x.png", 2));
-    let (_, of_tif) = get(page.addr, "/api/annotations/x.tif");
-    assert_eq!(
-        of_tif["source"], "analysis",
-        "x.tif shows x.png's annotation: {of_tif}"
-    );
-    // Saving x.tif writes its own file; x.png's is untouched.
-    let ((code, a), _) = put_at(
-        page.addr,
-        "/api/annotations/x.tif",
-        &doc("x.tif", 3),
-        "none",
-    );
-    assert_eq!(code, 200, "{a}");
-    assert!(dir.path().join("x.tif.annotation.json").is_file());
-    assert_eq!(
-        std::fs::read_to_string(&old).unwrap(),
-        doc("x.png", 2).to_string()
-    );
-    assert_eq!(
-        get(page.addr, "/api/annotations/x.png").1["annotation"],
-        doc("x.png", 2)
-    );
-    // Saving x.png writes x.png.annotation.json, which wins from then on.
-    let v = of_png["version"].as_str().unwrap();
-    let ((code, a), _) = put_at(page.addr, "/api/annotations/x.png", &doc("x.png", 1), v);
-    assert_eq!(code, 200, "{a}");
-    assert_eq!(
-        get(page.addr, "/api/annotations/x.png").1["annotation"],
-        doc("x.png", 1)
-    );
-    // eval scores each image once: x.png by its new file, x.tif by its own.
-    let out = crate::run(
-        ["eval", "--json", "--no-rotation", "--annotations"]
-            .iter()
-            .map(std::ffi::OsStr::new)
-            .chain([dir.path().as_os_str()]),
-    );
-    let err = crate::stderr(&out);
-    assert!(out.status.success(), "{err}");
-    assert!(
-        err.contains("x.annotation.json") && err.contains("left out"),
-        "{err}"
-    );
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(report["scenes"], 2);
-    assert_eq!(report["fibres"], 1 + 3);
+    let (code, list) = get(page.addr, "/api/images");
+    assert_eq!(code, 200, "{list}");
+    let refused = list["refused"].as_array().unwrap();
+    let names: Vec<&str> = refused
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["x.png", "x.tif"], "{list}");
+    for (r, other) in refused.iter().zip(["x.tif", "x.png"]) {
+        let why = r["reason"].as_str().unwrap();
+        assert!(
+            why.contains(other) && why.contains("x.annotation.json"),
+            "{}: {why}",
+            r["name"]
+        );
+    }
+    let shown: Vec<&str> = list["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(shown, ["scene_01.png"], "{list}");
+    // Neither is opened nor saved.
+    for name in ["x.png", "x.tif"] {
+        let (code, a) = get(page.addr, &format!("/api/annotations/{name}"));
+        assert_eq!(code, 404, "{name}: {a}");
+        let ((code, a), _) = put_at(
+            page.addr,
+            &format!("/api/annotations/{name}"),
+            &doc(name, 3),
+            "*",
+        );
+        assert_eq!(code, 404, "{name}: {a}");
+    }
+    assert_eq!(std::fs::read_to_string(&shared).unwrap(), kept);
+    // eval and tune stop, naming both images.
+    for command in [
+        &["eval", "--no-rotation"][..],
+        &["tune", "--keys", "threshold"],
+    ] {
+        let out = crate::run(
+            command
+                .iter()
+                .chain(&["--annotations"])
+                .map(std::ffi::OsStr::new)
+                .chain([dir.path().as_os_str()]),
+        );
+        let err = crate::stderr(&out);
+        assert!(!out.status.success(), "{command:?}: {err}");
+        assert!(
+            err.contains(&png.display().to_string())
+                && err.contains(&dir.path().join("x.tif").display().to_string()),
+            "{command:?}: {err}"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&shared).unwrap(), kept);
 }
 
 #[test]
