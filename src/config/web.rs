@@ -21,7 +21,8 @@ pub struct WebConfig {
     /// are taken, the stream that took no event for longest gives its place
     /// if it has been stalled for a while, else the newcomer is refused.
     pub max_viewers: usize,
-    /// Connections to the page at once; more are answered 503 and closed.
+    /// Connections to the page at once; when all are taken, the one idle
+    /// for longest is closed to make room (503 only when all are answering).
     /// Well below the process' descriptor limit, which the TCP server, the
     /// replay and the camera need too.
     pub max_connections: usize,

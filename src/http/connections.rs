@@ -1,8 +1,11 @@
 //! A listener's connections: accepting them, their limits, and closing them.
 //!
-//! - At most `[web] max_connections` at once; one more is answered `503`
-//!   with a line naming the limit and closed (at once when even that
-//!   cannot be afforded: more than [`REFUSING_AT_ONCE`] refusals under way).
+//! - At most `[web] max_connections` at once; when all places are taken,
+//!   the connection idle for longest (answering nothing) is closed to make
+//!   room for the newcomer (`idle.rs`), as the TCP port does. Only when
+//!   every place is answering a request is one more answered `503` with a
+//!   line naming the limit and closed (at once when even that cannot be
+//!   afforded: more than [`REFUSING_AT_ONCE`] refusals under way).
 //! - A request's head must arrive within `[web] header_timeout_ms` of the
 //!   connection's opening or of the previous answer (hyper's header timer),
 //!   so idle keep-alive connections are closed after it too.
@@ -19,7 +22,6 @@ use std::future::Future;
 use std::io;
 use std::net::SocketAddr;
 use std::pin::Pin;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::task::{Context, Poll};
 use std::time::Duration;
@@ -32,8 +34,9 @@ use hyper_util::service::TowerToHyperService;
 use tokio::io::{AsyncRead, AsyncReadExt as _, AsyncWrite, AsyncWriteExt as _, ReadBuf};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{watch, Semaphore};
-use tokio::time::Instant;
 use tokio_util::sync::CancellationToken;
+
+use super::idle::{Activity, Open};
 
 /// Refusals (503 and close) in progress at once; past that a connection over
 /// the limit is closed without an answer, so that a flood costs no more
@@ -42,6 +45,10 @@ pub const REFUSING_AT_ONCE: usize = 64;
 
 /// How long a refused connection is kept to let its client read the 503.
 const REFUSAL_LINGER: Duration = Duration::from_secs(1);
+
+/// How long a newcomer waits for the place of the connection evicted for it
+/// (its task ends at once when told; this only bounds a stuck one).
+const EVICTION_WAIT: Duration = Duration::from_millis(250);
 
 /// The longest pause between accept attempts after errors.
 pub const MOST_BACKOFF: Duration = Duration::from_secs(1);
@@ -109,6 +116,7 @@ pub async fn serve(
     let places = Arc::new(Semaphore::new(max));
     let refusing = Arc::new(Semaphore::new(REFUSING_AT_ONCE));
     let refusal = refusal_text(max);
+    let open = Arc::new(Open::default());
     let mut backoff = Duration::ZERO;
     loop {
         let accepted = tokio::select! {
@@ -135,9 +143,15 @@ pub async fn serve(
                 }
             }
         };
-        let Ok(place) = places.clone().try_acquire_owned() else {
-            refuse(stream, &refusal, &refusing);
-            continue;
+        let place = match places.clone().try_acquire_owned() {
+            Ok(p) => p,
+            Err(_) => match make_room(&open, &places).await {
+                Some(p) => p,
+                None => {
+                    refuse(stream, &refusal, &refusing);
+                    continue;
+                }
+            },
         };
         let _ = socket2::SockRef::from(&stream).set_send_buffer_size(SEND_BUFFER_BYTES);
         let local = match stream.local_addr() {
@@ -146,14 +160,33 @@ pub async fn serve(
         };
         let app = app.clone();
         let stopping = stopping.clone();
+        let open = open.clone();
         tokio::spawn(async move {
-            connection(stream, local, peer, app, limits, stopping).await;
+            connection(stream, local, peer, app, limits, stopping, &open).await;
             drop(place);
         });
     }
     // Every place back means every connection closed.
     let _ = places.acquire_many(max as u32).await;
     Ok(())
+}
+
+/// A place for a newcomer when all are taken: the connection idle for
+/// longest is closed and its place handed over; `None` when every
+/// connection is answering a request.
+async fn make_room(
+    open: &Open,
+    places: &Arc<Semaphore>,
+) -> Option<tokio::sync::OwnedSemaphorePermit> {
+    let idle = open.evict_longest_idle()?;
+    tracing::debug!(
+        idle_ms = idle.as_millis() as u64,
+        "the page's places are full: the connection idle for longest was closed to make room"
+    );
+    tokio::time::timeout(EVICTION_WAIT, places.clone().acquire_owned())
+        .await
+        .ok()?
+        .ok()
 }
 
 /// Errors of one connection that `accept` may report; the listener is fine.
@@ -216,6 +249,7 @@ async fn connection(
     app: Router,
     limits: ConnectionLimits,
     mut stopping: watch::Receiver<bool>,
+    open: &Arc<Open>,
 ) {
     let activity = Arc::new(Activity::new());
     let io = TokioIo::new(Watched {
@@ -227,14 +261,23 @@ async fn connection(
         close: CancellationToken::new(),
     };
     let close = info.close.clone();
+    let _registered = open.add(activity.clone(), close.clone());
     let routes = TowerToHyperService::new(app);
+    let answered = activity.clone();
     let service = hyper::service::service_fn(move |mut request: hyper::Request<Incoming>| {
         request.extensions_mut().insert(info.clone());
         // What axum's `ConnectInfo` extractor reads: pictures queue per peer.
         request
             .extensions_mut()
             .insert(axum::extract::ConnectInfo(peer));
-        routes.call(request)
+        // Not evicted while the answer is being made.
+        let answering = answered.answering();
+        let answer = routes.call(request);
+        async move {
+            let r = answer.await;
+            drop(answering);
+            r
+        }
     });
     let mut http = hyper::server::conn::http1::Builder::new();
     http.timer(TokioTimer::new())
@@ -263,40 +306,6 @@ async fn connection(
                 );
                 return;
             }
-        }
-    }
-}
-
-/// When bytes last moved on a connection.
-struct Activity {
-    /// The connection's start, the reference of `last_ms`.
-    start: Instant,
-    /// Milliseconds from `start` to the last read or write of a byte.
-    last_ms: AtomicU64,
-}
-
-impl Activity {
-    fn new() -> Activity {
-        Activity {
-            start: Instant::now(),
-            last_ms: AtomicU64::new(0),
-        }
-    }
-
-    fn moved(&self) {
-        let ms = self.start.elapsed().as_millis() as u64;
-        self.last_ms.store(ms, Ordering::Relaxed);
-    }
-
-    /// Completes once nothing has moved for `limit`.
-    async fn idle_for(&self, limit: Duration) {
-        loop {
-            let due =
-                self.start + Duration::from_millis(self.last_ms.load(Ordering::Relaxed)) + limit;
-            if Instant::now() >= due {
-                return;
-            }
-            tokio::time::sleep_until(due).await;
         }
     }
 }

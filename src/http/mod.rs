@@ -4,6 +4,8 @@
 //!
 //! - [`connections`]: accepting connections, their cap and timeouts, and
 //!   ending them at shutdown.
+//! - `idle.rs`: the open connections and when bytes last moved on each, so
+//!   that a full listener closes the longest idle to make room.
 //! - [`guard`]: the `Host` check and the token, in front of every route.
 //! - [`json`]: JSON answers, errors in the TCP server's form.
 //!
@@ -13,4 +15,5 @@
 
 pub mod connections;
 pub mod guard;
+mod idle;
 pub mod json;

@@ -327,27 +327,34 @@ fn a_thousand_idle_page_connections_neither_exhaust_descriptors_nor_stop_the_ser
     assert_eq!(status["ok"], true, "{status}");
     let tcp_answer = t.elapsed();
 
-    // The connections over the cap were told so (those opened once the
-    // first had timed out may have been served instead): their 503 is
-    // waiting in their sockets.
-    let mut refused = 0;
+    // Connections over the cap made room: the longest idle were closed
+    // (they read the end), or, where every place was busy, the newcomer was
+    // told 503 (its answer waiting in its socket).
+    let (mut refused, mut closed) = (0, 0);
     for s in &idle {
         s.set_nonblocking(true).unwrap();
         let mut head = [0u8; 512];
-        if let Ok(n) = s.peek(&mut head) {
-            let text = String::from_utf8_lossy(&head[..n]);
-            if text.starts_with("HTTP/1.1 503") {
-                // 128, or fewer where the descriptor budget lowered it.
-                assert!(
-                    text.contains("connections ([web] max_connections)"),
-                    "{text}"
-                );
-                refused += 1;
+        match s.peek(&mut head) {
+            Ok(0) => closed += 1,
+            Ok(n) => {
+                let text = String::from_utf8_lossy(&head[..n]);
+                if text.starts_with("HTTP/1.1 503") {
+                    // 128, or fewer where the descriptor budget lowered it.
+                    assert!(
+                        text.contains("connections ([web] max_connections)"),
+                        "{text}"
+                    );
+                    refused += 1;
+                }
             }
+            Err(_) => {}
         }
         s.set_nonblocking(false).unwrap();
     }
-    assert!(refused > 0, "no connection over the cap was told so");
+    assert!(
+        closed + refused > 0,
+        "no connection over the cap was closed or told so"
+    );
 
     // The page answers a new request as soon as the idle ones time out.
     let t = Instant::now();
@@ -396,8 +403,8 @@ fn a_thousand_idle_page_connections_neither_exhaust_descriptors_nor_stop_the_ser
     assert!(serve.running(), "the service exited");
     assert_eq!(get(web, "/status.json", &[]).status, 200);
     eprintln!(
-        "descriptors held under 1,100 idle connections: {held}; {refused} told 503; status \
-         answered in {tcp_answer:?}; the page answered {page:?} later (first try: {})",
+        "descriptors held under 1,100 idle connections: {held}; {closed} closed to make \
+         room, {refused} told 503; status answered in {tcp_answer:?}; the page answered {page:?} later (first try: {})",
         first_answer.unwrap_or(0)
     );
 }
