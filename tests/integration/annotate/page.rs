@@ -479,3 +479,79 @@ async fn the_page_cuts_groups_merges_and_undoes_and_saves_each() {
     assert_eq!(shown, saved);
     browser.close().await;
 }
+
+#[tokio::test]
+async fn two_tabs_saving_one_image_meet_the_conflict_and_merge_both_keeps_both_fibres() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = frames(dir.path(), 1, (1200, 1000));
+    let page = AnnotatePage::start(dir.path());
+    let tabs = [open(&page).await, open(&page).await];
+    for tab in &tabs {
+        tab.until(
+            "the suggestions",
+            "return document.body.dataset.source === 'analysis' \
+             && document.querySelectorAll('#fibre-table tbody tr').length > 0",
+        )
+        .await;
+    }
+    let rows = tabs[0].js(ROWS).await;
+    let ids: Vec<u32> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r[1] != "not_object")
+        .map(|r| r[0].as_u64().unwrap() as u32)
+        .collect();
+    assert!(ids.len() >= 2, "two fibres to change: {rows}");
+    // Each tab marks another fibre not an object (key 7); tab 1 saves first.
+    for (tab, id) in tabs.iter().zip([ids[0], ids[1]]) {
+        tab.client()
+            .find(Locator::Css(&format!(
+                "#fibre-table tbody tr[data-id='{id}']"
+            )))
+            .await
+            .unwrap()
+            .click()
+            .await
+            .unwrap();
+        press(tab, "7").await;
+        if id == ids[0] {
+            saves_reach(tab, 1).await;
+        }
+    }
+    // Tab 2's save was made from the version before tab 1's: refused, shown.
+    tabs[1]
+        .until(
+            "the conflict banner",
+            "return document.body.dataset.saveState === 'conflict' \
+             && !document.getElementById('conflict').hidden",
+        )
+        .await;
+    let read = || annotation::read(&annotation::path_for(&paths[0]), Some((1200, 1000))).unwrap();
+    let status_of = |a: &annotation::Annotation, id: u32| {
+        a.fibres.iter().find(|f| f.id == id).map(|f| f.status)
+    };
+    let on_disk = read();
+    assert_eq!(status_of(&on_disk, ids[0]), Some(Judgement::NotObject));
+    assert_ne!(status_of(&on_disk, ids[1]), Some(Judgement::NotObject));
+    // Merge both: tab 1's change and tab 2's, saved.
+    tabs[1]
+        .client()
+        .find(Locator::Id("c-merge"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    tabs[1]
+        .until(
+            "the merge saved",
+            "return document.body.dataset.saveState === 'saved' \
+             && document.getElementById('conflict').hidden",
+        )
+        .await;
+    let merged = read();
+    assert_eq!(status_of(&merged, ids[0]), Some(Judgement::NotObject));
+    assert_eq!(status_of(&merged, ids[1]), Some(Judgement::NotObject));
+    assert_eq!(merged.fibres.len(), on_disk.fibres.len());
+}
