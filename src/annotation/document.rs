@@ -195,9 +195,11 @@ pub fn path_for(image: &Path) -> PathBuf {
 pub fn read(path: &Path, image_size: Option<(u32, u32)>) -> Result<Annotation, AnnotationError> {
     let name = path.display().to_string();
     let text =
-        super::read_regular(path, super::MAX_FILE_BYTES).map_err(|source| AnnotationError::Io {
-            path: name.clone(),
-            source,
+        super::regular::read_regular(path, super::bounds::MAX_FILE_BYTES).map_err(|source| {
+            AnnotationError::Io {
+                path: name.clone(),
+                source,
+            }
         })?;
     parse_bytes(&name, &text, image_size)
 }
@@ -297,7 +299,7 @@ pub fn validate(a: &Annotation, image_size: Option<(u32, u32)>) -> Result<(), (S
             p[0], p[1], a.width, a.height
         )
     };
-    let bounds = super::Bounds::of(a.width, a.height);
+    let bounds = super::bounds::Bounds::of(a.width, a.height);
     let size = format!("a {}×{} image", a.width, a.height);
     if a.fibres.len() as u64 > bounds.fibres {
         return err(

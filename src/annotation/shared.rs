@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::path_for;
+use super::document::path_for;
 
 /// The annotation files that more than one of `images` would be stored
 /// in, each with the images (sorted) that would share it.
