@@ -369,7 +369,10 @@ mod tests {
         for _ in 0..n {
             frame(&mut s);
         }
-        let rate = n as f64 / start.elapsed().as_secs_f64();
+        // The clock starts up to one interval after the second frame was
+        // due (a busy machine wakes this thread late, and the schedule keeps
+        // its slot): n frames span at least n - 1 intervals from the start.
+        let rate = (n - 1) as f64 / start.elapsed().as_secs_f64();
         // Never faster than configured; slower only by the sleeps' slack.
         assert!(rate <= 40.0 * 1.02, "{rate} fps");
         assert!(rate > 20.0, "{rate} fps");

@@ -35,13 +35,17 @@ fn under_a_low_descriptor_limit_max_clients_is_lowered_and_the_replay_keeps_its_
         .map(|_| TcpStream::connect(serve.addr).unwrap())
         .collect();
     let connected = |s: &serde_json::Value| s["clients"]["connected"].as_u64().unwrap_or(0);
+    let evicted = |s: &serde_json::Value| s["clients"]["evicted"].as_u64().unwrap_or(0);
+    // Every idle client accepted: each is still connected or was evicted to
+    // make room for a status question (this one, or one whose close the
+    // service had not yet seen), which is itself connected while it asks.
     wait_until_every(
         Duration::from_secs(20),
         Duration::from_millis(50),
         "every place taken",
         || {
             let s = serve.client().ask(json!({"cmd": "status"}));
-            match connected(&s) >= 136 {
+            match connected(&s) + evicted(&s) >= 137 {
                 true => Ok(()),
                 false => Err(s),
             }
