@@ -346,7 +346,11 @@ pub struct BridgeRule {
 /// At each step the point moves half a pixel along the current direction,
 /// then across it to the grey-level centroid (by at most half a step), and
 /// the direction turns a quarter of the way towards the step taken, so the
-/// walk follows a gently curved fibre.
+/// walk follows a gently curved fibre. Inside the dim stretch it is the
+/// ridge — the brightest point across the walk, within `reach` — that must
+/// stay at or above `bridge_level`, not the walked point: a centreline whose
+/// end the hysteresis left ragged starts the walk a pixel or two off the
+/// ridge of a narrow stretch, and the walk needs a few steps to centre.
 ///
 /// ```
 /// use fibregrasp::analysis::centreline::{bridge_tip, BridgeRule};
@@ -390,10 +394,12 @@ pub fn bridge_tip(
         let mut q = [p[0] + STEP * d[0], p[1] + STEP * d[1]];
         // Re-centre across the direction of travel.
         let nrm = [-d[1], d[0]];
-        let (mut sw, mut st) = (0.0, 0.0);
+        let (mut sw, mut st, mut ridge) = (0.0, 0.0, f64::NEG_INFINITY);
         for k in -across..=across {
             let t = k as f64 * 0.5;
-            let wgt = (sample([q[0] + t * nrm[0], q[1] + t * nrm[1]]) - rule.background).max(0.0);
+            let v = sample([q[0] + t * nrm[0], q[1] + t * nrm[1]]);
+            ridge = ridge.max(v);
+            let wgt = (v - rule.background).max(0.0);
             sw += wgt;
             st += wgt * t;
         }
@@ -416,7 +422,7 @@ pub fn bridge_tip(
                 }
             }
             State::Gap(len) => {
-                if v < rule.bridge_level || len + STEP > rule.max_gap {
+                if ridge < rule.bridge_level || len + STEP > rule.max_gap {
                     return None;
                 }
                 state = if v >= rule.threshold {

@@ -348,7 +348,8 @@ pub(super) fn graspable(p: &AnalysisParams, m: &PairMargins, points: [[f64; 2]; 
             m.fold_deg,
             90.0,
             format!(
-                "Condition II: the endings leave the grasp axis at no less than {:.1}°, {:.1}° above 90°",
+                "Condition II: the endings, e_min_um = {} µm or longer, leave the grasp axis at no less than {:.1}°, {:.1}° above the method's fixed 90°",
+                num(p.e_min_um),
                 m.fold_deg,
                 m.fold_deg - 90.0
             ),

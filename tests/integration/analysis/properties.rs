@@ -703,3 +703,16 @@ fn a_piece_the_hysteresis_grew_past_l_min_is_part_of_the_fibre_rescued_through_i
     )
     .unwrap();
 }
+
+/// The case `make explore` found with seeds 2 and 3 (issue 34): a fibre
+/// 100.6 px long cut 41 px from one end by a dim stretch of 12.2 px at
+/// grey 36, the hysteresis level exactly, into two pieces each below
+/// L_min: they must be joined into one fibre of the whole length.
+#[test]
+fn two_pieces_cut_by_a_stretch_at_the_hysteresis_level_are_one_fibre() {
+    let (angle, len, short, gap, dim, seed) =
+        (135.93, 100.58, 41.00, 12.19, 36, 759346959360134479);
+    if let Err(e) = check_dim_cut_fibre(angle, len, short, gap, dim, seed) {
+        panic!("{e}");
+    }
+}
