@@ -2,8 +2,10 @@
 //! result contract's "Morphology (single fibres)"): contour and projected
 //! length, Jordan & Page's curl index and the shape factor, the kinks
 //! (`kinks.rs`) with their angle classes and Kibblewhite's kink index,
-//! and the spread of the width along the centreline (`width.rs`); and the
-//! statistics of a population of fibres (`population.rs`).
+//! and the spread of the width along the centreline (`width.rs`); one
+//! fibre's morphology over several frames (`median.rs`); and the
+//! statistics of a population of fibres (`population.rs`), with its
+//! distributions in bins (`histogram.rs`).
 //!
 //! Pure: the inspection's measurements of one fibre in, the contract's
 //! [`Morphology`] out. The definitions, their formulas and sources, and
@@ -31,7 +33,9 @@
 
 use crate::contract::{Kink, KinkClasses, Morphology};
 
+pub mod histogram;
 pub mod kinks;
+pub mod median;
 pub mod population;
 pub mod width;
 
