@@ -15,7 +15,9 @@
 //! - [`Hub::service_status`]: the hub's part of the `status` document, in
 //!   the protocol's types ([`crate::protocol::status`]);
 //! - [`tracking`]: the tracker and the attempt book under its lock, shared
-//!   by the worker and the server.
+//!   by the worker and the server;
+//! - [`population`]: every tracked fibre seen, once, for `population` and
+//!   the page's histograms.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, RwLock};
@@ -34,12 +36,14 @@ use crate::validate::ParamError;
 
 pub mod counters;
 pub mod histograms;
+pub mod population;
 pub mod published;
 pub mod rate;
 pub mod tracking;
 
 pub use counters::{FrameCounts, Percentiles, TimingWindow};
 pub use histograms::Histograms;
+pub use population::{PopulationBook, PopulationView, Since};
 pub use published::{unix_ms, FrameInfo, Published};
 pub use rate::{FrameRate, FRAME_RATE_WINDOW};
 pub use tracking::Tracking;
@@ -93,6 +97,9 @@ pub struct Hub {
     /// The fibre pairs: their parameters, plans kept for their checks, and
     /// the pair attempts' log.
     pairs: Arc<Pairs>,
+    /// Every tracked single fibre seen clear, once (bounded): fed by
+    /// `publish`, read by `population` and the page.
+    population: Mutex<PopulationBook>,
 }
 
 /// The analysed frames as they are shared.
@@ -236,6 +243,7 @@ impl Hub {
             tracking: parts.tracking,
             sim: parts.sim,
             pairs: parts.pairs,
+            population: Mutex::new(PopulationBook::default()),
         }
     }
 
@@ -274,6 +282,10 @@ impl Hub {
         if let Some(img) = image {
             *self.results.latest_image.lock().unwrap() = Some((p.seq, img));
         }
+        self.population
+            .lock()
+            .unwrap()
+            .observe(p.seq, p.frame.captured_unix_ms, &p.result);
         let p = Arc::new(p);
         self.results.latest.send_replace(Some(p.clone()));
         // No subscribers is not an error.
@@ -333,6 +345,11 @@ impl Hub {
     /// The simulated put-downs, if the source plays them.
     pub fn sim_place(&self) -> Option<&SimPlace> {
         self.sim.as_ref().map(|c| &c.place)
+    }
+
+    /// The fibres seen clear since `since`, each once (see [`population`]).
+    pub fn population(&self, since: Since) -> PopulationView {
+        self.population.lock().unwrap().view(since)
     }
 
     /// The fibre pairs' room.

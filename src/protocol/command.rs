@@ -38,11 +38,13 @@ pub enum CommandName {
     PairCheck,
     /// `sim_place`: the simulated camera puts a pair's A down across B.
     SimPlace,
+    /// `population`: the population statistics of the fibres seen.
+    Population,
 }
 
 impl CommandName {
     /// Every command, in the order the README and `--help` list them.
-    pub const ALL: [CommandName; 16] = [
+    pub const ALL: [CommandName; 17] = [
         CommandName::Latest,
         CommandName::Subscribe,
         CommandName::Status,
@@ -59,11 +61,12 @@ impl CommandName {
         CommandName::Pairs,
         CommandName::PairCheck,
         CommandName::SimPlace,
+        CommandName::Population,
     ];
 
     /// Every command's wire name, in the order of [`ALL`](Self::ALL).
-    pub const NAMES: [&'static str; 16] = {
-        let mut names = [""; 16];
+    pub const NAMES: [&'static str; 17] = {
+        let mut names = [""; 17];
         let mut i = 0;
         while i < names.len() {
             names[i] = CommandName::ALL[i].as_str();
@@ -91,6 +94,7 @@ impl CommandName {
             CommandName::Pairs => "pairs",
             CommandName::PairCheck => "pair_check",
             CommandName::SimPlace => "sim_place",
+            CommandName::Population => "population",
         }
     }
 
@@ -122,6 +126,9 @@ impl CommandName {
             }
             CommandName::SimPlace => {
                 "The simulated camera puts a pair's A across its B (--options '{\"lift\":A,\"base\":B}')"
+            }
+            CommandName::Population => {
+                "Population statistics of the fibres seen, each once (--options '{\"since_seq\":N}')"
             }
         }
     }

@@ -158,6 +158,7 @@ pub fn request(c: CommandName) -> Value {
         CommandName::Pairs => read::<pairs::PairsRequest>(),
         CommandName::PairCheck => read::<pair_check::PairCheckRequest>(),
         CommandName::SimPlace => read::<sim_place::SimPlaceRequest>(),
+        CommandName::Population => read::<population::PopulationRequest>(),
     };
     match schema.get_mut("oneOf").and_then(Value::as_array_mut) {
         // Options that are one of several shapes: each shape is a request.
@@ -218,6 +219,7 @@ fn response(c: CommandName) -> Value {
         CommandName::Pairs => sent::<pairs::PairsAnswer>(),
         CommandName::PairCheck => sent::<pair_check::PairCheckAnswer>(),
         CommandName::SimPlace => sent::<sim_place::SimPlaceAnswer>(),
+        CommandName::Population => sent::<population::PopulationAnswer>(),
     }
 }
 

@@ -14,6 +14,7 @@ pub mod options;
 pub mod pair_check;
 pub mod pairs;
 pub mod params;
+pub mod population;
 pub mod set_params;
 pub mod sim_grasp;
 pub mod sim_jog;

@@ -23,6 +23,7 @@ pub mod latest;
 pub mod pair_check;
 pub mod pairs;
 pub mod params;
+pub mod population;
 pub mod set_params;
 pub mod sim_grasp;
 pub mod sim_jog;
@@ -79,6 +80,8 @@ pub enum Command {
     PairCheck(request::pair_check::PairCheckRequest),
     /// The simulated camera puts a pair's A down.
     SimPlace(request::sim_place::SimPlaceRequest),
+    /// The population statistics of the fibres seen.
+    Population(request::population::PopulationRequest),
     /// A command that does not exist.
     Unknown(unknown::Unknown),
 }
@@ -148,6 +151,7 @@ impl Command {
             CommandName::Pairs => Command::Pairs(options(&name, obj)?),
             CommandName::PairCheck => Command::PairCheck(options(&name, obj)?),
             CommandName::SimPlace => Command::SimPlace(options(&name, obj)?),
+            CommandName::Population => Command::Population(options(&name, obj)?),
         })
     }
 
@@ -170,6 +174,7 @@ impl Command {
             Command::Pairs(_) => CommandName::Pairs,
             Command::PairCheck(_) => CommandName::PairCheck,
             Command::SimPlace(_) => CommandName::SimPlace,
+            Command::Population(_) => CommandName::Population,
             Command::Unknown(_) => return None,
         })
     }
@@ -204,6 +209,7 @@ impl Command {
             Command::Pairs(c) => c.apply(ctx, conn).await,
             Command::PairCheck(c) => c.apply(ctx, conn, shutdown).await,
             Command::SimPlace(c) => c.apply(ctx, conn).await,
+            Command::Population(c) => c.apply(ctx, conn).await,
             Command::Unknown(c) => c.apply(conn).await,
         }
     }
