@@ -9,6 +9,7 @@
 //! | `GET /latest.json` | the latest result, as `latest` over TCP |
 //! | `GET /status.json` | the counters, as `status` over TCP |
 //! | `GET /pairs.json` | the fibre pairs for bonds on the latest frame, as `pairs` over TCP (not kept for `pair_check`) |
+//! | `GET /population.json` | the population statistics and histograms of the fibres seen, as `population` over TCP (its options as the query: `since_seq`, `since_unix_ms`, `lower_cut_off_um`, `fines_below_um`) |
 //! | `GET /metrics` | the counters for Prometheus ([`crate::metrics`]); also alone on `[metrics] listen` |
 //!
 //! The page does not poll pictures: it is told of every analysed frame and
@@ -122,6 +123,7 @@ fn router(
         .route("/latest.json", get(latest))
         .route("/status.json", get(status))
         .route("/pairs.json", get(pairs))
+        .route("/population.json", get(population))
         .route("/metrics", get(metrics))
         .layer(axum::middleware::from_fn_with_state(guard, guard::check))
         .with_state(state)
@@ -201,6 +203,34 @@ async fn pairs(State(s): State<WebState>) -> Response {
             ErrorCode::NoResult,
             "no frame analysed yet".into(),
         ),
+    }
+}
+
+/// The population statistics, as `population` answers them (the page's
+/// histograms are drawn from these numbers).
+async fn population(
+    State(s): State<WebState>,
+    query: Result<
+        Query<crate::protocol::cmd::population::PopulationRequest>,
+        axum::extract::rejection::QueryRejection,
+    >,
+) -> Response {
+    let q = match query {
+        Ok(Query(q)) => q,
+        Err(e) => {
+            return error_json(
+                StatusCode::BAD_REQUEST,
+                ErrorCode::BadRequest,
+                e.body_text(),
+            )
+        }
+    };
+    match crate::server::cmd::population::answer(s.responses.hub(), &q) {
+        Ok(a) => json_response(StatusCode::OK, serde_json::to_string(&a).unwrap_or_default()),
+        Err(e) if e.code == ErrorCode::BadRequest => {
+            error_json(StatusCode::BAD_REQUEST, e.code, e.message)
+        }
+        Err(e) => error_json(StatusCode::SERVICE_UNAVAILABLE, e.code, e.message),
     }
 }
 

@@ -335,3 +335,53 @@ function fetchPairs() {
     .finally(() => { pairsLoading = false; });
 }
 setInterval(fetchPairs, 2000);
+
+// The population of the fibres seen (`/population.json`, as `population`
+// over TCP): its figures, and its length and curl histograms drawn as bars
+// (the last, orange, bar counts the values beyond the bins). Asked for every
+// five seconds while not paused; one request at a time.
+let populationLoading = false;
+// Drawn as markup set on the <svg> (its children are then SVG elements).
+function drawHistogram(svg, h, label) {
+  const bars = h.counts.concat([h.above]);
+  const top = Math.max(1, ...bars);
+  const w = 300 / bars.length;
+  const parts = bars.map((n, i) => {
+    const height = (100 * n) / top;
+    const last = i === bars.length - 1;
+    const title = last
+      ? n + " at " + label(i * h.step) + " or more"
+      : n + " in " + label(i * h.step) + "–" + label((i + 1) * h.step);
+    return '<rect x="' + (i * w + 0.5) + '" y="' + (105 - height) + '" width="' + Math.max(0.5, w - 1) +
+      '" height="' + height + '"' + (last ? ' class="above"' : "") + "><title>" + title + "</title></rect>";
+  });
+  const ticks = [[0, label(0)], [150, label((h.counts.length / 2) * h.step)], [300 - 6 * w, label(h.counts.length * h.step) + "+"]];
+  for (const [x, text] of ticks) parts.push('<text x="' + x + '" y="116">' + text + "</text>");
+  parts.push('<text x="2" y="9">max ' + top + "</text>");
+  svg.innerHTML = parts.join("");
+}
+function showPopulation(doc) {
+  const cut = doc.rule.lower_cut_off_um > 0 ? " (≥ " + fmt(doc.rule.lower_cut_off_um, 0) + " µm)" : "";
+  $("population-summary").textContent = "N " + doc.n + " · L_n " + fmt(doc.l_n_um, 0) + " µm · L_l " + fmt(doc.l_l_um, 0) + " µm" + cut +
+    " · fines (< " + fmt(doc.rule.fines_below_um, 0) + " µm) " + (doc.fines_share === null ? "–" : fmt(100 * doc.fines_share, 1) + " %") +
+    " · curl index " + fmt(doc.curl_index_mean, 3) + " · kink index " + fmt(doc.kink_index_mean_per_mm, 2) + " /mm" +
+    " · width " + (doc.width_um ? fmt(doc.width_um.p10, 0) + "–" + fmt(doc.width_um.median, 0) + "–" + fmt(doc.width_um.p90, 0) + " µm" : "–") +
+    (doc.kept.complete ? "" : " · " + doc.kept.evicted + " forgotten");
+  $("length-step").textContent = fmt(doc.length_histogram_um.step, 0) + " µm";
+  $("curl-step").textContent = fmt(doc.curl_index_histogram.step, 2);
+  drawHistogram($("length-histogram"), doc.length_histogram_um, (v) => fmt(v, 0));
+  drawHistogram($("curl-histogram"), doc.curl_index_histogram, (v) => fmt(v, 2));
+}
+function fetchPopulation() {
+  if (paused || populationLoading || latestSeq === null) return;
+  populationLoading = true;
+  fetch("/population.json", { cache: "no-store" })
+    .then((r) => r.json().catch(() => null))
+    .then((doc) => {
+      if (doc && doc.ok) showPopulation(doc);
+      else if (doc && doc.error) $("population-summary").textContent = doc.error.message || "";
+    })
+    .catch(() => {})
+    .finally(() => { populationLoading = false; });
+}
+setInterval(fetchPopulation, 5000);
