@@ -33,7 +33,8 @@ use tokio::sync::oneshot;
 
 use crate::attempt::classify::{judge, sight, SettleView};
 use crate::attempt::{
-    Attempt, AttemptLog, AttemptParams, BeginLine, Finished, LogLine, Outcome, Pose,
+    Attempt, AttemptLog, AttemptParams, BeginLine, Finished, LogLine, MorphologyHistory, Outcome,
+    Pose,
 };
 use crate::contract::AnalysisResult;
 use crate::track::{Rigid, TrackState, Tracker};
@@ -174,6 +175,9 @@ pub struct AttemptBook {
     /// Lines the disk did not take when they were written (each is warned
     /// about; they wait and are written later).
     log_errors: u64,
+    /// Every track's last frames' morphology: an attempt records the
+    /// median over the frames before the grasp.
+    history: MorphologyHistory,
 }
 
 impl AttemptBook {
@@ -189,6 +193,7 @@ impl AttemptBook {
             tally: [0; Outcome::ALL.len()],
             log,
             log_errors: 0,
+            history: MorphologyHistory::default(),
         };
         let Some(log) = &mut book.log else {
             return book;
@@ -315,6 +320,7 @@ impl AttemptBook {
         now_unix_ms: f64,
     ) {
         self.retry_log(Instant::now());
+        self.history.observe(seq, result);
         let mut changed = self.time_out(Instant::now(), now_unix_ms);
         let settle = self.params.settle_frames;
         let mut i = 0;
@@ -540,7 +546,7 @@ impl AttemptBook {
         }
         let seen: Vec<_> = tracker.seen_objects().cloned().collect();
         let um = last.um_per_px.unwrap_or(1.0);
-        let attempt = Attempt::begin(
+        let mut attempt = Attempt::begin(
             self.next_id,
             &object,
             seq,
@@ -549,6 +555,11 @@ impl AttemptBook {
             &self.params,
             um,
         );
+        // The record's morphology: the median over the frames before the
+        // grasp (the last frame's when the history has none of it).
+        if let Some(m) = self.history.median(track_id) {
+            attempt.pose.morphology = Some(m);
+        }
         self.next_id += 1;
         let neighbours: Vec<u64> = attempt.neighbours.iter().map(|n| n.track_id).collect();
         let logged = self.log(&LogLine::Begin(Box::new(BeginLine {
@@ -823,6 +834,89 @@ mod tests {
             events,
             [e("begin", 1), e("end", 1), e("begin", 2), e("end", 2)]
         );
+    }
+
+    /// `frame(false)` with the target (`[1]`) measured as `contour_um`,
+    /// with one kink of `kink_deg` when given.
+    fn measured(contour_um: f64, kink_deg: Option<f64>) -> AnalysisResult {
+        use crate::contract::{Kink, KinkClasses, Morphology, WidthSpread};
+        let mut r = frame(false);
+        let kinks: Vec<Kink> = kink_deg
+            .map(|a| Kink {
+                at_px: [1100.0, 1100.0],
+                angle_deg: a,
+                arc_um: 60.0,
+            })
+            .into_iter()
+            .collect();
+        let classes = KinkClasses::of(kinks.iter().map(|k| k.angle_deg));
+        r.objects[1].morphology = Some(Morphology {
+            contour_um,
+            projected_um: contour_um / 1.02,
+            curl_index: 0.02,
+            shape_factor_pct: 100.0 / 1.02,
+            kink_index_per_mm: classes.weighted() as f64 / (contour_um / 1000.0),
+            kinks,
+            kink_classes: classes,
+            width_um: WidthSpread {
+                median: contour_um / 80.0,
+                p10: 25.0,
+                p90: 35.0,
+            },
+        });
+        r
+    }
+
+    #[test]
+    fn the_record_carries_the_median_morphology_of_the_frames_before_the_grasp() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.jsonl");
+        let log = AttemptLog::open(&p, 1 << 20).unwrap();
+        let mut book = AttemptBook::new(AttemptParams::default(), Some(log), 0.0);
+        let mut tracker = Tracker::new(TrackingParams::default()).unwrap();
+        // Twelve frames before the grasp: the first three read 9000 µm (they
+        // fall out of the last nine); of the last nine, one reads a kink of
+        // 30° and one 2600 µm, and the very last both.
+        let mut target = None;
+        for seq in 1..=12u64 {
+            let r = match seq {
+                1..=3 => measured(9000.0, None),
+                6 => measured(2420.0, Some(30.0)),
+                9 => measured(2600.0, None),
+                12 => measured(2650.0, Some(50.0)),
+                _ => measured(2400.0 + seq as f64, None),
+            };
+            let r = step(&mut book, &mut tracker, seq, r, seq as f64);
+            target = r.objects[1].track_id;
+        }
+        let target = target.unwrap();
+        let begun = book.begin(target, &mut tracker, last(12), 1000.0).unwrap();
+        let m = begun.pose.morphology.clone().expect("a morphology");
+        // Frames 4..=12: 2404, 2405, 2420, 2407, 2408, 2600, 2410, 2411, 2650.
+        assert_eq!(m.contour_um, 2410.0);
+        assert_eq!(m.width_um.median, 2410.0 / 80.0);
+        assert!(m.kinks.is_empty(), "{m:?}");
+        assert_eq!(m.kink_index_per_mm, 0.0);
+        // Not the last frame's.
+        assert_ne!(Some(&m), measured(2650.0, Some(50.0)).objects[1].morphology.as_ref());
+        // The end line carries it too, beside the outcome.
+        let mut verdict = book.end(Which::Track(target), Some(12)).unwrap();
+        for seq in 13..=15 {
+            step(&mut book, &mut tracker, seq, frame(true), 2000.0);
+        }
+        let ended = verdict.try_recv().expect("the verdict").finished;
+        assert_eq!(ended.outcome, Outcome::Lifted);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let lines: Vec<serde_json::Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines.len(), 2);
+        for l in &lines {
+            let logged: crate::contract::Morphology =
+                serde_json::from_value(l["before"]["morphology"].clone()).unwrap();
+            assert_eq!(logged, m, "{l}");
+        }
     }
 
     #[test]

@@ -18,6 +18,7 @@
 //! what it says when read back in [`line`]).
 
 pub mod classify;
+pub mod history;
 pub mod line;
 pub mod log;
 mod open;
@@ -27,6 +28,7 @@ mod pose;
 pub mod sequence;
 
 pub use classify::{classify, judge, sight, Classified, SettleView};
+pub use history::MorphologyHistory;
 pub use line::{BeginLine, LogLine, LostLine, Recovered};
 pub use log::{AttemptLog, LogError};
 pub use open::{nearby_tracks, Attempt, NearbyTrack};
