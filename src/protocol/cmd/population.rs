@@ -25,10 +25,12 @@
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
 
 use crate::analysis::morphology::histogram::Histogram;
 use crate::analysis::morphology::population::Population;
 use crate::protocol::answer::Always;
+use crate::protocol::error::CmdError;
 
 /// Bins of the length histogram: 100 µm each, up to 5 mm.
 pub const LENGTH_BIN_UM: f64 = 100.0;
@@ -55,6 +57,23 @@ pub struct PopulationRequest {
     /// Fibres shorter than this (µm) are fines (default 200).
     #[serde(default)]
     pub fines_below_um: Option<f64>,
+}
+
+impl PopulationRequest {
+    /// Reads the options (the request without `cmd`); an error names the
+    /// option that is wrong.
+    pub fn from_options(options: Map<String, Value>) -> Result<PopulationRequest, CmdError> {
+        serde_path_to_error::deserialize(Value::Object(options)).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            // An unknown option names itself (and the known ones).
+            CmdError::bad_request(match path.as_str() {
+                _ if inner.starts_with("unknown field") => format!("population: {inner}"),
+                "." => format!("population: {inner}"),
+                option => format!("population: `{option}`: {inner}"),
+            })
+        })
+    }
 }
 
 /// How many fibres the service keeps, and whether the answer's span lost any.
@@ -98,4 +117,30 @@ pub struct PopulationAnswer {
     pub curl_index_histogram: Histogram,
     /// What is kept.
     pub kept: PopulationKept,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(json: &str) -> Result<PopulationRequest, CmdError> {
+        PopulationRequest::from_options(serde_json::from_str(json).unwrap())
+    }
+
+    #[test]
+    fn the_options_are_read_and_a_wrong_one_is_named() {
+        assert_eq!(parse("{}"), Ok(PopulationRequest::default()));
+        let r = parse(r#"{"since_seq":40,"lower_cut_off_um":200}"#).unwrap();
+        assert_eq!((r.since_seq, r.lower_cut_off_um), (Some(40), Some(200.0)));
+        for (json, named) in [
+            (r#"{"since_seq":"x"}"#, "since_seq"),
+            (r#"{"since_seq":-1}"#, "since_seq"),
+            (r#"{"fines_below_um":true}"#, "fines_below_um"),
+            (r#"{"since":1}"#, "`since`"),
+        ] {
+            let e = parse(json).unwrap_err();
+            assert_eq!(e.code.as_str(), "bad_request", "{json}");
+            assert!(e.message.contains(named), "{json}: {e}");
+        }
+    }
 }

@@ -151,7 +151,9 @@ impl Command {
             CommandName::Pairs => Command::Pairs(options(&name, obj)?),
             CommandName::PairCheck => Command::PairCheck(options(&name, obj)?),
             CommandName::SimPlace => Command::SimPlace(options(&name, obj)?),
-            CommandName::Population => Command::Population(options(&name, obj)?),
+            CommandName::Population => {
+                Command::Population(request::population::PopulationRequest::from_options(obj)?)
+            }
         })
     }
 
