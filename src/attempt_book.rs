@@ -898,7 +898,10 @@ mod tests {
         assert!(m.kinks.is_empty(), "{m:?}");
         assert_eq!(m.kink_index_per_mm, 0.0);
         // Not the last frame's.
-        assert_ne!(Some(&m), measured(2650.0, Some(50.0)).objects[1].morphology.as_ref());
+        assert_ne!(
+            Some(&m),
+            measured(2650.0, Some(50.0)).objects[1].morphology.as_ref()
+        );
         // The end line carries it too, beside the outcome.
         let mut verdict = book.end(Which::Track(target), Some(12)).unwrap();
         for seq in 13..=15 {

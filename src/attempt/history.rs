@@ -110,7 +110,10 @@ mod tests {
         // Frames 3..=11 but 7: 1003..1011 without 1007, and 1500: median 1008.
         assert_eq!(m.contour_um, 1008.0);
         assert_eq!(h.median(2), None);
-        h.observe(12 + FORGET_AFTER_FRAMES, &crate::contract::bench_frame(vec![]));
+        h.observe(
+            12 + FORGET_AFTER_FRAMES,
+            &crate::contract::bench_frame(vec![]),
+        );
         assert!(h.is_empty());
     }
 }

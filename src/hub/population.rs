@@ -179,7 +179,9 @@ impl PopulationBook {
             .collect();
         let complete = match self.evicted_until {
             None => true,
-            Some((s, t)) => since.seq.is_some_and(|q| q > s) || since.unix_ms.is_some_and(|u| u > t),
+            Some((s, t)) => {
+                since.seq.is_some_and(|q| q > s) || since.unix_ms.is_some_and(|u| u > t)
+            }
         };
         PopulationView {
             fibres,
@@ -229,20 +231,29 @@ mod tests {
         let mut b = PopulationBook::default();
         // Fibre 1 in ten frames: 1000 µm but one frame reads 1500; after its
         // first nine frames it reads 5000 (too late to count).
-        for (seq, l) in [1000.0, 1500.0, 1000.0, 990.0, 1010.0, 1000.0, 1000.0, 1000.0, 1000.0, 5000.0]
-            .into_iter()
-            .enumerate()
+        for (seq, l) in [
+            1000.0, 1500.0, 1000.0, 990.0, 1010.0, 1000.0, 1000.0, 1000.0, 1000.0, 5000.0,
+        ]
+        .into_iter()
+        .enumerate()
         {
             // Fibre 2 touches the left edge in every frame but the last: one
             // clear frame of 300 µm.
             let x2 = if seq == 9 { 50 } else { 0 };
-            b.observe(seq as u64, seq as f64, &frame(vec![fibre(1, l, 30), fibre(2, 300.0, x2)]));
+            b.observe(
+                seq as u64,
+                seq as f64,
+                &frame(vec![fibre(1, l, 30), fibre(2, 300.0, x2)]),
+            );
         }
         let v = b.view(Since::default());
         assert_eq!(v.fibres.len(), 2);
         assert_eq!(v.fibres[0].contour_um, 1000.0);
         assert_eq!(v.fibres[1].contour_um, 300.0);
-        assert_eq!((v.last_seq, v.kept, v.evicted, v.complete), (Some(9), 2, 0, true));
+        assert_eq!(
+            (v.last_seq, v.kept, v.evicted, v.complete),
+            (Some(9), 2, 0, true)
+        );
         // Objects without a track or a morphology are not counted.
         let mut untracked = fibre(3, 700.0, 60);
         untracked.track_id = None;
@@ -255,14 +266,46 @@ mod tests {
     #[test]
     fn since_counts_the_fibres_seen_clear_from_then_on() {
         let mut b = PopulationBook::default();
-        b.observe(1, 100.0, &frame(vec![fibre(1, 1000.0, 30), fibre(2, 2000.0, 60)]));
-        b.observe(2, 200.0, &frame(vec![fibre(2, 2000.0, 60), fibre(3, 3000.0, 90)]));
+        b.observe(
+            1,
+            100.0,
+            &frame(vec![fibre(1, 1000.0, 30), fibre(2, 2000.0, 60)]),
+        );
+        b.observe(
+            2,
+            200.0,
+            &frame(vec![fibre(2, 2000.0, 60), fibre(3, 3000.0, 90)]),
+        );
         let n = |since: Since| b.view(since).fibres.len();
         assert_eq!(n(Since::default()), 3);
-        assert_eq!(n(Since { seq: Some(2), unix_ms: None }), 2);
-        assert_eq!(n(Since { seq: Some(3), unix_ms: None }), 0);
-        assert_eq!(n(Since { seq: None, unix_ms: Some(150.0) }), 2);
-        assert_eq!(n(Since { seq: Some(1), unix_ms: Some(201.0) }), 0);
+        assert_eq!(
+            n(Since {
+                seq: Some(2),
+                unix_ms: None
+            }),
+            2
+        );
+        assert_eq!(
+            n(Since {
+                seq: Some(3),
+                unix_ms: None
+            }),
+            0
+        );
+        assert_eq!(
+            n(Since {
+                seq: None,
+                unix_ms: Some(150.0)
+            }),
+            2
+        );
+        assert_eq!(
+            n(Since {
+                seq: Some(1),
+                unix_ms: Some(201.0)
+            }),
+            0
+        );
     }
 
     #[test]
@@ -270,15 +313,45 @@ mod tests {
         let mut b = PopulationBook::with_max(3);
         // Fibre 1 stays in view; fibres 2, 3, 4, 5 come one a frame.
         for seq in 1..=4u64 {
-            b.observe(seq, seq as f64, &frame(vec![fibre(1, 1000.0, 30), fibre(seq + 1, 500.0, 60)]));
+            b.observe(
+                seq,
+                seq as f64,
+                &frame(vec![fibre(1, 1000.0, 30), fibre(seq + 1, 500.0, 60)]),
+            );
         }
         let v = b.view(Since::default());
         // Kept: 1 (seen last in frame 4), 4 and 5; forgotten 2 (frame 1) and 3 (frame 2).
         assert_eq!((v.kept, v.evicted, v.complete), (3, 2, false));
         assert_eq!(v.fibres.len(), 3);
-        assert!(!b.view(Since { seq: Some(2), unix_ms: None }).complete);
-        assert!(b.view(Since { seq: Some(3), unix_ms: None }).complete);
-        assert!(b.view(Since { seq: None, unix_ms: Some(2.5) }).complete);
-        assert_eq!(b.view(Since { seq: Some(3), unix_ms: None }).fibres.len(), 3);
+        assert!(
+            !b.view(Since {
+                seq: Some(2),
+                unix_ms: None
+            })
+            .complete
+        );
+        assert!(
+            b.view(Since {
+                seq: Some(3),
+                unix_ms: None
+            })
+            .complete
+        );
+        assert!(
+            b.view(Since {
+                seq: None,
+                unix_ms: Some(2.5)
+            })
+            .complete
+        );
+        assert_eq!(
+            b.view(Since {
+                seq: Some(3),
+                unix_ms: None
+            })
+            .fibres
+            .len(),
+            3
+        );
     }
 }

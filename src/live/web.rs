@@ -226,7 +226,10 @@ async fn population(
         }
     };
     match crate::server::cmd::population::answer(s.responses.hub(), &q) {
-        Ok(a) => json_response(StatusCode::OK, serde_json::to_string(&a).unwrap_or_default()),
+        Ok(a) => json_response(
+            StatusCode::OK,
+            serde_json::to_string(&a).unwrap_or_default(),
+        ),
         Err(e) if e.code == ErrorCode::BadRequest => {
             error_json(StatusCode::BAD_REQUEST, e.code, e.message)
         }

@@ -55,7 +55,10 @@ fn population_counts_each_tracked_fibre_once_as_the_results_said_and_the_page_ag
     assert_eq!(latest["ok"], true, "{latest}");
     assert_eq!(latest["frame"]["seq"], 7, "{latest}");
     let fibres = counted(&latest);
-    assert!(fibres.len() >= 3, "too few single fibres to count: {latest}");
+    assert!(
+        fibres.len() >= 3,
+        "too few single fibres to count: {latest}"
+    );
     // One result's fibres are distinct tracks.
     let mut ids: Vec<u64> = fibres.iter().map(|f| f.0).collect();
     ids.dedup();
@@ -89,11 +92,18 @@ fn population_counts_each_tracked_fibre_once_as_the_results_said_and_the_page_ag
         .iter()
         .map(|v| v.as_u64().unwrap())
         .collect();
-    assert_eq!(bins.iter().sum::<u64>() + h["above"].as_u64().unwrap(), fibres.len() as u64);
+    assert_eq!(
+        bins.iter().sum::<u64>() + h["above"].as_u64().unwrap(),
+        fibres.len() as u64
+    );
     for f in &summaries {
         let k = (f.contour_um / h["step"].as_f64().unwrap()) as usize;
         if k < bins.len() {
-            assert!(bins[k] > 0, "no fibre in the bin of {} µm: {h}", f.contour_um);
+            assert!(
+                bins[k] > 0,
+                "no fibre in the bin of {} µm: {h}",
+                f.contour_um
+            );
         }
     }
     assert_eq!(
@@ -105,22 +115,37 @@ fn population_counts_each_tracked_fibre_once_as_the_results_said_and_the_page_ag
     // A cut-off: the means leave the shorter fibres out, N does not.
     let cut = summaries.iter().map(|f| f.contour_um).fold(0.0, f64::max);
     let p_cut = c.ask(json!({"cmd": "population", "lower_cut_off_um": cut}));
-    assert_eq!((p_cut["n"].as_u64(), p_cut["counted"].as_u64()), (Some(fibres.len() as u64), Some(1)));
+    assert_eq!(
+        (p_cut["n"].as_u64(), p_cut["counted"].as_u64()),
+        (Some(fibres.len() as u64), Some(1))
+    );
     assert_eq!(p_cut["l_n_um"], json!(cut));
     // Nothing was seen after the last frame.
     let later = c.ask(json!({"cmd": "population", "since_seq": 8}));
-    assert_eq!((later["n"].as_u64(), later["l_l_um"].clone()), (Some(0), Value::Null));
+    assert_eq!(
+        (later["n"].as_u64(), later["l_l_um"].clone()),
+        (Some(0), Value::Null)
+    );
     assert_eq!(later["since_seq"], 8);
-    assert_eq!(c.ask(json!({"cmd": "population", "since_seq": 7}))["n"], p["n"]);
+    assert_eq!(
+        c.ask(json!({"cmd": "population", "since_seq": 7}))["n"],
+        p["n"]
+    );
     // Bad options are named.
     for (request, named) in [
-        (json!({"cmd": "population", "lower_cut_off_um": -1}), "lower_cut_off_um"),
+        (
+            json!({"cmd": "population", "lower_cut_off_um": -1}),
+            "lower_cut_off_um",
+        ),
         (json!({"cmd": "population", "since": 3}), "since"),
         (json!({"cmd": "population", "since_seq": "x"}), "since_seq"),
     ] {
         let e = c.ask(request.clone());
         assert_eq!(code(&e), "bad_request", "{request}: {e}");
-        assert!(e["error"]["message"].as_str().unwrap().contains(named), "{e}");
+        assert!(
+            e["error"]["message"].as_str().unwrap().contains(named),
+            "{e}"
+        );
     }
 
     // The page's data endpoint gives the command's numbers.
@@ -128,7 +153,10 @@ fn population_counts_each_tracked_fibre_once_as_the_results_said_and_the_page_ag
     assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
     let page: Value = serde_json::from_slice(&body).unwrap();
     assert_eq!(page, p);
-    let (_, _, body) = http_get(svc.web(), &format!("/population.json?lower_cut_off_um={cut}"));
+    let (_, _, body) = http_get(
+        svc.web(),
+        &format!("/population.json?lower_cut_off_um={cut}"),
+    );
     assert_eq!(serde_json::from_slice::<Value>(&body).unwrap(), p_cut);
     let (status, _, body) = http_get(svc.web(), "/population.json?since=3");
     assert_eq!(status, 400, "{}", String::from_utf8_lossy(&body));
@@ -141,7 +169,12 @@ fn population_counts_each_tracked_fibre_once_as_the_results_said_and_the_page_ag
 fn a_service_that_does_not_track_cannot_count_fibres_once_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let scenes = Scenes::write(dir.path(), 1, 320, 240);
-    let svc = Service::replay(scenes.files.clone(), 40.0, true, scenes.setup(Default::default()));
+    let svc = Service::replay(
+        scenes.files.clone(),
+        40.0,
+        true,
+        scenes.setup(Default::default()),
+    );
     svc.wait_until_played(1);
     let e = svc.client().ask(json!({"cmd": "population"}));
     assert_eq!(code(&e), "no_tracking", "{e}");
