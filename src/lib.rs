@@ -27,7 +27,8 @@
 //!   (reading image files).
 //! - The service: [`config`] (the configuration file, validated once),
 //!   [`pipeline`] (threads and channel), [`hub`] (the shared state: latest
-//!   result, broadcast, counters, parameters, tracker), [`server`] (the
+//!   result, broadcast, counters, parameters, tracker, the fibres seen for
+//!   the population), [`server`] (the
 //!   TCP/JSON server: connections, their places, the commands' execution),
 //!   [`protocol`] (the requests, answers and page documents both sides
 //!   share, their schemas, and the client that `query`, `calibrate`, the
