@@ -191,6 +191,9 @@ struct Findings {
     skeleton_px: Vec<[u32; 2]>,
     /// L(n) in µm, once measured.
     length_um: Option<f64>,
+    /// The extended centreline (px) L(n) is measured along, tip to tip,
+    /// once measured: what the annotation page suggests.
+    centreline_px: Option<Vec<[f64; 2]>>,
     /// The curl, once measured.
     curl: Option<f64>,
     /// The clearance in µm, once measured.
@@ -216,7 +219,8 @@ impl Findings {
             neighbour,
         } = verdict;
         let mut obj = FibreObject::decided(0, reason, self.bbox, self.area, self.skeleton_px);
-        if obj.status.is_single_fibre() {
+        let single = obj.status.is_single_fibre();
+        if single {
             obj.length_um = self.length_um;
             obj.curl = self.curl;
             obj.clearance_um = self.clearance_um;
@@ -228,6 +232,7 @@ impl Findings {
         }
         Inspected {
             object: obj,
+            centreline_px: self.centreline_px.filter(|_| single),
             tips: tips.blobs,
             gaps: tips.gaps,
             neighbour,
@@ -241,6 +246,10 @@ impl Findings {
 pub(super) struct Inspected {
     /// The object (its `id` set later).
     pub(super) object: FibreObject,
+    /// For a single fibre, the extended centreline (px) its `length_um` is
+    /// measured along, tip to tip; kept beside the object, out of the
+    /// result's document ([`super::analyze_with_centrelines`]).
+    pub(super) centreline_px: Option<Vec<[f64; 2]>>,
     /// The blobs that are its tips, cut off by a dim stretch (part of it).
     pub(super) tips: Vec<usize>,
     /// The ends of each bridged dim stretch, for the notes.
@@ -270,6 +279,7 @@ pub(super) fn inspect(
         area: blob.area,
         skeleton_px: Vec::new(),
         length_um: None,
+        centreline_px: None,
         curl: None,
         clearance_um: None,
         width_um: None,
@@ -641,6 +651,7 @@ fn measure(
     let f_max = outline_f_max(smoothed, &coarse.profile, coarse.width_px, line)
         .unwrap_or_else(|| geometry::min_area_rect(hull).long + PIXEL_EXTENT);
     obj.length_um = Some(ctx.um(length));
+    obj.centreline_px = Some(line.points().to_vec());
     // Curl is non-negative by definition (F_max ≤ L(n)); the outline's
     // rectangle can come out a hair longer than the centreline of a
     // straight fibre.

@@ -83,6 +83,32 @@ use stopwatch::{Stage, Stopwatch};
 /// Analyses one grey image with validated parameters, on the calling thread
 /// ([`Analyzer`] gives the same result on several).
 pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
+    analyze_on(image, params, None).0
+}
+
+/// Every object's centreline (px) by object id, beside an analysis' result:
+/// for a single fibre (an object with a `length_um`) the extended
+/// centreline tip to tip that `length_um` is the length of; `None` for the
+/// others.
+pub type Centrelines = Vec<Option<Vec<[f64; 2]>>>;
+
+/// [`analyze`], with every single fibre's centreline beside the result, for
+/// a caller that shows the fibres as the analysis measured them (the
+/// annotation page's suggestions). The centrelines stay out of the result's
+/// document, whose size the bench and the live page rely on.
+///
+/// ```
+/// use fibregrasp::analysis::{analyze, analyze_with_centrelines};
+/// let image = image::GrayImage::new(64, 48);
+/// let params = Default::default();
+/// let (result, lines) = analyze_with_centrelines(&image, &params);
+/// assert_eq!(result.objects, analyze(&image, &params).objects);
+/// assert_eq!(lines.len(), result.objects.len());
+/// ```
+pub fn analyze_with_centrelines(
+    image: &GrayImage,
+    params: &AnalysisParams,
+) -> (AnalysisResult, Centrelines) {
     analyze_on(image, params, None)
 }
 
@@ -129,18 +155,18 @@ impl Analyzer {
     /// Analyses one grey image with validated parameters: the result of
     /// [`analyze`], sooner.
     pub fn analyze(&self, image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
-        analyze_on(image, params, self.pool.as_ref())
+        analyze_on(image, params, self.pool.as_ref()).0
     }
 }
 
-/// [`analyze`], with the blobs inspected on `pool`'s threads if given: the
-/// whole image's passes in order (`image_passes.rs`), the blobs' among them
-/// (`inspect.rs`).
+/// [`analyze_with_centrelines`], with the blobs inspected on `pool`'s
+/// threads if given: the whole image's passes in order (`image_passes.rs`),
+/// the blobs' among them (`inspect.rs`).
 fn analyze_on(
     image: &GrayImage,
     params: &AnalysisParams,
     pool: Option<&rayon::ThreadPool>,
-) -> AnalysisResult {
+) -> (AnalysisResult, Centrelines) {
     let start = Instant::now();
     let pp = params.to_pixels();
     let mut sw = Stopwatch::new();
@@ -182,13 +208,22 @@ fn analyze_on(
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);
+    // Numbered in this order: the centrelines by object id. A width rule
+    // may have made a measured fibre another object since.
+    let centrelines = found
+        .iter_mut()
+        .map(|(_, ins)| {
+            let line = ins.centreline_px.take();
+            line.filter(|_| ins.object.length_um.is_some())
+        })
+        .collect();
     let objects = pass::number_objects(found, &div.region, div.lab.blobs.len(), params);
 
     let ring = div.region.circle().map(|c| Ring {
         center_px: c.center,
         inner_radius_px: c.radius,
     });
-    AnalysisResult {
+    let result = AnalysisResult {
         schema: SCHEMA.to_string(),
         width: image.width(),
         height: image.height(),
@@ -201,7 +236,8 @@ fn analyze_on(
             stages: sw.into_stages(),
         },
         width_reference: Some(basis.reference.to_contract(params.um_per_px)),
-    }
+    };
+    (result, centrelines)
 }
 
 #[cfg(test)]

@@ -37,7 +37,7 @@ pub use document::{
 };
 pub use regular::{kind_of, open_regular, read_regular};
 pub use shared::{shared_annotations, shared_reason};
-pub use truth::{from_truth, to_truth, FINE_BELOW_UM};
+pub use truth::{from_truth, polyline_length_and_curl, to_truth, FINE_BELOW_UM};
 
 #[cfg(test)]
 mod tests;

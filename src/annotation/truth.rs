@@ -96,8 +96,7 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
         .map(|(i, f)| {
             let centreline = resample(&f.polyline_px);
             let line = Polyline::new(centreline.clone());
-            let length = line.length();
-            let f_max = min_area_rect_long_side(&centreline);
+            let (length, curl) = length_and_curl(&line);
             let (object, status) = match f.status {
                 Judgement::Object(s) => (true, Some(s)),
                 Judgement::NotObject => (false, None),
@@ -117,11 +116,7 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
                 width_um: 0.0,
                 length_um: length * um,
                 feret_um: crate::synth::geom::feret_diameter(line.points()) * um,
-                curl: if f_max > 0.0 {
-                    length / f_max - 1.0
-                } else {
-                    0.0
-                },
+                curl,
                 inside_ring: object,
                 touches_ring: false,
                 touches_border: false,
@@ -155,6 +150,33 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
         specks: Vec::new(),
         near_touching: Vec::new(),
     }
+}
+
+/// The length (px) and curl of a person's polyline `points` as the scoring
+/// reads them: the length along the vertices, the curl `L / F_max − 1`
+/// with F_max the long side of the smallest rectangle around them; what a
+/// suggestion is held to (`annotate::suggest`).
+///
+/// ```
+/// use fibregrasp::annotation::polyline_length_and_curl;
+/// // A U: 3 px up, 4 across, 3 down; the rectangle around it is 4 × 3.
+/// let (l, curl) = polyline_length_and_curl(&[[0.0, 0.0], [0.0, 3.0], [4.0, 3.0], [4.0, 0.0]]);
+/// assert!((l - 10.0).abs() < 1e-9 && (curl - 1.5).abs() < 1e-9);
+/// ```
+pub fn polyline_length_and_curl(points: &[[f64; 2]]) -> (f64, f64) {
+    length_and_curl(&Polyline::new(resample(points)))
+}
+
+/// The length and curl of a resampled polyline `line`.
+fn length_and_curl(line: &Polyline) -> (f64, f64) {
+    let length = line.length();
+    let f_max = min_area_rect_long_side(line.points());
+    let curl = if f_max > 0.0 {
+        length / f_max - 1.0
+    } else {
+        0.0
+    };
+    (length, curl)
 }
 
 /// Segments up to this long (px) are kept as they are.
