@@ -2,33 +2,73 @@
 //! what the annotation page shows on an image that has no annotation yet,
 //! so that annotating a frame is mostly confirming.
 //!
-//! Each object becomes one fibre: its skeleton as a polyline along its
-//! longest path (a cluster's skeleton branches; the person cuts it), thinned
-//! to the vertices needed within [`SIMPLIFY_PX`] so that there are few to
-//! look at, its status, and for a graspable one its grasp points. Every
-//! fibre is marked unconfirmed (`confirmed: false`) until the person looks
-//! at it; the image is not `complete` until the person says so.
+//! Each object becomes one fibre: a polyline, its status, and for a
+//! graspable one its grasp points. The polyline of a single fibre (an
+//! object the analysis measured, with a `length_um`) is the analysis' own
+//! centreline, tip to tip: the sub-pixel centreline extended to the tips
+//! that `length_um` is the length of. So a person who accepts it unchanged
+//! annotates the length and curl the analysis measured, as `eval
+//! --annotations` reads them from a polyline
+//! ([`crate::annotation::polyline_length_and_curl`]). It is thinned only as
+//! far as that reading stays the same: the fewest vertices, by
+//! Douglas–Peucker at the largest of [`THIN_TOLERANCES_PX`] that keeps its
+//! length within [`KEEP_LENGTH`] and its curl within [`KEEP_CURL`] of the
+//! whole centreline's, or else every vertex.
+//!
+//! Every other object (a cluster, overlapping fibres, a fibre decided
+//! before it was measured) has no such centreline: its polyline is its
+//! skeleton's longest path (a cluster's skeleton branches; the person
+//! cuts it), thinned to the vertices needed within [`SIMPLIFY_PX`].
+//!
+//! The centrelines come beside the result
+//! ([`crate::analysis::analyze_with_centrelines`]), not in it: the result's
+//! document is what the bench and the live page read a frame at a time, and
+//! a centreline of every fibre would multiply its size for the one reader
+//! that needs them. Every fibre is marked unconfirmed (`confirmed: false`)
+//! until the person looks at it; the image is not `complete` until the
+//! person says so.
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-use crate::annotation::{AnnotatedFibre, Annotation, Judgement, ANNOTATION_SCHEMA};
+use crate::analysis::Centrelines;
+use crate::annotation::{
+    polyline_length_and_curl, AnnotatedFibre, Annotation, Judgement, ANNOTATION_SCHEMA,
+};
 use crate::contract::{AnalysisResult, FibreObject, Status};
 use crate::geom::point_segment_dist2;
 
 /// Vertices closer than this (px) to the line through their neighbours are
-/// left out of a suggested polyline: a skeleton pixel's own jitter.
+/// left out of a suggested skeleton's polyline: a skeleton pixel's own
+/// jitter.
 pub const SIMPLIFY_PX: f64 = 1.0;
 
+/// The tolerances (px) a single fibre's centreline is thinned with, the
+/// largest tried first: the first whose polyline keeps the centreline's
+/// length and curl is taken.
+pub const THIN_TOLERANCES_PX: [f64; 4] = [0.1, 0.05, 0.02, 0.01];
+
+/// The largest change of length, relative, that thinning a centreline may
+/// make: a hundredth of the 0.01 % to which accepting it scores as the
+/// analysis measured.
+pub const KEEP_LENGTH: f64 = 1e-6;
+
+/// The largest change of curl that thinning a centreline may make.
+pub const KEEP_CURL: f64 = 1e-5;
+
 /// The annotation the analysis `result` of the image `image` (its file
-/// name) suggests.
-pub fn suggestion(result: &AnalysisResult, image: &str) -> Annotation {
+/// name) suggests, with the `centrelines` the analysis gave beside it (by
+/// object id; an object without one is suggested by its skeleton).
+pub fn suggestion(result: &AnalysisResult, centrelines: &Centrelines, image: &str) -> Annotation {
     let fibres = result
         .objects
         .iter()
         .map(|o| AnnotatedFibre {
             id: o.id,
-            polyline_px: polyline_of(o),
+            polyline_px: match centrelines.get(o.id as usize) {
+                Some(Some(line)) if line.len() >= 2 && o.length_um.is_some() => thinned(line),
+                _ => polyline_of(o),
+            },
             status: Judgement::Object(o.status),
             grasp_px: match o.status {
                 Status::Graspable => o.grasp.as_ref().map(|g| g.points_px),
@@ -51,6 +91,20 @@ pub fn suggestion(result: &AnalysisResult, image: &str) -> Annotation {
         fibres,
         extra: Default::default(),
     }
+}
+
+/// A single fibre's `centreline` with the fewest vertices that keep its
+/// length and curl as the scoring reads them (see the module's header).
+fn thinned(centreline: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let (length, curl) = polyline_length_and_curl(centreline);
+    THIN_TOLERANCES_PX
+        .iter()
+        .map(|&t| simplify(centreline, t))
+        .find(|line| {
+            let (l, c) = polyline_length_and_curl(line);
+            (l - length).abs() <= KEEP_LENGTH * length && (c - curl).abs() <= KEEP_CURL
+        })
+        .unwrap_or_else(|| centreline.to_vec())
 }
 
 /// The object's skeleton as a polyline from one end of its longest path to
@@ -180,6 +234,52 @@ mod tests {
         let path = longest_path(&pixels);
         assert_eq!(path.len(), 21);
         assert!(path.iter().all(|p| p[1] == 5));
+    }
+
+    #[test]
+    fn a_measured_fibre_is_suggested_as_its_centreline_thinned_without_changing_its_length_or_curl()
+    {
+        // An arc of radius 80 px over 2 rad, a vertex every 0.5 px, with a
+        // skeleton of one diagonal that a suggestion must not take.
+        let centreline: Vec<[f64; 2]> = (0..=320)
+            .map(|k| {
+                let a = k as f64 / 160.0;
+                [100.0 + 80.0 * a.cos(), 100.0 + 80.0 * a.sin()]
+            })
+            .collect();
+        let mut fibre = FibreObject::new(0, Status::Graspable, [0, 0, 200, 200], 500, vec![]);
+        fibre.length_um = Some(160.0);
+        let cluster = FibreObject::new(
+            1,
+            Status::Overlapping,
+            [0, 0, 10, 10],
+            50,
+            vec![[0, 0], [1, 1]],
+        );
+        let result = AnalysisResult {
+            schema: crate::contract::SCHEMA.to_string(),
+            width: 200,
+            height: 200,
+            um_per_px: 1.0,
+            params: serde_json::Value::Null,
+            ring: None,
+            objects: vec![fibre, cluster],
+            timing_ms: Default::default(),
+            width_reference: None,
+        };
+        let a = suggestion(&result, &vec![Some(centreline.clone()), None], "x.png");
+        let line = &a.fibres[0].polyline_px;
+        assert!(line.len() < centreline.len() / 4, "{} vertices", line.len());
+        assert_eq!(line.first(), centreline.first());
+        assert_eq!(line.last(), centreline.last());
+        let (l0, c0) = polyline_length_and_curl(&centreline);
+        let (l, c) = polyline_length_and_curl(line);
+        assert!((l - l0).abs() <= KEEP_LENGTH * l0, "{l} vs {l0}");
+        assert!((c - c0).abs() <= KEEP_CURL, "{c} vs {c0}");
+        // The object without a centreline keeps its skeleton.
+        let mut skeleton = a.fibres[1].polyline_px.clone();
+        skeleton.sort_by(|p, q| p.partial_cmp(q).unwrap());
+        assert_eq!(skeleton, vec![[0.0, 0.0], [1.0, 1.0]]);
     }
 
     #[test]

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-use crate::analysis::analyze;
+use crate::analysis::analyze_with_centrelines;
 use crate::analysis::params::AnalysisParams;
 use crate::annotation::{self, Annotation, AnnotationError};
 use crate::imageio::{read_gray_file, ImageLimits};
@@ -363,7 +363,8 @@ impl Workspace {
             annotation::open_regular(&f.path).map_err(|e| format!("{}: {e}", f.path.display()))?;
         let image = read_gray_file(file, &f.path.display().to_string(), &self.limits)
             .map_err(|e| e.to_string())?;
-        let made = Arc::new(suggestion(&analyze(&image, &self.params), &f.name));
+        let (result, centrelines) = analyze_with_centrelines(&image, &self.params);
+        let made = Arc::new(suggestion(&result, &centrelines, &f.name));
         self.lock_suggestions().insert(i, made.clone());
         Ok(made)
     }

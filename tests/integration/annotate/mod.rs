@@ -1,6 +1,7 @@
 //! A person's annotations: `fibregrasp annotate`'s HTTP API ([`api`]), its
-//! page in a real browser ([`page`]), its connection places ([`places`]), and
-//! `eval --annotations` ([`eval`]).
+//! page in a real browser ([`page`]), its connection places ([`places`]),
+//! `eval --annotations` ([`eval`]), and its suggestions accepted unchanged
+//! ([`suggestions`]).
 
 mod api;
 mod eval;
@@ -8,3 +9,4 @@ mod files;
 mod ids;
 mod page;
 mod places;
+mod suggestions;
