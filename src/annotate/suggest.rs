@@ -239,15 +239,15 @@ mod tests {
     #[test]
     fn a_measured_fibre_is_suggested_as_its_centreline_thinned_without_changing_its_length_or_curl()
     {
-        // An arc of radius 80 px over 2 rad, a vertex every 0.5 px, with a
-        // skeleton of one diagonal that a suggestion must not take.
-        let centreline: Vec<[f64; 2]> = (0..=320)
+        // A fibre bent as gently as most are: an arc of radius 30 000 px
+        // over 300 px, a vertex every 0.5 px.
+        let centreline: Vec<[f64; 2]> = (0..=600)
             .map(|k| {
-                let a = k as f64 / 160.0;
-                [100.0 + 80.0 * a.cos(), 100.0 + 80.0 * a.sin()]
+                let a = k as f64 / 60_000.0;
+                [30_000.0 * a.sin(), 30_000.0 * (1.0 - a.cos())]
             })
             .collect();
-        let mut fibre = FibreObject::new(0, Status::Graspable, [0, 0, 200, 200], 500, vec![]);
+        let mut fibre = FibreObject::new(0, Status::Graspable, [0, 0, 300, 2], 900, vec![]);
         fibre.length_um = Some(160.0);
         let cluster = FibreObject::new(
             1,
@@ -258,8 +258,8 @@ mod tests {
         );
         let result = AnalysisResult {
             schema: crate::contract::SCHEMA.to_string(),
-            width: 200,
-            height: 200,
+            width: 400,
+            height: 100,
             um_per_px: 1.0,
             params: serde_json::Value::Null,
             ring: None,
@@ -276,6 +276,15 @@ mod tests {
         let (l, c) = polyline_length_and_curl(line);
         assert!((l - l0).abs() <= KEEP_LENGTH * l0, "{l} vs {l0}");
         assert!((c - c0).abs() <= KEEP_CURL, "{c} vs {c0}");
+        // A tight bend (radius 80 px) keeps every vertex: no thinning
+        // keeps its length within KEEP_LENGTH.
+        let bent: Vec<[f64; 2]> = (0..=320)
+            .map(|k| {
+                let a = k as f64 / 160.0;
+                [100.0 + 80.0 * a.cos(), 100.0 + 80.0 * a.sin()]
+            })
+            .collect();
+        assert_eq!(thinned(&bent), bent);
         // The object without a centreline keeps its skeleton.
         let mut skeleton = a.fibres[1].polyline_px.clone();
         skeleton.sort_by(|p, q| p.partial_cmp(q).unwrap());

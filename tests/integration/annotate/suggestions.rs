@@ -10,9 +10,9 @@ use serde_json::Value;
 fn accepting_every_suggestion_unchanged_scores_the_analysis_own_length_and_curl() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    // Two frames of the evaluation set (ring, many fibres, some touching).
+    // Four frames of the evaluation set (ring, many fibres, some touching).
     let s = crate::run(
-        ["synth", "--seed", "11", "--count", "2", "--out"]
+        ["synth", "--seed", "11", "--count", "4", "--out"]
             .iter()
             .map(std::ffi::OsStr::new)
             .chain([set.as_os_str()]),
@@ -30,7 +30,7 @@ fn accepting_every_suggestion_unchanged_scores_the_analysis_own_length_and_curl(
     let cfg = fibregrasp::config::load(Some(&config)).unwrap();
     let (ws, refused) = Workspace::open(&set, cfg.analysis.clone(), cfg.image.clone()).unwrap();
     assert!(refused.is_empty(), "{refused:?}");
-    assert_eq!(ws.images().len(), 2);
+    assert_eq!(ws.images().len(), 4);
     // What the page shows, each fibre confirmed (Enter) and nothing else.
     for i in 0..ws.images().len() {
         let mut a = (*ws.suggestion(i).unwrap()).clone();
