@@ -30,8 +30,10 @@
 
 use std::time::Instant;
 
-use fibregrasp::analysis::analyze;
+use fibregrasp::analysis::foreground::Foreground;
+use fibregrasp::analysis::label::Run;
 use fibregrasp::analysis::polyline::Polyline;
+use fibregrasp::analysis::{analyze, analyze_with_foreground};
 use fibregrasp::calibration::Calibration;
 use fibregrasp::config::PairsParams;
 use fibregrasp::contract::{AnalysisResult, FibreObject, Grasp, Status, Timing, SCHEMA};
@@ -253,6 +255,58 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
     }
 }
 
+/// The truth's foreground its result lists no object of: the fibres that
+/// are no object (fines, those touching the ring) and the visible specks,
+/// painted as discs, for the plan run on the truth.
+fn truth_foreground(truth: &GroundTruth) -> Foreground {
+    let (w, h) = (truth.width as i64, truth.height as i64);
+    let mut mask = vec![false; (w * h) as usize];
+    let mut disc = |c: [f64; 2], r: f64| {
+        let r = r.max(0.5);
+        for y in ((c[1] - r).floor() as i64).max(0)..=((c[1] + r).ceil() as i64).min(h - 1) {
+            for x in ((c[0] - r).floor() as i64).max(0)..=((c[0] + r).ceil() as i64).min(w - 1) {
+                if (x as f64 - c[0]).hypot(y as f64 - c[1]) <= r {
+                    mask[(y * w + x) as usize] = true;
+                }
+            }
+        }
+    };
+    for f in truth.fibres.iter().filter(|f| !f.oracle.object) {
+        let line = Polyline::new(f.centreline_px.clone());
+        let mut s = 0.0;
+        while s <= line.length() {
+            disc(line.point_at(s), f.width_um / truth.um_per_px / 2.0);
+            s += 0.5;
+        }
+    }
+    for s in truth.specks.iter().filter(|s| s.visible) {
+        disc(s.center_px, s.radius_px);
+    }
+    let mut runs = Vec::new();
+    for y in 0..h {
+        let mut x = 0;
+        while x < w {
+            if mask[(y * w + x) as usize] {
+                let x0 = x;
+                while x + 1 < w && mask[(y * w + x + 1) as usize] {
+                    x += 1;
+                }
+                runs.push(Run {
+                    y: y as u32,
+                    x0: x0 as u32,
+                    x1: x as u32,
+                });
+            }
+            x += 1;
+        }
+    }
+    Foreground {
+        width: truth.width,
+        height: truth.height,
+        runs,
+    }
+}
+
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -293,9 +347,10 @@ fn run() -> Result<bool, String> {
     let mut frames_with_pairs = Vec::new();
     for seed in args.seed..args.seed + args.frames {
         let scene = synth::render(&spec, seed);
-        let result = analyze(&scene.image, &analysis);
+        let seen = analyze_with_foreground(&scene.image, &analysis);
+        let result = seen.result;
         let t = Instant::now();
-        let pairs = plan(&result, &params, &cal);
+        let pairs = plan(&result, Some(&seen.foreground), &params, &cal);
         plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
         proposed += pairs.len();
         for p in &pairs {
@@ -313,7 +368,12 @@ fn run() -> Result<bool, String> {
                 );
             }
         }
-        let truth_pairs = plan(&truth_result(&scene.truth), &params, &cal);
+        let truth_pairs = plan(
+            &truth_result(&scene.truth),
+            Some(&truth_foreground(&scene.truth)),
+            &params,
+            &cal,
+        );
         if !truth_pairs.is_empty() {
             allowed += 1;
             found += (!pairs.is_empty()) as usize;
@@ -359,8 +419,9 @@ fn run() -> Result<bool, String> {
         k += 1;
         let layout0 = synth::generate(&spec, seed);
         let scene = synth::render_layout(&spec, &layout0, seed, seed);
-        let result = analyze(&scene.image, &analysis);
-        let pairs = plan(&result, &params, &cal);
+        let seen = analyze_with_foreground(&scene.image, &analysis);
+        let result = seen.result;
+        let pairs = plan(&result, Some(&seen.foreground), &params, &cal);
         // A different pair of the frame each round through the frames.
         let Some(p) = pairs.get((k / frames_with_pairs.len()) % pairs.len().max(1)) else {
             continue;

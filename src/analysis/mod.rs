@@ -50,6 +50,7 @@ pub mod centreline;
 pub mod clearance;
 pub mod closing;
 mod context;
+pub mod foreground;
 mod frame_widths;
 pub mod geometry;
 pub mod grasp;
@@ -83,7 +84,23 @@ use stopwatch::{Stage, Stopwatch};
 /// Analyses one grey image with validated parameters, on the calling thread
 /// ([`Analyzer`] gives the same result on several).
 pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
+    analyze_on(image, params, None).result
+}
+
+/// [`analyze`], and beside its result the foreground no object of it is
+/// made of ([`foreground`]): for a plan that must keep clear of trash and of
+/// fibres touching the ring, which the result does not list.
+pub fn analyze_with_foreground(image: &GrayImage, params: &AnalysisParams) -> Analysed {
     analyze_on(image, params, None)
+}
+
+/// A frame's result and the foreground it does not list.
+#[derive(Debug, Clone)]
+pub struct Analysed {
+    /// The result, as [`analyze`] gives it.
+    pub result: AnalysisResult,
+    /// The foreground no object of `result` is made of.
+    pub foreground: foreground::Foreground,
 }
 
 /// The analysis with the blobs of each frame inspected on several threads
@@ -129,6 +146,11 @@ impl Analyzer {
     /// Analyses one grey image with validated parameters: the result of
     /// [`analyze`], sooner.
     pub fn analyze(&self, image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
+        analyze_on(image, params, self.pool.as_ref()).result
+    }
+
+    /// [`analyze_with_foreground`], sooner.
+    pub fn analyze_with_foreground(&self, image: &GrayImage, params: &AnalysisParams) -> Analysed {
         analyze_on(image, params, self.pool.as_ref())
     }
 }
@@ -140,7 +162,7 @@ fn analyze_on(
     image: &GrayImage,
     params: &AnalysisParams,
     pool: Option<&rayon::ThreadPool>,
-) -> AnalysisResult {
+) -> Analysed {
     let start = Instant::now();
     let pp = params.to_pixels();
     let mut sw = Stopwatch::new();
@@ -182,13 +204,14 @@ fn analyze_on(
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);
+    let foreground = foreground::unlisted(&div.lab, &found, &div.region);
     let objects = pass::number_objects(found, &div.region, div.lab.blobs.len(), params);
 
     let ring = div.region.circle().map(|c| Ring {
         center_px: c.center,
         inner_radius_px: c.radius,
     });
-    AnalysisResult {
+    let result = AnalysisResult {
         schema: SCHEMA.to_string(),
         width: image.width(),
         height: image.height(),
@@ -201,7 +224,8 @@ fn analyze_on(
             stages: sw.into_stages(),
         },
         width_reference: Some(basis.reference.to_contract(params.um_per_px)),
-    }
+    };
+    Analysed { result, foreground }
 }
 
 #[cfg(test)]

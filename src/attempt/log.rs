@@ -18,10 +18,10 @@
 //! up, and a `lost` line says so in the log as soon as it takes lines again.
 
 use std::collections::VecDeque;
-use std::fs::{File, OpenOptions};
-use std::io::{Read, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
+
+use super::append::AppendLog;
 
 use super::line::{read_back, LogLine, LostLine, Recovered};
 
@@ -54,14 +54,8 @@ struct Waiting {
 /// An open attempts log.
 #[derive(Debug)]
 pub struct AttemptLog {
-    /// Where it is.
-    path: PathBuf,
-    /// The file, opened for appending.
-    file: File,
-    /// Its size now (bytes).
-    size: u64,
-    /// Rotate before a line takes it past this.
-    max_bytes: u64,
+    /// The file: its lines appended, synced and rotated.
+    file: AppendLog<LogLine>,
     /// Lines the disk did not take yet, oldest first.
     waiting: VecDeque<Waiting>,
     /// Lines given up since the last line written: said in a `lost` line.
@@ -84,13 +78,10 @@ impl AttemptLog {
             path: path.display().to_string(),
             source,
         };
-        let (file, size) = open_file(path).map_err(err)?;
+        let file = AppendLog::open(path, max_bytes).map_err(err)?;
         let recovered = read_back(path).map_err(err)?;
         Ok(AttemptLog {
-            path: path.to_path_buf(),
             file,
-            size,
-            max_bytes,
             waiting: VecDeque::new(),
             given_up: LostLine {
                 lines: 0,
@@ -105,7 +96,7 @@ impl AttemptLog {
 
     /// Where the log is.
     pub fn path(&self) -> &Path {
-        &self.path
+        self.file.path()
     }
 
     /// What the log said when it was opened: the highest attempt id and the
@@ -133,11 +124,9 @@ impl AttemptLog {
     /// waiting. `Err`: it is not on the disk yet; it waits, and is written
     /// when the disk takes lines again.
     pub fn write(&mut self, line: &LogLine, now: Instant) -> Result<(), LogError> {
-        let mut text = serde_json::to_string(line).expect("attempt log lines serialise");
-        text.push('\n');
         self.waiting.push_back(Waiting {
             attempt: line.attempt(),
-            text,
+            text: AppendLog::text(line),
         });
         let written = self.flush(now);
         // Given up only when the disk still refuses them.
@@ -168,20 +157,17 @@ impl AttemptLog {
         let written = (|| {
             if failed {
                 // The file may have been replaced or its disk remounted.
-                let (file, size) = open_file(&self.path)?;
-                (self.file, self.size) = (file, size);
+                self.file.reopen()?;
             }
             if self.given_up.lines > 0 {
-                let lost = LogLine::Lost(self.given_up.clone());
-                let mut text = serde_json::to_string(&lost).expect("attempt log lines serialise");
-                text.push('\n');
-                self.append(&text)?;
+                self.file
+                    .append(&LogLine::Lost(self.given_up.clone()))?;
                 self.given_up.lines = 0;
                 self.given_up.attempts.clear();
             }
             while !self.waiting.is_empty() {
                 let text = std::mem::take(&mut self.waiting[0].text);
-                if let Err(e) = self.append(&text) {
+                if let Err(e) = self.file.append_text(&text) {
                     self.waiting[0].text = text;
                     return Err(e);
                 }
@@ -192,7 +178,7 @@ impl AttemptLog {
         match written {
             Ok(()) => {
                 if failed {
-                    tracing::info!(path = %self.path.display(), "the attempts log takes lines again");
+                    tracing::info!(path = %self.file.path().display(), "the attempts log takes lines again");
                 }
                 self.error = None;
                 self.retry_at = None;
@@ -201,7 +187,7 @@ impl AttemptLog {
             Err(source) => {
                 if !failed {
                     tracing::error!(
-                        path = %self.path.display(),
+                        path = %self.file.path().display(),
                         error = %source,
                         "the attempts log does not take lines; they wait in memory"
                     );
@@ -209,51 +195,11 @@ impl AttemptLog {
                 self.error = Some(source.to_string());
                 self.retry_at = Some(now + RETRY_EVERY);
                 Err(LogError {
-                    path: self.path.display().to_string(),
+                    path: self.file.path().display().to_string(),
                     source,
                 })
             }
         }
-    }
-
-    /// Appends one line (newline included), flushed and synced; on error
-    /// nothing of it is left in the file.
-    fn append(&mut self, line: &str) -> std::io::Result<()> {
-        let written = (|| {
-            if self.size > 0 && self.size + line.len() as u64 > self.max_bytes {
-                self.rotate()?;
-            }
-            self.file.write_all(line.as_bytes())?;
-            self.file.flush()?;
-            self.file.sync_data()
-        })();
-        if let Err(e) = written {
-            // A line half written would run into the next: cut it off.
-            let _ = self.file.set_len(self.size);
-            return Err(e);
-        }
-        self.size += line.len() as u64;
-        Ok(())
-    }
-
-    /// `<log>` becomes `<log>.1`; a new, empty `<log>` is started.
-    fn rotate(&mut self) -> std::io::Result<()> {
-        let mut old = self.path.clone().into_os_string();
-        old.push(".1");
-        std::fs::rename(&self.path, &old)?;
-        self.file = OpenOptions::new()
-            .read(true)
-            .append(true)
-            .create(true)
-            .open(&self.path)?;
-        if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            // The rename and the new file survive a crash of the machine.
-            if let Ok(d) = File::open(dir) {
-                let _ = d.sync_all();
-            }
-        }
-        self.size = 0;
-        Ok(())
     }
 }
 
@@ -266,60 +212,11 @@ impl Drop for AttemptLog {
         if self.flush(Instant::now()).is_err() {
             tracing::error!(
                 lines = self.waiting.len(),
-                path = %self.path.display(),
+                path = %self.file.path().display(),
                 "attempts log lines never taken by the disk are lost"
             );
         }
     }
-}
-
-/// Opens the log at `path` for appending, cut after its last whole line;
-/// with its size.
-fn open_file(path: &Path) -> std::io::Result<(File, u64)> {
-    let mut file = OpenOptions::new()
-        .read(true)
-        .append(true)
-        .create(true)
-        .open(path)?;
-    let meta = file.metadata()?;
-    let size = match meta.is_file() {
-        true => whole_lines(&mut file, meta.len())?,
-        false => 0,
-    };
-    Ok((file, size))
-}
-
-/// Cuts `file` (of `size` bytes) after its last newline; the size kept.
-fn whole_lines(file: &mut File, size: u64) -> std::io::Result<u64> {
-    if size == 0 {
-        return Ok(0);
-    }
-    let mut keep = size;
-    let mut buf = [0u8; 4096];
-    loop {
-        let from = keep.saturating_sub(buf.len() as u64);
-        let n = (keep - from) as usize;
-        file.seek(SeekFrom::Start(from))?;
-        file.read_exact(&mut buf[..n])?;
-        if let Some(i) = buf[..n].iter().rposition(|&b| b == b'\n') {
-            keep = from + i as u64 + 1;
-            break;
-        }
-        if from == 0 {
-            keep = 0;
-            break;
-        }
-        keep = from;
-    }
-    if keep < size {
-        tracing::warn!(
-            cut_bytes = size - keep,
-            "the attempts log ended in a torn line; it was cut off"
-        );
-        file.set_len(keep)?;
-        file.sync_data()?;
-    }
-    Ok(keep)
 }
 
 #[cfg(test)]
@@ -399,8 +296,8 @@ mod tests {
         let mut log = AttemptLog::open(&p, 1 << 20).unwrap();
         log.write(&end(1), now).unwrap();
         drop(log);
-        let mut f = OpenOptions::new().append(true).open(&p).unwrap();
-        f.write_all(b"{\"attempt\":2,\"trac").unwrap();
+        let mut f = std::fs::OpenOptions::new().append(true).open(&p).unwrap();
+        std::io::Write::write_all(&mut f, b"{\"attempt\":2,\"trac").unwrap();
         drop(f);
         let mut log = AttemptLog::open(&p, 1 << 20).unwrap();
         log.write(&end(3), now).unwrap();

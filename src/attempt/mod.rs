@@ -17,6 +17,7 @@
 //! outcome out); the only I/O is the attempts' log ([`log`], its lines and
 //! what it says when read back in [`line`]).
 
+pub mod append;
 pub mod classify;
 pub mod line;
 pub mod log;

@@ -53,7 +53,7 @@ enum Command {
     Cameras(cameras::Args),
     /// Fit `[calibration] px_to_stage_um` while the stage is jogged to known positions.
     Calibrate(calibrate::Args),
-    /// Turn attempt logs into the experiment record: attempts.csv, fibres.csv, report.html.
+    /// Turn attempt and pair logs into the experiment record: attempts.csv, fibres.csv, pairs.csv, report.html.
     Report(report::Args),
     /// Print the shell completion script (bash, zsh, fish, ...).
     Completions(docs::CompletionsArgs),

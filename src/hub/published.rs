@@ -7,6 +7,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde::Serialize;
 
+use crate::analysis::foreground::Foreground;
 use crate::contract::AnalysisResult;
 
 /// Milliseconds since the Unix epoch (what `frame.captured_unix_ms` holds).
@@ -45,6 +46,10 @@ pub struct Published {
     /// The targets (`track_id`) of the grasp attempts open when the frame
     /// was tracked: the document then carries `"attempt_open": true`.
     pub attempt_targets: Vec<u64>,
+    /// The frame's foreground no object of `result` is made of (fines,
+    /// specks, fibres touching the ring), when the analysis gave it: what
+    /// `pairs` keeps a fibre put down clear of. Never on the wire.
+    pub foreground: Option<Arc<Foreground>>,
 }
 
 impl Published {
@@ -57,6 +62,7 @@ impl Published {
             frame,
             result: Arc::new(result),
             attempt_targets: Vec::new(),
+            foreground: None,
         }
     }
 

@@ -192,7 +192,7 @@ async fn pairs(State(s): State<WebState>) -> Response {
             serde_json::to_string(&crate::protocol::cmd::pairs::PairsAnswer {
                 ok: Always,
                 seq: p.seq,
-                pairs: hub.pairs().preview(&p.result),
+                pairs: hub.pairs().preview(&p.result, p.foreground.as_deref()),
             })
             .unwrap_or_default(),
         ),

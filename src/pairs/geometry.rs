@@ -296,6 +296,47 @@ impl Grid {
         }
         best.map(|(o, d)| (o, d.sqrt()))
     }
+
+    /// The point within `reach` of `p`, among those `keep` accepts, whose
+    /// object's edge is nearest (its distance less the object's `half`
+    /// width), and that edge distance.
+    ///
+    /// ```
+    /// use fibregrasp::pairs::geometry::Grid;
+    /// let mut g = Grid::new(10.0, 200, 100);
+    /// g.add(0, [4.0, 0.0]);
+    /// g.add(1, [6.0, 0.0]);
+    /// let half = |o: usize| if o == 1 { 3.0 } else { 0.0 };
+    /// let (o, gap) = g.least_gap([0.0, 0.0], 20.0, |_| true, half).unwrap();
+    /// assert_eq!((o.object, gap), (1, 3.0));
+    /// ```
+    pub fn least_gap(
+        &self,
+        p: [f64; 2],
+        reach: f64,
+        keep: impl Fn(usize) -> bool,
+        half: impl Fn(usize) -> f64,
+    ) -> Option<(Owned, f64)> {
+        let r = (reach / self.cell).ceil() as i64;
+        let (kx, ky) = self.key(p);
+        let mut best: Option<(Owned, f64)> = None;
+        let reach2 = reach * reach;
+        for y in (ky - r).max(0)..=(ky + r).min(self.size[1] - 1) {
+            for x in (kx - r).max(0)..=(kx + r).min(self.size[0] - 1) {
+                for o in &self.cells[(y * self.size[0] + x) as usize] {
+                    let d2 = dist2(o.at, p);
+                    if d2 > reach2 || !keep(o.object) {
+                        continue;
+                    }
+                    let gap = d2.sqrt() - half(o.object);
+                    if best.is_none_or(|(_, b)| gap < b) {
+                        best = Some((*o, gap));
+                    }
+                }
+            }
+        }
+        best
+    }
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@
 
 use std::sync::Mutex;
 
+use crate::analysis::foreground::Foreground;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
 use crate::contract::AnalysisResult;
@@ -92,10 +93,16 @@ impl Pairs {
         self.kept.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// The pairs proposed for frame `seq`'s `result`, best first; those
+    /// The pairs proposed for frame `seq`'s `result` (clear of its
+    /// `foreground` no object is made of, when known), best first; those
     /// with both track ids are kept for their check.
-    pub fn propose(&self, seq: u64, result: &AnalysisResult) -> Vec<PairPlan> {
-        let planned = plan(result, &self.params, &self.calibration);
+    pub fn propose(
+        &self,
+        seq: u64,
+        result: &AnalysisResult,
+        foreground: Option<&Foreground>,
+    ) -> Vec<PairPlan> {
+        let planned = plan(result, foreground, &self.params, &self.calibration);
         let out = planned.iter().map(|p| p.pair.clone()).collect();
         let mut kept = self.kept();
         for p in planned {
@@ -116,8 +123,12 @@ impl Pairs {
 
     /// The pairs proposed for `result`, best first, kept for no check (the
     /// live page's view: it must not replace the plan a bench is acting on).
-    pub fn preview(&self, result: &AnalysisResult) -> Vec<PairPlan> {
-        plan(result, &self.params, &self.calibration)
+    pub fn preview(
+        &self,
+        result: &AnalysisResult,
+        foreground: Option<&Foreground>,
+    ) -> Vec<PairPlan> {
+        plan(result, foreground, &self.params, &self.calibration)
             .into_iter()
             .map(|p| p.pair)
             .collect()

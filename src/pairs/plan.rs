@@ -3,7 +3,9 @@
 //!
 //! 1. Every single fibre gets its smoothed centreline
 //!    ([`geometry::centreline`]); every object's skeleton goes into one
-//!    [`Grid`], the nearest other object's edge a cell or two away.
+//!    [`Grid`], the nearest other object's edge a cell or two away, and so
+//!    does the frame's foreground that no object is made of (fines, specks,
+//!    fibres touching the ring: [`Foreground`]), when the analysis gave it.
 //! 2. A lift A is a `graspable` fibre with a point P on a straight stretch
 //!    (`straight_um`, `straight_dev_um`) at least `lift_free_um` from both
 //!    its ends, as near its middle as can be.
@@ -24,6 +26,7 @@
 use serde::Serialize;
 
 use super::geometry::{self, Grid};
+use crate::analysis::foreground::Foreground;
 use crate::analysis::polyline::Polyline;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
@@ -48,6 +51,13 @@ const TRIES_PER_PAIR: usize = 8;
 /// Margin (px) the plan keeps beyond every stated clearance: the skeleton's
 /// own error, so that the truth, not only the skeleton, keeps it.
 const MARGIN_PX: f64 = 1.5;
+
+/// Step (px) between the samples of the unlisted foreground's runs.
+const FOREGROUND_STEP: u32 = 2;
+
+/// Half width (px) counted for a sample of the unlisted foreground: the
+/// half step to the pixels between samples, and the pixel's own half.
+const FOREGROUND_HALF_PX: f64 = 1.0;
 
 /// One fibre of a pair: its track and its place in the frame's result.
 #[derive(
@@ -152,8 +162,16 @@ struct Px {
     cluster_half: f64,
 }
 
-/// The pairs proposed for `result`, best first (at most `max_pairs`).
-pub fn plan(result: &AnalysisResult, params: &PairsParams, cal: &Calibration) -> Vec<Planned> {
+/// The pairs proposed for `result`, best first (at most `max_pairs`),
+/// clear of its `foreground` no object is made of, if given (without it,
+/// the plan sees only the objects, and may lay A on a fine or a fibre
+/// touching the ring).
+pub fn plan(
+    result: &AnalysisResult,
+    foreground: Option<&Foreground>,
+    params: &PairsParams,
+    cal: &Calibration,
+) -> Vec<Planned> {
     let um = result.um_per_px;
     if !(um.is_finite() && um > 0.0) {
         return Vec::new();
@@ -168,12 +186,19 @@ pub fn plan(result: &AnalysisResult, params: &PairsParams, cal: &Calibration) ->
     };
     let objects = &result.objects;
     let bodies: Vec<Option<Body>> = objects.iter().map(|o| body(o, um)).collect();
-    let half = |i: usize| bodies[i].as_ref().map_or(px.cluster_half, |b| b.half);
+    let half = |i: usize| match bodies.get(i) {
+        Some(b) => b.as_ref().map_or(px.cluster_half, |b| b.half),
+        None => FOREGROUND_HALF_PX,
+    };
     let mut grid = Grid::new(GRID_CELL_PX, result.width, result.height);
     for (i, o) in objects.iter().enumerate() {
         for p in &o.skeleton_px {
             grid.add(i, [p[0] as f64, p[1] as f64]);
         }
+    }
+    // The unlisted foreground, as one more "object" past the last.
+    for p in foreground.into_iter().flat_map(|f| f.samples(FOREGROUND_STEP)) {
+        grid.add(objects.len(), [p[0] as f64, p[1] as f64]);
     }
 
     let lifts: Vec<(usize, LiftPoint)> = objects
@@ -319,12 +344,12 @@ fn nearest_two(
 ) -> [(usize, f64); 2] {
     let reach = px.base_free + 2.0 * px.cluster_half + MARGIN_PX;
     let none = (usize::MAX, f64::INFINITY);
-    match grid.nearest(at, reach, |o| o != bi) {
+    match grid.least_gap(at, reach, |o| o != bi, half) {
         None => [none; 2],
         Some((o1, d1)) => [
-            (o1.object, d1 - half(o1.object)),
-            grid.nearest(at, reach, |o| o != bi && o != o1.object)
-                .map_or(none, |(o2, d2)| (o2.object, d2 - half(o2.object))),
+            (o1.object, d1),
+            grid.least_gap(at, reach, |o| o != bi && o != o1.object, half)
+                .map_or(none, |(o2, d2)| (o2.object, d2)),
         ],
     }
 }
@@ -499,8 +524,8 @@ fn footprint_clear(
             return None;
         }
         let near_c = (s - s_p).abs() <= window;
-        if let Some((o, d)) = grid.nearest(q, reach, |o| o != ai && (o != bi || !near_c)) {
-            let gap = d - half(o.object) - a.half;
+        if let Some((_, d)) = grid.least_gap(q, reach, |o| o != ai && (o != bi || !near_c), half) {
+            let gap = d - a.half;
             if gap < px.clearance {
                 return None;
             }

@@ -101,11 +101,14 @@ impl Pipeline {
                 ..
             } = settings;
             let analyze: worker::Analysis = match analyze {
-                Some(f) => Box::new(f),
+                Some(f) => Box::new(move |image: &GrayImage, params: &AnalysisParams| {
+                    (f(image, params), None)
+                }),
                 None => {
                     let analyzer = Analyzer::new(analysis_threads)?;
                     Box::new(move |image: &GrayImage, params: &AnalysisParams| {
-                        analyzer.analyze(image, params)
+                        let a = analyzer.analyze_with_foreground(image, params);
+                        (a.result, Some(a.foreground))
                     })
                 }
             };

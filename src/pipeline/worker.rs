@@ -12,15 +12,17 @@ use crossbeam_channel::{Receiver, RecvTimeoutError};
 use image::GrayImage;
 
 use super::stage::ResultStage;
+use crate::analysis::foreground::Foreground;
 use crate::analysis::params::AnalysisParams;
 use crate::calibration::Calibration;
 use crate::contract::AnalysisResult;
 use crate::hub::{unix_ms, FrameInfo, Hub, Published};
 use crate::source::Frame;
 
-/// The analysis the worker runs on each frame: an [`crate::analysis::Analyzer`]'s,
-/// or a stand-in.
-pub(super) type Analysis = Box<dyn Fn(&GrayImage, &AnalysisParams) -> AnalysisResult + Send>;
+/// The analysis the worker runs on each frame: an [`crate::analysis::Analyzer`]'s
+/// (with the foreground its result does not list), or a stand-in (without).
+pub(super) type Analysis =
+    Box<dyn Fn(&GrayImage, &AnalysisParams) -> (AnalysisResult, Option<Foreground>) + Send>;
 
 /// How often an idle worker shows life (for the watchdog) and checks for a stop.
 const IDLE_TICK: Duration = Duration::from_millis(200);
@@ -50,7 +52,7 @@ pub(crate) fn run(
         let outcome = catch_unwind(AssertUnwindSafe(|| analyze(&frame.image, &params)));
         let analysis_ms = started.elapsed().as_secs_f64() * 1e3;
         match outcome {
-            Ok(mut result) => {
+            Ok((mut result, foreground)) => {
                 calibration.apply(&mut result);
                 for stage in stages.iter_mut() {
                     stage.apply(seq, &mut result);
@@ -67,6 +69,7 @@ pub(crate) fn run(
                         .unwrap_or(0.0),
                 };
                 let mut published = Published::new(result, info);
+                published.foreground = foreground.map(Arc::new);
                 if let Some(t) = hub.tracking() {
                     published.attempt_targets = t.attempt_targets();
                 }

@@ -15,6 +15,7 @@ use plotters::prelude::*;
 use super::csv::fibres;
 use crate::analysis::morphology::population::{population, FibreSummary, PopulationRule};
 use crate::attempt::{Finished, Outcome};
+use crate::pairs::PairAttempt;
 
 /// Width and height of every plot (px).
 const PLOT: (u32, u32) = (640, 360);
@@ -39,6 +40,12 @@ fn escape(s: &str) -> String {
 
 /// The page of `attempts` (the logs' names in `sources`, for the title).
 pub fn report_html(attempts: &[Finished], sources: &[String]) -> String {
+    report_page(attempts, &[], sources)
+}
+
+/// The page of `attempts` and, when there are any, of the pair attempts
+/// `pairs` (the logs' names in `sources`, for the title).
+pub fn report_page(attempts: &[Finished], pairs: &[PairAttempt], sources: &[String]) -> String {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -109,6 +116,9 @@ pub fn report_html(attempts: &[Finished], sources: &[String]) -> String {
     h.push_str(&figure(success(attempts, "kink index (per mm)", &kink)));
     let _ = writeln!(h, "<h2>Where the grasps were</h2>");
     h.push_str(&figure(positions(attempts)));
+    if !pairs.is_empty() {
+        h.push_str(&super::pairs::pairs_section(pairs));
+    }
     h.push_str("</body></html>\n");
     h
 }

@@ -6,7 +6,9 @@
 //! column; `csv.rs`), `fibres.csv` (the population: each tested fibre
 //! once, as first tested) and `report.html`, a self-contained page whose
 //! plots (`html.rs`) are SVG drawn by `plotters`, inlined, so that it opens
-//! with no network.
+//! with no network. The pairs' logs ([`crate::pairs::PairLog`]) given
+//! too become `pairs.csv` and a section of the page (`pairs.rs`); each
+//! log's lines are read as whichever they are.
 
 use std::path::{Path, PathBuf};
 
@@ -14,9 +16,11 @@ use crate::attempt::Finished;
 
 mod csv;
 mod html;
+mod pairs;
 
 pub use csv::{attempts_csv, fibres_csv, ATTEMPT_COLUMNS, FIBRE_COLUMNS};
-pub use html::report_html;
+pub use html::{report_html, report_page};
+pub use pairs::{pairs_csv, pairs_section, parse_pair_log, read_pair_logs, PAIR_COLUMNS};
 
 /// Why a log could not be read.
 #[derive(Debug, thiserror::Error)]

@@ -13,7 +13,9 @@ impl PairsRequest {
         let line = match ctx.hub.latest() {
             None => CmdError::new(ErrorCode::NoResult, "no frame analysed yet").to_line(),
             Some(p) => {
-                let mut pairs = ctx.hub.pairs().propose(p.seq, &p.result);
+                let mut pairs = ctx.hub
+                    .pairs()
+                    .propose(p.seq, &p.result, p.foreground.as_deref());
                 if let Some(limit) = self.limit {
                     pairs.truncate(limit);
                 }
