@@ -200,8 +200,9 @@ fn inverse(m: &Rigid) -> Rigid {
 }
 
 /// The truth as a result: its objects with their oracle statuses, their
-/// centrelines as skeletons, their grasps.
-fn truth_result(truth: &GroundTruth) -> AnalysisResult {
+/// centrelines as skeletons, their grasps; and each fibre's object.
+fn truth_result(truth: &GroundTruth) -> (AnalysisResult, Vec<Option<u32>>) {
+    let mut owner = vec![None; truth.fibres.len()];
     let mut by_blob: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
     for f in &truth.fibres {
         if f.oracle.object {
@@ -231,6 +232,9 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
                 b[3].max(p[1]),
             ]
         });
+        for &i in ids {
+            owner[i] = Some(objects.len() as u32);
+        }
         let mut o = FibreObject::new(objects.len() as u32, status, b, 0, skeleton);
         if status.is_single_fibre() {
             o.width_um = Some(f0.width_um);
@@ -239,7 +243,7 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
         o.grasp = f0.oracle.grasp.clone().map(|g: Grasp| g);
         objects.push(o);
     }
-    AnalysisResult {
+    let result = AnalysisResult {
         schema: SCHEMA.into(),
         width: truth.width,
         height: truth.height,
@@ -252,43 +256,48 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
         objects,
         timing_ms: Timing::default(),
         width_reference: None,
-    }
+    };
+    (result, owner)
 }
 
-/// The truth's foreground its result lists no object of: the fibres that
-/// are no object (fines, those touching the ring) and the visible specks,
-/// painted as discs, for the plan run on the truth.
-fn truth_foreground(truth: &GroundTruth) -> Foreground {
+/// The truth's foreground, for the plan run on the truth: every fibre
+/// (with its object in [`truth_result`], or none: fines, those touching
+/// the ring) and the visible specks, painted as discs.
+fn truth_foreground(truth: &GroundTruth, owner: &[Option<u32>]) -> Foreground {
     let (w, h) = (truth.width as i64, truth.height as i64);
-    let mut mask = vec![false; (w * h) as usize];
-    let mut disc = |c: [f64; 2], r: f64| {
+    // 0: background; else the owner + 2, or 1 for none.
+    let mut mask = vec![0u32; (w * h) as usize];
+    let mut disc = |c: [f64; 2], r: f64, code: u32| {
         let r = r.max(0.5);
         for y in ((c[1] - r).floor() as i64).max(0)..=((c[1] + r).ceil() as i64).min(h - 1) {
             for x in ((c[0] - r).floor() as i64).max(0)..=((c[0] + r).ceil() as i64).min(w - 1) {
                 if (x as f64 - c[0]).hypot(y as f64 - c[1]) <= r {
-                    mask[(y * w + x) as usize] = true;
+                    let m = &mut mask[(y * w + x) as usize];
+                    *m = (*m).max(code);
                 }
             }
         }
     };
-    for f in truth.fibres.iter().filter(|f| !f.oracle.object) {
+    for f in &truth.fibres {
+        let code = owner[f.id as usize].map_or(1, |o| o + 2);
         let line = Polyline::new(f.centreline_px.clone());
         let mut s = 0.0;
         while s <= line.length() {
-            disc(line.point_at(s), f.width_um / truth.um_per_px / 2.0);
+            disc(line.point_at(s), f.width_um / truth.um_per_px / 2.0, code);
             s += 0.5;
         }
     }
     for s in truth.specks.iter().filter(|s| s.visible) {
-        disc(s.center_px, s.radius_px);
+        disc(s.center_px, s.radius_px, 1);
     }
-    let mut runs = Vec::new();
+    let (mut runs, mut owners) = (Vec::new(), Vec::new());
     for y in 0..h {
         let mut x = 0;
         while x < w {
-            if mask[(y * w + x) as usize] {
+            let code = mask[(y * w + x) as usize];
+            if code > 0 {
                 let x0 = x;
-                while x + 1 < w && mask[(y * w + x + 1) as usize] {
+                while x + 1 < w && mask[(y * w + x + 1) as usize] == code {
                     x += 1;
                 }
                 runs.push(Run {
@@ -296,6 +305,7 @@ fn truth_foreground(truth: &GroundTruth) -> Foreground {
                     x0: x0 as u32,
                     x1: x as u32,
                 });
+                owners.push(code.checked_sub(2));
             }
             x += 1;
         }
@@ -304,6 +314,7 @@ fn truth_foreground(truth: &GroundTruth) -> Foreground {
         width: truth.width,
         height: truth.height,
         runs,
+        owner: owners,
     }
 }
 
@@ -368,9 +379,10 @@ fn run() -> Result<bool, String> {
                 );
             }
         }
+        let (truth_objects, owner) = truth_result(&scene.truth);
         let truth_pairs = plan(
-            &truth_result(&scene.truth),
-            Some(&truth_foreground(&scene.truth)),
+            &truth_objects,
+            Some(&truth_foreground(&scene.truth, &owner)),
             &params,
             &cal,
         );
@@ -404,7 +416,7 @@ fn run() -> Result<bool, String> {
         args.seed + args.frames - 1,
         100.0 * recall
     );
-    ok &= bad == 0 && recall >= 0.95 && p50 <= 1.0;
+    ok &= bad == 0 && near_trash == 0 && recall >= 0.95 && p95 <= 1.0;
 
     // 2. The check.
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x9A1E);

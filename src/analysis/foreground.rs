@@ -4,18 +4,23 @@
 //! The result lists the objects (fibres, clusters, `too_close` ones, ...),
 //! not the trash dropped by its Feret diameter (fines, specks), nor fibres
 //! touching the ring (part of the ring's blob). A plan that puts a fibre
-//! down somewhere (`pairs`) must know them too. [`Foreground`] is their
-//! pixels, as the labelling's runs, inside the region of interest: carried
-//! beside the result ([`super::Analysed`]), never on the wire.
+//! down somewhere (`pairs`) must know them too, and the objects' edges as
+//! they are (a skeleton is shorter than its fibre by about its width at
+//! either end, and a cluster's width is not measured). [`Foreground`] is
+//! the frame's foreground pixels, as the labelling's runs, each with the
+//! object it is part of (none for the unlisted), inside the region of
+//! interest: carried beside the result ([`super::Analysed`]), never on
+//! the wire.
 
 use super::inspect::Inspected;
 use super::label::{Labelling, Run};
 use super::ring::Region;
 
-/// The frame's foreground that no object of the result is made of: the
-/// blobs no object was found in (nor took as a bridged tip), inside the
-/// ring's circle (pixels beyond it are the ring's, which the result gives
-/// as a circle) or anywhere in a frame without a ring.
+/// The frame's foreground: every blob's pixels, each run with the object
+/// of the result it is part of (its blob or a bridged tip of it), `None`
+/// for what no object is made of; inside the ring's circle less
+/// [`RING_INSET_PX`] (pixels beyond it are the ring's own, which the
+/// result gives as a circle), or anywhere in a frame without a ring.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Foreground {
     /// Image width (px).
@@ -24,7 +29,15 @@ pub struct Foreground {
     pub height: u32,
     /// The pixels, as horizontal runs in raster order.
     pub runs: Vec<Run>,
+    /// Per run, the index in the result's `objects` of the object it is
+    /// part of; `None`: no object (trash, specks, fibres touching the ring).
+    pub owner: Vec<Option<u32>>,
 }
+
+/// How far (px) inside the ring's circle the foreground stops: the ring's
+/// own edge is rough by a pixel or so, and is not to count as foreground
+/// in the well.
+pub const RING_INSET_PX: f64 = 2.0;
 
 impl Foreground {
     /// How many pixels it has.
@@ -32,59 +45,87 @@ impl Foreground {
         self.runs.iter().map(|r| r.len() as u64).sum()
     }
 
-    /// Its pixels sampled for a distance query: every run's ends and every
-    /// `step`-th pixel between, so that every pixel lies within `step / 2`
-    /// px of a sample (and on its row).
+    /// Its edge pixels sampled for a distance query, with their owners:
+    /// every run's ends, and every `step`-th pixel between that has no
+    /// foreground above or below it. The nearest foreground pixel to a
+    /// point outside is an edge pixel, and every edge pixel lies within
+    /// `step / 2` px of a sample.
     ///
     /// ```
     /// use fibregrasp::analysis::foreground::Foreground;
     /// use fibregrasp::analysis::label::Run;
-    /// let f = Foreground { width: 20, height: 2, runs: vec![Run { y: 1, x0: 3, x1: 8 }] };
-    /// let pts: Vec<_> = f.samples(2).collect();
-    /// assert_eq!(pts, vec![[3, 1], [5, 1], [7, 1], [8, 1]]);
-    /// assert_eq!(f.area(), 6);
+    /// let runs = vec![Run { y: 1, x0: 3, x1: 8 }, Run { y: 2, x0: 3, x1: 5 }];
+    /// let f = Foreground { width: 20, height: 3, runs, owner: vec![Some(0), None] };
+    /// let pts = f.edge_samples(2);
+    /// assert_eq!(pts, vec![([3, 1], Some(0)), ([5, 1], Some(0)), ([7, 1], Some(0)),
+    ///                      ([8, 1], Some(0)), ([3, 2], None), ([5, 2], None)]);
+    /// assert_eq!(f.area(), 9);
     /// ```
-    pub fn samples(&self, step: u32) -> impl Iterator<Item = [u32; 2]> + '_ {
-        let step = step.max(1);
-        self.runs.iter().flat_map(move |r| {
-            let last = (r.x1 - r.x0) % step != 0;
-            (r.x0..=r.x1)
-                .step_by(step as usize)
-                .chain(last.then_some(r.x1))
-                .map(move |x| [x, r.y])
-        })
+    pub fn edge_samples(&self, step: u32) -> Vec<([u32; 2], Option<u32>)> {
+        let step = step.max(1) as usize;
+        // Where each row's runs start, for the rows above and below.
+        let mut row_start = vec![0usize; self.height as usize + 2];
+        for r in &self.runs {
+            row_start[r.y as usize + 1] += 1;
+        }
+        for y in 1..row_start.len() {
+            row_start[y] += row_start[y - 1];
+        }
+        let covered = |y: i64, x: u32| {
+            if y < 0 || y >= self.height as i64 {
+                return false;
+            }
+            let row = &self.runs[row_start[y as usize]..row_start[y as usize + 1]];
+            let i = row.partition_point(|r| r.x1 < x);
+            i < row.len() && row[i].x0 <= x
+        };
+        let mut out = Vec::new();
+        for (r, &o) in self.runs.iter().zip(&self.owner) {
+            let y = r.y as i64;
+            out.push(([r.x0, r.y], o));
+            for x in (r.x0 + 1..r.x1).step_by(step) {
+                if !covered(y - 1, x) || !covered(y + 1, x) {
+                    out.push(([x, r.y], o));
+                }
+            }
+            if r.x1 > r.x0 {
+                out.push(([r.x1, r.y], o));
+            }
+        }
+        out
     }
 }
 
-/// The foreground of `lab` no object of `found` is made of (its blob or
-/// its tips), inside `region`'s circle.
-pub(super) fn unlisted(
+/// The foreground of `lab`, each run with the object of `found` (in its
+/// order, the objects' numbering) it is part of, inside `region`'s circle.
+pub(super) fn of_frame(
     lab: &Labelling,
     found: &[(usize, Inspected)],
     region: &Region,
 ) -> Foreground {
-    let mut listed = vec![false; lab.blobs.len()];
-    for (b, ins) in found {
-        listed[*b] = true;
+    let mut by_blob: Vec<Option<u32>> = vec![None; lab.blobs.len()];
+    for (i, (b, ins)) in found.iter().enumerate() {
+        by_blob[*b] = Some(i as u32);
         for &q in &ins.tips {
-            listed[q] = true;
+            by_blob[q] = Some(i as u32);
         }
     }
     let circle = region.circle();
     let mut runs = Vec::new();
+    let mut owner = Vec::new();
     for (run, &blob) in lab.runs.iter().zip(&lab.run_blob) {
-        if listed[blob as usize] {
-            continue;
-        }
+        let o = by_blob[blob as usize];
         let Some(c) = circle else {
             runs.push(*run);
+            owner.push(o);
             continue;
         };
+        let r = c.radius - RING_INSET_PX;
         let dy = run.y as f64 - c.center[1];
-        if dy.abs() >= c.radius {
+        if dy.abs() >= r {
             continue;
         }
-        let half = (c.radius * c.radius - dy * dy).sqrt();
+        let half = (r * r - dy * dy).sqrt();
         let (lo, hi) = (c.center[0] - half, c.center[0] + half);
         let x0 = (run.x0 as f64).max(lo.ceil());
         let x1 = (run.x1 as f64).min(hi.floor());
@@ -94,11 +135,13 @@ pub(super) fn unlisted(
                 x0: x0 as u32,
                 x1: x1 as u32,
             });
+            owner.push(o);
         }
     }
     Foreground {
         width: lab.width,
         height: lab.height,
         runs,
+        owner,
     }
 }

@@ -87,19 +87,20 @@ pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
     analyze_on(image, params, None).result
 }
 
-/// [`analyze`], and beside its result the foreground no object of it is
-/// made of ([`foreground`]): for a plan that must keep clear of trash and of
-/// fibres touching the ring, which the result does not list.
+/// [`analyze`], and beside its result the frame's foreground, each pixel
+/// with its object or none ([`foreground`]): for a plan that must keep
+/// clear of trash and of fibres touching the ring, which the result does
+/// not list, and of the objects' edges as they are.
 pub fn analyze_with_foreground(image: &GrayImage, params: &AnalysisParams) -> Analysed {
     analyze_on(image, params, None)
 }
 
-/// A frame's result and the foreground it does not list.
+/// A frame's result and its foreground.
 #[derive(Debug, Clone)]
 pub struct Analysed {
     /// The result, as [`analyze`] gives it.
     pub result: AnalysisResult,
-    /// The foreground no object of `result` is made of.
+    /// The frame's foreground, each run with its object of `result`.
     pub foreground: foreground::Foreground,
 }
 
@@ -204,7 +205,7 @@ fn analyze_on(
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);
-    let foreground = foreground::unlisted(&div.lab, &found, &div.region);
+    let foreground = foreground::of_frame(&div.lab, &found, &div.region);
     let objects = pass::number_objects(found, &div.region, div.lab.blobs.len(), params);
 
     let ring = div.region.circle().map(|c| Ring {

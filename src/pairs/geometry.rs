@@ -328,10 +328,12 @@ impl Grid {
                     if d2 > reach2 || !keep(o.object) {
                         continue;
                     }
-                    let gap = d2.sqrt() - half(o.object);
-                    if best.is_none_or(|(_, b)| gap < b) {
-                        best = Some((*o, gap));
+                    let h = half(o.object);
+                    // No nearer edge than the best (the root spared).
+                    if best.is_some_and(|(_, b)| b + h <= 0.0 || d2 >= (b + h) * (b + h)) {
+                        continue;
                     }
+                    best = Some((*o, d2.sqrt() - h));
                 }
             }
         }

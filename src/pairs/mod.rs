@@ -30,6 +30,9 @@ pub use check::{check, PairCheck, PairDeviation, PairVerdict};
 pub use log::{PairAttempt, PairLog, PairLogError};
 pub use plan::{plan, FreeLengths, PairMember, PairPlan, Planned};
 
+#[cfg(test)]
+mod tests;
+
 /// Plans kept for `pair_check`, at most: the pairs of the last few
 /// `pairs` commands.
 pub const PLANS_KEPT: usize = 256;

@@ -3,9 +3,11 @@
 //!
 //! 1. Every single fibre gets its smoothed centreline
 //!    ([`geometry::centreline`]); every object's skeleton goes into one
-//!    [`Grid`], the nearest other object's edge a cell or two away, and so
-//!    does the frame's foreground that no object is made of (fines, specks,
-//!    fibres touching the ring: [`Foreground`]), when the analysis gave it.
+//!    [`Grid`], the nearest other object's edge a cell or two away. When
+//!    the analysis gave the frame's [`Foreground`], its edge pixels go
+//!    into the grid instead, each with its object: the objects' edges as
+//!    they are, and what no object is made of (fines, specks, fibres
+//!    touching the ring) as one more object.
 //! 2. A lift A is a `graspable` fibre with a point P on a straight stretch
 //!    (`straight_um`, `straight_dev_um`) at least `lift_free_um` from both
 //!    its ends, as near its middle as can be.
@@ -51,6 +53,11 @@ const TRIES_PER_PAIR: usize = 8;
 /// Margin (px) the plan keeps beyond every stated clearance: the skeleton's
 /// own error, so that the truth, not only the skeleton, keeps it.
 const MARGIN_PX: f64 = 1.5;
+
+/// The footprint's first pass looks at every this many of A's points (a
+/// few px apart, well within the clearance): most poses that do not fit
+/// are refused by it.
+const COARSE_STRIDE: usize = 8;
 
 /// Step (px) between the samples of the unlisted foreground's runs.
 const FOREGROUND_STEP: u32 = 2;
@@ -160,6 +167,8 @@ struct Px {
     straight_half: f64,
     straight_dev: f64,
     cluster_half: f64,
+    /// How far beyond a point of the grid its object's edge may lie.
+    obstacle_half: f64,
 }
 
 /// The pairs proposed for `result`, best first (at most `max_pairs`),
@@ -183,22 +192,36 @@ pub fn plan(
         straight_half: params.straight_um / um / 2.0,
         straight_dev: params.straight_dev_um / um,
         cluster_half: CLUSTER_HALF_WIDTH_UM / um,
+        obstacle_half: if foreground.is_some() {
+            FOREGROUND_HALF_PX
+        } else {
+            2.0 * CLUSTER_HALF_WIDTH_UM / um
+        },
     };
     let objects = &result.objects;
     let bodies: Vec<Option<Body>> = objects.iter().map(|o| body(o, um)).collect();
+    let pixels = foreground.is_some();
     let half = |i: usize| match bodies.get(i) {
-        Some(b) => b.as_ref().map_or(px.cluster_half, |b| b.half),
-        None => FOREGROUND_HALF_PX,
+        Some(b) if !pixels => b.as_ref().map_or(px.cluster_half, |b| b.half),
+        _ => FOREGROUND_HALF_PX,
     };
     let mut grid = Grid::new(GRID_CELL_PX, result.width, result.height);
-    for (i, o) in objects.iter().enumerate() {
-        for p in &o.skeleton_px {
-            grid.add(i, [p[0] as f64, p[1] as f64]);
+    match foreground {
+        // The edges, each pixel with its object; what no object is made
+        // of as one more "object" past the last.
+        Some(f) => {
+            for (p, o) in f.edge_samples(FOREGROUND_STEP) {
+                let o = o.map_or(objects.len(), |o| (o as usize).min(objects.len()));
+                grid.add(o, [p[0] as f64, p[1] as f64]);
+            }
         }
-    }
-    // The unlisted foreground, as one more "object" past the last.
-    for p in foreground.into_iter().flat_map(|f| f.samples(FOREGROUND_STEP)) {
-        grid.add(objects.len(), [p[0] as f64, p[1] as f64]);
+        None => {
+            for (i, o) in objects.iter().enumerate() {
+                for p in &o.skeleton_px {
+                    grid.add(i, [p[0] as f64, p[1] as f64]);
+                }
+            }
+        }
     }
 
     let lifts: Vec<(usize, LiftPoint)> = objects
@@ -342,7 +365,7 @@ fn nearest_two(
     px: &Px,
     half: &impl Fn(usize) -> f64,
 ) -> [(usize, f64); 2] {
-    let reach = px.base_free + 2.0 * px.cluster_half + MARGIN_PX;
+    let reach = px.base_free + px.obstacle_half + MARGIN_PX;
     let none = (usize::MAX, f64::INFINITY);
     match grid.least_gap(at, reach, |o| o != bi, half) {
         None => [none; 2],
@@ -408,7 +431,7 @@ fn pair(
                         translation: [c.at[0] - rp[0], c.at[1] - rp[1]],
                     };
                     let Some(clear) =
-                        footprint_clear(result, ai, a, lp.s, &m, bi, deg, grid, px, half)
+                        footprint_clear(result, ai, a, lp.s, &m, bi, b.half, deg, grid, px, half)
                     else {
                         continue;
                     };
@@ -486,6 +509,7 @@ fn footprint_clear(
     s_p: f64,
     m: &Rigid,
     bi: usize,
+    b_half: f64,
     deg: f64,
     grid: &Grid,
     px: &Px,
@@ -495,8 +519,8 @@ fn footprint_clear(
     let edge = px.clearance + a.half;
     // Away from C by this much along A, A must be clear of B too: a
     // straight crossing at `deg` reaches the clearance there.
-    let window = (px.clearance + a.half + half(bi)) / deg.to_radians().sin().max(0.05) + a.half;
-    let reach = px.clearance + a.half + 2.0 * px.cluster_half + 2.0;
+    let window = (px.clearance + a.half + b_half) / deg.to_radians().sin().max(0.05) + a.half;
+    let reach = px.clearance + a.half + px.obstacle_half + 2.0;
     let inside = |q: [f64; 2]| {
         q[0] >= edge
             && q[1] >= edge
@@ -514,16 +538,14 @@ fn footprint_clear(
             return None;
         }
     }
+    let cum = a.line.cumulative();
     let mut least = f64::INFINITY;
-    for (i, (p, s)) in pts.iter().zip(a.line.cumulative()).enumerate() {
-        if i % 2 == 1 && i + 1 != a.line.len() {
-            continue;
-        }
-        let q = m.apply(*p);
+    let mut gap_at = |i: usize| -> Option<()> {
+        let q = m.apply(pts[i]);
         if !inside(q) {
             return None;
         }
-        let near_c = (s - s_p).abs() <= window;
+        let near_c = (cum[i] - s_p).abs() <= window;
         if let Some((_, d)) = grid.least_gap(q, reach, |o| o != ai && (o != bi || !near_c), half) {
             let gap = d - a.half;
             if gap < px.clearance {
@@ -531,6 +553,16 @@ fn footprint_clear(
             }
             least = least.min(gap);
         }
+        Some(())
+    };
+    // Every few points first: most poses that do not fit meet an object
+    // within a few of them; then every other point, and the last.
+    let n = pts.len();
+    for i in (0..n).step_by(COARSE_STRIDE) {
+        gap_at(i)?;
+    }
+    for i in (0..n).filter(|i| (i % 2 == 0 || i + 1 == n) && i % COARSE_STRIDE != 0) {
+        gap_at(i)?;
     }
     Some(least)
 }

@@ -206,3 +206,92 @@ pub fn pairs_section(attempts: &[PairAttempt]) -> String {
     );
     h
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pairs::{FreeLengths, PairCheck, PairDeviation, PairMember, PairPlan};
+
+    fn attempt(outcome: PairVerdict, crossing: Option<[f64; 2]>) -> PairAttempt {
+        let free = FreeLengths {
+            lift: [800.0, 900.0],
+            base: [700.0, 1000.0],
+        };
+        PairAttempt {
+            unix_ms: 1.5e12,
+            planned_seq: 40,
+            checked_seq: 61,
+            plan: PairPlan {
+                lift: PairMember {
+                    track_id: Some(7),
+                    object: 3,
+                },
+                base: PairMember {
+                    track_id: Some(2),
+                    object: 0,
+                },
+                crossing_px: [812.4, 530.1],
+                crossing_stage_um: None,
+                angle_deg: 90.0,
+                free_um: free,
+                grasp_px: [[0.0, 0.0], [10.0, 0.0]],
+                place_px: [[5.0, 5.0], [5.0, 15.0]],
+                place_stage_um: None,
+                turn_deg: 90.0,
+                score: 0.8,
+            },
+            check: PairCheck {
+                outcome,
+                message: "A crosses B, \"near\" C".into(),
+                crossing_px: crossing,
+                crossing_stage_um: None,
+                angle_deg: crossing.map(|_| 88.5),
+                angle_within_tolerance: crossing.map(|_| true),
+                free_um: crossing.map(|_| free),
+                deviation: crossing.map(|_| PairDeviation {
+                    crossing_um: 6.0,
+                    angle_deg: -1.5,
+                    free_um: free,
+                    place_um: [3.0, 4.0],
+                }),
+                base_moved_um: Some(2.0),
+                lift_grasp_px: None,
+                objects: [Some(1), Some(1)],
+            },
+        }
+    }
+
+    #[test]
+    fn pair_lines_become_rows_and_a_section_and_other_lines_are_skipped() {
+        let crossed = attempt(PairVerdict::Crossed, Some([813.0, 530.4]));
+        let lost = attempt(PairVerdict::Lost, None);
+        let text = format!(
+            "{{\"begin\":{{\"attempt\":1}}}}\n{}\n\n{}\n",
+            serde_json::to_string(&crossed).unwrap(),
+            serde_json::to_string(&lost).unwrap()
+        );
+        let read = parse_pair_log(Path::new("pairs.jsonl"), &text).unwrap();
+        assert_eq!(read, vec![crossed, lost]);
+
+        let csv = pairs_csv(&read);
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows.len(), 3, "{csv}");
+        let cols = |r: &str| r.split(',').map(str::to_string).collect::<Vec<_>>();
+        let outcome = PAIR_COLUMNS.iter().position(|c| *c == "outcome").unwrap();
+        let off = PAIR_COLUMNS
+            .iter()
+            .position(|c| *c == "crossing_off_um")
+            .unwrap();
+        assert_eq!(cols(rows[1])[outcome], "crossed");
+        assert_eq!(cols(rows[1])[off], "6");
+        assert_eq!(cols(rows[2])[outcome], "lost");
+        assert_eq!(cols(rows[2])[off], "", "nothing measured is an empty field");
+        assert!(rows[1].ends_with(",\"A crosses B, \"\"near\"\" C\""), "{}", rows[1]);
+
+        let html = pairs_section(&read);
+        assert!(html.contains("<tr><td>crossed</td><td>1</td></tr>"), "{html}");
+        assert!(html.contains("<tr><td>lost</td><td>1</td></tr>"), "{html}");
+        assert!(html.contains("<tr><td>all</td><td>2</td></tr>"), "{html}");
+        assert!(html.contains("1 of 1"), "{html}");
+    }
+}
