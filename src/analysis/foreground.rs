@@ -46,10 +46,9 @@ impl Foreground {
     }
 
     /// Its edge pixels sampled for a distance query, with their owners:
-    /// every run's ends, and every `step`-th pixel between that has no
-    /// foreground above or below it. The nearest foreground pixel to a
-    /// point outside is an edge pixel, and every edge pixel lies within
-    /// `step / 2` px of a sample.
+    /// every run's ends, and from the pixel after the first every
+    /// `step`-th pixel that has no foreground above or below it (the
+    /// nearest foreground pixel to a point outside is an edge pixel).
     ///
     /// ```
     /// use fibregrasp::analysis::foreground::Foreground;
@@ -57,8 +56,8 @@ impl Foreground {
     /// let runs = vec![Run { y: 1, x0: 3, x1: 8 }, Run { y: 2, x0: 3, x1: 5 }];
     /// let f = Foreground { width: 20, height: 3, runs, owner: vec![Some(0), None] };
     /// let pts = f.edge_samples(2);
-    /// assert_eq!(pts, vec![([3, 1], Some(0)), ([5, 1], Some(0)), ([7, 1], Some(0)),
-    ///                      ([8, 1], Some(0)), ([3, 2], None), ([5, 2], None)]);
+    /// assert_eq!(pts, vec![([3, 1], Some(0)), ([4, 1], Some(0)), ([6, 1], Some(0)),
+    ///                      ([8, 1], Some(0)), ([3, 2], None), ([4, 2], None), ([5, 2], None)]);
     /// assert_eq!(f.area(), 9);
     /// ```
     pub fn edge_samples(&self, step: u32) -> Vec<([u32; 2], Option<u32>)> {

@@ -160,8 +160,7 @@ impl AttemptLog {
                 self.file.reopen()?;
             }
             if self.given_up.lines > 0 {
-                self.file
-                    .append(&LogLine::Lost(self.given_up.clone()))?;
+                self.file.append(&LogLine::Lost(self.given_up.clone()))?;
                 self.given_up.lines = 0;
                 self.given_up.attempts.clear();
             }

@@ -27,8 +27,7 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> CliResult {
     let attempts = read_logs(&args.logs).map_err(|e| Failure::usage(format!("report: {e}")))?;
-    let pairs =
-        read_pair_logs(&args.logs).map_err(|e| Failure::usage(format!("report: {e}")))?;
+    let pairs = read_pair_logs(&args.logs).map_err(|e| Failure::usage(format!("report: {e}")))?;
     std::fs::create_dir_all(&args.out).map_err(|e| {
         Failure::Failed(anyhow::anyhow!("cannot create {}: {e}", args.out.display()))
     })?;

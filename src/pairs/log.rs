@@ -14,8 +14,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::check::PairCheck;
-use crate::attempt::append::AppendLog;
 use super::plan::PairPlan;
+use crate::attempt::append::AppendLog;
 
 /// One pair attempt as logged.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]

@@ -21,7 +21,12 @@ fn fibre(id: u32, status: Status, a: [u32; 2], b: [u32; 2]) -> FibreObject {
         [x.round() as u32, y.round() as u32]
     };
     let skeleton: Vec<[u32; 2]> = (0..=n).map(at).collect();
-    let bbox = [a[0].min(b[0]), a[1].min(b[1]), a[0].max(b[0]), a[1].max(b[1])];
+    let bbox = [
+        a[0].min(b[0]),
+        a[1].min(b[1]),
+        a[0].max(b[0]),
+        a[1].max(b[1]),
+    ];
     let mut o = FibreObject::new(id, status, bbox, 3 * n, skeleton);
     o.width_um = Some(30.0);
     o.length_um = Some(n as f64 * UM);
@@ -55,7 +60,10 @@ fn result(objects: Vec<FibreObject>) -> AnalysisResult {
 
 /// A square of foreground `side` px wide centred on `c`.
 fn square(c: [f64; 2], side: u32) -> Vec<Run> {
-    let (x0, y0) = (c[0].round() as u32 - side / 2, c[1].round() as u32 - side / 2);
+    let (x0, y0) = (
+        c[0].round() as u32 - side / 2,
+        c[1].round() as u32 - side / 2,
+    );
     (y0..y0 + side)
         .map(|y| Run {
             y,

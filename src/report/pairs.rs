@@ -181,7 +181,11 @@ pub fn pairs_section(attempts: &[PairAttempt]) -> String {
     );
     let crossed: Vec<_> = attempts
         .iter()
-        .filter_map(|a| a.check.deviation.filter(|_| a.check.outcome == PairVerdict::Crossed))
+        .filter_map(|a| {
+            a.check
+                .deviation
+                .filter(|_| a.check.outcome == PairVerdict::Crossed)
+        })
         .collect();
     let o = |v: Option<f64>, unit: &str| v.map_or("–".to_string(), |v| format!("{v:.1} {unit}"));
     let within = attempts
@@ -197,12 +201,15 @@ pub fn pairs_section(attempts: &[PairAttempt]) -> String {
          <tr><td>C measured to C planned, largest</td><td>{}</td></tr>\n\
          <tr><td>angle measured − planned, median |·|</td><td>{}</td></tr>\n</table>",
         crossed.len(),
-        o(median(crossed.iter().map(|d| d.crossing_um).collect()), "µm"),
         o(
-            crossed.iter().map(|d| d.crossing_um).reduce(f64::max),
+            median(crossed.iter().map(|d| d.crossing_um).collect()),
             "µm"
         ),
-        o(median(crossed.iter().map(|d| d.angle_deg.abs()).collect()), "°"),
+        o(crossed.iter().map(|d| d.crossing_um).reduce(f64::max), "µm"),
+        o(
+            median(crossed.iter().map(|d| d.angle_deg.abs()).collect()),
+            "°"
+        ),
     );
     h
 }
@@ -286,10 +293,17 @@ mod tests {
         assert_eq!(cols(rows[1])[off], "6");
         assert_eq!(cols(rows[2])[outcome], "lost");
         assert_eq!(cols(rows[2])[off], "", "nothing measured is an empty field");
-        assert!(rows[1].ends_with(",\"A crosses B, \"\"near\"\" C\""), "{}", rows[1]);
+        assert!(
+            rows[1].ends_with(",\"A crosses B, \"\"near\"\" C\""),
+            "{}",
+            rows[1]
+        );
 
         let html = pairs_section(&read);
-        assert!(html.contains("<tr><td>crossed</td><td>1</td></tr>"), "{html}");
+        assert!(
+            html.contains("<tr><td>crossed</td><td>1</td></tr>"),
+            "{html}"
+        );
         assert!(html.contains("<tr><td>lost</td><td>1</td></tr>"), "{html}");
         assert!(html.contains("<tr><td>all</td><td>2</td></tr>"), "{html}");
         assert!(html.contains("1 of 1"), "{html}");

@@ -13,7 +13,8 @@ impl PairsRequest {
         let line = match ctx.hub.latest() {
             None => CmdError::new(ErrorCode::NoResult, "no frame analysed yet").to_line(),
             Some(p) => {
-                let mut pairs = ctx.hub
+                let mut pairs = ctx
+                    .hub
                     .pairs()
                     .propose(p.seq, &p.result, p.foreground.as_deref());
                 if let Some(limit) = self.limit {
