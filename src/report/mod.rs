@@ -15,35 +15,14 @@ use std::path::{Path, PathBuf};
 use crate::attempt::Finished;
 
 mod csv;
+mod error;
 mod html;
 mod pairs;
 
 pub use csv::{attempts_csv, fibres_csv, ATTEMPT_COLUMNS, FIBRE_COLUMNS};
+pub use error::ReportError;
 pub use html::{report_html, report_page};
 pub use pairs::{pairs_csv, pairs_section, parse_pair_log, read_pair_logs, PAIR_COLUMNS};
-
-/// Why a log could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum ReportError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// What failed.
-        source: std::io::Error,
-    },
-    /// A line is not JSON, or an attempt's line not a finished attempt.
-    #[error("{path}:{line}: {message}")]
-    Line {
-        /// The file.
-        path: PathBuf,
-        /// The line's number (from 1).
-        line: usize,
-        /// What is wrong with it.
-        message: String,
-    },
-}
 
 /// The finished attempts of the logs at `paths`, in the order read. A line
 /// that is JSON but not an attempt's end (no `outcome`, such as a begin

@@ -6,7 +6,7 @@
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-use super::ReportError;
+use super::error::ReportError;
 use crate::pairs::{PairAttempt, PairVerdict};
 
 /// The columns of `pairs.csv`.
