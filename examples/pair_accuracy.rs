@@ -30,8 +30,10 @@
 
 use std::time::Instant;
 
-use fibregrasp::analysis::analyze;
+use fibregrasp::analysis::foreground::Foreground;
+use fibregrasp::analysis::label::Run;
 use fibregrasp::analysis::polyline::Polyline;
+use fibregrasp::analysis::{analyze, analyze_with_foreground};
 use fibregrasp::calibration::Calibration;
 use fibregrasp::config::PairsParams;
 use fibregrasp::contract::{AnalysisResult, FibreObject, Grasp, Status, Timing, SCHEMA};
@@ -198,8 +200,9 @@ fn inverse(m: &Rigid) -> Rigid {
 }
 
 /// The truth as a result: its objects with their oracle statuses, their
-/// centrelines as skeletons, their grasps.
-fn truth_result(truth: &GroundTruth) -> AnalysisResult {
+/// centrelines as skeletons, their grasps; and each fibre's object.
+fn truth_result(truth: &GroundTruth) -> (AnalysisResult, Vec<Option<u32>>) {
+    let mut owner = vec![None; truth.fibres.len()];
     let mut by_blob: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
     for f in &truth.fibres {
         if f.oracle.object {
@@ -229,6 +232,9 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
                 b[3].max(p[1]),
             ]
         });
+        for &i in ids {
+            owner[i] = Some(objects.len() as u32);
+        }
         let mut o = FibreObject::new(objects.len() as u32, status, b, 0, skeleton);
         if status.is_single_fibre() {
             o.width_um = Some(f0.width_um);
@@ -237,7 +243,7 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
         o.grasp = f0.oracle.grasp.clone().map(|g: Grasp| g);
         objects.push(o);
     }
-    AnalysisResult {
+    let result = AnalysisResult {
         schema: SCHEMA.into(),
         width: truth.width,
         height: truth.height,
@@ -250,6 +256,65 @@ fn truth_result(truth: &GroundTruth) -> AnalysisResult {
         objects,
         timing_ms: Timing::default(),
         width_reference: None,
+    };
+    (result, owner)
+}
+
+/// The truth's foreground, for the plan run on the truth: every fibre
+/// (with its object in [`truth_result`], or none: fines, those touching
+/// the ring) and the visible specks, painted as discs.
+fn truth_foreground(truth: &GroundTruth, owner: &[Option<u32>]) -> Foreground {
+    let (w, h) = (truth.width as i64, truth.height as i64);
+    // 0: background; else the owner + 2, or 1 for none.
+    let mut mask = vec![0u32; (w * h) as usize];
+    let mut disc = |c: [f64; 2], r: f64, code: u32| {
+        let r = r.max(0.5);
+        for y in ((c[1] - r).floor() as i64).max(0)..=((c[1] + r).ceil() as i64).min(h - 1) {
+            for x in ((c[0] - r).floor() as i64).max(0)..=((c[0] + r).ceil() as i64).min(w - 1) {
+                if (x as f64 - c[0]).hypot(y as f64 - c[1]) <= r {
+                    let m = &mut mask[(y * w + x) as usize];
+                    *m = (*m).max(code);
+                }
+            }
+        }
+    };
+    for f in &truth.fibres {
+        let code = owner[f.id as usize].map_or(1, |o| o + 2);
+        let line = Polyline::new(f.centreline_px.clone());
+        let mut s = 0.0;
+        while s <= line.length() {
+            disc(line.point_at(s), f.width_um / truth.um_per_px / 2.0, code);
+            s += 0.5;
+        }
+    }
+    for s in truth.specks.iter().filter(|s| s.visible) {
+        disc(s.center_px, s.radius_px, 1);
+    }
+    let (mut runs, mut owners) = (Vec::new(), Vec::new());
+    for y in 0..h {
+        let mut x = 0;
+        while x < w {
+            let code = mask[(y * w + x) as usize];
+            if code > 0 {
+                let x0 = x;
+                while x + 1 < w && mask[(y * w + x + 1) as usize] == code {
+                    x += 1;
+                }
+                runs.push(Run {
+                    y: y as u32,
+                    x0: x0 as u32,
+                    x1: x as u32,
+                });
+                owners.push(code.checked_sub(2));
+            }
+            x += 1;
+        }
+    }
+    Foreground {
+        width: truth.width,
+        height: truth.height,
+        runs,
+        owner: owners,
     }
 }
 
@@ -293,9 +358,10 @@ fn run() -> Result<bool, String> {
     let mut frames_with_pairs = Vec::new();
     for seed in args.seed..args.seed + args.frames {
         let scene = synth::render(&spec, seed);
-        let result = analyze(&scene.image, &analysis);
+        let seen = analyze_with_foreground(&scene.image, &analysis);
+        let result = seen.result;
         let t = Instant::now();
-        let pairs = plan(&result, &params, &cal);
+        let pairs = plan(&result, Some(&seen.foreground), &params, &cal);
         plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
         proposed += pairs.len();
         for p in &pairs {
@@ -313,7 +379,13 @@ fn run() -> Result<bool, String> {
                 );
             }
         }
-        let truth_pairs = plan(&truth_result(&scene.truth), &params, &cal);
+        let (truth_objects, owner) = truth_result(&scene.truth);
+        let truth_pairs = plan(
+            &truth_objects,
+            Some(&truth_foreground(&scene.truth, &owner)),
+            &params,
+            &cal,
+        );
         if !truth_pairs.is_empty() {
             allowed += 1;
             found += (!pairs.is_empty()) as usize;
@@ -344,7 +416,7 @@ fn run() -> Result<bool, String> {
         args.seed + args.frames - 1,
         100.0 * recall
     );
-    ok &= bad == 0 && recall >= 0.95 && p50 <= 1.0;
+    ok &= bad == 0 && near_trash == 0 && recall >= 0.95 && p95 <= 1.0;
 
     // 2. The check.
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x9A1E);
@@ -359,8 +431,9 @@ fn run() -> Result<bool, String> {
         k += 1;
         let layout0 = synth::generate(&spec, seed);
         let scene = synth::render_layout(&spec, &layout0, seed, seed);
-        let result = analyze(&scene.image, &analysis);
-        let pairs = plan(&result, &params, &cal);
+        let seen = analyze_with_foreground(&scene.image, &analysis);
+        let result = seen.result;
+        let pairs = plan(&result, Some(&seen.foreground), &params, &cal);
         // A different pair of the frame each round through the frames.
         let Some(p) = pairs.get((k / frames_with_pairs.len()) % pairs.len().max(1)) else {
             continue;

@@ -50,6 +50,7 @@ pub mod centreline;
 pub mod clearance;
 pub mod closing;
 mod context;
+pub mod foreground;
 mod frame_widths;
 pub mod geometry;
 pub mod grasp;
@@ -83,7 +84,7 @@ use stopwatch::{Stage, Stopwatch};
 /// Analyses one grey image with validated parameters, on the calling thread
 /// ([`Analyzer`] gives the same result on several).
 pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
-    analyze_on(image, params, None).0
+    analyze_on(image, params, None).result
 }
 
 /// Every object's centreline (px) by object id, beside an analysis' result:
@@ -109,7 +110,30 @@ pub fn analyze_with_centrelines(
     image: &GrayImage,
     params: &AnalysisParams,
 ) -> (AnalysisResult, Centrelines) {
+    let a = analyze_on(image, params, None);
+    (a.result, a.centrelines)
+}
+
+/// [`analyze`], and beside its result the frame's foreground, each pixel
+/// with its object or none ([`foreground`]): for a plan that must keep
+/// clear of trash and of fibres touching the ring, which the result does
+/// not list, and of the objects' edges as they are.
+pub fn analyze_with_foreground(image: &GrayImage, params: &AnalysisParams) -> Analysed {
     analyze_on(image, params, None)
+}
+
+/// A frame's result and what the analysis saw beside it, which the result's
+/// document leaves out.
+#[derive(Debug, Clone)]
+pub struct Analysed {
+    /// The result, as [`analyze`] gives it.
+    pub result: AnalysisResult,
+    /// The frame's foreground, each run with its object of `result`: what
+    /// a plan of pairs keeps clear of.
+    pub foreground: foreground::Foreground,
+    /// Every single fibre's centreline by object id: what the annotation
+    /// page suggests.
+    pub centrelines: Centrelines,
 }
 
 /// The analysis with the blobs of each frame inspected on several threads
@@ -155,18 +179,23 @@ impl Analyzer {
     /// Analyses one grey image with validated parameters: the result of
     /// [`analyze`], sooner.
     pub fn analyze(&self, image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
-        analyze_on(image, params, self.pool.as_ref()).0
+        analyze_on(image, params, self.pool.as_ref()).result
+    }
+
+    /// [`analyze_with_foreground`], sooner.
+    pub fn analyze_with_foreground(&self, image: &GrayImage, params: &AnalysisParams) -> Analysed {
+        analyze_on(image, params, self.pool.as_ref())
     }
 }
 
-/// [`analyze_with_centrelines`], with the blobs inspected on `pool`'s
+/// [`analyze_with_foreground`], with the blobs inspected on `pool`'s
 /// threads if given: the whole image's passes in order (`image_passes.rs`),
 /// the blobs' among them (`inspect.rs`).
 fn analyze_on(
     image: &GrayImage,
     params: &AnalysisParams,
     pool: Option<&rayon::ThreadPool>,
-) -> (AnalysisResult, Centrelines) {
+) -> Analysed {
     let start = Instant::now();
     let pp = params.to_pixels();
     let mut sw = Stopwatch::new();
@@ -208,6 +237,7 @@ fn analyze_on(
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);
+    let foreground = foreground::of_frame(&div.lab, &found, &div.region);
     // Numbered in this order: the centrelines by object id. A width rule
     // may have made a measured fibre another object since.
     let centrelines = found
@@ -237,7 +267,11 @@ fn analyze_on(
         },
         width_reference: Some(basis.reference.to_contract(params.um_per_px)),
     };
-    (result, centrelines)
+    Analysed {
+        result,
+        foreground,
+        centrelines,
+    }
 }
 
 #[cfg(test)]

@@ -3,7 +3,11 @@
 //!
 //! 1. Every single fibre gets its smoothed centreline
 //!    ([`geometry::centreline`]); every object's skeleton goes into one
-//!    [`Grid`], the nearest other object's edge a cell or two away.
+//!    [`Grid`], the nearest other object's edge a cell or two away. When
+//!    the analysis gave the frame's [`Foreground`], its edge pixels go
+//!    into the grid instead, each with its object: the objects' edges as
+//!    they are, and what no object is made of (fines, specks, fibres
+//!    touching the ring) as one more object.
 //! 2. A lift A is a `graspable` fibre with a point P on a straight stretch
 //!    (`straight_um`, `straight_dev_um`) at least `lift_free_um` from both
 //!    its ends, as near its middle as can be.
@@ -24,6 +28,7 @@
 use serde::Serialize;
 
 use super::geometry::{self, Grid};
+use crate::analysis::foreground::Foreground;
 use crate::analysis::polyline::Polyline;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
@@ -48,6 +53,18 @@ const TRIES_PER_PAIR: usize = 8;
 /// Margin (px) the plan keeps beyond every stated clearance: the skeleton's
 /// own error, so that the truth, not only the skeleton, keeps it.
 const MARGIN_PX: f64 = 1.5;
+
+/// The footprint's first pass looks at every this many of A's points (a
+/// few px apart, well within the clearance): most poses that do not fit
+/// are refused by it.
+const COARSE_STRIDE: usize = 8;
+
+/// Step (px) between the samples of the unlisted foreground's runs.
+const FOREGROUND_STEP: u32 = 2;
+
+/// Half width (px) counted for a sample of the unlisted foreground: the
+/// half step to the pixels between samples, and the pixel's own half.
+const FOREGROUND_HALF_PX: f64 = 1.0;
 
 /// One fibre of a pair: its track and its place in the frame's result.
 #[derive(
@@ -150,10 +167,20 @@ struct Px {
     straight_half: f64,
     straight_dev: f64,
     cluster_half: f64,
+    /// How far beyond a point of the grid its object's edge may lie.
+    obstacle_half: f64,
 }
 
-/// The pairs proposed for `result`, best first (at most `max_pairs`).
-pub fn plan(result: &AnalysisResult, params: &PairsParams, cal: &Calibration) -> Vec<Planned> {
+/// The pairs proposed for `result`, best first (at most `max_pairs`),
+/// clear of its `foreground` no object is made of, if given (without it,
+/// the plan sees only the objects, and may lay A on a fine or a fibre
+/// touching the ring).
+pub fn plan(
+    result: &AnalysisResult,
+    foreground: Option<&Foreground>,
+    params: &PairsParams,
+    cal: &Calibration,
+) -> Vec<Planned> {
     let um = result.um_per_px;
     if !(um.is_finite() && um > 0.0) {
         return Vec::new();
@@ -165,14 +192,35 @@ pub fn plan(result: &AnalysisResult, params: &PairsParams, cal: &Calibration) ->
         straight_half: params.straight_um / um / 2.0,
         straight_dev: params.straight_dev_um / um,
         cluster_half: CLUSTER_HALF_WIDTH_UM / um,
+        obstacle_half: if foreground.is_some() {
+            FOREGROUND_HALF_PX
+        } else {
+            2.0 * CLUSTER_HALF_WIDTH_UM / um
+        },
     };
     let objects = &result.objects;
     let bodies: Vec<Option<Body>> = objects.iter().map(|o| body(o, um)).collect();
-    let half = |i: usize| bodies[i].as_ref().map_or(px.cluster_half, |b| b.half);
+    let pixels = foreground.is_some();
+    let half = |i: usize| match bodies.get(i) {
+        Some(b) if !pixels => b.as_ref().map_or(px.cluster_half, |b| b.half),
+        _ => FOREGROUND_HALF_PX,
+    };
     let mut grid = Grid::new(GRID_CELL_PX, result.width, result.height);
-    for (i, o) in objects.iter().enumerate() {
-        for p in &o.skeleton_px {
-            grid.add(i, [p[0] as f64, p[1] as f64]);
+    match foreground {
+        // The edges, each pixel with its object; what no object is made
+        // of as one more "object" past the last.
+        Some(f) => {
+            for (p, o) in f.edge_samples(FOREGROUND_STEP) {
+                let o = o.map_or(objects.len(), |o| (o as usize).min(objects.len()));
+                grid.add(o, [p[0] as f64, p[1] as f64]);
+            }
+        }
+        None => {
+            for (i, o) in objects.iter().enumerate() {
+                for p in &o.skeleton_px {
+                    grid.add(i, [p[0] as f64, p[1] as f64]);
+                }
+            }
         }
     }
 
@@ -317,14 +365,14 @@ fn nearest_two(
     px: &Px,
     half: &impl Fn(usize) -> f64,
 ) -> [(usize, f64); 2] {
-    let reach = px.base_free + 2.0 * px.cluster_half + MARGIN_PX;
+    let reach = px.base_free + px.obstacle_half + MARGIN_PX;
     let none = (usize::MAX, f64::INFINITY);
-    match grid.nearest(at, reach, |o| o != bi) {
+    match grid.least_gap(at, reach, |o| o != bi, half) {
         None => [none; 2],
         Some((o1, d1)) => [
-            (o1.object, d1 - half(o1.object)),
-            grid.nearest(at, reach, |o| o != bi && o != o1.object)
-                .map_or(none, |(o2, d2)| (o2.object, d2 - half(o2.object))),
+            (o1.object, d1),
+            grid.least_gap(at, reach, |o| o != bi && o != o1.object, half)
+                .map_or(none, |(o2, d2)| (o2.object, d2)),
         ],
     }
 }
@@ -383,7 +431,7 @@ fn pair(
                         translation: [c.at[0] - rp[0], c.at[1] - rp[1]],
                     };
                     let Some(clear) =
-                        footprint_clear(result, ai, a, lp.s, &m, bi, deg, grid, px, half)
+                        footprint_clear(result, ai, a, lp.s, &m, bi, b.half, deg, grid, px, half)
                     else {
                         continue;
                     };
@@ -461,6 +509,7 @@ fn footprint_clear(
     s_p: f64,
     m: &Rigid,
     bi: usize,
+    b_half: f64,
     deg: f64,
     grid: &Grid,
     px: &Px,
@@ -470,8 +519,8 @@ fn footprint_clear(
     let edge = px.clearance + a.half;
     // Away from C by this much along A, A must be clear of B too: a
     // straight crossing at `deg` reaches the clearance there.
-    let window = (px.clearance + a.half + half(bi)) / deg.to_radians().sin().max(0.05) + a.half;
-    let reach = px.clearance + a.half + 2.0 * px.cluster_half + 2.0;
+    let window = (px.clearance + a.half + b_half) / deg.to_radians().sin().max(0.05) + a.half;
+    let reach = px.clearance + a.half + px.obstacle_half + 2.0;
     let inside = |q: [f64; 2]| {
         q[0] >= edge
             && q[1] >= edge
@@ -489,23 +538,31 @@ fn footprint_clear(
             return None;
         }
     }
+    let cum = a.line.cumulative();
     let mut least = f64::INFINITY;
-    for (i, (p, s)) in pts.iter().zip(a.line.cumulative()).enumerate() {
-        if i % 2 == 1 && i + 1 != a.line.len() {
-            continue;
-        }
-        let q = m.apply(*p);
+    let mut gap_at = |i: usize| -> Option<()> {
+        let q = m.apply(pts[i]);
         if !inside(q) {
             return None;
         }
-        let near_c = (s - s_p).abs() <= window;
-        if let Some((o, d)) = grid.nearest(q, reach, |o| o != ai && (o != bi || !near_c)) {
-            let gap = d - half(o.object) - a.half;
+        let near_c = (cum[i] - s_p).abs() <= window;
+        if let Some((_, d)) = grid.least_gap(q, reach, |o| o != ai && (o != bi || !near_c), half) {
+            let gap = d - a.half;
             if gap < px.clearance {
                 return None;
             }
             least = least.min(gap);
         }
+        Some(())
+    };
+    // Every few points first: most poses that do not fit meet an object
+    // within a few of them; then every other point, and the last.
+    let n = pts.len();
+    for i in (0..n).step_by(COARSE_STRIDE) {
+        gap_at(i)?;
+    }
+    for i in (0..n).filter(|i| (i % 2 == 0 || i + 1 == n) && i % COARSE_STRIDE != 0) {
+        gap_at(i)?;
     }
     Some(least)
 }

@@ -6,40 +6,23 @@
 //! column; `csv.rs`), `fibres.csv` (the population: each tested fibre
 //! once, as first tested) and `report.html`, a self-contained page whose
 //! plots (`html.rs`) are SVG drawn by `plotters`, inlined, so that it opens
-//! with no network.
+//! with no network. The pairs' logs ([`crate::pairs::PairLog`]) given
+//! too become `pairs.csv` and a section of the page (`pairs.rs`); each
+//! log's lines are read as whichever they are.
 
 use std::path::{Path, PathBuf};
 
 use crate::attempt::Finished;
 
 mod csv;
+mod error;
 mod html;
+mod pairs;
 
 pub use csv::{attempts_csv, fibres_csv, ATTEMPT_COLUMNS, FIBRE_COLUMNS};
-pub use html::report_html;
-
-/// Why a log could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum ReportError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// What failed.
-        source: std::io::Error,
-    },
-    /// A line is not JSON, or an attempt's line not a finished attempt.
-    #[error("{path}:{line}: {message}")]
-    Line {
-        /// The file.
-        path: PathBuf,
-        /// The line's number (from 1).
-        line: usize,
-        /// What is wrong with it.
-        message: String,
-    },
-}
+pub use error::ReportError;
+pub use html::{report_html, report_page};
+pub use pairs::{pairs_csv, pairs_section, parse_pair_log, read_pair_logs, PAIR_COLUMNS};
 
 /// The finished attempts of the logs at `paths`, in the order read. A line
 /// that is JSON but not an attempt's end (no `outcome`, such as a begin
