@@ -84,7 +84,7 @@ use stopwatch::{Stage, Stopwatch};
 /// Analyses one grey image with validated parameters, on the calling thread
 /// ([`Analyzer`] gives the same result on several).
 pub fn analyze(image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
-    analyze_on(image, params, None).result
+    analyze_on(image, params, None, false).result
 }
 
 /// Every object's centreline (px) by object id, beside an analysis' result:
@@ -110,7 +110,7 @@ pub fn analyze_with_centrelines(
     image: &GrayImage,
     params: &AnalysisParams,
 ) -> (AnalysisResult, Centrelines) {
-    let a = analyze_on(image, params, None);
+    let a = analyze_on(image, params, None, false);
     (a.result, a.centrelines)
 }
 
@@ -119,7 +119,7 @@ pub fn analyze_with_centrelines(
 /// clear of trash and of fibres touching the ring, which the result does
 /// not list, and of the objects' edges as they are.
 pub fn analyze_with_foreground(image: &GrayImage, params: &AnalysisParams) -> Analysed {
-    analyze_on(image, params, None)
+    analyze_on(image, params, None, true)
 }
 
 /// A frame's result and what the analysis saw beside it, which the result's
@@ -179,22 +179,25 @@ impl Analyzer {
     /// Analyses one grey image with validated parameters: the result of
     /// [`analyze`], sooner.
     pub fn analyze(&self, image: &GrayImage, params: &AnalysisParams) -> AnalysisResult {
-        analyze_on(image, params, self.pool.as_ref()).result
+        analyze_on(image, params, self.pool.as_ref(), false).result
     }
 
     /// [`analyze_with_foreground`], sooner.
     pub fn analyze_with_foreground(&self, image: &GrayImage, params: &AnalysisParams) -> Analysed {
-        analyze_on(image, params, self.pool.as_ref())
+        analyze_on(image, params, self.pool.as_ref(), true)
     }
 }
 
 /// [`analyze_with_foreground`], with the blobs inspected on `pool`'s
 /// threads if given: the whole image's passes in order (`image_passes.rs`),
-/// the blobs' among them (`inspect.rs`).
+/// the blobs' among them (`inspect.rs`). The foreground is collected only
+/// when `with_foreground` (empty otherwise): a copy of every run of the
+/// frame that [`analyze`] would throw away.
 fn analyze_on(
     image: &GrayImage,
     params: &AnalysisParams,
     pool: Option<&rayon::ThreadPool>,
+    with_foreground: bool,
 ) -> Analysed {
     let start = Instant::now();
     let pp = params.to_pixels();
@@ -237,7 +240,11 @@ fn analyze_on(
     pass::note_hysteresis(&mut found, &ctx, &bin, &mut sw);
     found.sort_by_key(|(b, _)| *b);
     pass::note_valley_splits(&mut found, &div.split_from, params);
-    let foreground = foreground::of_frame(&div.lab, &found, &div.region);
+    let foreground = if with_foreground {
+        foreground::of_frame(&div.lab, &found, &div.region)
+    } else {
+        foreground::Foreground::default()
+    };
     // Numbered in this order: the centrelines by object id. A width rule
     // may have made a measured fibre another object since.
     let centrelines = found

@@ -17,6 +17,7 @@ use crate::attempt::Finished;
 mod csv;
 mod error;
 mod html;
+mod lines;
 mod pairs;
 
 pub use csv::{attempts_csv, fibres_csv, ATTEMPT_COLUMNS, FIBRE_COLUMNS};
@@ -28,15 +29,7 @@ pub use pairs::{pairs_csv, pairs_section, parse_pair_log, read_pair_logs, PAIR_C
 /// that is JSON but not an attempt's end (no `outcome`, such as a begin
 /// line) is skipped; a blank line too.
 pub fn read_logs(paths: &[PathBuf]) -> Result<Vec<Finished>, ReportError> {
-    let mut out = Vec::new();
-    for path in paths {
-        let text = std::fs::read_to_string(path).map_err(|source| ReportError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        out.extend(parse_log(path, &text)?);
-    }
-    Ok(out)
+    lines::read_each(paths, parse_log)
 }
 
 /// The finished attempts of one log's `text` (read from `path`).
@@ -49,26 +42,12 @@ pub fn read_logs(paths: &[PathBuf]) -> Result<Vec<Finished>, ReportError> {
 /// assert!(e.to_string().starts_with("attempts.jsonl:1: "), "{e}");
 /// ```
 pub fn parse_log(path: &Path, text: &str) -> Result<Vec<Finished>, ReportError> {
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let err = |message: String| ReportError::Line {
-            path: path.to_path_buf(),
-            line: i + 1,
-            message,
-        };
-        let v: serde_json::Value =
-            serde_json::from_str(line).map_err(|e| err(format!("not JSON: {e}")))?;
-        if v.get("outcome").is_none() {
-            continue;
-        }
-        let f: Finished =
-            serde_json::from_value(v).map_err(|e| err(format!("not a finished attempt: {e}")))?;
-        out.push(f);
-    }
-    Ok(out)
+    lines::parse_lines(
+        path,
+        text,
+        |v| v.get("outcome").is_some(),
+        "a finished attempt",
+    )
 }
 
 #[cfg(test)]

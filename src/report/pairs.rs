@@ -7,6 +7,7 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use super::error::ReportError;
+use super::lines::{parse_lines, read_each};
 use crate::pairs::{PairAttempt, PairVerdict};
 
 /// The columns of `pairs.csv`.
@@ -47,15 +48,7 @@ const VERDICTS: [PairVerdict; 4] = [
 /// are no pair attempt (no `plan` and `check`: a grasp attempt's, say) are
 /// skipped, so one list of logs serves both.
 pub fn read_pair_logs(paths: &[PathBuf]) -> Result<Vec<PairAttempt>, ReportError> {
-    let mut out = Vec::new();
-    for path in paths {
-        let text = std::fs::read_to_string(path).map_err(|source| ReportError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        out.extend(parse_pair_log(path, &text)?);
-    }
-    Ok(out)
+    read_each(paths, parse_pair_log)
 }
 
 /// The pair attempts of one log's `text` (read from `path`).
@@ -68,26 +61,8 @@ pub fn read_pair_logs(paths: &[PathBuf]) -> Result<Vec<PairAttempt>, ReportError
 /// assert!(e.to_string().starts_with("pairs.jsonl:1: "), "{e}");
 /// ```
 pub fn parse_pair_log(path: &Path, text: &str) -> Result<Vec<PairAttempt>, ReportError> {
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let err = |message: String| ReportError::Line {
-            path: path.to_path_buf(),
-            line: i + 1,
-            message,
-        };
-        let v: serde_json::Value =
-            serde_json::from_str(line).map_err(|e| err(format!("not JSON: {e}")))?;
-        if v.get("plan").is_none() || v.get("check").is_none() {
-            continue;
-        }
-        let a: PairAttempt =
-            serde_json::from_value(v).map_err(|e| err(format!("not a pair attempt: {e}")))?;
-        out.push(a);
-    }
-    Ok(out)
+    let wanted = |v: &serde_json::Value| v.get("plan").is_some() && v.get("check").is_some();
+    parse_lines(path, text, wanted, "a pair attempt")
 }
 
 /// A number as a field; empty for none.
