@@ -2,9 +2,8 @@
 //! ([`crate::protocol::cmd::latest`]).
 
 use super::context::Context;
+use super::newer_frame::newer_frame;
 use crate::protocol::cmd::latest::Latest;
-use crate::protocol::error::{CmdError, ErrorCode};
-use crate::protocol::event::SHUTDOWN_LINE;
 use crate::server::connection::Connection;
 use crate::server::shutdown::Shutdown;
 
@@ -16,39 +15,12 @@ impl Latest {
         conn: &mut Connection,
         shutdown: &mut Shutdown,
     ) -> std::io::Result<()> {
-        let hub = &ctx.hub;
-        let ready = hub
-            .latest()
-            .filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
-        let found = match ready {
-            Some(p) => Some(p),
-            None => tokio::select! {
-                found = hub.wait_newer(self.min_seq, ctx.settings.latest_wait_timeout) => found,
-                _ = shutdown.recv() => {
-                    let goodbye = conn.write_line(SHUTDOWN_LINE);
-                    let _ = tokio::time::timeout(std::time::Duration::from_millis(200), goodbye).await;
-                    return Ok(());
-                }
-            },
-        };
-        let wait_ms = ctx.settings.latest_wait_timeout.as_millis();
-        let line = match (found, self.min_seq) {
-            (Some(p), _) => {
-                return conn
-                    .write_rendered(&ctx.responses.render_parts(&p, self.graspable_only, ""))
+        match newer_frame(ctx, conn, shutdown, self.min_seq).await? {
+            Some(p) => {
+                conn.write_rendered(&ctx.responses.render_parts(&p, self.graspable_only, ""))
                     .await
             }
-            (None, None) => CmdError::new(
-                ErrorCode::NoResult,
-                format!("no frame analysed yet (waited {wait_ms} ms)"),
-            )
-            .to_line(),
-            (None, Some(min)) => CmdError::new(
-                ErrorCode::Timeout,
-                format!("no frame newer than {min} within {wait_ms} ms"),
-            )
-            .to_line(),
-        };
-        conn.write_line(&line).await
+            None => Ok(()),
+        }
     }
 }

@@ -20,6 +20,7 @@ pub mod attempt_end;
 pub mod attempts;
 pub mod context;
 pub mod latest;
+mod newer_frame;
 pub mod pair_check;
 pub mod pairs;
 pub mod params;

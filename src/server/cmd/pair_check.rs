@@ -4,12 +4,12 @@
 use std::time::SystemTime;
 
 use super::context::Context;
+use super::newer_frame::newer_frame;
 use crate::hub::unix_ms;
 use crate::pairs::PairError;
 use crate::protocol::answer::Always;
 use crate::protocol::cmd::pair_check::{PairCheckAnswer, PairCheckRequest};
 use crate::protocol::error::{CmdError, ErrorCode};
-use crate::protocol::event::SHUTDOWN_LINE;
 use crate::server::connection::Connection;
 use crate::server::shutdown::Shutdown;
 
@@ -34,30 +34,8 @@ impl PairCheckRequest {
         if let Err(e) = hub.pairs().find(self.lift, self.base) {
             return conn.write_line(&pair_error(e)).await;
         }
-        let ready = hub
-            .latest()
-            .filter(|p| self.min_seq.is_none_or(|min| p.seq > min));
-        let found = match ready {
-            Some(p) => Some(p),
-            None => tokio::select! {
-                found = hub.wait_newer(self.min_seq, ctx.settings.latest_wait_timeout) => found,
-                _ = shutdown.recv() => {
-                    let goodbye = conn.write_line(SHUTDOWN_LINE);
-                    let _ = tokio::time::timeout(std::time::Duration::from_millis(200), goodbye).await;
-                    return Ok(());
-                }
-            },
-        };
-        let Some(p) = found else {
-            let wait_ms = ctx.settings.latest_wait_timeout.as_millis();
-            let line = match self.min_seq {
-                None => CmdError::new(ErrorCode::NoResult, "no frame analysed yet"),
-                Some(min) => CmdError::new(
-                    ErrorCode::Timeout,
-                    format!("no frame newer than {min} within {wait_ms} ms"),
-                ),
-            };
-            return conn.write_line(&line.to_line()).await;
+        let Some(p) = newer_frame(ctx, conn, shutdown, self.min_seq).await? else {
+            return Ok(());
         };
         let pairs = hub.pairs().clone();
         let (lift, base, seq) = (self.lift, self.base, p.seq);
