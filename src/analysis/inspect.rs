@@ -36,7 +36,9 @@ use super::prune::SkeletonShape;
 use super::sample::bilinear;
 use super::stopwatch::{Stage, Stopwatch};
 use super::width_basis::WidthCheck;
-use super::{centreline, clearance, closing, morphology, prune, skeleton, why, width};
+use super::{
+    centreline, clearance, clearance_edge, closing, morphology, prune, skeleton, why, width,
+};
 use crate::contract::{FibreObject, Grasp, Morphology, Reason, Status};
 use crate::geom::dist;
 use crate::stats::median;
@@ -685,7 +687,14 @@ fn clearance(
     }
     let mut own = vec![b];
     own.extend_from_slice(tips);
-    clearance::nearest_other(ctx.lab, &own, &probe, ctx.pp.clearance_search)
+    let pixel = clearance::nearest_other(ctx.lab, &own, &probe, ctx.pp.clearance_search);
+    // To sub-pixel: from the centreline to the other object's edge.
+    let img = clearance_edge::EdgeImage {
+        grey: ctx.grey,
+        background: ctx.background,
+    };
+    let pts = clearance_edge::sample_line(line);
+    clearance_edge::refine(ctx.lab, &img, &own, &pts, pixel, ctx.pp.clearance_search)
 }
 
 /// The two hull vertices farthest apart: the ends of the Feret diameter, the

@@ -48,6 +48,7 @@ pub mod background;
 pub mod blur;
 pub mod centreline;
 pub mod clearance;
+pub mod clearance_edge;
 pub mod closing;
 mod context;
 pub mod foreground;
