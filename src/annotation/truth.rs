@@ -127,6 +127,7 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
                 clearance_um: f64::NAN,
                 dim_stretches: Vec::new(),
                 kinks: Vec::new(),
+                signal: Vec::new(),
                 oracle: Oracle {
                     object,
                     excluded: None,
@@ -149,6 +150,7 @@ pub fn to_truth(a: &Annotation, params: &AnalysisParams) -> GroundTruth {
         fibres,
         specks: Vec::new(),
         near_touching: Vec::new(),
+        optics: None,
     }
 }
 

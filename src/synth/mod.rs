@@ -43,8 +43,8 @@ pub use layout::generate::generate;
 pub use layout::{DrawnKink, FibreKind, FibreShape, Layout, Role, Speck};
 pub use spec::SceneSpec;
 pub use truth::{
-    DimStretch, Exclusion, FibreTruth, GroundTruth, KinkTruth, NearTouchingPair, Oracle, RingTruth,
-    SpeckTruth, TRUTH_SCHEMA,
+    DimStretch, Exclusion, FibreTruth, GroundTruth, KinkTruth, NearTouchingPair, OpticsTruth,
+    Oracle, RingTruth, SpeckTruth, TRUTH_SCHEMA,
 };
 
 /// A rendered scene.

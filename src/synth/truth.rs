@@ -63,6 +63,23 @@ pub struct GroundTruth {
     /// other closer than the touching gap, yet apart. Absent when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub near_touching: Vec<NearTouchingPair>,
+    /// The optics the scene was drawn with, which decide what the image
+    /// can show (`synth::visible`: an overlap's brightness against the
+    /// noise, a valley between two fibres under the blur). Absent in
+    /// documents written before it was recorded, and for a person's
+    /// annotation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optics: Option<OpticsTruth>,
+}
+
+/// The optics and sensor a scene was drawn with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OpticsTruth {
+    /// σ of the Gaussian blur (px).
+    pub blur_sigma_px: f64,
+    /// σ of the read noise (grey levels); the shot noise adds a variance
+    /// of 0.05 × the grey level.
+    pub noise_sigma: f64,
 }
 
 /// Two fibres laid alongside each other with an edge gap of 0.5–3 px: two
@@ -210,6 +227,13 @@ pub struct FibreTruth {
     /// The kinks drawn into the centreline (absent when none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub kinks: Vec<KinkTruth>,
+    /// The signal drawn at each centreline vertex (grey levels above the
+    /// background, the light's fall-off included, before the blur), and
+    /// the noise-free background's grey level there, as `[signal,
+    /// background]`: what an overlap's brightness is judged from
+    /// (`synth::visible`). Absent in older documents.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub signal: Vec<[f64; 2]>,
     /// The paper's verdict on the true geometry.
     pub oracle: Oracle,
 }
@@ -513,6 +537,18 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
                     arc_um: 3.2 * k.spread * um,
                 })
                 .collect(),
+            signal: f
+                .points
+                .iter()
+                .zip(&f.amplitude)
+                .map(|(&p, &a)| {
+                    let round = |v: f64| (v * 100.0).round() / 100.0;
+                    [
+                        round(super::layout::illumination(layout, p) * a),
+                        round(super::layout::background_at(layout, p)),
+                    ]
+                })
+                .collect(),
             oracle: Oracle {
                 object: excluded.is_none(),
                 excluded,
@@ -555,6 +591,10 @@ pub fn ground_truth(spec: &SceneSpec, layout: &Layout, seed: u64) -> GroundTruth
                 gap_px: (g * 1000.0).round() / 1000.0,
             })
             .collect(),
+        optics: Some(OpticsTruth {
+            blur_sigma_px: spec.blur_sigma_px,
+            noise_sigma: spec.noise_sigma,
+        }),
     }
 }
 
