@@ -19,6 +19,7 @@ pub mod morphology;
 mod report;
 pub mod rotation;
 mod scenes;
+pub mod separable;
 mod set;
 mod tally;
 

@@ -53,6 +53,14 @@ pub struct Detection {
     pub cut_in_tip: usize,
     /// Count of fused fibres.
     pub fused: usize,
+    /// Expected fibres fused only with fibres too close to divide in the
+    /// image (a noise-free valley below 0.1 of the lower peak,
+    /// `eval::separable`), counted apart from `fused` (%).
+    #[serde(default)]
+    pub fused_shallow_pct: f64,
+    /// Count of those.
+    #[serde(default)]
+    pub fused_shallow: usize,
 }
 
 /// Fig. 7 and Table 4's figures.
@@ -207,6 +215,8 @@ impl Report {
                 cut: t.cut,
                 cut_in_tip: t.cut_in_tip,
                 fused: t.fused,
+                fused_shallow_pct: percent(t.fused_shallow, e),
+                fused_shallow: t.fused_shallow,
             },
             overlap: t.overlap.into(),
             graspability: t.graspability.into(),
@@ -422,7 +432,11 @@ impl std::fmt::Display for Report {
             "  cut in the tip {:6.2} %  ({})",
             d.cut_in_tip_pct, d.cut_in_tip
         )?;
-        writeln!(f, "  fused          {:6.2} %  ({})", d.fused_pct, d.fused)?;
+        writeln!(
+            f,
+            "  fused          {:6.2} %  ({}); and {:.2} % ({}) too close to divide in the image",
+            d.fused_pct, d.fused, d.fused_shallow_pct, d.fused_shallow
+        )?;
         let dec = |f: &mut std::fmt::Formatter<'_>, name: &str, x: &Decision| {
             let c = x.confusion;
             writeln!(

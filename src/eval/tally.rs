@@ -87,8 +87,13 @@ pub struct Tally {
     pub cut: usize,
     /// Expected fibres cut near their ends only.
     pub cut_in_tip: usize,
-    /// Expected fibres fused with a fibre of another true blob.
+    /// Expected fibres fused with a fibre of another true blob that the
+    /// image could divide it from (`separable`: a valley of at least
+    /// `SEPARABLE_DEPTH` without noise).
     pub fused: usize,
+    /// Expected fibres fused only with fibres the image leaves too
+    /// shallow a valley to divide them from: counted apart.
+    pub fused_shallow: usize,
     /// Overlap detection.
     pub overlap: Confusion,
     /// Graspability against the oracle.
@@ -144,6 +149,7 @@ impl Tally {
         self.cut += o.cut;
         self.cut_in_tip += o.cut_in_tip;
         self.fused += o.fused;
+        self.fused_shallow += o.fused_shallow;
         self.overlap.merge(&o.overlap);
         self.graspability.merge(&o.graspability);
         self.multi_fibre_graspable += o.multi_fibre_graspable;
@@ -254,14 +260,31 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
             }
         }
         if !m.fused_with.is_empty() {
-            t.fused += 1;
+            // Fused with a fibre the image could divide it from counts;
+            // with none such (a valley shallower than SEPARABLE_DEPTH to
+            // every partner), apart.
+            let separable = m
+                .fused_with
+                .iter()
+                .any(|&g| super::separable::pair_separable(truth, f.id, g));
+            let detail = if separable {
+                t.fused += 1;
+                format!("fused with fibres {:?}", m.fused_with)
+            } else {
+                t.fused_shallow += 1;
+                format!(
+                    "fused with fibres {:?}, too shallow a valley to divide (below {} of the lower peak without noise)",
+                    m.fused_with,
+                    super::separable::SEPARABLE_DEPTH
+                )
+            };
             t.cases.push(case(
                 CaseKind::Fused,
                 Some(f.id),
                 m.primary,
                 truth_status,
                 primary_status,
-                format!("fused with fibres {:?}", m.fused_with),
+                detail,
             ));
         }
         // Overlap detection, on inspected blobs (too_long is decided first);
@@ -375,7 +398,7 @@ pub fn tally_scene(scene: &str, truth: &GroundTruth, result: &AnalysisResult) ->
                 if visible {
                     format!("covers fibres {multi:?}")
                 } else {
-                    format!("covers fibres {multi:?}, a pair the image cannot show (no edge 0.5 px beyond the other's along l_min)")
+                    format!("covers fibres {multi:?}, a pair the image cannot show (along l_min neither an edge 0.5 px beyond the other's nor an overlap brighter than the noise)")
                 },
             ));
         }
