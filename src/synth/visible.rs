@@ -1,7 +1,7 @@
 //! Whether the image can show that two touching fibres are two: along at
 //! least `grasp_l_min_um` of one fibre's length, at every point, either
-//! its edge stands out beyond the other's by at least [`STICK_OUT_PX`]
-//! (or it lies apart from it there), or, where it lies inside the other's
+//! the thinner's edge stands out beyond the wider's by at least
+//! [`STICK_OUT_PX`] (or they lie apart there), or, where it lies inside the other's
 //! outline, the overlap changes the noise-free image's brightness by more
 //! than the noise there ([`BRIGHTER_BY_NOISE`]).
 //!
@@ -12,7 +12,7 @@
 //! the brighter), blurred across its width. The brightness is judged from
 //! the truth's `signal` (per vertex) and `optics` (blur and noise); a
 //! document without them (written before they were recorded) is judged
-//! by the edges alone, as before. A thin fibre inside a wider one that
+//! by the edges alone. A thin fibre inside a wider one that
 //! neither sticks out nor brightens it leaves no trace in the image: no
 //! analysis can tell such a pair from one fibre, and the evaluation
 //! counts such graspable pairs apart from the visible ones.
@@ -29,9 +29,10 @@ pub const STICK_OUT_PX: f64 = 0.5;
 /// noise" (along l_min the analysis has hundreds of pixels to average).
 pub const BRIGHTER_BY_NOISE: f64 = 1.0;
 
-/// Whether fibres `a` and `b` of `truth` are a pair the image shows: one
-/// of the two stands at least [`STICK_OUT_PX`] beyond the other's edge
-/// along a stretch of at least `params.grasp_l_min_um` of its length.
+/// Whether fibres `a` and `b` of `truth` are a pair the image shows:
+/// along a stretch of at least `params.grasp_l_min_um` of one's length,
+/// the thinner's edge stands at least [`STICK_OUT_PX`] beyond the
+/// wider's, or the overlap brightens the image by more than the noise.
 ///
 /// ```
 /// use fibregrasp::synth::{render, SceneSpec};
@@ -62,7 +63,9 @@ pub fn any_pair_visible(truth: &GroundTruth, ids: &[u32]) -> bool {
 }
 
 /// The longest stretch (px of arc length) along which, at every point,
-/// `partner`'s outer edge lies at least [`STICK_OUT_PX`] beyond `host`'s,
+/// the thinner of `partner` and `host` there has its outer edge at least
+/// [`STICK_OUT_PX`] beyond the wider's (a wider fibre over a thinner one
+/// shows as the wider alone),
 /// or the overlap brightens the host by more than the noise
 /// ([`overlap_brightening`]; only with `optics` and both fibres'
 /// signals), beside the host (not beyond its ends), the partner's tips left
@@ -102,12 +105,21 @@ fn shows_two(
         // shows two.
         let beside = at > 0 && at + 1 < h.len();
         let (hp, hh) = (hw(partner, i), hw(host, at));
-        let sticks_out = d + hp - hh >= STICK_OUT_PX;
+        // The wider of the two there is the host: a wider fibre covering a
+        // thinner one stands beyond its edges, yet the image shows only
+        // the wider. Two show where the thinner's edge stands beyond the
+        // wider's (or they lie apart).
+        let sticks_out = d - (hp - hh).abs() >= STICK_OUT_PX;
         let brighter = || {
             let (Some(o), Some(sp), Some(sh)) =
                 (optics, partner.signal.get(i), host.signal.get(at))
             else {
                 return false;
+            };
+            let ((sh, hh), (sp, hp)) = if hh >= hp {
+                ((sh, hh), (sp, hp))
+            } else {
+                ((sp, hp), (sh, hh))
             };
             let b = overlap_brightening(sh[0], sp[0], hh, hp, d, o.blur_sigma_px);
             let level = sh[1] + sh[0] * bar_peak(hh, o.blur_sigma_px) + b;
