@@ -139,7 +139,10 @@ pub fn refine(
         y1 = y1.max(p[1]);
     }
     let clamp_row = |v: f64| v.clamp(0.0, (lab.height - 1) as f64) as u32;
-    let (ry0, ry1) = (clamp_row((y0 - reach).floor()), clamp_row((y1 + reach).ceil()));
+    let (ry0, ry1) = (
+        clamp_row((y0 - reach).floor()),
+        clamp_row((y1 + reach).ceil()),
+    );
     let mut others: Vec<(f64, f64, f64, u32)> = Vec::new();
     for y in ry0..=ry1 {
         for (r, b) in lab.row(y) {
@@ -207,5 +210,7 @@ pub fn refine(
 pub fn sample_line(line: &super::polyline::Polyline) -> Vec<[f64; 2]> {
     let len = line.length();
     let n = (len / 0.5).ceil().max(1.0) as usize;
-    (0..=n).map(|i| line.point_at(len * i as f64 / n as f64)).collect()
+    (0..=n)
+        .map(|i| line.point_at(len * i as f64 / n as f64))
+        .collect()
 }

@@ -71,12 +71,23 @@ fn a_fibre_just_under_d_min_is_never_graspable_and_one_just_over_is() {
     for seed in 0..4 {
         let (status, truth, measured) = judged(44.85, seed);
         assert!(truth < 500.0, "{truth}");
-        assert_eq!(status, Status::TooClose, "true {truth:.1} µm, measured {measured:.1} µm");
+        assert_eq!(
+            status,
+            Status::TooClose,
+            "true {truth:.1} µm, measured {measured:.1} µm"
+        );
         let (status, truth, measured) = judged(46.36, seed);
         assert!(truth > 500.0, "{truth}");
-        assert_eq!(status, Status::Graspable, "true {truth:.1} µm, measured {measured:.1} µm");
+        assert_eq!(
+            status,
+            Status::Graspable,
+            "true {truth:.1} µm, measured {measured:.1} µm"
+        );
         // Sub-pixel: within a third of a pixel of the truth.
-        assert!((measured - truth).abs() < 11.0 / 3.0, "true {truth:.1} µm, measured {measured:.1} µm");
+        assert!(
+            (measured - truth).abs() < 11.0 / 3.0,
+            "true {truth:.1} µm, measured {measured:.1} µm"
+        );
     }
 }
 
