@@ -248,10 +248,13 @@ mod tests {
         let mut truth = serde_json::to_value(&s.truth).unwrap();
         let params = truth.as_object_mut().unwrap().remove("params").unwrap();
         assert_eq!(params, serde_json::to_value(spec.oracle_params()).unwrap());
-        // The kinks drawn, added to the truth since: everything else is as
-        // it was (the pixels above show the kinks drawn are the same).
+        // The kinks drawn, the optics and the fibres' signal, added to the
+        // truth since: everything else is as it was (the pixels above show
+        // the kinks drawn and the signals are the same).
+        truth.as_object_mut().unwrap().remove("optics");
         for f in truth["fibres"].as_array_mut().unwrap() {
             f.as_object_mut().unwrap().remove("kinks");
+            f.as_object_mut().unwrap().remove("signal");
         }
         let json = serde_json::to_string(&truth).unwrap();
         assert_eq!(fnv1a(json.as_bytes()), 0xc5a7_ea1d_e02e_12bd);
