@@ -90,7 +90,7 @@ pub fn valley_depth(w1: f64, w2: f64, gap: f64, blur: f64) -> f64 {
     let bar =
         |x: f64, c: f64, w: f64| phi((x - c + w / 2.0) / blur) - phi((x - c - w / 2.0) / blur);
     let (c1, c2) = (0.0, w1 / 2.0 + gap + w2 / 2.0);
-    if !(c2 > c1) {
+    if c2.is_nan() || c2 <= c1 {
         return 0.0;
     }
     let profile = |x: f64| bar(x, c1, w1) + bar(x, c2, w2);
