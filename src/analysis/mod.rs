@@ -73,8 +73,10 @@ mod stopwatch;
 pub mod threshold;
 pub mod valley;
 mod why;
+pub mod stretch_widths;
 pub mod width;
 mod width_basis;
+pub mod width_shape;
 
 use context::BlobContext;
 use grasp::GraspRules;
