@@ -59,7 +59,10 @@ pub(super) fn estimate(found: &[(usize, Inspected)], ctx: &BlobContext) -> Frame
         return r;
     }
     let mut all = stretch_widths::clear_stretches(&clusters, ctx.grey, ctx.background, ctx.level);
-    all.extend(fibres.iter().map(|f| SingleFibre { blur_px: None, ..*f }));
+    all.extend(fibres.iter().map(|f| SingleFibre {
+        blur_px: None,
+        ..*f
+    }));
     let s = reference_width::estimate(&all, pp.reference_min_fibres, pp.fibre_width, pp.blur);
     if !s.width_measured {
         return r;

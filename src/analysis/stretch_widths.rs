@@ -58,10 +58,22 @@ pub fn pieces(skeleton_px: &[[u32; 2]]) -> Vec<Vec<[f64; 2]>> {
     };
     // Pixels of two neighbours are the pieces' insides; the others are
     // branch points and ends.
-    let inner: HashSet<(i64, i64)> = set.iter().copied().filter(|&p| around(p).len() == 2).collect();
+    let inner: HashSet<(i64, i64)> = set
+        .iter()
+        .copied()
+        .filter(|&p| around(p).len() == 2)
+        .collect();
     let next_of: HashMap<(i64, i64), Vec<(i64, i64)>> = inner
         .iter()
-        .map(|&p| (p, around(p).into_iter().filter(|q| inner.contains(q)).collect()))
+        .map(|&p| {
+            (
+                p,
+                around(p)
+                    .into_iter()
+                    .filter(|q| inner.contains(q))
+                    .collect(),
+            )
+        })
         .collect();
     let mut seen: HashSet<(i64, i64)> = HashSet::new();
     let mut out = Vec::new();

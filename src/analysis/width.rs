@@ -419,11 +419,7 @@ pub fn width_failure(
     let mut pbuf = Vec::new();
     let mut narrow_peak = |i: usize, len: usize, m: f64| -> f64 {
         pbuf.clear();
-        pbuf.extend(
-            (i..i + len)
-                .filter(|&k| profile[k] <= m)
-                .map(|k| peaks[k]),
-        );
+        pbuf.extend((i..i + len).filter(|&k| profile[k] <= m).map(|k| peaks[k]));
         crate::stats::median_in_place(&mut pbuf)
     };
     let c = (n - 1) / 2;

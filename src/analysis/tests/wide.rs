@@ -75,7 +75,11 @@ fn a_twisted_wide_fibre_is_graspable() {
     draw_band(&mut img, 400.3, 100, 400, twist, 200);
     let r = analyze(&img, &params());
     let (status, rule, why) = at_row(&r, 400);
-    assert_eq!((status, rule), (Status::Graspable, Rule::Graspable), "{why}");
+    assert_eq!(
+        (status, rule),
+        (Status::Graspable, Rule::Graspable),
+        "{why}"
+    );
     let used = r.width_reference.unwrap();
     assert_eq!(used.reference_source, Some(ReferenceSource::SingleFibres));
 }
@@ -88,7 +92,11 @@ fn a_wide_fibre_whose_width_wanders_slowly_is_graspable() {
     let wander = |x: f64| 13.0 + 5.0 * (std::f64::consts::PI * (x - 100.0) / 300.0).cos();
     draw_band(&mut img, 400.3, 100, 400, wander, 200);
     let (status, rule, why) = at_row(&analyze(&img, &params()), 400);
-    assert_eq!((status, rule), (Status::Graspable, Rule::Graspable), "{why}");
+    assert_eq!(
+        (status, rule),
+        (Status::Graspable, Rule::Graspable),
+        "{why}"
+    );
 }
 
 #[test]
@@ -101,7 +109,10 @@ fn where_one_wide_fibre_of_a_pair_ends_is_still_overlapping() {
     let (status, rule, why) = at_row(&analyze(&img, &params()), 400);
     assert_eq!(status, Status::Overlapping, "{why}");
     assert!(
-        matches!(rule, Rule::NarrowWidth | Rule::WidthStep | Rule::DoubleWidth),
+        matches!(
+            rule,
+            Rule::NarrowWidth | Rule::WidthStep | Rule::DoubleWidth
+        ),
         "{rule:?}: {why}"
     );
 }
@@ -118,7 +129,11 @@ fn a_lone_wide_fibre_beside_clusters_is_judged_against_their_stretches() {
     draw_fibre(&mut img, &[[220.3, 455.2], [480.3, 305.2]], 12.0, 200);
     let r = analyze(&img, &params());
     let (status, rule, why) = at_row(&r, 80);
-    assert_eq!((status, rule), (Status::Graspable, Rule::Graspable), "{why}");
+    assert_eq!(
+        (status, rule),
+        (Status::Graspable, Rule::Graspable),
+        "{why}"
+    );
     let used = r.width_reference.unwrap();
     assert_eq!(
         used.reference_source,
