@@ -101,11 +101,12 @@ fn a_wide_fibre_whose_width_wanders_slowly_is_graspable() {
 
 #[test]
 fn where_one_wide_fibre_of_a_pair_ends_is_still_overlapping() {
-    // 12 px wide, and beside it, edges overlapping by a pixel, a second 11
-    // px wide along its first half: the width steps from 22 to 12 px.
+    // 12 px wide, and beside it, edges overlapping by 1.5 px (no valley
+    // between them), a second 11 px wide along its first half: the width
+    // steps from 21.5 to 12 px.
     let mut img = with_references(600, 500);
     draw_band(&mut img, 400.3, 100, 400, |_| 12.0, 200);
-    draw_band(&mut img, 411.3, 100, 250, |_| 11.0, 200);
+    draw_band(&mut img, 410.3, 100, 250, |_| 11.0, 200);
     let (status, rule, why) = at_row(&analyze(&img, &params()), 400);
     assert_eq!(status, Status::Overlapping, "{why}");
     assert!(
