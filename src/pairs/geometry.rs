@@ -4,6 +4,7 @@
 //!
 //! All in image pixels; the planner and the check convert µm once.
 
+use crate::analysis::foreground::Foreground;
 use crate::analysis::polyline::Polyline;
 use crate::geom::{dist, dist2, fit_line};
 use crate::track::Rigid;
@@ -201,6 +202,72 @@ pub fn line_angle_deg(u: [f64; 2], v: [f64; 2]) -> f64 {
     cross.atan2(dot).to_degrees()
 }
 
+/// The foreground's edge pixels sampled as [`Foreground::edge_samples`]
+/// gives them (the same points in the same order), each with its object
+/// (the unlisted as `unlisted`, one past the result's last): each run's
+/// neighbours above and below walked along once, not searched for at
+/// every pixel.
+///
+/// ```
+/// use fibregrasp::analysis::foreground::Foreground;
+/// use fibregrasp::analysis::label::Run;
+/// use fibregrasp::pairs::geometry::edge_points;
+/// let runs = vec![Run { y: 1, x0: 3, x1: 8 }, Run { y: 2, x0: 3, x1: 5 }];
+/// let f = Foreground { width: 20, height: 3, runs, owner: vec![Some(0), None] };
+/// let want: Vec<(usize, [f64; 2])> = f
+///     .edge_samples(2)
+///     .into_iter()
+///     .map(|(p, o)| (o.map_or(1, |o| o as usize), [p[0] as f64, p[1] as f64]))
+///     .collect();
+/// assert_eq!(edge_points(&f, 2, 1), want);
+/// ```
+pub fn edge_points(f: &Foreground, step: u32, unlisted: usize) -> Vec<(usize, [f64; 2])> {
+    let step = step.max(1) as usize;
+    let h = f.height as usize;
+    // Where each row's runs start.
+    let mut row_start = vec![0usize; h + 2];
+    for r in &f.runs {
+        row_start[(r.y as usize).min(h) + 1] += 1;
+    }
+    for y in 1..row_start.len() {
+        row_start[y] += row_start[y - 1];
+    }
+    let row = |y: i64| -> &[crate::analysis::label::Run] {
+        if y < 0 || y >= h as i64 {
+            &[]
+        } else {
+            &f.runs[row_start[y as usize]..row_start[y as usize + 1]]
+        }
+    };
+    let mut out = Vec::with_capacity(f.runs.len() * 4);
+    for (r, &o) in f.runs.iter().zip(&f.owner) {
+        let o = o.map_or(unlisted, |o| (o as usize).min(unlisted));
+        let y = r.y as i64;
+        out.push((o, [r.x0 as f64, r.y as f64]));
+        let (above, below) = (row(y - 1), row(y + 1));
+        // The first run of each neighbouring row not ending before x.
+        let mut ia = above.partition_point(|q| q.x1 < r.x0 + 1);
+        let mut ib = below.partition_point(|q| q.x1 < r.x0 + 1);
+        for x in (r.x0 + 1..r.x1).step_by(step) {
+            while ia < above.len() && above[ia].x1 < x {
+                ia += 1;
+            }
+            while ib < below.len() && below[ib].x1 < x {
+                ib += 1;
+            }
+            let on =
+                |rows: &[crate::analysis::label::Run], i: usize| i < rows.len() && rows[i].x0 <= x;
+            if !on(above, ia) || !on(below, ib) {
+                out.push((o, [x as f64, r.y as f64]));
+            }
+        }
+        if r.x1 > r.x0 {
+            out.push((o, [r.x1 as f64, r.y as f64]));
+        }
+    }
+    out
+}
+
 /// One skeleton point of an object, as the grid keeps it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Owned {
@@ -239,10 +306,45 @@ impl Grid {
     }
 
     fn key(&self, p: [f64; 2]) -> (i64, i64) {
+        // Truncated, not floored: the same cell once clamped (a point below
+        // 0 goes to the first cell either way), without a call to `floor`.
         (
-            ((p[0] / self.cell).floor() as i64).clamp(0, self.size[0] - 1),
-            ((p[1] / self.cell).floor() as i64).clamp(0, self.size[1] - 1),
+            ((p[0] / self.cell) as i64).clamp(0, self.size[0] - 1),
+            ((p[1] / self.cell) as i64).clamp(0, self.size[1] - 1),
         )
+    }
+
+    /// A grid of cells `cell` px wide over a frame `width` × `height` px
+    /// holding `points` (each with its object), each cell's list made at
+    /// its size at once.
+    ///
+    /// ```
+    /// use fibregrasp::pairs::geometry::Grid;
+    /// let g = Grid::from_points(10.0, 200, 100, &[(0, [1.0, 1.0]), (1, [3.0, 4.0])]);
+    /// assert_eq!(g.nearest([0.0, 0.0], 20.0, |o| o != 0).map(|(o, d)| (o.object, d)), Some((1, 5.0)));
+    /// ```
+    pub fn from_points(cell: f64, width: u32, height: u32, points: &[(usize, [f64; 2])]) -> Grid {
+        let mut g = Grid::new(cell, width, height);
+        let keys: Vec<usize> = points
+            .iter()
+            .map(|(_, p)| {
+                let (x, y) = g.key(*p);
+                (y * g.size[0] + x) as usize
+            })
+            .collect();
+        let mut count = vec![0u32; g.cells.len()];
+        for &k in &keys {
+            count[k] += 1;
+        }
+        for (c, n) in g.cells.iter_mut().zip(count) {
+            if n > 0 {
+                c.reserve_exact(n as usize);
+            }
+        }
+        for (&k, &(object, at)) in keys.iter().zip(points) {
+            g.cells[k].push(Owned { object, at });
+        }
+        g
     }
 
     /// Adds a point of `object`.
@@ -334,6 +436,69 @@ impl Grid {
                         continue;
                     }
                     best = Some((*o, d2.sqrt() - h));
+                }
+            }
+        }
+        best
+    }
+}
+
+impl Grid {
+    /// The points of the two objects whose edges are nearest to `p`
+    /// (within `reach` of it, among those `keep` accepts, two different
+    /// objects), nearest first, and their edge distances: as
+    /// [`Grid::least_gap`] twice, the second time without the first's
+    /// object, in one pass.
+    ///
+    /// ```
+    /// use fibregrasp::pairs::geometry::Grid;
+    /// let mut g = Grid::new(10.0, 200, 100);
+    /// g.add(0, [4.0, 0.0]);
+    /// g.add(0, [5.0, 0.0]);
+    /// g.add(1, [6.0, 0.0]);
+    /// g.add(2, [50.0, 0.0]);
+    /// let half = |o: usize| if o == 1 { 3.0 } else { 0.0 };
+    /// let [first, second] = g.two_least_gaps([0.0, 0.0], 20.0, |_| true, half);
+    /// assert_eq!(first.map(|(o, d)| (o.object, d)), Some((1, 3.0)));
+    /// assert_eq!(second.map(|(o, d)| (o.object, d)), Some((0, 4.0)));
+    /// ```
+    pub fn two_least_gaps(
+        &self,
+        p: [f64; 2],
+        reach: f64,
+        keep: impl Fn(usize) -> bool,
+        half: impl Fn(usize) -> f64,
+    ) -> [Option<(Owned, f64)>; 2] {
+        let r = (reach / self.cell).ceil() as i64;
+        let (kx, ky) = self.key(p);
+        let mut best: [Option<(Owned, f64)>; 2] = [None, None];
+        let reach2 = reach * reach;
+        for y in (ky - r).max(0)..=(ky + r).min(self.size[1] - 1) {
+            for x in (kx - r).max(0)..=(kx + r).min(self.size[0] - 1) {
+                for o in &self.cells[(y * self.size[0] + x) as usize] {
+                    let d2 = dist2(o.at, p);
+                    if d2 > reach2 || !keep(o.object) {
+                        continue;
+                    }
+                    let g = d2.sqrt() - half(o.object);
+                    match best {
+                        [Some((b, d)), _] if b.object == o.object => {
+                            if g < d {
+                                best[0] = Some((*o, g));
+                            }
+                        }
+                        [Some((_, d)), _] if g >= d => {
+                            if best[1].is_none_or(|(_, d2)| g < d2) {
+                                best[1] = Some((*o, g));
+                            }
+                        }
+                        _ => {
+                            // A new nearest: the old one is second (what
+                            // was second is this object's, or farther).
+                            best[1] = best[0];
+                            best[0] = Some((*o, g));
+                        }
+                    }
                 }
             }
         }

@@ -54,6 +54,12 @@ const TRIES_PER_PAIR: usize = 8;
 /// own error, so that the truth, not only the skeleton, keeps it.
 const MARGIN_PX: f64 = 1.5;
 
+/// Margin (px) A put down keeps beyond `clearance_um` and [`MARGIN_PX`]:
+/// the foreground's edge pixels are a pixel's step apart and the edge
+/// itself lies up to half a pixel beyond a pixel's centre, while the
+/// clearance is to hold from the fibres' true edges.
+const EDGE_MARGIN_PX: f64 = 1.0;
+
 /// The footprint's first pass looks at every this many of A's points (a
 /// few px apart, well within the clearance): most poses that do not fit
 /// are refused by it.
@@ -181,6 +187,29 @@ pub fn plan(
     params: &PairsParams,
     cal: &Calibration,
 ) -> Vec<Planned> {
+    plan_by(result, foreground, params, cal, true)
+}
+
+/// [`plan`] with every distance asked of every point of the frame (a grid
+/// of one cell): the obvious rule the grid's cells must agree with.
+#[cfg(test)]
+pub(super) fn plan_exact(
+    result: &AnalysisResult,
+    foreground: Option<&Foreground>,
+    params: &PairsParams,
+    cal: &Calibration,
+) -> Vec<Planned> {
+    plan_by(result, foreground, params, cal, false)
+}
+
+/// [`plan`], on a grid of cells or (`grid_cells` false) of one cell.
+fn plan_by(
+    result: &AnalysisResult,
+    foreground: Option<&Foreground>,
+    params: &PairsParams,
+    cal: &Calibration,
+    grid_cells: bool,
+) -> Vec<Planned> {
     let um = result.um_per_px;
     if !(um.is_finite() && um > 0.0) {
         return Vec::new();
@@ -188,7 +217,7 @@ pub fn plan(
     let px = Px {
         base_free: params.base_free_um / um,
         lift_free: params.lift_free_um / um,
-        clearance: params.clearance_um / um + MARGIN_PX,
+        clearance: params.clearance_um / um + MARGIN_PX + EDGE_MARGIN_PX,
         straight_half: params.straight_um / um / 2.0,
         straight_dev: params.straight_dev_um / um,
         cluster_half: CLUSTER_HALF_WIDTH_UM / um,
@@ -205,25 +234,6 @@ pub fn plan(
         Some(b) if !pixels => b.as_ref().map_or(px.cluster_half, |b| b.half),
         _ => FOREGROUND_HALF_PX,
     };
-    let mut grid = Grid::new(GRID_CELL_PX, result.width, result.height);
-    match foreground {
-        // The edges, each pixel with its object; what no object is made
-        // of as one more "object" past the last.
-        Some(f) => {
-            for (p, o) in f.edge_samples(FOREGROUND_STEP) {
-                let o = o.map_or(objects.len(), |o| (o as usize).min(objects.len()));
-                grid.add(o, [p[0] as f64, p[1] as f64]);
-            }
-        }
-        None => {
-            for (i, o) in objects.iter().enumerate() {
-                for p in &o.skeleton_px {
-                    grid.add(i, [p[0] as f64, p[1] as f64]);
-                }
-            }
-        }
-    }
-
     let lifts: Vec<(usize, LiftPoint)> = objects
         .iter()
         .enumerate()
@@ -246,6 +256,33 @@ pub fn plan(
         })
         .collect();
 
+    if lifts.is_empty() || bases.is_empty() {
+        return Vec::new();
+    }
+
+    let points: Vec<(usize, [f64; 2])> = match foreground {
+        // The edges, each pixel with its object; what no object is made
+        // of as one more "object" past the last.
+        Some(f) => geometry::edge_points(f, FOREGROUND_STEP, objects.len()),
+        None => objects
+            .iter()
+            .enumerate()
+            .flat_map(|(i, o)| {
+                o.skeleton_px
+                    .iter()
+                    .map(move |p| (i, [p[0] as f64, p[1] as f64]))
+            })
+            .collect(),
+    };
+    // The obvious rule asks every point: one cell over the whole frame.
+    let cell = if grid_cells {
+        GRID_CELL_PX
+    } else {
+        result.width.max(result.height).max(1) as f64
+    };
+    let grid = Grid::from_points(cell, result.width, result.height, &points);
+    let obstacles = Obstacles { grid };
+
     let angles = angles(params.angle_deg, params.angle_tolerance_deg);
     let mut out = Vec::new();
     for (ai, lp) in &lifts {
@@ -256,7 +293,7 @@ pub fn plan(
             }
             let b = bodies[*bi].as_ref().expect("a base is a single fibre");
             if let Some(p) = pair(
-                result, *ai, lp, a, *bi, b, cands, &angles, &grid, &px, &half, params, cal,
+                result, *ai, lp, a, *bi, b, cands, &angles, &obstacles, &px, &half, params, cal,
             ) {
                 out.push(p);
             }
@@ -367,14 +404,8 @@ fn nearest_two(
 ) -> [(usize, f64); 2] {
     let reach = px.base_free + px.obstacle_half + MARGIN_PX;
     let none = (usize::MAX, f64::INFINITY);
-    match grid.least_gap(at, reach, |o| o != bi, half) {
-        None => [none; 2],
-        Some((o1, d1)) => [
-            (o1.object, d1),
-            grid.least_gap(at, reach, |o| o != bi && o != o1.object, half)
-                .map_or(none, |(o2, d2)| (o2.object, d2)),
-        ],
-    }
+    grid.two_least_gaps(at, reach, |o| o != bi, half)
+        .map(|n| n.map_or(none, |(o, d)| (o.object, d)))
 }
 
 /// The best pose of A across B, if any fits.
@@ -388,7 +419,7 @@ fn pair(
     b: &Body,
     cands: &[BaseCandidate],
     angles: &[f64],
-    grid: &Grid,
+    obstacles: &Obstacles,
     px: &Px,
     half: &impl Fn(usize) -> f64,
     params: &PairsParams,
@@ -402,7 +433,7 @@ fn pair(
         // C's distance to the nearest object but A.
         let nearest = c
             .nearest
-            .get_or_init(|| nearest_two(c.at, bi, grid, px, half));
+            .get_or_init(|| nearest_two(c.at, bi, &obstacles.grid, px, half));
         let free_c = if nearest[0].0 == ai {
             nearest[1].1
         } else {
@@ -430,9 +461,9 @@ fn pair(
                         angle_rad: phi,
                         translation: [c.at[0] - rp[0], c.at[1] - rp[1]],
                     };
-                    let Some(clear) =
-                        footprint_clear(result, ai, a, lp.s, &m, bi, b.half, deg, grid, px, half)
-                    else {
+                    let Some(clear) = footprint_clear(
+                        result, ai, a, lp.s, &m, bi, b.half, deg, obstacles, px, half,
+                    ) else {
                         continue;
                     };
                     let grasp = result.objects[ai]
@@ -498,9 +529,23 @@ fn pair(
     None
 }
 
+/// What A put down must keep clear of: the grid of the frame's edge
+/// points (or skeletons).
+struct Obstacles {
+    grid: Grid,
+}
+
+/// How far (px) from a point of A put down the footprint check looks for
+/// another object's points: the clearance, A's half width, the obstacle's
+/// and a little more.
+fn footprint_reach(px: &Px, a_half: f64) -> f64 {
+    px.clearance + a_half + px.obstacle_half + 2.0
+}
+
 /// Whether A, moved by `m`, lies inside the frame and the ring and clear
 /// of every other object (and of B away from the crossing at arc `s_p`
 /// of A); its least edge distance (px) to them if so.
+///
 #[allow(clippy::too_many_arguments)]
 fn footprint_clear(
     result: &AnalysisResult,
@@ -511,7 +556,7 @@ fn footprint_clear(
     bi: usize,
     b_half: f64,
     deg: f64,
-    grid: &Grid,
+    obstacles: &Obstacles,
     px: &Px,
     half: &impl Fn(usize) -> f64,
 ) -> Option<f64> {
@@ -520,33 +565,40 @@ fn footprint_clear(
     // Away from C by this much along A, A must be clear of B too: a
     // straight crossing at `deg` reaches the clearance there.
     let window = (px.clearance + a.half + b_half) / deg.to_radians().sin().max(0.05) + a.half;
-    let reach = px.clearance + a.half + px.obstacle_half + 2.0;
+    let reach = footprint_reach(px, a.half);
+    let grid = &obstacles.grid;
+    let ring = result
+        .ring
+        .as_ref()
+        .map(|r| (r.center_px, r.inner_radius_px - edge));
     let inside = |q: [f64; 2]| {
         q[0] >= edge
             && q[1] >= edge
             && q[0] <= w - 1.0 - edge
             && q[1] <= h - 1.0 - edge
-            && result
-                .ring
-                .as_ref()
-                .is_none_or(|r| dist(q, r.center_px) <= r.inner_radius_px - edge)
+            && ring.is_none_or(|(c, r)| dist(q, c) <= r)
     };
+    // The motion's sine and cosine once (as `Rigid::apply` computes them).
+    let (sn, cs) = m.angle_rad.sin_cos();
+    let t = m.translation;
+    let mv = |p: [f64; 2]| [cs * p[0] - sn * p[1] + t[0], sn * p[0] + cs * p[1] + t[1]];
     // Both ends first: most poses that do not fit leave the frame or the ring.
     let pts = a.line.points();
     if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
-        if !inside(m.apply(*first)) || !inside(m.apply(*last)) {
+        if !inside(mv(*first)) || !inside(mv(*last)) {
             return None;
         }
     }
     let cum = a.line.cumulative();
     let mut least = f64::INFINITY;
     let mut gap_at = |i: usize| -> Option<()> {
-        let q = m.apply(pts[i]);
+        let q = mv(pts[i]);
         if !inside(q) {
             return None;
         }
         let near_c = (cum[i] - s_p).abs() <= window;
-        if let Some((_, d)) = grid.least_gap(q, reach, |o| o != ai && (o != bi || !near_c), half) {
+        let keep = |o: usize| o != ai && (o != bi || !near_c);
+        if let Some((_, d)) = grid.least_gap(q, reach, keep, half) {
             let gap = d - a.half;
             if gap < px.clearance {
                 return None;

@@ -139,3 +139,126 @@ fn a_crossing_point_within_the_clearance_of_unlisted_foreground_is_not_proposed(
     assert!(!plan(&r, None, &params, &cal).is_empty());
     assert!(plan(&r, Some(&fg), &params, &cal).is_empty());
 }
+
+/// A drawn frame: fibres from a seed (straight, of every status a plan
+/// looks at, some crowded), their foreground painted as bands 3 px wide
+/// and specks beside them, each run with its fibre or none.
+fn drawn(seed: u64, fibres: usize, specks: usize) -> (AnalysisResult, Foreground) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let statuses = [Status::Graspable, Status::Graspable, Status::NoGraspPoints];
+    let objects: Vec<FibreObject> = (0..fibres)
+        .map(|i| {
+            let a = [rng.gen_range(40..860u32), rng.gen_range(40..860u32)];
+            let t: f64 = rng.gen_range(0.0..std::f64::consts::PI);
+            let len = rng.gen_range(120.0..320.0);
+            let b = [
+                (a[0] as f64 + len * t.cos()).clamp(5.0, 894.0) as u32,
+                (a[1] as f64 + len * t.sin()).clamp(5.0, 894.0) as u32,
+            ];
+            fibre(i as u32, statuses[i % statuses.len()], a, b)
+        })
+        .collect();
+    // 0: background; else the owner + 2, or 1 for none.
+    let (w, h) = (900i64, 900i64);
+    let mut mask = vec![0u32; (w * h) as usize];
+    let mut disc = |c: [f64; 2], r: f64, code: u32| {
+        for y in ((c[1] - r).floor() as i64).max(0)..=((c[1] + r).ceil() as i64).min(h - 1) {
+            for x in ((c[0] - r).floor() as i64).max(0)..=((c[0] + r).ceil() as i64).min(w - 1) {
+                if (x as f64 - c[0]).hypot(y as f64 - c[1]) <= r {
+                    let m = &mut mask[(y * w + x) as usize];
+                    *m = (*m).max(code);
+                }
+            }
+        }
+    };
+    for o in &objects {
+        for p in &o.skeleton_px {
+            disc([p[0] as f64, p[1] as f64], 1.5, o.id + 2);
+        }
+    }
+    for _ in 0..specks {
+        let c = [rng.gen_range(0.0..900.0), rng.gen_range(0.0..900.0)];
+        disc(c, rng.gen_range(0.5..4.0), 1);
+    }
+    let (mut runs, mut owner) = (Vec::new(), Vec::new());
+    for y in 0..h {
+        let mut x = 0;
+        while x < w {
+            let code = mask[(y * w + x) as usize];
+            if code > 0 {
+                let x0 = x;
+                while x + 1 < w && mask[(y * w + x + 1) as usize] == code {
+                    x += 1;
+                }
+                runs.push(Run {
+                    y: y as u32,
+                    x0: x0 as u32,
+                    x1: x as u32,
+                });
+                owner.push(code.checked_sub(2));
+            }
+            x += 1;
+        }
+    }
+    let fg = Foreground {
+        width: 900,
+        height: 900,
+        runs,
+        owner,
+    };
+    (result(objects), fg)
+}
+
+proptest::proptest! {
+    #![proptest_config(crate::property_cases::config(24))]
+
+    /// The plan on its grid of cells proposes exactly what it proposes
+    /// asking every point of the frame (same pairs, poses, clearances and
+    /// scores), on frames crowded enough that many poses do not fit, with
+    /// and without the foreground; and the frame's edge points are the
+    /// foreground's own edge samples.
+    #[test]
+    fn the_fast_footprint_check_agrees_with_asking_every_point(
+        seed in 0u64..1_000_000,
+        fibres in 4usize..24,
+        specks in 0usize..60,
+        with_foreground in proptest::bool::ANY,
+    ) {
+        let (r, fg) = drawn(seed, fibres, specks);
+        let samples: Vec<(usize, [f64; 2])> = fg
+            .edge_samples(2)
+            .into_iter()
+            .map(|(p, o)| (o.map_or(r.objects.len(), |o| o as usize), [p[0] as f64, p[1] as f64]))
+            .collect();
+        proptest::prop_assert_eq!(geometry::edge_points(&fg, 2, r.objects.len()), samples);
+        let fg = with_foreground.then_some(&fg);
+        let params = PairsParams::default();
+        let cal = Calibration::default();
+        let fast = plan(&r, fg, &params, &cal);
+        let exact = super::plan::plan_exact(&r, fg, &params, &cal);
+        proptest::prop_assert_eq!(fast, exact);
+    }
+}
+
+#[test]
+fn drawn_frames_have_pairs_and_poses_refused() {
+    // The property above means something only if its frames have pairs
+    // to agree on, and crowded ones where some do not fit.
+    let params = PairsParams::default();
+    let cal = Calibration::default();
+    let counts: Vec<usize> = (0..12)
+        .map(|seed| {
+            let (r, fg) = drawn(seed, 16, 30);
+            plan(&r, Some(&fg), &params, &cal).len()
+        })
+        .collect();
+    assert!(counts.iter().any(|&n| n > 0), "{counts:?}");
+    let (r, fg) = drawn(3, 23, 59);
+    let lifts = r
+        .objects
+        .iter()
+        .filter(|o| o.status == Status::Graspable)
+        .count();
+    assert!(plan(&r, Some(&fg), &params, &cal).len() < lifts * (r.objects.len() - 1));
+}
