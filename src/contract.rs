@@ -178,7 +178,9 @@ pub struct FibreObject {
     /// `L(n) / F_max − 1`, for single fibres.
     pub curl: Option<f64>,
     /// Distance from the skeleton to the nearest other foreground, for single
-    /// fibres (capped at the search radius stated in `params`).
+    /// fibres (capped at the search radius stated in `params`): measured to
+    /// sub-pixel, from the refined centreline to the other object's edge at half
+    /// its grey peak, since d_min decides graspability on it.
     pub clearance_um: Option<f64>,
     /// Median width along the centreline, for single fibres.
     pub width_um: Option<f64>,
