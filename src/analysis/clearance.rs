@@ -75,28 +75,7 @@ pub fn nearest_other(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f
     if pts.is_empty() || lab.height == 0 {
         return out;
     }
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for p in pts {
-        x0 = x0.min(p[0]);
-        y0 = y0.min(p[1]);
-        x1 = x1.max(p[0]);
-        y1 = y1.max(p[1]);
-    }
-    let clamp_row = |v: f64| v.clamp(0.0, (lab.height - 1) as f64) as u32;
-    let (ry0, ry1) = (
-        clamp_row((y0 - radius).floor()),
-        clamp_row((y1 + radius).ceil()),
-    );
-    let (wx0, wx1) = (x0 - radius, x1 + radius);
-    // Other blobs' runs in the window, as (y, x0, x1, blob).
-    let mut others: Vec<(f64, f64, f64, u32)> = Vec::new();
-    for y in ry0..=ry1 {
-        for (r, b) in lab.row(y) {
-            if !own.contains(&(b as usize)) && (r.x1 as f64) >= wx0 && (r.x0 as f64) <= wx1 {
-                others.push((y as f64, r.x0 as f64, r.x1 as f64, b));
-            }
-        }
-    }
+    let others = other_runs_near(lab, own, pts, radius);
     let mut best2 = radius * radius;
     // The point and run of the best so far, resolved to pixels at the end.
     let mut best: Option<(usize, usize)> = None;
@@ -135,4 +114,38 @@ pub fn nearest_other(lab: &Labelling, own: &[usize], pts: &[[f64; 2]], radius: f
         out.blob = Some(blob as usize);
     }
     out
+}
+
+/// The runs of blobs other than `own` in the window `reach` around the
+/// bounding box of `pts`, as (y, x0, x1, blob) in row order: what the
+/// pixel search and its sub-pixel refinement both measure against.
+/// `pts` must not be empty and `lab` must have rows.
+pub(crate) fn other_runs_near(
+    lab: &Labelling,
+    own: &[usize],
+    pts: &[[f64; 2]],
+    reach: f64,
+) -> Vec<(f64, f64, f64, u32)> {
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for p in pts {
+        x0 = x0.min(p[0]);
+        y0 = y0.min(p[1]);
+        x1 = x1.max(p[0]);
+        y1 = y1.max(p[1]);
+    }
+    let clamp_row = |v: f64| v.clamp(0.0, (lab.height - 1) as f64) as u32;
+    let (ry0, ry1) = (
+        clamp_row((y0 - reach).floor()),
+        clamp_row((y1 + reach).ceil()),
+    );
+    let (wx0, wx1) = (x0 - reach, x1 + reach);
+    let mut others = Vec::new();
+    for y in ry0..=ry1 {
+        for (r, b) in lab.row(y) {
+            if !own.contains(&(b as usize)) && (r.x1 as f64) >= wx0 && (r.x0 as f64) <= wx1 {
+                others.push((y as f64, r.x0 as f64, r.x1 as f64, b));
+            }
+        }
+    }
+    others
 }

@@ -15,7 +15,7 @@
 
 use image::GrayImage;
 
-use super::clearance::Nearest;
+use super::clearance::{other_runs_near, Nearest};
 use super::label::Labelling;
 use super::sample::bilinear;
 use crate::geom::dist;
@@ -131,29 +131,7 @@ pub fn refine(
     // The centreline's own nearest pixel distance bounds the candidates:
     // the skeleton's pixel answer may lie half a pixel nearer or farther.
     let reach = pixel.distance + CANDIDATE_SLACK_PX + 1.0;
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for p in line_pts {
-        x0 = x0.min(p[0]);
-        y0 = y0.min(p[1]);
-        x1 = x1.max(p[0]);
-        y1 = y1.max(p[1]);
-    }
-    let clamp_row = |v: f64| v.clamp(0.0, (lab.height - 1) as f64) as u32;
-    let (ry0, ry1) = (
-        clamp_row((y0 - reach).floor()),
-        clamp_row((y1 + reach).ceil()),
-    );
-    let mut others: Vec<(f64, f64, f64, u32)> = Vec::new();
-    for y in ry0..=ry1 {
-        for (r, b) in lab.row(y) {
-            if !own.contains(&(b as usize))
-                && (r.x1 as f64) >= x0 - reach
-                && (r.x0 as f64) <= x1 + reach
-            {
-                others.push((y as f64, r.x0 as f64, r.x1 as f64, b));
-            }
-        }
-    }
+    let others = other_runs_near(lab, own, line_pts, reach);
     // Each centreline point's nearest pixel of each run near enough.
     let mut cands: Vec<(f64, [f64; 2], [f64; 2], u32)> = Vec::new();
     for &p in line_pts {
