@@ -63,6 +63,13 @@ pub struct WidthReference {
     /// Whether `reference_width_um` was measured on the frame (`false`:
     /// the configured value).
     pub reference_measured: bool,
+    /// What `reference_width_um` was measured on: the frame's single
+    /// fibres, or, where they are too few, the clear stretches of its
+    /// clusters' skeletons between their branch points (with the single
+    /// fibres there are); `configured` where neither gives
+    /// `reference_min_fibres`. Absent in results written before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_source: Option<ReferenceSource>,
     /// σ of the optics' blur (px), from the edge profiles across the
     /// frame's single fibres, or the configured `blur_px`.
     pub blur_px: f64,
@@ -70,6 +77,19 @@ pub struct WidthReference {
     pub blur_fibres: u32,
     /// Whether `blur_px` was measured on the frame (`false`: configured).
     pub blur_measured: bool,
+}
+
+/// What a frame's reference width was measured on ([`WidthReference`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceSource {
+    /// The objects with no branch point: at least `reference_min_fibres`.
+    SingleFibres,
+    /// Too few of those: the pieces of the clusters' skeletons between
+    /// branch points, with the single fibres there are.
+    ClusterStretches,
+    /// Neither gave enough: the configured `fibre_width_um`.
+    Configured,
 }
 
 /// The circle fitted to the ring's inner border.

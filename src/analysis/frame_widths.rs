@@ -25,8 +25,8 @@ use super::context::BlobContext;
 use super::inspect::Inspected;
 use super::reference_width::{self, FrameReference, SingleFibre};
 use super::width_basis::{Basis, WidthCheck};
-use super::{why, width};
-use crate::contract::{FibreObject, NoteRule};
+use super::{stretch_widths, why, width};
+use crate::contract::{FibreObject, NoteRule, ReferenceSource, Rule};
 
 /// The frame's reference from the objects inspected so far (every object
 /// with a width check is one with no branch point and no loop).
@@ -36,7 +36,44 @@ pub(super) fn estimate(found: &[(usize, Inspected)], ctx: &BlobContext) -> Frame
         .filter_map(|(_, ins)| ins.width.as_ref().map(WidthCheck::single_fibre))
         .collect();
     let pp = ctx.pp;
-    reference_width::estimate(&fibres, pp.reference_min_fibres, pp.fibre_width, pp.blur)
+    let r = reference_width::estimate(&fibres, pp.reference_min_fibres, pp.fibre_width, pp.blur);
+    if r.width_measured {
+        return r;
+    }
+    // Too few single fibres: the clear stretches of the clusters, with the
+    // single fibres there are (`stretch_widths.rs`).
+    let clusters: Vec<&[[u32; 2]]> = found
+        .iter()
+        .filter(|(_, ins)| ins.width.is_none())
+        .filter(|(_, ins)| {
+            ins.object.reason.as_ref().is_some_and(|why| {
+                matches!(
+                    why.rule,
+                    Rule::BranchPoint | Rule::ClosedLoop | Rule::FeretOverLMax
+                )
+            })
+        })
+        .map(|(_, ins)| ins.object.skeleton_px.as_slice())
+        .collect();
+    if clusters.is_empty() {
+        return r;
+    }
+    let mut all = stretch_widths::clear_stretches(&clusters, ctx.grey, ctx.background, ctx.level);
+    all.extend(fibres.iter().map(|f| SingleFibre {
+        blur_px: None,
+        ..*f
+    }));
+    let s = reference_width::estimate(&all, pp.reference_min_fibres, pp.fibre_width, pp.blur);
+    if !s.width_measured {
+        return r;
+    }
+    FrameReference {
+        width_px: s.width_px,
+        width_fibres: s.width_fibres,
+        width_measured: true,
+        width_source: ReferenceSource::ClusterStretches,
+        ..r
+    }
 }
 
 /// Every object of `found` with a width check that decides it, held
@@ -61,6 +98,10 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
                 step_len: pp.double_width_step,
                 step_ratio: pp.double_width_step_ratio,
                 max_width: basis.max_px,
+                twist_len: basis.twist_px,
+                flank_len: basis.flank_px,
+                edge_len: basis.edge_px,
+                one_fibre_max: basis.one_fibre_px,
             },
         );
         let Some(f) = failure else {

@@ -12,7 +12,9 @@
 //! test) → [`centreline`] → [`width`] → [`clearance`] → [`grasp`]; a
 //! single fibre's [`morphology`] (curl, kinks, widths) is measured with its
 //! length; the width rules are judged after every blob, against the
-//! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`).
+//! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`,
+//! and [`stretch_widths`] for a frame of clusters), a twist or a fibre's own
+//! wandering width told from a pair's end ([`width_shape`]).
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again. `row_mask.rs` reads rows 64
 //! pixels at a time for the labelling.
@@ -71,11 +73,13 @@ mod row_mask;
 pub mod sample;
 pub mod skeleton;
 mod stopwatch;
+pub mod stretch_widths;
 pub mod threshold;
 pub mod valley;
 mod why;
 pub mod width;
 mod width_basis;
+pub mod width_shape;
 
 use context::BlobContext;
 use grasp::GraspRules;

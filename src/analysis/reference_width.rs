@@ -18,7 +18,7 @@
 //! `reference_min_fibres` objects give either, the configured value is
 //! used, and the result says so.
 
-use crate::contract::WidthReference;
+use crate::contract::{ReferenceSource, WidthReference};
 
 /// What one object with no branch point gives the frame's reference.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +41,8 @@ pub struct FrameReference {
     pub width_fibres: u32,
     /// Whether it was measured on the frame.
     pub width_measured: bool,
+    /// What it was measured on.
+    pub width_source: ReferenceSource,
     /// σ of the blur (px).
     pub blur_px: f64,
     /// How many objects it came from.
@@ -56,6 +58,7 @@ impl FrameReference {
             reference_width_um: self.width_px * um_per_px,
             reference_fibres: self.width_fibres,
             reference_measured: self.width_measured,
+            reference_source: Some(self.width_source),
             blur_px: self.blur_px,
             blur_fibres: self.blur_fibres,
             blur_measured: self.blur_measured,
@@ -118,6 +121,11 @@ pub fn estimate(
             0
         },
         width_measured: width.is_some(),
+        width_source: if width.is_some() {
+            ReferenceSource::SingleFibres
+        } else {
+            ReferenceSource::Configured
+        },
         blur_px: blur.unwrap_or(blur_px),
         blur_fibres: if blur.is_some() {
             blurs.len() as u32

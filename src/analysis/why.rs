@@ -9,7 +9,7 @@
 //! units of their keys (µm), or in mm where a fibre's length reads better.
 
 use crate::analysis::params::AnalysisParams;
-use crate::contract::{Neighbour, Note, NoteRule, Reason, Rule};
+use crate::contract::{Neighbour, Note, NoteRule, Reason, ReferenceSource, Rule};
 
 use super::grasp::{PairMargins, Shortfall};
 use super::width::{WidthFailure, WidthTest};
@@ -191,7 +191,14 @@ pub(super) fn width(
 /// single fibre, measured or configured, and the blur.
 fn reference_basis(p: &AnalysisParams, basis: &Basis) -> String {
     let r = &basis.reference;
-    let width = if r.width_measured {
+    let width = if r.width_measured && r.width_source == ReferenceSource::ClusterStretches {
+        format!(
+            "the frame's single fibre measures {:.0} µm, the main mode of {} stretches of its clusters between branch points and its single fibres (fewer than reference_min_fibres = {} single fibres)",
+            r.width_px * p.um_per_px,
+            r.width_fibres,
+            p.reference_min_fibres
+        )
+    } else if r.width_measured {
         format!(
             "the frame's single fibre measures {:.0} µm, the main mode of {} fibres",
             r.width_px * p.um_per_px,

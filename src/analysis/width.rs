@@ -228,6 +228,22 @@ pub struct DoubleWidth {
     pub step_ratio: f64,
     /// No single fibre is wider (px).
     pub max_width: f64,
+    /// The longest twist (px): a narrow stretch no longer than this with
+    /// the width as wide on both sides is filled before the tests
+    /// ([`super::width_shape::fill_dips`]); 0: off.
+    pub twist_len: f64,
+    /// The shortest side of a dip (px): a stretch wider than the dip must
+    /// be at least this long on each side of it.
+    pub flank_len: f64,
+    /// The longest a change of width takes (px) where one fibre of a pair
+    /// ends (its partner's rounded tip, blurred): a stretch or a step whose
+    /// every change into it is slower is the fibre's own wandering width
+    /// ([`super::width_shape::transition`]); 0: any change counts.
+    pub edge_len: f64,
+    /// The widest a single fibre's own width goes (px): dips are filled,
+    /// and slow changes are the fibre's own, only up to this width; wider,
+    /// a slow change is a pair twisted round each other.
+    pub one_fibre_max: f64,
 }
 
 /// A stretch whose peak grey level is below this fraction of its
@@ -256,7 +272,8 @@ pub const TWIST_PEAK_FRACTION: f64 = 0.6;
 ///
 /// ```
 /// use fibregrasp::analysis::width::{has_double_width, DoubleWidth};
-/// let rule = DoubleWidth { ratio: 1.6, min_len: 15.0, step_len: 0.0, step_ratio: 1.4, max_width: 10.0 };
+/// let rule = DoubleWidth { ratio: 1.6, min_len: 15.0, step_len: 0.0, step_ratio: 1.4, max_width: 10.0,
+///     twist_len: 0.0, flank_len: 0.0, edge_len: 0.0, one_fibre_max: 0.0 };
 /// let bright = vec![150.0; 100];
 /// let mut p = vec![3.0; 100];
 /// for v in &mut p[40..60] { *v = 6.0; }
@@ -328,13 +345,52 @@ pub fn width_failure(
     spacing: f64,
     rule: &DoubleWidth,
 ) -> Option<WidthFailure> {
-    let med = crate::stats::median(profile)?;
     let samples = |len: f64| ((len / spacing.max(1e-9)).round() as usize).max(1);
+    // A twist is a dip: filled before the tests look.
+    let filled;
+    let profile: &[f64] = if rule.twist_len > 0.0 {
+        filled = super::width_shape::fill_dips(
+            profile,
+            samples(rule.flank_len),
+            samples(rule.twist_len),
+            rule.one_fibre_max,
+        );
+        &filled
+    } else {
+        profile
+    };
+    let med = crate::stats::median(profile)?;
     let mut buf = Vec::new();
     let mut window_median = |w: &[f64]| -> f64 {
         buf.clear();
         buf.extend_from_slice(w);
         crate::stats::median_in_place(&mut buf)
+    };
+    // Lightly smoothed, for how fast the width changes.
+    let smooth: Vec<f64> = if rule.edge_len > 0.0 {
+        let len = profile.len();
+        (0..len)
+            .map(|k| {
+                let mut w = [
+                    profile[k.saturating_sub(1)],
+                    profile[k],
+                    profile[(k + 1).min(len - 1)],
+                ];
+                crate::stats::median_in_place(&mut w)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let edge = rule.edge_len / spacing.max(1e-9);
+    // Whether the change from `inside` to `outside`, walking from `from`
+    // along `dir`, is as fast as a partner's end (always, with no rule).
+    let abrupt = |from: usize, dir: isize, inside: f64, outside: f64| -> Option<bool> {
+        if rule.edge_len <= 0.0 || inside.max(outside) > rule.one_fibre_max {
+            return Some(true);
+        }
+        super::width_shape::transition(&smooth, from, dir, inside, outside)
+            .map(|t| t as f64 <= edge)
     };
     let ratio = rule.ratio;
     let n = samples(rule.min_len);
@@ -351,55 +407,72 @@ pub fn width_failure(
     };
     // A narrow window whose peak is dim against the object's is a stretch
     // twisted edge-on, narrower and darker, not one fibre going on alone
-    // (which is as bright as itself beside the pair).
+    // (which is as bright as itself beside the pair). The peak of the
+    // window's narrow samples (those at most its median): a window that
+    // fails by a hair is half narrow, and the other half's peak is not the
+    // twist's.
     let peak_med = if peaks.len() == profile.len() {
         crate::stats::median(peaks)
     } else {
         None
     };
     let mut pbuf = Vec::new();
-    let mut dim_at = |i: usize| -> bool {
-        let Some(pm) = peak_med else {
-            return false;
-        };
+    let mut narrow_peak = |i: usize, len: usize, m: f64| -> f64 {
         pbuf.clear();
-        pbuf.extend_from_slice(&peaks[i..i + n]);
-        crate::stats::median_in_place(&mut pbuf) < TWIST_PEAK_FRACTION * pm
+        pbuf.extend((i..i + len).filter(|&k| profile[k] <= m).map(|k| peaks[k]));
+        crate::stats::median_in_place(&mut pbuf)
     };
-    if profile.len() >= n {
-        let first = profile.windows(n).enumerate().find_map(|(i, w)| {
-            let m = window_median(w);
-            match test_of(m) {
-                Some(WidthTest::Narrow) if dim_at(i) => None,
-                t => t.map(|t| (i, m, t)),
-            }
-        });
-        if let Some((i, m, test)) = first {
-            // Follow the stretch on while the windows fail the same way.
-            let mut last = i;
-            while last + 1 + n <= profile.len()
-                && test_of(window_median(&profile[last + 1..last + 1 + n])) == Some(test)
-            {
-                last += 1;
-            }
-            let (value, limit) = match test {
-                WidthTest::Double => (m / med, ratio),
-                WidthTest::Narrow => (m / med, 1.0 / ratio),
-                _ => (m, rule.max_width),
-            };
-            // A window fails once more than half of it does: its centre
-            // marks where the failing stretch begins (and, for the last
-            // failing window, ends).
-            let c = (n - 1) / 2;
-            return Some(WidthFailure {
-                test,
-                stretch: [i + c, last + c],
-                width: m,
-                value,
-                limit,
-                reference: med,
-            });
+    let c = (n - 1) / 2;
+    let mut i = 0;
+    while profile.len() >= n && i + n <= profile.len() {
+        let m = window_median(&profile[i..i + n]);
+        let Some(test) = test_of(m) else {
+            i += 1;
+            continue;
+        };
+        if test == WidthTest::Narrow
+            && peak_med.is_some_and(|pm| narrow_peak(i, n, m) < TWIST_PEAK_FRACTION * pm)
+        {
+            i += 1;
+            continue;
         }
+        // Follow the stretch on while the windows fail the same way.
+        let mut last = i;
+        while last + 1 + n <= profile.len()
+            && test_of(window_median(&profile[last + 1..last + 1 + n])) == Some(test)
+        {
+            last += 1;
+        }
+        // A narrow stretch begins or ends where a partner does, abruptly,
+        // at least on one side within the profile. (Not so a wide one: a
+        // pair twisted round each other widens and narrows as slowly as
+        // the twist.)
+        if test == WidthTest::Narrow {
+            let start = (i > 0).then(|| abrupt(i + c, -1, m, med));
+            let end = (last + n < profile.len()).then(|| abrupt(last + c, 1, m, med));
+            let interior = start.is_some() || end.is_some();
+            let sharp = start.flatten() == Some(true) || end.flatten() == Some(true);
+            if interior && !sharp {
+                i = last + 1;
+                continue;
+            }
+        }
+        let (value, limit) = match test {
+            WidthTest::Double => (m / med, ratio),
+            WidthTest::Narrow => (m / med, 1.0 / ratio),
+            _ => (m, rule.max_width),
+        };
+        // A window fails once more than half of it does: its centre
+        // marks where the failing stretch begins (and, for the last
+        // failing window, ends).
+        return Some(WidthFailure {
+            test,
+            stretch: [i + c, last + c],
+            width: m,
+            value,
+            limit,
+            reference: med,
+        });
     }
     if rule.step_len <= 0.0 || peaks.len() != profile.len() {
         return None;
@@ -410,6 +483,7 @@ pub fn width_failure(
         return None;
     }
     let m: Vec<f64> = profile.windows(n).map(&mut window_median).collect();
+    let c = (n - 1) / 2;
     (0..m.len() - n - 1).find_map(|i| {
         let j = i + n + 1;
         let (narrow, wide) = if m[i] <= m[j] { (i, j) } else { (j, i) };
@@ -424,7 +498,6 @@ pub fn width_failure(
             while hi + 1 < m.len() && m[hi + 1] > mid {
                 hi += 1;
             }
-            let c = (n - 1) / 2;
             WidthFailure {
                 test: WidthTest::Step,
                 stretch: [lo + c, hi + c],
@@ -445,9 +518,15 @@ pub fn width_failure(
         if q < rule.step_ratio && q < ratio {
             return None;
         }
+        // Where one fibre of a pair ends, the width steps within about a
+        // fibre; a slower change is the fibre's own.
+        let dir = if wide > narrow { 1 } else { -1 };
+        if abrupt(narrow + c, dir, m[narrow], m[wide]) != Some(true) {
+            return None;
+        }
         // Only now the brightness: is the narrow stretch a dim twist?
-        let mut peak = |k: usize| window_median(&peaks[k..k + n]);
-        let dim = peak(narrow) < TWIST_PEAK_FRACTION * peak(wide);
+        let dim = narrow_peak(narrow, n, m[narrow])
+            < TWIST_PEAK_FRACTION * window_median(&peaks[wide..wide + n]);
         if !dim {
             Some(fail(rule.step_ratio))
         } else if q >= ratio {

@@ -62,6 +62,17 @@ pub(super) struct Basis {
     pub(super) capped: bool,
     /// Whether the widths are the bars' own, the blur taken out.
     pub(super) deblurred: bool,
+    /// The longest twist (px) a dip may be ([`TWIST_MAX_UM`]).
+    pub(super) twist_px: f64,
+    /// The shortest side of a dip (px): half the reference width, at least
+    /// [`FLANK_MIN_PX`].
+    pub(super) flank_px: f64,
+    /// The longest a pair's end takes (px): [`EDGE_WIDTHS`] of the
+    /// reference width and twice the blur's σ.
+    pub(super) edge_px: f64,
+    /// The widest a single fibre's own width goes (px):
+    /// [`ONE_FIBRE_MAX`] times the reference width.
+    pub(super) one_fibre_px: f64,
 }
 
 impl Basis {
@@ -86,6 +97,10 @@ impl Basis {
             max_px,
             capped,
             deblurred,
+            twist_px: TWIST_MAX_UM / ctx.um(1.0),
+            flank_px: (0.5 * r.width_px).max(FLANK_MIN_PX),
+            edge_px: EDGE_WIDTHS * r.width_px + 2.0 * r.blur_px,
+            one_fibre_px: ONE_FIBRE_MAX * r.width_px,
         }
     }
 
@@ -106,3 +121,17 @@ impl Basis {
 /// The thinnest bar (in σ of the blur) a width is taken for: narrower
 /// measures are noise on a fibre thinner than the blur.
 const MIN_BAR: f64 = 1.0;
+
+/// The longest twist (µm): a narrow stretch with the width as wide on both
+/// sides within this is a ribbon twisted edge-on, not where one of two
+/// fibres ends (`width_shape.rs`). The generated twists are 66–275 µm.
+pub(super) const TWIST_MAX_UM: f64 = 400.0;
+/// The shortest side of a dip (px).
+pub(super) const FLANK_MIN_PX: f64 = 3.0;
+/// How many reference widths (beside twice the blur's σ) the width takes
+/// at most to change where one fibre of a pair ends: the partner's rounded
+/// tip changes it within about half its width.
+pub(super) const EDGE_WIDTHS: f64 = 0.75;
+/// How many times the reference width a single fibre's own width goes at
+/// most, in a dip's sides and a slow change: halfway to a pair's.
+pub(super) const ONE_FIBRE_MAX: f64 = 1.5;

@@ -3,7 +3,11 @@
 //! The rules (the README repeats them):
 //!
 //! - A centreline vertex of a true fibre is **covered** by an object when one
-//!   of the object's skeleton pixels lies within [`TOL_PX`] (3 px) of it.
+//!   of the object's skeleton pixels lies within the fibre's tolerance of it:
+//!   [`TOL_WIDTHS`] of the fibre's true width (inside its outline), and at
+//!   least [`TOL_PX`] (3 px) ([`tolerance_px`]). The skeleton of a cluster
+//!   of fibres 8–14 px wide runs where the fibres' union has its middle,
+//!   several px off each one's own centreline, and still inside it.
 //! - A fibre's **primary object** is the object covering most of its
 //!   vertices; an object's **owner** is the fibre of which it covers most
 //!   vertices (ties: the lower id). An object is a **piece** of a fibre when
@@ -28,8 +32,34 @@ use std::collections::HashMap;
 use crate::contract::AnalysisResult;
 use crate::synth::{FibreTruth, GroundTruth};
 
-/// Distance (px) within which a skeleton pixel covers a centreline vertex.
+/// Distance (px) within which a skeleton pixel covers a centreline vertex,
+/// at least: the floor of [`tolerance_px`].
 pub const TOL_PX: f64 = 3.0;
+/// Share of a fibre's true width within which a skeleton pixel covers one
+/// of its vertices ([`tolerance_px`]): half, the fibre's own outline.
+pub const TOL_WIDTHS: f64 = 0.5;
+
+/// The distance (px) within which a skeleton pixel covers a vertex of a
+/// fibre `width_um` wide: [`TOL_WIDTHS`] of its true width, at least
+/// [`TOL_PX`]. Paper fibres (16–70 µm, at most 6.4 px at 11 µm/px) keep
+/// about the 3 px; a fibre of unknown width (0, as from an annotation)
+/// keeps them.
+///
+/// ```
+/// use fibregrasp::eval::matching::tolerance_px;
+/// assert_eq!(tolerance_px(35.0, 11.0), 3.0);
+/// assert_eq!(tolerance_px(0.0, 7.576), 3.0);
+/// assert!((tolerance_px(95.0, 7.6) - 6.25).abs() < 1e-9);
+/// ```
+pub fn tolerance_px(width_um: f64, um_per_px: f64) -> f64 {
+    let w = if um_per_px > 0.0 && width_um.is_finite() {
+        width_um / um_per_px
+    } else {
+        0.0
+    };
+    (TOL_WIDTHS * w).max(TOL_PX)
+}
+
 /// Vertices an object must cover to be a piece of a fibre.
 pub const MIN_PIECE: usize = 10;
 /// Uncovered vertices at an end beyond which the tip counts as cut off.
@@ -129,22 +159,22 @@ impl Grid {
         Grid { cells }
     }
 
-    /// Objects with a skeleton pixel within `TOL_PX` of `p`, sorted, unique.
-    fn near(&self, p: [f64; 2], out: &mut Vec<usize>) {
+    /// Objects with a skeleton pixel within `tol` px of `p`, sorted, unique.
+    fn near(&self, p: [f64; 2], tol: f64, out: &mut Vec<usize>) {
         out.clear();
         let (x0, x1) = (
-            ((p[0] - TOL_PX) / CELL).floor() as i64,
-            ((p[0] + TOL_PX) / CELL).floor() as i64,
+            ((p[0] - tol) / CELL).floor() as i64,
+            ((p[0] + tol) / CELL).floor() as i64,
         );
         let (y0, y1) = (
-            ((p[1] - TOL_PX) / CELL).floor() as i64,
-            ((p[1] + TOL_PX) / CELL).floor() as i64,
+            ((p[1] - tol) / CELL).floor() as i64,
+            ((p[1] + tol) / CELL).floor() as i64,
         );
         for cy in y0..=y1 {
             for cx in x0..=x1 {
                 if let Some(v) = self.cells.get(&(cx, cy)) {
                     for &(o, q) in v {
-                        if (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) <= TOL_PX * TOL_PX {
+                        if (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) <= tol * tol {
                             out.push(o);
                         }
                     }
@@ -170,9 +200,10 @@ pub fn match_scene(truth: &GroundTruth, result: &AnalysisResult) -> SceneMatch {
     let mut per_vertex: Vec<Vec<Vec<usize>>> = Vec::with_capacity(truth.fibres.len());
     let mut near = Vec::new();
     for f in &truth.fibres {
+        let tol = tolerance_px(f.width_um, truth.um_per_px);
         let mut pv = Vec::with_capacity(f.centreline_px.len());
         for p in &f.centreline_px {
-            grid.near(*p, &mut near);
+            grid.near(*p, tol, &mut near);
             for &o in &near {
                 *covers[o].entry(f.id).or_default() += 1;
             }

@@ -578,3 +578,4 @@ fn two_and_three_threads_give_the_single_threaded_result_on_full_frames() {
 }
 
 mod why;
+mod wide;
