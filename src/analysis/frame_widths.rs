@@ -25,7 +25,7 @@ use super::context::BlobContext;
 use super::inspect::Inspected;
 use super::reference_width::{self, FrameReference, SingleFibre};
 use super::width_basis::{Basis, WidthCheck};
-use super::{stretch_widths, why, width};
+use super::{stretch_widths, why, width, width_shape};
 use crate::contract::{FibreObject, NoteRule, ReferenceSource, Rule};
 
 /// The frame's reference from the objects inspected so far (every object
@@ -88,6 +88,18 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
             continue;
         }
         let core: Vec<f64> = check.core.iter().map(|&w| basis.judged(w)).collect();
+        // The twist and slow-change exemptions only for a fibre wide
+        // enough beyond the blur to show its own wandering width
+        // (`width_basis::RESOLVED_SIGMAS`); a thinner one is judged
+        // without them, and a pair it may be stays `overlapping`.
+        let window = pp.double_width_step.max(pp.double_width_min) / check.spacing.max(1e-9);
+        let resolved = width_shape::narrowest(&core, (window.round() as usize).max(1))
+            .is_some_and(|w| w >= basis.resolved_px);
+        let (twist_px, edge_px) = if resolved {
+            (basis.twist_px, basis.edge_px)
+        } else {
+            (0.0, 0.0)
+        };
         let failure = width::width_failure(
             &core,
             &check.peaks,
@@ -98,9 +110,9 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
                 step_len: pp.double_width_step,
                 step_ratio: pp.double_width_step_ratio,
                 max_width: basis.max_px,
-                twist_len: basis.twist_px,
+                twist_len: twist_px,
                 flank_len: basis.flank_px,
-                edge_len: basis.edge_px,
+                edge_len: edge_px,
                 one_fibre_max: basis.one_fibre_px,
             },
         );

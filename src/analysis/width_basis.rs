@@ -62,6 +62,9 @@ pub(super) struct Basis {
     pub(super) capped: bool,
     /// Whether the widths are the bars' own, the blur taken out.
     pub(super) deblurred: bool,
+    /// The narrowest (px) an object's width may go for the twist and
+    /// slow-change exemptions to hold: [`RESOLVED_SIGMAS`] times the blur's σ.
+    pub(super) resolved_px: f64,
     /// The longest twist (px) a dip may be ([`TWIST_MAX_UM`]).
     pub(super) twist_px: f64,
     /// The shortest side of a dip (px): half the reference width, at least
@@ -97,6 +100,7 @@ impl Basis {
             max_px,
             capped,
             deblurred,
+            resolved_px: RESOLVED_SIGMAS * r.blur_px,
             twist_px: TWIST_MAX_UM / ctx.um(1.0),
             flank_px: (0.5 * r.width_px).max(FLANK_MIN_PX),
             edge_px: EDGE_WIDTHS * r.width_px + 2.0 * r.blur_px,
@@ -121,6 +125,19 @@ impl Basis {
 /// The thinnest bar (in σ of the blur) a width is taken for: narrower
 /// measures are noise on a fibre thinner than the blur.
 const MIN_BAR: f64 = 1.0;
+
+/// How many σ of the blur an object's narrowest stretch must be for the
+/// twist and slow-change exemptions (`width_shape.rs`) to hold. A fibre
+/// only a few σ wide measures the blur's width as much as its own: it does
+/// not wander by the 1.4 times of a step, and a partner lying along it at a
+/// small angle widens it as slowly as a wide fibre's own wandering width
+/// (the pair of 25 and 22 µm fibres of the small open set, 2.7 σ at its
+/// narrowest, rising slowly to 1.8 times that). Below this the rules judge
+/// as they do without the exemptions: when in doubt, a pair. Measured:
+/// objects the exemptions saved on the wide set are 3.8–8.9 σ at their
+/// narrowest (graspable ones 4.6 or more), those on the paper-fibre sets
+/// 2.4–3.0 σ.
+pub(super) const RESOLVED_SIGMAS: f64 = 4.0;
 
 /// The longest twist (µm): a narrow stretch with the width as wide on both
 /// sides within this is a ribbon twisted edge-on, not where one of two

@@ -125,3 +125,33 @@ pub fn fill_dips(p: &[f64], flank: usize, reach: usize, one_fibre: f64) -> Vec<f
 /// A sample is in a dip when both its sides are at least this many times
 /// wider: shallower changes are the width's own wandering and noise.
 pub const DIP_DEPTH: f64 = 1.1;
+
+/// The narrowest the profile `p` is over a stretch of `n` samples: the
+/// least running median of `n` samples (the whole profile's median when it
+/// is shorter); `None` for an empty profile. What the width rules'
+/// exemptions hold against the blur (`width_basis.rs`).
+///
+/// ```
+/// use fibregrasp::analysis::width_shape::narrowest;
+/// // 6 px wide, 3 px over 10 samples: over 5 samples the narrowest is 3.
+/// let p: Vec<f64> = (0..40).map(|i| if (15..25).contains(&i) { 3.0 } else { 6.0 }).collect();
+/// assert_eq!(narrowest(&p, 5), Some(3.0));
+/// // A single narrow sample is no stretch.
+/// let mut q = vec![6.0; 40];
+/// q[20] = 1.0;
+/// assert_eq!(narrowest(&q, 5), Some(6.0));
+/// assert_eq!(narrowest(&[], 5), None);
+/// ```
+pub fn narrowest(p: &[f64], n: usize) -> Option<f64> {
+    if p.len() <= n.max(1) {
+        return crate::stats::median(p);
+    }
+    let mut buf = Vec::with_capacity(n);
+    p.windows(n.max(1))
+        .map(|w| {
+            buf.clear();
+            buf.extend_from_slice(w);
+            crate::stats::median_in_place(&mut buf)
+        })
+        .reduce(f64::min)
+}
