@@ -150,3 +150,49 @@ fn a_lone_wide_fibre_beside_clusters_is_judged_against_their_stretches() {
     let used = r.width_reference.unwrap();
     assert_eq!(used.reference_source, Some(ReferenceSource::Configured));
 }
+
+#[test]
+fn a_thin_pair_widening_slowly_is_not_one_graspable_fibre() {
+    // The small open set's scene of seed 407: a fibre 25 µm wide with a
+    // second, 22 µm, lying along it and drifting apart and back twice; the
+    // width swings slowly between one fibre (2.7 σ of the blur) and 1.8
+    // times that, as slowly as a wide fibre's own wandering width. Too
+    // thin for the exemptions: it stays a pair.
+    let spec = crate::synth::SceneSpec {
+        width: 1100,
+        height: 900,
+        ring: false,
+        fibres_min: 4,
+        fibres_max: 12,
+        ..crate::synth::SceneSpec::default()
+    };
+    let scene = crate::synth::render(&spec, 407);
+    let pair: Vec<_> = scene
+        .truth
+        .fibres
+        .iter()
+        .filter(|f| f.blob_fibres == 2 && f.length_um > 2000.0)
+        .collect();
+    assert_eq!(pair.len(), 2, "the scene's entangled pair");
+    let r = analyze(&scene.image, &scene.truth.params);
+    let mid = pair[1].centreline_px[pair[1].centreline_px.len() / 2];
+    let o = r
+        .objects
+        .iter()
+        .find(|o| {
+            let b = o.bbox_px;
+            (b[0] as f64) <= mid[0]
+                && mid[0] <= b[2] as f64
+                && (b[1] as f64) <= mid[1]
+                && mid[1] <= b[3] as f64
+        })
+        .expect("an object over the pair");
+    let why = o.reason.clone().expect("a reason");
+    assert_eq!(
+        o.status,
+        Status::Overlapping,
+        "{:?}: {}",
+        why.rule,
+        why.message
+    );
+}
