@@ -106,6 +106,27 @@ pub struct DrawnKink {
     pub spread: f64,
 }
 
+/// The half-width `d_end` px from a fibre's nearer tip, where it is `hw`
+/// px half-wide further in: a round tip whose apex is the centreline's end.
+///
+/// The rasteriser draws each vertex as a disc of its half-width (and the
+/// segments between as the discs' hulls), so the drawn tip reaches
+/// `max(hw(d) − d)` beyond the end: the half-width may be at most the
+/// distance to the end, and `min(hw, d)` makes the disc at `d = hw` the
+/// tip. (A half-width of `hw·√(u(2−u))`, `u = d/hw`, the profile of a
+/// round tip under a swept line, drew discs reaching `0.41·hw` beyond the
+/// end: every fibre longer than its truth by 0.41 of its width.)
+///
+/// ```
+/// use fibregrasp::synth::layout::round_tip;
+/// assert_eq!(round_tip(6.0, 0.0), 0.0);
+/// assert_eq!(round_tip(6.0, 2.5), 2.5);
+/// assert_eq!(round_tip(6.0, 40.0), 6.0);
+/// ```
+pub fn round_tip(hw: f64, d_end: f64) -> f64 {
+    hw.min(d_end.max(0.0))
+}
+
 impl FibreShape {
     /// A fibre along the polyline `centreline` (resampled about every pixel),
     /// `width` px wide with rounded tips, of uniform brightness `amplitude`
@@ -136,13 +157,7 @@ impl FibreShape {
         }
         let len = cum.last().copied().unwrap_or(0.0);
         let hw = width / 2.0;
-        let half_widths = cum
-            .iter()
-            .map(|&s| {
-                let u = (s.min(len - s) / hw.max(1e-9)).min(1.0);
-                hw * (u * (2.0 - u)).sqrt()
-            })
-            .collect();
+        let half_widths = cum.iter().map(|&s| round_tip(hw, s.min(len - s))).collect();
         FibreShape {
             kind,
             role: Role::Random,

@@ -129,6 +129,38 @@ mod tests {
     }
 
     #[test]
+    fn a_drawn_fibre_ends_where_its_truth_ends_whatever_its_width() {
+        // The truth's length is tip to tip of the centreline: the image's
+        // tip (half-way from the fibre's level to the background along the
+        // axis) must be there, for a narrow fibre and a hair alike.
+        let spec = SceneSpec {
+            noise_sigma: 0.0,
+            ..small(false)
+        };
+        for width in [4.0, 8.0, 14.0] {
+            let mut layout = Layout::empty(&spec);
+            let (a, b) = ([200.0, 240.0], [400.0, 240.0]);
+            layout
+                .fibres
+                .push(FibreShape::along(FibreKind::Straight, &[a, b], width, 150.0));
+            let scene = render_layout(&spec, &layout, 0, 0);
+            assert!((scene.truth.fibres[0].length_um - 2200.0).abs() < 1e-6);
+            let grey = |x: f64| {
+                let (x0, t) = (x.floor(), x - x.floor());
+                let g = |x: f64| scene.image.get_pixel(x as u32, 240)[0] as f64;
+                g(x0) * (1.0 - t) + g(x0 + 1.0) * t
+            };
+            let (inside, outside) = (grey(b[0] - width - 10.0), grey(b[0] + 12.0));
+            let half = (inside + outside) / 2.0;
+            let mut x = b[0] - width;
+            while grey(x + 0.05) >= half {
+                x += 0.05;
+            }
+            assert!((x - b[0]).abs() < 0.35, "width {width}: tip at {x}, truth's at {}", b[0]);
+        }
+    }
+
+    #[test]
     fn two_crossing_fibres_are_one_overlapping_blob() {
         let spec = small(false);
         let mut layout = Layout::empty(&spec);

@@ -376,9 +376,7 @@ impl Gen<'_> {
             });
         }
         for (i, &s) in cum.iter().enumerate() {
-            let d_end = s.min(len - s);
-            let u = (d_end / hws[i].max(1e-9)).min(1.0);
-            hws[i] *= (u * (2.0 - u)).sqrt();
+            hws[i] = super::round_tip(hws[i], s.min(len - s));
         }
         // Reject shapes that come back onto themselves (loops are a different
         // kind of object: the oracle would have to call them overlapping).
@@ -643,8 +641,7 @@ impl Gen<'_> {
         }
         let len = *cum.last().unwrap();
         for (i, &s) in cum.iter().enumerate() {
-            let u = (s.min(len - s) / hws[i]).min(1.0);
-            hws[i] *= (u * (2.0 - u)).sqrt();
+            hws[i] = super::round_tip(hws[i], s.min(len - s));
         }
         FibreShape {
             kind: FibreKind::Curved,

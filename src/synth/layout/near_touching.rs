@@ -124,8 +124,7 @@ impl Gen<'_> {
         }
         let len = *cum.last().unwrap();
         for (i, &s) in cum.iter().enumerate() {
-            let u = (s.min(len - s) / hws[i]).min(1.0);
-            hws[i] *= (u * (2.0 - u)).sqrt();
+            hws[i] = super::round_tip(hws[i], s.min(len - s));
         }
         FibreShape {
             kind: base.kind,
