@@ -271,7 +271,9 @@ mod tests {
             ..SceneSpec::default()
         };
         let s = render(&spec, 7);
-        assert_eq!(fnv1a(s.image.as_raw()), 0xc0e2_8e39_35bc_ef0f);
+        // Taken again when the tips became round discs ending at the
+        // centreline's end (`layout::round_tip`), which moved every tip.
+        assert_eq!(fnv1a(s.image.as_raw()), 0x85f7_c259_fddd_74d4);
         // The truth without the oracle's parameters, which gain a key with
         // every new step of the analysis (checked to be the oracle's own).
         // Its hash was taken when the analysis gained the hysteresis; the
@@ -289,7 +291,7 @@ mod tests {
             f.as_object_mut().unwrap().remove("signal");
         }
         let json = serde_json::to_string(&truth).unwrap();
-        assert_eq!(fnv1a(json.as_bytes()), 0xc5a7_ea1d_e02e_12bd);
+        assert_eq!(fnv1a(json.as_bytes()), 0x5992_35b7_a751_cc22);
     }
 
     #[test]
