@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 
 /// The standard normal distribution function, by the error function of
 /// Abramowitz & Stegun 7.1.26 (error below 1.5·10⁻⁷).
-fn phi(z: f64) -> f64 {
+pub(super) fn phi(z: f64) -> f64 {
     let x = z.abs() / std::f64::consts::SQRT_2;
     let t = 1.0 / (1.0 + 0.327_591_1 * x);
     let poly = t

@@ -339,6 +339,12 @@ fn passes(
     // every blob is measured (`frame_widths.rs`): two fibres side by side
     // are then not a single fibre after all, whatever is decided below.
     let (width_hm, widths, check) = half_max_width(ctx, &smoothed, &coarse);
+    // The tips' half maximum lies inside a round tip's apex by what the
+    // fibre's own width and blur give (`tip_shift.rs`): moved out by it.
+    let sigma = check.blur_px.unwrap_or(pp.blur);
+    let bar = super::blur::bar_width(width_hm, sigma, 0.0);
+    let shift = super::tip_shift::round_tip_shift(bar, sigma);
+    let line = centreline::extend(&line, [shift, shift]);
     sw.lap(Stage::Width);
 
     // 13. Length, curl and width, and the morphology.
@@ -358,7 +364,7 @@ fn passes(
     let near = clearance(ctx, b, &centre.chain, &line, &tips.blobs);
     found.clearance_um = Some(ctx.um(near.distance));
     sw.lap(Stage::Clearance);
-    if near.distance < pp.d_min {
+    if super::doubt::too_near(near.distance, pp.d_min, super::doubt::EDGE_PX) {
         if let (Some(from), Some(to)) = (near.from, near.to) {
             let reason = why::clearance_under_d_min(ctx.params, near.distance, from, to, None);
             if held.divided {
@@ -438,7 +444,12 @@ fn shape_test(
 /// reason (graspable, too short, or no grasp points with the
 /// shortfall) and the grasp when found.
 fn grasp_search(ctx: &BlobContext, line: &Polyline) -> (Reason, Option<Grasp>) {
-    match grasp::search(line, &ctx.rules) {
+    let r = &ctx.rules;
+    let room = r.l_min + 2.0 * r.e_min;
+    if super::doubt::too_near(line.length(), room, super::doubt::LENGTH_PX) {
+        return (why::length_under_minimum(ctx.params, line.length()), None);
+    }
+    match grasp::search(line, r) {
         GraspSearch::TooShort => (why::length_under_minimum(ctx.params, line.length()), None),
         GraspSearch::NoGraspPoints => {
             let s = grasp::shortfall(line, &ctx.rules);

@@ -13,6 +13,8 @@
 //! single fibre's [`morphology`] (curl, kinks, widths) is measured with its
 //! length; the width rules are judged after every blob, against the
 //! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`).
+//! A length or clearance within its measurement's uncertainty of its limit
+//! does not pass ([`doubt`]).
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again. `row_mask.rs` reads rows 64
 //! pixels at a time for the labelling.
@@ -51,6 +53,7 @@ pub mod clearance;
 pub mod clearance_edge;
 pub mod closing;
 mod context;
+pub mod doubt;
 pub mod foreground;
 mod frame_widths;
 pub mod geometry;
@@ -72,6 +75,7 @@ pub mod sample;
 pub mod skeleton;
 mod stopwatch;
 pub mod threshold;
+pub mod tip_shift;
 pub mod valley;
 mod why;
 pub mod width;

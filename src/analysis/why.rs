@@ -243,6 +243,14 @@ pub(super) fn clearance_under_d_min(
 
 fn clearance_message(p: &AnalysisParams, v: f64, neighbour: Option<Neighbour>) -> String {
     let whom = neighbour.map_or("other foreground".to_string(), |n| n.to_string());
+    if v >= p.d_min_um {
+        // Passed by less than an edge is known to (`doubt.rs`).
+        return format!(
+            "clearance {v:.1} µm from the skeleton to {whom} is within half a pixel ({:.1} µm) of d_min_um = {} µm: too near to be sure",
+            super::doubt::EDGE_PX * p.um_per_px,
+            num(p.d_min_um)
+        );
+    }
     format!(
         "clearance {v:.0} µm from the skeleton to {whom} is less than d_min_um = {} µm",
         num(p.d_min_um)
@@ -262,13 +270,23 @@ pub(super) fn name_neighbour(p: &AnalysisParams, r: &mut Reason, n: Neighbour) {
 pub(super) fn length_under_minimum(p: &AnalysisParams, length: f64) -> Reason {
     let v = length * p.um_per_px;
     let limit = p.grasp_l_min_um + 2.0 * p.e_min_um;
-    Reason::new(
-        Rule::LengthUnderMinimum,
+    let message = if v >= limit {
+        // Passed by less than two tips are known to (`doubt.rs`).
+        format!(
+            "length {v:.1} µm is within a pixel ({:.1} µm, half a pixel at each tip) of grasp_l_min_um + 2·e_min_um = {} µm: too near to be sure of room for the span and both endings",
+            super::doubt::LENGTH_PX * p.um_per_px,
+            num(limit)
+        )
+    } else {
         format!(
             "length {} is less than grasp_l_min_um + 2·e_min_um = {} µm: no room for the span and both endings",
             mm(v),
             num(limit)
-        ),
+        )
+    };
+    Reason::new(
+        Rule::LengthUnderMinimum,
+        message,
         Some(v),
         Some(limit),
         Vec::new(),

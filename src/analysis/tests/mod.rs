@@ -577,4 +577,6 @@ fn two_and_three_threads_give_the_single_threaded_result_on_full_frames() {
     assert!(divided >= 2, "{divided} objects divided along a valley");
 }
 
+mod doubt;
+mod tips;
 mod why;
