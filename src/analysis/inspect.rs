@@ -444,12 +444,7 @@ fn shape_test(
 /// reason (graspable, too short, or no grasp points with the
 /// shortfall) and the grasp when found.
 fn grasp_search(ctx: &BlobContext, line: &Polyline) -> (Reason, Option<Grasp>) {
-    let r = &ctx.rules;
-    let room = r.l_min + 2.0 * r.e_min;
-    if super::doubt::too_near(line.length(), room, super::doubt::LENGTH_PX) {
-        return (why::length_under_minimum(ctx.params, line.length()), None);
-    }
-    match grasp::search(line, r) {
+    match grasp::search(line, &ctx.rules) {
         GraspSearch::TooShort => (why::length_under_minimum(ctx.params, line.length()), None),
         GraspSearch::NoGraspPoints => {
             let s = grasp::shortfall(line, &ctx.rules);

@@ -13,8 +13,9 @@
 //! single fibre's [`morphology`] (curl, kinks, widths) is measured with its
 //! length; the width rules are judged after every blob, against the
 //! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`).
-//! A length or clearance within its measurement's uncertainty of its limit
-//! does not pass ([`doubt`]).
+//! A clearance within its measurement's uncertainty of d_min does not pass
+//! ([`doubt`]); the tips' half maximum is moved out to a round tip's apex
+//! ([`tip_shift`]).
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again. `row_mask.rs` reads rows 64
 //! pixels at a time for the labelling.

@@ -270,23 +270,13 @@ pub(super) fn name_neighbour(p: &AnalysisParams, r: &mut Reason, n: Neighbour) {
 pub(super) fn length_under_minimum(p: &AnalysisParams, length: f64) -> Reason {
     let v = length * p.um_per_px;
     let limit = p.grasp_l_min_um + 2.0 * p.e_min_um;
-    let message = if v >= limit {
-        // Passed by less than two tips are known to (`doubt.rs`).
-        format!(
-            "length {v:.1} µm is within a pixel ({:.1} µm, half a pixel at each tip) of grasp_l_min_um + 2·e_min_um = {} µm: too near to be sure of room for the span and both endings",
-            super::doubt::LENGTH_PX * p.um_per_px,
-            num(limit)
-        )
-    } else {
+    Reason::new(
+        Rule::LengthUnderMinimum,
         format!(
             "length {} is less than grasp_l_min_um + 2·e_min_um = {} µm: no room for the span and both endings",
             mm(v),
             num(limit)
-        )
-    };
-    Reason::new(
-        Rule::LengthUnderMinimum,
-        message,
+        ),
         Some(v),
         Some(limit),
         Vec::new(),

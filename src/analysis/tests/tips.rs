@@ -24,7 +24,12 @@ fn a_round_tipped_fibre_measures_its_truths_length_whatever_its_width() {
         };
         let mut layout = Layout::empty(&spec);
         let (a, b) = ([170.3, 230.6], [430.1, 262.2]);
-        layout.fibres.push(FibreShape::along(FibreKind::Straight, &[a, b], width, 150.0));
+        layout.fibres.push(FibreShape::along(
+            FibreKind::Straight,
+            &[a, b],
+            width,
+            150.0,
+        ));
         let scene = render_layout(&spec, &layout, 0, 0);
         let r = analyze(&scene.image, &p);
         let truth = scene.truth.fibres[0].length_um / UM;
