@@ -126,7 +126,10 @@ fn listing(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
 fn tune_on_annotations_prints_a_section_to_paste_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
-    crate::synth_small_set(&set, 37);
+    // Seed 38: since the tips are drawn round to the truth's end, seed 37's
+    // three scenes leave one fold whose fit loses an overlap, and tune
+    // rightly keeps T (its cross-validated loss is no better).
+    crate::synth_small_set(&set, 38);
     let config = dir.path().join("wrong.toml");
     std::fs::write(&config, "[analysis]\nthreshold = 85\n").unwrap();
     let files_before = listing(&set);
