@@ -140,9 +140,12 @@ mod tests {
         for width in [4.0, 8.0, 14.0] {
             let mut layout = Layout::empty(&spec);
             let (a, b) = ([200.0, 240.0], [400.0, 240.0]);
-            layout
-                .fibres
-                .push(FibreShape::along(FibreKind::Straight, &[a, b], width, 150.0));
+            layout.fibres.push(FibreShape::along(
+                FibreKind::Straight,
+                &[a, b],
+                width,
+                150.0,
+            ));
             let scene = render_layout(&spec, &layout, 0, 0);
             assert!((scene.truth.fibres[0].length_um - 2200.0).abs() < 1e-6);
             let grey = |x: f64| {
@@ -156,7 +159,11 @@ mod tests {
             while grey(x + 0.05) >= half {
                 x += 0.05;
             }
-            assert!((x - b[0]).abs() < 0.35, "width {width}: tip at {x}, truth's at {}", b[0]);
+            assert!(
+                (x - b[0]).abs() < 0.35,
+                "width {width}: tip at {x}, truth's at {}",
+                b[0]
+            );
         }
     }
 
