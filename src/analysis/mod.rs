@@ -15,6 +15,9 @@
 //! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`,
 //! and [`stretch_widths`] for a frame of clusters), a twist or a fibre's own
 //! wandering width told from a pair's end ([`width_shape`]).
+//! A clearance within its measurement's uncertainty of d_min does not pass
+//! ([`doubt`]); the tips' half maximum is moved out to a round tip's apex
+//! ([`tip_shift`]).
 //! After labelling, every stage works on one blob's bounding box (grown by a
 //! small pad), never on the whole image again. `row_mask.rs` reads rows 64
 //! pixels at a time for the labelling.
@@ -53,6 +56,7 @@ pub mod clearance;
 pub mod clearance_edge;
 pub mod closing;
 mod context;
+pub mod doubt;
 pub mod foreground;
 mod frame_widths;
 pub mod geometry;
@@ -75,6 +79,7 @@ pub mod skeleton;
 mod stopwatch;
 pub mod stretch_widths;
 pub mod threshold;
+pub mod tip_shift;
 pub mod valley;
 mod why;
 pub mod width;

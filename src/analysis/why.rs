@@ -250,6 +250,14 @@ pub(super) fn clearance_under_d_min(
 
 fn clearance_message(p: &AnalysisParams, v: f64, neighbour: Option<Neighbour>) -> String {
     let whom = neighbour.map_or("other foreground".to_string(), |n| n.to_string());
+    if v >= p.d_min_um {
+        // Passed by less than an edge is known to (`doubt.rs`).
+        return format!(
+            "clearance {v:.1} µm from the skeleton to {whom} is within half a pixel ({:.1} µm) of d_min_um = {} µm: too near to be sure",
+            super::doubt::EDGE_PX * p.um_per_px,
+            num(p.d_min_um)
+        );
+    }
     format!(
         "clearance {v:.0} µm from the skeleton to {whom} is less than d_min_um = {} µm",
         num(p.d_min_um)
