@@ -24,16 +24,22 @@
 //! cargo run --release --example pair_accuracy -- --frames 100 --placements 200 --seed 1
 //! ```
 //!
+//! Each invalid pair's line gives A's and B's measures (status and rule,
+//! width with its 10th and 90th percentiles, the frame's reference width,
+//! length, clearance, curl, grasp span, area over length × width, notes);
+//! with `PAIR_DIAG` set in the environment, so does every valid pair's, to
+//! compare the two.
+//!
 //! Exits 1 when a target is missed: a proposed pair invalid by the truth,
 //! recall under 95 %, a crossing off by more than 1 px or an angle by more
 //! than 2°, a verdict wrong, or the plan slower than 1 ms per frame.
 
 use std::time::Instant;
 
+use fibregrasp::analysis::analyze_with_foreground;
 use fibregrasp::analysis::foreground::Foreground;
 use fibregrasp::analysis::label::Run;
 use fibregrasp::analysis::polyline::Polyline;
-use fibregrasp::analysis::{analyze, analyze_with_foreground};
 use fibregrasp::calibration::Calibration;
 use fibregrasp::config::PairsParams;
 use fibregrasp::contract::{AnalysisResult, FibreObject, Grasp, Status, Timing, SCHEMA};
@@ -185,6 +191,46 @@ fn invalid(
         }
     }
     None
+}
+
+/// An object's measures, for the lines of invalid pairs: what the plan
+/// could judge it by.
+fn describe(result: &AnalysisResult, i: u32) -> String {
+    let o = &result.objects[i as usize];
+    let f = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.0}"));
+    let spread = o.morphology.as_ref().map_or("-".into(), |m| {
+        format!("{:.0}/{:.0}", m.width_um.p10, m.width_um.p90)
+    });
+    let reference = result
+        .width_reference
+        .map_or("-".into(), |r| format!("{:.0}", r.reference_width_um));
+    let notes = o.reason.as_ref().map_or(String::new(), |r| {
+        r.notes
+            .iter()
+            .map(|n| n.rule.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    });
+    let rule = o.reason.as_ref().map_or("-", |r| r.rule.as_str());
+    let span = o
+        .grasp
+        .as_ref()
+        .map_or("-".into(), |g| format!("{:.0}", g.span_um));
+    let um = result.um_per_px;
+    let fill = match (o.length_um, o.width_um) {
+        (Some(l), Some(w)) if l > 0.0 && w > 0.0 => {
+            format!("{:.2}", o.area_px as f64 * um * um / (l * w))
+        }
+        _ => "-".into(),
+    };
+    format!(
+        "{} ({rule}) width {} p10/p90 {spread} ref {reference} length {} clearance {} curl {} span {span} fill {fill} notes [{notes}]",
+        o.status,
+        f(o.width_um),
+        f(o.length_um),
+        f(o.clearance_um),
+        o.curl.map_or("-".into(), |c| format!("{c:.3}")),
+    )
 }
 
 fn inverse(m: &Rigid) -> Rigid {
@@ -368,10 +414,20 @@ fn run() -> Result<bool, String> {
             if let Some(why) = invalid(p, &result, &scene.truth, &params, false) {
                 bad += 1;
                 println!(
-                    "seed {seed}: pair A object {} B object {} invalid: {why}",
-                    p.pair.lift.object, p.pair.base.object
+                    "seed {seed}: pair A object {} B object {} invalid: {why}\n  A {}\n  B {}",
+                    p.pair.lift.object,
+                    p.pair.base.object,
+                    describe(&result, p.pair.lift.object),
+                    describe(&result, p.pair.base.object)
                 );
-            } else if let Some(why) = invalid(p, &result, &scene.truth, &params, true) {
+            } else if std::env::var_os("PAIR_DIAG").is_some() {
+                println!(
+                    "diag seed {seed} valid\n  A {}\n  B {}",
+                    describe(&result, p.pair.lift.object),
+                    describe(&result, p.pair.base.object)
+                );
+            }
+            if let Some(why) = invalid(p, &result, &scene.truth, &params, true) {
                 near_trash += 1;
                 println!(
                     "seed {seed}: pair A object {} B object {}: trash the plan cannot see: {why}",
@@ -426,30 +482,31 @@ fn run() -> Result<bool, String> {
     let mut wrong = 0;
     let mut n = 0;
     let mut k = 0usize;
+    let mut before = std::collections::HashMap::new();
     while n < args.placements && !frames_with_pairs.is_empty() {
         let seed = frames_with_pairs[k % frames_with_pairs.len()];
         k += 1;
-        let layout0 = synth::generate(&spec, seed);
-        let scene = synth::render_layout(&spec, &layout0, seed, seed);
-        let seen = analyze_with_foreground(&scene.image, &analysis);
-        let result = seen.result;
-        let pairs = plan(&result, Some(&seen.foreground), &params, &cal);
+        // Each frame's layout, analysis and plan once: the rounds through
+        // the frames take a different pair of the same plan.
+        let memo = before
+            .entry(seed)
+            .or_insert_with(|| {
+                let layout0 = synth::generate(&spec, seed);
+                let scene = synth::render_layout(&spec, &layout0, seed, seed);
+                let seen = analyze_with_foreground(&scene.image, &analysis);
+                let pairs = plan(&seen.result, Some(&seen.foreground), &params, &cal);
+                std::rc::Rc::new((layout0, scene.truth, seen.result, pairs))
+            })
+            .clone();
+        let (layout0, truth, result, pairs) = &*memo;
         // A different pair of the frame each round through the frames.
         let Some(p) = pairs.get((k / frames_with_pairs.len()) % pairs.len().max(1)) else {
             continue;
         };
-        let grid = truth_grid(&scene.truth);
+        let grid = truth_grid(truth);
         let (Some(a), Some(b)) = (
-            truth_of(
-                &result.objects[p.pair.lift.object as usize],
-                &scene.truth,
-                &grid,
-            ),
-            truth_of(
-                &result.objects[p.pair.base.object as usize],
-                &scene.truth,
-                &grid,
-            ),
+            truth_of(&result.objects[p.pair.lift.object as usize], truth, &grid),
+            truth_of(&result.objects[p.pair.base.object as usize], truth, &grid),
         ) else {
             continue;
         };
@@ -490,8 +547,9 @@ fn run() -> Result<bool, String> {
             layout.fibres[b] = moved(&layout.fibres[b], &push, [0.0, 0.0]);
         }
         let after = synth::render_layout(&spec, &layout, seed, seed + 1_000_003);
-        let result2 = analyze(&after.image, &analysis);
-        let got = check(p, &result2, &params, &cal);
+        let seen2 = analyze_with_foreground(&after.image, &analysis);
+        let result2 = seen2.result;
+        let got = check(p, &result2, Some(&seen2.foreground), &params, &cal);
         let h = params.straight_um / um / 2.0;
         let truth_cross = true_crossing(&layout, a, b, p.pair.crossing_px, h);
         let want = match kind {
@@ -535,6 +593,15 @@ fn run() -> Result<bool, String> {
         {
             c_err.push(geometry_dist(tc, mc));
             a_err.push((ta - ma).abs());
+            if geometry_dist(tc, mc) > 0.8 || (ta - ma).abs() > 1.5 {
+                println!(
+                    "placement {n} (seed {seed}): crossing off by {:.2} px, angle by {:.2}° (true {ta:.2}°, measured {ma:.2}°, A half width {:.1} px, B {:.1} px)",
+                    geometry_dist(tc, mc),
+                    (ta - ma).abs(),
+                    p.lift_half_px,
+                    p.base_half_px
+                );
+            }
         }
         n += 1;
     }

@@ -13,6 +13,14 @@
 //! meaning their fibres through the move, whichever of them the tracker
 //! gave the merged object.
 //!
+//! With the frame's foreground, A is also fitted to the middles of the
+//! foreground no object is made of (A put down may join the ring's blob),
+//! and the fit's slide along A, which a straight fibre's pixels cannot fix,
+//! is set by A's tips ([`super::extent::slide`]): the bar of A's length,
+//! tips as the plan measured them, where the foreground has it. A's points
+//! beyond the ring's inner edge (under the ring, where nothing is seen)
+//! are not looked for.
+//!
 //! The verdict, first that applies: `lost` (A or B not found within
 //! `search_um` of where it should be), `moved` (B moved by more than
 //! `moved_um` at some point), `crossed` (the fitted centrelines cross),
@@ -20,8 +28,10 @@
 
 use serde::Serialize;
 
+use super::extent::{self, Mask};
 use super::geometry::{self, Grid};
 use super::plan::{FreeLengths, Planned};
+use crate::analysis::foreground::{Foreground, RING_INSET_PX};
 use crate::analysis::polyline::Polyline;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
@@ -244,10 +254,16 @@ fn slid(
     shifted(best.1)
 }
 
-/// Checks `planned` on `result` (a frame after A was put down).
+/// Share of A's bar (its centreline with the tips' reaches) that must lie
+/// on foreground for the tips to set A's slide.
+const BAR_SHARE: f64 = 0.4;
+
+/// Checks `planned` on `result` (a frame after A was put down), with the
+/// frame's `foreground` when known.
 pub fn check(
     planned: &Planned,
     result: &AnalysisResult,
+    foreground: Option<&Foreground>,
     params: &PairsParams,
     cal: &Calibration,
 ) -> PairCheck {
@@ -277,7 +293,24 @@ pub fn check(
         }
     }
     let reach = params.search_um / um;
-    let id = |i: Option<usize>| i.map(|i| result.objects[i].id);
+    let unlisted = result.objects.len();
+    let id = |i: Option<usize>| i.filter(|i| *i < unlisted).map(|i| result.objects[i].id);
+    // Where A may be: where the plan put it, slid along itself by up to its
+    // length and `search_um`.
+    let region = {
+        let b = geometry::bbox(geometry::moved(&planned.lift_line, &planned.placement).points());
+        let m = planned.lift_line.length() + reach + 4.0 * LOOSE_PX;
+        [b[0] - m, b[1] - m, b[2] + m, b[3] + m]
+    };
+    let mask = foreground.map(|f| Mask::new(f, region, |_| true));
+    if let Some(f) = foreground {
+        // What no object is made of, as points to fit A to: the middles of
+        // its thin runs, one more "object" past the last.
+        let longest = 3.0 * planned.lift_half_px + 2.0;
+        for p in Mask::new(f, region, |o| o.is_none()).middles(longest) {
+            grid.add(unlisted, p);
+        }
+    }
 
     // B from where it lay.
     let b = fit(
@@ -285,7 +318,7 @@ pub fn check(
         Rigid::IDENTITY,
         &grid,
         reach,
-        &|_, _| true,
+        &|o, _| o != unlisted,
         &|_| false,
     );
     out.objects[1] = id(b.object);
@@ -316,6 +349,15 @@ pub fn check(
     // skeleton best, ends included: first loosely from the plan's pose,
     // then tightly after the fit.
     let keep_a = |_: usize, at: [f64; 2]| !near_b(at);
+    // Where nothing can be seen (beyond the ring's inner edge, under the
+    // ring), A's points are not looked for: A slid partly under the ring
+    // is found by what of it lies in the well.
+    let well = result
+        .ring
+        .as_ref()
+        .map(|r| (r.center_px, r.inner_radius_px - RING_INSET_PX));
+    let hidden = |q: [f64; 2]| well.is_some_and(|(c, r)| dist(q, c) > r);
+    let skip_a = |q: [f64; 2]| near_b(q) || hidden(q);
     let along = planned.lift_line.length() + reach;
     let start = slid(
         &planned.lift_line,
@@ -324,9 +366,9 @@ pub fn check(
         along,
         LOOSE_PX,
         &keep_a,
-        &near_b,
+        &skip_a,
     );
-    let a = fit(&planned.lift_line, start, &grid, reach, &keep_a, &near_b);
+    let a = fit(&planned.lift_line, start, &grid, reach, &keep_a, &skip_a);
     let end = slid(
         &planned.lift_line,
         a.motion,
@@ -334,7 +376,7 @@ pub fn check(
         2.0 * LOOSE_PX,
         TIGHT_PX,
         &keep_a,
-        &near_b,
+        &skip_a,
     );
     let a = fit(
         &planned.lift_line,
@@ -342,8 +384,19 @@ pub fn check(
         &grid,
         2.0 * TIGHT_PX,
         &keep_a,
-        &near_b,
+        &skip_a,
     );
+    let mut a = a;
+    // A's slide along itself from its tips, when the foreground shows them.
+    if let (Some(mask), Some(tips)) = (&mask, planned.lift_reach_px) {
+        let now = geometry::moved(&planned.lift_line, &a.motion);
+        let u = geometry::tangent(&now, 0.0, f64::INFINITY);
+        let range = planned.lift_line.length();
+        if let Some(d) = extent::slide(mask, &now, tips, u, range, BAR_SHARE, hidden) {
+            a.motion.translation[0] += d * u[0];
+            a.motion.translation[1] += d * u[1];
+        }
+    }
     out.objects[0] = id(a.object);
     if a.share < FOUND_SHARE {
         out.message = format!(

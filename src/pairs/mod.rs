@@ -12,7 +12,8 @@
 //!
 //! How A and B are told apart once they make one `overlapping` object is
 //! said in [`check`]: by fitting each one's pre-move centreline to the
-//! frame's skeletons, so the two track ids keep naming their fibres.
+//! frame's skeletons, so the two track ids keep naming their fibres, and
+//! A's slide along itself by its tips ([`extent`]).
 
 use std::sync::Mutex;
 
@@ -22,6 +23,7 @@ use crate::config::PairsParams;
 use crate::contract::AnalysisResult;
 
 pub mod check;
+pub mod extent;
 pub mod geometry;
 pub mod log;
 pub mod plan;
@@ -30,6 +32,8 @@ pub use check::{check, PairCheck, PairDeviation, PairVerdict};
 pub use log::{PairAttempt, PairLog, PairLogError};
 pub use plan::{plan, FreeLengths, PairMember, PairPlan, Planned};
 
+#[cfg(test)]
+mod check_tests;
 #[cfg(test)]
 mod tests;
 
@@ -152,7 +156,8 @@ impl Pairs {
     }
 
     /// Checks the pair (`lift`, `base`) last proposed on frame `seq`'s
-    /// `result`, and logs the attempt. The pair's plan stays kept: it can be
+    /// `result` (with its `foreground`, when known: A may lie where no
+    /// object is), and logs the attempt. The pair's plan stays kept: it can be
     /// checked again.
     pub fn check(
         &self,
@@ -160,10 +165,17 @@ impl Pairs {
         base: u64,
         seq: u64,
         result: &AnalysisResult,
+        foreground: Option<&Foreground>,
         unix_ms: f64,
     ) -> Result<(PairPlan, u64, PairCheck), PairError> {
         let (planned_seq, planned) = self.find(lift, base)?;
-        let c = check(&planned, result, &self.params, &self.calibration);
+        let c = check(
+            &planned,
+            result,
+            foreground,
+            &self.params,
+            &self.calibration,
+        );
         if let Some(log) = &self.log {
             let attempt = PairAttempt {
                 unix_ms,

@@ -139,6 +139,11 @@ pub struct Planned {
     pub lift_half_px: f64,
     /// B's half width (px).
     pub base_half_px: f64,
+    /// How far (px) the frame's foreground reached beyond A's centreline's
+    /// first and last points ([`super::extent::reach_beyond`]): with it the
+    /// check finds how far A slid along itself by its tips. `None` without
+    /// the foreground, or when a tip could not be measured.
+    pub lift_reach_px: Option<[f64; 2]>,
 }
 
 /// A single fibre's centreline and half width, in px.
@@ -301,7 +306,21 @@ fn plan_by(
     }
     out.sort_by(|x, y| y.pair.score.total_cmp(&x.pair.score));
     out.truncate(params.max_pairs);
+    if let Some(f) = foreground {
+        for p in &mut out {
+            p.lift_reach_px = lift_reach(f, &p.lift_line);
+        }
+    }
     out
+}
+
+/// How far the foreground reaches beyond A's centreline's ends, for the
+/// check to find A's tips by.
+fn lift_reach(f: &Foreground, line: &Polyline) -> Option<[f64; 2]> {
+    let b = geometry::bbox(line.points());
+    let m = 16.0;
+    let mask = super::extent::Mask::new(f, [b[0] - m, b[1] - m, b[2] + m, b[3] + m], |_| true);
+    super::extent::reach_beyond(&mask, line)
 }
 
 /// A single fibre's centreline, long enough to hold a crossing.
@@ -521,6 +540,7 @@ fn pair(
                         placement: m,
                         lift_half_px: a.half,
                         base_half_px: b.half,
+                        lift_reach_px: None,
                     });
                 }
             }

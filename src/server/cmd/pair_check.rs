@@ -41,7 +41,14 @@ impl PairCheckRequest {
         let (lift, base, seq) = (self.lift, self.base, p.seq);
         // The fits take a few milliseconds: off the runtime's threads.
         let checked = tokio::task::spawn_blocking(move || {
-            pairs.check(lift, base, seq, &p.result, unix_ms(SystemTime::now()))
+            pairs.check(
+                lift,
+                base,
+                seq,
+                &p.result,
+                p.foreground.as_deref(),
+                unix_ms(SystemTime::now()),
+            )
         })
         .await;
         let line = match checked {
