@@ -134,7 +134,8 @@ pub fn prune(buf: &mut [u8], w: usize, h: usize, lambda: f64) -> usize {
 /// `ratio` times the fibre's width at that branch point, as `width(branch)`
 /// (px) gives it: a bump's spur runs half the width to the edge and on
 /// through the bump, so on a wide fibre it outgrows λ. `ratio` 0 is the
-/// paper's λ alone.
+/// paper's λ alone. In both, two spurs that are the ends of a fibre
+/// crossing this one stay ([`crossing_spurs`]).
 ///
 /// ```
 /// use fibregrasp::analysis::prune::{prune_relative, shape};
@@ -160,7 +161,8 @@ pub fn prune_relative(
     ratio: f64,
     width: &dyn Fn(usize) -> f64,
 ) -> usize {
-    let removed = prune_from(buf, w, pts, lambda, true);
+    let crossing = Some(width);
+    let removed = prune_with(buf, w, pts, lambda, &|_| lambda, true, false, crossing);
     if ratio <= 0.0 {
         return removed;
     }
@@ -168,19 +170,68 @@ pub fn prune_relative(
     // at a branch point would go (the fork of a wide, rounded tip), the
     // longest stays, so the fibre keeps its length.
     let limit = |j: usize| lambda.max(ratio * width(j));
-    removed + prune_with(buf, w, pts, f64::INFINITY, &limit, true, true)
+    removed + prune_with(buf, w, pts, f64::INFINITY, &limit, true, true, crossing)
+}
+
+/// How far (px) beyond the fibre's edge each of two opposite spurs must
+/// reach to be the two ends of a fibre crossing it ([`crossing_spurs`]).
+pub const CROSSING_STUB_PX: f64 = 3.0;
+
+/// Beyond the paper: two spurs that leave a fibre at one place on opposite
+/// sides are the two ends of a short fibre crossing it (a fine laid across
+/// a wide fibre shows its ends as two stubs, each shorter than λ), not two
+/// bumps: which of `found` are such pairs. Two spurs are a pair when their
+/// branch points lie within the fibre's width (`width(branch)`, px, at
+/// least 3 px) of each other, each reaches [`CROSSING_STUB_PX`] beyond the
+/// fibre's edge (half its width), and they leave in opposite directions
+/// (within 30°). The fork of a wide, rounded or cut tip leaves forwards,
+/// not opposite, and a bump has no partner opposite.
+fn crossing_spurs(found: &[Spur], w: usize, width: &dyn Fn(usize) -> f64) -> Vec<bool> {
+    let at = |i: usize| [(i % w) as f64, (i / w) as f64];
+    let dir = |s: &Spur| {
+        let (e, b) = (at(s.path[0]), at(s.branch));
+        let (dx, dy) = (e[0] - b[0], e[1] - b[1]);
+        let n = dx.hypot(dy).max(1e-9);
+        [dx / n, dy / n]
+    };
+    let stub = |s: &Spur| s.len >= 0.5 * width(s.branch) + CROSSING_STUB_PX;
+    let mut pair = vec![false; found.len()];
+    for a in 0..found.len() {
+        if !stub(&found[a]) {
+            continue;
+        }
+        for b in a + 1..found.len() {
+            let (sa, sb) = (&found[a], &found[b]);
+            if !stub(sb) {
+                continue;
+            }
+            let (ba, bb) = (at(sa.branch), at(sb.branch));
+            let near = width(sa.branch).max(width(sb.branch)).max(3.0);
+            if (ba[0] - bb[0]).hypot(ba[1] - bb[1]) > near {
+                continue;
+            }
+            let (da, db) = (dir(sa), dir(sb));
+            if da[0] * db[0] + da[1] * db[1] < -(30f64.to_radians().cos()) {
+                pair[a] = true;
+                pair[b] = true;
+            }
+        }
+    }
+    pair
 }
 
 /// [`prune`], on a skeleton already `thinned` or not: after the first
 /// removal, thinned again where the spurs were (the rest cannot change) or,
 /// when it was not thinned, all of it.
 fn prune_from(buf: &mut [u8], w: usize, pts: &mut Vec<usize>, lambda: f64, thinned: bool) -> usize {
-    prune_with(buf, w, pts, lambda, &|_| lambda, thinned, false)
+    prune_with(buf, w, pts, lambda, &|_| lambda, thinned, false, None)
 }
 
 /// [`prune_from`] with [`short_spur_within`]'s `cap` and `limit`; with
 /// `keep_longest`, of the spurs at a branch point that would leave it one
-/// section, the longest stays.
+/// section, the longest stays; with a fibre's `crossing` width, the pairs
+/// of spurs that are a fibre crossing it stay ([`crossing_spurs`]).
+#[allow(clippy::too_many_arguments)]
 fn prune_with(
     buf: &mut [u8],
     w: usize,
@@ -189,6 +240,7 @@ fn prune_with(
     limit: &dyn Fn(usize) -> f64,
     thinned: bool,
     keep_longest: bool,
+    crossing: Option<&dyn Fn(usize) -> f64>,
 ) -> usize {
     let mut thinned = thinned;
     let before = pts.len();
@@ -201,6 +253,14 @@ fn prune_with(
             .iter()
             .filter_map(|&e| short_spur_within(buf, w, e, cap, limit))
             .collect();
+        if let Some(width) = crossing {
+            let pair = crossing_spurs(&found, w, width);
+            let mut k = 0;
+            found.retain(|_| {
+                k += 1;
+                !pair[k - 1]
+            });
+        }
         if keep_longest {
             let mut keep = vec![false; found.len()];
             for (i, sp) in found.iter().enumerate() {
@@ -312,6 +372,35 @@ mod tests {
         let s = shape(&b, w, &pts(&b));
         assert!(s.overlapping());
         assert_eq!(s.ends.len(), 4);
+    }
+
+    /// A line 30 px long with spurs of `up` and `down` px from its middle,
+    /// pruned with λ = 10 px and a width of 5 px everywhere.
+    fn line_with_spurs(up: usize, down: usize) -> SkeletonShape {
+        let (w, h) = (34, 24);
+        let mut b = vec![0u8; w * h];
+        for x in 2..32 {
+            b[12 * w + x] = 1;
+        }
+        for d in 1..=up {
+            b[(12 - d) * w + 17] = 1;
+        }
+        for d in 1..=down {
+            b[(12 + d) * w + 17] = 1;
+        }
+        let mut p = pts(&b);
+        prune_relative(&mut b, w, &mut p, 10.0, 1.5, &|_| 5.0);
+        shape(&b, w, &p)
+    }
+
+    #[test]
+    fn two_stubs_leaving_opposite_sides_at_one_place_are_a_crossing_fibre() {
+        // A fine laid across a fibre: both ends stand out, each shorter
+        // than λ; it stays a branch point.
+        assert!(line_with_spurs(7, 7).overlapping());
+        // One bump, or two bumps too short to stand beyond the edge, go.
+        assert!(!line_with_spurs(7, 0).overlapping());
+        assert!(!line_with_spurs(4, 4).overlapping());
     }
 
     #[test]
