@@ -5,7 +5,6 @@ use super::check::{check, PairVerdict};
 use super::geometry;
 use super::plan::{plan, Planned};
 use crate::analysis::foreground::Foreground;
-use crate::analysis::label::Run;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
 use crate::contract::{AnalysisResult, FibreObject, Grasp, Status, Timing, SCHEMA};
@@ -98,32 +97,7 @@ fn foreground(bands: &[([f64; 2], [f64; 2], Option<u32>)]) -> Foreground {
             }
         }
     }
-    let (mut runs, mut owner) = (Vec::new(), Vec::new());
-    for y in 0..h {
-        let mut x = 0;
-        while x < w {
-            let code = mask[(y * w + x) as usize];
-            if code > 0 {
-                let x0 = x;
-                while x + 1 < w && mask[(y * w + x + 1) as usize] == code {
-                    x += 1;
-                }
-                runs.push(Run {
-                    y: y as u32,
-                    x0: x0 as u32,
-                    x1: x as u32,
-                });
-                owner.push(code.checked_sub(2));
-            }
-            x += 1;
-        }
-    }
-    Foreground {
-        width: SIZE,
-        height: SIZE,
-        runs,
-        owner,
-    }
+    super::tests::foreground_of(&mask, w, h)
 }
 
 const A: ([f64; 2], [f64; 2]) = ([100.0, 700.0], [300.0, 700.0]);

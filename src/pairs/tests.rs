@@ -181,6 +181,12 @@ fn drawn(seed: u64, fibres: usize, specks: usize) -> (AnalysisResult, Foreground
         let c = [rng.gen_range(0.0..900.0), rng.gen_range(0.0..900.0)];
         disc(c, rng.gen_range(0.5..4.0), 1);
     }
+    (result(objects), foreground_of(&mask, w, h))
+}
+
+/// The foreground of a drawn `w`×`h` code mask: 0 background, 1 foreground
+/// no object is made of, `2 + k` object `k`'s pixels.
+pub(super) fn foreground_of(mask: &[u32], w: i64, h: i64) -> Foreground {
     let (mut runs, mut owner) = (Vec::new(), Vec::new());
     for y in 0..h {
         let mut x = 0;
@@ -201,13 +207,12 @@ fn drawn(seed: u64, fibres: usize, specks: usize) -> (AnalysisResult, Foreground
             x += 1;
         }
     }
-    let fg = Foreground {
-        width: 900,
-        height: 900,
+    Foreground {
+        width: w as u32,
+        height: h as u32,
         runs,
         owner,
-    };
-    (result(objects), fg)
+    }
 }
 
 proptest::proptest! {
