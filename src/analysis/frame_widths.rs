@@ -25,7 +25,7 @@ use super::context::BlobContext;
 use super::inspect::Inspected;
 use super::reference_width::{self, FrameReference, SingleFibre};
 use super::width_basis::{Basis, WidthCheck};
-use super::{stretch_widths, why, width, width_shape};
+use super::{pair_end, stretch_widths, why, width, width_shape};
 use crate::contract::{FibreObject, NoteRule, ReferenceSource, Rule};
 
 /// The frame's reference from the objects inspected so far (every object
@@ -116,6 +116,27 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
                 one_fibre_max: basis.one_fibre_px,
             },
         );
+        // A thin pair's end, where the width steps too little for the
+        // step test but the brightness steps with it (`pair_end.rs`).
+        let failure = failure.or_else(|| {
+            (!resolved)
+                .then(|| {
+                    let samples = |px: f64| px / check.spacing.max(1e-9);
+                    pair_end::pair_end(
+                        &core,
+                        &check.peaks,
+                        [&check.ends[0], &check.ends[1]],
+                        &pair_end::PairEnd {
+                            window: samples(pp.double_width_step).round().max(2.0) as usize,
+                            edge: samples(basis.edge_px),
+                            stay: samples(basis.twist_px).round() as usize,
+                            background: ctx.background,
+                            level: ctx.level,
+                        },
+                    )
+                })
+                .flatten()
+        });
         let Some(f) = failure else {
             continue;
         };

@@ -580,6 +580,18 @@ fn half_max_width(
     let check = WidthCheck {
         core,
         peaks: peaks[trim..peaks.len() - trim].to_vec(),
+        ends: [
+            hm[..trim]
+                .iter()
+                .copied()
+                .zip(peaks[..trim].iter().copied())
+                .collect(),
+            hm[hm.len() - trim..]
+                .iter()
+                .copied()
+                .zip(peaks[peaks.len() - trim..].iter().copied())
+                .collect(),
+        ],
         spacing: coarse.spacing,
         trim,
         line: smoothed.clone(),

@@ -67,6 +67,7 @@ mod inspect;
 pub mod label;
 pub mod morphology;
 pub mod noise_threshold;
+pub mod pair_end;
 mod parallel;
 pub mod params;
 pub mod polyline;

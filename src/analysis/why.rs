@@ -165,6 +165,17 @@ pub(super) fn width(
                 f.limit,
             )
         }
+        WidthTest::PairEnd => (
+            Rule::WidthStep,
+            format!(
+                "the width steps from {r:.0} µm to {w:.0} µm ({:.2} times, at least {}) and its brightness with it, where one fibre of a thin pair ends; the wider runs {} ({judged})",
+                f.value,
+                num(f.limit),
+                stretch.replacen(" of the fibre", "", 1)
+            ),
+            f.value,
+            f.limit,
+        ),
         WidthTest::OverMax => {
             let max = basis.max_px * um;
             let over = if basis.capped {

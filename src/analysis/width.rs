@@ -307,6 +307,9 @@ pub enum WidthTest {
     Narrow,
     /// Two adjacent windows `step_ratio` (or `ratio`) apart.
     Step,
+    /// A width step of a thin object with its brightness stepping at the
+    /// same place ([`super::pair_end`]).
+    PairEnd,
     /// A window wider than `max_width`.
     OverMax,
 }

@@ -18,6 +18,11 @@ pub(super) struct WidthCheck {
     pub(super) core: Vec<f64>,
     /// The peak grey level at each core point.
     pub(super) peaks: Vec<f64>,
+    /// The samples left out before and after the core, (width px, peak
+    /// grey level) in the profile's order: between a twist at a fibre's
+    /// end and its tip the fibre's own width shows again
+    /// (`pair_end.rs`).
+    pub(super) ends: [Vec<(f64, f64)>; 2],
     /// Arc length between centreline points (px).
     pub(super) spacing: f64,
     /// Centreline points left out at the start: core sample k is point

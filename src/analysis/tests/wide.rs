@@ -6,7 +6,7 @@ use image::GrayImage;
 
 use crate::analysis::params::AnalysisParams;
 use crate::analysis::*;
-use crate::contract::{ReferenceSource, Rule, Status};
+use crate::contract::{AnalysisResult, FibreObject, ReferenceSource, Rule, Status};
 use crate::synth::draw::draw_fibre;
 
 fn params() -> AnalysisParams {
@@ -195,4 +195,45 @@ fn a_thin_pair_widening_slowly_is_not_one_graspable_fibre() {
         why.rule,
         why.message
     );
+}
+
+/// The object of `r` whose box holds the middle of `f`'s centreline.
+fn object_over<'a>(r: &'a AnalysisResult, f: &crate::synth::FibreTruth) -> &'a FibreObject {
+    let mid = f.centreline_px[f.centreline_px.len() / 2];
+    r.objects
+        .iter()
+        .find(|o| {
+            let b = o.bbox_px;
+            (b[0] as f64) <= mid[0]
+                && mid[0] <= b[2] as f64
+                && (b[1] as f64) <= mid[1]
+                && mid[1] <= b[3] as f64
+        })
+        .expect("an object over the fibre")
+}
+
+#[test]
+fn a_thin_partner_brightening_its_host_is_not_one_graspable_fibre() {
+    // The hard set's scene 26 (seed 2026): a fibre 17 µm wide with a
+    // second, 28 µm, lying on it a pixel off its axis along 1 mm, under a
+    // blur of σ 1.3 px. Their width steps only 1.15 times where the second
+    // ends, below double_width_step_ratio; the peak grey level doubles
+    // there. It came out one graspable fibre.
+    let scene = crate::synth::render(&crate::synth::SceneSpec::hard(), 2026);
+    let t = &scene.truth;
+    let partner = &t.fibres[12];
+    assert_eq!(t.fibres[7].overlaps, vec![12], "the scene's pair");
+    assert!(crate::synth::visible::pair_visible(t, 7, 12));
+    let r = analyze(&scene.image, &t.params);
+    let o = object_over(&r, partner);
+    let why = o.reason.clone().expect("a reason");
+    assert_eq!(
+        o.status,
+        Status::Overlapping,
+        "{:?}: {}",
+        why.rule,
+        why.message
+    );
+    assert_eq!(why.rule, Rule::WidthStep, "{}", why.message);
+    assert!(why.message.contains("brightness"), "{}", why.message);
 }
