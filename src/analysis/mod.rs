@@ -14,7 +14,8 @@
 //! length; the width rules are judged after every blob, against the
 //! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`,
 //! and [`stretch_widths`] for a frame of clusters), a twist or a fibre's own
-//! wandering width told from a pair's end ([`width_shape`]).
+//! wandering width told from a pair's end ([`width_shape`]), a thin pair's
+//! end by its brightness stepping with its width ([`pair_end`]).
 //! A clearance within its measurement's uncertainty of d_min does not pass
 //! ([`doubt`]); the tips' half maximum is moved out to a round tip's apex
 //! ([`tip_shift`]).
