@@ -30,6 +30,16 @@
 //! with `PAIR_DIAG` set in the environment, so does every valid pair's, to
 //! compare the two.
 //!
+//! `--show-wrong` prints, for each wrong verdict, the placement (its
+//! errors, B's push), the plan, the truth (the true crossing, how far A's
+//! ends lie from B, A's true length against the plan's, A's and B's dim
+//! stretches, the true fibres near B) and the check's measurement;
+//! `--crops DIR` also writes a picture of each (the frame around C, the
+//! true centrelines, A where the check found it and where the plan put it,
+//! the skeletons); `--only N,M,...` renders and checks only those
+//! placements (the others draw their errors all the same, so these are
+//! the same put-downs as in a full run).
+//!
 //! Exits 1 when a target is missed: a proposed pair invalid by the truth,
 //! recall under 95 %, a crossing off by more than 1 px or an angle by more
 //! than 2°, a verdict wrong, or the plan slower than 1 ms per frame.
@@ -56,6 +66,13 @@ struct Args {
     frames: u64,
     placements: usize,
     seed: u64,
+    /// Print every wrong verdict's placement, truth and measurement.
+    show_wrong: bool,
+    /// Write a picture of each wrong verdict's crossing here.
+    crops: Option<std::path::PathBuf>,
+    /// Only these placements are rendered and checked (the others only
+    /// draw their errors, so these are the same as in a full run).
+    only: Option<Vec<usize>>,
 }
 
 fn args() -> Result<Args, String> {
@@ -63,15 +80,33 @@ fn args() -> Result<Args, String> {
         frames: 100,
         placements: 200,
         seed: 1,
+        show_wrong: false,
+        crops: None,
+        only: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
+        if k == "--show-wrong" {
+            a.show_wrong = true;
+            continue;
+        }
         let v = it.next().ok_or(format!("{k} needs a value"))?;
-        let n: u64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
+        let n = || v.parse::<u64>().map_err(|e| format!("{k} {v}: {e}"));
         match k.as_str() {
-            "--frames" => a.frames = n,
-            "--placements" => a.placements = n as usize,
-            "--seed" => a.seed = n,
+            "--frames" => a.frames = n()?,
+            "--placements" => a.placements = n()? as usize,
+            "--seed" => a.seed = n()?,
+            "--crops" => {
+                a.show_wrong = true;
+                a.crops = Some(v.clone().into());
+            }
+            "--only" => {
+                a.only = Some(
+                    v.split(',')
+                        .map(|x| x.trim().parse::<usize>().map_err(|e| format!("{k} {x}: {e}")))
+                        .collect::<Result<_, _>>()?,
+                )
+            }
             _ => return Err(format!("unknown option {k}")),
         }
     }
@@ -390,6 +425,212 @@ fn true_crossing(
     Some((c.at, angle))
 }
 
+/// A wrong verdict, for `--show-wrong`: the placement, the truth, the
+/// measurement.
+struct Wrong<'a> {
+    n: usize,
+    seed: u64,
+    kind: usize,
+    play: &'a PlacePlay,
+    push_px: f64,
+    planned: &'a Planned,
+    layout: &'a Layout,
+    a: usize,
+    b: usize,
+    truth_cross: Option<([f64; 2], f64)>,
+    got: &'a fibregrasp::pairs::PairCheck,
+    um: f64,
+}
+
+impl Wrong<'_> {
+    /// The check's motion of A: the one that takes A's grasp points to
+    /// where it says they are.
+    fn lift_motion(&self) -> Option<Rigid> {
+        let now = self.got.lift_grasp_px?;
+        fibregrasp::track::fit_rigid(&self.planned.pair.grasp_px, &now)
+    }
+
+    fn print(&self) {
+        let p = self.planned;
+        let la = Polyline::new(self.layout.fibres[self.a].points.clone());
+        let lb = Polyline::new(self.layout.fibres[self.b].points.clone());
+        let kind = ["near the plan", "slid along A past B", "B pushed"][self.kind];
+        println!(
+            "  placement: {kind}; turn {:.2}°, shift [{:.1}, {:.1}] px, B pushed {:.1} px ({:.0} µm; `moved_um` {} µm)",
+            self.play.turn_deg,
+            self.play.shift_px[0],
+            self.play.shift_px[1],
+            self.push_px,
+            self.push_px.abs() * self.um,
+            PairsParams::default().moved_um,
+        );
+        println!(
+            "  plan: C {:?}, angle {:.1}°, free lift {:?} base {:?} µm; A half width {:.1} px, B {:.1} px, A's tips' reach {:?}",
+            p.pair.crossing_px,
+            p.pair.angle_deg,
+            p.pair.free_um.lift,
+            p.pair.free_um.base,
+            p.lift_half_px,
+            p.base_half_px,
+            p.lift_reach_px
+        );
+        let gap = la
+            .points()
+            .iter()
+            .map(|q| {
+                lb.points()
+                    .windows(2)
+                    .map(|w| fibregrasp::geom::point_segment(*q, w[0], w[1]).0)
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let ends = [la.points()[0], *la.points().last().expect("points")].map(|e| {
+            lb.points()
+                .windows(2)
+                .map(|w| fibregrasp::geom::point_segment(e, w[0], w[1]).0)
+                .fold(f64::INFINITY, f64::min)
+        });
+        let true_grasp = p.pair.grasp_px.map(|g| self.play.motion().apply(g));
+        println!(
+            "  truth: crossing {:?}; A's centreline to B's: least {gap:.1} px, A's ends {:.1} / {:.1} px from B; A's grasp points {:?}",
+            self.truth_cross.map(|(c, a)| (c.map(|v| (v * 100.0).round() / 100.0), (a * 100.0).round() / 100.0)),
+            ends[0],
+            ends[1],
+            true_grasp.map(|g| g.map(|v| (v * 10.0).round() / 10.0)),
+        );
+        let g = self.got;
+        let grasp_err = g.lift_grasp_px.map(|now| {
+            [0, 1].map(|k| (geometry_dist(now[k], true_grasp[k]) * 10.0).round() / 10.0)
+        });
+        println!(
+            "  check: {} — C {:?}, angle {:?}, B moved {:?} µm, A's grasp points {:?} (off the truth by {:?} px), objects {:?}",
+            g.outcome.as_str(),
+            g.crossing_px,
+            g.angle_deg,
+            g.base_moved_um,
+            g.lift_grasp_px,
+            grasp_err,
+            g.objects
+        );
+    }
+
+    /// The truth's other fibres within 20 px of B where it lay, and A's
+    /// true length against the plan's.
+    fn print_neighbours(&self, truth: &GroundTruth) {
+        let la = Polyline::new(self.layout.fibres[self.a].points.clone());
+        let reach = self.planned.lift_reach_px.unwrap_or([0.0, 0.0]);
+        println!(
+            "  A's true centreline {:.1} px long, the plan's {:.1} px and its tips' reaches {:.1} px",
+            la.length(),
+            self.planned.lift_line.length(),
+            reach[0] + reach[1]
+        );
+        for (name, i) in [("A", self.a), ("B", self.b)] {
+            let f = &self.layout.fibres[i];
+            let t = &truth.fibres[i];
+            println!(
+                "  {name} (truth fibre {i}): {:?}, {:?}, dim stretches {:?}, amplitude at its ends {:.0} / {:.0}, truth length {:.0} µm, oracle {:?} object {}",
+                f.kind,
+                f.role,
+                f.dim,
+                f.amplitude.first().copied().unwrap_or(0.0),
+                f.amplitude.last().copied().unwrap_or(0.0),
+                t.length_um,
+                t.oracle.status,
+                t.oracle.object
+            );
+        }
+        let lb = &self.planned.base_line;
+        for f in &truth.fibres {
+            let i = f.id as usize;
+            if i == self.a || i == self.b {
+                continue;
+            }
+            let (near, d) = f
+                .centreline_px
+                .iter()
+                .map(|q| {
+                    let d = lb
+                        .points()
+                        .windows(2)
+                        .map(|w| fibregrasp::geom::point_segment(*q, w[0], w[1]).0)
+                        .fold(f64::INFINITY, f64::min);
+                    (d <= 20.0, d)
+                })
+                .fold((0usize, f64::INFINITY), |(n, m), (c, d)| (n + c as usize, m.min(d)));
+            if near > 0 {
+                println!(
+                    "  truth fibre {i}{}: {:.0} µm long, {:.0} µm wide, {near} of its {} points within 20 px of B where it lay (least {d:.1} px)",
+                    if f.is_fine() { " (a fine)" } else { "" },
+                    f.length_um,
+                    f.width_um,
+                    f.centreline_px.len()
+                );
+            }
+        }
+    }
+
+    /// A picture (4× the pixels) of the after-frame around the planned C:
+    /// the frame, the result's skeletons (magenta), the true centrelines
+    /// (A green, B blue), A where the check found it (red) and where the
+    /// plan put it (yellow).
+    fn picture(
+        &self,
+        image: &image::GrayImage,
+        result: &AnalysisResult,
+        dir: &std::path::Path,
+    ) -> Result<(), String> {
+        const R: i64 = 90;
+        const S: i64 = 4;
+        let c = self.planned.pair.crossing_px.map(|v| v.round() as i64);
+        let (x0, y0) = (c[0] - R, c[1] - R);
+        let side = (2 * R + 1) * S;
+        let mut pic = image::RgbImage::new(side as u32, side as u32);
+        for y in 0..side {
+            for x in 0..side {
+                let (ix, iy) = (x0 + x / S, y0 + y / S);
+                let v = if ix >= 0 && iy >= 0 && (ix as u32) < image.width() && (iy as u32) < image.height() {
+                    image.get_pixel(ix as u32, iy as u32)[0]
+                } else {
+                    0
+                };
+                pic.put_pixel(x as u32, y as u32, image::Rgb([v, v, v]));
+            }
+        }
+        let mut dot = |p: [f64; 2], rgb: [u8; 3]| {
+            let x = ((p[0] - x0 as f64 + 0.5) * S as f64).floor() as i64;
+            let y = ((p[1] - y0 as f64 + 0.5) * S as f64).floor() as i64;
+            if x >= 0 && y >= 0 && x < side && y < side {
+                pic.put_pixel(x as u32, y as u32, image::Rgb(rgb));
+            }
+        };
+        let mut line = |l: &Polyline, rgb: [u8; 3]| {
+            let mut s = 0.0;
+            while s <= l.length() {
+                dot(l.point_at(s), rgb);
+                s += 0.1;
+            }
+        };
+        line(&Polyline::new(self.layout.fibres[self.a].points.clone()), [0, 255, 0]);
+        line(&Polyline::new(self.layout.fibres[self.b].points.clone()), [0, 128, 255]);
+        line(&geometry::moved(&self.planned.lift_line, &self.planned.placement), [255, 255, 0]);
+        line(&self.planned.base_line, [0, 255, 255]);
+        if let Some(m) = self.lift_motion() {
+            line(&geometry::moved(&self.planned.lift_line, &m), [255, 0, 0]);
+        }
+        for o in &result.objects {
+            for q in &o.skeleton_px {
+                let q = [q[0] as f64, q[1] as f64];
+                for d in [[-0.1, -0.1], [0.1, -0.1], [-0.1, 0.1], [0.1, 0.1]] {
+                    dot([q[0] + d[0], q[1] + d[1]], [255, 0, 255]);
+                }
+            }
+        }
+        let path = dir.join(format!("placement-{}-seed-{}.png", self.n, self.seed));
+        pic.save(&path).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
 fn run() -> Result<bool, String> {
     let args = args()?;
     let spec = SceneSpec::default();
@@ -479,6 +720,7 @@ fn run() -> Result<bool, String> {
     let normal = Normal::new(0.0, 1.5).expect("a normal");
     let mut confusion = std::collections::BTreeMap::new();
     let (mut c_err, mut a_err) = (Vec::new(), Vec::new());
+    let (mut c_err_valid, mut a_err_valid) = (Vec::new(), Vec::new());
     let mut wrong = 0;
     let mut n = 0;
     let mut k = 0usize;
@@ -535,6 +777,7 @@ fn run() -> Result<bool, String> {
         }
         let mut layout = layout0.clone();
         layout.fibres[a] = moved(&layout.fibres[a], &play.motion(), [0.0, 0.0]);
+        let mut push_px = 0.0;
         if kind == 2 {
             let lb = &p.base_line;
             let t = geometry::tangent(lb, lb.length() / 2.0, lb.length());
@@ -545,6 +788,11 @@ fn run() -> Result<bool, String> {
                 translation: [-t[1] * d, t[0] * d],
             };
             layout.fibres[b] = moved(&layout.fibres[b], &push, [0.0, 0.0]);
+            push_px = d;
+        }
+        if args.only.as_ref().is_some_and(|o| !o.contains(&n)) {
+            n += 1;
+            continue;
         }
         let after = synth::render_layout(&spec, &layout, seed, seed + 1_000_003);
         let seen2 = analyze_with_foreground(&after.image, &analysis);
@@ -562,7 +810,7 @@ fn run() -> Result<bool, String> {
             .or_insert(0usize) += 1;
         if want != got.outcome {
             wrong += 1;
-            if got.outcome == PairVerdict::Lost {
+            if got.outcome == PairVerdict::Lost || args.show_wrong {
                 let c = p.pair.crossing_px;
                 for o in &result2.objects {
                     let b = o.bbox_px;
@@ -587,19 +835,48 @@ fn run() -> Result<bool, String> {
                 got.outcome.as_str(),
                 got.message
             );
+            if args.show_wrong {
+                let wrong = Wrong {
+                    n,
+                    seed,
+                    kind,
+                    play: &play,
+                    push_px,
+                    planned: p,
+                    layout: &layout,
+                    a,
+                    b,
+                    truth_cross,
+                    got: &got,
+                    um,
+                };
+                wrong.print();
+                wrong.print_neighbours(truth);
+                if let Some(dir) = &args.crops {
+                    wrong.picture(&after.image, &result2, dir)?;
+                }
+            }
         }
         if let (Some((tc, ta)), Some(mc), Some(ma), PairVerdict::Crossed) =
             (truth_cross, got.crossing_px, got.angle_deg, want)
         {
+            // A pair invalid by the truth (B two fibres lying together, say)
+            // has no one true crossing: its errors are also given apart.
+            let why = invalid(p, result, truth, &params, false);
             c_err.push(geometry_dist(tc, mc));
             a_err.push((ta - ma).abs());
+            if why.is_none() {
+                c_err_valid.push(geometry_dist(tc, mc));
+                a_err_valid.push((ta - ma).abs());
+            }
             if geometry_dist(tc, mc) > 0.8 || (ta - ma).abs() > 1.5 {
                 println!(
-                    "placement {n} (seed {seed}): crossing off by {:.2} px, angle by {:.2}° (true {ta:.2}°, measured {ma:.2}°, A half width {:.1} px, B {:.1} px)",
+                    "placement {n} (seed {seed}): crossing off by {:.2} px, angle by {:.2}° (true {ta:.2}°, measured {ma:.2}°, A half width {:.1} px, B {:.1} px){}",
                     geometry_dist(tc, mc),
                     (ta - ma).abs(),
                     p.lift_half_px,
-                    p.base_half_px
+                    p.base_half_px,
+                    why.map_or(String::new(), |w| format!("; the pair is invalid by the truth: {w}"))
                 );
             }
         }
@@ -613,6 +890,12 @@ fn run() -> Result<bool, String> {
     }
     println!(
         "  crossing point off by median {c50:.2} px, largest {cmax:.2} px; angle off by median {a50:.2}°, largest {amax:.2}°; {wrong} verdicts wrong"
+    );
+    println!(
+        "  of the pairs valid by the truth ({} crossed): crossing point largest {:.2} px, angle largest {:.2}°",
+        c_err_valid.len(),
+        quantile(&mut c_err_valid, 1.0),
+        quantile(&mut a_err_valid, 1.0)
     );
     ok &= wrong == 0 && cmax <= 1.0 && amax <= 2.0 && n == args.placements;
     Ok(ok)

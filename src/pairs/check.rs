@@ -21,15 +21,28 @@
 //! beyond the ring's inner edge (under the ring, where nothing is seen)
 //! are not looked for.
 //!
+//! B's fit starts from the shift across B (within `search_um`) that puts
+//! the most of B on the frame's skeletons, not from where B lay: B pushed
+//! off a fine that lay along it leaves the fine where B was, which a fit
+//! from there stays on.
+//!
+//! C and the angle are measured near C ([`super::near_c`]): each fibre's
+//! foreground middles (without a foreground, skeleton pixels) within half
+//! of `straight_um` of C, the junction aside, fitted by a straight line.
+//! Where A's fitted part does not reach B, A still crosses B when its
+//! line, extended, shows A's foreground on both sides of B: the part of A
+//! beyond a dim stretch, which the plan did not see as A.
+//!
 //! The verdict, first that applies: `lost` (A or B not found within
 //! `search_um` of where it should be), `moved` (B moved by more than
-//! `moved_um` at some point), `crossed` (the fitted centrelines cross),
-//! `not_crossed`.
+//! `moved_um` at some point), `crossed` (the fitted centrelines cross, or
+//! A's line runs on across B as above), `not_crossed`.
 
 use serde::Serialize;
 
 use super::extent::{self, Mask};
 use super::geometry::{self, Grid};
+use super::near_c;
 use super::plan::{FreeLengths, Planned};
 use crate::analysis::foreground::{Foreground, RING_INSET_PX};
 use crate::analysis::polyline::Polyline;
@@ -312,13 +325,20 @@ pub fn check(
         }
     }
 
-    // B from where it lay.
+    // B from where it lay: first the shift across B (within `search_um`)
+    // that puts the most of it on the frame's skeletons, then the fit from
+    // there. A fit from where B lay with a reach of `search_um` can stay
+    // on what lay under B (a fine along it, left behind when B was
+    // pushed), or turn onto A's skeleton where a dim stretch of B is not
+    // listed.
+    let keep_b = |o: usize, _: [f64; 2]| o != unlisted;
+    let b_start = across(&planned.base_line, &grid, reach, &keep_b);
     let b = fit(
         &planned.base_line,
-        Rigid::IDENTITY,
+        b_start,
         &grid,
-        reach,
-        &|o, _| o != unlisted,
+        LOOSE_PX,
+        &keep_b,
         &|_| false,
     );
     out.objects[1] = id(b.object);
@@ -413,14 +433,62 @@ pub fn check(
     let grasp_now = plan.grasp_px.map(|g| a.motion.apply(g));
     out.lift_grasp_px = Some(grasp_now.map(round2));
 
-    let crossing = geometry::crossing(&lift_now, &base_now, plan.crossing_px);
+    let h = params.straight_um / um / 2.0;
+    // The crossing of A and B as fitted; else, with the foreground, of A's
+    // line extended (up to its own length) where the frame shows A on both
+    // sides of B: A's part beyond a dim stretch, which the plan did not
+    // see as A, lies across B.
+    let mut a_line = lift_now.clone();
+    let mut crossing = geometry::crossing(&lift_now, &base_now, plan.crossing_px);
+    let mut beyond_known = false;
+    if let (None, Some(mask)) = (crossing, &mask) {
+        let by = planned.lift_line.length();
+        let ext = near_c::extended(&lift_now, by);
+        if let Some(c) = geometry::crossing(&ext, &base_now, plan.crossing_px) {
+            let ta = geometry::tangent(&ext, c.s_a, h);
+            let tb = geometry::tangent(&base_now, c.s_b, h);
+            if near_c::runs_across(mask, c.at, ta, tb, planned.base_half_px) {
+                crossing = Some(c);
+                a_line = ext;
+                beyond_known = true;
+            }
+        }
+    }
     if let Some(c) = crossing {
-        let h = params.straight_um / um / 2.0;
-        let ta = geometry::tangent(&lift_now, c.s_a, h);
+        let ta = geometry::tangent(&a_line, c.s_a, h);
         let tb = geometry::tangent(&base_now, c.s_b, h);
+        // C and the angle from each fibre's straight fit near C.
+        let longest = 3.0 * planned.lift_half_px.max(planned.base_half_px) + 2.0;
+        let m = h + 2.0 * NEAR_BOX_PX;
+        let near_box = [c.at[0] - m, c.at[1] - m, c.at[0] + m, c.at[1] + m];
+        let points = match foreground {
+            Some(f) => Mask::new(f, near_box, |_| true).middles(longest),
+            None => skeleton_within(result, near_box),
+        };
+        let (at, ta, tb) = near_c::straight_crossing(
+            &points,
+            c.at,
+            near_c::Near {
+                tangent: ta,
+                half: planned.lift_half_px,
+            },
+            near_c::Near {
+                tangent: tb,
+                half: planned.base_half_px,
+            },
+            h,
+        )
+        .unwrap_or((c.at, ta, tb));
+        let c = geometry::Crossing { at, ..c };
         let angle = geometry::line_angle_deg(ta, tb);
+        // On A's line extended, the arc counts from A's first point.
+        let s_a = if beyond_known {
+            c.s_a - planned.lift_line.length()
+        } else {
+            c.s_a
+        };
         let free = FreeLengths {
-            lift: [c.s_a * um, (lift_now.length() - c.s_a) * um].map(round1),
+            lift: [s_a * um, (lift_now.length() - s_a) * um].map(|v| round1(v.max(0.0))),
             base: [c.s_b * um, (base_now.length() - c.s_b) * um].map(round1),
         };
         let d = |x: [f64; 2], y: [f64; 2]| [x[0] - y[0], x[1] - y[1]].map(round1);
@@ -454,10 +522,16 @@ pub fn check(
             params.moved_um
         ),
         PairVerdict::Crossed => format!(
-            "A crosses B {:.0} µm from the planned C, at {:.1}° (planned {:.1}°)",
+            "A crosses B {:.0} µm from the planned C, at {:.1}° (planned {:.1}°){}",
             out.deviation.map_or(0.0, |d| d.crossing_um),
             out.angle_deg.unwrap_or(0.0),
-            plan.angle_deg
+            plan.angle_deg,
+            if beyond_known {
+                "; the part of A that lies across B is beyond what the plan saw of A \
+                 (a dim stretch cut it then): A's free lengths and grasp points are of that part"
+            } else {
+                ""
+            }
         ),
         _ => {
             let gap = lift_now
@@ -472,6 +546,56 @@ pub fn check(
         }
     };
     out
+}
+
+/// How far (px) beyond the straight stretch the points for the straight
+/// fits near C are gathered.
+const NEAR_BOX_PX: f64 = 4.0;
+
+/// The result's skeleton pixels within `bbox`, for the straight fits near
+/// C without a foreground.
+fn skeleton_within(result: &AnalysisResult, bbox: [f64; 4]) -> Vec<[f64; 2]> {
+    result
+        .objects
+        .iter()
+        .flat_map(|o| o.skeleton_px.iter())
+        .map(|p| [p[0] as f64, p[1] as f64])
+        .filter(|p| p[0] >= bbox[0] && p[0] <= bbox[2] && p[1] >= bbox[1] && p[1] <= bbox[3])
+        .collect()
+}
+
+/// The shift of `line` across itself (whole pixels within `reach`,
+/// perpendicular to its chord) that puts the most of it within
+/// [`TIGHT_PX`] of a skeleton pixel `keep` accepts (the least shift of
+/// those): where a fibre pushed across lies now.
+fn across(
+    line: &Polyline,
+    grid: &Grid,
+    reach: f64,
+    keep: &impl Fn(usize, [f64; 2]) -> bool,
+) -> Rigid {
+    let pts = line.points();
+    let (Some(first), Some(last)) = (pts.first(), pts.last()) else {
+        return Rigid::IDENTITY;
+    };
+    let d = dist(*first, *last);
+    if d < 1.0 {
+        return Rigid::IDENTITY;
+    }
+    let n = [-(last[1] - first[1]) / d, (last[0] - first[0]) / d];
+    let shifted = |k: i64| Rigid {
+        angle_rad: 0.0,
+        translation: [k as f64 * n[0], k as f64 * n[1]],
+    };
+    let r = reach.ceil() as i64;
+    let mut best = (0usize, 0i64);
+    for k in -r..=r {
+        let c = covered(line, &shifted(k), TIGHT_PX, grid, keep, &|_| false);
+        if c > best.0 || (c == best.0 && k.abs() < best.1.abs()) {
+            best = (c, k);
+        }
+    }
+    shifted(best.1)
 }
 
 /// Whether `q` lies within `d` px of the polyline's vertices.

@@ -214,3 +214,135 @@ fn a_slid_along_itself_is_placed_by_its_tips() {
         }
     }
 }
+
+/// A's line where the plan put it down: a point on it at B's line
+/// (y = 300) and its direction.
+fn a_at_b(p: &Planned) -> ([f64; 2], [f64; 2]) {
+    let (a0, a1) = (p.placement.apply(A.0), p.placement.apply(A.1));
+    let d = dist(a0, a1);
+    let u = [(a1[0] - a0[0]) / d, (a1[1] - a0[1]) / d];
+    let t = (300.0 - a0[1]) / u[1];
+    ([a0[0] + t * u[0], 300.0], u)
+}
+
+#[test]
+fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
+    // The plan saw A up to a dim stretch; the bench put A down slid so that
+    // this part ends short of B, and A's part beyond the dim stretch (no
+    // object: too short to be one) lies across B.
+    let p = planned();
+    let (a0, a1, _) = a_put_down(&p, past_b(&p));
+    let (c, _) = a_at_b(&p);
+    // From the end of the part seen (nearest B) on: a dim gap, then the rest.
+    let near_end = if dist(a0, c) < dist(a1, c) { a0 } else { a1 };
+    let towards = {
+        let d = dist(near_end, c);
+        [(c[0] - near_end[0]) / d, (c[1] - near_end[1]) / d]
+    };
+    let rest0 = [near_end[0] + 8.0 * towards[0], near_end[1] + 8.0 * towards[1]];
+    let rest1 = [c[0] + 40.0 * towards[0], c[1] + 40.0 * towards[1]];
+    let mut s = skeleton(B.0, B.1);
+    s.extend(skeleton(rest0, rest1));
+    let r = result(vec![
+        object(0, Status::Overlapping, s),
+        object(1, Status::TooClose, skeleton(a0, a1)),
+    ]);
+    let fg = foreground(&[
+        (B.0, B.1, Some(0)),
+        (rest0, rest1, Some(0)),
+        (a0, a1, Some(1)),
+    ]);
+    let got = check(
+        &p,
+        &r,
+        Some(&fg),
+        &PairsParams::default(),
+        &Calibration::default(),
+    );
+    assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
+    let at = got.crossing_px.expect("crossed");
+    assert!(dist(at, c) <= 1.0, "C at {at:?}, {c:?} made");
+    let angle = got.angle_deg.expect("crossed");
+    assert!((angle - 90.0).abs() <= 2.0, "angle {angle}");
+    // A part of A ending short of B, with nothing beyond B, is no crossing.
+    let r = result(vec![
+        object(0, Status::NoGraspPoints, skeleton(B.0, B.1)),
+        object(1, Status::TooClose, skeleton(a0, a1)),
+    ]);
+    let fg = foreground(&[(B.0, B.1, Some(0)), (a0, a1, Some(1))]);
+    let got = check(
+        &p,
+        &r,
+        Some(&fg),
+        &PairsParams::default(),
+        &Calibration::default(),
+    );
+    assert_eq!(got.outcome, PairVerdict::NotCrossed, "{}", got.message);
+}
+
+#[test]
+fn c_is_measured_from_the_fibres_near_it() {
+    // B bent by A's put-down: 2 px across over 60 px around C, where the
+    // rest of it lies as before. The fit of B's whole shape stays where B
+    // lay; C is where B lies now.
+    let p = planned();
+    let (a0, a1, _) = a_put_down(&p, 0.0);
+    let (c, u) = a_at_b(&p);
+    let y = 302.0;
+    let x = c[0] + (y - 300.0) / u[1] * u[0];
+    let bent = [
+        (B.0, [x - 45.0, 300.0]),
+        ([x - 45.0, 300.0], [x - 30.0, y]),
+        ([x - 30.0, y], [x + 30.0, y]),
+        ([x + 30.0, y], [x + 45.0, 300.0]),
+        ([x + 45.0, 300.0], B.1),
+    ];
+    let mut s = Vec::new();
+    for (from, to) in bent {
+        s.extend(skeleton(from, to));
+    }
+    s.extend(skeleton(a0, a1));
+    let r = result(vec![object(0, Status::Overlapping, s)]);
+    let mut bands: Vec<([f64; 2], [f64; 2], Option<u32>)> =
+        bent.iter().map(|&(f, t)| (f, t, Some(0))).collect();
+    bands.push((a0, a1, Some(0)));
+    let fg = foreground(&bands);
+    let got = check(
+        &p,
+        &r,
+        Some(&fg),
+        &PairsParams::default(),
+        &Calibration::default(),
+    );
+    assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
+    let at = got.crossing_px.expect("crossed");
+    assert!(dist(at, [x, y]) <= 1.0, "C at {at:?}, {:?} made", [x, y]);
+    let angle = got.angle_deg.expect("crossed");
+    let made = geometry::line_angle_deg(u, [1.0, 0.0]);
+    assert!((angle - made).abs() <= 2.0, "angle {angle}, {made} made");
+}
+
+#[test]
+fn b_pushed_off_what_lay_under_it_is_moved() {
+    // A fine lay along B, under it: B pushed 15 px across leaves it where B
+    // lay, along 60 % of B's length, part of the blob A makes with both.
+    let p = planned();
+    let (a0, a1, _) = a_put_down(&p, 0.0);
+    let push = 15.0;
+    let (b0, b1) = ([B.0[0], B.0[1] + push], [B.1[0], B.1[1] + push]);
+    let (f0, f1) = ([360.0, 300.0], [540.0, 300.0]);
+    let mut s = skeleton(b0, b1);
+    s.extend(skeleton(f0, f1));
+    s.extend(skeleton(a0, a1));
+    let r = result(vec![object(0, Status::Overlapping, s)]);
+    let fg = foreground(&[(b0, b1, Some(0)), (f0, f1, Some(0)), (a0, a1, Some(0))]);
+    let params = PairsParams::default();
+    let got = check(&p, &r, Some(&fg), &params, &Calibration::default());
+    assert_eq!(got.outcome, PairVerdict::Moved, "{}", got.message);
+    let moved = got.base_moved_um.expect("B found");
+    assert!(
+        (moved - push * UM).abs() <= 2.0 * UM,
+        "B moved {moved} µm, {} µm made",
+        push * UM
+    );
+}

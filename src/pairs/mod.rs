@@ -26,6 +26,7 @@ pub mod check;
 pub mod extent;
 pub mod geometry;
 pub mod log;
+pub mod near_c;
 pub mod plan;
 
 pub use check::{check, PairCheck, PairDeviation, PairVerdict};
