@@ -29,9 +29,12 @@
 //! C and the angle are measured near C ([`super::near_c`]): each fibre's
 //! foreground middles (without a foreground, skeleton pixels) within half
 //! of `straight_um` of C, the junction aside, fitted by a straight line.
-//! Where A's fitted part does not reach B, A still crosses B when its
-//! line, extended, shows A's foreground on both sides of B: the part of A
-//! beyond a dim stretch, which the plan did not see as A.
+//! With the foreground, A crosses B only where A's line shows A's
+//! foreground on both sides of B next to it: a fit of A that slid along
+//! itself onto B (A slid partly under the ring) is no crossing; and where
+//! A's fitted part does not reach B, A still crosses B when its line,
+//! extended, shows that: the part of A beyond a dim stretch, which the
+//! plan did not see as A.
 //!
 //! The verdict, first that applies: `lost` (A or B not found within
 //! `search_um` of where it should be), `moved` (B moved by more than
@@ -441,6 +444,18 @@ pub fn check(
     let mut a_line = lift_now.clone();
     let mut crossing = geometry::crossing(&lift_now, &base_now, plan.crossing_px);
     let mut beyond_known = false;
+    // With the foreground, a crossing of the fits is one where the frame
+    // shows A on both sides of B: A slid along itself (its fit may slide
+    // too, where A joined the ring's blob) can end short of B.
+    let mut one_side = false;
+    if let (Some(c), Some(mask)) = (crossing, &mask) {
+        let ta = geometry::tangent(&lift_now, c.s_a, h);
+        let tb = geometry::tangent(&base_now, c.s_b, h);
+        if !near_c::runs_across(mask, c.at, ta, tb, planned.base_half_px) {
+            crossing = None;
+            one_side = true;
+        }
+    }
     if let (None, Some(mask)) = (crossing, &mask) {
         let by = planned.lift_line.length();
         let ext = near_c::extended(&lift_now, by);
@@ -533,6 +548,9 @@ pub fn check(
                 ""
             }
         ),
+        _ if one_side && crossing.is_none() => "A's fit crosses B, but the frame shows A on one \
+             side of B only: A ends at B, short of crossing it"
+            .into(),
         _ => {
             let gap = lift_now
                 .points()
