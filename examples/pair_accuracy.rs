@@ -103,7 +103,11 @@ fn args() -> Result<Args, String> {
             "--only" => {
                 a.only = Some(
                     v.split(',')
-                        .map(|x| x.trim().parse::<usize>().map_err(|e| format!("{k} {x}: {e}")))
+                        .map(|x| {
+                            x.trim()
+                                .parse::<usize>()
+                                .map_err(|e| format!("{k} {x}: {e}"))
+                        })
                         .collect::<Result<_, _>>()?,
                 )
             }
@@ -557,7 +561,9 @@ impl Wrong<'_> {
                         .fold(f64::INFINITY, f64::min);
                     (d <= 20.0, d)
                 })
-                .fold((0usize, f64::INFINITY), |(n, m), (c, d)| (n + c as usize, m.min(d)));
+                .fold((0usize, f64::INFINITY), |(n, m), (c, d)| {
+                    (n + c as usize, m.min(d))
+                });
             if near > 0 {
                 println!(
                     "  truth fibre {i}{}: {:.0} µm long, {:.0} µm wide, {near} of its {} points within 20 px of B where it lay (least {d:.1} px)",
@@ -589,7 +595,11 @@ impl Wrong<'_> {
         for y in 0..side {
             for x in 0..side {
                 let (ix, iy) = (x0 + x / S, y0 + y / S);
-                let v = if ix >= 0 && iy >= 0 && (ix as u32) < image.width() && (iy as u32) < image.height() {
+                let v = if ix >= 0
+                    && iy >= 0
+                    && (ix as u32) < image.width()
+                    && (iy as u32) < image.height()
+                {
                     image.get_pixel(ix as u32, iy as u32)[0]
                 } else {
                     0
@@ -611,9 +621,18 @@ impl Wrong<'_> {
                 s += 0.1;
             }
         };
-        line(&Polyline::new(self.layout.fibres[self.a].points.clone()), [0, 255, 0]);
-        line(&Polyline::new(self.layout.fibres[self.b].points.clone()), [0, 128, 255]);
-        line(&geometry::moved(&self.planned.lift_line, &self.planned.placement), [255, 255, 0]);
+        line(
+            &Polyline::new(self.layout.fibres[self.a].points.clone()),
+            [0, 255, 0],
+        );
+        line(
+            &Polyline::new(self.layout.fibres[self.b].points.clone()),
+            [0, 128, 255],
+        );
+        line(
+            &geometry::moved(&self.planned.lift_line, &self.planned.placement),
+            [255, 255, 0],
+        );
         line(&self.planned.base_line, [0, 255, 255]);
         if let Some(m) = self.lift_motion() {
             line(&geometry::moved(&self.planned.lift_line, &m), [255, 0, 0]);
@@ -627,7 +646,8 @@ impl Wrong<'_> {
             }
         }
         let path = dir.join(format!("placement-{}-seed-{}.png", self.n, self.seed));
-        pic.save(&path).map_err(|e| format!("{}: {e}", path.display()))
+        pic.save(&path)
+            .map_err(|e| format!("{}: {e}", path.display()))
     }
 }
 

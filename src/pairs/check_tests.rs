@@ -239,7 +239,10 @@ fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
         let d = dist(near_end, c);
         [(c[0] - near_end[0]) / d, (c[1] - near_end[1]) / d]
     };
-    let rest0 = [near_end[0] + 8.0 * towards[0], near_end[1] + 8.0 * towards[1]];
+    let rest0 = [
+        near_end[0] + 8.0 * towards[0],
+        near_end[1] + 8.0 * towards[1],
+    ];
     let rest1 = [c[0] + 40.0 * towards[0], c[1] + 40.0 * towards[1]];
     let mut s = skeleton(B.0, B.1);
     s.extend(skeleton(rest0, rest1));
@@ -345,4 +348,30 @@ fn b_pushed_off_what_lay_under_it_is_moved() {
         "B moved {moved} µm, {} µm made",
         push * UM
     );
+}
+
+#[test]
+fn a_fit_across_b_where_the_frame_shows_a_on_one_side_only_is_not_crossed() {
+    // The skeletons put A across B (a fit that slid onto B would), but the
+    // foreground shows A only far from B: the frame, not the fit, tells.
+    let p = planned();
+    let (a0, a1, _) = a_put_down(&p, 0.0);
+    let (c, _) = a_at_b(&p);
+    let far = if dist(a0, c) > dist(a1, c) { a0 } else { a1 };
+    let part = [
+        far[0] + 0.3 * (c[0] - far[0]),
+        far[1] + 0.3 * (c[1] - far[1]),
+    ];
+    let mut s = skeleton(B.0, B.1);
+    s.extend(skeleton(a0, a1));
+    let r = result(vec![object(0, Status::Overlapping, s)]);
+    let fg = foreground(&[(B.0, B.1, Some(0)), (far, part, Some(0))]);
+    let got = check(
+        &p,
+        &r,
+        Some(&fg),
+        &PairsParams::default(),
+        &Calibration::default(),
+    );
+    assert_eq!(got.outcome, PairVerdict::NotCrossed, "{}", got.message);
 }
