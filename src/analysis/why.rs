@@ -168,9 +168,10 @@ pub(super) fn width(
         WidthTest::PairEnd => (
             Rule::WidthStep,
             format!(
-                "the width steps from {r:.0} µm to {w:.0} µm ({:.2} times, at least {}) and its brightness with it, where one fibre of a thin pair ends; the wider runs {} ({judged})",
+                "the width steps from {r:.0} µm to {w:.0} µm ({:.2} times, at least {}) and its brightness with it between adjacent stretches of double_width_step_um = {} µm, where one fibre of a thin pair ends; the wider runs {} ({judged})",
                 f.value,
                 num(f.limit),
+                num(p.double_width_step_um),
                 stretch.replacen(" of the fibre", "", 1)
             ),
             f.value,
