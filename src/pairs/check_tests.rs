@@ -154,6 +154,18 @@ fn past_b(p: &Planned) -> f64 {
     s + 15.0
 }
 
+/// The check of `p` on the frame after `r` with its foreground `fg`, at the
+/// default parameters.
+fn check_by_default(p: &Planned, r: &AnalysisResult, fg: &Foreground) -> super::PairCheck {
+    check(
+        p,
+        r,
+        Some(fg),
+        &PairsParams::default(),
+        &Calibration::default(),
+    )
+}
+
 #[test]
 fn a_slid_past_b_into_what_no_object_is_made_of_is_found_by_the_foreground() {
     let p = planned();
@@ -255,13 +267,7 @@ fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
         (rest0, rest1, Some(0)),
         (a0, a1, Some(1)),
     ]);
-    let got = check(
-        &p,
-        &r,
-        Some(&fg),
-        &PairsParams::default(),
-        &Calibration::default(),
-    );
+    let got = check_by_default(&p, &r, &fg);
     assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
     let at = got.crossing_px.expect("crossed");
     assert!(dist(at, c) <= 1.0, "C at {at:?}, {c:?} made");
@@ -273,13 +279,7 @@ fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
         object(1, Status::TooClose, skeleton(a0, a1)),
     ]);
     let fg = foreground(&[(B.0, B.1, Some(0)), (a0, a1, Some(1))]);
-    let got = check(
-        &p,
-        &r,
-        Some(&fg),
-        &PairsParams::default(),
-        &Calibration::default(),
-    );
+    let got = check_by_default(&p, &r, &fg);
     assert_eq!(got.outcome, PairVerdict::NotCrossed, "{}", got.message);
 }
 
@@ -310,13 +310,7 @@ fn c_is_measured_from_the_fibres_near_it() {
         bent.iter().map(|&(f, t)| (f, t, Some(0))).collect();
     bands.push((a0, a1, Some(0)));
     let fg = foreground(&bands);
-    let got = check(
-        &p,
-        &r,
-        Some(&fg),
-        &PairsParams::default(),
-        &Calibration::default(),
-    );
+    let got = check_by_default(&p, &r, &fg);
     assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
     let at = got.crossing_px.expect("crossed");
     assert!(dist(at, [x, y]) <= 1.0, "C at {at:?}, {:?} made", [x, y]);
@@ -366,12 +360,6 @@ fn a_fit_across_b_where_the_frame_shows_a_on_one_side_only_is_not_crossed() {
     s.extend(skeleton(a0, a1));
     let r = result(vec![object(0, Status::Overlapping, s)]);
     let fg = foreground(&[(B.0, B.1, Some(0)), (far, part, Some(0))]);
-    let got = check(
-        &p,
-        &r,
-        Some(&fg),
-        &PairsParams::default(),
-        &Calibration::default(),
-    );
+    let got = check_by_default(&p, &r, &fg);
     assert_eq!(got.outcome, PairVerdict::NotCrossed, "{}", got.message);
 }

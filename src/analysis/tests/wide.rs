@@ -175,18 +175,7 @@ fn a_thin_pair_widening_slowly_is_not_one_graspable_fibre() {
         .collect();
     assert_eq!(pair.len(), 2, "the scene's entangled pair");
     let r = analyze(&scene.image, &scene.truth.params);
-    let mid = pair[1].centreline_px[pair[1].centreline_px.len() / 2];
-    let o = r
-        .objects
-        .iter()
-        .find(|o| {
-            let b = o.bbox_px;
-            (b[0] as f64) <= mid[0]
-                && mid[0] <= b[2] as f64
-                && (b[1] as f64) <= mid[1]
-                && mid[1] <= b[3] as f64
-        })
-        .expect("an object over the pair");
+    let o = object_over(&r, pair[1]);
     let why = o.reason.clone().expect("a reason");
     assert_eq!(
         o.status,
