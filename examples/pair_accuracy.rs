@@ -158,6 +158,22 @@ fn geometry_dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+/// Whether the image shows truth fibre `f` lying on others as more than
+/// one fibre (`synth::visible`): ", shown" or ", not shown in the image".
+fn shown(truth: &GroundTruth, f: usize) -> &'static str {
+    let fib = &truth.fibres[f];
+    if fib.overlaps.is_empty() {
+        return "";
+    }
+    let mut ids = vec![f as u32];
+    ids.extend(fib.overlaps.iter().copied());
+    if fibregrasp::synth::visible::any_pair_visible(truth, &ids) {
+        ", shown"
+    } else {
+        ", not shown in the image"
+    }
+}
+
 /// Why a proposed pair is invalid by the truth, if it is.
 fn invalid(
     p: &Planned,
@@ -179,9 +195,17 @@ fn invalid(
     if trash {
         // Only the trash below.
     } else if fa.oracle.status != Some(Status::Graspable) || fa.blob_fibres != 1 {
-        return Some(format!("A is {:?} in the truth", fa.oracle.status));
+        return Some(format!(
+            "A is {:?} in the truth{}",
+            fa.oracle.status,
+            shown(truth, a)
+        ));
     } else if !fb.oracle.status.is_some_and(Status::is_single_fibre) || fb.blob_fibres > 2 {
-        return Some(format!("B is {:?} in the truth", fb.oracle.status));
+        return Some(format!(
+            "B is {:?} in the truth{}",
+            fb.oracle.status,
+            shown(truth, b)
+        ));
     } else if fb.blob_fibres == 2 && !fb.overlaps.contains(&(a as u32)) {
         return Some("B touches a fibre other than A".into());
     }
@@ -209,8 +233,15 @@ fn invalid(
         inv.apply(c)
     });
     let line = Polyline::new(fa.centreline_px.clone());
-    let window =
-        (clear + half_a + fb.width_um / um / 2.0) / p.pair.angle_deg.to_radians().sin() + half_a;
+    // B comes near A only at the crossing: as far along A from C as the
+    // plan says (its margins beyond the clearance counted).
+    let window = fibregrasp::pairs::plan::crossing_zone_px(
+        params.clearance_um,
+        um,
+        half_a,
+        fb.width_um / um / 2.0,
+        p.pair.angle_deg,
+    );
     for (q, s) in line.points().iter().zip(line.cumulative()) {
         let q = p.placement.apply(*q);
         for f in &truth.fibres {
@@ -220,12 +251,27 @@ fn invalid(
             }
             let d = edge_distance(truth, i, q) - half_a;
             if d < clear {
-                return Some(format!("A put down comes {:.0} µm from fibre {i}", d * um));
+                return Some(format!(
+                    "A put down comes {:.0} µm from fibre {i} ({:.0} µm along A's {:.0} µm in truth, \
+                     {:.0} µm as analysed; C at {:.0} µm)",
+                    d * um,
+                    s * um,
+                    line.length() * um,
+                    p.lift_line.length() * um,
+                    s_c * um
+                ));
             }
         }
         if let Some(r) = truth.ring.as_ref().filter(|_| !trash) {
             if geometry_dist(q, r.center_px) > r.inner_radius_px - half_a {
-                return Some("A put down crosses the ring".into());
+                return Some(format!(
+                    "A put down crosses the ring ({:.0} µm along A's {:.0} µm in truth, {:.0} µm \
+                     as analysed; C at {:.0} µm)",
+                    s * um,
+                    line.length() * um,
+                    p.lift_line.length() * um,
+                    s_c * um
+                ));
             }
         }
     }

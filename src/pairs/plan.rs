@@ -8,7 +8,8 @@
 //!    into the grid instead, each with its object: the objects' edges as
 //!    they are, and what no object is made of (fines, specks, fibres
 //!    touching the ring) as one more object.
-//! 2. A lift A is a `graspable` fibre with a point P on a straight stretch
+//! 2. A lift A is a `graspable` fibre (no tip bridged across a dim
+//!    stretch: [`lift_allowed`]) with a point P on a straight stretch
 //!    (`straight_um`, `straight_dev_um`) at least `lift_free_um` from both
 //!    its ends, as near its middle as can be.
 //! 3. A base B is a single fibre (`graspable`, `no_grasp_points`, or
@@ -32,7 +33,7 @@ use crate::analysis::foreground::Foreground;
 use crate::analysis::polyline::Polyline;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
-use crate::contract::{AnalysisResult, FibreObject, Neighbour, Status};
+use crate::contract::{AnalysisResult, FibreObject, Neighbour, NoteRule, Status};
 use crate::geom::dist;
 use crate::track::Rigid;
 
@@ -242,7 +243,7 @@ fn plan_by(
     let lifts: Vec<(usize, LiftPoint)> = objects
         .iter()
         .enumerate()
-        .filter(|(_, o)| o.status == Status::Graspable && o.grasp.is_some())
+        .filter(|(_, o)| lift_allowed(o))
         .filter_map(|(i, _)| Some((i, lift_point(bodies[i].as_ref()?, &px)?)))
         .collect();
     let bases: Vec<(usize, Vec<BaseCandidate>)> = objects
@@ -335,6 +336,21 @@ fn body(o: &FibreObject, um: f64) -> Option<Body> {
 }
 
 /// B may be `too_close` only to A.
+/// Whether `a` may be lifted: `graspable`, and all of it in its
+/// centreline. A tip the analysis bridged across a dim stretch
+/// (`tip_bridged`) is part of the fibre but not of its skeleton: lifted,
+/// it moves with A, and the plan, which places A's centreline, cannot say
+/// where it lands (on the generated frames such a tip, up to 700 µm,
+/// came down within the clearance of another fibre or across the ring).
+fn lift_allowed(a: &FibreObject) -> bool {
+    a.status == Status::Graspable
+        && a.grasp.is_some()
+        && !a
+            .reason
+            .as_ref()
+            .is_some_and(|r| r.notes.iter().any(|n| n.rule == NoteRule::TipBridged))
+}
+
 fn base_allowed(b: &FibreObject, lift_id: u32) -> bool {
     match b.status {
         Status::Graspable | Status::NoGraspPoints => true,
@@ -562,6 +578,32 @@ fn footprint_reach(px: &Px, a_half: f64) -> f64 {
     px.clearance + a_half + px.obstacle_half + 2.0
 }
 
+/// How far (px) along A from C the crossing reaches: B is that near A
+/// only there. Beyond it A must keep the clearance from B too: a straight
+/// crossing at `deg` of fibres `a_half` and `b_half` px half wide reaches
+/// `clearance` px (the stated one with the plan's margins) there.
+fn crossing_zone(clearance: f64, a_half: f64, b_half: f64, deg: f64) -> f64 {
+    (clearance + a_half + b_half) / deg.to_radians().sin().max(0.05) + a_half
+}
+
+/// [`crossing_zone`] for the stated `clearance_um` at `um` µm/px, with the
+/// margins the plan keeps beyond it: where along A (px from C) the plan
+/// lets B come nearer than the clearance.
+///
+/// ```
+/// use fibregrasp::pairs::plan::crossing_zone_px;
+/// // 150 µm at 11 µm/px and 2.5 px of margins, fibres 2 px half wide, 90°.
+/// assert!((crossing_zone_px(150.0, 11.0, 2.0, 2.0, 90.0) - (150.0 / 11.0 + 2.5 + 6.0)).abs() < 1e-9);
+/// ```
+pub fn crossing_zone_px(clearance_um: f64, um: f64, a_half: f64, b_half: f64, deg: f64) -> f64 {
+    crossing_zone(
+        clearance_um / um + MARGIN_PX + EDGE_MARGIN_PX,
+        a_half,
+        b_half,
+        deg,
+    )
+}
+
 /// Whether A, moved by `m`, lies inside the frame and the ring and clear
 /// of every other object (and of B away from the crossing at arc `s_p`
 /// of A); its least edge distance (px) to them if so.
@@ -582,9 +624,7 @@ fn footprint_clear(
 ) -> Option<f64> {
     let (w, h) = (result.width as f64, result.height as f64);
     let edge = px.clearance + a.half;
-    // Away from C by this much along A, A must be clear of B too: a
-    // straight crossing at `deg` reaches the clearance there.
-    let window = (px.clearance + a.half + b_half) / deg.to_radians().sin().max(0.05) + a.half;
+    let window = crossing_zone(px.clearance, a.half, b_half, deg);
     let reach = footprint_reach(px, a.half);
     let grid = &obstacles.grid;
     let ring = result

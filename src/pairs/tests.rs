@@ -7,7 +7,9 @@ use crate::analysis::foreground::Foreground;
 use crate::analysis::label::Run;
 use crate::calibration::Calibration;
 use crate::config::PairsParams;
-use crate::contract::{AnalysisResult, FibreObject, Grasp, Status, Timing, SCHEMA};
+use crate::contract::{
+    AnalysisResult, FibreObject, Grasp, Note, NoteRule, Reason, Rule, Status, Timing, SCHEMA,
+};
 
 const UM: f64 = 11.0;
 
@@ -138,6 +140,33 @@ fn a_crossing_point_within_the_clearance_of_unlisted_foreground_is_not_proposed(
     };
     assert!(!plan(&r, None, &params, &cal).is_empty());
     assert!(plan(&r, Some(&fg), &params, &cal).is_empty());
+}
+
+#[test]
+fn a_fibre_with_a_tip_bridged_across_a_dim_stretch_is_not_lifted() {
+    let pair = || {
+        vec![
+            fibre(0, Status::Graspable, [100, 700], [300, 700]),
+            fibre(1, Status::NoGraspPoints, [300, 300], [600, 300]),
+        ]
+    };
+    let params = PairsParams::default();
+    let cal = Calibration::default();
+    let plain = plan(&result(pair()), None, &params, &cal);
+    assert!(plain.iter().any(|p| p.pair.lift.object == 0));
+    // The same A, with a tip beyond a dim stretch at its end that its
+    // centreline does not hold: lifted, the tip would land where the plan
+    // cannot say.
+    let mut objects = pair();
+    let mut reason = Reason::new(Rule::Graspable, "graspable".into(), None, None, Vec::new());
+    reason.notes.push(Note {
+        rule: NoteRule::TipBridged,
+        message: "a tip cut off by a dim stretch".into(),
+        where_px: vec![[300.0, 700.0], [320.0, 700.0]],
+    });
+    objects[0].reason = Some(reason);
+    let bridged = plan(&result(objects), None, &params, &cal);
+    assert!(bridged.iter().all(|p| p.pair.lift.object != 0));
 }
 
 /// A drawn frame: fibres from a seed (straight, of every status a plan
