@@ -58,7 +58,7 @@ pub struct EdgeImage<'a> {
 /// Where, along the unit direction `u` from the pixel centre `q` of
 /// another object towards the fibre, that object's grey profile falls to
 /// half of its peak above the background: the offset (px, positive
-/// towards the fibre), within −[`MAX_IN_PX`]..=[`MAX_OUT_PX`].
+/// towards the fibre), within −1.5..=1.0 px (`MAX_IN_PX`, `MAX_OUT_PX`).
 ///
 /// ```
 /// use fibregrasp::analysis::clearance_edge::{edge_offset, EdgeImage};
@@ -113,7 +113,7 @@ pub fn edge_offset(img: &EdgeImage, q: [f64; 2], u: [f64; 2]) -> f64 {
 /// The nearest other object's edge to the centreline `line_pts` (the
 /// fibre's sub-pixel centreline, sampled), refined from the pixel search's
 /// `pixel` answer (over the same blobs `own` excluded, capped at
-/// `radius`): every other blob's pixel within [`CANDIDATE_SLACK_PX`] of
+/// `radius`): every other blob's pixel within `CANDIDATE_SLACK_PX` of
 /// the nearest one's distance is measured to its half-maximum edge
 /// ([`edge_offset`]), and the nearest of those is the clearance. Nothing
 /// within the radius: `pixel` as it is.

@@ -135,7 +135,7 @@ pub fn prune(buf: &mut [u8], w: usize, h: usize, lambda: f64) -> usize {
 /// (px) gives it: a bump's spur runs half the width to the edge and on
 /// through the bump, so on a wide fibre it outgrows λ. `ratio` 0 is the
 /// paper's λ alone. In both, two spurs that are the ends of a fibre
-/// crossing this one stay ([`crossing_spurs`]).
+/// crossing this one stay (`crossing_spurs`).
 ///
 /// ```
 /// use fibregrasp::analysis::prune::{prune_relative, shape};
@@ -174,7 +174,7 @@ pub fn prune_relative(
 }
 
 /// How far (px) beyond the fibre's edge each of two opposite spurs must
-/// reach to be the two ends of a fibre crossing it ([`crossing_spurs`]).
+/// reach to be the two ends of a fibre crossing it (`crossing_spurs`).
 pub const CROSSING_STUB_PX: f64 = 3.0;
 
 /// Beyond the paper: two spurs that leave a fibre at one place on opposite

@@ -10,12 +10,12 @@
 //! is its own blob, and the clearance stage finds it `too_close` to the
 //! other.
 //!
-//! Layout: [`floor`] finds the floor's pixels and groups them, [`link`]
-//! joins the groups along one valley, [`divide`] cuts the blob and keeps
-//! the division only if its parts lie side by side, [`flood`] gives the
+//! Layout: `floor` finds the floor's pixels and groups them, `link`
+//! joins the groups along one valley, `divide` cuts the blob and keeps
+//! the division only if its parts lie side by side, `flood` gives the
 //! pixels between the pieces to the piece that reaches them over the
-//! brightest way, [`ridge`] seeds a second try on the ridges beside the
-//! floor lines, [`reach`] holds the pixels near a region.
+//! brightest way, `ridge` seeds a second try on the ridges beside the
+//! floor lines, `reach` holds the pixels near a region.
 //!
 //! A pixel of the blob is on a valley floor when, across it in one of four
 //! directions (along a row, a column or a diagonal), the brightest pixel

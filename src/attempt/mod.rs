@@ -15,7 +15,7 @@
 //!
 //! Like the tracker, this is a pure library (poses and results in, an
 //! outcome out); the only I/O is the attempts' log ([`log`], its lines and
-//! what it says when read back in [`line`]).
+//! what it says when read back in [`line`](mod@line)).
 
 pub mod append;
 pub mod classify;

@@ -63,7 +63,7 @@ const DIRECTION_REACH: usize = 3;
 /// a curved fibre leans towards its axis-aligned stretches, and moves (by
 /// up to 8 px for a 4 mm fibre) when the fibre merely turns with the table.
 /// Each pixel stands for the length of the chord through its neighbours
-/// [`DIRECTION_REACH`] away, divided by the steps it spans. For a cluster,
+/// `DIRECTION_REACH` away, divided by the steps it spans. For a cluster,
 /// whose pixels are not in order, the plain mean.
 ///
 /// ```

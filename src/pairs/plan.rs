@@ -9,7 +9,7 @@
 //!    they are, and what no object is made of (fines, specks, fibres
 //!    touching the ring) as one more object.
 //! 2. A lift A is a `graspable` fibre (no tip bridged across a dim
-//!    stretch: [`lift_allowed`]) with a point P on a straight stretch
+//!    stretch: `lift_allowed`) with a point P on a straight stretch
 //!    (`straight_um`, `straight_dev_um`) at least `lift_free_um` from both
 //!    its ends, as near its middle as can be.
 //! 3. A base B is a single fibre (`graspable`, `no_grasp_points`, or
@@ -586,7 +586,7 @@ fn crossing_zone(clearance: f64, a_half: f64, b_half: f64, deg: f64) -> f64 {
     (clearance + a_half + b_half) / deg.to_radians().sin().max(0.05) + a_half
 }
 
-/// [`crossing_zone`] for the stated `clearance_um` at `um` µm/px, with the
+/// `crossing_zone` for the stated `clearance_um` at `um` µm/px, with the
 /// margins the plan keeps beyond it: where along A (px from C) the plan
 /// lets B come nearer than the clearance.
 ///

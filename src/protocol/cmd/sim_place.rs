@@ -3,8 +3,8 @@
 //! `sim_place` → `pair_check` runs without a bench.
 //!
 //! `{"cmd":"sim_place","lift":7,"base":2}` (a pair `pairs` proposed;
-//! options `turn_deg` (0) and `shift_um` ([0,0]): the put-down's errors,
-//! A turned about its middle and shifted; `push_base_um` ([0,0]): B pushed
+//! options `turn_deg` (0) and `shift_um` (`[0,0]`): the put-down's errors,
+//! A turned about its middle and shifted; `push_base_um` (`[0,0]`): B pushed
 //! at the same time) answers `{"ok":true,"shown_from_seq":61}`: from frame
 //! 61 on A lies where it was put. Only the simulated camera's drifting
 //! scene plays it (`not_simulated` otherwise); a put-down while another

@@ -4,7 +4,7 @@
 //! Two modes (`[source.sim] mode`):
 //! - `drift` (the default): one persistent scene that drifts slowly, now and
 //!   then turns with the rotary table, and whose fibres come and go
-//!   ([`drift`]), drawn cheaply ([`paint`]: the ring and light once, per
+//!   (`drift`), drawn cheaply (`paint`: the ring and light once, per
 //!   frame only the fibres and a shifted noise field), so that track ids,
 //!   `stable_frames` and `stage_move` can be tried as on the bench;
 //! - `scenes`: an unrelated scene per frame from the project's generator
