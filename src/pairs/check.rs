@@ -28,7 +28,9 @@
 //!
 //! C and the angle are measured near C ([`super::near_c`]): each fibre's
 //! foreground middles (without a foreground, skeleton pixels) within half
-//! of `straight_um` of C, the junction aside, fitted by a straight line.
+//! of `straight_um` of C (and a few pixels beyond), the junction aside,
+//! each side of it fitted by a straight line: the angle is of the chords
+//! through those lines, C where the fibres' centrelines meet.
 //! With the foreground, A crosses B only where A's line shows A's
 //! foreground on both sides of B next to it: a fit of A that slid along
 //! itself onto B (A slid partly under the ring) is no crossing; and where
