@@ -184,7 +184,7 @@ const ACROSS_PX: [f64; 5] = [0.0, 1.0, -1.0, 2.0, -2.0];
 /// How far (px) the foreground reaches beyond each end of `line` (its
 /// first, then its last point), along the end's tangent: the stretch from
 /// the centreline's end to the fibre's tip. `None` when an end is off the
-/// foreground, or the foreground goes on beyond [`REACH_MAX_PX`] (the tip
+/// foreground, or the foreground goes on beyond `REACH_MAX_PX` (the tip
 /// joins something).
 pub fn reach_beyond(mask: &Mask, line: &Polyline) -> Option<[f64; 2]> {
     let len = line.length();

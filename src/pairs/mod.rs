@@ -1,7 +1,7 @@
 //! Fibre pairs for bonds: which fibre A to lift and lay across which fibre
-//! B, where they are to cross and how A is put down ([`plan`]), and,
+//! B, where they are to cross and how A is put down ([`plan`](mod@plan)), and,
 //! after the bench put it down, whether they cross as planned
-//! ([`check`]).
+//! ([`check`](mod@check)).
 //!
 //! The planner and the check are pure (a frame's result in, pairs or a
 //! verdict out), on the geometry of [`geometry`]. [`Pairs`] is the room the
@@ -11,7 +11,7 @@
 //! the pair attempts' [`log`].
 //!
 //! How A and B are told apart once they make one `overlapping` object is
-//! said in [`check`]: by fitting each one's pre-move centreline to the
+//! said in [`check`](mod@check): by fitting each one's pre-move centreline to the
 //! frame's skeletons, so the two track ids keep naming their fibres, and
 //! A's slide along itself by its tips ([`extent`]).
 

@@ -2,7 +2,7 @@
 //! fibre's own straight fit there, for C and the angle, and whether A's
 //! line runs on across B.
 //!
-//! The rigid fits of A's and B's pre-move centrelines ([`super::check`])
+//! The rigid fits of A's and B's pre-move centrelines ([`super::check`](mod@super::check))
 //! place each fibre as a whole; near C a whole-fibre fit is off by what a
 //! small turn moves its far parts, and the pre-move skeleton's own jitter.
 //! So C is measured again from the pixels near it: each fibre's points
@@ -204,7 +204,7 @@ fn meet(p: [f64; 2], u: [f64; 2], q: [f64; 2], v: [f64; 2]) -> Option<[f64; 2]> 
 }
 
 /// C and the two directions (A's, B's) from each fibre's points near C
-/// ([`measure`]): `points` (the frame's centreline points near `c`, the
+/// (`measure`): `points` (the frame's centreline points near `c`, the
 /// rigid fits' crossing) within `half_window` px of C along it (and a few
 /// beyond), the junction left out. C is where the two fibres' centrelines
 /// meet; each direction is its fibre's chord over `half_window` either
@@ -244,7 +244,7 @@ const BEYOND_EDGE_PX: [f64; 2] = [2.5, 6.5];
 const SIDE_SHARE: f64 = 0.75;
 
 /// Whether A's line through `c` (B's crossing with it) along `u` shows
-/// foreground on both sides of B next to it: from [`BEYOND_EDGE_PX`]
+/// foreground on both sides of B next to it: from `BEYOND_EDGE_PX`
 /// beyond B's edge (B along `v`, `b_half` px half wide), a pixel either
 /// side of the line counted. A put-down that fell short of B has its
 /// foreground on one side only.
