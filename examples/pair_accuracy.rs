@@ -228,11 +228,19 @@ fn invalid(
     }
     // A where the plan puts it.
     let half_a = fa.width_um / um / 2.0;
-    let s_c = geometry::arc_of_nearest(&Polyline::new(fa.centreline_px.clone()), {
-        let inv = inverse(&p.placement);
-        inv.apply(c)
-    });
     let line = Polyline::new(fa.centreline_px.clone());
+    let s_c = geometry::arc_of_nearest(&line, inverse(&p.placement).apply(c));
+    // Where along A (its arc `s`, px) a put-down went wrong, against its
+    // length in truth and as analysed.
+    let along_a = |s: f64| {
+        format!(
+            "{:.0} µm along A's {:.0} µm in truth, {:.0} µm as analysed; C at {:.0} µm",
+            s * um,
+            line.length() * um,
+            p.lift_line.length() * um,
+            s_c * um
+        )
+    };
     // B comes near A only at the crossing: as far along A from C as the
     // plan says (its margins beyond the clearance counted).
     let window = fibregrasp::pairs::plan::crossing_zone_px(
@@ -252,26 +260,15 @@ fn invalid(
             let d = edge_distance(truth, i, q) - half_a;
             if d < clear {
                 return Some(format!(
-                    "A put down comes {:.0} µm from fibre {i} ({:.0} µm along A's {:.0} µm in truth, \
-                     {:.0} µm as analysed; C at {:.0} µm)",
+                    "A put down comes {:.0} µm from fibre {i} ({})",
                     d * um,
-                    s * um,
-                    line.length() * um,
-                    p.lift_line.length() * um,
-                    s_c * um
+                    along_a(*s)
                 ));
             }
         }
         if let Some(r) = truth.ring.as_ref().filter(|_| !trash) {
             if geometry_dist(q, r.center_px) > r.inner_radius_px - half_a {
-                return Some(format!(
-                    "A put down crosses the ring ({:.0} µm along A's {:.0} µm in truth, {:.0} µm \
-                     as analysed; C at {:.0} µm)",
-                    s * um,
-                    line.length() * um,
-                    p.lift_line.length() * um,
-                    s_c * um
-                ));
+                return Some(format!("A put down crosses the ring ({})", along_a(*s)));
             }
         }
     }

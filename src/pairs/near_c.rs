@@ -312,41 +312,24 @@ pub fn extended(line: &Polyline, by: f64) -> Polyline {
 mod tests {
     use super::*;
     use crate::analysis::foreground::Foreground;
-    use crate::analysis::label::Run;
     use crate::pairs::geometry;
 
     /// The foreground of bands `half` px either side of each polyline
     /// (a pixel is foreground where its centre is that near), 100 px square.
     fn bands(lines: &[(&Polyline, f64)]) -> Foreground {
-        let size = 100u32;
-        let mut runs = Vec::new();
-        for y in 0..size {
-            let inside = |x: u32| {
-                let q = [x as f64, y as f64];
-                lines.iter().any(|(l, half)| {
+        let size = 100i64;
+        let mask: Vec<u32> = (0..size * size)
+            .map(|i| {
+                let q = [(i % size) as f64, (i / size) as f64];
+                let near = lines.iter().any(|(l, half)| {
                     l.points()
                         .windows(2)
                         .any(|w| crate::geom::point_segment(q, w[0], w[1]).0 <= *half)
-                })
-            };
-            let mut x = 0;
-            while x < size {
-                if inside(x) {
-                    let x0 = x;
-                    while x + 1 < size && inside(x + 1) {
-                        x += 1;
-                    }
-                    runs.push(Run { y, x0, x1: x });
-                }
-                x += 1;
-            }
-        }
-        Foreground {
-            width: size,
-            height: size,
-            owner: vec![None; runs.len()],
-            runs,
-        }
+                });
+                u32::from(near)
+            })
+            .collect();
+        crate::pairs::tests::foreground_of(&mask, size, size)
     }
 
     /// A fibre down +y through `c`, `before` px before it, turning by
