@@ -16,7 +16,9 @@
 //! the junction tilted it by 3°). C is where the two fibres' centrelines
 //! meet, each a parabola through both sides: a straight line across the
 //! junction's gap misses a bent fibre's centreline at C by about its
-//! sagitta (a pixel on a circle 100 px across).
+//! sagitta (a pixel on a circle 100 px across). A fibre that ends a few
+//! pixels past the junction has too little of that side for a line: its
+//! other side's line alone says where it lies at C, and its direction.
 //!
 //! A's pre-move shape is the part of A the analysis saw then: a dim
 //! stretch (a twist seen edge-on) may have cut A into pieces, of which
@@ -46,6 +48,17 @@ const PER_SIDE: usize = 3;
 /// it has points on both sides, not at the end of its span, where a
 /// pixel's quantisation tilts it most.
 const BEYOND_END_PX: f64 = 4.0;
+
+/// How far along (px) a side's points must spread for a line of their
+/// own: over fewer pixels, a pixel's quantisation at a fibre's tip tilts
+/// it by degrees where it is read, `half_window` from C.
+const SIDE_SPAN_PX: f64 = 6.0;
+
+/// Points the one side of a fibre that ends just past the junction needs
+/// for its line alone to say where the fibre lies at C: most of a side's
+/// span (about 11 px from the junction to the stretch's end and beyond,
+/// a run's middle per pixel along a fibre near a pixel axis).
+const ONE_SIDED_MIN: usize = 8;
 
 /// How much farther (px) C may lie from the rigid fits' crossing than the
 /// two lines' distance allows: a straight fit further off is not trusted.
@@ -138,7 +151,9 @@ fn parabola_at_0(pts: &[[f64; 2]], scale: f64) -> Option<[f64; 2]> {
 /// lies at C, and its direction there, are of a parabola fitted to both
 /// sides: a line across the junction's gap misses a bent fibre's
 /// centreline at C by about its sagitta (a pixel on a circle 100 px
-/// across).
+/// across). A fibre whose points on one side spread over less than
+/// [`SIDE_SPAN_PX`] (it ends just past the junction) is measured by its
+/// other side's line alone, if that side has [`ONE_SIDED_MIN`] points.
 fn measure(
     points: &[[f64; 2]],
     c: [f64; 2],
@@ -162,27 +177,54 @@ fn measure(
             sides[(along > 0.0) as usize].push([along, across]);
         }
     }
-    let mut ends = [[0.0; 2]; 2];
-    for (k, side) in sides.iter_mut().enumerate() {
-        if side.len() < PER_SIDE {
-            return None;
-        }
-        let [a, b] = line_of(side)?;
-        side.retain(|p| (p[1] - a - b * p[0]).abs() <= OUTLIER_PX);
-        if side.len() < PER_SIDE {
-            return None;
-        }
-        let [a, b] = line_of(side)?;
-        let x = if k == 0 { -half_window } else { half_window };
-        ends[k] = [x, a + b * x];
-    }
-    let both: Vec<[f64; 2]> = sides.concat();
-    let [a, b] = parabola_at_0(&both, reach)?;
     let to_frame = |x: f64, y: f64| [x * u[0] + y * n[0], x * u[1] + y * n[1]];
     let unit = |w: [f64; 2]| {
         let l = w[0].hypot(w[1]);
         [w[0] / l, w[1] / l]
     };
+    // The straight line of one side, fitted twice.
+    let side_line = |side: &mut Vec<[f64; 2]>| {
+        let [a, b] = line_of(side)?;
+        side.retain(|p| (p[1] - a - b * p[0]).abs() <= OUTLIER_PX);
+        (side.len() >= PER_SIDE).then(|| line_of(side)).flatten()
+    };
+    let spans = |side: &Vec<[f64; 2]>| {
+        let (lo, hi) = side
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[0]), hi.max(p[0]))
+            });
+        side.len() >= PER_SIDE && hi - lo >= SIDE_SPAN_PX
+    };
+    let short = sides.iter().filter(|s| !spans(s)).count();
+    if short == 2 {
+        return None;
+    }
+    if short == 1 {
+        // The fibre ends within a few pixels past the junction (a put-down
+        // that slid along itself to just beyond B): its one long side's
+        // line, extended across the junction, is where it lies at C.
+        let long = sides.iter_mut().find(|s| spans(s))?;
+        if long.len() < ONE_SIDED_MIN {
+            return None;
+        }
+        let [a, b] = side_line(long)?;
+        let off = to_frame(0.0, a);
+        let along = unit(to_frame(1.0, b));
+        return Some(Measured {
+            at: [c[0] + off[0], c[1] + off[1]],
+            through: along,
+            chord: along,
+        });
+    }
+    let mut ends = [[0.0; 2]; 2];
+    for (k, side) in sides.iter_mut().enumerate() {
+        let [a, b] = side_line(side)?;
+        let x = if k == 0 { -half_window } else { half_window };
+        ends[k] = [x, a + b * x];
+    }
+    let both: Vec<[f64; 2]> = sides.concat();
+    let [a, b] = parabola_at_0(&both, reach)?;
     let e = [ends[1][0] - ends[0][0], ends[1][1] - ends[0][1]];
     let off = to_frame(0.0, a);
     Some(Measured {
@@ -208,8 +250,10 @@ fn meet(p: [f64; 2], u: [f64; 2], q: [f64; 2], v: [f64; 2]) -> Option<[f64; 2]> 
 /// rigid fits' crossing) within `half_window` px of C along it (and a few
 /// beyond), the junction left out. C is where the two fibres' centrelines
 /// meet; each direction is its fibre's chord over `half_window` either
-/// side of C. `None` when either fibre has too few points on a side of
-/// the junction, or C lies farther from `c` than the fits can be off.
+/// side of C (a fibre with too little of one side, `SIDE_SPAN_PX`, by
+/// its other side's line alone). `None` when either fibre has too few
+/// points on both sides of the junction, or C lies farther from `c` than
+/// the fits can be off.
 ///
 /// ```
 /// use fibregrasp::pairs::near_c::{straight_crossing, Near};
@@ -389,6 +433,17 @@ mod tests {
         let (c, angle) = errors(&b, 1.3);
         assert!(angle < 1.0, "angle {angle:.2}° off");
         assert!(c < 0.5, "C {c:.2} px off");
+    }
+
+    #[test]
+    fn a_fibre_ending_just_past_c_is_measured_by_its_one_side() {
+        // B ends 7.6 px past C (as placement 193 of the fifth set's
+        // check): too few points beyond the junction for a line there, so
+        // C was the rigid fits', 1.1 px off.
+        let b = Polyline::new(vec![[50.4, 5.0], [50.4, 50.3 + 7.6]]);
+        let (c, angle) = errors(&b, 1.5);
+        assert!(c < 0.5, "C {c:.2} px off");
+        assert!(angle < 1.0, "angle {angle:.2}° off");
     }
 
     #[test]
