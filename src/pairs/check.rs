@@ -458,13 +458,47 @@ pub fn check(
             one_side = true;
         }
     }
+    // The frame's points near a crossing, for the straight fits there.
+    let longest = 3.0 * planned.lift_half_px.max(planned.base_half_px) + 2.0;
+    let points_near = |at: [f64; 2]| {
+        let m = h + 2.0 * NEAR_BOX_PX;
+        let near_box = [at[0] - m, at[1] - m, at[0] + m, at[1] + m];
+        match foreground {
+            Some(f) => Mask::new(f, near_box, |_| true).middles(longest),
+            None => skeleton_within(result, near_box),
+        }
+    };
+    let near = |ta: [f64; 2], tb: [f64; 2]| {
+        (
+            near_c::Near {
+                tangent: ta,
+                half: planned.lift_half_px,
+            },
+            near_c::Near {
+                tangent: tb,
+                half: planned.base_half_px,
+            },
+        )
+    };
     if let (None, Some(mask)) = (crossing, &mask) {
         let by = planned.lift_line.length();
         let ext = near_c::extended(&lift_now, by);
         if let Some(c) = geometry::crossing(&ext, &base_now, plan.crossing_px) {
             let ta = geometry::tangent(&ext, c.s_a, h);
             let tb = geometry::tangent(&base_now, c.s_b, h);
-            if near_c::runs_across(mask, c.at, ta, tb, planned.base_half_px) {
+            // A's line extended from its end drifts off A by what the end's
+            // tangent is off (2 px at C, 26 px past the end, put A's far
+            // side beyond the line's reach): where A lies near C is read
+            // from the frame too, as for C itself, and either line showing
+            // A on both sides of B will do (an A that ends a few pixels
+            // past B shows its tip on one line and not the other).
+            let (na, nb) = near(ta, tb);
+            let read = near_c::straight_crossing(&points_near(c.at), c.at, na, nb, h);
+            let across = near_c::runs_across(mask, c.at, ta, tb, planned.base_half_px)
+                || read.is_some_and(|(at, ua, _)| {
+                    near_c::runs_across(mask, at, ua, tb, planned.base_half_px)
+                });
+            if across {
                 crossing = Some(c);
                 a_line = ext;
                 beyond_known = true;
@@ -475,27 +509,9 @@ pub fn check(
         let ta = geometry::tangent(&a_line, c.s_a, h);
         let tb = geometry::tangent(&base_now, c.s_b, h);
         // C and the angle from each fibre's straight fit near C.
-        let longest = 3.0 * planned.lift_half_px.max(planned.base_half_px) + 2.0;
-        let m = h + 2.0 * NEAR_BOX_PX;
-        let near_box = [c.at[0] - m, c.at[1] - m, c.at[0] + m, c.at[1] + m];
-        let points = match foreground {
-            Some(f) => Mask::new(f, near_box, |_| true).middles(longest),
-            None => skeleton_within(result, near_box),
-        };
-        let (at, ta, tb) = near_c::straight_crossing(
-            &points,
-            c.at,
-            near_c::Near {
-                tangent: ta,
-                half: planned.lift_half_px,
-            },
-            near_c::Near {
-                tangent: tb,
-                half: planned.base_half_px,
-            },
-            h,
-        )
-        .unwrap_or((c.at, ta, tb));
+        let (na, nb) = near(ta, tb);
+        let (at, ta, tb) = near_c::straight_crossing(&points_near(c.at), c.at, na, nb, h)
+            .unwrap_or((c.at, ta, tb));
         let c = geometry::Crossing { at, ..c };
         let angle = geometry::line_angle_deg(ta, tb);
         // On A's line extended, the arc counts from A's first point.

@@ -284,6 +284,51 @@ fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
 }
 
 #[test]
+fn a_whose_part_beyond_a_dim_stretch_turns_a_little_is_crossed() {
+    // As above, with the part of A the plan saw slid 30 px farther from
+    // B, and the rest beyond the dim stretch turned by 5° from it (as
+    // placement 145 of the fifth set's check: 26 px short, 3.3°): the
+    // seen part's line, extended, lies a few pixels off the rest at B and
+    // beyond, where the frame's A is looked for.
+    let p = planned();
+    let (a0, a1, _) = a_put_down(&p, past_b(&p) + 30.0);
+    let (c0, _) = a_at_b(&p);
+    let near_end = if dist(a0, c0) < dist(a1, c0) { a0 } else { a1 };
+    let towards = {
+        let d = dist(near_end, c0);
+        [(c0[0] - near_end[0]) / d, (c0[1] - near_end[1]) / d]
+    };
+    let turn = 5.0f64.to_radians();
+    let dir = [
+        towards[0] * turn.cos() - towards[1] * turn.sin(),
+        towards[0] * turn.sin() + towards[1] * turn.cos(),
+    ];
+    let rest0 = [
+        near_end[0] + 8.0 * towards[0],
+        near_end[1] + 8.0 * towards[1],
+    ];
+    // Where the rest crosses B (y = 300), and 40 px beyond.
+    let t = (300.0 - rest0[1]) / dir[1];
+    let c = [rest0[0] + t * dir[0], 300.0];
+    let rest1 = [c[0] + 40.0 * dir[0], c[1] + 40.0 * dir[1]];
+    let mut s = skeleton(B.0, B.1);
+    s.extend(skeleton(rest0, rest1));
+    let r = result(vec![
+        object(0, Status::Overlapping, s),
+        object(1, Status::TooClose, skeleton(a0, a1)),
+    ]);
+    let fg = foreground(&[
+        (B.0, B.1, Some(0)),
+        (rest0, rest1, Some(0)),
+        (a0, a1, Some(1)),
+    ]);
+    let got = check_by_default(&p, &r, &fg);
+    assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
+    let at = got.crossing_px.expect("crossed");
+    assert!(dist(at, c) <= 1.0, "C at {at:?}, {c:?} made");
+}
+
+#[test]
 fn c_is_measured_from_the_fibres_near_it() {
     // B bent by A's put-down: 2 px across over 60 px around C, where the
     // rest of it lies as before. The fit of B's whole shape stays where B
