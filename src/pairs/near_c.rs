@@ -18,7 +18,9 @@
 //! junction's gap misses a bent fibre's centreline at C by about its
 //! sagitta (a pixel on a circle 100 px across). A fibre that ends a few
 //! pixels past the junction has too little of that side for a line: its
-//! other side's line alone says where it lies at C, and its direction.
+//! other side's line alone says where it lies at C, and its direction is
+//! the rigid fit's (a line over the 10 px of one side is a degree or two
+//! off by the pixels' quantisation, the whole fibre's fit much less).
 //!
 //! A's pre-move shape is the part of A the analysis saw then: a dim
 //! stretch (a twist seen edge-on) may have cut A into pieces, of which
@@ -152,8 +154,9 @@ fn parabola_at_0(pts: &[[f64; 2]], scale: f64) -> Option<[f64; 2]> {
 /// sides: a line across the junction's gap misses a bent fibre's
 /// centreline at C by about its sagitta (a pixel on a circle 100 px
 /// across). A fibre whose points on one side spread over less than
-/// [`SIDE_SPAN_PX`] (it ends just past the junction) is measured by its
-/// other side's line alone, if that side has [`ONE_SIDED_MIN`] points.
+/// [`SIDE_SPAN_PX`] (it ends just past the junction) lies at C where its
+/// other side's line alone puts it, if that side has [`ONE_SIDED_MIN`]
+/// points, and its chord is the rigid fit's tangent.
 fn measure(
     points: &[[f64; 2]],
     c: [f64; 2],
@@ -203,18 +206,20 @@ fn measure(
     if short == 1 {
         // The fibre ends within a few pixels past the junction (a put-down
         // that slid along itself to just beyond B): its one long side's
-        // line, extended across the junction, is where it lies at C.
+        // line, extended across the junction, is where it lies at C; its
+        // chord is the rigid fit's tangent, which the whole fibre gives
+        // (the one side's line over some 10 px tilted B's by 1.8° where
+        // the rigid fit's was 0.5° off: placement 156 of seeds 7001–7100).
         let long = sides.iter_mut().find(|s| spans(s))?;
         if long.len() < ONE_SIDED_MIN {
             return None;
         }
         let [a, b] = side_line(long)?;
         let off = to_frame(0.0, a);
-        let along = unit(to_frame(1.0, b));
         return Some(Measured {
             at: [c[0] + off[0], c[1] + off[1]],
-            through: along,
-            chord: along,
+            through: unit(to_frame(1.0, b)),
+            chord: u,
         });
     }
     let mut ends = [[0.0; 2]; 2];
@@ -250,8 +255,9 @@ fn meet(p: [f64; 2], u: [f64; 2], q: [f64; 2], v: [f64; 2]) -> Option<[f64; 2]> 
 /// rigid fits' crossing) within `half_window` px of C along it (and a few
 /// beyond), the junction left out. C is where the two fibres' centrelines
 /// meet; each direction is its fibre's chord over `half_window` either
-/// side of C (a fibre with too little of one side, `SIDE_SPAN_PX`, by
-/// its other side's line alone). `None` when either fibre has too few
+/// side of C (a fibre with too little of one side, `SIDE_SPAN_PX`, lies
+/// where its other side's line alone puts it, along the rigid fit's
+/// tangent). `None` when either fibre has too few
 /// points on both sides of the junction, or C lies farther from `c` than
 /// the fits can be off.
 ///
