@@ -19,8 +19,9 @@
 //! sagitta (a pixel on a circle 100 px across). A fibre that ends a few
 //! pixels past the junction has too little of that side for a line: its
 //! other side's line alone says where it lies at C, and its direction is
-//! the rigid fit's (a line over the 10 px of one side is a degree or two
-//! off by the pixels' quantisation, the whole fibre's fit much less).
+//! halfway between that line and the rigid fit's tangent (each may be a
+//! degree or two off: the line over the 10 px of one side by the pixels'
+//! quantisation, the rigid fit by how the put-down turned the fibre).
 //!
 //! A's pre-move shape is the part of A the analysis saw then: a dim
 //! stretch (a twist seen edge-on) may have cut A into pieces, of which
@@ -156,7 +157,8 @@ fn parabola_at_0(pts: &[[f64; 2]], scale: f64) -> Option<[f64; 2]> {
 /// across). A fibre whose points on one side spread over less than
 /// [`SIDE_SPAN_PX`] (it ends just past the junction) lies at C where its
 /// other side's line alone puts it, if that side has [`ONE_SIDED_MIN`]
-/// points, and its chord is the rigid fit's tangent.
+/// points, and its chord is halfway between that line and the rigid
+/// fit's tangent.
 fn measure(
     points: &[[f64; 2]],
     c: [f64; 2],
@@ -206,20 +208,23 @@ fn measure(
     if short == 1 {
         // The fibre ends within a few pixels past the junction (a put-down
         // that slid along itself to just beyond B): its one long side's
-        // line, extended across the junction, is where it lies at C; its
-        // chord is the rigid fit's tangent, which the whole fibre gives
-        // (the one side's line over some 10 px tilted B's by 1.8° where
-        // the rigid fit's was 0.5° off: placement 156 of seeds 7001–7100).
+        // line, extended across the junction, is where it lies at C. Its
+        // chord is halfway between that line and the rigid fit's tangent:
+        // each was up to 2° off where the other was within 1° (the line
+        // over some 10 px by the pixels' quantisation, placement 156 of
+        // seeds 7001–7100; the rigid fit by the put-down's own turn,
+        // placement 27), and the two errors are the measurements' own.
         let long = sides.iter_mut().find(|s| spans(s))?;
         if long.len() < ONE_SIDED_MIN {
             return None;
         }
         let [a, b] = side_line(long)?;
         let off = to_frame(0.0, a);
+        let half_turn = b.atan() / 2.0;
         return Some(Measured {
             at: [c[0] + off[0], c[1] + off[1]],
             through: unit(to_frame(1.0, b)),
-            chord: u,
+            chord: to_frame(half_turn.cos(), half_turn.sin()),
         });
     }
     let mut ends = [[0.0; 2]; 2];
@@ -256,8 +261,8 @@ fn meet(p: [f64; 2], u: [f64; 2], q: [f64; 2], v: [f64; 2]) -> Option<[f64; 2]> 
 /// beyond), the junction left out. C is where the two fibres' centrelines
 /// meet; each direction is its fibre's chord over `half_window` either
 /// side of C (a fibre with too little of one side, `SIDE_SPAN_PX`, lies
-/// where its other side's line alone puts it, along the rigid fit's
-/// tangent). `None` when either fibre has too few
+/// where its other side's line alone puts it, its chord halfway between
+/// that line and the rigid fit's tangent). `None` when either fibre has too few
 /// points on both sides of the junction, or C lies farther from `c` than
 /// the fits can be off.
 ///
