@@ -492,12 +492,12 @@ pub fn check(
             // from the frame too, as for C itself, and either line showing
             // A on both sides of B will do (an A that ends a few pixels
             // past B shows its tip on one line and not the other).
-            let (na, nb) = near(ta, tb);
-            let read = near_c::straight_crossing(&points_near(c.at), c.at, na, nb, h);
-            let across = near_c::runs_across(mask, c.at, ta, tb, planned.base_half_px)
-                || read.is_some_and(|(at, ua, _)| {
-                    near_c::runs_across(mask, at, ua, tb, planned.base_half_px)
-                });
+            let across = near_c::runs_across(mask, c.at, ta, tb, planned.base_half_px) || {
+                let (na, nb) = near(ta, tb);
+                near_c::straight_crossing(&points_near(c.at), c.at, na, nb, h).is_some_and(
+                    |(at, ua, _)| near_c::runs_across(mask, at, ua, tb, planned.base_half_px),
+                )
+            };
             if across {
                 crossing = Some(c);
                 a_line = ext;

@@ -237,68 +237,25 @@ fn a_at_b(p: &Planned) -> ([f64; 2], [f64; 2]) {
     ([a0[0] + t * u[0], 300.0], u)
 }
 
-#[test]
-fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
-    // The plan saw A up to a dim stretch; the bench put A down slid so that
-    // this part ends short of B, and A's part beyond the dim stretch (no
-    // object: too short to be one) lies across B.
-    let p = planned();
-    let (a0, a1, _) = a_put_down(&p, past_b(&p));
-    let (c, _) = a_at_b(&p);
+/// A put down slid `slide` px along itself from the plan's pose, the part
+/// the plan saw ending short of B, and A's rest beyond a dim gap of 8 px
+/// (no object: too short to be one) turned by `turn_deg` from it, lying
+/// across B and 40 px beyond: A's ends put down, where the rest crosses B,
+/// and the check of that frame.
+fn rest_across_b(
+    p: &Planned,
+    slide: f64,
+    turn_deg: f64,
+) -> ([f64; 2], [f64; 2], [f64; 2], super::PairCheck) {
+    let (a0, a1, _) = a_put_down(p, slide);
+    let (c0, _) = a_at_b(p);
     // From the end of the part seen (nearest B) on: a dim gap, then the rest.
-    let near_end = if dist(a0, c) < dist(a1, c) { a0 } else { a1 };
-    let towards = {
-        let d = dist(near_end, c);
-        [(c[0] - near_end[0]) / d, (c[1] - near_end[1]) / d]
-    };
-    let rest0 = [
-        near_end[0] + 8.0 * towards[0],
-        near_end[1] + 8.0 * towards[1],
-    ];
-    let rest1 = [c[0] + 40.0 * towards[0], c[1] + 40.0 * towards[1]];
-    let mut s = skeleton(B.0, B.1);
-    s.extend(skeleton(rest0, rest1));
-    let r = result(vec![
-        object(0, Status::Overlapping, s),
-        object(1, Status::TooClose, skeleton(a0, a1)),
-    ]);
-    let fg = foreground(&[
-        (B.0, B.1, Some(0)),
-        (rest0, rest1, Some(0)),
-        (a0, a1, Some(1)),
-    ]);
-    let got = check_by_default(&p, &r, &fg);
-    assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
-    let at = got.crossing_px.expect("crossed");
-    assert!(dist(at, c) <= 1.0, "C at {at:?}, {c:?} made");
-    let angle = got.angle_deg.expect("crossed");
-    assert!((angle - 90.0).abs() <= 2.0, "angle {angle}");
-    // A part of A ending short of B, with nothing beyond B, is no crossing.
-    let r = result(vec![
-        object(0, Status::NoGraspPoints, skeleton(B.0, B.1)),
-        object(1, Status::TooClose, skeleton(a0, a1)),
-    ]);
-    let fg = foreground(&[(B.0, B.1, Some(0)), (a0, a1, Some(1))]);
-    let got = check_by_default(&p, &r, &fg);
-    assert_eq!(got.outcome, PairVerdict::NotCrossed, "{}", got.message);
-}
-
-#[test]
-fn a_whose_part_beyond_a_dim_stretch_turns_a_little_is_crossed() {
-    // As above, with the part of A the plan saw slid 30 px farther from
-    // B, and the rest beyond the dim stretch turned by 5° from it (as
-    // placement 145 of the fifth set's check: 26 px short, 3.3°): the
-    // seen part's line, extended, lies a few pixels off the rest at B and
-    // beyond, where the frame's A is looked for.
-    let p = planned();
-    let (a0, a1, _) = a_put_down(&p, past_b(&p) + 30.0);
-    let (c0, _) = a_at_b(&p);
     let near_end = if dist(a0, c0) < dist(a1, c0) { a0 } else { a1 };
     let towards = {
         let d = dist(near_end, c0);
         [(c0[0] - near_end[0]) / d, (c0[1] - near_end[1]) / d]
     };
-    let turn = 5.0f64.to_radians();
+    let turn = turn_deg.to_radians();
     let dir = [
         towards[0] * turn.cos() - towards[1] * turn.sin(),
         towards[0] * turn.sin() + towards[1] * turn.cos(),
@@ -322,7 +279,40 @@ fn a_whose_part_beyond_a_dim_stretch_turns_a_little_is_crossed() {
         (rest0, rest1, Some(0)),
         (a0, a1, Some(1)),
     ]);
+    (a0, a1, c, check_by_default(p, &r, &fg))
+}
+
+#[test]
+fn a_whose_part_beyond_a_dim_stretch_lies_across_b_is_crossed() {
+    // The plan saw A up to a dim stretch; the bench put A down slid so that
+    // this part ends short of B, and A's part beyond the dim stretch lies
+    // across B.
+    let p = planned();
+    let (a0, a1, c, got) = rest_across_b(&p, past_b(&p), 0.0);
+    assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
+    let at = got.crossing_px.expect("crossed");
+    assert!(dist(at, c) <= 1.0, "C at {at:?}, {c:?} made");
+    let angle = got.angle_deg.expect("crossed");
+    assert!((angle - 90.0).abs() <= 2.0, "angle {angle}");
+    // A part of A ending short of B, with nothing beyond B, is no crossing.
+    let r = result(vec![
+        object(0, Status::NoGraspPoints, skeleton(B.0, B.1)),
+        object(1, Status::TooClose, skeleton(a0, a1)),
+    ]);
+    let fg = foreground(&[(B.0, B.1, Some(0)), (a0, a1, Some(1))]);
     let got = check_by_default(&p, &r, &fg);
+    assert_eq!(got.outcome, PairVerdict::NotCrossed, "{}", got.message);
+}
+
+#[test]
+fn a_whose_part_beyond_a_dim_stretch_turns_a_little_is_crossed() {
+    // As above, with the part of A the plan saw slid 30 px farther from
+    // B, and the rest beyond the dim stretch turned by 5° from it (as
+    // placement 145 of the fifth set's check: 26 px short, 3.3°): the
+    // seen part's line, extended, lies a few pixels off the rest at B and
+    // beyond, where the frame's A is looked for.
+    let p = planned();
+    let (_, _, c, got) = rest_across_b(&p, past_b(&p) + 30.0, 5.0);
     assert_eq!(got.outcome, PairVerdict::Crossed, "{}", got.message);
     let at = got.crossing_px.expect("crossed");
     assert!(dist(at, c) <= 1.0, "C at {at:?}, {c:?} made");

@@ -201,11 +201,11 @@ fn measure(
             });
         side.len() >= PER_SIDE && hi - lo >= SIDE_SPAN_PX
     };
-    let short = sides.iter().filter(|s| !spans(s)).count();
-    if short == 2 {
+    let long_sides = [spans(&sides[0]), spans(&sides[1])];
+    if long_sides == [false, false] {
         return None;
     }
-    if short == 1 {
+    if long_sides != [true, true] {
         // The fibre ends within a few pixels past the junction (a put-down
         // that slid along itself to just beyond B): its one long side's
         // line, extended across the junction, is where it lies at C. Its
@@ -214,7 +214,7 @@ fn measure(
         // over some 10 px by the pixels' quantisation, placement 156 of
         // seeds 7001–7100; the rigid fit by the put-down's own turn,
         // placement 27), and the two errors are the measurements' own.
-        let long = sides.iter_mut().find(|s| spans(s))?;
+        let long = &mut sides[usize::from(long_sides[1])];
         if long.len() < ONE_SIDED_MIN {
             return None;
         }
@@ -262,9 +262,9 @@ fn meet(p: [f64; 2], u: [f64; 2], q: [f64; 2], v: [f64; 2]) -> Option<[f64; 2]> 
 /// meet; each direction is its fibre's chord over `half_window` either
 /// side of C (a fibre with too little of one side, `SIDE_SPAN_PX`, lies
 /// where its other side's line alone puts it, its chord halfway between
-/// that line and the rigid fit's tangent). `None` when either fibre has too few
-/// points on both sides of the junction, or C lies farther from `c` than
-/// the fits can be off.
+/// that line and the rigid fit's tangent). `None` when either fibre has
+/// too few points on both sides of the junction, or C lies farther from
+/// `c` than the fits can be off.
 ///
 /// ```
 /// use fibregrasp::pairs::near_c::{straight_crossing, Near};
