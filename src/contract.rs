@@ -347,6 +347,10 @@ pub enum Rule {
     WidthStep,
     /// `overlapping`: a stretch wider than `fibre_width_max_um`.
     WidthOverMax,
+    /// `overlapping`: one edge steps out and stays while the other goes
+    /// straight on, by `edge_step_sigmas` times the edges' noise (where a
+    /// fibre lying along it ends).
+    EdgeStep,
     /// `too_close`: other foreground nearer than d_min (`d_min_um`).
     ClearanceUnderDMin,
     /// `too_short`: L(n) below l_min + 2·e_min.
@@ -368,7 +372,7 @@ pub enum Rule {
 
 impl Rule {
     /// Every rule, by the status it belongs to in precedence order.
-    pub const ALL: [Rule; 14] = [
+    pub const ALL: [Rule; 15] = [
         Rule::FeretOverLMax,
         Rule::BranchPoint,
         Rule::ClosedLoop,
@@ -376,6 +380,7 @@ impl Rule {
         Rule::NarrowWidth,
         Rule::WidthStep,
         Rule::WidthOverMax,
+        Rule::EdgeStep,
         Rule::ClearanceUnderDMin,
         Rule::LengthUnderMinimum,
         Rule::SpanUnderLMin,
@@ -394,7 +399,8 @@ impl Rule {
             | Rule::DoubleWidth
             | Rule::NarrowWidth
             | Rule::WidthStep
-            | Rule::WidthOverMax => Status::Overlapping,
+            | Rule::WidthOverMax
+            | Rule::EdgeStep => Status::Overlapping,
             Rule::ClearanceUnderDMin => Status::TooClose,
             Rule::LengthUnderMinimum => Status::TooShort,
             Rule::SpanUnderLMin
@@ -415,6 +421,7 @@ impl Rule {
             Rule::NarrowWidth => "narrow_width",
             Rule::WidthStep => "width_step",
             Rule::WidthOverMax => "width_over_max",
+            Rule::EdgeStep => "edge_step",
             Rule::ClearanceUnderDMin => "clearance_under_d_min",
             Rule::LengthUnderMinimum => "length_under_minimum",
             Rule::SpanUnderLMin => "span_under_l_min",
@@ -617,6 +624,7 @@ mod tests {
             ("double_width", Status::Overlapping),
             ("width_step", Status::Overlapping),
             ("width_over_max", Status::Overlapping),
+            ("edge_step", Status::Overlapping),
             ("clearance_under_d_min", Status::TooClose),
             ("length_under_minimum", Status::TooShort),
             ("ending_over_e_max", Status::NoGraspPoints),

@@ -137,6 +137,20 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
                 })
                 .flatten()
         });
+        // One edge stepping out where the other goes straight on
+        // (`edge_step.rs`): a partner's end the widths alone leave unseen.
+        let failure = failure.or_else(|| {
+            let e = check.edge_step?;
+            let core = |i: usize| i.saturating_sub(check.trim).min(check.core.len() - 1);
+            Some(width::WidthFailure {
+                test: width::WidthTest::EdgeStep,
+                stretch: e.wide.map(core),
+                width: e.widths_px[1],
+                value: e.sigmas,
+                limit: pp.edge_step_sigmas,
+                reference: e.widths_px[0],
+            })
+        });
         let Some(f) = failure else {
             continue;
         };
@@ -145,6 +159,7 @@ pub(super) fn judge(found: &mut [(usize, Inspected)], ctx: &BlobContext, basis: 
         let mut reason = why::width(
             ctx.params,
             &f,
+            check.edge_step.as_ref(),
             basis,
             cum[i],
             cum[j] - cum[i],

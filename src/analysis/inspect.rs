@@ -552,7 +552,7 @@ fn half_max_width(
     let width_px = coarse.width_px;
     let sample = |p: [f64; 2]| bilinear(ctx.grey, p);
     let (peak_reach, reach) = (width_px / 2.0 + 1.5, 2.0 * width_px + 4.0);
-    let (hm, peaks) = width::half_max_widths(
+    let (edges, peaks) = width::half_max_edges(
         smoothed.points(),
         sample,
         ctx.background,
@@ -560,7 +560,19 @@ fn half_max_width(
         peak_reach,
         reach,
     );
+    let hm: Vec<f64> = edges.iter().map(|[l, r]| r - l).collect();
     let trim = coarse.skip.min(hm.len() / 4);
+    let edge_step = super::edge_step::edge_step(
+        smoothed.points(),
+        &edges,
+        &peaks,
+        [trim, hm.len() - trim],
+        &super::edge_step::EdgeStepRule {
+            sigmas: pp.edge_step_sigmas,
+            spacing: coarse.spacing,
+            background: ctx.background,
+        },
+    );
     let core = &hm[trim..hm.len() - trim];
     let width_hm = median(core).unwrap_or(width_px);
     let widths = core.to_vec();
@@ -597,6 +609,7 @@ fn half_max_width(
         line: smoothed.clone(),
         width_px: width_hm,
         blur_px,
+        edge_step,
         decides: true,
     };
     (width_hm, widths, check)

@@ -58,6 +58,7 @@ pub mod clearance_edge;
 pub mod closing;
 mod context;
 pub mod doubt;
+pub mod edge_step;
 pub mod foreground;
 mod frame_widths;
 pub mod geometry;

@@ -180,6 +180,11 @@ pub struct AnalysisParams {
     /// ... or by this ratio, where the narrower of the two is not dim (a
     /// twisted stretch is narrower and darker).
     pub double_width_step_ratio: f64,
+    /// ... or one edge stepping out and staying out while the other goes
+    /// straight on, by at least this many times the edges' own noise
+    /// (`edge_step.rs`): where a fibre lying along it ends, even when the
+    /// pair is too little wider for the ratios; 0 turns this test off.
+    pub edge_step_sigmas: f64,
     /// A hard cap: no single fibre is wider than this (µm), whatever the
     /// frame's fibres are: a stretch of at least `double_width_min_um`
     /// wider is two fibres. Generous by default; the frame's own limit is
@@ -259,6 +264,7 @@ impl Default for AnalysisParams {
             double_width_min_um: 150.0,
             double_width_step_um: 200.0,
             double_width_step_ratio: 1.4,
+            edge_step_sigmas: 3.5,
             fibre_width_max_um: 500.0,
             fibre_width_max_ratio: 2.3,
             fibre_width_um: 35.0,
@@ -326,6 +332,8 @@ pub struct PixelParams {
     pub double_width_step: f64,
     /// The step test's ratio where the narrow stretch is not dim.
     pub double_width_step_ratio: f64,
+    /// The one-edge step's least multiple of the edges' noise; 0: off.
+    pub edge_step_sigmas: f64,
     /// Widest single fibre, the hard cap (px).
     pub fibre_width_max: f64,
     /// Widest single fibre, as a multiple of the frame's reference width.
@@ -381,6 +389,7 @@ impl AnalysisParams {
         ("double_width_min_um", Range::Within(0.0, 10_000.0)),
         ("double_width_step_um", Range::Within(0.0, 10_000.0)),
         ("double_width_step_ratio", Range::AboveUpTo(1.0, 10.0)),
+        ("edge_step_sigmas", Range::Within(0.0, 1000.0)),
         ("fibre_width_max_um", Range::AboveUpTo(0.0, 1000.0)),
         ("fibre_width_max_ratio", Range::AboveUpTo(1.0, 100.0)),
         ("fibre_width_um", Range::AboveUpTo(0.0, 1000.0)),
@@ -539,6 +548,7 @@ impl AnalysisParams {
             double_width_min: px(self.double_width_min_um),
             double_width_step: px(self.double_width_step_um),
             double_width_step_ratio: self.double_width_step_ratio,
+            edge_step_sigmas: self.edge_step_sigmas,
             fibre_width_max: px(self.fibre_width_max_um),
             fibre_width_max_ratio: self.fibre_width_max_ratio,
             fibre_width: px(self.fibre_width_um),

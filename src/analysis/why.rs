@@ -11,6 +11,7 @@
 use crate::analysis::params::AnalysisParams;
 use crate::contract::{Neighbour, Note, NoteRule, Reason, ReferenceSource, Rule};
 
+use super::edge_step::EdgeStep;
 use super::grasp::{PairMargins, Shortfall};
 use super::width::{WidthFailure, WidthTest};
 use super::width_basis::Basis;
@@ -110,10 +111,12 @@ pub(super) fn closed_loop(p: &AnalysisParams, pixels: usize) -> Reason {
 
 /// `overlapping` by a width test: `f` found on the stretch from `from`
 /// (px along the centreline) of length `len` (px), whose ends are `ends`,
-/// judged against the frame's reference `basis`, which the message cites.
+/// judged against the frame's reference `basis`, which the message cites;
+/// `edge`, the step of an `EdgeStep` failure, for its figures.
 pub(super) fn width(
     p: &AnalysisParams,
     f: &WidthFailure,
+    edge: Option<&EdgeStep>,
     basis: &Basis,
     from: f64,
     len: f64,
@@ -177,6 +180,33 @@ pub(super) fn width(
             f.value,
             f.limit,
         ),
+        WidthTest::EdgeStep => {
+            let e = edge.copied().unwrap_or(EdgeStep {
+                at: 0,
+                step_px: 0.0,
+                other_px: 0.0,
+                noise_px: 0.0,
+                sigmas: f.value,
+                widths_px: [f.reference, f.width],
+                wide: [0, 0],
+            });
+            (
+                Rule::EdgeStep,
+                format!(
+                    "one edge steps out {:.1} µm and the width stays {:.0} µm (from {:.0} µm) over {}, while the other edge goes on within {:.1} µm: {:.1} times the edges' noise {:.1} µm, at least edge_step_sigmas = {}, where a fibre lying along it ends",
+                    e.step_px * um,
+                    e.widths_px[1] * um,
+                    e.widths_px[0] * um,
+                    stretch.replacen(" of the fibre", "", 1),
+                    e.other_px.abs() * um,
+                    f.value,
+                    e.noise_px * um,
+                    num(f.limit)
+                ),
+                f.value,
+                f.limit,
+            )
+        }
         WidthTest::OverMax => {
             let max = basis.max_px * um;
             let over = if basis.capped {

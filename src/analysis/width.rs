@@ -124,6 +124,21 @@ pub fn half_max_widths(
     peak_reach: f64,
     reach: f64,
 ) -> (Vec<f64>, Vec<f64>) {
+    let (edges, peaks) = half_max_edges(pts, sample, background, floor, peak_reach, reach);
+    (edges.iter().map(|[l, r]| r - l).collect(), peaks)
+}
+
+/// [`half_max_widths`]' two edges at each point: the signed offsets (px)
+/// along the point's normal of its left and right half-maximum crossings
+/// (`[0, 0]` where no peak stands above the background).
+pub fn half_max_edges(
+    pts: &[[f64; 2]],
+    sample: impl Fn([f64; 2]) -> f64,
+    background: f64,
+    floor: f64,
+    peak_reach: f64,
+    reach: f64,
+) -> (Vec<[f64; 2]>, Vec<f64>) {
     const STEP: f64 = 0.25;
     let n = pts.len();
     let k = (reach / STEP).ceil() as i64;
@@ -141,7 +156,7 @@ pub fn half_max_widths(
         );
         let l = (b[0] - a[0]).hypot(b[1] - a[1]);
         if l <= 0.0 {
-            out.push(0.0);
+            out.push([0.0, 0.0]);
             peaks.push(background);
             continue;
         }
@@ -164,7 +179,7 @@ pub fn half_max_widths(
         }
         let peak = vals[top as usize];
         if peak <= background {
-            out.push(0.0);
+            out.push([0.0, 0.0]);
             peaks.push(background);
             continue;
         }
@@ -206,7 +221,7 @@ pub fn half_max_widths(
             (last as f64 + dir as f64 * f - k as f64) * STEP
         };
         let right = side(1);
-        out.push(right - side(-1));
+        out.push([side(-1), right]);
     }
     (out, peaks)
 }
@@ -312,6 +327,9 @@ pub enum WidthTest {
     PairEnd,
     /// A window wider than `max_width`.
     OverMax,
+    /// One edge stepping out and staying while the other goes straight on
+    /// ([`super::edge_step`]).
+    EdgeStep,
 }
 
 /// The first failing stretch of [`width_failure`], the evidence of `overlapping`.

@@ -35,6 +35,10 @@ pub(super) struct WidthCheck {
     /// The blob's own blur σ (px), when enough profiles across it had
     /// clean edges.
     pub(super) blur_px: Option<f64>,
+    /// Where one edge steps out and stays while the other goes straight on
+    /// (`edge_step.rs`), its point counted along the whole centreline:
+    /// measured with the profile, judged with it.
+    pub(super) edge_step: Option<super::edge_step::EdgeStep>,
     /// Whether a width failure decides the object's status: false for a
     /// divided part found too close, or one whose shape's reason was held
     /// back.

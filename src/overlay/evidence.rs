@@ -99,12 +99,14 @@ pub(super) fn marks_of(pic: &Canvas, obj: &FibreObject, tube: &Tube) -> Vec<Mark
         | Rule::AngleUnderAlphaMin
         | Rule::EndingFoldedBack
         | Rule::EndingOverEMax => rings(&at),
-        Rule::DoubleWidth | Rule::NarrowWidth | Rule::WidthStep | Rule::WidthOverMax => {
-            match at.as_slice() {
-                [a, b, ..] => vec![Mark::Stretch(stretch(tube, *a, *b))],
-                _ => Vec::new(),
-            }
-        }
+        Rule::DoubleWidth
+        | Rule::NarrowWidth
+        | Rule::WidthStep
+        | Rule::WidthOverMax
+        | Rule::EdgeStep => match at.as_slice() {
+            [a, b, ..] => vec![Mark::Stretch(stretch(tube, *a, *b))],
+            _ => Vec::new(),
+        },
         Rule::ClearanceUnderDMin => match at.as_slice() {
             [from, to, ..] => vec![Mark::Link {
                 from: *from,

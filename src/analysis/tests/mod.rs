@@ -7,7 +7,7 @@ use super::image_passes::sampled_histogram_on;
 use super::polyline::Polyline;
 use super::*;
 use crate::analysis::params::{AnalysisParams, Polarity};
-use crate::contract::{FibreObject, Status};
+use crate::contract::{FibreObject, Rule, Status};
 use crate::geom;
 use crate::synth::draw::{arc, draw_fibre, draw_ring};
 
@@ -194,11 +194,21 @@ fn a_pair_side_by_side_along_half_the_object_is_overlapping() {
     );
     let r = analyze(&img, &params());
     assert_eq!(statuses(&r), vec![Status::Overlapping], "{:?}", r.objects);
+    assert_eq!(r.objects[0].reason.as_ref().unwrap().rule, Rule::WidthStep);
+    // Without the step test, one edge stepping out where the other goes
+    // straight on still shows it; without either, nothing does.
     let no_step = AnalysisParams {
         double_width_step_um: 0.0,
         ..params()
     };
     let r = analyze(&img, &no_step);
+    assert_eq!(statuses(&r), vec![Status::Overlapping], "{:?}", r.objects);
+    assert_eq!(r.objects[0].reason.as_ref().unwrap().rule, Rule::EdgeStep);
+    let neither = AnalysisParams {
+        edge_step_sigmas: 0.0,
+        ..no_step
+    };
+    let r = analyze(&img, &neither);
     assert_eq!(statuses(&r), vec![Status::Graspable], "{:?}", r.objects);
 }
 
