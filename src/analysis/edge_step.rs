@@ -34,14 +34,20 @@
 //!   [`super::width::TWIST_PEAK_FRACTION`] of the sides' (a twist, darker
 //!   than both its sides, where the fibre is drawn wider on one side).
 //!
-//! The fits are sums over windows, read from prefix sums of the edge
-//! points' coordinates: O(1) a point, so the test costs a few µs a fibre;
-//! the obvious fit (summing each window) is the property test's reference.
+//! The edges' noise is the fibre's own: the spread of both edges' jumps
+//! at every point of its core ([`jump_noise`]), so that a hair's rough
+//! edge asks a larger step than a smooth paper fibre's.
 //!
-//! On the 19 generated sets, with `edge_step_sigmas` = 5.5: 9 of the 17
-//! graspable objects made of two fibres lying along each other show a step
-//! of 6.1–124 times their noise; of the 1,468 graspable single fibres none
-//! shows more than 4.2 (`docs/notes/evaluation.md`).
+//! Hand-written: the fits are sums over windows, read from prefix sums of
+//! the edge points' coordinates, O(1) a point; the obvious fit (summing
+//! each window) is the property test's reference. The test costs 4.5 M
+//! instructions per analysis of the bench's 50-fibre frame, 3.2 % of the
+//! analysis (callgrind, `docs/notes/evaluation.md`).
+//!
+//! On the 19 generated sets (`edge_step_sigmas` = 3.5): false graspable
+//! objects 20 → 12, graspable objects of two fibres 15 → 9, no graspable
+//! fibre lost; the graspable single fibres' largest score is 1.7, the
+//! hair scans' 2.9; the caught pairs score 4.3–54.
 
 use crate::stats::{median, median_in_place};
 

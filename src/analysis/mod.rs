@@ -15,7 +15,9 @@
 //! frame's own single fibre ([`reference_width`], [`blur`], `frame_widths.rs`,
 //! and [`stretch_widths`] for a frame of clusters), a twist or a fibre's own
 //! wandering width told from a pair's end ([`width_shape`]), a thin pair's
-//! end by its brightness stepping with its width ([`pair_end`]).
+//! end by its brightness stepping with its width ([`pair_end`]), a
+//! partner's end along any fibre by one edge stepping while the other goes
+//! straight on ([`edge_step`]).
 //! A clearance within its measurement's uncertainty of d_min does not pass
 //! ([`doubt`]); the tips' half maximum is moved out to a round tip's apex
 //! ([`tip_shift`]).
