@@ -20,7 +20,11 @@
 //! of the pairs of ratios of [`STEPS`], both within a pair's end's length,
 //! and the narrow side does not widen and brighten again within a twist's
 //! length, nor, where it runs to the profile's end, in the samples beyond
-//! it ([`END_AGAIN`]).
+//! it ([`END_AGAIN`]), and no dip darker than both sides lies between the
+//! windows (the edge of a twist, where a ribbon seen flat on one side and
+//! turned on the other is wider and brighter on one side: 1 of the 9
+//! graspable fibres this rule called pairs on the generated sets, and 1 of
+//! the 10 missed on a set of other seeds).
 //!
 //! Measured on the generated sets (`docs/notes/evaluation.md`): the
 //! visible two-fibre objects taken for one graspable fibre went from 13 to
@@ -87,6 +91,11 @@ pub struct PairEnd {
 /// assert!(pair_end(&ew, &ep, [&[], &[]], &rule).is_some());
 /// let tip = [(4.5, 160.0), (4.5, 160.0), (2.0, 60.0)];
 /// assert!(pair_end(&ew, &ep, [&[], &tip], &rule).is_none());
+/// // The first step with a dip darker than both sides between them (above
+/// // T, below 0.6 of the darker side): the edge of a twist.
+/// let mut dp = p.clone();
+/// for v in &mut dp[38..42] { *v = 65.0; }
+/// assert!(pair_end(&w, &dp, [&[], &[]], &rule).is_none());
 /// ```
 pub fn pair_end(
     profile: &[f64],
@@ -132,6 +141,14 @@ pub fn pair_end(
         let j = i + n + 1;
         let (narrow, wide) = if m[i] <= m[j] { (i, j) } else { (j, i) };
         if m[narrow] <= 0.0 || b[narrow] <= 0.0 {
+            return None;
+        }
+        // A twist between the windows is darker than both its sides; a
+        // pair's end is not (the generator's fibres, and ribbons, are
+        // wider and brighter on one side of a twist than the other).
+        let (lo, hi) = ((i + c).min(above.len() - 1), (j + c).min(above.len() - 1));
+        let dip = above[lo..=hi].iter().copied().fold(f64::INFINITY, f64::min);
+        if dip < super::width::TWIST_PEAK_FRACTION * b[i].min(b[j]) {
             return None;
         }
         let q = m[wide] / m[narrow];
