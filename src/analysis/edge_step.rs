@@ -323,10 +323,18 @@ pub fn edge_step(
         // Outward: the left edge lies at negative offsets.
         Some([-j[0], j[1]])
     };
-    let noise = jump_noise((core[0] + g + w..core[1] - g - w).filter_map(|k| jumps(k, w)));
+    // The short windows' jumps, once: for the noise and for the search.
+    let short: Vec<Option<[f64; 2]>> = (0..n)
+        .map(|k| {
+            (k >= core[0] + g + w && k + g + w < core[1])
+                .then(|| jumps(k, w))
+                .flatten()
+        })
+        .collect();
+    let noise = jump_noise(short.iter().flatten().copied());
     let mut best: Option<EdgeStep> = None;
     for k in core[0] + g + long..core[1] - g - long {
-        let Some(j) = jumps(k, w) else { continue };
+        let Some(j) = short[k] else { continue };
         let side = usize::from(j[1].abs() > j[0].abs());
         let (step, other) = (j[side], j[1 - side]);
         let sigmas = (step.abs() - 2.0 * other.abs()) / noise;
