@@ -66,26 +66,35 @@ fn main() {
     });
     c.final_summary();
 
-    let mut times: Vec<f64> = set
+    let mut times: Vec<(f64, u64)> = set
         .iter()
-        .map(|a| {
-            (0..5)
+        .zip(1u64..)
+        .map(|(a, seed)| {
+            let best = (0..5)
                 .map(|_| {
                     let t0 = thread_cpu_ms();
                     std::hint::black_box(run(a));
                     thread_cpu_ms() - t0
                 })
-                .fold(f64::INFINITY, f64::min)
+                .fold(f64::INFINITY, f64::min);
+            (best, seed)
         })
         .collect();
-    times.sort_by(f64::total_cmp);
+    times.sort_by(|a, b| a.0.total_cmp(&b.0));
     let q = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
+    let slowest: Vec<String> = times
+        .iter()
+        .rev()
+        .take(3)
+        .map(|(_, s)| s.to_string())
+        .collect();
     println!(
         "pairs_plan: thread CPU time per frame over {n} frames (seeds 1..={n}, best of 5): \
-         median {:.3} ms, p95 {:.3} ms, largest {:.3} ms; load average {}",
-        q(0.5),
-        q(0.95),
-        q(1.0),
+         median {:.3} ms, p95 {:.3} ms, largest {:.3} ms (slowest seeds {}); load average {}",
+        q(0.5).0,
+        q(0.95).0,
+        q(1.0).0,
+        slowest.join(", "),
         load_average()
     );
 }

@@ -134,13 +134,12 @@ fn truth_of(o: &FibreObject, truth: &GroundTruth, grid: &Grid) -> Option<usize> 
 }
 
 fn truth_grid(truth: &GroundTruth) -> Grid {
-    let mut g = Grid::new(8.0, truth.width, truth.height);
-    for f in &truth.fibres {
-        for p in &f.centreline_px {
-            g.add(f.id as usize, *p);
-        }
-    }
-    g
+    let points: Vec<(usize, [f64; 2])> = truth
+        .fibres
+        .iter()
+        .flat_map(|f| f.centreline_px.iter().map(move |p| (f.id as usize, *p)))
+        .collect();
+    Grid::from_points(8.0, truth.width, truth.height, &points)
 }
 
 /// The edge distance (px) from `p` to truth fibre `f`.

@@ -304,12 +304,16 @@ pub fn check(
         out.message = format!("the frame's um_per_px ({um}) is no calibration");
         return out;
     }
-    let mut grid = Grid::new(8.0, result.width, result.height);
-    for (i, o) in result.objects.iter().enumerate() {
-        for p in &o.skeleton_px {
-            grid.add(i, [p[0] as f64, p[1] as f64]);
-        }
-    }
+    let mut points: Vec<(usize, [f64; 2])> = result
+        .objects
+        .iter()
+        .enumerate()
+        .flat_map(|(i, o)| {
+            o.skeleton_px
+                .iter()
+                .map(move |p| (i, [p[0] as f64, p[1] as f64]))
+        })
+        .collect();
     let reach = params.search_um / um;
     let unlisted = result.objects.len();
     let id = |i: Option<usize>| i.filter(|i| *i < unlisted).map(|i| result.objects[i].id);
@@ -326,9 +330,10 @@ pub fn check(
         // its thin runs, one more "object" past the last.
         let longest = 3.0 * planned.lift_half_px + 2.0;
         for p in Mask::new(f, region, |o| o.is_none()).middles(longest) {
-            grid.add(unlisted, p);
+            points.push((unlisted, p));
         }
     }
+    let grid = Grid::from_points(8.0, result.width, result.height, &points);
 
     // B from where it lay: first the shift across B (within `search_um`)
     // that puts the most of it on the frame's skeletons, then the fit from

@@ -204,9 +204,9 @@ pub fn line_angle_deg(u: [f64; 2], v: [f64; 2]) -> f64 {
 
 /// The foreground's edge pixels sampled as [`Foreground::edge_samples`]
 /// gives them (the same points in the same order), each with its object
-/// (the unlisted as `unlisted`, one past the result's last): each run's
+/// (the unlisted as `unlisted`, one past the result's last): each row's
 /// neighbours above and below walked along once, not searched for at
-/// every pixel.
+/// every run or pixel, and a run's inside skipped where both cover it.
 ///
 /// ```
 /// use fibregrasp::analysis::foreground::Foreground;
@@ -240,26 +240,44 @@ pub fn edge_points(f: &Foreground, step: u32, unlisted: usize) -> Vec<(usize, [f
         }
     };
     let mut out = Vec::with_capacity(f.runs.len() * 4);
+    // The first run of each neighbouring row not ending before the run's
+    // first pixel: the runs of a row come in order, so these only move
+    // on along a row.
+    let (mut row_y, mut ia, mut ib) = (u32::MAX, 0usize, 0usize);
     for (r, &o) in f.runs.iter().zip(&f.owner) {
         let o = o.map_or(unlisted, |o| (o as usize).min(unlisted));
         let y = r.y as i64;
         out.push((o, [r.x0 as f64, r.y as f64]));
         let (above, below) = (row(y - 1), row(y + 1));
-        // The first run of each neighbouring row not ending before x.
-        let mut ia = above.partition_point(|q| q.x1 < r.x0 + 1);
-        let mut ib = below.partition_point(|q| q.x1 < r.x0 + 1);
-        for x in (r.x0 + 1..r.x1).step_by(step) {
-            while ia < above.len() && above[ia].x1 < x {
-                ia += 1;
+        if r.y != row_y {
+            (row_y, ia, ib) = (r.y, 0, 0);
+        }
+        while ia < above.len() && above[ia].x1 < r.x0 + 1 {
+            ia += 1;
+        }
+        while ib < below.len() && below[ib].x1 < r.x0 + 1 {
+            ib += 1;
+        }
+        let (mut ja, mut jb) = (ia, ib);
+        let mut x = r.x0 + 1;
+        while x < r.x1 {
+            while ja < above.len() && above[ja].x1 < x {
+                ja += 1;
             }
-            while ib < below.len() && below[ib].x1 < x {
-                ib += 1;
+            while jb < below.len() && below[jb].x1 < x {
+                jb += 1;
             }
             let on =
                 |rows: &[crate::analysis::label::Run], i: usize| i < rows.len() && rows[i].x0 <= x;
-            if !on(above, ia) || !on(below, ib) {
-                out.push((o, [x as f64, r.y as f64]));
+            if on(above, ja) && on(below, jb) {
+                // Inside on both sides up to the nearer run's end: on to
+                // the first step past it.
+                let end = above[ja].x1.min(below[jb].x1);
+                x += ((end - x) / step as u32 + 1) * step as u32;
+                continue;
             }
+            out.push((o, [x as f64, r.y as f64]));
+            x += step as u32;
         }
         if r.x1 > r.x0 {
             out.push((o, [r.x1 as f64, r.y as f64]));
@@ -280,31 +298,27 @@ pub struct Owned {
 /// The skeleton points of a frame's objects in square cells, for the
 /// nearest point of another object within a short reach. The cells cover
 /// the frame densely (points outside it go to its border cells).
+///
+/// Hand-written rather than a spatial index crate's tree: the queries are
+/// all of one short reach, and the points lie in one flat list, cell by
+/// cell and row by row, so that a query reads one slice of points per row
+/// of cells it covers (5 slices for the plan's reach, where one list per
+/// cell made it 25), and building it is one count, one sum and one pass
+/// (`docs/notes/pairs.md`, "The plan's grid in one list").
 #[derive(Debug, Clone, Default)]
 pub struct Grid {
     /// Side of a cell (px).
     cell: f64,
     /// Cells across and down.
     size: [i64; 2],
-    /// The points of each cell, row by row.
-    cells: Vec<Vec<Owned>>,
+    /// Where each cell's points begin in `points`, row by row, and one
+    /// more, where the last cell's points end.
+    start: Vec<u32>,
+    /// Every point, cell after cell: a row of cells' points lie together.
+    points: Vec<Owned>,
 }
 
 impl Grid {
-    /// A grid of cells `cell` px wide over a frame `width` × `height` px.
-    pub fn new(cell: f64, width: u32, height: u32) -> Grid {
-        let cell = cell.max(1.0);
-        let size = [
-            ((width as f64 / cell).ceil() as i64).max(1),
-            ((height as f64 / cell).ceil() as i64).max(1),
-        ];
-        Grid {
-            cell,
-            size,
-            cells: vec![Vec::new(); (size[0] * size[1]) as usize],
-        }
-    }
-
     fn key(&self, p: [f64; 2]) -> (i64, i64) {
         // Truncated, not floored: the same cell once clamped (a point below
         // 0 goes to the first cell either way), without a call to `floor`.
@@ -315,8 +329,7 @@ impl Grid {
     }
 
     /// A grid of cells `cell` px wide over a frame `width` × `height` px
-    /// holding `points` (each with its object), each cell's list made at
-    /// its size at once.
+    /// holding `points` (each with its object).
     ///
     /// ```
     /// use fibregrasp::pairs::geometry::Grid;
@@ -324,33 +337,76 @@ impl Grid {
     /// assert_eq!(g.nearest([0.0, 0.0], 20.0, |o| o != 0).map(|(o, d)| (o.object, d)), Some((1, 5.0)));
     /// ```
     pub fn from_points(cell: f64, width: u32, height: u32, points: &[(usize, [f64; 2])]) -> Grid {
-        let mut g = Grid::new(cell, width, height);
-        let keys: Vec<usize> = points
+        let cell = cell.max(1.0);
+        let size = [
+            ((width as f64 / cell).ceil() as i64).max(1),
+            ((height as f64 / cell).ceil() as i64).max(1),
+        ];
+        let mut g = Grid {
+            cell,
+            size,
+            start: Vec::new(),
+            points: Vec::new(),
+        };
+        let cells = (size[0] * size[1]) as usize;
+        let keys: Vec<u32> = points
             .iter()
             .map(|(_, p)| {
                 let (x, y) = g.key(*p);
-                (y * g.size[0] + x) as usize
+                (y * size[0] + x) as u32
             })
             .collect();
-        let mut count = vec![0u32; g.cells.len()];
+        // Each cell's count, then where it begins; the points go in at
+        // their cell's next free place, in their order.
+        let mut start = vec![0u32; cells + 1];
         for &k in &keys {
-            count[k] += 1;
+            start[k as usize + 1] += 1;
         }
-        for (c, n) in g.cells.iter_mut().zip(count) {
-            if n > 0 {
-                c.reserve_exact(n as usize);
-            }
+        for i in 1..start.len() {
+            start[i] += start[i - 1];
         }
+        let mut next = start.clone();
+        let mut placed = vec![
+            Owned {
+                object: 0,
+                at: [0.0, 0.0]
+            };
+            points.len()
+        ];
         for (&k, &(object, at)) in keys.iter().zip(points) {
-            g.cells[k].push(Owned { object, at });
+            let slot = &mut next[k as usize];
+            placed[*slot as usize] = Owned { object, at };
+            *slot += 1;
         }
+        g.start = start;
+        g.points = placed;
         g
     }
 
-    /// Adds a point of `object`.
-    pub fn add(&mut self, object: usize, at: [f64; 2]) {
-        let (x, y) = self.key(at);
-        self.cells[(y * self.size[0] + x) as usize].push(Owned { object, at });
+    /// The points of the cells `x0..=x1` of row `y` (all within the grid).
+    fn row(&self, y: i64, x0: i64, x1: i64) -> &[Owned] {
+        let base = y * self.size[0];
+        let (a, b) = (
+            self.start[(base + x0) as usize] as usize,
+            self.start[(base + x1 + 1) as usize] as usize,
+        );
+        &self.points[a..b]
+    }
+
+    /// The points of the cells within `reach` of `p`'s cell (the square
+    /// about it), one slice a row of cells. (Reading only the cells the
+    /// disc spans in each row cost more, by callgrind, than the points it
+    /// spared.)
+    fn around(&self, p: [f64; 2], reach: f64) -> impl Iterator<Item = &[Owned]> {
+        let r = (reach / self.cell).ceil() as i64;
+        // An empty grid (the default, no cells) reads no rows.
+        let (kx, ky) = if self.start.is_empty() {
+            (0, 0)
+        } else {
+            self.key(p)
+        };
+        let (x0, x1) = ((kx - r).max(0), (kx + r).min(self.size[0] - 1));
+        ((ky - r).max(0)..=(ky + r).min(self.size[1] - 1)).map(move |y| self.row(y, x0, x1))
     }
 
     /// The nearest point within `reach` of `p` among those `keep` accepts,
@@ -358,9 +414,7 @@ impl Grid {
     ///
     /// ```
     /// use fibregrasp::pairs::geometry::Grid;
-    /// let mut g = Grid::new(10.0, 200, 100);
-    /// g.add(0, [0.0, 0.0]);
-    /// g.add(1, [3.0, 4.0]);
+    /// let g = Grid::from_points(10.0, 200, 100, &[(0, [0.0, 0.0]), (1, [3.0, 4.0])]);
     /// let (o, d) = g.nearest([0.0, 0.0], 20.0, |o| o != 0).unwrap();
     /// assert_eq!((o.object, d), (1, 5.0));
     /// assert!(g.nearest([100.0, 0.0], 20.0, |_| true).is_none());
@@ -382,17 +436,13 @@ impl Grid {
         reach: f64,
         keep: impl Fn(&Owned) -> bool,
     ) -> Option<(Owned, f64)> {
-        let r = (reach / self.cell).ceil() as i64;
-        let (kx, ky) = self.key(p);
         let mut best: Option<(Owned, f64)> = None;
         let reach2 = reach * reach;
-        for y in (ky - r).max(0)..=(ky + r).min(self.size[1] - 1) {
-            for x in (kx - r).max(0)..=(kx + r).min(self.size[0] - 1) {
-                for o in &self.cells[(y * self.size[0] + x) as usize] {
-                    let d = dist2(o.at, p);
-                    if d <= reach2 && best.is_none_or(|(_, b)| d < b) && keep(o) {
-                        best = Some((*o, d));
-                    }
+        for row in self.around(p, reach) {
+            for o in row {
+                let d = dist2(o.at, p);
+                if d <= reach2 && best.is_none_or(|(_, b)| d < b) && keep(o) {
+                    best = Some((*o, d));
                 }
             }
         }
@@ -405,9 +455,7 @@ impl Grid {
     ///
     /// ```
     /// use fibregrasp::pairs::geometry::Grid;
-    /// let mut g = Grid::new(10.0, 200, 100);
-    /// g.add(0, [4.0, 0.0]);
-    /// g.add(1, [6.0, 0.0]);
+    /// let g = Grid::from_points(10.0, 200, 100, &[(0, [4.0, 0.0]), (1, [6.0, 0.0])]);
     /// let half = |o: usize| if o == 1 { 3.0 } else { 0.0 };
     /// let (o, gap) = g.least_gap([0.0, 0.0], 20.0, |_| true, half).unwrap();
     /// assert_eq!((o.object, gap), (1, 3.0));
@@ -419,24 +467,20 @@ impl Grid {
         keep: impl Fn(usize) -> bool,
         half: impl Fn(usize) -> f64,
     ) -> Option<(Owned, f64)> {
-        let r = (reach / self.cell).ceil() as i64;
-        let (kx, ky) = self.key(p);
         let mut best: Option<(Owned, f64)> = None;
         let reach2 = reach * reach;
-        for y in (ky - r).max(0)..=(ky + r).min(self.size[1] - 1) {
-            for x in (kx - r).max(0)..=(kx + r).min(self.size[0] - 1) {
-                for o in &self.cells[(y * self.size[0] + x) as usize] {
-                    let d2 = dist2(o.at, p);
-                    if d2 > reach2 || !keep(o.object) {
-                        continue;
-                    }
-                    let h = half(o.object);
-                    // No nearer edge than the best (the root spared).
-                    if best.is_some_and(|(_, b)| b + h <= 0.0 || d2 >= (b + h) * (b + h)) {
-                        continue;
-                    }
-                    best = Some((*o, d2.sqrt() - h));
+        for row in self.around(p, reach) {
+            for o in row {
+                let d2 = dist2(o.at, p);
+                if d2 > reach2 || !keep(o.object) {
+                    continue;
                 }
+                let h = half(o.object);
+                // No nearer edge than the best (the root spared).
+                if best.is_some_and(|(_, b)| b + h <= 0.0 || d2 >= (b + h) * (b + h)) {
+                    continue;
+                }
+                best = Some((*o, d2.sqrt() - h));
             }
         }
         best
@@ -452,11 +496,8 @@ impl Grid {
     ///
     /// ```
     /// use fibregrasp::pairs::geometry::Grid;
-    /// let mut g = Grid::new(10.0, 200, 100);
-    /// g.add(0, [4.0, 0.0]);
-    /// g.add(0, [5.0, 0.0]);
-    /// g.add(1, [6.0, 0.0]);
-    /// g.add(2, [50.0, 0.0]);
+    /// let pts = [(0, [4.0, 0.0]), (0, [5.0, 0.0]), (1, [6.0, 0.0]), (2, [50.0, 0.0])];
+    /// let g = Grid::from_points(10.0, 200, 100, &pts);
     /// let half = |o: usize| if o == 1 { 3.0 } else { 0.0 };
     /// let [first, second] = g.two_least_gaps([0.0, 0.0], 20.0, |_| true, half);
     /// assert_eq!(first.map(|(o, d)| (o.object, d)), Some((1, 3.0)));
@@ -469,35 +510,31 @@ impl Grid {
         keep: impl Fn(usize) -> bool,
         half: impl Fn(usize) -> f64,
     ) -> [Option<(Owned, f64)>; 2] {
-        let r = (reach / self.cell).ceil() as i64;
-        let (kx, ky) = self.key(p);
         let mut best: [Option<(Owned, f64)>; 2] = [None, None];
         let reach2 = reach * reach;
-        for y in (ky - r).max(0)..=(ky + r).min(self.size[1] - 1) {
-            for x in (kx - r).max(0)..=(kx + r).min(self.size[0] - 1) {
-                for o in &self.cells[(y * self.size[0] + x) as usize] {
-                    let d2 = dist2(o.at, p);
-                    if d2 > reach2 || !keep(o.object) {
-                        continue;
-                    }
-                    let g = d2.sqrt() - half(o.object);
-                    match best {
-                        [Some((b, d)), _] if b.object == o.object => {
-                            if g < d {
-                                best[0] = Some((*o, g));
-                            }
-                        }
-                        [Some((_, d)), _] if g >= d => {
-                            if best[1].is_none_or(|(_, d2)| g < d2) {
-                                best[1] = Some((*o, g));
-                            }
-                        }
-                        _ => {
-                            // A new nearest: the old one is second (what
-                            // was second is this object's, or farther).
-                            best[1] = best[0];
+        for row in self.around(p, reach) {
+            for o in row {
+                let d2 = dist2(o.at, p);
+                if d2 > reach2 || !keep(o.object) {
+                    continue;
+                }
+                let g = d2.sqrt() - half(o.object);
+                match best {
+                    [Some((b, d)), _] if b.object == o.object => {
+                        if g < d {
                             best[0] = Some((*o, g));
                         }
+                    }
+                    [Some((_, d)), _] if g >= d => {
+                        if best[1].is_none_or(|(_, d2)| g < d2) {
+                            best[1] = Some((*o, g));
+                        }
+                    }
+                    _ => {
+                        // A new nearest: the old one is second (what
+                        // was second is this object's, or farther).
+                        best[1] = best[0];
+                        best[0] = Some((*o, g));
                     }
                 }
             }
@@ -525,5 +562,86 @@ mod tests {
             "{p:?}"
         );
         assert!((arc_of_nearest(&l, [9.0, 11.0]) - l.length()).abs() < 1e-9);
+    }
+
+    /// Every point, asked one by one: the obvious rule the grid's cells
+    /// must agree with.
+    fn least_gap_by_every_point(
+        points: &[(usize, [f64; 2])],
+        p: [f64; 2],
+        reach: f64,
+        keep: impl Fn(usize) -> bool,
+        half: impl Fn(usize) -> f64,
+    ) -> Option<f64> {
+        points
+            .iter()
+            .filter(|(o, q)| dist2(*q, p) <= reach * reach && keep(*o))
+            .map(|(o, q)| dist2(*q, p).sqrt() - half(*o))
+            .min_by(f64::total_cmp)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+        /// The grid finds what asking every point finds, whatever the
+        /// cells, the reach and where the points and the query lie (beyond
+        /// the frame too, where the border cells hold them).
+        #[test]
+        fn the_grid_finds_what_asking_every_point_finds(
+            pts in proptest::collection::vec((0usize..4, -20.0f64..140.0, -20.0f64..100.0), 0..200),
+            query in (-30.0f64..150.0, -30.0f64..110.0),
+            cell in 1.0f64..30.0,
+            reach in 0.0f64..60.0,
+        ) {
+            let points: Vec<(usize, [f64; 2])> = pts.iter().map(|&(o, x, y)| (o, [x, y])).collect();
+            let g = Grid::from_points(cell, 120, 80, &points);
+            proptest::prop_assert!(Grid::default().nearest([query.0, query.1], reach, |_| true).is_none());
+            let p = [query.0, query.1];
+            let half = |o: usize| 0.5 * o as f64;
+            let keep = |o: usize| o != 2;
+            let want = least_gap_by_every_point(&points, p, reach, keep, half);
+            let got = g.least_gap(p, reach, keep, half).map(|(_, d)| d);
+            proptest::prop_assert_eq!(got, want);
+            let near = g.nearest(p, reach, keep).map(|(_, d)| d);
+            let near_want = least_gap_by_every_point(&points, p, reach, keep, |_| 0.0);
+            proptest::prop_assert_eq!(near, near_want);
+            let [first, second] = g.two_least_gaps(p, reach, keep, half);
+            proptest::prop_assert_eq!(first.map(|(_, d)| d), want);
+            if let Some((o, _)) = first {
+                let other = least_gap_by_every_point(&points, p, reach, |x| keep(x) && x != o.object, half);
+                proptest::prop_assert_eq!(second.map(|(_, d)| d), other);
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+        /// The edge points walked along the rows are the foreground's own
+        /// edge samples, on foregrounds of long runs (where the walk skips
+        /// the inside) and short ones, at any step.
+        #[test]
+        fn edge_points_are_the_foregrounds_edge_samples(
+            rows in proptest::collection::vec(proptest::collection::vec((0u32..6, 0u32..14), 0..6), 1..9),
+            step in 1u32..4,
+        ) {
+            use crate::analysis::foreground::Foreground;
+            use crate::analysis::label::Run;
+            let (mut runs, mut owner) = (Vec::new(), Vec::new());
+            for (y, row) in rows.iter().enumerate() {
+                let mut x = 0u32;
+                for (i, &(gap, len)) in row.iter().enumerate() {
+                    let x0 = x + gap + u32::from(i > 0);
+                    runs.push(Run { y: y as u32, x0, x1: x0 + len });
+                    owner.push((len % 3 != 0).then_some(len % 2));
+                    x = x0 + len + 1;
+                }
+            }
+            let f = Foreground { width: 120, height: rows.len() as u32, runs, owner };
+            let want: Vec<(usize, [f64; 2])> = f
+                .edge_samples(step)
+                .into_iter()
+                .map(|(p, o)| (o.map_or(2, |o| o as usize), [p[0] as f64, p[1] as f64]))
+                .collect();
+            proptest::prop_assert_eq!(edge_points(&f, step, 2), want);
+        }
     }
 }

@@ -246,15 +246,13 @@ fn plan_by(
         .filter(|(_, o)| lift_allowed(o))
         .filter_map(|(i, _)| Some((i, lift_point(bodies[i].as_ref()?, &px)?)))
         .collect();
+    // A base is `too_close` only to a lift (`base_allowed`): the others
+    // need no crossing points.
+    let lift_ids: Vec<u32> = lifts.iter().map(|(i, _)| objects[*i].id).collect();
     let bases: Vec<(usize, Vec<BaseCandidate>)> = objects
         .iter()
         .enumerate()
-        .filter(|(_, o)| {
-            matches!(
-                o.status,
-                Status::Graspable | Status::NoGraspPoints | Status::TooClose
-            )
-        })
+        .filter(|(_, o)| lift_ids.iter().any(|&id| base_allowed(o, id)))
         .filter_map(|(i, _)| {
             let b = bodies[i].as_ref()?;
             let c = base_candidates(b, &px);
