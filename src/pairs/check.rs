@@ -304,16 +304,7 @@ pub fn check(
         out.message = format!("the frame's um_per_px ({um}) is no calibration");
         return out;
     }
-    let mut points: Vec<(usize, [f64; 2])> = result
-        .objects
-        .iter()
-        .enumerate()
-        .flat_map(|(i, o)| {
-            o.skeleton_px
-                .iter()
-                .map(move |p| (i, [p[0] as f64, p[1] as f64]))
-        })
-        .collect();
+    let mut points = geometry::skeleton_points(&result.objects);
     let reach = params.search_um / um;
     let unlisted = result.objects.len();
     let id = |i: Option<usize>| i.filter(|i| *i < unlisted).map(|i| result.objects[i].id);

@@ -6,6 +6,7 @@
 
 use crate::analysis::foreground::Foreground;
 use crate::analysis::polyline::Polyline;
+use crate::contract::FibreObject;
 use crate::geom::{dist, dist2, fit_line};
 use crate::track::Rigid;
 
@@ -284,6 +285,20 @@ pub fn edge_points(f: &Foreground, step: u32, unlisted: usize) -> Vec<(usize, [f
         }
     }
     out
+}
+
+/// Every object's skeleton pixels as points, each with its object's index
+/// in `objects`: what the grid holds when no foreground is at hand.
+pub fn skeleton_points(objects: &[FibreObject]) -> Vec<(usize, [f64; 2])> {
+    objects
+        .iter()
+        .enumerate()
+        .flat_map(|(i, o)| {
+            o.skeleton_px
+                .iter()
+                .map(move |p| (i, [p[0] as f64, p[1] as f64]))
+        })
+        .collect()
 }
 
 /// One skeleton point of an object, as the grid keeps it.

@@ -268,15 +268,7 @@ fn plan_by(
         // The edges, each pixel with its object; what no object is made
         // of as one more "object" past the last.
         Some(f) => geometry::edge_points(f, FOREGROUND_STEP, objects.len()),
-        None => objects
-            .iter()
-            .enumerate()
-            .flat_map(|(i, o)| {
-                o.skeleton_px
-                    .iter()
-                    .map(move |p| (i, [p[0] as f64, p[1] as f64]))
-            })
-            .collect(),
+        None => geometry::skeleton_points(objects),
     };
     // The obvious rule asks every point: one cell over the whole frame.
     let cell = if grid_cells {
