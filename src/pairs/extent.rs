@@ -185,19 +185,42 @@ const ACROSS_PX: [f64; 5] = [0.0, 1.0, -1.0, 2.0, -2.0];
 /// first, then its last point), along the end's tangent: the stretch from
 /// the centreline's end to the fibre's tip. `None` when an end is off the
 /// foreground, or the foreground goes on beyond `REACH_MAX_PX` (the tip
-/// joins something).
-pub fn reach_beyond(mask: &Mask, line: &Polyline) -> Option<[f64; 2]> {
+/// joins something). Only the foreground about each end is looked at (a
+/// mask of the whole fibre's box was 6 % of the plan's instructions on
+/// the pairs bench's busiest frame).
+///
+/// ```
+/// use fibregrasp::analysis::foreground::Foreground;
+/// use fibregrasp::analysis::label::Run;
+/// use fibregrasp::analysis::polyline::Polyline;
+/// use fibregrasp::pairs::extent::reach_beyond;
+/// // A bar from x = 2 to 40 on rows 9..=11; its centreline from 5 to 30.
+/// let runs: Vec<Run> = (9..=11).map(|y| Run { y, x0: 2, x1: 40 }).collect();
+/// let f = Foreground { width: 60, height: 20, owner: vec![Some(0); runs.len()], runs };
+/// let line = Polyline::new(vec![[5.0, 10.0], [30.0, 10.0]]);
+/// // To the half pixel: x = 1.5 is taken as pixel 2.
+/// assert_eq!(reach_beyond(&f, &line), Some([3.5, 10.0]));
+/// // Running on for more than 12 px beyond an end: joined to something.
+/// let long = Polyline::new(vec![[20.0, 10.0], [25.0, 10.0]]);
+/// assert_eq!(reach_beyond(&f, &long), None);
+/// ```
+pub fn reach_beyond(f: &Foreground, line: &Polyline) -> Option<[f64; 2]> {
     let len = line.length();
+    // Beyond the farthest probe: REACH_MAX_PX and a step along the
+    // tangent, ACROSS_PX's 2 px across, and a pixel of rounding.
+    let m = REACH_MAX_PX + STEP_PX + 4.0;
     let mut out = [0.0; 2];
     for (k, sign) in [(0, -1.0), (1, 1.0)] {
         let s0 = if k == 0 { 0.0 } else { len };
+        let at = line.point_at(s0);
+        let mask = Mask::new(f, [at[0] - m, at[1] - m, at[0] + m, at[1] + m], |_| true);
         let t = super::geometry::tangent(line, s0, END_TANGENT_PX);
         let n = [-t[1], t[0]];
-        if !on(mask, line.point_at(s0), n) {
+        if !on(&mask, at, n) {
             return None;
         }
         let mut d = 0.0;
-        while on(mask, extended_point(line, s0 + sign * (d + STEP_PX)), n) {
+        while on(&mask, extended_point(line, s0 + sign * (d + STEP_PX)), n) {
             d += STEP_PX;
             if d > REACH_MAX_PX {
                 return None;

@@ -299,19 +299,12 @@ fn plan_by(
     out.truncate(params.max_pairs);
     if let Some(f) = foreground {
         for p in &mut out {
-            p.lift_reach_px = lift_reach(f, &p.lift_line);
+            // How far the foreground reaches beyond A's centreline's ends,
+            // for the check to find A's tips by.
+            p.lift_reach_px = super::extent::reach_beyond(f, &p.lift_line);
         }
     }
     out
-}
-
-/// How far the foreground reaches beyond A's centreline's ends, for the
-/// check to find A's tips by.
-fn lift_reach(f: &Foreground, line: &Polyline) -> Option<[f64; 2]> {
-    let b = geometry::bbox(line.points());
-    let m = 16.0;
-    let mask = super::extent::Mask::new(f, [b[0] - m, b[1] - m, b[2] + m, b[3] + m], |_| true);
-    super::extent::reach_beyond(&mask, line)
 }
 
 /// A single fibre's centreline, long enough to hold a crossing.
@@ -657,16 +650,45 @@ fn footprint_clear(
         }
         Some(())
     };
-    // Every few points first: most poses that do not fit meet an object
-    // within a few of them; then every other point, and the last.
+    // Every few points first, the farthest from C first: most poses that
+    // do not fit meet an object within a few of them, and far from C,
+    // where A sweeps the most and B is not near, sooner (the answer does
+    // not depend on the order: 60 % fewer queries on the bench's seed 1);
+    // then every other point, and the last.
     let n = pts.len();
-    for i in (0..n).step_by(COARSE_STRIDE) {
+    for i in farthest_first(cum, s_p, COARSE_STRIDE) {
         gap_at(i)?;
     }
     for i in (0..n).filter(|i| (i % 2 == 0 || i + 1 == n) && i % COARSE_STRIDE != 0) {
         gap_at(i)?;
     }
     Some(least)
+}
+
+/// Every `stride`-th index of the arc lengths `cum` (increasing, from 0),
+/// the farthest from arc `s` first: from whichever end is farther, inward.
+///
+/// ```
+/// use fibregrasp::pairs::plan::farthest_first;
+/// let cum: Vec<f64> = (0..10).map(|i| i as f64).collect();
+/// assert_eq!(farthest_first(&cum, 3.0, 2).collect::<Vec<_>>(), [8, 0, 6, 2, 4]);
+/// ```
+pub fn farthest_first(cum: &[f64], s: f64, stride: usize) -> impl Iterator<Item = usize> + '_ {
+    let stride = stride.max(1);
+    let (mut lo, mut hi) = (0, cum.len().div_ceil(stride));
+    std::iter::from_fn(move || {
+        if lo >= hi {
+            return None;
+        }
+        let (i, j) = (lo * stride, (hi - 1) * stride);
+        if (cum[i] - s).abs() >= (cum[j] - s).abs() {
+            lo += 1;
+            Some(i)
+        } else {
+            hi -= 1;
+            Some(j)
+        }
+    })
 }
 
 /// The angle of a direction (radians, from +x towards +y).

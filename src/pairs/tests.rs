@@ -273,6 +273,33 @@ proptest::proptest! {
         let exact = super::plan::plan_exact(&r, fg, &params, &cal);
         proptest::prop_assert_eq!(fast, exact);
     }
+
+    /// The footprint's first pass visits each of its points once, however
+    /// A's points are spaced and wherever C lies on it (or beyond it), the
+    /// farthest from C first: the pose it refuses is the one the index
+    /// order refuses.
+    #[test]
+    fn the_first_pass_visits_every_point_once_farthest_from_c_first(
+        steps in proptest::collection::vec(0.0f64..3.0, 0..60),
+        s_at in -0.2f64..1.2,
+        stride in 1usize..10,
+    ) {
+        let cum: Vec<f64> = std::iter::once(0.0)
+            .chain(steps.iter().scan(0.0, |c, d| { *c += d; Some(*c) }))
+            .collect();
+        let s = s_at * cum.last().copied().unwrap_or(0.0);
+        let order: Vec<usize> = super::plan::farthest_first(&cum, s, stride).collect();
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        let every: Vec<usize> = (0..cum.len()).step_by(stride).collect();
+        proptest::prop_assert_eq!(sorted, every);
+        for w in order.windows(2) {
+            proptest::prop_assert!(
+                (cum[w[0]] - s).abs() >= (cum[w[1]] - s).abs(),
+                "{} before {} (C at {s})", w[0], w[1]
+            );
+        }
+    }
 }
 
 #[test]
